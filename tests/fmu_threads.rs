@@ -10,7 +10,7 @@
 
 mod common;
 use common::fmu;
-use fmi_harness::{Fmu, Instance, Status};
+use fmi_harness::{Fmu, Instance, Status, VariableKind};
 
 const INSTANCES: usize = 24;
 const THREADS: usize = 4;
@@ -64,7 +64,11 @@ impl Run {
         assert_eq!(inst.enter_initialization_mode(), Status::Ok);
         assert_eq!(inst.exit_initialization_mode(), Status::Ok);
         let md = fmu.model_description();
-        let outputs = md.outputs().map(|v| v.value_reference).collect::<Vec<_>>();
+        let outputs = md
+            .outputs()
+            .filter(|v| matches!(v.kind, VariableKind::Real(_)))
+            .map(|v| v.value_reference)
+            .collect::<Vec<_>>();
         assert!(outputs.len() >= 50, "{} outputs", outputs.len());
         let eta = std::array::from_fn(|j| fmu.vr(&format!("eta[{}]", j + 1)).unwrap());
         Run {
@@ -105,7 +109,8 @@ impl Run {
             assert_eq!(self.inst.set_fmu_state(&back), Status::Ok);
             self.record.push(bytes.len() as u64);
         }
-        assert_eq!(self.inst.do_step(self.t, c.h, true), Status::Ok);
+        // fmi2Warning reports a (linear-model) loss of contact after the input jumps.
+        assert!(self.inst.do_step(self.t, c.h, true).is_success());
         self.t += c.h;
         let y = self.inst.get_real(&self.outputs).unwrap();
         self.record.extend(y.iter().map(|v| v.to_bits()));

@@ -29,18 +29,25 @@ pub enum TrackModel {
     ExtendedRigid,
     /// Extended longitudinal model on the lumped elastic track, 22 DOF (002).
     ExtendedElastic,
+    /// External track, 11 DOF: the 7-DOF vehicle plus the four wheelsets z_wj as bodies on the
+    /// linear Hertz contact 2k_H, whose far end is the input u_j — the rail surface
+    /// computed by another model (a track or bridge FMU) plus the irregularity
+    /// (u_j = rail_z_j + η_j in the FMU). No rail mass and no track support.
+    External,
 }
 
 impl TrackModel {
-    /// All variants, in the FMU's `track_model` order (1, 2, 3, 4).
-    pub const ALL: [TrackModel; 4] = [
+    /// All variants, in the FMU's `track_model` order (1, 2, 3, 4, 5).
+    pub const ALL: [TrackModel; 5] = [
         TrackModel::Rigid,
         TrackModel::Elastic,
         TrackModel::ExtendedRigid,
         TrackModel::ExtendedElastic,
+        TrackModel::External,
     ];
 
-    /// Parses the CLI name: `rigid`, `elastic`, `extended-rigid`, `extended-elastic`.
+    /// Parses the CLI name: `rigid`, `elastic`, `extended-rigid`, `extended-elastic`,
+    /// `external`.
     pub fn from_name(s: &str) -> Result<Self, ParamError> {
         Self::ALL
             .into_iter()
@@ -48,7 +55,7 @@ impl TrackModel {
             .ok_or_else(|| ParamError::UnknownName {
                 kind: "track model",
                 name: s.into(),
-                expected: "rigid, elastic, extended-rigid, extended-elastic".into(),
+                expected: "rigid, elastic, extended-rigid, extended-elastic, external".into(),
             })
     }
 
@@ -59,6 +66,7 @@ impl TrackModel {
             TrackModel::Elastic => "elastic",
             TrackModel::ExtendedRigid => "extended-rigid",
             TrackModel::ExtendedElastic => "extended-elastic",
+            TrackModel::External => "external",
         }
     }
 
@@ -222,6 +230,9 @@ pub struct Inertia {
 /// Number of inputs: the irregularities η₁…η₄ under the four wheelsets (m).
 pub const N_INPUTS: usize = 4;
 
+/// Standard gravity g, m/s², for the static wheel loads.
+pub const G: f64 = 9.81;
+
 /// Where on the carbody a response is wanted.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum CarbodyPoint {
@@ -321,6 +332,52 @@ impl Model {
         model.add_inertias();
         model.add_elements();
         Ok(model)
+    }
+
+    /// Static compression Q_j0 of each wheelset on the rail, N (> 0), from the model's own
+    /// static equilibrium K·q_s = −g·M·r, where r is a unit rigid upward translation of the
+    /// vehicle (every vehicle body's bounce 1, rotations and bending 0; rails are track, not
+    /// vehicle). With wheelsets as bodies Q_j0 is the compression of contact j; on the rigid
+    /// 7-DOF track it is the compression of primary suspension j plus the wheelset's weight
+    /// m_w·g. Either way Σ Q_j0 = g · (m_c + 2m_b + 4m_w + m_e), which the tests check.
+    pub fn static_wheel_loads(&self, g: f64) -> [f64; 4] {
+        use nalgebra::DVector;
+        let sys = crate::linear::SecondOrder::assemble(self);
+        let r = DVector::from_iterator(
+            self.dof(),
+            self.coords.iter().map(|c| match c {
+                Coord::CarbodyBounce
+                | Coord::BogieBounce(_)
+                | Coord::WheelsetBounce(_)
+                | Coord::EquipmentBounce => 1.0,
+                _ => 0.0,
+            }),
+        );
+        let f = -g * (&sys.m * r);
+        // K is singular only in the longitudinal directions of the extended models, where
+        // gravity has no component: the minimum-norm solution is the equilibrium then.
+        let q = match sys.k.clone().cholesky() {
+            Some(ch) => ch.solve(&f),
+            None => sys
+                .k
+                .clone()
+                .svd(true, true)
+                .solve(&f, 1e-12)
+                .unwrap_or_else(|_| DVector::zeros(self.dof())),
+        };
+        let deformation = |e: &Element| e.on_coords.iter().map(|&(i, a)| a * q[i]).sum::<f64>();
+        let mut loads = [0.0; 4];
+        for (j, load) in loads.iter_mut().enumerate() {
+            *load = if let Some(e) = self.element(ElementKind::Contact(j)) {
+                -e.stiffness * deformation(e)
+            } else {
+                let e = self
+                    .element(ElementKind::PrimaryVertical(j))
+                    .expect("every model has a primary suspension per wheelset");
+                -e.stiffness * deformation(e) + self.params.m_w * g
+            };
+        }
+        loads
     }
 
     /// Row index of a coordinate, if the model has it.
@@ -666,7 +723,43 @@ mod tests {
         assert_eq!(n(TrackModel::Elastic), 15);
         assert_eq!(n(TrackModel::ExtendedRigid), 18);
         assert_eq!(n(TrackModel::ExtendedElastic), 22);
+        assert_eq!(n(TrackModel::External), 11);
         let e = preset("seed003").unwrap();
         assert_eq!(Model::build(&e, TrackModel::Rigid).unwrap().dof(), 9);
+    }
+
+    #[test]
+    fn static_wheel_loads_carry_the_vehicle_weight() {
+        for preset_name in ["seed001", "seed003"] {
+            let p = preset(preset_name).unwrap();
+            let weight = G
+                * (p.m_c
+                    + 2.0 * p.m_b
+                    + 4.0 * p.m_w
+                    + if p.equipment == EquipmentMount::None {
+                        0.0
+                    } else {
+                        p.m_e
+                    });
+            for track in TrackModel::ALL {
+                let m = Model::build(&p, track).unwrap();
+                let q = m.static_wheel_loads(G);
+                let total: f64 = q.iter().sum();
+                assert!(
+                    (total - weight).abs() < 1e-9 * weight,
+                    "{preset_name} {track:?}: {total} vs {weight}"
+                );
+                // Symmetric vehicle (equipment at the centre): each bogie carries half, and
+                // the loads mirror (1 ↔ 4, 2 ↔ 3). Within a bogie they differ slightly: the
+                // carbody's static sag tilts the secondary longitudinal links (001 eq 7),
+                // which pitch the bogies (0.3 % on seed001).
+                if p.equipment == EquipmentMount::None || p.x_e == 0.0 {
+                    let tol = 1e-9 * weight;
+                    assert!((q[0] + q[1] - weight / 2.0).abs() < tol, "{track:?} {q:?}");
+                    assert!((q[0] - q[3]).abs() < tol && (q[1] - q[2]).abs() < tol);
+                    assert!((q[0] - q[1]).abs() < 0.01 * q[0], "{track:?} {q:?}");
+                }
+            }
+        }
     }
 }

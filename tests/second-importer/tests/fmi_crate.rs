@@ -7,7 +7,11 @@ use fmi::traits::FmiImport;
 use std::path::PathBuf;
 
 fn fmu_path() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/fmu/RailVehicle.fmu");
+    // Where fmu-build wrote it: $CARGO_TARGET_DIR/fmu, else the workspace's target/fmu.
+    let target = std::env::var_os("CARGO_TARGET_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
+    let p = target.join("fmu/RailVehicle.fmu");
     assert!(
         p.exists(),
         "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
