@@ -19,6 +19,7 @@
 //! positive when the front rises: a point at longitudinal offset s from a body's centre moves
 //! by z + s·θ. The carbody deflection is w(x,t) = z_c + (x − l_c/2)·θ_c + Σ X_n(x)·T_n.
 
+pub mod bridge;
 pub mod fmi2;
 pub mod linear;
 pub mod model;

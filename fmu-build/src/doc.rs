@@ -1,22 +1,24 @@
-//! `documentation/index.html` of the FMU, generated from the same tables as
-//! modelDescription.xml (the variable table and `PARAMS`).
+//! `documentation/index.html` of each FMU, generated from the same tables as its
+//! modelDescription.xml (the variable table, and for RailVehicle `PARAMS`).
 
-use railvib::fmi2::model_description::{escape, real, DEFAULT_EXPERIMENT};
-use railvib::fmi2::variables::{variables, Causality, Type, Variable};
-use railvib::fmi2::{GUID, MODEL_IDENTIFIER, VERSION};
+use railvib::fmi2::model_description::{escape, real, ModelInfo};
+use railvib::fmi2::variable::{Causality, Type, Variable};
+use railvib::fmi2::{bridge, vehicle, VERSION};
 use railvib::params::PARAMS;
 use std::fmt::Write;
 
-fn start(v: &Variable) -> String {
+fn start<K>(v: &Variable<K>) -> String {
     match &v.ty {
         Type::Real { start: Some(s), .. } => real(*s),
         Type::Real { start: None, .. } => "calculated".into(),
         Type::Integer { start, .. } => start.to_string(),
+        Type::Boolean { start: Some(b) } => b.to_string(),
+        Type::Boolean { start: None } => "calculated".into(),
         Type::String { start } => format!("\"{start}\""),
     }
 }
 
-fn unit(v: &Variable) -> String {
+fn unit<K>(v: &Variable<K>) -> String {
     match &v.ty {
         Type::Real {
             unit, display_unit, ..
@@ -28,11 +30,12 @@ fn unit(v: &Variable) -> String {
             (Some(a), Some(b)) => format!("integer {a} … {b}"),
             _ => "integer".into(),
         },
+        Type::Boolean { .. } => "boolean".into(),
         Type::String { .. } => "string".into(),
     }
 }
 
-fn table(out: &mut String, title: &str, rows: &[&Variable], with_start: bool) {
+fn table<K>(out: &mut String, title: &str, rows: &[&Variable<K>], with_start: bool) {
     let _ = writeln!(out, "<h2>{}</h2>\n<table>\n<tr><th>name</th><th>value reference</th><th>unit</th>{}<th>description</th></tr>",
         escape(title), if with_start { "<th>default</th>" } else { "" });
     for v in rows {
@@ -51,22 +54,12 @@ fn table(out: &mut String, title: &str, rows: &[&Variable], with_start: bool) {
     out.push_str("</table>\n");
 }
 
-/// The page.
-pub fn index_html() -> String {
-    let vars = variables();
-    let inputs: Vec<&Variable> = vars
-        .iter()
-        .filter(|v| v.causality == Causality::Input)
-        .collect();
-    let outputs: Vec<&Variable> = vars
-        .iter()
-        .filter(|v| v.causality == Causality::Output)
-        .collect();
-    let params: Vec<&Variable> = vars
-        .iter()
-        .filter(|v| v.causality == Causality::Parameter)
-        .collect();
-    let (t0, t1, h) = DEFAULT_EXPERIMENT;
+/// A page: title, the model's description (`intro`, HTML), the tables of inputs, outputs and
+/// parameters, then `tail` (HTML).
+fn page<K>(info: &ModelInfo, title: &str, vars: &[Variable<K>], intro: &str, tail: &str) -> String {
+    let pick =
+        |c: Causality| -> Vec<&Variable<K>> { vars.iter().filter(|v| v.causality == c).collect() };
+    let (t0, t1, h) = info.default_experiment;
     let mut out = String::with_capacity(64 * 1024);
     let _ = write!(
         out,
@@ -74,7 +67,7 @@ pub fn index_html() -> String {
 <html lang="en">
 <head>
 <meta charset="utf-8">
-<title>{id}: railway vehicle–track vertical dynamics</title>
+<title>{id}: {title}</title>
 <style>
 body {{ font-family: sans-serif; max-width: 70em; margin: 2em auto; line-height: 1.4; }}
 table {{ border-collapse: collapse; margin-bottom: 1.5em; }}
@@ -85,10 +78,66 @@ code {{ white-space: nowrap; }}
 </head>
 <body>
 <h1>{id} — FMI 2.0 Co-Simulation FMU</h1>
-<p>A four-axle passenger coach with a flexible (free–free beam) carbody and two suspension
+<p>Built from the <code>railvib</code> project, version {version}. GUID <code>{guid}</code>.
+Default experiment: {t0} … {t1} s with communication step {h} s.</p>
+"#,
+        id = escape(info.model_identifier),
+        title = escape(title),
+        version = escape(VERSION),
+        guid = escape(info.guid),
+        t0 = real(t0),
+        t1 = real(t1),
+        h = real(h),
+    );
+    out.push_str(intro);
+    out.push('\n');
+    table(&mut out, "Inputs", &pick(Causality::Input), true);
+    table(&mut out, "Outputs", &pick(Causality::Output), false);
+    table(&mut out, "Parameters", &pick(Causality::Parameter), true);
+    out.push_str(tail);
+    out.push_str("</body>\n</html>\n");
+    out
+}
+
+/// RailVehicle's page.
+pub fn vehicle_html() -> String {
+    let mut tail = String::new();
+    tail.push_str("<h2>Vehicle and track constants: seed symbols</h2>\n<table>\n<tr><th>parameter</th><th>seed symbol</th><th>unit</th><th>used by</th><th>meaning</th></tr>\n");
+    for p in PARAMS {
+        let _ = writeln!(
+            tail,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape(p.name),
+            escape(p.symbol),
+            escape(p.unit),
+            escape(p.used_by),
+            escape(p.description)
+        );
+    }
+    tail.push_str("</table>\n");
+    page(
+        &vehicle::INFO,
+        "railway vehicle–track vertical dynamics",
+        &vehicle::variables::variables(),
+        VEHICLE_INTRO,
+        &tail,
+    )
+}
+
+/// RailBridge's page.
+pub fn bridge_html() -> String {
+    page(
+        &bridge::INFO,
+        "simply supported bridge span under moving loads",
+        &bridge::variables::variables(),
+        BRIDGE_INTRO,
+        "",
+    )
+}
+
+const VEHICLE_INTRO: &str = r#"<p>A four-axle passenger coach with a flexible (free–free beam) carbody and two suspension
 stages, running at constant speed on rigid or lumped elastic track with vertical
-irregularities, as in the seed papers of the <code>railvib</code> project (version {version}).
-GUID <code>{guid}</code>. Default experiment: {t0} … {t1} s with communication step {h} s.</p>
+irregularities, as in the seed papers of the <code>railvib</code> project.</p>
 
 <h2>Model and assumptions</h2>
 <ul>
@@ -109,6 +158,15 @@ stiffness problem at any step size.</li>
 input used over the last step; an input set at the current point acts over the next step, so the
 outputs have no direct dependency on the inputs (<code>dependencies=""</code>).</li>
 <li><b>Initial state</b>: static equilibrium with the inputs at the start time (K q = K<sub>u</sub> η, q̇ = 0).</li>
+<li><b>External track</b> (<code>track_model = 5</code>, 11 DOF): the wheelsets are bodies on the linear
+Hertz contact whose far end is <code>eta[j] + rail_z[j]</code>; the rail displacement
+<code>rail_z[j]</code> (m, up) comes from a track or bridge model (e.g. RailBridge). Give that model
+<code>wheel_load[j]</code> (N, compression positive: the static load Q<sub>j0</sub> under g = 9.81 m/s² plus
+<code>contact_force[j]</code>) and <code>x_wheelset[j]</code> = x_start + V·t − (s<sub>1</sub> − s<sub>j</sub>) (m).
+In track models 1–4 <code>rail_z</code> must stay 0 (a non-zero value makes the next step fail).</li>
+<li><b>Loss of contact</b>: <code>contact_lost[j]</code> is true while <code>wheel_load[j]</code> &lt; 0 at the end of a
+step; the linear contact then carries tension and the results are not physical. The onset is logged
+(<code>logStatusWarning</code>) and that <code>fmi2DoStep</code> returns fmi2Warning.</li>
 <li><b>Sign conventions</b>: x runs forwards along the carbody from its rear end; bogie 1 and
 wheelset 1 lead. Vertical displacements are positive upwards. Pitch angles are positive when the
 front rises: a point at longitudinal offset s from a body's centre moves by z + s·θ. The carbody
@@ -121,30 +179,31 @@ inertias are J = m·i². Defaults are the seed 001 vehicle and track.</li>
 <code>fmi2ExitInitializationMode</code>; invalid values make it fail with a message naming the parameter.</li>
 <li>FMU states can be saved, restored and serialized (versioned, checksummed layout); a state is
 restored only into an instance with the same parameters.</li>
+</ul>"#;
+
+const BRIDGE_INTRO: &str = r#"<p>A simply supported Euler–Bernoulli span (length L, bending stiffness EI, mass per
+length μ) under four moving axle loads, in modal form: z(x,t) = Σ<sub>n</sub> sin(nπx/L)·q<sub>n</sub>(t),
+0 ≤ x ≤ L, z positive upward, with q̈<sub>n</sub> + 2ζω<sub>n</sub>q̇<sub>n</sub> + ω<sub>n</sub>²q<sub>n</sub> =
+−(2/(μL))·Σ<sub>j</sub> sin(nπx<sub>j</sub>/L)·F<sub>j</sub> and ω<sub>n</sub> = (nπ/L)²·√(EI/μ). The defaults give
+f<sub>1</sub> = 3.55 Hz.</p>
+
+<h2>Model and assumptions</h2>
+<ul>
+<li><b>Exact discretisation</b>: each mode's 2×2 system is advanced exactly over a communication step
+(matrix exponential, cached per step size) with the modal force linear over the step — its value at
+the step start plus the slope from the input derivatives of <code>force</code> and <code>x_load</code>
+given by <code>fmi2SetRealInputDerivatives</code> (<code>canInterpolateInputs</code>), or held.</li>
+<li><b>Loads off the span</b> (x &lt; 0 or x &gt; L) act on nothing and see <code>rail_z</code> = 0.</li>
+<li><b>Outputs are left limits</b> at the communication point, computed from the state and the input
+used over the last step (<code>dependencies=""</code>): no algebraic loop through the bridge.</li>
+<li><b>Initial state</b>: static equilibrium under the loads at the start time (undeformed when the
+vehicle starts before the span).</li>
+<li><b>Modal truncation</b>: with <code>n_modes</code> modes the static midspan deflection under a midspan
+load is −PL³/(48EI) to about 1e-4 (10 modes).</li>
+<li><b>Coupling with RailVehicle</b> (<code>track_model = 5</code>): <code>wheel_load[j]</code> →
+<code>force[j]</code>, <code>x_wheelset[j]</code> → <code>x_load[j]</code>, <code>rail_z[j]</code> → the
+vehicle's <code>rail_z[j]</code>.</li>
+<li>All parameters are fixed; invalid values make <code>fmi2ExitInitializationMode</code> fail with a
+message naming the parameter. FMU states can be saved, restored and serialized.</li>
 </ul>
-"#,
-        id = MODEL_IDENTIFIER,
-        version = escape(VERSION),
-        guid = escape(GUID),
-        t0 = real(t0),
-        t1 = real(t1),
-        h = real(h),
-    );
-    table(&mut out, "Inputs", &inputs, true);
-    table(&mut out, "Outputs", &outputs, false);
-    table(&mut out, "Parameters", &params, true);
-    out.push_str("<h2>Vehicle and track constants: seed symbols</h2>\n<table>\n<tr><th>parameter</th><th>seed symbol</th><th>unit</th><th>used by</th><th>meaning</th></tr>\n");
-    for p in PARAMS {
-        let _ = writeln!(
-            out,
-            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
-            escape(p.name),
-            escape(p.symbol),
-            escape(p.unit),
-            escape(p.used_by),
-            escape(p.description)
-        );
-    }
-    out.push_str("</table>\n</body>\n</html>\n");
-    out
-}
+"#;

@@ -1,23 +1,28 @@
 //! `cargo run -p fmu-build --release [-- --check]`
 //!
-//! Builds `target/fmu/RailVehicle.fmu`:
+//! Builds `target/fmu/RailVehicle.fmu` and `target/fmu/RailBridge.fmu` from the one cdylib:
 //! 1. `cargo build --release --lib -p railvib` (with the `CARGO` that runs this program);
-//! 2. writes the generated `modelDescription/modelDescription.xml` (checked in);
-//! 3. generates `documentation/index.html` from the same tables;
-//! 4. stages the FMU layout in `target/fmu/RailVehicle/` and zips it (deflate, forward
-//!    slashes, fixed timestamps) into `target/fmu/RailVehicle.fmu`:
-//!    `modelDescription.xml`, `binaries/<platform>/RailVehicle.<ext>`, `resources/README.txt`,
-//!    `documentation/index.html`.
+//! 2. writes each model's generated modelDescription.xml (checked in:
+//!    `modelDescription/modelDescription.xml` for RailVehicle,
+//!    `modelDescription/RailBridge/modelDescription.xml` for RailBridge);
+//! 3. generates each `documentation/index.html` from the same tables;
+//! 4. stages each FMU layout in `target/fmu/<modelIdentifier>/` and zips it (deflate, forward
+//!    slashes, fixed timestamps) into `target/fmu/<modelIdentifier>.fmu`:
+//!    `modelDescription.xml`, `binaries/<platform>/<modelIdentifier>.<ext>` (the same library
+//!    under each name: `fmi2Instantiate` picks the model by the GUID), `resources/README.txt`,
+//!    `documentation/index.html`;
+//! 5. packs both FMUs with the vehicle–bridge system structure into
+//!    `target/fmu/VehicleBridge.ssp` ([`ssp`]).
 //!
-//! `--check` builds nothing: it fails (exit 1) when the checked-in modelDescription.xml is not
+//! `--check` builds nothing: it fails (exit 1) when a checked-in modelDescription.xml is not
 //! what the code generates.
 //!
 //! The target directory is `$CARGO_TARGET_DIR` if set, else `<workspace>/target`.
 
 mod doc;
+mod ssp;
 
-use railvib::fmi2::model_description::model_description_xml;
-use railvib::fmi2::MODEL_IDENTIFIER;
+use railvib::fmi2::{bridge, vehicle};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -25,8 +30,39 @@ use std::process::{Command, ExitCode};
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
 
-const RESOURCES_README: &str = "RailVehicle needs no resource files: every constant is a parameter \
-(see documentation/index.html). This folder exists because importers pass its URI to fmi2Instantiate.\n";
+/// One FMU to build: its modelIdentifier, generated modelDescription.xml (and where it is
+/// checked in, relative to the workspace), documentation page.
+struct FmuSpec {
+    id: &'static str,
+    xml: String,
+    checked_in: &'static str,
+    doc: String,
+}
+
+fn fmus() -> Vec<FmuSpec> {
+    vec![
+        FmuSpec {
+            id: vehicle::MODEL_IDENTIFIER,
+            xml: vehicle::model_description_xml(),
+            checked_in: "modelDescription/modelDescription.xml",
+            doc: doc::vehicle_html(),
+        },
+        FmuSpec {
+            id: bridge::MODEL_IDENTIFIER,
+            xml: bridge::model_description_xml(),
+            checked_in: "modelDescription/RailBridge/modelDescription.xml",
+            doc: doc::bridge_html(),
+        },
+    ]
+}
+
+fn resources_readme(id: &str) -> String {
+    format!(
+        "{id} needs no resource files: every constant is a parameter (see \
+         documentation/index.html). This folder exists because importers pass its URI to \
+         fmi2Instantiate.\n"
+    )
+}
 
 /// The FMI platform folder and shared-library extension of this build.
 fn platform() -> (&'static str, &'static str, &'static str) {
@@ -72,19 +108,22 @@ fn fail(msg: impl std::fmt::Display) -> ExitCode {
 }
 
 fn check(root: &Path) -> ExitCode {
-    let path = root.join("modelDescription/modelDescription.xml");
-    let generated = model_description_xml();
-    match fs::read_to_string(&path) {
-        Ok(s) if s == generated => {
-            println!("fmu-build: {} is up to date", path.display());
-            ExitCode::SUCCESS
+    let mut status = ExitCode::SUCCESS;
+    for f in fmus() {
+        let path = root.join(f.checked_in);
+        match fs::read_to_string(&path) {
+            Ok(s) if s == f.xml => println!("fmu-build: {} is up to date", path.display()),
+            Ok(_) => {
+                status = fail(format!(
+                    "{} differs from the generated modelDescription.xml of {}: run `cargo run -p fmu-build --release`",
+                    path.display(),
+                    f.id
+                ))
+            }
+            Err(e) => status = fail(format!("cannot read {}: {e}", path.display())),
         }
-        Ok(_) => fail(format!(
-            "{} differs from the generated modelDescription.xml: run `cargo run -p fmu-build --release`",
-            path.display()
-        )),
-        Err(e) => fail(format!("cannot read {}: {e}", path.display())),
     }
+    status
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -133,8 +172,8 @@ fn main() -> ExitCode {
         [] => {}
         ["--check"] => return check(&root),
         _ => return fail(
-            "usage: cargo run -p fmu-build --release [-- --check]\n  --check  only verify that \
-                 modelDescription/modelDescription.xml is current",
+            "usage: cargo run -p fmu-build --release [-- --check]\n  --check  only verify that the \
+                 checked-in modelDescription.xml files are current",
         ),
     }
 
@@ -168,47 +207,57 @@ fn main() -> ExitCode {
         }
     };
 
-    // 2. modelDescription.xml (checked in).
-    let xml = model_description_xml();
-    let md_path = root.join("modelDescription/modelDescription.xml");
-    if fs::read_to_string(&md_path).ok().as_deref() != Some(xml.as_str()) {
-        if let Err(e) = write_file(&md_path, xml.as_bytes()) {
-            return fail(format!("cannot write {}: {e}", md_path.display()));
+    let out_dir = target.join("fmu");
+    for f in fmus() {
+        // 2. modelDescription.xml (checked in).
+        let md_path = root.join(f.checked_in);
+        if fs::read_to_string(&md_path).ok().as_deref() != Some(f.xml.as_str()) {
+            if let Err(e) = write_file(&md_path, f.xml.as_bytes()) {
+                return fail(format!("cannot write {}: {e}", md_path.display()));
+            }
+            println!("fmu-build: wrote {}", md_path.display());
         }
-        println!("fmu-build: wrote {}", md_path.display());
+
+        // 3. + 4. Stage and zip.
+        let id = f.id;
+        let entries: Vec<(String, Vec<u8>, u32)> = vec![
+            ("modelDescription.xml".into(), f.xml.into_bytes(), 0o644),
+            (
+                format!("binaries/{platform}/{id}.{ext}"),
+                lib_bytes.clone(),
+                0o755,
+            ),
+            (
+                "resources/README.txt".into(),
+                resources_readme(id).into_bytes(),
+                0o644,
+            ),
+            ("documentation/index.html".into(), f.doc.into_bytes(), 0o644),
+        ];
+        let stage = out_dir.join(id);
+        let _ = fs::remove_dir_all(&stage);
+        for (name, bytes, _) in &entries {
+            if let Err(e) = write_file(&stage.join(name), bytes) {
+                return fail(format!("cannot stage {name}: {e}"));
+            }
+        }
+        let fmu = out_dir.join(format!("{id}.fmu"));
+        if let Err(e) = zip_fmu(&fmu, &entries) {
+            return fail(format!("cannot write {}: {e}", fmu.display()));
+        }
+        println!("fmu-build: wrote {}", fmu.display());
     }
 
-    // 3. + 4. Stage and zip.
-    let entries: Vec<(String, Vec<u8>, u32)> = vec![
-        ("modelDescription.xml".into(), xml.into_bytes(), 0o644),
-        (
-            format!("binaries/{platform}/{MODEL_IDENTIFIER}.{ext}"),
-            lib_bytes,
-            0o755,
-        ),
-        (
-            "resources/README.txt".into(),
-            RESOURCES_README.as_bytes().to_vec(),
-            0o644,
-        ),
-        (
-            "documentation/index.html".into(),
-            doc::index_html().into_bytes(),
-            0o644,
-        ),
-    ];
-    let out_dir = target.join("fmu");
-    let stage = out_dir.join(MODEL_IDENTIFIER);
-    let _ = fs::remove_dir_all(&stage);
-    for (name, bytes, _) in &entries {
-        if let Err(e) = write_file(&stage.join(name), bytes) {
-            return fail(format!("cannot stage {name}: {e}"));
-        }
+    // 5. The SSP of the coupled vehicle–bridge system, holding both FMUs.
+    let ssp_path = out_dir.join("VehicleBridge.ssp");
+    if let Err(e) = ssp::write_ssp(
+        &ssp_path,
+        &out_dir.join("RailVehicle.fmu"),
+        &out_dir.join("RailBridge.fmu"),
+        &ssp::SystemSetup::default(),
+    ) {
+        return fail(format!("cannot write {}: {e}", ssp_path.display()));
     }
-    let fmu = out_dir.join(format!("{MODEL_IDENTIFIER}.fmu"));
-    if let Err(e) = zip_fmu(&fmu, &entries) {
-        return fail(format!("cannot write {}: {e}", fmu.display()));
-    }
-    println!("fmu-build: wrote {}", fmu.display());
+    println!("fmu-build: wrote {}", ssp_path.display());
     ExitCode::SUCCESS
 }

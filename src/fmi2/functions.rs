@@ -1,35 +1,29 @@
 //! The exported FMI 2.0 functions: every common and Co-Simulation function (also those of
 //! capabilities this FMU declares, and the status queries of asynchronous stepping it does not
 //! have). Each is a thin wrapper: it checks the pointers it was given, turns C arrays into
-//! slices, calls a safe [`Instance`] method inside `catch_unwind` (a panic never unwinds into
+//! slices, calls a safe [`Slave`] method inside `catch_unwind` (a panic never unwinds into
 //! the importer: it is logged and answered with fmi2Error), and maps the result to a status.
+//!
+//! They are the same for every model: `fmi2Instantiate` picks the model by its GUID
+//! ([`super::component`]), every other function calls the instance's [`Slave`] methods (or its
+//! [`super::machine::Core`] for what no model changes).
 //!
 //! An `fmi2Component` is a `Box<Component>` turned into a raw pointer by `fmi2Instantiate` and
 //! taken back by `fmi2FreeInstance`; the component's first field is a tag, checked on every
 //! call, so a stale or foreign pointer is usually refused rather than used. An `fmi2FMUstate`
-//! is likewise a `Box<Snapshot>`. The FMI standard requires the importer to call one instance
+//! is likewise a `Box<FmuState>`. The FMI standard requires the importer to call one instance
 //! from one thread at a time; different instances share nothing.
 
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
-use super::fmu_state::Snapshot;
-use super::instance::{Failure, Func, Instance, Res};
+use super::component::{instantiate, Component, FmuState, COMPONENT_TAG, MODELS};
+use super::log::{Category, LogSink};
+use super::machine::{Failure, Func, Res, Slave};
 use super::types::*;
-use super::GUID;
 use std::any::Any;
 use std::ffi::{c_char, c_int, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-
-const COMPONENT_TAG: u64 = 0x5241_494c_5645_4831;
-
-/// What an `fmi2Component` points to.
-#[repr(C)]
-pub struct Component {
-    tag: u64,
-    /// The instance.
-    pub instance: Instance,
-}
 
 fn panic_message(payload: &(dyn Any + Send)) -> &str {
     if let Some(s) = payload.downcast_ref::<&str>() {
@@ -49,7 +43,7 @@ fn panic_message(payload: &(dyn Any + Send)) -> &str {
 unsafe fn with_instance(
     c: fmi2Component,
     f: Func,
-    body: impl FnOnce(&mut Instance) -> Res,
+    body: impl FnOnce(&mut dyn Slave) -> Res,
 ) -> fmi2Status {
     let comp = c as *mut Component;
     if comp.is_null() {
@@ -63,17 +57,17 @@ unsafe fn with_instance(
     let result = catch_unwind(AssertUnwindSafe(|| {
         // SAFETY: as above; the importer calls an instance from one thread at a time, so this
         // is the only reference to it during the call.
-        let inst = unsafe { &mut (*comp).instance };
+        let inst = unsafe { (*comp).model.slave() };
         body(inst)
     }));
     // SAFETY: the reference made inside the closure has ended; the instance is still alive.
-    let inst = unsafe { &mut (*comp).instance };
+    let core = unsafe { (*comp).model.slave().core_mut() };
     match result {
         Ok(Ok(status)) => status,
-        Ok(Err(Failure)) => inst.failure_status(),
+        Ok(Err(Failure)) => core.failure_status(),
         Err(payload) => {
             let msg = panic_message(payload.as_ref());
-            catch_unwind(AssertUnwindSafe(|| inst.on_panic(f.name(), msg)))
+            catch_unwind(AssertUnwindSafe(|| core.on_panic(f.name(), msg)))
                 .unwrap_or(fmi2Status::fmi2Fatal)
         }
     }
@@ -109,8 +103,8 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     }
 }
 
-fn null_argument(inst: &mut Instance, f: Func, what: &str) -> Res {
-    Err(inst.refuse(f, &format!("{what} is NULL")))
+fn null_argument(inst: &mut dyn Slave, f: Func, what: &str) -> Res {
+    Err(inst.core_mut().refuse(f, &format!("{what} is NULL")))
 }
 
 /// `fmi2GetTypesPlatform`: "default".
@@ -128,17 +122,17 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 /// Logs through the importer's logger before an instance exists.
 fn early_log(callbacks: &fmi2CallbackFunctions, name: Option<&CStr>, msg: &str) {
     let name = name.map(|n| n.to_owned()).unwrap_or_default();
-    let mut sink = super::instance::LogSink::new(name, *callbacks, false);
+    let mut sink = LogSink::new(name, *callbacks, false);
     sink.log(
         fmi2Status::fmi2Error,
-        super::instance::Category::Error,
+        Category::Error,
         format_args!("{msg}"),
     );
 }
 
-/// `fmi2Instantiate`: a Co-Simulation instance, or NULL (after logging why) for a missing
-/// instance name, another GUID or `fmuType` Model Exchange. Any resource location is accepted
-/// (the FMU needs no resources).
+/// `fmi2Instantiate`: a Co-Simulation instance of the model whose GUID is given
+/// ([`MODELS`]), or NULL (after logging why) for a missing instance name, an unknown GUID or
+/// `fmuType` Model Exchange. Any resource location is accepted (no model needs resources).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Instantiate(
     instanceName: fmi2String,
@@ -188,28 +182,38 @@ pub unsafe extern "C" fn fmi2Instantiate(
             // SAFETY: a non-NULL fmi2String is a NUL-terminated string valid during the call.
             Some(unsafe { CStr::from_ptr(fmuGUID) })
         };
-        if guid.map(|g| g.to_bytes()) != Some(GUID.as_bytes()) {
+        let model = guid.and_then(|g| {
+            instantiate(
+                g.to_bytes(),
+                name.to_owned(),
+                callbacks,
+                loggingOn != fmi2False,
+            )
+        });
+        let Some(mut model) = model else {
             let given = guid.map_or("NULL".into(), |g| g.to_string_lossy().into_owned());
+            let known: Vec<String> = MODELS.iter().map(|(id, g)| format!("{id} {g}")).collect();
             early_log(
                 &callbacks,
                 Some(name),
-                &format!("fmi2Instantiate: GUID {given} does not match this FMU's GUID {GUID}"),
+                &format!(
+                    "fmi2Instantiate: GUID {given} does not match the GUID of any model of this \
+                     library ({})",
+                    known.join(", ")
+                ),
             );
             return std::ptr::null_mut();
-        }
-        let mut instance = Instance::new(name.to_owned(), callbacks, loggingOn != fmi2False);
-        instance.log(
+        };
+        let id = model.model_identifier();
+        model.slave().core_mut().log(
             fmi2Status::fmi2OK,
-            super::instance::Category::Calls,
+            Category::Calls,
             format_args!(
-                "fmi2Instantiate(instanceName = {:?}, loggingOn = {loggingOn})",
+                "fmi2Instantiate(instanceName = {:?}, loggingOn = {loggingOn}): {id}",
                 name
             ),
         );
-        let comp = Box::new(Component {
-            tag: COMPONENT_TAG,
-            instance,
-        });
+        let comp = Box::new(Component::new(model));
         Box::into_raw(comp) as fmi2Component
     });
     result.unwrap_or(std::ptr::null_mut())
@@ -244,7 +248,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes nCategories valid pointers (NULL array refused).
         let Some(cats) = (unsafe { slice(categories, nCategories) }) else {
             return null_argument(inst, Func::SetDebugLogging, "categories");
@@ -257,7 +261,8 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
             // SAFETY: a non-NULL fmi2String is NUL-terminated and valid during the call.
             names.push(unsafe { CStr::from_ptr(p) }.to_bytes());
         }
-        inst.set_debug_logging(loggingOn != fmi2False, &names)
+        inst.core_mut()
+            .set_debug_logging(loggingOn != fmi2False, &names)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::SetDebugLogging, body) }
@@ -275,7 +280,7 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 ) -> fmi2Status {
     let tol = (toleranceDefined != fmi2False).then_some(tolerance);
     let stop = (stopTimeDefined != fmi2False).then_some(stopTime);
-    let body = |inst: &mut Instance| inst.setup_experiment(tol, startTime, stop);
+    let body = |inst: &mut dyn Slave| inst.core_mut().setup_experiment(tol, startTime, stop);
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::SetupExperiment, body) }
 }
@@ -286,7 +291,7 @@ pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2St
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe {
         with_instance(c, Func::EnterInitializationMode, |inst| {
-            inst.enter_initialization_mode()
+            inst.core_mut().enter_initialization_mode()
         })
     }
 }
@@ -306,7 +311,7 @@ pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Sta
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
     // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::Terminate, |inst| inst.terminate()) }
+    unsafe { with_instance(c, Func::Terminate, |inst| inst.core_mut().terminate()) }
 }
 
 /// `fmi2Reset`.
@@ -324,7 +329,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice_mut(value, nvr)) } {
             (Some(vr), Some(value)) => inst.get_real(vr, value),
@@ -343,7 +348,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice_mut(value, nvr)) } {
             (Some(vr), Some(value)) => inst.get_integer(vr, value),
@@ -354,7 +359,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
     unsafe { with_instance(c, Func::GetInteger, body) }
 }
 
-/// `fmi2GetBoolean` (no Boolean variables: only nvr = 0 succeeds).
+/// `fmi2GetBoolean`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetBoolean(
     c: fmi2Component,
@@ -362,10 +367,10 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice_mut(value, nvr)) } {
-            (Some(vr), Some(_)) => inst.get_boolean(vr),
+            (Some(vr), Some(value)) => inst.get_boolean(vr, value),
             _ => null_argument(inst, Func::GetBoolean, "vr or value"),
         }
     };
@@ -381,7 +386,7 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice_mut(value, nvr)) } {
             (Some(vr), Some(value)) => inst.get_string(vr, value),
@@ -400,7 +405,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice(value, nvr)) } {
             (Some(vr), Some(value)) => inst.set_real(vr, value),
@@ -419,7 +424,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice(value, nvr)) } {
             (Some(vr), Some(value)) => inst.set_integer(vr, value),
@@ -430,7 +435,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     unsafe { with_instance(c, Func::SetInteger, body) }
 }
 
-/// `fmi2SetBoolean` (no Boolean variables: only nvr = 0 succeeds).
+/// `fmi2SetBoolean` (the Boolean variables are outputs: only nvr = 0 succeeds).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetBoolean(
     c: fmi2Component,
@@ -438,10 +443,10 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice(value, nvr)) } {
-            (Some(vr), Some(_)) => inst.set_boolean(vr),
+            (Some(vr), Some(value)) => inst.set_boolean(vr, value),
             _ => null_argument(inst, Func::SetBoolean, "vr or value"),
         }
     };
@@ -457,7 +462,7 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         let (Some(vr), Some(value)) = (unsafe { (slice(vr, nvr), slice(value, nvr)) }) else {
             return null_argument(inst, Func::SetString, "vr or value");
@@ -477,12 +482,12 @@ pub unsafe extern "C" fn fmi2SetString(
 ///
 /// # Safety
 /// `state` must be NULL or a pointer made by this library and not yet freed.
-unsafe fn snapshot<'a>(state: fmi2FMUstate) -> Option<&'a mut Snapshot> {
-    let p = state as *mut Snapshot;
+unsafe fn snapshot<'a>(state: fmi2FMUstate) -> Option<&'a mut FmuState> {
+    let p = state as *mut FmuState;
     if p.is_null() {
         return None;
     }
-    // SAFETY: non-NULL and (by the contract) a live Box<Snapshot>; the tag is checked before
+    // SAFETY: non-NULL and (by the contract) a live Box<FmuState>; the tag is checked before
     // anything else is trusted.
     let s = unsafe { &mut *p };
     s.is_valid().then_some(s)
@@ -494,23 +499,23 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         if FMUstate.is_null() {
             return null_argument(inst, Func::GetFMUstate, "FMUstate");
         }
         // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
         let existing = unsafe { *FMUstate };
         if existing.is_null() {
-            let mut s = Box::new(Snapshot::empty());
-            let status = inst.fill_snapshot(&mut s)?;
+            let mut s = Box::new(FmuState::new(inst.empty_state()));
+            let status = inst.fill_state(&mut s.data)?;
             // SAFETY: as above; the new state is handed over to the importer.
             unsafe { *FMUstate = Box::into_raw(s) as fmi2FMUstate };
             return Ok(status);
         }
         // SAFETY: a non-NULL *FMUstate is a state this library returned (FMI contract).
         match unsafe { snapshot(existing) } {
-            Some(s) => inst.fill_snapshot(s),
-            None => Err(inst.refuse(
+            Some(s) => inst.fill_state(&mut s.data),
+            None => Err(inst.core_mut().refuse(
                 Func::GetFMUstate,
                 "*FMUstate is not an FMU state of this FMU",
             )),
@@ -523,11 +528,11 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
 /// `fmi2SetFMUstate`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
         match unsafe { snapshot(FMUstate) } {
-            Some(s) => inst.restore(s),
-            None => Err(inst.refuse(
+            Some(s) => inst.restore(&s.data),
+            None => Err(inst.core_mut().refuse(
                 Func::SetFMUstate,
                 "FMUstate is NULL or not an FMU state of this FMU",
             )),
@@ -543,8 +548,8 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
-        inst.check_state_call(Func::FreeFMUstate)?;
+    let body = |inst: &mut dyn Slave| {
+        inst.core_mut().check_state_call(Func::FreeFMUstate)?;
         if FMUstate.is_null() {
             return Ok(fmi2Status::fmi2OK);
         }
@@ -555,7 +560,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
         }
         // SAFETY: a non-NULL *FMUstate is a state this library returned and not yet freed.
         let Some(s) = (unsafe { snapshot(existing) }) else {
-            return Err(inst.refuse(
+            return Err(inst.core_mut().refuse(
                 Func::FreeFMUstate,
                 "*FMUstate is not an FMU state of this FMU",
             ));
@@ -564,7 +569,7 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
         // SAFETY: the state was made by Box::into_raw (fmi2GetFMUstate / DeSerializeFMUstate);
         // the importer's pointer is set to NULL right after.
         unsafe {
-            drop(Box::from_raw(s as *mut Snapshot));
+            drop(Box::from_raw(s as *mut FmuState));
             *FMUstate = std::ptr::null_mut();
         }
         Ok(fmi2Status::fmi2OK)
@@ -580,11 +585,12 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
-        inst.check_state_call(Func::SerializedFMUstateSize)?;
+    let body = |inst: &mut dyn Slave| {
+        inst.core_mut()
+            .check_state_call(Func::SerializedFMUstateSize)?;
         // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
         let Some(s) = (unsafe { snapshot(FMUstate) }) else {
-            return Err(inst.refuse(
+            return Err(inst.core_mut().refuse(
                 Func::SerializedFMUstateSize,
                 "FMUstate is NULL or not an FMU state of this FMU",
             ));
@@ -592,7 +598,7 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
         // SAFETY: size is NULL (refused) or points to the importer's size_t.
         match unsafe { size.as_mut() } {
             Some(out) => {
-                *out = s.serialized_size();
+                *out = s.data.serialized_size();
                 Ok(fmi2Status::fmi2OK)
             }
             None => null_argument(inst, Func::SerializedFMUstateSize, "size"),
@@ -610,18 +616,18 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
-        inst.check_state_call(Func::SerializeFMUstate)?;
+    let body = |inst: &mut dyn Slave| {
+        inst.core_mut().check_state_call(Func::SerializeFMUstate)?;
         // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
         let Some(s) = (unsafe { snapshot(FMUstate) }) else {
-            return Err(inst.refuse(
+            return Err(inst.core_mut().refuse(
                 Func::SerializeFMUstate,
                 "FMUstate is NULL or not an FMU state of this FMU",
             ));
         };
-        let need = s.serialized_size();
+        let need = s.data.serialized_size();
         if size < need {
-            return Err(inst.refuse(
+            return Err(inst.core_mut().refuse(
                 Func::SerializeFMUstate,
                 &format!("size = {size} is too small: the FMU state needs {need} bytes"),
             ));
@@ -631,7 +637,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
             return null_argument(inst, Func::SerializeFMUstate, "serializedState");
         };
         let mut blob = Vec::new();
-        s.serialize_into(&mut blob);
+        s.data.serialize_into(&mut blob);
         out[..need].copy_from_slice(&blob);
         Ok(fmi2Status::fmi2OK)
     };
@@ -648,8 +654,9 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
-        inst.check_state_call(Func::DeSerializeFMUstate)?;
+    let body = |inst: &mut dyn Slave| {
+        inst.core_mut()
+            .check_state_call(Func::DeSerializeFMUstate)?;
         if FMUstate.is_null() {
             return null_argument(inst, Func::DeSerializeFMUstate, "FMUstate");
         }
@@ -657,24 +664,24 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
         let Some(bytes) = (unsafe { slice(serializedState as *const u8, size) }) else {
             return null_argument(inst, Func::DeSerializeFMUstate, "serializedState");
         };
-        let parsed = match Snapshot::deserialize(bytes) {
+        let parsed = match inst.deserialize_state(bytes) {
             Ok(s) => s,
-            Err(why) => return Err(inst.refuse(Func::DeSerializeFMUstate, &why)),
+            Err(why) => return Err(inst.core_mut().refuse(Func::DeSerializeFMUstate, &why)),
         };
         // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
         let existing = unsafe { *FMUstate };
         if existing.is_null() {
             // SAFETY: as above; the new state is handed over to the importer.
-            unsafe { *FMUstate = Box::into_raw(Box::new(parsed)) as fmi2FMUstate };
+            unsafe { *FMUstate = Box::into_raw(Box::new(FmuState::new(parsed))) as fmi2FMUstate };
             return Ok(fmi2Status::fmi2OK);
         }
         // SAFETY: a non-NULL *FMUstate is a state this library returned (FMI contract).
         match unsafe { snapshot(existing) } {
             Some(s) => {
-                *s = parsed;
+                s.data = parsed;
                 Ok(fmi2Status::fmi2OK)
             }
-            None => Err(inst.refuse(
+            None => Err(inst.core_mut().refuse(
                 Func::DeSerializeFMUstate,
                 "*FMUstate is not an FMU state of this FMU",
             )),
@@ -695,7 +702,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     dvKnown: *const fmi2Real,
     dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nUnknown / nKnown elements (NULL refused).
         let arrays = unsafe {
             (
@@ -723,7 +730,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     order: *const fmi2Integer,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice(order, nvr), slice(value, nvr)) } {
             (Some(vr), Some(order), Some(value)) => {
@@ -748,7 +755,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe {
         with_instance(c, Func::GetRealOutputDerivatives, |inst| {
-            inst.get_real_output_derivatives()
+            inst.core_mut().get_real_output_derivatives()
         })
     }
 }
@@ -761,7 +768,8 @@ pub unsafe extern "C" fn fmi2DoStep(
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| inst.do_step(currentCommunicationPoint, communicationStepSize);
+    let body =
+        |inst: &mut dyn Slave| inst.do_step(currentCommunicationPoint, communicationStepSize);
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::DoStep, body) }
 }
@@ -770,7 +778,7 @@ pub unsafe extern "C" fn fmi2DoStep(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::CancelStep, |inst| inst.cancel_step()) }
+    unsafe { with_instance(c, Func::CancelStep, |inst| inst.core_mut().cancel_step()) }
 }
 
 /// `fmi2GetStatus`: fmi2Discard (the statuses of asynchronous steps are not available).
@@ -780,11 +788,11 @@ pub unsafe extern "C" fn fmi2GetStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         if value.is_null() {
             return null_argument(inst, Func::GetStatus, "value");
         }
-        inst.get_status(s)
+        inst.core_mut().get_status(s)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::GetStatus, body) }
@@ -797,10 +805,10 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: value is NULL (refused) or points to the importer's double.
         match unsafe { value.as_mut() } {
-            Some(v) => inst.get_real_status(s, v),
+            Some(v) => inst.core_mut().get_real_status(s, v),
             None => null_argument(inst, Func::GetRealStatus, "value"),
         }
     };
@@ -815,11 +823,11 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     s: fmi2StatusKind,
     value: *mut c_int,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         if value.is_null() {
             return null_argument(inst, Func::GetIntegerStatus, "value");
         }
-        inst.get_integer_status(s)
+        inst.core_mut().get_integer_status(s)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::GetIntegerStatus, body) }
@@ -832,10 +840,10 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         // SAFETY: value is NULL (refused) or points to the importer's int.
         match unsafe { value.as_mut() } {
-            Some(v) => inst.get_boolean_status(s, v),
+            Some(v) => inst.core_mut().get_boolean_status(s, v),
             None => null_argument(inst, Func::GetBooleanStatus, "value"),
         }
     };
@@ -850,11 +858,11 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     s: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut Instance| {
+    let body = |inst: &mut dyn Slave| {
         if value.is_null() {
             return null_argument(inst, Func::GetStringStatus, "value");
         }
-        inst.get_string_status(s)
+        inst.core_mut().get_string_status(s)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::GetStringStatus, body) }

@@ -1,38 +1,56 @@
-//! # The FMI 2.0 Co-Simulation interface (`RailVehicle.fmu`)
+//! # The FMI 2.0 Co-Simulation interface (`RailVehicle.fmu`, `RailBridge.fmu`)
 //!
-//! The C ABI only — the physics lives in [`crate::model`] and [`crate::linear`]:
+//! One shared library serves two FMUs; it is shipped in each under that FMU's
+//! `modelIdentifier`, and `fmi2Instantiate` creates the model whose GUID it is given. As in the
+//! Modelica Association's Reference-FMUs, the FMI plumbing is written once and each model
+//! lives apart from it:
+//!
+//! **Shared, model-independent** (the C ABI and its rules):
 //!
 //! * [`types`] — the `repr(C)` FMI 2.0 types, written from the standard;
-//! * [`variables`] — the one table of variables (value reference, name, causality, …) from
-//!   which both the instance and `modelDescription.xml` come;
-//! * [`model_description`] — generates `modelDescription.xml`;
-//! * [`instance`] — one FMU instance: call-sequence state machine, parameters, the exact
-//!   discrete-time simulation, FMU states, logging;
-//! * [`fmu_state`] — the snapshot of an instance and its versioned byte layout;
 //! * [`functions`] — every FMI 2.0 common and Co-Simulation function, `#[no_mangle]
-//!   extern "C"`, thin wrappers that check pointers and catch panics.
+//!   extern "C"`, thin wrappers that check pointers, catch panics and call the instance's
+//!   [`machine::Slave`] methods;
+//! * [`component`] — the models this library serves (GUID dispatch), what an
+//!   `fmi2Component` and an `fmi2FMUstate` point to;
+//! * [`machine`] — the call-sequence state machine, the [`machine::Core`] of every instance
+//!   (logger, state, time) with the functions no model changes, and the [`machine::Slave`]
+//!   trait a model implements;
+//! * [`log`] — logging through the importer's callback, log categories;
+//! * [`variable`] — causality, variability, types, the generic variable table and its index;
+//! * [`model_description`] — writes `modelDescription.xml` from a model's
+//!   [`model_description::ModelInfo`] and table;
+//! * [`fmu_state`] — checksums and the byte reader of serialized FMU states.
 //!
-//! The library keeps no global mutable state: any number of instances may live in one
-//! process (on any threads, one thread per instance at a time), and the library may be
-//! unloaded.
+//! **Per model**:
+//!
+//! * [`vehicle`] — `RailVehicle`, the vehicle–track model ([`crate::model`], [`crate::linear`]):
+//!   its variables, instance (settings, exact simulation), snapshot;
+//! * [`bridge`] — `RailBridge`, the simply supported span ([`crate::bridge`]): the same parts.
+//!
+//! The library keeps no global mutable state: any number of instances of either model may
+//! live in one process (on any threads, one thread per instance at a time), and the library
+//! may be loaded several times (once per FMU) and unloaded.
+//!
+//! For compatibility, [`variables`], [`GUID`] and [`MODEL_IDENTIFIER`] are RailVehicle's.
 
+pub mod bridge;
+pub mod component;
 pub mod fmu_state;
 pub mod functions;
-mod generator;
-pub mod instance;
+pub mod log;
+pub mod machine;
 pub mod model_description;
 pub mod types;
-pub mod variables;
+pub mod variable;
+pub mod vehicle;
 
 #[cfg(test)]
 mod tests;
 
-/// `modelIdentifier`: the name of the shared library in `binaries/<platform>/`.
-pub const MODEL_IDENTIFIER: &str = "RailVehicle";
+pub use vehicle::instance;
+pub use vehicle::variables;
+pub use vehicle::{GUID, MODEL_IDENTIFIER};
 
-/// Version of the crate the FMU is built from.
+/// Version of the crate the FMUs are built from.
 pub const VERSION: &str = env!("CARGO_PKG_VERSION");
-
-/// The GUID in `modelDescription.xml`, checked by `fmi2Instantiate`. Change it whenever the
-/// variable table changes incompatibly (a value reference moves or changes meaning).
-pub const GUID: &str = "{6f1c2a9e-3b7d-4e58-9a41-0c8d5e2f7b36}";

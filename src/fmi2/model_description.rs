@@ -1,10 +1,18 @@
-//! `modelDescription.xml`, generated from the variable table ([`super::variables`]) and the
-//! unit table below. The generated text is checked in as `modelDescription/modelDescription.xml`
-//! and a unit test fails when the two drift apart (`cargo run -p fmu-build --release`
-//! regenerates it).
+//! The `modelDescription.xml` writer, shared by every model: it is parametrised by a
+//! [`ModelInfo`] (name, `modelIdentifier`, GUID, description, units, default experiment,
+//! capabilities) and the model's variable table ([`super::variable::Variable`]). Each model
+//! has its `model_description_xml()` ([`super::vehicle::model_description_xml`],
+//! [`super::bridge::model_description_xml`]); the generated texts are checked in under
+//! `modelDescription/` and unit tests fail when they drift apart (`cargo run -p fmu-build
+//! --release` regenerates them).
+//!
+//! Every model here computes its outputs as left limits at the communication point from its
+//! state and the input used over the last step, so `<Outputs>` declares `dependencies=""`, and
+//! `<InitialUnknowns>` lists every calculated output without `dependencies` (the initial
+//! outputs depend on the initial inputs and parameters).
 
-use super::variables::{variables, Causality, Initial, Type, Variable};
-use super::{GUID, MODEL_IDENTIFIER};
+pub use super::log::LOG_CATEGORIES;
+use super::variable::{Causality, Initial, Type, Variable};
 use std::fmt::Write;
 
 /// One unit of `<UnitDefinitions>`: name, SI base-unit exponents, display units.
@@ -24,7 +32,8 @@ pub struct UnitDef {
     pub display: &'static [(&'static str, f64, f64)],
 }
 
-const fn unit(name: &'static str, kg: i32, m: i32, s: i32, rad: i32) -> UnitDef {
+/// A unit without display units: name and exponents of kg, m, s, rad.
+pub const fn unit(name: &'static str, kg: i32, m: i32, s: i32, rad: i32) -> UnitDef {
     UnitDef {
         name,
         kg,
@@ -35,50 +44,39 @@ const fn unit(name: &'static str, kg: i32, m: i32, s: i32, rad: i32) -> UnitDef 
     }
 }
 
-/// Every unit a variable uses.
-pub const UNITS: &[UnitDef] = &[
-    unit("1", 0, 0, 0, 0),
-    unit("m", 0, 1, 0, 0),
-    UnitDef {
-        name: "m/s",
-        kg: 0,
-        m: 1,
-        s: -1,
-        rad: 0,
-        display: &[("km/h", 3.6, 0.0)],
-    },
-    unit("m/s2", 0, 1, -2, 0),
-    unit("rad", 0, 0, 0, 1),
-    unit("rad/s", 0, 0, -1, 1),
-    unit("s", 0, 0, 1, 0),
-    unit("Hz", 0, 0, -1, 0),
-    unit("kg", 1, 0, 0, 0),
-    unit("kg.m2", 1, 2, 0, 0),
-    unit("N", 1, 1, -2, 0),
-    unit("N/m", 1, 0, -2, 0),
-    unit("N.s/m", 1, 0, -1, 0),
-    unit("N.m2", 1, 3, -2, 0),
-    unit("N.m/rad", 1, 2, -2, -1),
-    unit("N.m.s/rad", 1, 2, -1, -1),
-];
+/// The `<CoSimulation>` capability flags a model declares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Capabilities {
+    /// `canInterpolateInputs` (the FMU uses `fmi2SetRealInputDerivatives`).
+    pub can_interpolate_inputs: bool,
+    /// `maxOutputDerivativeOrder`.
+    pub max_output_derivative_order: u32,
+    /// `canGetAndSetFMUstate`.
+    pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`.
+    pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`.
+    pub provides_directional_derivative: bool,
+}
 
-/// The log categories (name, description), as `fmi2SetDebugLogging` accepts them.
-pub const LOG_CATEGORIES: &[(&str, &str)] = &[
-    ("logStatusWarning", "Messages with status fmi2Warning"),
-    (
-        "logStatusError",
-        "Messages with status fmi2Error (always reported)",
-    ),
-    (
-        "logStatusFatal",
-        "Messages with status fmi2Fatal (always reported)",
-    ),
-    ("logCalls", "A trace of the fmi2 function calls"),
-    ("logAll", "All of the above"),
-];
-
-/// `<DefaultExperiment>`: start, stop, step (s).
-pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 10.0, 1e-3);
+/// What `modelDescription.xml` says about a model besides its variables.
+#[derive(Debug, Clone, Copy)]
+pub struct ModelInfo {
+    /// `modelName`.
+    pub model_name: &'static str,
+    /// `modelIdentifier`: the name of the shared library in `binaries/<platform>/`.
+    pub model_identifier: &'static str,
+    /// `guid`, checked by `fmi2Instantiate`.
+    pub guid: &'static str,
+    /// `description`.
+    pub description: &'static str,
+    /// `<UnitDefinitions>`: every unit a variable uses.
+    pub units: &'static [UnitDef],
+    /// `<DefaultExperiment>`: start, stop, step (s).
+    pub default_experiment: (f64, f64, f64),
+    /// `<CoSimulation>` flags.
+    pub capabilities: Capabilities,
+}
 
 /// Escapes text for an XML attribute value (double-quoted).
 pub fn escape(s: &str) -> String {
@@ -122,7 +120,7 @@ fn bool_attr(b: bool) -> &'static str {
     }
 }
 
-fn scalar_variable(out: &mut String, index: usize, v: &Variable) {
+fn scalar_variable<K>(out: &mut String, index: usize, v: &Variable<K>) {
     let _ = writeln!(out, "    <!-- index {index} -->");
     let _ = write!(
         out,
@@ -162,6 +160,13 @@ fn scalar_variable(out: &mut String, index: usize, v: &Variable) {
             }
             let _ = writeln!(out, " start=\"{start}\"/>");
         }
+        Type::Boolean { start } => {
+            out.push_str("      <Boolean");
+            if let Some(b) = start {
+                let _ = write!(out, " start=\"{}\"", bool_attr(*b));
+            }
+            out.push_str("/>\n");
+        }
         Type::String { start } => {
             let _ = writeln!(out, "      <String start=\"{}\"/>", escape(start));
         }
@@ -169,39 +174,44 @@ fn scalar_variable(out: &mut String, index: usize, v: &Variable) {
     out.push_str("    </ScalarVariable>\n");
 }
 
-/// The complete `modelDescription.xml`.
-pub fn model_description_xml() -> String {
-    let vars = variables();
+/// The complete `modelDescription.xml` of a model.
+pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>]) -> String {
     let mut out = String::with_capacity(64 * 1024);
     out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
-    out.push_str("<!-- Generated by fmu-build from railvib::fmi2 (variables.rs, model_description.rs). Do not edit. -->\n");
     let _ = writeln!(
         out,
-        "<fmiModelDescription\n  fmiVersion=\"2.0\"\n  modelName=\"RailVehicle\"\n  guid=\"{}\"\n  \
+        "<!-- Generated by fmu-build from railvib::fmi2 ({}: variables.rs; model_description.rs). Do not edit. -->",
+        info.model_identifier
+    );
+    let _ = writeln!(
+        out,
+        "<fmiModelDescription\n  fmiVersion=\"2.0\"\n  modelName=\"{}\"\n  guid=\"{}\"\n  \
          description=\"{}\"\n  version=\"{}\"\n  license=\"{}\"\n  generationTool=\"railvib {} (fmu-build)\"\n  \
          variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"0\">",
-        escape(GUID),
-        escape(
-            "Railway vehicle-track vertical dynamics: four-axle coach with flexible carbody and two \
-             suspension stages on rigid or elastic track (linear model, exact discretisation)"
-        ),
+        escape(info.model_name),
+        escape(info.guid),
+        escape(info.description),
         env!("CARGO_PKG_VERSION"),
         escape(env!("CARGO_PKG_LICENSE")),
         env!("CARGO_PKG_VERSION"),
     );
+    let c = info.capabilities;
     let _ = writeln!(
         out,
-        "  <CoSimulation\n    modelIdentifier=\"{MODEL_IDENTIFIER}\"\n    needsExecutionTool=\"false\"\n    \
-         canHandleVariableCommunicationStepSize=\"true\"\n    canInterpolateInputs=\"true\"\n    \
-         maxOutputDerivativeOrder=\"0\"\n    canRunAsynchronuously=\"false\"\n    \
+        "  <CoSimulation\n    modelIdentifier=\"{}\"\n    needsExecutionTool=\"false\"\n    \
+         canHandleVariableCommunicationStepSize=\"true\"\n    canInterpolateInputs=\"{}\"\n    \
+         maxOutputDerivativeOrder=\"{}\"\n    canRunAsynchronuously=\"false\"\n    \
          canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    \
          canGetAndSetFMUstate=\"{}\"\n    canSerializeFMUstate=\"{}\"\n    providesDirectionalDerivative=\"{}\"/>",
-        bool_attr(true),
-        bool_attr(true),
-        bool_attr(true),
+        escape(info.model_identifier),
+        bool_attr(c.can_interpolate_inputs),
+        c.max_output_derivative_order,
+        bool_attr(c.can_get_and_set_fmu_state),
+        bool_attr(c.can_serialize_fmu_state),
+        bool_attr(c.provides_directional_derivative),
     );
     out.push_str("  <UnitDefinitions>\n");
-    for u in UNITS {
+    for u in info.units {
         let _ = write!(
             out,
             "    <Unit name=\"{}\">\n      <BaseUnit",
@@ -235,7 +245,7 @@ pub fn model_description_xml() -> String {
         );
     }
     out.push_str("  </LogCategories>\n");
-    let (t0, t1, h) = DEFAULT_EXPERIMENT;
+    let (t0, t1, h) = info.default_experiment;
     let _ = writeln!(
         out,
         "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
@@ -277,27 +287,31 @@ pub fn model_description_xml() -> String {
     out
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_unit_is_defined() {
-        for v in variables() {
-            if let Type::Real {
-                unit, display_unit, ..
-            } = v.ty
-            {
-                let u = UNITS
-                    .iter()
-                    .find(|u| u.name == unit)
-                    .unwrap_or_else(|| panic!("unit {unit} of {} not defined", v.name));
-                if let Some(d) = display_unit {
-                    assert!(u.display.iter().any(|x| x.0 == d), "{d}");
+/// Checks that every unit (and display unit) a table uses is defined in `units` (the models'
+/// tests call it).
+pub fn check_units<K>(units: &[UnitDef], vars: &[Variable<K>]) -> Result<(), String> {
+    for v in vars {
+        if let Type::Real {
+            unit, display_unit, ..
+        } = v.ty
+        {
+            let u = units
+                .iter()
+                .find(|u| u.name == unit)
+                .ok_or_else(|| format!("unit {unit} of {} is not defined", v.name))?;
+            if let Some(d) = display_unit {
+                if !u.display.iter().any(|x| x.0 == d) {
+                    return Err(format!("display unit {d} of {} is not defined", v.name));
                 }
             }
         }
     }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
 
     #[test]
     fn reals_round_trip() {
@@ -319,21 +333,6 @@ mod tests {
         assert_eq!(
             escape("a<b & \"c\" 'd'"),
             "a&lt;b &amp; &quot;c&quot; &apos;d&apos;"
-        );
-    }
-
-    /// The checked-in file is what the code generates (`cargo run -p fmu-build --release`
-    /// rewrites it).
-    #[test]
-    fn checked_in_model_description_is_current() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/modelDescription/modelDescription.xml"
-        );
-        let on_disk = std::fs::read_to_string(path).unwrap_or_default();
-        assert!(
-            on_disk == model_description_xml(),
-            "modelDescription/modelDescription.xml is out of date: run `cargo run -p fmu-build --release`"
         );
     }
 }

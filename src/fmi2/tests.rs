@@ -1,11 +1,13 @@
 //! Tests of the exported functions, called directly from Rust (no logger, or messages read
 //! back from the instance's test-only log record).
 
+use super::component::{self, Component};
 use super::functions::*;
-use super::instance::{Instance, MachineState};
+use super::machine::MachineState;
 use super::types::fmi2Status::*;
 use super::types::*;
 use super::variables::*;
+use super::vehicle::instance::Instance;
 use super::GUID;
 use crate::linear::frf::{Excitation, Frf};
 use crate::model::{CarbodyPoint, Model, TrackModel};
@@ -45,7 +47,7 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
 
-fn allocations() -> usize {
+pub(crate) fn allocations() -> usize {
     ALLOCATIONS.with(|c| c.get())
 }
 
@@ -89,15 +91,19 @@ impl Fmu {
 
     fn inst(&self) -> &Instance {
         // SAFETY: the component is alive while self is, and no call is running.
-        unsafe { &(*(self.0 as *const Component)).instance }
+        match unsafe { &(*(self.0 as *const Component)).model } {
+            component::Model::Vehicle(i) => i,
+            component::Model::Bridge(_) => panic!("not a RailVehicle instance"),
+        }
     }
 
     fn state(&self) -> MachineState {
-        self.inst().state()
+        self.inst().core.state()
     }
 
     fn last_log(&self) -> String {
         self.inst()
+            .core
             .log_records()
             .last()
             .map(|r| r.message.clone())
@@ -106,6 +112,7 @@ impl Fmu {
 
     fn logged(&self, needle: &str) -> bool {
         self.inst()
+            .core
             .log_records()
             .iter()
             .any(|r| r.message.contains(needle))
@@ -415,7 +422,9 @@ fn overflowing_steps_are_refused_not_turned_into_nan() {
             assert_eq!(f.set_int(TRACK_MODEL, track), fmi2OK);
             f.init();
             assert_eq!(f.set_real(&ETA, &[1e-3; 4]), fmi2OK);
-            assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+            // A 1 mm jump of eta makes the rail mass of the elastic track rebound so far that
+            // the contact is tensile at the end of the step: fmi2Warning (contact_lost).
+            assert!(matches!(f.step(0.0, 1e-3), fmi2OK | fmi2Warning));
             let mut good: fmi2FMUstate = null_mut();
             assert_eq!(f.get_state(&mut good), fmi2OK);
             let (_, before) = f.get_real(&outputs);
@@ -441,7 +450,7 @@ fn overflowing_steps_are_refused_not_turned_into_nan() {
             );
             // Recovery as after any error: restore, then go on with a sane step.
             assert_eq!(f.set_state(good), fmi2OK);
-            assert_eq!(f.step(1e-3, 1e-3), fmi2OK);
+            assert!(matches!(f.step(1e-3, 1e-3), fmi2OK | fmi2Warning));
             assert!(f.get_real(&outputs).1.iter().all(|v| v.is_finite()));
             f.free_state(&mut good);
         }
@@ -672,9 +681,9 @@ fn debug_logging_switches() {
         assert!(f.logged("logNoSuchThing"));
         assert_eq!(fmi2SetDebugLogging(f.0, 0, 0, null()), fmi2OK);
     }
-    let n = f.inst().log_records().len();
+    let n = f.inst().core.log_records().len();
     f.step(1e-3, 1e-3);
-    assert_eq!(f.inst().log_records().len(), n, "trace off again");
+    assert_eq!(f.inst().core.log_records().len(), n, "trace off again");
 }
 
 fn run(f: &Fmu, t0: f64, n: usize, h: f64, out: &mut Vec<f64>) {
@@ -684,7 +693,9 @@ fn run(f: &Fmu, t0: f64, n: usize, h: f64, out: &mut Vec<f64>) {
         let (u, du) = harmonic(t, 5.0, 1e-3, 50.0, &s);
         assert_eq!(f.set_real(&ETA, &u), fmi2OK);
         assert_eq!(f.set_ders(&ETA, &du), fmi2OK);
-        assert_eq!(f.step(t, h), fmi2OK);
+        // 1 mm at 5 Hz under each wheelset, with the phases of the wheelbase, lifts wheels of
+        // the linear elastic-track models now and then (reported as fmi2Warning).
+        assert!(matches!(f.step(t, h), fmi2OK | fmi2Warning));
         let (_, y) = f.get_real(&[ACC_CENTRE, VR_ACC + 1, VR_CONTACT, coord_vr("theta_b1")]);
         out.extend(y);
     }
@@ -854,8 +865,10 @@ fn step_get_set_real_do_not_allocate() {
         })
         .collect();
     let mut y = vec![0.0; vrs.len()];
-    let u = [1e-3, 2e-3, 3e-3, 4e-3];
-    let du = [0.1, 0.2, 0.3, 0.4];
+    // Small enough that no wheel lifts off (the onset message's test-only log record would
+    // allocate; the message itself goes through the preallocated buffer).
+    let u = [1e-6, 2e-6, 3e-6, 4e-6];
+    let du = [1e-4, 2e-4, 3e-4, 4e-4];
     let order = [1; 4];
     f.step(0.0, 1e-3); // first use of this step size computes its discretisation
     let before = allocations();
@@ -1051,4 +1064,269 @@ fn generator_ride_matches_the_frequency_domain_rms() {
         println!("{name}: time domain {time:.5} m/s2, frequency domain {freq:.5} m/s2");
         assert!((time / freq - 1.0).abs() < 0.02, "{name}: {time} vs {freq}");
     }
+}
+
+// ---------------------------------------------------------------- issue 6: external track
+
+const RAIL_Z: [u32; 4] = [VR_RAIL_Z, VR_RAIL_Z + 1, VR_RAIL_Z + 2, VR_RAIL_Z + 3];
+const WHEEL_LOAD: [u32; 4] = [
+    VR_WHEEL_LOAD,
+    VR_WHEEL_LOAD + 1,
+    VR_WHEEL_LOAD + 2,
+    VR_WHEEL_LOAD + 3,
+];
+const X_WHEELSET: [u32; 4] = [
+    VR_X_WHEELSET,
+    VR_X_WHEELSET + 1,
+    VR_X_WHEELSET + 2,
+    VR_X_WHEELSET + 3,
+];
+const CONTACT_LOST: [u32; 4] = [
+    VR_CONTACT_LOST,
+    VR_CONTACT_LOST + 1,
+    VR_CONTACT_LOST + 2,
+    VR_CONTACT_LOST + 3,
+];
+
+/// Every Real output of the vehicle, in value-reference order.
+fn all_real_outputs() -> Vec<u32> {
+    variables()
+        .iter()
+        .filter(|v| v.causality == Causality::Output && matches!(v.ty, Type::Real { .. }))
+        .map(|v| v.vr)
+        .collect()
+}
+
+impl Fmu {
+    fn booleans(&self, vr: &[u32]) -> (fmi2Status, Vec<fmi2Boolean>) {
+        let mut v = vec![7; vr.len()];
+        // SAFETY: arrays of equal length.
+        let s = unsafe { fmi2GetBoolean(self.0, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// In track_model 5 the contact's far end is eta[j] + rail_z[j]: driving rail_z (values and
+/// derivatives) instead of eta gives bit-identical outputs, from the initial equilibrium on.
+#[test]
+fn rail_z_on_the_external_track_acts_exactly_like_eta() {
+    let s = Params::default().wheelset_positions();
+    let outs = all_real_outputs();
+    let drive = |via: &[u32; 4]| -> Vec<u64> {
+        let f = Fmu::new("ext");
+        assert_eq!(f.set_int(TRACK_MODEL, 5), fmi2OK);
+        let (u0, du0) = harmonic(0.0, 3.0, 1e-3, 50.0, &s);
+        assert_eq!(f.set_real(via, &u0), fmi2OK);
+        f.setup(0.0);
+        f.enter();
+        assert_eq!(f.set_ders(via, &du0), fmi2OK);
+        assert_eq!(f.exit(), fmi2OK, "{}", f.last_log());
+        let mut got = bits(&f.get_real(&outs).1);
+        for k in 0..300 {
+            let t = k as f64 * 1e-3;
+            let (u, du) = harmonic(t, 3.0, 1e-3, 50.0, &s);
+            assert_eq!(f.set_real(via, &u), fmi2OK);
+            assert_eq!(f.set_ders(via, &du), fmi2OK);
+            assert_eq!(f.step(t, 1e-3), fmi2OK, "{}", f.last_log());
+            got.extend(bits(&f.get_real(&outs).1));
+        }
+        got
+    };
+    let by_eta = drive(&ETA);
+    let by_rail = drive(&RAIL_Z);
+    assert_eq!(by_eta, by_rail);
+    // And the input actually moves the wheelsets (the test is not vacuous).
+    let f = Fmu::new("ext-moves");
+    f.set_int(TRACK_MODEL, 5);
+    f.init();
+    f.set_real(&RAIL_Z, &[1e-3; 4]);
+    for k in 0..500 {
+        // The 1 mm jump lifts the wheels off at first (fmi2Warning).
+        assert!(matches!(
+            f.step(k as f64 * 1e-3, 1e-3),
+            fmi2OK | fmi2Warning
+        ));
+    }
+    assert!((f.real(coord_vr("z_w1")) - 1e-3).abs() < 2e-4);
+}
+
+/// In track_model 1–4 rail_z must stay 0: a non-zero value (or derivative) makes the next
+/// fmi2DoStep fail with a message; the step is not made, the state and outputs are kept.
+#[test]
+fn rail_z_outside_the_external_track_fails_the_step_and_keeps_the_state() {
+    let outs = all_real_outputs();
+    for track in 1..=4 {
+        let f = Fmu::new("rail-in-1");
+        f.set_int(TRACK_MODEL, track);
+        f.init();
+        f.set_real(&ETA, &[1e-6; 4]);
+        assert_eq!(f.step(0.0, 1e-3), fmi2OK, "{}", f.last_log());
+        let mut good: fmi2FMUstate = null_mut();
+        assert_eq!(f.get_state(&mut good), fmi2OK);
+        let (_, before) = f.get_real(&outs);
+        assert_eq!(
+            f.set_real(&[RAIL_Z[1]], &[2e-3]),
+            fmi2OK,
+            "setting it is fine"
+        );
+        assert_eq!(f.step(1e-3, 1e-3), fmi2Error);
+        let msg = f.last_log();
+        assert!(
+            msg.contains("rail_z[2] = 0.002")
+                && msg.contains(&format!("track_model = {track}"))
+                && msg.contains("track_model = 5")
+                && msg.contains("state before it is kept"),
+            "{msg}"
+        );
+        assert_eq!(f.inst().core.time(), 1e-3, "no time advance");
+        assert_eq!(bits(&f.get_real(&outs).1), bits(&before), "outputs kept");
+        // Restoring the state taken before recovers; rail_z there is 0 again.
+        assert_eq!(f.set_state(good), fmi2OK);
+        assert_eq!(f.real(RAIL_Z[1]), 0.0);
+        assert_eq!(f.step(1e-3, 1e-3), fmi2OK);
+        // A derivative alone is refused too.
+        assert_eq!(f.set_ders(&[RAIL_Z[3]], &[0.5]), fmi2OK);
+        assert_eq!(f.step(2e-3, 1e-3), fmi2Error);
+        assert!(
+            f.last_log().contains("derivative of rail_z[4] = 0.5"),
+            "{}",
+            f.last_log()
+        );
+        f.free_state(&mut good);
+    }
+}
+
+/// x_wheelset[j] = x_start + V·t − (s_1 − s_j), from the initial state on.
+#[test]
+fn x_wheelset_is_x_start_plus_speed_times_time_minus_the_offsets() {
+    let s = Params::default().wheelset_positions();
+    let (x0, v) = (-37.5, 25.0);
+    let f = Fmu::new("x");
+    f.set_int(TRACK_MODEL, 5);
+    f.set_real(&[VR_X_START, VR_SPEED], &[x0, v]);
+    f.init();
+    let check = |t: f64| {
+        let (st, x) = f.get_real(&X_WHEELSET);
+        assert_eq!(st, fmi2OK);
+        for j in 0..4 {
+            let expected = x0 + v * t - (s[0] - s[j]);
+            assert!(
+                (x[j] - expected).abs() < 1e-12 * expected.abs().max(1.0),
+                "t = {t}, wheelset {}: {} vs {expected}",
+                j + 1,
+                x[j]
+            );
+        }
+        assert!(
+            x[0] > x[1] && x[1] > x[2] && x[2] > x[3],
+            "wheelset 1 leads"
+        );
+    };
+    check(0.0);
+    for k in 0..250 {
+        f.step(k as f64 * 4e-3, 4e-3);
+    }
+    check(1.0);
+    assert_eq!(f.real(VR_X_START), x0);
+    // x_start is a fixed parameter, and must be finite.
+    assert_eq!(f.set_real(&[VR_X_START], &[1.0]), fmi2Error);
+    assert!(f.last_log().contains("x_start is a fixed parameter"));
+    f.reset();
+    assert_eq!(f.set_real(&[VR_X_START], &[f64::NAN]), fmi2Error);
+    assert!(f.last_log().contains("x_start = NaN"));
+}
+
+/// At rest Σ wheel_load = g · total vehicle mass in every track model, each wheel load is the
+/// model's static load Q_j0, and with an input it is Q_j0 plus the dynamic contact force.
+#[test]
+fn wheel_loads_at_rest_carry_the_vehicle_weight() {
+    let p = Params::default();
+    let weight = crate::model::G * (p.m_c + 2.0 * p.m_b + 4.0 * p.m_w);
+    for track in 1..=5 {
+        let f = Fmu::new("q");
+        f.set_int(TRACK_MODEL, track);
+        f.init();
+        for k in 0..100 {
+            assert_eq!(f.step(k as f64 * 1e-3, 1e-3), fmi2OK);
+        }
+        let (_, q) = f.get_real(&WHEEL_LOAD);
+        let total: f64 = q.iter().sum();
+        assert!(
+            (total - weight).abs() < 1e-6 * weight,
+            "track {track}: {total} N vs {weight} N"
+        );
+        let model = Model::build(&p, TrackModel::from_code(track).unwrap()).unwrap();
+        let q0 = model.static_wheel_loads(crate::model::G);
+        for j in 0..4 {
+            assert!(q[j] > 0.2 * weight, "track {track}: {q:?}");
+            assert_eq!(q[j], q0[j], "track {track}: at rest the dynamic force is 0");
+        }
+        assert_eq!(f.booleans(&CONTACT_LOST), (fmi2OK, vec![fmi2False; 4]));
+        // A lift under wheelset 1 adds exactly its dynamic contact force.
+        let g = Fmu::new("q1");
+        g.set_int(TRACK_MODEL, track);
+        g.set_real(&[ETA[0]], &[1e-4]);
+        g.init();
+        let (_, y) = g.get_real(&[VR_WHEEL_LOAD, VR_CONTACT]);
+        assert!(y[1] > 0.0, "track {track}: a lift compresses the contact");
+        assert_eq!(y[0], q0[0] + y[1], "track {track}");
+    }
+}
+
+/// A large downward jump of the rail under wheelset 1 (the wheel cannot follow within a step)
+/// makes wheel_load[1] tensile: contact_lost[1] becomes true, the onset is logged as a warning
+/// and that step returns fmi2Warning; the next step (still lost) is fmi2OK without a new
+/// message; the flag is part of the FMU state.
+#[test]
+fn a_large_rail_drop_loses_contact_with_a_warning() {
+    let f = Fmu::new("lift-off");
+    f.set_int(TRACK_MODEL, 5);
+    f.init();
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    assert_eq!(f.set_real(&[RAIL_Z[0]], &[-5e-3]), fmi2OK);
+    // Short steps: the wheelset on the Hertz contact oscillates at about 130 Hz.
+    assert_eq!(f.step(1e-3, 2e-4), fmi2Warning);
+    let rec = f.inst().core.log_records().last().cloned().unwrap();
+    assert_eq!(rec.status, fmi2Warning);
+    assert_eq!(rec.category, "logStatusWarning");
+    assert!(
+        rec.message.contains("contact lost: wheelset 1") && rec.message.contains("wheel_load"),
+        "{}",
+        rec.message
+    );
+    assert!(f.real(WHEEL_LOAD[0]) < 0.0);
+    let (st, lost) = f.booleans(&CONTACT_LOST);
+    assert_eq!(st, fmi2OK);
+    assert_eq!(lost, vec![fmi2True, fmi2False, fmi2False, fmi2False]);
+    let n = f.inst().core.log_records().len();
+    assert_eq!(f.step(1.2e-3, 2e-4), fmi2OK, "no new onset");
+    assert_eq!(f.inst().core.log_records().len(), n);
+    assert_eq!(f.booleans(&[CONTACT_LOST[0]]).1, vec![fmi2True]);
+    // The flag survives serialization into a fresh instance.
+    let mut st: fmi2FMUstate = null_mut();
+    f.get_state(&mut st);
+    let blob = f.serialize(st);
+    let g = Fmu::new("lift-off-2");
+    g.set_int(TRACK_MODEL, 5);
+    let mut restored: fmi2FMUstate = null_mut();
+    assert_eq!(
+        g.deserialize(&blob, &mut restored),
+        fmi2OK,
+        "{}",
+        g.last_log()
+    );
+    assert_eq!(g.set_state(restored), fmi2OK, "{}", g.last_log());
+    assert_eq!(g.booleans(&[CONTACT_LOST[0]]).1, vec![fmi2True]);
+    assert_eq!(g.real(RAIL_Z[0]), -5e-3);
+    // Booleans are outputs: setting one is refused, naming it.
+    let (vr, b) = (CONTACT_LOST[0], fmi2False);
+    // SAFETY: one-element arrays.
+    assert_eq!(unsafe { fmi2SetBoolean(g.0, &vr, 1, &b) }, fmi2Error);
+    assert!(g.last_log().contains("contact_lost[1] is an output"));
+    g.free_state(&mut restored);
+    f.free_state(&mut st);
 }

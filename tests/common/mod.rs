@@ -17,17 +17,38 @@ pub fn railvib(args: &[&str]) -> (bool, String, String) {
     )
 }
 
-/// The packaged FMU, `$CARGO_TARGET_DIR/fmu/RailVehicle.fmu` (default `target/`), built by
-/// `cargo run --release -p fmu-build` (scripts/test.sh builds it before the tests).
-pub fn fmu() -> fmi_harness::Fmu {
+/// The directory the packaged FMUs and the SSP are written to: `$CARGO_TARGET_DIR/fmu`
+/// (default `target/fmu`), by `cargo run --release -p fmu-build`.
+pub fn fmu_dir() -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"));
-    let path = target.join("fmu").join("RailVehicle.fmu");
+    target.join("fmu")
+}
+
+/// `fmu_dir()/name`, which must exist (scripts/test.sh builds it before the tests).
+pub fn built(name: &str) -> PathBuf {
+    let path = fmu_dir().join(name);
     assert!(
         path.exists(),
         "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
         path.display()
     );
-    fmi_harness::Fmu::open(&path).expect("the FMU opens")
+    path
+}
+
+/// The packaged FMU, `$CARGO_TARGET_DIR/fmu/RailVehicle.fmu` (default `target/`), built by
+/// `cargo run --release -p fmu-build` (scripts/test.sh builds it before the tests).
+pub fn fmu() -> fmi_harness::Fmu {
+    fmi_harness::Fmu::open(&built("RailVehicle.fmu")).expect("the FMU opens")
+}
+
+/// The bridge FMU, `$CARGO_TARGET_DIR/fmu/RailBridge.fmu`, built with the vehicle FMU.
+pub fn bridge_fmu() -> fmi_harness::Fmu {
+    fmi_harness::Fmu::open(&built("RailBridge.fmu")).expect("the bridge FMU opens")
+}
+
+/// The vehicle–bridge SSP package, `$CARGO_TARGET_DIR/fmu/VehicleBridge.ssp`.
+pub fn ssp() -> PathBuf {
+    built("VehicleBridge.ssp")
 }

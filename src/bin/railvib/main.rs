@@ -3,6 +3,7 @@
 //! Every analysis prints a table for people and takes `--json` for scripts.
 
 mod common;
+mod cosim;
 mod frf;
 mod modes;
 mod params;
@@ -36,6 +37,8 @@ enum Command {
     Study(study::Args),
     /// Drive an FMU through the project's own importer; CSV time series and a summary.
     Simulate(simulate::Args),
+    /// Couple the vehicle FMU with the bridge FMU (Jacobi / Gauss–Seidel master); passage summary.
+    Cosim(cosim::Args),
 }
 
 fn main() -> ExitCode {
@@ -47,6 +50,7 @@ fn main() -> ExitCode {
         Command::Ride(a) => ride::run(a),
         Command::Study(a) => study::run(a),
         Command::Simulate(a) => simulate::run(a),
+        Command::Cosim(a) => cosim::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

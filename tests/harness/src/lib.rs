@@ -22,6 +22,7 @@
 #![warn(missing_docs)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
+pub mod cosim;
 pub mod csv;
 pub mod ffi;
 mod fmu;

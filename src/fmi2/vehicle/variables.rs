@@ -1,4 +1,4 @@
-//! The one table of the FMU's variables: the instance dispatches on it and
+//! The one table of RailVehicle's variables: the instance dispatches on it and
 //! `modelDescription.xml` (and the FMU's documentation) is generated from it.
 //!
 //! # Value references (stable)
@@ -8,20 +8,28 @@
 //! | 1–4 | inputs `eta[1]` … `eta[4]`: irregularity under wheelset j (1 = leading), m | Real |
 //! | 10–12 | outputs `acc_centre`, `acc_bogie1`, `acc_bogie2`: carbody vertical acceleration, m/s² | Real |
 //! | 20–23 | outputs `contact_force[1]` … `contact_force[4]`: dynamic wheel–rail force, N | Real |
+//! | 30–33 | inputs `rail_z[1]` … `rail_z[4]`: rail top under wheelset j (track_model 5 only), m | Real |
+//! | 40–43 | outputs `wheel_load[1]` … `wheel_load[4]`: total wheel–rail force Q_j0 + contact_force, N | Real |
+//! | 50–53 | outputs `x_wheelset[1]` … `x_wheelset[4]`: position of wheelset j along the track, m | Real |
+//! | 60–63 | outputs `contact_lost[1]` … `contact_lost[4]`: `wheel_load[j]` < 0 at the end of the last step | Boolean |
 //! | 100–123 | outputs: displacement of every coordinate of any model ([`COORDS`] order), m or rad | Real |
 //! | 200–223 | outputs `vel.<coordinate>`: the same coordinates' velocities, m/s or rad/s | Real |
 //! | 1000–1099 | parameters: [`crate::params::PARAMS`], value reference 1000 + table index | Real |
-//! | 1100–1102 | parameters `speed`, `generator.f_min`, `generator.f_max` | Real |
+//! | 1100–1103 | parameters `speed`, `generator.f_min`, `generator.f_max`, `x_start` | Real |
 //! | 2000–2005 | parameters `track_model`, `irregularity_source`, `bending_modes`, `equipment`, `seed`, `generator.lines` | Integer |
 //! | 3000 | parameter `spectrum` | String |
 //!
 //! A new entry of `PARAMS` is appended there (its index, so its value reference, is new);
-//! existing value references never move.
+//! existing value references never move. The outputs in the buffer of the exact output map
+//! (value references 10–223, [`N_OUT`] of them) are [`VarKind::Output`]; `wheel_load`,
+//! `x_wheelset` and `contact_lost` are derived from it, the time and the static loads when
+//! read, and have their own kinds.
 //!
 //! All parameters are `causality="parameter" variability="fixed" initial="exact"`: FMI 2.0
 //! has no structural parameters, and every parameter here changes the assembled model, so none
 //! can be changed after initialisation.
 
+pub use crate::fmi2::variable::{Causality, Initial, Type, Variability};
 use crate::model::{Coord, TrackModel, N_INPUTS};
 use crate::params::{EquipmentMount, Params, PARAMS};
 
@@ -31,6 +39,14 @@ pub const VR_ETA: u32 = 1;
 pub const VR_ACC: u32 = 10;
 /// First value reference of `contact_force[j]`.
 pub const VR_CONTACT: u32 = 20;
+/// First value reference of the inputs `rail_z[j]`.
+pub const VR_RAIL_Z: u32 = 30;
+/// First value reference of `wheel_load[j]`.
+pub const VR_WHEEL_LOAD: u32 = 40;
+/// First value reference of `x_wheelset[j]`.
+pub const VR_X_WHEELSET: u32 = 50;
+/// First value reference of the Boolean outputs `contact_lost[j]`.
+pub const VR_CONTACT_LOST: u32 = 60;
 /// First value reference of the coordinate displacements.
 pub const VR_DISP: u32 = 100;
 /// First value reference of the coordinate velocities.
@@ -43,6 +59,8 @@ pub const VR_SPEED: u32 = 1100;
 pub const VR_F_MIN: u32 = 1101;
 /// Value reference of `generator.f_max`.
 pub const VR_F_MAX: u32 = 1102;
+/// Value reference of `x_start`.
+pub const VR_X_START: u32 = 1103;
 /// First value reference of the Integer parameters ([`IntParam`] order).
 pub const VR_INT: u32 = 2000;
 /// Value reference of `spectrum`.
@@ -90,70 +108,11 @@ pub const OUT_VEL: usize = OUT_DISP + COORDS.len();
 /// Length of the output buffer (every output, in value-reference order).
 pub const N_OUT: usize = OUT_VEL + COORDS.len();
 
-/// FMI causality.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Causality {
-    /// `parameter`.
-    Parameter,
-    /// `input`.
-    Input,
-    /// `output`.
-    Output,
-}
-
-impl Causality {
-    /// The attribute value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Causality::Parameter => "parameter",
-            Causality::Input => "input",
-            Causality::Output => "output",
-        }
-    }
-}
-
-/// FMI variability.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Variability {
-    /// `fixed`: set before initialisation only.
-    Fixed,
-    /// `continuous`.
-    Continuous,
-}
-
-impl Variability {
-    /// The attribute value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Variability::Fixed => "fixed",
-            Variability::Continuous => "continuous",
-        }
-    }
-}
-
-/// FMI `initial`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Initial {
-    /// `exact`: the start value is used.
-    Exact,
-    /// `calculated`: computed by the FMU (no start value).
-    Calculated,
-}
-
-impl Initial {
-    /// The attribute value.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Initial::Exact => "exact",
-            Initial::Calculated => "calculated",
-        }
-    }
-}
-
 /// The Integer parameters, in value-reference order (vr = [`VR_INT`] + discriminant).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IntParam {
-    /// 1 rigid (7 DOF), 2 elastic (15), 3 extended-rigid (18), 4 extended-elastic (22).
+    /// 1 rigid (7 DOF), 2 elastic (15), 3 extended-rigid (18), 4 extended-elastic (22),
+    /// 5 external track (11).
     TrackModel = 0,
     /// 0 = the inputs `eta[j]`, 1 = the internal generator.
     IrregularitySource = 1,
@@ -188,6 +147,8 @@ pub enum ExtraReal {
     FMin,
     /// Upper edge of the generator's band, Hz.
     FMax,
+    /// Position of wheelset 1 along the track at t = 0, m.
+    XStart,
 }
 
 /// What a variable is, for the instance's dispatch.
@@ -195,12 +156,20 @@ pub enum ExtraReal {
 pub enum VarKind {
     /// Input `eta[j+1]`.
     Input(usize),
+    /// Input `rail_z[j+1]`.
+    RailZ(usize),
+    /// Output `wheel_load[j+1]` = Q_j0 + contact force.
+    WheelLoad(usize),
+    /// Output `x_wheelset[j+1]`.
+    XWheelset(usize),
+    /// Boolean output `contact_lost[j+1]`.
+    ContactLost(usize),
     /// An output: index into the output buffer (layout: [`OUT_ACC`], [`OUT_CONTACT`],
     /// [`OUT_DISP`], [`OUT_VEL`]).
     Output(usize),
     /// A [`PARAMS`] entry (index).
     RealParam(usize),
-    /// `speed`, `generator.f_min`, `generator.f_max`.
+    /// `speed`, `generator.f_min`, `generator.f_max`, `x_start`.
     ExtraReal(ExtraReal),
     /// An Integer parameter.
     Int(IntParam),
@@ -208,54 +177,8 @@ pub enum VarKind {
     Spectrum,
 }
 
-/// FMI base type with the start value.
-#[derive(Debug, Clone, PartialEq)]
-pub enum Type {
-    /// `<Real>`: start, unit, displayUnit.
-    Real {
-        /// Start value (None where initial is calculated).
-        start: Option<f64>,
-        /// Unit name (declared in UnitDefinitions).
-        unit: &'static str,
-        /// Display unit, if any.
-        display_unit: Option<&'static str>,
-    },
-    /// `<Integer>`: start, min, max.
-    Integer {
-        /// Start value.
-        start: i32,
-        /// Minimum, if bounded.
-        min: Option<i32>,
-        /// Maximum, if bounded.
-        max: Option<i32>,
-    },
-    /// `<String>`: start.
-    String {
-        /// Start value.
-        start: &'static str,
-    },
-}
-
-/// One FMU variable.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Variable {
-    /// Value reference (unique over all types).
-    pub vr: u32,
-    /// Structured name.
-    pub name: String,
-    /// What it is.
-    pub kind: VarKind,
-    /// Causality.
-    pub causality: Causality,
-    /// Variability.
-    pub variability: Variability,
-    /// `initial`, where the attribute is written (None for inputs).
-    pub initial: Option<Initial>,
-    /// Type, start value, unit.
-    pub ty: Type,
-    /// One line of description.
-    pub description: String,
-}
+/// One variable of RailVehicle.
+pub type Variable = crate::fmi2::variable::Variable<VarKind>;
 
 /// Defaults of the non-`PARAMS` parameters.
 pub mod defaults {
@@ -275,6 +198,8 @@ pub mod defaults {
     pub const IRREGULARITY_SOURCE: i32 = 0;
     /// `track_model` (rigid track).
     pub const TRACK_MODEL: i32 = 1;
+    /// `x_start`, m.
+    pub const X_START: f64 = 0.0;
 }
 
 /// The FMU's `equipment` integer of a mounting (0 none, 1 rigid, 2 elastic).
@@ -306,7 +231,7 @@ pub fn presence(c: Coord) -> &'static str {
             "track_model 3, 4 (extended models)"
         }
         Coord::WheelsetBounce(_) => {
-            "track_model 2, 3, 4 (wheelset on Hertz contact; on the rigid track z_w = eta)"
+            "track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta)"
         }
         Coord::RailBounce(_) => "track_model 2, 4 (lumped elastic track)",
         Coord::EquipmentBounce | Coord::EquipmentPitch => "equipment = 2 (elastic mounting)",
@@ -425,6 +350,73 @@ pub fn variables() -> Vec<Variable> {
             ),
         });
     }
+    for j in 0..N_INPUTS {
+        v.push(Variable {
+            vr: VR_RAIL_Z + j as u32,
+            name: format!("rail_z[{}]", j + 1),
+            kind: VarKind::RailZ(j),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            ty: Type::Real {
+                start: Some(0.0),
+                unit: "m",
+                display_unit: None,
+            },
+            description: format!(
+                "vertical displacement of the rail top under wheelset {}, positive upwards, from \
+                 another model (a track or bridge FMU: connect its rail displacement); used by \
+                 track_model = 5 only, where the contact's far end is eta[{0}] + rail_z[{0}]; in \
+                 track_model 1-4 it must stay 0 (otherwise the next fmi2DoStep fails)",
+                j + 1
+            ),
+        });
+        v.push(Variable {
+            vr: VR_WHEEL_LOAD + j as u32,
+            name: format!("wheel_load[{}]", j + 1),
+            kind: VarKind::WheelLoad(j),
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            ty: real_out("N"),
+            description: format!(
+                "total wheel-rail force of wheelset {}, positive = compression: the static load \
+                 Q_j0 (gravity g = 9.81 m/s2, the model's own static equilibrium) plus \
+                 contact_force[{0}]; what a track or bridge model is loaded with (value at the \
+                 end of the last step)",
+                j + 1
+            ),
+        });
+        v.push(Variable {
+            vr: VR_X_WHEELSET + j as u32,
+            name: format!("x_wheelset[{}]", j + 1),
+            kind: VarKind::XWheelset(j),
+            causality: Causality::Output,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            ty: real_out("m"),
+            description: format!(
+                "position of wheelset {} along the track: x_start + speed*t - (s_1 - s_{0}), s_j \
+                 the wheelset positions from the carbody centre (wheelset 1 leads)",
+                j + 1
+            ),
+        });
+        v.push(Variable {
+            vr: VR_CONTACT_LOST + j as u32,
+            name: format!("contact_lost[{}]", j + 1),
+            kind: VarKind::ContactLost(j),
+            causality: Causality::Output,
+            variability: Variability::Discrete,
+            initial: Some(Initial::Calculated),
+            ty: Type::Boolean { start: None },
+            description: format!(
+                "true if wheel_load[{}] < 0 at the end of the last step: the linear contact then \
+                 carries a tensile force and the results are not physical; the onset is logged \
+                 (logStatusWarning) and that fmi2DoStep returns fmi2Warning",
+                j + 1
+            ),
+        });
+    }
     for (k, c) in COORDS.iter().enumerate() {
         let name = c.name();
         let pres = presence(*c);
@@ -505,6 +497,16 @@ pub fn variables() -> Vec<Variable> {
             None,
             "upper edge of the internal generator's band",
         ),
+        (
+            VR_X_START,
+            "x_start",
+            ExtraReal::XStart,
+            defaults::X_START,
+            "m",
+            None,
+            "position of wheelset 1 along the track at t = 0 (the x_wheelset outputs); negative \
+             to start before a bridge span",
+        ),
     ];
     for (vr, name, kind, start, unit, display_unit, desc) in extra {
         v.push(Variable {
@@ -528,10 +530,12 @@ pub fn variables() -> Vec<Variable> {
                 "track_model",
                 defaults::TRACK_MODEL,
                 Some(1),
-                Some(4),
+                Some(5),
                 "track model: 1 rigid track (7 DOF, 001), 2 lumped elastic track (15 DOF, 001), \
                  3 extended longitudinal on rigid track (18 DOF, 000), 4 extended on elastic track \
-                 (22 DOF, 002); DOF without equipment and with one bending mode"
+                 (22 DOF, 002), 5 external track (11 DOF: wheelsets on the Hertz contact whose far \
+                 end is eta[j] + rail_z[j], the rail given by another model); DOF without \
+                 equipment and with one bending mode"
                     .into(),
             ),
             IntParam::IrregularitySource => (
@@ -605,12 +609,9 @@ pub fn variables() -> Vec<Variable> {
     v
 }
 
-/// Binary search of a sorted table by value reference (no allocation).
+/// Binary search of the sorted table by value reference (no allocation).
 pub fn find(table: &[Variable], vr: u32) -> Option<&Variable> {
-    table
-        .binary_search_by_key(&vr, |v| v.vr)
-        .ok()
-        .map(|i| &table[i])
+    crate::fmi2::variable::find(table, vr)
 }
 
 #[cfg(test)]
@@ -635,7 +636,7 @@ mod tests {
         );
         let outputs = t
             .iter()
-            .filter(|v| v.causality == Causality::Output)
+            .filter(|v| matches!(v.kind, VarKind::Output(_)))
             .count();
         assert_eq!(outputs, N_OUT);
         for v in &t {

@@ -1,5 +1,6 @@
-//! One FMU instance: the call-sequence state machine, the parameters, the exact discrete-time
-//! simulation, FMU states and logging. Safe Rust only; [`super::functions`] is the C face.
+//! One RailVehicle instance: the parameters, the exact discrete-time simulation and FMU
+//! states, on the shared [`Core`] (call-sequence state machine, logging). Safe Rust only;
+//! [`crate::fmi2::functions`] is the C face, through [`Slave`].
 //!
 //! # What a communication step computes
 //!
@@ -14,6 +15,18 @@
 //! With `irregularity_source = 1` the inputs `eta[j]` are ignored: wheelset j sees
 //! η(V·t + s_j) of one seeded realisation of the spectrum, and its exact rate V·dη/dx at the
 //! start of the step is used as the input derivative (so the dampers of the rigid track see it).
+//!
+//! # The external track (`track_model = 5`) and the wheel loads
+//!
+//! On the external track the far end of wheelset j's Hertz contact is u_j = η_j + rail_z_j
+//! (values and input derivatives add), `rail_z` coming from another model (a track or bridge
+//! FMU). In track models 1–4 the rail is part of this model, so a non-zero `rail_z` (or
+//! derivative) makes the next `fmi2DoStep` fail before anything changes. On every track
+//! `wheel_load[j]` = Q_j0 + `contact_force[j]`, Q_j0 the static load of the model's own
+//! equilibrium under gravity ([`Model::static_wheel_loads`]); `contact_lost[j]` is
+//! `wheel_load[j] < 0` after the last step — the linear contact is then in tension, which a
+//! real wheel cannot be: the onset is logged as a warning and that step returns fmi2Warning
+//! (the simulation goes on, linearly). `x_wheelset[j]` = x_start + V·t − (s_1 − s_j).
 //!
 //! # Outputs are left limits
 //!
@@ -44,377 +57,28 @@
 //! (`logCalls`) formats into a preallocated buffer. Error messages also use that buffer. The model is built (and allocates) at
 //! `fmi2ExitInitializationMode`, or when an output is read during initialisation mode.
 //!
-//! # Logging
-//!
-//! Messages with status fmi2Error or fmi2Fatal are always passed to the logger (they explain
-//! why a call failed); fmi2Warning messages unless `logStatusWarning` was switched off;
-//! the call trace (`logCalls`) only when debug logging is on for it
-//! (`fmi2Instantiate(loggingOn)` or `fmi2SetDebugLogging`).
 
-use super::fmu_state::Snapshot;
 use super::generator::Generator;
-use super::types::*;
+use super::snapshot::Snapshot;
 use super::variables::{
-    defaults, equipment_code, equipment_from_code, find, variables, ExtraReal, IntParam, VarKind,
-    Variable, COORDS, N_OUT,
+    defaults, equipment_code, equipment_from_code, variables, ExtraReal, IntParam, VarKind, COORDS,
+    N_OUT, OUT_CONTACT,
 };
+use crate::fmi2::component::StateData;
+use crate::fmi2::log::Category;
+use crate::fmi2::machine::{fail, Core, Failure, Func, MachineState, Res, Slave, TIME_TOLERANCE};
+use crate::fmi2::types::*;
+use crate::fmi2::variable::VarIndex;
 use crate::linear::statespace::{Discrete, OutputMap, Signal, StateSpace};
 use crate::linear::SecondOrder;
-use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, N_INPUTS};
+use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G, N_INPUTS};
 use crate::params::{Params, PARAMS};
 use nalgebra::{DMatrix, DVector};
-use std::ffi::{c_char, CStr, CString};
+use std::ffi::{CStr, CString};
 use std::fmt;
 
 /// Number of step sizes whose discretisation is kept (least recently used is replaced).
 pub const DISCRETE_CACHE: usize = 8;
-
-/// Relative tolerance of `fmi2DoStep`'s check currentCommunicationPoint = the FMU's time.
-pub const TIME_TOLERANCE: f64 = 1e-9;
-
-/// The states of the FMI 2.0 Co-Simulation call sequence this FMU goes through (no
-/// asynchronous steps, so no stepInProgress/stepCanceled; it never returns fmi2Discard from
-/// `fmi2DoStep`, so no stepFailed).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum MachineState {
-    /// After `fmi2Instantiate` / `fmi2Reset`: parameters and inputs may be set.
-    Instantiated,
-    /// Between Enter- and `fmi2ExitInitializationMode`.
-    InitializationMode,
-    /// After initialisation and after each successful step ("slaveInitialized").
-    StepComplete,
-    /// After `fmi2Terminate`.
-    Terminated,
-    /// After a call returned fmi2Error: only getters, `fmi2SetFMUstate`, `fmi2Reset`,
-    /// `fmi2FreeInstance`.
-    Error,
-    /// After an internal failure during recovery: only `fmi2FreeInstance`.
-    Fatal,
-}
-
-impl MachineState {
-    const fn bit(self) -> u8 {
-        match self {
-            MachineState::Instantiated => 1,
-            MachineState::InitializationMode => 2,
-            MachineState::StepComplete => 4,
-            MachineState::Terminated => 8,
-            MachineState::Error => 16,
-            MachineState::Fatal => 32,
-        }
-    }
-
-    /// The name used in log messages.
-    pub fn name(self) -> &'static str {
-        match self {
-            MachineState::Instantiated => "Instantiated",
-            MachineState::InitializationMode => "InitializationMode",
-            MachineState::StepComplete => "StepComplete",
-            MachineState::Terminated => "Terminated",
-            MachineState::Error => "Error",
-            MachineState::Fatal => "Fatal",
-        }
-    }
-
-    /// Code in a serialized FMU state.
-    pub(crate) fn code(self) -> u32 {
-        match self {
-            MachineState::Instantiated => 1,
-            MachineState::InitializationMode => 2,
-            MachineState::StepComplete => 3,
-            MachineState::Terminated => 4,
-            MachineState::Error => 5,
-            MachineState::Fatal => 6,
-        }
-    }
-
-    /// Inverse of [`MachineState::code`] for the states a snapshot can hold.
-    pub(crate) fn from_snapshot_code(code: u32) -> Option<Self> {
-        match code {
-            1 => Some(MachineState::Instantiated),
-            2 => Some(MachineState::InitializationMode),
-            3 => Some(MachineState::StepComplete),
-            4 => Some(MachineState::Terminated),
-            _ => None,
-        }
-    }
-}
-
-const INST: u8 = MachineState::Instantiated.bit();
-const INIT: u8 = MachineState::InitializationMode.bit();
-const STEP: u8 = MachineState::StepComplete.bit();
-const TERM: u8 = MachineState::Terminated.bit();
-const ERR: u8 = MachineState::Error.bit();
-
-/// The FMI functions that take an instance, with the states in which each may be called.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-#[allow(missing_docs)]
-pub enum Func {
-    SetDebugLogging,
-    SetupExperiment,
-    EnterInitializationMode,
-    ExitInitializationMode,
-    Terminate,
-    Reset,
-    GetReal,
-    GetInteger,
-    GetBoolean,
-    GetString,
-    SetReal,
-    SetInteger,
-    SetBoolean,
-    SetString,
-    GetFMUstate,
-    SetFMUstate,
-    FreeFMUstate,
-    SerializedFMUstateSize,
-    SerializeFMUstate,
-    DeSerializeFMUstate,
-    GetDirectionalDerivative,
-    SetRealInputDerivatives,
-    GetRealOutputDerivatives,
-    DoStep,
-    CancelStep,
-    GetStatus,
-    GetRealStatus,
-    GetIntegerStatus,
-    GetBooleanStatus,
-    GetStringStatus,
-}
-
-impl Func {
-    /// The C name.
-    pub fn name(self) -> &'static str {
-        match self {
-            Func::SetDebugLogging => "fmi2SetDebugLogging",
-            Func::SetupExperiment => "fmi2SetupExperiment",
-            Func::EnterInitializationMode => "fmi2EnterInitializationMode",
-            Func::ExitInitializationMode => "fmi2ExitInitializationMode",
-            Func::Terminate => "fmi2Terminate",
-            Func::Reset => "fmi2Reset",
-            Func::GetReal => "fmi2GetReal",
-            Func::GetInteger => "fmi2GetInteger",
-            Func::GetBoolean => "fmi2GetBoolean",
-            Func::GetString => "fmi2GetString",
-            Func::SetReal => "fmi2SetReal",
-            Func::SetInteger => "fmi2SetInteger",
-            Func::SetBoolean => "fmi2SetBoolean",
-            Func::SetString => "fmi2SetString",
-            Func::GetFMUstate => "fmi2GetFMUstate",
-            Func::SetFMUstate => "fmi2SetFMUstate",
-            Func::FreeFMUstate => "fmi2FreeFMUstate",
-            Func::SerializedFMUstateSize => "fmi2SerializedFMUstateSize",
-            Func::SerializeFMUstate => "fmi2SerializeFMUstate",
-            Func::DeSerializeFMUstate => "fmi2DeSerializeFMUstate",
-            Func::GetDirectionalDerivative => "fmi2GetDirectionalDerivative",
-            Func::SetRealInputDerivatives => "fmi2SetRealInputDerivatives",
-            Func::GetRealOutputDerivatives => "fmi2GetRealOutputDerivatives",
-            Func::DoStep => "fmi2DoStep",
-            Func::CancelStep => "fmi2CancelStep",
-            Func::GetStatus => "fmi2GetStatus",
-            Func::GetRealStatus => "fmi2GetRealStatus",
-            Func::GetIntegerStatus => "fmi2GetIntegerStatus",
-            Func::GetBooleanStatus => "fmi2GetBooleanStatus",
-            Func::GetStringStatus => "fmi2GetStringStatus",
-        }
-    }
-
-    /// The states in which the function may be called (FMI 2.0 §4.2.4, the Co-Simulation state
-    /// machine, restricted to the states this FMU has). Everything else is an illegal call
-    /// sequence. `fmi2FreeInstance` is allowed in every state.
-    pub fn allowed(self) -> u8 {
-        match self {
-            Func::SetDebugLogging | Func::Reset => INST | INIT | STEP | TERM | ERR,
-            Func::SetupExperiment | Func::EnterInitializationMode => INST,
-            Func::ExitInitializationMode => INIT,
-            Func::Terminate | Func::DoStep => STEP,
-            Func::GetReal | Func::GetInteger | Func::GetBoolean | Func::GetString => {
-                INIT | STEP | TERM | ERR
-            }
-            // Inputs and parameters in Instantiated and InitializationMode; inputs only in
-            // StepComplete (parameters are fixed: checked per variable, with its own message).
-            Func::SetReal | Func::SetInteger | Func::SetBoolean | Func::SetString => {
-                INST | INIT | STEP
-            }
-            Func::SetRealInputDerivatives => INST | INIT | STEP,
-            // A state is taken in a non-erroneous state only (FMI 2.0 §2.1.8); states taken
-            // before can still be serialized, restored and freed after an error.
-            Func::GetFMUstate => INST | INIT | STEP | TERM,
-            Func::SerializedFMUstateSize | Func::SerializeFMUstate => {
-                INST | INIT | STEP | TERM | ERR
-            }
-            Func::SetFMUstate | Func::FreeFMUstate | Func::DeSerializeFMUstate => {
-                INST | INIT | STEP | TERM | ERR
-            }
-            Func::GetDirectionalDerivative => INIT | STEP | TERM | ERR,
-            Func::GetRealOutputDerivatives => STEP | TERM | ERR,
-            // There is never a step in progress (synchronous fmi2DoStep).
-            Func::CancelStep => 0,
-            Func::GetStatus
-            | Func::GetRealStatus
-            | Func::GetIntegerStatus
-            | Func::GetBooleanStatus
-            | Func::GetStringStatus => STEP | TERM | ERR,
-        }
-    }
-}
-
-/// A failed call. The message has been logged and the state set to Error (or left at Fatal).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Failure;
-
-/// What an instance method returns: the status of a call that did not fail (fmi2OK,
-/// fmi2Warning or fmi2Discard), or a [`Failure`].
-pub type Res = Result<fmi2Status, Failure>;
-
-/// Log categories (bits).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Category {
-    /// `logStatusWarning`.
-    Warning,
-    /// `logStatusError`.
-    Error,
-    /// `logStatusFatal`.
-    Fatal,
-    /// `logCalls`.
-    Calls,
-}
-
-impl Category {
-    fn bit(self) -> u8 {
-        match self {
-            Category::Warning => 1,
-            Category::Error => 2,
-            Category::Fatal => 4,
-            Category::Calls => 8,
-        }
-    }
-    fn c_name(self) -> &'static CStr {
-        match self {
-            Category::Warning => c"logStatusWarning",
-            Category::Error => c"logStatusError",
-            Category::Fatal => c"logStatusFatal",
-            Category::Calls => c"logCalls",
-        }
-    }
-    /// The bits a name of `LogCategories` switches (`logAll`: all).
-    fn bits_of(name: &[u8]) -> Option<u8> {
-        match name {
-            b"logStatusWarning" => Some(1),
-            b"logStatusError" => Some(2),
-            b"logStatusFatal" => Some(4),
-            b"logCalls" => Some(8),
-            b"logAll" => Some(ALL_CATEGORIES),
-            _ => None,
-        }
-    }
-}
-
-const ALL_CATEGORIES: u8 = 15;
-const DEFAULT_CATEGORIES: u8 = 7;
-const LOG_CAPACITY: usize = 2048;
-
-/// One logged message (tests read them through [`Instance::log_records`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LogRecord {
-    /// Status passed to the logger.
-    pub status: fmi2Status,
-    /// Category name.
-    pub category: &'static str,
-    /// The message.
-    pub message: String,
-}
-
-/// The logger side of an instance: the importer's callbacks, the copied instance name, the
-/// switches, and a preallocated message buffer.
-pub(crate) struct LogSink {
-    name: CString,
-    callbacks: fmi2CallbackFunctions,
-    logging_on: bool,
-    categories: u8,
-    buf: Vec<u8>,
-    #[cfg(test)]
-    records: Vec<LogRecord>,
-}
-
-/// Appends to a byte buffer without growing it (truncates at a character boundary).
-struct Bounded<'a>(&'a mut Vec<u8>);
-
-impl fmt::Write for Bounded<'_> {
-    fn write_str(&mut self, s: &str) -> fmt::Result {
-        let room = LOG_CAPACITY - 1 - self.0.len().min(LOG_CAPACITY - 1);
-        let mut n = s.len().min(room);
-        while !s.is_char_boundary(n) {
-            n -= 1;
-        }
-        self.0.extend_from_slice(&s.as_bytes()[..n]);
-        Ok(())
-    }
-}
-
-impl LogSink {
-    pub(crate) fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
-        LogSink {
-            name,
-            callbacks,
-            logging_on,
-            categories: if logging_on {
-                ALL_CATEGORIES
-            } else {
-                DEFAULT_CATEGORIES
-            },
-            buf: Vec::with_capacity(LOG_CAPACITY),
-            #[cfg(test)]
-            records: Vec::new(),
-        }
-    }
-
-    fn enabled(&self, status: fmi2Status, cat: Category) -> bool {
-        match status {
-            fmi2Status::fmi2Error | fmi2Status::fmi2Fatal => true,
-            fmi2Status::fmi2Warning => self.categories & cat.bit() != 0,
-            _ => self.logging_on && self.categories & cat.bit() != 0,
-        }
-    }
-
-    /// Formats the message into the preallocated buffer and calls the importer's logger with
-    /// the format `"%s"` and the message as its one argument.
-    pub(crate) fn log(&mut self, status: fmi2Status, cat: Category, args: fmt::Arguments<'_>) {
-        if !self.enabled(status, cat) {
-            return;
-        }
-        self.buf.clear();
-        let _ = fmt::write(&mut Bounded(&mut self.buf), args);
-        for b in self.buf.iter_mut() {
-            if *b == 0 {
-                *b = b'?';
-            }
-        }
-        self.buf.push(0);
-        #[cfg(test)]
-        self.records.push(LogRecord {
-            status,
-            category: cat.c_name().to_str().unwrap_or(""),
-            message: String::from_utf8_lossy(&self.buf[..self.buf.len() - 1]).into_owned(),
-        });
-        if let Some(logger) = self.callbacks.logger {
-            // SAFETY: `logger` is the importer's fmi2CallbackLogger, copied at instantiation;
-            // every pointer passed is a NUL-terminated string that lives until the call returns
-            // (the instance name, a static category name, the static "%s", and the buffer that
-            // was just terminated). The format consumes exactly one `char*` vararg.
-            unsafe {
-                logger(
-                    self.callbacks.componentEnvironment,
-                    self.name.as_ptr(),
-                    status,
-                    cat.c_name().as_ptr(),
-                    c"%s".as_ptr(),
-                    self.buf.as_ptr() as *const c_char,
-                );
-            }
-        }
-    }
-}
 
 /// Every parameter of the FMU (what the model is built from). Integers are kept as set, and
 /// checked when the model is built.
@@ -429,6 +93,8 @@ pub struct Settings {
     pub f_min: f64,
     /// `generator.f_max`, Hz.
     pub f_max: f64,
+    /// `x_start`, m.
+    pub x_start: f64,
     /// The Integer parameters, [`IntParam`] order.
     pub ints: [i32; 6],
     /// `spectrum`.
@@ -450,6 +116,7 @@ impl Default for Settings {
             speed: defaults::SPEED,
             f_min: defaults::F_MIN,
             f_max: defaults::F_MAX,
+            x_start: defaults::X_START,
             ints,
             spectrum: CString::new(defaults::SPECTRUM).expect("no NUL in the default spectrum"),
         }
@@ -457,8 +124,9 @@ impl Default for Settings {
 }
 
 impl Settings {
-    /// Number of Real parameters in the serialized layout: [`PARAMS`], then speed, f_min, f_max.
-    pub const N_REAL: usize = PARAMS.len() + 3;
+    /// Number of Real parameters in the serialized layout: [`PARAMS`], then speed, f_min,
+    /// f_max, x_start.
+    pub const N_REAL: usize = PARAMS.len() + 4;
 
     /// The Real parameters in serialized order (no allocation).
     pub fn real(&self, i: usize) -> f64 {
@@ -466,7 +134,8 @@ impl Settings {
             None => PARAMS[i].get(&self.params),
             Some(0) => self.speed,
             Some(1) => self.f_min,
-            Some(_) => self.f_max,
+            Some(2) => self.f_max,
+            Some(_) => self.x_start,
         }
     }
 
@@ -476,7 +145,8 @@ impl Settings {
             None => PARAMS[i].set(&mut self.params, v),
             Some(0) => self.speed = v,
             Some(1) => self.f_min = v,
-            Some(_) => self.f_max = v,
+            Some(2) => self.f_max = v,
+            Some(_) => self.x_start = v,
         }
     }
 
@@ -485,7 +155,8 @@ impl Settings {
             None => PARAMS[i].name,
             Some(0) => "speed",
             Some(1) => "generator.f_min",
-            Some(_) => "generator.f_max",
+            Some(2) => "generator.f_max",
+            Some(_) => "x_start",
         }
     }
 
@@ -506,7 +177,7 @@ impl Settings {
 
     /// FNV-1a (64 bit) of [`Settings::visit_bytes`]: equal settings, equal fingerprints.
     pub fn fingerprint(&self) -> u64 {
-        let mut h = super::fmu_state::Fnv1a::new();
+        let mut h = crate::fmi2::fmu_state::Fnv1a::new();
         self.visit_bytes(&mut |b| h.write(b));
         h.finish()
     }
@@ -654,6 +325,19 @@ impl SparseOutputs {
     }
 }
 
+/// The Real inputs and the derivatives given for the next step (reset to 0 after each step).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs {
+    /// `eta[j]`, m.
+    pub eta: [f64; N_INPUTS],
+    /// dη_j/dt for the next step, m/s.
+    pub eta_der: [f64; N_INPUTS],
+    /// `rail_z[j]`, m.
+    pub rail_z: [f64; N_INPUTS],
+    /// d rail_z_j/dt for the next step, m/s.
+    pub rail_z_der: [f64; N_INPUTS],
+}
+
 /// The built model of an initialised instance and its preallocated work space.
 struct Simulation {
     fingerprint: u64,
@@ -670,6 +354,10 @@ struct Simulation {
     cache: DiscreteCache,
     generator: Option<Generator>,
     positions: [f64; N_INPUTS],
+    /// Static wheel loads Q_j0 (N) of the model under gravity [`G`].
+    static_loads: [f64; N_INPUTS],
+    /// track_model = 5: the contact's far end is eta + rail_z.
+    external: bool,
 }
 
 impl Simulation {
@@ -679,7 +367,7 @@ impl Simulation {
         let track = TrackModel::from_code(code).ok_or_else(|| {
             format!(
                 "invalid parameter track_model = {code}: expected 1 (rigid, 7 DOF), 2 (elastic, 15 DOF), \
-                 3 (extended-rigid, 18 DOF) or 4 (extended-elastic, 22 DOF)"
+                 3 (extended-rigid, 18 DOF), 4 (extended-elastic, 22 DOF) or 5 (external track, 11 DOF)"
             )
         })?;
         let mut p = s.params.clone();
@@ -704,7 +392,14 @@ impl Simulation {
                 s.speed
             ));
         }
+        if !s.x_start.is_finite() {
+            return Err(format!(
+                "invalid parameter x_start = {}: must be finite (m)",
+                s.x_start
+            ));
+        }
         let model = Model::build(&p, track).map_err(|e| e.to_string())?;
+        let static_loads = model.static_wheel_loads(G);
         let sys = SecondOrder::assemble(&model);
         let ss = StateSpace::new(&sys);
         let n = ss.dof;
@@ -798,19 +493,17 @@ impl Simulation {
             cache: DiscreteCache::new(),
             generator,
             positions: p.wheelset_positions(),
+            static_loads,
+            external: track == TrackModel::External,
             ss,
         })
     }
 
     /// The input over the step starting at t: the generator's exact value and rate, or the
-    /// inputs with the derivatives given for this step.
-    fn input_at(
-        &self,
-        t: f64,
-        inputs: &[f64; N_INPUTS],
-        ders: &[f64; N_INPUTS],
-    ) -> ([f64; N_INPUTS], [f64; N_INPUTS]) {
-        match &self.generator {
+    /// inputs with the derivatives given for this step; on the external track (5) plus the
+    /// rail displacement and its derivative.
+    fn input_at(&self, t: f64, io: &Inputs) -> ([f64; N_INPUTS], [f64; N_INPUTS]) {
+        let (mut u, mut du) = match &self.generator {
             Some(g) => {
                 let mut u = [0.0; N_INPUTS];
                 let mut du = [0.0; N_INPUTS];
@@ -819,8 +512,15 @@ impl Simulation {
                 }
                 (u, du)
             }
-            None => (*inputs, *ders),
+            None => (io.eta, io.eta_der),
+        };
+        if self.external {
+            for j in 0..N_INPUTS {
+                u[j] += io.rail_z[j];
+                du[j] += io.rail_z_der[j];
+            }
         }
+        (u, du)
     }
 
     /// y = C_x x + D_u u + D_u̇ u̇ into `outputs` (no allocation).
@@ -854,32 +554,17 @@ impl Simulation {
     }
 }
 
-/// Fails the current call: logs the message with status fmi2Error and enters the Error state
-/// (Fatal stays Fatal). Evaluates to a [`Failure`].
-macro_rules! fail {
-    ($self:ident, $($arg:tt)*) => {{
-        $self.log.log(fmi2Status::fmi2Error, Category::Error, format_args!($($arg)*));
-        if $self.state != MachineState::Fatal {
-            $self.state = MachineState::Error;
-        }
-        Failure
-    }};
-}
-
 /// One FMU instance.
 pub struct Instance {
-    pub(crate) log: LogSink,
-    state: MachineState,
-    table: Vec<Variable>,
-    /// `table` position + 1 of each value reference up to the largest one (0: none), so that
-    /// `fmi2GetReal`/`fmi2SetReal` find a variable with one load instead of a binary search.
-    by_vr: Vec<u16>,
+    /// Logger, call-sequence state, time.
+    pub(crate) core: Core,
+    /// The variable table, indexed by value reference.
+    vars: VarIndex<VarKind>,
     settings: Settings,
-    start_time: f64,
-    time: f64,
-    inputs: [f64; N_INPUTS],
-    input_der: [f64; N_INPUTS],
+    io: Inputs,
     outputs: [f64; N_OUT],
+    /// `contact_lost[j]` at the end of the last step (or at initialisation).
+    contact_lost: [bool; N_INPUTS],
     sim: Option<Box<Simulation>>,
 }
 
@@ -887,182 +572,21 @@ impl Instance {
     /// A new instance in state Instantiated with the default parameters (seed 001, rigid
     /// track, inputs as the irregularity source).
     pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
-        let table = variables();
         Instance {
-            log: LogSink::new(name, callbacks, logging_on),
-            state: MachineState::Instantiated,
-            by_vr: index_by_vr(&table),
-            table,
+            core: Core::new(name, callbacks, logging_on),
+            vars: VarIndex::new(variables()),
             settings: Settings::default(),
-            start_time: 0.0,
-            time: 0.0,
-            inputs: [0.0; N_INPUTS],
-            input_der: [0.0; N_INPUTS],
+            io: Inputs::default(),
             outputs: [0.0; N_OUT],
+            contact_lost: [false; N_INPUTS],
             sim: None,
         }
-    }
-
-    /// The current state of the call sequence.
-    pub fn state(&self) -> MachineState {
-        self.state
-    }
-
-    /// The instance's time, s.
-    pub fn time(&self) -> f64 {
-        self.time
-    }
-
-    /// The status to return for a failed call.
-    pub fn failure_status(&self) -> fmi2Status {
-        if self.state == MachineState::Fatal {
-            fmi2Status::fmi2Fatal
-        } else {
-            fmi2Status::fmi2Error
-        }
-    }
-
-    /// Messages logged so far (tests).
-    #[cfg(test)]
-    pub fn log_records(&self) -> &[LogRecord] {
-        &self.log.records
     }
 
     /// Number of discretisations computed so far (tests).
     #[cfg(test)]
     pub(crate) fn cache_misses(&self) -> usize {
         self.sim.as_ref().map_or(0, |s| s.cache.misses)
-    }
-
-    /// Logs a message (status, category) through the importer's logger.
-    pub fn log(&mut self, status: fmi2Status, cat: Category, args: fmt::Arguments<'_>) {
-        self.log.log(status, cat, args);
-    }
-
-    /// After a panic inside a call: log, and enter Error (Fatal if it happened in `fmi2Reset`,
-    /// the way out of Error).
-    pub fn on_panic(&mut self, func: &str, message: &str) -> fmi2Status {
-        let fatal = func == Func::Reset.name();
-        let status = if fatal {
-            fmi2Status::fmi2Fatal
-        } else {
-            fmi2Status::fmi2Error
-        };
-        self.state = if fatal {
-            MachineState::Fatal
-        } else {
-            MachineState::Error
-        };
-        let cat = if fatal {
-            Category::Fatal
-        } else {
-            Category::Error
-        };
-        self.log.log(
-            status,
-            cat,
-            format_args!("{func}: internal error (panic): {message}"),
-        );
-        status
-    }
-
-    fn trace(&mut self, args: fmt::Arguments<'_>) {
-        self.log.log(fmi2Status::fmi2OK, Category::Calls, args);
-    }
-
-    /// Checks the call sequence: an illegal call is logged and fails.
-    fn check(&mut self, f: Func) -> Result<(), Failure> {
-        if f.allowed() & self.state.bit() != 0 {
-            return Ok(());
-        }
-        let st = self.state.name();
-        Err(fail!(
-            self,
-            "Illegal call sequence: {} in state {st}",
-            f.name()
-        ))
-    }
-
-    /// `fmi2SetDebugLogging`.
-    pub fn set_debug_logging(&mut self, on: bool, categories: &[&[u8]]) -> Res {
-        self.check(Func::SetDebugLogging)?;
-        let mut status = fmi2Status::fmi2OK;
-        if categories.is_empty() {
-            self.log.logging_on = on;
-            self.log.categories = if on {
-                ALL_CATEGORIES
-            } else {
-                DEFAULT_CATEGORIES
-            };
-        }
-        for name in categories {
-            match Category::bits_of(name) {
-                Some(bits) if on => {
-                    self.log.logging_on = true;
-                    self.log.categories |= bits;
-                }
-                Some(bits) => self.log.categories &= !bits,
-                None => {
-                    status = fmi2Status::fmi2Warning;
-                    self.log.log(
-                        fmi2Status::fmi2Warning,
-                        Category::Warning,
-                        format_args!(
-                            "fmi2SetDebugLogging: unknown log category '{}' ignored (known: \
-                             logStatusWarning, logStatusError, logStatusFatal, logCalls, logAll)",
-                            String::from_utf8_lossy(name)
-                        ),
-                    );
-                }
-            }
-        }
-        self.trace(format_args!(
-            "fmi2SetDebugLogging(loggingOn = {on}, nCategories = {})",
-            categories.len()
-        ));
-        Ok(status)
-    }
-
-    /// `fmi2SetupExperiment`. The tolerance is not used (the discretisation is exact); the stop
-    /// time is the master's to respect.
-    pub fn setup_experiment(
-        &mut self,
-        tolerance: Option<f64>,
-        start: f64,
-        stop: Option<f64>,
-    ) -> Res {
-        self.check(Func::SetupExperiment)?;
-        self.trace(format_args!(
-            "fmi2SetupExperiment(tolerance = {}, startTime = {start}, stopTime = {})",
-            Opt(tolerance),
-            Opt(stop)
-        ));
-        if !start.is_finite() {
-            return Err(fail!(
-                self,
-                "fmi2SetupExperiment: startTime = {start} is not finite"
-            ));
-        }
-        if let Some(stop) = stop {
-            if stop.is_nan() || stop < start {
-                return Err(fail!(
-                    self,
-                    "fmi2SetupExperiment: stopTime = {stop} is before startTime = {start}"
-                ));
-            }
-        }
-        self.start_time = start;
-        self.time = start;
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    /// `fmi2EnterInitializationMode`.
-    pub fn enter_initialization_mode(&mut self) -> Res {
-        self.check(Func::EnterInitializationMode)?;
-        self.trace(format_args!("fmi2EnterInitializationMode()"));
-        self.state = MachineState::InitializationMode;
-        self.time = self.start_time;
-        Ok(fmi2Status::fmi2OK)
     }
 
     /// Builds the simulation if it is missing or the parameters changed.
@@ -1082,84 +606,122 @@ impl Instance {
             }
             Err(msg) => {
                 self.sim = None;
-                Err(fail!(self, "{}: {msg}", f.name()))
+                Err(fail!(self.core, "{}: {msg}", f.name()))
             }
         }
     }
 
-    /// Static equilibrium at the start time and the initial outputs.
+    /// Static equilibrium at the start time and the initial outputs (and contact flags).
     fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
-            let (u, du) = sim.input_at(self.time, &self.inputs, &self.input_der);
+            let (u, du) = sim.input_at(self.core.time, &self.io);
             sim.equilibrium(&u, &du, &mut self.outputs);
+            for j in 0..N_INPUTS {
+                self.contact_lost[j] = sim.static_loads[j] + self.outputs[OUT_CONTACT + j] < 0.0;
+            }
         }
         Ok(())
     }
 
-    /// `fmi2ExitInitializationMode`: validates the parameters, builds the model, starts in
-    /// static equilibrium.
-    pub fn exit_initialization_mode(&mut self) -> Res {
-        self.check(Func::ExitInitializationMode)?;
-        self.trace(format_args!("fmi2ExitInitializationMode()"));
-        self.initial_state(Func::ExitInitializationMode)?;
-        self.state = MachineState::StepComplete;
-        Ok(fmi2Status::fmi2OK)
+    /// `wheel_load[j]` = Q_j0 + contact force (N); the contact force alone while no model is
+    /// built.
+    fn wheel_load(&self, j: usize) -> f64 {
+        self.sim.as_ref().map_or(0.0, |s| s.static_loads[j]) + self.outputs[OUT_CONTACT + j]
     }
 
-    /// `fmi2Terminate`.
-    pub fn terminate(&mut self) -> Res {
-        self.check(Func::Terminate)?;
-        self.trace(format_args!("fmi2Terminate()"));
-        self.state = MachineState::Terminated;
-        Ok(fmi2Status::fmi2OK)
+    /// `x_wheelset[j]` = x_start + V·t − (s_1 − s_j) (m), at the instance's time.
+    fn x_wheelset(&self, j: usize) -> f64 {
+        let s = self.settings.params.wheelset_positions();
+        self.settings.x_start + self.settings.speed * self.core.time - (s[0] - s[j])
+    }
+
+    /// Updates `contact_lost` from the wheel loads; logs the onset of each loss (a warning)
+    /// and says whether there was one.
+    fn update_contact(&mut self, when: fmt::Arguments<'_>) -> fmi2Status {
+        let mut status = fmi2Status::fmi2OK;
+        for j in 0..N_INPUTS {
+            let q = self.wheel_load(j);
+            let lost = q < 0.0;
+            if lost && !self.contact_lost[j] {
+                status = fmi2Status::fmi2Warning;
+                let x = self.x_wheelset(j);
+                self.core.log.log(
+                    fmi2Status::fmi2Warning,
+                    Category::Warning,
+                    format_args!(
+                        "contact lost: wheelset {} {when} (t = {}, x_wheelset = {x} m): \
+                         wheel_load = {q} N < 0, the linear contact carries a tensile force and \
+                         the results are not physical (contact_lost[{}] = true)",
+                        j + 1,
+                        self.core.time,
+                        j + 1
+                    ),
+                );
+            }
+            self.contact_lost[j] = lost;
+        }
+        status
+    }
+
+    /// `fmi2ExitInitializationMode`: validates the parameters, builds the model, starts in
+    /// static equilibrium (fmi2Warning if a wheel load is tensile there).
+    pub fn exit_initialization_mode(&mut self) -> Res {
+        self.core.check(Func::ExitInitializationMode)?;
+        self.core
+            .trace(format_args!("fmi2ExitInitializationMode()"));
+        self.initial_state(Func::ExitInitializationMode)?;
+        self.core.state = MachineState::StepComplete;
+        self.contact_lost = [false; N_INPUTS];
+        Ok(self.update_contact(format_args!("in the initial static equilibrium")))
     }
 
     /// `fmi2Reset`: back to Instantiated with the default parameters (the logging switches are
     /// kept).
     pub fn reset(&mut self) -> Res {
-        self.check(Func::Reset)?;
-        self.trace(format_args!("fmi2Reset()"));
-        self.state = MachineState::Instantiated;
+        self.core.check(Func::Reset)?;
+        self.core.trace(format_args!("fmi2Reset()"));
+        self.core.state = MachineState::Instantiated;
         self.settings = Settings::default();
         self.sim = None;
-        self.start_time = 0.0;
-        self.time = 0.0;
-        self.inputs = [0.0; N_INPUTS];
-        self.input_der = [0.0; N_INPUTS];
+        self.core.start_time = 0.0;
+        self.core.time = 0.0;
+        self.io = Inputs::default();
         self.outputs = [0.0; N_OUT];
+        self.contact_lost = [false; N_INPUTS];
         Ok(fmi2Status::fmi2OK)
-    }
-
-    fn kind_of(&self, vr: u32) -> Option<VarKind> {
-        match self.by_vr.get(vr as usize) {
-            Some(&i) if i > 0 => Some(self.table[usize::from(i) - 1].kind),
-            _ => None,
-        }
     }
 
     /// `fmi2GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Res {
-        self.check(Func::GetReal)?;
-        self.trace(format_args!("fmi2GetReal(nvr = {})", vrs.len()));
-        if self.state == MachineState::InitializationMode
-            && vrs
-                .iter()
-                .any(|vr| matches!(self.kind_of(*vr), Some(VarKind::Output(_))))
+        self.core.check(Func::GetReal)?;
+        self.core
+            .trace(format_args!("fmi2GetReal(nvr = {})", vrs.len()));
+        if self.core.state == MachineState::InitializationMode
+            && vrs.iter().any(|vr| {
+                matches!(
+                    self.vars.kind_of(*vr),
+                    Some(VarKind::Output(_) | VarKind::WheelLoad(_))
+                )
+            })
         {
             self.initial_state(Func::GetReal)?;
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            *out = match self.kind_of(*vr) {
-                Some(VarKind::Input(j)) => self.inputs[j],
+            *out = match self.vars.kind_of(*vr) {
+                Some(VarKind::Input(j)) => self.io.eta[j],
+                Some(VarKind::RailZ(j)) => self.io.rail_z[j],
                 Some(VarKind::Output(i)) => self.outputs[i],
+                Some(VarKind::WheelLoad(j)) => self.wheel_load(j),
+                Some(VarKind::XWheelset(j)) => self.x_wheelset(j),
                 Some(VarKind::RealParam(i)) => PARAMS[i].get(&self.settings.params),
                 Some(VarKind::ExtraReal(ExtraReal::Speed)) => self.settings.speed,
                 Some(VarKind::ExtraReal(ExtraReal::FMin)) => self.settings.f_min,
                 Some(VarKind::ExtraReal(ExtraReal::FMax)) => self.settings.f_max,
+                Some(VarKind::ExtraReal(ExtraReal::XStart)) => self.settings.x_start,
                 _ => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2GetReal: no Real variable has value reference {vr}"
                     ))
                 }
@@ -1171,32 +733,39 @@ impl Instance {
     /// `fmi2SetReal`: inputs in Instantiated, InitializationMode and StepComplete; parameters
     /// before `fmi2ExitInitializationMode` only. Non-finite values are refused.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Res {
-        self.check(Func::SetReal)?;
-        self.trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
+        self.core.check(Func::SetReal)?;
+        self.core
+            .trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
-            let kind = self.kind_of(vr);
+            let kind = self.vars.kind_of(vr);
             let is_param = matches!(kind, Some(VarKind::RealParam(_) | VarKind::ExtraReal(_)));
-            if is_param && self.state == MachineState::StepComplete {
+            if is_param && self.core.state == MachineState::StepComplete {
                 return Err(fail!(
-                    self,
+                    self.core,
                     "fmi2SetReal: {} is a fixed parameter: it can only be set before \
                      fmi2ExitInitializationMode (reset the instance to change it)",
-                    name_in(&self.table, vr)
+                    self.vars.name(vr)
                 ));
             }
             if matches!(
                 kind,
-                Some(VarKind::Input(_)) | Some(VarKind::RealParam(_) | VarKind::ExtraReal(_))
+                Some(
+                    VarKind::Input(_)
+                        | VarKind::RailZ(_)
+                        | VarKind::RealParam(_)
+                        | VarKind::ExtraReal(_)
+                )
             ) && !x.is_finite()
             {
                 return Err(fail!(
-                    self,
+                    self.core,
                     "fmi2SetReal: {} = {x} is not a finite number",
-                    name_in(&self.table, vr)
+                    self.vars.name(vr)
                 ));
             }
             match kind {
-                Some(VarKind::Input(j)) => self.inputs[j] = x,
+                Some(VarKind::Input(j)) => self.io.eta[j] = x,
+                Some(VarKind::RailZ(j)) => self.io.rail_z[j] = x,
                 Some(VarKind::RealParam(i)) => {
                     PARAMS[i].set(&mut self.settings.params, x);
                 }
@@ -1204,17 +773,18 @@ impl Instance {
                     ExtraReal::Speed => self.settings.speed = x,
                     ExtraReal::FMin => self.settings.f_min = x,
                     ExtraReal::FMax => self.settings.f_max = x,
+                    ExtraReal::XStart => self.settings.x_start = x,
                 },
-                Some(VarKind::Output(_)) => {
+                Some(VarKind::Output(_) | VarKind::WheelLoad(_) | VarKind::XWheelset(_)) => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2SetReal: {} is an output and cannot be set",
-                        name_in(&self.table, vr)
+                        self.vars.name(vr)
                     ))
                 }
                 _ => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2SetReal: no Real variable has value reference {vr}"
                     ))
                 }
@@ -1225,14 +795,15 @@ impl Instance {
 
     /// `fmi2GetInteger`.
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Res {
-        self.check(Func::GetInteger)?;
-        self.trace(format_args!("fmi2GetInteger(nvr = {})", vrs.len()));
+        self.core.check(Func::GetInteger)?;
+        self.core
+            .trace(format_args!("fmi2GetInteger(nvr = {})", vrs.len()));
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            match self.kind_of(*vr) {
+            match self.vars.kind_of(*vr) {
                 Some(VarKind::Int(ip)) => *out = self.settings.ints[ip as usize],
                 _ => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2GetInteger: no Integer variable has value reference {vr}"
                     ))
                 }
@@ -1244,16 +815,17 @@ impl Instance {
     /// `fmi2SetInteger` (all Integer variables are fixed parameters; ranges are checked when
     /// the model is built).
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Res {
-        self.check(Func::SetInteger)?;
-        self.trace(format_args!("fmi2SetInteger(nvr = {})", vrs.len()));
+        self.core.check(Func::SetInteger)?;
+        self.core
+            .trace(format_args!("fmi2SetInteger(nvr = {})", vrs.len()));
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
-            match self.kind_of(vr) {
-                Some(VarKind::Int(_)) if self.state == MachineState::StepComplete => {
+            match self.vars.kind_of(vr) {
+                Some(VarKind::Int(_)) if self.core.state == MachineState::StepComplete => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2SetInteger: {} is a fixed parameter: it can only be set before \
                          fmi2ExitInitializationMode (reset the instance to change it)",
-                        name_in(&self.table, vr)
+                        self.vars.name(vr)
                     ))
                 }
                 Some(VarKind::Int(ip)) => {
@@ -1261,7 +833,7 @@ impl Instance {
                 }
                 _ => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2SetInteger: no Integer variable has value reference {vr}"
                     ))
                 }
@@ -1270,40 +842,63 @@ impl Instance {
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2GetBoolean` (there are no Boolean variables).
-    pub fn get_boolean(&mut self, vrs: &[u32]) -> Res {
-        self.check(Func::GetBoolean)?;
-        match vrs.first() {
-            None => Ok(fmi2Status::fmi2OK),
-            Some(vr) => Err(fail!(
-                self,
-                "fmi2GetBoolean: no Boolean variable has value reference {vr}"
-            )),
+    /// `fmi2GetBoolean`: the outputs `contact_lost[j]`.
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [fmi2Boolean]) -> Res {
+        self.core.check(Func::GetBoolean)?;
+        self.core
+            .trace(format_args!("fmi2GetBoolean(nvr = {})", vrs.len()));
+        if self.core.state == MachineState::InitializationMode && !vrs.is_empty() {
+            self.initial_state(Func::GetBoolean)?;
         }
+        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            match self.vars.kind_of(*vr) {
+                Some(VarKind::ContactLost(j)) => {
+                    *out = if self.contact_lost[j] {
+                        fmi2True
+                    } else {
+                        fmi2False
+                    }
+                }
+                _ => {
+                    return Err(fail!(
+                        self.core,
+                        "fmi2GetBoolean: no Boolean variable has value reference {vr}"
+                    ))
+                }
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2SetBoolean` (there are no Boolean variables).
+    /// `fmi2SetBoolean` (the only Boolean variables are outputs).
     pub fn set_boolean(&mut self, vrs: &[u32]) -> Res {
-        self.check(Func::SetBoolean)?;
+        self.core.check(Func::SetBoolean)?;
         match vrs.first() {
             None => Ok(fmi2Status::fmi2OK),
-            Some(vr) => Err(fail!(
-                self,
-                "fmi2SetBoolean: no Boolean variable has value reference {vr}"
-            )),
+            Some(&vr) => match self.vars.kind_of(vr) {
+                Some(VarKind::ContactLost(_)) => Err(fail!(
+                    self.core,
+                    "fmi2SetBoolean: {} is an output and cannot be set",
+                    self.vars.name(vr)
+                )),
+                _ => Err(fail!(
+                    self.core,
+                    "fmi2SetBoolean: no Boolean variable has value reference {vr}"
+                )),
+            },
         }
     }
 
     /// `fmi2GetString`: pointers to the instance's strings, valid until the string is set again
     /// or the instance is freed or reset.
     pub fn get_string(&mut self, vrs: &[u32], values: &mut [fmi2String]) -> Res {
-        self.check(Func::GetString)?;
+        self.core.check(Func::GetString)?;
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            match self.kind_of(*vr) {
+            match self.vars.kind_of(*vr) {
                 Some(VarKind::Spectrum) => *out = self.settings.spectrum.as_ptr(),
                 _ => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2GetString: no String variable has value reference {vr}"
                     ))
                 }
@@ -1314,12 +909,12 @@ impl Instance {
 
     /// `fmi2SetString` (`None` = a NULL pointer was passed).
     pub fn set_string(&mut self, vrs: &[u32], values: &[Option<&CStr>]) -> Res {
-        self.check(Func::SetString)?;
+        self.core.check(Func::SetString)?;
         for (&vr, v) in vrs.iter().zip(values.iter()) {
-            match self.kind_of(vr) {
-                Some(VarKind::Spectrum) if self.state == MachineState::StepComplete => {
+            match self.vars.kind_of(vr) {
+                Some(VarKind::Spectrum) if self.core.state == MachineState::StepComplete => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2SetString: spectrum is a fixed parameter: it can only be set before \
                          fmi2ExitInitializationMode"
                     ))
@@ -1329,13 +924,18 @@ impl Instance {
                         self.settings.spectrum = (*s).to_owned();
                     }
                     Some(_) => {
-                        return Err(fail!(self, "fmi2SetString: spectrum is not valid UTF-8"))
+                        return Err(fail!(
+                            self.core,
+                            "fmi2SetString: spectrum is not valid UTF-8"
+                        ))
                     }
-                    None => return Err(fail!(self, "fmi2SetString: NULL string for spectrum")),
+                    None => {
+                        return Err(fail!(self.core, "fmi2SetString: NULL string for spectrum"))
+                    }
                 },
                 _ => {
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2SetString: no String variable has value reference {vr}"
                     ))
                 }
@@ -1351,74 +951,89 @@ impl Instance {
         orders: &[i32],
         values: &[f64],
     ) -> Res {
-        self.check(Func::SetRealInputDerivatives)?;
-        self.trace(format_args!(
+        self.core.check(Func::SetRealInputDerivatives)?;
+        self.core.trace(format_args!(
             "fmi2SetRealInputDerivatives(nvr = {})",
             vrs.len()
         ));
         for ((&vr, &order), &x) in vrs.iter().zip(orders.iter()).zip(values.iter()) {
-            let Some(VarKind::Input(j)) = self.kind_of(vr) else {
+            let kind = self.vars.kind_of(vr);
+            if !matches!(kind, Some(VarKind::Input(_) | VarKind::RailZ(_))) {
                 return Err(fail!(
-                    self,
+                    self.core,
                     "fmi2SetRealInputDerivatives: value reference {vr} is not a Real input"
                 ));
-            };
+            }
             if order != 1 {
                 return Err(fail!(
-                    self,
+                    self.core,
                     "fmi2SetRealInputDerivatives: order {order} for {}: only first derivatives \
                      (order 1) are used (inputs are interpolated linearly over a step)",
-                    name_in(&self.table, vr)
+                    self.vars.name(vr)
                 ));
             }
             if !x.is_finite() {
                 return Err(fail!(
-                    self,
+                    self.core,
                     "fmi2SetRealInputDerivatives: derivative of {} = {x} is not a finite number",
-                    name_in(&self.table, vr)
+                    self.vars.name(vr)
                 ));
             }
-            self.input_der[j] = x;
+            match kind {
+                Some(VarKind::Input(j)) => self.io.eta_der[j] = x,
+                Some(VarKind::RailZ(j)) => self.io.rail_z_der[j] = x,
+                _ => {}
+            }
         }
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2GetRealOutputDerivatives`: not provided (maxOutputDerivativeOrder = 0).
-    pub fn get_real_output_derivatives(&mut self) -> Res {
-        self.check(Func::GetRealOutputDerivatives)?;
-        Err(fail!(
-            self,
-            "fmi2GetRealOutputDerivatives: output derivatives are not provided (maxOutputDerivativeOrder = 0)"
-        ))
-    }
-
     /// `fmi2DoStep`: one exact step of size h from the current communication point.
     pub fn do_step(&mut self, t: f64, h: f64) -> Res {
-        self.check(Func::DoStep)?;
-        self.trace(format_args!(
+        self.core.check(Func::DoStep)?;
+        self.core.trace(format_args!(
             "fmi2DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
         ));
         if !(h.is_finite() && h > 0.0) {
             return Err(fail!(
-                self,
+                self.core,
                 "fmi2DoStep: communicationStepSize = {h} must be positive and finite"
             ));
         }
-        if !t.is_finite() || (t - self.time).abs() > TIME_TOLERANCE * t.abs().max(1.0) {
-            let now = self.time;
+        if !t.is_finite() || (t - self.core.time).abs() > TIME_TOLERANCE * t.abs().max(1.0) {
+            let now = self.core.time;
             return Err(fail!(
-                self,
+                self.core,
                 "fmi2DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
                  (steps must continue from the last communication point)"
             ));
         }
+        if !self.sim.as_ref().is_some_and(|s| s.external) {
+            let mut rail = self.io.rail_z.iter().chain(&self.io.rail_z_der).enumerate();
+            if let Some((k, &value)) = rail.find(|&(_, &r)| r != 0.0) {
+                let (what, j) = if k < N_INPUTS {
+                    ("rail_z", k)
+                } else {
+                    ("the derivative of rail_z", k - N_INPUTS)
+                };
+                let code = self.settings.ints[IntParam::TrackModel as usize];
+                return Err(fail!(
+                    self.core,
+                    "fmi2DoStep: {what}[{}] = {value} is not 0, but track_model = {code} does not \
+                     use the rail inputs: rail_z[j] is the rail displacement of the external \
+                     track, track_model = 5 (set track_model = 5 to couple a track or bridge \
+                     model, or keep rail_z = 0); the step was not made, the state before it is kept",
+                    j + 1
+                ));
+            }
+        }
         let Some(sim) = self.sim.as_mut() else {
             return Err(fail!(
-                self,
+                self.core,
                 "fmi2DoStep: internal: no model in state StepComplete"
             ));
         };
-        let (u, du) = sim.input_at(t, &self.inputs, &self.input_der);
+        let (u, du) = sim.input_at(t, &self.io);
         let d = sim.cache.get(&sim.ss, h);
         d.step(&mut sim.x, &u, &du, &mut sim.scratch);
         let mut u_end = u;
@@ -1434,86 +1049,24 @@ impl Instance {
             // back, so the FMU stays where it was.
             std::mem::swap(&mut sim.x, &mut sim.scratch);
             return Err(fail!(
-                self,
+                self.core,
                 "fmi2DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
                  (the new state or outputs would not be finite numbers): the step size or the \
                  inputs are too large; the state before the step is kept"
             ));
         }
         self.outputs = outputs;
-        self.time = t + h;
-        self.input_der = [0.0; N_INPUTS];
-        Ok(fmi2Status::fmi2OK)
+        self.core.time = t + h;
+        self.io.eta_der = [0.0; N_INPUTS];
+        self.io.rail_z_der = [0.0; N_INPUTS];
+        Ok(self.update_contact(format_args!("in the step from t = {t}")))
     }
 
-    /// `fmi2CancelStep`: there is never a step to cancel.
-    pub fn cancel_step(&mut self) -> Res {
-        if self.state == MachineState::Fatal {
-            return Err(Failure);
-        }
-        let st = self.state.name();
-        Err(fail!(
-            self,
-            "Illegal call sequence: fmi2CancelStep in state {st}: no step is in progress \
-             (fmi2DoStep computes synchronously, canRunAsynchronuously = false)"
-        ))
-    }
-
-    fn status_not_available(&mut self, f: Func, what: &str) -> Res {
-        self.log.log(
-            fmi2Status::fmi2Warning,
-            Category::Warning,
-            format_args!(
-                "{}: {what} is not available (no asynchronous steps)",
-                f.name()
-            ),
-        );
-        Ok(fmi2Status::fmi2Discard)
-    }
-
-    /// `fmi2GetStatus`.
-    pub fn get_status(&mut self, kind: fmi2StatusKind) -> Res {
-        self.check(Func::GetStatus)?;
-        self.status_not_available(Func::GetStatus, status_kind_name(kind))
-    }
-
-    /// `fmi2GetRealStatus`: fmi2LastSuccessfulTime is the time reached.
-    pub fn get_real_status(&mut self, kind: fmi2StatusKind, value: &mut f64) -> Res {
-        self.check(Func::GetRealStatus)?;
-        if kind == fmi2StatusKind::fmi2LastSuccessfulTime {
-            *value = self.time;
-            Ok(fmi2Status::fmi2OK)
-        } else {
-            self.status_not_available(Func::GetRealStatus, status_kind_name(kind))
-        }
-    }
-
-    /// `fmi2GetIntegerStatus`: no Integer status is defined.
-    pub fn get_integer_status(&mut self, kind: fmi2StatusKind) -> Res {
-        self.check(Func::GetIntegerStatus)?;
-        self.status_not_available(Func::GetIntegerStatus, status_kind_name(kind))
-    }
-
-    /// `fmi2GetBooleanStatus`: fmi2Terminated is false (the FMU never asks to stop).
-    pub fn get_boolean_status(&mut self, kind: fmi2StatusKind, value: &mut fmi2Boolean) -> Res {
-        self.check(Func::GetBooleanStatus)?;
-        if kind == fmi2StatusKind::fmi2Terminated {
-            *value = fmi2False;
-            Ok(fmi2Status::fmi2OK)
-        } else {
-            self.status_not_available(Func::GetBooleanStatus, status_kind_name(kind))
-        }
-    }
-
-    /// `fmi2GetStringStatus`: there is no pending step to describe.
-    pub fn get_string_status(&mut self, kind: fmi2StatusKind) -> Res {
-        self.check(Func::GetStringStatus)?;
-        self.status_not_available(Func::GetStringStatus, status_kind_name(kind))
-    }
-
-    /// `fmi2GetDirectionalDerivative`: unknowns must be outputs and knowns inputs. In
-    /// initialisation mode: ∂y₀/∂u₀ of the static equilibrium; afterwards 0 (outputs are left
-    /// limits, `dependencies=""`); 0 with the internal generator (inputs ignored).
+    /// `fmi2GetDirectionalDerivative`: unknowns must be Real outputs and knowns inputs. In
+    /// initialisation mode: ∂y₀/∂u₀ of the static equilibrium (`wheel_load` as
+    /// `contact_force`, `x_wheelset` 0; `rail_z` as `eta` on the external track, else 0);
+    /// afterwards 0 (outputs are left limits, `dependencies=""`); 0 with the internal
+    /// generator (inputs `eta` ignored).
     pub fn directional_derivative(
         &mut self,
         unknowns: &[u32],
@@ -1521,72 +1074,73 @@ impl Instance {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Res {
-        self.check(Func::GetDirectionalDerivative)?;
+        self.core.check(Func::GetDirectionalDerivative)?;
         for &vr in unknowns {
-            if !matches!(self.kind_of(vr), Some(VarKind::Output(_))) {
+            if !matches!(
+                self.vars.kind_of(vr),
+                Some(VarKind::Output(_) | VarKind::WheelLoad(_) | VarKind::XWheelset(_))
+            ) {
                 return Err(fail!(
-                    self,
-                    "fmi2GetDirectionalDerivative: unknown {} (value reference {vr}) is not an output",
-                    name_in(&self.table, vr)
+                    self.core,
+                    "fmi2GetDirectionalDerivative: unknown {} (value reference {vr}) is not a Real output",
+                    self.vars.name(vr)
                 ));
             }
         }
         for &vr in knowns {
-            if !matches!(self.kind_of(vr), Some(VarKind::Input(_))) {
+            if !matches!(
+                self.vars.kind_of(vr),
+                Some(VarKind::Input(_) | VarKind::RailZ(_))
+            ) {
                 return Err(fail!(
-                    self,
+                    self.core,
                     "fmi2GetDirectionalDerivative: known {} (value reference {vr}) is not an input; \
-                     derivatives are provided with respect to the inputs eta[j] only",
-                    name_in(&self.table, vr)
+                     derivatives are provided with respect to the inputs eta[j] and rail_z[j] only",
+                    self.vars.name(vr)
                 ));
             }
         }
         dv_unknown.iter_mut().for_each(|d| *d = 0.0);
-        if self.state != MachineState::InitializationMode {
+        if self.core.state != MachineState::InitializationMode {
             return Ok(fmi2Status::fmi2OK);
         }
         self.ensure_sim(Func::GetDirectionalDerivative)?;
         let Some(sim) = self.sim.as_ref() else {
             return Ok(fmi2Status::fmi2OK);
         };
-        if sim.generator.is_some() {
-            return Ok(fmi2Status::fmi2OK);
-        }
         for (&u, d) in unknowns.iter().zip(dv_unknown.iter_mut()) {
-            let Some(VarKind::Output(i)) = find(&self.table, u).map(|v| v.kind) else {
-                continue;
+            let i = match self.vars.kind_of(u) {
+                Some(VarKind::Output(i)) => i,
+                Some(VarKind::WheelLoad(j)) => OUT_CONTACT + j,
+                _ => continue,
             };
             for (&k, &dk) in knowns.iter().zip(dv_known.iter()) {
-                if let Some(VarKind::Input(j)) = find(&self.table, k).map(|v| v.kind) {
-                    *d += sim.init_jacobian[(i, j)] * dk;
-                }
+                let j = match self.vars.kind_of(k) {
+                    Some(VarKind::Input(j)) if sim.generator.is_none() => j,
+                    Some(VarKind::RailZ(j)) if sim.external => j,
+                    _ => continue,
+                };
+                *d += sim.init_jacobian[(i, j)] * dk;
             }
         }
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// Checks the state for the FMU-state functions (and traces the call).
-    pub fn check_state_call(&mut self, f: Func) -> Result<(), Failure> {
-        self.check(f)?;
-        self.trace(format_args!("{}()", f.name()));
-        Ok(())
-    }
-
     /// Writes everything that determines the future into `s` (reusing its memory).
-    pub fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
-        self.check(Func::GetFMUstate)?;
-        self.trace(format_args!("fmi2GetFMUstate()"));
-        s.machine = self.state;
+    fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
+        self.core.check(Func::GetFMUstate)?;
+        self.core.trace(format_args!("fmi2GetFMUstate()"));
+        s.machine = self.core.state;
         s.settings.clone_from(&self.settings);
         s.fingerprint = self.settings.fingerprint();
-        s.start_time = self.start_time;
-        s.time = self.time;
-        s.inputs = self.inputs;
-        s.input_der = self.input_der;
+        s.start_time = self.core.start_time;
+        s.time = self.core.time;
+        s.io = self.io;
         s.outputs = self.outputs;
+        s.contact_lost = self.contact_lost;
         s.x.clear();
         if matches!(
-            self.state,
+            self.core.state,
             MachineState::StepComplete | MachineState::Terminated
         ) {
             if let Some(sim) = &self.sim {
@@ -1600,9 +1154,9 @@ impl Instance {
     /// parameters that were still settable, and restoring it adopts them. A state taken after
     /// initialisation is restored only into an instance with identical parameters (they are
     /// fixed): otherwise it is refused, naming the first differing parameter.
-    pub fn restore(&mut self, s: &Snapshot) -> Res {
-        self.check(Func::SetFMUstate)?;
-        self.trace(format_args!("fmi2SetFMUstate()"));
+    fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
+        self.core.check(Func::SetFMUstate)?;
+        self.core.trace(format_args!("fmi2SetFMUstate()"));
         match s.machine {
             MachineState::Instantiated | MachineState::InitializationMode => {
                 if self.settings.fingerprint() != s.fingerprint {
@@ -1613,7 +1167,7 @@ impl Instance {
                 if self.settings.fingerprint() != s.fingerprint {
                     let diff = s.settings.first_difference(&self.settings);
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2SetFMUstate: the FMU state was taken with other parameters \
                          (first difference: {diff} in the state vs this instance); restore it \
                          into an instance with the same parameters"
@@ -1624,7 +1178,7 @@ impl Instance {
                 if n != s.x.len() {
                     let len = s.x.len();
                     return Err(fail!(
-                        self,
+                        self.core,
                         "fmi2SetFMUstate: the FMU state has {len} state variables, the model {n}"
                     ));
                 }
@@ -1634,35 +1188,103 @@ impl Instance {
             }
             MachineState::Error | MachineState::Fatal => {
                 return Err(fail!(
-                    self,
+                    self.core,
                     "fmi2SetFMUstate: the FMU state is not restorable"
                 ));
             }
         }
-        self.state = s.machine;
-        self.start_time = s.start_time;
-        self.time = s.time;
-        self.inputs = s.inputs;
-        self.input_der = s.input_der;
+        self.core.state = s.machine;
+        self.core.start_time = s.start_time;
+        self.core.time = s.time;
+        self.io = s.io;
         self.outputs = s.outputs;
+        self.contact_lost = s.contact_lost;
         Ok(fmi2Status::fmi2OK)
-    }
-
-    /// Reports a refused FMU-state blob or pointer (logs, enters Error).
-    pub fn refuse(&mut self, f: Func, why: &str) -> Failure {
-        fail!(self, "{}: {why}", f.name())
     }
 }
 
-/// Formats an optional number as the number or "undefined".
-struct Opt(Option<f64>);
-
-impl fmt::Display for Opt {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self.0 {
-            Some(v) => write!(f, "{v}"),
-            None => f.write_str("undefined"),
+impl Slave for Instance {
+    fn core(&self) -> &Core {
+        &self.core
+    }
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
+    }
+    fn exit_initialization_mode(&mut self) -> Res {
+        Instance::exit_initialization_mode(self)
+    }
+    fn reset(&mut self) -> Res {
+        Instance::reset(self)
+    }
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Res {
+        Instance::get_real(self, vrs, values)
+    }
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Res {
+        Instance::set_real(self, vrs, values)
+    }
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Res {
+        Instance::get_integer(self, vrs, values)
+    }
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Res {
+        Instance::set_integer(self, vrs, values)
+    }
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [fmi2Boolean]) -> Res {
+        Instance::get_boolean(self, vrs, values)
+    }
+    fn set_boolean(&mut self, vrs: &[u32], _values: &[fmi2Boolean]) -> Res {
+        Instance::set_boolean(self, vrs)
+    }
+    fn get_string(&mut self, vrs: &[u32], values: &mut [fmi2String]) -> Res {
+        Instance::get_string(self, vrs, values)
+    }
+    fn set_string(&mut self, vrs: &[u32], values: &[Option<&CStr>]) -> Res {
+        Instance::set_string(self, vrs, values)
+    }
+    fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Res {
+        Instance::set_real_input_derivatives(self, vrs, orders, values)
+    }
+    fn do_step(&mut self, t: f64, h: f64) -> Res {
+        Instance::do_step(self, t, h)
+    }
+    fn directional_derivative(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Res {
+        Instance::directional_derivative(self, unknowns, knowns, dv_known, dv_unknown)
+    }
+    fn empty_state(&self) -> StateData {
+        StateData::Vehicle(Box::new(Snapshot::empty()))
+    }
+    fn fill_state(&mut self, s: &mut StateData) -> Res {
+        if !matches!(s, StateData::Vehicle(_)) {
+            *s = self.empty_state();
         }
+        match s {
+            StateData::Vehicle(snap) => self.fill_snapshot(snap),
+            _ => Err(Failure),
+        }
+    }
+    fn restore(&mut self, s: &StateData) -> Res {
+        match s {
+            StateData::Vehicle(snap) => self.restore_snapshot(snap),
+            other => {
+                self.core.check(Func::SetFMUstate)?;
+                Err(self.core.refuse(
+                    Func::SetFMUstate,
+                    &format!(
+                        "the FMU state belongs to {}, not to {}",
+                        other.model_identifier(),
+                        super::MODEL_IDENTIFIER
+                    ),
+                ))
+            }
+        }
+    }
+    fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
+        Snapshot::deserialize(bytes).map(|s| StateData::Vehicle(Box::new(s)))
     }
 }
 
@@ -1673,28 +1295,4 @@ fn all_finite(v: &[f64]) -> bool {
     v.iter()
         .fold(0u64, |bad, x| bad | u64::from(x.to_bits() & EXP == EXP))
         == 0
-}
-
-/// The dense value-reference index of [`Instance::kind_of`].
-fn index_by_vr(table: &[Variable]) -> Vec<u16> {
-    let max = table.iter().map(|v| v.vr as usize).max().unwrap_or(0);
-    let mut idx = vec![0u16; max + 1];
-    for (i, v) in table.iter().enumerate() {
-        idx[v.vr as usize] = u16::try_from(i + 1).expect("fewer than 65535 variables");
-    }
-    idx
-}
-
-fn name_in(table: &[Variable], vr: u32) -> &str {
-    find(table, vr).map_or("?", |v| v.name.as_str())
-}
-
-fn status_kind_name(kind: fmi2StatusKind) -> &'static str {
-    match kind {
-        fmi2StatusKind::fmi2DoStepStatus => "fmi2DoStepStatus",
-        fmi2StatusKind::fmi2PendingStatus => "fmi2PendingStatus",
-        fmi2StatusKind::fmi2LastSuccessfulTime => "fmi2LastSuccessfulTime",
-        fmi2StatusKind::fmi2Terminated => "fmi2Terminated",
-        _ => "this status kind",
-    }
 }

@@ -1,0 +1,453 @@
+//! `target/fmu/VehicleBridge.ssp`: the vehicle–bridge system as an SSP 1.0 package
+//! (System Structure and Parameterization), so that SSP-aware tools run the same coupled
+//! system as `railvib cosim`.
+//!
+//! The archive holds
+//! * `SystemStructure.ssd`: the system `VehicleBridge` with the components `vehicle`
+//!   (`resources/RailVehicle.fmu`) and `bridge` (`resources/RailBridge.fmu`), their connectors
+//!   (the coupled variables, the recorded outputs and the parameters set) and the connections
+//!   `vehicle.wheel_load[j] → bridge.force[j]`, `vehicle.x_wheelset[j] → bridge.x_load[j]`,
+//!   `bridge.rail_z[j] → vehicle.rail_z[j]`; units; a DefaultExperiment covering the passage;
+//! * `resources/parameters.ssv`: the parameter set, bound at the system level, so its names
+//!   carry the component prefix (`vehicle.track_model`, `bridge.EI`, …);
+//! * `resources/RailVehicle.fmu`, `resources/RailBridge.fmu` (stored, they are archives).
+//!
+//! fmpy 0.3.32's `simulate_ssp` reads the SSD but does not apply its ParameterBindings; pass
+//! it `parameter_set=read_ssv(ssp, resource="resources/parameters.ssv")` (its names match
+//! because they carry the component prefix). It sets every parameter through its type's
+//! setter, so only Real and Integer parameters are used here (it would turn any Boolean string
+//! into `true`).
+
+use railvib::bridge::BridgeParams;
+use railvib::fmi2::model_description::{escape, real};
+use railvib::params::Params;
+use std::fmt::Write as _;
+use std::fs;
+use std::io::Write as _;
+use std::path::Path;
+use zip::write::SimpleFileOptions;
+use zip::{CompressionMethod, DateTime, ZipWriter};
+
+/// Name of the SSD's system and of the parameter set.
+pub const SYSTEM_NAME: &str = "VehicleBridge";
+/// The parameter set inside the archive (also the ParameterBinding's source).
+pub const SSV_PATH: &str = "resources/parameters.ssv";
+
+/// The parameters written into `parameters.ssv` and the passage the DefaultExperiment covers.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SystemSetup {
+    /// Vehicle speed, m/s (`vehicle.speed`).
+    pub speed: f64,
+    /// Position of the leading wheelset at t = 0, m (`vehicle.x_start`, < 0: before the span).
+    pub x_start: f64,
+    /// The span: `bridge.L`, `bridge.EI`, `bridge.mu`, `bridge.zeta`, `bridge.n_modes`.
+    pub bridge: BridgeParams,
+    /// Distance from the leading to the last wheelset, m (for the DefaultExperiment only).
+    pub wheelbase: f64,
+}
+
+impl Default for SystemSetup {
+    /// 200 km/h, the leading wheelset 1 m before the span, the default bridge (the bridge
+    /// FMU's defaults: 25 m, EI = 3.0e10 N·m², μ = 15 000 kg/m, ζ = 0.02, 10 modes) and the
+    /// default (seed 001) vehicle.
+    fn default() -> Self {
+        let s = Params::default().wheelset_positions();
+        SystemSetup {
+            speed: 200.0 / 3.6,
+            x_start: -1.0,
+            bridge: BridgeParams::default(),
+            wheelbase: s[0] - s[3],
+        }
+    }
+}
+
+impl SystemSetup {
+    /// Time at which the last wheelset has left the span, plus 1 s of free vibration.
+    pub fn stop_time(&self) -> f64 {
+        (self.bridge.l + self.wheelbase - self.x_start) / self.speed + 1.0
+    }
+
+    /// `(name, value)` of every parameter of the set, component-prefixed; the value is the
+    /// XML text (Integer or Real).
+    fn parameters(&self) -> Vec<(&'static str, Value)> {
+        vec![
+            ("vehicle.track_model", Value::Integer(5)),
+            ("vehicle.speed", Value::Real(self.speed)),
+            ("vehicle.x_start", Value::Real(self.x_start)),
+            ("bridge.L", Value::Real(self.bridge.l)),
+            ("bridge.EI", Value::Real(self.bridge.ei)),
+            ("bridge.mu", Value::Real(self.bridge.mu)),
+            ("bridge.zeta", Value::Real(self.bridge.zeta)),
+            (
+                "bridge.n_modes",
+                Value::Integer(i32::try_from(self.bridge.n_modes).unwrap_or(i32::MAX)),
+            ),
+        ]
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+enum Value {
+    Real(f64),
+    Integer(i32),
+}
+
+/// One connector: name, kind, type element.
+struct Conn {
+    name: String,
+    kind: &'static str,
+    ty: Ty,
+}
+
+#[derive(Clone, Copy)]
+enum Ty {
+    Real(&'static str),
+    Integer,
+    Boolean,
+}
+
+fn conn(name: impl Into<String>, kind: &'static str, ty: Ty) -> Conn {
+    Conn {
+        name: name.into(),
+        kind,
+        ty,
+    }
+}
+
+fn indexed<'a>(base: &'a str, kind: &'static str, ty: Ty) -> impl Iterator<Item = Conn> + 'a {
+    (1..=4).map(move |j| conn(format!("{base}[{j}]"), kind, ty))
+}
+
+fn vehicle_connectors() -> Vec<Conn> {
+    let mut c: Vec<Conn> = indexed("rail_z", "input", Ty::Real("m")).collect();
+    c.extend(indexed("wheel_load", "output", Ty::Real("N")));
+    c.extend(indexed("x_wheelset", "output", Ty::Real("m")));
+    c.extend(indexed("contact_lost", "output", Ty::Boolean));
+    for a in ["acc_centre", "acc_bogie1", "acc_bogie2"] {
+        c.push(conn(a, "output", Ty::Real("m/s2")));
+    }
+    c.push(conn("track_model", "parameter", Ty::Integer));
+    c.push(conn("speed", "parameter", Ty::Real("m/s")));
+    c.push(conn("x_start", "parameter", Ty::Real("m")));
+    c
+}
+
+fn bridge_connectors() -> Vec<Conn> {
+    let mut c: Vec<Conn> = indexed("force", "input", Ty::Real("N")).collect();
+    c.extend(indexed("x_load", "input", Ty::Real("m")));
+    c.extend(indexed("rail_z", "output", Ty::Real("m")));
+    c.push(conn("z_midspan", "output", Ty::Real("m")));
+    c.push(conn("acc_midspan", "output", Ty::Real("m/s2")));
+    c.push(conn("L", "parameter", Ty::Real("m")));
+    c.push(conn("EI", "parameter", Ty::Real("N.m2")));
+    c.push(conn("mu", "parameter", Ty::Real("kg/m")));
+    c.push(conn("zeta", "parameter", Ty::Real("1")));
+    c.push(conn("n_modes", "parameter", Ty::Integer));
+    c
+}
+
+/// The connections of the coupled system: (start element, connector, end element, connector).
+pub fn connections() -> Vec<(&'static str, String, &'static str, String)> {
+    let mut v = Vec::new();
+    for j in 1..=4 {
+        v.push((
+            "vehicle",
+            format!("wheel_load[{j}]"),
+            "bridge",
+            format!("force[{j}]"),
+        ));
+        v.push((
+            "vehicle",
+            format!("x_wheelset[{j}]"),
+            "bridge",
+            format!("x_load[{j}]"),
+        ));
+        v.push((
+            "bridge",
+            format!("rail_z[{j}]"),
+            "vehicle",
+            format!("rail_z[{j}]"),
+        ));
+    }
+    v
+}
+
+/// Units used by the connectors: name and SI base-unit exponents (kg, m, s).
+const UNITS: &[(&str, i32, i32, i32)] = &[
+    ("m", 0, 1, 0),
+    ("m/s", 0, 1, -1),
+    ("m/s2", 0, 1, -2),
+    ("N", 1, 1, -2),
+    ("N.m2", 1, 3, -2),
+    ("kg/m", 1, -1, 0),
+];
+
+const NS: &str = "xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
+xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
+xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\"";
+
+fn component(o: &mut String, name: &str, source: &str, connectors: &[Conn]) {
+    let _ = writeln!(
+        o,
+        "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" \
+         source=\"{source}\">\n        <ssd:Connectors>"
+    );
+    for c in connectors {
+        let ty = match c.ty {
+            // dimensionless reals carry no unit (there is no unit "1" in the SSD's Units)
+            Ty::Real("1") => "<ssc:Real/>".to_string(),
+            Ty::Real(u) => format!("<ssc:Real unit=\"{}\"/>", escape(u)),
+            Ty::Integer => "<ssc:Integer/>".into(),
+            Ty::Boolean => "<ssc:Boolean/>".into(),
+        };
+        let _ = writeln!(
+            o,
+            "          <ssd:Connector name=\"{}\" kind=\"{}\">{ty}</ssd:Connector>",
+            escape(&c.name),
+            c.kind
+        );
+    }
+    let _ = writeln!(o, "        </ssd:Connectors>\n      </ssd:Component>");
+}
+
+/// `SystemStructure.ssd` (SSP 1.0).
+pub fn system_structure_ssd(setup: &SystemSetup) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(
+        o,
+        "<ssd:SystemStructureDescription {NS} version=\"1.0\" name=\"{SYSTEM_NAME}\" \
+         generationTool=\"railvib fmu-build\">"
+    );
+    // SSP 1.0 has no master settings: the advice on the step goes into a comment.
+    let _ = writeln!(
+        o,
+        "  <!-- Railway vehicle (track_model 5, external track) on a simply supported bridge \
+         span; parameters in {SSV_PATH} (names prefixed with the component). Communication \
+         step: the stiff wheel-rail contact (k_H) turns a held rail_z into an error force \
+         k_H*h*(rail velocity) that damps the bridge negatively, so a master with held inputs \
+         (fmpy's simulate_ssp) needs h of 0.1 ms (about 10 % error) to 12.5 us (1 %); with \
+         first-order input derivatives (linear extrapolation) 1 ms Gauss-Seidel (vehicle \
+         first) or 0.5 ms Jacobi is stable and within 2 % (railvib cosim, README). -->"
+    );
+    let _ = writeln!(
+        o,
+        "  <ssd:System name=\"{SYSTEM_NAME}\" description=\"vehicle–bridge interaction: \
+         wheel loads and positions to the bridge, rail displacement back to the vehicle\">"
+    );
+    let _ = writeln!(
+        o,
+        "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding \
+         type=\"application/x-ssp-parameter-set\" source=\"{SSV_PATH}\"/>\n    \
+         </ssd:ParameterBindings>"
+    );
+    let _ = writeln!(o, "    <ssd:Elements>");
+    component(
+        &mut o,
+        "vehicle",
+        "resources/RailVehicle.fmu",
+        &vehicle_connectors(),
+    );
+    component(
+        &mut o,
+        "bridge",
+        "resources/RailBridge.fmu",
+        &bridge_connectors(),
+    );
+    let _ = writeln!(o, "    </ssd:Elements>\n    <ssd:Connections>");
+    for (se, sc, ee, ec) in connections() {
+        let _ = writeln!(
+            o,
+            "      <ssd:Connection startElement=\"{se}\" startConnector=\"{}\" \
+             endElement=\"{ee}\" endConnector=\"{}\"/>",
+            escape(&sc),
+            escape(&ec)
+        );
+    }
+    let _ = writeln!(o, "    </ssd:Connections>\n  </ssd:System>\n  <ssd:Units>");
+    for (name, kg, m, s) in UNITS {
+        let mut attrs = String::new();
+        for (k, v) in [("kg", kg), ("m", m), ("s", s)] {
+            if *v != 0 {
+                let _ = write!(attrs, " {k}=\"{v}\"");
+            }
+        }
+        let _ = writeln!(
+            o,
+            "    <ssc:Unit name=\"{}\"><ssc:BaseUnit{attrs}/></ssc:Unit>",
+            escape(name)
+        );
+    }
+    let _ = writeln!(
+        o,
+        "  </ssd:Units>\n  <ssd:DefaultExperiment startTime=\"0\" stopTime=\"{}\"/>\n\
+         </ssd:SystemStructureDescription>",
+        real(setup.stop_time())
+    );
+    o
+}
+
+/// `resources/parameters.ssv` (SSP 1.0 parameter set).
+pub fn parameters_ssv(setup: &SystemSetup) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(
+        o,
+        "<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
+         version=\"1.0\" name=\"{SYSTEM_NAME}\">\n  <ssv:Parameters>"
+    );
+    for (name, v) in setup.parameters() {
+        let value = match v {
+            Value::Real(x) => format!("<ssv:Real value=\"{}\"/>", real(x)),
+            Value::Integer(i) => format!("<ssv:Integer value=\"{i}\"/>"),
+        };
+        let _ = writeln!(
+            o,
+            "    <ssv:Parameter name=\"{}\">{value}</ssv:Parameter>",
+            escape(name)
+        );
+    }
+    let _ = writeln!(o, "  </ssv:Parameters>\n</ssv:ParameterSet>");
+    o
+}
+
+/// Writes the `.ssp` archive to `out` from the two built FMUs (fixed timestamps, so the
+/// archive is reproducible). Fails on non-finite parameters or unreadable FMUs.
+pub fn write_ssp(
+    out: &Path,
+    vehicle_fmu: &Path,
+    bridge_fmu: &Path,
+    setup: &SystemSetup,
+) -> Result<(), String> {
+    for (name, v) in setup.parameters() {
+        if let Value::Real(x) = v {
+            if !x.is_finite() {
+                return Err(format!("parameter {name} = {x} is not a finite number"));
+            }
+        }
+    }
+    if !(setup.stop_time().is_finite() && setup.speed > 0.0) {
+        return Err(format!("speed {} must be positive", setup.speed));
+    }
+    setup
+        .bridge
+        .validate()
+        .map_err(|e| format!("bridge parameters: {e}"))?;
+    let read = |p: &Path| fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()));
+    let entries: Vec<(&str, Vec<u8>, CompressionMethod)> = vec![
+        (
+            "SystemStructure.ssd",
+            system_structure_ssd(setup).into_bytes(),
+            CompressionMethod::Deflated,
+        ),
+        (
+            SSV_PATH,
+            parameters_ssv(setup).into_bytes(),
+            CompressionMethod::Deflated,
+        ),
+        // FMUs are archives already: stored, not compressed again
+        (
+            "resources/RailVehicle.fmu",
+            read(vehicle_fmu)?,
+            CompressionMethod::Stored,
+        ),
+        (
+            "resources/RailBridge.fmu",
+            read(bridge_fmu)?,
+            CompressionMethod::Stored,
+        ),
+    ];
+    if let Some(dir) = out.parent() {
+        fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    let zip_err = |e: zip::result::ZipError| format!("cannot write {}: {e}", out.display());
+    let file =
+        fs::File::create(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let mut zip = ZipWriter::new(file);
+    let base = SimpleFileOptions::default()
+        .last_modified_time(DateTime::default())
+        .unix_permissions(0o644);
+    zip.add_directory("resources/", base.unix_permissions(0o755))
+        .map_err(zip_err)?;
+    for (name, bytes, method) in entries {
+        zip.start_file(name, base.compression_method(method))
+            .map_err(zip_err)?;
+        zip.write_all(&bytes)
+            .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+    }
+    zip.finish().map_err(zip_err)?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_input_is_connected_once_and_every_connection_has_connectors() {
+        // fmpy's simulate_ssp needs a connection for every input connector.
+        let v = vehicle_connectors();
+        let b = bridge_connectors();
+        let conns = connections();
+        for (comp, list) in [("vehicle", &v), ("bridge", &b)] {
+            for c in list.iter().filter(|c| c.kind == "input") {
+                let n = conns
+                    .iter()
+                    .filter(|(_, _, ee, ec)| *ee == comp && *ec == c.name)
+                    .count();
+                assert_eq!(n, 1, "{comp}.{}", c.name);
+            }
+        }
+        for (se, sc, ee, ec) in &conns {
+            let find = |e: &str, n: &str, kind: &str| {
+                let list = if e == "vehicle" { &v } else { &b };
+                list.iter().any(|c| c.name == n && c.kind == kind)
+            };
+            assert!(find(se, sc, "output"), "{se}.{sc}");
+            assert!(find(ee, ec, "input"), "{ee}.{ec}");
+        }
+        assert_eq!(conns.len(), 12);
+    }
+
+    #[test]
+    fn documents_name_what_they_bind() {
+        let s = SystemSetup::default();
+        let ssd = system_structure_ssd(&s);
+        assert!(ssd.contains("source=\"resources/parameters.ssv\""));
+        assert!(ssd.contains("<ssd:Component name=\"vehicle\""));
+        assert!(ssd.contains("startConnector=\"rail_z[3]\""));
+        let ssv = parameters_ssv(&s);
+        assert!(ssv.contains("name=\"vehicle.track_model\"><ssv:Integer value=\"5\"/>"));
+        assert!(ssv.contains("name=\"vehicle.speed\"><ssv:Real value=\"55.55555555555556\"/>"));
+        assert!(ssv.contains("name=\"bridge.EI\"><ssv:Real value=\"3e10\"/>"));
+        // 25 m span + 21.56 m wheelbase + 1 m run-in at 200 km/h, then 1 s
+        assert!((s.stop_time() - (47.56 / (200.0 / 3.6) + 1.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_archive_holds_the_four_entries() {
+        let dir = std::env::temp_dir().join(format!("ssp-test-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        let (v, b) = (dir.join("v.fmu"), dir.join("b.fmu"));
+        fs::write(&v, b"vehicle").unwrap();
+        fs::write(&b, b"bridge").unwrap();
+        let out = dir.join("x.ssp");
+        write_ssp(&out, &v, &b, &SystemSetup::default()).unwrap();
+        let bytes = fs::read(&out).unwrap();
+        for name in [
+            "SystemStructure.ssd",
+            SSV_PATH,
+            "resources/RailVehicle.fmu",
+            "resources/RailBridge.fmu",
+        ] {
+            let found = bytes.windows(name.len()).any(|w| w == name.as_bytes());
+            assert!(found, "{name}");
+        }
+        let bad = SystemSetup {
+            speed: f64::NAN,
+            ..Default::default()
+        };
+        assert!(write_ssp(&out, &v, &b, &bad).is_err());
+        fs::remove_dir_all(&dir).unwrap();
+    }
+}

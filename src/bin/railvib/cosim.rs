@@ -1,0 +1,696 @@
+//! `railvib cosim`: the vehicle FMU (external track, `track_model = 5`) coupled with the bridge
+//! FMU through the project's co-simulation master (`fmi_harness::cosim`).
+//!
+//! Connections (per wheelset j): `vehicle.wheel_load[j] → bridge.force[j]`,
+//! `vehicle.x_wheelset[j] → bridge.x_load[j]`, `bridge.rail_z[j] → vehicle.rail_z[j]`.
+//! With Gauss–Seidel the bridge steps first by default (`--order bridge-first`): it takes the
+//! wheel loads and positions of the step start (extrapolated), and the vehicle then takes the
+//! bridge's fresh rail displacements (interpolated over the step). The other order, with
+//! the stiff wheel–rail contact on the extrapolated side, is several times less accurate.
+
+use crate::common::{emit, outln, ModelArgs};
+use crate::plot::{Axis, Figure, LegendPos, Panel, Series};
+use fmi_harness::cosim::{
+    cosimulate, Component, Connection, CosimOptions, CosimResult, Extrapolation, Scheme,
+};
+use fmi_harness::{Fmu, StartValue};
+use railvib::bridge::coupled::{monolithic_passage, Passage, PassageSpec};
+use railvib::bridge::BridgeParams;
+use railvib::params::{EquipmentMount, Params, PARAMS};
+use serde_json::json;
+use std::path::{Path, PathBuf};
+
+/// Arguments of `railvib cosim`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The vehicle FMU (default: `../fmu/RailVehicle.fmu` next to this executable's directory,
+    /// else `target/fmu/RailVehicle.fmu`).
+    #[arg(long, value_name = "FMU")]
+    pub vehicle_fmu: Option<PathBuf>,
+    /// The bridge FMU (default: found like the vehicle FMU, `RailBridge.fmu`).
+    #[arg(long, value_name = "FMU")]
+    pub bridge_fmu: Option<PathBuf>,
+    /// Running speed, km/h.
+    #[arg(long, default_value_t = 200.0)]
+    pub speed_kmh: f64,
+    /// Communication step, s. Stable and within 0.5 % of the monolithic reference: 1 ms with
+    /// gauss-seidel, bridge first, linear (the defaults); 0.5 ms with jacobi + linear; held
+    /// inputs (--extrapolation none) need 0.1 ms (10 %) or less: the stiff wheel–rail contact
+    /// damps the bridge negatively otherwise (README, "Coupling").
+    #[arg(long, default_value_t = 1e-3)]
+    pub step: f64,
+    /// Coupling scheme: jacobi or gauss-seidel (in the order of --order).
+    #[arg(long, default_value = "gauss-seidel", value_parser = parse_scheme)]
+    pub scheme: Scheme,
+    /// Which FMU steps first in gauss-seidel: vehicle-first or bridge-first (the second one
+    /// gets the first one's outputs at the end of the step).
+    /// The bridge first is several times more accurate: the vehicle, whose stiff contact turns
+    /// any error of the rail position into a force, then interpolates the bridge's outputs.
+    #[arg(long, default_value = "bridge-first", value_parser = ["vehicle-first", "bridge-first"])]
+    pub order: String,
+    /// Input extrapolation: none (held inputs) or linear (slopes via fmi2SetRealInputDerivatives).
+    #[arg(long, default_value = "linear", value_parser = parse_extrapolation)]
+    pub extrapolation: Extrapolation,
+    /// Position of the leading wheelset at t = 0, m from the left support (negative: before
+    /// the span).
+    #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
+    pub x_start: f64,
+    /// End time, s (default: the last wheelset leaves the span, plus 1 s). Rounded up to a
+    /// whole number of communication steps.
+    #[arg(long)]
+    pub t_end: Option<f64>,
+    /// Vehicle parameter set: seed001, seed002, seed003, thesis.
+    #[arg(long, default_value = "seed001")]
+    pub preset: String,
+    /// A TOML or JSON vehicle parameter file (all fields, or `preset = "NAME"` plus overrides).
+    #[arg(long, value_name = "FILE", conflicts_with = "preset")]
+    pub params_file: Option<PathBuf>,
+    /// Suspended equipment: none, rigid, elastic (default: the preset's own).
+    #[arg(long)]
+    pub equipment: Option<String>,
+    /// Override a vehicle parameter, NAME=VALUE (repeatable; names as in `railvib params`).
+    #[arg(long = "param", value_name = "NAME=VALUE")]
+    pub params: Vec<String>,
+    /// Override a bridge parameter, NAME=VALUE (repeatable): L [m], EI [N·m²], mu [kg/m],
+    /// zeta [-], n_modes.
+    #[arg(long = "bridge-param", value_name = "NAME=VALUE")]
+    pub bridge_params: Vec<String>,
+    /// Write the time series (CSV): time, z_midspan, acc_midspan, acc_centre, acc_bogie1,
+    /// acc_bogie2, rail_z_j, wheel_load_j, contact_lost_j.
+    #[arg(long, value_name = "CSV")]
+    pub csv: Option<PathBuf>,
+    /// Plot midspan deflection and carbody accelerations (SVG).
+    #[arg(long, value_name = "SVG")]
+    pub plot: Option<PathBuf>,
+    /// Abscissa of the plot: time, or position of the leading wheelset.
+    #[arg(long, default_value = "time", value_parser = ["time", "position"])]
+    pub plot_over: String,
+    /// Also run the monolithic reference (`railvib::bridge::coupled::monolithic_passage`) at
+    /// the communication points and print the coupling error.
+    #[arg(long)]
+    pub reference: bool,
+    /// RK4 steps of the reference per communication step (default: a step of at most 20 µs).
+    #[arg(long)]
+    pub reference_substeps: Option<usize>,
+    /// Reproduce fmpy 0.3.32's simulate_ssp: connections start at 0 and communication points
+    /// are accumulated (t ← t + h). Use with --scheme jacobi --extrapolation none.
+    #[arg(long)]
+    pub fmpy_compatible: bool,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Echo the FMUs' logs to stderr.
+    #[arg(long)]
+    pub log: bool,
+}
+
+fn parse_scheme(s: &str) -> Result<Scheme, String> {
+    Scheme::from_name(s).ok_or_else(|| format!("'{s}': expected jacobi or gauss-seidel"))
+}
+
+fn parse_extrapolation(s: &str) -> Result<Extrapolation, String> {
+    Extrapolation::from_name(s).ok_or_else(|| format!("'{s}': expected none or linear"))
+}
+
+/// The FMU given, else `<exe dir>/../fmu/NAME` (the FMU built with this executable), else
+/// `target/fmu/NAME` (relative to the working directory, as `railvib simulate`).
+fn locate(given: &Option<PathBuf>, name: &str) -> Result<PathBuf, String> {
+    if let Some(p) = given {
+        return Ok(p.clone());
+    }
+    let mut tried = Vec::new();
+    if let Some(dir) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(Path::to_path_buf))
+    {
+        tried.push(dir.join("..").join("fmu").join(name));
+    }
+    tried.push(Path::new("target").join("fmu").join(name));
+    tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
+        format!(
+            "{name} not found (tried {}): build it with `cargo run --release -p fmu-build` or \
+             pass its path",
+            tried
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })
+}
+
+/// The bridge constants with every `--bridge-param` applied, validated.
+pub fn bridge_parameters(overrides: &[String]) -> Result<BridgeParams, String> {
+    let mut b = BridgeParams::default();
+    for s in overrides {
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("--bridge-param {s}: expected NAME=VALUE"))?;
+        let (name, value) = (name.trim(), value.trim());
+        let x: f64 = value
+            .parse()
+            .map_err(|_| format!("--bridge-param {s}: '{value}' is not a number"))?;
+        match name {
+            "L" => b.l = x,
+            "EI" => b.ei = x,
+            "mu" => b.mu = x,
+            "zeta" => b.zeta = x,
+            "n_modes" => {
+                if x.fract() != 0.0 || x < 0.0 {
+                    return Err(format!(
+                        "--bridge-param {s}: n_modes must be a whole number"
+                    ));
+                }
+                b.n_modes = x as usize;
+            }
+            _ => {
+                return Err(format!(
+                    "--bridge-param {s}: unknown bridge parameter '{name}' (L, EI, mu, zeta, \
+                     n_modes)"
+                ))
+            }
+        }
+    }
+    b.validate().map_err(|e| e.to_string())?;
+    Ok(b)
+}
+
+/// Default end time: the last wheelset has left the span, plus 1 s.
+pub fn default_t_end(p: &Params, b: &BridgeParams, speed: f64, x_start: f64) -> f64 {
+    let s = p.wheelset_positions();
+    (b.l + (s[0] - s[3]) - x_start) / speed + 1.0
+}
+
+/// What one coupled run needs besides the FMUs.
+struct Setup {
+    params: Params,
+    bridge: BridgeParams,
+    speed: f64,
+    x_start: f64,
+    t_end: f64,
+    options: CosimOptions,
+    /// Gauss–Seidel order: the bridge steps first.
+    bridge_first: bool,
+}
+
+/// The recorded variables, in CSV order, with their CSV names.
+fn recorded() -> Vec<(String, String)> {
+    let mut v: Vec<(String, String)> = [
+        ("bridge.z_midspan", "z_midspan"),
+        ("bridge.acc_midspan", "acc_midspan"),
+        ("vehicle.acc_centre", "acc_centre"),
+        ("vehicle.acc_bogie1", "acc_bogie1"),
+        ("vehicle.acc_bogie2", "acc_bogie2"),
+    ]
+    .iter()
+    .map(|(a, b)| (a.to_string(), b.to_string()))
+    .collect();
+    for (var, csv) in [
+        ("bridge.rail_z", "rail_z"),
+        ("vehicle.wheel_load", "wheel_load"),
+        ("vehicle.contact_lost", "contact_lost"),
+    ] {
+        for j in 1..=4 {
+            v.push((format!("{var}[{j}]"), format!("{csv}_{j}")));
+        }
+    }
+    v.push(("vehicle.x_wheelset[1]".into(), "x_wheelset_1".into()));
+    v
+}
+
+/// The spec's connections.
+fn connections() -> Vec<Connection> {
+    (1..=4)
+        .flat_map(|j| {
+            [
+                Connection::new(
+                    format!("vehicle.wheel_load[{j}]"),
+                    format!("bridge.force[{j}]"),
+                ),
+                Connection::new(
+                    format!("vehicle.x_wheelset[{j}]"),
+                    format!("bridge.x_load[{j}]"),
+                ),
+                Connection::new(
+                    format!("bridge.rail_z[{j}]"),
+                    format!("vehicle.rail_z[{j}]"),
+                ),
+            ]
+        })
+        .collect()
+}
+
+/// Every vehicle constant of `p` as FMU parameters (so presets and overrides reach the FMU),
+/// plus the external track, the speed and the start position.
+fn vehicle_parameters(p: &Params, speed: f64, x_start: f64) -> Vec<(String, StartValue)> {
+    let mut v: Vec<(String, StartValue)> = PARAMS
+        .iter()
+        .map(|info| (info.name.to_string(), StartValue::Real(info.get(p))))
+        .collect();
+    v.push((
+        "bending_modes".into(),
+        StartValue::Integer(p.bending_modes as i32),
+    ));
+    v.push((
+        "equipment".into(),
+        // the FMU's `equipment` codes (modelDescription): 0 none, 1 rigid, 2 elastic
+        StartValue::Integer(match p.equipment {
+            EquipmentMount::None => 0,
+            EquipmentMount::Rigid => 1,
+            EquipmentMount::Elastic => 2,
+        }),
+    ));
+    v.push(("track_model".into(), StartValue::Integer(5)));
+    v.push(("speed".into(), StartValue::Real(speed)));
+    v.push(("x_start".into(), StartValue::Real(x_start)));
+    v
+}
+
+fn bridge_fmu_parameters(b: &BridgeParams) -> Vec<(String, StartValue)> {
+    vec![
+        ("L".into(), StartValue::Real(b.l)),
+        ("EI".into(), StartValue::Real(b.ei)),
+        ("mu".into(), StartValue::Real(b.mu)),
+        ("zeta".into(), StartValue::Real(b.zeta)),
+        ("n_modes".into(), StartValue::Integer(b.n_modes as i32)),
+    ]
+}
+
+/// Formats a harness error with the FMU log it carries.
+fn with_log(e: fmi_harness::HarnessError) -> String {
+    let log: Vec<String> = e
+        .log()
+        .unwrap_or(&[])
+        .iter()
+        .map(|r| format!("  [{}] {}", r.category, r.message))
+        .collect();
+    if log.is_empty() {
+        e.to_string()
+    } else {
+        format!("{e}\nFMU log:\n{}", log.join("\n"))
+    }
+}
+
+fn run_cosim(vehicle: &Fmu, bridge: &Fmu, s: &Setup) -> Result<CosimResult, String> {
+    let components = [
+        Component {
+            name: "vehicle".into(),
+            fmu: vehicle,
+            parameters: vehicle_parameters(&s.params, s.speed, s.x_start),
+        },
+        Component {
+            name: "bridge".into(),
+            fmu: bridge,
+            parameters: bridge_fmu_parameters(&s.bridge),
+        },
+    ];
+    let mut components = components;
+    if s.bridge_first {
+        components.reverse();
+    }
+    cosimulate(&components, &connections(), &s.options).map_err(with_log)
+}
+
+/// Reference substeps: the given number, else an RK4 step of at most 20 µs (the reference's
+/// own default, ωh ≤ 0.05 for the fastest mode of the default system).
+fn substeps(given: Option<usize>, h: f64) -> usize {
+    given.unwrap_or_else(|| (h / 2e-5 - 1e-9).ceil().max(1.0) as usize)
+}
+
+fn run_reference(s: &Setup, sub: usize) -> Result<Passage, String> {
+    let spec = PassageSpec {
+        speed: s.speed,
+        x_start: s.x_start,
+        t_end: s.t_end,
+        dt_out: s.options.step_size,
+        substeps: sub,
+    };
+    monolithic_passage(&s.params, &s.bridge, &spec).map_err(|e| e.to_string())
+}
+
+/// max |a − b| / max |b| over the common communication points.
+fn rel_error(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len().min(b.len());
+    let peak = b[..n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let err = (0..n).fold(0.0f64, |m, k| m.max((a[k] - b[k]).abs()));
+    err / peak
+}
+
+fn peak_abs(y: &[f64]) -> f64 {
+    y.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+fn rms(y: &[f64]) -> f64 {
+    (y.iter().map(|x| x * x).sum::<f64>() / y.len().max(1) as f64).sqrt()
+}
+
+fn col<'a>(r: &'a CosimResult, name: &str) -> Result<&'a [f64], String> {
+    r.column(name)
+        .ok_or_else(|| format!("internal: {name} was not recorded"))
+}
+
+fn write_csv(r: &CosimResult, path: &Path) -> Result<(), String> {
+    let rec = recorded();
+    let mut header = vec!["time"];
+    header.extend(rec.iter().take(rec.len() - 1).map(|(_, c)| c.as_str()));
+    let cols: Vec<&[f64]> = rec
+        .iter()
+        .take(rec.len() - 1)
+        .map(|(n, _)| col(r, n))
+        .collect::<Result<_, _>>()?;
+    let rows =
+        (0..r.time.len()).map(|k| std::iter::once(r.time[k]).chain(cols.iter().map(move |c| c[k])));
+    let text = fmi_harness::csv::format(&header, rows);
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        }
+    }
+    std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+fn plot(
+    r: &CosimResult,
+    reference: Option<&Passage>,
+    over_position: bool,
+    title: &str,
+    path: &Path,
+) -> Result<(), String> {
+    let x: Vec<f64> = if over_position {
+        col(r, "vehicle.x_wheelset[1]")?.to_vec()
+    } else {
+        r.time.clone()
+    };
+    let x_axis = if over_position {
+        "leading wheelset position x₁ [m]"
+    } else {
+        "time t [s]"
+    };
+    let mm = |y: &[f64]| y.iter().map(|v| v * 1e3).collect::<Vec<_>>();
+    let mut deflection = Panel::new(
+        "Bridge midspan deflection (up positive)",
+        Axis::linear(x_axis),
+        Axis::linear("z_midspan [mm]"),
+    )
+    .legend(LegendPos::UpperRight)
+    .with(Series::new("co-simulation", x.clone(), mm(col(r, "bridge.z_midspan")?)).color(0));
+    if let Some(p) = reference {
+        let n = p.z_midspan.len().min(x.len());
+        deflection = deflection.with(
+            Series::new(
+                "monolithic reference",
+                x[..n].to_vec(),
+                mm(&p.z_midspan[..n]),
+            )
+            .color(1)
+            .dashed(),
+        );
+    }
+    let mut acc = Panel::new(
+        "Carbody vertical acceleration",
+        Axis::linear(x_axis),
+        Axis::linear("acceleration [m/s²]"),
+    )
+    .legend(LegendPos::UpperRight);
+    for (i, name) in ["acc_centre", "acc_bogie1", "acc_bogie2"]
+        .iter()
+        .enumerate()
+    {
+        acc = acc.with(
+            Series::new(
+                *name,
+                x.clone(),
+                col(r, &format!("vehicle.{name}"))?.to_vec(),
+            )
+            .color(i + 2),
+        );
+    }
+    if let Some(p) = reference {
+        let n = p.acc_centre.len().min(x.len());
+        acc = acc.with(
+            Series::new(
+                "acc_centre (monolithic)",
+                x[..n].to_vec(),
+                p.acc_centre[..n].to_vec(),
+            )
+            .color(1)
+            .dashed(),
+        );
+    }
+    Figure::new(title, 1)
+        .with(deflection)
+        .with(acc)
+        .write_svg(path)
+}
+
+pub fn run(a: Args) -> Result<(), String> {
+    let model_args = ModelArgs {
+        preset: a.preset.clone(),
+        params_file: a.params_file.clone(),
+        track: "external".into(),
+        equipment: a.equipment.clone(),
+        params: a.params.clone(),
+        json: a.json,
+    };
+    let params = model_args.parameters()?;
+    let bridge_p = bridge_parameters(&a.bridge_params)?;
+    if !(a.speed_kmh.is_finite() && a.speed_kmh > 0.0) {
+        return Err(format!("--speed-kmh must be positive, got {}", a.speed_kmh));
+    }
+    if !(a.step.is_finite() && a.step > 0.0) {
+        return Err(format!("--step must be positive, got {}", a.step));
+    }
+    if !a.x_start.is_finite() {
+        return Err(format!("--x-start must be a number, got {}", a.x_start));
+    }
+    let speed = a.speed_kmh / 3.6;
+    let t_end = a
+        .t_end
+        .unwrap_or_else(|| default_t_end(&params, &bridge_p, speed, a.x_start));
+    if !(t_end.is_finite() && t_end > 0.0) {
+        return Err(format!("--t-end must be positive, got {t_end}"));
+    }
+    // A whole number of steps, so the reference's output grid is the communication grid.
+    let n_steps = (t_end / a.step - 1e-9).ceil().max(1.0);
+    let t_end = n_steps * a.step;
+    let (scheme, extrapolation) = (a.scheme, a.extrapolation);
+    let options = CosimOptions {
+        start_time: 0.0,
+        stop_time: t_end,
+        step_size: a.step,
+        scheme,
+        extrapolation,
+        zero_initial_connectors: a.fmpy_compatible,
+        accumulate_time: a.fmpy_compatible,
+        outputs: recorded().into_iter().map(|(n, _)| n).collect(),
+        logging_on: a.log,
+        echo_log: a.log,
+    };
+    let setup = Setup {
+        params,
+        bridge: bridge_p,
+        speed,
+        x_start: a.x_start,
+        bridge_first: a.order == "bridge-first",
+        t_end,
+        options,
+    };
+
+    let vehicle_path = locate(&a.vehicle_fmu, "RailVehicle.fmu")?;
+    let bridge_path = locate(&a.bridge_fmu, "RailBridge.fmu")?;
+    let vehicle =
+        Fmu::open(&vehicle_path).map_err(|e| format!("{}: {e}", vehicle_path.display()))?;
+    let bridge = Fmu::open(&bridge_path).map_err(|e| format!("{}: {e}", bridge_path.display()))?;
+    let res = run_cosim(&vehicle, &bridge, &setup)?;
+
+    let reference = if a.reference {
+        Some(run_reference(
+            &setup,
+            substeps(a.reference_substeps, setup.options.step_size),
+        )?)
+    } else {
+        None
+    };
+    let errors = match &reference {
+        Some(p) => {
+            let n = p.time.len().min(res.time.len());
+            if let Some(k) =
+                (0..n).find(|&k| (p.time[k] - res.time[k]).abs() > 1e-9 * (1.0 + res.time[k]))
+            {
+                return Err(format!(
+                    "internal: reference time {} ≠ communication point {} at index {k}",
+                    p.time[k], res.time[k]
+                ));
+            }
+            Some((
+                rel_error(col(&res, "bridge.z_midspan")?, &p.z_midspan),
+                rel_error(col(&res, "vehicle.acc_centre")?, &p.acc_centre),
+            ))
+        }
+        None => None,
+    };
+
+    if let Some(path) = &a.csv {
+        write_csv(&res, path)?;
+    }
+    let scheme_name = match scheme {
+        Scheme::GaussSeidel => format!("{} ({})", scheme.name(), a.order),
+        _ => scheme.name().to_string(),
+    };
+    let title = format!(
+        "Vehicle–bridge, {} km/h: {}/{}, h = {} ms",
+        a.speed_kmh,
+        scheme_name,
+        extrapolation.name(),
+        a.step * 1e3
+    );
+    if let Some(path) = &a.plot {
+        plot(
+            &res,
+            reference.as_ref(),
+            a.plot_over == "position",
+            &title,
+            path,
+        )?;
+    }
+
+    // Summary.
+    let z = col(&res, "bridge.z_midspan")?;
+    let z_down = -z.iter().cloned().fold(f64::INFINITY, f64::min);
+    let deck_acc = peak_abs(col(&res, "bridge.acc_midspan")?);
+    let mut carbody = Vec::new();
+    for name in ["acc_centre", "acc_bogie1", "acc_bogie2"] {
+        let y = col(&res, &format!("vehicle.{name}"))?;
+        carbody.push((name, peak_abs(y), rms(y)));
+    }
+    let mut min_load = f64::INFINITY;
+    let mut lost = false;
+    for j in 1..=4 {
+        min_load = min_load.min(
+            col(&res, &format!("vehicle.wheel_load[{j}]"))?
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min),
+        );
+        lost |= col(&res, &format!("vehicle.contact_lost[{j}]"))?
+            .iter()
+            .any(|&b| b != 0.0);
+    }
+    let f1 = setup.bridge.omega(1) / (2.0 * std::f64::consts::PI);
+    let f_load = speed / (2.0 * setup.bridge.l);
+    let f_axle_groups = speed / (2.0 * setup.params.a_c);
+    let alpha = speed / setup.bridge.critical_speed();
+
+    let mut o = String::new();
+    if a.json {
+        let v = json!({
+            "speed_kmh": a.speed_kmh,
+            "step": a.step,
+            "scheme": scheme.name(),
+            "order": a.order,
+            "extrapolation": extrapolation.name(),
+            "fmpy_compatible": a.fmpy_compatible,
+            "t_end": t_end,
+            "steps": res.time.len() - 1,
+            "peak_midspan_deflection_m": z_down,
+            "peak_deck_acceleration": deck_acc,
+            "carbody": carbody.iter().map(|(n, p, r)| (n.to_string(), json!({"peak": p, "rms": r}))).collect::<serde_json::Map<_, _>>(),
+            "min_wheel_load_n": min_load,
+            "contact_lost": lost,
+            "bridge_f1_hz": f1,
+            "loading_frequency_hz": f_load,
+            "axle_group_frequency_hz": f_axle_groups,
+            "speed_parameter_alpha": alpha,
+            "warnings": res.warnings.len(),
+            "reference": errors.map(|(ez, ea)| json!({"z_midspan_rel_error": ez, "acc_centre_rel_error": ea})),
+        });
+        outln!(
+            o,
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+    } else {
+        outln!(
+            o,
+            "{title}\n{} + {}: {} steps to t = {:.4} s{}",
+            vehicle_path.display(),
+            bridge_path.display(),
+            res.time.len() - 1,
+            t_end,
+            if a.fmpy_compatible {
+                " (fmpy-compatible start)"
+            } else {
+                ""
+            }
+        );
+        outln!(
+            o,
+            "{:<40} {:>12}",
+            "peak midspan deflection [mm]",
+            format!("{:.4}", z_down * 1e3)
+        );
+        outln!(
+            o,
+            "{:<40} {:>12}",
+            "peak deck acceleration [m/s²]",
+            format!("{deck_acc:.4}")
+        );
+        for (n, p, r) in &carbody {
+            outln!(
+                o,
+                "{:<40} {:>12}",
+                format!("{n} peak / rms [m/s²]"),
+                format!("{p:.4} / {r:.4}")
+            );
+        }
+        outln!(
+            o,
+            "{:<40} {:>12}",
+            "min wheel load [kN]",
+            format!("{:.2}", min_load / 1e3)
+        );
+        outln!(
+            o,
+            "{:<40} {:>12}",
+            "contact lost",
+            if lost { "yes" } else { "no" }
+        );
+        outln!(o, "{:<40} {:>12}", "bridge f_1 [Hz]", format!("{f1:.3}"));
+        outln!(
+            o,
+            "{:<40} {:>12}",
+            "loading frequency V/(2L) [Hz]",
+            format!("{f_load:.3}")
+        );
+        outln!(
+            o,
+            "{:<40} {:>12}",
+            "bogie passage frequency V/(2a_c) [Hz]",
+            format!("{f_axle_groups:.3}")
+        );
+        outln!(
+            o,
+            "{:<40} {:>12}",
+            "speed parameter α = V/v_cr",
+            format!("{alpha:.4}")
+        );
+        if let Some((ez, ea)) = errors {
+            outln!(
+                o,
+                "against the monolithic reference (max error / monolithic peak):"
+            );
+            outln!(o, "{:<40} {:>12}", "  z_midspan", format!("{ez:.3e}"));
+            outln!(o, "{:<40} {:>12}", "  acc_centre", format!("{ea:.3e}"));
+        }
+        if !res.warnings.is_empty() {
+            outln!(
+                o,
+                "{} steps returned fmi2Warning (first at t = {} s, {})",
+                res.warnings.len(),
+                res.warnings[0].time,
+                res.warnings[0].component
+            );
+        }
+    }
+    emit(&o)
+}

@@ -1,0 +1,667 @@
+//! One RailBridge instance: the parameters, the exact modal step ([`crate::bridge`]) and FMU
+//! states, on the shared [`Core`] (call-sequence state machine, logging). Safe Rust only;
+//! [`crate::fmi2::functions`] is the C face, through [`Slave`].
+//!
+//! # What a communication step computes
+//!
+//! `fmi2DoStep(t, h)` advances every mode exactly (a 2×2 matrix exponential per mode, cached per
+//! step size) under the modal force p_n(t + τ) = p_n + τ·ṗ_n, linear over the step, with
+//! p_n = −(2/(μL))·Σ_j sin(nπx_j/L)·F_j. The line is the chord between the modal forces of
+//! the inputs at the step start and of the inputs extrapolated to its end with the first
+//! derivatives of `x_load` and `force` that `fmi2SetRealInputDerivatives` gave for this step
+//! (x_j + h·ẋ_j, F_j + h·Ḟ_j); without derivatives the force is held (they are reset to 0
+//! after each step). The chord rather than the tangent ṗ at the start keeps a load that
+//! crosses a support during the step from acting beyond it.
+//! A load off the span (x < 0 or x > L) acts on nothing.
+//!
+//! # Outputs are left limits
+//!
+//! At the end of the step the outputs are computed from the new modal state and the input
+//! used over the step, evaluated at its end: `rail_z[j]` = z(x_j + h·ẋ_j), `z_midspan` =
+//! z(L/2), `acc_midspan` = Σ sin(nπ/2)·q̈_n with the modal force at the step end. An input set at the
+//! new communication point acts over the next step only, so the outputs do not depend on it
+//! (`dependencies=""`): a master needs no algebraic loop through the bridge.
+//!
+//! At `fmi2ExitInitializationMode` the span starts in **static equilibrium** under the loads at
+//! the start time (q_n = p_n/ω_n², q̇_n = 0): with the vehicle before the span (the intended
+//! use, `x_start` < 0) that is the undeformed span.
+//!
+//! # Allocation
+//!
+//! `fmi2DoStep`, `fmi2SetReal` and `fmi2GetReal` do not allocate after initialisation, except
+//! for the first step with a new step size, which computes and caches its discretisation (an
+//! LRU of [`DISCRETE_CACHE`] entries keyed by the bits of h).
+
+use super::snapshot::Snapshot;
+use super::variables::{
+    variables, RealParam, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_RAIL_Z, OUT_Z_MIDSPAN,
+};
+use crate::bridge::{Bridge, BridgeParams, DiscreteBridge, MAX_MODES, N_LOADS};
+use crate::fmi2::component::StateData;
+use crate::fmi2::machine::{fail, Core, Failure, Func, MachineState, Res, Slave, TIME_TOLERANCE};
+use crate::fmi2::types::*;
+use crate::fmi2::variable::VarIndex;
+use std::ffi::{CStr, CString};
+
+/// Number of step sizes whose discretisation is kept (least recently used is replaced).
+pub const DISCRETE_CACHE: usize = 8;
+
+/// Every parameter of the FMU. `n_modes` is kept as set and checked when the model is built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Settings {
+    /// `L`, `EI`, `mu`, `zeta` ([`RealParam`] order).
+    pub reals: [f64; 4],
+    /// `n_modes`.
+    pub n_modes: i32,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        let p = BridgeParams::default();
+        Settings {
+            reals: RealParam::ALL.map(|r| r.get(&p)),
+            n_modes: p.n_modes as i32,
+        }
+    }
+}
+
+impl Settings {
+    /// The library's parameters, validated (the message names the variable).
+    pub fn params(&self) -> Result<BridgeParams, String> {
+        let n_modes = usize::try_from(self.n_modes)
+            .ok()
+            .filter(|n| (1..=MAX_MODES).contains(n))
+            .ok_or_else(|| {
+                format!(
+                    "invalid parameter n_modes = {}: the number of bridge modes must be between \
+                     1 and {MAX_MODES}",
+                    self.n_modes
+                )
+            })?;
+        let mut p = BridgeParams {
+            n_modes,
+            ..BridgeParams::default()
+        };
+        for r in RealParam::ALL {
+            r.set(&mut p, self.reals[r as usize]);
+        }
+        p.validate().map_err(|e| e.to_string())?;
+        Ok(p)
+    }
+
+    /// Feeds the settings' serialized bytes (the parameter block of an FMU state) to `f`.
+    pub fn visit_bytes(&self, f: &mut dyn FnMut(&[u8])) {
+        for v in self.reals {
+            f(&v.to_le_bytes());
+        }
+        f(&self.n_modes.to_le_bytes());
+    }
+
+    /// FNV-1a (64 bit) of [`Settings::visit_bytes`].
+    pub fn fingerprint(&self) -> u64 {
+        let mut h = crate::fmi2::fmu_state::Fnv1a::new();
+        self.visit_bytes(&mut |b| h.write(b));
+        h.finish()
+    }
+
+    /// Names the first parameter that differs (for error messages).
+    pub fn first_difference(&self, other: &Settings) -> String {
+        for r in RealParam::ALL {
+            let (a, b) = (self.reals[r as usize], other.reals[r as usize]);
+            if a.to_bits() != b.to_bits() {
+                return format!("{} = {a} vs {b}", r.name());
+            }
+        }
+        format!("n_modes = {} vs {}", self.n_modes, other.n_modes)
+    }
+}
+
+/// The inputs and the derivatives given for the next step.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Inputs {
+    /// `force[j]`, N.
+    pub force: [f64; N_LOADS],
+    /// `x_load[j]`, m.
+    pub x: [f64; N_LOADS],
+    /// d force_j/dt for the next step, N/s.
+    pub force_der: [f64; N_LOADS],
+    /// d x_j/dt for the next step, m/s.
+    pub x_der: [f64; N_LOADS],
+}
+
+/// The built span of an initialised instance and its preallocated work space.
+struct Simulation {
+    settings: Settings,
+    bridge: Bridge,
+    /// Interleaved modal state [q₁, q̇₁, …].
+    q: Vec<f64>,
+    /// The state before the last step (restored when a step overflows).
+    backup: Vec<f64>,
+    p: Vec<f64>,
+    pdot: Vec<f64>,
+    p_end: Vec<f64>,
+    cache: Vec<(u64, u64, DiscreteBridge)>,
+    tick: u64,
+    #[cfg(test)]
+    misses: usize,
+}
+
+impl Simulation {
+    fn build(s: &Settings) -> Result<Simulation, String> {
+        let p = s.params()?;
+        let bridge = Bridge::new(&p).map_err(|e| e.to_string())?;
+        let n = bridge.n_modes();
+        Ok(Simulation {
+            settings: *s,
+            q: vec![0.0; 2 * n],
+            backup: vec![0.0; 2 * n],
+            p: vec![0.0; n],
+            pdot: vec![0.0; n],
+            p_end: vec![0.0; n],
+            cache: Vec::with_capacity(DISCRETE_CACHE),
+            tick: 0,
+            #[cfg(test)]
+            misses: 0,
+            bridge,
+        })
+    }
+
+    /// The exact step for h, from the cache or computed (and cached).
+    fn discrete(&mut self, h: f64) -> Result<usize, String> {
+        self.tick += 1;
+        let key = h.to_bits();
+        let slot = match self.cache.iter().position(|e| e.0 == key) {
+            Some(i) => i,
+            None => {
+                #[cfg(test)]
+                {
+                    self.misses += 1;
+                }
+                let d = self.bridge.discretise(h).map_err(|e| e.to_string())?;
+                if self.cache.len() < DISCRETE_CACHE {
+                    self.cache.push((key, 0, d));
+                    self.cache.len() - 1
+                } else {
+                    let lru = (0..self.cache.len())
+                        .min_by_key(|&i| self.cache[i].1)
+                        .unwrap_or(0);
+                    self.cache[lru] = (key, 0, d);
+                    lru
+                }
+            }
+        };
+        self.cache[slot].1 = self.tick;
+        Ok(slot)
+    }
+
+    /// Static equilibrium under the loads `io` (q_n = p_n/ω_n², q̇_n = 0) and its outputs.
+    fn equilibrium(&mut self, io: &Inputs, outputs: &mut [f64; N_OUT]) {
+        self.bridge.modal_force(&io.x, &io.force, &mut self.p);
+        for (n, &w) in self.bridge.omega().iter().enumerate() {
+            self.q[2 * n] = self.p[n] / (w * w);
+            self.q[2 * n + 1] = 0.0;
+        }
+        self.p_end.copy_from_slice(&self.p);
+        self.outputs(&io.x, outputs);
+    }
+
+    /// The outputs of the current state with the loads at `x` and the modal force `p_end`.
+    fn outputs(&self, x: &[f64; N_LOADS], outputs: &mut [f64; N_OUT]) {
+        let mid = 0.5 * self.bridge.params().l;
+        for j in 0..N_LOADS {
+            outputs[OUT_RAIL_Z + j] = self.bridge.displacement(&self.q, x[j]);
+        }
+        outputs[OUT_Z_MIDSPAN] = self.bridge.displacement(&self.q, mid);
+        outputs[OUT_ACC_MIDSPAN] = self.bridge.acceleration(&self.q, &self.p_end, mid);
+    }
+}
+
+/// One RailBridge instance.
+pub struct Instance {
+    /// Logger, call-sequence state, time.
+    pub(crate) core: Core,
+    vars: VarIndex<VarKind>,
+    settings: Settings,
+    io: Inputs,
+    outputs: [f64; N_OUT],
+    sim: Option<Box<Simulation>>,
+}
+
+impl Instance {
+    /// A new instance in state Instantiated with the default parameters.
+    pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
+        Instance {
+            core: Core::new(name, callbacks, logging_on),
+            vars: VarIndex::new(variables()),
+            settings: Settings::default(),
+            io: Inputs::default(),
+            outputs: [0.0; N_OUT],
+            sim: None,
+        }
+    }
+
+    /// Number of discretisations computed so far (tests).
+    #[cfg(test)]
+    pub(crate) fn cache_misses(&self) -> usize {
+        self.sim.as_ref().map_or(0, |s| s.misses)
+    }
+
+    /// Builds the simulation if it is missing or the parameters changed.
+    fn ensure_sim(&mut self, f: Func) -> Result<(), Failure> {
+        if self
+            .sim
+            .as_ref()
+            .is_some_and(|s| s.settings == self.settings)
+        {
+            return Ok(());
+        }
+        match Simulation::build(&self.settings) {
+            Ok(sim) => {
+                self.sim = Some(Box::new(sim));
+                Ok(())
+            }
+            Err(msg) => {
+                self.sim = None;
+                Err(fail!(self.core, "{}: {msg}", f.name()))
+            }
+        }
+    }
+
+    /// Static equilibrium under the loads at the start time, and the initial outputs.
+    fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
+        self.ensure_sim(f)?;
+        if let Some(sim) = self.sim.as_mut() {
+            sim.equilibrium(&self.io, &mut self.outputs);
+        }
+        Ok(())
+    }
+
+    fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
+        self.core.check(Func::GetFMUstate)?;
+        self.core.trace(format_args!("fmi2GetFMUstate()"));
+        s.machine = self.core.state;
+        s.settings = self.settings;
+        s.start_time = self.core.start_time;
+        s.time = self.core.time;
+        s.io = self.io;
+        s.outputs = self.outputs;
+        s.q.clear();
+        if matches!(
+            self.core.state,
+            MachineState::StepComplete | MachineState::Terminated
+        ) {
+            if let Some(sim) = &self.sim {
+                s.q.extend_from_slice(&sim.q);
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// A state taken before initialisation adopts its parameters; one taken after is restored
+    /// only into an instance with identical parameters.
+    fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
+        self.core.check(Func::SetFMUstate)?;
+        self.core.trace(format_args!("fmi2SetFMUstate()"));
+        match s.machine {
+            MachineState::Instantiated | MachineState::InitializationMode => {
+                self.settings = s.settings;
+            }
+            MachineState::StepComplete | MachineState::Terminated => {
+                if self.settings != s.settings {
+                    let diff = s.settings.first_difference(&self.settings);
+                    return Err(fail!(
+                        self.core,
+                        "fmi2SetFMUstate: the FMU state was taken with other parameters \
+                         (first difference: {diff} in the state vs this instance); restore it \
+                         into an instance with the same parameters"
+                    ));
+                }
+                self.ensure_sim(Func::SetFMUstate)?;
+                let n = self.sim.as_ref().map_or(0, |sim| sim.q.len());
+                if n != s.q.len() {
+                    let len = s.q.len();
+                    return Err(fail!(
+                        self.core,
+                        "fmi2SetFMUstate: the FMU state has {len} state variables, the model {n}"
+                    ));
+                }
+                if let Some(sim) = self.sim.as_mut() {
+                    sim.q.copy_from_slice(&s.q);
+                }
+            }
+            MachineState::Error | MachineState::Fatal => {
+                return Err(fail!(
+                    self.core,
+                    "fmi2SetFMUstate: the FMU state is not restorable"
+                ));
+            }
+        }
+        self.core.state = s.machine;
+        self.core.start_time = s.start_time;
+        self.core.time = s.time;
+        self.io = s.io;
+        self.outputs = s.outputs;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn no_variable(&mut self, f: Func, ty: &str, vr: u32) -> Failure {
+        fail!(
+            self.core,
+            "{}: no {ty} variable has value reference {vr}",
+            f.name()
+        )
+    }
+}
+
+impl Slave for Instance {
+    fn core(&self) -> &Core {
+        &self.core
+    }
+
+    fn core_mut(&mut self) -> &mut Core {
+        &mut self.core
+    }
+
+    fn exit_initialization_mode(&mut self) -> Res {
+        self.core.check(Func::ExitInitializationMode)?;
+        self.core
+            .trace(format_args!("fmi2ExitInitializationMode()"));
+        self.initial_state(Func::ExitInitializationMode)?;
+        self.core.state = MachineState::StepComplete;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn reset(&mut self) -> Res {
+        self.core.check(Func::Reset)?;
+        self.core.trace(format_args!("fmi2Reset()"));
+        self.core.state = MachineState::Instantiated;
+        self.core.start_time = 0.0;
+        self.core.time = 0.0;
+        self.settings = Settings::default();
+        self.sim = None;
+        self.io = Inputs::default();
+        self.outputs = [0.0; N_OUT];
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Res {
+        self.core.check(Func::GetReal)?;
+        self.core
+            .trace(format_args!("fmi2GetReal(nvr = {})", vrs.len()));
+        if self.core.state == MachineState::InitializationMode
+            && vrs
+                .iter()
+                .any(|vr| matches!(self.vars.kind_of(*vr), Some(VarKind::Output(_))))
+        {
+            self.initial_state(Func::GetReal)?;
+        }
+        for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
+            *out = match self.vars.kind_of(vr) {
+                Some(VarKind::Force(j)) => self.io.force[j],
+                Some(VarKind::XLoad(j)) => self.io.x[j],
+                Some(VarKind::Output(i)) => self.outputs[i],
+                Some(VarKind::Real(r)) => self.settings.reals[r as usize],
+                _ => return Err(self.no_variable(Func::GetReal, "Real", vr)),
+            };
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Res {
+        self.core.check(Func::SetReal)?;
+        self.core
+            .trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
+        for (&vr, &x) in vrs.iter().zip(values.iter()) {
+            let kind = self.vars.kind_of(vr);
+            match kind {
+                Some(VarKind::Real(_)) if self.core.state == MachineState::StepComplete => {
+                    return Err(fail!(
+                        self.core,
+                        "fmi2SetReal: {} is a fixed parameter: it can only be set before \
+                         fmi2ExitInitializationMode (reset the instance to change it)",
+                        self.vars.name(vr)
+                    ))
+                }
+                Some(VarKind::Output(_)) => {
+                    return Err(fail!(
+                        self.core,
+                        "fmi2SetReal: {} is an output and cannot be set",
+                        self.vars.name(vr)
+                    ))
+                }
+                None | Some(VarKind::NModes) => {
+                    return Err(self.no_variable(Func::SetReal, "Real", vr))
+                }
+                _ => {}
+            }
+            if !x.is_finite() {
+                return Err(fail!(
+                    self.core,
+                    "fmi2SetReal: {} = {x} is not a finite number",
+                    self.vars.name(vr)
+                ));
+            }
+            match kind {
+                Some(VarKind::Force(j)) => self.io.force[j] = x,
+                Some(VarKind::XLoad(j)) => self.io.x[j] = x,
+                Some(VarKind::Real(r)) => self.settings.reals[r as usize] = x,
+                _ => {}
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Res {
+        self.core.check(Func::GetInteger)?;
+        for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
+            match self.vars.kind_of(vr) {
+                Some(VarKind::NModes) => *out = self.settings.n_modes,
+                _ => return Err(self.no_variable(Func::GetInteger, "Integer", vr)),
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Res {
+        self.core.check(Func::SetInteger)?;
+        for (&vr, &x) in vrs.iter().zip(values.iter()) {
+            match self.vars.kind_of(vr) {
+                Some(VarKind::NModes) if self.core.state == MachineState::StepComplete => {
+                    return Err(fail!(
+                        self.core,
+                        "fmi2SetInteger: n_modes is a fixed parameter: it can only be set before \
+                         fmi2ExitInitializationMode (reset the instance to change it)"
+                    ))
+                }
+                Some(VarKind::NModes) => self.settings.n_modes = x,
+                _ => return Err(self.no_variable(Func::SetInteger, "Integer", vr)),
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn get_boolean(&mut self, vrs: &[u32], _values: &mut [fmi2Boolean]) -> Res {
+        self.core.check(Func::GetBoolean)?;
+        match vrs.first() {
+            None => Ok(fmi2Status::fmi2OK),
+            Some(&vr) => Err(self.no_variable(Func::GetBoolean, "Boolean", vr)),
+        }
+    }
+
+    fn set_boolean(&mut self, vrs: &[u32], _values: &[fmi2Boolean]) -> Res {
+        self.core.check(Func::SetBoolean)?;
+        match vrs.first() {
+            None => Ok(fmi2Status::fmi2OK),
+            Some(&vr) => Err(self.no_variable(Func::SetBoolean, "Boolean", vr)),
+        }
+    }
+
+    fn get_string(&mut self, vrs: &[u32], _values: &mut [fmi2String]) -> Res {
+        self.core.check(Func::GetString)?;
+        match vrs.first() {
+            None => Ok(fmi2Status::fmi2OK),
+            Some(&vr) => Err(self.no_variable(Func::GetString, "String", vr)),
+        }
+    }
+
+    fn set_string(&mut self, vrs: &[u32], _values: &[Option<&CStr>]) -> Res {
+        self.core.check(Func::SetString)?;
+        match vrs.first() {
+            None => Ok(fmi2Status::fmi2OK),
+            Some(&vr) => Err(self.no_variable(Func::SetString, "String", vr)),
+        }
+    }
+
+    fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Res {
+        self.core.check(Func::SetRealInputDerivatives)?;
+        self.core.trace(format_args!(
+            "fmi2SetRealInputDerivatives(nvr = {})",
+            vrs.len()
+        ));
+        for ((&vr, &order), &x) in vrs.iter().zip(orders.iter()).zip(values.iter()) {
+            let kind = self.vars.kind_of(vr);
+            if !matches!(kind, Some(VarKind::Force(_) | VarKind::XLoad(_))) {
+                return Err(fail!(
+                    self.core,
+                    "fmi2SetRealInputDerivatives: value reference {vr} is not a Real input"
+                ));
+            }
+            if order != 1 {
+                return Err(fail!(
+                    self.core,
+                    "fmi2SetRealInputDerivatives: order {order} for {}: only first derivatives \
+                     (order 1) are used (the modal force is linear over a step)",
+                    self.vars.name(vr)
+                ));
+            }
+            if !x.is_finite() {
+                return Err(fail!(
+                    self.core,
+                    "fmi2SetRealInputDerivatives: derivative of {} = {x} is not a finite number",
+                    self.vars.name(vr)
+                ));
+            }
+            match kind {
+                Some(VarKind::Force(j)) => self.io.force_der[j] = x,
+                Some(VarKind::XLoad(j)) => self.io.x_der[j] = x,
+                _ => {}
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn do_step(&mut self, t: f64, h: f64) -> Res {
+        self.core.check(Func::DoStep)?;
+        self.core.trace(format_args!(
+            "fmi2DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
+        ));
+        if !(h.is_finite() && h > 0.0) {
+            return Err(fail!(
+                self.core,
+                "fmi2DoStep: communicationStepSize = {h} must be positive and finite"
+            ));
+        }
+        let now = self.core.time;
+        if !t.is_finite() || (t - now).abs() > TIME_TOLERANCE * t.abs().max(1.0) {
+            return Err(fail!(
+                self.core,
+                "fmi2DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
+                 (steps must continue from the last communication point)"
+            ));
+        }
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(fail!(
+                self.core,
+                "fmi2DoStep: internal: no model in state StepComplete"
+            ));
+        };
+        let io = self.io;
+        let slot = match sim.discrete(h) {
+            Ok(slot) => slot,
+            Err(msg) => return Err(fail!(self.core, "fmi2DoStep: {msg}")),
+        };
+        // The modal force is taken linear over the step between its values at the loads'
+        // positions and forces at both ends (the chord, not the tangent ṗ at the start): a
+        // load that leaves the span during the step then ends with zero force instead of
+        // being pushed on past the support. Without input derivatives it is held.
+        let mut x_end = io.x;
+        let mut f_end = io.force;
+        for j in 0..N_LOADS {
+            x_end[j] += h * io.x_der[j];
+            f_end[j] += h * io.force_der[j];
+        }
+        sim.bridge.modal_force(&io.x, &io.force, &mut sim.p);
+        sim.bridge.modal_force(&x_end, &f_end, &mut sim.p_end);
+        for ((d, &p), &e) in sim.pdot.iter_mut().zip(&sim.p).zip(&sim.p_end) {
+            *d = (e - p) / h;
+        }
+        sim.backup.copy_from_slice(&sim.q);
+        sim.cache[slot].2.step(&mut sim.q, &sim.p, &sim.pdot);
+        let mut outputs = [0.0; N_OUT];
+        sim.outputs(&x_end, &mut outputs);
+        if !(sim.q.iter().all(|v| v.is_finite()) && outputs.iter().all(|v| v.is_finite())) {
+            sim.q.copy_from_slice(&sim.backup);
+            return Err(fail!(
+                self.core,
+                "fmi2DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
+                 (the new state or outputs would not be finite numbers): the step size or the \
+                 inputs are too large; the state before the step is kept"
+            ));
+        }
+        self.outputs = outputs;
+        self.core.time = t + h;
+        self.io.force_der = [0.0; N_LOADS];
+        self.io.x_der = [0.0; N_LOADS];
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn directional_derivative(
+        &mut self,
+        _unknowns: &[u32],
+        _knowns: &[u32],
+        _dv_known: &[f64],
+        _dv_unknown: &mut [f64],
+    ) -> Res {
+        self.core.check(Func::GetDirectionalDerivative)?;
+        Err(fail!(
+            self.core,
+            "fmi2GetDirectionalDerivative: RailBridge does not provide directional derivatives \
+             (providesDirectionalDerivative = false)"
+        ))
+    }
+
+    fn empty_state(&self) -> StateData {
+        StateData::Bridge(Box::new(Snapshot::empty()))
+    }
+
+    fn fill_state(&mut self, s: &mut StateData) -> Res {
+        if !matches!(s, StateData::Bridge(_)) {
+            *s = self.empty_state();
+        }
+        match s {
+            StateData::Bridge(snap) => self.fill_snapshot(snap),
+            _ => Err(Failure),
+        }
+    }
+
+    fn restore(&mut self, s: &StateData) -> Res {
+        match s {
+            StateData::Bridge(snap) => self.restore_snapshot(snap),
+            other => {
+                self.core.check(Func::SetFMUstate)?;
+                Err(self.core.refuse(
+                    Func::SetFMUstate,
+                    &format!(
+                        "the FMU state belongs to {}, not to {}",
+                        other.model_identifier(),
+                        super::MODEL_IDENTIFIER
+                    ),
+                ))
+            }
+        }
+    }
+
+    fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
+        Snapshot::deserialize(bytes).map(|s| StateData::Bridge(Box::new(s)))
+    }
+}

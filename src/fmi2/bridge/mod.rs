@@ -1,0 +1,68 @@
+//! # RailBridge: a simply supported span under four moving loads, behind the shared plumbing
+//!
+//! The physics is [`crate::bridge`] (modal Euler–Bernoulli span, exact per-step
+//! discretisation); this module is its FMU face:
+//!
+//! * [`variables`] — the one table of variables (inputs `force[j]`, `x_load[j]`; outputs
+//!   `rail_z[j]`, `z_midspan`, `acc_midspan`; parameters `L`, `EI`, `mu`, `zeta`, `n_modes`);
+//! * [`instance`] — one instance: parameters, the modal state and its exact step, FMU states;
+//!   implements [`crate::fmi2::machine::Slave`];
+//! * [`snapshot`] — the snapshot of an instance and its versioned byte layout.
+//!
+//! Coupling with RailVehicle (`track_model = 5`): `wheel_load[j]` → `force[j]`,
+//! `x_wheelset[j]` → `x_load[j]`, `rail_z[j]` → the vehicle's `rail_z[j]`.
+
+pub mod instance;
+pub mod snapshot;
+pub mod variables;
+
+#[cfg(test)]
+mod tests;
+
+use super::model_description::{self, unit, Capabilities, ModelInfo, UnitDef};
+
+/// `modelIdentifier`: the name of the shared library in `binaries/<platform>/` (the same
+/// library as RailVehicle's, under this name).
+pub const MODEL_IDENTIFIER: &str = "RailBridge";
+
+/// The GUID in `modelDescription.xml`, checked by `fmi2Instantiate` (which creates a
+/// RailBridge instance for it). Change it whenever the variable table changes incompatibly.
+pub const GUID: &str = "{1b36a36e-e89f-416f-9c02-109fbcfe4467}";
+
+/// `<DefaultExperiment>`: start, stop, step (s).
+pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 5.0, 1e-3);
+
+/// Every unit a variable uses.
+pub const UNITS: &[UnitDef] = &[
+    unit("1", 0, 0, 0, 0),
+    unit("m", 0, 1, 0, 0),
+    unit("m/s2", 0, 1, -2, 0),
+    unit("kg/m", 1, -1, 0, 0),
+    unit("N", 1, 1, -2, 0),
+    unit("N.m2", 1, 3, -2, 0),
+];
+
+/// What `modelDescription.xml` says about RailBridge besides its variables.
+pub const INFO: ModelInfo = ModelInfo {
+    model_name: MODEL_IDENTIFIER,
+    model_identifier: MODEL_IDENTIFIER,
+    guid: GUID,
+    description: "Simply supported Euler-Bernoulli bridge span under four moving axle loads \
+                  (modal, sin(n*pi*x/L) modes with modal damping; exact discretisation of each \
+                  mode with the modal force linear over a step)",
+    units: UNITS,
+    default_experiment: DEFAULT_EXPERIMENT,
+    capabilities: Capabilities {
+        can_interpolate_inputs: true,
+        max_output_derivative_order: 0,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: true,
+        provides_directional_derivative: false,
+    },
+};
+
+/// RailBridge's `modelDescription.xml` (checked in as
+/// `modelDescription/RailBridge/modelDescription.xml`).
+pub fn model_description_xml() -> String {
+    model_description::model_description_xml(&INFO, &variables::variables())
+}

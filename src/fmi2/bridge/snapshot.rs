@@ -1,0 +1,263 @@
+//! RailBridge's FMU states: the snapshot behind an `fmi2FMUstate` pointer
+//! ([`crate::fmi2::component::StateData::Bridge`]), and its serialized form.
+//!
+//! A snapshot holds everything that determines the instance's future: the call-sequence
+//! state, the parameters, the start time and time, the inputs with their derivatives for the
+//! next step, the interleaved modal state [q₁, q̇₁, …] and the output buffer.
+//!
+//! # Serialized layout (format version 1, all numbers little-endian)
+//!
+//! | offset | bytes | field |
+//! |---|---|---|
+//! | 0 | 8 | magic `RBFMUST\0` |
+//! | 8 | 4 | format version (u32) = 1 |
+//! | 12 | 4 | reserved (u32) = 0 |
+//! | 16 | 8 | total length in bytes, checksum included (u64) |
+//! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
+//! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
+//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated (u32) |
+//! | 44 | 36 | parameter block: L, EI, mu, zeta (f64), n_modes (i32) |
+//! | 80 | 8 + 8 | start time, time (f64) |
+//! | 96 | 16 × 8 | force[1..4], x_load[1..4], their derivatives for the next step (f64) |
+//! | 224 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
+//! | | 4 + 8·6 | n_out (u32) = 6, output buffer rail_z[1..4], z_midspan, acc_midspan (f64) |
+//! | end − 4 | 4 | CRC-32 (IEEE 802.3) of all bytes before it |
+//!
+//! A blob is refused, with a message saying why, when it is truncated, has another magic,
+//! version or GUID hash, fails its checksum or has an inconsistent fingerprint or size.
+
+use super::instance::{Inputs, Settings};
+use super::variables::N_OUT;
+use super::GUID;
+use crate::bridge::MAX_MODES;
+use crate::fmi2::fmu_state::{crc32, guid_hash, Reader};
+use crate::fmi2::machine::MachineState;
+
+/// First bytes of a serialized RailBridge state.
+pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
+/// Version of the serialized layout.
+pub const FORMAT_VERSION: u32 = 1;
+const HEADER: usize = 44;
+const SETTINGS: usize = 4 * 8 + 4;
+
+/// A saved RailBridge state.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Call-sequence state.
+    pub(crate) machine: MachineState,
+    /// Every parameter.
+    pub(crate) settings: Settings,
+    /// Start time, s.
+    pub(crate) start_time: f64,
+    /// Time, s.
+    pub(crate) time: f64,
+    /// Inputs and their derivatives for the next step.
+    pub(crate) io: Inputs,
+    /// Modal state (empty before initialisation).
+    pub(crate) q: Vec<f64>,
+    /// Output buffer.
+    pub(crate) outputs: [f64; N_OUT],
+}
+
+impl Snapshot {
+    /// An empty snapshot (to be filled by the instance).
+    pub fn empty() -> Self {
+        Snapshot {
+            machine: MachineState::Instantiated,
+            settings: Settings::default(),
+            start_time: 0.0,
+            time: 0.0,
+            io: Inputs::default(),
+            q: Vec::new(),
+            outputs: [0.0; N_OUT],
+        }
+    }
+
+    /// Size of the serialized form, bytes.
+    pub fn serialized_size(&self) -> usize {
+        HEADER + SETTINGS + 16 + 16 * 8 + 4 + 8 * self.q.len() + 4 + 8 * N_OUT + 4
+    }
+
+    /// Writes the serialized form into `out` (exactly [`Snapshot::serialized_size`] bytes).
+    pub fn serialize_into(&self, out: &mut Vec<u8>) {
+        out.clear();
+        let total = self.serialized_size();
+        out.reserve(total);
+        out.extend_from_slice(&MAGIC);
+        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&0u32.to_le_bytes());
+        out.extend_from_slice(&(total as u64).to_le_bytes());
+        out.extend_from_slice(&guid_hash(GUID).to_le_bytes());
+        out.extend_from_slice(&self.settings.fingerprint().to_le_bytes());
+        out.extend_from_slice(&self.machine.code().to_le_bytes());
+        self.settings.visit_bytes(&mut |b| out.extend_from_slice(b));
+        let io = &self.io;
+        for v in [self.start_time, self.time]
+            .iter()
+            .chain(&io.force)
+            .chain(&io.x)
+            .chain(&io.force_der)
+            .chain(&io.x_der)
+        {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&(self.q.len() as u32).to_le_bytes());
+        for v in &self.q {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&(N_OUT as u32).to_le_bytes());
+        for v in &self.outputs {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        let crc = crc32(out);
+        out.extend_from_slice(&crc.to_le_bytes());
+        debug_assert_eq!(out.len(), total);
+    }
+
+    /// Parses a serialized state, checking everything the layout allows to check.
+    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
+        if bytes.len() < HEADER + 4 {
+            return Err(format!(
+                "the serialized FMU state is truncated: {} bytes, the header alone has {HEADER}",
+                bytes.len()
+            ));
+        }
+        if bytes[..8] != MAGIC {
+            return Err(
+                "the bytes are not a serialized FMU state of RailBridge (wrong magic)".into(),
+            );
+        }
+        let mut r = Reader { bytes, pos: 8 };
+        let version = r.u32()?;
+        if version != FORMAT_VERSION {
+            return Err(format!(
+                "serialized FMU state format version {version} is not supported (RailBridge reads version {FORMAT_VERSION})"
+            ));
+        }
+        let _reserved = r.u32()?;
+        let total = r.u64()?;
+        if total > bytes.len() as u64 {
+            return Err(format!(
+                "the serialized FMU state is truncated: {} of {total} bytes",
+                bytes.len()
+            ));
+        }
+        let total = total as usize;
+        if total < HEADER + 4 {
+            return Err(format!(
+                "the serialized FMU state's length field ({total}) is invalid"
+            ));
+        }
+        let body = &bytes[..total - 4];
+        let mut crc = [0u8; 4];
+        crc.copy_from_slice(&bytes[total - 4..total]);
+        if crc32(body) != u32::from_le_bytes(crc) {
+            return Err("the serialized FMU state is corrupted (checksum mismatch)".into());
+        }
+        let mut r = Reader {
+            bytes: body,
+            pos: 24,
+        };
+        if r.u64()? != guid_hash(GUID) {
+            return Err(
+                "the serialized FMU state belongs to another FMU (GUID hash differs)".into(),
+            );
+        }
+        let fingerprint = r.u64()?;
+        let code = r.u32()?;
+        let machine = MachineState::from_snapshot_code(code).ok_or_else(|| {
+            format!("the serialized FMU state has an invalid call-sequence state {code}")
+        })?;
+        let mut settings = Settings::default();
+        for v in settings.reals.iter_mut() {
+            *v = r.f64()?;
+        }
+        settings.n_modes = r.i32()?;
+        if settings.fingerprint() != fingerprint {
+            return Err(
+                "the serialized FMU state's parameter fingerprint does not match its parameters"
+                    .into(),
+            );
+        }
+        let start_time = r.f64()?;
+        let time = r.f64()?;
+        let mut io = Inputs::default();
+        for v in io
+            .force
+            .iter_mut()
+            .chain(io.x.iter_mut())
+            .chain(io.force_der.iter_mut())
+            .chain(io.x_der.iter_mut())
+        {
+            *v = r.f64()?;
+        }
+        let n_q = r.u32()? as usize;
+        if n_q > 2 * MAX_MODES || n_q % 2 != 0 {
+            return Err(format!(
+                "the serialized FMU state has {n_q} state variables (an even number up to {})",
+                2 * MAX_MODES
+            ));
+        }
+        let mut q = Vec::with_capacity(n_q);
+        for _ in 0..n_q {
+            q.push(r.f64()?);
+        }
+        let n_out = r.u32()? as usize;
+        if n_out != N_OUT {
+            return Err(format!(
+                "the serialized FMU state has {n_out} outputs, RailBridge {N_OUT}"
+            ));
+        }
+        let mut outputs = [0.0; N_OUT];
+        for v in outputs.iter_mut() {
+            *v = r.f64()?;
+        }
+        if r.pos != body.len() {
+            return Err(format!(
+                "the serialized FMU state has {} unexpected bytes before its checksum",
+                body.len() - r.pos
+            ));
+        }
+        Ok(Snapshot {
+            machine,
+            settings,
+            start_time,
+            time,
+            io,
+            q,
+            outputs,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_and_every_corruption_refused() {
+        let mut s = Snapshot::empty();
+        s.q = vec![1.0, -2.0, 3.5, 0.25];
+        s.outputs[4] = 7.0;
+        s.io.x[2] = 12.5;
+        let mut blob = Vec::new();
+        s.serialize_into(&mut blob);
+        assert_eq!(blob.len(), s.serialized_size());
+        let back = Snapshot::deserialize(&blob).unwrap();
+        assert_eq!(back.q, s.q);
+        assert_eq!(back.outputs, s.outputs);
+        assert_eq!(back.io, s.io);
+        assert_eq!(back.settings, s.settings);
+        for n in 0..blob.len() {
+            assert!(
+                Snapshot::deserialize(&blob[..n]).is_err(),
+                "truncated to {n}"
+            );
+        }
+        for i in 0..blob.len() {
+            let mut c = blob.clone();
+            c[i] ^= 0x10;
+            assert!(Snapshot::deserialize(&c).is_err(), "flip at {i}");
+        }
+    }
+}

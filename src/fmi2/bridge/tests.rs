@@ -1,0 +1,588 @@
+//! Tests of RailBridge through the exported C functions (the same ones RailVehicle uses,
+//! dispatched on the GUID).
+
+use super::instance::Instance;
+use super::variables::*;
+use super::GUID;
+use crate::bridge::BridgeParams;
+use crate::fmi2::component::{Component, Model};
+use crate::fmi2::functions::*;
+use crate::fmi2::machine::MachineState;
+use crate::fmi2::types::fmi2Status::*;
+use crate::fmi2::types::*;
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+const FORCE: [u32; 4] = [VR_FORCE, VR_FORCE + 1, VR_FORCE + 2, VR_FORCE + 3];
+const X_LOAD: [u32; 4] = [VR_X_LOAD, VR_X_LOAD + 1, VR_X_LOAD + 2, VR_X_LOAD + 3];
+const RAIL_Z: [u32; 4] = [VR_RAIL_Z, VR_RAIL_Z + 1, VR_RAIL_Z + 2, VR_RAIL_Z + 3];
+const L: u32 = VR_PARAMS + RealParam::L as u32;
+const EI: u32 = VR_PARAMS + RealParam::Ei as u32;
+const MU: u32 = VR_PARAMS + RealParam::Mu as u32;
+const ZETA: u32 = VR_PARAMS + RealParam::Zeta as u32;
+
+struct Fmu(fmi2Component);
+
+impl Fmu {
+    fn with_guid(guid: &str) -> Fmu {
+        let name = CString::new("bridge").unwrap();
+        let guid = CString::new(guid).unwrap();
+        let cb = fmi2CallbackFunctions::NONE;
+        // SAFETY: valid strings and callbacks for the duration of the call.
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                guid.as_ptr(),
+                null(),
+                &cb,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        Fmu(c)
+    }
+
+    fn new() -> Fmu {
+        Fmu::with_guid(GUID)
+    }
+
+    fn model(&self) -> &Model {
+        // SAFETY: the component is alive while self is, and no call is running.
+        unsafe { &(*(self.0 as *const Component)).model }
+    }
+
+    fn inst(&self) -> &Instance {
+        match self.model() {
+            Model::Bridge(i) => i,
+            Model::Vehicle(_) => panic!("not a RailBridge instance"),
+        }
+    }
+
+    fn state(&self) -> MachineState {
+        self.inst().core.state()
+    }
+
+    fn last_log(&self) -> String {
+        self.inst()
+            .core
+            .log_records()
+            .last()
+            .map(|r| r.message.clone())
+            .unwrap_or_default()
+    }
+
+    fn set_real(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
+        // SAFETY: arrays of equal length.
+        unsafe { fmi2SetReal(self.0, vr.as_ptr(), vr.len(), v.as_ptr()) }
+    }
+
+    fn get_real(&self, vr: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut v = vec![0.0; vr.len()];
+        // SAFETY: arrays of equal length.
+        let s = unsafe { fmi2GetReal(self.0, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+
+    fn real(&self, vr: u32) -> f64 {
+        let (s, v) = self.get_real(&[vr]);
+        assert_eq!(s, fmi2OK, "{}", self.last_log());
+        v[0]
+    }
+
+    fn set_int(&self, vr: u32, v: i32) -> fmi2Status {
+        // SAFETY: one-element arrays.
+        unsafe { fmi2SetInteger(self.0, &vr, 1, &v) }
+    }
+
+    fn set_ders(&self, vr: &[u32], d: &[f64]) -> fmi2Status {
+        let order = vec![1; vr.len()];
+        // SAFETY: arrays of equal length.
+        unsafe {
+            fmi2SetRealInputDerivatives(self.0, vr.as_ptr(), vr.len(), order.as_ptr(), d.as_ptr())
+        }
+    }
+
+    fn setup_enter(&self) {
+        // SAFETY: valid component.
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(self.0, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
+            assert_eq!(fmi2EnterInitializationMode(self.0), fmi2OK);
+        }
+    }
+
+    fn exit(&self) -> fmi2Status {
+        // SAFETY: valid component.
+        unsafe { fmi2ExitInitializationMode(self.0) }
+    }
+
+    fn init(&self) {
+        self.setup_enter();
+        assert_eq!(self.exit(), fmi2OK, "{}", self.last_log());
+    }
+
+    fn step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: valid component.
+        unsafe { fmi2DoStep(self.0, t, h, 0) }
+    }
+
+    fn reset(&self) -> fmi2Status {
+        // SAFETY: valid component.
+        unsafe { fmi2Reset(self.0) }
+    }
+
+    fn get_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: valid component and state pointer.
+        unsafe { fmi2GetFMUstate(self.0, state) }
+    }
+
+    fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: valid component; state made by this library.
+        unsafe { fmi2SetFMUstate(self.0, state) }
+    }
+
+    fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: valid component; state made by this library or NULL.
+        unsafe { fmi2FreeFMUstate(self.0, state) }
+    }
+
+    fn serialize(&self, state: fmi2FMUstate) -> Vec<u8> {
+        let mut size = 0usize;
+        // SAFETY: valid component, state and size pointer.
+        assert_eq!(
+            unsafe { fmi2SerializedFMUstateSize(self.0, state, &mut size) },
+            fmi2OK
+        );
+        let mut blob = vec![0u8; size];
+        // SAFETY: blob holds size bytes.
+        let s = unsafe {
+            fmi2SerializeFMUstate(self.0, state, blob.as_mut_ptr() as *mut fmi2Byte, size)
+        };
+        assert_eq!(s, fmi2OK);
+        blob
+    }
+
+    fn deserialize(&self, blob: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: blob holds blob.len() bytes; state is NULL or ours.
+        unsafe {
+            fmi2DeSerializeFMUstate(self.0, blob.as_ptr() as *const fmi2Byte, blob.len(), state)
+        }
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        // SAFETY: made by fmi2Instantiate, freed once.
+        unsafe { fmi2FreeInstance(self.0) }
+    }
+}
+
+/// −P·L³/(48·EI): the static midspan deflection of the Euler–Bernoulli beam (positive up).
+fn beam_midspan(p: f64, b: &BridgeParams) -> f64 {
+    -p * b.l.powi(3) / (48.0 * b.ei)
+}
+
+#[test]
+fn the_guid_selects_the_model() {
+    assert!(matches!(Fmu::new().model(), Model::Bridge(_)));
+    assert!(matches!(
+        Fmu::with_guid(crate::fmi2::vehicle::GUID).model(),
+        Model::Vehicle(_)
+    ));
+    let name = c"x";
+    let cb = fmi2CallbackFunctions::NONE;
+    // SAFETY: valid strings and callbacks.
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            fmi2Type::fmi2CoSimulation,
+            c"{00000000-0000-0000-0000-000000000000}".as_ptr(),
+            null(),
+            &cb,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+}
+
+/// A load P held at midspan on a span that started undeformed: with damping the midspan
+/// settles to the modal static deflection, which is −PL³/(48EI) up to the truncation after
+/// n_modes = 10 (odd modes only: the remainder is ~1e-4 relative). `rail_z[1]` under the load
+/// is the same point. A span initialised with the load on starts there at once.
+#[test]
+fn a_static_midspan_load_settles_to_the_beam_formula() {
+    let p_load = 1.0e5;
+    let b = BridgeParams {
+        zeta: 0.1,
+        ..BridgeParams::default()
+    };
+    let exact = beam_midspan(p_load, &b);
+    let f = Fmu::new();
+    assert_eq!(f.set_real(&[ZETA], &[b.zeta]), fmi2OK);
+    f.init();
+    assert_eq!(f.real(VR_Z_MIDSPAN), 0.0, "unloaded at the start");
+    assert_eq!(
+        f.set_real(&[FORCE[0], X_LOAD[0]], &[p_load, 0.5 * b.l]),
+        fmi2OK
+    );
+    let h = 2e-3;
+    let mut peak: f64 = 0.0;
+    for k in 0..5000 {
+        assert_eq!(f.step(k as f64 * h, h), fmi2OK, "{}", f.last_log());
+        peak = peak.min(f.real(VR_Z_MIDSPAN));
+    }
+    let z = f.real(VR_Z_MIDSPAN);
+    let rel = (z / exact - 1.0).abs();
+    println!("z_midspan {z:.6e} m vs -PL^3/(48EI) {exact:.6e} m: rel. error {rel:.2e}");
+    assert!(rel < 5e-3, "{z} vs {exact}");
+    assert!(
+        peak < 1.2 * exact,
+        "a suddenly applied load overshoots: {peak}"
+    );
+    assert!(
+        (f.real(RAIL_Z[0]) - z).abs() < 1e-15,
+        "rail_z[1] is under the load"
+    );
+    assert_eq!(f.real(RAIL_Z[1]), 0.0, "x_load[2] = 0 is the support");
+    assert!(f.real(VR_ACC_MIDSPAN).abs() < 1e-6, "at rest");
+
+    let g = Fmu::new();
+    g.set_real(&[FORCE[0], X_LOAD[0]], &[p_load, 0.5 * b.l]);
+    g.init();
+    let z0 = g.real(VR_Z_MIDSPAN);
+    assert!(
+        (z0 / exact - 1.0).abs() < 5e-3,
+        "initial static equilibrium {z0}"
+    );
+    assert!(
+        (z0 - z).abs() < 1e-6 * exact.abs(),
+        "the same modal deflection"
+    );
+}
+
+/// After a midspan load is released the span rings at f_1 = (π/(2L²))·√(EI/μ) = 3.55 Hz
+/// (the odd higher modes are 81× smaller in amplitude).
+#[test]
+fn free_vibration_has_the_first_eigenfrequency() {
+    let b = BridgeParams::default();
+    let f1 = b.omega(1) / (2.0 * std::f64::consts::PI);
+    assert!((f1 - 3.55).abs() < 0.01);
+    let f = Fmu::new();
+    f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, 0.5 * b.l]);
+    f.init();
+    f.set_real(&[FORCE[0]], &[0.0]);
+    let h = 1e-4;
+    let (mut crossings, mut last) = (Vec::new(), f.real(VR_Z_MIDSPAN));
+    for k in 0..30_000 {
+        f.step(k as f64 * h, h);
+        let z = f.real(VR_Z_MIDSPAN);
+        if last < 0.0 && z >= 0.0 {
+            // Linear interpolation of the upward zero crossing.
+            crossings.push((k as f64 + last / (last - z)) * h);
+        }
+        last = z;
+    }
+    let n = crossings.len();
+    assert!(n > 8, "{n} crossings");
+    let period = (crossings[n - 1] - crossings[0]) / (n - 1) as f64;
+    let fd = f1 * (1.0 - b.zeta * b.zeta).sqrt();
+    println!("measured {:.4} Hz, damped f_1 {fd:.4} Hz", 1.0 / period);
+    assert!((1.0 / period / fd - 1.0).abs() < 2e-3);
+}
+
+/// With fmi2SetRealInputDerivatives the modal force is linear over the step, so a force
+/// ramp F = a·t at a fixed point is integrated exactly at any step size: 100 steps of 10 ms
+/// equal 1000 steps of 1 ms (to rounding), while held inputs lag by half a step. For a moving
+/// load the rate term φ'(x)·ẋ·F makes the step second order: at 5 ms its error is far below
+/// the held input's.
+#[test]
+fn input_derivatives_make_the_force_linear_over_the_step() {
+    let b = BridgeParams::default();
+    let a = 2e5; // N/s
+    let ramp = |h: f64, n: usize, ders: bool| -> f64 {
+        let f = Fmu::new();
+        f.set_real(&[X_LOAD[0]], &[0.3 * b.l]);
+        f.init();
+        for k in 0..n {
+            let t = k as f64 * h;
+            f.set_real(&[FORCE[0]], &[a * t]);
+            if ders {
+                assert_eq!(f.set_ders(&[FORCE[0]], &[a]), fmi2OK);
+            }
+            assert_eq!(f.step(t, h), fmi2OK);
+        }
+        f.real(VR_Z_MIDSPAN)
+    };
+    let coarse = ramp(1e-2, 100, true);
+    let fine = ramp(1e-3, 1000, true);
+    let held = ramp(1e-2, 100, false);
+    println!("ramp: coarse {coarse:e}, fine {fine:e}, held {held:e}");
+    assert!(
+        (coarse - fine).abs() < 1e-9 * fine.abs(),
+        "{coarse} vs {fine}"
+    );
+    assert!(
+        (held - fine).abs() > 1e-3 * fine.abs(),
+        "held differs: {held}"
+    );
+
+    let v = 30.0;
+    let moving = |h: f64, ders: bool| -> f64 {
+        let f = Fmu::new();
+        f.init();
+        let n = (0.6 / h).round() as usize;
+        for k in 0..n {
+            let t = k as f64 * h;
+            f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, v * t]);
+            if ders {
+                f.set_ders(&[X_LOAD[0]], &[v]);
+            }
+            assert_eq!(f.step(t, h), fmi2OK);
+        }
+        f.real(VR_Z_MIDSPAN)
+    };
+    let reference = moving(5e-5, true);
+    let with = (moving(5e-3, true) - reference).abs();
+    let without = (moving(5e-3, false) - reference).abs();
+    println!("moving load at 5 ms: error {with:e} with derivatives, {without:e} held");
+    assert!(with < 0.2 * without, "{with} vs {without}");
+    assert!(with < 1e-2 * reference.abs(), "{with} vs {reference}");
+}
+
+#[test]
+fn bad_inputs_parameters_and_call_sequences_are_refused_with_the_name() {
+    let f = Fmu::new();
+    assert_eq!(f.step(0.0, 1e-3), fmi2Error);
+    assert!(f
+        .last_log()
+        .contains("Illegal call sequence: fmi2DoStep in state Instantiated"));
+    assert_eq!(f.reset(), fmi2OK);
+    f.init();
+    assert_eq!(
+        f.set_real(&[FORCE[0], FORCE[1]], &[1.0, f64::NAN]),
+        fmi2Error
+    );
+    assert!(f.last_log().contains("force[2] = NaN"), "{}", f.last_log());
+    assert_eq!(f.state(), MachineState::Error);
+    f.reset();
+    f.init();
+    assert_eq!(f.set_real(&[X_LOAD[3]], &[f64::NEG_INFINITY]), fmi2Error);
+    assert!(f.last_log().contains("x_load[4] = -inf"));
+    f.reset();
+    f.init();
+    assert_eq!(f.set_ders(&[FORCE[2]], &[f64::INFINITY]), fmi2Error);
+    assert!(f.last_log().contains("derivative of force[3] = inf"));
+    f.reset();
+    f.init();
+    assert_eq!(f.set_ders(&[VR_Z_MIDSPAN], &[1.0]), fmi2Error);
+    assert!(f.last_log().contains("not a Real input"));
+    f.reset();
+    f.init();
+    assert_eq!(f.set_real(&[RAIL_Z[0]], &[1.0]), fmi2Error);
+    assert!(f.last_log().contains("rail_z[1] is an output"));
+    for (vr, v, name) in [
+        (L, -25.0, "L = -25"),
+        (EI, 0.0, "EI = 0"),
+        (MU, f64::MAX * 10.0, "mu = inf"),
+        (ZETA, 1.0, "zeta = 1"),
+    ] {
+        f.reset();
+        let s = f.set_real(&[vr], &[v]);
+        if v.is_finite() {
+            assert_eq!(s, fmi2OK);
+            f.setup_enter();
+            assert_eq!(f.exit(), fmi2Error);
+        } else {
+            assert_eq!(s, fmi2Error);
+        }
+        assert!(f.last_log().contains(name), "{name}: {}", f.last_log());
+    }
+    for n in [0, -3, 101] {
+        f.reset();
+        assert_eq!(f.set_int(VR_N_MODES, n), fmi2OK);
+        f.setup_enter();
+        assert_eq!(f.exit(), fmi2Error);
+        assert!(
+            f.last_log().contains(&format!("n_modes = {n}")),
+            "{}",
+            f.last_log()
+        );
+    }
+    f.reset();
+    f.init();
+    assert_eq!(f.set_real(&[L], &[30.0]), fmi2Error);
+    assert!(f.last_log().contains("L is a fixed parameter"));
+    f.reset();
+    f.init();
+    assert_eq!(f.set_int(VR_N_MODES, 5), fmi2Error);
+    assert!(f.last_log().contains("n_modes is a fixed parameter"));
+    for h in [0.0, -1e-3, f64::NAN, f64::INFINITY] {
+        f.reset();
+        f.init();
+        assert_eq!(f.step(0.0, h), fmi2Error);
+        assert!(f.last_log().contains("communicationStepSize"));
+    }
+    f.reset();
+    f.init();
+    assert_eq!(f.step(0.5, 1e-3), fmi2Error);
+    assert!(f.last_log().contains("currentCommunicationPoint = 0.5"));
+    f.reset();
+    f.init();
+    let (u, k, mut dv) = ([VR_Z_MIDSPAN], [FORCE[0]], [0.0]);
+    // SAFETY: one-element arrays.
+    let s = unsafe {
+        fmi2GetDirectionalDerivative(
+            f.0,
+            u.as_ptr(),
+            1,
+            k.as_ptr(),
+            1,
+            [1.0].as_ptr(),
+            dv.as_mut_ptr(),
+        )
+    };
+    assert_eq!(s, fmi2Error);
+    assert!(f
+        .last_log()
+        .contains("providesDirectionalDerivative = false"));
+    // An overflowing step (huge force) is refused and keeps the state.
+    f.reset();
+    f.init();
+    f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, 10.0]);
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    let before = f.get_real(&RAIL_Z).1;
+    assert_eq!(f.step(1e-3, 1e300), fmi2Error);
+    assert!(f.last_log().contains("overflows"), "{}", f.last_log());
+    assert_eq!(f.get_real(&RAIL_Z).1, before);
+}
+
+#[test]
+fn fmu_states_are_bit_identical_and_serialize() {
+    let run = |f: &Fmu, t0: f64, n: usize| -> Vec<u64> {
+        let mut out = Vec::new();
+        for k in 0..n {
+            let t = t0 + k as f64 * 1e-3;
+            for j in 0..4 {
+                f.set_real(&[FORCE[j], X_LOAD[j]], &[1e5, 30.0 * t - 2.5 * j as f64]);
+                f.set_ders(&[X_LOAD[j]], &[30.0]);
+            }
+            assert_eq!(f.step(t, 1e-3), fmi2OK);
+            out.extend(
+                f.get_real(&[RAIL_Z[0], RAIL_Z[3], VR_Z_MIDSPAN, VR_ACC_MIDSPAN])
+                    .1
+                    .iter()
+                    .map(|v| v.to_bits()),
+            );
+        }
+        out
+    };
+    let f = Fmu::new();
+    f.set_int(VR_N_MODES, 6);
+    f.init();
+    run(&f, 0.0, 200);
+    let mut st: fmi2FMUstate = null_mut();
+    assert_eq!(f.get_state(&mut st), fmi2OK);
+    let first = run(&f, 0.2, 300);
+    assert_eq!(f.set_state(st), fmi2OK);
+    assert_eq!(run(&f, 0.2, 300), first);
+    let blob = f.serialize(st);
+    let g = Fmu::new();
+    g.set_int(VR_N_MODES, 6);
+    let mut back: fmi2FMUstate = null_mut();
+    assert_eq!(g.deserialize(&blob, &mut back), fmi2OK, "{}", g.last_log());
+    assert_eq!(g.set_state(back), fmi2OK, "{}", g.last_log());
+    assert_eq!(run(&g, 0.2, 300), first);
+    // Another n_modes: refused, naming it.
+    let h = Fmu::new();
+    h.init();
+    let mut other: fmi2FMUstate = null_mut();
+    assert_eq!(h.deserialize(&blob, &mut other), fmi2OK);
+    assert_eq!(h.set_state(other), fmi2Error);
+    assert!(
+        h.last_log().contains("n_modes = 6 vs 10"),
+        "{}",
+        h.last_log()
+    );
+    // A RailVehicle state or blob is not a RailBridge one.
+    let v = Fmu::with_guid(crate::fmi2::vehicle::GUID);
+    let mut vs: fmi2FMUstate = null_mut();
+    assert_eq!(v.get_state(&mut vs), fmi2OK);
+    h.reset();
+    assert_eq!(h.set_state(vs), fmi2Error);
+    assert!(
+        h.last_log().contains("belongs to RailVehicle"),
+        "{}",
+        h.last_log()
+    );
+    let vblob = v.serialize(vs);
+    h.reset();
+    let mut x: fmi2FMUstate = null_mut();
+    assert_eq!(h.deserialize(&vblob, &mut x), fmi2Error);
+    assert!(h.last_log().contains("magic"));
+    v.free_state(&mut vs);
+    h.free_state(&mut other);
+    g.free_state(&mut back);
+    f.free_state(&mut st);
+    assert!(st.is_null());
+}
+
+#[test]
+fn stepping_does_not_allocate() {
+    let f = Fmu::new();
+    f.init();
+    let vrs: Vec<u32> = RAIL_Z
+        .iter()
+        .copied()
+        .chain([VR_Z_MIDSPAN, VR_ACC_MIDSPAN])
+        .collect();
+    let mut y = vec![0.0; vrs.len()];
+    let order = [1; 4];
+    f.step(0.0, 1e-3);
+    let before = crate::fmi2::tests::allocations();
+    for k in 1..300 {
+        let t = k as f64 * 1e-3;
+        let x = [30.0 * t, 30.0 * t - 2.5, 30.0 * t - 17.5, 30.0 * t - 20.0];
+        let v = [30.0; 4];
+        // SAFETY: arrays of matching lengths.
+        unsafe {
+            assert_eq!(fmi2SetReal(f.0, X_LOAD.as_ptr(), 4, x.as_ptr()), fmi2OK);
+            assert_eq!(
+                fmi2SetReal(f.0, FORCE.as_ptr(), 4, [1.1e5; 4].as_ptr()),
+                fmi2OK
+            );
+            assert_eq!(
+                fmi2SetRealInputDerivatives(f.0, X_LOAD.as_ptr(), 4, order.as_ptr(), v.as_ptr()),
+                fmi2OK
+            );
+            assert_eq!(fmi2DoStep(f.0, t, 1e-3, 0), fmi2OK);
+            assert_eq!(
+                fmi2GetReal(f.0, vrs.as_ptr(), vrs.len(), y.as_mut_ptr()),
+                fmi2OK
+            );
+        }
+    }
+    assert_eq!(crate::fmi2::tests::allocations() - before, 0);
+    assert_eq!(f.inst().cache_misses(), 1);
+}
+
+#[test]
+fn every_unit_is_defined() {
+    crate::fmi2::model_description::check_units(super::UNITS, &variables()).unwrap();
+}
+
+/// The checked-in file is what the code generates (`cargo run -p fmu-build --release`
+/// rewrites it).
+#[test]
+fn checked_in_model_description_is_current() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/modelDescription/RailBridge/modelDescription.xml"
+    );
+    let on_disk = std::fs::read_to_string(path).unwrap_or_default();
+    assert!(
+        on_disk == super::model_description_xml(),
+        "modelDescription/RailBridge/modelDescription.xml is out of date: run `cargo run -p fmu-build --release`"
+    );
+}

@@ -1,0 +1,256 @@
+//! The one table of RailBridge's variables: the instance dispatches on it and
+//! `modelDescription.xml` (and the FMU's documentation) is generated from it.
+//!
+//! # Value references (stable)
+//!
+//! | range | variables | type |
+//! |---|---|---|
+//! | 1–4 | inputs `force[1]` … `force[4]`: downward load of axle j, N (connect `wheel_load[j]`) | Real |
+//! | 11–14 | inputs `x_load[1]` … `x_load[4]`: position of load j from the left support, m (connect `x_wheelset[j]`) | Real |
+//! | 21–24 | outputs `rail_z[1]` … `rail_z[4]`: deck displacement under load j, m (connect to the vehicle's `rail_z[j]`) | Real |
+//! | 30, 31 | outputs `z_midspan` (m), `acc_midspan` (m/s²) | Real |
+//! | 1000–1003 | parameters `L`, `EI`, `mu`, `zeta` | Real |
+//! | 2000 | parameter `n_modes` | Integer |
+//!
+//! All parameters are `causality="parameter" variability="fixed" initial="exact"` (FMI 2.0
+//! has no structural parameters; `n_modes` sizes the state, so it is one in spirit).
+
+use crate::bridge::{BridgeParams, MAX_MODES, N_LOADS};
+pub use crate::fmi2::variable::{Causality, Initial, Type, Variability};
+
+/// First value reference of the inputs `force[j]`.
+pub const VR_FORCE: u32 = 1;
+/// First value reference of the inputs `x_load[j]`.
+pub const VR_X_LOAD: u32 = 11;
+/// First value reference of the outputs `rail_z[j]`.
+pub const VR_RAIL_Z: u32 = 21;
+/// Value reference of `z_midspan`.
+pub const VR_Z_MIDSPAN: u32 = 30;
+/// Value reference of `acc_midspan`.
+pub const VR_ACC_MIDSPAN: u32 = 31;
+/// First value reference of the Real parameters ([`RealParam`] order).
+pub const VR_PARAMS: u32 = 1000;
+/// Value reference of `n_modes`.
+pub const VR_N_MODES: u32 = 2000;
+
+/// Offset of `rail_z[j]` in the output buffer.
+pub const OUT_RAIL_Z: usize = 0;
+/// Offset of `z_midspan` in the output buffer.
+pub const OUT_Z_MIDSPAN: usize = N_LOADS;
+/// Offset of `acc_midspan` in the output buffer.
+pub const OUT_ACC_MIDSPAN: usize = N_LOADS + 1;
+/// Length of the output buffer.
+pub const N_OUT: usize = N_LOADS + 2;
+
+/// The Real parameters, in value-reference order (vr = [`VR_PARAMS`] + discriminant).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RealParam {
+    /// `L`: span, m.
+    L = 0,
+    /// `EI`: bending stiffness, N·m².
+    Ei = 1,
+    /// `mu`: mass per unit length, kg/m.
+    Mu = 2,
+    /// `zeta`: modal damping ratio.
+    Zeta = 3,
+}
+
+impl RealParam {
+    /// All, in value-reference order.
+    pub const ALL: [RealParam; 4] = [RealParam::L, RealParam::Ei, RealParam::Mu, RealParam::Zeta];
+
+    /// The variable name.
+    pub fn name(self) -> &'static str {
+        match self {
+            RealParam::L => "L",
+            RealParam::Ei => "EI",
+            RealParam::Mu => "mu",
+            RealParam::Zeta => "zeta",
+        }
+    }
+
+    /// The value in `p`.
+    pub fn get(self, p: &BridgeParams) -> f64 {
+        match self {
+            RealParam::L => p.l,
+            RealParam::Ei => p.ei,
+            RealParam::Mu => p.mu,
+            RealParam::Zeta => p.zeta,
+        }
+    }
+
+    /// Sets the value in `p`.
+    pub fn set(self, p: &mut BridgeParams, v: f64) {
+        match self {
+            RealParam::L => p.l = v,
+            RealParam::Ei => p.ei = v,
+            RealParam::Mu => p.mu = v,
+            RealParam::Zeta => p.zeta = v,
+        }
+    }
+}
+
+/// What a variable is, for the instance's dispatch.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum VarKind {
+    /// Input `force[j+1]`.
+    Force(usize),
+    /// Input `x_load[j+1]`.
+    XLoad(usize),
+    /// An output: index into the output buffer ([`OUT_RAIL_Z`], [`OUT_Z_MIDSPAN`],
+    /// [`OUT_ACC_MIDSPAN`]).
+    Output(usize),
+    /// A Real parameter.
+    Real(RealParam),
+    /// `n_modes`.
+    NModes,
+}
+
+/// One variable of RailBridge.
+pub type Variable = crate::fmi2::variable::Variable<VarKind>;
+
+/// Builds the table, sorted by value reference. Start values are [`BridgeParams::default`].
+pub fn variables() -> Vec<Variable> {
+    let p = BridgeParams::default();
+    let mut v = Vec::with_capacity(24);
+    let input = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| Variable {
+        vr,
+        name,
+        kind,
+        causality: Causality::Input,
+        variability: Variability::Continuous,
+        initial: None,
+        ty: Type::Real {
+            start: Some(0.0),
+            unit,
+            display_unit: None,
+        },
+        description: desc,
+    };
+    let output = |vr: u32, name: String, i: usize, unit: &'static str, desc: String| Variable {
+        vr,
+        name,
+        kind: VarKind::Output(i),
+        causality: Causality::Output,
+        variability: Variability::Continuous,
+        initial: Some(Initial::Calculated),
+        ty: Type::Real {
+            start: None,
+            unit,
+            display_unit: None,
+        },
+        description: desc,
+    };
+    for j in 0..N_LOADS {
+        let k = j + 1;
+        v.push(input(
+            VR_FORCE + j as u32,
+            format!("force[{k}]"),
+            VarKind::Force(j),
+            "N",
+            format!(
+                "downward load of axle {k} on the span, positive in compression (connect the \
+                 vehicle's wheel_load[{k}]); acts only while 0 <= x_load[{k}] <= L"
+            ),
+        ));
+        v.push(input(
+            VR_X_LOAD + j as u32,
+            format!("x_load[{k}]"),
+            VarKind::XLoad(j),
+            "m",
+            format!(
+                "position of load {k} from the left support (connect the vehicle's \
+                 x_wheelset[{k}]); off the span (< 0 or > L) the load acts on nothing"
+            ),
+        ));
+        v.push(output(
+            VR_RAIL_Z + j as u32,
+            format!("rail_z[{k}]"),
+            OUT_RAIL_Z + j,
+            "m",
+            format!(
+                "deck displacement under load {k}, positive upwards, 0 off the span (connect \
+                 to the vehicle's rail_z[{k}]); value at the end of the last step, at the \
+                 position x_load[{k}] reached then"
+            ),
+        ));
+    }
+    v.push(output(
+        VR_Z_MIDSPAN,
+        "z_midspan".into(),
+        OUT_Z_MIDSPAN,
+        "m",
+        "deck displacement at x = L/2, positive upwards (value at the end of the last step)".into(),
+    ));
+    v.push(output(
+        VR_ACC_MIDSPAN,
+        "acc_midspan".into(),
+        OUT_ACC_MIDSPAN,
+        "m/s2",
+        "deck vertical acceleration at x = L/2, positive upwards (value at the end of the last \
+         step, with the modal force reached then)"
+            .into(),
+    ));
+    for rp in RealParam::ALL {
+        let (unit, desc) = match rp {
+            RealParam::L => ("m", "span between the supports (simply supported)"),
+            RealParam::Ei => ("N.m2", "bending stiffness of the deck"),
+            RealParam::Mu => ("kg/m", "mass per unit length of the deck"),
+            RealParam::Zeta => ("1", "modal damping ratio of every mode, 0 <= zeta < 1"),
+        };
+        v.push(Variable {
+            vr: VR_PARAMS + rp as u32,
+            name: rp.name().into(),
+            kind: VarKind::Real(rp),
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            ty: Type::Real {
+                start: Some(rp.get(&p)),
+                unit,
+                display_unit: None,
+            },
+            description: desc.into(),
+        });
+    }
+    v.push(Variable {
+        vr: VR_N_MODES,
+        name: "n_modes".into(),
+        kind: VarKind::NModes,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        ty: Type::Integer {
+            start: p.n_modes as i32,
+            min: Some(1),
+            max: Some(MAX_MODES as i32),
+        },
+        description: "number of modes sin(n*pi*x/L), n = 1 ... n_modes (a structural parameter: \
+                      it sizes the state)"
+            .into(),
+    });
+    v.sort_by_key(|x| x.vr);
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_unique_and_outputs_in_the_buffer() {
+        let t = variables();
+        for w in t.windows(2) {
+            assert!(w[0].vr < w[1].vr, "{} / {}", w[0].name, w[1].name);
+        }
+        let mut outs: Vec<usize> = t
+            .iter()
+            .filter_map(|v| match v.kind {
+                VarKind::Output(i) => Some(i),
+                _ => None,
+            })
+            .collect();
+        outs.sort();
+        assert_eq!(outs, (0..N_OUT).collect::<Vec<_>>());
+    }
+}

@@ -1,0 +1,178 @@
+//! Logging through the importer's `fmi2CallbackLogger`, shared by every model: the log
+//! categories, the per-instance sink with its preallocated message buffer.
+//!
+//! Messages with status fmi2Error or fmi2Fatal are always passed to the logger (they explain
+//! why a call failed); fmi2Warning messages unless `logStatusWarning` was switched off; the
+//! call trace (`logCalls`) only when debug logging is on for it (`fmi2Instantiate(loggingOn)`
+//! or `fmi2SetDebugLogging`).
+
+use super::types::*;
+use std::ffi::{c_char, CStr, CString};
+use std::fmt;
+
+/// The log categories (name, description), as `fmi2SetDebugLogging` accepts them and
+/// `<LogCategories>` lists them.
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    ("logStatusWarning", "Messages with status fmi2Warning"),
+    (
+        "logStatusError",
+        "Messages with status fmi2Error (always reported)",
+    ),
+    (
+        "logStatusFatal",
+        "Messages with status fmi2Fatal (always reported)",
+    ),
+    ("logCalls", "A trace of the fmi2 function calls"),
+    ("logAll", "All of the above"),
+];
+
+/// Log categories (bits).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Category {
+    /// `logStatusWarning`.
+    Warning,
+    /// `logStatusError`.
+    Error,
+    /// `logStatusFatal`.
+    Fatal,
+    /// `logCalls`.
+    Calls,
+}
+
+impl Category {
+    fn bit(self) -> u8 {
+        match self {
+            Category::Warning => 1,
+            Category::Error => 2,
+            Category::Fatal => 4,
+            Category::Calls => 8,
+        }
+    }
+    fn c_name(self) -> &'static CStr {
+        match self {
+            Category::Warning => c"logStatusWarning",
+            Category::Error => c"logStatusError",
+            Category::Fatal => c"logStatusFatal",
+            Category::Calls => c"logCalls",
+        }
+    }
+    /// The bits a name of `LogCategories` switches (`logAll`: all).
+    pub(crate) fn bits_of(name: &[u8]) -> Option<u8> {
+        match name {
+            b"logStatusWarning" => Some(1),
+            b"logStatusError" => Some(2),
+            b"logStatusFatal" => Some(4),
+            b"logCalls" => Some(8),
+            b"logAll" => Some(ALL_CATEGORIES),
+            _ => None,
+        }
+    }
+}
+
+/// Every category switched on.
+pub(crate) const ALL_CATEGORIES: u8 = 15;
+/// Warnings, errors and fatal errors.
+pub(crate) const DEFAULT_CATEGORIES: u8 = 7;
+const LOG_CAPACITY: usize = 2048;
+
+/// One logged message (tests read them through `Core::log_records` ([`super::machine::Core`])).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogRecord {
+    /// Status passed to the logger.
+    pub status: fmi2Status,
+    /// Category name.
+    pub category: &'static str,
+    /// The message.
+    pub message: String,
+}
+
+/// The logger side of an instance: the importer's callbacks, the copied instance name, the
+/// switches, and a preallocated message buffer.
+pub(crate) struct LogSink {
+    name: CString,
+    callbacks: fmi2CallbackFunctions,
+    pub(crate) logging_on: bool,
+    pub(crate) categories: u8,
+    buf: Vec<u8>,
+    #[cfg(test)]
+    pub(crate) records: Vec<LogRecord>,
+}
+
+/// Appends to a byte buffer without growing it (truncates at a character boundary).
+struct Bounded<'a>(&'a mut Vec<u8>);
+
+impl fmt::Write for Bounded<'_> {
+    fn write_str(&mut self, s: &str) -> fmt::Result {
+        let room = LOG_CAPACITY - 1 - self.0.len().min(LOG_CAPACITY - 1);
+        let mut n = s.len().min(room);
+        while !s.is_char_boundary(n) {
+            n -= 1;
+        }
+        self.0.extend_from_slice(&s.as_bytes()[..n]);
+        Ok(())
+    }
+}
+
+impl LogSink {
+    pub(crate) fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
+        LogSink {
+            name,
+            callbacks,
+            logging_on,
+            categories: if logging_on {
+                ALL_CATEGORIES
+            } else {
+                DEFAULT_CATEGORIES
+            },
+            buf: Vec::with_capacity(LOG_CAPACITY),
+            #[cfg(test)]
+            records: Vec::new(),
+        }
+    }
+
+    fn enabled(&self, status: fmi2Status, cat: Category) -> bool {
+        match status {
+            fmi2Status::fmi2Error | fmi2Status::fmi2Fatal => true,
+            fmi2Status::fmi2Warning => self.categories & cat.bit() != 0,
+            _ => self.logging_on && self.categories & cat.bit() != 0,
+        }
+    }
+
+    /// Formats the message into the preallocated buffer and calls the importer's logger with
+    /// the format `"%s"` and the message as its one argument.
+    pub(crate) fn log(&mut self, status: fmi2Status, cat: Category, args: fmt::Arguments<'_>) {
+        if !self.enabled(status, cat) {
+            return;
+        }
+        self.buf.clear();
+        let _ = fmt::write(&mut Bounded(&mut self.buf), args);
+        for b in self.buf.iter_mut() {
+            if *b == 0 {
+                *b = b'?';
+            }
+        }
+        self.buf.push(0);
+        #[cfg(test)]
+        self.records.push(LogRecord {
+            status,
+            category: cat.c_name().to_str().unwrap_or(""),
+            message: String::from_utf8_lossy(&self.buf[..self.buf.len() - 1]).into_owned(),
+        });
+        if let Some(logger) = self.callbacks.logger {
+            // SAFETY: `logger` is the importer's fmi2CallbackLogger, copied at instantiation;
+            // every pointer passed is a NUL-terminated string that lives until the call returns
+            // (the instance name, a static category name, the static "%s", and the buffer that
+            // was just terminated). The format consumes exactly one `char*` vararg.
+            unsafe {
+                logger(
+                    self.callbacks.componentEnvironment,
+                    self.name.as_ptr(),
+                    status,
+                    cat.c_name().as_ptr(),
+                    c"%s".as_ptr(),
+                    self.buf.as_ptr() as *const c_char,
+                );
+            }
+        }
+    }
+}

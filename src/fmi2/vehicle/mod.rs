@@ -1,0 +1,103 @@
+//! # RailVehicle: the vehicle–track model behind the shared FMI plumbing
+//!
+//! * [`variables`] — the one table of variables (value reference, name, causality, …) from
+//!   which both the instance and `modelDescription.xml` come;
+//! * [`instance`] — one instance: parameters, the exact discrete-time simulation (the physics
+//!   is [`crate::model`] and [`crate::linear`]), FMU states; implements
+//!   [`crate::fmi2::machine::Slave`];
+//! * [`snapshot`] — the snapshot of an instance and its versioned byte layout;
+//! * `generator` — the internal irregularity source (`irregularity_source = 1`).
+
+mod generator;
+pub mod instance;
+pub mod snapshot;
+pub mod variables;
+
+use super::model_description::{self, unit, Capabilities, ModelInfo, UnitDef};
+
+/// `modelIdentifier`: the name of the shared library in `binaries/<platform>/`.
+pub const MODEL_IDENTIFIER: &str = "RailVehicle";
+
+/// The GUID in `modelDescription.xml`, checked by `fmi2Instantiate`. Change it whenever the
+/// variable table changes incompatibly (a value reference moves or changes meaning, or
+/// variables are added: issue 6 added the external track's variables).
+pub const GUID: &str = "{079af1a1-95b0-44a3-b7b7-79d31bf3daa4}";
+
+/// `<DefaultExperiment>`: start, stop, step (s).
+pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 10.0, 1e-3);
+
+/// Every unit a variable uses.
+pub const UNITS: &[UnitDef] = &[
+    unit("1", 0, 0, 0, 0),
+    unit("m", 0, 1, 0, 0),
+    UnitDef {
+        name: "m/s",
+        kg: 0,
+        m: 1,
+        s: -1,
+        rad: 0,
+        display: &[("km/h", 3.6, 0.0)],
+    },
+    unit("m/s2", 0, 1, -2, 0),
+    unit("rad", 0, 0, 0, 1),
+    unit("rad/s", 0, 0, -1, 1),
+    unit("s", 0, 0, 1, 0),
+    unit("Hz", 0, 0, -1, 0),
+    unit("kg", 1, 0, 0, 0),
+    unit("kg.m2", 1, 2, 0, 0),
+    unit("N", 1, 1, -2, 0),
+    unit("N/m", 1, 0, -2, 0),
+    unit("N.s/m", 1, 0, -1, 0),
+    unit("N.m2", 1, 3, -2, 0),
+    unit("N.m/rad", 1, 2, -2, -1),
+    unit("N.m.s/rad", 1, 2, -1, -1),
+];
+
+/// What `modelDescription.xml` says about RailVehicle besides its variables.
+pub const INFO: ModelInfo = ModelInfo {
+    model_name: MODEL_IDENTIFIER,
+    model_identifier: MODEL_IDENTIFIER,
+    guid: GUID,
+    description: "Railway vehicle-track vertical dynamics: four-axle coach with flexible carbody \
+                  and two suspension stages on rigid, elastic or external track (linear model, \
+                  exact discretisation)",
+    units: UNITS,
+    default_experiment: DEFAULT_EXPERIMENT,
+    capabilities: Capabilities {
+        can_interpolate_inputs: true,
+        max_output_derivative_order: 0,
+        can_get_and_set_fmu_state: true,
+        can_serialize_fmu_state: true,
+        provides_directional_derivative: true,
+    },
+};
+
+/// RailVehicle's `modelDescription.xml` (checked in as `modelDescription/modelDescription.xml`).
+pub fn model_description_xml() -> String {
+    model_description::model_description_xml(&INFO, &variables::variables())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_unit_is_defined() {
+        model_description::check_units(UNITS, &variables::variables()).unwrap();
+    }
+
+    /// The checked-in file is what the code generates (`cargo run -p fmu-build --release`
+    /// rewrites it).
+    #[test]
+    fn checked_in_model_description_is_current() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/modelDescription/modelDescription.xml"
+        );
+        let on_disk = std::fs::read_to_string(path).unwrap_or_default();
+        assert!(
+            on_disk == model_description_xml(),
+            "modelDescription/modelDescription.xml is out of date: run `cargo run -p fmu-build --release`"
+        );
+    }
+}

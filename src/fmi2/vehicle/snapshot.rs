@@ -1,0 +1,332 @@
+//! RailVehicle's FMU states: the snapshot behind an `fmi2FMUstate` pointer
+//! ([`crate::fmi2::component::StateData::Vehicle`]), and its serialized form.
+//!
+//! A snapshot holds everything that determines the instance's future: the call-sequence
+//! state, every parameter (so a state is never restored into an instance built from other
+//! parameters), the start time and time, the inputs and their derivatives for the next step,
+//! the state vector x = [q; q̇ − M⁻¹C_u u], the output buffer and the `contact_lost` flags
+//! (their onset is reported once, so they are state). The internal generator is a
+//! pure function of the parameters and the time, so its "position" is the time.
+//!
+//! # Serialized layout (format version 2, all numbers little-endian)
+//!
+//! Version 2 (issue 6) added `x_start`, the inputs `rail_z` and the `contact_lost` flags;
+//! version 1 blobs are refused with a message.
+//!
+//! | offset | bytes | field |
+//! |---|---|---|
+//! | 0 | 8 | magic `RVFMUST\0` |
+//! | 8 | 4 | format version (u32) = 2 |
+//! | 12 | 4 | reserved (u32) = 0 |
+//! | 16 | 8 | total length in bytes, checksum included (u64) |
+//! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
+//! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
+//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated (u32) |
+//! | 44 | … | parameter block: n_real (u32), n_real × f64 (`PARAMS` order, then speed, generator.f_min, generator.f_max, x_start); n_int (u32) = 6, 6 × i32 (track_model, irregularity_source, bending_modes, equipment, seed, generator.lines); spectrum length (u32), UTF-8 bytes |
+//! | | 8 + 8 | start time, time (f64) |
+//! | | 4 × 4 × 8 | inputs eta[1..4], their derivatives for the next step, rail_z[1..4], their derivatives (f64) |
+//! | | 4 + 8·n_x | n_x (u32), state vector x (f64) |
+//! | | 4 + 8·n_out | n_out (u32) = 55, output buffer in value-reference order (f64) |
+//! | | 4 × 1 | contact_lost[1..4] (u8: 0 or 1) |
+//! | end − 4 | 4 | CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320) of all bytes before it |
+//!
+//! A blob is refused, with a message saying why, when it is shorter than its header or its
+//! stated length, has another magic, format version or GUID hash, fails its checksum, has
+//! parameter-table sizes of another build, or an inconsistent fingerprint.
+
+use super::instance::{Inputs, Settings};
+use super::variables::N_OUT;
+use super::GUID;
+use crate::fmi2::fmu_state::{crc32, fnv1a, Reader};
+use crate::fmi2::machine::MachineState;
+use crate::model::N_INPUTS;
+use std::ffi::CString;
+
+/// First bytes of a serialized FMU state.
+pub const MAGIC: [u8; 8] = *b"RVFMUST\0";
+/// Version of the serialized layout.
+pub const FORMAT_VERSION: u32 = 2;
+const HEADER: usize = 44;
+/// Largest state vector accepted from a blob (2 × degrees of freedom).
+const MAX_STATES: usize = 256;
+
+/// The GUID hash written into every blob.
+pub fn guid_hash() -> u64 {
+    crate::fmi2::fmu_state::guid_hash(GUID)
+}
+
+/// A saved RailVehicle state.
+#[derive(Debug, Clone)]
+pub struct Snapshot {
+    /// Call-sequence state.
+    pub(crate) machine: MachineState,
+    /// Every parameter.
+    pub(crate) settings: Settings,
+    /// [`Settings::fingerprint`] of `settings`.
+    pub(crate) fingerprint: u64,
+    /// Start time, s.
+    pub(crate) start_time: f64,
+    /// Time, s.
+    pub(crate) time: f64,
+    /// Inputs and their derivatives for the next step.
+    pub(crate) io: Inputs,
+    /// State vector (empty before initialisation).
+    pub(crate) x: Vec<f64>,
+    /// Output buffer.
+    pub(crate) outputs: [f64; N_OUT],
+    /// `contact_lost[j]`.
+    pub(crate) contact_lost: [bool; N_INPUTS],
+}
+
+impl Snapshot {
+    /// An empty snapshot (to be filled by the instance).
+    pub fn empty() -> Self {
+        Snapshot {
+            machine: MachineState::Instantiated,
+            settings: Settings::default(),
+            fingerprint: 0,
+            start_time: 0.0,
+            time: 0.0,
+            io: Inputs::default(),
+            x: Vec::new(),
+            outputs: [0.0; N_OUT],
+            contact_lost: [false; N_INPUTS],
+        }
+    }
+
+    /// Size of the serialized form, bytes.
+    pub fn serialized_size(&self) -> usize {
+        let mut settings = 0usize;
+        self.settings.visit_bytes(&mut |b| settings += b.len());
+        HEADER + settings + 16 + 128 + 4 + 8 * self.x.len() + 4 + 8 * N_OUT + N_INPUTS + 4
+    }
+
+    /// Writes the serialized form into `out` (exactly [`Snapshot::serialized_size`] bytes).
+    pub fn serialize_into(&self, out: &mut Vec<u8>) {
+        out.clear();
+        let total = self.serialized_size();
+        out.reserve(total);
+        out.extend_from_slice(&MAGIC);
+        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
+        out.extend_from_slice(&0u32.to_le_bytes());
+        out.extend_from_slice(&(total as u64).to_le_bytes());
+        out.extend_from_slice(&guid_hash().to_le_bytes());
+        out.extend_from_slice(&self.fingerprint.to_le_bytes());
+        out.extend_from_slice(&self.machine.code().to_le_bytes());
+        self.settings.visit_bytes(&mut |b| out.extend_from_slice(b));
+        for v in [self.start_time, self.time] {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        let io = &self.io;
+        for v in io
+            .eta
+            .iter()
+            .chain(&io.eta_der)
+            .chain(&io.rail_z)
+            .chain(&io.rail_z_der)
+        {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&(self.x.len() as u32).to_le_bytes());
+        for v in &self.x {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        out.extend_from_slice(&(N_OUT as u32).to_le_bytes());
+        for v in &self.outputs {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        for &b in &self.contact_lost {
+            out.push(u8::from(b));
+        }
+        let crc = crc32(out);
+        out.extend_from_slice(&crc.to_le_bytes());
+        debug_assert_eq!(out.len(), total);
+    }
+
+    /// Parses a serialized FMU state, checking everything the layout allows to check.
+    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
+        if bytes.len() < HEADER {
+            return Err(format!(
+                "the serialized FMU state is truncated: {} bytes, the header alone has {HEADER}",
+                bytes.len()
+            ));
+        }
+        if bytes[..8] != MAGIC {
+            return Err(
+                "the bytes are not a serialized FMU state of this FMU (wrong magic)".into(),
+            );
+        }
+        let mut r = Reader { bytes, pos: 8 };
+        let version = r.u32()?;
+        if version != FORMAT_VERSION {
+            return Err(format!(
+                "serialized FMU state format version {version} is not supported (this FMU reads version {FORMAT_VERSION})"
+            ));
+        }
+        let _reserved = r.u32()?;
+        let total = r.u64()?;
+        if total > bytes.len() as u64 {
+            return Err(format!(
+                "the serialized FMU state is truncated: {} of {total} bytes",
+                bytes.len()
+            ));
+        }
+        let total = total as usize;
+        if total < HEADER + 4 {
+            return Err(format!(
+                "the serialized FMU state's length field ({total}) is invalid"
+            ));
+        }
+        let body = &bytes[..total - 4];
+        let stored_crc =
+            u32::from_le_bytes(bytes[total - 4..total].try_into().map_err(|_| "length")?);
+        if crc32(body) != stored_crc {
+            return Err("the serialized FMU state is corrupted (checksum mismatch)".into());
+        }
+        let mut r = Reader {
+            bytes: body,
+            pos: 24,
+        };
+        if r.u64()? != guid_hash() {
+            return Err(
+                "the serialized FMU state belongs to another FMU (GUID hash differs)".into(),
+            );
+        }
+        let fingerprint = r.u64()?;
+        let code = r.u32()?;
+        let machine = MachineState::from_snapshot_code(code).ok_or_else(|| {
+            format!("the serialized FMU state has an invalid call-sequence state {code}")
+        })?;
+
+        let settings_start = r.pos;
+        let mut settings = Settings::default();
+        let n_real = r.u32()? as usize;
+        if n_real != Settings::N_REAL {
+            return Err(format!(
+                "the serialized FMU state has {n_real} Real parameters, this FMU {}: it was written by another version",
+                Settings::N_REAL
+            ));
+        }
+        for i in 0..n_real {
+            settings.set_real(i, r.f64()?);
+        }
+        let n_int = r.u32()? as usize;
+        if n_int != settings.ints.len() {
+            return Err(format!(
+                "the serialized FMU state has {n_int} Integer parameters, this FMU {}",
+                settings.ints.len()
+            ));
+        }
+        for k in 0..n_int {
+            settings.ints[k] = r.i32()?;
+        }
+        let len = r.u32()? as usize;
+        let spectrum = r.take(len)?;
+        if std::str::from_utf8(spectrum).is_err() {
+            return Err("the serialized FMU state's spectrum name is not UTF-8".into());
+        }
+        settings.spectrum = CString::new(spectrum)
+            .map_err(|_| "the serialized FMU state's spectrum name contains NUL".to_string())?;
+        if fnv1a(&body[settings_start..r.pos]) != fingerprint
+            || settings.fingerprint() != fingerprint
+        {
+            return Err(
+                "the serialized FMU state's parameter fingerprint does not match its parameters"
+                    .into(),
+            );
+        }
+        let start_time = r.f64()?;
+        let time = r.f64()?;
+        let mut io = Inputs::default();
+        for v in io
+            .eta
+            .iter_mut()
+            .chain(io.eta_der.iter_mut())
+            .chain(io.rail_z.iter_mut())
+            .chain(io.rail_z_der.iter_mut())
+        {
+            *v = r.f64()?;
+        }
+        let n_x = r.u32()? as usize;
+        if n_x > MAX_STATES {
+            return Err(format!(
+                "the serialized FMU state has {n_x} state variables (at most {MAX_STATES})"
+            ));
+        }
+        let mut x = Vec::with_capacity(n_x);
+        for _ in 0..n_x {
+            x.push(r.f64()?);
+        }
+        let n_out = r.u32()? as usize;
+        if n_out != N_OUT {
+            return Err(format!(
+                "the serialized FMU state has {n_out} outputs, this FMU {N_OUT}"
+            ));
+        }
+        let mut outputs = [0.0; N_OUT];
+        for v in outputs.iter_mut() {
+            *v = r.f64()?;
+        }
+        let mut contact_lost = [false; N_INPUTS];
+        for c in contact_lost.iter_mut() {
+            *c = match r.take(1)?[0] {
+                0 => false,
+                1 => true,
+                b => {
+                    return Err(format!(
+                        "the serialized FMU state has an invalid contact_lost flag {b}"
+                    ))
+                }
+            };
+        }
+        if r.pos != body.len() {
+            return Err(format!(
+                "the serialized FMU state has {} unexpected bytes before its checksum",
+                body.len() - r.pos
+            ));
+        }
+        Ok(Snapshot {
+            machine,
+            settings,
+            fingerprint,
+            start_time,
+            time,
+            io,
+            x,
+            outputs,
+            contact_lost,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_of_an_empty_snapshot() {
+        let mut s = Snapshot::empty();
+        s.fingerprint = s.settings.fingerprint();
+        s.x = vec![1.0, -2.0, 3.5];
+        s.outputs[5] = 7.0;
+        let mut blob = Vec::new();
+        s.serialize_into(&mut blob);
+        assert_eq!(blob.len(), s.serialized_size());
+        let back = Snapshot::deserialize(&blob).unwrap();
+        assert_eq!(back.x, s.x);
+        assert_eq!(back.outputs, s.outputs);
+        assert_eq!(back.settings, s.settings);
+        // Every truncation and every single-bit flip is refused.
+        for n in 0..blob.len() {
+            assert!(
+                Snapshot::deserialize(&blob[..n]).is_err(),
+                "truncated to {n}"
+            );
+        }
+        for i in 0..blob.len() {
+            let mut c = blob.clone();
+            c[i] ^= 0x10;
+            assert!(Snapshot::deserialize(&c).is_err(), "flip at {i}");
+        }
+    }
+}

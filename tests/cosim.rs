@@ -1,0 +1,578 @@
+//! The vehicle FMU (external track) coupled with the bridge FMU through the project's
+//! co-simulation master (`fmi_harness::cosim`), against the vehicle alone and against the
+//! monolithic reference `railvib::bridge::coupled::monolithic_passage`.
+//!
+//! Needs target/fmu/RailVehicle.fmu and RailBridge.fmu (scripts/test.sh builds them first).
+//! `cargo test --release --test cosim -- --nocapture` prints the error and order tables.
+
+mod common;
+use common::{bridge_fmu, fmu, railvib};
+use fmi_harness::cosim::{
+    cosimulate, Component, Connection, CosimOptions, CosimResult, Extrapolation, Scheme,
+};
+use fmi_harness::{simulate, Fmu, HarnessError, SimulationOptions, StartValue};
+use railvib::bridge::coupled::{monolithic_passage, Passage, PassageSpec};
+use railvib::bridge::BridgeParams;
+use railvib::params::Params;
+
+const SPEED: f64 = 200.0 / 3.6;
+const X_START: f64 = -1.0;
+
+fn connections() -> Vec<Connection> {
+    let mut c = Vec::new();
+    for j in 1..=4 {
+        c.push(Connection::new(
+            format!("vehicle.wheel_load[{j}]"),
+            format!("bridge.force[{j}]"),
+        ));
+        c.push(Connection::new(
+            format!("vehicle.x_wheelset[{j}]"),
+            format!("bridge.x_load[{j}]"),
+        ));
+        c.push(Connection::new(
+            format!("bridge.rail_z[{j}]"),
+            format!("vehicle.rail_z[{j}]"),
+        ));
+    }
+    c
+}
+
+fn vehicle_parameters(extra: &[(&str, StartValue)]) -> Vec<(String, StartValue)> {
+    let mut v = vec![
+        ("track_model".to_string(), StartValue::Integer(5)),
+        ("speed".to_string(), StartValue::Real(SPEED)),
+        ("x_start".to_string(), StartValue::Real(X_START)),
+    ];
+    v.extend(extra.iter().map(|(n, x)| (n.to_string(), x.clone())));
+    v
+}
+
+fn bridge_parameters(b: &BridgeParams) -> Vec<(String, StartValue)> {
+    vec![
+        ("L".into(), StartValue::Real(b.l)),
+        ("EI".into(), StartValue::Real(b.ei)),
+        ("mu".into(), StartValue::Real(b.mu)),
+        ("zeta".into(), StartValue::Real(b.zeta)),
+        ("n_modes".into(), StartValue::Integer(b.n_modes as i32)),
+    ]
+}
+
+const RECORDED: [&str; 7] = [
+    "bridge.z_midspan",
+    "vehicle.acc_centre",
+    "vehicle.acc_bogie1",
+    "vehicle.acc_bogie2",
+    "vehicle.wheel_load[1]",
+    "vehicle.wheel_load[4]",
+    "bridge.rail_z[1]",
+];
+
+/// End time of every passage here: the last wheelset leaves the span, +0.5 s, rounded up to
+/// a whole number of 4 ms steps (so every step size below lands on it).
+fn t_end(b: &BridgeParams) -> f64 {
+    let s = Params::default().wheelset_positions();
+    let t = (b.l + s[0] - s[3] - X_START) / SPEED + 0.5;
+    (t / 4e-3).ceil() * 4e-3
+}
+
+#[allow(clippy::too_many_arguments)]
+fn passage(
+    vehicle: &Fmu,
+    bridge: &Fmu,
+    b: &BridgeParams,
+    vehicle_extra: &[(&str, StartValue)],
+    scheme: Scheme,
+    extrapolation: Extrapolation,
+    bridge_first: bool,
+    h: f64,
+    t_end: f64,
+) -> Result<CosimResult, HarnessError> {
+    let mut components = [
+        Component {
+            name: "vehicle".into(),
+            fmu: vehicle,
+            parameters: vehicle_parameters(vehicle_extra),
+        },
+        Component {
+            name: "bridge".into(),
+            fmu: bridge,
+            parameters: bridge_parameters(b),
+        },
+    ];
+    if bridge_first {
+        // Gauss–Seidel order: the bridge steps first, the vehicle gets its fresh outputs.
+        components.reverse();
+    }
+    let options = CosimOptions {
+        stop_time: t_end,
+        step_size: h,
+        scheme,
+        extrapolation,
+        outputs: RECORDED.iter().map(|s| s.to_string()).collect(),
+        ..CosimOptions::default()
+    };
+    cosimulate(&components, &connections(), &options)
+}
+
+fn peak(y: &[f64]) -> f64 {
+    y.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+/// max_k |a(t_k) − r(t_k)| / max |r|, where `r` is sampled `stride` times as finely.
+fn rel_error(a: &[f64], r: &[f64], stride: usize) -> f64 {
+    let err = a
+        .iter()
+        .enumerate()
+        .fold(0.0f64, |m, (k, x)| m.max((x - r[k * stride]).abs()));
+    err / peak(r)
+}
+
+/// The monolithic reference sampled every `dt` (RK4 at 20 µs).
+fn reference(b: &BridgeParams, dt: f64, t_end: f64) -> Passage {
+    let spec = PassageSpec {
+        speed: SPEED,
+        x_start: X_START,
+        t_end,
+        dt_out: dt,
+        substeps: (dt / 2e-5).round() as usize,
+    };
+    monolithic_passage(&Params::default(), b, &spec).expect("the reference runs")
+}
+
+/// Scheme, extrapolation, and for Gauss–Seidel whether the bridge steps first.
+const SCHEMES: [(Scheme, Extrapolation, bool); 6] = [
+    (Scheme::Jacobi, Extrapolation::None, false),
+    (Scheme::Jacobi, Extrapolation::Linear, false),
+    (Scheme::GaussSeidel, Extrapolation::None, false),
+    (Scheme::GaussSeidel, Extrapolation::Linear, false),
+    (Scheme::GaussSeidel, Extrapolation::None, true),
+    (Scheme::GaussSeidel, Extrapolation::Linear, true),
+];
+
+/// (a) A very stiff bridge: the vehicle rides as on a rigid rail. Its accelerations and wheel
+/// loads equal the vehicle FMU alone in track_model 5 (rail_z = 0), both over the same
+/// internally generated irregularity; the bridge's influence falls as its compliance, 1/EI.
+#[test]
+fn a_very_stiff_bridge_gives_the_vehicle_on_a_rigid_rail() {
+    let (vehicle, bridge) = (fmu(), bridge_fmu());
+    let b0 = BridgeParams::default();
+    let t = t_end(&b0);
+    let h = 1e-3;
+    let irregular = [
+        ("irregularity_source", StartValue::Integer(1)),
+        ("seed", StartValue::Integer(11)),
+    ];
+    let names = [
+        "acc_centre",
+        "acc_bogie1",
+        "acc_bogie2",
+        "wheel_load[1]",
+        "wheel_load[4]",
+    ];
+    let alone_opts = SimulationOptions {
+        start_time: Some(0.0),
+        stop_time: Some(t),
+        step_size: Some(h),
+        start_values: vehicle_parameters(&irregular),
+        outputs: names.iter().map(|s| s.to_string()).collect(),
+        ..Default::default()
+    };
+    let alone = simulate(&vehicle, &alone_opts).unwrap();
+    let run = |factor: f64| {
+        let b = BridgeParams {
+            ei: b0.ei * factor,
+            ..b0.clone()
+        };
+        passage(
+            &vehicle,
+            &bridge,
+            &b,
+            &irregular,
+            Scheme::GaussSeidel,
+            Extrapolation::Linear,
+            true,
+            h,
+            t,
+        )
+        .unwrap()
+    };
+    let normal = run(1.0);
+    println!("(a) max |co-simulated − vehicle alone on rail_z = 0| (same irregularity), h = 1 ms:");
+    println!(
+        "{:<14} {:>11} {:>11} {:>11} {:>11}",
+        "output", "scale", "EI × 1", "EI × 1e6", "EI × 1e9"
+    );
+    let diff = |r: &CosimResult, name: &str| {
+        let a = alone.column(name).unwrap();
+        let c = r.column(&format!("vehicle.{name}")).unwrap();
+        assert_eq!(a.len(), c.len());
+        c.iter()
+            .zip(a)
+            .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+    };
+    let stiff: Vec<(f64, CosimResult)> = [1e6, 1e9].iter().map(|&f| (f, run(f))).collect();
+    for name in names {
+        let a = alone.column(name).unwrap();
+        // accelerations: their peak; wheel loads: the static load
+        let scale = if name.starts_with("wheel_load") {
+            a[0]
+        } else {
+            peak(a)
+        };
+        let dn = diff(&normal, name);
+        let d: Vec<f64> = stiff.iter().map(|(_, r)| diff(r, name)).collect();
+        println!(
+            "{name:<14} {scale:>11.4e} {:>11.3e} {:>11.3e} {:>11.3e}",
+            dn / scale,
+            d[0] / scale,
+            d[1] / scale
+        );
+        // the normal bridge matters (as much as the irregularity) ...
+        assert!(dn > 1e-1 * scale, "{name}");
+        // ... a stiff one does not, and its influence falls as 1/EI
+        let ratio = d[1] / d[0];
+        assert!((0.5e-3..2e-3).contains(&ratio), "{name}: {ratio:e}");
+        let bound = if name.starts_with("wheel_load") {
+            1e-6
+        } else {
+            1e-8
+        };
+        assert!(d[1] < bound * scale, "{name}: {:e}", d[1] / scale);
+    }
+    let z = |r: &CosimResult| peak(r.column("bridge.z_midspan").unwrap());
+    println!(
+        "peak midspan deflection: {:.4e} m (EI × 1), {:.4e} m (× 1e6), {:.4e} m (× 1e9)",
+        z(&normal),
+        z(&stiff[0].1),
+        z(&stiff[1].1)
+    );
+    assert!(
+        z(&normal) > 1e-3,
+        "the normal bridge deflects by millimetres"
+    );
+    for (f, r) in &stiff {
+        // quasi-static: the static deflection scaled by 1/EI (the normal bridge has dynamic
+        // amplification on top)
+        assert!(z(r) < 1.5 / f * z(&normal) && z(r) > 0.5 / f * z(&normal));
+    }
+}
+
+/// One co-simulated passage against the reference.
+struct Row {
+    scheme: Scheme,
+    ex: Extrapolation,
+    bridge_first: bool,
+    h: f64,
+    ez: f64,
+    ea: f64,
+    eq: f64,
+    warnings: usize,
+}
+
+/// (b) + (c) Co-simulated passages against the monolithic reference: the error at 1 ms for
+/// the four scheme × extrapolation combinations, and its order as the step halves.
+#[test]
+fn b_c_passage_matches_the_monolithic_reference_with_the_schemes_order() {
+    let (vehicle, bridge) = (fmu(), bridge_fmu());
+    let b = BridgeParams::default();
+    let t = t_end(&b);
+    // every step a power-of-two multiple of the finest, so one reference serves all
+    let steps = [4e-3, 2e-3, 1e-3, 5e-4, 2.5e-4, 1e-4, 5e-5, 2.5e-5, 1.25e-5];
+    let finest = *steps.last().unwrap();
+    let r = reference(&b, finest, t);
+    let mut rows = Vec::new();
+    for (scheme, ex, bridge_first) in SCHEMES {
+        for &h in &steps {
+            let stride = (h / finest).round() as usize;
+            let res = passage(&vehicle, &bridge, &b, &[], scheme, ex, bridge_first, h, t).unwrap();
+            for (k, &tk) in res.time.iter().enumerate() {
+                assert!((tk - r.time[k * stride]).abs() < 1e-9);
+            }
+            let ez = rel_error(
+                res.column("bridge.z_midspan").unwrap(),
+                &r.z_midspan,
+                stride,
+            );
+            let ea = rel_error(
+                res.column("vehicle.acc_centre").unwrap(),
+                &r.acc_centre,
+                stride,
+            );
+            let q1 = res.column("vehicle.wheel_load[1]").unwrap();
+            let eq = q1.iter().enumerate().fold(0.0f64, |m, (k, q)| {
+                m.max((q - r.wheel_load[k * stride][0]).abs())
+            }) / r.wheel_load[0][0];
+            rows.push(Row {
+                scheme,
+                ex,
+                bridge_first,
+                h,
+                ez,
+                ea,
+                eq,
+                warnings: res.warnings.len(),
+            });
+        }
+    }
+    println!(
+        "(b, c) e = max |co-simulation − monolithic| / monolithic peak (peaks: z_midspan \
+         {:.4e} m, acc_centre {:.4e} m/s²); e(Q1): wheel load 1, relative to its static load;\n\
+         p = ln(e(h_prev)/e(h)) / ln(h_prev/h), the observed order",
+        peak(&r.z_midspan),
+        peak(&r.acc_centre)
+    );
+    println!(
+        "{:<13} {:<7} {:>7} {:>11} {:>6} {:>11} {:>6} {:>10} {:>5}",
+        "scheme", "extrap", "h [ms]", "e(z_mid)", "p", "e(acc_c)", "p", "e(Q1)", "warn"
+    );
+    for (i, row) in rows.iter().enumerate() {
+        let prev = (i > 0
+            && rows[i - 1].scheme == row.scheme
+            && rows[i - 1].ex == row.ex
+            && rows[i - 1].bridge_first == row.bridge_first)
+            .then(|| &rows[i - 1]);
+        let (pz, pa) = prev
+            .map(|p| {
+                let l = (p.h / row.h).ln();
+                ((p.ez / row.ez).ln() / l, (p.ea / row.ea).ln() / l)
+            })
+            .unwrap_or((f64::NAN, f64::NAN));
+        println!(
+            "{:<13} {:<7} {:>7.4} {:>11.3e} {pz:>6.2} {:>11.3e} {pa:>6.2} {:>10.2e} {:>5}",
+            match (row.scheme, row.bridge_first) {
+                (Scheme::GaussSeidel, true) => "gs-bridge",
+                (Scheme::GaussSeidel, false) => "gs-vehicle",
+                _ => row.scheme.name(),
+            },
+            row.ex.name(),
+            row.h * 1e3,
+            row.ez,
+            row.ea,
+            row.eq,
+            row.warnings
+        );
+    }
+    let get_ordered = |scheme: Scheme, ex: Extrapolation, bridge_first: bool, h: f64| {
+        rows.iter()
+            .find(|r| {
+                r.scheme == scheme && r.ex == ex && r.bridge_first == bridge_first && r.h == h
+            })
+            .unwrap()
+    };
+    let get = |scheme: Scheme, ex: Extrapolation, h: f64| get_ordered(scheme, ex, false, h);
+    let order = |scheme, ex, h: f64| {
+        let (c, f) = (get(scheme, ex, 2.0 * h), get(scheme, ex, h));
+        ((c.ez / f.ez).log2(), (c.ea / f.ea).log2())
+    };
+    use Extrapolation::{Linear, None as Held};
+    use Scheme::{GaussSeidel as Gs, Jacobi};
+    // (b) h = 1 ms. Gauss–Seidel with linear extrapolation, the recommended coupling: within
+    // 2.5 % of the monolithic peak (z_midspan) and 4 % (acc_centre).
+    let r = get(Gs, Linear, 1e-3);
+    assert!(
+        r.ez < 2.5e-2 && r.ea < 4e-2,
+        "GS/linear 1 ms: {:e} {:e}",
+        r.ez,
+        r.ea
+    );
+    // Gauss–Seidel with the bridge first (the vehicle, whose stiff contact turns any error of
+    // the rail position into a force, gets the bridge's fresh outputs and interpolates them;
+    // the massive bridge gets the extrapolated forces): 0.5 % / 0.8 % at 1 ms, several times
+    // better than with the vehicle first, and second order from 1 ms on — the wheel loads
+    // too (with the vehicle first they converge at first order only).
+    let bf = get_ordered(Gs, Linear, true, 1e-3);
+    assert!(
+        bf.ez < 5e-3 && bf.ea < 8e-3 && bf.warnings == 0,
+        "GS bridge-first/linear 1 ms: {:e} {:e}",
+        bf.ez,
+        bf.ea
+    );
+    assert!(bf.ez < r.ez / 3.0 && bf.ea < r.ea / 3.0);
+    for h in [5e-4, 2.5e-4, 1e-4 / 2.0] {
+        let (c, f) = (
+            get_ordered(Gs, Linear, true, 2.0 * h),
+            get_ordered(Gs, Linear, true, h),
+        );
+        let (pz, pa, pq) = (
+            (c.ez / f.ez).log2(),
+            (c.ea / f.ea).log2(),
+            (c.eq / f.eq).log2(),
+        );
+        assert!(
+            (1.6..2.4).contains(&pz) && (1.6..2.4).contains(&pa) && (1.6..2.6).contains(&pq),
+            "GS bridge-first/linear to {h}: p = {pz:.2}, {pa:.2}, {pq:.2}"
+        );
+    }
+    assert!(get_ordered(Gs, Linear, true, 5e-4).eq < 2e-2);
+    // At 0.5 ms both linear schemes are within 0.6 % / 1 %.
+    for scheme in [Jacobi, Gs] {
+        let r = get(scheme, Linear, 5e-4);
+        assert!(
+            r.ez < 6e-3 && r.ea < 1e-2,
+            "{scheme:?}/linear 0.5 ms: {:e} {:e}",
+            r.ez,
+            r.ea
+        );
+        assert_eq!(r.warnings, 0);
+    }
+    // Stability limits at 1 ms, asserted so that the README's statements stay true:
+    // Jacobi with linear extrapolation is unstable (the 215 Hz wheelset-on-contact mode),
+    let r = get(Jacobi, Linear, 1e-3);
+    assert!(
+        r.ez > 1.0 && r.warnings > 0,
+        "Jacobi/linear 1 ms: {:e}",
+        r.ez
+    );
+    // and held inputs make the bridge's modes negatively damped (effective damping ≈ −k_H·h
+    // per wheel): errors of the order of the response itself.
+    for scheme in [Jacobi, Gs] {
+        assert!(get(scheme, Held, 1e-3).ez > 0.5, "{scheme:?}/held 1 ms");
+    }
+    // (c) Orders. Linear extrapolation: 2 (from 1 ms for Gauss–Seidel, from 0.5 ms for Jacobi).
+    for (scheme, hs) in [(Gs, &[5e-4, 2.5e-4][..]), (Jacobi, &[2.5e-4][..])] {
+        for &h in hs {
+            let (pz, pa) = order(scheme, Linear, h);
+            assert!(
+                (1.6..2.4).contains(&pz) && (1.6..2.4).contains(&pa),
+                "{scheme:?}/linear to {h}: p = {pz:.2}, {pa:.2}"
+            );
+        }
+    }
+    // Held inputs: 1 once the step is small against 1/(k_H·compliance), h ≤ 0.1 ms.
+    for scheme in [Jacobi, Gs] {
+        for h in [5e-5, 2.5e-5, 1.25e-5] {
+            let (pz, pa) = order(scheme, Held, h);
+            assert!(
+                (0.8..1.4).contains(&pz) && (0.8..1.4).contains(&pa),
+                "{scheme:?}/held to {h}: p = {pz:.2}, {pa:.2}"
+            );
+        }
+        let r = get(scheme, Held, 1.25e-5);
+        assert!(
+            r.ez < 1.5e-2 && r.ea < 3e-2,
+            "{scheme:?}/held 12.5 µs: {:e} {:e}",
+            r.ez,
+            r.ea
+        );
+    }
+}
+
+/// Configuration and FMU errors come back as errors naming what is wrong.
+#[test]
+fn bad_names_and_bad_parameters_are_reported() {
+    let (vehicle, bridge) = (fmu(), bridge_fmu());
+    let opts = CosimOptions {
+        stop_time: 0.01,
+        ..CosimOptions::default()
+    };
+    let comps = |bp: Vec<(String, StartValue)>| {
+        [
+            Component {
+                name: "vehicle".into(),
+                fmu: &vehicle,
+                parameters: vehicle_parameters(&[]),
+            },
+            Component {
+                name: "bridge".into(),
+                fmu: &bridge,
+                parameters: bp,
+            },
+        ]
+    };
+    let b = bridge_parameters(&BridgeParams::default());
+    let e = cosimulate(
+        &comps(b.clone()),
+        &[Connection::new("vehicle.wheel_load[1]", "bridge.forces[1]")],
+        &opts,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(&e, HarnessError::UnknownVariable(n) if n == "bridge.forces[1]"),
+        "{e}"
+    );
+    let e = cosimulate(
+        &comps(b.clone()),
+        &[Connection::new("bridge.force[1]", "vehicle.rail_z[1]")],
+        &opts,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("not an output"), "{e}");
+    // n_modes = 0 is refused by the bridge at initialisation: the error names the component.
+    let mut bad = b;
+    bad.retain(|(n, _)| n != "n_modes");
+    bad.push(("n_modes".into(), StartValue::Integer(0)));
+    let e = cosimulate(&comps(bad), &connections(), &opts).unwrap_err();
+    let text = e.to_string();
+    assert!(e.status().is_some(), "{text}");
+    assert!(text.contains("component \"bridge\""), "{text}");
+}
+
+/// `railvib cosim`: the CSV columns, the summary and the reference errors it prints.
+#[test]
+fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
+    let dir = std::env::temp_dir().join(format!("railvib-cosim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("passage.csv");
+    let svg = dir.join("passage.svg");
+    let vf = common::built("RailVehicle.fmu");
+    let bf = common::built("RailBridge.fmu");
+    let (ok, out, err) = railvib(&[
+        "cosim",
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+        "--reference",
+        "--json",
+    ]);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let ez = v["reference"]["z_midspan_rel_error"].as_f64().unwrap();
+    let ea = v["reference"]["acc_centre_rel_error"].as_f64().unwrap();
+    // the defaults: Gauss–Seidel with the bridge first, linear extrapolation, 1 ms (the table
+    // of the test above: 2.6e-3 and 4.1e-3)
+    assert!(ez < 5e-3 && ea < 8e-3, "{out}");
+    assert!(ez > 1e-4, "{out}");
+    assert_eq!(v["contact_lost"], false);
+    let f1 = v["bridge_f1_hz"].as_f64().unwrap();
+    assert!((f1 - 3.55).abs() < 0.01, "{f1}");
+    let zmax = v["peak_midspan_deflection_m"].as_f64().unwrap();
+    assert!(zmax > 1e-3 && zmax < 1e-2, "{zmax}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header = text.lines().next().unwrap();
+    let mut want = vec![
+        "time",
+        "z_midspan",
+        "acc_midspan",
+        "acc_centre",
+        "acc_bogie1",
+        "acc_bogie2",
+    ]
+    .into_iter()
+    .map(String::from)
+    .collect::<Vec<_>>();
+    for c in ["rail_z", "wheel_load", "contact_lost"] {
+        want.extend((1..=4).map(|j| format!("{c}_{j}")));
+    }
+    assert_eq!(header, want.join(","));
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    // the table form, and a clear refusal of an unknown bridge parameter
+    let (ok, out, err) = railvib(&[
+        "cosim",
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+        "--t-end",
+        "0.2",
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("peak midspan deflection"), "{out}");
+    let (ok, _, err) = railvib(&["cosim", "--bridge-param", "E=1"]);
+    assert!(!ok && err.contains("unknown bridge parameter 'E'"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
