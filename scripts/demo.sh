@@ -5,7 +5,10 @@
 # 2. rides the FMU, with its internal irregularity generator, for 60 s at 200 km/h over the
 #    ORE B176 "low irregularity" vertical spectrum: RMS and Sperling Wz of the carbody
 #    accelerations, time series in out/ride.csv and a plot in out/ride.svg;
-# 3. prints the frequency-domain answer for the same ride for comparison.
+# 3. prints the frequency-domain answer for the same ride for comparison;
+# 4. couples the vehicle FMU (external track) with the bridge FMU for a passage over a 25-m
+#    span at 200 km/h (`railvib cosim`), against the monolithic reference: out/passage.csv,
+#    out/passage.svg.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mkdir -p out
@@ -17,3 +20,5 @@ cargo build --release -q --bin railvib
   --output out/ride.csv --plot out/ride.svg --summary
 echo
 ./target/release/railvib ride --speed-kmh 200 --spectrum ore-b176-low
+echo
+./target/release/railvib cosim --reference --csv out/passage.csv --plot out/passage.svg

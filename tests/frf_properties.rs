@@ -287,6 +287,43 @@ fn elastic_track_tends_to_rigid_track_when_stiff() {
 }
 
 #[test]
+fn external_track_on_a_fixed_rail_is_the_rigid_track_with_hertz_contact() {
+    // track_model 5 with rail_z = 0 (what a very stiff bridge gives): the wheelsets ride the
+    // Hertz contact on a fixed rail. With a stiff contact it is the 7-DOF rigid-track model;
+    // with the nominal k_H (wheelset on contact ≈ 215 Hz) it differs little in the ride band.
+    let p = preset("seed001").unwrap();
+    let rigid = Frf::new(&model(&p, TrackModel::Rigid));
+    let stiff = p.clone().with_overrides(&["k_H=3e13"]).unwrap();
+    let external = Frf::new(&model(&stiff, TrackModel::External));
+    let nominal = Frf::new(&model(&p, TrackModel::External));
+    let exc = Excitation::Track { speed: 200.0 / 3.6 };
+    let freqs: Vec<f64> = (1..=60).map(|k| 0.5 * k as f64).collect();
+    let (r, e, n) = (
+        rigid.carbody(&freqs, exc),
+        external.carbody(&freqs, exc),
+        nominal.carbody(&freqs, exc),
+    );
+    let mut nominal_diff: f64 = 0.0;
+    for i in 0..freqs.len() {
+        for (a, b, c) in [
+            (r.centre[i], e.centre[i], n.centre[i]),
+            (r.bogie1[i], e.bogie1[i], n.bogie1[i]),
+            (r.bogie2[i], e.bogie2[i], n.bogie2[i]),
+        ] {
+            assert!(
+                (a - b).norm() <= 1e-3 * a.norm() + 1e-6,
+                "{} Hz: rigid {a} vs external, stiff contact {b}",
+                freqs[i]
+            );
+            nominal_diff = nominal_diff.max((a - c).norm() / a.norm());
+        }
+    }
+    // Up to 30 Hz the nominal contact changes the carbody response by a few per cent at most.
+    println!("external track, nominal k_H, vs rigid track: max relative FRF difference {nominal_diff:.2e}");
+    assert!(nominal_diff > 1e-4 && nominal_diff < 0.05, "{nominal_diff}");
+}
+
+#[test]
 fn extended_model_reduces_to_the_7_dof_model() {
     // With the longitudinal elements removed (002's bogies and wheelsets then move freely
     // along the track and carry no vertical coupling), a rigid contact and massless wheelsets,
