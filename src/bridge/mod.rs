@@ -22,8 +22,11 @@
 //!
 //! Φₙ = e^{Aₙh}, Γ0ₙ = ∫₀ʰ e^{Aₙσ}dσ·b, Γ1ₙ = ∫₀ʰ e^{Aₙ(h−τ)}τ dτ·b, Aₙ = [0, 1; −ωₙ², −2ζωₙ],
 //! b = [0; 1], read off one 4×4 matrix exponential per mode (Van Loan's block form, as in
-//! [`crate::linear::statespace`]). The rate ṗₙ comes from the load velocities and force rates
-//! ([`Bridge::modal_force_and_rate`]); with ṗ = 0 the force is held over the step.
+//! [`crate::linear::statespace`]). The slope ṗₙ is the caller's choice: the tangent from the
+//! load velocities and force rates ([`Bridge::modal_force_and_rate`]), or — what the
+//! RailBridge FMU does — the chord (p(t_k + h) − p(t_k))/h between the modal forces of the
+//! loads at both ends of the step, which keeps a load that leaves the span during a step from
+//! acting beyond the support; with ṗ = 0 the force is held over the step.
 //!
 //! # State layout
 //! Every modal state vector in this module is **interleaved**: `[q₁, q̇₁, q₂, q̇₂, …, q_N, q̇_N]`
@@ -113,6 +116,22 @@ impl BridgeParams {
                 "n_modes",
                 self.n_modes as f64,
                 "the number of bridge modes must be between 1 and 100",
+            ));
+        }
+        // Each positive and finite, but together they may leave the range of f64 (e.g.
+        // L = 1e100 makes ω₁² underflow to 0, and the static equilibrium 0/0).
+        let (w1, wn) = (self.omega(1), self.omega(self.n_modes));
+        let gain = 2.0 / (self.mu * self.l);
+        if !((w1 * w1).is_normal() && (wn * wn).is_finite() && gain.is_normal()) {
+            return Err(invalid(
+                "L",
+                self.l,
+                &format!(
+                    "with EI = {} and mu = {} the span's modal frequencies \
+                     (ω₁ = {w1:e}, ω_N = {wn:e} rad/s) or its modal gain 2/(μL) = {gain:e} \
+                     are outside the range of floating-point numbers",
+                    self.ei, self.mu
+                ),
             ));
         }
         Ok(())
@@ -222,7 +241,8 @@ impl Bridge {
 
     /// Modal forces pₙ (as [`Bridge::modal_force`]) and their time rates
     /// ṗₙ = −(2/(μL))·Σⱼ (φₙ'(xⱼ)·ẋⱼ·Fⱼ + φₙ(xⱼ)·Ḟⱼ) (m/s³), given the load velocities `xdot`
-    /// (m/s) and force rates `fdot` (N/s). This is what the exact step takes as pₖ, ṗₖ.
+    /// (m/s) and force rates `fdot` (N/s): the tangent at the step start, one choice of the
+    /// exact step's pₖ, ṗₖ (the FMU uses the chord instead, see the module docs).
     pub fn modal_force_and_rate(
         &self,
         x: &[f64; N_LOADS],
@@ -366,8 +386,8 @@ impl DiscreteBridge {
     }
 
     /// Advances an interleaved modal state `[q₁, q̇₁, …]` (length 2N) by one step h with the
-    /// modal force p(t_k + τ) = `p` + τ·`pdot` (length N each, from
-    /// [`Bridge::modal_force_and_rate`] at the step start). Allocates nothing.
+    /// modal force p(t_k + τ) = `p` + τ·`pdot` (length N each: the value at the step start and
+    /// a slope, the tangent of [`Bridge::modal_force_and_rate`] or a chord). Allocates nothing.
     pub fn step(&self, state: &mut [f64], p: &[f64], pdot: &[f64]) {
         let n = self.coef.len();
         assert!(

@@ -96,8 +96,19 @@ impl<'a> Reader<'a> {
     pub(crate) fn u64(&mut self) -> Result<u64, String> {
         Ok(u64::from_le_bytes(self.arr()?))
     }
+    /// A finite f64: every number an instance saves is finite (inputs, parameters and states
+    /// are checked when set or stepped), so NaN or ±∞ means a crafted blob, refused even
+    /// with a valid checksum.
     pub(crate) fn f64(&mut self) -> Result<f64, String> {
-        Ok(f64::from_le_bytes(self.arr()?))
+        let at = self.pos;
+        let x = f64::from_le_bytes(self.arr()?);
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(format!(
+                "the serialized FMU state holds a non-finite number ({x}) at byte {at}"
+            ))
+        }
     }
 }
 

@@ -5,8 +5,9 @@
 //! `vehicle.x_wheelset[j] → bridge.x_load[j]`, `bridge.rail_z[j] → vehicle.rail_z[j]`.
 //! With Gauss–Seidel the bridge steps first by default (`--order bridge-first`): it takes the
 //! wheel loads and positions of the step start (extrapolated), and the vehicle then takes the
-//! bridge's fresh rail displacements (interpolated over the step). The other order, with
-//! the stiff wheel–rail contact on the extrapolated side, is several times less accurate.
+//! bridge's fresh rail displacements (interpolated over the step). With linear extrapolation
+//! the other order, with the stiff wheel–rail contact on the extrapolated side, is several
+//! times less accurate; with held inputs the order does not matter.
 
 use crate::common::{emit, outln, ModelArgs};
 use crate::plot::{Axis, Figure, LegendPos, Panel, Series};
@@ -33,10 +34,11 @@ pub struct Args {
     /// Running speed, km/h.
     #[arg(long, default_value_t = 200.0)]
     pub speed_kmh: f64,
-    /// Communication step, s. Stable and within 0.5 % of the monolithic reference: 1 ms with
-    /// gauss-seidel, bridge first, linear (the defaults); 0.5 ms with jacobi + linear; held
-    /// inputs (--extrapolation none) need 0.1 ms (10 %) or less: the stiff wheel–rail contact
-    /// damps the bridge negatively otherwise (README, "Coupling").
+    /// Communication step, s. Error against the monolithic reference (midspan deflection /
+    /// carbody acceleration): 0.26 % / 0.41 % at 1 ms with gauss-seidel, bridge first, linear
+    /// (the defaults); 0.41 % / 0.68 % at 0.5 ms with jacobi + linear (unstable at 1 ms); held
+    /// inputs (--extrapolation none) need 0.1 ms (9.8 % / 18 %) or less: the stiff wheel–rail
+    /// contact damps the bridge negatively otherwise (README, "Coupling").
     #[arg(long, default_value_t = 1e-3)]
     pub step: f64,
     /// Coupling scheme: jacobi or gauss-seidel (in the order of --order).
@@ -44,8 +46,10 @@ pub struct Args {
     pub scheme: Scheme,
     /// Which FMU steps first in gauss-seidel: vehicle-first or bridge-first (the second one
     /// gets the first one's outputs at the end of the step).
-    /// The bridge first is several times more accurate: the vehicle, whose stiff contact turns
-    /// any error of the rail position into a force, then interpolates the bridge's outputs.
+    /// With linear extrapolation the bridge first is several times more accurate: the vehicle,
+    /// whose stiff contact turns any error of the rail position into a force, then
+    /// interpolates the bridge's outputs. With held inputs the order makes no difference
+    /// (the vehicle's outputs are the same, the bridge's shifted by one step).
     #[arg(long, default_value = "bridge-first", value_parser = ["vehicle-first", "bridge-first"])]
     pub order: String,
     /// Input extrapolation: none (held inputs) or linear (slopes via fmi2SetRealInputDerivatives).
@@ -474,6 +478,13 @@ pub fn run(a: Args) -> Result<(), String> {
     let n_steps = (t_end / a.step - 1e-9).ceil().max(1.0);
     let t_end = n_steps * a.step;
     let (scheme, extrapolation) = (a.scheme, a.extrapolation);
+    if a.fmpy_compatible && (scheme != Scheme::Jacobi || extrapolation != Extrapolation::None) {
+        return Err(
+            "--fmpy-compatible reproduces fmpy's master, which is Jacobi with held inputs: \
+             use it with --scheme jacobi --extrapolation none"
+                .into(),
+        );
+    }
     let options = CosimOptions {
         start_time: 0.0,
         stop_time: t_end,

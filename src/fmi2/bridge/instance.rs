@@ -562,7 +562,9 @@ impl Slave for Instance {
             ));
         }
         let now = self.core.time;
-        if !t.is_finite() || (t - now).abs() > TIME_TOLERANCE * t.abs().max(1.0) {
+        // A NaN on either side fails the check too.
+        let off = (t - now).abs();
+        if !t.is_finite() || off.is_nan() || off > TIME_TOLERANCE * t.abs().max(1.0) {
             return Err(fail!(
                 self.core,
                 "fmi2DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \

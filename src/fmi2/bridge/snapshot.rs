@@ -136,9 +136,10 @@ impl Snapshot {
         }
         let _reserved = r.u32()?;
         let total = r.u64()?;
-        if total > bytes.len() as u64 {
+        if total != bytes.len() as u64 {
             return Err(format!(
-                "the serialized FMU state is truncated: {} of {total} bytes",
+                "the serialized FMU state's length field says {total} bytes, but {} were given \
+                 (truncated or with trailing bytes)",
                 bytes.len()
             ));
         }
@@ -259,5 +260,29 @@ mod tests {
             c[i] ^= 0x10;
             assert!(Snapshot::deserialize(&c).is_err(), "flip at {i}");
         }
+    }
+
+    #[test]
+    fn crafted_states_with_valid_checksums_are_refused() {
+        // Non-finite numbers (time, an input, a modal state) and trailing bytes: the checksum
+        // is recomputed by serialize_into, so only the content checks can refuse them.
+        let crafted: [fn(&mut Snapshot); 3] = [
+            |s| s.time = f64::NAN,
+            |s| s.io.force[0] = f64::INFINITY,
+            |s| s.q = vec![f64::NAN, 0.0],
+        ];
+        for craft in crafted {
+            let mut s = Snapshot::empty();
+            craft(&mut s);
+            let mut blob = Vec::new();
+            s.serialize_into(&mut blob);
+            let e = Snapshot::deserialize(&blob).unwrap_err();
+            assert!(e.contains("non-finite"), "{e}");
+        }
+        let mut blob = Vec::new();
+        Snapshot::empty().serialize_into(&mut blob);
+        blob.extend([0u8; 16]);
+        let e = Snapshot::deserialize(&blob).unwrap_err();
+        assert!(e.contains("trailing"), "{e}");
     }
 }

@@ -387,6 +387,9 @@ fn bad_inputs_parameters_and_call_sequences_are_refused_with_the_name() {
         (EI, 0.0, "EI = 0"),
         (MU, f64::MAX * 10.0, "mu = inf"),
         (ZETA, 1.0, "zeta = 1"),
+        // Positive and finite, but ω₁² underflows (the static equilibrium would be 0/0).
+        (L, 1e100, "outside the range of floating-point numbers"),
+        (L, 1e-300, "outside the range of floating-point numbers"),
     ] {
         f.reset();
         let s = f.set_real(&[vr], &[v]);

@@ -1000,7 +1000,9 @@ impl Instance {
                 "fmi2DoStep: communicationStepSize = {h} must be positive and finite"
             ));
         }
-        if !t.is_finite() || (t - self.core.time).abs() > TIME_TOLERANCE * t.abs().max(1.0) {
+        // A NaN on either side fails the check too.
+        let off = (t - self.core.time).abs();
+        if !t.is_finite() || off.is_nan() || off > TIME_TOLERANCE * t.abs().max(1.0) {
             let now = self.core.time;
             return Err(fail!(
                 self.core,

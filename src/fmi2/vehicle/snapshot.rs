@@ -165,9 +165,10 @@ impl Snapshot {
         }
         let _reserved = r.u32()?;
         let total = r.u64()?;
-        if total > bytes.len() as u64 {
+        if total != bytes.len() as u64 {
             return Err(format!(
-                "the serialized FMU state is truncated: {} of {total} bytes",
+                "the serialized FMU state's length field says {total} bytes, but {} were given \
+                 (truncated or with trailing bytes)",
                 bytes.len()
             ));
         }
