@@ -7,16 +7,21 @@
 //!   (`resources/RailVehicle.fmu`) and `bridge` (`resources/RailBridge.fmu`), their connectors
 //!   (the coupled variables, the recorded outputs and the parameters set) and the connections
 //!   `vehicle.wheel_load[j] → bridge.force[j]`, `vehicle.x_wheelset[j] → bridge.x_load[j]`,
-//!   `bridge.rail_z[j] → vehicle.rail_z[j]`; units; a DefaultExperiment covering the passage;
-//! * `resources/parameters.ssv`: the parameter set, bound at the system level, so its names
-//!   carry the component prefix (`vehicle.track_model`, `bridge.EI`, …);
+//!   `bridge.rail_z[j] → vehicle.rail_z[j]`; units; a DefaultExperiment covering the passage
+//!   (a whole number of [`STEP`]s, as `railvib cosim` rounds its end time);
+//! * `resources/vehicle.ssv`, `resources/bridge.ssv`: each component's parameters, bound on
+//!   that component (`<ssd:ParameterBindings>` after its `<ssd:Connectors>`, the order of the
+//!   SSP 1.0 schema), so their names are the FMU's own (`track_model`, `EI`, …). These are the
+//!   bindings SSP importers apply by themselves (libcosim, the Open Simulation Platform's
+//!   master, does; it ignores the system-level set, whose names are prefixed);
+//! * `resources/parameters.ssv`: the same values as one set bound at the system level, so its
+//!   names carry the component prefix (`vehicle.track_model`, `bridge.EI`, …);
 //! * `resources/RailVehicle.fmu`, `resources/RailBridge.fmu` (stored, they are archives).
 //!
-//! fmpy 0.3.32's `simulate_ssp` reads the SSD but does not apply its ParameterBindings; pass
-//! it `parameter_set=read_ssv(ssp, resource="resources/parameters.ssv")` (its names match
-//! because they carry the component prefix). It sets every parameter through its type's
-//! setter, so only Real and Integer parameters are used here (it would turn any Boolean string
-//! into `true`).
+//! fmpy 0.3.32's `simulate_ssp` reads the SSD but applies none of its ParameterBindings; pass
+//! it `parameter_set=read_ssv(ssp, resource="resources/parameters.ssv")` (it matches names by
+//! the component prefix). It sets every parameter through its type's setter, so only Real and
+//! Integer parameters are used here (it would turn any Boolean string into `true`).
 
 use railvib::bridge::BridgeParams;
 use railvib::fmi2::model_description::{escape, real};
@@ -30,8 +35,20 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 
 /// Name of the SSD's system and of the parameter set.
 pub const SYSTEM_NAME: &str = "VehicleBridge";
-/// The parameter set inside the archive (also the ParameterBinding's source).
+/// The system-level parameter set inside the archive (names prefixed with the component).
 pub const SSV_PATH: &str = "resources/parameters.ssv";
+/// The vehicle's parameter set, bound on the component `vehicle` (unprefixed names).
+pub const VEHICLE_SSV_PATH: &str = "resources/vehicle.ssv";
+/// The bridge's parameter set, bound on the component `bridge` (unprefixed names).
+pub const BRIDGE_SSV_PATH: &str = "resources/bridge.ssv";
+/// The components: name in the SSD, FMU inside the archive, its own parameter set.
+pub const COMPONENTS: [(&str, &str, &str); 2] = [
+    ("vehicle", "resources/RailVehicle.fmu", VEHICLE_SSV_PATH),
+    ("bridge", "resources/RailBridge.fmu", BRIDGE_SSV_PATH),
+];
+/// Communication step the DefaultExperiment's stop time is a whole multiple of, s (the step
+/// held-input masters need, see the comment in the SSD).
+pub const STEP: f64 = 1e-4;
 
 /// The parameters written into `parameters.ssv` and the passage the DefaultExperiment covers.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,23 +80,34 @@ impl Default for SystemSetup {
 
 impl SystemSetup {
     /// Time at which the last wheelset has left the span, plus 1 s of free vibration.
-    pub fn stop_time(&self) -> f64 {
+    pub fn passage_time(&self) -> f64 {
         (self.bridge.l + self.wheelbase - self.x_start) / self.speed + 1.0
     }
 
-    /// `(name, value)` of every parameter of the set, component-prefixed; the value is the
-    /// XML text (Integer or Real).
-    fn parameters(&self) -> Vec<(&'static str, Value)> {
+    /// The DefaultExperiment's stop time: [`passage_time`](Self::passage_time) rounded up to a
+    /// whole number of [`STEP`]s, the way `railvib cosim` rounds its end time (so both run
+    /// the same number of steps).
+    pub fn stop_time(&self) -> f64 {
+        let n = (self.passage_time() / STEP - 1e-9).ceil().max(1.0);
+        // n / (1/STEP) rather than n * STEP: the division of two exact integers is the double
+        // nearest to the decimal, which `real` then prints short (1.8561, not 1.8561000000000001)
+        n / (1.0 / STEP).round()
+    }
+
+    /// `(component, name, value)` of every parameter: `name` is the FMU's variable; the value
+    /// is written as its XML type (Integer or Real).
+    fn parameters(&self) -> Vec<(&'static str, &'static str, Value)> {
         vec![
-            ("vehicle.track_model", Value::Integer(5)),
-            ("vehicle.speed", Value::Real(self.speed)),
-            ("vehicle.x_start", Value::Real(self.x_start)),
-            ("bridge.L", Value::Real(self.bridge.l)),
-            ("bridge.EI", Value::Real(self.bridge.ei)),
-            ("bridge.mu", Value::Real(self.bridge.mu)),
-            ("bridge.zeta", Value::Real(self.bridge.zeta)),
+            ("vehicle", "track_model", Value::Integer(5)),
+            ("vehicle", "speed", Value::Real(self.speed)),
+            ("vehicle", "x_start", Value::Real(self.x_start)),
+            ("bridge", "L", Value::Real(self.bridge.l)),
+            ("bridge", "EI", Value::Real(self.bridge.ei)),
+            ("bridge", "mu", Value::Real(self.bridge.mu)),
+            ("bridge", "zeta", Value::Real(self.bridge.zeta)),
             (
-                "bridge.n_modes",
+                "bridge",
+                "n_modes",
                 Value::Integer(i32::try_from(self.bridge.n_modes).unwrap_or(i32::MAX)),
             ),
         ]
@@ -186,7 +214,16 @@ const NS: &str = "xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescri
 xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
 xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\"";
 
-fn component(o: &mut String, name: &str, source: &str, connectors: &[Conn]) {
+fn parameter_bindings(o: &mut String, indent: &str, source: &str) {
+    let _ = writeln!(
+        o,
+        "{indent}<ssd:ParameterBindings>\n{indent}  <ssd:ParameterBinding \
+         type=\"application/x-ssp-parameter-set\" source=\"{source}\"/>\n\
+         {indent}</ssd:ParameterBindings>"
+    );
+}
+
+fn component(o: &mut String, name: &str, source: &str, ssv: &str, connectors: &[Conn]) {
     let _ = writeln!(
         o,
         "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" \
@@ -207,7 +244,10 @@ fn component(o: &mut String, name: &str, source: &str, connectors: &[Conn]) {
             c.kind
         );
     }
-    let _ = writeln!(o, "        </ssd:Connectors>\n      </ssd:Component>");
+    let _ = writeln!(o, "        </ssd:Connectors>");
+    // after the Connectors (and an ElementGeometry, if there were one): the schema's order
+    parameter_bindings(o, "        ", ssv);
+    let _ = writeln!(o, "      </ssd:Component>");
 }
 
 /// `SystemStructure.ssd` (SSP 1.0).
@@ -219,41 +259,38 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
         "<ssd:SystemStructureDescription {NS} version=\"1.0\" name=\"{SYSTEM_NAME}\" \
          generationTool=\"railvib fmu-build\">"
     );
-    // SSP 1.0 has no master settings: the advice on the step goes into a comment.
+    // SSP 1.0 has no master settings: the advice on the step goes into a comment (which must
+    // not contain two hyphens in a row).
     let _ = writeln!(
         o,
         "  <!-- Railway vehicle (track_model 5, external track) on a simply supported bridge \
-         span; parameters in {SSV_PATH} (names prefixed with the component). Communication \
-         step: the stiff wheel-rail contact (k_H) turns a held rail_z into an error force \
-         k_H*h*(rail velocity) that damps the bridge negatively, so a master with held inputs \
-         (fmpy's simulate_ssp) needs h of 0.1 ms (about 10 % error) to 12.5 us (1 %); with \
-         first-order input derivatives (linear extrapolation) 1 ms Gauss-Seidel (vehicle \
-         first) or 0.5 ms Jacobi is stable and within 2 % (railvib cosim, README). -->"
+         span. Parameters: {VEHICLE_SSV_PATH} and {BRIDGE_SSV_PATH}, bound on each component \
+         (the FMUs' own names), and the same values in {SSV_PATH}, bound on the system \
+         (names prefixed with the component, for fmpy's simulate_ssp parameter_set). \
+         Communication step: the stiff wheel-rail contact (k_H) turns a rail_z that is wrong \
+         over a step into an error force that damps the bridge negatively. Recommended: \
+         Gauss-Seidel with the BRIDGE stepped first and linear input extrapolation \
+         (fmi2SetRealInputDerivatives) at h = 1 ms: 0.26 % error in z_midspan and 0.41 % in \
+         acc_centre against the monolithic reference; Jacobi with linear extrapolation needs \
+         h <= 0.5 ms (0.41 % / 0.68 %). Held inputs (what the masters of fmpy, libcosim and \
+         ecos do) need h = 0.1 ms (9.8 % / 18 %) down to 12.5 us (1 % / 1.9 %); the \
+         DefaultExperiment is a whole number of 0.1 ms steps (railvib cosim, README). -->"
     );
     let _ = writeln!(
         o,
         "  <ssd:System name=\"{SYSTEM_NAME}\" description=\"vehicle–bridge interaction: \
          wheel loads and positions to the bridge, rail displacement back to the vehicle\">"
     );
-    let _ = writeln!(
-        o,
-        "    <ssd:ParameterBindings>\n      <ssd:ParameterBinding \
-         type=\"application/x-ssp-parameter-set\" source=\"{SSV_PATH}\"/>\n    \
-         </ssd:ParameterBindings>"
-    );
+    parameter_bindings(&mut o, "    ", SSV_PATH);
     let _ = writeln!(o, "    <ssd:Elements>");
-    component(
-        &mut o,
-        "vehicle",
-        "resources/RailVehicle.fmu",
-        &vehicle_connectors(),
-    );
-    component(
-        &mut o,
-        "bridge",
-        "resources/RailBridge.fmu",
-        &bridge_connectors(),
-    );
+    for (name, source, ssv) in COMPONENTS {
+        let connectors = if name == "vehicle" {
+            vehicle_connectors()
+        } else {
+            bridge_connectors()
+        };
+        component(&mut o, name, source, ssv, &connectors);
+    }
     let _ = writeln!(o, "    </ssd:Elements>\n    <ssd:Connections>");
     for (se, sc, ee, ec) in connections() {
         let _ = writeln!(
@@ -287,17 +324,40 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
     o
 }
 
-/// `resources/parameters.ssv` (SSP 1.0 parameter set).
+/// `resources/parameters.ssv` (SSP 1.0 parameter set, bound on the system): every parameter,
+/// named `component.variable`.
 pub fn parameters_ssv(setup: &SystemSetup) -> String {
+    let params = setup.parameters();
+    let named = params
+        .iter()
+        .map(|(c, n, v)| (format!("{c}.{n}"), *v))
+        .collect::<Vec<_>>();
+    parameter_set(SYSTEM_NAME, &named)
+}
+
+/// `resources/<component>.ssv` (SSP 1.0 parameter set, bound on that component): its
+/// parameters under the FMU's variable names.
+pub fn component_ssv(setup: &SystemSetup, component: &str) -> String {
+    let named = setup
+        .parameters()
+        .into_iter()
+        .filter(|(c, _, _)| *c == component)
+        .map(|(_, n, v)| (n.to_string(), v))
+        .collect::<Vec<_>>();
+    parameter_set(component, &named)
+}
+
+fn parameter_set(set_name: &str, params: &[(String, Value)]) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     let _ = writeln!(
         o,
         "<ssv:ParameterSet xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
-         version=\"1.0\" name=\"{SYSTEM_NAME}\">\n  <ssv:Parameters>"
+         version=\"1.0\" name=\"{}\">\n  <ssv:Parameters>",
+        escape(set_name)
     );
-    for (name, v) in setup.parameters() {
-        let value = match v {
+    for (name, v) in params {
+        let value = match *v {
             Value::Real(x) => format!("<ssv:Real value=\"{}\"/>", real(x)),
             Value::Integer(i) => format!("<ssv:Integer value=\"{i}\"/>"),
         };
@@ -319,14 +379,16 @@ pub fn write_ssp(
     bridge_fmu: &Path,
     setup: &SystemSetup,
 ) -> Result<(), String> {
-    for (name, v) in setup.parameters() {
+    for (comp, name, v) in setup.parameters() {
         if let Value::Real(x) = v {
             if !x.is_finite() {
-                return Err(format!("parameter {name} = {x} is not a finite number"));
+                return Err(format!(
+                    "parameter {comp}.{name} = {x} is not a finite number"
+                ));
             }
         }
     }
-    if !(setup.stop_time().is_finite() && setup.speed > 0.0) {
+    if !(setup.passage_time().is_finite() && setup.speed > 0.0) {
         return Err(format!("speed {} must be positive", setup.speed));
     }
     setup
@@ -343,6 +405,16 @@ pub fn write_ssp(
         (
             SSV_PATH,
             parameters_ssv(setup).into_bytes(),
+            CompressionMethod::Deflated,
+        ),
+        (
+            VEHICLE_SSV_PATH,
+            component_ssv(setup, "vehicle").into_bytes(),
+            CompressionMethod::Deflated,
+        ),
+        (
+            BRIDGE_SSV_PATH,
+            component_ssv(setup, "bridge").into_bytes(),
             CompressionMethod::Deflated,
         ),
         // FMUs are archives already: stored, not compressed again
@@ -420,12 +492,107 @@ mod tests {
         assert!(ssv.contains("name=\"vehicle.track_model\"><ssv:Integer value=\"5\"/>"));
         assert!(ssv.contains("name=\"vehicle.speed\"><ssv:Real value=\"55.55555555555556\"/>"));
         assert!(ssv.contains("name=\"bridge.EI\"><ssv:Real value=\"3e10\"/>"));
+        assert_eq!(ssv.matches("<ssv:Parameter ").count(), 8);
         // 25 m span + 21.56 m wheelbase + 1 m run-in at 200 km/h, then 1 s
-        assert!((s.stop_time() - (47.56 / (200.0 / 3.6) + 1.0)).abs() < 1e-12);
+        assert!((s.passage_time() - (47.56 / (200.0 / 3.6) + 1.0)).abs() < 1e-12);
     }
 
     #[test]
-    fn the_archive_holds_the_four_entries() {
+    fn each_component_binds_its_own_set_after_its_connectors() {
+        let s = SystemSetup::default();
+        let ssd = system_structure_ssd(&s);
+        for (name, _, ssv) in COMPONENTS {
+            let start = ssd
+                .find(&format!("<ssd:Component name=\"{name}\""))
+                .unwrap();
+            let body = &ssd[start..start + ssd[start..].find("</ssd:Component>").unwrap()];
+            let binding = format!(
+                "<ssd:ParameterBinding type=\"application/x-ssp-parameter-set\" \
+                 source=\"{ssv}\"/>"
+            );
+            let at = body.find(&binding).expect(name);
+            assert!(body.find("</ssd:Connectors>").unwrap() < at, "{name}");
+            assert_eq!(body.matches("<ssd:ParameterBinding ").count(), 1, "{name}");
+        }
+        // the system-level set is bound on the system, before its elements
+        let sys = ssd.find("<ssd:System ").unwrap();
+        let at = ssd.find(&format!("source=\"{SSV_PATH}\"")).unwrap();
+        assert!(sys < at && at < ssd.find("<ssd:Elements>").unwrap());
+        assert_eq!(ssd.matches("<ssd:ParameterBindings>").count(), 3);
+
+        let v = component_ssv(&s, "vehicle");
+        assert!(v.contains("name=\"track_model\"><ssv:Integer value=\"5\"/>"));
+        assert!(v.contains("name=\"speed\"><ssv:Real value=\"55.55555555555556\"/>"));
+        assert!(v.contains("name=\"x_start\"><ssv:Real value=\"-1\"/>"));
+        assert_eq!(v.matches("<ssv:Parameter ").count(), 3);
+        let b = component_ssv(&s, "bridge");
+        for (n, x) in [
+            ("L", "<ssv:Real value=\"25\"/>"),
+            ("EI", "<ssv:Real value=\"3e10\"/>"),
+            ("mu", "<ssv:Real value=\"15000\"/>"),
+            ("zeta", "<ssv:Real value=\"0.02\"/>"),
+            ("n_modes", "<ssv:Integer value=\"10\"/>"),
+        ] {
+            assert!(b.contains(&format!("name=\"{n}\">{x}")), "{n}");
+        }
+        assert_eq!(b.matches("<ssv:Parameter ").count(), 5);
+        // the sets' names are the FMU's variables: no component prefix, and every one is a
+        // parameter connector of that component
+        for (comp, list, text) in [
+            ("vehicle", vehicle_connectors(), &v),
+            ("bridge", bridge_connectors(), &b),
+        ] {
+            assert!(!text.contains(&format!("\"{comp}.")), "{comp}");
+            for (c, n, _) in s.parameters() {
+                if c == comp {
+                    assert!(
+                        list.iter().any(|k| k.name == n && k.kind == "parameter"),
+                        "{c}.{n}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_comment_recommends_bridge_first_and_is_a_valid_xml_comment() {
+        let ssd = system_structure_ssd(&SystemSetup::default());
+        let start = ssd.find("<!--").unwrap() + 4;
+        let end = ssd.find("-->").unwrap();
+        let comment = &ssd[start..end];
+        assert!(!comment.contains("--"));
+        assert!(comment.contains("BRIDGE stepped first"));
+        for x in [
+            "1 ms", "0.26 %", "0.41 %", "0.5 ms", "0.68 %", "9.8 %", "18 %", "12.5 us",
+        ] {
+            assert!(comment.contains(x), "{x}");
+        }
+    }
+
+    #[test]
+    fn the_stop_time_is_a_whole_number_of_steps() {
+        let s = SystemSetup::default();
+        // 1.85608 s rounded up to 0.1 ms steps, as `railvib cosim` does (18 561 steps)
+        assert_eq!(s.stop_time(), 1.8561);
+        assert!(system_structure_ssd(&s)
+            .contains("<ssd:DefaultExperiment startTime=\"0\" stopTime=\"1.8561\"/>"));
+        for kmh in [80.0, 160.0, 200.0, 250.0, 320.0, 400.0] {
+            let s = SystemSetup {
+                speed: kmh / 3.6,
+                ..Default::default()
+            };
+            let n = s.stop_time() / STEP;
+            assert!((n - n.round()).abs() < 1e-6, "{kmh}: {n}");
+            assert!(s.stop_time() >= s.passage_time() - 1e-12, "{kmh}");
+            assert!(s.stop_time() < s.passage_time() + STEP, "{kmh}");
+            // railvib cosim's rounding gives the same number of steps
+            let rv = (s.passage_time() / STEP - 1e-9).ceil();
+            assert_eq!(n.round(), rv, "{kmh}");
+        }
+    }
+
+    #[test]
+    fn the_archive_holds_the_six_entries() {
         let dir = std::env::temp_dir().join(format!("ssp-test-{}", std::process::id()));
         fs::create_dir_all(&dir).unwrap();
         let (v, b) = (dir.join("v.fmu"), dir.join("b.fmu"));
@@ -437,6 +604,8 @@ mod tests {
         for name in [
             "SystemStructure.ssd",
             SSV_PATH,
+            VEHICLE_SSV_PATH,
+            BRIDGE_SSV_PATH,
             "resources/RailVehicle.fmu",
             "resources/RailBridge.fmu",
         ] {
