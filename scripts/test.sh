@@ -43,7 +43,10 @@ cargo test --workspace --release
 step "Python venv with fmpy"
 [ -x .venv/bin/python ] || python3 -m venv .venv
 .venv/bin/pip install -q --disable-pip-version-check -r tests/python/requirements.txt
-step "fmpy validate"
-.venv/bin/fmpy validate target/fmu/RailVehicle.fmu
+fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"
+for fmu in RailVehicle RailBridge; do
+  step "fmpy validate $fmu.fmu"
+  .venv/bin/fmpy validate "$fmu_dir/$fmu.fmu"
+done
 step "Python tests (fmpy against the FMU and the library)"
 .venv/bin/python -m pytest -q tests/python

@@ -337,7 +337,12 @@ fn rel_error(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let peak = b[..n].iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let err = (0..n).fold(0.0f64, |m, k| m.max((a[k] - b[k]).abs()));
-    err / peak
+    // A reference that stays 0 (e.g. no load ever on the span): report the absolute error.
+    if peak > 0.0 {
+        err / peak
+    } else {
+        err
+    }
 }
 
 fn peak_abs(y: &[f64]) -> f64 {
