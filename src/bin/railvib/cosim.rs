@@ -593,6 +593,7 @@ pub fn run(a: Args) -> Result<(), String> {
             .any(|&b| b != 0.0);
     }
     let f1 = setup.bridge.omega(1) / (2.0 * std::f64::consts::PI);
+    let f_n = setup.bridge.omega(setup.bridge.n_modes) / (2.0 * std::f64::consts::PI);
     let f_load = speed / (2.0 * setup.bridge.l);
     let f_axle_groups = speed / (2.0 * setup.params.a_c);
     let alpha = speed / setup.bridge.critical_speed();
@@ -614,6 +615,8 @@ pub fn run(a: Args) -> Result<(), String> {
             "min_wheel_load_n": min_load,
             "contact_lost": lost,
             "bridge_f1_hz": f1,
+            "bridge_modes": setup.bridge.n_modes,
+            "bridge_f_n_hz": f_n,
             "loading_frequency_hz": f_load,
             "axle_group_frequency_hz": f_axle_groups,
             "speed_parameter_alpha": alpha,
@@ -650,6 +653,14 @@ pub fn run(a: Args) -> Result<(), String> {
             "{:<40} {:>12}",
             "peak deck acceleration [m/s²]",
             format!("{deck_acc:.4}")
+        );
+        // The deck acceleration sums every mode modelled; design checks (EN 1991-2 6.4.6.5)
+        // consider modes up to max(30 Hz, 1.5 f₁, f₃) only.
+        outln!(
+            o,
+            "{:<40} {:>12}",
+            format!("  (all {} modes, up to f_N [Hz])", setup.bridge.n_modes),
+            format!("{f_n:.1}")
         );
         for (n, p, r) in &carbody {
             outln!(
