@@ -1,24 +1,36 @@
-//! Life cycles of the packaged FMU through the project's importer (dlopen of the real .so),
-//! for `scripts/valgrind.sh`:
+//! Life cycles of the packaged FMUs through the project's importer (dlopen of the real .so of
+//! each), for `scripts/valgrind.sh`:
 //!
 //! ```text
-//! cargo run --release --example fmu_cycles -- PATH/TO/RailVehicle.fmu [CYCLES]
+//! cargo run --release --example fmu_cycles -- PATH/TO/RailVehicle.fmu [CYCLES [PATH/TO/RailBridge.fmu]]
 //! ```
 //!
-//! Each cycle: instantiate (track models 1–4 in turn, every fourth with debug logging on and
-//! every sixth with the internal irregularity generator), set a parameter, setup, enter/exit
-//! initialisation, set inputs and their derivatives, step, read all outputs; take an FMU state,
-//! serialize it, deserialize it, restore it, free both; refuse a NaN input and recover by
-//! restoring; terminate, reset, free. Prints a checksum of the outputs and exits non-zero on
-//! any unexpected status.
+//! (RailBridge.fmu defaults to the one next to RailVehicle.fmu.) Each cycle, with one instance
+//! of each model alive at the same time:
+//!
+//! * RailVehicle: instantiate (track models 1–4 in turn, every fourth with debug logging on
+//!   and every sixth with the internal irregularity generator), set a parameter, setup,
+//!   enter/exit initialisation, set inputs and their derivatives, step, read all outputs;
+//! * RailBridge: instantiate (every fourth with debug logging on), set n_modes (1–10 in turn)
+//!   and, every fifth cycle, the span L, setup, enter/exit initialisation, set four loads
+//!   moving over the span and their derivatives, step, read all outputs;
+//! * for each: take an FMU state, serialize it, deserialize it, restore it; refuse a NaN input
+//!   and recover by restoring; step; the other model's serialized state is refused by
+//!   fmi2DeSerializeFMUstate, and the instance recovers by restoring; free the states;
+//!   terminate, reset (every third cycle), free.
+//!
+//! A RailVehicle step may return fmi2Warning (a wheel lost contact; counted and printed).
+//! The outputs read are the Real ones (RailVehicle's `contact_lost[j]` are Boolean). Prints a
+//! checksum of the outputs of each model and exits non-zero on any unexpected status.
 
 use fmi_harness::{Fmu, Status};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let mut args = std::env::args().skip(1);
     let Some(path) = args.next() else {
-        eprintln!("usage: fmu_cycles PATH/TO/RailVehicle.fmu [CYCLES]");
+        eprintln!("usage: fmu_cycles PATH/TO/RailVehicle.fmu [CYCLES [PATH/TO/RailBridge.fmu]]");
         return ExitCode::from(2);
     };
     let cycles: usize = match args.next().map(|s| s.parse()) {
@@ -29,15 +41,34 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    match run(&path, cycles) {
-        Ok(sum) => {
-            println!("{cycles} cycles, output checksum {sum:.12e}");
+    let bridge = args.next().map(PathBuf::from).unwrap_or_else(|| {
+        Path::new(&path)
+            .parent()
+            .unwrap_or(Path::new("."))
+            .join("RailBridge.fmu")
+    });
+    match run(Path::new(&path), &bridge, cycles) {
+        Ok((sum, bridge_sum)) => {
+            println!(
+                "{cycles} cycles, output checksum {sum:.12e} (RailVehicle), {bridge_sum:.12e} \
+                 (RailBridge)"
+            );
             ExitCode::SUCCESS
         }
         Err(e) => {
             eprintln!("fmu_cycles: {e}");
             ExitCode::FAILURE
         }
+    }
+}
+
+/// A vehicle step: fmi2OK, or fmi2Warning when a wheel loses contact (counted).
+fn check_step(what: &str, s: Status, warnings: &mut usize) -> Result<(), String> {
+    if s == Status::Warning {
+        *warnings += 1;
+        Ok(())
+    } else {
+        check(what, s, Status::Ok)
     }
 }
 
@@ -49,8 +80,45 @@ fn check(what: &str, s: Status, want: Status) -> Result<(), String> {
     }
 }
 
-fn run(path: &str, cycles: usize) -> Result<f64, Box<dyn std::error::Error>> {
-    let fmu = Fmu::open(path.as_ref())?;
+/// The value references RailBridge's cycle uses.
+struct BridgeVrs {
+    n_modes: u32,
+    span: u32,
+    force: Vec<u32>,
+    x_load: Vec<u32>,
+    outputs: Vec<u32>,
+}
+
+impl BridgeVrs {
+    fn of(fmu: &Fmu) -> Result<BridgeVrs, Box<dyn std::error::Error>> {
+        let four = |name: &str| -> Result<Vec<u32>, fmi_harness::HarnessError> {
+            (1..=4).map(|j| fmu.vr(&format!("{name}[{j}]"))).collect()
+        };
+        Ok(BridgeVrs {
+            n_modes: fmu.vr("n_modes")?,
+            span: fmu.vr("L")?,
+            force: four("force")?,
+            x_load: four("x_load")?,
+            outputs: fmu
+                .model_description()
+                .outputs()
+                .filter(|v| v.real().is_some())
+                .map(|v| v.value_reference)
+                .collect(),
+        })
+    }
+}
+
+fn run(
+    path: &Path,
+    bridge_path: &Path,
+    cycles: usize,
+) -> Result<(f64, f64), Box<dyn std::error::Error>> {
+    let fmu = Fmu::open(path)?;
+    let bridge_fmu = Fmu::open(bridge_path)?;
+    let b = BridgeVrs::of(&bridge_fmu)?;
+    let mut bridge_sum = 0.0;
+    let mut warnings = 0;
     let track = fmu.vr("track_model")?;
     let source = fmu.vr("irregularity_source")?;
     let speed = fmu.vr("speed")?;
@@ -60,11 +128,32 @@ fn run(path: &str, cycles: usize) -> Result<f64, Box<dyn std::error::Error>> {
     let outputs: Vec<u32> = fmu
         .model_description()
         .outputs()
+        .filter(|v| v.real().is_some())
         .map(|v| v.value_reference)
         .collect();
     let mut sum = 0.0;
     for k in 0..cycles {
         let inst = fmu.instantiate(&format!("cycle-{k}"), k % 4 == 0)?;
+        let bridge = bridge_fmu.instantiate(&format!("bridge-{k}"), k % 4 == 0)?;
+        check(
+            "set n_modes",
+            bridge.set_integer(&[b.n_modes], &[1 + (k % 10) as i32]),
+            Status::Ok,
+        )?;
+        if k % 5 == 4 {
+            check("set L", bridge.set_real(&[b.span], &[30.0]), Status::Ok)?;
+        }
+        check(
+            "bridge setup",
+            bridge.setup_experiment(Some(1e-6), 0.0, Some(1.0)),
+            Status::Ok,
+        )?;
+        check(
+            "bridge enter",
+            bridge.enter_initialization_mode(),
+            Status::Ok,
+        )?;
+        check("bridge exit", bridge.exit_initialization_mode(), Status::Ok)?;
         check(
             "set track_model",
             inst.set_integer(&[track], &[1 + (k % 4) as i32]),
@@ -99,9 +188,22 @@ fn run(path: &str, cycles: usize) -> Result<f64, Box<dyn std::error::Error>> {
                 inst.set_real_input_derivatives(&eta, &[1; 4], &[0.1, 0.0, -0.1, 0.2]),
                 Status::Ok,
             )?;
-            check("step", inst.do_step(t, h, true), Status::Ok)?;
+            check_step("step", inst.do_step(t, h, true), &mut warnings)?;
+            // Four axles 2.5 m apart at 200 km/h, the first 5 m onto the span at t = 0.
+            let v = 200.0 / 3.6;
+            let x: Vec<f64> = (0..4).map(|j| 5.0 + v * t - 2.5 * j as f64).collect();
+            let f: Vec<f64> = (0..4).map(|j| 1e5 * (1.0 + 0.1 * j as f64)).collect();
+            check("set x_load", bridge.set_real(&b.x_load, &x), Status::Ok)?;
+            check("set force", bridge.set_real(&b.force, &f), Status::Ok)?;
+            check(
+                "set bridge derivatives",
+                bridge.set_real_input_derivatives(&b.x_load, &[1; 4], &[v; 4]),
+                Status::Ok,
+            )?;
+            check("bridge step", bridge.do_step(t, h, true), Status::Ok)?;
             t += h;
             sum += inst.get_real(&outputs)?.iter().sum::<f64>();
+            bridge_sum += bridge.get_real(&b.outputs)?.iter().sum::<f64>();
         }
         {
             let state = inst.get_fmu_state()?;
@@ -114,17 +216,60 @@ fn run(path: &str, cycles: usize) -> Result<f64, Box<dyn std::error::Error>> {
                 Status::Error,
             )?;
             check("recover", inst.set_fmu_state(&state), Status::Ok)?;
-            check("step after recovery", inst.do_step(t, h, true), Status::Ok)?;
+            check_step(
+                "step after recovery",
+                inst.do_step(t, h, true),
+                &mut warnings,
+            )?;
             sum += inst.get_real(&outputs[..3])?.iter().sum::<f64>();
+
+            let bstate = bridge.get_fmu_state()?;
+            let bbytes = bridge.serialize_fmu_state(&bstate)?;
+            let bback = bridge.deserialize_fmu_state(&bbytes)?;
+            check("bridge set state", bridge.set_fmu_state(&bback), Status::Ok)?;
+            check(
+                "bridge NaN input refused",
+                bridge.set_real(&b.force[..1], &[f64::NAN]),
+                Status::Error,
+            )?;
+            check("bridge recover", bridge.set_fmu_state(&bstate), Status::Ok)?;
+            check(
+                "bridge step after recovery",
+                bridge.do_step(t, h, true),
+                Status::Ok,
+            )?;
+            bridge_sum += bridge.get_real(&b.outputs)?.iter().sum::<f64>();
+            // Each model refuses the other's serialized state (an error, no state made).
+            if bridge.deserialize_fmu_state(&bytes).is_ok() {
+                return Err("RailBridge accepted a RailVehicle FMU state".into());
+            }
+            if inst.deserialize_fmu_state(&bbytes).is_ok() {
+                return Err("RailVehicle accepted a RailBridge FMU state".into());
+            }
+            // The refusals leave both in state Error: restore the states taken above.
+            check(
+                "recover after the foreign state",
+                inst.set_fmu_state(&state),
+                Status::Ok,
+            )?;
+            check(
+                "bridge recover after the foreign state",
+                bridge.set_fmu_state(&bstate),
+                Status::Ok,
+            )?;
         }
         check("terminate", inst.terminate(), Status::Ok)?;
+        check("bridge terminate", bridge.terminate(), Status::Ok)?;
         if k % 3 == 0 {
             check("reset", inst.reset(), Status::Ok)?;
+            check("bridge reset", bridge.reset(), Status::Ok)?;
         }
         drop(inst);
+        drop(bridge);
     }
-    if fmu.live_instances() != 0 {
+    if fmu.live_instances() != 0 || bridge_fmu.live_instances() != 0 {
         return Err("instances left alive".into());
     }
-    Ok(sum)
+    println!("RailVehicle steps with fmi2Warning (contact loss): {warnings}");
+    Ok((sum, bridge_sum))
 }

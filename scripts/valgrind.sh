@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Leaks and memory errors of the FMU binary: CYCLES (default 10 000) life cycles of
 # instantiate / setup / initialise / step / FMU state get, serialize, deserialize, set, free /
-# terminate / reset / free, through the real shared library of RailVehicle.fmu (dlopen by the
-# project's importer, examples/fmu_cycles.rs), under
+# terminate / reset / free, each cycle with one RailVehicle and one RailBridge instance, through
+# the real shared libraries of RailVehicle.fmu and RailBridge.fmu (dlopen by the project's
+# importer, examples/fmu_cycles.rs), under
 #   valgrind --leak-check=full --error-exitcode=1
 # Passes only with 0 errors and 0 bytes definitely lost (possible leaks count as errors too;
 # scripts/valgrind.supp names the one block of the Rust runtime that is excused).
@@ -23,7 +24,8 @@ LOG="$TARGET/valgrind-fmu_cycles.log"
 set +e
 valgrind --leak-check=full --error-exitcode=1 --errors-for-leak-kinds=definite,possible \
   --suppressions=scripts/valgrind.supp --log-file="$LOG" \
-  "$TARGET/release/examples/fmu_cycles" "$TARGET/fmu/RailVehicle.fmu" "$CYCLES"
+  "$TARGET/release/examples/fmu_cycles" "$TARGET/fmu/RailVehicle.fmu" "$CYCLES" \
+  "$TARGET/fmu/RailBridge.fmu"
 rc=$?
 set -e
 grep -E "ERROR SUMMARY|definitely lost|indirectly lost|possibly lost|still reachable|total heap usage|All heap blocks" "$LOG" | sed 's/^==[0-9]*== */valgrind: /'

@@ -1,26 +1,36 @@
 //! Drives the FMI 2.0 C ABI of the railvib rlib (the `fmi2*` extern functions the .so exports,
-//! called in-process) with arbitrary call sequences: up to four live instances, arbitrary
-//! value references (valid ones and any u32), values (NaN, ±∞, huge, tiny, subnormal, any bit
-//! pattern, and plausible parameter values around the defaults), step sizes and communication
-//! points, FMU states (taken, restored into other instances, freed, serialized into short or
-//! long buffers, deserialized from arbitrary or CRC-repaired mutated blobs), NULL arrays and
-//! foreign pointers (a component passed as a state and vice versa, a zeroed buffer).
+//! called in-process) with arbitrary call sequences: up to four live instances of either model
+//! the library serves (RailVehicle and RailBridge, chosen by the GUID given to
+//! fmi2Instantiate, mixed in one sequence), arbitrary value references (valid ones of either
+//! model's table and any u32), values (NaN, ±∞, huge, tiny, subnormal, any bit pattern, and
+//! plausible parameter values around either model's defaults), step sizes and communication
+//! points, outputs of a vehicle fed to a bridge and back (the coupling), FMU states (taken,
+//! restored into other instances, also of the other model, freed, serialized into short or
+//! long buffers, deserialized from arbitrary or CRC-repaired mutated blobs, also with the
+//! parameter fingerprint repaired or the other model's magic, into either model), NULL arrays
+//! and foreign pointers (a component passed as a state and vice versa, a zeroed buffer).
 //!
 //! Calls that break the FMI contract in ways no FMU can detect (dangling pointers, arrays
 //! shorter than their count, a state blob passed with a wrong size) are never made. Everything
 //! else must return a status without any panic (libfuzzer-sys's panic hook aborts on every
 //! panic, also on one the ABI's `catch_unwind` would have turned into fmi2Error, so each is
-//! reported as a crash), sanitizer finding or leak; and a step that returns fmi2OK must leave
-//! finite outputs.
+//! reported as a crash), sanitizer finding or leak; and a step that returns fmi2OK or
+//! fmi2Warning must leave finite outputs (every Real output of the instance's model).
 
 #![no_main]
 
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
-use railvib::fmi2::fmu_state::crc32;
+use railvib::bridge::{BridgeParams, MAX_MODES, N_LOADS};
+use railvib::fmi2::bridge::variables::{
+    variables as bridge_variables, RealParam, VarKind as BridgeKind, VR_FORCE, VR_N_MODES,
+    VR_PARAMS, VR_RAIL_Z, VR_X_LOAD,
+};
+use railvib::fmi2::bridge::GUID as BRIDGE_GUID;
+use railvib::fmi2::fmu_state::{crc32, fnv1a};
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{variables, VarKind};
+use railvib::fmi2::variables::{defaults, variables, VarKind};
 use railvib::fmi2::GUID;
 use railvib::params::{Params, PARAMS};
 use std::ffi::{c_char, c_int, CStr, CString};
@@ -44,7 +54,15 @@ const SLOTS: usize = 4;
 enum Val {
     Zero,
     Small(i8),
-    Default { param: u8, factor: u8 },
+    Default {
+        param: u8,
+        factor: u8,
+    },
+    /// A plausible RailBridge parameter: L, EI, mu or zeta, the default scaled by 0.25 … 4.
+    BridgeDefault {
+        param: u8,
+        factor: u8,
+    },
     Raw(f64),
     Nan,
     Inf,
@@ -65,6 +83,10 @@ impl Val {
                 let p = &PARAMS[param as usize % PARAMS.len()];
                 p.get(&Params::default()) * 2f64.powf(f64::from(factor) / 64.0 - 2.0)
             }
+            Val::BridgeDefault { param, factor } => {
+                let p = RealParam::ALL[param as usize % RealParam::ALL.len()];
+                p.get(&BridgeParams::default()) * 2f64.powf(f64::from(factor) / 64.0 - 2.0)
+            }
             Val::Raw(v) => v,
             Val::Nan => f64::NAN,
             Val::Inf => f64::INFINITY,
@@ -79,9 +101,11 @@ impl Val {
 
 #[derive(Arbitrary, Debug, Clone, Copy)]
 enum Vr {
-    /// A valid value reference (index into the variable table).
+    /// A valid RailVehicle value reference (index into its variable table).
     Known(u8),
     Raw(u32),
+    /// A valid RailBridge value reference (index into its variable table).
+    Bridge(u8),
 }
 
 fn table() -> &'static [u32] {
@@ -89,7 +113,12 @@ fn table() -> &'static [u32] {
     T.get_or_init(|| variables().iter().map(|v| v.vr).collect())
 }
 
-/// The value references of all outputs.
+fn bridge_table() -> &'static [u32] {
+    static T: OnceLock<Vec<u32>> = OnceLock::new();
+    T.get_or_init(|| bridge_variables().iter().map(|v| v.vr).collect())
+}
+
+/// The value references of all RailVehicle outputs.
 fn outputs() -> &'static [u32] {
     static T: OnceLock<Vec<u32>> = OnceLock::new();
     T.get_or_init(|| {
@@ -101,13 +130,58 @@ fn outputs() -> &'static [u32] {
     })
 }
 
+/// The value references of all RailBridge outputs.
+fn bridge_outputs() -> &'static [u32] {
+    static T: OnceLock<Vec<u32>> = OnceLock::new();
+    T.get_or_init(|| {
+        bridge_variables()
+            .iter()
+            .filter(|v| matches!(v.kind, BridgeKind::Output(_)))
+            .map(|v| v.vr)
+            .collect()
+    })
+}
+
+/// RailVehicle's value references of `name[1]` … `name[4]`.
+fn vehicle_vrs(name: &str) -> [u32; N_LOADS] {
+    let t = variables();
+    std::array::from_fn(|j| {
+        let n = format!("{name}[{}]", j + 1);
+        t.iter()
+            .find(|v| v.name == n)
+            .unwrap_or_else(|| panic!("RailVehicle has no variable {n}"))
+            .vr
+    })
+}
+
+/// The coupling's value references: the vehicle's wheel_load, x_wheelset (outputs) and
+/// rail_z (inputs).
+fn coupling() -> &'static [[u32; N_LOADS]; 3] {
+    static T: OnceLock<[[u32; N_LOADS]; 3]> = OnceLock::new();
+    T.get_or_init(|| {
+        [
+            vehicle_vrs("wheel_load"),
+            vehicle_vrs("x_wheelset"),
+            vehicle_vrs("rail_z"),
+        ]
+    })
+}
+
 impl Vr {
     fn get(self) -> u32 {
         match self {
             Vr::Known(i) => table()[i as usize % table().len()],
             Vr::Raw(v) => v,
+            Vr::Bridge(i) => bridge_table()[i as usize % bridge_table().len()],
         }
     }
+}
+
+/// Which model an instance slot holds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Vehicle,
+    Bridge,
 }
 
 #[derive(Arbitrary, Debug, Clone, Copy)]
@@ -148,6 +222,11 @@ enum Blob {
         edits: Vec<(u16, u8)>,
         truncate: Option<u16>,
         fix_crc: bool,
+        /// Also repair the parameter fingerprint (after the edits, before the CRC), so that
+        /// edited parameters get past it.
+        fix_fingerprint: bool,
+        /// Give it the other model's magic (RVFMUST ↔ RBFMUST).
+        swap_magic: bool,
     },
 }
 
@@ -160,6 +239,7 @@ enum Op {
         name: u8,
         guid_ok: bool,
         model_exchange: bool,
+        bridge: bool,
     },
     Free(Target),
     Init {
@@ -168,6 +248,25 @@ enum Op {
         generator: bool,
         logging: bool,
         start: i8,
+    },
+    /// The usual start of a RailBridge instance: parameters (n_modes, optionally L, EI, mu,
+    /// zeta scaled by 0.25 … 4), optionally four loads on or near the span, setup,
+    /// initialisation.
+    InitBridge {
+        slot: u8,
+        n_modes: u8,
+        scale: Option<[u8; 4]>,
+        loads: Option<(i8, u8)>,
+        logging: bool,
+        start: i8,
+    },
+    /// One exchange of the coupling: the vehicle's wheel_load and x_wheelset into the
+    /// bridge's force and x_load, the bridge's rail_z into the vehicle's rail_z (each
+    /// direction only if its fmi2GetReal succeeded).
+    Exchange {
+        vehicle: Target,
+        bridge: Target,
+        derivatives: bool,
     },
     DebugLogging {
         c: Target,
@@ -280,6 +379,7 @@ enum Op {
 
 struct Harness {
     comps: [fmi2Component; SLOTS],
+    kinds: [Kind; SLOTS],
     states: [fmi2FMUstate; SLOTS],
     zeroed: Box<[u64; 512]>,
     names: Vec<CString>,
@@ -311,7 +411,7 @@ impl Harness {
         if let Some(c) = self.comps.iter().find(|c| !c.is_null()) {
             return *c;
         }
-        self.instantiate(0, false, false, true, false, 0);
+        self.instantiate(0, false, false, true, false, 0, false);
         self.comps[0]
     }
 
@@ -323,6 +423,7 @@ impl Harness {
         guid_ok: bool,
         model_exchange: bool,
         name: u8,
+        bridge: bool,
     ) {
         let slot = slot % SLOTS;
         if !self.comps[slot].is_null() {
@@ -343,7 +444,7 @@ impl Harness {
             _ => null(),
         };
         let guid = if guid_ok {
-            CString::new(GUID).unwrap()
+            CString::new(if bridge { BRIDGE_GUID } else { GUID }).unwrap()
         } else {
             CString::new("{00000000-0000-0000-0000-000000000000}").unwrap()
         };
@@ -365,6 +466,18 @@ impl Harness {
             )
         };
         self.comps[slot] = c;
+        self.kinds[slot] = if bridge { Kind::Bridge } else { Kind::Vehicle };
+    }
+
+    /// The model of a live component of this harness (None for anything else).
+    fn kind_of(&self, c: fmi2Component) -> Option<Kind> {
+        if c.is_null() {
+            return None;
+        }
+        self.comps
+            .iter()
+            .position(|&x| x == c)
+            .map(|i| self.kinds[i])
     }
 
     fn time_of(&mut self, c: fmi2Component) -> f64 {
@@ -403,6 +516,7 @@ impl Harness {
                     name,
                     guid_ok,
                     model_exchange,
+                    bridge,
                 } => self.instantiate(
                     slot as usize,
                     logging,
@@ -410,6 +524,7 @@ impl Harness {
                     guid_ok,
                     model_exchange,
                     name,
+                    bridge,
                 ),
                 Op::Free(t) => {
                     if t.0 < 248 {
@@ -431,14 +546,93 @@ impl Harness {
                     // The usual start of a simulation in one operation, so that the fuzzer
                     // reaches initialised instances easily.
                     let i = slot as usize % SLOTS;
-                    self.instantiate(i, logging, logging, true, false, 0);
+                    self.instantiate(i, logging, logging, true, false, 0, false);
                     let c = self.comps[i];
                     let vr = [2000u32, 2001];
-                    let v = [1 + i32::from(track % 4), i32::from(generator)];
+                    // Track models 1–5 (5: the external rail of the bridge coupling).
+                    let v = [1 + i32::from(track % 5), i32::from(generator)];
                     fmi2SetInteger(c, vr.as_ptr(), 2, v.as_ptr());
                     fmi2SetupExperiment(c, 0, 0.0, f64::from(start) * 0.1, 0, 0.0);
                     fmi2EnterInitializationMode(c);
                     fmi2ExitInitializationMode(c);
+                }
+                Op::InitBridge {
+                    slot,
+                    n_modes,
+                    scale,
+                    loads,
+                    logging,
+                    start,
+                } => {
+                    let i = slot as usize % SLOTS;
+                    self.instantiate(i, logging, logging, true, false, 0, true);
+                    let c = self.comps[i];
+                    let n = 1 + i32::from(n_modes) % MAX_MODES as i32;
+                    fmi2SetInteger(c, &VR_N_MODES, 1, &n);
+                    if let Some(f) = scale {
+                        let d = BridgeParams::default();
+                        let vr: Vec<u32> = (0..4).map(|k| VR_PARAMS + k).collect();
+                        let v: Vec<f64> = RealParam::ALL
+                            .iter()
+                            .zip(f)
+                            .map(|(r, f)| r.get(&d) * 2f64.powf(f64::from(f) / 64.0 - 2.0))
+                            .collect();
+                        fmi2SetReal(c, vr.as_ptr(), 4, v.as_ptr());
+                    }
+                    if let Some((x0, f)) = loads {
+                        // Four axles 2.5 m apart, the first at x0/2 m; 10 kN … 1.6 MN each.
+                        let mut vr = Vec::new();
+                        let mut v = Vec::new();
+                        for j in 0..N_LOADS as u32 {
+                            vr.push(VR_X_LOAD + j);
+                            v.push(f64::from(x0) * 0.5 + 2.5 * f64::from(j));
+                            vr.push(VR_FORCE + j);
+                            v.push(1e5 * 2f64.powf(f64::from(f) / 32.0 - 4.0));
+                        }
+                        fmi2SetReal(c, vr.as_ptr(), vr.len(), v.as_ptr());
+                    }
+                    fmi2SetupExperiment(c, 0, 0.0, f64::from(start) * 0.1, 0, 0.0);
+                    fmi2EnterInitializationMode(c);
+                    fmi2ExitInitializationMode(c);
+                }
+                Op::Exchange {
+                    vehicle,
+                    bridge,
+                    derivatives,
+                } => {
+                    let v = self.comp(vehicle);
+                    let b = self.comp(bridge);
+                    let [load, xw, rail] = *coupling();
+                    let mut out = [0.0; 2 * N_LOADS];
+                    let vr: Vec<u32> = load.iter().chain(&xw).copied().collect();
+                    if fmi2GetReal(v, vr.as_ptr(), vr.len(), out.as_mut_ptr()) == fmi2Status::fmi2OK
+                    {
+                        let to: Vec<u32> = (0..N_LOADS as u32)
+                            .map(|j| VR_FORCE + j)
+                            .chain((0..N_LOADS as u32).map(|j| VR_X_LOAD + j))
+                            .collect();
+                        fmi2SetReal(b, to.as_ptr(), to.len(), out.as_ptr());
+                        if derivatives {
+                            // Wheel positions move at the default speed, loads are held.
+                            let order = [1; 2 * N_LOADS];
+                            let mut d = [0.0; 2 * N_LOADS];
+                            d[N_LOADS..].fill(defaults::SPEED);
+                            fmi2SetRealInputDerivatives(
+                                b,
+                                to.as_ptr(),
+                                to.len(),
+                                order.as_ptr(),
+                                d.as_ptr(),
+                            );
+                        }
+                    }
+                    let from: Vec<u32> = (0..N_LOADS as u32).map(|j| VR_RAIL_Z + j).collect();
+                    let mut z = [0.0; N_LOADS];
+                    if fmi2GetReal(b, from.as_ptr(), from.len(), z.as_mut_ptr())
+                        == fmi2Status::fmi2OK
+                    {
+                        fmi2SetReal(v, rail.as_ptr(), rail.len(), z.as_ptr());
+                    }
                 }
                 Op::DebugLogging {
                     c,
@@ -616,16 +810,25 @@ impl Harness {
                             Time::Off(d) => now + f64::from(d) * 1e-12,
                             Time::Val(v) => v.get(),
                         };
-                        if fmi2DoStep(c, t, h, 1) == fmi2Status::fmi2OK {
+                        let s = fmi2DoStep(c, t, h, 1);
+                        if matches!(s, fmi2Status::fmi2OK | fmi2Status::fmi2Warning) {
                             // A step that succeeded leaves finite outputs.
-                            let vr = outputs();
+                            let (model, vr) = match self.kind_of(c) {
+                                Some(Kind::Bridge) => ("RailBridge", bridge_outputs()),
+                                Some(Kind::Vehicle) => ("RailVehicle", outputs()),
+                                None => panic!("fmi2DoStep returned {s:?} for a foreign pointer"),
+                            };
                             let mut y = vec![0.0; vr.len()];
-                            let s = fmi2GetReal(c, vr.as_ptr(), vr.len(), y.as_mut_ptr());
-                            assert_eq!(s, fmi2Status::fmi2OK);
+                            let g = fmi2GetReal(c, vr.as_ptr(), vr.len(), y.as_mut_ptr());
+                            assert!(
+                                matches!(g, fmi2Status::fmi2OK | fmi2Status::fmi2Warning),
+                                "{model}: fmi2GetReal of the outputs after a step that returned \
+                                 {s:?}: {g:?}"
+                            );
                             if let Some(i) = y.iter().position(|v| !v.is_finite()) {
                                 panic!(
-                                    "fmi2DoStep(t = {t:e}, h = {h:e}) returned fmi2OK with output \
-                                     vr {} = {}",
+                                    "{model}: fmi2DoStep(t = {t:e}, h = {h:e}) returned {s:?} \
+                                     with output vr {} = {}",
                                     vr[i], y[i]
                                 );
                             }
@@ -719,6 +922,8 @@ impl Harness {
                             edits,
                             truncate,
                             fix_crc,
+                            fix_fingerprint,
+                            swap_magic,
                         } => {
                             let st = self.states[state as usize % SLOTS];
                             let Some(mut b) = self.serialized(st) else {
@@ -729,6 +934,16 @@ impl Harness {
                                 if n > 4 {
                                     b[usize::from(at) % (n - 4)] = v;
                                 }
+                            }
+                            if swap_magic && n >= 8 {
+                                match &b[..8] {
+                                    b"RVFMUST\0" => b[..8].copy_from_slice(b"RBFMUST\0"),
+                                    b"RBFMUST\0" => b[..8].copy_from_slice(b"RVFMUST\0"),
+                                    _ => {}
+                                }
+                            }
+                            if fix_fingerprint {
+                                repair_fingerprint(&mut b);
                             }
                             if fix_crc && n >= 4 {
                                 let crc = crc32(&b[..n - 4]);
@@ -824,9 +1039,38 @@ impl Harness {
     }
 }
 
+/// Recomputes the parameter fingerprint (bytes 32..40: FNV-1a 64 of the parameter block from
+/// byte 44) of a serialized state of either model, if its parameter block is in the buffer.
+/// RailBridge (`RBFMUST`): the block is 36 bytes. RailVehicle (`RVFMUST`): n_real (u32),
+/// n_real × f64, n_int (u32), n_int × i32, spectrum length (u32), its bytes.
+fn repair_fingerprint(b: &mut [u8]) {
+    let u32_at = |b: &[u8], at: usize| -> Option<usize> {
+        let w = b.get(at..at.checked_add(4)?)?;
+        Some(u32::from_le_bytes(w.try_into().ok()?) as usize)
+    };
+    let end = match b.get(..8) {
+        Some(b"RBFMUST\0") => Some(44 + 36),
+        Some(b"RVFMUST\0") => (|| {
+            let mut at = 44usize;
+            let n_real = u32_at(b, at)?;
+            at = at.checked_add(4)?.checked_add(n_real.checked_mul(8)?)?;
+            let n_int = u32_at(b, at)?;
+            at = at.checked_add(4)?.checked_add(n_int.checked_mul(4)?)?;
+            let n_spec = u32_at(b, at)?;
+            at.checked_add(4)?.checked_add(n_spec)
+        })(),
+        _ => None,
+    };
+    if let Some(end) = end.filter(|&e| e <= b.len()) {
+        let f = fnv1a(&b[44..end]);
+        b[32..40].copy_from_slice(&f.to_le_bytes());
+    }
+}
+
 fuzz_target!(|ops: Vec<Op>| {
     let mut h = Harness {
         comps: [null_mut(); SLOTS],
+        kinds: [Kind::Vehicle; SLOTS],
         states: [null_mut(); SLOTS],
         zeroed: Box::new([0u64; 512]),
         names: vec![CString::new("fuzz").unwrap(), CString::new("").unwrap()],
