@@ -19,22 +19,15 @@ const SPEED: f64 = 200.0 / 3.6;
 const X_START: f64 = -1.0;
 
 fn connections() -> Vec<Connection> {
-    let mut c = Vec::new();
-    for j in 1..=4 {
-        c.push(Connection::new(
-            format!("vehicle.wheel_load[{j}]"),
-            format!("bridge.force[{j}]"),
-        ));
-        c.push(Connection::new(
-            format!("vehicle.x_wheelset[{j}]"),
-            format!("bridge.x_load[{j}]"),
-        ));
-        c.push(Connection::new(
-            format!("bridge.rail_z[{j}]"),
-            format!("vehicle.rail_z[{j}]"),
-        ));
-    }
-    c
+    railvib::bridge::system::connections()
+        .into_iter()
+        .map(|l| {
+            Connection::new(
+                format!("{}.{}", l.from.0, l.from.1),
+                format!("{}.{}", l.to.0, l.to.1),
+            )
+        })
+        .collect()
 }
 
 fn vehicle_parameters(extra: &[(&str, StartValue)]) -> Vec<(String, StartValue)> {

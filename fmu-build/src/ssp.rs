@@ -176,28 +176,10 @@ fn bridge_connectors() -> Vec<Conn> {
 
 /// The connections of the coupled system: (start element, connector, end element, connector).
 pub fn connections() -> Vec<(&'static str, String, &'static str, String)> {
-    let mut v = Vec::new();
-    for j in 1..=4 {
-        v.push((
-            "vehicle",
-            format!("wheel_load[{j}]"),
-            "bridge",
-            format!("force[{j}]"),
-        ));
-        v.push((
-            "vehicle",
-            format!("x_wheelset[{j}]"),
-            "bridge",
-            format!("x_load[{j}]"),
-        ));
-        v.push((
-            "bridge",
-            format!("rail_z[{j}]"),
-            "vehicle",
-            format!("rail_z[{j}]"),
-        ));
-    }
-    v
+    railvib::bridge::system::connections()
+        .into_iter()
+        .map(|l| (l.from.0, l.from.1, l.to.0, l.to.1))
+        .collect()
 }
 
 /// Units used by the connectors: name and SI base-unit exponents (kg, m, s).

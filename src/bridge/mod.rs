@@ -40,6 +40,7 @@
 
 pub mod analytic;
 pub mod coupled;
+pub mod system;
 
 use crate::params::ParamError;
 use nalgebra::Matrix4;

@@ -17,7 +17,7 @@ use fmi_harness::cosim::{
 use fmi_harness::{Fmu, StartValue};
 use railvib::bridge::coupled::{monolithic_passage, Passage, PassageSpec};
 use railvib::bridge::BridgeParams;
-use railvib::params::{EquipmentMount, Params, PARAMS};
+use railvib::params::{Params, PARAMS};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -224,22 +224,13 @@ fn recorded() -> Vec<(String, String)> {
 
 /// The spec's connections.
 fn connections() -> Vec<Connection> {
-    (1..=4)
-        .flat_map(|j| {
-            [
-                Connection::new(
-                    format!("vehicle.wheel_load[{j}]"),
-                    format!("bridge.force[{j}]"),
-                ),
-                Connection::new(
-                    format!("vehicle.x_wheelset[{j}]"),
-                    format!("bridge.x_load[{j}]"),
-                ),
-                Connection::new(
-                    format!("bridge.rail_z[{j}]"),
-                    format!("vehicle.rail_z[{j}]"),
-                ),
-            ]
+    railvib::bridge::system::connections()
+        .into_iter()
+        .map(|l| {
+            Connection::new(
+                format!("{}.{}", l.from.0, l.from.1),
+                format!("{}.{}", l.to.0, l.to.1),
+            )
         })
         .collect()
 }
@@ -257,12 +248,7 @@ fn vehicle_parameters(p: &Params, speed: f64, x_start: f64) -> Vec<(String, Star
     ));
     v.push((
         "equipment".into(),
-        // the FMU's `equipment` codes (modelDescription): 0 none, 1 rigid, 2 elastic
-        StartValue::Integer(match p.equipment {
-            EquipmentMount::None => 0,
-            EquipmentMount::Rigid => 1,
-            EquipmentMount::Elastic => 2,
-        }),
+        StartValue::Integer(railvib::fmi2::variables::equipment_code(p.equipment)),
     ));
     v.push(("track_model".into(), StartValue::Integer(5)));
     v.push(("speed".into(), StartValue::Real(speed)));
