@@ -1,7 +1,125 @@
 //! The model-independent parts of FMU states: the checksums every serialized state carries
-//! (CRC-32, FNV-1a) and a bounds-checked little-endian reader. Each model defines its own
-//! snapshot and byte layout ([`super::vehicle::snapshot`], [`super::bridge::snapshot`]); the
+//! (CRC-32, FNV-1a), the [`Envelope`] every blob shares (header and checksum, checked the same
+//! way for every model) and a bounds-checked little-endian reader. Each model defines its own
+//! snapshot and payload ([`super::vehicle::snapshot`], [`super::bridge::snapshot`]); the
 //! `fmi2FMUstate` pointer is a [`super::component::FmuState`] box.
+
+use super::machine::MachineState;
+
+/// The frame of every serialized FMU state of this library:
+///
+/// magic (8 bytes) | format version u32 | 0 u32 | total length u64 | GUID hash u64 |
+/// parameter fingerprint u64 | call-sequence state u32 | model payload … | CRC-32 of all before.
+///
+/// All numbers little-endian. [`Envelope::open`] refuses a blob whose magic, version, length,
+/// checksum or GUID hash is not this model's.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Envelope {
+    /// First bytes of the blob.
+    pub magic: [u8; 8],
+    /// Version of the model's payload layout.
+    pub version: u32,
+    /// The model's GUID (hashed into the blob).
+    pub guid: &'static str,
+    /// The model's name, for messages.
+    pub model: &'static str,
+}
+
+/// What [`Envelope::open`] reads from the header besides the checks.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Header {
+    /// The parameter fingerprint the model wrote.
+    pub fingerprint: u64,
+    /// The call-sequence state.
+    pub machine: MachineState,
+}
+
+impl Envelope {
+    /// Bytes before the payload.
+    pub const HEADER: usize = 44;
+    /// Bytes of header and checksum together: a blob is this plus its payload.
+    pub const OVERHEAD: usize = Self::HEADER + 4;
+
+    /// Starts a blob of `total` bytes in `out` (cleared): writes the header.
+    pub fn begin(&self, out: &mut Vec<u8>, total: usize, fingerprint: u64, machine: MachineState) {
+        out.clear();
+        out.reserve(total);
+        out.extend_from_slice(&self.magic);
+        out.extend_from_slice(&self.version.to_le_bytes());
+        out.extend_from_slice(&0u32.to_le_bytes());
+        out.extend_from_slice(&(total as u64).to_le_bytes());
+        out.extend_from_slice(&guid_hash(self.guid).to_le_bytes());
+        out.extend_from_slice(&fingerprint.to_le_bytes());
+        out.extend_from_slice(&machine.code().to_le_bytes());
+    }
+
+    /// Ends a blob: appends the checksum of everything written.
+    pub fn finish(out: &mut Vec<u8>) {
+        let crc = crc32(out);
+        out.extend_from_slice(&crc.to_le_bytes());
+    }
+
+    /// Checks the frame of `bytes` and returns the header and a reader over the payload.
+    pub fn open<'a>(&self, bytes: &'a [u8]) -> Result<(Header, Reader<'a>), String> {
+        let model = self.model;
+        if bytes.len() < Self::OVERHEAD {
+            return Err(format!(
+                "the serialized FMU state is truncated: {} bytes, header and checksum alone have {}",
+                bytes.len(),
+                Self::OVERHEAD
+            ));
+        }
+        if bytes[..8] != self.magic {
+            return Err(format!(
+                "the bytes are not a serialized FMU state of {model} (wrong magic)"
+            ));
+        }
+        let mut r = Reader { bytes, pos: 8 };
+        let version = r.u32()?;
+        if version != self.version {
+            return Err(format!(
+                "serialized FMU state format version {version} is not supported ({model} reads version {})",
+                self.version
+            ));
+        }
+        let _reserved = r.u32()?;
+        let total = r.u64()?;
+        if total != bytes.len() as u64 {
+            return Err(format!(
+                "the serialized FMU state's length field says {total} bytes, but {} were given \
+                 (truncated or with trailing bytes)",
+                bytes.len()
+            ));
+        }
+        let body = &bytes[..bytes.len() - 4];
+        let mut stored = [0u8; 4];
+        stored.copy_from_slice(&bytes[bytes.len() - 4..]);
+        if crc32(body) != u32::from_le_bytes(stored) {
+            return Err("the serialized FMU state is corrupted (checksum mismatch)".into());
+        }
+        let mut r = Reader {
+            bytes: body,
+            pos: 24,
+        };
+        if r.u64()? != guid_hash(self.guid) {
+            return Err(format!(
+                "the serialized FMU state belongs to another FMU, not {model} (GUID hash differs)"
+            ));
+        }
+        let fingerprint = r.u64()?;
+        let code = r.u32()?;
+        let machine = MachineState::from_snapshot_code(code).ok_or_else(|| {
+            format!("the serialized FMU state has an invalid call-sequence state {code}")
+        })?;
+        Ok((
+            Header {
+                fingerprint,
+                machine,
+            },
+            r,
+        ))
+    }
+}
 
 /// FNV-1a, 64 bit.
 #[derive(Debug, Clone, Copy)]
@@ -96,6 +214,23 @@ impl<'a> Reader<'a> {
     pub(crate) fn u64(&mut self) -> Result<u64, String> {
         Ok(u64::from_le_bytes(self.arr()?))
     }
+    /// The bytes read since position `start`.
+    pub(crate) fn read_since(&self, start: usize) -> &'a [u8] {
+        &self.bytes[start..self.pos]
+    }
+
+    /// Checks that the payload was read to its end.
+    pub(crate) fn finish(&self) -> Result<(), String> {
+        if self.pos == self.bytes.len() {
+            Ok(())
+        } else {
+            Err(format!(
+                "the serialized FMU state has {} unexpected bytes before its checksum",
+                self.bytes.len() - self.pos
+            ))
+        }
+    }
+
     /// A finite f64: every number an instance saves is finite (inputs, parameters and states
     /// are checked when set or stepped), so NaN or ±∞ means a crafted blob, refused even
     /// with a valid checksum.

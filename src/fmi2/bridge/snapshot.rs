@@ -30,14 +30,20 @@ use super::instance::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
 use crate::bridge::MAX_MODES;
-use crate::fmi2::fmu_state::{crc32, guid_hash, Reader};
+use crate::fmi2::fmu_state::Envelope;
 use crate::fmi2::machine::MachineState;
 
 /// First bytes of a serialized RailBridge state.
 pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
 /// Version of the serialized layout.
 pub const FORMAT_VERSION: u32 = 1;
-const HEADER: usize = 44;
+/// The frame of a RailBridge blob.
+const ENVELOPE: Envelope = Envelope {
+    magic: MAGIC,
+    version: FORMAT_VERSION,
+    guid: GUID,
+    model: "RailBridge",
+};
 const SETTINGS: usize = 4 * 8 + 4;
 
 /// A saved RailBridge state.
@@ -75,21 +81,13 @@ impl Snapshot {
 
     /// Size of the serialized form, bytes.
     pub fn serialized_size(&self) -> usize {
-        HEADER + SETTINGS + 16 + 16 * 8 + 4 + 8 * self.q.len() + 4 + 8 * N_OUT + 4
+        Envelope::OVERHEAD + SETTINGS + 16 + 16 * 8 + 4 + 8 * self.q.len() + 4 + 8 * N_OUT
     }
 
     /// Writes the serialized form into `out` (exactly [`Snapshot::serialized_size`] bytes).
     pub fn serialize_into(&self, out: &mut Vec<u8>) {
-        out.clear();
         let total = self.serialized_size();
-        out.reserve(total);
-        out.extend_from_slice(&MAGIC);
-        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        out.extend_from_slice(&0u32.to_le_bytes());
-        out.extend_from_slice(&(total as u64).to_le_bytes());
-        out.extend_from_slice(&guid_hash(GUID).to_le_bytes());
-        out.extend_from_slice(&self.settings.fingerprint().to_le_bytes());
-        out.extend_from_slice(&self.machine.code().to_le_bytes());
+        ENVELOPE.begin(out, total, self.settings.fingerprint(), self.machine);
         self.settings.visit_bytes(&mut |b| out.extend_from_slice(b));
         let io = &self.io;
         for v in [self.start_time, self.time]
@@ -109,66 +107,14 @@ impl Snapshot {
         for v in &self.outputs {
             out.extend_from_slice(&v.to_le_bytes());
         }
-        let crc = crc32(out);
-        out.extend_from_slice(&crc.to_le_bytes());
+        Envelope::finish(out);
         debug_assert_eq!(out.len(), total);
     }
 
     /// Parses a serialized state, checking everything the layout allows to check.
     pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
-        if bytes.len() < HEADER + 4 {
-            return Err(format!(
-                "the serialized FMU state is truncated: {} bytes, the header alone has {HEADER}",
-                bytes.len()
-            ));
-        }
-        if bytes[..8] != MAGIC {
-            return Err(
-                "the bytes are not a serialized FMU state of RailBridge (wrong magic)".into(),
-            );
-        }
-        let mut r = Reader { bytes, pos: 8 };
-        let version = r.u32()?;
-        if version != FORMAT_VERSION {
-            return Err(format!(
-                "serialized FMU state format version {version} is not supported (RailBridge reads version {FORMAT_VERSION})"
-            ));
-        }
-        let _reserved = r.u32()?;
-        let total = r.u64()?;
-        if total != bytes.len() as u64 {
-            return Err(format!(
-                "the serialized FMU state's length field says {total} bytes, but {} were given \
-                 (truncated or with trailing bytes)",
-                bytes.len()
-            ));
-        }
-        let total = total as usize;
-        if total < HEADER + 4 {
-            return Err(format!(
-                "the serialized FMU state's length field ({total}) is invalid"
-            ));
-        }
-        let body = &bytes[..total - 4];
-        let mut crc = [0u8; 4];
-        crc.copy_from_slice(&bytes[total - 4..total]);
-        if crc32(body) != u32::from_le_bytes(crc) {
-            return Err("the serialized FMU state is corrupted (checksum mismatch)".into());
-        }
-        let mut r = Reader {
-            bytes: body,
-            pos: 24,
-        };
-        if r.u64()? != guid_hash(GUID) {
-            return Err(
-                "the serialized FMU state belongs to another FMU (GUID hash differs)".into(),
-            );
-        }
-        let fingerprint = r.u64()?;
-        let code = r.u32()?;
-        let machine = MachineState::from_snapshot_code(code).ok_or_else(|| {
-            format!("the serialized FMU state has an invalid call-sequence state {code}")
-        })?;
+        let (header, mut r) = ENVELOPE.open(bytes)?;
+        let (fingerprint, machine) = (header.fingerprint, header.machine);
         let mut settings = Settings::default();
         for v in settings.reals.iter_mut() {
             *v = r.f64()?;
@@ -213,12 +159,7 @@ impl Snapshot {
         for v in outputs.iter_mut() {
             *v = r.f64()?;
         }
-        if r.pos != body.len() {
-            return Err(format!(
-                "the serialized FMU state has {} unexpected bytes before its checksum",
-                body.len() - r.pos
-            ));
-        }
+        r.finish()?;
         Ok(Snapshot {
             machine,
             settings,

@@ -37,7 +37,7 @@
 use super::instance::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
-use crate::fmi2::fmu_state::{crc32, fnv1a, Reader};
+use crate::fmi2::fmu_state::{fnv1a, Envelope};
 use crate::fmi2::machine::MachineState;
 use crate::model::N_INPUTS;
 use std::ffi::CString;
@@ -46,7 +46,13 @@ use std::ffi::CString;
 pub const MAGIC: [u8; 8] = *b"RVFMUST\0";
 /// Version of the serialized layout.
 pub const FORMAT_VERSION: u32 = 2;
-const HEADER: usize = 44;
+/// The frame of a RailVehicle blob.
+const ENVELOPE: Envelope = Envelope {
+    magic: MAGIC,
+    version: FORMAT_VERSION,
+    guid: GUID,
+    model: "RailVehicle",
+};
 /// Largest state vector accepted from a blob (2 × degrees of freedom).
 const MAX_STATES: usize = 256;
 
@@ -98,21 +104,13 @@ impl Snapshot {
     pub fn serialized_size(&self) -> usize {
         let mut settings = 0usize;
         self.settings.visit_bytes(&mut |b| settings += b.len());
-        HEADER + settings + 16 + 128 + 4 + 8 * self.x.len() + 4 + 8 * N_OUT + N_INPUTS + 4
+        Envelope::OVERHEAD + settings + 16 + 128 + 4 + 8 * self.x.len() + 4 + 8 * N_OUT + N_INPUTS
     }
 
     /// Writes the serialized form into `out` (exactly [`Snapshot::serialized_size`] bytes).
     pub fn serialize_into(&self, out: &mut Vec<u8>) {
-        out.clear();
         let total = self.serialized_size();
-        out.reserve(total);
-        out.extend_from_slice(&MAGIC);
-        out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
-        out.extend_from_slice(&0u32.to_le_bytes());
-        out.extend_from_slice(&(total as u64).to_le_bytes());
-        out.extend_from_slice(&guid_hash().to_le_bytes());
-        out.extend_from_slice(&self.fingerprint.to_le_bytes());
-        out.extend_from_slice(&self.machine.code().to_le_bytes());
+        ENVELOPE.begin(out, total, self.fingerprint, self.machine);
         self.settings.visit_bytes(&mut |b| out.extend_from_slice(b));
         for v in [self.start_time, self.time] {
             out.extend_from_slice(&v.to_le_bytes());
@@ -138,66 +136,14 @@ impl Snapshot {
         for &b in &self.contact_lost {
             out.push(u8::from(b));
         }
-        let crc = crc32(out);
-        out.extend_from_slice(&crc.to_le_bytes());
+        Envelope::finish(out);
         debug_assert_eq!(out.len(), total);
     }
 
     /// Parses a serialized FMU state, checking everything the layout allows to check.
     pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
-        if bytes.len() < HEADER {
-            return Err(format!(
-                "the serialized FMU state is truncated: {} bytes, the header alone has {HEADER}",
-                bytes.len()
-            ));
-        }
-        if bytes[..8] != MAGIC {
-            return Err(
-                "the bytes are not a serialized FMU state of this FMU (wrong magic)".into(),
-            );
-        }
-        let mut r = Reader { bytes, pos: 8 };
-        let version = r.u32()?;
-        if version != FORMAT_VERSION {
-            return Err(format!(
-                "serialized FMU state format version {version} is not supported (this FMU reads version {FORMAT_VERSION})"
-            ));
-        }
-        let _reserved = r.u32()?;
-        let total = r.u64()?;
-        if total != bytes.len() as u64 {
-            return Err(format!(
-                "the serialized FMU state's length field says {total} bytes, but {} were given \
-                 (truncated or with trailing bytes)",
-                bytes.len()
-            ));
-        }
-        let total = total as usize;
-        if total < HEADER + 4 {
-            return Err(format!(
-                "the serialized FMU state's length field ({total}) is invalid"
-            ));
-        }
-        let body = &bytes[..total - 4];
-        let stored_crc =
-            u32::from_le_bytes(bytes[total - 4..total].try_into().map_err(|_| "length")?);
-        if crc32(body) != stored_crc {
-            return Err("the serialized FMU state is corrupted (checksum mismatch)".into());
-        }
-        let mut r = Reader {
-            bytes: body,
-            pos: 24,
-        };
-        if r.u64()? != guid_hash() {
-            return Err(
-                "the serialized FMU state belongs to another FMU (GUID hash differs)".into(),
-            );
-        }
-        let fingerprint = r.u64()?;
-        let code = r.u32()?;
-        let machine = MachineState::from_snapshot_code(code).ok_or_else(|| {
-            format!("the serialized FMU state has an invalid call-sequence state {code}")
-        })?;
+        let (header, mut r) = ENVELOPE.open(bytes)?;
+        let (fingerprint, machine) = (header.fingerprint, header.machine);
 
         let settings_start = r.pos;
         let mut settings = Settings::default();
@@ -228,7 +174,7 @@ impl Snapshot {
         }
         settings.spectrum = CString::new(spectrum)
             .map_err(|_| "the serialized FMU state's spectrum name contains NUL".to_string())?;
-        if fnv1a(&body[settings_start..r.pos]) != fingerprint
+        if fnv1a(r.read_since(settings_start)) != fingerprint
             || settings.fingerprint() != fingerprint
         {
             return Err(
@@ -280,12 +226,7 @@ impl Snapshot {
                 }
             };
         }
-        if r.pos != body.len() {
-            return Err(format!(
-                "the serialized FMU state has {} unexpected bytes before its checksum",
-                body.len() - r.pos
-            ));
-        }
+        r.finish()?;
         Ok(Snapshot {
             machine,
             settings,
