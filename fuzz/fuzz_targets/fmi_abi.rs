@@ -14,8 +14,9 @@
 //! shorter than their count, a state blob passed with a wrong size) are never made. Everything
 //! else must return a status without any panic (libfuzzer-sys's panic hook aborts on every
 //! panic, also on one the ABI's `catch_unwind` would have turned into fmi2Error, so each is
-//! reported as a crash), sanitizer finding or leak; and a step that returns fmi2OK or
-//! fmi2Warning must leave finite outputs (every Real output of the instance's model).
+//! reported as a crash), sanitizer finding or leak; a step or an exit from initialisation
+//! that returns fmi2OK or fmi2Warning must leave finite outputs (every Real output of the
+//! instance's model), and an fmi2GetReal that returns fmi2OK must return finite values.
 
 #![no_main]
 
@@ -480,6 +481,32 @@ impl Harness {
             .map(|i| self.kinds[i])
     }
 
+    /// After `what` returned `s` on `c`: if it succeeded, every Real output of the instance's
+    /// model is finite.
+    fn check_outputs(&self, c: fmi2Component, s: fmi2Status, what: &str) {
+        if !matches!(s, fmi2Status::fmi2OK | fmi2Status::fmi2Warning) {
+            return;
+        }
+        let (model, vr) = match self.kind_of(c) {
+            Some(Kind::Bridge) => ("RailBridge", bridge_outputs()),
+            Some(Kind::Vehicle) => ("RailVehicle", outputs()),
+            None => panic!("{what} returned {s:?} for a foreign pointer"),
+        };
+        let mut y = vec![0.0; vr.len()];
+        // SAFETY: a live component of this harness; `y` has `vr.len()` elements.
+        let g = unsafe { fmi2GetReal(c, vr.as_ptr(), vr.len(), y.as_mut_ptr()) };
+        assert!(
+            matches!(g, fmi2Status::fmi2OK | fmi2Status::fmi2Warning),
+            "{model}: fmi2GetReal of the outputs after {what} returned {s:?}: {g:?}"
+        );
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            panic!(
+                "{model}: {what} returned {s:?} with output vr {} = {}",
+                vr[i], y[i]
+            );
+        }
+    }
+
     fn time_of(&mut self, c: fmi2Component) -> f64 {
         let mut t = 0.0;
         // SAFETY: c is NULL, a live component, or a pointer whose tag is refused.
@@ -554,7 +581,8 @@ impl Harness {
                     fmi2SetInteger(c, vr.as_ptr(), 2, v.as_ptr());
                     fmi2SetupExperiment(c, 0, 0.0, f64::from(start) * 0.1, 0, 0.0);
                     fmi2EnterInitializationMode(c);
-                    fmi2ExitInitializationMode(c);
+                    let s = fmi2ExitInitializationMode(c);
+                    self.check_outputs(c, s, "fmi2ExitInitializationMode");
                 }
                 Op::InitBridge {
                     slot,
@@ -593,7 +621,8 @@ impl Harness {
                     }
                     fmi2SetupExperiment(c, 0, 0.0, f64::from(start) * 0.1, 0, 0.0);
                     fmi2EnterInitializationMode(c);
-                    fmi2ExitInitializationMode(c);
+                    let s = fmi2ExitInitializationMode(c);
+                    self.check_outputs(c, s, "fmi2ExitInitializationMode");
                 }
                 Op::Exchange {
                     vehicle,
@@ -681,7 +710,9 @@ impl Harness {
                     fmi2EnterInitializationMode(self.comp(c));
                 }
                 Op::Exit(c) => {
-                    fmi2ExitInitializationMode(self.comp(c));
+                    let c = self.comp(c);
+                    let s = fmi2ExitInitializationMode(c);
+                    self.check_outputs(c, s, "fmi2ExitInitializationMode");
                 }
                 Op::Terminate(c) => {
                     fmi2Terminate(self.comp(c));
@@ -709,7 +740,19 @@ impl Harness {
                     } else {
                         v.as_mut_ptr()
                     };
-                    fmi2GetReal(c, vr.as_ptr(), vr.len(), vp);
+                    let s = fmi2GetReal(c, vr.as_ptr(), vr.len(), vp);
+                    if s == fmi2Status::fmi2OK && !null_array {
+                        // Inputs and parameters are refused unless finite, so every value an
+                        // accepted fmi2GetReal returns is finite.
+                        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                            panic!(
+                                "{:?}: fmi2GetReal returned fmi2OK with vr {} = {}",
+                                self.kind_of(c),
+                                vr[i],
+                                v[i]
+                            );
+                        }
+                    }
                 }
                 Op::SetInteger { c, vals } => {
                     let vr: Vec<u32> = vals.iter().map(|v| v.0.get()).collect();
@@ -811,28 +854,8 @@ impl Harness {
                             Time::Val(v) => v.get(),
                         };
                         let s = fmi2DoStep(c, t, h, 1);
-                        if matches!(s, fmi2Status::fmi2OK | fmi2Status::fmi2Warning) {
-                            // A step that succeeded leaves finite outputs.
-                            let (model, vr) = match self.kind_of(c) {
-                                Some(Kind::Bridge) => ("RailBridge", bridge_outputs()),
-                                Some(Kind::Vehicle) => ("RailVehicle", outputs()),
-                                None => panic!("fmi2DoStep returned {s:?} for a foreign pointer"),
-                            };
-                            let mut y = vec![0.0; vr.len()];
-                            let g = fmi2GetReal(c, vr.as_ptr(), vr.len(), y.as_mut_ptr());
-                            assert!(
-                                matches!(g, fmi2Status::fmi2OK | fmi2Status::fmi2Warning),
-                                "{model}: fmi2GetReal of the outputs after a step that returned \
-                                 {s:?}: {g:?}"
-                            );
-                            if let Some(i) = y.iter().position(|v| !v.is_finite()) {
-                                panic!(
-                                    "{model}: fmi2DoStep(t = {t:e}, h = {h:e}) returned {s:?} \
-                                     with output vr {} = {}",
-                                    vr[i], y[i]
-                                );
-                            }
-                        }
+                        // A step that succeeded leaves finite outputs.
+                        self.check_outputs(c, s, &format!("fmi2DoStep(t = {t:e}, h = {h:e})"));
                     }
                 }
                 Op::CancelStep(c) => {

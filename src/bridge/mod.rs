@@ -326,6 +326,22 @@ impl Bridge {
                 "the bridge's step size must be positive and finite",
             ));
         }
+        // The scaled block below has norm ≈ ωh: bound it as for the vehicle
+        // (crate::linear::statespace::MAX_EXPM_NORM), or the exponential may not finish.
+        let w_max = self.omega.last().copied().unwrap_or(0.0);
+        let norm = (w_max * h).max(h).max(1.0) * (1.0 + 2.0 * self.params.zeta);
+        if norm > crate::linear::statespace::MAX_EXPM_NORM {
+            return Err(invalid(
+                "h",
+                h,
+                &format!(
+                    "the step is too large to discretise (at most {:e} s for this span: the \
+                     matrix exponential would not finish)",
+                    crate::linear::statespace::MAX_EXPM_NORM
+                        / (w_max.max(1.0) * (1.0 + 2.0 * self.params.zeta))
+                ),
+            ));
+        }
         let zeta = self.params.zeta;
         let coef = self
             .omega

@@ -411,8 +411,13 @@ fn overflowing_steps_are_refused_not_turned_into_nan() {
             _ => VR_VEL + i - 31,
         })
         .collect();
-    for track in 1..=4 {
+    for track in 1..=5 {
         for (h, u) in [
+            // h = 1e37…1e49 made nalgebra's matrix exponential loop without end (a fuzzing
+            // finding, fuzz/seeds/fmi_abi/vehicle-step-1e40-hang): now refused up front.
+            (1e38, 1e-3),
+            (1e40, 1e-3),
+            (1e45, 0.0),
             (1e100, 1e-3),
             (1e300, 1e-3),
             (f64::MAX, 0.0),
@@ -435,7 +440,7 @@ fn overflowing_steps_are_refused_not_turned_into_nan() {
                 "track {track}, h = {h:e}, u = {u:e}"
             );
             assert!(
-                f.last_log().contains("overflows")
+                (f.last_log().contains("overflows") || f.last_log().contains("too large"))
                     && f.last_log().contains("communicationStepSize"),
                 "{}",
                 f.last_log()

@@ -76,7 +76,23 @@ pub struct OutputMap {
     pub ddu: DMatrix<f64>,
 }
 
+/// Largest ‖M·h‖₁ for which a step is discretised: nalgebra's matrix exponential squares
+/// ⌈log₂(‖M·h‖/4.25)⌉ times, and for norms near the top of the f64 range that count (and the
+/// time it takes) has no bound; 1e12 is 38 squarings, and a step beyond it would span
+/// ~10¹¹ periods of the model's fastest mode, which no coupling needs.
+pub const MAX_EXPM_NORM: f64 = 1e12;
+
 impl StateSpace {
+    /// The largest step [`Discrete::new`] accepts for this system (see [`MAX_EXPM_NORM`]),
+    /// s: MAX_EXPM_NORM / ‖[[A, B, 0], [0, 0, I], [0, 0, 0]]‖₁.
+    pub fn max_step(&self) -> f64 {
+        let n2 = self.a.nrows();
+        let col_a = (0..n2).map(|j| self.a.column(j).iter().map(|x| x.abs()).sum::<f64>());
+        let col_b = (0..self.b.ncols()).map(|j| self.b.column(j).iter().map(|x| x.abs()).sum());
+        let norm = col_a.chain(col_b).fold(1.0f64, f64::max);
+        MAX_EXPM_NORM / norm
+    }
+
     /// Builds the realisation from the second-order matrices.
     pub fn new(sys: &SecondOrder) -> Self {
         let n = sys.dof();

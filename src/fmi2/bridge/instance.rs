@@ -271,7 +271,23 @@ impl Instance {
     fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
-            sim.equilibrium(&self.io, &mut self.outputs);
+            let mut outputs = [0.0; N_OUT];
+            sim.equilibrium(&self.io, &mut outputs);
+            // Finite parameters and loads can still overflow here (a huge force on a light
+            // span): refuse instead of handing out ±∞/NaN outputs.
+            if !(sim.q.iter().all(|v| v.is_finite()) && outputs.iter().all(|v| v.is_finite())) {
+                sim.q.fill(0.0);
+                return Err(fail!(
+                    self.core,
+                    "{}: the static equilibrium under the initial loads (force = {:?} N at \
+                     x_load = {:?} m) overflows for these parameters: the loads or the span's \
+                     constants are out of range",
+                    f.name(),
+                    self.io.force,
+                    self.io.x
+                ));
+            }
+            self.outputs = outputs;
         }
         Ok(())
     }

@@ -456,9 +456,34 @@ fn bad_inputs_parameters_and_call_sequences_are_refused_with_the_name() {
     f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, 10.0]);
     assert_eq!(f.step(0.0, 1e-3), fmi2OK);
     let before = f.get_real(&RAIL_Z).1;
-    assert_eq!(f.step(1e-3, 1e300), fmi2Error);
-    assert!(f.last_log().contains("overflows"), "{}", f.last_log());
-    assert_eq!(f.get_real(&RAIL_Z).1, before);
+    // Huge steps: h = 1e36…1e43 made the matrix exponential loop without end (a fuzzing
+    // finding, fuzz/seeds/fmi_abi/bridge-step-1e36-hang); now refused up front.
+    for h in [1e300, 1e36, 1e42, 1e12] {
+        assert_eq!(f.step(1e-3, h), fmi2Error, "h = {h:e}");
+        assert!(
+            f.last_log().contains("overflows") || f.last_log().contains("too large"),
+            "{}",
+            f.last_log()
+        );
+        assert_eq!(f.get_real(&RAIL_Z).1, before);
+        // fmi2Error: restore a state or reset to go on; here reset and redo the first step.
+        f.reset();
+        f.init();
+        f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, 10.0]);
+        assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    }
+    // A static equilibrium that overflows at initialisation (a huge force on a light span,
+    // fuzz/seeds/fmi_abi/bridge-init-overflow) is refused, not handed out as ±∞/NaN.
+    f.reset();
+    assert_eq!(f.set_real(&[MU], &[1e-10]), fmi2OK);
+    assert_eq!(f.set_real(&[X_LOAD[0], FORCE[0]], &[12.5, 1e300]), fmi2OK);
+    f.setup_enter();
+    assert_eq!(f.exit(), fmi2Error);
+    assert!(
+        f.last_log().contains("static equilibrium"),
+        "{}",
+        f.last_log()
+    );
 }
 
 #[test]

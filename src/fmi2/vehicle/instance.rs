@@ -1035,6 +1035,15 @@ impl Instance {
                 "fmi2DoStep: internal: no model in state StepComplete"
             ));
         };
+        if h > sim.ss.max_step() {
+            return Err(fail!(
+                self.core,
+                "fmi2DoStep: communicationStepSize = {h:e} s is too large to discretise (at most \
+                 {:e} s for this model: the matrix exponential would not finish); the state \
+                 before the step is kept",
+                sim.ss.max_step()
+            ));
+        }
         let (u, du) = sim.input_at(t, &self.io);
         let d = sim.cache.get(&sim.ss, h);
         d.step(&mut sim.x, &u, &du, &mut sim.scratch);
