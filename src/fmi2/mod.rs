@@ -46,6 +46,8 @@ pub mod variable;
 pub mod vehicle;
 
 #[cfg(test)]
+mod test_fmu;
+#[cfg(test)]
 mod tests;
 
 pub use vehicle::instance;

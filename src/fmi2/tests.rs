@@ -1,9 +1,10 @@
 //! Tests of the exported functions, called directly from Rust (no logger, or messages read
 //! back from the instance's test-only log record).
 
-use super::component::{self, Component};
+use super::component;
 use super::functions::*;
 use super::machine::MachineState;
+use super::test_fmu::TestFmu;
 use super::types::fmi2Status::*;
 use super::types::*;
 use super::variables::*;
@@ -66,161 +67,20 @@ fn coord_vr(name: &str) -> u32 {
     VR_DISP + COORDS.iter().position(|c| c.name() == name).unwrap() as u32
 }
 
-struct Fmu(fmi2Component);
+type Fmu = TestFmu;
 
-impl Fmu {
+impl TestFmu {
+    /// A RailVehicle instance.
     fn new(name: &str) -> Fmu {
-        let name = CString::new(name).unwrap();
-        let guid = CString::new(GUID).unwrap();
-        let cb = fmi2CallbackFunctions::NONE;
-        // SAFETY: valid strings and callbacks for the duration of the call.
-        let c = unsafe {
-            fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                guid.as_ptr(),
-                null(),
-                &cb,
-                0,
-                0,
-            )
-        };
-        assert!(!c.is_null());
-        Fmu(c)
+        TestFmu::with_guid(name, GUID)
     }
 
+    /// The RailVehicle instance behind it.
     fn inst(&self) -> &Instance {
-        // SAFETY: the component is alive while self is, and no call is running.
-        match unsafe { &(*(self.0 as *const Component)).model } {
+        match self.model() {
             component::Model::Vehicle(i) => i,
             component::Model::Bridge(_) => panic!("not a RailVehicle instance"),
         }
-    }
-
-    fn state(&self) -> MachineState {
-        self.inst().core.state()
-    }
-
-    fn last_log(&self) -> String {
-        self.inst()
-            .core
-            .log_records()
-            .last()
-            .map(|r| r.message.clone())
-            .unwrap_or_default()
-    }
-
-    fn logged(&self, needle: &str) -> bool {
-        self.inst()
-            .core
-            .log_records()
-            .iter()
-            .any(|r| r.message.contains(needle))
-    }
-
-    fn set_real(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
-        // SAFETY: arrays of equal length.
-        unsafe { fmi2SetReal(self.0, vr.as_ptr(), vr.len(), v.as_ptr()) }
-    }
-
-    fn get_real(&self, vr: &[u32]) -> (fmi2Status, Vec<f64>) {
-        let mut v = vec![0.0; vr.len()];
-        // SAFETY: arrays of equal length.
-        let s = unsafe { fmi2GetReal(self.0, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
-        (s, v)
-    }
-
-    fn real(&self, vr: u32) -> f64 {
-        let (s, v) = self.get_real(&[vr]);
-        assert_eq!(s, fmi2OK, "{}", self.last_log());
-        v[0]
-    }
-
-    fn set_int(&self, vr: u32, v: i32) -> fmi2Status {
-        // SAFETY: one-element arrays.
-        unsafe { fmi2SetInteger(self.0, &vr, 1, &v) }
-    }
-
-    fn set_ders(&self, vr: &[u32], d: &[f64]) -> fmi2Status {
-        let order = vec![1; vr.len()];
-        // SAFETY: arrays of equal length.
-        unsafe {
-            fmi2SetRealInputDerivatives(self.0, vr.as_ptr(), vr.len(), order.as_ptr(), d.as_ptr())
-        }
-    }
-
-    fn setup(&self, t0: f64) -> fmi2Status {
-        // SAFETY: valid component.
-        unsafe { fmi2SetupExperiment(self.0, 0, 0.0, t0, 0, 0.0) }
-    }
-
-    fn enter(&self) -> fmi2Status {
-        // SAFETY: valid component.
-        unsafe { fmi2EnterInitializationMode(self.0) }
-    }
-
-    fn exit(&self) -> fmi2Status {
-        // SAFETY: valid component.
-        unsafe { fmi2ExitInitializationMode(self.0) }
-    }
-
-    fn init(&self) {
-        assert_eq!(self.setup(0.0), fmi2OK);
-        assert_eq!(self.enter(), fmi2OK);
-        assert_eq!(self.exit(), fmi2OK, "{}", self.last_log());
-    }
-
-    fn step(&self, t: f64, h: f64) -> fmi2Status {
-        // SAFETY: valid component.
-        unsafe { fmi2DoStep(self.0, t, h, 0) }
-    }
-
-    fn reset(&self) -> fmi2Status {
-        // SAFETY: valid component.
-        unsafe { fmi2Reset(self.0) }
-    }
-
-    fn get_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: valid component and state pointer.
-        unsafe { fmi2GetFMUstate(self.0, state) }
-    }
-
-    fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
-        // SAFETY: valid component; state made by this library.
-        unsafe { fmi2SetFMUstate(self.0, state) }
-    }
-
-    fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: valid component; state made by this library or NULL.
-        unsafe { fmi2FreeFMUstate(self.0, state) }
-    }
-
-    fn serialize(&self, state: fmi2FMUstate) -> Vec<u8> {
-        let mut size = 0usize;
-        // SAFETY: valid component, state and size pointer.
-        let s = unsafe { fmi2SerializedFMUstateSize(self.0, state, &mut size) };
-        assert_eq!(s, fmi2OK);
-        let mut blob = vec![0u8; size];
-        // SAFETY: blob holds size bytes.
-        let s = unsafe {
-            fmi2SerializeFMUstate(self.0, state, blob.as_mut_ptr() as *mut fmi2Byte, size)
-        };
-        assert_eq!(s, fmi2OK);
-        blob
-    }
-
-    fn deserialize(&self, blob: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: blob holds blob.len() bytes; state is NULL or ours.
-        unsafe {
-            fmi2DeSerializeFMUstate(self.0, blob.as_ptr() as *const fmi2Byte, blob.len(), state)
-        }
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        // SAFETY: made by fmi2Instantiate, freed once.
-        unsafe { fmi2FreeInstance(self.0) }
     }
 }
 

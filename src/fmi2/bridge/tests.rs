@@ -5,12 +5,12 @@ use super::instance::Instance;
 use super::variables::*;
 use super::GUID;
 use crate::bridge::BridgeParams;
-use crate::fmi2::component::{Component, Model};
+use crate::fmi2::component::Model;
 use crate::fmi2::functions::*;
 use crate::fmi2::machine::MachineState;
+use crate::fmi2::test_fmu::TestFmu;
 use crate::fmi2::types::fmi2Status::*;
 use crate::fmi2::types::*;
-use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
 const FORCE: [u32; 4] = [VR_FORCE, VR_FORCE + 1, VR_FORCE + 2, VR_FORCE + 3];
@@ -21,160 +21,20 @@ const EI: u32 = VR_PARAMS + RealParam::Ei as u32;
 const MU: u32 = VR_PARAMS + RealParam::Mu as u32;
 const ZETA: u32 = VR_PARAMS + RealParam::Zeta as u32;
 
-struct Fmu(fmi2Component);
+type Fmu = TestFmu;
 
-impl Fmu {
-    fn with_guid(guid: &str) -> Fmu {
-        let name = CString::new("bridge").unwrap();
-        let guid = CString::new(guid).unwrap();
-        let cb = fmi2CallbackFunctions::NONE;
-        // SAFETY: valid strings and callbacks for the duration of the call.
-        let c = unsafe {
-            fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                guid.as_ptr(),
-                null(),
-                &cb,
-                0,
-                0,
-            )
-        };
-        assert!(!c.is_null());
-        Fmu(c)
+impl TestFmu {
+    /// A RailBridge instance.
+    fn new_bridge() -> Fmu {
+        TestFmu::with_guid("bridge", GUID)
     }
 
-    fn new() -> Fmu {
-        Fmu::with_guid(GUID)
-    }
-
-    fn model(&self) -> &Model {
-        // SAFETY: the component is alive while self is, and no call is running.
-        unsafe { &(*(self.0 as *const Component)).model }
-    }
-
-    fn inst(&self) -> &Instance {
+    /// The RailBridge instance behind it.
+    fn bridge_inst(&self) -> &Instance {
         match self.model() {
             Model::Bridge(i) => i,
             Model::Vehicle(_) => panic!("not a RailBridge instance"),
         }
-    }
-
-    fn state(&self) -> MachineState {
-        self.inst().core.state()
-    }
-
-    fn last_log(&self) -> String {
-        self.inst()
-            .core
-            .log_records()
-            .last()
-            .map(|r| r.message.clone())
-            .unwrap_or_default()
-    }
-
-    fn set_real(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
-        // SAFETY: arrays of equal length.
-        unsafe { fmi2SetReal(self.0, vr.as_ptr(), vr.len(), v.as_ptr()) }
-    }
-
-    fn get_real(&self, vr: &[u32]) -> (fmi2Status, Vec<f64>) {
-        let mut v = vec![0.0; vr.len()];
-        // SAFETY: arrays of equal length.
-        let s = unsafe { fmi2GetReal(self.0, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
-        (s, v)
-    }
-
-    fn real(&self, vr: u32) -> f64 {
-        let (s, v) = self.get_real(&[vr]);
-        assert_eq!(s, fmi2OK, "{}", self.last_log());
-        v[0]
-    }
-
-    fn set_int(&self, vr: u32, v: i32) -> fmi2Status {
-        // SAFETY: one-element arrays.
-        unsafe { fmi2SetInteger(self.0, &vr, 1, &v) }
-    }
-
-    fn set_ders(&self, vr: &[u32], d: &[f64]) -> fmi2Status {
-        let order = vec![1; vr.len()];
-        // SAFETY: arrays of equal length.
-        unsafe {
-            fmi2SetRealInputDerivatives(self.0, vr.as_ptr(), vr.len(), order.as_ptr(), d.as_ptr())
-        }
-    }
-
-    fn setup_enter(&self) {
-        // SAFETY: valid component.
-        unsafe {
-            assert_eq!(fmi2SetupExperiment(self.0, 0, 0.0, 0.0, 0, 0.0), fmi2OK);
-            assert_eq!(fmi2EnterInitializationMode(self.0), fmi2OK);
-        }
-    }
-
-    fn exit(&self) -> fmi2Status {
-        // SAFETY: valid component.
-        unsafe { fmi2ExitInitializationMode(self.0) }
-    }
-
-    fn init(&self) {
-        self.setup_enter();
-        assert_eq!(self.exit(), fmi2OK, "{}", self.last_log());
-    }
-
-    fn step(&self, t: f64, h: f64) -> fmi2Status {
-        // SAFETY: valid component.
-        unsafe { fmi2DoStep(self.0, t, h, 0) }
-    }
-
-    fn reset(&self) -> fmi2Status {
-        // SAFETY: valid component.
-        unsafe { fmi2Reset(self.0) }
-    }
-
-    fn get_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: valid component and state pointer.
-        unsafe { fmi2GetFMUstate(self.0, state) }
-    }
-
-    fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
-        // SAFETY: valid component; state made by this library.
-        unsafe { fmi2SetFMUstate(self.0, state) }
-    }
-
-    fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: valid component; state made by this library or NULL.
-        unsafe { fmi2FreeFMUstate(self.0, state) }
-    }
-
-    fn serialize(&self, state: fmi2FMUstate) -> Vec<u8> {
-        let mut size = 0usize;
-        // SAFETY: valid component, state and size pointer.
-        assert_eq!(
-            unsafe { fmi2SerializedFMUstateSize(self.0, state, &mut size) },
-            fmi2OK
-        );
-        let mut blob = vec![0u8; size];
-        // SAFETY: blob holds size bytes.
-        let s = unsafe {
-            fmi2SerializeFMUstate(self.0, state, blob.as_mut_ptr() as *mut fmi2Byte, size)
-        };
-        assert_eq!(s, fmi2OK);
-        blob
-    }
-
-    fn deserialize(&self, blob: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
-        // SAFETY: blob holds blob.len() bytes; state is NULL or ours.
-        unsafe {
-            fmi2DeSerializeFMUstate(self.0, blob.as_ptr() as *const fmi2Byte, blob.len(), state)
-        }
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        // SAFETY: made by fmi2Instantiate, freed once.
-        unsafe { fmi2FreeInstance(self.0) }
     }
 }
 
@@ -185,9 +45,9 @@ fn beam_midspan(p: f64, b: &BridgeParams) -> f64 {
 
 #[test]
 fn the_guid_selects_the_model() {
-    assert!(matches!(Fmu::new().model(), Model::Bridge(_)));
+    assert!(matches!(Fmu::new_bridge().model(), Model::Bridge(_)));
     assert!(matches!(
-        Fmu::with_guid(crate::fmi2::vehicle::GUID).model(),
+        Fmu::with_guid("bridge", crate::fmi2::vehicle::GUID).model(),
         Model::Vehicle(_)
     ));
     let name = c"x";
@@ -219,7 +79,7 @@ fn a_static_midspan_load_settles_to_the_beam_formula() {
         ..BridgeParams::default()
     };
     let exact = beam_midspan(p_load, &b);
-    let f = Fmu::new();
+    let f = Fmu::new_bridge();
     assert_eq!(f.set_real(&[ZETA], &[b.zeta]), fmi2OK);
     f.init();
     assert_eq!(f.real(VR_Z_MIDSPAN), 0.0, "unloaded at the start");
@@ -248,7 +108,7 @@ fn a_static_midspan_load_settles_to_the_beam_formula() {
     assert_eq!(f.real(RAIL_Z[1]), 0.0, "x_load[2] = 0 is the support");
     assert!(f.real(VR_ACC_MIDSPAN).abs() < 1e-6, "at rest");
 
-    let g = Fmu::new();
+    let g = Fmu::new_bridge();
     g.set_real(&[FORCE[0], X_LOAD[0]], &[p_load, 0.5 * b.l]);
     g.init();
     let z0 = g.real(VR_Z_MIDSPAN);
@@ -269,7 +129,7 @@ fn free_vibration_has_the_first_eigenfrequency() {
     let b = BridgeParams::default();
     let f1 = b.omega(1) / (2.0 * std::f64::consts::PI);
     assert!((f1 - 3.55).abs() < 0.01);
-    let f = Fmu::new();
+    let f = Fmu::new_bridge();
     f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, 0.5 * b.l]);
     f.init();
     f.set_real(&[FORCE[0]], &[0.0]);
@@ -302,7 +162,7 @@ fn input_derivatives_make_the_force_linear_over_the_step() {
     let b = BridgeParams::default();
     let a = 2e5; // N/s
     let ramp = |h: f64, n: usize, ders: bool| -> f64 {
-        let f = Fmu::new();
+        let f = Fmu::new_bridge();
         f.set_real(&[X_LOAD[0]], &[0.3 * b.l]);
         f.init();
         for k in 0..n {
@@ -330,7 +190,7 @@ fn input_derivatives_make_the_force_linear_over_the_step() {
 
     let v = 30.0;
     let moving = |h: f64, ders: bool| -> f64 {
-        let f = Fmu::new();
+        let f = Fmu::new_bridge();
         f.init();
         let n = (0.6 / h).round() as usize;
         for k in 0..n {
@@ -353,7 +213,7 @@ fn input_derivatives_make_the_force_linear_over_the_step() {
 
 #[test]
 fn bad_inputs_parameters_and_call_sequences_are_refused_with_the_name() {
-    let f = Fmu::new();
+    let f = Fmu::new_bridge();
     assert_eq!(f.step(0.0, 1e-3), fmi2Error);
     assert!(f
         .last_log()
@@ -506,7 +366,7 @@ fn fmu_states_are_bit_identical_and_serialize() {
         }
         out
     };
-    let f = Fmu::new();
+    let f = Fmu::new_bridge();
     f.set_int(VR_N_MODES, 6);
     f.init();
     run(&f, 0.0, 200);
@@ -516,14 +376,14 @@ fn fmu_states_are_bit_identical_and_serialize() {
     assert_eq!(f.set_state(st), fmi2OK);
     assert_eq!(run(&f, 0.2, 300), first);
     let blob = f.serialize(st);
-    let g = Fmu::new();
+    let g = Fmu::new_bridge();
     g.set_int(VR_N_MODES, 6);
     let mut back: fmi2FMUstate = null_mut();
     assert_eq!(g.deserialize(&blob, &mut back), fmi2OK, "{}", g.last_log());
     assert_eq!(g.set_state(back), fmi2OK, "{}", g.last_log());
     assert_eq!(run(&g, 0.2, 300), first);
     // Another n_modes: refused, naming it.
-    let h = Fmu::new();
+    let h = Fmu::new_bridge();
     h.init();
     let mut other: fmi2FMUstate = null_mut();
     assert_eq!(h.deserialize(&blob, &mut other), fmi2OK);
@@ -534,7 +394,7 @@ fn fmu_states_are_bit_identical_and_serialize() {
         h.last_log()
     );
     // A RailVehicle state or blob is not a RailBridge one.
-    let v = Fmu::with_guid(crate::fmi2::vehicle::GUID);
+    let v = Fmu::with_guid("bridge", crate::fmi2::vehicle::GUID);
     let mut vs: fmi2FMUstate = null_mut();
     assert_eq!(v.get_state(&mut vs), fmi2OK);
     h.reset();
@@ -558,7 +418,7 @@ fn fmu_states_are_bit_identical_and_serialize() {
 
 #[test]
 fn stepping_does_not_allocate() {
-    let f = Fmu::new();
+    let f = Fmu::new_bridge();
     f.init();
     let vrs: Vec<u32> = RAIL_Z
         .iter()
@@ -592,7 +452,7 @@ fn stepping_does_not_allocate() {
         }
     }
     assert_eq!(crate::fmi2::tests::allocations() - before, 0);
-    assert_eq!(f.inst().cache_misses(), 1);
+    assert_eq!(f.bridge_inst().cache_misses(), 1);
 }
 
 #[test]

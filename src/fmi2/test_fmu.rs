@@ -1,0 +1,181 @@
+//! The unit tests' handle on one FMU instance through the exported C functions, for either
+//! model (`fmi2Instantiate` picks it by the GUID). Each model's tests add their own
+//! constructor and accessor to the instance behind it.
+
+use super::component::{Component, Model};
+use super::functions::*;
+use super::machine::{Core, MachineState};
+use super::types::fmi2Status::*;
+use super::types::*;
+use std::ffi::CString;
+use std::ptr::null;
+
+/// An instance, freed on drop.
+pub(crate) struct TestFmu(pub(crate) fmi2Component);
+
+impl TestFmu {
+    /// `fmi2Instantiate` (Co-Simulation, no callbacks) with this name and GUID.
+    pub(crate) fn with_guid(name: &str, guid: &str) -> TestFmu {
+        let name = CString::new(name).unwrap();
+        let guid = CString::new(guid).unwrap();
+        let cb = fmi2CallbackFunctions::NONE;
+        // SAFETY: valid strings and callbacks for the duration of the call.
+        let c = unsafe {
+            fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                guid.as_ptr(),
+                null(),
+                &cb,
+                0,
+                0,
+            )
+        };
+        assert!(!c.is_null());
+        TestFmu(c)
+    }
+
+    /// The model behind the component.
+    pub(crate) fn model(&self) -> &Model {
+        // SAFETY: the component is alive while self is, and no call is running.
+        unsafe { &(*(self.0 as *const Component)).model }
+    }
+
+    /// The shared core (state machine, log) of either model.
+    pub(crate) fn core(&self) -> &Core {
+        match self.model() {
+            Model::Vehicle(i) => &i.core,
+            Model::Bridge(i) => &i.core,
+        }
+    }
+
+    pub(crate) fn state(&self) -> MachineState {
+        self.core().state()
+    }
+
+    pub(crate) fn last_log(&self) -> String {
+        self.core()
+            .log_records()
+            .last()
+            .map(|r| r.message.clone())
+            .unwrap_or_default()
+    }
+
+    pub(crate) fn logged(&self, needle: &str) -> bool {
+        self.core()
+            .log_records()
+            .iter()
+            .any(|r| r.message.contains(needle))
+    }
+
+    pub(crate) fn set_real(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
+        // SAFETY: arrays of equal length.
+        unsafe { fmi2SetReal(self.0, vr.as_ptr(), vr.len(), v.as_ptr()) }
+    }
+
+    pub(crate) fn get_real(&self, vr: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut v = vec![0.0; vr.len()];
+        // SAFETY: arrays of equal length.
+        let s = unsafe { fmi2GetReal(self.0, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+
+    pub(crate) fn real(&self, vr: u32) -> f64 {
+        let (s, v) = self.get_real(&[vr]);
+        assert_eq!(s, fmi2OK, "{}", self.last_log());
+        v[0]
+    }
+
+    pub(crate) fn set_int(&self, vr: u32, v: i32) -> fmi2Status {
+        // SAFETY: one-element arrays.
+        unsafe { fmi2SetInteger(self.0, &vr, 1, &v) }
+    }
+
+    pub(crate) fn set_ders(&self, vr: &[u32], d: &[f64]) -> fmi2Status {
+        let order = vec![1; vr.len()];
+        // SAFETY: arrays of equal length.
+        unsafe {
+            fmi2SetRealInputDerivatives(self.0, vr.as_ptr(), vr.len(), order.as_ptr(), d.as_ptr())
+        }
+    }
+
+    pub(crate) fn setup(&self, t0: f64) -> fmi2Status {
+        // SAFETY: valid component.
+        unsafe { fmi2SetupExperiment(self.0, 0, 0.0, t0, 0, 0.0) }
+    }
+
+    pub(crate) fn enter(&self) -> fmi2Status {
+        // SAFETY: valid component.
+        unsafe { fmi2EnterInitializationMode(self.0) }
+    }
+
+    pub(crate) fn exit(&self) -> fmi2Status {
+        // SAFETY: valid component.
+        unsafe { fmi2ExitInitializationMode(self.0) }
+    }
+
+    pub(crate) fn init(&self) {
+        assert_eq!(self.setup(0.0), fmi2OK);
+        assert_eq!(self.enter(), fmi2OK);
+        assert_eq!(self.exit(), fmi2OK, "{}", self.last_log());
+    }
+
+    pub(crate) fn step(&self, t: f64, h: f64) -> fmi2Status {
+        // SAFETY: valid component.
+        unsafe { fmi2DoStep(self.0, t, h, 0) }
+    }
+
+    pub(crate) fn reset(&self) -> fmi2Status {
+        // SAFETY: valid component.
+        unsafe { fmi2Reset(self.0) }
+    }
+
+    pub(crate) fn get_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: valid component and state pointer.
+        unsafe { fmi2GetFMUstate(self.0, state) }
+    }
+
+    pub(crate) fn set_state(&self, state: fmi2FMUstate) -> fmi2Status {
+        // SAFETY: valid component; state made by this library.
+        unsafe { fmi2SetFMUstate(self.0, state) }
+    }
+
+    pub(crate) fn free_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: valid component; state made by this library or NULL.
+        unsafe { fmi2FreeFMUstate(self.0, state) }
+    }
+
+    pub(crate) fn serialize(&self, state: fmi2FMUstate) -> Vec<u8> {
+        let mut size = 0usize;
+        // SAFETY: valid component, state and size pointer.
+        let s = unsafe { fmi2SerializedFMUstateSize(self.0, state, &mut size) };
+        assert_eq!(s, fmi2OK);
+        let mut blob = vec![0u8; size];
+        // SAFETY: blob holds size bytes.
+        let s = unsafe {
+            fmi2SerializeFMUstate(self.0, state, blob.as_mut_ptr() as *mut fmi2Byte, size)
+        };
+        assert_eq!(s, fmi2OK);
+        blob
+    }
+
+    pub(crate) fn deserialize(&self, blob: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
+        // SAFETY: blob holds blob.len() bytes; state is NULL or ours.
+        unsafe {
+            fmi2DeSerializeFMUstate(self.0, blob.as_ptr() as *const fmi2Byte, blob.len(), state)
+        }
+    }
+
+    /// `fmi2SetupExperiment(t = 0)` and `fmi2EnterInitializationMode`, both fmi2OK.
+    pub(crate) fn setup_enter(&self) {
+        assert_eq!(self.setup(0.0), fmi2OK);
+        assert_eq!(self.enter(), fmi2OK);
+    }
+}
+
+impl Drop for TestFmu {
+    fn drop(&mut self) {
+        // SAFETY: made by fmi2Instantiate, freed once.
+        unsafe { fmi2FreeInstance(self.0) }
+    }
+}
