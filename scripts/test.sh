@@ -1,28 +1,46 @@
 #!/usr/bin/env bash
 # The README's test command: sets up what it needs on a fresh machine, then runs every test.
 #   bash scripts/test.sh
-# Steps: formatting and lints; the FMU build; the Rust test suite (unit, integration, the
-# project's own FMI importer); the external validation with fmpy in a Python venv.
+# Steps: formatting, lints and docs; the FMUs for every platform (linux64 at the glibc 2.17
+# baseline with zig, win64 cross-compiled with mingw-w64); the Rust test suite on Linux (unit,
+# integration, the project's own FMI importer, the `fmi` crate as a second importer); the
+# importer and the FMU suites again as Windows programs under Wine against the win64 DLLs; the
+# external validation with fmpy in a Python venv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
+SECONDS=0
 
-step "toolchain components"
+step "toolchain components (rustfmt, clippy, the x86_64-pc-windows-gnu standard library)"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
+rustup target add x86_64-pc-windows-gnu >/dev/null
 
-# System libraries: libclang for the second importer (the `fmi` crate generates its bindings
-# with bindgen); libatomic for libcosimpy, the second SSP master of tests/python (it comes with
-# gcc on most machines).
+# System packages: libclang for the second importer (the `fmi` crate generates its bindings
+# with bindgen); libatomic for libcosimpy, the second SSP master of tests/python; mingw-w64 to
+# cross-compile the win64 DLL and the Windows test programs; Wine to run them.
 missing=()
 ldconfig -p 2>/dev/null | grep -q 'libclang[-.0-9]*\.so' || missing+=(libclang-dev)
 ldconfig -p 2>/dev/null | grep -q 'libatomic\.so\.1' || missing+=(libatomic1)
+command -v x86_64-w64-mingw32-gcc >/dev/null || missing+=(gcc-mingw-w64-x86-64)
+command -v wine64 >/dev/null || [ -x /usr/lib/wine/wine64 ] || missing+=(wine64)
+command -v wine >/dev/null || missing+=(wine)
 if [ ${#missing[@]} -gt 0 ]; then
   step "installing ${missing[*]}"
   sudo_if_needed=()
   [ "$(id -u)" = 0 ] || sudo_if_needed=(sudo)
   "${sudo_if_needed[@]}" apt-get update -qq
-  "${sudo_if_needed[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+  "${sudo_if_needed[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+step "Python venv (fmpy, libcosimpy for the tests; ziglang, the linker of the glibc 2.17 build)"
+[ -x .venv/bin/python ] || python3 -m venv .venv
+.venv/bin/pip install -q --disable-pip-version-check -r scripts/requirements-build.txt -r tests/python/requirements.txt
+export CARGO_ZIGBUILD_PYTHON_PATH="$PWD/.venv/bin/python"
+
+if ! cargo zigbuild --help >/dev/null 2>&1; then
+  step "cargo install cargo-zigbuild"
+  cargo install --locked --quiet cargo-zigbuild@0.25.0
 fi
 
 step "cargo fmt --check"
@@ -31,18 +49,24 @@ cargo fmt --all -- --check
 step "cargo clippy --all-targets -- -D warnings"
 cargo clippy --workspace --all-targets -- -D warnings
 
-step "modelDescription/modelDescription.xml is what the variable table generates"
+step "cargo doc (warnings denied)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+
+step "modelDescription.xml files are what the variable tables generate"
 cargo run --release -q -p fmu-build -- --check
 
-step "build the FMU (target/fmu/RailVehicle.fmu)"
-cargo run --release -q -p fmu-build
+step "build the FMUs for linux64 (glibc 2.17) and win64 (target/fmu/*.fmu, the SSP)"
+cargo run --release -q -p fmu-build -- --all-platforms
 
-step "cargo test (workspace)"
+step "cargo test (workspace, Linux, against binaries/linux64)"
 cargo test --workspace --release
 
-step "Python venv with fmpy"
-[ -x .venv/bin/python ] || python3 -m venv .venv
-.venv/bin/pip install -q --disable-pip-version-check -r tests/python/requirements.txt
+step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
+# Every test of the library, the CLI and the importer, cross-compiled for x86_64-pc-windows-gnu;
+# .cargo/config.toml runs each program with scripts/wine/run.sh. The second importer (the `fmi`
+# crate) is left to Linux: its bindgen would need libclang with the mingw headers.
+cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness
+
 fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"
 for fmu in RailVehicle RailBridge; do
   step "fmpy validate $fmu.fmu"
@@ -50,3 +74,5 @@ for fmu in RailVehicle RailBridge; do
 done
 step "Python tests (fmpy against the FMU and the library)"
 .venv/bin/python -m pytest -q tests/python
+
+printf '\nscripts/test.sh: all passed in %d min %d s\n' $((SECONDS / 60)) $((SECONDS % 60))

@@ -12,6 +12,8 @@
 //!   response with geometric filtering, state space and its exact discretisation;
 //! * [`ride`] — track spectra and their time-domain synthesis, random response (PSD, RMS),
 //!   ride-comfort indices (Sperling Wz, EN 12299 N_MV,z, ISO 2631 Wk), parameter studies;
+//! * [`math`] — elementary functions with the same bits on every platform (the FMUs' model
+//!   code uses them);
 //! * [`fmi2`] — the FMI 2.0 Co-Simulation C ABI over the model (the FMU `RailVehicle`).
 //!
 //! Sign conventions (used everywhere): x runs forwards along the carbody from its rear end;
@@ -22,6 +24,7 @@
 pub mod bridge;
 pub mod fmi2;
 pub mod linear;
+pub mod math;
 pub mod model;
 pub mod params;
 pub mod ride;

@@ -1,7 +1,10 @@
-//! `cargo run -p fmu-build --release [-- --check]`
+//! `cargo run -p fmu-build --release [-- --check | --all-platforms]`
 //!
 //! Builds `target/fmu/RailVehicle.fmu` and `target/fmu/RailBridge.fmu` from the one cdylib:
-//! 1. `cargo build --release --lib -p railvib` (with the `CARGO` that runs this program);
+//! 1. builds the library for every platform this machine can build ([`platforms`]: linux64 at
+//!    the glibc 2.17 baseline with cargo-zigbuild, win64 with mingw-w64), checks each binary
+//!    ([`fmu_build::inspect`]) and says which platforms it left out and how to add them
+//!    (`--all-platforms` fails then);
 //! 2. writes each model's generated modelDescription.xml (checked in:
 //!    `modelDescription/modelDescription.xml` for RailVehicle,
 //!    `modelDescription/RailBridge/modelDescription.xml` for RailBridge);
@@ -20,13 +23,14 @@
 //! The target directory is `$CARGO_TARGET_DIR` if set, else `<workspace>/target`.
 
 mod doc;
+mod platforms;
 mod ssp;
 
 use railvib::fmi2::{bridge, vehicle};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::ExitCode;
 use zip::write::SimpleFileOptions;
 use zip::{CompressionMethod, DateTime, ZipWriter};
 
@@ -62,23 +66,6 @@ fn resources_readme(id: &str) -> String {
          documentation/index.html). This folder exists because importers pass its URI to \
          fmi2Instantiate.\n"
     )
-}
-
-/// The FMI platform folder and shared-library extension of this build.
-fn platform() -> (&'static str, &'static str, &'static str) {
-    if cfg!(all(target_os = "linux", target_pointer_width = "64")) {
-        ("linux64", "lib", "so")
-    } else if cfg!(all(target_os = "linux", target_pointer_width = "32")) {
-        ("linux32", "lib", "so")
-    } else if cfg!(target_os = "macos") {
-        ("darwin64", "lib", "dylib")
-    } else if cfg!(all(target_os = "windows", target_pointer_width = "64")) {
-        ("win64", "", "dll")
-    } else if cfg!(target_os = "windows") {
-        ("win32", "", "dll")
-    } else {
-        ("unknown", "lib", "so")
-    }
 }
 
 fn workspace_root() -> PathBuf {
@@ -160,52 +147,47 @@ fn zip_fmu(fmu: &Path, entries: &[(String, Vec<u8>, u32)]) -> zip::result::ZipRe
     Ok(())
 }
 
+const USAGE: &str = "usage: cargo run -p fmu-build --release [-- --check | --all-platforms]
+  (none)           build the FMUs with every platform this machine can build, and say which
+                   were left out and how to add them
+  --all-platforms  the same, but fail unless linux64 (at the glibc 2.17 baseline) and win64
+                   are both built (CI)
+  --check          only verify that the checked-in modelDescription.xml files are current";
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let root = workspace_root();
-    match args
+    let require_all = match args
         .iter()
         .map(String::as_str)
         .collect::<Vec<_>>()
         .as_slice()
     {
-        [] => {}
+        [] => false,
+        ["--all-platforms"] => true,
         ["--check"] => return check(&root),
-        _ => return fail(
-            "usage: cargo run -p fmu-build --release [-- --check]\n  --check  only verify that the \
-                 checked-in modelDescription.xml files are current",
-        ),
-    }
-
-    // 1. The shared library.
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let status = Command::new(&cargo)
-        .args(["build", "--release", "--lib", "-p", "railvib"])
-        .current_dir(&root)
-        .status();
-    match status {
-        Ok(s) if s.success() => {}
-        Ok(s) => {
-            return fail(format!(
-                "`{cargo} build --release --lib -p railvib` failed ({s})"
-            ))
-        }
-        Err(e) => return fail(format!("cannot run {cargo}: {e}")),
-    }
-    let target = target_dir(&root);
-    let (platform, prefix, ext) = platform();
-    let lib = target
-        .join("release")
-        .join(format!("{prefix}railvib.{ext}"));
-    let lib_bytes = match fs::read(&lib) {
-        Ok(b) => b,
-        Err(e) => {
-            return fail(format!(
-                "cannot read the built library {}: {e}",
-                lib.display()
-            ))
-        }
+        _ => return fail(USAGE),
     };
+
+    // 1. The shared library, once per platform.
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let target = target_dir(&root);
+    let builds = match platforms::build_all(&cargo, &root, &target) {
+        Ok(b) => b,
+        Err(e) => return fail(e),
+    };
+    for b in &builds.built {
+        println!("fmu-build: binaries/{}: {}", b.folder, b.note);
+    }
+    for l in &builds.left_out {
+        println!("fmu-build: left out {}: {}", l.folder, l.why);
+    }
+    if require_all && builds.left_out.iter().any(|l| l.required) {
+        return fail("--all-platforms: a platform was left out (above)");
+    }
+    if builds.built.is_empty() {
+        return fail("no platform could be built");
+    }
 
     let out_dir = target.join("fmu");
     for f in fmus() {
@@ -220,13 +202,8 @@ fn main() -> ExitCode {
 
         // 3. + 4. Stage and zip.
         let id = f.id;
-        let entries: Vec<(String, Vec<u8>, u32)> = vec![
+        let mut entries: Vec<(String, Vec<u8>, u32)> = vec![
             ("modelDescription.xml".into(), f.xml.into_bytes(), 0o644),
-            (
-                format!("binaries/{platform}/{id}.{ext}"),
-                lib_bytes.clone(),
-                0o755,
-            ),
             (
                 "resources/README.txt".into(),
                 resources_readme(id).into_bytes(),
@@ -234,6 +211,14 @@ fn main() -> ExitCode {
             ),
             ("documentation/index.html".into(), f.doc.into_bytes(), 0o644),
         ];
+        // The same library under each model's name: fmi2Instantiate picks the model by GUID.
+        for b in &builds.built {
+            entries.push((
+                format!("binaries/{}/{id}.{}", b.folder, b.extension),
+                b.bytes.clone(),
+                0o755,
+            ));
+        }
         let stage = out_dir.join(id);
         let _ = fs::remove_dir_all(&stage);
         for (name, bytes, _) in &entries {

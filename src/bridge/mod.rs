@@ -42,6 +42,7 @@ pub mod analytic;
 pub mod coupled;
 pub mod system;
 
+use crate::math;
 use crate::params::ParamError;
 use nalgebra::Matrix4;
 use std::f64::consts::PI;
@@ -210,7 +211,7 @@ impl Bridge {
             return;
         }
         let theta = PI * x / l;
-        let (s1, c1) = theta.sin_cos();
+        let (s1, c1) = math::sin_cos(theta);
         let (mut s, mut c) = (s1, c1);
         for n in 0..self.omega.len() {
             let k = (n + 1) as f64 * PI / l;
@@ -222,7 +223,7 @@ impl Bridge {
     /// Mode shape φₙ(x) = sin(nπx/L) on [0, L], 0 outside (n 1-based).
     pub fn shape(&self, n: usize, x: f64) -> f64 {
         if (0.0..=self.params.l).contains(&x) {
-            (n as f64 * PI * x / self.params.l).sin()
+            math::sin(n as f64 * PI * x / self.params.l)
         } else {
             0.0
         }

@@ -380,11 +380,13 @@ unsafe fn step_rows_fma(
 // The four interleaved partial sums of `row_dot` take the inputs lane by lane.
 const _: () = assert!(N_INPUTS == 4);
 
-/// `acc + a·b`, fused (one rounding) or not.
+/// `acc + a·b`, fused (one rounding) or not. The fused form is the reference of the FMA
+/// kernel's test: `libm::fma` rounds correctly everywhere, where `f64::mul_add` without the FMA
+/// instruction calls the C runtime's `fma` (mingw's is wrong in the last bit).
 #[inline(always)]
 fn mac<const FUSED: bool>(acc: f64, a: f64, b: f64) -> f64 {
     if FUSED {
-        a.mul_add(b, acc)
+        libm::fma(a, b, acc)
     } else {
         acc + a * b
     }

@@ -5,6 +5,8 @@
 //! bending mode, β₂L = 4.730041; n = 3 the second (antisymmetric), β₃L = 7.853205. The thesis
 //! prints a minus sign before cosh in σ's factor; that is an erratum (physics.md).
 
+use crate::math;
+
 /// One bending mode of a free–free uniform beam of length L.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BeamMode {
@@ -24,8 +26,8 @@ pub fn beta_l_root(n: u32) -> f64 {
     let mut x = (n as f64 - 0.5) * std::f64::consts::PI;
     for _ in 0..50 {
         // f = cos x cosh x − 1, written as cos x − 1/cosh x to keep it O(1).
-        let f = x.cos() - 1.0 / x.cosh();
-        let df = -x.sin() + x.tanh() / x.cosh();
+        let f = math::cos(x) - 1.0 / math::cosh(x);
+        let df = -math::sin(x) + math::tanh(x) / math::cosh(x);
         let dx = f / df;
         x -= dx;
         if dx.abs() < 1e-15 * x {
@@ -39,7 +41,7 @@ impl BeamMode {
     /// Mode n of a beam of length `length`.
     pub fn new(n: u32, length: f64) -> Self {
         let bl = beta_l_root(n);
-        let sigma = (bl.sin() - bl.sinh()) / (bl.cos() - bl.cosh());
+        let sigma = (math::sin(bl) - math::sinh(bl)) / (math::cos(bl) - math::cosh(bl));
         Self {
             n,
             beta: bl / length,
@@ -51,19 +53,21 @@ impl BeamMode {
     /// X_n(x), dimensionless.
     pub fn shape(&self, x: f64) -> f64 {
         let b = self.beta * x;
-        b.sin() + b.sinh() - self.sigma * (b.cos() + b.cosh())
+        math::sin(b) + math::sinh(b) - self.sigma * (math::cos(b) + math::cosh(b))
     }
 
     /// dX_n/dx, 1/m (the local slope per unit modal coordinate).
     pub fn slope(&self, x: f64) -> f64 {
         let b = self.beta * x;
-        self.beta * (b.cos() + b.cosh() - self.sigma * (-b.sin() + b.sinh()))
+        self.beta * (math::cos(b) + math::cosh(b) - self.sigma * (-math::sin(b) + math::sinh(b)))
     }
 
     /// d²X_n/dx², 1/m².
     pub fn curvature(&self, x: f64) -> f64 {
         let b = self.beta * x;
-        self.beta * self.beta * (-b.sin() + b.sinh() - self.sigma * (-b.cos() + b.cosh()))
+        self.beta
+            * self.beta
+            * (-math::sin(b) + math::sinh(b) - self.sigma * (-math::cos(b) + math::cosh(b)))
     }
 
     /// ∫₀^L X_n² dx, m (composite Gauss–Legendre, exact to rounding for these smooth shapes).

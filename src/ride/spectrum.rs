@@ -51,6 +51,7 @@
 //! interpolation between rows, zero outside the table; from CSV text with
 //! [`PsdTable::from_csv`].
 
+use crate::math;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -289,7 +290,7 @@ fn atan_ratio(x: f64, c: f64) -> f64 {
     if x.is_infinite() {
         PI / 2.0
     } else {
-        (x / c).atan()
+        math::atan(x / c)
     }
 }
 
@@ -301,7 +302,7 @@ fn ore_shape_integral(c: f64, r: f64, w1: f64, w2: f64) -> f64 {
             if w.is_infinite() {
                 PI / (4.0 * c)
             } else {
-                w / (2.0 * (w * w + c * c)) + (w / c).atan() / (2.0 * c)
+                w / (2.0 * (w * w + c * c)) + math::atan(w / c) / (2.0 * c)
             }
         };
         return prim(w2) - prim(w1);
@@ -478,8 +479,8 @@ impl PsdTable {
         };
         let (w0, w1) = (self.wavenumber[i], self.wavenumber[i + 1]);
         let (s0, s1) = (self.psd[i], self.psd[i + 1]);
-        let p = (s1 / s0).ln() / (w1 / w0).ln();
-        s0 * (w / w0).powf(p)
+        let p = math::ln(s1 / s0) / math::ln(w1 / w0);
+        s0 * math::powf(w / w0, p)
     }
 
     /// ∫ S dΩ over [lo, hi] ∩ table range, exact for the power-law segments.
@@ -493,12 +494,12 @@ impl PsdTable {
                 continue;
             }
             let (s0, s1) = (self.psd[i], self.psd[i + 1]);
-            let p = (s1 / s0).ln() / (w1 / w0).ln();
+            let p = math::ln(s1 / s0) / math::ln(w1 / w0);
             let q = p + 1.0;
             total += if q.abs() < 1e-12 {
-                s0 * w0 * (b / a).ln()
+                s0 * w0 * math::ln(b / a)
             } else {
-                s0 * w0 / q * ((b / w0).powf(q) - (a / w0).powf(q))
+                s0 * w0 / q * (math::powf(b / w0, q) - math::powf(a / w0, q))
             };
         }
         total

@@ -37,6 +37,7 @@
 //! x_j = V·t + s_j and sees η(V·t + s_j): a trailing wheelset sees what the leading one saw
 //! (s_1 − s_j)/V earlier. The input rate is dη/dt = V·dη/dx.
 
+use crate::math;
 use std::f64::consts::PI;
 
 use super::spectrum::check_speed;
@@ -181,7 +182,7 @@ impl IrregularityGenerator {
             }
             let t = k as f64 / n as f64;
             match band.spacing {
-                LineSpacing::Logarithmic => lo * (hi / lo).powf(t),
+                LineSpacing::Logarithmic => lo * math::powf(hi / lo, t),
                 LineSpacing::Linear => lo + (hi - lo) * t,
             }
         };
@@ -215,7 +216,7 @@ impl IrregularityGenerator {
         let mut eta = 0.0;
         let mut slope = 0.0;
         for l in &self.lines {
-            let (s, c) = (l.omega * x + l.phase).sin_cos();
+            let (s, c) = math::sin_cos(l.omega * x + l.phase);
             eta += l.amplitude * c;
             slope -= l.amplitude * l.omega * s;
         }

@@ -14,7 +14,9 @@ use crate::HarnessError;
 ///
 /// ```
 /// let uri = fmi_harness::file_uri("/tmp/my fmu/resources".as_ref()).unwrap();
-/// assert_eq!(uri, "file:///tmp/my%20fmu/resources");
+/// // "file:///tmp/my%20fmu/resources"; on Windows the path is on the current drive:
+/// // "file:///C:/tmp/my%20fmu/resources".
+/// assert!(uri.starts_with("file:///") && uri.ends_with("/tmp/my%20fmu/resources"));
 /// ```
 pub fn file_uri(path: &Path) -> Result<String, HarnessError> {
     let abs = std::path::absolute(path).map_err(|source| HarnessError::Io {
@@ -62,11 +64,28 @@ fn path_bytes(p: &Path) -> Result<Vec<u8>, HarnessError> {
 mod tests {
     use super::*;
 
+    /// The URI of an absolute Unix-style path: `file:///tmp/x` on Unix; on Windows such a
+    /// path is on the current drive, `file:///Z:/tmp/x` (Wine maps `/` to `Z:`).
+    fn expected(rest: &str) -> String {
+        if cfg!(windows) {
+            let root = std::path::absolute(Path::new("/")).unwrap();
+            let drive = root
+                .to_str()
+                .unwrap()
+                .trim_end_matches(['\\', '/'])
+                .to_string();
+            assert!(drive.len() == 2 && drive.ends_with(':'), "{drive}");
+            format!("file:///{drive}{rest}")
+        } else {
+            format!("file://{rest}")
+        }
+    }
+
     #[test]
     fn plain_path() {
         assert_eq!(
             file_uri(Path::new("/tmp/fmu/resources")).unwrap(),
-            "file:///tmp/fmu/resources"
+            expected("/tmp/fmu/resources")
         );
     }
 
@@ -74,7 +93,7 @@ mod tests {
     fn spaces_and_reserved_characters_are_percent_encoded() {
         assert_eq!(
             file_uri(Path::new("/tmp/my fmu/a#b?c%d[1]/res")).unwrap(),
-            "file:///tmp/my%20fmu/a%23b%3Fc%25d%5B1%5D/res"
+            expected("/tmp/my%20fmu/a%23b%3Fc%25d%5B1%5D/res")
         );
     }
 
@@ -82,7 +101,7 @@ mod tests {
     fn non_ascii_is_utf8_percent_encoded() {
         assert_eq!(
             file_uri(Path::new("/tmp/Weiche ü")).unwrap(),
-            "file:///tmp/Weiche%20%C3%BC"
+            expected("/tmp/Weiche%20%C3%BC")
         );
     }
 
@@ -91,5 +110,14 @@ mod tests {
         let uri = file_uri(Path::new("some dir")).unwrap();
         assert!(uri.starts_with("file:///"), "{uri}");
         assert!(uri.ends_with("/some%20dir"), "{uri}");
+    }
+
+    #[cfg(windows)]
+    #[test]
+    fn windows_drive_paths_keep_the_drive_and_use_forward_slashes() {
+        assert_eq!(
+            file_uri(Path::new(r"C:\Users\rail fan\fmu\resources")).unwrap(),
+            "file:///C:/Users/rail%20fan/fmu/resources"
+        );
     }
 }

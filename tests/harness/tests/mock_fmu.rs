@@ -3,7 +3,6 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 use fmi_harness::{
@@ -14,29 +13,21 @@ use fmi_harness::{
 const XML: &str = include_str!("mock_fmu/modelDescription.xml");
 const GUID: &str = "{5a1f3c1e-mock-4d2b-9c3a-harness00001}";
 
-fn src() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/mock_fmu/mock.c")
-}
-
+/// Puts the mock FMU's binary at `out`: `build.rs` compiled `mock.c` with the target's C
+/// compiler (mingw-w64 when the suite is cross-compiled for Windows and run under Wine, where
+/// the test programs cannot start the Linux compiler), once per set of `extra` defines.
 fn compile(out: &Path, extra: &[&str]) {
-    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".into());
-    let status = Command::new(&cc)
-        .args([
-            "-shared",
-            "-fPIC",
-            "-O1",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-fvisibility=hidden",
-        ])
-        .args(extra)
-        .arg("-o")
-        .arg(out)
-        .arg(src())
-        .status()
-        .unwrap_or_else(|e| panic!("cannot run C compiler {cc:?}: {e}"));
-    assert!(status.success(), "compiling the mock FMU failed");
+    let name = match extra {
+        [] => "mock",
+        ["-DOMIT_CANCEL_STEP"] => "mock_no_cancel_step",
+        other => panic!("build.rs compiles no mock FMU with {other:?}"),
+    };
+    let built = Path::new(env!("MOCK_FMU_DIR")).join(format!(
+        "{name}.{}",
+        fmi_harness::shared_library_extension()
+    ));
+    std::fs::copy(&built, out)
+        .unwrap_or_else(|e| panic!("cannot copy {} to {}: {e}", built.display(), out.display()));
 }
 
 /// Lays out an unpacked FMU in `dir`.

@@ -38,7 +38,11 @@ typedef struct {
     fmi2ComponentEnvironment componentEnvironment;
 } fmi2CallbackFunctions;
 
+#ifdef _WIN32
+#define EXPORT __declspec(dllexport)
+#else
 #define EXPORT __attribute__((visibility("default")))
+#endif
 #define GUID "{5a1f3c1e-mock-4d2b-9c3a-harness00001}"
 
 typedef struct {

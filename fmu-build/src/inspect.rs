@@ -1,0 +1,268 @@
+//! What a packaged FMU binary needs from the machine that loads it, read from the binary itself:
+//! the glibc symbol versions of a Linux `.so` (its `.gnu.version_r` requirements) and the DLLs
+//! and exported names of a Windows `.dll` (its PE import and export tables).
+//!
+//! `fmu-build` refuses to package a binary that fails [`check_linux`] or [`check_windows`], and
+//! `fmu-build/tests/binaries.rs` runs the same checks on the archives it wrote.
+
+use object::read::elf::{Dyn, ElfFile64};
+use object::{Endianness, Object, ObjectKind};
+
+/// The oldest glibc the linux64 binaries support: the manylinux2014 baseline (RHEL/CentOS 7;
+/// every maintained enterprise Linux is newer).
+pub const GLIBC_BASELINE: (u32, u32) = (2, 17);
+
+/// Every FMI 2.0 function a Co-Simulation FMU exports (FMI 2.0.4, `fmi2Functions.h`: the
+/// common functions, the functions for FMI states and directional derivatives, and the
+/// Co-Simulation functions). Importers resolve each by this plain, undecorated name.
+pub const FMI2_CS_FUNCTIONS: &[&str] = &[
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+/// DLLs that every 64-bit Windows since 10 has in `System32` (lower case). Rust's standard
+/// library and mingw's C runtime use these; anything else (`libgcc_s_seh-1.dll`,
+/// `libwinpthread-1.dll`, …) would have to be shipped beside the FMU's DLL.
+pub const WINDOWS_SYSTEM_DLLS: &[&str] = &[
+    "kernel32.dll",
+    "ntdll.dll",
+    "advapi32.dll",
+    "bcrypt.dll",
+    "bcryptprimitives.dll",
+    "msvcrt.dll",
+    "ucrtbase.dll",
+    "userenv.dll",
+    "ws2_32.dll",
+    "shell32.dll",
+    "ole32.dll",
+    "user32.dll",
+    "synchronization.dll",
+];
+
+/// What a Linux shared library requires of the loading machine.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ElfNeeds {
+    /// Every `GLIBC_x.y[.z]` version its symbols are bound to, parsed, ascending.
+    pub glibc_versions: Vec<Vec<u32>>,
+    /// Its `DT_NEEDED` libraries.
+    pub libraries: Vec<String>,
+}
+
+impl ElfNeeds {
+    /// The newest glibc version required (empty if none).
+    pub fn newest_glibc(&self) -> Option<&[u32]> {
+        self.glibc_versions.last().map(Vec::as_slice)
+    }
+}
+
+/// What a Windows DLL imports and exports.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct PeTables {
+    /// Imported DLL names as written in the import table (sorted, unique).
+    pub imported_dlls: Vec<String>,
+    /// Exported symbol names (sorted).
+    pub exports: Vec<String>,
+    /// `true` for a DLL (not an executable).
+    pub is_dll: bool,
+}
+
+fn version_numbers(s: &str) -> Option<Vec<u32>> {
+    s.split('.').map(|p| p.parse().ok()).collect()
+}
+
+/// Reads the glibc version requirements and needed libraries of a 64-bit ELF shared object.
+pub fn elf_needs(bytes: &[u8]) -> Result<ElfNeeds, String> {
+    let file =
+        ElfFile64::<Endianness>::parse(bytes).map_err(|e| format!("not a 64-bit ELF: {e}"))?;
+    let endian = file.endian();
+    let sections = file.elf_section_table();
+    let mut versions: Vec<Vec<u32>> = Vec::new();
+    if let Some((mut needs, link)) = sections
+        .gnu_verneed(endian, bytes)
+        .map_err(|e| format!("bad .gnu.version_r: {e}"))?
+    {
+        let strings = sections
+            .strings(endian, bytes, link)
+            .map_err(|e| format!("bad version string table: {e}"))?;
+        while let Some((_, mut aux)) = needs.next().map_err(|e| format!("bad verneed: {e}"))? {
+            while let Some(a) = aux.next().map_err(|e| format!("bad vernaux: {e}"))? {
+                let name = a.name(endian, strings).map_err(|e| e.to_string())?;
+                let name = String::from_utf8_lossy(name);
+                if let Some(v) = name.strip_prefix("GLIBC_").and_then(version_numbers) {
+                    versions.push(v);
+                }
+            }
+        }
+    }
+    versions.sort();
+    versions.dedup();
+    let mut libraries = Vec::new();
+    if let Some((dynamic, link)) = sections
+        .dynamic(endian, bytes)
+        .map_err(|e| format!("bad .dynamic: {e}"))?
+    {
+        let strings = sections
+            .strings(endian, bytes, link)
+            .map_err(|e| format!("bad dynamic string table: {e}"))?;
+        for d in dynamic {
+            if d.d_tag(endian) == object::elf::DT_NEEDED {
+                let name = d
+                    .string(endian, strings)
+                    .map_err(|e| format!("bad DT_NEEDED: {e}"))?;
+                libraries.push(String::from_utf8_lossy(name).into_owned());
+            }
+        }
+    }
+    Ok(ElfNeeds {
+        glibc_versions: versions,
+        libraries,
+    })
+}
+
+/// Reads the import and export tables of a PE file (a Windows DLL or executable).
+pub fn pe_tables(bytes: &[u8]) -> Result<PeTables, String> {
+    let file = object::File::parse(bytes).map_err(|e| format!("not an object file: {e}"))?;
+    if !matches!(file.format(), object::BinaryFormat::Pe) {
+        return Err(format!("not a PE file but {:?}", file.format()));
+    }
+    let mut imported_dlls: Vec<String> = file
+        .imports()
+        .map_err(|e| format!("bad import table: {e}"))?
+        .iter()
+        .map(|i| String::from_utf8_lossy(i.library()).into_owned())
+        .collect();
+    imported_dlls.sort_by_key(|d| d.to_ascii_lowercase());
+    imported_dlls.dedup_by_key(|d| d.to_ascii_lowercase());
+    let mut exports: Vec<String> = file
+        .exports()
+        .map_err(|e| format!("bad export table: {e}"))?
+        .iter()
+        .map(|e| String::from_utf8_lossy(e.name()).into_owned())
+        .collect();
+    exports.sort();
+    Ok(PeTables {
+        imported_dlls,
+        exports,
+        is_dll: file.kind() == ObjectKind::Dynamic,
+    })
+}
+
+/// Checks a linux64 FMU binary: no glibc symbol version above [`GLIBC_BASELINE`].
+/// Returns what it read, or why the binary would not load on the baseline.
+pub fn check_linux(bytes: &[u8]) -> Result<ElfNeeds, String> {
+    let needs = elf_needs(bytes)?;
+    let (major, minor) = GLIBC_BASELINE;
+    if let Some(v) = needs.newest_glibc() {
+        if v > [major, minor].as_slice() {
+            let too_new: Vec<String> = needs
+                .glibc_versions
+                .iter()
+                .filter(|v| v.as_slice() > [major, minor].as_slice())
+                .map(|v| format!("GLIBC_{}", join(v)))
+                .collect();
+            return Err(format!(
+                "needs {} (newer than the GLIBC_{major}.{minor} baseline)",
+                too_new.join(", ")
+            ));
+        }
+    }
+    Ok(needs)
+}
+
+/// Checks a win64 FMU binary: a DLL that imports Windows system DLLs only and exports every
+/// FMI 2.0 Co-Simulation function under its plain name.
+pub fn check_windows(bytes: &[u8]) -> Result<PeTables, String> {
+    let t = pe_tables(bytes)?;
+    if !t.is_dll {
+        return Err("not a DLL".into());
+    }
+    let foreign: Vec<&String> = t
+        .imported_dlls
+        .iter()
+        .filter(|d| {
+            let d = d.to_ascii_lowercase();
+            !(WINDOWS_SYSTEM_DLLS.contains(&d.as_str()) || d.starts_with("api-ms-win-"))
+        })
+        .collect();
+    if !foreign.is_empty() {
+        return Err(format!(
+            "imports non-system DLLs that would have to be shipped beside it: {foreign:?}"
+        ));
+    }
+    let missing: Vec<&&str> = FMI2_CS_FUNCTIONS
+        .iter()
+        .filter(|f| t.exports.binary_search_by(|e| e.as_str().cmp(f)).is_err())
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!("does not export {missing:?}"));
+    }
+    Ok(t)
+}
+
+fn join(v: &[u32]) -> String {
+    v.iter().map(u32::to_string).collect::<Vec<_>>().join(".")
+}
+
+/// `GLIBC_2.17`-style rendering of a parsed version.
+pub fn glibc_name(v: &[u32]) -> String {
+    format!("GLIBC_{}", join(v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn versions_compare_numerically() {
+        // 2.4 < 2.17 < 2.34 numerically, although "2.4" > "2.17" as strings.
+        let mut v = vec![
+            version_numbers("2.34").unwrap(),
+            version_numbers("2.4").unwrap(),
+            version_numbers("2.17").unwrap(),
+            version_numbers("2.2.5").unwrap(),
+        ];
+        v.sort();
+        assert_eq!(v, vec![vec![2, 2, 5], vec![2, 4], vec![2, 17], vec![2, 34]]);
+        assert!(vec![2, 17] <= vec![2, 17]);
+        assert!(vec![2, 18] > vec![2, 17]);
+        assert!(vec![2, 2, 5] < vec![2, 17]);
+    }
+
+    #[test]
+    fn non_binaries_are_rejected() {
+        assert!(elf_needs(b"not an elf").is_err());
+        assert!(pe_tables(b"MZ but nothing else").is_err());
+    }
+}
