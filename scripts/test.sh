@@ -46,8 +46,9 @@ fi
 step "cargo fmt --check"
 cargo fmt --all -- --check
 
-step "cargo clippy --all-targets -- -D warnings"
+step "cargo clippy --all-targets -- -D warnings (Linux, and the Windows build of the suite)"
 cargo clippy --workspace --all-targets -- -D warnings
+cargo clippy --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -p fmu-build --all-targets -- -D warnings
 
 step "cargo doc (warnings denied)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet

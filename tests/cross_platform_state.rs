@@ -187,6 +187,7 @@ fn record_path(s: &Scenario) -> PathBuf {
         .join(format!("{}.txt", s.name))
 }
 
+#[cfg(not(windows))]
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
