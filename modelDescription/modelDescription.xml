@@ -111,19 +111,19 @@
       <Real unit="m/s2"/>
     </ScalarVariable>
     <!-- index 8 -->
-    <ScalarVariable name="contact_force[1]" valueReference="20" description="dynamic wheel-rail force of wheelset 1, positive = compression: k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary suspension force on the wheelset, -(k_zb*d + c_zb*d&apos;), d = z_b + s*theta_b - eta (the wheelset&apos;s inertia is not included); static load excluded" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="contact_force[1]" valueReference="20" description="dynamic wheel-rail force of wheelset 1, positive = compression: k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary suspension force on the wheelset, -(k_zb*d + c_zb*d&apos;), d = z_b + s*theta_b - eta (the wheelset&apos;s inertia is not included); static load excluded (value at the end of the last step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 9 -->
-    <ScalarVariable name="contact_force[2]" valueReference="21" description="dynamic wheel-rail force of wheelset 2, positive = compression: k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary suspension force on the wheelset, -(k_zb*d + c_zb*d&apos;), d = z_b + s*theta_b - eta (the wheelset&apos;s inertia is not included); static load excluded" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="contact_force[2]" valueReference="21" description="dynamic wheel-rail force of wheelset 2, positive = compression: k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary suspension force on the wheelset, -(k_zb*d + c_zb*d&apos;), d = z_b + s*theta_b - eta (the wheelset&apos;s inertia is not included); static load excluded (value at the end of the last step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 10 -->
-    <ScalarVariable name="contact_force[3]" valueReference="22" description="dynamic wheel-rail force of wheelset 3, positive = compression: k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary suspension force on the wheelset, -(k_zb*d + c_zb*d&apos;), d = z_b + s*theta_b - eta (the wheelset&apos;s inertia is not included); static load excluded" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="contact_force[3]" valueReference="22" description="dynamic wheel-rail force of wheelset 3, positive = compression: k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary suspension force on the wheelset, -(k_zb*d + c_zb*d&apos;), d = z_b + s*theta_b - eta (the wheelset&apos;s inertia is not included); static load excluded (value at the end of the last step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="contact_force[4]" valueReference="23" description="dynamic wheel-rail force of wheelset 4, positive = compression: k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary suspension force on the wheelset, -(k_zb*d + c_zb*d&apos;), d = z_b + s*theta_b - eta (the wheelset&apos;s inertia is not included); static load excluded" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="contact_force[4]" valueReference="23" description="dynamic wheel-rail force of wheelset 4, positive = compression: k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary suspension force on the wheelset, -(k_zb*d + c_zb*d&apos;), d = z_b + s*theta_b - eta (the wheelset&apos;s inertia is not included); static load excluded (value at the end of the last step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
     <!-- index 12 -->

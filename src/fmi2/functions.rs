@@ -774,7 +774,8 @@ pub unsafe extern "C" fn fmi2DoStep(
     unsafe { with_instance(c, Func::DoStep, body) }
 }
 
-/// `fmi2CancelStep`: fmi2Error (there is never an asynchronous step to cancel).
+/// `fmi2CancelStep`: fmi2Discard with a warning, instance unchanged (there is never an
+/// asynchronous step to cancel).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     // SAFETY: c is NULL or an instance of this library (FMI contract).

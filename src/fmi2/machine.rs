@@ -73,13 +73,15 @@ impl MachineState {
         }
     }
 
-    /// Inverse of [`MachineState::code`] for the states a snapshot can hold.
+    /// Inverse of [`MachineState::code`] for the states a snapshot can hold (every state but
+    /// Fatal: a state taken in Error restores into Error, for debugging).
     pub(crate) fn from_snapshot_code(code: u32) -> Option<Self> {
         match code {
             1 => Some(MachineState::Instantiated),
             2 => Some(MachineState::InitializationMode),
             3 => Some(MachineState::StepComplete),
             4 => Some(MachineState::Terminated),
+            5 => Some(MachineState::Error),
             _ => None,
         }
     }
@@ -182,18 +184,20 @@ impl Func {
                 INST | INIT | STEP
             }
             Func::SetRealInputDerivatives => INST | INIT | STEP,
-            // A state is taken in a non-erroneous state only (FMI 2.0 §2.1.8); states taken
-            // before can still be serialized, restored and freed after an error.
-            Func::GetFMUstate => INST | INIT | STEP | TERM,
-            Func::SerializedFMUstateSize | Func::SerializeFMUstate => {
-                INST | INIT | STEP | TERM | ERR
-            }
-            Func::SetFMUstate | Func::FreeFMUstate | Func::DeSerializeFMUstate => {
-                INST | INIT | STEP | TERM | ERR
-            }
+            // Every FMU-state function in every state but Fatal (FMI 2.0 §4.2.4's table: in
+            // Error fmi2GetFMUstate is allowed, "usable for debugging only"; the FMU SDK and
+            // the Reference-FMUs allow all of them wherever fmi2FreeInstance is). A state
+            // taken in Error restores into Error.
+            Func::GetFMUstate
+            | Func::SetFMUstate
+            | Func::FreeFMUstate
+            | Func::SerializedFMUstateSize
+            | Func::SerializeFMUstate
+            | Func::DeSerializeFMUstate => INST | INIT | STEP | TERM | ERR,
             Func::GetDirectionalDerivative => INIT | STEP | TERM | ERR,
             Func::GetRealOutputDerivatives => STEP | TERM | ERR,
-            // There is never a step in progress (synchronous fmi2DoStep).
+            // There is never a step in progress (synchronous fmi2DoStep): the call is
+            // answered with fmi2Discard in every state but Fatal ([`Core::cancel_step`]).
             Func::CancelStep => 0,
             Func::GetStatus
             | Func::GetRealStatus
@@ -427,17 +431,24 @@ impl Core {
         ))
     }
 
-    /// `fmi2CancelStep`: there is never a step to cancel.
+    /// `fmi2CancelStep`: there is never a step to cancel (fmi2DoStep is synchronous), so
+    /// there is nothing to undo either: fmi2Discard with a warning, the instance stays in its
+    /// state and usable (a master that cancels after every step, or by mistake, can go on).
     pub fn cancel_step(&mut self) -> Res {
         if self.state == MachineState::Fatal {
             return Err(Failure);
         }
         let st = self.state.name();
-        Err(fail!(
-            self,
-            "Illegal call sequence: fmi2CancelStep in state {st}: no step is in progress \
-             (fmi2DoStep computes synchronously, canRunAsynchronuously = false)"
-        ))
+        self.log.log(
+            fmi2Status::fmi2Warning,
+            Category::Warning,
+            format_args!(
+                "fmi2CancelStep in state {st}: no step is in progress (fmi2DoStep computes \
+                 synchronously, canRunAsynchronuously = false); nothing was cancelled, the \
+                 instance is unchanged"
+            ),
+        );
+        Ok(fmi2Status::fmi2Discard)
     }
 
     fn status_not_available(&mut self, f: Func, what: &str) -> Res {

@@ -199,8 +199,6 @@ fn illegal_call_sequences_are_refused_and_reset_recovers() {
     f.init();
     // SAFETY: valid component.
     unsafe {
-        assert_eq!(fmi2CancelStep(f.0), fmi2Error);
-        assert!(f.last_log().contains("fmi2CancelStep"));
         f.reset();
         f.init();
         let (vr, order, mut v) = (ACC_CENTRE, 1, 0.0);
@@ -646,17 +644,7 @@ fn serialized_state_round_trip_and_refusals() {
     assert_eq!(keep, restored);
     g.free_state(&mut restored);
 
-    // Other parameters: refused, naming the parameter.
     let h = Fmu::new("ser3");
-    h.set_int(TRACK_MODEL, 3);
-    h.set_real(&[param_vr("m_b")], &[3300.0]);
-    h.init();
-    let mut other: fmi2FMUstate = null_mut();
-    assert_eq!(h.deserialize(&blob, &mut other), fmi2OK);
-    assert_eq!(h.set_state(other), fmi2Error);
-    assert!(h.last_log().contains("m_b"), "{}", h.last_log());
-    h.reset();
-    h.free_state(&mut other);
 
     // Truncated, corrupted and foreign blobs.
     let cases: Vec<(Vec<u8>, &str)> = vec![
@@ -697,6 +685,133 @@ fn serialized_state_round_trip_and_refusals() {
         assert!(h.last_log().contains(why), "{why}: {}", h.last_log());
     }
     f.free_state(&mut state);
+}
+
+/// fmi2CancelStep: there is no asynchronous step, so nothing to cancel; fmi2Discard with a
+/// warning, and the instance goes on from where it was (in any state).
+#[test]
+fn cancel_step_is_discarded_and_leaves_the_instance_usable() {
+    let f = Fmu::new("cancel");
+    // SAFETY: valid component.
+    assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
+    assert_eq!(f.state(), MachineState::Instantiated);
+    f.init();
+    let mut a = Vec::new();
+    run(&f, 0.0, 10, 1e-3, &mut a);
+    // SAFETY: valid component.
+    assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
+    assert!(f.last_log().contains("fmi2CancelStep"), "{}", f.last_log());
+    assert!(f.last_log().contains("nothing was cancelled"));
+    assert_eq!(f.state(), MachineState::StepComplete);
+    run(&f, 0.01, 10, 1e-3, &mut a);
+    // The same 20 steps without the cancel: identical.
+    let g = Fmu::new("nocancel");
+    g.init();
+    let mut b = Vec::new();
+    run(&g, 0.0, 20, 1e-3, &mut b);
+    assert_eq!(bits(&a), bits(&b));
+}
+
+/// fmi2GetFMUstate works in Error (FMI 2.0: "usable for debugging"): the state holds what the
+/// instance had when the call failed, serializes, and restores into Error, where the outputs
+/// read back as they were; restoring a good state leaves Error.
+#[test]
+fn a_state_taken_in_error_restores_into_error() {
+    let f = Fmu::new("err");
+    f.set_int(TRACK_MODEL, 2);
+    f.init();
+    let mut ignore = Vec::new();
+    run(&f, 0.0, 20, 1e-3, &mut ignore);
+    let mut good: fmi2FMUstate = null_mut();
+    assert_eq!(f.get_state(&mut good), fmi2OK);
+    let outs = all_real_outputs();
+    let (_, before) = f.get_real(&outs);
+    assert_eq!(f.step(0.02, -1.0), fmi2Error);
+    assert_eq!(f.state(), MachineState::Error);
+    let mut bad: fmi2FMUstate = null_mut();
+    assert_eq!(f.get_state(&mut bad), fmi2OK, "{}", f.last_log());
+    let blob = f.serialize(bad);
+
+    let g = Fmu::new("err2");
+    let mut restored: fmi2FMUstate = null_mut();
+    assert_eq!(
+        g.deserialize(&blob, &mut restored),
+        fmi2OK,
+        "{}",
+        g.last_log()
+    );
+    assert_eq!(g.set_state(restored), fmi2OK, "{}", g.last_log());
+    assert_eq!(g.state(), MachineState::Error);
+    let (s, after) = g.get_real(&outs);
+    assert_eq!(s, fmi2OK);
+    assert_eq!(bits(&before), bits(&after));
+    assert!(before.iter().any(|&y| y != 0.0));
+    assert_eq!(g.step(0.02, 1e-3), fmi2Error, "no steps in Error");
+    // Back to a good state: g continues exactly like f does from it.
+    assert_eq!(g.set_state(good), fmi2OK);
+    assert_eq!(f.set_state(good), fmi2OK);
+    assert_eq!(g.state(), MachineState::StepComplete);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    run(&f, 0.02, 20, 1e-3, &mut a);
+    run(&g, 0.02, 20, 1e-3, &mut b);
+    assert_eq!(bits(&a), bits(&b));
+    f.free_state(&mut good);
+    f.free_state(&mut bad);
+    g.free_state(&mut restored);
+}
+
+/// A serialized state carries its parameters: a fresh instance with the defaults (and an
+/// initialised one with other parameters and another model size) adopts them, rebuilds the
+/// model and continues bit for bit like the instance the state came from.
+#[test]
+fn a_restored_state_adopts_its_parameters_and_continues_bit_identically() {
+    let f = Fmu::new("adopt");
+    f.set_int(TRACK_MODEL, 4);
+    f.set_real(&[param_vr("m_c")], &[41_000.0]);
+    f.set_real(&[param_vr("k_zb")], &[1.7e6]);
+    f.set_real(&[VR_SPEED], &[45.0]);
+    f.init();
+    let mut ignore = Vec::new();
+    run(&f, 0.0, 50, 1e-3, &mut ignore);
+    let mut state: fmi2FMUstate = null_mut();
+    f.get_state(&mut state);
+    let blob = f.serialize(state);
+    let mut expected = Vec::new();
+    run(&f, 0.05, 100, 1e-3, &mut expected);
+    let outs = all_real_outputs();
+    let (_, expected_all) = f.get_real(&outs);
+
+    let g = Fmu::new("fresh");
+    let mut restored: fmi2FMUstate = null_mut();
+    assert_eq!(g.deserialize(&blob, &mut restored), fmi2OK);
+    assert_eq!(g.set_state(restored), fmi2OK, "{}", g.last_log());
+    assert_eq!(g.state(), MachineState::StepComplete);
+    assert_eq!(g.real(param_vr("m_c")), 41_000.0);
+    assert_eq!(g.real(VR_SPEED), 45.0);
+    let mut track = 0;
+    // SAFETY: one-element arrays.
+    assert_eq!(
+        unsafe { fmi2GetInteger(g.0, &TRACK_MODEL, 1, &mut track) },
+        fmi2OK
+    );
+    assert_eq!(track, 4);
+    let mut got = Vec::new();
+    run(&g, 0.05, 100, 1e-3, &mut got);
+    assert_eq!(bits(&expected), bits(&got));
+    assert_eq!(bits(&expected_all), bits(&g.get_real(&outs).1));
+
+    // An initialised instance of another model (rigid track, other mass) adopts it too, from
+    // the pointer of fmi2GetFMUstate as from the blob.
+    let h = Fmu::new("other");
+    h.set_real(&[param_vr("m_c")], &[30_000.0]);
+    h.init();
+    run(&h, 0.0, 5, 1e-3, &mut ignore);
+    assert_eq!(h.set_state(state), fmi2OK, "{}", h.last_log());
+    let mut again = Vec::new();
+    run(&h, 0.05, 100, 1e-3, &mut again);
+    assert_eq!(bits(&expected), bits(&again));
+    f.free_state(&mut state);
+    g.free_state(&mut restored);
 }
 
 #[test]

@@ -302,56 +302,89 @@ impl Instance {
         s.io = self.io;
         s.outputs = self.outputs;
         s.q.clear();
+        // In Error the modal state is kept if there is a span of these parameters: it is the
+        // one the instance had when the call failed (failing calls leave it unchanged).
         if matches!(
             self.core.state,
-            MachineState::StepComplete | MachineState::Terminated
+            MachineState::StepComplete | MachineState::Terminated | MachineState::Error
         ) {
-            if let Some(sim) = &self.sim {
+            if let Some(sim) = self
+                .sim
+                .as_ref()
+                .filter(|sim| sim.settings == self.settings)
+            {
                 s.q.extend_from_slice(&sim.q);
             }
         }
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// A state taken before initialisation adopts its parameters; one taken after is restored
-    /// only into an instance with identical parameters.
+    /// `fmi2SetFMUstate`: the snapshot's parameters are adopted whatever this instance's own
+    /// are (the span is rebuilt from them when they differ); a state taken after
+    /// initialisation brings its modal state, one taken in Error restores into Error (for
+    /// debugging). A snapshot whose parameters do not build a span (a crafted blob) or whose
+    /// state does not fit it is refused, and the instance's data are left as they were.
     fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
         self.core.check(Func::SetFMUstate)?;
         self.core.trace(format_args!("fmi2SetFMUstate()"));
-        match s.machine {
-            MachineState::Instantiated | MachineState::InitializationMode => {
-                self.settings = s.settings;
-            }
-            MachineState::StepComplete | MachineState::Terminated => {
-                if self.settings != s.settings {
-                    let diff = s.settings.first_difference(&self.settings);
-                    return Err(fail!(
-                        self.core,
-                        "fmi2SetFMUstate: the FMU state was taken with other parameters \
-                         (first difference: {diff} in the state vs this instance); restore it \
-                         into an instance with the same parameters"
-                    ));
-                }
-                self.ensure_sim(Func::SetFMUstate)?;
-                let n = self.sim.as_ref().map_or(0, |sim| sim.q.len());
-                if n != s.q.len() {
-                    let len = s.q.len();
-                    return Err(fail!(
-                        self.core,
-                        "fmi2SetFMUstate: the FMU state has {len} state variables, the model {n}"
-                    ));
-                }
-                if let Some(sim) = self.sim.as_mut() {
-                    sim.q.copy_from_slice(&s.q);
-                }
-            }
-            MachineState::Error | MachineState::Fatal => {
+        let with_model = match s.machine {
+            MachineState::Instantiated | MachineState::InitializationMode => false,
+            MachineState::StepComplete | MachineState::Terminated => true,
+            MachineState::Error => !s.q.is_empty(),
+            MachineState::Fatal => {
                 return Err(fail!(
                     self.core,
                     "fmi2SetFMUstate: the FMU state is not restorable"
                 ));
             }
+        };
+        if self.settings != s.settings {
+            let diff = s.settings.first_difference(&self.settings);
+            self.core.trace(format_args!(
+                "fmi2SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
+                 in the state vs this instance)"
+            ));
         }
+        // Build the snapshot's span (unless this instance has it already) before anything
+        // changes, so that a refusal leaves the instance's data as they were.
+        if with_model {
+            let reuse = self
+                .sim
+                .as_ref()
+                .is_some_and(|sim| sim.settings == s.settings);
+            let mut built = None;
+            if !reuse {
+                match Simulation::build(&s.settings) {
+                    Ok(sim) => built = Some(Box::new(sim)),
+                    Err(msg) => {
+                        return Err(fail!(
+                            self.core,
+                            "fmi2SetFMUstate: the FMU state's parameters do not build a span: {msg}"
+                        ))
+                    }
+                }
+            }
+            let n = built
+                .as_ref()
+                .or(self.sim.as_ref())
+                .map_or(0, |sim| sim.q.len());
+            if n != s.q.len() {
+                let len = s.q.len();
+                return Err(fail!(
+                    self.core,
+                    "fmi2SetFMUstate: the FMU state has {len} state variables, the model {n}"
+                ));
+            }
+            if built.is_some() {
+                self.sim = built;
+            }
+            if let Some(sim) = self.sim.as_mut() {
+                sim.q.copy_from_slice(&s.q);
+            }
+        } else if s.machine == MachineState::Error {
+            self.sim = None;
+        }
+        self.settings = s.settings;
         self.core.state = s.machine;
         self.core.start_time = s.start_time;
         self.core.time = s.time;

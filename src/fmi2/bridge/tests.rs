@@ -382,17 +382,29 @@ fn fmu_states_are_bit_identical_and_serialize() {
     assert_eq!(g.deserialize(&blob, &mut back), fmi2OK, "{}", g.last_log());
     assert_eq!(g.set_state(back), fmi2OK, "{}", g.last_log());
     assert_eq!(run(&g, 0.2, 300), first);
-    // Another n_modes: refused, naming it.
-    let h = Fmu::new_bridge();
-    h.init();
+    // Into a fresh default instance (n_modes = 10) and an initialised one with other
+    // parameters: the state's parameters are adopted, the span rebuilt, and the run continues
+    // bit for bit.
+    let fresh = Fmu::new_bridge();
     let mut other: fmi2FMUstate = null_mut();
-    assert_eq!(h.deserialize(&blob, &mut other), fmi2OK);
-    assert_eq!(h.set_state(other), fmi2Error);
-    assert!(
-        h.last_log().contains("n_modes = 6 vs 10"),
-        "{}",
-        h.last_log()
+    assert_eq!(fresh.deserialize(&blob, &mut other), fmi2OK);
+    assert_eq!(fresh.set_state(other), fmi2OK, "{}", fresh.last_log());
+    assert_eq!(fresh.state(), MachineState::StepComplete);
+    let mut n = 0;
+    // SAFETY: one-element arrays.
+    assert_eq!(
+        unsafe { fmi2GetInteger(fresh.0, &VR_N_MODES, 1, &mut n) },
+        fmi2OK
     );
+    assert_eq!(n, 6);
+    assert_eq!(run(&fresh, 0.2, 300), first);
+    let h = Fmu::new_bridge();
+    h.set_real(&[EI], &[1e10]);
+    h.init();
+    run(&h, 0.0, 3);
+    assert_eq!(h.set_state(other), fmi2OK, "{}", h.last_log());
+    assert_eq!(h.real(EI), BridgeParams::default().ei);
+    assert_eq!(run(&h, 0.2, 300), first);
     // A RailVehicle state or blob is not a RailBridge one.
     let v = Fmu::with_guid("bridge", crate::fmi2::vehicle::GUID);
     let mut vs: fmi2FMUstate = null_mut();
@@ -414,6 +426,40 @@ fn fmu_states_are_bit_identical_and_serialize() {
     g.free_state(&mut back);
     f.free_state(&mut st);
     assert!(st.is_null());
+}
+
+/// fmi2GetFMUstate in Error, and fmi2CancelStep (fmi2Discard, instance usable), on RailBridge.
+#[test]
+fn states_in_error_and_cancel_step() {
+    let f = Fmu::new_bridge();
+    f.set_real(&FORCE, &[1e5; 4]);
+    f.set_real(&X_LOAD, &[5.0, 7.5, 12.5, 15.0]);
+    f.init();
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    // SAFETY: valid component.
+    assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
+    assert!(f.last_log().contains("nothing was cancelled"));
+    assert_eq!(f.step(1e-3, 1e-3), fmi2OK, "{}", f.last_log());
+    let outs = [RAIL_Z[0], RAIL_Z[3], VR_Z_MIDSPAN, VR_ACC_MIDSPAN];
+    let (_, before) = f.get_real(&outs);
+    assert_eq!(f.step(0.0, 1e-3), fmi2Error, "wrong communication point");
+    assert_eq!(f.state(), MachineState::Error);
+    let mut st: fmi2FMUstate = null_mut();
+    assert_eq!(f.get_state(&mut st), fmi2OK, "{}", f.last_log());
+    let blob = f.serialize(st);
+    let g = Fmu::new_bridge();
+    let mut back: fmi2FMUstate = null_mut();
+    assert_eq!(g.deserialize(&blob, &mut back), fmi2OK, "{}", g.last_log());
+    assert_eq!(g.set_state(back), fmi2OK);
+    assert_eq!(g.state(), MachineState::Error);
+    let after = g.get_real(&outs).1;
+    assert_eq!(
+        before.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        after.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    assert!(before.iter().all(|&v| v != 0.0));
+    f.free_state(&mut st);
+    g.free_state(&mut back);
 }
 
 #[test]

@@ -1150,60 +1150,90 @@ impl Instance {
         s.outputs = self.outputs;
         s.contact_lost = self.contact_lost;
         s.x.clear();
+        // In Error the state vector is kept if there is a model: it is the one the instance
+        // had when the call failed (failing calls leave it unchanged).
         if matches!(
             self.core.state,
-            MachineState::StepComplete | MachineState::Terminated
+            MachineState::StepComplete | MachineState::Terminated | MachineState::Error
         ) {
-            if let Some(sim) = &self.sim {
+            if let Some(sim) = self
+                .sim
+                .as_ref()
+                .filter(|sim| sim.fingerprint == s.fingerprint)
+            {
                 s.x.extend_from_slice(sim.x.as_slice());
             }
         }
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2SetFMUstate`. A state taken in Instantiated or InitializationMode carries
-    /// parameters that were still settable, and restoring it adopts them. A state taken after
-    /// initialisation is restored only into an instance with identical parameters (they are
-    /// fixed): otherwise it is refused, naming the first differing parameter.
+    /// `fmi2SetFMUstate`. The snapshot is everything needed to continue, its parameters
+    /// included: they are adopted whatever this instance's own parameters are, and the model
+    /// is rebuilt from them when they differ (the GUID and the layout version were checked
+    /// when the state was made or deserialized). A state taken after initialisation brings
+    /// its state vector; one taken in Error restores into Error (for debugging, as FMI 2.0
+    /// allows). If the snapshot's parameters do not build a model (only a crafted blob can
+    /// have such), or its state vector does not fit the model, it is refused and the
+    /// instance's data are left as they were.
     fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
         self.core.check(Func::SetFMUstate)?;
         self.core.trace(format_args!("fmi2SetFMUstate()"));
-        match s.machine {
-            MachineState::Instantiated | MachineState::InitializationMode => {
-                if self.settings.fingerprint() != s.fingerprint {
-                    self.settings.clone_from(&s.settings);
-                }
-            }
-            MachineState::StepComplete | MachineState::Terminated => {
-                if self.settings.fingerprint() != s.fingerprint {
-                    let diff = s.settings.first_difference(&self.settings);
-                    return Err(fail!(
-                        self.core,
-                        "fmi2SetFMUstate: the FMU state was taken with other parameters \
-                         (first difference: {diff} in the state vs this instance); restore it \
-                         into an instance with the same parameters"
-                    ));
-                }
-                self.ensure_sim(Func::SetFMUstate)?;
-                let n = self.sim.as_ref().map_or(0, |sim| sim.x.len());
-                if n != s.x.len() {
-                    let len = s.x.len();
-                    return Err(fail!(
-                        self.core,
-                        "fmi2SetFMUstate: the FMU state has {len} state variables, the model {n}"
-                    ));
-                }
-                if let Some(sim) = self.sim.as_mut() {
-                    sim.x.as_mut_slice().copy_from_slice(&s.x);
-                }
-            }
-            MachineState::Error | MachineState::Fatal => {
+        let with_model = match s.machine {
+            MachineState::Instantiated | MachineState::InitializationMode => false,
+            MachineState::StepComplete | MachineState::Terminated => true,
+            MachineState::Error => !s.x.is_empty(),
+            MachineState::Fatal => {
                 return Err(fail!(
                     self.core,
                     "fmi2SetFMUstate: the FMU state is not restorable"
                 ));
             }
+        };
+        if self.settings.fingerprint() != s.fingerprint {
+            let diff = s.settings.first_difference(&self.settings);
+            self.core.trace(format_args!(
+                "fmi2SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
+                 in the state vs this instance)"
+            ));
         }
+        // Build the snapshot's model (unless this instance has it already) before anything
+        // changes, so that a refusal leaves the instance's data as they were.
+        if with_model {
+            let reuse = self
+                .sim
+                .as_ref()
+                .is_some_and(|sim| sim.fingerprint == s.fingerprint);
+            let mut built = None;
+            if !reuse {
+                match Simulation::build(&s.settings) {
+                    Ok(sim) => built = Some(Box::new(sim)),
+                    Err(msg) => return Err(fail!(
+                        self.core,
+                        "fmi2SetFMUstate: the FMU state's parameters do not build a model: {msg}"
+                    )),
+                }
+            }
+            let n = built
+                .as_ref()
+                .or(self.sim.as_ref())
+                .map_or(0, |sim| sim.x.len());
+            if n != s.x.len() {
+                let len = s.x.len();
+                return Err(fail!(
+                    self.core,
+                    "fmi2SetFMUstate: the FMU state has {len} state variables, the model {n}"
+                ));
+            }
+            if built.is_some() {
+                self.sim = built;
+            }
+            if let Some(sim) = self.sim.as_mut() {
+                sim.x.as_mut_slice().copy_from_slice(&s.x);
+            }
+        } else if s.machine == MachineState::Error {
+            self.sim = None;
+        }
+        self.settings.clone_from(&s.settings);
         self.core.state = s.machine;
         self.core.start_time = s.start_time;
         self.core.time = s.time;

@@ -2,8 +2,8 @@
 //! ([`crate::fmi2::component::StateData::Vehicle`]), and its serialized form.
 //!
 //! A snapshot holds everything that determines the instance's future: the call-sequence
-//! state, every parameter (so a state is never restored into an instance built from other
-//! parameters), the start time and time, the inputs and their derivatives for the next step,
+//! state, every parameter (restoring a state adopts them and rebuilds the model if they
+//! differ from the instance's), the start time and time, the inputs and their derivatives for the next step,
 //! the state vector x = [q; q̇ − M⁻¹C_u u], the output buffer and the `contact_lost` flags
 //! (their onset is reported once, so they are state). The internal generator is a
 //! pure function of the parameters and the time, so its "position" is the time.
@@ -21,7 +21,7 @@
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
 //! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
-//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated (u32) |
+//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error (u32) |
 //! | 44 | … | parameter block: n_real (u32), n_real × f64 (`PARAMS` order, then speed, generator.f_min, generator.f_max, x_start); n_int (u32) = 6, 6 × i32 (track_model, irregularity_source, bending_modes, equipment, seed, generator.lines); spectrum length (u32), UTF-8 bytes |
 //! | | 8 + 8 | start time, time (f64) |
 //! | | 4 × 4 × 8 | inputs eta[1..4], their derivatives for the next step, rail_z[1..4], their derivatives (f64) |

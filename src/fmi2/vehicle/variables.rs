@@ -345,7 +345,8 @@ pub fn variables() -> Vec<Variable> {
                 "dynamic wheel-rail force of wheelset {}, positive = compression: \
                  k_H*(eta + z_r - z_w) on track_model 2, 3, 4; on the rigid track (1) the primary \
                  suspension force on the wheelset, -(k_zb*d + c_zb*d'), d = z_b + s*theta_b - eta \
-                 (the wheelset's inertia is not included); static load excluded",
+                 (the wheelset's inertia is not included); static load excluded (value at the \
+                 end of the last step)",
                 j + 1
             ),
         });
