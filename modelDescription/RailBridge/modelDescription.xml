@@ -15,7 +15,7 @@
     needsExecutionTool="false"
     canHandleVariableCommunicationStepSize="true"
     canInterpolateInputs="true"
-    maxOutputDerivativeOrder="0"
+    maxOutputDerivativeOrder="2"
     canRunAsynchronuously="false"
     canBeInstantiatedOnlyOncePerProcess="false"
     canNotUseMemoryManagementFunctions="true"

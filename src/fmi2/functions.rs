@@ -743,21 +743,25 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     unsafe { with_instance(c, Func::SetRealInputDerivatives, body) }
 }
 
-/// `fmi2GetRealOutputDerivatives`: fmi2Error (maxOutputDerivativeOrder = 0).
+/// `fmi2GetRealOutputDerivatives`: exact first and second derivatives of the Real outputs
+/// (maxOutputDerivativeOrder = 2; see each model's instance docs).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: fmi2Component,
-    _vr: *const fmi2ValueReference,
-    _nvr: usize,
-    _order: *const fmi2Integer,
-    _value: *mut fmi2Real,
+    vr: *const fmi2ValueReference,
+    nvr: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
 ) -> fmi2Status {
+    let body = |inst: &mut dyn Slave| {
+        // SAFETY: the importer passes arrays of nvr elements (NULL refused).
+        match unsafe { (slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr)) } {
+            (Some(vr), Some(order), Some(value)) => inst.output_derivatives(vr, order, value),
+            _ => null_argument(inst, Func::GetRealOutputDerivatives, "vr, order or value"),
+        }
+    };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe {
-        with_instance(c, Func::GetRealOutputDerivatives, |inst| {
-            inst.core_mut().get_real_output_derivatives()
-        })
-    }
+    unsafe { with_instance(c, Func::GetRealOutputDerivatives, body) }
 }
 
 /// `fmi2DoStep` (synchronous; `noSetFMUStatePriorToCurrentPoint` is a hint and not needed).

@@ -17,6 +17,10 @@ use std::fmt;
 /// Relative tolerance of `fmi2DoStep`'s check currentCommunicationPoint = the FMU's time.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
+/// `maxOutputDerivativeOrder` of both models: `fmi2GetRealOutputDerivatives` gives the exact
+/// first and second time derivatives of the continuous Real outputs.
+pub const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+
 /// The states of the FMI 2.0 Co-Simulation call sequence this FMU goes through (no
 /// asynchronous steps, so no stepInProgress/stepCanceled; it never returns fmi2Discard from
 /// `fmi2DoStep`, so no stepFailed).
@@ -422,12 +426,17 @@ impl Core {
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2GetRealOutputDerivatives`: not provided (maxOutputDerivativeOrder = 0).
-    pub fn get_real_output_derivatives(&mut self) -> Res {
-        self.check(Func::GetRealOutputDerivatives)?;
+    /// Checks an order of `fmi2GetRealOutputDerivatives` (1 …
+    /// [`MAX_OUTPUT_DERIVATIVE_ORDER`]); `name` is the variable's, for the message.
+    pub fn check_output_derivative_order(&mut self, order: i32, name: &str) -> Result<(), Failure> {
+        if (1..=MAX_OUTPUT_DERIVATIVE_ORDER as i32).contains(&order) {
+            return Ok(());
+        }
         Err(fail!(
             self,
-            "fmi2GetRealOutputDerivatives: output derivatives are not provided (maxOutputDerivativeOrder = 0)"
+            "fmi2GetRealOutputDerivatives: order {order} for {name}: the orders 1 to \
+             {MAX_OUTPUT_DERIVATIVE_ORDER} are provided (maxOutputDerivativeOrder = \
+             {MAX_OUTPUT_DERIVATIVE_ORDER})"
         ))
     }
 
@@ -572,6 +581,9 @@ pub trait Slave {
     fn set_string(&mut self, vrs: &[u32], values: &[Option<&CStr>]) -> Res;
     /// `fmi2SetRealInputDerivatives`.
     fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Res;
+    /// `fmi2GetRealOutputDerivatives`: the `orders[i]`-th time derivative of output `vrs[i]`
+    /// at the current communication point.
+    fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res;
     /// `fmi2DoStep` from `t` over `h`.
     fn do_step(&mut self, t: f64, h: f64) -> Res;
     /// `fmi2GetDirectionalDerivative`.

@@ -166,6 +166,84 @@ impl TestFmu {
         }
     }
 
+    /// `fmi2GetRealOutputDerivatives` with one order for all.
+    pub(crate) fn output_ders(&self, vr: &[u32], order: i32) -> (fmi2Status, Vec<f64>) {
+        let orders = vec![order; vr.len()];
+        let mut v = vec![f64::NAN; vr.len()];
+        // SAFETY: arrays of equal length.
+        let s = unsafe {
+            fmi2GetRealOutputDerivatives(
+                self.0,
+                vr.as_ptr(),
+                vr.len(),
+                orders.as_ptr(),
+                v.as_mut_ptr(),
+            )
+        };
+        (s, v)
+    }
+
+    /// The exact first and second output derivatives of `outs` after one step t → t + h
+    /// against central differences of the outputs themselves: the step is redone from the
+    /// state at t (restored) with the same inputs (`set_inputs(self, t)`: values and
+    /// derivatives) over h ± δ and h ± 2δ, which continues the same trajectory (the input
+    /// polynomial of the step extends past its end), and the differences are Richardson-
+    /// extrapolated (error O(δ⁴)). Returns, per order, the largest relative error
+    /// |exact − FD| / max(|exact|, |FD|) over the outputs whose derivative stands above the
+    /// differences' rounding noise (1e-12·|y|/δ^order, 100 times over), and how many those
+    /// were. Leaves the instance at t + h.
+    pub(crate) fn derivative_errors(
+        &self,
+        t: f64,
+        h: f64,
+        delta: f64,
+        set_inputs: &dyn Fn(&TestFmu, f64),
+        outs: &[u32],
+    ) -> [(f64, usize); 2] {
+        let mut s0: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(self.get_state(&mut s0), fmi2OK);
+        let run = |dt: f64| -> Vec<f64> {
+            assert_eq!(self.set_state(s0), fmi2OK);
+            set_inputs(self, t);
+            let st = self.step(t, h + dt);
+            assert!(matches!(st, fmi2OK | fmi2Warning), "{}", self.last_log());
+            let (st, y) = self.get_real(outs);
+            assert_eq!(st, fmi2OK);
+            y
+        };
+        let ys: Vec<Vec<f64>> = [-2.0, -1.0, 1.0, 2.0, 0.0]
+            .iter()
+            .map(|k| run(k * delta))
+            .collect();
+        let (st1, d1) = self.output_ders(outs, 1);
+        let (st2, d2) = self.output_ders(outs, 2);
+        assert_eq!((st1, st2), (fmi2OK, fmi2OK), "{}", self.last_log());
+        self.free_state(&mut s0);
+        let mut worst = [(0.0f64, 0usize); 2];
+        for i in 0..outs.len() {
+            let (m2, m1, p1, p2, y0) = (ys[0][i], ys[1][i], ys[2][i], ys[3][i], ys[4][i]);
+            let c1 = |d: f64, m: f64, p: f64| (p - m) / (2.0 * d);
+            let c2 = |d: f64, m: f64, p: f64| (p - 2.0 * y0 + m) / (d * d);
+            let fd1 = (4.0 * c1(delta, m1, p1) - c1(2.0 * delta, m2, p2)) / 3.0;
+            let fd2 = (4.0 * c2(delta, m1, p1) - c2(2.0 * delta, m2, p2)) / 3.0;
+            let size = [m2, m1, p1, p2, y0]
+                .iter()
+                .fold(0.0f64, |a, y| a.max(y.abs()));
+            for (k, (exact, fd)) in [(d1[i], fd1), (d2[i], fd2)].into_iter().enumerate() {
+                let noise = 1e-12 * size / delta.powi(k as i32 + 1);
+                let scale = exact.abs().max(fd.abs());
+                if scale > 100.0 * noise {
+                    worst[k].0 = worst[k].0.max((exact - fd).abs() / scale);
+                    worst[k].1 += 1;
+                } else {
+                    // Below the noise the exact value must be small too.
+                    assert!(exact.abs() <= 1000.0 * noise, "output {i}: {exact} vs {fd}");
+                }
+            }
+        }
+        worst
+    }
+
     /// `fmi2SetupExperiment(t = 0)` and `fmi2EnterInitializationMode`, both fmi2OK.
     pub(crate) fn setup_enter(&self) {
         assert_eq!(self.setup(0.0), fmi2OK);

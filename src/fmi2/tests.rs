@@ -201,12 +201,12 @@ fn illegal_call_sequences_are_refused_and_reset_recovers() {
     unsafe {
         f.reset();
         f.init();
-        let (vr, order, mut v) = (ACC_CENTRE, 1, 0.0);
+        let (vr, order, mut v) = (ACC_CENTRE, 3, 0.0);
         assert_eq!(
             fmi2GetRealOutputDerivatives(f.0, &vr, 1, &order, &mut v),
             fmi2Error
         );
-        assert!(f.last_log().contains("maxOutputDerivativeOrder = 0"));
+        assert!(f.last_log().contains("maxOutputDerivativeOrder = 2"));
         f.reset();
         f.init();
         assert_eq!(fmi2Terminate(f.0), fmi2OK);
@@ -812,6 +812,117 @@ fn a_restored_state_adopts_its_parameters_and_continues_bit_identically() {
     assert_eq!(bits(&expected), bits(&again));
     f.free_state(&mut state);
     g.free_state(&mut restored);
+}
+
+/// fmi2GetRealOutputDerivatives against central differences of the outputs, on every kind of
+/// track and input: the rigid track (whose state has M⁻¹C_u·u removed, and whose contact
+/// forces and velocities depend directly on u and u̇) with linear and with held inputs, the
+/// elastic and extended-elastic tracks, the external track driven through rail_z, and the
+/// internal generator. Every Real output (accelerations, contact forces, wheel loads,
+/// positions, displacements, velocities) is compared.
+#[test]
+fn output_derivatives_match_central_differences_of_the_outputs() {
+    let s = Params::default().wheelset_positions();
+    let outs = all_real_outputs();
+    let linear = move |f: &Fmu, t: f64| {
+        let (u, du) = harmonic(t, 8.0, 2e-4, 50.0, &s);
+        assert_eq!(f.set_real(&ETA, &u), fmi2OK);
+        assert_eq!(f.set_ders(&ETA, &du), fmi2OK);
+    };
+    let held = move |f: &Fmu, t: f64| {
+        let (u, _) = harmonic(t, 8.0, 2e-4, 50.0, &s);
+        assert_eq!(f.set_real(&ETA, &u), fmi2OK);
+    };
+    let rail = move |f: &Fmu, t: f64| {
+        let (u, du) = harmonic(t, 8.0, 2e-4, 50.0, &s);
+        let (r, dr) = harmonic(t, 3.0, 1e-3, 50.0, &s);
+        let rz = [VR_RAIL_Z, VR_RAIL_Z + 1, VR_RAIL_Z + 2, VR_RAIL_Z + 3];
+        assert_eq!(f.set_real(&ETA, &u), fmi2OK);
+        assert_eq!(f.set_ders(&ETA, &du), fmi2OK);
+        assert_eq!(f.set_real(&rz, &r), fmi2OK);
+        assert_eq!(f.set_ders(&rz, &dr), fmi2OK);
+    };
+    let none = |_: &Fmu, _: f64| {};
+    type Drive<'a> = &'a dyn Fn(&Fmu, f64);
+    // δ of the differences per case: small enough for the fastest modes of the elastic
+    // tracks (truncation), large enough for the rounding noise of the rigid track's
+    // accelerations (the differences' two error sources, measured in both directions).
+    let cases: [(&str, i32, i32, Drive, f64); 6] = [
+        ("rigid, linear inputs", 1, 0, &linear, 1e-4),
+        ("rigid, held inputs", 1, 0, &held, 1e-4),
+        ("elastic", 2, 0, &linear, 5e-6),
+        ("extended-elastic", 4, 0, &linear, 5e-6),
+        ("external track, rail_z", 5, 0, &rail, 1e-5),
+        ("rigid, internal generator", 1, 1, &none, 1e-4),
+    ];
+    let h = 1e-3;
+    for (name, track, source, drive, delta) in cases {
+        let f = Fmu::new(name);
+        f.set_int(TRACK_MODEL, track);
+        f.set_int(SOURCE, source);
+        f.set_int(VR_INT + IntParam::Equipment as u32, 2);
+        drive(&f, 0.0);
+        f.init();
+        for k in 0..40 {
+            let t = k as f64 * h;
+            drive(&f, t);
+            assert!(matches!(f.step(t, h), fmi2OK | fmi2Warning));
+        }
+        let errs = f.derivative_errors(0.04, h, delta, drive, &outs);
+        eprintln!(
+            "{name}: FD vs exact, order 1 {:.1e} ({} outputs), order 2 {:.1e} ({} outputs)",
+            errs[0].0, errs[0].1, errs[1].0, errs[1].1
+        );
+        assert!(
+            errs[0].1 >= 20 && errs[1].1 >= 15,
+            "{name}: too few outputs compared: {errs:?}"
+        );
+        assert!(
+            errs[0].0 < 1e-5,
+            "{name}: first derivatives {:e}",
+            errs[0].0
+        );
+        assert!(
+            errs[1].0 < 1e-4,
+            "{name}: second derivatives {:e}",
+            errs[1].0
+        );
+    }
+}
+
+/// Output derivatives: x_wheelset has the speed; refusals name what is wrong.
+#[test]
+fn output_derivative_calls_and_refusals() {
+    let f = Fmu::new("ders");
+    f.setup_enter();
+    assert_eq!(
+        f.output_ders(&[ACC_CENTRE], 1).0,
+        fmi2Error,
+        "not in initialisation"
+    );
+    f.reset();
+    f.set_real(&[VR_SPEED], &[40.0]);
+    f.init();
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    let (st, v) = f.output_ders(&[VR_X_WHEELSET, VR_X_WHEELSET + 3], 1);
+    assert_eq!(st, fmi2OK);
+    assert_eq!(v, vec![40.0, 40.0]);
+    assert_eq!(f.output_ders(&[VR_X_WHEELSET], 2).1, vec![0.0]);
+    // At rest with no input, every derivative is 0.
+    let (st, v) = f.output_ders(&all_real_outputs(), 2);
+    assert_eq!(st, fmi2OK);
+    assert!(v.iter().all(|&d| d == 0.0), "{v:?}");
+    for (vr, order, why) in [
+        (ACC_CENTRE, 3, "maxOutputDerivativeOrder = 2"),
+        (ACC_CENTRE, 0, "order 0"),
+        (ETA[0], 1, "is not a Real output"),
+        (param_vr("m_c"), 1, "is not a Real output"),
+    ] {
+        f.reset();
+        f.init();
+        assert_eq!(f.output_ders(&[vr], order).0, fmi2Error, "{why}");
+        assert!(f.last_log().contains(why), "{why}: {}", f.last_log());
+    }
 }
 
 #[test]

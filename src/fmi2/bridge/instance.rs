@@ -140,6 +140,10 @@ struct Simulation {
     p: Vec<f64>,
     pdot: Vec<f64>,
     p_end: Vec<f64>,
+    /// Load positions at the communication point and their velocities: the last step's at
+    /// its end (with `p_end` and `pdot`, what the output derivatives need), or at the start.
+    x_end: [f64; N_LOADS],
+    x_rate: [f64; N_LOADS],
     cache: Vec<(u64, u64, DiscreteBridge)>,
     tick: u64,
     #[cfg(test)]
@@ -158,6 +162,8 @@ impl Simulation {
             p: vec![0.0; n],
             pdot: vec![0.0; n],
             p_end: vec![0.0; n],
+            x_end: [0.0; N_LOADS],
+            x_rate: [0.0; N_LOADS],
             cache: Vec::with_capacity(DISCRETE_CACHE),
             tick: 0,
             #[cfg(test)]
@@ -203,6 +209,50 @@ impl Simulation {
         }
         self.p_end.copy_from_slice(&self.p);
         self.outputs(&io.x, outputs);
+    }
+
+    /// The first (`order` 1) or second (2) time derivative of every output at the
+    /// communication point, exactly, along the last step: the modal force linear over it
+    /// (rate `pdot`, p̈ = 0), the loads moving at `x_rate` (ẍ = 0), each mode
+    /// q̈ₙ = pₙ − 2ζωₙq̇ₙ − ωₙ²qₙ differentiated once and twice more. `rail_z[j]` is
+    /// z(x_j(t), t): d/dt = ∂z/∂t + ẋ∂z/∂x, d²/dt² = ∂²z/∂t² + 2ẋ∂²z/∂x∂t + ẋ²∂²z/∂x².
+    /// A load off the span reads 0, and so do its derivatives.
+    fn output_rates(&self, order: i32) -> [f64; N_OUT] {
+        let b = &self.bridge;
+        let (zeta, l) = (b.params().zeta, b.params().l);
+        let n2 = self.q.len();
+        // d[k]: the k-th time derivative of every modal coordinate in the even slots, so
+        // that `displacement` and `slope` sum it with φₙ and φₙ'; curv: −kₙ²qₙ (φₙ'' = −kₙ²φₙ).
+        let mut d = vec![vec![0.0; n2]; 5];
+        let mut curv = vec![0.0; n2];
+        for (m, &w) in b.omega().iter().enumerate() {
+            let (q, v) = (self.q[2 * m], self.q[2 * m + 1]);
+            let c = 2.0 * zeta * w;
+            let a = self.p_end[m] - c * v - w * w * q;
+            let j = self.pdot[m] - c * a - w * w * v;
+            let s = -c * j - w * w * a;
+            for (k, val) in [q, v, a, j, s].into_iter().enumerate() {
+                d[k][2 * m] = val;
+            }
+            let kn = (m + 1) as f64 * std::f64::consts::PI / l;
+            curv[2 * m] = -kn * kn * q;
+        }
+        let mut out = [0.0; N_OUT];
+        let k = order as usize;
+        for j in 0..N_LOADS {
+            let (x, xd) = (self.x_end[j], self.x_rate[j]);
+            out[OUT_RAIL_Z + j] = if order == 1 {
+                b.displacement(&d[1], x) + xd * b.slope(&d[0], x)
+            } else {
+                b.displacement(&d[2], x)
+                    + 2.0 * xd * b.slope(&d[1], x)
+                    + xd * xd * b.displacement(&curv, x)
+            };
+        }
+        let mid = 0.5 * l;
+        out[OUT_Z_MIDSPAN] = b.displacement(&d[k], mid);
+        out[OUT_ACC_MIDSPAN] = b.displacement(&d[k + 2], mid);
+        out
     }
 
     /// The outputs of the current state with the loads at `x` and the modal force `p_end`.
@@ -288,6 +338,19 @@ impl Instance {
                 ));
             }
             self.outputs = outputs;
+            // The first step's loads at the start, for the output derivatives (the tangent
+            // of the modal force: the step size is not known yet).
+            sim.x_end = self.io.x;
+            sim.x_rate = self.io.x_der;
+            let io = &self.io;
+            sim.bridge.modal_force_and_rate(
+                &io.x,
+                &io.x_der,
+                &io.force,
+                &io.force_der,
+                &mut sim.p,
+                &mut sim.pdot,
+            );
         }
         Ok(())
     }
@@ -302,6 +365,9 @@ impl Instance {
         s.io = self.io;
         s.outputs = self.outputs;
         s.q.clear();
+        s.p_end.clear();
+        s.pdot.clear();
+        (s.x_end, s.x_rate) = ([0.0; N_LOADS], [0.0; N_LOADS]);
         // In Error the modal state is kept if there is a span of these parameters: it is the
         // one the instance had when the call failed (failing calls leave it unchanged).
         if matches!(
@@ -314,6 +380,10 @@ impl Instance {
                 .filter(|sim| sim.settings == self.settings)
             {
                 s.q.extend_from_slice(&sim.q);
+                s.x_end = sim.x_end;
+                s.x_rate = sim.x_rate;
+                s.p_end.extend_from_slice(&sim.p_end);
+                s.pdot.extend_from_slice(&sim.pdot);
             }
         }
         Ok(fmi2Status::fmi2OK)
@@ -380,6 +450,9 @@ impl Instance {
             }
             if let Some(sim) = self.sim.as_mut() {
                 sim.q.copy_from_slice(&s.q);
+                sim.p_end.copy_from_slice(&s.p_end);
+                sim.pdot.copy_from_slice(&s.pdot);
+                (sim.x_end, sim.x_rate) = (s.x_end, s.x_rate);
             }
         } else if s.machine == MachineState::Error {
             self.sim = None;
@@ -599,6 +672,41 @@ impl Slave for Instance {
         Ok(fmi2Status::fmi2OK)
     }
 
+    fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
+        self.core.check(Func::GetRealOutputDerivatives)?;
+        self.core.trace(format_args!(
+            "fmi2GetRealOutputDerivatives(nvr = {})",
+            vrs.len()
+        ));
+        for (&vr, &order) in vrs.iter().zip(orders) {
+            if !matches!(self.vars.kind_of(vr), Some(VarKind::Output(_))) {
+                return Err(fail!(
+                    self.core,
+                    "fmi2GetRealOutputDerivatives: {} (value reference {vr}) is not a Real output",
+                    self.vars.name(vr)
+                ));
+            }
+            self.core
+                .check_output_derivative_order(order, self.vars.name(vr))?;
+        }
+        let Some(sim) = self.sim.as_ref() else {
+            return Err(fail!(
+                self.core,
+                "fmi2GetRealOutputDerivatives: the instance has no span (it failed before \
+                 initialisation ended)"
+            ));
+        };
+        // Each order is computed once per call, and only if asked for.
+        let mut rates: [Option<[f64; N_OUT]>; 2] = [None, None];
+        for ((&vr, &order), v) in vrs.iter().zip(orders).zip(values.iter_mut()) {
+            if let Some(VarKind::Output(i)) = self.vars.kind_of(vr) {
+                let k = (order - 1) as usize;
+                *v = rates[k].get_or_insert_with(|| sim.output_rates(order))[i];
+            }
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
     fn do_step(&mut self, t: f64, h: f64) -> Res {
         self.core.check(Func::DoStep)?;
         self.core.trace(format_args!(
@@ -660,6 +768,8 @@ impl Slave for Instance {
             ));
         }
         self.outputs = outputs;
+        // For fmi2GetRealOutputDerivatives (p_end and pdot are this step's already).
+        (sim.x_end, sim.x_rate) = (x_end, io.x_der);
         self.core.time = t + h;
         self.io.force_der = [0.0; N_LOADS];
         self.io.x_der = [0.0; N_LOADS];

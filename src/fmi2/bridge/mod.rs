@@ -54,7 +54,7 @@ pub const INFO: ModelInfo = ModelInfo {
     default_experiment: DEFAULT_EXPERIMENT,
     capabilities: Capabilities {
         can_interpolate_inputs: true,
-        max_output_derivative_order: 0,
+        max_output_derivative_order: super::machine::MAX_OUTPUT_DERIVATIVE_ORDER,
         can_get_and_set_fmu_state: true,
         can_serialize_fmu_state: true,
         provides_directional_derivative: false,

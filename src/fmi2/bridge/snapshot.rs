@@ -3,14 +3,19 @@
 //!
 //! A snapshot holds everything that determines the instance's future: the call-sequence
 //! state, the parameters, the start time and time, the inputs with their derivatives for the
-//! next step, the interleaved modal state [q₁, q̇₁, …] and the output buffer.
+//! next step, the interleaved modal state [q₁, q̇₁, …], the output buffer, and what the
+//! output derivatives (`fmi2GetRealOutputDerivatives`) need of the last step: the loads'
+//! positions at its end and their velocities, the modal force at its end and its rate.
 //!
-//! # Serialized layout (format version 1, all numbers little-endian)
+//! # Serialized layout (format version 2, all numbers little-endian)
+//!
+//! Version 2 (issue 11) added the last step's loads and modal force; version 1 blobs are
+//! refused with a message.
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `RBFMUST\0` |
-//! | 8 | 4 | format version (u32) = 1 |
+//! | 8 | 4 | format version (u32) = 2 |
 //! | 12 | 4 | reserved (u32) = 0 |
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
@@ -21,6 +26,8 @@
 //! | 96 | 16 × 8 | force[1..4], x_load[1..4], their derivatives for the next step (f64) |
 //! | 224 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
 //! | | 4 + 8·6 | n_out (u32) = 6, output buffer rail_z[1..4], z_midspan, acc_midspan (f64) |
+//! | | 8 × 8 | x_load[1..4] at the end of the last step, their velocities over it (f64) |
+//! | | 2 × 8·n_q/2 | modal force at the end of the last step, its rate over it (f64) |
 //! | end − 4 | 4 | CRC-32 (IEEE 802.3) of all bytes before it |
 //!
 //! A blob is refused, with a message saying why, when it is truncated, has another magic,
@@ -29,14 +36,14 @@
 use super::instance::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
-use crate::bridge::MAX_MODES;
+use crate::bridge::{MAX_MODES, N_LOADS};
 use crate::fmi2::fmu_state::Envelope;
 use crate::fmi2::machine::MachineState;
 
 /// First bytes of a serialized RailBridge state.
 pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
 /// Version of the serialized layout.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 /// The frame of a RailBridge blob.
 const ENVELOPE: Envelope = Envelope {
     magic: MAGIC,
@@ -63,6 +70,14 @@ pub struct Snapshot {
     pub(crate) q: Vec<f64>,
     /// Output buffer.
     pub(crate) outputs: [f64; N_OUT],
+    /// Load positions at the end of the last step, m.
+    pub(crate) x_end: [f64; N_LOADS],
+    /// Load velocities over the last step, m/s.
+    pub(crate) x_rate: [f64; N_LOADS],
+    /// Modal force at the end of the last step (one per mode; empty with `q`).
+    pub(crate) p_end: Vec<f64>,
+    /// Its rate over the last step.
+    pub(crate) pdot: Vec<f64>,
 }
 
 impl Snapshot {
@@ -76,12 +91,25 @@ impl Snapshot {
             io: Inputs::default(),
             q: Vec::new(),
             outputs: [0.0; N_OUT],
+            x_end: [0.0; N_LOADS],
+            x_rate: [0.0; N_LOADS],
+            p_end: Vec::new(),
+            pdot: Vec::new(),
         }
     }
 
     /// Size of the serialized form, bytes.
     pub fn serialized_size(&self) -> usize {
-        Envelope::OVERHEAD + SETTINGS + 16 + 16 * 8 + 4 + 8 * self.q.len() + 4 + 8 * N_OUT
+        Envelope::OVERHEAD
+            + SETTINGS
+            + 16
+            + 16 * 8
+            + 4
+            + 8 * self.q.len()
+            + 4
+            + 8 * N_OUT
+            + 8 * 8
+            + 8 * self.q.len()
     }
 
     /// Writes the serialized form into `out` (exactly [`Snapshot::serialized_size`] bytes).
@@ -106,6 +134,17 @@ impl Snapshot {
         out.extend_from_slice(&(N_OUT as u32).to_le_bytes());
         for v in &self.outputs {
             out.extend_from_slice(&v.to_le_bytes());
+        }
+        for v in self.x_end.iter().chain(&self.x_rate) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        // One modal force and rate per mode, as many as the modal state has (0 if missing).
+        let modes = self.q.len() / 2;
+        for p in [&self.p_end, &self.pdot] {
+            for m in 0..modes {
+                let v = p.get(m).copied().unwrap_or(0.0);
+                out.extend_from_slice(&v.to_le_bytes());
+            }
         }
         Envelope::finish(out);
         debug_assert_eq!(out.len(), total);
@@ -159,6 +198,16 @@ impl Snapshot {
         for v in outputs.iter_mut() {
             *v = r.f64()?;
         }
+        let mut x_end = [0.0; N_LOADS];
+        let mut x_rate = [0.0; N_LOADS];
+        for v in x_end.iter_mut().chain(x_rate.iter_mut()) {
+            *v = r.f64()?;
+        }
+        let mut p_end = vec![0.0; n_q / 2];
+        let mut pdot = vec![0.0; n_q / 2];
+        for v in p_end.iter_mut().chain(pdot.iter_mut()) {
+            *v = r.f64()?;
+        }
         r.finish()?;
         Ok(Snapshot {
             machine,
@@ -168,6 +217,10 @@ impl Snapshot {
             io,
             q,
             outputs,
+            x_end,
+            x_rate,
+            p_end,
+            pdot,
         })
     }
 }

@@ -428,6 +428,100 @@ fn fmu_states_are_bit_identical_and_serialize() {
     assert!(st.is_null());
 }
 
+/// fmi2GetRealOutputDerivatives against central differences of the outputs, redoing the
+/// last step over h ± δ, h ± 2δ from the state before it. That continues the same trajectory
+/// when the step's modal force does not depend on the step size: forces varying linearly at
+/// fixed positions (ṗ exact), a span in free vibration under points moving at 30 m/s (the
+/// loads' motion in `rail_z`: ∂z/∂x, ∂²z/∂x²), and held loads. (A force moving *with* its
+/// load has a chord that changes with the step size, so differences over h ± δ would not
+/// measure its time derivative.) A load before the span has rail_z = 0 and derivatives 0.
+#[test]
+fn output_derivatives_match_central_differences_of_the_outputs() {
+    let outs = [
+        RAIL_Z[0],
+        RAIL_Z[1],
+        RAIL_Z[2],
+        RAIL_Z[3],
+        VR_Z_MIDSPAN,
+        VR_ACC_MIDSPAN,
+    ];
+    let w = 2.0 * std::f64::consts::PI * 3.0;
+    let varying = move |f: &Fmu, t: f64| {
+        for j in 0..4 {
+            let force = 1e5 * (1.0 + 0.3 * (w * t + j as f64).sin());
+            let dforce = 1e5 * 0.3 * w * (w * t + j as f64).cos();
+            f.set_real(&[FORCE[j], X_LOAD[j]], &[force, 3.0 + 5.0 * j as f64]);
+            f.set_ders(&[FORCE[j]], &[dforce]);
+        }
+    };
+    let free = move |f: &Fmu, t: f64| {
+        let force = if t < 0.1 { 1e5 } else { 0.0 };
+        for j in 0..4 {
+            f.set_real(
+                &[FORCE[j], X_LOAD[j]],
+                &[force, 30.0 * t + 4.0 - 2.5 * j as f64],
+            );
+            f.set_ders(&[X_LOAD[j]], &[30.0]);
+        }
+    };
+    let held = move |f: &Fmu, t: f64| {
+        for j in 0..4 {
+            f.set_real(
+                &[FORCE[j], X_LOAD[j]],
+                &[1e5, 30.0 * t + 4.0 - 2.5 * j as f64],
+            );
+        }
+    };
+    type Drive<'a> = &'a dyn Fn(&Fmu, f64);
+    let cases: [(&str, Drive); 3] = [
+        ("varying forces", &varying),
+        ("free vibration, moving points", &free),
+        ("held loads", &held),
+    ];
+    for (name, drive) in cases {
+        let f = Fmu::new_bridge();
+        f.set_real(&[ZETA], &[0.05]);
+        drive(&f, 0.0);
+        f.init();
+        let h = 1e-3;
+        for k in 0..150 {
+            let t = k as f64 * h;
+            drive(&f, t);
+            assert_eq!(f.step(t, h), fmi2OK);
+        }
+        let errs = f.derivative_errors(0.15, h, 1e-5, drive, &outs);
+        eprintln!(
+            "RailBridge, {name}: FD vs exact, order 1 {:.1e} ({} outputs), order 2 {:.1e} ({} outputs)",
+            errs[0].0, errs[0].1, errs[1].0, errs[1].1
+        );
+        assert!(errs[0].1 == 6 && errs[1].1 == 6, "{name}: {errs:?}");
+        assert!(
+            errs[0].0 < 1e-6,
+            "{name}: first derivatives {:e}",
+            errs[0].0
+        );
+        assert!(
+            errs[1].0 < 1e-5,
+            "{name}: second derivatives {:e}",
+            errs[1].0
+        );
+    }
+    // A load before the span: 0, and so are its derivatives.
+    let f = Fmu::new_bridge();
+    f.set_real(&FORCE, &[1e5; 4]);
+    f.set_real(&X_LOAD, &[10.0, -1.0, -2.0, -3.0]);
+    f.init();
+    f.set_ders(&X_LOAD, &[30.0; 4]);
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    for order in [1, 2] {
+        let (st, d) = f.output_ders(&RAIL_Z, order);
+        assert_eq!(st, fmi2OK);
+        assert!(d[0] != 0.0 && d[1..] == [0.0; 3], "{d:?}");
+    }
+    assert_eq!(f.output_ders(&[FORCE[0]], 1).0, fmi2Error);
+    assert!(f.last_log().contains("is not a Real output"));
+}
+
 /// fmi2GetFMUstate in Error, and fmi2CancelStep (fmi2Discard, instance usable), on RailBridge.
 #[test]
 fn states_in_error_and_cancel_step() {

@@ -59,6 +59,7 @@
 //!
 
 use super::generator::Generator;
+use super::rates::{InputJet, OutputRates};
 use super::snapshot::Snapshot;
 use super::variables::{
     defaults, equipment_code, equipment_from_code, variables, ExtraReal, IntParam, VarKind, COORDS,
@@ -264,7 +265,7 @@ impl DiscreteCache {
 /// zeros left out. Most outputs read one entry of z (displacements, velocities on the elastic
 /// track): those are single products; the others (accelerations, contact forces, velocities
 /// on the rigid track) are compressed rows. Rows without entries are 0.
-struct SparseOutputs {
+pub(crate) struct SparseOutputs {
     /// (output, column in z, value) of the outputs with exactly one entry.
     single: Vec<(usize, usize, f64)>,
     /// The outputs with two or more entries; row k's entries are `start[k]..start[k + 1]`.
@@ -308,7 +309,7 @@ impl SparseOutputs {
     }
 
     /// y = S·z into `y` (every output written; no allocation).
-    fn apply(&self, z: &[f64], y: &mut [f64]) {
+    pub(crate) fn apply(&self, z: &[f64], y: &mut [f64]) {
         y.fill(0.0);
         for &(i, c, v) in &self.single {
             y[i] = v * z[c];
@@ -358,6 +359,11 @@ struct Simulation {
     static_loads: [f64; N_INPUTS],
     /// track_model = 5: the contact's far end is eta + rail_z.
     external: bool,
+    /// [A | B] for the output derivatives (used only when they are asked for).
+    rates: OutputRates,
+    /// The input the outputs were computed with, at the communication point: the last
+    /// step's at its end, or the first step's at the start time ([`super::rates`]).
+    last: InputJet,
 }
 
 impl Simulation {
@@ -495,6 +501,8 @@ impl Simulation {
             positions: p.wheelset_positions(),
             static_loads,
             external: track == TrackModel::External,
+            rates: OutputRates::new(&ss),
+            last: InputJet::default(),
             ss,
         })
     }
@@ -617,6 +625,11 @@ impl Instance {
         if let Some(sim) = self.sim.as_mut() {
             let (u, du) = sim.input_at(self.core.time, &self.io);
             sim.equilibrium(&u, &du, &mut self.outputs);
+            sim.last = InputJet {
+                u,
+                du,
+                ..InputJet::default()
+            };
             for j in 0..N_INPUTS {
                 self.contact_lost[j] = sim.static_loads[j] + self.outputs[OUT_CONTACT + j] < 0.0;
             }
@@ -1067,10 +1080,70 @@ impl Instance {
             ));
         }
         self.outputs = outputs;
+        // For fmi2GetRealOutputDerivatives: the step's input at its end (ü = 0: linear).
+        sim.last = InputJet {
+            u: u_end,
+            du,
+            ddu: [0.0; N_INPUTS],
+        };
         self.core.time = t + h;
         self.io.eta_der = [0.0; N_INPUTS];
         self.io.rail_z_der = [0.0; N_INPUTS];
         Ok(self.update_contact(format_args!("in the step from t = {t}")))
+    }
+
+    /// `fmi2GetRealOutputDerivatives`: the exact first or second time derivative of Real
+    /// outputs at the current communication point ([`super::rates`]): of the output buffer
+    /// along the input the outputs were computed with; `wheel_load[j]` has those of
+    /// `contact_force[j]`, `x_wheelset[j]` the speed and 0. Computed only when asked for.
+    pub fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
+        self.core.check(Func::GetRealOutputDerivatives)?;
+        self.core.trace(format_args!(
+            "fmi2GetRealOutputDerivatives(nvr = {})",
+            vrs.len()
+        ));
+        for (&vr, &order) in vrs.iter().zip(orders) {
+            if !matches!(
+                self.vars.kind_of(vr),
+                Some(VarKind::Output(_) | VarKind::WheelLoad(_) | VarKind::XWheelset(_))
+            ) {
+                return Err(fail!(
+                    self.core,
+                    "fmi2GetRealOutputDerivatives: {} (value reference {vr}) is not a Real output",
+                    self.vars.name(vr)
+                ));
+            }
+            self.core
+                .check_output_derivative_order(order, self.vars.name(vr))?;
+        }
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(fail!(
+                self.core,
+                "fmi2GetRealOutputDerivatives: the instance has no model (it failed before \
+                 initialisation ended)"
+            ));
+        };
+        // Each order is computed once per call, and only if asked for.
+        let mut rates: [Option<[f64; N_OUT]>; 2] = [None, None];
+        for ((&vr, &order), v) in vrs.iter().zip(orders).zip(values.iter_mut()) {
+            let i = match self.vars.kind_of(vr) {
+                Some(VarKind::Output(i)) => i,
+                Some(VarKind::WheelLoad(j)) => OUT_CONTACT + j,
+                _ => {
+                    *v = if order == 1 { self.settings.speed } else { 0.0 };
+                    continue;
+                }
+            };
+            let k = (order - 1) as usize;
+            let r = rates[k].get_or_insert_with(|| {
+                let mut out = [0.0; N_OUT];
+                sim.rates
+                    .compute(order, &sim.x, &sim.last, &sim.sparse_out, &mut out);
+                out
+            });
+            *v = r[i];
+        }
+        Ok(fmi2Status::fmi2OK)
     }
 
     /// `fmi2GetDirectionalDerivative`: unknowns must be Real outputs and knowns inputs. In
@@ -1150,6 +1223,7 @@ impl Instance {
         s.outputs = self.outputs;
         s.contact_lost = self.contact_lost;
         s.x.clear();
+        s.last = InputJet::default();
         // In Error the state vector is kept if there is a model: it is the one the instance
         // had when the call failed (failing calls leave it unchanged).
         if matches!(
@@ -1162,6 +1236,7 @@ impl Instance {
                 .filter(|sim| sim.fingerprint == s.fingerprint)
             {
                 s.x.extend_from_slice(sim.x.as_slice());
+                s.last = sim.last;
             }
         }
         Ok(fmi2Status::fmi2OK)
@@ -1207,10 +1282,12 @@ impl Instance {
             if !reuse {
                 match Simulation::build(&s.settings) {
                     Ok(sim) => built = Some(Box::new(sim)),
-                    Err(msg) => return Err(fail!(
+                    Err(msg) => {
+                        return Err(fail!(
                         self.core,
                         "fmi2SetFMUstate: the FMU state's parameters do not build a model: {msg}"
-                    )),
+                    ))
+                    }
                 }
             }
             let n = built
@@ -1229,6 +1306,7 @@ impl Instance {
             }
             if let Some(sim) = self.sim.as_mut() {
                 sim.x.as_mut_slice().copy_from_slice(&s.x);
+                sim.last = s.last;
             }
         } else if s.machine == MachineState::Error {
             self.sim = None;
@@ -1283,6 +1361,9 @@ impl Slave for Instance {
     }
     fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Res {
         Instance::set_real_input_derivatives(self, vrs, orders, values)
+    }
+    fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
+        Instance::output_derivatives(self, vrs, orders, values)
     }
     fn do_step(&mut self, t: f64, h: f64) -> Res {
         Instance::do_step(self, t, h)

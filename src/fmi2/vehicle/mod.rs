@@ -5,11 +5,13 @@
 //! * [`instance`] — one instance: parameters, the exact discrete-time simulation (the physics
 //!   is [`crate::model`] and [`crate::linear`]), FMU states; implements
 //!   [`crate::fmi2::machine::Slave`];
+//! * [`rates`] — the exact time derivatives of the outputs (`fmi2GetRealOutputDerivatives`);
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout;
 //! * `generator` — the internal irregularity source (`irregularity_source = 1`).
 
 mod generator;
 pub mod instance;
+pub mod rates;
 pub mod snapshot;
 pub mod variables;
 
@@ -65,7 +67,7 @@ pub const INFO: ModelInfo = ModelInfo {
     default_experiment: DEFAULT_EXPERIMENT,
     capabilities: Capabilities {
         can_interpolate_inputs: true,
-        max_output_derivative_order: 0,
+        max_output_derivative_order: super::machine::MAX_OUTPUT_DERIVATIVE_ORDER,
         can_get_and_set_fmu_state: true,
         can_serialize_fmu_state: true,
         provides_directional_derivative: true,

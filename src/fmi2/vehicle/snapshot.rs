@@ -5,18 +5,19 @@
 //! state, every parameter (restoring a state adopts them and rebuilds the model if they
 //! differ from the instance's), the start time and time, the inputs and their derivatives for the next step,
 //! the state vector x = [q; q̇ − M⁻¹C_u u], the output buffer and the `contact_lost` flags
-//! (their onset is reported once, so they are state). The internal generator is a
-//! pure function of the parameters and the time, so its "position" is the time.
+//! (their onset is reported once, so they are state), and the input jet the outputs were
+//! computed with (their derivatives, `fmi2GetRealOutputDerivatives`, need it). The internal
+//! generator is a pure function of the parameters and the time, so its "position" is the time.
 //!
-//! # Serialized layout (format version 2, all numbers little-endian)
+//! # Serialized layout (format version 3, all numbers little-endian)
 //!
 //! Version 2 (issue 6) added `x_start`, the inputs `rail_z` and the `contact_lost` flags;
-//! version 1 blobs are refused with a message.
+//! version 3 (issue 11) the input jet of the outputs. Older blobs are refused with a message.
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `RVFMUST\0` |
-//! | 8 | 4 | format version (u32) = 2 |
+//! | 8 | 4 | format version (u32) = 3 |
 //! | 12 | 4 | reserved (u32) = 0 |
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
@@ -28,6 +29,7 @@
 //! | | 4 + 8·n_x | n_x (u32), state vector x (f64) |
 //! | | 4 + 8·n_out | n_out (u32) = 55, output buffer in value-reference order (f64) |
 //! | | 4 × 1 | contact_lost[1..4] (u8: 0 or 1) |
+//! | | 3 × 4 × 8 | the input jet of the outputs: u[1..4], u̇[1..4], ü[1..4] (f64) |
 //! | end − 4 | 4 | CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320) of all bytes before it |
 //!
 //! A blob is refused, with a message saying why, when it is shorter than its header or its
@@ -35,6 +37,7 @@
 //! parameter-table sizes of another build, or an inconsistent fingerprint.
 
 use super::instance::{Inputs, Settings};
+use super::rates::InputJet;
 use super::variables::N_OUT;
 use super::GUID;
 use crate::fmi2::fmu_state::{fnv1a, Envelope};
@@ -45,7 +48,7 @@ use std::ffi::CString;
 /// First bytes of a serialized FMU state.
 pub const MAGIC: [u8; 8] = *b"RVFMUST\0";
 /// Version of the serialized layout.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// The frame of a RailVehicle blob.
 const ENVELOPE: Envelope = Envelope {
     magic: MAGIC,
@@ -82,6 +85,8 @@ pub struct Snapshot {
     pub(crate) outputs: [f64; N_OUT],
     /// `contact_lost[j]`.
     pub(crate) contact_lost: [bool; N_INPUTS],
+    /// The input jet the outputs were computed with (0 without a model).
+    pub(crate) last: InputJet,
 }
 
 impl Snapshot {
@@ -97,6 +102,7 @@ impl Snapshot {
             x: Vec::new(),
             outputs: [0.0; N_OUT],
             contact_lost: [false; N_INPUTS],
+            last: InputJet::default(),
         }
     }
 
@@ -104,7 +110,16 @@ impl Snapshot {
     pub fn serialized_size(&self) -> usize {
         let mut settings = 0usize;
         self.settings.visit_bytes(&mut |b| settings += b.len());
-        Envelope::OVERHEAD + settings + 16 + 128 + 4 + 8 * self.x.len() + 4 + 8 * N_OUT + N_INPUTS
+        Envelope::OVERHEAD
+            + settings
+            + 16
+            + 128
+            + 4
+            + 8 * self.x.len()
+            + 4
+            + 8 * N_OUT
+            + N_INPUTS
+            + 3 * 8 * N_INPUTS
     }
 
     /// Writes the serialized form into `out` (exactly [`Snapshot::serialized_size`] bytes).
@@ -135,6 +150,10 @@ impl Snapshot {
         }
         for &b in &self.contact_lost {
             out.push(u8::from(b));
+        }
+        let jet = &self.last;
+        for v in jet.u.iter().chain(&jet.du).chain(&jet.ddu) {
+            out.extend_from_slice(&v.to_le_bytes());
         }
         Envelope::finish(out);
         debug_assert_eq!(out.len(), total);
@@ -226,6 +245,15 @@ impl Snapshot {
                 }
             };
         }
+        let mut last = InputJet::default();
+        for v in last
+            .u
+            .iter_mut()
+            .chain(last.du.iter_mut())
+            .chain(last.ddu.iter_mut())
+        {
+            *v = r.f64()?;
+        }
         r.finish()?;
         Ok(Snapshot {
             machine,
@@ -237,6 +265,7 @@ impl Snapshot {
             x,
             outputs,
             contact_lost,
+            last,
         })
     }
 }
