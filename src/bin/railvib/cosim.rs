@@ -55,6 +55,14 @@ pub struct Args {
     /// Input extrapolation: none (held inputs) or linear (slopes via fmi2SetRealInputDerivatives).
     #[arg(long, default_value = "linear", value_parser = parse_extrapolation)]
     pub extrapolation: Extrapolation,
+    /// With linear extrapolation, take the slope of a source not yet stepped from its exact
+    /// output derivative (fmi2GetRealOutputDerivatives) instead of the backward difference of
+    /// its last two outputs. Not the default: at 1 ms the tangent of the wheel loads (whose
+    /// 215 Hz contact mode is at ωh ≈ 1.35) extrapolates worse than the secant, bridge first
+    /// 0.95 % / 1.6 % instead of 0.26 % / 0.41 %; with the vehicle first it helps (0.95 % /
+    /// 1.6 % instead of 1.7 % / 2.8 %).
+    #[arg(long)]
+    pub output_derivatives: bool,
     /// Position of the leading wheelset at t = 0, m from the left support (negative: before
     /// the span).
     #[arg(long, default_value_t = -1.0, allow_negative_numbers = true)]
@@ -487,6 +495,7 @@ pub fn run(a: Args) -> Result<(), String> {
         outputs: recorded().into_iter().map(|(n, _)| n).collect(),
         logging_on: a.log,
         echo_log: a.log,
+        output_derivatives: a.output_derivatives,
     };
     let setup = Setup {
         params,

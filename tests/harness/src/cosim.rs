@@ -23,10 +23,12 @@
 //! * [`Extrapolation::None`]: the value is set with `fmi2SetReal` and held over the step
 //!   (zero-order hold: y_k, or y_{k+1} for a source that already stepped in Gauss–Seidel).
 //! * [`Extrapolation::Linear`]: additionally `fmi2SetRealInputDerivatives` (order 1) gives the
-//!   slope over the step. For a source not yet stepped: value y_k, slope
-//!   (y_k − y_{k−1})/h_{k−1} from the last two communication points (0 on the first step, where
-//!   there is no y_{−1}). For a source that already stepped (Gauss–Seidel): value y_k, slope
-//!   (y_{k+1} − y_k)/h, i.e. linear *interpolation* between the two known points.
+//!   slope over the step. For a source not yet stepped: value y_k, slope ẏ_k from
+//!   `fmi2GetRealOutputDerivatives` if [`CosimOptions::output_derivatives`] is on and the
+//!   source FMU declares `maxOutputDerivativeOrder` ≥ 1, else (y_k − y_{k−1})/h_{k−1} from the
+//!   last two communication points (0 on the first step, where there is no y_{−1}). For a
+//!   source that already stepped (Gauss–Seidel): value y_k, slope (y_{k+1} − y_k)/h, i.e.
+//!   linear *interpolation* between the two known points.
 //!
 //! Without extrapolation the coupling error is O(h); with linear extrapolation O(h²).
 //!
@@ -195,6 +197,12 @@ pub struct CosimOptions {
     pub logging_on: bool,
     /// Echo the FMUs' log records to stderr as they arrive.
     pub echo_log: bool,
+    /// With linear extrapolation, take the slope of a source not yet stepped from its output
+    /// derivative (`fmi2GetRealOutputDerivatives`, order 1) when its FMU provides them,
+    /// instead of the backward difference of its last two outputs. Off by default: the exact
+    /// tangent is not always the better extrapolation (a signal with content near ωh ≈ 1, like
+    /// the vehicle's wheel loads at 1 ms, is extrapolated better by the secant).
+    pub output_derivatives: bool,
 }
 
 impl Default for CosimOptions {
@@ -211,6 +219,7 @@ impl Default for CosimOptions {
             outputs: Vec::new(),
             logging_on: false,
             echo_log: false,
+            output_derivatives: false,
         }
     }
 }
@@ -409,6 +418,11 @@ trait Slave {
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), HarnessError>;
     fn set_input_slopes(&mut self, vrs: &[u32], slopes: &[f64]) -> Result<(), HarnessError>;
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), HarnessError>;
+    /// First time derivatives of outputs into `rates`; `Ok(false)` if not provided.
+    fn output_rates(&mut self, vrs: &[u32], rates: &mut [f64]) -> Result<bool, HarnessError> {
+        let _ = (vrs, rates);
+        Ok(false)
+    }
     /// `Ok(true)` for fmi2Warning.
     fn do_step(&mut self, t: f64, h: f64) -> Result<bool, HarnessError>;
 }
@@ -421,6 +435,9 @@ struct Signals {
     new: Vec<f64>,
     /// Step size between `prev` and `cur` (0 before the first step: no slope yet).
     h_prev: f64,
+    /// The sources' output derivatives at `cur` and at `new`, where provided.
+    rate: Vec<Option<f64>>,
+    rate_new: Vec<Option<f64>>,
 }
 
 impl Signals {
@@ -428,6 +445,8 @@ impl Signals {
         Signals {
             prev: initial.clone(),
             new: initial.clone(),
+            rate: vec![None; initial.len()],
+            rate_new: vec![None; initial.len()],
             cur: initial,
             h_prev: 0.0,
         }
@@ -454,6 +473,27 @@ fn read_sources<S: Slave>(
     Ok(())
 }
 
+/// Reads the first derivatives of every source output of component `i` into `dest` (None
+/// where the component does not provide them).
+fn read_rates<S: Slave>(
+    plan: &Plan,
+    i: usize,
+    slave: &mut S,
+    dest: &mut [Option<f64>],
+) -> Result<(), HarnessError> {
+    let src = &plan.sources[i];
+    if src.is_empty() {
+        return Ok(());
+    }
+    let vrs: Vec<u32> = src.iter().map(|&(_, vr)| vr).collect();
+    let mut v = vec![0.0; vrs.len()];
+    let provided = slave.output_rates(&vrs, &mut v)?;
+    for (&(s, _), x) in src.iter().zip(v) {
+        dest[s] = provided.then_some(x);
+    }
+    Ok(())
+}
+
 /// One communication step t → t + h of every component. Returns the indices of the
 /// components that returned fmi2Warning; an error carries the failing component's index.
 #[allow(clippy::too_many_arguments)]
@@ -465,9 +505,11 @@ fn macro_step<S: Slave>(
     h: f64,
     scheme: Scheme,
     extrapolation: Extrapolation,
+    use_rates: bool,
 ) -> Result<Vec<usize>, (usize, HarnessError)> {
     let mut warned = Vec::new();
     sig.new.clone_from(&sig.cur);
+    sig.rate_new.clone_from(&sig.rate);
     for (i, slave) in slaves.iter_mut().enumerate() {
         let inputs = &plan.inputs[i];
         let linear = extrapolation == Extrapolation::Linear && plan.interpolates[i];
@@ -481,6 +523,9 @@ fn macro_step<S: Slave>(
                 let (value, slope) = match (fresh, linear) {
                     (true, true) => (sig.cur[s], (sig.new[s] - sig.cur[s]) / h),
                     (true, false) => (sig.new[s], 0.0),
+                    (false, true) if sig.rate[s].is_some() => {
+                        (sig.cur[s], sig.rate[s].unwrap_or(0.0))
+                    }
                     (false, true) if sig.h_prev > 0.0 => {
                         (sig.cur[s], (sig.cur[s] - sig.prev[s]) / sig.h_prev)
                     }
@@ -499,9 +544,13 @@ fn macro_step<S: Slave>(
             warned.push(i);
         }
         read_sources(plan, i, slave, &mut sig.new).map_err(|e| (i, e))?;
+        if use_rates {
+            read_rates(plan, i, slave, &mut sig.rate_new).map_err(|e| (i, e))?;
+        }
     }
     std::mem::swap(&mut sig.prev, &mut sig.cur);
     std::mem::swap(&mut sig.cur, &mut sig.new);
+    std::mem::swap(&mut sig.rate, &mut sig.rate_new);
     sig.h_prev = h;
     Ok(warned)
 }
@@ -593,6 +642,22 @@ impl Slave for Live {
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), HarnessError> {
         self.ok("fmi2GetReal", self.inst.get_real_into(vrs, values))
             .map(drop)
+    }
+
+    fn output_rates(&mut self, vrs: &[u32], rates: &mut [f64]) -> Result<bool, HarnessError> {
+        let order = self
+            .inst
+            .model_description()
+            .co_simulation()
+            .map_or(0, |cs| cs.max_output_derivative_order);
+        if order == 0 {
+            return Ok(false);
+        }
+        let v = self
+            .inst
+            .get_real_output_derivatives(vrs, &vec![1; vrs.len()])?;
+        rates.copy_from_slice(&v);
+        Ok(true)
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<bool, HarnessError> {
@@ -822,6 +887,12 @@ pub fn cosimulate(
         }
     }
     let mut sig = Signals::new(initial);
+    let use_rates = options.output_derivatives && options.extrapolation == Extrapolation::Linear;
+    if use_rates && !options.zero_initial_connectors {
+        for (i, live) in lives.iter_mut().enumerate() {
+            read_rates(&plan, i, live, &mut sig.rate).map_err(at(t0))?;
+        }
+    }
 
     let mut columns = vec![Vec::with_capacity(points.len()); options.outputs.len()];
     record(&lives, &groups, &mut columns).map_err(at(t0))?;
@@ -836,6 +907,7 @@ pub fn cosimulate(
             h,
             options.scheme,
             options.extrapolation,
+            use_rates,
         )
         .map_err(|(_, e)| at(t)(e))?;
         warnings.extend(warned.into_iter().map(|i| StepWarning {
@@ -922,7 +994,17 @@ mod tests {
         }
         let mut sig = Signals::new(initial);
         for k in 0..steps {
-            macro_step(&plan, &mut probes, &mut sig, k as f64 * h, h, scheme, ex).unwrap();
+            macro_step(
+                &plan,
+                &mut probes,
+                &mut sig,
+                k as f64 * h,
+                h,
+                scheme,
+                ex,
+                true,
+            )
+            .unwrap();
         }
         probes
     }
@@ -992,6 +1074,7 @@ mod tests {
                 0.1,
                 Scheme::GaussSeidel,
                 Extrapolation::Linear,
+                true,
             )
             .unwrap();
         }
@@ -1050,7 +1133,7 @@ mod tests {
         let mut sig = Signals::new(vec![1.0, 0.0]);
         let n = (2.0 / h).round() as usize;
         for k in 0..n {
-            macro_step(&plan, &mut s, &mut sig, k as f64 * h, h, scheme, ex).unwrap();
+            macro_step(&plan, &mut s, &mut sig, k as f64 * h, h, scheme, ex, true).unwrap();
         }
         (sig.cur[0] - (w * 2.0).cos()).abs()
     }
