@@ -1,5 +1,5 @@
 //! The model-independent parts of FMU states: the checksums every serialized state carries
-//! (CRC-32, FNV-1a), the [`Envelope`] every blob shares (header and checksum, checked the same
+//! (CRC-32, FNV-1a), the `Envelope` every blob shares (header and checksum, checked the same
 //! way for every model) and a bounds-checked little-endian reader. Each model defines its own
 //! snapshot and payload ([`super::vehicle::snapshot`], [`super::bridge::snapshot`]); the
 //! `fmi2FMUstate` pointer is a [`super::component::FmuState`] box.
