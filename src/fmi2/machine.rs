@@ -17,6 +17,10 @@ use std::fmt;
 /// Relative tolerance of `fmi2DoStep`'s check currentCommunicationPoint = the FMU's time.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
+/// `maxOutputDerivativeOrder` of both models: `fmi2GetRealOutputDerivatives` gives the exact
+/// first and second time derivatives of the continuous Real outputs.
+pub const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+
 /// The states of the FMI 2.0 Co-Simulation call sequence this FMU goes through (no
 /// asynchronous steps, so no stepInProgress/stepCanceled; it never returns fmi2Discard from
 /// `fmi2DoStep`, so no stepFailed).
@@ -73,13 +77,15 @@ impl MachineState {
         }
     }
 
-    /// Inverse of [`MachineState::code`] for the states a snapshot can hold.
+    /// Inverse of [`MachineState::code`] for the states a snapshot can hold (every state but
+    /// Fatal: a state taken in Error restores into Error, for debugging).
     pub(crate) fn from_snapshot_code(code: u32) -> Option<Self> {
         match code {
             1 => Some(MachineState::Instantiated),
             2 => Some(MachineState::InitializationMode),
             3 => Some(MachineState::StepComplete),
             4 => Some(MachineState::Terminated),
+            5 => Some(MachineState::Error),
             _ => None,
         }
     }
@@ -182,18 +188,20 @@ impl Func {
                 INST | INIT | STEP
             }
             Func::SetRealInputDerivatives => INST | INIT | STEP,
-            // A state is taken in a non-erroneous state only (FMI 2.0 §2.1.8); states taken
-            // before can still be serialized, restored and freed after an error.
-            Func::GetFMUstate => INST | INIT | STEP | TERM,
-            Func::SerializedFMUstateSize | Func::SerializeFMUstate => {
-                INST | INIT | STEP | TERM | ERR
-            }
-            Func::SetFMUstate | Func::FreeFMUstate | Func::DeSerializeFMUstate => {
-                INST | INIT | STEP | TERM | ERR
-            }
+            // Every FMU-state function in every state but Fatal (FMI 2.0 §4.2.4's table: in
+            // Error fmi2GetFMUstate is allowed, "usable for debugging only"; the FMU SDK and
+            // the Reference-FMUs allow all of them wherever fmi2FreeInstance is). A state
+            // taken in Error restores into Error.
+            Func::GetFMUstate
+            | Func::SetFMUstate
+            | Func::FreeFMUstate
+            | Func::SerializedFMUstateSize
+            | Func::SerializeFMUstate
+            | Func::DeSerializeFMUstate => INST | INIT | STEP | TERM | ERR,
             Func::GetDirectionalDerivative => INIT | STEP | TERM | ERR,
             Func::GetRealOutputDerivatives => STEP | TERM | ERR,
-            // There is never a step in progress (synchronous fmi2DoStep).
+            // There is never a step in progress (synchronous fmi2DoStep): the call is
+            // answered with fmi2Discard in every state but Fatal ([`Core::cancel_step`]).
             Func::CancelStep => 0,
             Func::GetStatus
             | Func::GetRealStatus
@@ -418,26 +426,38 @@ impl Core {
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2GetRealOutputDerivatives`: not provided (maxOutputDerivativeOrder = 0).
-    pub fn get_real_output_derivatives(&mut self) -> Res {
-        self.check(Func::GetRealOutputDerivatives)?;
+    /// Checks an order of `fmi2GetRealOutputDerivatives` (1 …
+    /// [`MAX_OUTPUT_DERIVATIVE_ORDER`]); `name` is the variable's, for the message.
+    pub fn check_output_derivative_order(&mut self, order: i32, name: &str) -> Result<(), Failure> {
+        if (1..=MAX_OUTPUT_DERIVATIVE_ORDER as i32).contains(&order) {
+            return Ok(());
+        }
         Err(fail!(
             self,
-            "fmi2GetRealOutputDerivatives: output derivatives are not provided (maxOutputDerivativeOrder = 0)"
+            "fmi2GetRealOutputDerivatives: order {order} for {name}: the orders 1 to \
+             {MAX_OUTPUT_DERIVATIVE_ORDER} are provided (maxOutputDerivativeOrder = \
+             {MAX_OUTPUT_DERIVATIVE_ORDER})"
         ))
     }
 
-    /// `fmi2CancelStep`: there is never a step to cancel.
+    /// `fmi2CancelStep`: there is never a step to cancel (fmi2DoStep is synchronous), so
+    /// there is nothing to undo either: fmi2Discard with a warning, the instance stays in its
+    /// state and usable (a master that cancels after every step, or by mistake, can go on).
     pub fn cancel_step(&mut self) -> Res {
         if self.state == MachineState::Fatal {
             return Err(Failure);
         }
         let st = self.state.name();
-        Err(fail!(
-            self,
-            "Illegal call sequence: fmi2CancelStep in state {st}: no step is in progress \
-             (fmi2DoStep computes synchronously, canRunAsynchronuously = false)"
-        ))
+        self.log.log(
+            fmi2Status::fmi2Warning,
+            Category::Warning,
+            format_args!(
+                "fmi2CancelStep in state {st}: no step is in progress (fmi2DoStep computes \
+                 synchronously, canRunAsynchronuously = false); nothing was cancelled, the \
+                 instance is unchanged"
+            ),
+        );
+        Ok(fmi2Status::fmi2Discard)
     }
 
     fn status_not_available(&mut self, f: Func, what: &str) -> Res {
@@ -561,6 +581,9 @@ pub trait Slave {
     fn set_string(&mut self, vrs: &[u32], values: &[Option<&CStr>]) -> Res;
     /// `fmi2SetRealInputDerivatives`.
     fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Res;
+    /// `fmi2GetRealOutputDerivatives`: the `orders[i]`-th time derivative of output `vrs[i]`
+    /// at the current communication point.
+    fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res;
     /// `fmi2DoStep` from `t` over `h`.
     fn do_step(&mut self, t: f64, h: f64) -> Res;
     /// `fmi2GetDirectionalDerivative`.

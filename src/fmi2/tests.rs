@@ -199,16 +199,14 @@ fn illegal_call_sequences_are_refused_and_reset_recovers() {
     f.init();
     // SAFETY: valid component.
     unsafe {
-        assert_eq!(fmi2CancelStep(f.0), fmi2Error);
-        assert!(f.last_log().contains("fmi2CancelStep"));
         f.reset();
         f.init();
-        let (vr, order, mut v) = (ACC_CENTRE, 1, 0.0);
+        let (vr, order, mut v) = (ACC_CENTRE, 3, 0.0);
         assert_eq!(
             fmi2GetRealOutputDerivatives(f.0, &vr, 1, &order, &mut v),
             fmi2Error
         );
-        assert!(f.last_log().contains("maxOutputDerivativeOrder = 0"));
+        assert!(f.last_log().contains("maxOutputDerivativeOrder = 2"));
         f.reset();
         f.init();
         assert_eq!(fmi2Terminate(f.0), fmi2OK);
@@ -646,17 +644,7 @@ fn serialized_state_round_trip_and_refusals() {
     assert_eq!(keep, restored);
     g.free_state(&mut restored);
 
-    // Other parameters: refused, naming the parameter.
     let h = Fmu::new("ser3");
-    h.set_int(TRACK_MODEL, 3);
-    h.set_real(&[param_vr("m_b")], &[3300.0]);
-    h.init();
-    let mut other: fmi2FMUstate = null_mut();
-    assert_eq!(h.deserialize(&blob, &mut other), fmi2OK);
-    assert_eq!(h.set_state(other), fmi2Error);
-    assert!(h.last_log().contains("m_b"), "{}", h.last_log());
-    h.reset();
-    h.free_state(&mut other);
 
     // Truncated, corrupted and foreign blobs.
     let cases: Vec<(Vec<u8>, &str)> = vec![
@@ -697,6 +685,244 @@ fn serialized_state_round_trip_and_refusals() {
         assert!(h.last_log().contains(why), "{why}: {}", h.last_log());
     }
     f.free_state(&mut state);
+}
+
+/// fmi2CancelStep: there is no asynchronous step, so nothing to cancel; fmi2Discard with a
+/// warning, and the instance goes on from where it was (in any state).
+#[test]
+fn cancel_step_is_discarded_and_leaves_the_instance_usable() {
+    let f = Fmu::new("cancel");
+    // SAFETY: valid component.
+    assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
+    assert_eq!(f.state(), MachineState::Instantiated);
+    f.init();
+    let mut a = Vec::new();
+    run(&f, 0.0, 10, 1e-3, &mut a);
+    // SAFETY: valid component.
+    assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
+    assert!(f.last_log().contains("fmi2CancelStep"), "{}", f.last_log());
+    assert!(f.last_log().contains("nothing was cancelled"));
+    assert_eq!(f.state(), MachineState::StepComplete);
+    run(&f, 0.01, 10, 1e-3, &mut a);
+    // The same 20 steps without the cancel: identical.
+    let g = Fmu::new("nocancel");
+    g.init();
+    let mut b = Vec::new();
+    run(&g, 0.0, 20, 1e-3, &mut b);
+    assert_eq!(bits(&a), bits(&b));
+}
+
+/// fmi2GetFMUstate works in Error (FMI 2.0: "usable for debugging"): the state holds what the
+/// instance had when the call failed, serializes, and restores into Error, where the outputs
+/// read back as they were; restoring a good state leaves Error.
+#[test]
+fn a_state_taken_in_error_restores_into_error() {
+    let f = Fmu::new("err");
+    f.set_int(TRACK_MODEL, 2);
+    f.init();
+    let mut ignore = Vec::new();
+    run(&f, 0.0, 20, 1e-3, &mut ignore);
+    let mut good: fmi2FMUstate = null_mut();
+    assert_eq!(f.get_state(&mut good), fmi2OK);
+    let outs = all_real_outputs();
+    let (_, before) = f.get_real(&outs);
+    assert_eq!(f.step(0.02, -1.0), fmi2Error);
+    assert_eq!(f.state(), MachineState::Error);
+    let mut bad: fmi2FMUstate = null_mut();
+    assert_eq!(f.get_state(&mut bad), fmi2OK, "{}", f.last_log());
+    let blob = f.serialize(bad);
+
+    let g = Fmu::new("err2");
+    let mut restored: fmi2FMUstate = null_mut();
+    assert_eq!(
+        g.deserialize(&blob, &mut restored),
+        fmi2OK,
+        "{}",
+        g.last_log()
+    );
+    assert_eq!(g.set_state(restored), fmi2OK, "{}", g.last_log());
+    assert_eq!(g.state(), MachineState::Error);
+    let (s, after) = g.get_real(&outs);
+    assert_eq!(s, fmi2OK);
+    assert_eq!(bits(&before), bits(&after));
+    assert!(before.iter().any(|&y| y != 0.0));
+    assert_eq!(g.step(0.02, 1e-3), fmi2Error, "no steps in Error");
+    // Back to a good state: g continues exactly like f does from it.
+    assert_eq!(g.set_state(good), fmi2OK);
+    assert_eq!(f.set_state(good), fmi2OK);
+    assert_eq!(g.state(), MachineState::StepComplete);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    run(&f, 0.02, 20, 1e-3, &mut a);
+    run(&g, 0.02, 20, 1e-3, &mut b);
+    assert_eq!(bits(&a), bits(&b));
+    f.free_state(&mut good);
+    f.free_state(&mut bad);
+    g.free_state(&mut restored);
+}
+
+/// A serialized state carries its parameters: a fresh instance with the defaults (and an
+/// initialised one with other parameters and another model size) adopts them, rebuilds the
+/// model and continues bit for bit like the instance the state came from.
+#[test]
+fn a_restored_state_adopts_its_parameters_and_continues_bit_identically() {
+    let f = Fmu::new("adopt");
+    f.set_int(TRACK_MODEL, 4);
+    f.set_real(&[param_vr("m_c")], &[41_000.0]);
+    f.set_real(&[param_vr("k_zb")], &[1.7e6]);
+    f.set_real(&[VR_SPEED], &[45.0]);
+    f.init();
+    let mut ignore = Vec::new();
+    run(&f, 0.0, 50, 1e-3, &mut ignore);
+    let mut state: fmi2FMUstate = null_mut();
+    f.get_state(&mut state);
+    let blob = f.serialize(state);
+    let mut expected = Vec::new();
+    run(&f, 0.05, 100, 1e-3, &mut expected);
+    let outs = all_real_outputs();
+    let (_, expected_all) = f.get_real(&outs);
+
+    let g = Fmu::new("fresh");
+    let mut restored: fmi2FMUstate = null_mut();
+    assert_eq!(g.deserialize(&blob, &mut restored), fmi2OK);
+    assert_eq!(g.set_state(restored), fmi2OK, "{}", g.last_log());
+    assert_eq!(g.state(), MachineState::StepComplete);
+    assert_eq!(g.real(param_vr("m_c")), 41_000.0);
+    assert_eq!(g.real(VR_SPEED), 45.0);
+    let mut track = 0;
+    // SAFETY: one-element arrays.
+    assert_eq!(
+        unsafe { fmi2GetInteger(g.0, &TRACK_MODEL, 1, &mut track) },
+        fmi2OK
+    );
+    assert_eq!(track, 4);
+    let mut got = Vec::new();
+    run(&g, 0.05, 100, 1e-3, &mut got);
+    assert_eq!(bits(&expected), bits(&got));
+    assert_eq!(bits(&expected_all), bits(&g.get_real(&outs).1));
+
+    // An initialised instance of another model (rigid track, other mass) adopts it too, from
+    // the pointer of fmi2GetFMUstate as from the blob.
+    let h = Fmu::new("other");
+    h.set_real(&[param_vr("m_c")], &[30_000.0]);
+    h.init();
+    run(&h, 0.0, 5, 1e-3, &mut ignore);
+    assert_eq!(h.set_state(state), fmi2OK, "{}", h.last_log());
+    let mut again = Vec::new();
+    run(&h, 0.05, 100, 1e-3, &mut again);
+    assert_eq!(bits(&expected), bits(&again));
+    f.free_state(&mut state);
+    g.free_state(&mut restored);
+}
+
+/// fmi2GetRealOutputDerivatives against central differences of the outputs, on every kind of
+/// track and input: the rigid track (whose state has M⁻¹C_u·u removed, and whose contact
+/// forces and velocities depend directly on u and u̇) with linear and with held inputs, the
+/// elastic and extended-elastic tracks, the external track driven through rail_z, and the
+/// internal generator. Every Real output (accelerations, contact forces, wheel loads,
+/// positions, displacements, velocities) is compared.
+#[test]
+fn output_derivatives_match_central_differences_of_the_outputs() {
+    let s = Params::default().wheelset_positions();
+    let outs = all_real_outputs();
+    let linear = move |f: &Fmu, t: f64| {
+        let (u, du) = harmonic(t, 8.0, 2e-4, 50.0, &s);
+        assert_eq!(f.set_real(&ETA, &u), fmi2OK);
+        assert_eq!(f.set_ders(&ETA, &du), fmi2OK);
+    };
+    let held = move |f: &Fmu, t: f64| {
+        let (u, _) = harmonic(t, 8.0, 2e-4, 50.0, &s);
+        assert_eq!(f.set_real(&ETA, &u), fmi2OK);
+    };
+    let rail = move |f: &Fmu, t: f64| {
+        let (u, du) = harmonic(t, 8.0, 2e-4, 50.0, &s);
+        let (r, dr) = harmonic(t, 3.0, 1e-3, 50.0, &s);
+        let rz = [VR_RAIL_Z, VR_RAIL_Z + 1, VR_RAIL_Z + 2, VR_RAIL_Z + 3];
+        assert_eq!(f.set_real(&ETA, &u), fmi2OK);
+        assert_eq!(f.set_ders(&ETA, &du), fmi2OK);
+        assert_eq!(f.set_real(&rz, &r), fmi2OK);
+        assert_eq!(f.set_ders(&rz, &dr), fmi2OK);
+    };
+    let none = |_: &Fmu, _: f64| {};
+    type Drive<'a> = &'a dyn Fn(&Fmu, f64);
+    // δ of the differences per case: small enough for the fastest modes of the elastic
+    // tracks (truncation), large enough for the rounding noise of the rigid track's
+    // accelerations (the differences' two error sources, measured in both directions).
+    let cases: [(&str, i32, i32, Drive, f64); 6] = [
+        ("rigid, linear inputs", 1, 0, &linear, 1e-4),
+        ("rigid, held inputs", 1, 0, &held, 1e-4),
+        ("elastic", 2, 0, &linear, 5e-6),
+        ("extended-elastic", 4, 0, &linear, 5e-6),
+        ("external track, rail_z", 5, 0, &rail, 1e-5),
+        ("rigid, internal generator", 1, 1, &none, 1e-4),
+    ];
+    let h = 1e-3;
+    for (name, track, source, drive, delta) in cases {
+        let f = Fmu::new(name);
+        f.set_int(TRACK_MODEL, track);
+        f.set_int(SOURCE, source);
+        f.set_int(VR_INT + IntParam::Equipment as u32, 2);
+        drive(&f, 0.0);
+        f.init();
+        for k in 0..40 {
+            let t = k as f64 * h;
+            drive(&f, t);
+            assert!(matches!(f.step(t, h), fmi2OK | fmi2Warning));
+        }
+        let errs = f.derivative_errors(0.04, h, delta, drive, &outs);
+        eprintln!(
+            "{name}: FD vs exact, order 1 {:.1e} ({} outputs), order 2 {:.1e} ({} outputs)",
+            errs[0].0, errs[0].1, errs[1].0, errs[1].1
+        );
+        assert!(
+            errs[0].1 >= 20 && errs[1].1 >= 15,
+            "{name}: too few outputs compared: {errs:?}"
+        );
+        assert!(
+            errs[0].0 < 1e-5,
+            "{name}: first derivatives {:e}",
+            errs[0].0
+        );
+        assert!(
+            errs[1].0 < 1e-4,
+            "{name}: second derivatives {:e}",
+            errs[1].0
+        );
+    }
+}
+
+/// Output derivatives: x_wheelset has the speed; refusals name what is wrong.
+#[test]
+fn output_derivative_calls_and_refusals() {
+    let f = Fmu::new("ders");
+    f.setup_enter();
+    assert_eq!(
+        f.output_ders(&[ACC_CENTRE], 1).0,
+        fmi2Error,
+        "not in initialisation"
+    );
+    f.reset();
+    f.set_real(&[VR_SPEED], &[40.0]);
+    f.init();
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    let (st, v) = f.output_ders(&[VR_X_WHEELSET, VR_X_WHEELSET + 3], 1);
+    assert_eq!(st, fmi2OK);
+    assert_eq!(v, vec![40.0, 40.0]);
+    assert_eq!(f.output_ders(&[VR_X_WHEELSET], 2).1, vec![0.0]);
+    // At rest with no input, every derivative is 0.
+    let (st, v) = f.output_ders(&all_real_outputs(), 2);
+    assert_eq!(st, fmi2OK);
+    assert!(v.iter().all(|&d| d == 0.0), "{v:?}");
+    for (vr, order, why) in [
+        (ACC_CENTRE, 3, "maxOutputDerivativeOrder = 2"),
+        (ACC_CENTRE, 0, "order 0"),
+        (ETA[0], 1, "is not a Real output"),
+        (param_vr("m_c"), 1, "is not a Real output"),
+    ] {
+        f.reset();
+        f.init();
+        assert_eq!(f.output_ders(&[vr], order).0, fmi2Error, "{why}");
+        assert!(f.last_log().contains(why), "{why}: {}", f.last_log());
+    }
 }
 
 #[test]
