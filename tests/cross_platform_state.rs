@@ -5,7 +5,8 @@
 //! On Linux the test writes, for each scenario, the serialized state after a ride and the
 //! outputs of the next steps to `$CARGO_TARGET_DIR/fmu/cross-platform/<scenario>.txt`; on
 //! Windows it reads that file, deserializes the state into a fresh instance of the win64 binary,
-//! takes the same steps with the same inputs and compares every Real output's bits.
+//! takes the same steps with the same inputs and compares every Real output's bits. The
+//! Windows instance starts with the default parameters: the state carries the scenario's.
 //! `scripts/test.sh` runs the Linux suite before the Wine suite. Both binaries run the same
 //! code and pick the same step kernel on the same CPU (AVX+FMA when present), and the model's
 //! sin/cos/exp come from the `libm` crate rather than the platform's C library
@@ -27,6 +28,7 @@ const BEFORE: usize = 400;
 const AFTER: usize = 300;
 
 /// A ride: which FMU, its start values, and the inputs at time t.
+#[derive(Clone, Copy)]
 struct Scenario {
     name: &'static str,
     bridge: bool,
@@ -295,7 +297,14 @@ fn windows_continues_linux_states_bit_identically() {
         }
         assert_eq!(linux.len(), AFTER);
         let fmu = open(s);
-        let inst = instance(&fmu, s, "windows");
+        // A fresh instance with the default parameters: the state brings its own (track
+        // model, generator, stiffnesses, span) and the FMU rebuilds the model from them.
+        let defaults = Scenario {
+            integers: &[],
+            reals: &[],
+            ..*s
+        };
+        let inst = instance(&fmu, &defaults, "windows");
         let restored = inst.deserialize_fmu_state(&blob).unwrap();
         assert_eq!(inst.set_fmu_state(&restored), Status::Ok, "{}", s.name);
         let windows = ride(&fmu, &inst, s, BEFORE, &u);
