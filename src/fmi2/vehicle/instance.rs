@@ -232,12 +232,18 @@ impl DiscreteCache {
         }
     }
 
-    fn get(&mut self, ss: &StateSpace, h: f64) -> &Discrete {
+    /// The discretisation for step h, computed on the first use of h; `None` if h is too
+    /// large to discretise ([`StateSpace::max_step`]). That bound is checked on a miss only:
+    /// a cached h passed it, and ‖[A B]‖₁ costs more than the step itself.
+    fn get(&mut self, ss: &StateSpace, h: f64) -> Option<&Discrete> {
         self.tick += 1;
         let key = h.to_bits();
         let slot = match self.entries.iter().position(|e| e.0 == key) {
             Some(i) => i,
             None => {
+                if h > ss.max_step() {
+                    return None;
+                }
                 #[cfg(test)]
                 {
                     self.misses += 1;
@@ -256,7 +262,7 @@ impl DiscreteCache {
             }
         };
         self.entries[slot].1 = self.tick;
-        &self.entries[slot].2
+        Some(&self.entries[slot].2)
     }
 }
 
@@ -566,7 +572,15 @@ pub struct Instance {
     /// `contact_lost[j]` at the end of the last step (or at initialisation).
     contact_lost: [bool; N_INPUTS],
     sim: Option<Box<Simulation>>,
+    /// [`SLOW_STEP_KNOB`] was set at instantiation.
+    slow_step: bool,
 }
+
+/// Environment variable for the step-cost guard (`tests/step_cost.rs`): when it is set as an
+/// instance is created, that instance's `fmi2DoStep` recomputes ‖[A B]‖₁ on every step, the
+/// cost issue 16 removed, so that the guard can be shown to catch it. Read once, in
+/// [`Instance::new`]; unset, a step pays one predictable branch.
+pub const SLOW_STEP_KNOB: &str = "RAILVIB_TEST_SLOW_STEP";
 
 impl Instance {
     /// A new instance in state Instantiated with the default parameters (seed 001, rigid
@@ -580,6 +594,7 @@ impl Instance {
             outputs: [0.0; N_OUT],
             contact_lost: [false; N_INPUTS],
             sim: None,
+            slow_step: std::env::var_os(SLOW_STEP_KNOB).is_some(),
         }
     }
 
@@ -1035,7 +1050,14 @@ impl Instance {
                 "fmi2DoStep: internal: no model in state StepComplete"
             ));
         };
-        if h > sim.ss.max_step() {
+        if self.slow_step && h > std::hint::black_box(sim.ss.max_step()) {
+            return Err(fail!(
+                self.core,
+                "fmi2DoStep: {SLOW_STEP_KNOB}: step too large"
+            ));
+        }
+        let (u, du) = sim.input_at(t, &self.io);
+        let Some(d) = sim.cache.get(&sim.ss, h) else {
             return Err(fail!(
                 self.core,
                 "fmi2DoStep: communicationStepSize = {h:e} s is too large to discretise (at most \
@@ -1043,9 +1065,7 @@ impl Instance {
                  before the step is kept",
                 sim.ss.max_step()
             ));
-        }
-        let (u, du) = sim.input_at(t, &self.io);
-        let d = sim.cache.get(&sim.ss, h);
+        };
         d.step(&mut sim.x, &u, &du, &mut sim.scratch);
         let mut u_end = u;
         for j in 0..N_INPUTS {

@@ -1,0 +1,100 @@
+//! A fixed number of co-simulation cycles (or bare kernel steps) of one track model, for
+//! instruction counts of the step path under callgrind or `perf stat`:
+//!
+//! ```text
+//! valgrind --tool=callgrind target/release/examples/step_profile dostep 2 20000
+//! ```
+//!
+//! Modes: `dostep` (fmi2DoStep alone), `cycle` (4 × fmi2SetReal + fmi2DoStep + fmi2GetReal of
+//! all outputs), `kernel` (`Discrete::step` alone); then the track model (1…5) and the number
+//! of steps.
+
+use nalgebra::DVector;
+use railvib::fmi2::functions::*;
+use railvib::fmi2::types::*;
+use railvib::fmi2::variables::{
+    IntParam, N_OUT, VR_ACC, VR_CONTACT, VR_DISP, VR_ETA, VR_INT, VR_VEL,
+};
+use railvib::fmi2::GUID;
+use railvib::linear::statespace::{Discrete, StateSpace};
+use railvib::linear::SecondOrder;
+use railvib::model::{Model, TrackModel};
+use railvib::params::Params;
+use std::ffi::CString;
+use std::hint::black_box;
+use std::ptr::null;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let mode = args.get(1).map_or("dostep", |s| s.as_str());
+    let track: i32 = args
+        .get(2)
+        .map_or(2, |s| s.parse().expect("track model 1…5"));
+    let steps: usize = args.get(3).map_or(20_000, |s| s.parse().expect("steps"));
+    let h = 1e-3;
+    let u = [1e-3, -2e-3, 1.5e-3, 0.5e-3];
+    let eta = [VR_ETA, VR_ETA + 1, VR_ETA + 2, VR_ETA + 3];
+    if mode == "kernel" {
+        let tm = TrackModel::from_code(track).expect("track model 1…5");
+        let model = Model::build(&Params::default(), tm).expect("model");
+        let d = Discrete::new(&StateSpace::new(&SecondOrder::assemble(&model)), h);
+        let n2 = d.phi.nrows();
+        let mut x = DVector::from_element(n2, 1e-4);
+        let mut s = DVector::zeros(n2);
+        for _ in 0..steps {
+            d.step(&mut x, black_box(&u), black_box(&[0.0; 4]), &mut s);
+        }
+        black_box(&x);
+        return;
+    }
+    let vrs: Vec<u32> = (0..N_OUT as u32)
+        .map(|i| match i {
+            0..=2 => VR_ACC + i,
+            3..=6 => VR_CONTACT + i - 3,
+            7..=30 => VR_DISP + i - 7,
+            _ => VR_VEL + i - 31,
+        })
+        .collect();
+    let mut y = vec![0.0; vrs.len()];
+    let name = CString::new("profile").unwrap();
+    let guid = CString::new(GUID).unwrap();
+    let cb = fmi2CallbackFunctions::NONE;
+    // SAFETY: valid strings, callbacks and arrays of matching lengths for every call.
+    unsafe {
+        let c = fmi2Instantiate(
+            name.as_ptr(),
+            fmi2Type::fmi2CoSimulation,
+            guid.as_ptr(),
+            null(),
+            &cb,
+            0,
+            0,
+        );
+        assert!(!c.is_null());
+        let vr = VR_INT + IntParam::TrackModel as u32;
+        assert_eq!(fmi2SetInteger(c, &vr, 1, &track), fmi2Status::fmi2OK);
+        assert_eq!(
+            fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+            fmi2Status::fmi2OK
+        );
+        assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
+        assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+        assert_eq!(
+            fmi2SetReal(c, eta.as_ptr(), 4, u.as_ptr()),
+            fmi2Status::fmi2OK
+        );
+        let mut t = 0.0;
+        for _ in 0..steps {
+            if mode == "cycle" {
+                fmi2SetReal(c, eta.as_ptr(), 4, u.as_ptr());
+            }
+            black_box(fmi2DoStep(c, t, h, 1));
+            if mode == "cycle" {
+                fmi2GetReal(c, vrs.as_ptr(), vrs.len(), y.as_mut_ptr());
+            }
+            t += h;
+        }
+        black_box(&y);
+        fmi2FreeInstance(c);
+    }
+}
