@@ -210,49 +210,59 @@ pub struct Discrete {
     pub gamma0: DMatrix<f64>,
     /// Γ₁ (response to the input's slope over the step).
     pub gamma1: DMatrix<f64>,
-    /// [Φ | Γ₀ | Γ₁] row by row (row stride 2n + 8), copied from the three matrices by
-    /// [`Discrete::new`]: the one-step map as one contiguous matrix over [x; u; u̇], which
-    /// [`Discrete::step`] reads front to back. (The public matrices are for inspection:
-    /// changing them afterwards does not change `step`.)
+    /// Γ₂ (response to the input's second derivative: u(t_k + τ) = u + τu̇ + τ²ü/2).
+    pub gamma2: DMatrix<f64>,
+    /// [Φ | Γ₀ | Γ₁ | Γ₂] column by column, each column padded with zeros to `rows` entries
+    /// (2n rounded up to a multiple of 4), copied from the matrices by [`Discrete::new`]: the
+    /// layout [`Discrete::step`] reads. (The public matrices are for inspection: changing
+    /// them afterwards does not change `step`.)
     packed: Vec<f64>,
+    rows: usize,
 }
 
+/// Rows of the state computed in one pass of the AVX kernel: 8 registers of 4 (of the 16),
+/// so the accumulators, the broadcast input and the loads all stay in registers.
+const PASS_VECTORS: usize = 8;
+
 impl Discrete {
-    /// Discretises for step `h` (> 0) by one augmented matrix exponential.
+    /// Discretises for step `h` (> 0) by one augmented matrix exponential,
+    /// exp([[A, B, 0, 0], [0, 0, I, 0], [0, 0, 0, I], [0, 0, 0, 0]]·h) = [[Φ, Γ₀, Γ₁, Γ₂], …]
+    /// (Van Loan): the input chain u, u̇, ü with ü constant gives
+    /// u(t_k + τ) = u + τu̇ + τ²ü/2, so Γ₂ = ∫₀ʰ e^{A(h−τ)}·τ²/2 dτ·B.
     pub fn new(ss: &StateSpace, h: f64) -> Self {
         let n2 = ss.a.nrows();
         let m = N_INPUTS;
-        let size = n2 + 2 * m;
+        let size = n2 + 3 * m;
         let mut z = DMatrix::zeros(size, size);
         z.view_mut((0, 0), (n2, n2)).copy_from(&ss.a);
         z.view_mut((0, n2), (n2, m)).copy_from(&ss.b);
-        z.view_mut((n2, n2 + m), (m, m)).fill_with_identity();
+        z.view_mut((n2, n2 + m), (2 * m, 2 * m))
+            .fill_with_identity();
         let e = (z * h).exp();
         let phi = e.view((0, 0), (n2, n2)).into_owned();
         let gamma0 = e.view((0, n2), (n2, m)).into_owned();
         let gamma1 = e.view((0, n2 + m), (n2, m)).into_owned();
-        let mut packed = Vec::with_capacity(n2 * (n2 + 2 * m));
-        for i in 0..n2 {
-            packed.extend(phi.row(i).iter());
-            packed.extend(gamma0.row(i).iter());
-            packed.extend(gamma1.row(i).iter());
+        let gamma2 = e.view((0, n2 + 2 * m), (n2, m)).into_owned();
+        let rows = n2.div_ceil(4) * 4;
+        let mut packed = Vec::with_capacity(rows * (n2 + 3 * m));
+        for mat in [&phi, &gamma0, &gamma1, &gamma2] {
+            for c in mat.column_iter() {
+                packed.extend(c.iter());
+                packed.resize(packed.len() + rows - n2, 0.0);
+            }
         }
         Self {
             h,
             phi,
             gamma0,
             gamma1,
+            gamma2,
             packed,
+            rows,
         }
     }
 
     /// x ← Φx + Γ₀u + Γ₁u̇, using `scratch` (length 2n) so nothing is allocated.
-    ///
-    /// One pass over the packed rows [Φᵢ | Γ₀ᵢ | Γ₁ᵢ]: each new state entry is one dot product
-    /// with [x; u; u̇], summed in four interleaved partial sums in a fixed order. On x86-64 with
-    /// AVX and FMA (every such CPU since 2013) the products are fused multiply–adds, four rows
-    /// at a time, bit for bit the portable fused reference of the tests; elsewhere (no FMA) the
-    /// same sums with separate multiplies and adds, which differ in the last bits.
     pub fn step(
         &self,
         x: &mut DVector<f64>,
@@ -260,166 +270,219 @@ impl Discrete {
         du: &[f64; N_INPUTS],
         scratch: &mut DVector<f64>,
     ) {
+        self.step_quadratic(x, u, du, &[0.0; N_INPUTS], scratch);
+    }
+
+    /// x ← Φx + Γ₀u + Γ₁u̇ + Γ₂ü (the input u + τu̇ + τ²ü/2 over the step), using `scratch`
+    /// (length 2n) so nothing is allocated.
+    ///
+    /// Column by column: each new state entry is Σ_c P_ic·z_c over z = [x; u; u̇; ü] in column
+    /// order, fused multiply–adds from 0, the columns of u̇ (ü) left out when u̇ (ü) is zero
+    /// (the common held input costs nothing for them). On x86-64 with AVX and FMA (every such
+    /// CPU since 2013) four rows share a register and up to 32 rows are summed at once, bit for
+    /// bit the portable fused reference of the tests; elsewhere (no FMA) the same sums with
+    /// separate multiplies and adds, which differ in the last bits.
+    pub fn step_quadratic(
+        &self,
+        x: &mut DVector<f64>,
+        u: &[f64; N_INPUTS],
+        du: &[f64; N_INPUTS],
+        ddu: &[f64; N_INPUTS],
+        scratch: &mut DVector<f64>,
+    ) {
         let n2 = self.phi.nrows();
         assert!(
             x.len() == n2 && scratch.len() == n2,
             "state and scratch must have 2n entries"
         );
-        let stride = n2 + 2 * N_INPUTS;
+        let inputs = [u, du, ddu];
+        let used = [true, nonzero(du), nonzero(ddu)];
         let out = scratch.as_mut_slice();
         #[cfg(target_arch = "x86_64")]
         {
             if std::arch::is_x86_feature_detected!("avx")
                 && std::arch::is_x86_feature_detected!("fma")
             {
+                let segs = segments(x.as_slice(), &inputs, &used);
                 // SAFETY: the CPU supports AVX and FMA (checked just above).
-                unsafe { step_rows_fma(&self.packed, stride, x.as_slice(), u, du, out) };
+                unsafe { cols_fma(&self.packed, self.rows, &segs, out) };
                 std::mem::swap(x, scratch);
                 return;
             }
         }
-        step_rows::<false>(&self.packed, stride, x.as_slice(), u, du, out);
+        let segs = segments(x.as_slice(), &inputs, &used);
+        cols::<false>(&self.packed, self.rows, &segs, out);
         std::mem::swap(x, scratch);
     }
 }
 
-/// All rows of the one-step map: `out[i] = packed row i · [x; u; du]` ([`row_dot`]).
+/// Whether any entry is non-zero (±0 count as zero; one branch for the four).
 #[inline(always)]
-fn step_rows<const FUSED: bool>(
-    packed: &[f64],
-    stride: usize,
-    x: &[f64],
-    u: &[f64; N_INPUTS],
-    du: &[f64; N_INPUTS],
-    out: &mut [f64],
-) {
-    for (row, o) in packed.chunks_exact(stride).zip(out.iter_mut()) {
-        *o = row_dot::<FUSED>(row, x, u, du);
+fn nonzero(v: &[f64; N_INPUTS]) -> bool {
+    v.iter().fold(0u64, |a, x| a | (x.to_bits() << 1)) != 0
+}
+
+/// The parts of z = [x; u; u̇; ü] in use, in column order: (first column, values); the
+/// unused derivative parts are empty.
+#[inline(always)]
+fn segments<'a>(
+    x: &'a [f64],
+    inputs: &[&'a [f64; N_INPUTS]; 3],
+    used: &[bool; 3],
+) -> [(usize, &'a [f64]); 4] {
+    let nx = x.len();
+    let part = |k: usize| -> (usize, &'a [f64]) {
+        let v: &'a [f64] = if used[k] { inputs[k] } else { &[] };
+        (nx + k * N_INPUTS, v)
+    };
+    [(0, x), part(0), part(1), part(2)]
+}
+
+/// A dense matrix stored column by column, each column zero-padded to a multiple of 4 rows,
+/// multiplied by vectors with the kernel of [`Discrete::step`] (no allocation).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ColumnMajor {
+    nrows: usize,
+    rows: usize,
+    ncols: usize,
+    packed: Vec<f64>,
+}
+
+impl ColumnMajor {
+    /// Copies `m`.
+    pub fn new(m: &DMatrix<f64>) -> Self {
+        let (nrows, ncols) = m.shape();
+        let rows = nrows.div_ceil(4) * 4;
+        let mut packed = Vec::with_capacity(rows * ncols);
+        for c in m.column_iter() {
+            packed.extend(c.iter());
+            packed.resize(packed.len() + rows - nrows, 0.0);
+        }
+        Self {
+            nrows,
+            rows,
+            ncols,
+            packed,
+        }
+    }
+
+    /// out = M·z (`z`: one entry per column, `out`: one per row), summed as in
+    /// [`Discrete::step`].
+    pub fn mul(&self, z: &[f64], out: &mut [f64]) {
+        assert!(z.len() == self.ncols && out.len() == self.nrows);
+        let segs = [(0, z), (0, &[][..]), (0, &[][..]), (0, &[][..])];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX and FMA (checked just above).
+                unsafe { cols_fma(&self.packed, self.rows, &segs, out) };
+                return;
+            }
+        }
+        cols::<false>(&self.packed, self.rows, &segs, out);
     }
 }
 
-/// [`step_rows`]`::<true>` with AVX and FMA: the four partial sums of [`row_dot`] are the four
-/// lanes of one 256-bit register, updated by the same fused multiply–adds and combined in the
-/// same order, so the results are bit for bit those of the portable fused code. Four rows at a
-/// time share each load of x and keep four independent chains of additions in flight.
+/// The portable kernel: `out[i] = Σ_c packed[c][i]·z_c` over the columns of the segments
+/// (first column, entries of z) in order, fused (one rounding per term, from 0) or not.
+#[inline(always)]
+fn cols<const FUSED: bool>(
+    packed: &[f64],
+    rows: usize,
+    segs: &[(usize, &[f64]); 4],
+    out: &mut [f64],
+) {
+    out.fill(0.0);
+    for &(first, values) in segs {
+        for (c, &zc) in (first..).zip(values) {
+            let col = &packed[c * rows..c * rows + out.len()];
+            for (o, &p) in out.iter_mut().zip(col) {
+                *o = if FUSED {
+                    p.mul_add(zc, *o)
+                } else {
+                    *o + p * zc
+                };
+            }
+        }
+    }
+}
+
+/// [`cols`]`::<true>` with AVX and FMA: the rows in passes of up to [`PASS_VECTORS`]·4,
+/// each pass's accumulators in registers for all the columns (no horizontal sums, and as
+/// many independent chains of fused multiply–adds as registers).
 ///
 /// # Safety
 /// The CPU must support AVX and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,fma")]
-unsafe fn step_rows_fma(
+unsafe fn cols_fma(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out: &mut [f64]) {
+    assert!(rows % 4 == 0 && rows >= out.len());
+    for &(first, values) in segs {
+        assert!((first + values.len()) * rows <= packed.len());
+    }
+    let mut r0 = 0;
+    while r0 < out.len() {
+        let v = (out.len() - r0).div_ceil(4).min(PASS_VECTORS);
+        // SAFETY (all arms): AVX and FMA are available (the caller's contract); the rows
+        // r0..r0 + 4v lie inside every padded column (r0 + 4v ≤ rows), and every column of
+        // the segments inside `packed`, asserted above.
+        unsafe {
+            match v {
+                1 => pass_fma::<1>(packed, rows, r0, segs, out),
+                2 => pass_fma::<2>(packed, rows, r0, segs, out),
+                3 => pass_fma::<3>(packed, rows, r0, segs, out),
+                4 => pass_fma::<4>(packed, rows, r0, segs, out),
+                5 => pass_fma::<5>(packed, rows, r0, segs, out),
+                6 => pass_fma::<6>(packed, rows, r0, segs, out),
+                7 => pass_fma::<7>(packed, rows, r0, segs, out),
+                _ => pass_fma::<PASS_VECTORS>(packed, rows, r0, segs, out),
+            }
+        }
+        r0 += 4 * v;
+    }
+}
+
+/// Rows r0..r0 + 4V of [`cols_fma`] (the last vector may run into the padding).
+///
+/// # Safety
+/// AVX and FMA; r0 + 4V ≤ `rows`, and `packed` holds every column of the segments.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx,fma")]
+#[inline]
+unsafe fn pass_fma<const V: usize>(
     packed: &[f64],
-    stride: usize,
-    x: &[f64],
-    u: &[f64; N_INPUTS],
-    du: &[f64; N_INPUTS],
+    rows: usize,
+    r0: usize,
+    segs: &[(usize, &[f64]); 4],
     out: &mut [f64],
 ) {
     use std::arch::x86_64::*;
-    let nx = x.len();
-    let full = nx - nx % 4;
-    assert!(stride == nx + 2 * N_INPUTS && packed.len() >= stride * out.len());
-    // SAFETY (all loads below): every 4-wide load reads entries c..c + 4 of a row
-    // (c + 4 ≤ full ≤ nx) or of x, or the 4 + 4 input entries of a row (nx..nx + 8 = stride);
-    // the assert bounds the rows; unaligned loads throughout.
+    // SAFETY: every load reads entries r0 + 4k … r0 + 4k + 3 < rows of a column of a
+    // segment, inside `packed` by the caller's contract; unaligned loads throughout.
     unsafe {
-        let uv = _mm256_loadu_pd(u.as_ptr());
-        let duv = _mm256_loadu_pd(du.as_ptr());
-        // The input terms, then (acc0 + acc2) + (acc1 + acc3), then the remainder columns.
-        let finish = |acc: __m256d, row: *const f64| -> f64 {
-            let acc = _mm256_fmadd_pd(_mm256_loadu_pd(row.add(nx)), uv, acc);
-            let acc = _mm256_fmadd_pd(_mm256_loadu_pd(row.add(nx + 4)), duv, acc);
-            let pair = _mm_add_pd(_mm256_castpd256_pd128(acc), _mm256_extractf128_pd(acc, 1));
-            let mut s = _mm_cvtsd_f64(_mm_add_sd(pair, _mm_unpackhi_pd(pair, pair)));
-            for (k, xk) in x.iter().enumerate().skip(full) {
-                s = (*row.add(k)).mul_add(*xk, s);
+        let mut acc = [_mm256_setzero_pd(); V];
+        for &(first, values) in segs {
+            let mut col = packed.as_ptr().wrapping_add(first * rows + r0);
+            for &zc in values {
+                let b = _mm256_set1_pd(zc);
+                for (k, a) in acc.iter_mut().enumerate() {
+                    *a = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(4 * k)), b, *a);
+                }
+                col = col.wrapping_add(rows);
             }
-            s
-        };
-        let mut chunks = out.chunks_exact_mut(4);
-        let mut i = 0;
-        for o in chunks.by_ref() {
-            let r0 = packed.as_ptr().add(i * stride);
-            let (r1, r2, r3) = (r0.add(stride), r0.add(2 * stride), r0.add(3 * stride));
-            let (mut a0, mut a1, mut a2, mut a3) = (
-                _mm256_setzero_pd(),
-                _mm256_setzero_pd(),
-                _mm256_setzero_pd(),
-                _mm256_setzero_pd(),
-            );
-            let mut c = 0;
-            while c < full {
-                let xv = _mm256_loadu_pd(x.as_ptr().add(c));
-                a0 = _mm256_fmadd_pd(_mm256_loadu_pd(r0.add(c)), xv, a0);
-                a1 = _mm256_fmadd_pd(_mm256_loadu_pd(r1.add(c)), xv, a1);
-                a2 = _mm256_fmadd_pd(_mm256_loadu_pd(r2.add(c)), xv, a2);
-                a3 = _mm256_fmadd_pd(_mm256_loadu_pd(r3.add(c)), xv, a3);
-                c += 4;
-            }
-            o[0] = finish(a0, r0);
-            o[1] = finish(a1, r1);
-            o[2] = finish(a2, r2);
-            o[3] = finish(a3, r3);
-            i += 4;
         }
-        for o in chunks.into_remainder() {
-            let row = packed.as_ptr().add(i * stride);
-            let mut acc = _mm256_setzero_pd();
-            let mut c = 0;
-            while c < full {
-                let xv = _mm256_loadu_pd(x.as_ptr().add(c));
-                acc = _mm256_fmadd_pd(_mm256_loadu_pd(row.add(c)), xv, acc);
-                c += 4;
+        let mut lanes = [0.0f64; 4];
+        for (k, a) in acc.iter().enumerate() {
+            _mm256_storeu_pd(lanes.as_mut_ptr(), *a);
+            let start = r0 + 4 * k;
+            let end = (start + 4).min(out.len());
+            if start < end {
+                out[start..end].copy_from_slice(&lanes[..end - start]);
             }
-            *o = finish(acc, row);
-            i += 1;
         }
     }
-}
-
-// The four interleaved partial sums of `row_dot` take the inputs lane by lane.
-const _: () = assert!(N_INPUTS == 4);
-
-/// `acc + a·b`, fused (one rounding) or not.
-#[inline(always)]
-fn mac<const FUSED: bool>(acc: f64, a: f64, b: f64) -> f64 {
-    if FUSED {
-        a.mul_add(b, acc)
-    } else {
-        acc + a * b
-    }
-}
-
-/// `row · [x; u; du]` for a packed row [Φᵢ | Γ₀ᵢ | Γ₁ᵢ] (`row.len() = x.len() + 8`): four
-/// partial sums over the columns of Φ taken four at a time, the inputs added lane by lane,
-/// the partial sums combined as (s₀ + s₂) + (s₁ + s₃), then the remaining columns.
-#[inline(always)]
-fn row_dot<const FUSED: bool>(
-    row: &[f64],
-    x: &[f64],
-    u: &[f64; N_INPUTS],
-    du: &[f64; N_INPUTS],
-) -> f64 {
-    let (p, g) = row.split_at(x.len());
-    let (g0, g1) = g.split_at(N_INPUTS);
-    let mut acc = [0.0f64; 4];
-    let pc = p.chunks_exact(4);
-    let xc = x.chunks_exact(4);
-    let (pr, xr) = (pc.remainder(), xc.remainder());
-    for (a, b) in pc.zip(xc) {
-        for k in 0..4 {
-            acc[k] = mac::<FUSED>(acc[k], a[k], b[k]);
-        }
-    }
-    for k in 0..4 {
-        acc[k] = mac::<FUSED>(acc[k], g0[k], u[k]);
-        acc[k] = mac::<FUSED>(acc[k], g1[k], du[k]);
-    }
-    let mut s = (acc[0] + acc[2]) + (acc[1] + acc[3]);
-    for (a, b) in pr.iter().zip(xr) {
-        s = mac::<FUSED>(s, *a, *b);
-    }
-    s
 }
 
 #[cfg(test)]
@@ -438,12 +501,18 @@ mod tests {
             let x0 = DVector::from_fn(n2, |i, _| ((i as f64) * 0.37).sin() * 1e-3);
             let u = [1e-3, -2e-3, 3e-3, 0.5e-3];
             let du = [0.1, 0.0, -0.3, 0.2];
+            let ddu = [-20.0, 5.0, 0.0, 10.0];
             let reference = &d.phi * &x0
                 + &d.gamma0 * DVector::from_row_slice(&u)
                 + &d.gamma1 * DVector::from_row_slice(&du);
             let mut x = x0.clone();
             let mut scratch = DVector::zeros(n2);
             d.step(&mut x, &u, &du, &mut scratch);
+            let err = (&x - &reference).amax();
+            assert!(err <= 1e-14 * reference.amax(), "{track:?}: {err:e}");
+            let reference = reference + &d.gamma2 * DVector::from_row_slice(&ddu);
+            let mut x = x0.clone();
+            d.step_quadratic(&mut x, &u, &du, &ddu, &mut scratch);
             let err = (&x - &reference).amax();
             assert!(err <= 1e-14 * reference.amax(), "{track:?}: {err:e}");
         }
@@ -458,25 +527,45 @@ mod tests {
             {
                 return;
             }
-            for nx in [1usize, 3, 4, 14, 30, 31, 36, 44] {
-                let stride = nx + 2 * N_INPUTS;
-                for rows in [1usize, 3, 4, 7, nx] {
-                    let v = |i: usize| ((i as f64) * 0.613).sin() * 10f64.powi((i % 7) as i32 - 3);
-                    let packed: Vec<f64> = (0..rows * stride).map(v).collect();
-                    let x: Vec<f64> = (0..nx).map(|i| v(i + 1000)).collect();
-                    let u = [v(1), v(2), v(3), v(4)];
-                    let du = [v(5), 0.0, v(7), -v(8)];
-                    let mut a = vec![0.0; rows];
-                    let mut b = vec![0.0; rows];
-                    let mut c = vec![0.0; rows];
-                    step_rows::<true>(&packed, stride, &x, &u, &du, &mut a);
+            let v = |i: usize| ((i as f64) * 0.613).sin() * 10f64.powi((i % 7) as i32 - 3);
+            // State sizes around the vector width and the pass length (32 rows), up to more
+            // than two passes; every combination of the derivative columns.
+            for nx in [1usize, 3, 4, 5, 14, 30, 31, 32, 33, 36, 44, 70] {
+                let rows = nx.div_ceil(4) * 4;
+                let ncols = nx + 3 * N_INPUTS;
+                let packed: Vec<f64> = (0..rows * ncols)
+                    .map(|i| if i % rows < nx { v(i) } else { 0.0 })
+                    .collect();
+                let x: Vec<f64> = (0..nx).map(|i| v(i + 1000)).collect();
+                let u = [v(1), v(2), v(3), v(4)];
+                let du = [v(5), 0.0, v(7), -v(8)];
+                let ddu = [-v(9), v(10), 0.0, v(12)];
+                for used in [
+                    [true, false, false],
+                    [true, true, false],
+                    [true, false, true],
+                    [true, true, true],
+                ] {
+                    let inputs = [&u, &du, &ddu];
+                    let mut a = vec![0.0; nx];
+                    let mut b = vec![0.0; nx];
+                    let mut c = vec![0.0; nx];
+                    let segs = segments(&x, &inputs, &used);
+                    cols::<true>(&packed, rows, &segs, &mut a);
                     // SAFETY: AVX and FMA are available (checked above); the sizes match.
-                    unsafe { step_rows_fma(&packed, stride, &x, &u, &du, &mut b) };
-                    step_rows::<false>(&packed, stride, &x, &u, &du, &mut c);
-                    for ((p, q), r) in a.iter().zip(&b).zip(&c) {
-                        assert_eq!(p.to_bits(), q.to_bits(), "nx = {nx}, rows = {rows}");
+                    unsafe { cols_fma(&packed, rows, &segs, &mut b) };
+                    cols::<false>(&packed, rows, &segs, &mut c);
+                    // Σ|P_ic·z_c|, the scale of the rounding errors.
+                    let abs = |w: &[f64]| w.iter().map(|t| t.abs()).collect::<Vec<_>>();
+                    let (pa, xa) = (abs(&packed), abs(&x));
+                    let (ua, dua, ddua) = (u.map(f64::abs), du.map(f64::abs), ddu.map(f64::abs));
+                    let mut scale = vec![0.0; nx];
+                    let segs = segments(&xa, &[&ua, &dua, &ddua], &used);
+                    cols::<false>(&pa, rows, &segs, &mut scale);
+                    for (((p, q), r), m) in a.iter().zip(&b).zip(&c).zip(&scale) {
+                        assert_eq!(p.to_bits(), q.to_bits(), "nx = {nx}, {used:?}");
                         // The unfused fallback agrees to rounding.
-                        assert!((p - r).abs() <= 1e-13 * (1.0 + p.abs()), "{p} vs {r}");
+                        assert!((p - r).abs() <= 1e-15 * ncols as f64 * m, "{p} vs {r}");
                     }
                 }
             }

@@ -69,7 +69,7 @@ use crate::fmi2::log::Category;
 use crate::fmi2::machine::{fail, Core, Failure, Func, MachineState, Res, Slave, TIME_TOLERANCE};
 use crate::fmi2::types::*;
 use crate::fmi2::variable::VarIndex;
-use crate::linear::statespace::{Discrete, OutputMap, Signal, StateSpace};
+use crate::linear::statespace::{ColumnMajor, Discrete, OutputMap, Signal, StateSpace};
 use crate::linear::SecondOrder;
 use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G, N_INPUTS};
 use crate::params::{Params, PARAMS};
@@ -266,67 +266,69 @@ impl DiscreteCache {
     }
 }
 
-/// The output map y = C_x x + D_u u + D_u̇ u̇ as one sparse matrix over z = [x; u; u̇], exact
-/// zeros left out. Most outputs read one entry of z (displacements, velocities on the elastic
-/// track): those are single products; the others (accelerations, contact forces, velocities
-/// on the rigid track) are compressed rows. Rows without entries are 0.
+/// The output map y = C_x x + D_u u + D_u̇ u̇ over z = [x; u; u̇]: most outputs are one entry
+/// 1 of z (displacements, velocities on the elastic track): copies; some are 0 (coordinates
+/// the track model lacks); the others (carbody accelerations, contact forces, velocities on
+/// the rigid track) are the rows of one dense matrix, multiplied by the state kernel's
+/// column-wise fused multiply–adds.
 struct SparseOutputs {
-    /// (output, column in z, value) of the outputs with exactly one entry.
-    single: Vec<(usize, usize, f64)>,
-    /// The outputs with two or more entries; row k's entries are `start[k]..start[k + 1]`.
-    rows: Vec<usize>,
-    start: Vec<usize>,
-    col: Vec<usize>,
-    val: Vec<f64>,
+    /// (output, column in z): y = z[column].
+    copies: Vec<(usize, usize)>,
+    /// Outputs without entries (0).
+    zeros: Vec<usize>,
+    /// The outputs computed by `dense`, in its row order.
+    dense_rows: Vec<usize>,
+    dense: ColumnMajor,
 }
 
 impl SparseOutputs {
     fn new(out: &OutputMap) -> Self {
         let (n_rows, nx) = out.cx.shape();
-        let mut s = SparseOutputs {
-            single: Vec::new(),
-            rows: Vec::new(),
-            start: vec![0],
-            col: Vec::new(),
-            val: Vec::new(),
+        let mut copies = Vec::new();
+        let mut zeros = Vec::new();
+        let mut dense_rows = Vec::new();
+        let z_row = |i: usize, c: usize| {
+            if c < nx {
+                out.cx[(i, c)]
+            } else if c < nx + N_INPUTS {
+                out.du[(i, c - nx)]
+            } else {
+                out.ddu[(i, c - nx - N_INPUTS)]
+            }
         };
+        let nz = nx + 2 * N_INPUTS;
         for i in 0..n_rows {
-            let entries: Vec<(usize, f64)> = (0..nx)
-                .map(|c| (c, out.cx[(i, c)]))
-                .chain((0..N_INPUTS).map(|j| (nx + j, out.du[(i, j)])))
-                .chain((0..N_INPUTS).map(|j| (nx + N_INPUTS + j, out.ddu[(i, j)])))
+            let entries: Vec<(usize, f64)> = (0..nz)
+                .map(|c| (c, z_row(i, c)))
                 .filter(|&(_, v)| v != 0.0)
                 .collect();
             match entries[..] {
-                [] => {}
-                [(c, v)] => s.single.push((i, c, v)),
-                _ => {
-                    s.rows.push(i);
-                    for (c, v) in entries {
-                        s.col.push(c);
-                        s.val.push(v);
-                    }
-                    s.start.push(s.col.len());
-                }
+                [] => zeros.push(i),
+                [(c, 1.0)] => copies.push((i, c)),
+                _ => dense_rows.push(i),
             }
         }
-        s
+        let m = DMatrix::from_fn(dense_rows.len(), nz, |r, c| z_row(dense_rows[r], c));
+        SparseOutputs {
+            copies,
+            zeros,
+            dense: ColumnMajor::new(&m),
+            dense_rows,
+        }
     }
 
-    /// y = S·z into `y` (every output written; no allocation).
-    fn apply(&self, z: &[f64], y: &mut [f64]) {
-        y.fill(0.0);
-        for &(i, c, v) in &self.single {
-            y[i] = v * z[c];
+    /// y = S·z into `y` (every output written; no allocation); `work` has one entry per
+    /// dense row.
+    fn apply(&self, z: &[f64], y: &mut [f64], work: &mut [f64]) {
+        for &i in &self.zeros {
+            y[i] = 0.0;
         }
-        for (k, &i) in self.rows.iter().enumerate() {
-            let (a, b) = (self.start[k], self.start[k + 1]);
-            let mut terms = self.col[a..b].iter().zip(&self.val[a..b]);
-            let mut sum = terms.next().map_or(0.0, |(&c, &v)| v * z[c]);
-            for (&c, &v) in terms {
-                sum += v * z[c];
-            }
-            y[i] = sum;
+        for &(i, c) in &self.copies {
+            y[i] = z[c];
+        }
+        self.dense.mul(z, work);
+        for (&i, &v) in self.dense_rows.iter().zip(work.iter()) {
+            y[i] = v;
         }
     }
 }
@@ -357,6 +359,10 @@ struct Simulation {
     scratch: DVector<f64>,
     /// z = [x; u; u̇] for the output map.
     z: Vec<f64>,
+    /// The dense rows of the output map (work space of [`SparseOutputs::apply`]).
+    dense_y: Vec<f64>,
+    /// The outputs of the step being made (copied to the instance once they are finite).
+    y: [f64; N_OUT],
     cache: DiscreteCache,
     generator: Option<Generator>,
     positions: [f64; N_INPUTS],
@@ -488,14 +494,17 @@ impl Simulation {
         } else {
             None
         };
+        let sparse_out = SparseOutputs::new(&out);
         Ok(Simulation {
             fingerprint: s.fingerprint(),
-            sparse_out: SparseOutputs::new(&out),
+            dense_y: vec![0.0; sparse_out.dense_rows.len()],
+            sparse_out,
             x_eq,
             init_jacobian,
             x: DVector::zeros(2 * n),
             scratch: DVector::zeros(2 * n),
             z: vec![0.0; 2 * n + 2 * N_INPUTS],
+            y: [0.0; N_OUT],
             cache: DiscreteCache::new(),
             generator,
             positions: p.wheelset_positions(),
@@ -539,8 +548,18 @@ impl Simulation {
         let nx = self.x.len();
         self.z[..nx].copy_from_slice(self.x.as_slice());
         self.z[nx..nx + N_INPUTS].copy_from_slice(u);
-        self.z[nx + N_INPUTS..].copy_from_slice(du);
-        self.sparse_out.apply(&self.z, outputs);
+        self.z[nx + N_INPUTS..nx + 2 * N_INPUTS].copy_from_slice(du);
+        self.sparse_out.apply(&self.z, outputs, &mut self.dense_y);
+    }
+
+    /// The outputs of the new state into [`Simulation::y`] (no allocation).
+    fn step_outputs(&mut self, u: &[f64; N_INPUTS], du: &[f64; N_INPUTS]) {
+        let nx = self.x.len();
+        self.z[..nx].copy_from_slice(self.x.as_slice());
+        self.z[nx..nx + N_INPUTS].copy_from_slice(u);
+        self.z[nx + N_INPUTS..nx + 2 * N_INPUTS].copy_from_slice(du);
+        self.sparse_out
+            .apply(&self.z, &mut self.y, &mut self.dense_y);
     }
 
     /// Static equilibrium with the input u, and the outputs there.
@@ -574,6 +593,30 @@ pub struct Instance {
     sim: Option<Box<Simulation>>,
     /// [`SLOW_STEP_KNOB`] was set at instantiation.
     slow_step: bool,
+    /// The fast path of `fmi2GetReal` / `fmi2SetReal`, indexed by value reference (up to the
+    /// last output): output index + 1 of an `Output`, `eta` index + 1 of an `Input` (as
+    /// `0x80 | j`), 0 for anything else (the general path).
+    fast_vr: Vec<u8>,
+}
+
+/// [`Instance::fast_vr`] of a variable table.
+fn fast_vr_table(vars: &VarIndex<VarKind>) -> Vec<u8> {
+    let mut t = Vec::new();
+    for v in vars.table() {
+        let code = match v.kind {
+            VarKind::Output(i) => u8::try_from(i + 1).ok().filter(|c| *c < 0x80),
+            VarKind::Input(j) => u8::try_from(j).ok().filter(|c| *c < 0x7f).map(|c| 0x80 | c),
+            _ => None,
+        };
+        if let Some(code) = code {
+            let vr = v.vr as usize;
+            if t.len() <= vr {
+                t.resize(vr + 1, 0);
+            }
+            t[vr] = code;
+        }
+    }
+    t
 }
 
 /// Environment variable for the step-cost guard (`tests/step_cost.rs`): when it is set as an
@@ -586,9 +629,11 @@ impl Instance {
     /// A new instance in state Instantiated with the default parameters (seed 001, rigid
     /// track, inputs as the irregularity source).
     pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
+        let vars = VarIndex::new(variables());
         Instance {
             core: Core::new(name, callbacks, logging_on),
-            vars: VarIndex::new(variables()),
+            fast_vr: fast_vr_table(&vars),
+            vars,
             settings: Settings::default(),
             io: Inputs::default(),
             outputs: [0.0; N_OUT],
@@ -723,6 +768,12 @@ impl Instance {
             self.initial_state(Func::GetReal)?;
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            if let Some(&code) = self.fast_vr.get(*vr as usize) {
+                if code != 0 && code < 0x80 {
+                    *out = self.outputs[usize::from(code) - 1];
+                    continue;
+                }
+            }
             *out = match self.vars.kind_of(*vr) {
                 Some(VarKind::Input(j)) => self.io.eta[j],
                 Some(VarKind::RailZ(j)) => self.io.rail_z[j],
@@ -752,6 +803,12 @@ impl Instance {
         self.core
             .trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
+            if let Some(&code) = self.fast_vr.get(vr as usize) {
+                if code >= 0x80 && x.is_finite() {
+                    self.io.eta[usize::from(code & 0x7f)] = x;
+                    continue;
+                }
+            }
             let kind = self.vars.kind_of(vr);
             let is_param = matches!(kind, Some(VarKind::RealParam(_) | VarKind::ExtraReal(_)));
             if is_param && self.core.state == MachineState::StepComplete {
@@ -1025,7 +1082,10 @@ impl Instance {
                  (steps must continue from the last communication point)"
             ));
         }
-        if !self.sim.as_ref().is_some_and(|s| s.external) {
+        // One branch while rail_z and its derivative are 0 (±0), the search only if not.
+        let rail_bits = (self.io.rail_z.iter().chain(&self.io.rail_z_der))
+            .fold(0u64, |a, r| a | (r.to_bits() << 1));
+        if rail_bits != 0 && !self.sim.as_ref().is_some_and(|s| s.external) {
             let mut rail = self.io.rail_z.iter().chain(&self.io.rail_z_der).enumerate();
             if let Some((k, &value)) = rail.find(|&(_, &r)| r != 0.0) {
                 let (what, j) = if k < N_INPUTS {
@@ -1071,9 +1131,8 @@ impl Instance {
         for j in 0..N_INPUTS {
             u_end[j] += h * du[j];
         }
-        let mut outputs = [0.0; N_OUT];
-        sim.compute_outputs(&u_end, &du, &mut outputs);
-        if !(all_finite(sim.x.as_slice()) && all_finite(&outputs)) {
+        sim.step_outputs(&u_end, &du);
+        if !(all_finite(sim.x.as_slice()) && all_finite(&sim.y)) {
             // An overflow (a step size whose exact discretisation does not exist in double
             // precision, e.g. h = 1e100 s, or inputs near the largest double): refuse the step
             // rather than go on with NaN. `step` swapped the old state into `scratch`: put it
@@ -1086,7 +1145,7 @@ impl Instance {
                  inputs are too large; the state before the step is kept"
             ));
         }
-        self.outputs = outputs;
+        self.outputs = sim.y;
         self.core.time = t + h;
         self.io.eta_der = [0.0; N_INPUTS];
         self.io.rail_z_der = [0.0; N_INPUTS];
@@ -1322,8 +1381,17 @@ impl Slave for Instance {
 /// True if no entry is NaN or ±∞ (all exponent bits set), tested without branches so that
 /// the check vectorises.
 fn all_finite(v: &[f64]) -> bool {
-    const EXP: u64 = 0x7ff0_0000_0000_0000;
-    v.iter()
-        .fold(0u64, |bad, x| bad | u64::from(x.to_bits() & EXP == EXP))
-        == 0
+    // x·0 is ±0 for a finite x and NaN otherwise; four lanes (vectorised), one test at the end.
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    for (k, x) in rest.iter().enumerate() {
+        acc[k] += x * 0.0;
+    }
+    (acc[0] + acc[1] + acc[2] + acc[3]).is_finite()
 }
