@@ -1195,3 +1195,103 @@ fn a_large_rail_drop_loses_contact_with_a_warning() {
     g.free_state(&mut restored);
     f.free_state(&mut st);
 }
+
+/// `fmi2SetRealInputDerivatives` with order 2: the step integrates u + τu̇ + τ²ü/2 exactly.
+/// Reference: RK4 (10 000 substeps) of M q̈ + C q̇ + K q = K_u u(t) + C_u u̇(t) in physical
+/// coordinates from the FMU's initial equilibrium. Order 3 is ignored with fmi2Warning.
+#[test]
+fn second_input_derivatives_are_integrated_exactly() {
+    use crate::linear::SecondOrder;
+    use nalgebra::DVector;
+    let u0 = [1e-3, -2e-3, 1.5e-3, 0.5e-3];
+    let du = [0.05, 0.02, -0.04, 0.01];
+    let ddu = [40.0, -30.0, 25.0, -10.0];
+    let h = 0.01;
+    for track in [TrackModel::Rigid, TrackModel::Elastic] {
+        let model = Model::build(&Params::default(), track).unwrap();
+        let sys = SecondOrder::assemble(&model);
+        let n = model.dof();
+        let minv = sys.m.clone().try_inverse().unwrap();
+        let input = |t: f64| {
+            let u = DVector::from_fn(4, |j, _| u0[j] + du[j] * t + 0.5 * ddu[j] * t * t);
+            let ud = DVector::from_fn(4, |j, _| du[j] + ddu[j] * t);
+            (u, ud)
+        };
+        // y = [q; q̇]: ẏ = [q̇; M⁻¹(K_u u + C_u u̇ − C q̇ − K q)].
+        let f = |t: f64, y: &DVector<f64>| {
+            let (q, v) = (y.rows(0, n), y.rows(n, n));
+            let (u, ud) = input(t);
+            let a = &minv * (&sys.ku * &u + &sys.cu * &ud - &sys.c * v - &sys.k * q);
+            let mut d = DVector::zeros(2 * n);
+            d.rows_mut(0, n).copy_from(&v);
+            d.rows_mut(n, n).copy_from(&a);
+            d
+        };
+        let q0 = sys
+            .k
+            .clone()
+            .lu()
+            .solve(&(&sys.ku * DVector::from_row_slice(&u0)));
+        let mut y = DVector::zeros(2 * n);
+        y.rows_mut(0, n).copy_from(&q0.unwrap());
+        let steps = 10_000;
+        let dt = h / steps as f64;
+        for k in 0..steps {
+            let t = k as f64 * dt;
+            let k1 = f(t, &y);
+            let k2 = f(t + dt / 2.0, &(&y + &k1 * (dt / 2.0)));
+            let k3 = f(t + dt / 2.0, &(&y + &k2 * (dt / 2.0)));
+            let k4 = f(t + dt, &(&y + &k3 * dt));
+            y += (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0);
+        }
+        // The FMU's displacement outputs of the coordinates the model has.
+        let step = |orders: Option<i32>| {
+            let fmu = Fmu::new("quadratic");
+            fmu.set_int(TRACK_MODEL, track.code());
+            assert_eq!(fmu.set_real(&ETA, &u0), fmi2OK);
+            fmu.init();
+            assert_eq!(fmu.set_ders(&ETA, &du), fmi2OK);
+            let mut status = fmi2OK;
+            if let Some(order) = orders {
+                let o = [order; 4];
+                // SAFETY: arrays of four.
+                status = unsafe {
+                    fmi2SetRealInputDerivatives(fmu.0, ETA.as_ptr(), 4, o.as_ptr(), ddu.as_ptr())
+                };
+            }
+            assert!(matches!(fmu.step(0.0, h), fmi2OK | fmi2Warning));
+            assert_eq!(fmu.state(), MachineState::StepComplete);
+            let q: Vec<(usize, f64)> = COORDS
+                .iter()
+                .enumerate()
+                .filter_map(|(k, c)| model.index(*c).map(|i| (i, fmu.real(VR_DISP + k as u32))))
+                .collect();
+            (status, q)
+        };
+        let (status, quadratic) = step(Some(2));
+        assert_eq!(status, fmi2OK);
+        let (_, linear) = step(None);
+        let (status, ignored) = step(Some(3));
+        assert_eq!(status, fmi2Warning, "order 3 is ignored with a warning");
+        assert_eq!(ignored, linear, "order 3 changes nothing");
+        let scale = (0..n)
+            .map(|i| (y[i] - q0_i(&sys, &u0, i)).abs())
+            .fold(0.0, f64::max);
+        let err = |got: &[(usize, f64)]| {
+            got.iter()
+                .map(|&(i, v)| (v - y[i]).abs())
+                .fold(0.0, f64::max)
+                / scale
+        };
+        let (e2, e1) = (err(&quadratic), err(&linear));
+        assert!(e2 < 1e-8, "{track:?}: order 2 vs RK4: {e2:e} of the motion");
+        // Without ü the step is visibly off: the reference can tell the two apart.
+        assert!(e1 > 1e-3, "{track:?}: the quadratic term matters: {e1:e}");
+    }
+}
+
+/// Entry i of the static equilibrium K q = K_u u.
+fn q0_i(sys: &crate::linear::SecondOrder, u: &[f64; 4], i: usize) -> f64 {
+    let rhs = &sys.ku * nalgebra::DVector::from_row_slice(u);
+    sys.k.clone().lu().solve(&rhs).unwrap()[i]
+}

@@ -218,6 +218,8 @@ pub struct Discrete {
     /// them afterwards does not change `step`.)
     packed: Vec<f64>,
     rows: usize,
+    /// Output rows after the state rows ([`Discrete::with_outputs`]; 0 for [`Discrete::new`]).
+    outputs: usize,
 }
 
 /// Rows of the state computed in one pass of the AVX kernel: 8 registers of 4 (of the 16),
@@ -230,6 +232,17 @@ impl Discrete {
     /// (Van Loan): the input chain u, u̇, ü with ü constant gives
     /// u(t_k + τ) = u + τu̇ + τ²ü/2, so Γ₂ = ∫₀ʰ e^{A(h−τ)}·τ²/2 dτ·B.
     pub fn new(ss: &StateSpace, h: f64) -> Self {
+        Self::with_outputs(ss, h, &DMatrix::zeros(0, ss.a.nrows() + 2 * N_INPUTS))
+    }
+
+    /// [`Discrete::new`] with output rows after the state rows, for [`Discrete::map`]: the
+    /// outputs y = C x + D_u u + D_u̇ u̇ at the end of the step (`out` = [C | D_u | D_u̇], p ×
+    /// (2n + 8)), of the new state and the input's value and rate there, as rows over the
+    /// *old* state and the inputs: y_{k+1} = CΦ x + (CΓ₀ + D_u) u + (CΓ₁ + h D_u + D_u̇) u̇ +
+    /// (CΓ₂ + h²/2 D_u + h D_u̇) ü. The step computes them with the state in one pass: the
+    /// kernel's chains of additions are as long as the columns, so the extra rows come almost
+    /// free (exact to rounding: C(Φx) and (CΦ)x differ in the last bits).
+    pub fn with_outputs(ss: &StateSpace, h: f64, out: &DMatrix<f64>) -> Self {
         let n2 = ss.a.nrows();
         let m = N_INPUTS;
         let size = n2 + 3 * m;
@@ -243,12 +256,26 @@ impl Discrete {
         let gamma0 = e.view((0, n2), (n2, m)).into_owned();
         let gamma1 = e.view((0, n2 + m), (n2, m)).into_owned();
         let gamma2 = e.view((0, n2 + 2 * m), (n2, m)).into_owned();
-        let rows = n2.div_ceil(4) * 4;
+        assert_eq!(out.ncols(), n2 + 2 * m, "output rows are over [x; u; u̇]");
+        let p = out.nrows();
+        let c = out.columns(0, n2);
+        let (d_u, d_du) = (out.columns(n2, m), out.columns(n2 + m, m));
+        let y_x = c * &phi;
+        let y_u = c * &gamma0 + d_u;
+        let y_du = c * &gamma1 + d_u * h + d_du;
+        let y_ddu = c * &gamma2 + d_u * (0.5 * h * h) + d_du * h;
+        let rows = (n2 + p).div_ceil(4) * 4;
         let mut packed = Vec::with_capacity(rows * (n2 + 3 * m));
-        for mat in [&phi, &gamma0, &gamma1, &gamma2] {
-            for c in mat.column_iter() {
-                packed.extend(c.iter());
-                packed.resize(packed.len() + rows - n2, 0.0);
+        for (state, outs) in [
+            (&phi, &y_x),
+            (&gamma0, &y_u),
+            (&gamma1, &y_du),
+            (&gamma2, &y_ddu),
+        ] {
+            for (cs, co) in state.column_iter().zip(outs.column_iter()) {
+                packed.extend(cs.iter());
+                packed.extend(co.iter());
+                packed.resize(packed.len() + rows - n2 - p, 0.0);
             }
         }
         Self {
@@ -259,6 +286,7 @@ impl Discrete {
             gamma2,
             packed,
             rows,
+            outputs: p,
         }
     }
 
@@ -313,6 +341,43 @@ impl Discrete {
         let segs = segments(x.as_slice(), &inputs, &used);
         cols::<false>(&self.packed, self.rows, &segs, out);
         std::mem::swap(x, scratch);
+    }
+
+    /// Number of output rows ([`Discrete::with_outputs`]).
+    pub fn output_rows(&self) -> usize {
+        self.outputs
+    }
+
+    /// The new state and the outputs at the end of the step in one pass, into `out` (2n + p
+    /// entries: x_{k+1}, then y_{k+1}); `x` is not changed. Summed as in
+    /// [`Discrete::step_quadratic`].
+    pub fn map(
+        &self,
+        x: &[f64],
+        u: &[f64; N_INPUTS],
+        du: &[f64; N_INPUTS],
+        ddu: &[f64; N_INPUTS],
+        out: &mut [f64],
+    ) {
+        let n2 = self.phi.nrows();
+        assert!(
+            x.len() == n2 && out.len() == n2 + self.outputs,
+            "x must have 2n entries and out 2n + p"
+        );
+        let inputs = [u, du, ddu];
+        let used = [true, nonzero(du), nonzero(ddu)];
+        let segs = segments(x, &inputs, &used);
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                // SAFETY: the CPU supports AVX and FMA (checked just above).
+                unsafe { cols_fma(&self.packed, self.rows, &segs, out) };
+                return;
+            }
+        }
+        cols::<false>(&self.packed, self.rows, &segs, out);
     }
 }
 

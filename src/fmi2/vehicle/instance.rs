@@ -235,7 +235,7 @@ impl DiscreteCache {
     /// The discretisation for step h, computed on the first use of h; `None` if h is too
     /// large to discretise ([`StateSpace::max_step`]). That bound is checked on a miss only:
     /// a cached h passed it, and ‖[A B]‖₁ costs more than the step itself.
-    fn get(&mut self, ss: &StateSpace, h: f64) -> Option<&Discrete> {
+    fn get(&mut self, ss: &StateSpace, out: &DMatrix<f64>, h: f64) -> Option<&Discrete> {
         self.tick += 1;
         let key = h.to_bits();
         let slot = match self.entries.iter().position(|e| e.0 == key) {
@@ -248,7 +248,7 @@ impl DiscreteCache {
                 {
                     self.misses += 1;
                 }
-                let d = Discrete::new(ss, h);
+                let d = Discrete::with_outputs(ss, h, out);
                 if self.entries.len() < DISCRETE_CACHE {
                     self.entries.push((key, 0, d));
                     self.entries.len() - 1
@@ -278,6 +278,9 @@ struct SparseOutputs {
     zeros: Vec<usize>,
     /// The outputs computed by `dense`, in its row order.
     dense_rows: Vec<usize>,
+    /// Those rows of [C | D_u | D_u̇] (the step computes them with the state,
+    /// [`Discrete::with_outputs`]).
+    dense_m: DMatrix<f64>,
     dense: ColumnMajor,
 }
 
@@ -313,8 +316,29 @@ impl SparseOutputs {
             copies,
             zeros,
             dense: ColumnMajor::new(&m),
+            dense_m: m,
             dense_rows,
         }
+    }
+
+    /// Where each output is in [`Simulation::map_out`] (2n = `nx` state entries, the dense
+    /// rows, u, u̇, 0).
+    fn gather(&self, nx: usize) -> Result<[u16; N_OUT], String> {
+        let p = self.dense_rows.len();
+        let zero = nx + p + 2 * N_INPUTS;
+        let mut g = [zero; N_OUT];
+        for &(i, c) in &self.copies {
+            // z = [x; u; u̇]: x in front, the inputs after the dense rows.
+            g[i] = if c < nx { c } else { c + p };
+        }
+        for (r, &i) in self.dense_rows.iter().enumerate() {
+            g[i] = nx + r;
+        }
+        let mut out = [0u16; N_OUT];
+        for (o, v) in out.iter_mut().zip(g) {
+            *o = u16::try_from(v).map_err(|_| "internal: output map too large".to_string())?;
+        }
+        Ok(out)
     }
 
     /// y = S·z into `y` (every output written; no allocation); `work` has one entry per
@@ -344,6 +368,10 @@ pub struct Inputs {
     pub rail_z: [f64; N_INPUTS],
     /// d rail_z_j/dt for the next step, m/s.
     pub rail_z_der: [f64; N_INPUTS],
+    /// d²η_j/dt² for the next step, m/s² (order 2; not in serialized FMU states).
+    pub eta_der2: [f64; N_INPUTS],
+    /// d² rail_z_j/dt² for the next step, m/s² (order 2; not in serialized FMU states).
+    pub rail_z_der2: [f64; N_INPUTS],
 }
 
 /// The built model of an initialised instance and its preallocated work space.
@@ -356,11 +384,15 @@ struct Simulation {
     /// ∂y₀/∂u₀ of the initial outputs (N_OUT×4).
     init_jacobian: DMatrix<f64>,
     x: DVector<f64>,
-    scratch: DVector<f64>,
     /// z = [x; u; u̇] for the output map.
     z: Vec<f64>,
     /// The dense rows of the output map (work space of [`SparseOutputs::apply`]).
     dense_y: Vec<f64>,
+    /// [`Discrete::map`]'s result: x_{k+1}, then the dense output rows; after them the
+    /// input's value and rate at the end of the step, and a 0.
+    map_out: Vec<f64>,
+    /// Where each output is in `map_out`.
+    gather: [u16; N_OUT],
     /// The outputs of the step being made (copied to the instance once they are finite).
     y: [f64; N_OUT],
     cache: DiscreteCache,
@@ -498,11 +530,12 @@ impl Simulation {
         Ok(Simulation {
             fingerprint: s.fingerprint(),
             dense_y: vec![0.0; sparse_out.dense_rows.len()],
+            map_out: vec![0.0; 2 * n + sparse_out.dense_rows.len() + 2 * N_INPUTS + 1],
+            gather: sparse_out.gather(2 * n)?,
             sparse_out,
             x_eq,
             init_jacobian,
             x: DVector::zeros(2 * n),
-            scratch: DVector::zeros(2 * n),
             z: vec![0.0; 2 * n + 2 * N_INPUTS],
             y: [0.0; N_OUT],
             cache: DiscreteCache::new(),
@@ -517,25 +550,26 @@ impl Simulation {
     /// The input over the step starting at t: the generator's exact value and rate, or the
     /// inputs with the derivatives given for this step; on the external track (5) plus the
     /// rail displacement and its derivative.
-    fn input_at(&self, t: f64, io: &Inputs) -> ([f64; N_INPUTS], [f64; N_INPUTS]) {
-        let (mut u, mut du) = match &self.generator {
+    fn input_at(&self, t: f64, io: &Inputs) -> ([f64; N_INPUTS], [f64; N_INPUTS], [f64; N_INPUTS]) {
+        let (mut u, mut du, mut ddu) = match &self.generator {
             Some(g) => {
                 let mut u = [0.0; N_INPUTS];
                 let mut du = [0.0; N_INPUTS];
                 for j in 0..N_INPUTS {
                     (u[j], du[j]) = g.eval_time(t, self.positions[j]);
                 }
-                (u, du)
+                (u, du, [0.0; N_INPUTS])
             }
-            None => (io.eta, io.eta_der),
+            None => (io.eta, io.eta_der, io.eta_der2),
         };
         if self.external {
             for j in 0..N_INPUTS {
                 u[j] += io.rail_z[j];
                 du[j] += io.rail_z_der[j];
+                ddu[j] += io.rail_z_der2[j];
             }
         }
-        (u, du)
+        (u, du, ddu)
     }
 
     /// y = C_x x + D_u u + D_u̇ u̇ into `outputs` (no allocation).
@@ -552,14 +586,17 @@ impl Simulation {
         self.sparse_out.apply(&self.z, outputs, &mut self.dense_y);
     }
 
-    /// The outputs of the new state into [`Simulation::y`] (no allocation).
-    fn step_outputs(&mut self, u: &[f64; N_INPUTS], du: &[f64; N_INPUTS]) {
-        let nx = self.x.len();
-        self.z[..nx].copy_from_slice(self.x.as_slice());
-        self.z[nx..nx + N_INPUTS].copy_from_slice(u);
-        self.z[nx + N_INPUTS..nx + 2 * N_INPUTS].copy_from_slice(du);
-        self.sparse_out
-            .apply(&self.z, &mut self.y, &mut self.dense_y);
+    /// The outputs of the step from `map_out` (x_{k+1}, the dense output rows, then
+    /// `u_end`, `du_end` and a 0 written here) into [`Simulation::y`], one gather; x is left
+    /// unchanged. False if the new state or an output is not finite.
+    fn step_outputs(&mut self, u_end: &[f64; N_INPUTS], du_end: &[f64; N_INPUTS]) -> bool {
+        let tail = self.map_out.len() - 2 * N_INPUTS - 1;
+        self.map_out[tail..tail + N_INPUTS].copy_from_slice(u_end);
+        self.map_out[tail + N_INPUTS..tail + 2 * N_INPUTS].copy_from_slice(du_end);
+        for (y, &k) in self.y.iter_mut().zip(&self.gather) {
+            *y = self.map_out[usize::from(k)];
+        }
+        all_finite(&self.map_out[..self.x.len()]) && all_finite(&self.y)
     }
 
     /// Static equilibrium with the input u, and the outputs there.
@@ -675,7 +712,7 @@ impl Instance {
     fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
-            let (u, du) = sim.input_at(self.core.time, &self.io);
+            let (u, du, _) = sim.input_at(self.core.time, &self.io);
             sim.equilibrium(&u, &du, &mut self.outputs);
             for j in 0..N_INPUTS {
                 self.contact_lost[j] = sim.static_loads[j] + self.outputs[OUT_CONTACT + j] < 0.0;
@@ -1016,7 +1053,9 @@ impl Instance {
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2SetRealInputDerivatives`: first derivatives of inputs for the next step.
+    /// `fmi2SetRealInputDerivatives`: first (order 1) and second (order 2) derivatives of
+    /// inputs at the start of the next step, which then integrates the input
+    /// u + τu̇ + τ²ü/2 exactly; a higher order is ignored with fmi2Warning.
     pub fn set_real_input_derivatives(
         &mut self,
         vrs: &[u32],
@@ -1028,6 +1067,7 @@ impl Instance {
             "fmi2SetRealInputDerivatives(nvr = {})",
             vrs.len()
         ));
+        let mut status = fmi2Status::fmi2OK;
         for ((&vr, &order), &x) in vrs.iter().zip(orders.iter()).zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
             if !matches!(kind, Some(VarKind::Input(_) | VarKind::RailZ(_))) {
@@ -1036,11 +1076,11 @@ impl Instance {
                     "fmi2SetRealInputDerivatives: value reference {vr} is not a Real input"
                 ));
             }
-            if order != 1 {
+            if order < 1 {
                 return Err(fail!(
                     self.core,
-                    "fmi2SetRealInputDerivatives: order {order} for {}: only first derivatives \
-                     (order 1) are used (inputs are interpolated linearly over a step)",
+                    "fmi2SetRealInputDerivatives: order {order} for {}: the order of a \
+                     derivative is at least 1",
                     self.vars.name(vr)
                 ));
             }
@@ -1051,13 +1091,27 @@ impl Instance {
                     self.vars.name(vr)
                 ));
             }
-            match kind {
-                Some(VarKind::Input(j)) => self.io.eta_der[j] = x,
-                Some(VarKind::RailZ(j)) => self.io.rail_z_der[j] = x,
-                _ => {}
+            match (kind, order) {
+                (Some(VarKind::Input(j)), 1) => self.io.eta_der[j] = x,
+                (Some(VarKind::RailZ(j)), 1) => self.io.rail_z_der[j] = x,
+                (Some(VarKind::Input(j)), 2) => self.io.eta_der2[j] = x,
+                (Some(VarKind::RailZ(j)), 2) => self.io.rail_z_der2[j] = x,
+                _ => {
+                    status = fmi2Status::fmi2Warning;
+                    let name = self.vars.name(vr);
+                    self.core.log(
+                        fmi2Status::fmi2Warning,
+                        Category::Warning,
+                        format_args!(
+                            "fmi2SetRealInputDerivatives: order {order} for {name} ignored: \
+                             derivatives up to order 2 are used (the input is integrated \
+                             exactly as a quadratic over the step)"
+                        ),
+                    );
+                }
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(status)
     }
 
     /// `fmi2DoStep`: one exact step of size h from the current communication point.
@@ -1083,16 +1137,22 @@ impl Instance {
             ));
         }
         // One branch while rail_z and its derivative are 0 (±0), the search only if not.
-        let rail_bits = (self.io.rail_z.iter().chain(&self.io.rail_z_der))
-            .fold(0u64, |a, r| a | (r.to_bits() << 1));
+        let io = &self.io;
+        let rail = || {
+            io.rail_z
+                .iter()
+                .chain(&io.rail_z_der)
+                .chain(&io.rail_z_der2)
+        };
+        let rail_bits = rail().fold(0u64, |a, r| a | (r.to_bits() << 1));
         if rail_bits != 0 && !self.sim.as_ref().is_some_and(|s| s.external) {
-            let mut rail = self.io.rail_z.iter().chain(&self.io.rail_z_der).enumerate();
-            if let Some((k, &value)) = rail.find(|&(_, &r)| r != 0.0) {
-                let (what, j) = if k < N_INPUTS {
-                    ("rail_z", k)
-                } else {
-                    ("the derivative of rail_z", k - N_INPUTS)
-                };
+            if let Some((k, &value)) = rail().enumerate().find(|&(_, &r)| r != 0.0) {
+                let what = [
+                    "rail_z",
+                    "the derivative of rail_z",
+                    "the second derivative of rail_z",
+                ];
+                let (what, j) = (what[k / N_INPUTS], k % N_INPUTS);
                 let code = self.settings.ints[IntParam::TrackModel as usize];
                 return Err(fail!(
                     self.core,
@@ -1116,8 +1176,8 @@ impl Instance {
                 "fmi2DoStep: {SLOW_STEP_KNOB}: step too large"
             ));
         }
-        let (u, du) = sim.input_at(t, &self.io);
-        let Some(d) = sim.cache.get(&sim.ss, h) else {
+        let (u, du, ddu) = sim.input_at(t, &self.io);
+        let Some(d) = sim.cache.get(&sim.ss, &sim.sparse_out.dense_m, h) else {
             return Err(fail!(
                 self.core,
                 "fmi2DoStep: communicationStepSize = {h:e} s is too large to discretise (at most \
@@ -1126,18 +1186,19 @@ impl Instance {
                 sim.ss.max_step()
             ));
         };
-        d.step(&mut sim.x, &u, &du, &mut sim.scratch);
+        let rows = sim.x.len() + d.output_rows();
+        d.map(sim.x.as_slice(), &u, &du, &ddu, &mut sim.map_out[..rows]);
+        // The input's value and rate at the end of the step, for the outputs that copy them.
         let mut u_end = u;
+        let mut du_end = du;
         for j in 0..N_INPUTS {
-            u_end[j] += h * du[j];
+            u_end[j] += h * du[j] + 0.5 * h * h * ddu[j];
+            du_end[j] += h * ddu[j];
         }
-        sim.step_outputs(&u_end, &du);
-        if !(all_finite(sim.x.as_slice()) && all_finite(&sim.y)) {
+        if !sim.step_outputs(&u_end, &du_end) {
             // An overflow (a step size whose exact discretisation does not exist in double
             // precision, e.g. h = 1e100 s, or inputs near the largest double): refuse the step
-            // rather than go on with NaN. `step` swapped the old state into `scratch`: put it
-            // back, so the FMU stays where it was.
-            std::mem::swap(&mut sim.x, &mut sim.scratch);
+            // rather than go on with NaN; the state is not changed yet.
             return Err(fail!(
                 self.core,
                 "fmi2DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
@@ -1145,10 +1206,14 @@ impl Instance {
                  inputs are too large; the state before the step is kept"
             ));
         }
+        let nx = sim.x.len();
+        sim.x.as_mut_slice().copy_from_slice(&sim.map_out[..nx]);
         self.outputs = sim.y;
         self.core.time = t + h;
         self.io.eta_der = [0.0; N_INPUTS];
         self.io.rail_z_der = [0.0; N_INPUTS];
+        self.io.eta_der2 = [0.0; N_INPUTS];
+        self.io.rail_z_der2 = [0.0; N_INPUTS];
         Ok(self.update_contact(format_args!("in the step from t = {t}")))
     }
 

@@ -1,0 +1,378 @@
+//! Guard of the step cost: `fmi2DoStep` (and a master's whole communication step) through the
+//! C ABI against the bare kernel it must compute, timed side by side in this process. It fails
+//! when the FMU costs more than a generous multiple of the kernel (4× for the step, 6× for the
+//! cycle; measured today: 1.2–2.9× and 1.5–4.4×, the small rigid-track model highest), so that a refactor or a safety check on the step path cannot multiply the step cost
+//! unnoticed (issue 16: a per-step ‖[A B]‖₁ made `fmi2DoStep` 10× the kernel).
+//!
+//! Robust on a loaded 2-core machine because only ratios are asserted, never absolute times:
+//! both sides are timed in batches (long enough to dwarf the clock's resolution, short
+//! enough to fit between interruptions), the batches of the two sides alternate (a slow phase
+//! of the machine hits both), and each side's cost is its *minimum* over the batches (noise
+//! only ever adds time). A ratio above the bound is measured once more with twice as many
+//! batches before the test fails. Everything runs in one `#[test]`, so no other test of this
+//! binary runs at the same time.
+//!
+//! `cargo test --release --test step_cost -- --nocapture` prints the ratios. Debug builds
+//! check that the guard works but do not judge the ratios (unoptimised code has other ones).
+
+use nalgebra::DVector;
+use railvib::bridge::{Bridge, BridgeParams, N_LOADS};
+use railvib::fmi2::bridge::variables as bv;
+use railvib::fmi2::functions::*;
+use railvib::fmi2::types::*;
+use railvib::fmi2::variables::{
+    IntParam, N_OUT, VR_ACC, VR_CONTACT, VR_DISP, VR_ETA, VR_INT, VR_VEL,
+};
+use railvib::linear::statespace::{Discrete, StateSpace};
+use railvib::linear::SecondOrder;
+use railvib::model::{Model, TrackModel};
+use railvib::params::Params;
+use std::ffi::CString;
+use std::hint::black_box;
+use std::ptr::null;
+use std::time::Instant;
+
+/// Largest accepted `fmi2DoStep` / kernel ratio.
+const STEP_BOUND: f64 = 4.0;
+/// Largest accepted (4 × `fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal` of every output) /
+/// kernel ratio.
+const CYCLE_BOUND: f64 = 6.0;
+/// Environment variable read once by `fmi2Instantiate` of RailVehicle: when set, every step
+/// also computes the ‖[A B]‖₁ bound of issue 16 again (the deliberate slowdown shown below).
+const SLOW_KNOB: &str = railvib::fmi2::instance::SLOW_STEP_KNOB;
+const H: f64 = 1e-3;
+const U: [f64; 4] = [1e-3, -2e-3, 1.5e-3, 0.5e-3];
+
+/// Batches per side and calls per batch.
+#[derive(Clone, Copy)]
+struct Plan {
+    batches: usize,
+    calls: usize,
+}
+
+/// Per-call times (s) of `a` and `b`: the minimum over `plan.batches` batches of
+/// `plan.calls` calls each, the batches of a and b alternating.
+fn side_by_side(a: &mut dyn FnMut(), b: &mut dyn FnMut(), plan: Plan) -> (f64, f64) {
+    let batch = |f: &mut dyn FnMut()| {
+        let t0 = Instant::now();
+        for _ in 0..plan.calls {
+            f();
+        }
+        t0.elapsed().as_secs_f64() / plan.calls as f64
+    };
+    // Warm-up: caches, branch predictors, the CPU's clock.
+    batch(a);
+    batch(b);
+    let (mut ta, mut tb) = (f64::INFINITY, f64::INFINITY);
+    for _ in 0..plan.batches {
+        ta = ta.min(batch(a));
+        tb = tb.min(batch(b));
+    }
+    (ta, tb)
+}
+
+/// One side-by-side measurement: per-call times (ns) and their ratio.
+#[derive(Debug, Clone, Copy)]
+struct Meas {
+    ratio: f64,
+    subject_ns: f64,
+    reference_ns: f64,
+}
+
+fn meas(s: f64, r: f64) -> Meas {
+    Meas {
+        ratio: s / r,
+        subject_ns: s * 1e9,
+        reference_ns: r * 1e9,
+    }
+}
+
+/// The guard: `Ok` if `subject` costs at most `bound` × `reference`, measured side by
+/// side; a ratio above the bound is measured again with twice the batches (a burst of load
+/// can outlast a few batches) and only then refused.
+fn guard(
+    subject: &mut dyn FnMut(),
+    reference: &mut dyn FnMut(),
+    bound: f64,
+    plan: Plan,
+) -> Result<Meas, Meas> {
+    let (s, r) = side_by_side(subject, reference, plan);
+    if s / r <= bound {
+        return Ok(meas(s, r));
+    }
+    let again = Plan {
+        batches: 2 * plan.batches,
+        ..plan
+    };
+    let (s, r) = side_by_side(subject, reference, again);
+    if s / r <= bound {
+        Ok(meas(s, r))
+    } else {
+        Err(meas(s, r))
+    }
+}
+
+fn output_vrs() -> Vec<u32> {
+    (0..N_OUT as u32)
+        .map(|i| match i {
+            0..=2 => VR_ACC + i,
+            3..=6 => VR_CONTACT + i - 3,
+            7..=30 => VR_DISP + i - 7,
+            _ => VR_VEL + i - 31,
+        })
+        .collect()
+}
+
+/// An initialised FMU instance driven through the C ABI, stepping from its own time.
+struct Fmu {
+    c: fmi2Component,
+    t: f64,
+}
+
+impl Fmu {
+    /// `ints`: Integer parameters (vr, value) set before initialisation.
+    fn new(guid: &str, ints: &[(u32, i32)]) -> Fmu {
+        let name = CString::new("step_cost").unwrap();
+        let guid = CString::new(guid).unwrap();
+        let cb = fmi2CallbackFunctions::NONE;
+        // SAFETY: NUL-terminated strings and callbacks valid for the calls; arrays of length 1.
+        unsafe {
+            let c = fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                guid.as_ptr(),
+                null(),
+                &cb,
+                0,
+                0,
+            );
+            assert!(!c.is_null());
+            for (vr, v) in ints {
+                assert_eq!(fmi2SetInteger(c, vr, 1, v), fmi2Status::fmi2OK);
+            }
+            assert_eq!(
+                fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
+            assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+            Fmu { c, t: 0.0 }
+        }
+    }
+
+    fn set(&self, vrs: &[u32], v: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), v.len());
+        // SAFETY: a live instance; arrays of matching lengths.
+        unsafe { fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
+    }
+
+    fn get(&self, vrs: &[u32], v: &mut [f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), v.len());
+        // SAFETY: a live instance; arrays of matching lengths.
+        unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }
+    }
+
+    fn step(&mut self) -> fmi2Status {
+        // SAFETY: a live instance.
+        let s = unsafe { fmi2DoStep(self.c, black_box(self.t), H, 1) };
+        self.t += H;
+        s
+    }
+
+    /// Every step so far succeeded: the FMU's time is the sum of the steps.
+    fn assert_all_steps_made(&self) {
+        let mut last = 0.0;
+        // SAFETY: a live instance and a valid out-pointer.
+        let st =
+            unsafe { fmi2GetRealStatus(self.c, fmi2StatusKind::fmi2LastSuccessfulTime, &mut last) };
+        assert_eq!(st, fmi2Status::fmi2OK);
+        assert_eq!(last, self.t, "a step failed");
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        // SAFETY: the component came from fmi2Instantiate and is freed once.
+        unsafe { fmi2FreeInstance(self.c) }
+    }
+}
+
+const ETA: [u32; 4] = [VR_ETA, VR_ETA + 1, VR_ETA + 2, VR_ETA + 3];
+
+fn vehicle(code: i32) -> Fmu {
+    let fmu = Fmu::new(
+        railvib::fmi2::GUID,
+        &[(VR_INT + IntParam::TrackModel as u32, code)],
+    );
+    assert_eq!(fmu.set(&ETA, &U), fmi2Status::fmi2OK);
+    fmu
+}
+
+/// The discrete system RailVehicle builds for a track model (default parameters).
+fn kernel(track: TrackModel) -> impl FnMut() {
+    let model = Model::build(&Params::default(), track).unwrap();
+    let d = Discrete::new(&StateSpace::new(&SecondOrder::assemble(&model)), H);
+    let n2 = d.phi.nrows();
+    let mut x = DVector::from_element(n2, 1e-4);
+    let mut scratch = DVector::zeros(n2);
+    move || {
+        d.step(&mut x, black_box(&U), black_box(&[0.0; 4]), &mut scratch);
+        black_box(&x);
+    }
+}
+
+/// Records one ratio; returns whether it is within its bound.
+fn report(what: &str, r: Result<Meas, Meas>, bound: f64) -> bool {
+    let (m, verdict) = match r {
+        Ok(m) => (m, format!("(bound {bound}×)")),
+        Err(m) => (m, format!("EXCEEDS the bound {bound}×")),
+    };
+    println!(
+        "{what:<42} {:5.2}× {verdict}  [{:.0} ns vs {:.0} ns]",
+        m.ratio, m.subject_ns, m.reference_ns
+    );
+    r.is_ok()
+}
+
+const PLAN: Plan = Plan {
+    batches: 40,
+    calls: 400,
+};
+
+fn vehicle_ratios(failures: &mut Vec<String>) {
+    let vrs = output_vrs();
+    let mut y = vec![0.0; vrs.len()];
+    for code in 1..=5 {
+        let track = TrackModel::from_code(code).unwrap();
+        let mut k = kernel(track);
+        let mut fmu = vehicle(code);
+        let r = guard(
+            &mut || {
+                black_box(fmu.step());
+            },
+            &mut k,
+            STEP_BOUND,
+            PLAN,
+        );
+        let what = format!("RailVehicle {} fmi2DoStep", track.name());
+        if !report(&what, r, STEP_BOUND) {
+            failures.push(what);
+        }
+        let r = guard(
+            &mut || {
+                fmu.set(&ETA, &U);
+                black_box(fmu.step());
+                fmu.get(&vrs, &mut y);
+            },
+            &mut k,
+            CYCLE_BOUND,
+            PLAN,
+        );
+        fmu.assert_all_steps_made();
+        assert!(y.iter().all(|v| v.is_finite()));
+        let what = format!("RailVehicle {} set+step+get", track.name());
+        if !report(&what, r, CYCLE_BOUND) {
+            failures.push(what);
+        }
+    }
+}
+
+/// RailBridge's step against the library computing the same step: modal forces at both ends,
+/// their chord, the exact modal step, the outputs.
+fn bridge_ratio(failures: &mut Vec<String>) {
+    let params = BridgeParams::default();
+    let bridge = Bridge::new(&params).unwrap();
+    let d = bridge.discretise(H).unwrap();
+    let n = bridge.n_modes();
+    let (mut q, mut p, mut p_end, mut pdot) =
+        (vec![0.0; 2 * n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let x = [3.0, 5.5, 17.0, 19.5];
+    let f = [1e5; N_LOADS];
+    let mut library = || {
+        bridge.modal_force(black_box(&x), &f, &mut p);
+        bridge.modal_force(black_box(&x), &f, &mut p_end);
+        for ((d, &a), &b) in pdot.iter_mut().zip(&p).zip(&p_end) {
+            *d = (b - a) / H;
+        }
+        d.step(&mut q, &p, &pdot);
+        let mut out = [0.0; N_LOADS + 2];
+        for j in 0..N_LOADS {
+            out[j] = bridge.displacement(&q, x[j]);
+        }
+        out[N_LOADS] = bridge.displacement(&q, 0.5 * params.l);
+        out[N_LOADS + 1] = bridge.acceleration(&q, &p_end, 0.5 * params.l);
+        black_box(out);
+    };
+    let mut fmu = Fmu::new(railvib::fmi2::bridge::GUID, &[]);
+    let xs: Vec<u32> = (0..N_LOADS as u32).map(|j| bv::VR_X_LOAD + j).collect();
+    let fs: Vec<u32> = (0..N_LOADS as u32).map(|j| bv::VR_FORCE + j).collect();
+    assert_eq!(fmu.set(&xs, &x), fmi2Status::fmi2OK);
+    assert_eq!(fmu.set(&fs, &f), fmi2Status::fmi2OK);
+    let r = guard(
+        &mut || {
+            black_box(fmu.step());
+        },
+        &mut library,
+        STEP_BOUND,
+        PLAN,
+    );
+    fmu.assert_all_steps_made();
+    let what = "RailBridge fmi2DoStep".to_string();
+    if !report(&what, r, STEP_BOUND) {
+        failures.push(what);
+    }
+}
+
+/// The guard catches a step made slower on purpose: the old per-step ‖[A B]‖₁ check, switched
+/// on for one instance by [`SLOW_KNOB`] (read once, at instantiation).
+fn slowed_step_is_caught() {
+    let mut k = kernel(TrackModel::Elastic);
+    std::env::set_var(SLOW_KNOB, "1");
+    let mut slowed = vehicle(2);
+    std::env::remove_var(SLOW_KNOB);
+    let r = guard(
+        &mut || {
+            black_box(slowed.step());
+        },
+        &mut k,
+        STEP_BOUND,
+        PLAN,
+    );
+    slowed.assert_all_steps_made();
+    println!("slowed RailVehicle elastic fmi2DoStep: {r:?} (must exceed {STEP_BOUND}×)");
+    assert!(
+        r.is_err(),
+        "the guard let a step with the per-step ‖[A B]‖₁ check pass: {r:?}"
+    );
+}
+
+#[test]
+fn step_cost_stays_a_small_multiple_of_the_kernel() {
+    // The guard itself: a subject that does the reference's work five times is refused, the
+    // reference against itself passes.
+    let mut k = kernel(TrackModel::Rigid);
+    let mut k5 = kernel(TrackModel::Rigid);
+    let five = &mut || {
+        for _ in 0..5 {
+            k5();
+        }
+    };
+    let r = guard(five, &mut k, STEP_BOUND, PLAN);
+    assert!(r.is_err(), "five kernels passed as ≤ {STEP_BOUND}×: {r:?}");
+    let mut k1 = kernel(TrackModel::Rigid);
+    let r = guard(&mut k1, &mut k, 1.5, PLAN);
+    assert!(r.is_ok(), "a kernel against itself: {r:?}");
+
+    if cfg!(debug_assertions) {
+        println!("debug build: the FMU/kernel ratios are not judged");
+        return;
+    }
+    slowed_step_is_caught();
+    let mut failures = Vec::new();
+    vehicle_ratios(&mut failures);
+    bridge_ratio(&mut failures);
+    assert!(
+        failures.is_empty(),
+        "step cost above its bound (twice measured): {failures:?}"
+    );
+}
