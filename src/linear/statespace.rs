@@ -451,7 +451,10 @@ impl ColumnMajor {
 }
 
 /// The portable kernel: `out[i] = Σ_c packed[c][i]·z_c` over the columns of the segments
-/// (first column, entries of z) in order, fused (one rounding per term, from 0) or not.
+/// (first column, entries of z) in order, fused (one rounding per term, from 0) or not. The
+/// fused form is the reference of the FMA kernel's test: `libm::fma` rounds correctly
+/// everywhere, where `f64::mul_add` without the FMA instruction calls the C runtime's `fma`
+/// (mingw's is wrong in the last bit).
 #[inline(always)]
 fn cols<const FUSED: bool>(
     packed: &[f64],
@@ -465,7 +468,7 @@ fn cols<const FUSED: bool>(
             let col = &packed[c * rows..c * rows + out.len()];
             for (o, &p) in out.iter_mut().zip(col) {
                 *o = if FUSED {
-                    p.mul_add(zc, *o)
+                    libm::fma(p, zc, *o)
                 } else {
                     *o + p * zc
                 };

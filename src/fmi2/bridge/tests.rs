@@ -382,17 +382,29 @@ fn fmu_states_are_bit_identical_and_serialize() {
     assert_eq!(g.deserialize(&blob, &mut back), fmi2OK, "{}", g.last_log());
     assert_eq!(g.set_state(back), fmi2OK, "{}", g.last_log());
     assert_eq!(run(&g, 0.2, 300), first);
-    // Another n_modes: refused, naming it.
-    let h = Fmu::new_bridge();
-    h.init();
+    // Into a fresh default instance (n_modes = 10) and an initialised one with other
+    // parameters: the state's parameters are adopted, the span rebuilt, and the run continues
+    // bit for bit.
+    let fresh = Fmu::new_bridge();
     let mut other: fmi2FMUstate = null_mut();
-    assert_eq!(h.deserialize(&blob, &mut other), fmi2OK);
-    assert_eq!(h.set_state(other), fmi2Error);
-    assert!(
-        h.last_log().contains("n_modes = 6 vs 10"),
-        "{}",
-        h.last_log()
+    assert_eq!(fresh.deserialize(&blob, &mut other), fmi2OK);
+    assert_eq!(fresh.set_state(other), fmi2OK, "{}", fresh.last_log());
+    assert_eq!(fresh.state(), MachineState::StepComplete);
+    let mut n = 0;
+    // SAFETY: one-element arrays.
+    assert_eq!(
+        unsafe { fmi2GetInteger(fresh.0, &VR_N_MODES, 1, &mut n) },
+        fmi2OK
     );
+    assert_eq!(n, 6);
+    assert_eq!(run(&fresh, 0.2, 300), first);
+    let h = Fmu::new_bridge();
+    h.set_real(&[EI], &[1e10]);
+    h.init();
+    run(&h, 0.0, 3);
+    assert_eq!(h.set_state(other), fmi2OK, "{}", h.last_log());
+    assert_eq!(h.real(EI), BridgeParams::default().ei);
+    assert_eq!(run(&h, 0.2, 300), first);
     // A RailVehicle state or blob is not a RailBridge one.
     let v = Fmu::with_guid("bridge", crate::fmi2::vehicle::GUID);
     let mut vs: fmi2FMUstate = null_mut();
@@ -414,6 +426,134 @@ fn fmu_states_are_bit_identical_and_serialize() {
     g.free_state(&mut back);
     f.free_state(&mut st);
     assert!(st.is_null());
+}
+
+/// fmi2GetRealOutputDerivatives against central differences of the outputs, redoing the
+/// last step over h ± δ, h ± 2δ from the state before it. That continues the same trajectory
+/// when the step's modal force does not depend on the step size: forces varying linearly at
+/// fixed positions (ṗ exact), a span in free vibration under points moving at 30 m/s (the
+/// loads' motion in `rail_z`: ∂z/∂x, ∂²z/∂x²), and held loads. (A force moving *with* its
+/// load has a chord that changes with the step size, so differences over h ± δ would not
+/// measure its time derivative.) A load before the span has rail_z = 0 and derivatives 0.
+#[test]
+fn output_derivatives_match_central_differences_of_the_outputs() {
+    let outs = [
+        RAIL_Z[0],
+        RAIL_Z[1],
+        RAIL_Z[2],
+        RAIL_Z[3],
+        VR_Z_MIDSPAN,
+        VR_ACC_MIDSPAN,
+    ];
+    let w = 2.0 * std::f64::consts::PI * 3.0;
+    let varying = move |f: &Fmu, t: f64| {
+        for j in 0..4 {
+            let force = 1e5 * (1.0 + 0.3 * (w * t + j as f64).sin());
+            let dforce = 1e5 * 0.3 * w * (w * t + j as f64).cos();
+            f.set_real(&[FORCE[j], X_LOAD[j]], &[force, 3.0 + 5.0 * j as f64]);
+            f.set_ders(&[FORCE[j]], &[dforce]);
+        }
+    };
+    let free = move |f: &Fmu, t: f64| {
+        let force = if t < 0.1 { 1e5 } else { 0.0 };
+        for j in 0..4 {
+            f.set_real(
+                &[FORCE[j], X_LOAD[j]],
+                &[force, 30.0 * t + 4.0 - 2.5 * j as f64],
+            );
+            f.set_ders(&[X_LOAD[j]], &[30.0]);
+        }
+    };
+    let held = move |f: &Fmu, t: f64| {
+        for j in 0..4 {
+            f.set_real(
+                &[FORCE[j], X_LOAD[j]],
+                &[1e5, 30.0 * t + 4.0 - 2.5 * j as f64],
+            );
+        }
+    };
+    type Drive<'a> = &'a dyn Fn(&Fmu, f64);
+    let cases: [(&str, Drive); 3] = [
+        ("varying forces", &varying),
+        ("free vibration, moving points", &free),
+        ("held loads", &held),
+    ];
+    for (name, drive) in cases {
+        let f = Fmu::new_bridge();
+        f.set_real(&[ZETA], &[0.05]);
+        drive(&f, 0.0);
+        f.init();
+        let h = 1e-3;
+        for k in 0..150 {
+            let t = k as f64 * h;
+            drive(&f, t);
+            assert_eq!(f.step(t, h), fmi2OK);
+        }
+        let errs = f.derivative_errors(0.15, h, 1e-5, drive, &outs);
+        eprintln!(
+            "RailBridge, {name}: FD vs exact, order 1 {:.1e} ({} outputs), order 2 {:.1e} ({} outputs)",
+            errs[0].0, errs[0].1, errs[1].0, errs[1].1
+        );
+        assert!(errs[0].1 == 6 && errs[1].1 == 6, "{name}: {errs:?}");
+        assert!(
+            errs[0].0 < 1e-6,
+            "{name}: first derivatives {:e}",
+            errs[0].0
+        );
+        assert!(
+            errs[1].0 < 1e-5,
+            "{name}: second derivatives {:e}",
+            errs[1].0
+        );
+    }
+    // A load before the span: 0, and so are its derivatives.
+    let f = Fmu::new_bridge();
+    f.set_real(&FORCE, &[1e5; 4]);
+    f.set_real(&X_LOAD, &[10.0, -1.0, -2.0, -3.0]);
+    f.init();
+    f.set_ders(&X_LOAD, &[30.0; 4]);
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    for order in [1, 2] {
+        let (st, d) = f.output_ders(&RAIL_Z, order);
+        assert_eq!(st, fmi2OK);
+        assert!(d[0] != 0.0 && d[1..] == [0.0; 3], "{d:?}");
+    }
+    assert_eq!(f.output_ders(&[FORCE[0]], 1).0, fmi2Error);
+    assert!(f.last_log().contains("is not a Real output"));
+}
+
+/// fmi2GetFMUstate in Error, and fmi2CancelStep (fmi2Discard, instance usable), on RailBridge.
+#[test]
+fn states_in_error_and_cancel_step() {
+    let f = Fmu::new_bridge();
+    f.set_real(&FORCE, &[1e5; 4]);
+    f.set_real(&X_LOAD, &[5.0, 7.5, 12.5, 15.0]);
+    f.init();
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    // SAFETY: valid component.
+    assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
+    assert!(f.last_log().contains("nothing was cancelled"));
+    assert_eq!(f.step(1e-3, 1e-3), fmi2OK, "{}", f.last_log());
+    let outs = [RAIL_Z[0], RAIL_Z[3], VR_Z_MIDSPAN, VR_ACC_MIDSPAN];
+    let (_, before) = f.get_real(&outs);
+    assert_eq!(f.step(0.0, 1e-3), fmi2Error, "wrong communication point");
+    assert_eq!(f.state(), MachineState::Error);
+    let mut st: fmi2FMUstate = null_mut();
+    assert_eq!(f.get_state(&mut st), fmi2OK, "{}", f.last_log());
+    let blob = f.serialize(st);
+    let g = Fmu::new_bridge();
+    let mut back: fmi2FMUstate = null_mut();
+    assert_eq!(g.deserialize(&blob, &mut back), fmi2OK, "{}", g.last_log());
+    assert_eq!(g.set_state(back), fmi2OK);
+    assert_eq!(g.state(), MachineState::Error);
+    let after = g.get_real(&outs).1;
+    assert_eq!(
+        before.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        after.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+    assert!(before.iter().all(|&v| v != 0.0));
+    f.free_state(&mut st);
+    g.free_state(&mut back);
 }
 
 #[test]
