@@ -287,6 +287,45 @@ impl Core {
         &self.log.records
     }
 
+    /// Checks one derivative given to `fmi2SetRealInputDerivatives` for the input `name`:
+    /// an order below 1 or a non-finite value fails; orders 1 and 2 are returned for the model
+    /// to use; a higher order is logged as a warning, ignored (`None`) and turns `status` into
+    /// fmi2Warning (OMSimulator sends the source FMU's maxOutputDerivativeOrder, whatever it is).
+    pub(crate) fn input_derivative_order(
+        &mut self,
+        name: &str,
+        order: i32,
+        value: f64,
+        status: &mut fmi2Status,
+    ) -> Result<Option<usize>, Failure> {
+        if order < 1 {
+            return Err(fail!(
+                self,
+                "fmi2SetRealInputDerivatives: order {order} for {name}: the order of a \
+                 derivative is at least 1"
+            ));
+        }
+        if !value.is_finite() {
+            return Err(fail!(
+                self,
+                "fmi2SetRealInputDerivatives: derivative of {name} = {value} is not a finite number"
+            ));
+        }
+        if order > 2 {
+            *status = fmi2Status::fmi2Warning;
+            self.log(
+                fmi2Status::fmi2Warning,
+                Category::Warning,
+                format_args!(
+                    "fmi2SetRealInputDerivatives: order {order} for {name} ignored: derivatives \
+                     up to order 2 are used (the input is taken as a quadratic over the step)"
+                ),
+            );
+            return Ok(None);
+        }
+        Ok(Some(order as usize))
+    }
+
     /// Logs a message (status, category) through the importer's logger.
     pub fn log(&mut self, status: fmi2Status, cat: Category, args: fmt::Arguments<'_>) {
         self.log.log(status, cat, args);

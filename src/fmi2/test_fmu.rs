@@ -92,7 +92,11 @@ impl TestFmu {
     }
 
     pub(crate) fn set_ders(&self, vr: &[u32], d: &[f64]) -> fmi2Status {
-        let order = vec![1; vr.len()];
+        self.set_ders_of_order(vr, 1, d)
+    }
+
+    pub(crate) fn set_ders_of_order(&self, vr: &[u32], order: i32, d: &[f64]) -> fmi2Status {
+        let order = vec![order; vr.len()];
         // SAFETY: arrays of equal length.
         unsafe {
             fmi2SetRealInputDerivatives(self.0, vr.as_ptr(), vr.len(), order.as_ptr(), d.as_ptr())

@@ -127,6 +127,10 @@ pub struct Inputs {
     pub force_der: [f64; N_LOADS],
     /// d x_j/dt for the next step, m/s.
     pub x_der: [f64; N_LOADS],
+    /// d² force_j/dt² for the next step, N/s².
+    pub force_der2: [f64; N_LOADS],
+    /// d² x_j/dt² for the next step, m/s².
+    pub x_der2: [f64; N_LOADS],
 }
 
 /// The built span of an initialised instance and its preallocated work space.
@@ -640,6 +644,7 @@ impl Slave for Instance {
             "fmi2SetRealInputDerivatives(nvr = {})",
             vrs.len()
         ));
+        let mut status = fmi2Status::fmi2OK;
         for ((&vr, &order), &x) in vrs.iter().zip(orders.iter()).zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
             if !matches!(kind, Some(VarKind::Force(_) | VarKind::XLoad(_))) {
@@ -648,28 +653,19 @@ impl Slave for Instance {
                     "fmi2SetRealInputDerivatives: value reference {vr} is not a Real input"
                 ));
             }
-            if order != 1 {
-                return Err(fail!(
-                    self.core,
-                    "fmi2SetRealInputDerivatives: order {order} for {}: only first derivatives \
-                     (order 1) are used (the modal force is linear over a step)",
-                    self.vars.name(vr)
-                ));
-            }
-            if !x.is_finite() {
-                return Err(fail!(
-                    self.core,
-                    "fmi2SetRealInputDerivatives: derivative of {} = {x} is not a finite number",
-                    self.vars.name(vr)
-                ));
-            }
-            match kind {
-                Some(VarKind::Force(j)) => self.io.force_der[j] = x,
-                Some(VarKind::XLoad(j)) => self.io.x_der[j] = x,
+            let name = self.vars.name(vr);
+            let order = self
+                .core
+                .input_derivative_order(name, order, x, &mut status)?;
+            match (kind, order) {
+                (Some(VarKind::Force(j)), Some(1)) => self.io.force_der[j] = x,
+                (Some(VarKind::XLoad(j)), Some(1)) => self.io.x_der[j] = x,
+                (Some(VarKind::Force(j)), Some(2)) => self.io.force_der2[j] = x,
+                (Some(VarKind::XLoad(j)), Some(2)) => self.io.x_der2[j] = x,
                 _ => {}
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(status)
     }
 
     fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
@@ -742,12 +738,15 @@ impl Slave for Instance {
         // The modal force is taken linear over the step between its values at the loads'
         // positions and forces at both ends (the chord, not the tangent ṗ at the start): a
         // load that leaves the span during the step then ends with zero force instead of
-        // being pushed on past the support. Without input derivatives it is held.
+        // being pushed on past the support. Without input derivatives it is held; with them
+        // the end values are those of the inputs' Taylor polynomial (order 1 or 2).
         let mut x_end = io.x;
         let mut f_end = io.force;
+        let mut x_rate = io.x_der;
         for j in 0..N_LOADS {
-            x_end[j] += h * io.x_der[j];
-            f_end[j] += h * io.force_der[j];
+            x_end[j] += h * io.x_der[j] + 0.5 * h * h * io.x_der2[j];
+            f_end[j] += h * io.force_der[j] + 0.5 * h * h * io.force_der2[j];
+            x_rate[j] += h * io.x_der2[j];
         }
         sim.bridge.modal_force(&io.x, &io.force, &mut sim.p);
         sim.bridge.modal_force(&x_end, &f_end, &mut sim.p_end);
@@ -769,10 +768,12 @@ impl Slave for Instance {
         }
         self.outputs = outputs;
         // For fmi2GetRealOutputDerivatives (p_end and pdot are this step's already).
-        (sim.x_end, sim.x_rate) = (x_end, io.x_der);
+        (sim.x_end, sim.x_rate) = (x_end, x_rate);
         self.core.time = t + h;
         self.io.force_der = [0.0; N_LOADS];
         self.io.x_der = [0.0; N_LOADS];
+        self.io.force_der2 = [0.0; N_LOADS];
+        self.io.x_der2 = [0.0; N_LOADS];
         Ok(fmi2Status::fmi2OK)
     }
 

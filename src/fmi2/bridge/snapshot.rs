@@ -23,8 +23,8 @@
 //! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error (u32) |
 //! | 44 | 36 | parameter block: L, EI, mu, zeta (f64), n_modes (i32) |
 //! | 80 | 8 + 8 | start time, time (f64) |
-//! | 96 | 16 × 8 | force[1..4], x_load[1..4], their derivatives for the next step (f64) |
-//! | 224 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
+//! | 96 | 24 × 8 | force[1..4], x_load[1..4], their first and second derivatives for the next step (f64) |
+//! | 288 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
 //! | | 4 + 8·6 | n_out (u32) = 6, output buffer rail_z[1..4], z_midspan, acc_midspan (f64) |
 //! | | 8 × 8 | x_load[1..4] at the end of the last step, their velocities over it (f64) |
 //! | | 2 × 8·n_q/2 | modal force at the end of the last step, its rate over it (f64) |
@@ -103,7 +103,7 @@ impl Snapshot {
         Envelope::OVERHEAD
             + SETTINGS
             + 16
-            + 16 * 8
+            + 24 * 8
             + 4
             + 8 * self.q.len()
             + 4
@@ -124,6 +124,8 @@ impl Snapshot {
             .chain(&io.x)
             .chain(&io.force_der)
             .chain(&io.x_der)
+            .chain(&io.force_der2)
+            .chain(&io.x_der2)
         {
             out.extend_from_slice(&v.to_le_bytes());
         }
@@ -174,6 +176,8 @@ impl Snapshot {
             .chain(io.x.iter_mut())
             .chain(io.force_der.iter_mut())
             .chain(io.x_der.iter_mut())
+            .chain(io.force_der2.iter_mut())
+            .chain(io.x_der2.iter_mut())
         {
             *v = r.f64()?;
         }

@@ -211,6 +211,57 @@ fn input_derivatives_make_the_force_linear_over_the_step() {
     assert!(with < 1e-2 * reference.abs(), "{with} vs {reference}");
 }
 
+/// Second input derivatives (order 2, as OMSimulator sends them) make the end values of the
+/// step's chord those of the inputs' quadratic. The modal force Σ F·φ(x) is not polynomial in
+/// the load's path, so the chord stays an approximation: for a braking load,
+/// x = v·t − ½·a·t², under a force growing as c·t², the 5-ms run errs about a third less with
+/// orders 1 and 2 than with order 1 alone (measured 5.2e-8 against 8.1e-8 m) against a 50-µs
+/// reference. An order 3 is ignored with fmi2Warning.
+#[test]
+fn second_input_derivatives_give_the_chord_exact_end_values() {
+    let (v, a, c) = (40.0, 8.0, 2e5);
+    let run = |h: f64, second: bool, third: bool| -> f64 {
+        let f = Fmu::new_bridge();
+        f.init();
+        let n = (0.5 / h).round() as usize;
+        for k in 0..n {
+            let t = k as f64 * h;
+            f.set_real(
+                &[FORCE[0], X_LOAD[0]],
+                &[5e4 + c * t * t, v * t - 0.5 * a * t * t],
+            );
+            assert_eq!(
+                f.set_ders(&[FORCE[0], X_LOAD[0]], &[2.0 * c * t, v - a * t]),
+                fmi2OK
+            );
+            if second {
+                assert_eq!(
+                    f.set_ders_of_order(&[FORCE[0], X_LOAD[0]], 2, &[2.0 * c, -a]),
+                    fmi2OK
+                );
+            }
+            if third {
+                assert_eq!(f.set_ders_of_order(&[FORCE[0]], 3, &[1e9]), fmi2Warning);
+                assert!(f.last_log().contains("order 3 for force[1] ignored"));
+            }
+            assert_eq!(f.step(t, h), fmi2OK);
+        }
+        f.real(VR_Z_MIDSPAN)
+    };
+    let reference = run(5e-5, true, false);
+    let first = (run(5e-3, false, false) - reference).abs();
+    let second = (run(5e-3, true, false) - reference).abs();
+    println!(
+        "braking, growing load at 5 ms: error {second:e} with order 2, {first:e} order 1 only"
+    );
+    assert!(second < 0.8 * first, "{second} vs {first}");
+    assert_eq!(
+        run(5e-3, true, true),
+        run(5e-3, true, false),
+        "order 3 changes nothing"
+    );
+}
+
 #[test]
 fn bad_inputs_parameters_and_call_sequences_are_refused_with_the_name() {
     let f = Fmu::new_bridge();

@@ -1094,39 +1094,16 @@ impl Instance {
                     "fmi2SetRealInputDerivatives: value reference {vr} is not a Real input"
                 ));
             }
-            if order < 1 {
-                return Err(fail!(
-                    self.core,
-                    "fmi2SetRealInputDerivatives: order {order} for {}: the order of a \
-                     derivative is at least 1",
-                    self.vars.name(vr)
-                ));
-            }
-            if !x.is_finite() {
-                return Err(fail!(
-                    self.core,
-                    "fmi2SetRealInputDerivatives: derivative of {} = {x} is not a finite number",
-                    self.vars.name(vr)
-                ));
-            }
+            let name = self.vars.name(vr);
+            let order = self
+                .core
+                .input_derivative_order(name, order, x, &mut status)?;
             match (kind, order) {
-                (Some(VarKind::Input(j)), 1) => self.io.eta_der[j] = x,
-                (Some(VarKind::RailZ(j)), 1) => self.io.rail_z_der[j] = x,
-                (Some(VarKind::Input(j)), 2) => self.io.eta_der2[j] = x,
-                (Some(VarKind::RailZ(j)), 2) => self.io.rail_z_der2[j] = x,
-                _ => {
-                    status = fmi2Status::fmi2Warning;
-                    let name = self.vars.name(vr);
-                    self.core.log(
-                        fmi2Status::fmi2Warning,
-                        Category::Warning,
-                        format_args!(
-                            "fmi2SetRealInputDerivatives: order {order} for {name} ignored: \
-                             derivatives up to order 2 are used (the input is integrated \
-                             exactly as a quadratic over the step)"
-                        ),
-                    );
-                }
+                (Some(VarKind::Input(j)), Some(1)) => self.io.eta_der[j] = x,
+                (Some(VarKind::RailZ(j)), Some(1)) => self.io.rail_z_der[j] = x,
+                (Some(VarKind::Input(j)), Some(2)) => self.io.eta_der2[j] = x,
+                (Some(VarKind::RailZ(j)), Some(2)) => self.io.rail_z_der2[j] = x,
+                _ => {}
             }
         }
         Ok(status)
