@@ -70,7 +70,7 @@ use crate::fmi2::log::Category;
 use crate::fmi2::machine::{fail, Core, Failure, Func, MachineState, Res, Slave, TIME_TOLERANCE};
 use crate::fmi2::types::*;
 use crate::fmi2::variable::VarIndex;
-use crate::linear::statespace::{Discrete, OutputMap, Signal, StateSpace};
+use crate::linear::statespace::{ColumnMajor, Discrete, OutputMap, Signal, StateSpace};
 use crate::linear::SecondOrder;
 use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G, N_INPUTS};
 use crate::params::{Params, PARAMS};
@@ -233,17 +233,23 @@ impl DiscreteCache {
         }
     }
 
-    fn get(&mut self, ss: &StateSpace, h: f64) -> &Discrete {
+    /// The discretisation for step h, computed on the first use of h; `None` if h is too
+    /// large to discretise ([`StateSpace::max_step`]). That bound is checked on a miss only:
+    /// a cached h passed it, and ‖[A B]‖₁ costs more than the step itself.
+    fn get(&mut self, ss: &StateSpace, out: &DMatrix<f64>, h: f64) -> Option<&Discrete> {
         self.tick += 1;
         let key = h.to_bits();
         let slot = match self.entries.iter().position(|e| e.0 == key) {
             Some(i) => i,
             None => {
+                if h > ss.max_step() {
+                    return None;
+                }
                 #[cfg(test)]
                 {
                     self.misses += 1;
                 }
-                let d = Discrete::new(ss, h);
+                let d = Discrete::with_outputs(ss, h, out);
                 if self.entries.len() < DISCRETE_CACHE {
                     self.entries.push((key, 0, d));
                     self.entries.len() - 1
@@ -257,71 +263,102 @@ impl DiscreteCache {
             }
         };
         self.entries[slot].1 = self.tick;
-        &self.entries[slot].2
+        Some(&self.entries[slot].2)
     }
 }
 
-/// The output map y = C_x x + D_u u + D_u̇ u̇ as one sparse matrix over z = [x; u; u̇], exact
-/// zeros left out. Most outputs read one entry of z (displacements, velocities on the elastic
-/// track): those are single products; the others (accelerations, contact forces, velocities
-/// on the rigid track) are compressed rows. Rows without entries are 0.
+/// The output map y = C_x x + D_u u + D_u̇ u̇ over z = [x; u; u̇]: most outputs are one entry
+/// 1 of z (displacements, velocities on the elastic track): copies; some are 0 (coordinates
+/// the track model lacks); the others (carbody accelerations, contact forces, velocities on
+/// the rigid track) are the rows of one dense matrix, multiplied by the state kernel's
+/// column-wise fused multiply–adds.
 pub(crate) struct SparseOutputs {
-    /// (output, column in z, value) of the outputs with exactly one entry.
-    single: Vec<(usize, usize, f64)>,
-    /// The outputs with two or more entries; row k's entries are `start[k]..start[k + 1]`.
-    rows: Vec<usize>,
-    start: Vec<usize>,
-    col: Vec<usize>,
-    val: Vec<f64>,
+    /// (output, column in z): y = z[column].
+    copies: Vec<(usize, usize)>,
+    /// Outputs without entries (0).
+    zeros: Vec<usize>,
+    /// The outputs computed by `dense`, in its row order.
+    dense_rows: Vec<usize>,
+    /// Those rows of [C | D_u | D_u̇] (the step computes them with the state,
+    /// [`Discrete::with_outputs`]).
+    dense_m: DMatrix<f64>,
+    dense: ColumnMajor,
 }
 
 impl SparseOutputs {
     fn new(out: &OutputMap) -> Self {
         let (n_rows, nx) = out.cx.shape();
-        let mut s = SparseOutputs {
-            single: Vec::new(),
-            rows: Vec::new(),
-            start: vec![0],
-            col: Vec::new(),
-            val: Vec::new(),
+        let mut copies = Vec::new();
+        let mut zeros = Vec::new();
+        let mut dense_rows = Vec::new();
+        let z_row = |i: usize, c: usize| {
+            if c < nx {
+                out.cx[(i, c)]
+            } else if c < nx + N_INPUTS {
+                out.du[(i, c - nx)]
+            } else {
+                out.ddu[(i, c - nx - N_INPUTS)]
+            }
         };
+        let nz = nx + 2 * N_INPUTS;
         for i in 0..n_rows {
-            let entries: Vec<(usize, f64)> = (0..nx)
-                .map(|c| (c, out.cx[(i, c)]))
-                .chain((0..N_INPUTS).map(|j| (nx + j, out.du[(i, j)])))
-                .chain((0..N_INPUTS).map(|j| (nx + N_INPUTS + j, out.ddu[(i, j)])))
+            let entries: Vec<(usize, f64)> = (0..nz)
+                .map(|c| (c, z_row(i, c)))
                 .filter(|&(_, v)| v != 0.0)
                 .collect();
             match entries[..] {
-                [] => {}
-                [(c, v)] => s.single.push((i, c, v)),
-                _ => {
-                    s.rows.push(i);
-                    for (c, v) in entries {
-                        s.col.push(c);
-                        s.val.push(v);
-                    }
-                    s.start.push(s.col.len());
-                }
+                [] => zeros.push(i),
+                [(c, 1.0)] => copies.push((i, c)),
+                _ => dense_rows.push(i),
             }
         }
-        s
+        let m = DMatrix::from_fn(dense_rows.len(), nz, |r, c| z_row(dense_rows[r], c));
+        SparseOutputs {
+            copies,
+            zeros,
+            dense: ColumnMajor::new(&m),
+            dense_m: m,
+            dense_rows,
+        }
     }
 
-    /// y = S·z into `y` (every output written; no allocation).
-    pub(crate) fn apply(&self, z: &[f64], y: &mut [f64]) {
-        y.fill(0.0);
-        for &(i, c, v) in &self.single {
-            y[i] = v * z[c];
+    /// Where each output is in [`Simulation::map_out`] (2n = `nx` state entries, the dense
+    /// rows, u, u̇, 0).
+    fn gather(&self, nx: usize) -> Result<[u16; N_OUT], String> {
+        let p = self.dense_rows.len();
+        let zero = nx + p + 2 * N_INPUTS;
+        let mut g = [zero; N_OUT];
+        for &(i, c) in &self.copies {
+            // z = [x; u; u̇]: x in front, the inputs after the dense rows.
+            g[i] = if c < nx { c } else { c + p };
         }
-        for (k, &i) in self.rows.iter().enumerate() {
-            let (a, b) = (self.start[k], self.start[k + 1]);
-            let mut terms = self.col[a..b].iter().zip(&self.val[a..b]);
-            let mut sum = terms.next().map_or(0.0, |(&c, &v)| v * z[c]);
-            for (&c, &v) in terms {
-                sum += v * z[c];
-            }
-            y[i] = sum;
+        for (r, &i) in self.dense_rows.iter().enumerate() {
+            g[i] = nx + r;
+        }
+        let mut out = [0u16; N_OUT];
+        for (o, v) in out.iter_mut().zip(g) {
+            *o = u16::try_from(v).map_err(|_| "internal: output map too large".to_string())?;
+        }
+        Ok(out)
+    }
+
+    /// The number of dense rows (the length of [`SparseOutputs::apply`]'s `work`).
+    pub(crate) fn dense_len(&self) -> usize {
+        self.dense_rows.len()
+    }
+
+    /// y = S·z into `y` (every output written; no allocation); `work` has one entry per
+    /// dense row.
+    pub(crate) fn apply(&self, z: &[f64], y: &mut [f64], work: &mut [f64]) {
+        for &i in &self.zeros {
+            y[i] = 0.0;
+        }
+        for &(i, c) in &self.copies {
+            y[i] = z[c];
+        }
+        self.dense.mul(z, work);
+        for (&i, &v) in self.dense_rows.iter().zip(work.iter()) {
+            y[i] = v;
         }
     }
 }
@@ -337,6 +374,10 @@ pub struct Inputs {
     pub rail_z: [f64; N_INPUTS],
     /// d rail_z_j/dt for the next step, m/s.
     pub rail_z_der: [f64; N_INPUTS],
+    /// d²η_j/dt² for the next step, m/s² (order 2; not in serialized FMU states).
+    pub eta_der2: [f64; N_INPUTS],
+    /// d² rail_z_j/dt² for the next step, m/s² (order 2; not in serialized FMU states).
+    pub rail_z_der2: [f64; N_INPUTS],
 }
 
 /// The built model of an initialised instance and its preallocated work space.
@@ -349,9 +390,17 @@ struct Simulation {
     /// ∂y₀/∂u₀ of the initial outputs (N_OUT×4).
     init_jacobian: DMatrix<f64>,
     x: DVector<f64>,
-    scratch: DVector<f64>,
     /// z = [x; u; u̇] for the output map.
     z: Vec<f64>,
+    /// The dense rows of the output map (work space of [`SparseOutputs::apply`]).
+    dense_y: Vec<f64>,
+    /// [`Discrete::map`]'s result: x_{k+1}, then the dense output rows; after them the
+    /// input's value and rate at the end of the step, and a 0.
+    map_out: Vec<f64>,
+    /// Where each output is in `map_out`.
+    gather: [u16; N_OUT],
+    /// The outputs of the step being made (copied to the instance once they are finite).
+    y: [f64; N_OUT],
     cache: DiscreteCache,
     generator: Option<Generator>,
     positions: [f64; N_INPUTS],
@@ -488,14 +537,18 @@ impl Simulation {
         } else {
             None
         };
+        let sparse_out = SparseOutputs::new(&out);
         Ok(Simulation {
             fingerprint: s.fingerprint(),
-            sparse_out: SparseOutputs::new(&out),
+            dense_y: vec![0.0; sparse_out.dense_rows.len()],
+            map_out: vec![0.0; 2 * n + sparse_out.dense_rows.len() + 2 * N_INPUTS + 1],
+            gather: sparse_out.gather(2 * n)?,
+            sparse_out,
             x_eq,
             init_jacobian,
             x: DVector::zeros(2 * n),
-            scratch: DVector::zeros(2 * n),
             z: vec![0.0; 2 * n + 2 * N_INPUTS],
+            y: [0.0; N_OUT],
             cache: DiscreteCache::new(),
             generator,
             positions: p.wheelset_positions(),
@@ -510,25 +563,26 @@ impl Simulation {
     /// The input over the step starting at t: the generator's exact value and rate, or the
     /// inputs with the derivatives given for this step; on the external track (5) plus the
     /// rail displacement and its derivative.
-    fn input_at(&self, t: f64, io: &Inputs) -> ([f64; N_INPUTS], [f64; N_INPUTS]) {
-        let (mut u, mut du) = match &self.generator {
+    fn input_at(&self, t: f64, io: &Inputs) -> ([f64; N_INPUTS], [f64; N_INPUTS], [f64; N_INPUTS]) {
+        let (mut u, mut du, mut ddu) = match &self.generator {
             Some(g) => {
                 let mut u = [0.0; N_INPUTS];
                 let mut du = [0.0; N_INPUTS];
                 for j in 0..N_INPUTS {
                     (u[j], du[j]) = g.eval_time(t, self.positions[j]);
                 }
-                (u, du)
+                (u, du, [0.0; N_INPUTS])
             }
-            None => (io.eta, io.eta_der),
+            None => (io.eta, io.eta_der, io.eta_der2),
         };
         if self.external {
             for j in 0..N_INPUTS {
                 u[j] += io.rail_z[j];
                 du[j] += io.rail_z_der[j];
+                ddu[j] += io.rail_z_der2[j];
             }
         }
-        (u, du)
+        (u, du, ddu)
     }
 
     /// y = C_x x + D_u u + D_u̇ u̇ into `outputs` (no allocation).
@@ -541,8 +595,21 @@ impl Simulation {
         let nx = self.x.len();
         self.z[..nx].copy_from_slice(self.x.as_slice());
         self.z[nx..nx + N_INPUTS].copy_from_slice(u);
-        self.z[nx + N_INPUTS..].copy_from_slice(du);
-        self.sparse_out.apply(&self.z, outputs);
+        self.z[nx + N_INPUTS..nx + 2 * N_INPUTS].copy_from_slice(du);
+        self.sparse_out.apply(&self.z, outputs, &mut self.dense_y);
+    }
+
+    /// The outputs of the step from `map_out` (x_{k+1}, the dense output rows, then
+    /// `u_end`, `du_end` and a 0 written here) into [`Simulation::y`], one gather; x is left
+    /// unchanged. False if the new state or an output is not finite.
+    fn step_outputs(&mut self, u_end: &[f64; N_INPUTS], du_end: &[f64; N_INPUTS]) -> bool {
+        let tail = self.map_out.len() - 2 * N_INPUTS - 1;
+        self.map_out[tail..tail + N_INPUTS].copy_from_slice(u_end);
+        self.map_out[tail + N_INPUTS..tail + 2 * N_INPUTS].copy_from_slice(du_end);
+        for (y, &k) in self.y.iter_mut().zip(&self.gather) {
+            *y = self.map_out[usize::from(k)];
+        }
+        all_finite(&self.map_out[..self.x.len()]) && all_finite(&self.y)
     }
 
     /// Static equilibrium with the input u, and the outputs there.
@@ -574,20 +641,55 @@ pub struct Instance {
     /// `contact_lost[j]` at the end of the last step (or at initialisation).
     contact_lost: [bool; N_INPUTS],
     sim: Option<Box<Simulation>>,
+    /// [`SLOW_STEP_KNOB`] was set at instantiation.
+    slow_step: bool,
+    /// The fast path of `fmi2GetReal` / `fmi2SetReal`, indexed by value reference (up to the
+    /// last output): output index + 1 of an `Output`, `eta` index + 1 of an `Input` (as
+    /// `0x80 | j`), 0 for anything else (the general path).
+    fast_vr: Vec<u8>,
 }
+
+/// [`Instance::fast_vr`] of a variable table.
+fn fast_vr_table(vars: &VarIndex<VarKind>) -> Vec<u8> {
+    let mut t = Vec::new();
+    for v in vars.table() {
+        let code = match v.kind {
+            VarKind::Output(i) => u8::try_from(i + 1).ok().filter(|c| *c < 0x80),
+            VarKind::Input(j) => u8::try_from(j).ok().filter(|c| *c < 0x7f).map(|c| 0x80 | c),
+            _ => None,
+        };
+        if let Some(code) = code {
+            let vr = v.vr as usize;
+            if t.len() <= vr {
+                t.resize(vr + 1, 0);
+            }
+            t[vr] = code;
+        }
+    }
+    t
+}
+
+/// Environment variable for the step-cost guard (`tests/step_cost.rs`): when it is set as an
+/// instance is created, that instance's `fmi2DoStep` recomputes ‖[A B]‖₁ on every step, the
+/// cost issue 16 removed, so that the guard can be shown to catch it. Read once, in
+/// [`Instance::new`]; unset, a step pays one predictable branch.
+pub const SLOW_STEP_KNOB: &str = "RAILVIB_TEST_SLOW_STEP";
 
 impl Instance {
     /// A new instance in state Instantiated with the default parameters (seed 001, rigid
     /// track, inputs as the irregularity source).
     pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
+        let vars = VarIndex::new(variables());
         Instance {
             core: Core::new(name, callbacks, logging_on),
-            vars: VarIndex::new(variables()),
+            fast_vr: fast_vr_table(&vars),
+            vars,
             settings: Settings::default(),
             io: Inputs::default(),
             outputs: [0.0; N_OUT],
             contact_lost: [false; N_INPUTS],
             sim: None,
+            slow_step: std::env::var_os(SLOW_STEP_KNOB).is_some(),
         }
     }
 
@@ -623,7 +725,7 @@ impl Instance {
     fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
-            let (u, du) = sim.input_at(self.core.time, &self.io);
+            let (u, du, _) = sim.input_at(self.core.time, &self.io);
             sim.equilibrium(&u, &du, &mut self.outputs);
             sim.last = InputJet {
                 u,
@@ -721,6 +823,12 @@ impl Instance {
             self.initial_state(Func::GetReal)?;
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
+            if let Some(&code) = self.fast_vr.get(*vr as usize) {
+                if code != 0 && code < 0x80 {
+                    *out = self.outputs[usize::from(code) - 1];
+                    continue;
+                }
+            }
             *out = match self.vars.kind_of(*vr) {
                 Some(VarKind::Input(j)) => self.io.eta[j],
                 Some(VarKind::RailZ(j)) => self.io.rail_z[j],
@@ -750,6 +858,12 @@ impl Instance {
         self.core
             .trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
+            if let Some(&code) = self.fast_vr.get(vr as usize) {
+                if code >= 0x80 && x.is_finite() {
+                    self.io.eta[usize::from(code & 0x7f)] = x;
+                    continue;
+                }
+            }
             let kind = self.vars.kind_of(vr);
             let is_param = matches!(kind, Some(VarKind::RealParam(_) | VarKind::ExtraReal(_)));
             if is_param && self.core.state == MachineState::StepComplete {
@@ -957,7 +1071,9 @@ impl Instance {
         Ok(fmi2Status::fmi2OK)
     }
 
-    /// `fmi2SetRealInputDerivatives`: first derivatives of inputs for the next step.
+    /// `fmi2SetRealInputDerivatives`: first (order 1) and second (order 2) derivatives of
+    /// inputs at the start of the next step, which then integrates the input
+    /// u + τu̇ + τ²ü/2 exactly; a higher order is ignored with fmi2Warning.
     pub fn set_real_input_derivatives(
         &mut self,
         vrs: &[u32],
@@ -969,6 +1085,7 @@ impl Instance {
             "fmi2SetRealInputDerivatives(nvr = {})",
             vrs.len()
         ));
+        let mut status = fmi2Status::fmi2OK;
         for ((&vr, &order), &x) in vrs.iter().zip(orders.iter()).zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
             if !matches!(kind, Some(VarKind::Input(_) | VarKind::RailZ(_))) {
@@ -977,28 +1094,19 @@ impl Instance {
                     "fmi2SetRealInputDerivatives: value reference {vr} is not a Real input"
                 ));
             }
-            if order != 1 {
-                return Err(fail!(
-                    self.core,
-                    "fmi2SetRealInputDerivatives: order {order} for {}: only first derivatives \
-                     (order 1) are used (inputs are interpolated linearly over a step)",
-                    self.vars.name(vr)
-                ));
-            }
-            if !x.is_finite() {
-                return Err(fail!(
-                    self.core,
-                    "fmi2SetRealInputDerivatives: derivative of {} = {x} is not a finite number",
-                    self.vars.name(vr)
-                ));
-            }
-            match kind {
-                Some(VarKind::Input(j)) => self.io.eta_der[j] = x,
-                Some(VarKind::RailZ(j)) => self.io.rail_z_der[j] = x,
+            let name = self.vars.name(vr);
+            let order = self
+                .core
+                .input_derivative_order(name, order, x, &mut status)?;
+            match (kind, order) {
+                (Some(VarKind::Input(j)), Some(1)) => self.io.eta_der[j] = x,
+                (Some(VarKind::RailZ(j)), Some(1)) => self.io.rail_z_der[j] = x,
+                (Some(VarKind::Input(j)), Some(2)) => self.io.eta_der2[j] = x,
+                (Some(VarKind::RailZ(j)), Some(2)) => self.io.rail_z_der2[j] = x,
                 _ => {}
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(status)
     }
 
     /// `fmi2DoStep`: one exact step of size h from the current communication point.
@@ -1023,14 +1131,23 @@ impl Instance {
                  (steps must continue from the last communication point)"
             ));
         }
-        if !self.sim.as_ref().is_some_and(|s| s.external) {
-            let mut rail = self.io.rail_z.iter().chain(&self.io.rail_z_der).enumerate();
-            if let Some((k, &value)) = rail.find(|&(_, &r)| r != 0.0) {
-                let (what, j) = if k < N_INPUTS {
-                    ("rail_z", k)
-                } else {
-                    ("the derivative of rail_z", k - N_INPUTS)
-                };
+        // One branch while rail_z and its derivative are 0 (±0), the search only if not.
+        let io = &self.io;
+        let rail = || {
+            io.rail_z
+                .iter()
+                .chain(&io.rail_z_der)
+                .chain(&io.rail_z_der2)
+        };
+        let rail_bits = rail().fold(0u64, |a, r| a | (r.to_bits() << 1));
+        if rail_bits != 0 && !self.sim.as_ref().is_some_and(|s| s.external) {
+            if let Some((k, &value)) = rail().enumerate().find(|&(_, &r)| r != 0.0) {
+                let what = [
+                    "rail_z",
+                    "the derivative of rail_z",
+                    "the second derivative of rail_z",
+                ];
+                let (what, j) = (what[k / N_INPUTS], k % N_INPUTS);
                 let code = self.settings.ints[IntParam::TrackModel as usize];
                 return Err(fail!(
                     self.core,
@@ -1048,7 +1165,14 @@ impl Instance {
                 "fmi2DoStep: internal: no model in state StepComplete"
             ));
         };
-        if h > sim.ss.max_step() {
+        if self.slow_step && h > std::hint::black_box(sim.ss.max_step()) {
+            return Err(fail!(
+                self.core,
+                "fmi2DoStep: {SLOW_STEP_KNOB}: step too large"
+            ));
+        }
+        let (u, du, ddu) = sim.input_at(t, &self.io);
+        let Some(d) = sim.cache.get(&sim.ss, &sim.sparse_out.dense_m, h) else {
             return Err(fail!(
                 self.core,
                 "fmi2DoStep: communicationStepSize = {h:e} s is too large to discretise (at most \
@@ -1056,22 +1180,20 @@ impl Instance {
                  before the step is kept",
                 sim.ss.max_step()
             ));
-        }
-        let (u, du) = sim.input_at(t, &self.io);
-        let d = sim.cache.get(&sim.ss, h);
-        d.step(&mut sim.x, &u, &du, &mut sim.scratch);
+        };
+        let rows = sim.x.len() + d.output_rows();
+        d.map(sim.x.as_slice(), &u, &du, &ddu, &mut sim.map_out[..rows]);
+        // The input's value and rate at the end of the step, for the outputs that copy them.
         let mut u_end = u;
+        let mut du_end = du;
         for j in 0..N_INPUTS {
-            u_end[j] += h * du[j];
+            u_end[j] += h * du[j] + 0.5 * h * h * ddu[j];
+            du_end[j] += h * ddu[j];
         }
-        let mut outputs = [0.0; N_OUT];
-        sim.compute_outputs(&u_end, &du, &mut outputs);
-        if !(all_finite(sim.x.as_slice()) && all_finite(&outputs)) {
+        if !sim.step_outputs(&u_end, &du_end) {
             // An overflow (a step size whose exact discretisation does not exist in double
             // precision, e.g. h = 1e100 s, or inputs near the largest double): refuse the step
-            // rather than go on with NaN. `step` swapped the old state into `scratch`: put it
-            // back, so the FMU stays where it was.
-            std::mem::swap(&mut sim.x, &mut sim.scratch);
+            // rather than go on with NaN; the state is not changed yet.
             return Err(fail!(
                 self.core,
                 "fmi2DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
@@ -1079,16 +1201,20 @@ impl Instance {
                  inputs are too large; the state before the step is kept"
             ));
         }
-        self.outputs = outputs;
-        // For fmi2GetRealOutputDerivatives: the step's input at its end (ü = 0: linear).
+        let nx = sim.x.len();
+        sim.x.as_mut_slice().copy_from_slice(&sim.map_out[..nx]);
+        self.outputs = sim.y;
+        // For fmi2GetRealOutputDerivatives: the step's input at its end.
         sim.last = InputJet {
             u: u_end,
-            du,
-            ddu: [0.0; N_INPUTS],
+            du: du_end,
+            ddu,
         };
         self.core.time = t + h;
         self.io.eta_der = [0.0; N_INPUTS];
         self.io.rail_z_der = [0.0; N_INPUTS];
+        self.io.eta_der2 = [0.0; N_INPUTS];
+        self.io.rail_z_der2 = [0.0; N_INPUTS];
         Ok(self.update_contact(format_args!("in the step from t = {t}")))
     }
 
@@ -1413,8 +1539,17 @@ impl Slave for Instance {
 /// True if no entry is NaN or ±∞ (all exponent bits set), tested without branches so that
 /// the check vectorises.
 fn all_finite(v: &[f64]) -> bool {
-    const EXP: u64 = 0x7ff0_0000_0000_0000;
-    v.iter()
-        .fold(0u64, |bad, x| bad | u64::from(x.to_bits() & EXP == EXP))
-        == 0
+    // x·0 is ±0 for a finite x and NaN otherwise; four lanes (vectorised), one test at the end.
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    for (k, x) in rest.iter().enumerate() {
+        acc[k] += x * 0.0;
+    }
+    (acc[0] + acc[1] + acc[2] + acc[3]).is_finite()
 }

@@ -46,6 +46,8 @@ pub(crate) struct OutputRates {
     xdd: DVector<f64>,
     /// [x-derivative; input derivative; next input derivative] for the output map.
     z: Vec<f64>,
+    /// The dense output rows' products.
+    work: Vec<f64>,
 }
 
 impl OutputRates {
@@ -60,6 +62,7 @@ impl OutputRates {
             xd: DVector::zeros(n2),
             xdd: DVector::zeros(n2),
             z: vec![0.0; n2 + 2 * N_INPUTS],
+            work: Vec::new(),
         }
     }
 
@@ -96,6 +99,8 @@ impl OutputRates {
         self.z[..n2].copy_from_slice(state.as_slice());
         self.z[n2..n2 + N_INPUTS].copy_from_slice(&du);
         self.z[n2 + N_INPUTS..].copy_from_slice(&ddu);
-        map.apply(&self.z, out);
+        // Sized on the first request (never in fmi2DoStep).
+        self.work.resize(map.dense_len(), 0.0);
+        map.apply(&self.z, out, &mut self.work);
     }
 }
