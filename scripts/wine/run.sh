@@ -2,6 +2,7 @@
 # Cargo's runner for x86_64-pc-windows-gnu (.cargo/config.toml): runs a Windows program under
 # Wine in the project's own prefix, which it creates on first use.
 #   scripts/wine/run.sh PROGRAM.exe [ARGS…]
+#   scripts/wine/run.sh --stop      stops the prefix's wineserver (scripts/test.sh, at the end)
 # The prefix is $RAILVIB_WINEPREFIX, default <target dir>/wine-prefix; it gets the stand-in
 # bcryptprimitives.dll (see bcryptprimitives.c) that Rust programs need under Debian's Wine 8.
 set -euo pipefail
@@ -13,6 +14,10 @@ export WINEPREFIX="${RAILVIB_WINEPREFIX:-$target/wine-prefix}"
 export WINEDEBUG="${WINEDEBUG:--all}"
 # No Mono or Gecko installers: console programs need neither, and there is no network.
 export WINEDLLOVERRIDES="${WINEDLLOVERRIDES:-mscoree,mshtml=}"
+if [ "${1:-}" = "--stop" ]; then
+  "${WINESERVER:-wineserver}" -k 2>/dev/null || true
+  exit 0
+fi
 wine=$(command -v wine64 || command -v wine || true)
 if [ -z "$wine" ] && [ -x /usr/lib/wine/wine64 ]; then wine=/usr/lib/wine/wine64; fi
 [ -n "$wine" ] || { echo "scripts/wine/run.sh: wine64 not found (Debian: apt-get install wine64)" >&2; exit 127; }
@@ -34,4 +39,9 @@ if [ ! -f "$stand_in" ]; then
   fi
   exec 9>&-
 fi
+# One wineserver for the whole suite, lingering 60 s after its last client: otherwise each
+# test program may meet the previous one's server as it exits (a race that fails the program
+# at start-up with "wine client error: recvmsg: Connection reset by peer"). If a server is
+# already running, this does nothing.
+"${WINESERVER:-wineserver}" -p60 >/dev/null 2>&1 || true
 exec "$wine" "$@"
