@@ -267,6 +267,11 @@ impl DiscreteCache {
     }
 }
 
+/// Length of [`Simulation::map_out`]: the 2n state entries (n ≤ every coordinate of every
+/// model), at most N_OUT dense rows, 2·4 input values and a 0 fit, and u8 indices cover it.
+const MAP_LEN: usize = 256;
+const _: () = assert!(2 * COORDS.len() + N_OUT + 2 * N_INPUTS + 1 <= MAP_LEN);
+
 /// The output map y = C_x x + D_u u + D_u̇ u̇ over z = [x; u; u̇]: most outputs are one entry
 /// 1 of z (displacements, velocities on the elastic track): copies; some are 0 (coordinates
 /// the track model lacks); the others (carbody accelerations, contact forces, velocities on
@@ -324,7 +329,7 @@ impl SparseOutputs {
 
     /// Where each output is in [`Simulation::map_out`] (2n = `nx` state entries, the dense
     /// rows, u, u̇, 0).
-    fn gather(&self, nx: usize) -> Result<[u16; N_OUT], String> {
+    fn gather(&self, nx: usize) -> Result<[u8; N_OUT], String> {
         let p = self.dense_rows.len();
         let zero = nx + p + 2 * N_INPUTS;
         let mut g = [zero; N_OUT];
@@ -335,9 +340,10 @@ impl SparseOutputs {
         for (r, &i) in self.dense_rows.iter().enumerate() {
             g[i] = nx + r;
         }
-        let mut out = [0u16; N_OUT];
+        let mut out = [0u8; N_OUT];
         for (o, v) in out.iter_mut().zip(g) {
-            *o = u16::try_from(v).map_err(|_| "internal: output map too large".to_string())?;
+            // u8 indices into a MAP_LEN = 256 buffer: the gather needs no bounds checks.
+            *o = u8::try_from(v).map_err(|_| "internal: output map too large".to_string())?;
         }
         Ok(out)
     }
@@ -395,12 +401,13 @@ struct Simulation {
     /// The dense rows of the output map (work space of [`SparseOutputs::apply`]).
     dense_y: Vec<f64>,
     /// [`Discrete::map`]'s result: x_{k+1}, then the dense output rows; after them the
-    /// input's value and rate at the end of the step, and a 0.
-    map_out: Vec<f64>,
+    /// input's value and rate at the end of the step, and a 0 (the rest unused). Its fixed
+    /// length of 256 lets `gather`'s u8 indices read it without bounds checks.
+    map_out: Box<[f64; MAP_LEN]>,
     /// Where each output is in `map_out`.
-    gather: [u16; N_OUT],
-    /// The outputs of the step being made (copied to the instance once they are finite).
-    y: [f64; N_OUT],
+    gather: [u8; N_OUT],
+    /// The used length of `map_out`.
+    map_len: usize,
     cache: DiscreteCache,
     generator: Option<Generator>,
     positions: [f64; N_INPUTS],
@@ -541,14 +548,14 @@ impl Simulation {
         Ok(Simulation {
             fingerprint: s.fingerprint(),
             dense_y: vec![0.0; sparse_out.dense_rows.len()],
-            map_out: vec![0.0; 2 * n + sparse_out.dense_rows.len() + 2 * N_INPUTS + 1],
+            map_out: Box::new([0.0; MAP_LEN]),
+            map_len: 2 * n + sparse_out.dense_rows.len() + 2 * N_INPUTS + 1,
             gather: sparse_out.gather(2 * n)?,
             sparse_out,
             x_eq,
             init_jacobian,
             x: DVector::zeros(2 * n),
             z: vec![0.0; 2 * n + 2 * N_INPUTS],
-            y: [0.0; N_OUT],
             cache: DiscreteCache::new(),
             generator,
             positions: p.wheelset_positions(),
@@ -599,17 +606,21 @@ impl Simulation {
         self.sparse_out.apply(&self.z, outputs, &mut self.dense_y);
     }
 
-    /// The outputs of the step from `map_out` (x_{k+1}, the dense output rows, then
-    /// `u_end`, `du_end` and a 0 written here) into [`Simulation::y`], one gather; x is left
-    /// unchanged. False if the new state or an output is not finite.
-    fn step_outputs(&mut self, u_end: &[f64; N_INPUTS], du_end: &[f64; N_INPUTS]) -> bool {
-        let tail = self.map_out.len() - 2 * N_INPUTS - 1;
+    /// Completes `map_out` with `u_end`, `du_end` (and the 0 after them) and says whether the
+    /// step's result is finite: the new state and the dense output rows computed by
+    /// [`Discrete::map`], and the input's end values (every output is one of these).
+    fn finish_map(&mut self, u_end: &[f64; N_INPUTS], du_end: &[f64; N_INPUTS]) -> bool {
+        let tail = self.map_len - 2 * N_INPUTS - 1;
         self.map_out[tail..tail + N_INPUTS].copy_from_slice(u_end);
         self.map_out[tail + N_INPUTS..tail + 2 * N_INPUTS].copy_from_slice(du_end);
-        for (y, &k) in self.y.iter_mut().zip(&self.gather) {
+        all_finite(&self.map_out[..tail + 2 * N_INPUTS])
+    }
+
+    /// The outputs of the step, gathered from `map_out` (after [`Simulation::finish_map`]).
+    fn gather_outputs(&self, y: &mut [f64; N_OUT]) {
+        for (y, &k) in y.iter_mut().zip(&self.gather) {
             *y = self.map_out[usize::from(k)];
         }
-        all_finite(&self.map_out[..self.x.len()]) && all_finite(&self.y)
     }
 
     /// Static equilibrium with the input u, and the outputs there.
@@ -1190,7 +1201,7 @@ impl Instance {
             u_end[j] += h * du[j] + 0.5 * h * h * ddu[j];
             du_end[j] += h * ddu[j];
         }
-        if !sim.step_outputs(&u_end, &du_end) {
+        if !sim.finish_map(&u_end, &du_end) {
             // An overflow (a step size whose exact discretisation does not exist in double
             // precision, e.g. h = 1e100 s, or inputs near the largest double): refuse the step
             // rather than go on with NaN; the state is not changed yet.
@@ -1203,7 +1214,7 @@ impl Instance {
         }
         let nx = sim.x.len();
         sim.x.as_mut_slice().copy_from_slice(&sim.map_out[..nx]);
-        self.outputs = sim.y;
+        sim.gather_outputs(&mut self.outputs);
         // For fmi2GetRealOutputDerivatives: the step's input at its end.
         sim.last = InputJet {
             u: u_end,
