@@ -270,7 +270,7 @@ impl DiscreteCache {
 /// Length of [`Simulation::map_out`]: the 2n state entries (n ≤ every coordinate of every
 /// model), at most N_OUT dense rows, 2·4 input values and a 0 fit, and u8 indices cover it.
 const MAP_LEN: usize = 256;
-const _: () = assert!(2 * COORDS.len() + N_OUT + 2 * N_INPUTS + 1 <= MAP_LEN);
+const _: () = assert!(2 * COORDS.len() + N_OUT + 2 * N_INPUTS < MAP_LEN);
 
 /// The output map y = C_x x + D_u u + D_u̇ u̇ over z = [x; u; u̇]: most outputs are one entry
 /// 1 of z (displacements, velocities on the elastic track): copies; some are 0 (coordinates
