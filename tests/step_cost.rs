@@ -1,7 +1,8 @@
 //! Guard of the step cost: `fmi2DoStep` (and a master's whole communication step) through the
 //! C ABI against the bare kernel it must compute, timed side by side in this process. It fails
 //! when the FMU costs more than a generous multiple of the kernel (4× for the step, 6× for the
-//! cycle; measured today: 1.2–2.9× and 1.5–4.4×, the small rigid-track model highest), so that a refactor or a safety check on the step path cannot multiply the step cost
+//! cycle; measured at a7b4b4a: 1.4–2.7× and 1.9–4.2×, the small rigid-track model highest), so
+//! that a refactor or a safety check on the step path cannot multiply the step cost
 //! unnoticed (issue 16: a per-step ‖[A B]‖₁ made `fmi2DoStep` 10× the kernel).
 //!
 //! Robust on a loaded 2-core machine because only ratios are asserted, never absolute times:
