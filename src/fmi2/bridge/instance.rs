@@ -148,6 +148,8 @@ struct Simulation {
     /// its end (with `p_end` and `pdot`, what the output derivatives need), or at the start.
     x_end: [f64; N_LOADS],
     x_rate: [f64; N_LOADS],
+    /// The loads' acceleration over the last step (the second input derivative, 0 without).
+    x_acc: [f64; N_LOADS],
     cache: Vec<(u64, u64, DiscreteBridge)>,
     tick: u64,
     #[cfg(test)]
@@ -162,12 +164,13 @@ impl Simulation {
         Ok(Simulation {
             settings: *s,
             q: vec![0.0; 2 * n],
-            backup: vec![0.0; 2 * n],
+            backup: vec![0.0; 4 * n],
             p: vec![0.0; n],
             pdot: vec![0.0; n],
             p_end: vec![0.0; n],
             x_end: [0.0; N_LOADS],
             x_rate: [0.0; N_LOADS],
+            x_acc: [0.0; N_LOADS],
             cache: Vec::with_capacity(DISCRETE_CACHE),
             tick: 0,
             #[cfg(test)]
@@ -217,9 +220,10 @@ impl Simulation {
 
     /// The first (`order` 1) or second (2) time derivative of every output at the
     /// communication point, exactly, along the last step: the modal force linear over it
-    /// (rate `pdot`, p̈ = 0), the loads moving at `x_rate` (ẍ = 0), each mode
-    /// q̈ₙ = pₙ − 2ζωₙq̇ₙ − ωₙ²qₙ differentiated once and twice more. `rail_z[j]` is
-    /// z(x_j(t), t): d/dt = ∂z/∂t + ẋ∂z/∂x, d²/dt² = ∂²z/∂t² + 2ẋ∂²z/∂x∂t + ẋ²∂²z/∂x².
+    /// (rate `pdot`, p̈ = 0), the loads moving at `x_rate` with acceleration `x_acc`, each
+    /// mode q̈ₙ = pₙ − 2ζωₙq̇ₙ − ωₙ²qₙ differentiated once and twice more. `rail_z[j]` is
+    /// z(x_j(t), t): d/dt = ∂z/∂t + ẋ∂z/∂x,
+    /// d²/dt² = ∂²z/∂t² + 2ẋ∂²z/∂x∂t + ẋ²∂²z/∂x² + ẍ∂z/∂x.
     /// A load off the span reads 0, and so do its derivatives.
     fn output_rates(&self, order: i32) -> [f64; N_OUT] {
         let b = &self.bridge;
@@ -251,6 +255,7 @@ impl Simulation {
                 b.displacement(&d[2], x)
                     + 2.0 * xd * b.slope(&d[1], x)
                     + xd * xd * b.displacement(&curv, x)
+                    + self.x_acc[j] * b.slope(&d[0], x)
             };
         }
         let mid = 0.5 * l;
@@ -346,6 +351,7 @@ impl Instance {
             // of the modal force: the step size is not known yet).
             sim.x_end = self.io.x;
             sim.x_rate = self.io.x_der;
+            sim.x_acc = self.io.x_der2;
             let io = &self.io;
             sim.bridge.modal_force_and_rate(
                 &io.x,
@@ -371,7 +377,7 @@ impl Instance {
         s.q.clear();
         s.p_end.clear();
         s.pdot.clear();
-        (s.x_end, s.x_rate) = ([0.0; N_LOADS], [0.0; N_LOADS]);
+        (s.x_end, s.x_rate, s.x_acc) = ([0.0; N_LOADS], [0.0; N_LOADS], [0.0; N_LOADS]);
         // In Error the modal state is kept if there is a span of these parameters: it is the
         // one the instance had when the call failed (failing calls leave it unchanged).
         if matches!(
@@ -386,6 +392,7 @@ impl Instance {
                 s.q.extend_from_slice(&sim.q);
                 s.x_end = sim.x_end;
                 s.x_rate = sim.x_rate;
+                s.x_acc = sim.x_acc;
                 s.p_end.extend_from_slice(&sim.p_end);
                 s.pdot.extend_from_slice(&sim.pdot);
             }
@@ -456,7 +463,7 @@ impl Instance {
                 sim.q.copy_from_slice(&s.q);
                 sim.p_end.copy_from_slice(&s.p_end);
                 sim.pdot.copy_from_slice(&s.pdot);
-                (sim.x_end, sim.x_rate) = (s.x_end, s.x_rate);
+                (sim.x_end, sim.x_rate, sim.x_acc) = (s.x_end, s.x_rate, s.x_acc);
             }
         } else if s.machine == MachineState::Error {
             self.sim = None;
@@ -748,17 +755,24 @@ impl Slave for Instance {
             f_end[j] += h * io.force_der[j] + 0.5 * h * h * io.force_der2[j];
             x_rate[j] += h * io.x_der2[j];
         }
+        // Kept for a refused step: q, and the last step's modal force and rate (the output
+        // derivatives and FMU states read them).
+        let n = sim.p.len();
+        sim.backup[..2 * n].copy_from_slice(&sim.q);
+        sim.backup[2 * n..3 * n].copy_from_slice(&sim.p_end);
+        sim.backup[3 * n..].copy_from_slice(&sim.pdot);
         sim.bridge.modal_force(&io.x, &io.force, &mut sim.p);
         sim.bridge.modal_force(&x_end, &f_end, &mut sim.p_end);
         for ((d, &p), &e) in sim.pdot.iter_mut().zip(&sim.p).zip(&sim.p_end) {
             *d = (e - p) / h;
         }
-        sim.backup.copy_from_slice(&sim.q);
         sim.cache[slot].2.step(&mut sim.q, &sim.p, &sim.pdot);
         let mut outputs = [0.0; N_OUT];
         sim.outputs(&x_end, &mut outputs);
         if !(sim.q.iter().all(|v| v.is_finite()) && outputs.iter().all(|v| v.is_finite())) {
-            sim.q.copy_from_slice(&sim.backup);
+            sim.q.copy_from_slice(&sim.backup[..2 * n]);
+            sim.p_end.copy_from_slice(&sim.backup[2 * n..3 * n]);
+            sim.pdot.copy_from_slice(&sim.backup[3 * n..]);
             return Err(fail!(
                 self.core,
                 "fmi2DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
@@ -768,7 +782,7 @@ impl Slave for Instance {
         }
         self.outputs = outputs;
         // For fmi2GetRealOutputDerivatives (p_end and pdot are this step's already).
-        (sim.x_end, sim.x_rate) = (x_end, x_rate);
+        (sim.x_end, sim.x_rate, sim.x_acc) = (x_end, x_rate, io.x_der2);
         self.core.time = t + h;
         self.io.force_der = [0.0; N_LOADS];
         self.io.x_der = [0.0; N_LOADS];

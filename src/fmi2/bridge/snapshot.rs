@@ -26,7 +26,7 @@
 //! | 96 | 24 × 8 | force[1..4], x_load[1..4], their first and second derivatives for the next step (f64) |
 //! | 288 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
 //! | | 4 + 8·6 | n_out (u32) = 6, output buffer rail_z[1..4], z_midspan, acc_midspan (f64) |
-//! | | 8 × 8 | x_load[1..4] at the end of the last step, their velocities over it (f64) |
+//! | | 12 × 8 | x_load[1..4] at the end of the last step, their velocities and accelerations over it (f64) |
 //! | | 2 × 8·n_q/2 | modal force at the end of the last step, its rate over it (f64) |
 //! | end − 4 | 4 | CRC-32 (IEEE 802.3) of all bytes before it |
 //!
@@ -74,6 +74,8 @@ pub struct Snapshot {
     pub(crate) x_end: [f64; N_LOADS],
     /// Load velocities over the last step, m/s.
     pub(crate) x_rate: [f64; N_LOADS],
+    /// The loads' acceleration over the last step.
+    pub(crate) x_acc: [f64; N_LOADS],
     /// Modal force at the end of the last step (one per mode; empty with `q`).
     pub(crate) p_end: Vec<f64>,
     /// Its rate over the last step.
@@ -93,6 +95,7 @@ impl Snapshot {
             outputs: [0.0; N_OUT],
             x_end: [0.0; N_LOADS],
             x_rate: [0.0; N_LOADS],
+            x_acc: [0.0; N_LOADS],
             p_end: Vec::new(),
             pdot: Vec::new(),
         }
@@ -108,7 +111,7 @@ impl Snapshot {
             + 8 * self.q.len()
             + 4
             + 8 * N_OUT
-            + 8 * 8
+            + 12 * 8
             + 8 * self.q.len()
     }
 
@@ -137,7 +140,7 @@ impl Snapshot {
         for v in &self.outputs {
             out.extend_from_slice(&v.to_le_bytes());
         }
-        for v in self.x_end.iter().chain(&self.x_rate) {
+        for v in self.x_end.iter().chain(&self.x_rate).chain(&self.x_acc) {
             out.extend_from_slice(&v.to_le_bytes());
         }
         // One modal force and rate per mode, as many as the modal state has (0 if missing).
@@ -204,7 +207,12 @@ impl Snapshot {
         }
         let mut x_end = [0.0; N_LOADS];
         let mut x_rate = [0.0; N_LOADS];
-        for v in x_end.iter_mut().chain(x_rate.iter_mut()) {
+        let mut x_acc = [0.0; N_LOADS];
+        for v in x_end
+            .iter_mut()
+            .chain(x_rate.iter_mut())
+            .chain(x_acc.iter_mut())
+        {
             *v = r.f64()?;
         }
         let mut p_end = vec![0.0; n_q / 2];
@@ -223,6 +231,7 @@ impl Snapshot {
             outputs,
             x_end,
             x_rate,
+            x_acc,
             p_end,
             pdot,
         })

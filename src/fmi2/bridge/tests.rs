@@ -383,6 +383,28 @@ fn bad_inputs_parameters_and_call_sequences_are_refused_with_the_name() {
         f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, 10.0]);
         assert_eq!(f.step(0.0, 1e-3), fmi2OK);
     }
+    // A step whose result overflows (finite but huge forces on a very light span) is refused
+    // after computing it: the state, the outputs and their derivatives (the last step's modal
+    // force and rate) are those before it.
+    let g = Fmu::new_bridge();
+    assert_eq!(g.set_real(&[MU], &[1e-3]), fmi2OK);
+    g.init();
+    g.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, 10.0]);
+    assert_eq!(g.set_ders(&[FORCE[0]], &[1e6]), fmi2OK);
+    assert_eq!(g.step(0.0, 1e-3), fmi2OK);
+    let outs_before = g.get_real(&[RAIL_Z[0], VR_Z_MIDSPAN, VR_ACC_MIDSPAN]).1;
+    let ders_before = [1, 2].map(|k| g.output_ders(&[RAIL_Z[0], VR_ACC_MIDSPAN], k).1);
+    g.set_real(&[FORCE[0], FORCE[1], X_LOAD[1]], &[1e308, 1e308, 10.5]);
+    assert_eq!(g.step(1e-3, 1e-3), fmi2Error);
+    assert!(g.last_log().contains("overflows"), "{}", g.last_log());
+    assert_eq!(
+        g.get_real(&[RAIL_Z[0], VR_Z_MIDSPAN, VR_ACC_MIDSPAN]).1,
+        outs_before
+    );
+    assert_eq!(
+        [1, 2].map(|k| g.output_ders(&[RAIL_Z[0], VR_ACC_MIDSPAN], k).1),
+        ders_before
+    );
     // A static equilibrium that overflows at initialisation (a huge force on a light span,
     // fuzz/seeds/fmi_abi/bridge-init-overflow) is refused, not handed out as ±∞/NaN.
     f.reset();
@@ -485,7 +507,8 @@ fn fmu_states_are_bit_identical_and_serialize() {
 /// fixed positions (ṗ exact), a span in free vibration under points moving at 30 m/s (the
 /// loads' motion in `rail_z`: ∂z/∂x, ∂²z/∂x²), and held loads. (A force moving *with* its
 /// load has a chord that changes with the step size, so differences over h ± δ would not
-/// measure its time derivative.) A load before the span has rail_z = 0 and derivatives 0.
+/// measure its time derivative.) Points accelerating (second input derivatives) add ẍ·∂z/∂x.
+/// A load before the span has rail_z = 0 and derivatives 0.
 #[test]
 fn output_derivatives_match_central_differences_of_the_outputs() {
     let outs = [
@@ -523,10 +546,24 @@ fn output_derivatives_match_central_differences_of_the_outputs() {
             );
         }
     };
+    // Points accelerating at 40 m/s², given as second input derivatives: ẍ∂z/∂x in rail_z's
+    // second derivative.
+    let accelerating = move |f: &Fmu, t: f64| {
+        let force = if t < 0.1 { 1e5 } else { 0.0 };
+        for j in 0..4 {
+            f.set_real(
+                &[FORCE[j], X_LOAD[j]],
+                &[force, 4.0 + 30.0 * t + 20.0 * t * t - 2.5 * j as f64],
+            );
+            f.set_ders(&[X_LOAD[j]], &[30.0 + 40.0 * t]);
+            f.set_ders_of_order(&[X_LOAD[j]], 2, &[40.0]);
+        }
+    };
     type Drive<'a> = &'a dyn Fn(&Fmu, f64);
-    let cases: [(&str, Drive); 3] = [
+    let cases: [(&str, Drive); 4] = [
         ("varying forces", &varying),
         ("free vibration, moving points", &free),
+        ("free vibration, accelerating points", &accelerating),
         ("held loads", &held),
     ];
     for (name, drive) in cases {
