@@ -1521,3 +1521,43 @@ fn q0_i(sys: &crate::linear::SecondOrder, u: &[f64; 4], i: usize) -> f64 {
     let rhs = &sys.ku * nalgebra::DVector::from_row_slice(u);
     sys.k.clone().lu().solve(&rhs).unwrap()[i]
 }
+
+/// A serialized state taken between `fmi2SetRealInputDerivatives` (orders 1 and 2) and the
+/// step carries those derivatives: deserialized into a fresh instance, the step gives the same
+/// outputs, bit for bit, as the instance it was taken from (and differs from a step without
+/// the second derivatives, so the comparison can fail).
+#[test]
+fn serialized_states_carry_the_pending_second_input_derivatives() {
+    let outs: Vec<u32> = (0..3).map(|i| VR_ACC + i).collect();
+    let f = Fmu::new("from");
+    f.init();
+    assert_eq!(f.set_real(&ETA, &[1e-3, 2e-3, -1e-3, 0.5e-3]), fmi2OK);
+    assert_eq!(f.step(0.0, 1e-3), fmi2OK);
+    assert_eq!(f.set_ders(&ETA, &[0.01, -0.02, 0.03, 0.0]), fmi2OK);
+    assert_eq!(f.set_ders_of_order(&ETA, 2, &[5.0, -3.0, 2.0, 7.0]), fmi2OK);
+    let mut st = null_mut();
+    assert_eq!(f.get_state(&mut st), fmi2OK);
+    let blob = f.serialize(st);
+    assert_eq!(f.step(1e-3, 1e-2), fmi2OK);
+    let expected = f.get_real(&outs).1;
+
+    let g = Fmu::new("to");
+    g.init();
+    let mut restored = null_mut();
+    assert_eq!(g.deserialize(&blob, &mut restored), fmi2OK);
+    assert_eq!(g.set_state(restored), fmi2OK);
+    assert_eq!(g.step(1e-3, 1e-2), fmi2OK);
+    let got = g.get_real(&outs).1;
+    assert_eq!(
+        got.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        expected.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+
+    // Without the second derivatives the step differs.
+    assert_eq!(f.set_state(st), fmi2OK);
+    assert_eq!(f.set_ders_of_order(&ETA, 2, &[0.0; 4]), fmi2OK);
+    assert_eq!(f.step(1e-3, 1e-2), fmi2OK);
+    assert_ne!(f.get_real(&outs).1, expected);
+    f.free_state(&mut st);
+    g.free_state(&mut restored);
+}

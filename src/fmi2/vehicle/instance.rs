@@ -380,9 +380,9 @@ pub struct Inputs {
     pub rail_z: [f64; N_INPUTS],
     /// d rail_z_j/dt for the next step, m/s.
     pub rail_z_der: [f64; N_INPUTS],
-    /// d²η_j/dt² for the next step, m/s² (order 2; not in serialized FMU states).
+    /// d²η_j/dt² for the next step, m/s² (order 2).
     pub eta_der2: [f64; N_INPUTS],
-    /// d² rail_z_j/dt² for the next step, m/s² (order 2; not in serialized FMU states).
+    /// d² rail_z_j/dt² for the next step, m/s² (order 2).
     pub rail_z_der2: [f64; N_INPUTS],
 }
 
@@ -736,13 +736,9 @@ impl Instance {
     fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
-            let (u, du, _) = sim.input_at(self.core.time, &self.io);
+            let (u, du, ddu) = sim.input_at(self.core.time, &self.io);
             sim.equilibrium(&u, &du, &mut self.outputs);
-            sim.last = InputJet {
-                u,
-                du,
-                ..InputJet::default()
-            };
+            sim.last = InputJet { u, du, ddu };
             for j in 0..N_INPUTS {
                 self.contact_lost[j] = sim.static_loads[j] + self.outputs[OUT_CONTACT + j] < 0.0;
             }

@@ -25,7 +25,7 @@
 //! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error (u32) |
 //! | 44 | … | parameter block: n_real (u32), n_real × f64 (`PARAMS` order, then speed, generator.f_min, generator.f_max, x_start); n_int (u32) = 6, 6 × i32 (track_model, irregularity_source, bending_modes, equipment, seed, generator.lines); spectrum length (u32), UTF-8 bytes |
 //! | | 8 + 8 | start time, time (f64) |
-//! | | 4 × 4 × 8 | inputs eta[1..4], their derivatives for the next step, rail_z[1..4], their derivatives (f64) |
+//! | | 6 × 4 × 8 | inputs eta[1..4], their first and second derivatives for the next step, rail_z[1..4], their first and second derivatives (f64) |
 //! | | 4 + 8·n_x | n_x (u32), state vector x (f64) |
 //! | | 4 + 8·n_out | n_out (u32) = 55, output buffer in value-reference order (f64) |
 //! | | 4 × 1 | contact_lost[1..4] (u8: 0 or 1) |
@@ -113,7 +113,7 @@ impl Snapshot {
         Envelope::OVERHEAD
             + settings
             + 16
-            + 128
+            + 6 * 8 * N_INPUTS
             + 4
             + 8 * self.x.len()
             + 4
@@ -135,8 +135,10 @@ impl Snapshot {
             .eta
             .iter()
             .chain(&io.eta_der)
+            .chain(&io.eta_der2)
             .chain(&io.rail_z)
             .chain(&io.rail_z_der)
+            .chain(&io.rail_z_der2)
         {
             out.extend_from_slice(&v.to_le_bytes());
         }
@@ -208,8 +210,10 @@ impl Snapshot {
             .eta
             .iter_mut()
             .chain(io.eta_der.iter_mut())
+            .chain(io.eta_der2.iter_mut())
             .chain(io.rail_z.iter_mut())
             .chain(io.rail_z_der.iter_mut())
+            .chain(io.rail_z_der2.iter_mut())
         {
             *v = r.f64()?;
         }
