@@ -20,8 +20,11 @@ rustup target add x86_64-pc-windows-gnu >/dev/null
 # with bindgen); libatomic for libcosimpy, the second SSP master of tests/python; mingw-w64 to
 # cross-compile the win64 DLL and the Windows test programs; Wine to run them.
 missing=()
-ldconfig -p 2>/dev/null | grep -q 'libclang[-.0-9]*\.so' || missing+=(libclang-dev)
-ldconfig -p 2>/dev/null | grep -q 'libatomic\.so\.1' || missing+=(libatomic1)
+ldconfig=$(command -v ldconfig || echo /sbin/ldconfig)
+"$ldconfig" -p 2>/dev/null | grep -q 'libclang[-.0-9]*\.so' || missing+=(libclang-dev)
+"$ldconfig" -p 2>/dev/null | grep -q 'libatomic\.so\.1' || missing+=(libatomic1)
+# Debian's own python3 makes venvs only with python3-venv (ensurepip).
+python3 -c 'import ensurepip' 2>/dev/null || missing+=(python3-venv)
 command -v x86_64-w64-mingw32-gcc >/dev/null || missing+=(gcc-mingw-w64-x86-64)
 command -v wine64 >/dev/null || [ -x /usr/lib/wine/wine64 ] || missing+=(wine64)
 command -v wine >/dev/null || missing+=(wine)

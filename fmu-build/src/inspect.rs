@@ -183,22 +183,26 @@ pub fn pe_tables(bytes: &[u8]) -> Result<PeTables, String> {
 /// Returns what it read, or why the binary would not load on the baseline.
 pub fn check_linux(bytes: &[u8]) -> Result<ElfNeeds, String> {
     let needs = elf_needs(bytes)?;
-    let (major, minor) = GLIBC_BASELINE;
-    if let Some(v) = needs.newest_glibc() {
-        if v > [major, minor].as_slice() {
-            let too_new: Vec<String> = needs
-                .glibc_versions
-                .iter()
-                .filter(|v| v.as_slice() > [major, minor].as_slice())
-                .map(|v| format!("GLIBC_{}", join(v)))
-                .collect();
-            return Err(format!(
-                "needs {} (newer than the GLIBC_{major}.{minor} baseline)",
-                too_new.join(", ")
-            ));
-        }
+    let too_new = baseline_excess(&needs);
+    if !too_new.is_empty() {
+        let (major, minor) = GLIBC_BASELINE;
+        return Err(format!(
+            "needs {} (newer than the GLIBC_{major}.{minor} baseline)",
+            too_new.join(", ")
+        ));
     }
     Ok(needs)
+}
+
+/// The glibc versions of `needs` above [`GLIBC_BASELINE`], as `GLIBC_x.y` names.
+fn baseline_excess(needs: &ElfNeeds) -> Vec<String> {
+    let (major, minor) = GLIBC_BASELINE;
+    needs
+        .glibc_versions
+        .iter()
+        .filter(|v| v.as_slice() > [major, minor].as_slice())
+        .map(|v| glibc_name(v))
+        .collect()
 }
 
 /// Checks a win64 FMU binary: a DLL that imports Windows system DLLs only and exports every
@@ -245,19 +249,20 @@ mod tests {
     use super::*;
 
     #[test]
-    fn versions_compare_numerically() {
-        // 2.4 < 2.17 < 2.34 numerically, although "2.4" > "2.17" as strings.
-        let mut v = vec![
-            version_numbers("2.34").unwrap(),
-            version_numbers("2.4").unwrap(),
-            version_numbers("2.17").unwrap(),
-            version_numbers("2.2.5").unwrap(),
-        ];
-        v.sort();
-        assert_eq!(v, vec![vec![2, 2, 5], vec![2, 4], vec![2, 17], vec![2, 34]]);
-        assert!(vec![2, 17] <= vec![2, 17]);
-        assert!(vec![2, 18] > vec![2, 17]);
-        assert!(vec![2, 2, 5] < vec![2, 17]);
+    fn versions_parse_and_compare_numerically() {
+        assert_eq!(version_numbers("2.2.5"), Some(vec![2, 2, 5]));
+        assert_eq!(version_numbers("2.x"), None);
+        // 2.4 < 2.17 numerically although "2.4" > "2.17" as strings: the baseline check
+        // passes 2.4 and 2.17 and refuses 2.18 and 2.34.
+        let needs = |v: &[&str]| ElfNeeds {
+            glibc_versions: v.iter().map(|s| version_numbers(s).unwrap()).collect(),
+            libraries: vec![],
+        };
+        assert!(baseline_excess(&needs(&["2.2.5", "2.4", "2.17"])).is_empty());
+        assert_eq!(
+            baseline_excess(&needs(&["2.4", "2.18", "2.34"])),
+            ["GLIBC_2.18", "GLIBC_2.34"]
+        );
     }
 
     #[test]

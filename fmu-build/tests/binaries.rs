@@ -3,7 +3,7 @@
 //! Read from the archives `fmu-build` wrote (scripts/test.sh builds them first, with
 //! `--all-platforms`), so what is checked is what ships.
 
-use fmu_build::inspect::{self, FMI2_CS_FUNCTIONS, GLIBC_BASELINE};
+use fmu_build::inspect::{self, FMI2_CS_FUNCTIONS};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -53,12 +53,11 @@ fn linux64_binaries_need_at_most_glibc_2_17_and_export_every_fmi2_function() {
             &fmu_dir().join(format!("{id}.fmu")),
             &format!("binaries/linux64/{id}.so"),
         );
+        // check_linux refuses any GLIBC_x.y above the baseline.
         let needs = inspect::check_linux(&so).unwrap_or_else(|e| panic!("{id}.so: {e}"));
-        let newest = needs.newest_glibc().expect("links against glibc");
         assert!(
-            newest <= [GLIBC_BASELINE.0, GLIBC_BASELINE.1].as_slice(),
-            "{id}.so needs {}",
-            inspect::glibc_name(newest)
+            needs.newest_glibc().is_some(),
+            "{id}.so links against no glibc version"
         );
         // Only libraries every glibc system has (no libstdc++, no libgcc_s beyond glibc's own).
         for lib in &needs.libraries {
