@@ -14,6 +14,9 @@
 //! Γ₁ are computed all the same. Real-time factor = h / (time per step). Run: `cargo bench
 //! --bench dostep -- --warm-up-time 1 --measurement-time 3` (benches/run.sh does).
 
+#[path = "../tests/common/c_abi.rs"]
+mod c_abi;
+
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use nalgebra::{DMatrix, DVector};
 use railvib::fmi2::functions::*;
@@ -26,9 +29,7 @@ use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
 use railvib::model::{Model, TrackModel};
 use railvib::params::Params;
-use std::ffi::CString;
 use std::hint::black_box;
-use std::ptr::null;
 use std::time::Duration;
 
 const ETA: [u32; 4] = [VR_ETA, VR_ETA + 1, VR_ETA + 2, VR_ETA + 3];
@@ -48,47 +49,16 @@ fn output_vrs() -> Vec<u32> {
 }
 
 /// An initialised instance (inputs set) of a track model, driven through the C ABI.
-struct Slave(fmi2Component);
+struct Slave(c_abi::Instance);
 
 impl Slave {
     fn new(track: i32) -> Slave {
-        let name = CString::new("bench").unwrap();
-        let guid = CString::new(GUID).unwrap();
-        let cb = fmi2CallbackFunctions::NONE;
-        // SAFETY: valid NUL-terminated strings and callbacks for the duration of the calls;
-        // arrays of matching lengths.
-        unsafe {
-            let c = fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                guid.as_ptr(),
-                null(),
-                &cb,
-                0,
-                0,
-            );
-            assert!(!c.is_null());
-            let vr = VR_INT + IntParam::TrackModel as u32;
-            assert_eq!(fmi2SetInteger(c, &vr, 1, &track), fmi2Status::fmi2OK);
-            assert_eq!(
-                fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-                fmi2Status::fmi2OK
-            );
-            assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-            assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
-            assert_eq!(
-                fmi2SetReal(c, ETA.as_ptr(), 4, U.as_ptr()),
-                fmi2Status::fmi2OK
-            );
-            Slave(c)
-        }
-    }
-}
-
-impl Drop for Slave {
-    fn drop(&mut self) {
-        // SAFETY: the component came from fmi2Instantiate and is freed once.
-        unsafe { fmi2FreeInstance(self.0) }
+        let vr = VR_INT + IntParam::TrackModel as u32;
+        let inst = c_abi::Instance::new("bench", GUID, &[(vr, track)]);
+        // SAFETY: a live instance; arrays of four.
+        let st = unsafe { fmi2SetReal(inst.0, ETA.as_ptr(), 4, U.as_ptr()) };
+        assert_eq!(st, fmi2Status::fmi2OK);
+        Slave(inst)
     }
 }
 
@@ -126,11 +96,11 @@ fn bench_fmu(c: &mut Criterion, name: &str, per_step_io: bool) {
                     // SAFETY: a live instance; arrays of matching lengths.
                     unsafe {
                         if per_step_io {
-                            fmi2SetReal(slave.0, ETA.as_ptr(), 4, U.as_ptr());
+                            fmi2SetReal(slave.0 .0, ETA.as_ptr(), 4, U.as_ptr());
                         }
-                        let s = fmi2DoStep(slave.0, black_box(t), h, 1);
+                        let s = fmi2DoStep(slave.0 .0, black_box(t), h, 1);
                         if per_step_io {
-                            fmi2GetReal(slave.0, vrs.as_ptr(), vrs.len(), y.as_mut_ptr());
+                            fmi2GetReal(slave.0 .0, vrs.as_ptr(), vrs.len(), y.as_mut_ptr());
                         }
                         black_box(s);
                     }
@@ -141,7 +111,11 @@ fn bench_fmu(c: &mut Criterion, name: &str, per_step_io: bool) {
             let mut last = 0.0;
             // SAFETY: a live instance and a valid out-pointer.
             let st = unsafe {
-                fmi2GetRealStatus(slave.0, fmi2StatusKind::fmi2LastSuccessfulTime, &mut last)
+                fmi2GetRealStatus(
+                    slave.0 .0,
+                    fmi2StatusKind::fmi2LastSuccessfulTime,
+                    &mut last,
+                )
             };
             assert_eq!(st, fmi2Status::fmi2OK);
             assert_eq!(last, t, "a step failed");

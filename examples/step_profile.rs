@@ -9,6 +9,9 @@
 //! all outputs), `kernel` (`Discrete::step` alone); then the track model (1…5) and the number
 //! of steps.
 
+#[path = "../tests/common/c_abi.rs"]
+mod c_abi;
+
 use nalgebra::DVector;
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
@@ -20,9 +23,7 @@ use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
 use railvib::model::{Model, TrackModel};
 use railvib::params::Params;
-use std::ffi::CString;
 use std::hint::black_box;
-use std::ptr::null;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -56,29 +57,11 @@ fn main() {
         })
         .collect();
     let mut y = vec![0.0; vrs.len()];
-    let name = CString::new("profile").unwrap();
-    let guid = CString::new(GUID).unwrap();
-    let cb = fmi2CallbackFunctions::NONE;
-    // SAFETY: valid strings, callbacks and arrays of matching lengths for every call.
+    let vr = VR_INT + IntParam::TrackModel as u32;
+    let inst = c_abi::Instance::new("profile", GUID, &[(vr, track)]);
+    let c = inst.0;
+    // SAFETY: a live instance and arrays of matching lengths for every call.
     unsafe {
-        let c = fmi2Instantiate(
-            name.as_ptr(),
-            fmi2Type::fmi2CoSimulation,
-            guid.as_ptr(),
-            null(),
-            &cb,
-            0,
-            0,
-        );
-        assert!(!c.is_null());
-        let vr = VR_INT + IntParam::TrackModel as u32;
-        assert_eq!(fmi2SetInteger(c, &vr, 1, &track), fmi2Status::fmi2OK);
-        assert_eq!(
-            fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-            fmi2Status::fmi2OK
-        );
-        assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-        assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
         assert_eq!(
             fmi2SetReal(c, eta.as_ptr(), 4, u.as_ptr()),
             fmi2Status::fmi2OK
@@ -95,6 +78,5 @@ fn main() {
             t += h;
         }
         black_box(&y);
-        fmi2FreeInstance(c);
     }
 }

@@ -16,6 +16,9 @@
 //! `cargo test --release --test step_cost -- --nocapture` prints the ratios. Debug builds
 //! check that the guard works but do not judge the ratios (unoptimised code has other ones).
 
+#[path = "common/c_abi.rs"]
+mod c_abi;
+
 use nalgebra::DVector;
 use railvib::bridge::{Bridge, BridgeParams, N_LOADS};
 use railvib::fmi2::bridge::variables as bv;
@@ -28,9 +31,7 @@ use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
 use railvib::model::{Model, TrackModel};
 use railvib::params::Params;
-use std::ffi::CString;
 use std::hint::black_box;
-use std::ptr::null;
 use std::time::Instant;
 
 /// Largest accepted `fmi2DoStep` / kernel ratio.
@@ -126,56 +127,34 @@ fn output_vrs() -> Vec<u32> {
 
 /// An initialised FMU instance driven through the C ABI, stepping from its own time.
 struct Fmu {
-    c: fmi2Component,
+    inst: c_abi::Instance,
     t: f64,
 }
 
 impl Fmu {
     /// `ints`: Integer parameters (vr, value) set before initialisation.
     fn new(guid: &str, ints: &[(u32, i32)]) -> Fmu {
-        let name = CString::new("step_cost").unwrap();
-        let guid = CString::new(guid).unwrap();
-        let cb = fmi2CallbackFunctions::NONE;
-        // SAFETY: NUL-terminated strings and callbacks valid for the calls; arrays of length 1.
-        unsafe {
-            let c = fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                guid.as_ptr(),
-                null(),
-                &cb,
-                0,
-                0,
-            );
-            assert!(!c.is_null());
-            for (vr, v) in ints {
-                assert_eq!(fmi2SetInteger(c, vr, 1, v), fmi2Status::fmi2OK);
-            }
-            assert_eq!(
-                fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-                fmi2Status::fmi2OK
-            );
-            assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-            assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
-            Fmu { c, t: 0.0 }
+        Fmu {
+            inst: c_abi::Instance::new("step_cost", guid, ints),
+            t: 0.0,
         }
     }
 
     fn set(&self, vrs: &[u32], v: &[f64]) -> fmi2Status {
         assert_eq!(vrs.len(), v.len());
         // SAFETY: a live instance; arrays of matching lengths.
-        unsafe { fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
+        unsafe { fmi2SetReal(self.inst.0, vrs.as_ptr(), vrs.len(), v.as_ptr()) }
     }
 
     fn get(&self, vrs: &[u32], v: &mut [f64]) -> fmi2Status {
         assert_eq!(vrs.len(), v.len());
         // SAFETY: a live instance; arrays of matching lengths.
-        unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }
+        unsafe { fmi2GetReal(self.inst.0, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) }
     }
 
     fn step(&mut self) -> fmi2Status {
         // SAFETY: a live instance.
-        let s = unsafe { fmi2DoStep(self.c, black_box(self.t), H, 1) };
+        let s = unsafe { fmi2DoStep(self.inst.0, black_box(self.t), H, 1) };
         self.t += H;
         s
     }
@@ -184,17 +163,15 @@ impl Fmu {
     fn assert_all_steps_made(&self) {
         let mut last = 0.0;
         // SAFETY: a live instance and a valid out-pointer.
-        let st =
-            unsafe { fmi2GetRealStatus(self.c, fmi2StatusKind::fmi2LastSuccessfulTime, &mut last) };
+        let st = unsafe {
+            fmi2GetRealStatus(
+                self.inst.0,
+                fmi2StatusKind::fmi2LastSuccessfulTime,
+                &mut last,
+            )
+        };
         assert_eq!(st, fmi2Status::fmi2OK);
         assert_eq!(last, self.t, "a step failed");
-    }
-}
-
-impl Drop for Fmu {
-    fn drop(&mut self) {
-        // SAFETY: the component came from fmi2Instantiate and is freed once.
-        unsafe { fmi2FreeInstance(self.c) }
     }
 }
 

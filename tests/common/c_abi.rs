@@ -1,0 +1,53 @@
+//! An FMU instance of this library created and initialised in process through its C ABI (the
+//! exported fmi2 functions of the rlib, called as an importer calls the binary): the handle of
+//! the step-cost guard (tests/step_cost.rs), the benchmarks (benches/dostep.rs) and the profile
+//! example (examples/step_profile.rs), which include this file with `#[path]`.
+#![allow(dead_code)]
+
+use railvib::fmi2::functions::*;
+use railvib::fmi2::types::*;
+use std::ffi::CString;
+use std::ptr::null;
+
+/// An initialised Co-Simulation instance; freed on drop.
+pub struct Instance(pub fmi2Component);
+
+impl Instance {
+    /// Instantiates the model whose GUID is `guid` as `name`, sets the Integer parameters
+    /// `ints` (value reference, value) and initialises it at t = 0. Panics on any failure.
+    pub fn new(name: &str, guid: &str, ints: &[(u32, i32)]) -> Instance {
+        let name = CString::new(name).unwrap();
+        let guid = CString::new(guid).unwrap();
+        let cb = fmi2CallbackFunctions::NONE;
+        // SAFETY: NUL-terminated strings and callbacks valid for the calls; arrays of length 1.
+        unsafe {
+            let c = fmi2Instantiate(
+                name.as_ptr(),
+                fmi2Type::fmi2CoSimulation,
+                guid.as_ptr(),
+                null(),
+                &cb,
+                0,
+                0,
+            );
+            assert!(!c.is_null(), "fmi2Instantiate failed");
+            for (vr, v) in ints {
+                assert_eq!(fmi2SetInteger(c, vr, 1, v), fmi2Status::fmi2OK);
+            }
+            assert_eq!(
+                fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
+            assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
+            Instance(c)
+        }
+    }
+}
+
+impl Drop for Instance {
+    fn drop(&mut self) {
+        // SAFETY: the component came from fmi2Instantiate and is freed once.
+        unsafe { fmi2FreeInstance(self.0) }
+    }
+}
