@@ -21,9 +21,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use nalgebra::{DMatrix, DVector};
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{
-    IntParam, N_OUT, VR_ACC, VR_CONTACT, VR_DISP, VR_ETA, VR_INT, VR_VEL,
-};
+use railvib::fmi2::variables::{IntParam, VR_ETA, VR_INT};
 use railvib::fmi2::GUID;
 use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
@@ -36,17 +34,6 @@ const ETA: [u32; 4] = [VR_ETA, VR_ETA + 1, VR_ETA + 2, VR_ETA + 3];
 const U: [f64; 4] = [1e-3, -2e-3, 1.5e-3, 0.5e-3];
 const DU: [f64; 4] = [0.0; 4];
 const STEPS: [(f64, &str); 2] = [(1e-3, "1ms"), (1e-4, "0.1ms")];
-
-fn output_vrs() -> Vec<u32> {
-    (0..N_OUT as u32)
-        .map(|i| match i {
-            0..=2 => VR_ACC + i,
-            3..=6 => VR_CONTACT + i - 3,
-            7..=30 => VR_DISP + i - 7,
-            _ => VR_VEL + i - 31,
-        })
-        .collect()
-}
 
 /// An initialised instance (inputs set) of a track model, driven through the C ABI.
 struct Slave(c_abi::Instance);
@@ -82,7 +69,7 @@ fn label(track: TrackModel, d: &Discrete) -> String {
 }
 
 fn bench_fmu(c: &mut Criterion, name: &str, per_step_io: bool) {
-    let vrs = output_vrs();
+    let vrs = c_abi::output_vrs();
     let mut g = c.benchmark_group(name);
     g.throughput(Throughput::Elements(1));
     for (code, track) in models() {

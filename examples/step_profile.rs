@@ -15,9 +15,7 @@ mod c_abi;
 use nalgebra::DVector;
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{
-    IntParam, N_OUT, VR_ACC, VR_CONTACT, VR_DISP, VR_ETA, VR_INT, VR_VEL,
-};
+use railvib::fmi2::variables::{IntParam, VR_ETA, VR_INT};
 use railvib::fmi2::GUID;
 use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
@@ -48,14 +46,7 @@ fn main() {
         black_box(&x);
         return;
     }
-    let vrs: Vec<u32> = (0..N_OUT as u32)
-        .map(|i| match i {
-            0..=2 => VR_ACC + i,
-            3..=6 => VR_CONTACT + i - 3,
-            7..=30 => VR_DISP + i - 7,
-            _ => VR_VEL + i - 31,
-        })
-        .collect();
+    let vrs = c_abi::output_vrs();
     let mut y = vec![0.0; vrs.len()];
     let vr = VR_INT + IntParam::TrackModel as u32;
     let inst = c_abi::Instance::new("profile", GUID, &[(vr, track)]);

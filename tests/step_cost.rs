@@ -24,9 +24,7 @@ use railvib::bridge::{Bridge, BridgeParams, N_LOADS};
 use railvib::fmi2::bridge::variables as bv;
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{
-    IntParam, N_OUT, VR_ACC, VR_CONTACT, VR_DISP, VR_ETA, VR_INT, VR_VEL,
-};
+use railvib::fmi2::variables::{IntParam, VR_ETA, VR_INT};
 use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
 use railvib::model::{Model, TrackModel};
@@ -112,17 +110,6 @@ fn guard(
     } else {
         Err(meas(s, r))
     }
-}
-
-fn output_vrs() -> Vec<u32> {
-    (0..N_OUT as u32)
-        .map(|i| match i {
-            0..=2 => VR_ACC + i,
-            3..=6 => VR_CONTACT + i - 3,
-            7..=30 => VR_DISP + i - 7,
-            _ => VR_VEL + i - 31,
-        })
-        .collect()
 }
 
 /// An initialised FMU instance driven through the C ABI, stepping from its own time.
@@ -218,7 +205,7 @@ const PLAN: Plan = Plan {
 };
 
 fn vehicle_ratios(failures: &mut Vec<String>) {
-    let vrs = output_vrs();
+    let vrs = c_abi::output_vrs();
     let mut y = vec![0.0; vrs.len()];
     for code in 1..=5 {
         let track = TrackModel::from_code(code).unwrap();

@@ -6,6 +6,7 @@
 
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
+use railvib::fmi2::variables::{N_OUT, VR_ACC, VR_CONTACT, VR_DISP, VR_VEL};
 use std::ffi::CString;
 use std::ptr::null;
 
@@ -50,4 +51,18 @@ impl Drop for Instance {
         // SAFETY: the component came from fmi2Instantiate and is freed once.
         unsafe { fmi2FreeInstance(self.0) }
     }
+}
+
+/// The value references of RailVehicle's Real outputs, in output order: the carbody
+/// accelerations, the contact forces, every displacement, every velocity (what a master reads
+/// after each step).
+pub fn output_vrs() -> Vec<u32> {
+    (0..N_OUT as u32)
+        .map(|i| match i {
+            0..=2 => VR_ACC + i,
+            3..=6 => VR_CONTACT + i - 3,
+            7..=30 => VR_DISP + i - 7,
+            _ => VR_VEL + i - 31,
+        })
+        .collect()
 }
