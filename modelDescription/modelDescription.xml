@@ -3,13 +3,22 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="RailVehicle"
-  guid="{079af1a1-95b0-44a3-b7b7-79d31bf3daa4}"
+  guid="{2d66e6bb-af7a-4720-853e-499e6b4c4609}"
   description="Railway vehicle-track vertical dynamics: four-axle coach with flexible carbody and two suspension stages on rigid, elastic or external track (linear model, exact discretisation)"
   version="0.1.0"
   license="MIT OR Apache-2.0"
   generationTool="railvib 0.1.0 (fmu-build)"
   variableNamingConvention="structured"
-  numberOfEventIndicators="0">
+  numberOfEventIndicators="4">
+  <ModelExchange
+    modelIdentifier="RailVehicle"
+    needsExecutionTool="false"
+    completedIntegratorStepNotNeeded="true"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="true"/>
   <CoSimulation
     modelIdentifier="RailVehicle"
     needsExecutionTool="false"
@@ -41,6 +50,9 @@
     </Unit>
     <Unit name="rad/s">
       <BaseUnit s="-1" rad="1"/>
+    </Unit>
+    <Unit name="rad/s2">
+      <BaseUnit s="-2" rad="1"/>
     </Unit>
     <Unit name="s">
       <BaseUnit s="1"/>
@@ -191,456 +203,714 @@
       <Boolean/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="z_c" valueReference="100" description="carbody bounce, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="eta_rate[1]" valueReference="70" description="rate d(eta[1])/dt, Model Exchange only: the rigid track&apos;s (track_model 1) primary damper force in contact_force[1] and wheel_load[1] needs it; the states do not (v = q&apos; - M^-1*C_u*u). Co-Simulation ignores it (the rates come with fmi2SetRealInputDerivatives), and so does the internal generator" causality="input" variability="continuous">
+      <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="theta_c" valueReference="101" description="carbody pitch, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="eta_rate[2]" valueReference="71" description="rate d(eta[2])/dt, Model Exchange only: the rigid track&apos;s (track_model 1) primary damper force in contact_force[2] and wheel_load[2] needs it; the states do not (v = q&apos; - M^-1*C_u*u). Co-Simulation ignores it (the rates come with fmi2SetRealInputDerivatives), and so does the internal generator" causality="input" variability="continuous">
+      <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="T_2" valueReference="102" description="carbody symmetric bending modal coordinate T_2, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="eta_rate[3]" valueReference="72" description="rate d(eta[3])/dt, Model Exchange only: the rigid track&apos;s (track_model 1) primary damper force in contact_force[3] and wheel_load[3] needs it; the states do not (v = q&apos; - M^-1*C_u*u). Co-Simulation ignores it (the rates come with fmi2SetRealInputDerivatives), and so does the internal generator" causality="input" variability="continuous">
+      <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="T_3" valueReference="103" description="carbody antisymmetric bending modal coordinate T_3, from static equilibrium (exists in: bending_modes = 2, and track_model 3, 4 (always 2 modes); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="eta_rate[4]" valueReference="73" description="rate d(eta[4])/dt, Model Exchange only: the rigid track&apos;s (track_model 1) primary damper force in contact_force[4] and wheel_load[4] needs it; the states do not (v = q&apos; - M^-1*C_u*u). Co-Simulation ignores it (the rates come with fmi2SetRealInputDerivatives), and so does the internal generator" causality="input" variability="continuous">
+      <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 32 -->
-    <ScalarVariable name="z_b1" valueReference="104" description="bogie bounce, bogie 1, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="z_c" valueReference="100" description="carbody bounce, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 33 -->
-    <ScalarVariable name="theta_b1" valueReference="105" description="bogie pitch, bogie 1, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="theta_c" valueReference="101" description="carbody pitch, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 34 -->
-    <ScalarVariable name="x_b1" valueReference="106" description="bogie longitudinal, bogie 1, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="T_2" valueReference="102" description="carbody symmetric bending modal coordinate T_2, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 35 -->
-    <ScalarVariable name="z_b2" valueReference="107" description="bogie bounce, bogie 2, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="T_3" valueReference="103" description="carbody antisymmetric bending modal coordinate T_3, from static equilibrium (exists in: bending_modes = 2, and track_model 3, 4 (always 2 modes); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 36 -->
-    <ScalarVariable name="theta_b2" valueReference="108" description="bogie pitch, bogie 2, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="z_b1" valueReference="104" description="bogie bounce, bogie 1, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 37 -->
-    <ScalarVariable name="x_b2" valueReference="109" description="bogie longitudinal, bogie 2, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="theta_b1" valueReference="105" description="bogie pitch, bogie 1, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 38 -->
-    <ScalarVariable name="z_w1" valueReference="110" description="wheelset on track, wheelset 1, from static equilibrium (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_b1" valueReference="106" description="bogie longitudinal, bogie 1, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 39 -->
-    <ScalarVariable name="z_w2" valueReference="111" description="wheelset on track, wheelset 2, from static equilibrium (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="z_b2" valueReference="107" description="bogie bounce, bogie 2, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 40 -->
-    <ScalarVariable name="z_w3" valueReference="112" description="wheelset on track, wheelset 3, from static equilibrium (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="theta_b2" valueReference="108" description="bogie pitch, bogie 2, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 41 -->
-    <ScalarVariable name="z_w4" valueReference="113" description="wheelset on track, wheelset 4, from static equilibrium (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_b2" valueReference="109" description="bogie longitudinal, bogie 2, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 42 -->
-    <ScalarVariable name="x_w1" valueReference="114" description="wheelset longitudinal, wheelset 1, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="z_w1" valueReference="110" description="wheelset on track, wheelset 1, from static equilibrium (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 43 -->
-    <ScalarVariable name="x_w2" valueReference="115" description="wheelset longitudinal, wheelset 2, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="z_w2" valueReference="111" description="wheelset on track, wheelset 2, from static equilibrium (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 44 -->
-    <ScalarVariable name="x_w3" valueReference="116" description="wheelset longitudinal, wheelset 3, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="z_w3" valueReference="112" description="wheelset on track, wheelset 3, from static equilibrium (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 45 -->
-    <ScalarVariable name="x_w4" valueReference="117" description="wheelset longitudinal, wheelset 4, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="z_w4" valueReference="113" description="wheelset on track, wheelset 4, from static equilibrium (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 46 -->
-    <ScalarVariable name="z_r1" valueReference="118" description="rail on contact, wheelset 1, from static equilibrium (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_w1" valueReference="114" description="wheelset longitudinal, wheelset 1, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 47 -->
-    <ScalarVariable name="z_r2" valueReference="119" description="rail on contact, wheelset 2, from static equilibrium (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_w2" valueReference="115" description="wheelset longitudinal, wheelset 2, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 48 -->
-    <ScalarVariable name="z_r3" valueReference="120" description="rail on contact, wheelset 3, from static equilibrium (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_w3" valueReference="116" description="wheelset longitudinal, wheelset 3, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 49 -->
-    <ScalarVariable name="z_r4" valueReference="121" description="rail on contact, wheelset 4, from static equilibrium (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="x_w4" valueReference="117" description="wheelset longitudinal, wheelset 4, from static equilibrium (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 50 -->
-    <ScalarVariable name="z_e" valueReference="122" description="equipment bounce, from static equilibrium (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
+    <ScalarVariable name="z_r1" valueReference="118" description="rail on contact, wheelset 1, from static equilibrium (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 51 -->
-    <ScalarVariable name="theta_e" valueReference="123" description="equipment pitch, from static equilibrium (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="z_r2" valueReference="119" description="rail on contact, wheelset 2, from static equilibrium (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 52 -->
-    <ScalarVariable name="vel.z_c" valueReference="200" description="velocity of z_c: carbody bounce (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="z_r3" valueReference="120" description="rail on contact, wheelset 3, from static equilibrium (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 53 -->
-    <ScalarVariable name="vel.theta_c" valueReference="201" description="velocity of theta_c: carbody pitch (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="z_r4" valueReference="121" description="rail on contact, wheelset 4, from static equilibrium (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 54 -->
-    <ScalarVariable name="vel.T_2" valueReference="202" description="velocity of T_2: carbody symmetric bending modal coordinate T_2 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="z_e" valueReference="122" description="equipment bounce, from static equilibrium (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 55 -->
-    <ScalarVariable name="vel.T_3" valueReference="203" description="velocity of T_3: carbody antisymmetric bending modal coordinate T_3 (exists in: bending_modes = 2, and track_model 3, 4 (always 2 modes); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="theta_e" valueReference="123" description="equipment pitch, from static equilibrium (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" nominal="0.001"/>
     </ScalarVariable>
     <!-- index 56 -->
-    <ScalarVariable name="vel.z_b1" valueReference="204" description="velocity of z_b1: bogie bounce, bogie 1 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.z_c" valueReference="200" description="velocity of z_c: carbody bounce (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="32"/>
     </ScalarVariable>
     <!-- index 57 -->
-    <ScalarVariable name="vel.theta_b1" valueReference="205" description="velocity of theta_b1: bogie pitch, bogie 1 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="vel.theta_c" valueReference="201" description="velocity of theta_c: carbody pitch (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="33"/>
     </ScalarVariable>
     <!-- index 58 -->
-    <ScalarVariable name="vel.x_b1" valueReference="206" description="velocity of x_b1: bogie longitudinal, bogie 1 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.T_2" valueReference="202" description="velocity of T_2: carbody symmetric bending modal coordinate T_2 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="34"/>
     </ScalarVariable>
     <!-- index 59 -->
-    <ScalarVariable name="vel.z_b2" valueReference="207" description="velocity of z_b2: bogie bounce, bogie 2 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.T_3" valueReference="203" description="velocity of T_3: carbody antisymmetric bending modal coordinate T_3 (exists in: bending_modes = 2, and track_model 3, 4 (always 2 modes); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="35"/>
     </ScalarVariable>
     <!-- index 60 -->
-    <ScalarVariable name="vel.theta_b2" valueReference="208" description="velocity of theta_b2: bogie pitch, bogie 2 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="vel.z_b1" valueReference="204" description="velocity of z_b1: bogie bounce, bogie 1 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="36"/>
     </ScalarVariable>
     <!-- index 61 -->
-    <ScalarVariable name="vel.x_b2" valueReference="209" description="velocity of x_b2: bogie longitudinal, bogie 2 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.theta_b1" valueReference="205" description="velocity of theta_b1: bogie pitch, bogie 1 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="37"/>
     </ScalarVariable>
     <!-- index 62 -->
-    <ScalarVariable name="vel.z_w1" valueReference="210" description="velocity of z_w1: wheelset on track, wheelset 1 (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.x_b1" valueReference="206" description="velocity of x_b1: bogie longitudinal, bogie 1 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="38"/>
     </ScalarVariable>
     <!-- index 63 -->
-    <ScalarVariable name="vel.z_w2" valueReference="211" description="velocity of z_w2: wheelset on track, wheelset 2 (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.z_b2" valueReference="207" description="velocity of z_b2: bogie bounce, bogie 2 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="39"/>
     </ScalarVariable>
     <!-- index 64 -->
-    <ScalarVariable name="vel.z_w3" valueReference="212" description="velocity of z_w3: wheelset on track, wheelset 3 (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.theta_b2" valueReference="208" description="velocity of theta_b2: bogie pitch, bogie 2 (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="40"/>
     </ScalarVariable>
     <!-- index 65 -->
-    <ScalarVariable name="vel.z_w4" valueReference="213" description="velocity of z_w4: wheelset on track, wheelset 4 (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.x_b2" valueReference="209" description="velocity of x_b2: bogie longitudinal, bogie 2 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="41"/>
     </ScalarVariable>
     <!-- index 66 -->
-    <ScalarVariable name="vel.x_w1" valueReference="214" description="velocity of x_w1: wheelset longitudinal, wheelset 1 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.z_w1" valueReference="210" description="velocity of z_w1: wheelset on track, wheelset 1 (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="42"/>
     </ScalarVariable>
     <!-- index 67 -->
-    <ScalarVariable name="vel.x_w2" valueReference="215" description="velocity of x_w2: wheelset longitudinal, wheelset 2 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.z_w2" valueReference="211" description="velocity of z_w2: wheelset on track, wheelset 2 (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="43"/>
     </ScalarVariable>
     <!-- index 68 -->
-    <ScalarVariable name="vel.x_w3" valueReference="216" description="velocity of x_w3: wheelset longitudinal, wheelset 3 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.z_w3" valueReference="212" description="velocity of z_w3: wheelset on track, wheelset 3 (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="44"/>
     </ScalarVariable>
     <!-- index 69 -->
-    <ScalarVariable name="vel.x_w4" valueReference="217" description="velocity of x_w4: wheelset longitudinal, wheelset 4 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.z_w4" valueReference="213" description="velocity of z_w4: wheelset on track, wheelset 4 (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="45"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="vel.z_r1" valueReference="218" description="velocity of z_r1: rail on contact, wheelset 1 (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.x_w1" valueReference="214" description="velocity of x_w1: wheelset longitudinal, wheelset 1 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="46"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="vel.z_r2" valueReference="219" description="velocity of z_r2: rail on contact, wheelset 2 (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.x_w2" valueReference="215" description="velocity of x_w2: wheelset longitudinal, wheelset 2 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="47"/>
     </ScalarVariable>
     <!-- index 72 -->
-    <ScalarVariable name="vel.z_r3" valueReference="220" description="velocity of z_r3: rail on contact, wheelset 3 (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.x_w3" valueReference="216" description="velocity of x_w3: wheelset longitudinal, wheelset 3 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="48"/>
     </ScalarVariable>
     <!-- index 73 -->
-    <ScalarVariable name="vel.z_r4" valueReference="221" description="velocity of z_r4: rail on contact, wheelset 4 (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.x_w4" valueReference="217" description="velocity of x_w4: wheelset longitudinal, wheelset 4 (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="49"/>
     </ScalarVariable>
     <!-- index 74 -->
-    <ScalarVariable name="vel.z_e" valueReference="222" description="velocity of z_e: equipment bounce (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m/s"/>
+    <ScalarVariable name="vel.z_r1" valueReference="218" description="velocity of z_r1: rail on contact, wheelset 1 (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="50"/>
     </ScalarVariable>
     <!-- index 75 -->
-    <ScalarVariable name="vel.theta_e" valueReference="223" description="velocity of theta_e: equipment pitch (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="vel.z_r2" valueReference="219" description="velocity of z_r2: rail on contact, wheelset 2 (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="51"/>
     </ScalarVariable>
     <!-- index 76 -->
+    <ScalarVariable name="vel.z_r3" valueReference="220" description="velocity of z_r3: rail on contact, wheelset 3 (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="52"/>
+    </ScalarVariable>
+    <!-- index 77 -->
+    <ScalarVariable name="vel.z_r4" valueReference="221" description="velocity of z_r4: rail on contact, wheelset 4 (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="53"/>
+    </ScalarVariable>
+    <!-- index 78 -->
+    <ScalarVariable name="vel.z_e" valueReference="222" description="velocity of z_e: equipment bounce (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s" derivative="54"/>
+    </ScalarVariable>
+    <!-- index 79 -->
+    <ScalarVariable name="vel.theta_e" valueReference="223" description="velocity of theta_e: equipment pitch (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" derivative="55"/>
+    </ScalarVariable>
+    <!-- index 80 -->
+    <ScalarVariable name="v_state.z_c" valueReference="300" description="Model Exchange&apos;s velocity state of z_c: v = z_c&apos; - (M^-1*C_u*u)_z_c, equal to vel.z_c except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: all models; reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 81 -->
+    <ScalarVariable name="v_state.theta_c" valueReference="301" description="Model Exchange&apos;s velocity state of theta_c: v = theta_c&apos; - (M^-1*C_u*u)_theta_c, equal to vel.theta_c except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: all models; reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 82 -->
+    <ScalarVariable name="v_state.T_2" valueReference="302" description="Model Exchange&apos;s velocity state of T_2: v = T_2&apos; - (M^-1*C_u*u)_T_2, equal to vel.T_2 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: all models; reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 83 -->
+    <ScalarVariable name="v_state.T_3" valueReference="303" description="Model Exchange&apos;s velocity state of T_3: v = T_3&apos; - (M^-1*C_u*u)_T_3, equal to vel.T_3 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: bending_modes = 2, and track_model 3, 4 (always 2 modes); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 84 -->
+    <ScalarVariable name="v_state.z_b1" valueReference="304" description="Model Exchange&apos;s velocity state of z_b1: v = z_b1&apos; - (M^-1*C_u*u)_z_b1, equal to vel.z_b1 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: all models; reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 85 -->
+    <ScalarVariable name="v_state.theta_b1" valueReference="305" description="Model Exchange&apos;s velocity state of theta_b1: v = theta_b1&apos; - (M^-1*C_u*u)_theta_b1, equal to vel.theta_b1 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: all models; reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 86 -->
+    <ScalarVariable name="v_state.x_b1" valueReference="306" description="Model Exchange&apos;s velocity state of x_b1: v = x_b1&apos; - (M^-1*C_u*u)_x_b1, equal to vel.x_b1 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 87 -->
+    <ScalarVariable name="v_state.z_b2" valueReference="307" description="Model Exchange&apos;s velocity state of z_b2: v = z_b2&apos; - (M^-1*C_u*u)_z_b2, equal to vel.z_b2 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: all models; reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 88 -->
+    <ScalarVariable name="v_state.theta_b2" valueReference="308" description="Model Exchange&apos;s velocity state of theta_b2: v = theta_b2&apos; - (M^-1*C_u*u)_theta_b2, equal to vel.theta_b2 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: all models; reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 89 -->
+    <ScalarVariable name="v_state.x_b2" valueReference="309" description="Model Exchange&apos;s velocity state of x_b2: v = x_b2&apos; - (M^-1*C_u*u)_x_b2, equal to vel.x_b2 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 90 -->
+    <ScalarVariable name="v_state.z_w1" valueReference="310" description="Model Exchange&apos;s velocity state of z_w1: v = z_w1&apos; - (M^-1*C_u*u)_z_w1, equal to vel.z_w1 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 91 -->
+    <ScalarVariable name="v_state.z_w2" valueReference="311" description="Model Exchange&apos;s velocity state of z_w2: v = z_w2&apos; - (M^-1*C_u*u)_z_w2, equal to vel.z_w2 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 92 -->
+    <ScalarVariable name="v_state.z_w3" valueReference="312" description="Model Exchange&apos;s velocity state of z_w3: v = z_w3&apos; - (M^-1*C_u*u)_z_w3, equal to vel.z_w3 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 93 -->
+    <ScalarVariable name="v_state.z_w4" valueReference="313" description="Model Exchange&apos;s velocity state of z_w4: v = z_w4&apos; - (M^-1*C_u*u)_z_w4, equal to vel.z_w4 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 2, 3, 4, 5 (wheelset on Hertz contact; on the rigid track z_w = eta); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 94 -->
+    <ScalarVariable name="v_state.x_w1" valueReference="314" description="Model Exchange&apos;s velocity state of x_w1: v = x_w1&apos; - (M^-1*C_u*u)_x_w1, equal to vel.x_w1 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 95 -->
+    <ScalarVariable name="v_state.x_w2" valueReference="315" description="Model Exchange&apos;s velocity state of x_w2: v = x_w2&apos; - (M^-1*C_u*u)_x_w2, equal to vel.x_w2 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 96 -->
+    <ScalarVariable name="v_state.x_w3" valueReference="316" description="Model Exchange&apos;s velocity state of x_w3: v = x_w3&apos; - (M^-1*C_u*u)_x_w3, equal to vel.x_w3 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 97 -->
+    <ScalarVariable name="v_state.x_w4" valueReference="317" description="Model Exchange&apos;s velocity state of x_w4: v = x_w4&apos; - (M^-1*C_u*u)_x_w4, equal to vel.x_w4 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 3, 4 (extended models); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 98 -->
+    <ScalarVariable name="v_state.z_r1" valueReference="318" description="Model Exchange&apos;s velocity state of z_r1: v = z_r1&apos; - (M^-1*C_u*u)_z_r1, equal to vel.z_r1 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 99 -->
+    <ScalarVariable name="v_state.z_r2" valueReference="319" description="Model Exchange&apos;s velocity state of z_r2: v = z_r2&apos; - (M^-1*C_u*u)_z_r2, equal to vel.z_r2 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 100 -->
+    <ScalarVariable name="v_state.z_r3" valueReference="320" description="Model Exchange&apos;s velocity state of z_r3: v = z_r3&apos; - (M^-1*C_u*u)_z_r3, equal to vel.z_r3 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 101 -->
+    <ScalarVariable name="v_state.z_r4" valueReference="321" description="Model Exchange&apos;s velocity state of z_r4: v = z_r4&apos; - (M^-1*C_u*u)_z_r4, equal to vel.z_r4 except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: track_model 2, 4 (lumped elastic track); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 102 -->
+    <ScalarVariable name="v_state.z_e" valueReference="322" description="Model Exchange&apos;s velocity state of z_e: v = z_e&apos; - (M^-1*C_u*u)_z_e, equal to vel.z_e except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 103 -->
+    <ScalarVariable name="v_state.theta_e" valueReference="323" description="Model Exchange&apos;s velocity state of theta_e: v = theta_e&apos; - (M^-1*C_u*u)_theta_e, equal to vel.theta_e except for the bogies on the rigid track, whose primary dampers act on eta (so the states need no input rate) (exists in: equipment = 2 (elastic mounting); reads 0 otherwise)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s" nominal="0.01"/>
+    </ScalarVariable>
+    <!-- index 104 -->
+    <ScalarVariable name="der(v_state.z_c)" valueReference="400" description="derivative of v_state.z_c (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="80"/>
+    </ScalarVariable>
+    <!-- index 105 -->
+    <ScalarVariable name="der(v_state.theta_c)" valueReference="401" description="derivative of v_state.theta_c (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="81"/>
+    </ScalarVariable>
+    <!-- index 106 -->
+    <ScalarVariable name="der(v_state.T_2)" valueReference="402" description="derivative of v_state.T_2 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="82"/>
+    </ScalarVariable>
+    <!-- index 107 -->
+    <ScalarVariable name="der(v_state.T_3)" valueReference="403" description="derivative of v_state.T_3 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="83"/>
+    </ScalarVariable>
+    <!-- index 108 -->
+    <ScalarVariable name="der(v_state.z_b1)" valueReference="404" description="derivative of v_state.z_b1 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="84"/>
+    </ScalarVariable>
+    <!-- index 109 -->
+    <ScalarVariable name="der(v_state.theta_b1)" valueReference="405" description="derivative of v_state.theta_b1 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="85"/>
+    </ScalarVariable>
+    <!-- index 110 -->
+    <ScalarVariable name="der(v_state.x_b1)" valueReference="406" description="derivative of v_state.x_b1 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="86"/>
+    </ScalarVariable>
+    <!-- index 111 -->
+    <ScalarVariable name="der(v_state.z_b2)" valueReference="407" description="derivative of v_state.z_b2 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="87"/>
+    </ScalarVariable>
+    <!-- index 112 -->
+    <ScalarVariable name="der(v_state.theta_b2)" valueReference="408" description="derivative of v_state.theta_b2 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="88"/>
+    </ScalarVariable>
+    <!-- index 113 -->
+    <ScalarVariable name="der(v_state.x_b2)" valueReference="409" description="derivative of v_state.x_b2 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="89"/>
+    </ScalarVariable>
+    <!-- index 114 -->
+    <ScalarVariable name="der(v_state.z_w1)" valueReference="410" description="derivative of v_state.z_w1 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="90"/>
+    </ScalarVariable>
+    <!-- index 115 -->
+    <ScalarVariable name="der(v_state.z_w2)" valueReference="411" description="derivative of v_state.z_w2 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="91"/>
+    </ScalarVariable>
+    <!-- index 116 -->
+    <ScalarVariable name="der(v_state.z_w3)" valueReference="412" description="derivative of v_state.z_w3 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="92"/>
+    </ScalarVariable>
+    <!-- index 117 -->
+    <ScalarVariable name="der(v_state.z_w4)" valueReference="413" description="derivative of v_state.z_w4 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="93"/>
+    </ScalarVariable>
+    <!-- index 118 -->
+    <ScalarVariable name="der(v_state.x_w1)" valueReference="414" description="derivative of v_state.x_w1 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="94"/>
+    </ScalarVariable>
+    <!-- index 119 -->
+    <ScalarVariable name="der(v_state.x_w2)" valueReference="415" description="derivative of v_state.x_w2 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="95"/>
+    </ScalarVariable>
+    <!-- index 120 -->
+    <ScalarVariable name="der(v_state.x_w3)" valueReference="416" description="derivative of v_state.x_w3 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="96"/>
+    </ScalarVariable>
+    <!-- index 121 -->
+    <ScalarVariable name="der(v_state.x_w4)" valueReference="417" description="derivative of v_state.x_w4 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="97"/>
+    </ScalarVariable>
+    <!-- index 122 -->
+    <ScalarVariable name="der(v_state.z_r1)" valueReference="418" description="derivative of v_state.z_r1 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="98"/>
+    </ScalarVariable>
+    <!-- index 123 -->
+    <ScalarVariable name="der(v_state.z_r2)" valueReference="419" description="derivative of v_state.z_r2 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="99"/>
+    </ScalarVariable>
+    <!-- index 124 -->
+    <ScalarVariable name="der(v_state.z_r3)" valueReference="420" description="derivative of v_state.z_r3 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="100"/>
+    </ScalarVariable>
+    <!-- index 125 -->
+    <ScalarVariable name="der(v_state.z_r4)" valueReference="421" description="derivative of v_state.z_r4 (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="101"/>
+    </ScalarVariable>
+    <!-- index 126 -->
+    <ScalarVariable name="der(v_state.z_e)" valueReference="422" description="derivative of v_state.z_e (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="102"/>
+    </ScalarVariable>
+    <!-- index 127 -->
+    <ScalarVariable name="der(v_state.theta_e)" valueReference="423" description="derivative of v_state.theta_e (A*x + B*u)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="103"/>
+    </ScalarVariable>
+    <!-- index 128 -->
     <ScalarVariable name="m_c" valueReference="1000" description="m_c: carbody mass (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="34000"/>
     </ScalarVariable>
-    <!-- index 77 -->
+    <!-- index 129 -->
     <ScalarVariable name="J_c" valueReference="1001" description="J_c: carbody pitch inertia about its centre (J = m i^2) (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" start="1963840"/>
     </ScalarVariable>
-    <!-- index 78 -->
+    <!-- index 130 -->
     <ScalarVariable name="l_c" valueReference="1002" description="l_c: carbody length (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="26.4"/>
     </ScalarVariable>
-    <!-- index 79 -->
+    <!-- index 131 -->
     <ScalarVariable name="a_c" valueReference="1003" description="a_c: half the distance between bogie centres (2a_c = carbody wheelbase) (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="9.5"/>
     </ScalarVariable>
-    <!-- index 80 -->
+    <!-- index 132 -->
     <ScalarVariable name="EI" valueReference="1004" description="E_cI_c: bending stiffness of the free-free carbody beam (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m2" start="3.107e9"/>
     </ScalarVariable>
-    <!-- index 81 -->
+    <!-- index 133 -->
     <ScalarVariable name="xi_c" valueReference="1005" description="xi_m: modal damping ratio of each carbody bending mode (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.015"/>
     </ScalarVariable>
-    <!-- index 82 -->
+    <!-- index 134 -->
     <ScalarVariable name="m_m2" valueReference="1006" description="m_mc: modal mass of symmetric bending, 0 = from rho*int(X2^2) (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="35224"/>
     </ScalarVariable>
-    <!-- index 83 -->
+    <!-- index 135 -->
     <ScalarVariable name="k_m2" valueReference="1007" description="k_mc: modal stiffness of symmetric bending, 0 = from EI*int(X2&apos;&apos;^2) (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="8.8998e7"/>
     </ScalarVariable>
-    <!-- index 84 -->
+    <!-- index 136 -->
     <ScalarVariable name="c_m2" valueReference="1008" description="c_mc: modal damping of symmetric bending, 0 = 2 xi_m sqrt(k m) (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="53117"/>
     </ScalarVariable>
-    <!-- index 85 -->
+    <!-- index 137 -->
     <ScalarVariable name="h_c" valueReference="1009" description="h_c: depth of secondary longitudinal link below carbody neutral fibre (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.3"/>
     </ScalarVariable>
-    <!-- index 86 -->
+    <!-- index 138 -->
     <ScalarVariable name="m_b" valueReference="1010" description="m_b: bogie frame mass (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="3200"/>
     </ScalarVariable>
-    <!-- index 87 -->
+    <!-- index 139 -->
     <ScalarVariable name="J_b" valueReference="1011" description="J_b: bogie frame pitch inertia (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" start="2048"/>
     </ScalarVariable>
-    <!-- index 88 -->
+    <!-- index 140 -->
     <ScalarVariable name="a_b" valueReference="1012" description="a_b: half the bogie wheelbase (2a_b) (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.28"/>
     </ScalarVariable>
-    <!-- index 89 -->
+    <!-- index 141 -->
     <ScalarVariable name="h_b" valueReference="1013" description="h_b (h_b2): height of secondary longitudinal link above bogie centre (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.2"/>
     </ScalarVariable>
-    <!-- index 90 -->
+    <!-- index 142 -->
     <ScalarVariable name="h_b1" valueReference="1014" description="h_b1: depth of axle guidance plane below bogie centre (used by: extended)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.25"/>
     </ScalarVariable>
-    <!-- index 91 -->
+    <!-- index 143 -->
     <ScalarVariable name="k_zc" valueReference="1015" description="2k_zc: secondary vertical stiffness per bogie (both sides) (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="1200000"/>
     </ScalarVariable>
-    <!-- index 92 -->
+    <!-- index 144 -->
     <ScalarVariable name="c_zc" valueReference="1016" description="2c_zc: secondary vertical damping per bogie (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="34280"/>
     </ScalarVariable>
-    <!-- index 93 -->
+    <!-- index 145 -->
     <ScalarVariable name="k_xc" valueReference="1017" description="2k_xc: secondary longitudinal (traction link) stiffness per bogie (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="4000000"/>
     </ScalarVariable>
-    <!-- index 94 -->
+    <!-- index 146 -->
     <ScalarVariable name="c_xc" valueReference="1018" description="2c_xc: secondary longitudinal damping per bogie (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="50000"/>
     </ScalarVariable>
-    <!-- index 95 -->
+    <!-- index 147 -->
     <ScalarVariable name="k_thc" valueReference="1019" description="2k_thetac: secondary carbody-bogie pitch stiffness per bogie (used by: extended)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m/rad" start="256000"/>
     </ScalarVariable>
-    <!-- index 96 -->
+    <!-- index 148 -->
     <ScalarVariable name="c_thc" valueReference="1020" description="2c_thetac: secondary carbody-bogie pitch damping per bogie (used by: extended)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" start="2000"/>
     </ScalarVariable>
-    <!-- index 97 -->
+    <!-- index 149 -->
     <ScalarVariable name="k_zb" valueReference="1021" description="2k_zb: primary vertical stiffness per wheelset (both axle boxes) (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="2200000"/>
     </ScalarVariable>
-    <!-- index 98 -->
+    <!-- index 150 -->
     <ScalarVariable name="c_zb" valueReference="1022" description="2c_zb: primary vertical damping per wheelset (used by: all)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="26105"/>
     </ScalarVariable>
-    <!-- index 99 -->
+    <!-- index 151 -->
     <ScalarVariable name="k_xb" valueReference="1023" description="2k_xb: primary longitudinal (elastic steering) stiffness per wheelset (used by: extended)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="7e7"/>
     </ScalarVariable>
-    <!-- index 100 -->
+    <!-- index 152 -->
     <ScalarVariable name="c_xb" valueReference="1024" description="2c_xb: primary longitudinal damping per wheelset (used by: extended)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="50000"/>
     </ScalarVariable>
-    <!-- index 101 -->
+    <!-- index 153 -->
     <ScalarVariable name="m_w" valueReference="1025" description="m_w (m_o): wheelset mass (used by: elastic, extended)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="1650"/>
     </ScalarVariable>
-    <!-- index 102 -->
+    <!-- index 154 -->
     <ScalarVariable name="k_H" valueReference="1026" description="2k_H: linear Hertz contact stiffness per wheelset (two wheels) (used by: elastic, extended)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="3e9"/>
     </ScalarVariable>
-    <!-- index 103 -->
+    <!-- index 155 -->
     <ScalarVariable name="m_r" valueReference="1027" description="m_r (m_s): rail mass lumped under one wheelset (used by: elastic)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="175"/>
     </ScalarVariable>
-    <!-- index 104 -->
+    <!-- index 156 -->
     <ScalarVariable name="k_zr" valueReference="1028" description="2k_zr: track vertical stiffness under one wheelset (used by: elastic)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="1.4e8"/>
     </ScalarVariable>
-    <!-- index 105 -->
+    <!-- index 157 -->
     <ScalarVariable name="c_zr" valueReference="1029" description="2c_zr: track vertical damping under one wheelset (used by: elastic)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="40000"/>
     </ScalarVariable>
-    <!-- index 106 -->
+    <!-- index 158 -->
     <ScalarVariable name="m_e" valueReference="1030" description="m_e: suspended equipment mass (used by: equipment)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg" start="4000"/>
     </ScalarVariable>
-    <!-- index 107 -->
+    <!-- index 159 -->
     <ScalarVariable name="J_e" valueReference="1031" description="J_e: suspended equipment pitch inertia (used by: equipment)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg.m2" start="2250"/>
     </ScalarVariable>
-    <!-- index 108 -->
+    <!-- index 160 -->
     <ScalarVariable name="k_ze" valueReference="1032" description="2k_ze: vertical stiffness of one equipment mount (used by: elastic equipment)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" start="5050000"/>
     </ScalarVariable>
-    <!-- index 109 -->
+    <!-- index 161 -->
     <ScalarVariable name="c_ze" valueReference="1033" description="2c_ze: vertical damping of one equipment mount (used by: elastic equipment)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.s/m" start="50260"/>
     </ScalarVariable>
-    <!-- index 110 -->
+    <!-- index 162 -->
     <ScalarVariable name="a_e" valueReference="1034" description="a_e: half the distance between the equipment mounts (used by: equipment)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.75"/>
     </ScalarVariable>
-    <!-- index 111 -->
+    <!-- index 163 -->
     <ScalarVariable name="x_e" valueReference="1035" description="x_e: equipment centre from carbody centre, + towards bogie 1 (used by: equipment)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- index 112 -->
+    <!-- index 164 -->
     <ScalarVariable name="speed" valueReference="1100" description="V: running speed (constant); used by the internal irregularity generator (wheelset j sees eta(V*t + s_j)); with external inputs the importer applies the delays" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" displayUnit="km/h" start="55.55555555555556"/>
     </ScalarVariable>
-    <!-- index 113 -->
+    <!-- index 165 -->
     <ScalarVariable name="generator.f_min" valueReference="1101" description="lower edge of the internal generator&apos;s band, f = V*Omega/(2*pi)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="0.2"/>
     </ScalarVariable>
-    <!-- index 114 -->
+    <!-- index 166 -->
     <ScalarVariable name="generator.f_max" valueReference="1102" description="upper edge of the internal generator&apos;s band" causality="parameter" variability="fixed" initial="exact">
       <Real unit="Hz" start="100"/>
     </ScalarVariable>
-    <!-- index 115 -->
+    <!-- index 167 -->
     <ScalarVariable name="x_start" valueReference="1103" description="position of wheelset 1 along the track at t = 0 (the x_wheelset outputs); negative to start before a bridge span" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0"/>
     </ScalarVariable>
-    <!-- index 116 -->
+    <!-- index 168 -->
     <ScalarVariable name="track_model" valueReference="2000" description="track model: 1 rigid track (7 DOF, 001), 2 lumped elastic track (15 DOF, 001), 3 extended longitudinal on rigid track (18 DOF, 000), 4 extended on elastic track (22 DOF, 002), 5 external track (11 DOF: wheelsets on the Hertz contact whose far end is eta[j] + rail_z[j], the rail given by another model); DOF without equipment and with one bending mode" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="5" start="1"/>
     </ScalarVariable>
-    <!-- index 117 -->
+    <!-- index 169 -->
     <ScalarVariable name="irregularity_source" valueReference="2001" description="0: the inputs eta[j]; 1: the internal seeded generator (spectrum, seed, speed, generator.*), the inputs are then ignored" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="1" start="0"/>
     </ScalarVariable>
-    <!-- index 118 -->
+    <!-- index 170 -->
     <ScalarVariable name="bending_modes" valueReference="2002" description="number of carbody bending modes: 1 symmetric T_2, 2 adds antisymmetric T_3 (track_model 3, 4 always use 2)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <!-- index 119 -->
+    <!-- index 171 -->
     <ScalarVariable name="equipment" valueReference="2003" description="suspended equipment (003): 0 none, 1 rigidly fixed, 2 on elastic mounts (adds z_e, theta_e)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="0" max="2" start="0"/>
     </ScalarVariable>
-    <!-- index 120 -->
+    <!-- index 172 -->
     <ScalarVariable name="seed" valueReference="2004" description="seed of the internal generator&apos;s random wavenumbers and phases" causality="parameter" variability="fixed" initial="exact">
       <Integer start="1"/>
     </ScalarVariable>
-    <!-- index 121 -->
+    <!-- index 173 -->
     <ScalarVariable name="generator.lines" valueReference="2005" description="number of cosines of the internal generator (log-spaced sub-bands)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="100000" start="600"/>
     </ScalarVariable>
-    <!-- index 122 -->
+    <!-- index 174 -->
     <ScalarVariable name="spectrum" valueReference="3000" description="track irregularity spectrum of the internal generator: ore-b176-low, ore-b176-high, seed001-good, seed001-poor, fra-1 ... fra-6, seed004-class4 ... seed004-class6" causality="parameter" variability="fixed" initial="exact">
       <String start="ore-b176-low"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
-      <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies=""/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="16" dependencies=""/>
-      <Unknown index="17" dependencies=""/>
-      <Unknown index="18" dependencies=""/>
-      <Unknown index="19" dependencies=""/>
-      <Unknown index="20" dependencies=""/>
-      <Unknown index="21" dependencies=""/>
-      <Unknown index="22" dependencies=""/>
-      <Unknown index="23" dependencies=""/>
-      <Unknown index="24" dependencies=""/>
-      <Unknown index="25" dependencies=""/>
-      <Unknown index="26" dependencies=""/>
-      <Unknown index="27" dependencies=""/>
-      <Unknown index="28" dependencies=""/>
-      <Unknown index="29" dependencies=""/>
-      <Unknown index="30" dependencies=""/>
-      <Unknown index="31" dependencies=""/>
-      <Unknown index="32" dependencies=""/>
-      <Unknown index="33" dependencies=""/>
-      <Unknown index="34" dependencies=""/>
-      <Unknown index="35" dependencies=""/>
-      <Unknown index="36" dependencies=""/>
-      <Unknown index="37" dependencies=""/>
-      <Unknown index="38" dependencies=""/>
-      <Unknown index="39" dependencies=""/>
-      <Unknown index="40" dependencies=""/>
-      <Unknown index="41" dependencies=""/>
-      <Unknown index="42" dependencies=""/>
-      <Unknown index="43" dependencies=""/>
-      <Unknown index="44" dependencies=""/>
-      <Unknown index="45" dependencies=""/>
-      <Unknown index="46" dependencies=""/>
-      <Unknown index="47" dependencies=""/>
-      <Unknown index="48" dependencies=""/>
-      <Unknown index="49" dependencies=""/>
-      <Unknown index="50" dependencies=""/>
-      <Unknown index="51" dependencies=""/>
-      <Unknown index="52" dependencies=""/>
-      <Unknown index="53" dependencies=""/>
-      <Unknown index="54" dependencies=""/>
-      <Unknown index="55" dependencies=""/>
-      <Unknown index="56" dependencies=""/>
-      <Unknown index="57" dependencies=""/>
-      <Unknown index="58" dependencies=""/>
-      <Unknown index="59" dependencies=""/>
-      <Unknown index="60" dependencies=""/>
-      <Unknown index="61" dependencies=""/>
-      <Unknown index="62" dependencies=""/>
-      <Unknown index="63" dependencies=""/>
-      <Unknown index="64" dependencies=""/>
-      <Unknown index="65" dependencies=""/>
-      <Unknown index="66" dependencies=""/>
-      <Unknown index="67" dependencies=""/>
-      <Unknown index="68" dependencies=""/>
-      <Unknown index="69" dependencies=""/>
-      <Unknown index="70" dependencies=""/>
-      <Unknown index="71" dependencies=""/>
-      <Unknown index="72" dependencies=""/>
-      <Unknown index="73" dependencies=""/>
-      <Unknown index="74" dependencies=""/>
-      <Unknown index="75" dependencies=""/>
+      <Unknown index="5" dependencies="1 2 3 4 32 33 34 35 36 37 38 39 40 41 54 55 80 81 82 83 84 85 86 87 88 89 102 103" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="6" dependencies="1 2 3 4 32 33 34 35 36 37 38 39 40 41 54 55 80 81 82 83 84 85 86 87 88 89 102 103" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="7" dependencies="1 2 3 4 32 33 34 35 36 37 38 39 40 41 54 55 80 81 82 83 84 85 86 87 88 89 102 103" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="8" dependencies="1 2 12 28 36 37 42 50 84 85" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="9" dependencies="1 2 13 29 36 37 43 51 84 85" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="10" dependencies="3 4 14 30 39 40 44 52 87 88" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="11" dependencies="3 4 15 31 39 40 45 53 87 88" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="16" dependencies="1 2 12 28 36 37 42 50 84 85" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="17" dependencies="1 2 13 29 36 37 43 51 84 85" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="18" dependencies="3 4 14 30 39 40 44 52 87 88" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="19" dependencies="3 4 15 31 39 40 45 53 87 88" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="20" dependencies="" dependenciesKind=""/>
+      <Unknown index="21" dependencies="" dependenciesKind=""/>
+      <Unknown index="22" dependencies="" dependenciesKind=""/>
+      <Unknown index="23" dependencies="" dependenciesKind=""/>
+      <Unknown index="24"/>
+      <Unknown index="25"/>
+      <Unknown index="26"/>
+      <Unknown index="27"/>
+      <Unknown index="32" dependencies="32" dependenciesKind="fixed"/>
+      <Unknown index="33" dependencies="33" dependenciesKind="fixed"/>
+      <Unknown index="34" dependencies="34" dependenciesKind="fixed"/>
+      <Unknown index="35" dependencies="35" dependenciesKind="fixed"/>
+      <Unknown index="36" dependencies="36" dependenciesKind="fixed"/>
+      <Unknown index="37" dependencies="37" dependenciesKind="fixed"/>
+      <Unknown index="38" dependencies="38" dependenciesKind="fixed"/>
+      <Unknown index="39" dependencies="39" dependenciesKind="fixed"/>
+      <Unknown index="40" dependencies="40" dependenciesKind="fixed"/>
+      <Unknown index="41" dependencies="41" dependenciesKind="fixed"/>
+      <Unknown index="42" dependencies="42" dependenciesKind="fixed"/>
+      <Unknown index="43" dependencies="43" dependenciesKind="fixed"/>
+      <Unknown index="44" dependencies="44" dependenciesKind="fixed"/>
+      <Unknown index="45" dependencies="45" dependenciesKind="fixed"/>
+      <Unknown index="46" dependencies="46" dependenciesKind="fixed"/>
+      <Unknown index="47" dependencies="47" dependenciesKind="fixed"/>
+      <Unknown index="48" dependencies="48" dependenciesKind="fixed"/>
+      <Unknown index="49" dependencies="49" dependenciesKind="fixed"/>
+      <Unknown index="50" dependencies="50" dependenciesKind="fixed"/>
+      <Unknown index="51" dependencies="51" dependenciesKind="fixed"/>
+      <Unknown index="52" dependencies="52" dependenciesKind="fixed"/>
+      <Unknown index="53" dependencies="53" dependenciesKind="fixed"/>
+      <Unknown index="54" dependencies="54" dependenciesKind="fixed"/>
+      <Unknown index="55" dependencies="55" dependenciesKind="fixed"/>
+      <Unknown index="56" dependencies="80" dependenciesKind="fixed"/>
+      <Unknown index="57" dependencies="81" dependenciesKind="fixed"/>
+      <Unknown index="58" dependencies="82" dependenciesKind="fixed"/>
+      <Unknown index="59" dependencies="83" dependenciesKind="fixed"/>
+      <Unknown index="60" dependencies="1 2 84" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="61" dependencies="1 2 85" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="62" dependencies="86" dependenciesKind="fixed"/>
+      <Unknown index="63" dependencies="3 4 87" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="64" dependencies="3 4 88" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="65" dependencies="89" dependenciesKind="fixed"/>
+      <Unknown index="66" dependencies="90" dependenciesKind="fixed"/>
+      <Unknown index="67" dependencies="91" dependenciesKind="fixed"/>
+      <Unknown index="68" dependencies="92" dependenciesKind="fixed"/>
+      <Unknown index="69" dependencies="93" dependenciesKind="fixed"/>
+      <Unknown index="70" dependencies="94" dependenciesKind="fixed"/>
+      <Unknown index="71" dependencies="95" dependenciesKind="fixed"/>
+      <Unknown index="72" dependencies="96" dependenciesKind="fixed"/>
+      <Unknown index="73" dependencies="97" dependenciesKind="fixed"/>
+      <Unknown index="74" dependencies="98" dependenciesKind="fixed"/>
+      <Unknown index="75" dependencies="99" dependenciesKind="fixed"/>
+      <Unknown index="76" dependencies="100" dependenciesKind="fixed"/>
+      <Unknown index="77" dependencies="101" dependenciesKind="fixed"/>
+      <Unknown index="78" dependencies="102" dependenciesKind="fixed"/>
+      <Unknown index="79" dependencies="103" dependenciesKind="fixed"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="56" dependencies="80" dependenciesKind="fixed"/>
+      <Unknown index="57" dependencies="81" dependenciesKind="fixed"/>
+      <Unknown index="58" dependencies="82" dependenciesKind="fixed"/>
+      <Unknown index="59" dependencies="83" dependenciesKind="fixed"/>
+      <Unknown index="60" dependencies="1 2 84" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="61" dependencies="1 2 85" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="62" dependencies="86" dependenciesKind="fixed"/>
+      <Unknown index="63" dependencies="3 4 87" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="64" dependencies="3 4 88" dependenciesKind="fixed fixed fixed"/>
+      <Unknown index="65" dependencies="89" dependenciesKind="fixed"/>
+      <Unknown index="66" dependencies="90" dependenciesKind="fixed"/>
+      <Unknown index="67" dependencies="91" dependenciesKind="fixed"/>
+      <Unknown index="68" dependencies="92" dependenciesKind="fixed"/>
+      <Unknown index="69" dependencies="93" dependenciesKind="fixed"/>
+      <Unknown index="70" dependencies="94" dependenciesKind="fixed"/>
+      <Unknown index="71" dependencies="95" dependenciesKind="fixed"/>
+      <Unknown index="72" dependencies="96" dependenciesKind="fixed"/>
+      <Unknown index="73" dependencies="97" dependenciesKind="fixed"/>
+      <Unknown index="74" dependencies="98" dependenciesKind="fixed"/>
+      <Unknown index="75" dependencies="99" dependenciesKind="fixed"/>
+      <Unknown index="76" dependencies="100" dependenciesKind="fixed"/>
+      <Unknown index="77" dependencies="101" dependenciesKind="fixed"/>
+      <Unknown index="78" dependencies="102" dependenciesKind="fixed"/>
+      <Unknown index="79" dependencies="103" dependenciesKind="fixed"/>
+      <Unknown index="104" dependencies="1 2 3 4 32 33 34 35 36 37 39 40 54 80 81 82 83 84 85 87 88 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="105" dependencies="1 2 3 4 32 33 34 35 36 37 38 39 40 41 55 80 81 82 83 84 85 86 87 88 89 103" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="106" dependencies="1 2 3 4 32 33 34 35 36 37 38 39 40 41 54 55 80 81 82 83 84 85 86 87 88 89 102 103" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="107" dependencies="1 2 3 4 32 33 34 35 36 37 38 39 40 41 54 55 80 81 82 83 84 85 86 87 88 89 102 103" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="108" dependencies="1 2 32 33 34 35 36 42 43 80 81 82 83 84 90 91" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="109" dependencies="1 2 33 34 35 37 38 42 43 46 47 81 82 83 85 86 90 91 94 95" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="110" dependencies="33 34 35 37 38 46 47 81 82 83 85 86 94 95" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="111" dependencies="3 4 32 33 34 35 39 44 45 80 81 82 83 87 92 93" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="112" dependencies="3 4 33 34 35 40 41 44 45 48 49 81 82 83 88 89 92 93 96 97" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="113" dependencies="33 34 35 40 41 48 49 81 82 83 88 89 96 97" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="114" dependencies="1 12 36 37 42 50 84 85 90" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="115" dependencies="2 13 36 37 43 51 84 85 91" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="116" dependencies="3 14 39 40 44 52 87 88 92" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="117" dependencies="4 15 39 40 45 53 87 88 93" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="118" dependencies="37 38 46 85 86 94" dependenciesKind="fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="119" dependencies="37 38 47 85 86 95" dependenciesKind="fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="120" dependencies="40 41 48 88 89 96" dependenciesKind="fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="121" dependencies="40 41 49 88 89 97" dependenciesKind="fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="122" dependencies="1 42 50 98" dependenciesKind="fixed fixed fixed fixed"/>
+      <Unknown index="123" dependencies="2 43 51 99" dependenciesKind="fixed fixed fixed fixed"/>
+      <Unknown index="124" dependencies="3 44 52 100" dependenciesKind="fixed fixed fixed fixed"/>
+      <Unknown index="125" dependencies="4 45 53 101" dependenciesKind="fixed fixed fixed fixed"/>
+      <Unknown index="126" dependencies="32 34 35 54 80 82 83 102" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="127" dependencies="33 34 35 55 81 82 83 103" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="5"/>
       <Unknown index="6"/>
@@ -661,10 +931,6 @@
       <Unknown index="25"/>
       <Unknown index="26"/>
       <Unknown index="27"/>
-      <Unknown index="28"/>
-      <Unknown index="29"/>
-      <Unknown index="30"/>
-      <Unknown index="31"/>
       <Unknown index="32"/>
       <Unknown index="33"/>
       <Unknown index="34"/>
@@ -709,6 +975,58 @@
       <Unknown index="73"/>
       <Unknown index="74"/>
       <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
+      <Unknown index="87"/>
+      <Unknown index="88"/>
+      <Unknown index="89"/>
+      <Unknown index="90"/>
+      <Unknown index="91"/>
+      <Unknown index="92"/>
+      <Unknown index="93"/>
+      <Unknown index="94"/>
+      <Unknown index="95"/>
+      <Unknown index="96"/>
+      <Unknown index="97"/>
+      <Unknown index="98"/>
+      <Unknown index="99"/>
+      <Unknown index="100"/>
+      <Unknown index="101"/>
+      <Unknown index="102"/>
+      <Unknown index="103"/>
+      <Unknown index="104"/>
+      <Unknown index="105"/>
+      <Unknown index="106"/>
+      <Unknown index="107"/>
+      <Unknown index="108"/>
+      <Unknown index="109"/>
+      <Unknown index="110"/>
+      <Unknown index="111"/>
+      <Unknown index="112"/>
+      <Unknown index="113"/>
+      <Unknown index="114"/>
+      <Unknown index="115"/>
+      <Unknown index="116"/>
+      <Unknown index="117"/>
+      <Unknown index="118"/>
+      <Unknown index="119"/>
+      <Unknown index="120"/>
+      <Unknown index="121"/>
+      <Unknown index="122"/>
+      <Unknown index="123"/>
+      <Unknown index="124"/>
+      <Unknown index="125"/>
+      <Unknown index="126"/>
+      <Unknown index="127"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

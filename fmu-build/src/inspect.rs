@@ -12,10 +12,11 @@ use object::{Endianness, Object, ObjectKind};
 /// every maintained enterprise Linux is newer).
 pub const GLIBC_BASELINE: (u32, u32) = (2, 17);
 
-/// Every FMI 2.0 function a Co-Simulation FMU exports (FMI 2.0.4, `fmi2Functions.h`: the
-/// common functions, the functions for FMI states and directional derivatives, and the
-/// Co-Simulation functions). Importers resolve each by this plain, undecorated name.
-pub const FMI2_CS_FUNCTIONS: &[&str] = &[
+/// Every FMI 2.0 function an FMU with Co-Simulation and Model Exchange exports (FMI 2.0.4,
+/// `fmi2Functions.h`: the common functions, the functions for FMI states and directional
+/// derivatives, the Co-Simulation and the Model-Exchange functions). Importers resolve each by
+/// this plain, undecorated name.
+pub const FMI2_FUNCTIONS: &[&str] = &[
     "fmi2GetTypesPlatform",
     "fmi2GetVersion",
     "fmi2SetDebugLogging",
@@ -50,6 +51,16 @@ pub const FMI2_CS_FUNCTIONS: &[&str] = &[
     "fmi2GetIntegerStatus",
     "fmi2GetBooleanStatus",
     "fmi2GetStringStatus",
+    "fmi2EnterEventMode",
+    "fmi2NewDiscreteStates",
+    "fmi2EnterContinuousTimeMode",
+    "fmi2CompletedIntegratorStep",
+    "fmi2SetTime",
+    "fmi2SetContinuousStates",
+    "fmi2GetDerivatives",
+    "fmi2GetEventIndicators",
+    "fmi2GetContinuousStates",
+    "fmi2GetNominalsOfContinuousStates",
 ];
 
 /// DLLs that every 64-bit Windows since 10 has in `System32` (lower case). Rust's standard
@@ -225,7 +236,7 @@ pub fn check_windows(bytes: &[u8]) -> Result<PeTables, String> {
             "imports non-system DLLs that would have to be shipped beside it: {foreign:?}"
         ));
     }
-    let missing: Vec<&&str> = FMI2_CS_FUNCTIONS
+    let missing: Vec<&&str> = FMI2_FUNCTIONS
         .iter()
         .filter(|f| t.exports.binary_search_by(|e| e.as_str().cmp(f)).is_err())
         .collect();

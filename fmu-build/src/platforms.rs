@@ -195,7 +195,7 @@ fn win64(cargo: &str, root: &Path, target_dir: &Path, native: bool) -> Result<Bu
         note: format!(
             "{WINDOWS_TARGET}; imports {}; exports all {} fmi2 functions",
             t.imported_dlls.join(" "),
-            inspect::FMI2_CS_FUNCTIONS.len()
+            inspect::FMI2_FUNCTIONS.len()
         ),
     })
 }

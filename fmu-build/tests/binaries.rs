@@ -3,7 +3,7 @@
 //! Read from the archives `fmu-build` wrote (scripts/test.sh builds them first, with
 //! `--all-platforms`), so what is checked is what ships.
 
-use fmu_build::inspect::{self, FMI2_CS_FUNCTIONS};
+use fmu_build::inspect::{self, FMI2_FUNCTIONS};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -76,7 +76,7 @@ fn linux64_binaries_need_at_most_glibc_2_17_and_export_every_fmi2_function() {
             );
         }
         let exports = elf_exports(&so);
-        for f in FMI2_CS_FUNCTIONS {
+        for f in FMI2_FUNCTIONS {
             assert!(
                 exports.iter().any(|e| e == f),
                 "{id}.so does not export {f}"
@@ -115,7 +115,7 @@ fn win64_binaries_import_only_system_dlls_and_export_every_fmi2_function() {
         );
         assert_eq!(
             t.exports.iter().filter(|e| e.starts_with("fmi2")).count(),
-            FMI2_CS_FUNCTIONS.len(),
+            FMI2_FUNCTIONS.len(),
             "{:?}",
             t.exports
         );

@@ -9,7 +9,7 @@
 //!   [`Slave`] the C functions call.
 //! * An `fmi2FMUstate` is a `Box<FmuState>`: a tag and the model's snapshot ([`StateData`]).
 
-use super::machine::Slave;
+use super::machine::{Interface, Slave};
 use super::types::fmi2CallbackFunctions;
 use super::{bridge, vehicle};
 use std::ffi::CString;
@@ -59,21 +59,22 @@ impl Model {
     }
 }
 
-/// A new instance of the model with this GUID, or None for an unknown GUID.
+/// A new instance of the model with this GUID for the interface, or None for an unknown GUID.
 pub fn instantiate(
     guid: &[u8],
+    interface: Interface,
     name: CString,
     callbacks: fmi2CallbackFunctions,
     logging_on: bool,
 ) -> Option<Model> {
     if guid == vehicle::GUID.as_bytes() {
-        Some(Model::Vehicle(Box::new(vehicle::instance::Instance::new(
-            name, callbacks, logging_on,
-        ))))
+        Some(Model::Vehicle(Box::new(
+            vehicle::instance::Instance::with_interface(interface, name, callbacks, logging_on),
+        )))
     } else if guid == bridge::GUID.as_bytes() {
-        Some(Model::Bridge(Box::new(bridge::instance::Instance::new(
-            name, callbacks, logging_on,
-        ))))
+        Some(Model::Bridge(Box::new(
+            bridge::instance::Instance::with_interface(interface, name, callbacks, logging_on),
+        )))
     } else {
         None
     }

@@ -1,6 +1,6 @@
-//! The exported FMI 2.0 functions: every common and Co-Simulation function (also those of
-//! capabilities this FMU declares, and the status queries of asynchronous stepping it does not
-//! have). Each is a thin wrapper: it checks the pointers it was given, turns C arrays into
+//! The exported FMI 2.0 functions: every common, Co-Simulation and Model-Exchange function
+//! (also those of capabilities this FMU declares, and the status queries of asynchronous
+//! stepping it does not have). Each is a thin wrapper: it checks the pointers it was given, turns C arrays into
 //! slices, calls a safe [`Slave`] method inside `catch_unwind` (a panic never unwinds into
 //! the importer: it is logged and answered with fmi2Error), and maps the result to a status.
 //!
@@ -19,7 +19,8 @@
 
 use super::component::{instantiate, Component, FmuState, COMPONENT_TAG, MODELS};
 use super::log::{Category, LogSink};
-use super::machine::{Failure, Func, Res, Slave};
+use super::machine::{Failure, Func, Interface, Res, Slave};
+use super::model_exchange;
 use super::types::*;
 use std::any::Any;
 use std::ffi::{c_char, c_int, CStr};
@@ -130,9 +131,9 @@ fn early_log(callbacks: &fmi2CallbackFunctions, name: Option<&CStr>, msg: &str) 
     );
 }
 
-/// `fmi2Instantiate`: a Co-Simulation instance of the model whose GUID is given
-/// ([`MODELS`]), or NULL (after logging why) for a missing instance name, an unknown GUID or
-/// `fmuType` Model Exchange. Any resource location is accepted (no model needs resources).
+/// `fmi2Instantiate`: a Co-Simulation or Model-Exchange instance (`fmuType`) of the model whose
+/// GUID is given ([`MODELS`]), or NULL (after logging why) for a missing instance name, an
+/// unknown GUID or `fmuType`. Any resource location is accepted (no model needs resources).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Instantiate(
     instanceName: fmi2String,
@@ -165,17 +166,22 @@ pub unsafe extern "C" fn fmi2Instantiate(
             );
             return std::ptr::null_mut();
         };
-        if fmuType != fmi2Type::fmi2CoSimulation {
+        let interface = if fmuType == fmi2Type::fmi2CoSimulation {
+            Interface::CoSimulation
+        } else if fmuType == fmi2Type::fmi2ModelExchange {
+            Interface::ModelExchange
+        } else {
             let t = fmuType.0;
             early_log(
                 &callbacks,
                 Some(name),
                 &format!(
-                    "fmi2Instantiate: fmuType = {t}: this FMU implements Co-Simulation only (fmi2CoSimulation = 1)"
+                    "fmi2Instantiate: fmuType = {t} is neither fmi2ModelExchange (0) nor \
+                     fmi2CoSimulation (1)"
                 ),
             );
             return std::ptr::null_mut();
-        }
+        };
         let guid = if fmuGUID.is_null() {
             None
         } else {
@@ -185,6 +191,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         let model = guid.and_then(|g| {
             instantiate(
                 g.to_bytes(),
+                interface,
                 name.to_owned(),
                 callbacks,
                 loggingOn != fmi2False,
@@ -209,8 +216,9 @@ pub unsafe extern "C" fn fmi2Instantiate(
             fmi2Status::fmi2OK,
             Category::Calls,
             format_args!(
-                "fmi2Instantiate(instanceName = {:?}, loggingOn = {loggingOn}): {id}",
-                name
+                "fmi2Instantiate(instanceName = {:?}, loggingOn = {loggingOn}): {id}, {}",
+                name,
+                interface.name()
             ),
         );
         let comp = Box::new(Component::new(model));
@@ -871,4 +879,162 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::GetStringStatus, body) }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model Exchange
+// ---------------------------------------------------------------------------------------------
+
+/// `fmi2SetTime`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
+    // SAFETY: `c` is forwarded under fmi2SetTime's contract (NULL or a live instance).
+    unsafe { with_instance(c, Func::SetTime, |i| model_exchange::set_time(i, time)) }
+}
+
+/// `fmi2SetContinuousStates`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2SetContinuousStates(
+    c: fmi2Component,
+    x: *const fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    let f = Func::SetContinuousStates;
+    // SAFETY: `c` as in fmi2SetTime; `x` points to `nx` values (the importer's contract).
+    unsafe {
+        with_instance(c, f, |i| match slice(x, nx) {
+            Some(x) => model_exchange::set_continuous_states(i, x),
+            None => null_argument(i, f, "x"),
+        })
+    }
+}
+
+/// `fmi2GetContinuousStates`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetContinuousStates(
+    c: fmi2Component,
+    x: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    let f = Func::GetContinuousStates;
+    // SAFETY: `c` as in fmi2SetTime; `x` points to `nx` writable values.
+    unsafe {
+        with_instance(c, f, |i| match slice_mut(x, nx) {
+            Some(x) => model_exchange::get_continuous_states(i, x),
+            None => null_argument(i, f, "x"),
+        })
+    }
+}
+
+/// `fmi2GetDerivatives`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetDerivatives(
+    c: fmi2Component,
+    derivatives: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    let f = Func::GetDerivatives;
+    // SAFETY: `c` as in fmi2SetTime; `derivatives` points to `nx` writable values.
+    unsafe {
+        with_instance(c, f, |i| match slice_mut(derivatives, nx) {
+            Some(dx) => model_exchange::get_derivatives(i, dx),
+            None => null_argument(i, f, "derivatives"),
+        })
+    }
+}
+
+/// `fmi2GetNominalsOfContinuousStates`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
+    c: fmi2Component,
+    x_nominal: *mut fmi2Real,
+    nx: usize,
+) -> fmi2Status {
+    let f = Func::GetNominalsOfContinuousStates;
+    // SAFETY: `c` as in fmi2SetTime; `x_nominal` points to `nx` writable values.
+    unsafe {
+        with_instance(c, f, |i| match slice_mut(x_nominal, nx) {
+            Some(x) => model_exchange::get_nominals(i, x),
+            None => null_argument(i, f, "x_nominal"),
+        })
+    }
+}
+
+/// `fmi2GetEventIndicators`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2GetEventIndicators(
+    c: fmi2Component,
+    eventIndicators: *mut fmi2Real,
+    ni: usize,
+) -> fmi2Status {
+    let f = Func::GetEventIndicators;
+    // SAFETY: `c` as in fmi2SetTime; `eventIndicators` points to `ni` writable values.
+    unsafe {
+        with_instance(c, f, |i| match slice_mut(eventIndicators, ni) {
+            Some(z) => model_exchange::get_event_indicators(i, z),
+            None => null_argument(i, f, "eventIndicators"),
+        })
+    }
+}
+
+/// `fmi2EnterEventMode`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` as in fmi2SetTime.
+    unsafe { with_instance(c, Func::EnterEventMode, model_exchange::enter_event_mode) }
+}
+
+/// `fmi2NewDiscreteStates`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2NewDiscreteStates(
+    c: fmi2Component,
+    eventInfo: *mut fmi2EventInfo,
+) -> fmi2Status {
+    let f = Func::NewDiscreteStates;
+    // SAFETY: `c` as in fmi2SetTime; `eventInfo` is NULL or points to a writable struct.
+    unsafe {
+        with_instance(c, f, |i| match eventInfo.as_mut() {
+            Some(info) => model_exchange::new_discrete_states(i, info),
+            None => null_argument(i, f, "eventInfo"),
+        })
+    }
+}
+
+/// `fmi2EnterContinuousTimeMode`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status {
+    // SAFETY: `c` as in fmi2SetTime.
+    unsafe {
+        with_instance(
+            c,
+            Func::EnterContinuousTimeMode,
+            model_exchange::enter_continuous_time_mode,
+        )
+    }
+}
+
+/// `fmi2CompletedIntegratorStep`.
+#[no_mangle]
+pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
+    c: fmi2Component,
+    noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
+    enterEventMode: *mut fmi2Boolean,
+    terminateSimulation: *mut fmi2Boolean,
+) -> fmi2Status {
+    let f = Func::CompletedIntegratorStep;
+    // SAFETY: `c` as in fmi2SetTime; the two flags are NULL or point to writable values.
+    unsafe {
+        with_instance(c, f, |i| {
+            match (enterEventMode.as_mut(), terminateSimulation.as_mut()) {
+                (Some(e), Some(t)) => model_exchange::completed_integrator_step(
+                    i,
+                    noSetFMUStatePriorToCurrentPoint != fmi2False,
+                    e,
+                    t,
+                ),
+                (None, _) => null_argument(i, f, "enterEventMode"),
+                (_, None) => null_argument(i, f, "terminateSimulation"),
+            }
+        })
+    }
 }

@@ -1,7 +1,9 @@
-//! The model-independent call-sequence machinery: the FMI 2.0 Co-Simulation state machine
-//! ([`MachineState`], [`Func`] with the states each function is allowed in), the [`Core`] every
-//! instance carries (logger, state, time) with the functions that are the same for every model,
-//! and the [`Slave`] trait — what a model implements, and all that [`super::functions`] calls.
+//! The model-independent call-sequence machinery: the FMI 2.0 state machines of Co-Simulation
+//! and Model Exchange ([`MachineState`], [`Func`] with the states each function is allowed in),
+//! the [`Core`] every instance carries (interface, logger, state, time) with the functions that
+//! are the same for every model, and the [`Slave`] trait — what a model implements, and all
+//! that [`super::functions`] calls. The Model-Exchange functions that no model changes (time,
+//! modes, event iteration) are in [`super::model_exchange`].
 //!
 //! Safe Rust only. A model's methods fail with `fail!`, which logs the message with status
 //! fmi2Error and puts the instance into the Error state.
@@ -21,17 +23,42 @@ pub const TIME_TOLERANCE: f64 = 1e-9;
 /// first and second time derivatives of the continuous Real outputs.
 pub const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
 
-/// The states of the FMI 2.0 Co-Simulation call sequence this FMU goes through (no
+/// The interface an instance was created for (`fmuType` of `fmi2Instantiate`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Interface {
+    /// Co-Simulation: the FMU steps itself (`fmi2DoStep`, exactly).
+    CoSimulation,
+    /// Model Exchange: the importer integrates the states (`fmi2GetDerivatives`).
+    ModelExchange,
+}
+
+impl Interface {
+    /// The name used in log messages.
+    pub fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
+}
+
+/// The states of the FMI 2.0 call sequences this FMU goes through: Co-Simulation's (no
 /// asynchronous steps, so no stepInProgress/stepCanceled; it never returns fmi2Discard from
-/// `fmi2DoStep`, so no stepFailed).
+/// `fmi2DoStep`, so no stepFailed) and Model Exchange's (event mode, continuous-time mode).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum MachineState {
     /// After `fmi2Instantiate` / `fmi2Reset`: parameters and inputs may be set.
     Instantiated,
     /// Between Enter- and `fmi2ExitInitializationMode`.
     InitializationMode,
-    /// After initialisation and after each successful step ("slaveInitialized").
+    /// Co-Simulation: after initialisation and after each successful step
+    /// ("slaveInitialized").
     StepComplete,
+    /// Model Exchange: after initialisation and `fmi2EnterEventMode` (event iteration).
+    EventMode,
+    /// Model Exchange: between `fmi2EnterContinuousTimeMode` and the next event (the importer
+    /// integrates).
+    ContinuousTimeMode,
     /// After `fmi2Terminate`.
     Terminated,
     /// After a call returned fmi2Error: only getters, `fmi2SetFMUstate`, `fmi2Reset`,
@@ -50,6 +77,8 @@ impl MachineState {
             MachineState::Terminated => 8,
             MachineState::Error => 16,
             MachineState::Fatal => 32,
+            MachineState::EventMode => 64,
+            MachineState::ContinuousTimeMode => 128,
         }
     }
 
@@ -62,7 +91,24 @@ impl MachineState {
             MachineState::Terminated => "Terminated",
             MachineState::Error => "Error",
             MachineState::Fatal => "Fatal",
+            MachineState::EventMode => "EventMode",
+            MachineState::ContinuousTimeMode => "ContinuousTimeMode",
         }
+    }
+
+    /// True after initialisation, before termination (parameters are fixed, the model built):
+    /// StepComplete, EventMode, ContinuousTimeMode.
+    pub fn is_running(self) -> bool {
+        matches!(
+            self,
+            MachineState::StepComplete | MachineState::EventMode | MachineState::ContinuousTimeMode
+        )
+    }
+
+    /// True in the states after initialisation in which a model's state vector is kept (the
+    /// running ones, Terminated and Error).
+    pub fn has_model_state(self) -> bool {
+        self.is_running() || matches!(self, MachineState::Terminated | MachineState::Error)
     }
 
     /// Code in a serialized FMU state.
@@ -74,6 +120,8 @@ impl MachineState {
             MachineState::Terminated => 4,
             MachineState::Error => 5,
             MachineState::Fatal => 6,
+            MachineState::EventMode => 7,
+            MachineState::ContinuousTimeMode => 8,
         }
     }
 
@@ -86,6 +134,8 @@ impl MachineState {
             3 => Some(MachineState::StepComplete),
             4 => Some(MachineState::Terminated),
             5 => Some(MachineState::Error),
+            7 => Some(MachineState::EventMode),
+            8 => Some(MachineState::ContinuousTimeMode),
             _ => None,
         }
     }
@@ -96,6 +146,8 @@ const INIT: u8 = MachineState::InitializationMode.bit();
 const STEP: u8 = MachineState::StepComplete.bit();
 const TERM: u8 = MachineState::Terminated.bit();
 const ERR: u8 = MachineState::Error.bit();
+const EVENT: u8 = MachineState::EventMode.bit();
+const CONT: u8 = MachineState::ContinuousTimeMode.bit();
 
 /// The FMI functions that take an instance, with the states in which each may be called.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -131,6 +183,16 @@ pub enum Func {
     GetIntegerStatus,
     GetBooleanStatus,
     GetStringStatus,
+    SetTime,
+    SetContinuousStates,
+    GetContinuousStates,
+    GetDerivatives,
+    GetNominalsOfContinuousStates,
+    GetEventIndicators,
+    EnterEventMode,
+    NewDiscreteStates,
+    EnterContinuousTimeMode,
+    CompletedIntegratorStep,
 }
 
 impl Func {
@@ -167,25 +229,66 @@ impl Func {
             Func::GetIntegerStatus => "fmi2GetIntegerStatus",
             Func::GetBooleanStatus => "fmi2GetBooleanStatus",
             Func::GetStringStatus => "fmi2GetStringStatus",
+            Func::SetTime => "fmi2SetTime",
+            Func::SetContinuousStates => "fmi2SetContinuousStates",
+            Func::GetContinuousStates => "fmi2GetContinuousStates",
+            Func::GetDerivatives => "fmi2GetDerivatives",
+            Func::GetNominalsOfContinuousStates => "fmi2GetNominalsOfContinuousStates",
+            Func::GetEventIndicators => "fmi2GetEventIndicators",
+            Func::EnterEventMode => "fmi2EnterEventMode",
+            Func::NewDiscreteStates => "fmi2NewDiscreteStates",
+            Func::EnterContinuousTimeMode => "fmi2EnterContinuousTimeMode",
+            Func::CompletedIntegratorStep => "fmi2CompletedIntegratorStep",
+        }
+    }
+
+    /// The interface the function belongs to, if it belongs to one only (the common functions
+    /// serve both).
+    pub fn interface(self) -> Option<Interface> {
+        match self {
+            Func::SetRealInputDerivatives
+            | Func::GetRealOutputDerivatives
+            | Func::DoStep
+            | Func::CancelStep
+            | Func::GetStatus
+            | Func::GetRealStatus
+            | Func::GetIntegerStatus
+            | Func::GetBooleanStatus
+            | Func::GetStringStatus => Some(Interface::CoSimulation),
+            Func::SetTime
+            | Func::SetContinuousStates
+            | Func::GetContinuousStates
+            | Func::GetDerivatives
+            | Func::GetNominalsOfContinuousStates
+            | Func::GetEventIndicators
+            | Func::EnterEventMode
+            | Func::NewDiscreteStates
+            | Func::EnterContinuousTimeMode
+            | Func::CompletedIntegratorStep => Some(Interface::ModelExchange),
+            _ => None,
         }
     }
 
     /// The states in which the function may be called (FMI 2.0 §4.2.4, the Co-Simulation state
-    /// machine, restricted to the states this FMU has). Everything else is an illegal call
-    /// sequence. `fmi2FreeInstance` is allowed in every state.
+    /// machine, and §3.2.3, Model Exchange's, restricted to the states this FMU has; the
+    /// states of the other interface never occur in an instance, and [`Core::check`] refuses
+    /// a function of the other interface first). Everything else is an illegal call sequence.
+    /// `fmi2FreeInstance` is allowed in every state.
     pub fn allowed(self) -> u8 {
         match self {
-            Func::SetDebugLogging | Func::Reset => INST | INIT | STEP | TERM | ERR,
+            Func::SetDebugLogging | Func::Reset => INST | INIT | STEP | EVENT | CONT | TERM | ERR,
             Func::SetupExperiment | Func::EnterInitializationMode => INST,
             Func::ExitInitializationMode => INIT,
-            Func::Terminate | Func::DoStep => STEP,
+            Func::Terminate => STEP | EVENT | CONT,
+            Func::DoStep => STEP,
             Func::GetReal | Func::GetInteger | Func::GetBoolean | Func::GetString => {
-                INIT | STEP | TERM | ERR
+                INIT | STEP | EVENT | CONT | TERM | ERR
             }
             // Inputs and parameters in Instantiated and InitializationMode; inputs only in
-            // StepComplete (parameters are fixed: checked per variable, with its own message).
+            // StepComplete, EventMode and ContinuousTimeMode (parameters are fixed: checked per
+            // variable, with its own message).
             Func::SetReal | Func::SetInteger | Func::SetBoolean | Func::SetString => {
-                INST | INIT | STEP
+                INST | INIT | STEP | EVENT | CONT
             }
             Func::SetRealInputDerivatives => INST | INIT | STEP,
             // Every FMU-state function in every state but Fatal (FMI 2.0 §4.2.4's table: in
@@ -197,8 +300,8 @@ impl Func {
             | Func::FreeFMUstate
             | Func::SerializedFMUstateSize
             | Func::SerializeFMUstate
-            | Func::DeSerializeFMUstate => INST | INIT | STEP | TERM | ERR,
-            Func::GetDirectionalDerivative => INIT | STEP | TERM | ERR,
+            | Func::DeSerializeFMUstate => INST | INIT | STEP | EVENT | CONT | TERM | ERR,
+            Func::GetDirectionalDerivative => INIT | STEP | EVENT | CONT | TERM | ERR,
             Func::GetRealOutputDerivatives => STEP | TERM | ERR,
             // There is never a step in progress (synchronous fmi2DoStep): the call is
             // answered with fmi2Discard in every state but Fatal ([`Core::cancel_step`]).
@@ -208,6 +311,14 @@ impl Func {
             | Func::GetIntegerStatus
             | Func::GetBooleanStatus
             | Func::GetStringStatus => STEP | TERM | ERR,
+            Func::SetTime | Func::EnterEventMode => EVENT | CONT,
+            Func::SetContinuousStates | Func::CompletedIntegratorStep => CONT,
+            Func::NewDiscreteStates | Func::EnterContinuousTimeMode => EVENT,
+            Func::GetContinuousStates | Func::GetEventIndicators => {
+                INIT | EVENT | CONT | TERM | ERR
+            }
+            Func::GetDerivatives => EVENT | CONT | TERM | ERR,
+            Func::GetNominalsOfContinuousStates => INST | EVENT | CONT | TERM | ERR,
         }
     }
 }
@@ -232,6 +343,8 @@ pub(crate) use fail;
 /// What every instance has, whatever its model: the logger, the call-sequence state and the
 /// time; and the FMI functions that do not depend on the model.
 pub struct Core {
+    /// The interface the instance was created for.
+    pub(crate) interface: Interface,
     /// The logger.
     pub(crate) log: LogSink,
     /// The call-sequence state.
@@ -244,8 +357,14 @@ pub struct Core {
 
 impl Core {
     /// A core in state Instantiated at t = 0.
-    pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
+    pub fn new(
+        interface: Interface,
+        name: CString,
+        callbacks: fmi2CallbackFunctions,
+        logging_on: bool,
+    ) -> Self {
         Core {
+            interface,
             log: LogSink::new(name, callbacks, logging_on),
             state: MachineState::Instantiated,
             start_time: 0.0,
@@ -270,6 +389,49 @@ impl Core {
     /// The instance's time, s.
     pub fn time(&self) -> f64 {
         self.time
+    }
+
+    /// The interface the instance was created for.
+    pub fn interface(&self) -> Interface {
+        self.interface
+    }
+
+    /// The state `fmi2ExitInitializationMode` enters: StepComplete (Co-Simulation) or
+    /// EventMode (Model Exchange).
+    pub fn initialized_state(&self) -> MachineState {
+        match self.interface {
+            Interface::CoSimulation => MachineState::StepComplete,
+            Interface::ModelExchange => MachineState::EventMode,
+        }
+    }
+
+    /// True if a call of this model in the current state reads or computes the outputs as
+    /// functions of the current time, state and inputs (Model Exchange after initialisation),
+    /// rather than the left limits of the last step (Co-Simulation).
+    pub fn continuous_outputs(&self) -> bool {
+        self.interface == Interface::ModelExchange && self.state.has_model_state()
+    }
+
+    /// Checks that a snapshot's call-sequence state belongs to this instance's interface (a
+    /// Co-Simulation state cannot be restored into a Model-Exchange instance, and vice versa).
+    pub fn check_snapshot_machine(&mut self, m: MachineState) -> Result<(), Failure> {
+        let other = matches!(
+            (self.interface, m),
+            (Interface::ModelExchange, MachineState::StepComplete)
+                | (
+                    Interface::CoSimulation,
+                    MachineState::EventMode | MachineState::ContinuousTimeMode
+                )
+        );
+        if other {
+            let iface = self.interface.name();
+            return Err(fail!(
+                self,
+                "fmi2SetFMUstate: the FMU state was taken in state {} of the other interface;                  this instance is {iface}",
+                m.name()
+            ));
+        }
+        Ok(())
     }
 
     /// The status to return for a failed call.
@@ -364,6 +526,17 @@ impl Core {
 
     /// Checks the call sequence: an illegal call is logged and fails.
     pub(crate) fn check(&mut self, f: Func) -> Result<(), Failure> {
+        if let Some(iface) = f.interface() {
+            if iface != self.interface {
+                let own = self.interface.name();
+                return Err(fail!(
+                    self,
+                    "{} is a {} function, and this instance was instantiated for {own}",
+                    f.name(),
+                    iface.name()
+                ));
+            }
+        }
         if f.allowed() & self.state.bit() != 0 {
             return Ok(());
         }
@@ -643,4 +816,30 @@ pub trait Slave {
     /// `fmi2DeSerializeFMUstate`: parses bytes of `fmi2SerializeFMUstate` (the message says why
     /// a blob is refused).
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String>;
+
+    // The model's continuous-time face, for Model Exchange ([`super::model_exchange`] checks
+    // the call sequence and the vectors' lengths and values before calling these).
+
+    /// The model's `modelIdentifier` (for messages).
+    fn model_identifier(&self) -> &'static str;
+    /// Number of continuous states: the `<Derivatives>` of modelDescription.xml, the same for
+    /// every parameter value (states a variant lacks stay 0).
+    fn n_states(&self) -> usize;
+    /// Number of event indicators (`numberOfEventIndicators`).
+    fn n_event_indicators(&self) -> usize;
+    /// The time was set (`fmi2SetTime`): what depends on it is to be recomputed.
+    fn time_changed(&mut self);
+    /// `fmi2GetContinuousStates` (`x` has [`Slave::n_states`] entries).
+    fn states(&mut self, x: &mut [f64]) -> Res;
+    /// `fmi2SetContinuousStates` (finite values, [`Slave::n_states`] of them).
+    fn set_states(&mut self, x: &[f64]) -> Res;
+    /// `fmi2GetDerivatives`: ẋ at the current time, states and inputs.
+    fn derivatives(&mut self, dx: &mut [f64]) -> Res;
+    /// `fmi2GetNominalsOfContinuousStates`: the states' typical magnitudes in their units.
+    fn nominals(&self, x: &mut [f64]);
+    /// `fmi2GetEventIndicators` ([`Slave::n_event_indicators`] entries).
+    fn event_indicators(&mut self, z: &mut [f64]) -> Res;
+    /// `fmi2NewDiscreteStates` (and the first event iteration after initialisation): updates
+    /// the discrete variables from the current time, states and inputs.
+    fn update_discrete_states(&mut self) -> Res;
 }

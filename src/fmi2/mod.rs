@@ -1,4 +1,4 @@
-//! # The FMI 2.0 Co-Simulation interface (`RailVehicle.fmu`, `RailBridge.fmu`)
+//! # The FMI 2.0 interfaces, Co-Simulation and Model Exchange (`RailVehicle.fmu`, `RailBridge.fmu`)
 //!
 //! One shared library serves two FMUs; it is shipped in each under that FMU's
 //! `modelIdentifier`, and `fmi2Instantiate` creates the model whose GUID it is given. As in the
@@ -8,7 +8,7 @@
 //! **Shared, model-independent** (the C ABI and its rules):
 //!
 //! * [`types`] — the `repr(C)` FMI 2.0 types, written from the standard;
-//! * [`functions`] — every FMI 2.0 common and Co-Simulation function, `#[no_mangle]
+//! * [`functions`] — every FMI 2.0 common, Co-Simulation and Model-Exchange function, `#[no_mangle]
 //!   extern "C"`, thin wrappers that check pointers, catch panics and call the instance's
 //!   [`machine::Slave`] methods;
 //! * [`component`] — the models this library serves (GUID dispatch), what an
@@ -16,6 +16,8 @@
 //! * [`machine`] — the call-sequence state machine, the [`machine::Core`] of every instance
 //!   (logger, state, time) with the functions no model changes, and the [`machine::Slave`]
 //!   trait a model implements;
+//! * [`model_exchange`] — the Model-Exchange functions no model changes (modes, event
+//!   iteration, argument checks), over each model's continuous-time face in [`machine::Slave`];
 //! * [`log`] — logging through the importer's callback, log categories;
 //! * [`variable`] — causality, variability, types, the generic variable table and its index;
 //! * [`model_description`] — writes `modelDescription.xml` from a model's
@@ -41,10 +43,13 @@ pub mod functions;
 pub mod log;
 pub mod machine;
 pub mod model_description;
+pub mod model_exchange;
 pub mod types;
 pub mod variable;
 pub mod vehicle;
 
+#[cfg(test)]
+mod model_exchange_tests;
 #[cfg(test)]
 mod test_fmu;
 #[cfg(test)]

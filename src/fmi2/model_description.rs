@@ -6,10 +6,13 @@
 //! `modelDescription/` and unit tests fail when they drift apart (`cargo run -p fmu-build
 //! --release` regenerates them).
 //!
-//! Every model here computes its outputs as left limits at the communication point from its
-//! state and the input used over the last step, so `<Outputs>` declares `dependencies=""`, and
-//! `<InitialUnknowns>` lists every calculated output without `dependencies` (the initial
-//! outputs depend on the initial inputs and parameters).
+//! One `<ModelStructure>` serves both interfaces. Its `dependencies` are Model Exchange's,
+//! where an output is a function of the current states and inputs ([`Structure`], computed
+//! by each model from its matrices); in Co-Simulation the outputs are left limits of the last
+//! step and depend on no input set at the current communication point, so the declared
+//! dependencies are a superset there (allowed: a declared dependency may be numerically 0).
+//! `<InitialUnknowns>` lists every calculated output, state and derivative without
+//! `dependencies` (the initial values depend on the initial inputs and parameters).
 
 pub use super::log::LOG_CATEGORIES;
 use super::variable::{Causality, Initial, Type, Variable};
@@ -57,6 +60,48 @@ pub struct Capabilities {
     pub can_serialize_fmu_state: bool,
     /// `providesDirectionalDerivative`.
     pub provides_directional_derivative: bool,
+}
+
+/// One of Model Exchange's continuous states: its variable, its derivative's variable (value
+/// references) and its nominal value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StateVar {
+    /// Value reference of the state.
+    pub state: u32,
+    /// Value reference of its derivative (the variable that gets `derivative="…"`).
+    pub derivative: u32,
+    /// `nominal` of the state, in its unit.
+    pub nominal: f64,
+}
+
+/// How an unknown depends on a known (`dependenciesKind`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum DepKind {
+    /// Linear with a coefficient that depends on fixed parameters only.
+    Fixed,
+    /// Any other dependence (e.g. on a load position).
+    Dependent,
+}
+
+impl DepKind {
+    fn as_str(self) -> &'static str {
+        match self {
+            DepKind::Fixed => "fixed",
+            DepKind::Dependent => "dependent",
+        }
+    }
+}
+
+/// What `<ModelStructure>` and `<ModelExchange>` need beyond the variables.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Structure {
+    /// The continuous states, in state-vector (`<Derivatives>`) order.
+    pub states: Vec<StateVar>,
+    /// The knowns (value reference, kind) each output and derivative depends on, keyed by the
+    /// unknown's value reference; an unknown without an entry depends on every known.
+    pub deps: std::collections::BTreeMap<u32, Vec<(u32, DepKind)>>,
+    /// `numberOfEventIndicators`.
+    pub n_event_indicators: usize,
 }
 
 /// What `modelDescription.xml` says about a model besides its variables.
@@ -120,7 +165,14 @@ fn bool_attr(b: bool) -> &'static str {
     }
 }
 
-fn scalar_variable<K>(out: &mut String, index: usize, v: &Variable<K>) {
+/// Extra attributes of a `<Real>`: `derivative` (ScalarVariable index) and `nominal`.
+#[derive(Default, Clone, Copy)]
+struct RealExtra {
+    derivative: Option<usize>,
+    nominal: Option<f64>,
+}
+
+fn scalar_variable<K>(out: &mut String, index: usize, v: &Variable<K>, extra: RealExtra) {
     let _ = writeln!(out, "    <!-- index {index} -->");
     let _ = write!(
         out,
@@ -144,6 +196,12 @@ fn scalar_variable<K>(out: &mut String, index: usize, v: &Variable<K>) {
             let _ = write!(out, "      <Real unit=\"{}\"", escape(unit));
             if let Some(d) = display_unit {
                 let _ = write!(out, " displayUnit=\"{}\"", escape(d));
+            }
+            if let Some(n) = extra.nominal {
+                let _ = write!(out, " nominal=\"{}\"", real(n));
+            }
+            if let Some(d) = extra.derivative {
+                let _ = write!(out, " derivative=\"{d}\"");
             }
             if let Some(s) = start {
                 let _ = write!(out, " start=\"{}\"", real(*s));
@@ -174,8 +232,34 @@ fn scalar_variable<K>(out: &mut String, index: usize, v: &Variable<K>) {
     out.push_str("    </ScalarVariable>\n");
 }
 
+/// The `dependencies` and `dependenciesKind` attributes of an unknown (empty if it depends on
+/// every known); `index` maps value references to ScalarVariable indices.
+fn dependency_attrs(
+    st: &Structure,
+    vr: u32,
+    index: &std::collections::HashMap<u32, usize>,
+) -> String {
+    let Some(d) = st.deps.get(&vr) else {
+        return String::new();
+    };
+    let mut known: Vec<(usize, DepKind)> = d.iter().map(|(k, kind)| (index[k], *kind)).collect();
+    known.sort();
+    let idx: Vec<String> = known.iter().map(|(i, _)| i.to_string()).collect();
+    let kinds: Vec<&str> = known.iter().map(|(_, k)| k.as_str()).collect();
+    format!(
+        " dependencies=\"{}\" dependenciesKind=\"{}\"",
+        idx.join(" "),
+        kinds.join(" ")
+    )
+}
+
 /// The complete `modelDescription.xml` of a model.
-pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>]) -> String {
+pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>], st: &Structure) -> String {
+    let index: std::collections::HashMap<u32, usize> = vars
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (v.vr, i + 1))
+        .collect();
     let mut out = String::with_capacity(64 * 1024);
     out.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n");
     let _ = writeln!(
@@ -187,15 +271,27 @@ pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>]) -> Strin
         out,
         "<fmiModelDescription\n  fmiVersion=\"2.0\"\n  modelName=\"{}\"\n  guid=\"{}\"\n  \
          description=\"{}\"\n  version=\"{}\"\n  license=\"{}\"\n  generationTool=\"railvib {} (fmu-build)\"\n  \
-         variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"0\">",
+         variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"{}\">",
         escape(info.model_name),
         escape(info.guid),
         escape(info.description),
         env!("CARGO_PKG_VERSION"),
         escape(env!("CARGO_PKG_LICENSE")),
         env!("CARGO_PKG_VERSION"),
+        st.n_event_indicators,
     );
     let c = info.capabilities;
+    let _ = writeln!(
+        out,
+        "  <ModelExchange\n    modelIdentifier=\"{}\"\n    needsExecutionTool=\"false\"\n    \
+         completedIntegratorStepNotNeeded=\"true\"\n    \
+         canBeInstantiatedOnlyOncePerProcess=\"false\"\n    canNotUseMemoryManagementFunctions=\"true\"\n    \
+         canGetAndSetFMUstate=\"{}\"\n    canSerializeFMUstate=\"{}\"\n    providesDirectionalDerivative=\"{}\"/>",
+        escape(info.model_identifier),
+        bool_attr(c.can_get_and_set_fmu_state),
+        bool_attr(c.can_serialize_fmu_state),
+        bool_attr(c.provides_directional_derivative),
+    );
     let _ = writeln!(
         out,
         "  <CoSimulation\n    modelIdentifier=\"{}\"\n    needsExecutionTool=\"false\"\n    \
@@ -255,29 +351,48 @@ pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>]) -> Strin
     );
     out.push_str("  <ModelVariables>\n");
     for (i, v) in vars.iter().enumerate() {
-        scalar_variable(&mut out, i + 1, v);
+        let mut extra = RealExtra::default();
+        if let Some(s) = st.states.iter().find(|s| s.state == v.vr) {
+            extra.nominal = Some(s.nominal);
+        }
+        if let Some(s) = st.states.iter().find(|s| s.derivative == v.vr) {
+            extra.derivative = Some(index[&s.state]);
+        }
+        scalar_variable(&mut out, i + 1, v, extra);
     }
     out.push_str("  </ModelVariables>\n");
     out.push_str("  <ModelStructure>\n");
-    // Outputs are left limits at the communication point, computed from the state and the
-    // input used over the last step: an input set at the current point does not change them
-    // (see the instance module's docs), hence no direct dependency.
     out.push_str("    <Outputs>\n");
     for (i, v) in vars.iter().enumerate() {
         if v.causality == Causality::Output {
-            let _ = writeln!(
-                out,
-                "      <Unknown index=\"{}\" dependencies=\"\"/>",
-                i + 1
-            );
+            let deps = dependency_attrs(st, v.vr, &index);
+            let _ = writeln!(out, "      <Unknown index=\"{}\"{deps}/>", i + 1);
         }
     }
     out.push_str("    </Outputs>\n");
-    // The initial outputs depend on the initial inputs (static equilibrium) and on the
-    // parameters: no `dependencies` attribute = depends on all knowns.
+    if !st.states.is_empty() {
+        // The order of <Derivatives> is the order of the state vector.
+        out.push_str("    <Derivatives>\n");
+        for s in &st.states {
+            let deps = dependency_attrs(st, s.derivative, &index);
+            let _ = writeln!(
+                out,
+                "      <Unknown index=\"{}\"{deps}/>",
+                index[&s.derivative]
+            );
+        }
+        out.push_str("    </Derivatives>\n");
+    }
+    // The initial outputs, states and derivatives depend on the initial inputs (static
+    // equilibrium) and on the parameters: no `dependencies` attribute = depends on all knowns.
     out.push_str("    <InitialUnknowns>\n");
     for (i, v) in vars.iter().enumerate() {
-        if v.causality == Causality::Output && v.initial == Some(Initial::Calculated) {
+        let is_state = st
+            .states
+            .iter()
+            .any(|s| s.state == v.vr || s.derivative == v.vr);
+        if (v.causality == Causality::Output || is_state) && v.initial == Some(Initial::Calculated)
+        {
             let _ = writeln!(out, "      <Unknown index=\"{}\"/>", i + 1);
         }
     }

@@ -16,21 +16,20 @@ pub(crate) struct TestFmu(pub(crate) fmi2Component);
 impl TestFmu {
     /// `fmi2Instantiate` (Co-Simulation, no callbacks) with this name and GUID.
     pub(crate) fn with_guid(name: &str, guid: &str) -> TestFmu {
+        Self::with_guid_and_type(name, guid, fmi2Type::fmi2CoSimulation)
+    }
+
+    /// `fmi2Instantiate` (Model Exchange, no callbacks) with this name and GUID.
+    pub(crate) fn me_with_guid(name: &str, guid: &str) -> TestFmu {
+        Self::with_guid_and_type(name, guid, fmi2Type::fmi2ModelExchange)
+    }
+
+    fn with_guid_and_type(name: &str, guid: &str, ty: fmi2Type) -> TestFmu {
         let name = CString::new(name).unwrap();
         let guid = CString::new(guid).unwrap();
         let cb = fmi2CallbackFunctions::NONE;
         // SAFETY: valid strings and callbacks for the duration of the call.
-        let c = unsafe {
-            fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                guid.as_ptr(),
-                null(),
-                &cb,
-                0,
-                0,
-            )
-        };
+        let c = unsafe { fmi2Instantiate(name.as_ptr(), ty, guid.as_ptr(), null(), &cb, 0, 0) };
         assert!(!c.is_null());
         TestFmu(c)
     }
@@ -252,6 +251,113 @@ impl TestFmu {
     pub(crate) fn setup_enter(&self) {
         assert_eq!(self.setup(0.0), fmi2OK);
         assert_eq!(self.enter(), fmi2OK);
+    }
+}
+
+/// Model Exchange calls.
+impl TestFmu {
+    pub(crate) fn set_time(&self, t: f64) -> fmi2Status {
+        // SAFETY: live instance.
+        unsafe { fmi2SetTime(self.0, t) }
+    }
+
+    pub(crate) fn set_states(&self, x: &[f64]) -> fmi2Status {
+        // SAFETY: live instance; `x` has x.len() values.
+        unsafe { fmi2SetContinuousStates(self.0, x.as_ptr(), x.len()) }
+    }
+
+    pub(crate) fn states(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        let mut x = vec![f64::NAN; n];
+        // SAFETY: live instance; `x` has n writable values.
+        let s = unsafe { fmi2GetContinuousStates(self.0, x.as_mut_ptr(), n) };
+        (s, x)
+    }
+
+    pub(crate) fn derivatives(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        let mut x = vec![f64::NAN; n];
+        // SAFETY: live instance; `x` has n writable values.
+        let s = unsafe { fmi2GetDerivatives(self.0, x.as_mut_ptr(), n) };
+        (s, x)
+    }
+
+    pub(crate) fn nominals(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        let mut x = vec![f64::NAN; n];
+        // SAFETY: live instance; `x` has n writable values.
+        let s = unsafe { fmi2GetNominalsOfContinuousStates(self.0, x.as_mut_ptr(), n) };
+        (s, x)
+    }
+
+    pub(crate) fn event_indicators(&self, n: usize) -> (fmi2Status, Vec<f64>) {
+        let mut x = vec![f64::NAN; n];
+        // SAFETY: live instance; `x` has n writable values.
+        let s = unsafe { fmi2GetEventIndicators(self.0, x.as_mut_ptr(), n) };
+        (s, x)
+    }
+
+    pub(crate) fn enter_event_mode(&self) -> fmi2Status {
+        // SAFETY: live instance.
+        unsafe { fmi2EnterEventMode(self.0) }
+    }
+
+    pub(crate) fn new_discrete_states(&self) -> (fmi2Status, fmi2EventInfo) {
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: 7,
+            terminateSimulation: 7,
+            nominalsOfContinuousStatesChanged: 7,
+            valuesOfContinuousStatesChanged: 7,
+            nextEventTimeDefined: 7,
+            nextEventTime: f64::NAN,
+        };
+        // SAFETY: live instance; `info` is writable.
+        let s = unsafe { fmi2NewDiscreteStates(self.0, &mut info) };
+        (s, info)
+    }
+
+    pub(crate) fn enter_continuous_time_mode(&self) -> fmi2Status {
+        // SAFETY: live instance.
+        unsafe { fmi2EnterContinuousTimeMode(self.0) }
+    }
+
+    pub(crate) fn completed_integrator_step(&self) -> (fmi2Status, bool, bool) {
+        let (mut e, mut t) = (7, 7);
+        // SAFETY: live instance; the flags are writable.
+        let s = unsafe { fmi2CompletedIntegratorStep(self.0, fmi2True, &mut e, &mut t) };
+        (s, e != fmi2False, t != fmi2False)
+    }
+
+    /// Initialisation and the first event iteration: setup, enter, exit, new discrete states,
+    /// enter continuous-time mode.
+    pub(crate) fn me_init(&self) {
+        self.setup_enter();
+        assert_eq!(self.exit(), fmi2OK, "{}", self.last_log());
+        assert_eq!(self.state(), MachineState::EventMode);
+        let (s, info) = self.new_discrete_states();
+        assert_eq!(s, fmi2OK);
+        assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
+        assert_eq!(info.nextEventTimeDefined, fmi2False);
+        assert_eq!(self.enter_continuous_time_mode(), fmi2OK);
+    }
+
+    pub(crate) fn directional(
+        &self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv: &[f64],
+    ) -> (fmi2Status, Vec<f64>) {
+        let mut out = vec![f64::NAN; unknowns.len()];
+        // SAFETY: live instance; arrays of the stated lengths.
+        let s = unsafe {
+            fmi2GetDirectionalDerivative(
+                self.0,
+                unknowns.as_ptr(),
+                unknowns.len(),
+                knowns.as_ptr(),
+                knowns.len(),
+                dv.as_ptr(),
+                out.as_mut_ptr(),
+            )
+        };
+        (s, out)
     }
 }
 

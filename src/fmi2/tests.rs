@@ -141,7 +141,9 @@ fn instantiate_refuses_bad_arguments() {
         assert!(fmi2Instantiate(null(), cs, guid.as_ptr(), null(), &cb, 0, 0).is_null());
         assert!(fmi2Instantiate(c"".as_ptr(), cs, guid.as_ptr(), null(), &cb, 0, 0).is_null());
         let me = fmi2Type::fmi2ModelExchange;
-        assert!(fmi2Instantiate(name.as_ptr(), me, guid.as_ptr(), null(), &cb, 0, 0).is_null());
+        let c = fmi2Instantiate(name.as_ptr(), me, guid.as_ptr(), null(), &cb, 0, 0);
+        assert!(!c.is_null(), "Model Exchange is provided");
+        fmi2FreeInstance(c);
         assert!(
             fmi2Instantiate(name.as_ptr(), fmi2Type(7), guid.as_ptr(), null(), &cb, 0, 0).is_null()
         );

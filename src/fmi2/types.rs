@@ -149,6 +149,25 @@ impl fmi2CallbackFunctions {
     };
 }
 
+/// `fmi2EventInfo`: what `fmi2NewDiscreteStates` tells the importer.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[allow(non_snake_case)]
+pub struct fmi2EventInfo {
+    /// Another event iteration is needed.
+    pub newDiscreteStatesNeeded: fmi2Boolean,
+    /// The FMU asks to stop.
+    pub terminateSimulation: fmi2Boolean,
+    /// `fmi2GetNominalsOfContinuousStates` would now give other values.
+    pub nominalsOfContinuousStatesChanged: fmi2Boolean,
+    /// The continuous states were changed by the event (re-read them).
+    pub valuesOfContinuousStatesChanged: fmi2Boolean,
+    /// `nextEventTime` is defined.
+    pub nextEventTimeDefined: fmi2Boolean,
+    /// The next time event, s.
+    pub nextEventTime: fmi2Real,
+}
+
 /// `fmi2TypesPlatform` ("default").
 pub const fmi2TypesPlatform: &std::ffi::CStr = c"default";
 /// `fmi2Version` ("2.0").

@@ -13,6 +13,8 @@ pub enum Causality {
     Input,
     /// `output`.
     Output,
+    /// `local` (Model Exchange's states and derivatives that are not outputs).
+    Local,
 }
 
 impl Causality {
@@ -22,6 +24,7 @@ impl Causality {
             Causality::Parameter => "parameter",
             Causality::Input => "input",
             Causality::Output => "output",
+            Causality::Local => "local",
         }
     }
 }

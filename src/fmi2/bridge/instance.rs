@@ -34,11 +34,13 @@
 
 use super::snapshot::Snapshot;
 use super::variables::{
-    variables, RealParam, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_RAIL_Z, OUT_Z_MIDSPAN,
+    variables, RealParam, VarKind, N_OUT, N_STATES, OUT_ACC_MIDSPAN, OUT_RAIL_Z, OUT_Z_MIDSPAN,
 };
 use crate::bridge::{Bridge, BridgeParams, DiscreteBridge, MAX_MODES, N_LOADS};
 use crate::fmi2::component::StateData;
-use crate::fmi2::machine::{fail, Core, Failure, Func, MachineState, Res, Slave, TIME_TOLERANCE};
+use crate::fmi2::machine::{
+    fail, Core, Failure, Func, Interface, MachineState, Res, Slave, TIME_TOLERANCE,
+};
 use crate::fmi2::types::*;
 use crate::fmi2::variable::VarIndex;
 use std::ffi::{CStr, CString};
@@ -134,11 +136,13 @@ pub struct Inputs {
 }
 
 /// The built span of an initialised instance and its preallocated work space.
-struct Simulation {
+pub(super) struct Simulation {
     settings: Settings,
-    bridge: Bridge,
+    pub(super) bridge: Bridge,
     /// Interleaved modal state [q₁, q̇₁, …].
-    q: Vec<f64>,
+    pub(super) q: Vec<f64>,
+    /// Model Exchange: the modal force of the loads now.
+    pub(super) p_now: Vec<f64>,
     /// The state before the last step (restored when a step overflows).
     backup: Vec<f64>,
     p: Vec<f64>,
@@ -164,6 +168,7 @@ impl Simulation {
         Ok(Simulation {
             settings: *s,
             q: vec![0.0; 2 * n],
+            p_now: vec![0.0; n],
             backup: vec![0.0; 4 * n],
             p: vec![0.0; n],
             pdot: vec![0.0; n],
@@ -279,18 +284,31 @@ impl Simulation {
 pub struct Instance {
     /// Logger, call-sequence state, time.
     pub(crate) core: Core,
-    vars: VarIndex<VarKind>,
+    pub(super) vars: VarIndex<VarKind>,
     settings: Settings,
-    io: Inputs,
-    outputs: [f64; N_OUT],
-    sim: Option<Box<Simulation>>,
+    pub(super) io: Inputs,
+    pub(super) outputs: [f64; N_OUT],
+    pub(super) sim: Option<Box<Simulation>>,
+    /// Model Exchange: the time, states or inputs changed since `outputs` were computed.
+    pub(super) stale: bool,
 }
 
 impl Instance {
-    /// A new instance in state Instantiated with the default parameters.
+    /// A new Co-Simulation instance in state Instantiated with the default parameters.
     pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
+        Self::with_interface(Interface::CoSimulation, name, callbacks, logging_on)
+    }
+
+    /// A new instance for the interface, in state Instantiated with the default parameters.
+    pub fn with_interface(
+        interface: Interface,
+        name: CString,
+        callbacks: fmi2CallbackFunctions,
+        logging_on: bool,
+    ) -> Self {
         Instance {
-            core: Core::new(name, callbacks, logging_on),
+            core: Core::new(interface, name, callbacks, logging_on),
+            stale: true,
             vars: VarIndex::new(variables()),
             settings: Settings::default(),
             io: Inputs::default(),
@@ -327,7 +345,7 @@ impl Instance {
     }
 
     /// Static equilibrium under the loads at the start time, and the initial outputs.
-    fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
+    pub(super) fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
             let mut outputs = [0.0; N_OUT];
@@ -380,10 +398,7 @@ impl Instance {
         (s.x_end, s.x_rate, s.x_acc) = ([0.0; N_LOADS], [0.0; N_LOADS], [0.0; N_LOADS]);
         // In Error the modal state is kept if there is a span of these parameters: it is the
         // one the instance had when the call failed (failing calls leave it unchanged).
-        if matches!(
-            self.core.state,
-            MachineState::StepComplete | MachineState::Terminated | MachineState::Error
-        ) {
+        if self.core.state.has_model_state() {
             if let Some(sim) = self
                 .sim
                 .as_ref()
@@ -408,9 +423,13 @@ impl Instance {
     fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
         self.core.check(Func::SetFMUstate)?;
         self.core.trace(format_args!("fmi2SetFMUstate()"));
+        self.core.check_snapshot_machine(s.machine)?;
         let with_model = match s.machine {
             MachineState::Instantiated | MachineState::InitializationMode => false,
-            MachineState::StepComplete | MachineState::Terminated => true,
+            MachineState::StepComplete
+            | MachineState::EventMode
+            | MachineState::ContinuousTimeMode
+            | MachineState::Terminated => true,
             MachineState::Error => !s.q.is_empty(),
             MachineState::Fatal => {
                 return Err(fail!(
@@ -474,6 +493,7 @@ impl Instance {
         self.core.time = s.time;
         self.io = s.io;
         self.outputs = s.outputs;
+        self.stale = true;
         Ok(fmi2Status::fmi2OK)
     }
 
@@ -500,7 +520,8 @@ impl Slave for Instance {
         self.core
             .trace(format_args!("fmi2ExitInitializationMode()"));
         self.initial_state(Func::ExitInitializationMode)?;
-        self.core.state = MachineState::StepComplete;
+        self.core.state = self.core.initialized_state();
+        self.stale = false;
         Ok(fmi2Status::fmi2OK)
     }
 
@@ -514,6 +535,7 @@ impl Slave for Instance {
         self.sim = None;
         self.io = Inputs::default();
         self.outputs = [0.0; N_OUT];
+        self.stale = true;
         Ok(fmi2Status::fmi2OK)
     }
 
@@ -522,11 +544,22 @@ impl Slave for Instance {
         self.core
             .trace(format_args!("fmi2GetReal(nvr = {})", vrs.len()));
         if self.core.state == MachineState::InitializationMode
-            && vrs
-                .iter()
-                .any(|vr| matches!(self.vars.kind_of(*vr), Some(VarKind::Output(_))))
+            && vrs.iter().any(|vr| {
+                matches!(
+                    self.vars.kind_of(*vr),
+                    Some(
+                        VarKind::Output(_)
+                            | VarKind::ModalQ(_)
+                            | VarKind::ModalQdot(_)
+                            | VarKind::ModalAcc(_)
+                    )
+                )
+            })
         {
             self.initial_state(Func::GetReal)?;
+        }
+        if self.stale && self.core.continuous_outputs() {
+            self.refresh_outputs();
         }
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
             *out = match self.vars.kind_of(vr) {
@@ -534,6 +567,9 @@ impl Slave for Instance {
                 Some(VarKind::XLoad(j)) => self.io.x[j],
                 Some(VarKind::Output(i)) => self.outputs[i],
                 Some(VarKind::Real(r)) => self.settings.reals[r as usize],
+                Some(VarKind::ModalQ(m)) => self.modal(m, 0),
+                Some(VarKind::ModalQdot(m)) => self.modal(m, 1),
+                Some(VarKind::ModalAcc(m)) => self.modal_acc(m),
                 _ => return Err(self.no_variable(Func::GetReal, "Real", vr)),
             };
         }
@@ -544,10 +580,11 @@ impl Slave for Instance {
         self.core.check(Func::SetReal)?;
         self.core
             .trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
+        self.stale = true;
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
             match kind {
-                Some(VarKind::Real(_)) if self.core.state == MachineState::StepComplete => {
+                Some(VarKind::Real(_)) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
                         "fmi2SetReal: {} is a fixed parameter: it can only be set before \
@@ -564,6 +601,14 @@ impl Slave for Instance {
                 }
                 None | Some(VarKind::NModes) => {
                     return Err(self.no_variable(Func::SetReal, "Real", vr))
+                }
+                Some(VarKind::ModalQ(_) | VarKind::ModalQdot(_) | VarKind::ModalAcc(_)) => {
+                    return Err(fail!(
+                        self.core,
+                        "fmi2SetReal: {} is computed by the model and cannot be set (Model \
+                         Exchange sets the states with fmi2SetContinuousStates)",
+                        self.vars.name(vr)
+                    ))
                 }
                 _ => {}
             }
@@ -599,7 +644,7 @@ impl Slave for Instance {
         self.core.check(Func::SetInteger)?;
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             match self.vars.kind_of(vr) {
-                Some(VarKind::NModes) if self.core.state == MachineState::StepComplete => {
+                Some(VarKind::NModes) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
                         "fmi2SetInteger: n_modes is a fixed parameter: it can only be set before \
@@ -839,5 +884,45 @@ impl Slave for Instance {
 
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
         Snapshot::deserialize(bytes).map(|s| StateData::Bridge(Box::new(s)))
+    }
+
+    fn model_identifier(&self) -> &'static str {
+        super::MODEL_IDENTIFIER
+    }
+
+    fn n_states(&self) -> usize {
+        N_STATES
+    }
+
+    fn n_event_indicators(&self) -> usize {
+        0
+    }
+
+    fn time_changed(&mut self) {
+        // Nothing depends on the time itself (the loads' positions are inputs).
+    }
+
+    fn states(&mut self, x: &mut [f64]) -> Res {
+        self.me_states(x)
+    }
+
+    fn set_states(&mut self, x: &[f64]) -> Res {
+        self.me_set_states(x)
+    }
+
+    fn derivatives(&mut self, dx: &mut [f64]) -> Res {
+        self.me_derivatives(dx)
+    }
+
+    fn nominals(&self, x: &mut [f64]) {
+        super::continuous::nominals(x);
+    }
+
+    fn event_indicators(&mut self, _z: &mut [f64]) -> Res {
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn update_discrete_states(&mut self) -> Res {
+        Ok(fmi2Status::fmi2OK)
     }
 }

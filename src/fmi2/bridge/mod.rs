@@ -7,11 +7,14 @@
 //!   `rail_z[j]`, `z_midspan`, `acc_midspan`; parameters `L`, `EI`, `mu`, `zeta`, `n_modes`);
 //! * [`instance`] — one instance: parameters, the modal state and its exact step, FMU states;
 //!   implements [`crate::fmi2::machine::Slave`];
+//! * [`continuous`] — the continuous-time face for Model Exchange: modal states, derivatives,
+//!   the `<ModelStructure>` dependencies;
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout.
 //!
 //! Coupling with RailVehicle (`track_model = 5`): `wheel_load[j]` → `force[j]`,
 //! `x_wheelset[j]` → `x_load[j]`, `rail_z[j]` → the vehicle's `rail_z[j]`.
 
+pub mod continuous;
 pub mod instance;
 pub mod snapshot;
 pub mod variables;
@@ -27,7 +30,7 @@ pub const MODEL_IDENTIFIER: &str = "RailBridge";
 
 /// The GUID in `modelDescription.xml`, checked by `fmi2Instantiate` (which creates a
 /// RailBridge instance for it). Change it whenever the variable table changes incompatibly.
-pub const GUID: &str = "{1b36a36e-e89f-416f-9c02-109fbcfe4467}";
+pub const GUID: &str = "{8fd8decf-b959-4d9e-b2e5-9a084fcf6ebd}";
 
 /// `<DefaultExperiment>`: start, stop, step (s).
 pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 5.0, 1e-3);
@@ -36,6 +39,7 @@ pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 5.0, 1e-3);
 pub const UNITS: &[UnitDef] = &[
     unit("1", 0, 0, 0, 0),
     unit("m", 0, 1, 0, 0),
+    unit("m/s", 0, 1, -1, 0),
     unit("m/s2", 0, 1, -2, 0),
     unit("kg/m", 1, -1, 0, 0),
     unit("N", 1, 1, -2, 0),
@@ -64,5 +68,9 @@ pub const INFO: ModelInfo = ModelInfo {
 /// RailBridge's `modelDescription.xml` (checked in as
 /// `modelDescription/RailBridge/modelDescription.xml`).
 pub fn model_description_xml() -> String {
-    model_description::model_description_xml(&INFO, &variables::variables())
+    model_description::model_description_xml(
+        &INFO,
+        &variables::variables(),
+        &continuous::structure(),
+    )
 }

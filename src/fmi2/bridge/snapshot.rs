@@ -20,7 +20,7 @@
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
 //! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
-//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error (u32) |
+//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
 //! | 44 | 36 | parameter block: L, EI, mu, zeta (f64), n_modes (i32) |
 //! | 80 | 8 + 8 | start time, time (f64) |
 //! | 96 | 24 × 8 | force[1..4], x_load[1..4], their first and second derivatives for the next step (f64) |

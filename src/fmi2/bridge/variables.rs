@@ -9,6 +9,9 @@
 //! | 11–14 | inputs `x_load[1]` … `x_load[4]`: position of load j from the left support, m (connect `x_wheelset[j]`) | Real |
 //! | 21–24 | outputs `rail_z[1]` … `rail_z[4]`: deck displacement under load j, m (connect to the vehicle's `rail_z[j]`) | Real |
 //! | 30, 31 | outputs `z_midspan` (m), `acc_midspan` (m/s²) | Real |
+//! | 100–199 | locals `q[n]`: modal coordinate of mode n (Model Exchange's states), m | Real |
+//! | 200–299 | locals `qdot[n]`: its rate (state, and the derivative of `q[n]`), m/s | Real |
+//! | 300–399 | locals `der(qdot[n])`: modal acceleration, m/s² | Real |
 //! | 1000–1003 | parameters `L`, `EI`, `mu`, `zeta` | Real |
 //! | 2000 | parameter `n_modes` | Integer |
 //!
@@ -28,6 +31,19 @@ pub const VR_RAIL_Z: u32 = 21;
 pub const VR_Z_MIDSPAN: u32 = 30;
 /// Value reference of `acc_midspan`.
 pub const VR_ACC_MIDSPAN: u32 = 31;
+/// First value reference of the modal coordinates `q[n]`.
+pub const VR_Q: u32 = 100;
+/// First value reference of the modal rates `qdot[n]`.
+pub const VR_QDOT: u32 = 200;
+/// First value reference of the modal accelerations `der(qdot[n])`.
+pub const VR_DER_QDOT: u32 = 300;
+/// Number of Model Exchange's continuous states: q and q̇ of [`MAX_MODES`] modes (the modes
+/// above `n_modes` stay 0).
+pub const N_STATES: usize = 2 * MAX_MODES;
+/// Nominal value of the modal coordinates, m.
+pub const NOMINAL_Q: f64 = 1e-3;
+/// Nominal value of the modal rates, m/s.
+pub const NOMINAL_QDOT: f64 = 1e-2;
 /// First value reference of the Real parameters ([`RealParam`] order).
 pub const VR_PARAMS: u32 = 1000;
 /// Value reference of `n_modes`.
@@ -104,10 +120,33 @@ pub enum VarKind {
     Real(RealParam),
     /// `n_modes`.
     NModes,
+    /// Local `q[m+1]`.
+    ModalQ(usize),
+    /// Local `qdot[m+1]`.
+    ModalQdot(usize),
+    /// Local `der(qdot[m+1])`.
+    ModalAcc(usize),
 }
 
 /// One variable of RailBridge.
 pub type Variable = crate::fmi2::variable::Variable<VarKind>;
+
+/// Model Exchange's continuous states in `<Derivatives>` order: `q[n]` (derivatives
+/// `qdot[n]`), then `qdot[n]` (derivatives `der(qdot[n])`).
+pub fn states() -> Vec<crate::fmi2::model_description::StateVar> {
+    use crate::fmi2::model_description::StateVar;
+    let q = (0..MAX_MODES).map(|m| StateVar {
+        state: VR_Q + m as u32,
+        derivative: VR_QDOT + m as u32,
+        nominal: NOMINAL_Q,
+    });
+    let qd = (0..MAX_MODES).map(|m| StateVar {
+        state: VR_QDOT + m as u32,
+        derivative: VR_DER_QDOT + m as u32,
+        nominal: NOMINAL_QDOT,
+    });
+    q.chain(qd).collect()
+}
 
 /// Builds the table, sorted by value reference. Start values are [`BridgeParams::default`].
 pub fn variables() -> Vec<Variable> {
@@ -229,6 +268,50 @@ pub fn variables() -> Vec<Variable> {
                       it sizes the state)"
             .into(),
     });
+    let local = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| Variable {
+        vr,
+        name,
+        kind,
+        causality: Causality::Local,
+        variability: Variability::Continuous,
+        initial: Some(Initial::Calculated),
+        ty: Type::Real {
+            start: None,
+            unit,
+            display_unit: None,
+        },
+        description: desc,
+    };
+    for m in 0..MAX_MODES {
+        let n = m + 1;
+        v.push(local(
+            VR_Q + m as u32,
+            format!("q[{n}]"),
+            VarKind::ModalQ(m),
+            "m",
+            format!(
+                "modal coordinate of mode {n}: z(x) = sum of sin(n*pi*x/L)*q[n] (Model \
+                 Exchange's state; 0 if n > n_modes)"
+            ),
+        ));
+        v.push(local(
+            VR_QDOT + m as u32,
+            format!("qdot[{n}]"),
+            VarKind::ModalQdot(m),
+            "m/s",
+            format!("rate of q[{n}] (Model Exchange's state, the derivative of q[{n}])"),
+        ));
+        v.push(local(
+            VR_DER_QDOT + m as u32,
+            format!("der(qdot[{n}])"),
+            VarKind::ModalAcc(m),
+            "m/s2",
+            format!(
+                "modal acceleration of mode {n}: p_n - 2*zeta*omega_n*qdot[{n}] - \
+                 omega_n^2*q[{n}], p_n the modal force of the loads now"
+            ),
+        ));
+    }
     v.sort_by_key(|x| x.vr);
     v
 }

@@ -63,11 +63,13 @@ use super::rates::{InputJet, OutputRates};
 use super::snapshot::Snapshot;
 use super::variables::{
     defaults, equipment_code, equipment_from_code, variables, ExtraReal, IntParam, VarKind, COORDS,
-    N_OUT, OUT_CONTACT,
+    N_OUT, N_STATES, OUT_CONTACT,
 };
 use crate::fmi2::component::StateData;
 use crate::fmi2::log::Category;
-use crate::fmi2::machine::{fail, Core, Failure, Func, MachineState, Res, Slave, TIME_TOLERANCE};
+use crate::fmi2::machine::{
+    fail, Core, Failure, Func, Interface, MachineState, Res, Slave, TIME_TOLERANCE,
+};
 use crate::fmi2::types::*;
 use crate::fmi2::variable::VarIndex;
 use crate::linear::statespace::{ColumnMajor, Discrete, OutputMap, Signal, StateSpace};
@@ -384,18 +386,29 @@ pub struct Inputs {
     pub eta_der2: [f64; N_INPUTS],
     /// d² rail_z_j/dt² for the next step, m/s² (order 2).
     pub rail_z_der2: [f64; N_INPUTS],
+    /// `eta_rate[j]`, m/s (Model Exchange's rate of `eta[j]`).
+    pub eta_rate: [f64; N_INPUTS],
 }
 
 /// The built model of an initialised instance and its preallocated work space.
-struct Simulation {
+pub(super) struct Simulation {
     fingerprint: u64,
-    ss: StateSpace,
-    sparse_out: SparseOutputs,
+    pub(super) ss: StateSpace,
+    pub(super) sparse_out: SparseOutputs,
+    /// The full output map y = C_x x + D_u u + D_u̇ u̇ (directional derivatives).
+    pub(super) out_map: OutputMap,
+    /// Model Exchange: the position in [`COORDS`] of each of the model's coordinates.
+    pub(super) slot: Vec<usize>,
+    /// Model Exchange: [A | B], multiplied by [x; u] for ẋ.
+    pub(super) ab: ColumnMajor,
+    /// Model Exchange: [x; u] and ẋ (work space of `fmi2GetDerivatives`).
+    pub(super) ab_z: Vec<f64>,
+    pub(super) ab_dx: Vec<f64>,
     /// x in static equilibrium per unit input: [K⁻¹K_u; −M⁻¹C_u] (2n×4).
     x_eq: DMatrix<f64>,
     /// ∂y₀/∂u₀ of the initial outputs (N_OUT×4).
     init_jacobian: DMatrix<f64>,
-    x: DVector<f64>,
+    pub(super) x: DVector<f64>,
     /// z = [x; u; u̇] for the output map.
     z: Vec<f64>,
     /// The dense rows of the output map (work space of [`SparseOutputs::apply`]).
@@ -409,22 +422,22 @@ struct Simulation {
     /// The used length of `map_out`.
     map_len: usize,
     cache: DiscreteCache,
-    generator: Option<Generator>,
+    pub(super) generator: Option<Generator>,
     positions: [f64; N_INPUTS],
     /// Static wheel loads Q_j0 (N) of the model under gravity [`G`].
-    static_loads: [f64; N_INPUTS],
+    pub(super) static_loads: [f64; N_INPUTS],
     /// track_model = 5: the contact's far end is eta + rail_z.
-    external: bool,
+    pub(super) external: bool,
     /// [A | B] for the output derivatives (used only when they are asked for).
     rates: OutputRates,
     /// The input the outputs were computed with, at the communication point: the last
     /// step's at its end, or the first step's at the start time ([`super::rates`]).
-    last: InputJet,
+    pub(super) last: InputJet,
 }
 
 impl Simulation {
     /// Validates the settings and builds the model, its state space and output map.
-    fn build(s: &Settings) -> Result<Simulation, String> {
+    pub(super) fn build(s: &Settings) -> Result<Simulation, String> {
         let code = s.ints[IntParam::TrackModel as usize];
         let track = TrackModel::from_code(code).ok_or_else(|| {
             format!(
@@ -545,7 +558,25 @@ impl Simulation {
             None
         };
         let sparse_out = SparseOutputs::new(&out);
+        let slot = model
+            .coords
+            .iter()
+            .map(|c| {
+                COORDS
+                    .iter()
+                    .position(|k| k == c)
+                    .ok_or_else(|| format!("internal: coordinate {} is not in COORDS", c.name()))
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut ab = DMatrix::zeros(2 * n, 2 * n + N_INPUTS);
+        ab.view_mut((0, 0), (2 * n, 2 * n)).copy_from(&ss.a);
+        ab.view_mut((0, 2 * n), (2 * n, N_INPUTS)).copy_from(&ss.b);
         Ok(Simulation {
+            slot,
+            ab: ColumnMajor::new(&ab),
+            ab_z: vec![0.0; 2 * n + N_INPUTS],
+            ab_dx: vec![0.0; 2 * n],
+            out_map: out,
             fingerprint: s.fingerprint(),
             dense_y: vec![0.0; sparse_out.dense_rows.len()],
             map_out: Box::new([0.0; MAP_LEN]),
@@ -592,8 +623,31 @@ impl Simulation {
         (u, du, ddu)
     }
 
+    /// Model Exchange's input at time t: the generator's exact value and rate, or `eta` with
+    /// `eta_rate` (plus `rail_z` on the external track, whose contact has no damper, so its
+    /// rate is not needed).
+    pub(super) fn input_now(&self, t: f64, io: &Inputs) -> ([f64; N_INPUTS], [f64; N_INPUTS]) {
+        let (mut u, du) = match &self.generator {
+            Some(g) => {
+                let mut u = [0.0; N_INPUTS];
+                let mut du = [0.0; N_INPUTS];
+                for j in 0..N_INPUTS {
+                    (u[j], du[j]) = g.eval_time(t, self.positions[j]);
+                }
+                (u, du)
+            }
+            None => (io.eta, io.eta_rate),
+        };
+        if self.external {
+            for (u, r) in u.iter_mut().zip(io.rail_z) {
+                *u += r;
+            }
+        }
+        (u, du)
+    }
+
     /// y = C_x x + D_u u + D_u̇ u̇ into `outputs` (no allocation).
-    fn compute_outputs(
+    pub(super) fn compute_outputs(
         &mut self,
         u: &[f64; N_INPUTS],
         du: &[f64; N_INPUTS],
@@ -645,13 +699,16 @@ pub struct Instance {
     /// Logger, call-sequence state, time.
     pub(crate) core: Core,
     /// The variable table, indexed by value reference.
-    vars: VarIndex<VarKind>,
-    settings: Settings,
-    io: Inputs,
-    outputs: [f64; N_OUT],
-    /// `contact_lost[j]` at the end of the last step (or at initialisation).
-    contact_lost: [bool; N_INPUTS],
-    sim: Option<Box<Simulation>>,
+    pub(super) vars: VarIndex<VarKind>,
+    pub(super) settings: Settings,
+    pub(super) io: Inputs,
+    pub(super) outputs: [f64; N_OUT],
+    /// `contact_lost[j]` at the end of the last step (or at initialisation; Model Exchange:
+    /// at the last event).
+    pub(super) contact_lost: [bool; N_INPUTS],
+    pub(super) sim: Option<Box<Simulation>>,
+    /// Model Exchange: the time, states or inputs changed since `outputs` were computed.
+    pub(super) stale: bool,
     /// [`SLOW_STEP_KNOB`] was set at instantiation.
     slow_step: bool,
     /// The fast path of `fmi2GetReal` / `fmi2SetReal`, indexed by value reference (up to the
@@ -687,12 +744,23 @@ fn fast_vr_table(vars: &VarIndex<VarKind>) -> Vec<u8> {
 pub const SLOW_STEP_KNOB: &str = "RAILVIB_TEST_SLOW_STEP";
 
 impl Instance {
-    /// A new instance in state Instantiated with the default parameters (seed 001, rigid
-    /// track, inputs as the irregularity source).
+    /// A new Co-Simulation instance in state Instantiated with the default parameters (seed
+    /// 001, rigid track, inputs as the irregularity source).
     pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
+        Self::with_interface(Interface::CoSimulation, name, callbacks, logging_on)
+    }
+
+    /// A new instance for the interface, in state Instantiated with the default parameters.
+    pub fn with_interface(
+        interface: Interface,
+        name: CString,
+        callbacks: fmi2CallbackFunctions,
+        logging_on: bool,
+    ) -> Self {
         let vars = VarIndex::new(variables());
         Instance {
-            core: Core::new(name, callbacks, logging_on),
+            core: Core::new(interface, name, callbacks, logging_on),
+            stale: true,
             fast_vr: fast_vr_table(&vars),
             vars,
             settings: Settings::default(),
@@ -733,10 +801,16 @@ impl Instance {
     }
 
     /// Static equilibrium at the start time and the initial outputs (and contact flags).
-    fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
+    pub(super) fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
         self.ensure_sim(f)?;
+        let me = self.core.interface() == Interface::ModelExchange;
         if let Some(sim) = self.sim.as_mut() {
-            let (u, du, ddu) = sim.input_at(self.core.time, &self.io);
+            let (u, du, ddu) = if me {
+                let (u, du) = sim.input_now(self.core.time, &self.io);
+                (u, du, [0.0; N_INPUTS])
+            } else {
+                sim.input_at(self.core.time, &self.io)
+            };
             sim.equilibrium(&u, &du, &mut self.outputs);
             sim.last = InputJet { u, du, ddu };
             for j in 0..N_INPUTS {
@@ -748,7 +822,7 @@ impl Instance {
 
     /// `wheel_load[j]` = Q_j0 + contact force (N); the contact force alone while no model is
     /// built.
-    fn wheel_load(&self, j: usize) -> f64 {
+    pub(super) fn wheel_load(&self, j: usize) -> f64 {
         self.sim.as_ref().map_or(0.0, |s| s.static_loads[j]) + self.outputs[OUT_CONTACT + j]
     }
 
@@ -760,7 +834,7 @@ impl Instance {
 
     /// Updates `contact_lost` from the wheel loads; logs the onset of each loss (a warning)
     /// and says whether there was one.
-    fn update_contact(&mut self, when: fmt::Arguments<'_>) -> fmi2Status {
+    pub(super) fn update_contact(&mut self, when: fmt::Arguments<'_>) -> fmi2Status {
         let mut status = fmi2Status::fmi2OK;
         for j in 0..N_INPUTS {
             let q = self.wheel_load(j);
@@ -793,7 +867,8 @@ impl Instance {
         self.core
             .trace(format_args!("fmi2ExitInitializationMode()"));
         self.initial_state(Func::ExitInitializationMode)?;
-        self.core.state = MachineState::StepComplete;
+        self.core.state = self.core.initialized_state();
+        self.stale = false;
         self.contact_lost = [false; N_INPUTS];
         Ok(self.update_contact(format_args!("in the initial static equilibrium")))
     }
@@ -811,6 +886,7 @@ impl Instance {
         self.io = Inputs::default();
         self.outputs = [0.0; N_OUT];
         self.contact_lost = [false; N_INPUTS];
+        self.stale = true;
         Ok(fmi2Status::fmi2OK)
     }
 
@@ -823,11 +899,19 @@ impl Instance {
             && vrs.iter().any(|vr| {
                 matches!(
                     self.vars.kind_of(*vr),
-                    Some(VarKind::Output(_) | VarKind::WheelLoad(_))
+                    Some(
+                        VarKind::Output(_)
+                            | VarKind::WheelLoad(_)
+                            | VarKind::VState(_)
+                            | VarKind::DerVState(_)
+                    )
                 )
             })
         {
             self.initial_state(Func::GetReal)?;
+        }
+        if self.stale && self.core.continuous_outputs() {
+            self.refresh_outputs();
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             if let Some(&code) = self.fast_vr.get(*vr as usize) {
@@ -847,6 +931,9 @@ impl Instance {
                 Some(VarKind::ExtraReal(ExtraReal::FMin)) => self.settings.f_min,
                 Some(VarKind::ExtraReal(ExtraReal::FMax)) => self.settings.f_max,
                 Some(VarKind::ExtraReal(ExtraReal::XStart)) => self.settings.x_start,
+                Some(VarKind::EtaRate(j)) => self.io.eta_rate[j],
+                Some(VarKind::VState(k)) => self.v_state(k),
+                Some(VarKind::DerVState(k)) => self.der_v_state(k),
                 _ => {
                     return Err(fail!(
                         self.core,
@@ -864,6 +951,7 @@ impl Instance {
         self.core.check(Func::SetReal)?;
         self.core
             .trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
+        self.stale = true;
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             if let Some(&code) = self.fast_vr.get(vr as usize) {
                 if code >= 0x80 && x.is_finite() {
@@ -873,7 +961,7 @@ impl Instance {
             }
             let kind = self.vars.kind_of(vr);
             let is_param = matches!(kind, Some(VarKind::RealParam(_) | VarKind::ExtraReal(_)));
-            if is_param && self.core.state == MachineState::StepComplete {
+            if is_param && self.core.state.is_running() {
                 return Err(fail!(
                     self.core,
                     "fmi2SetReal: {} is a fixed parameter: it can only be set before \
@@ -886,6 +974,7 @@ impl Instance {
                 Some(
                     VarKind::Input(_)
                         | VarKind::RailZ(_)
+                        | VarKind::EtaRate(_)
                         | VarKind::RealParam(_)
                         | VarKind::ExtraReal(_)
                 )
@@ -900,6 +989,7 @@ impl Instance {
             match kind {
                 Some(VarKind::Input(j)) => self.io.eta[j] = x,
                 Some(VarKind::RailZ(j)) => self.io.rail_z[j] = x,
+                Some(VarKind::EtaRate(j)) => self.io.eta_rate[j] = x,
                 Some(VarKind::RealParam(i)) => {
                     PARAMS[i].set(&mut self.settings.params, x);
                 }
@@ -913,6 +1003,14 @@ impl Instance {
                     return Err(fail!(
                         self.core,
                         "fmi2SetReal: {} is an output and cannot be set",
+                        self.vars.name(vr)
+                    ))
+                }
+                Some(VarKind::VState(_) | VarKind::DerVState(_)) => {
+                    return Err(fail!(
+                        self.core,
+                        "fmi2SetReal: {} is computed by the model and cannot be set (Model \
+                         Exchange sets the states with fmi2SetContinuousStates)",
                         self.vars.name(vr)
                     ))
                 }
@@ -954,7 +1052,7 @@ impl Instance {
             .trace(format_args!("fmi2SetInteger(nvr = {})", vrs.len()));
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             match self.vars.kind_of(vr) {
-                Some(VarKind::Int(_)) if self.core.state == MachineState::StepComplete => {
+                Some(VarKind::Int(_)) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
                         "fmi2SetInteger: {} is a fixed parameter: it can only be set before \
@@ -983,6 +1081,9 @@ impl Instance {
             .trace(format_args!("fmi2GetBoolean(nvr = {})", vrs.len()));
         if self.core.state == MachineState::InitializationMode && !vrs.is_empty() {
             self.initial_state(Func::GetBoolean)?;
+        }
+        if self.stale && self.core.continuous_outputs() {
+            self.refresh_outputs();
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.vars.kind_of(*vr) {
@@ -1046,7 +1147,7 @@ impl Instance {
         self.core.check(Func::SetString)?;
         for (&vr, v) in vrs.iter().zip(values.iter()) {
             match self.vars.kind_of(vr) {
-                Some(VarKind::Spectrum) if self.core.state == MachineState::StepComplete => {
+                Some(VarKind::Spectrum) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
                         "fmi2SetString: spectrum is a fixed parameter: it can only be set before \
@@ -1292,6 +1393,9 @@ impl Instance {
         dv_unknown: &mut [f64],
     ) -> Res {
         self.core.check(Func::GetDirectionalDerivative)?;
+        if self.core.continuous_outputs() {
+            return self.me_directional_derivative(unknowns, knowns, dv_known, dv_unknown);
+        }
         for &vr in unknowns {
             if !matches!(
                 self.vars.kind_of(vr),
@@ -1359,10 +1463,7 @@ impl Instance {
         s.last = InputJet::default();
         // In Error the state vector is kept if there is a model: it is the one the instance
         // had when the call failed (failing calls leave it unchanged).
-        if matches!(
-            self.core.state,
-            MachineState::StepComplete | MachineState::Terminated | MachineState::Error
-        ) {
+        if self.core.state.has_model_state() {
             if let Some(sim) = self
                 .sim
                 .as_ref()
@@ -1386,9 +1487,13 @@ impl Instance {
     fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
         self.core.check(Func::SetFMUstate)?;
         self.core.trace(format_args!("fmi2SetFMUstate()"));
+        self.core.check_snapshot_machine(s.machine)?;
         let with_model = match s.machine {
             MachineState::Instantiated | MachineState::InitializationMode => false,
-            MachineState::StepComplete | MachineState::Terminated => true,
+            MachineState::StepComplete
+            | MachineState::EventMode
+            | MachineState::ContinuousTimeMode
+            | MachineState::Terminated => true,
             MachineState::Error => !s.x.is_empty(),
             MachineState::Fatal => {
                 return Err(fail!(
@@ -1451,6 +1556,7 @@ impl Instance {
         self.io = s.io;
         self.outputs = s.outputs;
         self.contact_lost = s.contact_lost;
+        self.stale = true;
         Ok(fmi2Status::fmi2OK)
     }
 }
@@ -1540,6 +1646,36 @@ impl Slave for Instance {
     }
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
         Snapshot::deserialize(bytes).map(|s| StateData::Vehicle(Box::new(s)))
+    }
+    fn model_identifier(&self) -> &'static str {
+        super::MODEL_IDENTIFIER
+    }
+    fn n_states(&self) -> usize {
+        N_STATES
+    }
+    fn n_event_indicators(&self) -> usize {
+        N_INPUTS
+    }
+    fn time_changed(&mut self) {
+        self.stale = true;
+    }
+    fn states(&mut self, x: &mut [f64]) -> Res {
+        self.me_states(x)
+    }
+    fn set_states(&mut self, x: &[f64]) -> Res {
+        self.me_set_states(x)
+    }
+    fn derivatives(&mut self, dx: &mut [f64]) -> Res {
+        self.me_derivatives(dx)
+    }
+    fn nominals(&self, x: &mut [f64]) {
+        super::continuous::nominals(x);
+    }
+    fn event_indicators(&mut self, z: &mut [f64]) -> Res {
+        self.me_event_indicators(z)
+    }
+    fn update_discrete_states(&mut self) -> Res {
+        self.me_update_discrete_states()
     }
 }
 

@@ -5,10 +5,13 @@
 //! * [`instance`] — one instance: parameters, the exact discrete-time simulation (the physics
 //!   is [`crate::model`] and [`crate::linear`]), FMU states; implements
 //!   [`crate::fmi2::machine::Slave`];
+//! * [`continuous`] — the continuous-time face for Model Exchange: states, derivatives, event
+//!   indicators, Jacobians and the `<ModelStructure>` dependencies;
 //! * [`rates`] — the exact time derivatives of the outputs (`fmi2GetRealOutputDerivatives`);
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout;
 //! * `generator` — the internal irregularity source (`irregularity_source = 1`).
 
+pub mod continuous;
 mod generator;
 pub mod instance;
 pub mod rates;
@@ -22,8 +25,9 @@ pub const MODEL_IDENTIFIER: &str = "RailVehicle";
 
 /// The GUID in `modelDescription.xml`, checked by `fmi2Instantiate`. Change it whenever the
 /// variable table changes incompatibly (a value reference moves or changes meaning, or
-/// variables are added: issue 6 added the external track's variables).
-pub const GUID: &str = "{079af1a1-95b0-44a3-b7b7-79d31bf3daa4}";
+/// variables are added: issue 6 added the external track's variables, issue 12 Model
+/// Exchange's states and `eta_rate`).
+pub const GUID: &str = "{2d66e6bb-af7a-4720-853e-499e6b4c4609}";
 
 /// `<DefaultExperiment>`: start, stop, step (s).
 pub const DEFAULT_EXPERIMENT: (f64, f64, f64) = (0.0, 10.0, 1e-3);
@@ -43,6 +47,7 @@ pub const UNITS: &[UnitDef] = &[
     unit("m/s2", 0, 1, -2, 0),
     unit("rad", 0, 0, 0, 1),
     unit("rad/s", 0, 0, -1, 1),
+    unit("rad/s2", 0, 0, -2, 1),
     unit("s", 0, 0, 1, 0),
     unit("Hz", 0, 0, -1, 0),
     unit("kg", 1, 0, 0, 0),
@@ -76,7 +81,11 @@ pub const INFO: ModelInfo = ModelInfo {
 
 /// RailVehicle's `modelDescription.xml` (checked in as `modelDescription/modelDescription.xml`).
 pub fn model_description_xml() -> String {
-    model_description::model_description_xml(&INFO, &variables::variables())
+    model_description::model_description_xml(
+        &INFO,
+        &variables::variables(),
+        &continuous::structure(),
+    )
 }
 
 #[cfg(test)]

@@ -9,23 +9,25 @@
 //! computed with (their derivatives, `fmi2GetRealOutputDerivatives`, need it). The internal
 //! generator is a pure function of the parameters and the time, so its "position" is the time.
 //!
-//! # Serialized layout (format version 3, all numbers little-endian)
+//! # Serialized layout (format version 4, all numbers little-endian)
 //!
 //! Version 2 (issue 6) added `x_start`, the inputs `rail_z` and the `contact_lost` flags;
-//! version 3 (issue 11) the input jet of the outputs. Older blobs are refused with a message.
+//! version 3 (issue 11) the input jet of the outputs; version 4 (issue 12, Model Exchange) the
+//! inputs `eta_rate` and the Model-Exchange call-sequence states. Older blobs are refused with
+//! a message.
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `RVFMUST\0` |
-//! | 8 | 4 | format version (u32) = 3 |
+//! | 8 | 4 | format version (u32) = 4 |
 //! | 12 | 4 | reserved (u32) = 0 |
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
 //! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
-//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error (u32) |
+//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
 //! | 44 | … | parameter block: n_real (u32), n_real × f64 (`PARAMS` order, then speed, generator.f_min, generator.f_max, x_start); n_int (u32) = 6, 6 × i32 (track_model, irregularity_source, bending_modes, equipment, seed, generator.lines); spectrum length (u32), UTF-8 bytes |
 //! | | 8 + 8 | start time, time (f64) |
-//! | | 6 × 4 × 8 | inputs eta[1..4], their first and second derivatives for the next step, rail_z[1..4], their first and second derivatives (f64) |
+//! | | 7 × 4 × 8 | inputs eta[1..4], their first and second derivatives for the next step, rail_z[1..4], their first and second derivatives, eta_rate[1..4] (f64) |
 //! | | 4 + 8·n_x | n_x (u32), state vector x (f64) |
 //! | | 4 + 8·n_out | n_out (u32) = 55, output buffer in value-reference order (f64) |
 //! | | 4 × 1 | contact_lost[1..4] (u8: 0 or 1) |
@@ -48,7 +50,7 @@ use std::ffi::CString;
 /// First bytes of a serialized FMU state.
 pub const MAGIC: [u8; 8] = *b"RVFMUST\0";
 /// Version of the serialized layout.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// The frame of a RailVehicle blob.
 const ENVELOPE: Envelope = Envelope {
     magic: MAGIC,
@@ -113,7 +115,7 @@ impl Snapshot {
         Envelope::OVERHEAD
             + settings
             + 16
-            + 6 * 8 * N_INPUTS
+            + 7 * 8 * N_INPUTS
             + 4
             + 8 * self.x.len()
             + 4
@@ -139,6 +141,7 @@ impl Snapshot {
             .chain(&io.rail_z)
             .chain(&io.rail_z_der)
             .chain(&io.rail_z_der2)
+            .chain(&io.eta_rate)
         {
             out.extend_from_slice(&v.to_le_bytes());
         }
@@ -214,6 +217,7 @@ impl Snapshot {
             .chain(io.rail_z.iter_mut())
             .chain(io.rail_z_der.iter_mut())
             .chain(io.rail_z_der2.iter_mut())
+            .chain(io.eta_rate.iter_mut())
         {
             *v = r.f64()?;
         }

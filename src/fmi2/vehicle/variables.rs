@@ -12,8 +12,11 @@
 //! | 40–43 | outputs `wheel_load[1]` … `wheel_load[4]`: total wheel–rail force Q_j0 + contact_force, N | Real |
 //! | 50–53 | outputs `x_wheelset[1]` … `x_wheelset[4]`: position of wheelset j along the track, m | Real |
 //! | 60–63 | outputs `contact_lost[1]` … `contact_lost[4]`: `wheel_load[j]` < 0 at the end of the last step | Boolean |
-//! | 100–123 | outputs: displacement of every coordinate of any model ([`COORDS`] order), m or rad | Real |
-//! | 200–223 | outputs `vel.<coordinate>`: the same coordinates' velocities, m/s or rad/s | Real |
+//! | 70–73 | inputs `eta_rate[1]` … `eta_rate[4]`: dη_j/dt for Model Exchange's rigid-track contact forces, m/s | Real |
+//! | 100–123 | outputs: displacement of every coordinate of any model ([`COORDS`] order), m or rad; Model Exchange: the states q | Real |
+//! | 200–223 | outputs `vel.<coordinate>`: the same coordinates' velocities, m/s or rad/s; Model Exchange: der(q) | Real |
+//! | 300–323 | locals `v_state.<coordinate>`: Model Exchange's states v = q̇ − M⁻¹C_u·u | Real |
+//! | 400–423 | locals `der(v_state.<coordinate>)`: their derivatives | Real |
 //! | 1000–1099 | parameters: [`crate::params::PARAMS`], value reference 1000 + table index | Real |
 //! | 1100–1103 | parameters `speed`, `generator.f_min`, `generator.f_max`, `x_start` | Real |
 //! | 2000–2005 | parameters `track_model`, `irregularity_source`, `bending_modes`, `equipment`, `seed`, `generator.lines` | Integer |
@@ -47,10 +50,16 @@ pub const VR_WHEEL_LOAD: u32 = 40;
 pub const VR_X_WHEELSET: u32 = 50;
 /// First value reference of the Boolean outputs `contact_lost[j]`.
 pub const VR_CONTACT_LOST: u32 = 60;
+/// First value reference of the inputs `eta_rate[j]`.
+pub const VR_ETA_RATE: u32 = 70;
 /// First value reference of the coordinate displacements.
 pub const VR_DISP: u32 = 100;
 /// First value reference of the coordinate velocities.
 pub const VR_VEL: u32 = 200;
+/// First value reference of the states `v_state.<coordinate>`.
+pub const VR_V_STATE: u32 = 300;
+/// First value reference of the derivatives `der(v_state.<coordinate>)`.
+pub const VR_DER_V: u32 = 400;
 /// First value reference of the [`PARAMS`] parameters.
 pub const VR_PARAMS: u32 = 1000;
 /// Value reference of `speed`.
@@ -107,6 +116,14 @@ pub const OUT_DISP: usize = OUT_CONTACT + N_INPUTS;
 pub const OUT_VEL: usize = OUT_DISP + COORDS.len();
 /// Length of the output buffer (every output, in value-reference order).
 pub const N_OUT: usize = OUT_VEL + COORDS.len();
+/// Number of Model Exchange's continuous states: x = [q; v] over every coordinate of any
+/// model ([`COORDS`]), q the displacement outputs, v = q̇ − M⁻¹C_u·u the `v_state` locals;
+/// the coordinates a variant lacks stay 0.
+pub const N_STATES: usize = 2 * COORDS.len();
+/// Nominal value of the displacement states q (m or rad): millimetres and milliradians.
+pub const NOMINAL_Q: f64 = 1e-3;
+/// Nominal value of the states v (m/s or rad/s).
+pub const NOMINAL_V: f64 = 1e-2;
 
 /// The Integer parameters, in value-reference order (vr = [`VR_INT`] + discriminant).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -175,6 +192,12 @@ pub enum VarKind {
     Int(IntParam),
     /// `spectrum`.
     Spectrum,
+    /// Input `eta_rate[j+1]` (Model Exchange).
+    EtaRate(usize),
+    /// Local `v_state.<COORDS[k]>` (Model Exchange's state).
+    VState(usize),
+    /// Local `der(v_state.<COORDS[k]>)`.
+    DerVState(usize),
 }
 
 /// One variable of RailVehicle.
@@ -418,9 +441,57 @@ pub fn variables() -> Vec<Variable> {
             ),
         });
     }
+    for j in 0..N_INPUTS {
+        v.push(Variable {
+            vr: VR_ETA_RATE + j as u32,
+            name: format!("eta_rate[{}]", j + 1),
+            kind: VarKind::EtaRate(j),
+            causality: Causality::Input,
+            variability: Variability::Continuous,
+            initial: None,
+            ty: Type::Real {
+                start: Some(0.0),
+                unit: "m/s",
+                display_unit: None,
+            },
+            description: format!(
+                "rate d(eta[{0}])/dt, Model Exchange only: the rigid track's (track_model 1) \
+                 primary damper force in contact_force[{0}] and wheel_load[{0}] needs it; the \
+                 states do not (v = q' - M^-1*C_u*u). Co-Simulation ignores it (the rates come \
+                 with fmi2SetRealInputDerivatives), and so does the internal generator",
+                j + 1
+            ),
+        });
+    }
     for (k, c) in COORDS.iter().enumerate() {
         let name = c.name();
         let pres = presence(*c);
+        let vu = velocity_unit(c.unit());
+        v.push(Variable {
+            vr: VR_V_STATE + k as u32,
+            name: format!("v_state.{name}"),
+            kind: VarKind::VState(k),
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            ty: real_out(vu),
+            description: format!(
+                "Model Exchange's velocity state of {name}: v = {name}' - (M^-1*C_u*u)_{name}, \
+                 equal to vel.{name} except for the bogies on the rigid track, whose primary \
+                 dampers act on eta (so the states need no input rate) (exists in: {pres}; \
+                 reads 0 otherwise)"
+            ),
+        });
+        v.push(Variable {
+            vr: VR_DER_V + k as u32,
+            name: format!("der(v_state.{name})"),
+            kind: VarKind::DerVState(k),
+            causality: Causality::Local,
+            variability: Variability::Continuous,
+            initial: Some(Initial::Calculated),
+            ty: real_out(if c.unit() == "rad" { "rad/s2" } else { "m/s2" }),
+            description: format!("derivative of v_state.{name} (A*x + B*u)"),
+        });
         v.push(Variable {
             vr: VR_DISP + k as u32,
             name: name.clone(),
@@ -608,6 +679,23 @@ pub fn variables() -> Vec<Variable> {
     });
     v.sort_by_key(|x| x.vr);
     v
+}
+
+/// Model Exchange's continuous states in `<Derivatives>` order: the displacement outputs q
+/// (derivatives `vel.*`), then the locals `v_state.*` (derivatives `der(v_state.*)`).
+pub fn states() -> Vec<crate::fmi2::model_description::StateVar> {
+    use crate::fmi2::model_description::StateVar;
+    let q = (0..COORDS.len()).map(|k| StateVar {
+        state: VR_DISP + k as u32,
+        derivative: VR_VEL + k as u32,
+        nominal: NOMINAL_Q,
+    });
+    let v = (0..COORDS.len()).map(|k| StateVar {
+        state: VR_V_STATE + k as u32,
+        derivative: VR_DER_V + k as u32,
+        nominal: NOMINAL_V,
+    });
+    q.chain(v).collect()
 }
 
 /// Binary search of the sorted table by value reference (no allocation).

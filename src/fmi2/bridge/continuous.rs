@@ -1,0 +1,195 @@
+//! RailBridge's continuous-time face, for Model Exchange: the modal states and their
+//! derivatives q̈ₙ = pₙ − 2ζωₙq̇ₙ − ωₙ²qₙ, pₙ the modal force of the loads `force[j]` at
+//! `x_load[j]` now — the same modes the Co-Simulation step integrates exactly.
+//!
+//! # States
+//!
+//! x = [q₁ … q_M, q̇₁ … q̇_M] for M = [`MAX_MODES`] modes ([`N_STATES`]); the modes above
+//! `n_modes` stay 0. A load entering or leaving the span needs no event: the mode shapes
+//! sin(nπx/L) vanish at both supports, so the modal force, and the right-hand side, are
+//! continuous in time (only its time derivative jumps at the crossing, which a
+//! variable-step integrator handles by itself).
+//!
+//! # Outputs
+//!
+//! `rail_z[j]` = z(x_load[j]) and `acc_midspan` with the modal force of the loads now: both
+//! depend directly on the inputs (`x_load`, and `force` for the acceleration), declared in
+//! `<Outputs>`; `rail_z` does not depend on `force`, so the vehicle–bridge loop
+//! (`wheel_load` → `force`, `rail_z` → the vehicle's `rail_z` → its `wheel_load`) has no
+//! algebraic loop.
+
+use super::instance::Instance;
+use super::variables::{
+    variables, VarKind, NOMINAL_Q, NOMINAL_QDOT, OUT_ACC_MIDSPAN, OUT_RAIL_Z, OUT_Z_MIDSPAN,
+    VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
+};
+use crate::bridge::{MAX_MODES, N_LOADS};
+use crate::fmi2::machine::{fail, Func, MachineState, Res};
+use crate::fmi2::model_description::{DepKind, Structure};
+use crate::fmi2::types::fmi2Status;
+use std::collections::BTreeMap;
+
+/// The nominal values of the states, in `<Derivatives>` order.
+pub fn nominals(x: &mut [f64]) {
+    for (i, v) in x.iter_mut().enumerate() {
+        *v = if i < MAX_MODES {
+            NOMINAL_Q
+        } else {
+            NOMINAL_QDOT
+        };
+    }
+}
+
+impl Instance {
+    /// Model Exchange: the modal force of the loads now and the outputs at the current states
+    /// and inputs.
+    pub(super) fn refresh_outputs(&mut self) {
+        if let Some(sim) = self.sim.as_mut() {
+            sim.bridge
+                .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);
+            let mid = 0.5 * sim.bridge.params().l;
+            for j in 0..N_LOADS {
+                self.outputs[OUT_RAIL_Z + j] = sim.bridge.displacement(&sim.q, self.io.x[j]);
+            }
+            self.outputs[OUT_Z_MIDSPAN] = sim.bridge.displacement(&sim.q, mid);
+            self.outputs[OUT_ACC_MIDSPAN] = sim.bridge.acceleration(&sim.q, &sim.p_now, mid);
+        }
+        self.stale = false;
+    }
+
+    /// q (`k` = 0) or q̇ (1) of mode m + 1 (0 above `n_modes` or without a span).
+    pub(super) fn modal(&self, m: usize, k: usize) -> f64 {
+        self.sim
+            .as_ref()
+            .and_then(|sim| sim.q.get(2 * m + k).copied())
+            .unwrap_or(0.0)
+    }
+
+    /// q̈ of mode m + 1 under the loads now.
+    pub(super) fn modal_acc(&mut self, m: usize) -> f64 {
+        let Some(sim) = self.sim.as_mut() else {
+            return 0.0;
+        };
+        if m >= sim.bridge.n_modes() {
+            return 0.0;
+        }
+        sim.bridge
+            .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);
+        sim.bridge.modal_acceleration(&sim.q, &sim.p_now, m + 1)
+    }
+
+    /// `fmi2GetContinuousStates` (in initialisation mode: the static equilibrium).
+    pub(super) fn me_states(&mut self, x: &mut [f64]) -> Res {
+        if self.core.state == MachineState::InitializationMode {
+            self.initial_state(Func::GetContinuousStates)?;
+        }
+        x.fill(0.0);
+        let Some(sim) = self.sim.as_ref() else {
+            return Err(fail!(
+                self.core,
+                "fmi2GetContinuousStates: the instance has no span (it failed before \
+                 initialisation ended)"
+            ));
+        };
+        for m in 0..sim.bridge.n_modes() {
+            x[m] = sim.q[2 * m];
+            x[MAX_MODES + m] = sim.q[2 * m + 1];
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2SetContinuousStates`: the modes up to `n_modes` are taken, the others ignored.
+    pub(super) fn me_set_states(&mut self, x: &[f64]) -> Res {
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(fail!(
+                self.core,
+                "fmi2SetContinuousStates: internal: no span in ContinuousTimeMode"
+            ));
+        };
+        for m in 0..sim.bridge.n_modes() {
+            sim.q[2 * m] = x[m];
+            sim.q[2 * m + 1] = x[MAX_MODES + m];
+        }
+        self.stale = true;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2GetDerivatives` (no allocation).
+    pub(super) fn me_derivatives(&mut self, dx: &mut [f64]) -> Res {
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(fail!(
+                self.core,
+                "fmi2GetDerivatives: the instance has no span (it failed before \
+                 initialisation ended)"
+            ));
+        };
+        sim.bridge
+            .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);
+        dx.fill(0.0);
+        for m in 0..sim.bridge.n_modes() {
+            dx[m] = sim.q[2 * m + 1];
+            dx[MAX_MODES + m] = sim.bridge.modal_acceleration(&sim.q, &sim.p_now, m + 1);
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+}
+
+/// The `<ModelStructure>` facts: the states in `<Derivatives>` order, no event indicators,
+/// and the dependencies (on the states: linear with fixed coefficients; on `x_load` and
+/// `force`: through the mode shapes at the loads' positions, "dependent").
+pub fn structure() -> Structure {
+    let table = variables();
+    let q = |m: usize| VR_Q + m as u32;
+    let qd = |m: usize| VR_QDOT + m as u32;
+    let loads = || {
+        (0..N_LOADS).flat_map(|j| {
+            [
+                (VR_FORCE + j as u32, DepKind::Dependent),
+                (VR_X_LOAD + j as u32, DepKind::Dependent),
+            ]
+        })
+    };
+    let mut deps = BTreeMap::new();
+    for v in &table {
+        let d: Vec<(u32, DepKind)> = match v.kind {
+            VarKind::Output(i) if (OUT_RAIL_Z..OUT_RAIL_Z + N_LOADS).contains(&i) => {
+                let j = (i - OUT_RAIL_Z) as u32;
+                (0..MAX_MODES)
+                    .map(|m| (q(m), DepKind::Dependent))
+                    .chain([(VR_X_LOAD + j, DepKind::Dependent)])
+                    .collect()
+            }
+            VarKind::Output(OUT_Z_MIDSPAN) => {
+                (0..MAX_MODES).map(|m| (q(m), DepKind::Fixed)).collect()
+            }
+            VarKind::Output(_) => (0..MAX_MODES)
+                .flat_map(|m| [(q(m), DepKind::Fixed), (qd(m), DepKind::Fixed)])
+                .chain(loads())
+                .collect(),
+            VarKind::ModalQdot(m) => vec![(qd(m), DepKind::Fixed)],
+            VarKind::ModalAcc(m) => [(q(m), DepKind::Fixed), (qd(m), DepKind::Fixed)]
+                .into_iter()
+                .chain(loads())
+                .collect(),
+            _ => continue,
+        };
+        deps.insert(v.vr, d);
+    }
+    debug_assert!(deps.contains_key(&(VR_DER_QDOT)));
+    Structure {
+        states: super::variables::states(),
+        deps,
+        n_event_indicators: 0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn state_table_has_n_states() {
+        assert_eq!(
+            super::super::variables::states().len(),
+            super::super::variables::N_STATES
+        );
+    }
+}

@@ -1,0 +1,460 @@
+//! Model Exchange through the exported C functions, for both models: the call sequence and
+//! argument checks, derivatives integrated by an independent RK4 against the exact
+//! Co-Simulation step and against the analytic moving-load solution, Jacobians against finite
+//! differences, the contact-loss event, FMU states, and no allocation in `fmi2GetDerivatives`.
+
+use super::bridge;
+use super::functions::*;
+use super::machine::MachineState;
+use super::test_fmu::TestFmu;
+use super::types::fmi2Status::*;
+use super::types::*;
+use super::vehicle::variables::*;
+use super::vehicle::GUID;
+
+const NX: usize = N_STATES;
+const TRACK_MODEL: u32 = VR_INT + IntParam::TrackModel as u32;
+const ETA: [u32; 4] = [VR_ETA, VR_ETA + 1, VR_ETA + 2, VR_ETA + 3];
+const RAIL: [u32; 4] = [VR_RAIL_Z, VR_RAIL_Z + 1, VR_RAIL_Z + 2, VR_RAIL_Z + 3];
+
+/// Every Real output of RailVehicle's buffer (accelerations, contact forces, displacements,
+/// velocities) and the wheel loads.
+fn output_vrs() -> Vec<u32> {
+    variables()
+        .iter()
+        .filter(|v| matches!(v.kind, VarKind::Output(_) | VarKind::WheelLoad(_)))
+        .map(|v| v.vr)
+        .collect()
+}
+
+fn vehicle_me(track: i32) -> TestFmu {
+    let f = TestFmu::me_with_guid("me", GUID);
+    assert_eq!(f.set_int(TRACK_MODEL, track), fmi2OK);
+    f
+}
+
+/// One RK4 step of the instance's ODE from (t, x) over h, with the inputs a function of time
+/// set before each evaluation.
+fn rk4(f: &TestFmu, t: f64, x: &mut [f64], h: f64, inputs: &dyn Fn(&TestFmu, f64)) {
+    let n = x.len();
+    let eval = |tt: f64, xx: &[f64]| {
+        assert_eq!(f.set_time(tt), fmi2OK);
+        inputs(f, tt);
+        assert_eq!(f.set_states(xx), fmi2OK, "{}", f.last_log());
+        let (s, d) = f.derivatives(n);
+        assert_eq!(s, fmi2OK, "{}", f.last_log());
+        d
+    };
+    let k1 = eval(t, x);
+    let x2: Vec<f64> = (0..n).map(|i| x[i] + 0.5 * h * k1[i]).collect();
+    let k2 = eval(t + 0.5 * h, &x2);
+    let x3: Vec<f64> = (0..n).map(|i| x[i] + 0.5 * h * k2[i]).collect();
+    let k3 = eval(t + 0.5 * h, &x3);
+    let x4: Vec<f64> = (0..n).map(|i| x[i] + h * k3[i]).collect();
+    let k4 = eval(t + h, &x4);
+    for i in 0..n {
+        x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+    }
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0, |a: f64, b| a.max(b.abs()))
+}
+
+#[test]
+fn call_sequence_and_arguments_are_checked() {
+    let f = vehicle_me(1);
+    // Model Exchange functions before initialisation.
+    assert_eq!(f.set_time(0.1), fmi2Error);
+    assert!(f
+        .last_log()
+        .contains("Illegal call sequence: fmi2SetTime in state Instantiated"));
+    f.reset();
+    assert_eq!(
+        f.nominals(NX).0,
+        fmi2OK,
+        "nominals are available in Instantiated"
+    );
+    f.me_init();
+    assert_eq!(f.state(), MachineState::ContinuousTimeMode);
+    let (s, x0) = f.states(NX);
+    assert_eq!(s, fmi2OK);
+    // The states of the coordinates the rigid track lacks are 0.
+    let zw1 = COORDS.iter().position(|c| c.name() == "z_w1").unwrap();
+    assert_eq!(x0[zw1], 0.0);
+    // Co-Simulation functions are refused by a Model-Exchange instance.
+    assert_eq!(f.step(0.0, 1e-3), fmi2Error);
+    assert!(
+        f.last_log()
+            .contains("fmi2DoStep is a Co-Simulation function, and this instance was instantiated for Model Exchange"),
+        "{}",
+        f.last_log()
+    );
+    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.reset(), fmi2OK);
+    f.me_init();
+    // Wrong lengths, NaN, and the wrong mode.
+    assert_eq!(f.states(NX - 1).0, fmi2Error);
+    assert!(
+        f.last_log().contains("has 47 entries, RailVehicle has 48"),
+        "{}",
+        f.last_log()
+    );
+    f.reset();
+    f.me_init();
+    let mut bad = x0.clone();
+    bad[3] = f64::NAN;
+    assert_eq!(f.set_states(&bad), fmi2Error);
+    assert!(
+        f.last_log().contains("x[3] = NaN is not a finite number"),
+        "{}",
+        f.last_log()
+    );
+    assert_eq!(f.states(NX).1, x0, "a refused state vector changes nothing");
+    f.reset();
+    f.me_init();
+    assert_eq!(f.set_time(f64::INFINITY), fmi2Error);
+    f.reset();
+    f.me_init();
+    assert_eq!(f.enter_event_mode(), fmi2OK);
+    assert_eq!(
+        f.set_states(&x0),
+        fmi2Error,
+        "fmi2SetContinuousStates needs ContinuousTimeMode"
+    );
+    f.reset();
+    f.me_init();
+    assert_eq!(f.completed_integrator_step(), (fmi2OK, false, false));
+    assert_eq!(f.event_indicators(4).0, fmi2OK);
+    assert_eq!(f.event_indicators(3).0, fmi2Error);
+    f.reset();
+    f.me_init();
+    // Parameters are fixed after initialisation, in Model Exchange too.
+    assert_eq!(f.set_int(TRACK_MODEL, 2), fmi2Error);
+    f.reset();
+    f.me_init();
+    // SAFETY: live instance.
+    assert_eq!(unsafe { fmi2Terminate(f.0) }, fmi2OK);
+    assert_eq!(f.state(), MachineState::Terminated);
+    // A Co-Simulation instance refuses the Model-Exchange functions.
+    let cs = TestFmu::with_guid("cs", GUID);
+    cs.init();
+    assert_eq!(cs.derivatives(NX).0, fmi2Error);
+    assert!(cs
+        .last_log()
+        .contains("fmi2GetDerivatives is a Model Exchange function"));
+}
+
+/// The derivatives, integrated by a fine RK4 (an independent integrator), reach the state and
+/// outputs of the exact Co-Simulation step under the same held inputs, on every track model.
+#[test]
+fn derivatives_integrate_to_the_exact_co_simulation_step() {
+    // Steps of some 10 µm: the wheel loads stay compressive on the stiff Hertz contact.
+    let u = [1e-5, -0.5e-5, 0.2e-5, 0.8e-5];
+    let rail = [0.3e-5, 0.0, -0.2e-5, 0.1e-5];
+    let outs = output_vrs();
+    for track in 1..=5 {
+        let external = track == 5;
+        let set_inputs = |f: &TestFmu| {
+            assert_eq!(f.set_real(&ETA, &u), fmi2OK);
+            if external {
+                assert_eq!(f.set_real(&RAIL, &rail), fmi2OK);
+            }
+        };
+        // Co-Simulation: equilibrium at rest, then the inputs held for 50 ms.
+        let cs = TestFmu::with_guid("cs", GUID);
+        assert_eq!(cs.set_int(TRACK_MODEL, track), fmi2OK);
+        cs.init();
+        set_inputs(&cs);
+        for k in 0..50 {
+            assert_eq!(cs.step(k as f64 * 1e-3, 1e-3), fmi2OK);
+        }
+        let (_, want) = cs.get_real(&outs);
+        // Model Exchange: the same from the same equilibrium.
+        let me = vehicle_me(track);
+        me.me_init();
+        let (_, mut x) = me.states(NX);
+        let h = 2e-6;
+        let steps = 25_000;
+        for k in 0..steps {
+            rk4(&me, k as f64 * h, &mut x, h, &|f, _| set_inputs(f));
+        }
+        assert_eq!(me.set_time(0.05), fmi2OK);
+        assert_eq!(me.set_states(&x), fmi2OK);
+        let (s, got) = me.get_real(&outs);
+        assert_eq!(s, fmi2OK);
+        // Compare within each block of outputs (forces are 1e6 times displacements).
+        let block = |vr: u32| if vr < 100 { vr / 10 } else { 100 + vr / 100 };
+        for (k, vr) in outs.iter().enumerate() {
+            let scale = (0..outs.len())
+                .filter(|&i| block(outs[i]) == block(*vr))
+                .map(|i| want[i].abs())
+                .fold(1e-300, f64::max);
+            let err = (got[k] - want[k]).abs() / scale;
+            assert!(
+                err < 1e-7,
+                "track {track}: {} = {} (ME, RK4) vs {} (CS exact): {err:.1e}",
+                variables().iter().find(|v| v.vr == *vr).unwrap().name,
+                got[k],
+                want[k]
+            );
+        }
+    }
+}
+
+/// `fmi2GetDirectionalDerivative` gives the exact A, B, C, D: each column equals the change of
+/// the derivatives and outputs when one state or input changes (the model is linear, so the
+/// difference quotient is exact up to rounding).
+#[test]
+fn directional_derivatives_are_the_exact_jacobians() {
+    let table = variables();
+    let unknowns: Vec<u32> = table
+        .iter()
+        .filter(|v| {
+            matches!(
+                v.kind,
+                VarKind::Output(_) | VarKind::WheelLoad(_) | VarKind::DerVState(_)
+            )
+        })
+        .map(|v| v.vr)
+        .collect();
+    let states = states();
+    for track in [1, 2, 3, 5] {
+        let f = vehicle_me(track);
+        f.me_init();
+        let (_, mut x) = f.states(NX);
+        for (i, v) in x.iter_mut().enumerate() {
+            *v = 1e-3 * ((i as f64 * 0.37).sin());
+        }
+        assert_eq!(f.set_states(&x), fmi2OK);
+        let inputs: Vec<u32> = (0..4)
+            .flat_map(|j| [VR_ETA + j, VR_RAIL_Z + j, VR_ETA_RATE + j])
+            .collect();
+        let mut u: Vec<f64> = (0..inputs.len()).map(|k| 1e-3 * (k as f64).cos()).collect();
+        if track != 5 {
+            for j in 0..4 {
+                u[3 * j + 1] = 0.0; // rail_z must stay 0 off the external track
+            }
+        }
+        assert_eq!(f.set_real(&inputs, &u), fmi2OK);
+        let (_, base) = f.get_real(&unknowns);
+        let knowns: Vec<u32> = states
+            .iter()
+            .map(|s| s.state)
+            .chain(inputs.iter().copied())
+            .collect();
+        for (k, &known) in knowns.iter().enumerate() {
+            let (s, col) = f.directional(&unknowns, &[known], &[1.0]);
+            assert_eq!(s, fmi2OK, "{}", f.last_log());
+            let delta = 1e-3;
+            let perturbed = if k < NX {
+                let mut xp = x.clone();
+                xp[k] += delta;
+                assert_eq!(f.set_states(&xp), fmi2OK);
+                f.get_real(&unknowns).1
+            } else {
+                let mut up = u.clone();
+                up[k - NX] += delta;
+                assert_eq!(f.set_real(&inputs, &up), fmi2OK);
+                let r = f.get_real(&unknowns).1;
+                assert_eq!(f.set_real(&inputs, &u), fmi2OK);
+                r
+            };
+            assert_eq!(f.set_states(&x), fmi2OK);
+            for (i, vr) in unknowns.iter().enumerate() {
+                let fd = (perturbed[i] - base[i]) / delta;
+                let scale = col[i].abs().max(fd.abs()).max(1.0);
+                assert!(
+                    (fd - col[i]).abs() <= 1e-6 * scale,
+                    "track {track}: d {} / d {}: {} (Jacobian) vs {fd} (difference)",
+                    table.iter().find(|v| v.vr == *vr).unwrap().name,
+                    table.iter().find(|v| v.vr == known).unwrap().name,
+                    col[i]
+                );
+            }
+        }
+    }
+}
+
+/// A wheel load that crosses zero is an event: the indicator is the wheel load, and the event
+/// iteration sets `contact_lost` and warns.
+#[test]
+fn loss_of_contact_is_a_state_event() {
+    let f = vehicle_me(2);
+    f.me_init();
+    let (_, z0) = f.event_indicators(4);
+    assert!(z0.iter().all(|&z| z > 5e4), "static wheel loads {z0:?}");
+    assert_eq!(f.real(VR_WHEEL_LOAD), z0[0]);
+    // A 50 mm dip under wheelset 1 pulls the linear contact into tension at once.
+    assert_eq!(f.set_real(&[VR_ETA], &[-0.05]), fmi2OK);
+    let (_, z) = f.event_indicators(4);
+    assert!(z[0] < 0.0 && z[1] > 0.0, "{z:?}");
+    let lost = |f: &TestFmu| {
+        let mut b = [7; 4];
+        let vrs = [
+            VR_CONTACT_LOST,
+            VR_CONTACT_LOST + 1,
+            VR_CONTACT_LOST + 2,
+            VR_CONTACT_LOST + 3,
+        ];
+        // SAFETY: arrays of 4.
+        let s = unsafe { fmi2GetBoolean(f.0, vrs.as_ptr(), 4, b.as_mut_ptr()) };
+        assert_eq!(s, fmi2OK);
+        b.map(|v| v != fmi2False)
+    };
+    assert_eq!(
+        lost(&f),
+        [false; 4],
+        "discrete outputs change at events only"
+    );
+    assert_eq!(f.enter_event_mode(), fmi2OK);
+    let (s, info) = f.new_discrete_states();
+    assert_eq!(s, fmi2Warning);
+    assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
+    assert!(
+        f.logged("contact lost: wheelset 1 at the event"),
+        "{}",
+        f.last_log()
+    );
+    assert_eq!(lost(&f), [true, false, false, false]);
+}
+
+/// FMU states of a Model-Exchange instance: time, states and inputs come back; a
+/// Co-Simulation state is refused.
+#[test]
+fn fmu_states_restore_model_exchange_instances() {
+    let f = vehicle_me(2);
+    f.me_init();
+    let (_, mut x) = f.states(NX);
+    x[0] = 2e-3;
+    assert_eq!(f.set_states(&x), fmi2OK);
+    assert_eq!(f.set_time(0.25), fmi2OK);
+    assert_eq!(f.set_real(&ETA, &[1e-3, 0.0, 0.0, 0.0]), fmi2OK);
+    let (_, d1) = f.derivatives(NX);
+    let mut st: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(f.get_state(&mut st), fmi2OK);
+    let blob = f.serialize(st);
+    let mut y = x.clone();
+    y[0] = -1e-3;
+    assert_eq!(f.set_states(&y), fmi2OK);
+    assert_eq!(f.set_real(&ETA, &[0.0; 4]), fmi2OK);
+    let mut back: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(f.deserialize(&blob, &mut back), fmi2OK, "{}", f.last_log());
+    assert_eq!(f.set_state(back), fmi2OK, "{}", f.last_log());
+    assert_eq!(f.state(), MachineState::ContinuousTimeMode);
+    assert_eq!(f.states(NX).1, x);
+    assert_eq!(f.derivatives(NX).1, d1);
+    assert_eq!(f.free_state(&mut st), fmi2OK);
+    assert_eq!(f.free_state(&mut back), fmi2OK);
+    // A state of a Co-Simulation instance belongs to the other interface.
+    let cs = TestFmu::with_guid("cs", GUID);
+    assert_eq!(cs.set_int(TRACK_MODEL, 2), fmi2OK);
+    cs.init();
+    let mut cst: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(cs.get_state(&mut cst), fmi2OK);
+    let cs_blob = cs.serialize(cst);
+    assert_eq!(cs.free_state(&mut cst), fmi2OK);
+    let mut other: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(f.deserialize(&cs_blob, &mut other), fmi2OK);
+    assert_eq!(f.set_state(other), fmi2Error);
+    assert!(
+        f.last_log()
+            .contains("state StepComplete of the other interface"),
+        "{}",
+        f.last_log()
+    );
+    assert_eq!(f.free_state(&mut other), fmi2OK);
+}
+
+/// `fmi2SetTime`, `fmi2SetContinuousStates`, `fmi2GetDerivatives` and reading the outputs do
+/// not allocate.
+#[test]
+fn model_exchange_evaluation_does_not_allocate() {
+    for track in [1, 2] {
+        let f = vehicle_me(track);
+        f.me_init();
+        let (_, mut x) = f.states(NX);
+        let outs = output_vrs();
+        let mut dx = vec![0.0; NX];
+        let mut y = vec![0.0; outs.len()];
+        let mut run = |k: usize| {
+            x[0] = 1e-6 * k as f64;
+            // SAFETY: live instance, arrays of the stated lengths.
+            unsafe {
+                assert_eq!(fmi2SetTime(f.0, 1e-3 * k as f64), fmi2OK);
+                assert_eq!(fmi2SetReal(f.0, ETA.as_ptr(), 1, &x[0]), fmi2OK);
+                assert_eq!(fmi2SetContinuousStates(f.0, x.as_ptr(), NX), fmi2OK);
+                assert_eq!(fmi2GetDerivatives(f.0, dx.as_mut_ptr(), NX), fmi2OK);
+                assert_eq!(
+                    fmi2GetReal(f.0, outs.as_ptr(), outs.len(), y.as_mut_ptr()),
+                    fmi2OK
+                );
+            }
+        };
+        run(0);
+        let before = super::tests::allocations();
+        for k in 1..200 {
+            run(k);
+        }
+        assert_eq!(super::tests::allocations(), before, "track {track}");
+    }
+}
+
+/// RailBridge in Model Exchange: one constant force crossing the span, integrated by RK4 from
+/// the FMU's derivatives, agrees with the analytic modal solution (Frýba's moving force), the
+/// exit from the span included (no event needed: the modal force is continuous there).
+#[test]
+fn bridge_moving_force_matches_the_analytic_solution() {
+    use crate::bridge::{analytic, BridgeParams, MAX_MODES};
+    use bridge::variables::{VR_FORCE, VR_X_LOAD, VR_Z_MIDSPAN};
+    let f = TestFmu::me_with_guid("bridge", bridge::GUID);
+    let (force, v) = (1e5, 50.0);
+    let off = -100.0;
+    let set = |f: &TestFmu, t: f64| {
+        let x = [v * t, off, off, off];
+        assert_eq!(
+            f.set_real(
+                &[VR_X_LOAD, VR_X_LOAD + 1, VR_X_LOAD + 2, VR_X_LOAD + 3],
+                &x
+            ),
+            fmi2OK
+        );
+    };
+    assert_eq!(f.set_real(&[VR_FORCE], &[force]), fmi2OK);
+    set(&f, 0.0);
+    f.me_init();
+    let n = 2 * MAX_MODES;
+    let (_, mut x) = f.states(n);
+    assert_eq!(max_abs(&x), 0.0, "the load enters an undeformed span");
+    let bp = BridgeParams::default();
+    let h = 1e-5;
+    // 0.5 s on the span (L/v), 0.2 s of free vibration after it.
+    let steps = 70_000;
+    let mut worst = 0.0f64;
+    for k in 0..steps {
+        rk4(&f, k as f64 * h, &mut x, h, &set);
+        let t = (k + 1) as f64 * h;
+        if (k + 1) % 5000 == 0 {
+            for m in 0..bp.n_modes {
+                let (q, qd) = analytic::moving_force_mode(&bp, m + 1, force, v, t);
+                let scale = analytic::moving_force_mode(&bp, 1, force, v, 0.25).0.abs();
+                worst = worst
+                    .max((x[m] - q).abs() / scale)
+                    .max((x[MAX_MODES + m] - qd).abs() / (scale * bp.omega(1)));
+            }
+        }
+    }
+    assert!(
+        worst < 1e-8,
+        "largest modal error {worst:.2e} of the first mode's amplitude"
+    );
+    // And the midspan output is the modal sum of those states.
+    assert_eq!(f.set_states(&x), fmi2OK);
+    let z = f.real(VR_Z_MIDSPAN);
+    let t_end = steps as f64 * h;
+    let want = analytic::moving_force_midspan_z(&bp, force, v, t_end, bp.n_modes);
+    assert!(
+        (z - want).abs() < 1e-8 * want.abs().max(1e-6),
+        "{z} vs {want}"
+    );
+}
