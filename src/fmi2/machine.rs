@@ -271,7 +271,7 @@ impl Func {
 
     /// The states in which the function may be called (FMI 2.0 §4.2.4, the Co-Simulation state
     /// machine, and §3.2.3, Model Exchange's, restricted to the states this FMU has; the
-    /// states of the other interface never occur in an instance, and [`Core::check`] refuses
+    /// states of the other interface never occur in an instance, and `Core::check` refuses
     /// a function of the other interface first). Everything else is an illegal call sequence.
     /// `fmi2FreeInstance` is allowed in every state.
     pub fn allowed(self) -> u8 {

@@ -4,7 +4,7 @@
 //!
 //! # States
 //!
-//! x = [q₁ … q_M, q̇₁ … q̇_M] for M = [`MAX_MODES`] modes ([`N_STATES`]); the modes above
+//! x = [q₁ … q_M, q̇₁ … q̇_M] for M = [`MAX_MODES`] modes ([`super::variables::N_STATES`]); the modes above
 //! `n_modes` stay 0. A load entering or leaving the span needs no event: the mode shapes
 //! sin(nπx/L) vanish at both supports, so the modal force, and the right-hand side, are
 //! continuous in time (only its time derivative jumps at the crossing, which a
@@ -12,7 +12,7 @@
 //!
 //! # Outputs
 //!
-//! `rail_z[j]` = z(x_load[j]) and `acc_midspan` with the modal force of the loads now: both
+//! `rail_z[j]` = z(`x_load[j]`) and `acc_midspan` with the modal force of the loads now: both
 //! depend directly on the inputs (`x_load`, and `force` for the acceleration), declared in
 //! `<Outputs>`; `rail_z` does not depend on `force`, so the vehicle–bridge loop
 //! (`wheel_load` → `force`, `rail_z` → the vehicle's `rail_z` → its `wheel_load`) has no

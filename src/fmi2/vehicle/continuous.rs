@@ -5,7 +5,7 @@
 //!
 //! # States
 //!
-//! x = [q; v] over every coordinate of any variant ([`COORDS`], 2 × 24 = [`N_STATES`]):
+//! x = [q; v] over every coordinate of any variant ([`COORDS`], 2 × 24 = [`super::variables::N_STATES`]):
 //! q the displacement outputs, v = q̇ − M⁻¹C_u·u the `v_state.*` locals. A coordinate the
 //! chosen variant lacks has state 0 and derivative 0 (what the importer sets there is
 //! ignored). With this v (the realisation of [`crate::linear::statespace`]), ẋ = A x + B u
