@@ -52,6 +52,14 @@ cargo fmt --all -- --check
 step "cargo clippy --all-targets -- -D warnings (Linux, and the Windows build of the suite)"
 cargo clippy --workspace --all-targets -- -D warnings
 cargo clippy --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -p fmu-build --all-targets -- -D warnings
+cargo clippy --lib -p railvib --no-default-features -- -D warnings
+
+step "the FMU's library depends on no CLI crate and no FMI importer (railvib without the cli feature)"
+fmu_deps=$(cargo tree -p railvib --no-default-features -e normal --prefix none)
+if grep -E '^(clap|fmi-harness|plotters|indicatif|rayon) ' <<<"$fmu_deps"; then
+  echo "the FMU's dependency graph contains the crates above" >&2
+  exit 1
+fi
 
 step "cargo doc (warnings denied)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet

@@ -94,7 +94,15 @@ fn rust_target_installed(target: &str) -> bool {
 }
 
 fn cargo_build(cargo: &str, root: &Path, sub: &str, target: Option<&str>) -> Result<(), String> {
-    let mut args = vec![sub, "--release", "--lib", "-p", "railvib"];
+    // Without the CLI's crates (feature `cli`): the FMU links what the model needs only.
+    let mut args = vec![
+        sub,
+        "--release",
+        "--lib",
+        "-p",
+        "railvib",
+        "--no-default-features",
+    ];
     if let Some(t) = target {
         args.extend(["--target", t]);
     }

@@ -24,6 +24,7 @@ use super::SecondOrder;
 use crate::model::{CarbodyPoint, Model, N_INPUTS};
 use nalgebra::{DMatrix, DVector};
 use num_complex::Complex64;
+#[cfg(feature = "parallel")]
 use rayon::prelude::*;
 
 /// How the four wheelsets are excited.
@@ -302,6 +303,7 @@ fn acceleration(ws: &Workspace, row: &[f64], omega: f64) -> Complex64 {
 }
 
 /// Frequencies per block of [`Frf::carbody_sweep`]'s parallel transfer-matrix phase.
+#[cfg(feature = "parallel")]
 const SWEEP_BLOCK: usize = 256;
 
 /// Carbody acceleration FRFs at the centre and above the bogies, (m/s²)/m.
@@ -476,8 +478,10 @@ impl Frf {
     /// excitation's amplitudes. The result equals [`Frf::carbody`] to rounding (superposition
     /// instead of one solve per excitation; the tests bound the difference by 1e-11 of the
     /// largest value); a singular frequency gives ∞ as there. Frequency
-    /// blocks and then excitations run in parallel on rayon's thread pool; the numbers are
+    /// blocks and then excitations run in parallel on rayon's thread pool (feature `parallel`,
+    /// part of the default `cli`; without it, on the calling thread); the numbers are
     /// identical to [`Frf::carbody_sweep_serial`].
+    #[cfg(feature = "parallel")]
     pub fn carbody_sweep(&self, freqs_hz: &[f64], excitations: &[Excitation]) -> Vec<CarbodyFrf> {
         let mut t = vec![Transfer::SINGULAR; freqs_hz.len()];
         freqs_hz
@@ -489,6 +493,12 @@ impl Frf {
             .with_min_len(1)
             .map(|exc| self.combine(freqs_hz, &t, *exc))
             .collect()
+    }
+
+    /// [`Frf::carbody_sweep`] without the feature `parallel`: on the calling thread.
+    #[cfg(not(feature = "parallel"))]
+    pub fn carbody_sweep(&self, freqs_hz: &[f64], excitations: &[Excitation]) -> Vec<CarbodyFrf> {
+        self.carbody_sweep_serial(freqs_hz, excitations)
     }
 
     /// [`Frf::carbody_sweep`] on the calling thread only (same numbers).
