@@ -3,7 +3,8 @@
 //! when the FMU costs more than a generous multiple of the kernel (4× for the step, 6× for the
 //! cycle; measured at a7b4b4a: 1.4–2.7× and 1.9–4.2×, the small rigid-track model highest), so
 //! that a refactor or a safety check on the step path cannot multiply the step cost
-//! unnoticed (issue 16: a per-step ‖[A B]‖₁ made `fmi2DoStep` 10× the kernel).
+//! unnoticed (issue 16: a per-step ‖[A B]‖₁ made `fmi2DoStep` 10× the kernel). Model
+//! Exchange's `fmi2GetDerivatives` is held to 3× the bare ẋ = A x + B u it computes.
 //!
 //! Robust on a loaded 2-core machine because only ratios are asserted, never absolute times:
 //! both sides are timed in batches (long enough to dwarf the clock's resolution, short
@@ -37,6 +38,8 @@ const STEP_BOUND: f64 = 4.0;
 /// Largest accepted (4 × `fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal` of every output) /
 /// kernel ratio.
 const CYCLE_BOUND: f64 = 6.0;
+/// Largest accepted `fmi2GetDerivatives` / bare ẋ = A x + B u ratio (Model Exchange).
+const DERIVATIVES_BOUND: f64 = 3.0;
 /// Environment variable read once by `fmi2Instantiate` of RailVehicle: when set, every step
 /// also computes the ‖[A B]‖₁ bound of issue 16 again (the deliberate slowdown shown below).
 const SLOW_KNOB: &str = railvib::fmi2::instance::SLOW_STEP_KNOB;
@@ -193,7 +196,7 @@ fn report(what: &str, r: Result<Meas, Meas>, bound: f64) -> bool {
         Err(m) => (m, format!("EXCEEDS the bound {bound}×")),
     };
     println!(
-        "{what:<42} {:5.2}× {verdict}  [{:.0} ns vs {:.0} ns]",
+        "{what:<46} {:5.2}× {verdict}  [{:.0} ns vs {:.0} ns]",
         m.ratio, m.subject_ns, m.reference_ns
     );
     r.is_ok()
@@ -237,6 +240,53 @@ fn vehicle_ratios(failures: &mut Vec<String>) {
         assert!(y.iter().all(|v| v.is_finite()));
         let what = format!("RailVehicle {} set+step+get", track.name());
         if !report(&what, r, CYCLE_BOUND) {
+            failures.push(what);
+        }
+    }
+}
+
+/// Model Exchange: `fmi2GetDerivatives` of RailVehicle against the bare ẋ = A x + B u of the
+/// same state space (nalgebra's matrix–vector products into preallocated vectors).
+fn derivative_ratios(failures: &mut Vec<String>) {
+    let nx = railvib::fmi2::variables::N_STATES;
+    for code in 1..=5 {
+        let track = TrackModel::from_code(code).unwrap();
+        let model = Model::build(&Params::default(), track).unwrap();
+        let ss = StateSpace::new(&SecondOrder::assemble(&model));
+        let x = DVector::from_element(ss.a.nrows(), 1e-4);
+        let u = DVector::from_row_slice(&U);
+        let mut dx = DVector::zeros(ss.a.nrows());
+        let mut bare = || {
+            ss.a.mul_to(black_box(&x), &mut dx);
+            dx.gemv(1.0, &ss.b, black_box(&u), 1.0);
+            black_box(&dx);
+        };
+        let inst = c_abi::Instance::new_me(
+            "derivatives",
+            railvib::fmi2::GUID,
+            &[(VR_INT + IntParam::TrackModel as u32, code)],
+        );
+        // SAFETY: a live instance; arrays of matching lengths.
+        unsafe {
+            assert_eq!(
+                fmi2SetReal(inst.0, ETA.as_ptr(), 4, U.as_ptr()),
+                fmi2Status::fmi2OK
+            );
+        }
+        let mut out = vec![0.0; nx];
+        let r = guard(
+            &mut || {
+                // SAFETY: a live instance in continuous-time mode; `out` has nx entries.
+                let s = unsafe { fmi2GetDerivatives(inst.0, out.as_mut_ptr(), nx) };
+                black_box(s);
+            },
+            &mut bare,
+            DERIVATIVES_BOUND,
+            PLAN,
+        );
+        assert!(out.iter().all(|v| v.is_finite()));
+        let what = format!("RailVehicle {} fmi2GetDerivatives", track.name());
+        if !report(&what, r, DERIVATIVES_BOUND) {
             failures.push(what);
         }
     }
@@ -335,6 +385,7 @@ fn step_cost_stays_a_small_multiple_of_the_kernel() {
     slowed_step_is_caught();
     let mut failures = Vec::new();
     vehicle_ratios(&mut failures);
+    derivative_ratios(&mut failures);
     bridge_ratio(&mut failures);
     assert!(
         failures.is_empty(),
