@@ -77,7 +77,7 @@ code {{ white-space: nowrap; }}
 </style>
 </head>
 <body>
-<h1>{id} — FMI 2.0 Co-Simulation FMU</h1>
+<h1>{id} — FMI 2.0 FMU (Co-Simulation and Model Exchange)</h1>
 <p>Built from the <code>railvib</code> project, version {version}. GUID <code>{guid}</code>.
 Default experiment: {t0} … {t1} s with communication step {h} s.</p>
 "#,
@@ -94,6 +94,12 @@ Default experiment: {t0} … {t1} s with communication step {h} s.</p>
     table(&mut out, "Inputs", &pick(Causality::Input), true);
     table(&mut out, "Outputs", &pick(Causality::Output), false);
     table(&mut out, "Parameters", &pick(Causality::Parameter), true);
+    table(
+        &mut out,
+        "Model Exchange states and derivatives (locals)",
+        &pick(Causality::Local),
+        false,
+    );
     out.push_str(tail);
     out.push_str("</body>\n</html>\n");
     out
@@ -154,9 +160,15 @@ stiffness problem at any step size.</li>
 <li><b>Held or linear inputs</b>: inputs are held over a step unless
 <code>fmi2SetRealInputDerivatives</code> (order 1) gave their slopes for that step
 (<code>canInterpolateInputs</code>); the internal generator always supplies its exact slope.</li>
-<li><b>Outputs are left limits</b> at the communication point, computed from the state and the
-input used over the last step; an input set at the current point acts over the next step, so the
-outputs have no direct dependency on the inputs (<code>dependencies=""</code>).</li>
+<li><b>Outputs are left limits</b> (Co-Simulation) at the communication point, computed from the
+state and the input used over the last step; an input set at the current point acts over the next
+step. In Model Exchange the outputs are functions of the current time, states and inputs (the
+declared <code>dependencies</code> are Model Exchange's, a superset for Co-Simulation).</li>
+<li><b>Model Exchange</b>: 48 states x = [q; v] over every coordinate of any variant (the
+displacement outputs and the locals <code>v_state.*</code> = q̇ − M⁻¹C<sub>u</sub>·u; absent coordinates stay 0),
+so ẋ = A x + B u needs no input rate; only the rigid track's <code>contact_force[j]</code> needs
+η̇, given as the input <code>eta_rate[j]</code>. Four event indicators, the wheel loads: a loss of
+contact is a state event. Exact directional derivatives (A, B, C, D).</li>
 <li><b>Initial state</b>: static equilibrium with the inputs at the start time (K q = K<sub>u</sub> η, q̇ = 0).</li>
 <li><b>External track</b> (<code>track_model = 5</code>, 11 DOF): the wheelsets are bodies on the linear
 Hertz contact whose far end is <code>eta[j] + rail_z[j]</code>; the rail displacement
@@ -194,8 +206,13 @@ f<sub>1</sub> = 3.55 Hz.</p>
 the step start plus the slope from the input derivatives of <code>force</code> and <code>x_load</code>
 given by <code>fmi2SetRealInputDerivatives</code> (<code>canInterpolateInputs</code>), or held.</li>
 <li><b>Loads off the span</b> (x &lt; 0 or x &gt; L) act on nothing and see <code>rail_z</code> = 0.</li>
-<li><b>Outputs are left limits</b> at the communication point, computed from the state and the input
-used over the last step (<code>dependencies=""</code>): no algebraic loop through the bridge.</li>
+<li><b>Outputs are left limits</b> (Co-Simulation) at the communication point, computed from the
+state and the input used over the last step. In Model Exchange they are functions of the current
+states and inputs; <code>rail_z</code> depends on <code>x_load</code> and the states, not on
+<code>force</code>: no algebraic loop through the bridge.</li>
+<li><b>Model Exchange</b>: 200 states, q[n] and qdot[n] of up to 100 modes (those above
+<code>n_modes</code> stay 0); loads entering and leaving the span need no event (the mode shapes
+vanish at the supports, so the right-hand side is continuous).</li>
 <li><b>Initial state</b>: static equilibrium under the loads at the start time (undeformed when the
 vehicle starts before the span).</li>
 <li><b>Modal truncation</b>: with <code>n_modes</code> modes the static midspan deflection under a midspan
