@@ -376,6 +376,33 @@ enum Op {
         unknowns: Vec<Vr>,
         knowns: Vec<(Vr, Val)>,
     },
+    /// Model Exchange: `fmi2SetTime`.
+    SetTime {
+        c: Target,
+        t: Val,
+    },
+    /// Model Exchange: `fmi2SetContinuousStates` with `len` values (the model's count, or
+    /// another), `vals` repeated.
+    SetStates {
+        c: Target,
+        len: u8,
+        vals: Vec<Val>,
+        null_array: bool,
+    },
+    /// Model Exchange: one of the getters of length `len` (0 states, 1 derivatives, 2
+    /// nominals, 3 event indicators).
+    MeGet {
+        c: Target,
+        which: u8,
+        len: u8,
+        null_array: bool,
+    },
+    /// Model Exchange: a mode change (0 enter event mode, 1 new discrete states, 2 enter
+    /// continuous-time mode, 3 completed integrator step).
+    MeMode {
+        c: Target,
+        which: u8,
+    },
 }
 
 struct Harness {
@@ -504,6 +531,21 @@ impl Harness {
                 "{model}: {what} returned {s:?} with output vr {} = {}",
                 vr[i], y[i]
             );
+        }
+    }
+
+    /// The length of an ME vector for `len`: mostly the model's own count (states or event
+    /// indicators), sometimes another.
+    fn me_len(&self, c: fmi2Component, len: u8) -> usize {
+        let own = match self.kind_of(c) {
+            Some(Kind::Bridge) => railvib::fmi2::bridge::variables::N_STATES,
+            _ => railvib::fmi2::variables::N_STATES,
+        };
+        match len {
+            0..=199 => own,
+            200..=219 => 4,
+            220..=229 => 0,
+            _ => usize::from(len - 200),
         }
     }
 
@@ -998,6 +1040,77 @@ impl Harness {
                         if !fresh.is_null() {
                             let old = std::mem::replace(&mut self.states[i], fresh);
                             self.leftover(old);
+                        }
+                    }
+                }
+                Op::SetTime { c, t } => {
+                    fmi2SetTime(self.comp(c), t.get());
+                }
+                Op::SetStates {
+                    c,
+                    len,
+                    vals,
+                    null_array,
+                } => {
+                    let c = self.comp(c);
+                    let n = self.me_len(c, len);
+                    let x: Vec<f64> = (0..n)
+                        .map(|i| vals.get(i % vals.len().max(1)).map_or(0.0, |v| v.get()))
+                        .collect();
+                    let p = if null_array { null() } else { x.as_ptr() };
+                    fmi2SetContinuousStates(c, p, n);
+                }
+                Op::MeGet {
+                    c,
+                    which,
+                    len,
+                    null_array,
+                } => {
+                    let c = self.comp(c);
+                    let n = self.me_len(c, len);
+                    let mut v = vec![0.0; n];
+                    let p = if null_array {
+                        null_mut()
+                    } else {
+                        v.as_mut_ptr()
+                    };
+                    let s = match which % 4 {
+                        0 => fmi2GetContinuousStates(c, p, n),
+                        1 => fmi2GetDerivatives(c, p, n),
+                        2 => fmi2GetNominalsOfContinuousStates(c, p, n),
+                        _ => fmi2GetEventIndicators(c, p, n),
+                    };
+                    if s == fmi2Status::fmi2OK && !null_array {
+                        // States are refused unless finite and overflowing derivatives fail,
+                        // so what an accepted getter returns is finite.
+                        if let Some(i) = v.iter().position(|x| !x.is_finite()) {
+                            panic!("ME getter {} returned fmi2OK with [{i}] = {}", which % 4, v[i]);
+                        }
+                    }
+                }
+                Op::MeMode { c, which } => {
+                    let c = self.comp(c);
+                    match which % 4 {
+                        0 => {
+                            fmi2EnterEventMode(c);
+                        }
+                        1 => {
+                            let mut info = fmi2EventInfo {
+                                newDiscreteStatesNeeded: 0,
+                                terminateSimulation: 0,
+                                nominalsOfContinuousStatesChanged: 0,
+                                valuesOfContinuousStatesChanged: 0,
+                                nextEventTimeDefined: 0,
+                                nextEventTime: 0.0,
+                            };
+                            fmi2NewDiscreteStates(c, &mut info);
+                        }
+                        2 => {
+                            fmi2EnterContinuousTimeMode(c);
+                        }
+                        _ => {
+                            let (mut e, mut t) = (0, 0);
+                            fmi2CompletedIntegratorStep(c, 1, &mut e, &mut t);
                         }
                     }
                 }

@@ -458,3 +458,25 @@ fn bridge_moving_force_matches_the_analytic_solution() {
         "{z} vs {want}"
     );
 }
+
+/// Finite but huge states whose outputs or derivatives overflow are refused with a message,
+/// never handed out as ±∞ with fmi2OK.
+#[test]
+fn overflowing_states_are_refused() {
+    let f = vehicle_me(2);
+    f.me_init();
+    let x = vec![1e308; NX];
+    assert_eq!(f.set_states(&x), fmi2OK);
+    let (s, _) = f.get_real(&[VR_CONTACT]);
+    assert_eq!(s, fmi2Error);
+    assert!(f.last_log().contains("overflow"), "{}", f.last_log());
+    f.reset();
+    f.me_init();
+    assert_eq!(f.set_states(&x), fmi2OK);
+    assert_eq!(f.derivatives(NX).0, fmi2Error);
+    assert!(f.last_log().contains("fmi2GetDerivatives: the derivatives overflow"));
+    let b = TestFmu::me_with_guid("bridge", bridge::GUID);
+    b.me_init();
+    assert_eq!(b.set_states(&vec![1e308; 200]), fmi2OK);
+    assert_eq!(b.get_real(&[bridge::variables::VR_ACC_MIDSPAN]).0, fmi2Error);
+}

@@ -24,7 +24,7 @@ use super::variables::{
     VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
 };
 use crate::bridge::{MAX_MODES, N_LOADS};
-use crate::fmi2::machine::{fail, Func, MachineState, Res};
+use crate::fmi2::machine::{fail, Failure, Func, MachineState, Res};
 use crate::fmi2::model_description::{DepKind, Structure};
 use crate::fmi2::types::fmi2Status;
 use std::collections::BTreeMap;
@@ -42,8 +42,9 @@ pub fn nominals(x: &mut [f64]) {
 
 impl Instance {
     /// Model Exchange: the modal force of the loads now and the outputs at the current states
-    /// and inputs.
-    pub(super) fn refresh_outputs(&mut self) {
+    /// and inputs. Fails (for `f`, logged) if they are not finite (states or loads near the
+    /// largest double).
+    pub(super) fn refresh_outputs(&mut self, f: Func) -> Result<(), Failure> {
         if let Some(sim) = self.sim.as_mut() {
             sim.bridge
                 .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);
@@ -54,7 +55,15 @@ impl Instance {
             self.outputs[OUT_Z_MIDSPAN] = sim.bridge.displacement(&sim.q, mid);
             self.outputs[OUT_ACC_MIDSPAN] = sim.bridge.acceleration(&sim.q, &sim.p_now, mid);
         }
+        if !self.outputs.iter().all(|v| v.is_finite()) {
+            return Err(fail!(
+                self.core,
+                "{}: the outputs overflow (the states or loads are too large)",
+                f.name()
+            ));
+        }
         self.stale = false;
+        Ok(())
     }
 
     /// q (`k` = 0) or q̇ (1) of mode m + 1 (0 above `n_modes` or without a span).

@@ -559,7 +559,7 @@ impl Slave for Instance {
             self.initial_state(Func::GetReal)?;
         }
         if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs();
+            self.refresh_outputs(Func::GetReal)?;
         }
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
             *out = match self.vars.kind_of(vr) {

@@ -29,7 +29,7 @@ use super::variables::{
     variables, IntParam, VarKind, COORDS, NOMINAL_Q, NOMINAL_V, OUT_CONTACT, OUT_DISP, VR_DISP,
     VR_ETA, VR_ETA_RATE, VR_RAIL_Z, VR_V_STATE,
 };
-use crate::fmi2::machine::{fail, Func, MachineState, Res};
+use crate::fmi2::machine::{fail, Failure, Func, MachineState, Res};
 use crate::fmi2::model_description::{DepKind, Structure};
 use crate::fmi2::types::fmi2Status;
 use crate::model::N_INPUTS;
@@ -72,13 +72,24 @@ impl Simulation {
 }
 
 impl Instance {
-    /// Model Exchange: the outputs at the current time, states and inputs.
-    pub(super) fn refresh_outputs(&mut self) {
+    /// Model Exchange: the outputs at the current time, states and inputs. Fails (for `f`,
+    /// logged) if they are not finite: states and inputs are finite, but near the largest
+    /// double their combinations overflow.
+    pub(super) fn refresh_outputs(&mut self, f: Func) -> Result<(), Failure> {
         if let Some(sim) = self.sim.as_mut() {
             let (u, du) = sim.input_now(self.core.time, &self.io);
             sim.compute_outputs(&u, &du, &mut self.outputs);
         }
+        if !self.outputs.iter().all(|v| v.is_finite()) {
+            let t = self.core.time;
+            return Err(fail!(
+                self.core,
+                "{}: the outputs at t = {t} overflow (the states or inputs are too large)",
+                f.name()
+            ));
+        }
         self.stale = false;
+        Ok(())
     }
 
     /// The state v of [`COORDS`]`[k]` (0 where the variant lacks it or no model is built).
@@ -173,10 +184,17 @@ impl Instance {
         if self.core.state == MachineState::InitializationMode {
             self.initial_state(Func::GetEventIndicators)?;
         } else if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs();
+            self.refresh_outputs(Func::GetEventIndicators)?;
         }
         for (j, z) in z.iter_mut().enumerate() {
             *z = self.wheel_load(j);
+        }
+        if !z.iter().all(|v| v.is_finite()) {
+            return Err(fail!(
+                self.core,
+                "fmi2GetEventIndicators: the wheel loads overflow (the states or inputs are too \
+                 large)"
+            ));
         }
         Ok(fmi2Status::fmi2OK)
     }
@@ -185,7 +203,7 @@ impl Instance {
     /// is logged and answered with fmi2Warning).
     pub(super) fn me_update_discrete_states(&mut self) -> Res {
         if self.stale {
-            self.refresh_outputs();
+            self.refresh_outputs(Func::NewDiscreteStates)?;
         }
         let t = self.core.time;
         Ok(self.update_contact(format_args!("at the event at t = {t}")))

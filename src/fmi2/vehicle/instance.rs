@@ -911,7 +911,7 @@ impl Instance {
             self.initial_state(Func::GetReal)?;
         }
         if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs();
+            self.refresh_outputs(Func::GetReal)?;
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             if let Some(&code) = self.fast_vr.get(*vr as usize) {
@@ -1083,7 +1083,7 @@ impl Instance {
             self.initial_state(Func::GetBoolean)?;
         }
         if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs();
+            self.refresh_outputs(Func::GetBoolean)?;
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.vars.kind_of(*vr) {
