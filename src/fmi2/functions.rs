@@ -885,6 +885,27 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
 // Model Exchange
 // ---------------------------------------------------------------------------------------------
 
+/// A Model-Exchange getter filling the importer's vector of `n` values.
+///
+/// # Safety
+/// `c` as in [`with_instance`]; `p` is NULL or points to `n` writable values.
+unsafe fn me_vector(
+    c: fmi2Component,
+    f: Func,
+    p: *mut fmi2Real,
+    n: usize,
+    what: &'static str,
+    body: fn(&mut dyn Slave, &mut [f64]) -> Res,
+) -> fmi2Status {
+    // SAFETY: forwarded from this function's contract.
+    unsafe {
+        with_instance(c, f, |i| match slice_mut(p, n) {
+            Some(v) => body(i, v),
+            None => null_argument(i, f, what),
+        })
+    }
+}
+
 /// `fmi2SetTime`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
@@ -916,13 +937,17 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(
     x: *mut fmi2Real,
     nx: usize,
 ) -> fmi2Status {
-    let f = Func::GetContinuousStates;
-    // SAFETY: `c` as in fmi2SetTime; `x` points to `nx` writable values.
+    // SAFETY: forwarded: `c` is NULL or a live instance, `x` points to `nx` writable
+    // values.
     unsafe {
-        with_instance(c, f, |i| match slice_mut(x, nx) {
-            Some(x) => model_exchange::get_continuous_states(i, x),
-            None => null_argument(i, f, "x"),
-        })
+        me_vector(
+            c,
+            Func::GetContinuousStates,
+            x,
+            nx,
+            "x",
+            model_exchange::get_continuous_states,
+        )
     }
 }
 
@@ -933,13 +958,17 @@ pub unsafe extern "C" fn fmi2GetDerivatives(
     derivatives: *mut fmi2Real,
     nx: usize,
 ) -> fmi2Status {
-    let f = Func::GetDerivatives;
-    // SAFETY: `c` as in fmi2SetTime; `derivatives` points to `nx` writable values.
+    // SAFETY: forwarded: `c` is NULL or a live instance, `derivatives` points to `nx` writable
+    // values.
     unsafe {
-        with_instance(c, f, |i| match slice_mut(derivatives, nx) {
-            Some(dx) => model_exchange::get_derivatives(i, dx),
-            None => null_argument(i, f, "derivatives"),
-        })
+        me_vector(
+            c,
+            Func::GetDerivatives,
+            derivatives,
+            nx,
+            "derivatives",
+            model_exchange::get_derivatives,
+        )
     }
 }
 
@@ -950,13 +979,17 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
     x_nominal: *mut fmi2Real,
     nx: usize,
 ) -> fmi2Status {
-    let f = Func::GetNominalsOfContinuousStates;
-    // SAFETY: `c` as in fmi2SetTime; `x_nominal` points to `nx` writable values.
+    // SAFETY: forwarded: `c` is NULL or a live instance, `x_nominal` points to `nx` writable
+    // values.
     unsafe {
-        with_instance(c, f, |i| match slice_mut(x_nominal, nx) {
-            Some(x) => model_exchange::get_nominals(i, x),
-            None => null_argument(i, f, "x_nominal"),
-        })
+        me_vector(
+            c,
+            Func::GetNominalsOfContinuousStates,
+            x_nominal,
+            nx,
+            "x_nominal",
+            model_exchange::get_nominals,
+        )
     }
 }
 
@@ -967,13 +1000,17 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
     eventIndicators: *mut fmi2Real,
     ni: usize,
 ) -> fmi2Status {
-    let f = Func::GetEventIndicators;
-    // SAFETY: `c` as in fmi2SetTime; `eventIndicators` points to `ni` writable values.
+    // SAFETY: forwarded: `c` is NULL or a live instance, `eventIndicators` points to `ni` writable
+    // values.
     unsafe {
-        with_instance(c, f, |i| match slice_mut(eventIndicators, ni) {
-            Some(z) => model_exchange::get_event_indicators(i, z),
-            None => null_argument(i, f, "eventIndicators"),
-        })
+        me_vector(
+            c,
+            Func::GetEventIndicators,
+            eventIndicators,
+            ni,
+            "eventIndicators",
+            model_exchange::get_event_indicators,
+        )
     }
 }
 

@@ -735,6 +735,30 @@ impl Core {
     pub fn refuse(&mut self, f: Func, why: &str) -> Failure {
         fail!(self, "{}: {why}", f.name())
     }
+
+    /// `fmi2SetFMUstate` with a state of another model (`own`: this instance's model).
+    pub fn foreign_state(&mut self, other: &StateData, own: &str) -> Res {
+        self.check(Func::SetFMUstate)?;
+        Err(self.refuse(
+            Func::SetFMUstate,
+            &format!(
+                "the FMU state belongs to {}, not to {own}",
+                other.model_identifier()
+            ),
+        ))
+    }
+
+    /// A call that needs the built model, in an instance that has none (its initialisation
+    /// failed, or it is not initialised yet).
+    pub fn no_model(&mut self, f: Func) -> Failure {
+        let st = self.state.name();
+        fail!(
+            self,
+            "{}: the instance has no model in state {st} (its initialisation failed or has not \
+             happened)",
+            f.name()
+        )
+    }
 }
 
 /// Formats an optional number as the number or "undefined".

@@ -8,8 +8,7 @@
 //! never asks for another event iteration; RailVehicle's event indicators are its wheel loads
 //! (a zero crossing is a loss of contact, `contact_lost` changes at that event).
 
-use super::log::Category;
-use super::machine::{fail, Failure, Func, MachineState, Res, Slave};
+use super::machine::{fail, Func, MachineState, Res, Slave};
 use super::types::*;
 
 /// Checks that an importer's vector has the model's length (`what` names it).
@@ -151,19 +150,4 @@ pub fn completed_integrator_step(
     *enter_event_mode = fmi2False;
     *terminate = fmi2False;
     Ok(fmi2Status::fmi2OK)
-}
-
-/// Logs a warning through the instance's logger (models use it at events).
-pub fn warn(inst: &mut dyn Slave, args: std::fmt::Arguments<'_>) {
-    inst.core_mut()
-        .log(fmi2Status::fmi2Warning, Category::Warning, args);
-}
-
-/// A failed Model-Exchange call of a model without a built model (internal).
-pub fn no_model(inst: &mut dyn Slave, f: Func) -> Failure {
-    fail!(
-        inst.core_mut(),
-        "{}: internal: the instance has no model after initialisation",
-        f.name()
-    )
 }

@@ -474,9 +474,14 @@ fn overflowing_states_are_refused() {
     f.me_init();
     assert_eq!(f.set_states(&x), fmi2OK);
     assert_eq!(f.derivatives(NX).0, fmi2Error);
-    assert!(f.last_log().contains("fmi2GetDerivatives: the derivatives overflow"));
+    assert!(f
+        .last_log()
+        .contains("fmi2GetDerivatives: the derivatives overflow"));
     let b = TestFmu::me_with_guid("bridge", bridge::GUID);
     b.me_init();
     assert_eq!(b.set_states(&vec![1e308; 200]), fmi2OK);
-    assert_eq!(b.get_real(&[bridge::variables::VR_ACC_MIDSPAN]).0, fmi2Error);
+    assert_eq!(
+        b.get_real(&[bridge::variables::VR_ACC_MIDSPAN]).0,
+        fmi2Error
+    );
 }

@@ -14,23 +14,40 @@ use std::ptr::null;
 pub struct Instance(pub fmi2Component);
 
 impl Instance {
-    /// Instantiates the model whose GUID is `guid` as `name`, sets the Integer parameters
-    /// `ints` (value reference, value) and initialises it at t = 0. Panics on any failure.
+    /// Instantiates the model whose GUID is `guid` as `name` for Co-Simulation, sets the
+    /// Integer parameters `ints` (value reference, value) and initialises it at t = 0. Panics
+    /// on any failure.
     pub fn new(name: &str, guid: &str, ints: &[(u32, i32)]) -> Instance {
+        Self::initialised(name, guid, ints, fmi2Type::fmi2CoSimulation)
+    }
+
+    /// Like [`Instance::new`], for Model Exchange: initialised, through the first event
+    /// iteration and in continuous-time mode at t = 0.
+    pub fn new_me(name: &str, guid: &str, ints: &[(u32, i32)]) -> Instance {
+        let inst = Self::initialised(name, guid, ints, fmi2Type::fmi2ModelExchange);
+        let mut info = fmi2EventInfo {
+            newDiscreteStatesNeeded: 0,
+            terminateSimulation: 0,
+            nominalsOfContinuousStatesChanged: 0,
+            valuesOfContinuousStatesChanged: 0,
+            nextEventTimeDefined: 0,
+            nextEventTime: 0.0,
+        };
+        // SAFETY: a live instance in event mode; `info` is writable.
+        unsafe {
+            assert_eq!(fmi2NewDiscreteStates(inst.0, &mut info), fmi2Status::fmi2OK);
+            assert_eq!(fmi2EnterContinuousTimeMode(inst.0), fmi2Status::fmi2OK);
+        }
+        inst
+    }
+
+    fn initialised(name: &str, guid: &str, ints: &[(u32, i32)], ty: fmi2Type) -> Instance {
         let name = CString::new(name).unwrap();
         let guid = CString::new(guid).unwrap();
         let cb = fmi2CallbackFunctions::NONE;
         // SAFETY: NUL-terminated strings and callbacks valid for the calls; arrays of length 1.
         unsafe {
-            let c = fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type::fmi2CoSimulation,
-                guid.as_ptr(),
-                null(),
-                &cb,
-                0,
-                0,
-            );
+            let c = fmi2Instantiate(name.as_ptr(), ty, guid.as_ptr(), null(), &cb, 0, 0);
             assert!(!c.is_null(), "fmi2Instantiate failed");
             for (vr, v) in ints {
                 assert_eq!(fmi2SetInteger(c, vr, 1, v), fmi2Status::fmi2OK);
@@ -41,51 +58,6 @@ impl Instance {
             );
             assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
             assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
-            Instance(c)
-        }
-    }
-}
-
-impl Instance {
-    /// Like [`Instance::new`], for Model Exchange: instantiated with fmuType
-    /// fmi2ModelExchange, initialised, through the first event iteration and in
-    /// continuous-time mode at t = 0.
-    pub fn new_me(name: &str, guid: &str, ints: &[(u32, i32)]) -> Instance {
-        let name = CString::new(name).unwrap();
-        let guid = CString::new(guid).unwrap();
-        let cb = fmi2CallbackFunctions::NONE;
-        // SAFETY: NUL-terminated strings and callbacks valid for the calls; arrays of length 1;
-        // `info` is writable.
-        unsafe {
-            let c = fmi2Instantiate(
-                name.as_ptr(),
-                fmi2Type::fmi2ModelExchange,
-                guid.as_ptr(),
-                null(),
-                &cb,
-                0,
-                0,
-            );
-            assert!(!c.is_null(), "fmi2Instantiate failed");
-            for (vr, v) in ints {
-                assert_eq!(fmi2SetInteger(c, vr, 1, v), fmi2Status::fmi2OK);
-            }
-            assert_eq!(
-                fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
-                fmi2Status::fmi2OK
-            );
-            assert_eq!(fmi2EnterInitializationMode(c), fmi2Status::fmi2OK);
-            assert_eq!(fmi2ExitInitializationMode(c), fmi2Status::fmi2OK);
-            let mut info = fmi2EventInfo {
-                newDiscreteStatesNeeded: 0,
-                terminateSimulation: 0,
-                nominalsOfContinuousStatesChanged: 0,
-                valuesOfContinuousStatesChanged: 0,
-                nextEventTimeDefined: 0,
-                nextEventTime: 0.0,
-            };
-            assert_eq!(fmi2NewDiscreteStates(c, &mut info), fmi2Status::fmi2OK);
-            assert_eq!(fmi2EnterContinuousTimeMode(c), fmi2Status::fmi2OK);
             Instance(c)
         }
     }

@@ -94,11 +94,7 @@ impl Instance {
         }
         x.fill(0.0);
         let Some(sim) = self.sim.as_ref() else {
-            return Err(fail!(
-                self.core,
-                "fmi2GetContinuousStates: the instance has no span (it failed before \
-                 initialisation ended)"
-            ));
+            return Err(self.core.no_model(Func::GetContinuousStates));
         };
         for m in 0..sim.bridge.n_modes() {
             x[m] = sim.q[2 * m];
@@ -110,10 +106,7 @@ impl Instance {
     /// `fmi2SetContinuousStates`: the modes up to `n_modes` are taken, the others ignored.
     pub(super) fn me_set_states(&mut self, x: &[f64]) -> Res {
         let Some(sim) = self.sim.as_mut() else {
-            return Err(fail!(
-                self.core,
-                "fmi2SetContinuousStates: internal: no span in ContinuousTimeMode"
-            ));
+            return Err(self.core.no_model(Func::SetContinuousStates));
         };
         for m in 0..sim.bridge.n_modes() {
             sim.q[2 * m] = x[m];
@@ -126,11 +119,7 @@ impl Instance {
     /// `fmi2GetDerivatives` (no allocation).
     pub(super) fn me_derivatives(&mut self, dx: &mut [f64]) -> Res {
         let Some(sim) = self.sim.as_mut() else {
-            return Err(fail!(
-                self.core,
-                "fmi2GetDerivatives: the instance has no span (it failed before \
-                 initialisation ended)"
-            ));
+            return Err(self.core.no_model(Func::GetDerivatives));
         };
         sim.bridge
             .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);

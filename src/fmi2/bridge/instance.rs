@@ -868,17 +868,7 @@ impl Slave for Instance {
     fn restore(&mut self, s: &StateData) -> Res {
         match s {
             StateData::Bridge(snap) => self.restore_snapshot(snap),
-            other => {
-                self.core.check(Func::SetFMUstate)?;
-                Err(self.core.refuse(
-                    Func::SetFMUstate,
-                    &format!(
-                        "the FMU state belongs to {}, not to {}",
-                        other.model_identifier(),
-                        super::MODEL_IDENTIFIER
-                    ),
-                ))
-            }
+            other => self.core.foreign_state(other, super::MODEL_IDENTIFIER),
         }
     }
 

@@ -131,6 +131,31 @@ pub enum VarKind {
 /// One variable of RailBridge.
 pub type Variable = crate::fmi2::variable::Variable<VarKind>;
 
+/// A continuous Real the model computes (`initial="calculated"`, no start value).
+fn computed(
+    vr: u32,
+    name: String,
+    kind: VarKind,
+    causality: Causality,
+    unit: &'static str,
+    description: String,
+) -> Variable {
+    Variable {
+        vr,
+        name,
+        kind,
+        causality,
+        variability: Variability::Continuous,
+        initial: Some(Initial::Calculated),
+        ty: Type::Real {
+            start: None,
+            unit,
+            display_unit: None,
+        },
+        description,
+    }
+}
+
 /// Model Exchange's continuous states in `<Derivatives>` order: `q[n]` (derivatives
 /// `qdot[n]`), then `qdot[n]` (derivatives `der(qdot[n])`).
 pub fn states() -> Vec<crate::fmi2::model_description::StateVar> {
@@ -166,19 +191,8 @@ pub fn variables() -> Vec<Variable> {
         },
         description: desc,
     };
-    let output = |vr: u32, name: String, i: usize, unit: &'static str, desc: String| Variable {
-        vr,
-        name,
-        kind: VarKind::Output(i),
-        causality: Causality::Output,
-        variability: Variability::Continuous,
-        initial: Some(Initial::Calculated),
-        ty: Type::Real {
-            start: None,
-            unit,
-            display_unit: None,
-        },
-        description: desc,
+    let output = |vr: u32, name: String, i: usize, unit: &'static str, desc: String| {
+        computed(vr, name, VarKind::Output(i), Causality::Output, unit, desc)
     };
     for j in 0..N_LOADS {
         let k = j + 1;
@@ -268,19 +282,8 @@ pub fn variables() -> Vec<Variable> {
                       it sizes the state)"
             .into(),
     });
-    let local = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| Variable {
-        vr,
-        name,
-        kind,
-        causality: Causality::Local,
-        variability: Variability::Continuous,
-        initial: Some(Initial::Calculated),
-        ty: Type::Real {
-            start: None,
-            unit,
-            display_unit: None,
-        },
-        description: desc,
+    let local = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| {
+        computed(vr, name, kind, Causality::Local, unit, desc)
     };
     for m in 0..MAX_MODES {
         let n = m + 1;

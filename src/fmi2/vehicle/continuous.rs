@@ -127,11 +127,7 @@ impl Instance {
         }
         x.fill(0.0);
         let Some(sim) = self.sim.as_ref() else {
-            return Err(fail!(
-                self.core,
-                "fmi2GetContinuousStates: the instance has no model (it failed before \
-                 initialisation ended)"
-            ));
+            return Err(self.core.no_model(Func::GetContinuousStates));
         };
         let n = sim.x.len() / 2;
         for (i, &k) in sim.slot.iter().enumerate() {
@@ -144,10 +140,7 @@ impl Instance {
     /// `fmi2SetContinuousStates`: the variant's entries are taken, the others ignored.
     pub(super) fn me_set_states(&mut self, x: &[f64]) -> Res {
         let Some(sim) = self.sim.as_mut() else {
-            return Err(fail!(
-                self.core,
-                "fmi2SetContinuousStates: internal: no model in ContinuousTimeMode"
-            ));
+            return Err(self.core.no_model(Func::SetContinuousStates));
         };
         let n = sim.x.len() / 2;
         for (i, &k) in sim.slot.iter().enumerate() {
@@ -162,11 +155,7 @@ impl Instance {
     pub(super) fn me_derivatives(&mut self, dx: &mut [f64]) -> Res {
         let t = self.core.time;
         let Some(sim) = self.sim.as_mut() else {
-            return Err(fail!(
-                self.core,
-                "fmi2GetDerivatives: the instance has no model (it failed before \
-                 initialisation ended)"
-            ));
+            return Err(self.core.no_model(Func::GetDerivatives));
         };
         let (u, _) = sim.input_now(t, &self.io);
         sim.rates(&u);
@@ -236,10 +225,7 @@ impl Instance {
         dv_unknown: &mut [f64],
     ) -> Res {
         let Some(sim) = self.sim.as_deref() else {
-            return Err(fail!(
-                self.core,
-                "fmi2GetDirectionalDerivative: the instance has no model"
-            ));
+            return Err(self.core.no_model(Func::GetDirectionalDerivative));
         };
         let mut cols = Vec::with_capacity(knowns.len());
         for &vr in knowns {

@@ -1631,17 +1631,7 @@ impl Slave for Instance {
     fn restore(&mut self, s: &StateData) -> Res {
         match s {
             StateData::Vehicle(snap) => self.restore_snapshot(snap),
-            other => {
-                self.core.check(Func::SetFMUstate)?;
-                Err(self.core.refuse(
-                    Func::SetFMUstate,
-                    &format!(
-                        "the FMU state belongs to {}, not to {}",
-                        other.model_identifier(),
-                        super::MODEL_IDENTIFIER
-                    ),
-                ))
-            }
+            other => self.core.foreign_state(other, super::MODEL_IDENTIFIER),
         }
     }
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
