@@ -788,8 +788,9 @@ fn status_kind_name(kind: fmi2StatusKind) -> &'static str {
 /// instance behind the component ([`super::component::Model::slave`]).
 ///
 /// Each method checks the call sequence first (`self.core_mut().check(Func::…)`), then does
-/// its work, failing with `fail!` ([`Core::fail`]) and a message naming what was wrong.
-pub trait Slave {
+/// its work, failing with `fail!` ([`Core::fail`]) and a message naming what was wrong. The
+/// Model-Exchange face is the supertrait [`ContinuousTime`].
+pub trait Slave: ContinuousTime {
     /// The shared part of the instance.
     fn core(&self) -> &Core;
     /// The shared part of the instance, mutably.
@@ -840,10 +841,13 @@ pub trait Slave {
     /// `fmi2DeSerializeFMUstate`: parses bytes of `fmi2SerializeFMUstate` (the message says why
     /// a blob is refused).
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String>;
+}
 
-    // The model's continuous-time face, for Model Exchange ([`super::model_exchange`] checks
-    // the call sequence and the vectors' lengths and values before calling these).
-
+/// A model's continuous-time face, for Model Exchange: its states, derivatives, nominals and
+/// event indicators, and what changes at an event ([`super::model_exchange`] checks the call
+/// sequence and the vectors' lengths and values before calling these). Each model implements
+/// it in its `continuous` module, beside the Co-Simulation step of its `instance` module.
+pub trait ContinuousTime {
     /// The model's `modelIdentifier` (for messages).
     fn model_identifier(&self) -> &'static str;
     /// Number of continuous states: the `<Derivatives>` of modelDescription.xml, the same for
@@ -853,15 +857,15 @@ pub trait Slave {
     fn n_event_indicators(&self) -> usize;
     /// The time was set (`fmi2SetTime`): what depends on it is to be recomputed.
     fn time_changed(&mut self);
-    /// `fmi2GetContinuousStates` (`x` has [`Slave::n_states`] entries).
+    /// `fmi2GetContinuousStates` (`x` has [`ContinuousTime::n_states`] entries).
     fn states(&mut self, x: &mut [f64]) -> Res;
-    /// `fmi2SetContinuousStates` (finite values, [`Slave::n_states`] of them).
+    /// `fmi2SetContinuousStates` (finite values, [`ContinuousTime::n_states`] of them).
     fn set_states(&mut self, x: &[f64]) -> Res;
     /// `fmi2GetDerivatives`: ẋ at the current time, states and inputs.
     fn derivatives(&mut self, dx: &mut [f64]) -> Res;
     /// `fmi2GetNominalsOfContinuousStates`: the states' typical magnitudes in their units.
     fn nominals(&self, x: &mut [f64]);
-    /// `fmi2GetEventIndicators` ([`Slave::n_event_indicators`] entries).
+    /// `fmi2GetEventIndicators` ([`ContinuousTime::n_event_indicators`] entries).
     fn event_indicators(&mut self, z: &mut [f64]) -> Res;
     /// `fmi2NewDiscreteStates` (and the first event iteration after initialisation): updates
     /// the discrete variables from the current time, states and inputs.

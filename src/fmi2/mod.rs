@@ -13,9 +13,11 @@
 //!   [`machine::Slave`] methods;
 //! * [`component`] — the models this library serves (GUID dispatch), what an
 //!   `fmi2Component` and an `fmi2FMUstate` point to;
-//! * [`machine`] — the call-sequence state machine, the [`machine::Core`] of every instance
-//!   (logger, state, time) with the functions no model changes, and the [`machine::Slave`]
-//!   trait a model implements;
+//! * [`machine`] — the call-sequence state machines (Co-Simulation and Model Exchange), the
+//!   [`machine::Core`] of every instance (interface, logger, state, time) with the functions no
+//!   model changes, and the traits a model implements: [`machine::Slave`] (variables,
+//!   initialisation, the exact step, FMU states) and [`machine::ContinuousTime`] (states,
+//!   derivatives, events);
 //! * [`model_exchange`] — the Model-Exchange functions no model changes (modes, event
 //!   iteration, argument checks), over each model's continuous-time face in [`machine::Slave`];
 //! * [`log`] — logging through the importer's callback, log categories;
@@ -27,8 +29,14 @@
 //! **Per model**:
 //!
 //! * [`vehicle`] — `RailVehicle`, the vehicle–track model ([`crate::model`], [`crate::linear`]):
-//!   its variables, instance (settings, exact simulation), snapshot;
+//!   its variables, instance (settings, the exact Co-Simulation step), continuous (the
+//!   Model-Exchange face), snapshot;
 //! * [`bridge`] — `RailBridge`, the simply supported span ([`crate::bridge`]): the same parts.
+//!
+//! One place per interface (the C wrappers in [`functions`], the Model-Exchange sequence in
+//! [`model_exchange`], the shared states in [`machine`]) and one per model (its folder); a
+//! model's physics (its state space, output map, modal step) is built once and serves both
+//! interfaces.
 //!
 //! The library keeps no global mutable state: any number of instances of either model may
 //! live in one process (on any threads, one thread per instance at a time), and the library

@@ -20,25 +20,14 @@
 
 use super::instance::Instance;
 use super::variables::{
-    variables, VarKind, NOMINAL_Q, NOMINAL_QDOT, OUT_ACC_MIDSPAN, OUT_RAIL_Z, OUT_Z_MIDSPAN,
-    VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
+    variables, VarKind, NOMINAL_Q, NOMINAL_QDOT, N_STATES, OUT_ACC_MIDSPAN, OUT_RAIL_Z,
+    OUT_Z_MIDSPAN, VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
 };
 use crate::bridge::{MAX_MODES, N_LOADS};
-use crate::fmi2::machine::{fail, Failure, Func, MachineState, Res};
+use crate::fmi2::machine::{fail, ContinuousTime, Failure, Func, MachineState, Res};
 use crate::fmi2::model_description::{DepKind, Structure};
 use crate::fmi2::types::fmi2Status;
 use std::collections::BTreeMap;
-
-/// The nominal values of the states, in `<Derivatives>` order.
-pub fn nominals(x: &mut [f64]) {
-    for (i, v) in x.iter_mut().enumerate() {
-        *v = if i < MAX_MODES {
-            NOMINAL_Q
-        } else {
-            NOMINAL_QDOT
-        };
-    }
-}
 
 impl Instance {
     /// Model Exchange: the modal force of the loads now and the outputs at the current states
@@ -86,9 +75,45 @@ impl Instance {
             .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);
         sim.bridge.modal_acceleration(&sim.q, &sim.p_now, m + 1)
     }
+}
+
+impl ContinuousTime for Instance {
+    fn model_identifier(&self) -> &'static str {
+        super::MODEL_IDENTIFIER
+    }
+
+    fn n_states(&self) -> usize {
+        N_STATES
+    }
+
+    fn n_event_indicators(&self) -> usize {
+        0
+    }
+
+    fn time_changed(&mut self) {
+        // Nothing depends on the time itself (the loads' positions are inputs).
+    }
+
+    fn nominals(&self, x: &mut [f64]) {
+        for (i, v) in x.iter_mut().enumerate() {
+            *v = if i < MAX_MODES {
+                NOMINAL_Q
+            } else {
+                NOMINAL_QDOT
+            };
+        }
+    }
+
+    fn event_indicators(&mut self, _z: &mut [f64]) -> Res {
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    fn update_discrete_states(&mut self) -> Res {
+        Ok(fmi2Status::fmi2OK)
+    }
 
     /// `fmi2GetContinuousStates` (in initialisation mode: the static equilibrium).
-    pub(super) fn me_states(&mut self, x: &mut [f64]) -> Res {
+    fn states(&mut self, x: &mut [f64]) -> Res {
         if self.core.state == MachineState::InitializationMode {
             self.initial_state(Func::GetContinuousStates)?;
         }
@@ -104,7 +129,7 @@ impl Instance {
     }
 
     /// `fmi2SetContinuousStates`: the modes up to `n_modes` are taken, the others ignored.
-    pub(super) fn me_set_states(&mut self, x: &[f64]) -> Res {
+    fn set_states(&mut self, x: &[f64]) -> Res {
         let Some(sim) = self.sim.as_mut() else {
             return Err(self.core.no_model(Func::SetContinuousStates));
         };
@@ -117,7 +142,7 @@ impl Instance {
     }
 
     /// `fmi2GetDerivatives` (no allocation).
-    pub(super) fn me_derivatives(&mut self, dx: &mut [f64]) -> Res {
+    fn derivatives(&mut self, dx: &mut [f64]) -> Res {
         let Some(sim) = self.sim.as_mut() else {
             return Err(self.core.no_model(Func::GetDerivatives));
         };

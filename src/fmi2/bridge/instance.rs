@@ -34,7 +34,7 @@
 
 use super::snapshot::Snapshot;
 use super::variables::{
-    variables, RealParam, VarKind, N_OUT, N_STATES, OUT_ACC_MIDSPAN, OUT_RAIL_Z, OUT_Z_MIDSPAN,
+    variables, RealParam, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_RAIL_Z, OUT_Z_MIDSPAN,
 };
 use crate::bridge::{Bridge, BridgeParams, DiscreteBridge, MAX_MODES, N_LOADS};
 use crate::fmi2::component::StateData;
@@ -874,45 +874,5 @@ impl Slave for Instance {
 
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
         Snapshot::deserialize(bytes).map(|s| StateData::Bridge(Box::new(s)))
-    }
-
-    fn model_identifier(&self) -> &'static str {
-        super::MODEL_IDENTIFIER
-    }
-
-    fn n_states(&self) -> usize {
-        N_STATES
-    }
-
-    fn n_event_indicators(&self) -> usize {
-        0
-    }
-
-    fn time_changed(&mut self) {
-        // Nothing depends on the time itself (the loads' positions are inputs).
-    }
-
-    fn states(&mut self, x: &mut [f64]) -> Res {
-        self.me_states(x)
-    }
-
-    fn set_states(&mut self, x: &[f64]) -> Res {
-        self.me_set_states(x)
-    }
-
-    fn derivatives(&mut self, dx: &mut [f64]) -> Res {
-        self.me_derivatives(dx)
-    }
-
-    fn nominals(&self, x: &mut [f64]) {
-        super::continuous::nominals(x);
-    }
-
-    fn event_indicators(&mut self, _z: &mut [f64]) -> Res {
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    fn update_discrete_states(&mut self) -> Res {
-        Ok(fmi2Status::fmi2OK)
     }
 }

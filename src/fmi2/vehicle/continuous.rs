@@ -26,10 +26,10 @@
 
 use super::instance::{Instance, Settings, Simulation};
 use super::variables::{
-    variables, IntParam, VarKind, COORDS, NOMINAL_Q, NOMINAL_V, OUT_CONTACT, OUT_DISP, VR_DISP,
-    VR_ETA, VR_ETA_RATE, VR_RAIL_Z, VR_V_STATE,
+    variables, IntParam, VarKind, COORDS, NOMINAL_Q, NOMINAL_V, N_STATES, OUT_CONTACT, OUT_DISP,
+    VR_DISP, VR_ETA, VR_ETA_RATE, VR_RAIL_Z, VR_V_STATE,
 };
-use crate::fmi2::machine::{fail, Failure, Func, MachineState, Res};
+use crate::fmi2::machine::{fail, ContinuousTime, Failure, Func, MachineState, Res};
 use crate::fmi2::model_description::{DepKind, Structure};
 use crate::fmi2::types::fmi2Status;
 use crate::model::N_INPUTS;
@@ -47,13 +47,6 @@ enum Col {
     U(usize),
     /// Input rate u̇_j.
     Du(usize),
-}
-
-/// The nominal values of the states, in `<Derivatives>` order.
-pub fn nominals(x: &mut [f64]) {
-    for (i, v) in x.iter_mut().enumerate() {
-        *v = if i < NC { NOMINAL_Q } else { NOMINAL_V };
-    }
 }
 
 impl Simulation {
@@ -118,84 +111,6 @@ impl Instance {
         };
         sim.rates(&u);
         sim.ab_dx[sim.x.len() / 2 + i]
-    }
-
-    /// `fmi2GetContinuousStates` (in initialisation mode: the static equilibrium).
-    pub(super) fn me_states(&mut self, x: &mut [f64]) -> Res {
-        if self.core.state == MachineState::InitializationMode {
-            self.initial_state(Func::GetContinuousStates)?;
-        }
-        x.fill(0.0);
-        let Some(sim) = self.sim.as_ref() else {
-            return Err(self.core.no_model(Func::GetContinuousStates));
-        };
-        let n = sim.x.len() / 2;
-        for (i, &k) in sim.slot.iter().enumerate() {
-            x[k] = sim.x[i];
-            x[NC + k] = sim.x[n + i];
-        }
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    /// `fmi2SetContinuousStates`: the variant's entries are taken, the others ignored.
-    pub(super) fn me_set_states(&mut self, x: &[f64]) -> Res {
-        let Some(sim) = self.sim.as_mut() else {
-            return Err(self.core.no_model(Func::SetContinuousStates));
-        };
-        let n = sim.x.len() / 2;
-        for (i, &k) in sim.slot.iter().enumerate() {
-            sim.x[i] = x[k];
-            sim.x[n + i] = x[NC + k];
-        }
-        self.stale = true;
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    /// `fmi2GetDerivatives`: ẋ = A x + B u, u at the current time (no allocation).
-    pub(super) fn me_derivatives(&mut self, dx: &mut [f64]) -> Res {
-        let t = self.core.time;
-        let Some(sim) = self.sim.as_mut() else {
-            return Err(self.core.no_model(Func::GetDerivatives));
-        };
-        let (u, _) = sim.input_now(t, &self.io);
-        sim.rates(&u);
-        dx.fill(0.0);
-        let n = sim.x.len() / 2;
-        for (i, &k) in sim.slot.iter().enumerate() {
-            dx[k] = sim.ab_dx[i];
-            dx[NC + k] = sim.ab_dx[n + i];
-        }
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    /// `fmi2GetEventIndicators`: the wheel loads (N).
-    pub(super) fn me_event_indicators(&mut self, z: &mut [f64]) -> Res {
-        if self.core.state == MachineState::InitializationMode {
-            self.initial_state(Func::GetEventIndicators)?;
-        } else if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs(Func::GetEventIndicators)?;
-        }
-        for (j, z) in z.iter_mut().enumerate() {
-            *z = self.wheel_load(j);
-        }
-        if !z.iter().all(|v| v.is_finite()) {
-            return Err(fail!(
-                self.core,
-                "fmi2GetEventIndicators: the wheel loads overflow (the states or inputs are too \
-                 large)"
-            ));
-        }
-        Ok(fmi2Status::fmi2OK)
-    }
-
-    /// `fmi2NewDiscreteStates`: `contact_lost` from the wheel loads now (the onset of a loss
-    /// is logged and answered with fmi2Warning).
-    pub(super) fn me_update_discrete_states(&mut self) -> Res {
-        if self.stale {
-            self.refresh_outputs(Func::NewDiscreteStates)?;
-        }
-        let t = self.core.time;
-        Ok(self.update_contact(format_args!("at the event at t = {t}")))
     }
 
     /// The column a known stands for in this variant (None: the output does not depend on
@@ -280,6 +195,108 @@ impl Instance {
             *d = sum;
         }
         Ok(fmi2Status::fmi2OK)
+    }
+}
+
+impl ContinuousTime for Instance {
+    fn model_identifier(&self) -> &'static str {
+        super::MODEL_IDENTIFIER
+    }
+
+    fn n_states(&self) -> usize {
+        N_STATES
+    }
+
+    fn n_event_indicators(&self) -> usize {
+        N_INPUTS
+    }
+
+    fn time_changed(&mut self) {
+        self.stale = true;
+    }
+
+    fn nominals(&self, x: &mut [f64]) {
+        for (i, v) in x.iter_mut().enumerate() {
+            *v = if i < NC { NOMINAL_Q } else { NOMINAL_V };
+        }
+    }
+
+    /// `fmi2GetContinuousStates` (in initialisation mode: the static equilibrium).
+    fn states(&mut self, x: &mut [f64]) -> Res {
+        if self.core.state == MachineState::InitializationMode {
+            self.initial_state(Func::GetContinuousStates)?;
+        }
+        x.fill(0.0);
+        let Some(sim) = self.sim.as_ref() else {
+            return Err(self.core.no_model(Func::GetContinuousStates));
+        };
+        let n = sim.x.len() / 2;
+        for (i, &k) in sim.slot.iter().enumerate() {
+            x[k] = sim.x[i];
+            x[NC + k] = sim.x[n + i];
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2SetContinuousStates`: the variant's entries are taken, the others ignored.
+    fn set_states(&mut self, x: &[f64]) -> Res {
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(self.core.no_model(Func::SetContinuousStates));
+        };
+        let n = sim.x.len() / 2;
+        for (i, &k) in sim.slot.iter().enumerate() {
+            sim.x[i] = x[k];
+            sim.x[n + i] = x[NC + k];
+        }
+        self.stale = true;
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2GetDerivatives`: ẋ = A x + B u, u at the current time (no allocation).
+    fn derivatives(&mut self, dx: &mut [f64]) -> Res {
+        let t = self.core.time;
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(self.core.no_model(Func::GetDerivatives));
+        };
+        let (u, _) = sim.input_now(t, &self.io);
+        sim.rates(&u);
+        dx.fill(0.0);
+        let n = sim.x.len() / 2;
+        for (i, &k) in sim.slot.iter().enumerate() {
+            dx[k] = sim.ab_dx[i];
+            dx[NC + k] = sim.ab_dx[n + i];
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2GetEventIndicators`: the wheel loads (N).
+    fn event_indicators(&mut self, z: &mut [f64]) -> Res {
+        if self.core.state == MachineState::InitializationMode {
+            self.initial_state(Func::GetEventIndicators)?;
+        } else if self.stale && self.core.continuous_outputs() {
+            self.refresh_outputs(Func::GetEventIndicators)?;
+        }
+        for (j, z) in z.iter_mut().enumerate() {
+            *z = self.wheel_load(j);
+        }
+        if !z.iter().all(|v| v.is_finite()) {
+            return Err(fail!(
+                self.core,
+                "fmi2GetEventIndicators: the wheel loads overflow (the states or inputs are too \
+                 large)"
+            ));
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+
+    /// `fmi2NewDiscreteStates`: `contact_lost` from the wheel loads now (the onset of a loss
+    /// is logged and answered with fmi2Warning).
+    fn update_discrete_states(&mut self) -> Res {
+        if self.stale {
+            self.refresh_outputs(Func::NewDiscreteStates)?;
+        }
+        let t = self.core.time;
+        Ok(self.update_contact(format_args!("at the event at t = {t}")))
     }
 }
 

@@ -63,7 +63,7 @@ use super::rates::{InputJet, OutputRates};
 use super::snapshot::Snapshot;
 use super::variables::{
     defaults, equipment_code, equipment_from_code, variables, ExtraReal, IntParam, VarKind, COORDS,
-    N_OUT, N_STATES, OUT_CONTACT,
+    N_OUT, OUT_CONTACT,
 };
 use crate::fmi2::component::StateData;
 use crate::fmi2::log::Category;
@@ -1636,36 +1636,6 @@ impl Slave for Instance {
     }
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
         Snapshot::deserialize(bytes).map(|s| StateData::Vehicle(Box::new(s)))
-    }
-    fn model_identifier(&self) -> &'static str {
-        super::MODEL_IDENTIFIER
-    }
-    fn n_states(&self) -> usize {
-        N_STATES
-    }
-    fn n_event_indicators(&self) -> usize {
-        N_INPUTS
-    }
-    fn time_changed(&mut self) {
-        self.stale = true;
-    }
-    fn states(&mut self, x: &mut [f64]) -> Res {
-        self.me_states(x)
-    }
-    fn set_states(&mut self, x: &[f64]) -> Res {
-        self.me_set_states(x)
-    }
-    fn derivatives(&mut self, dx: &mut [f64]) -> Res {
-        self.me_derivatives(dx)
-    }
-    fn nominals(&self, x: &mut [f64]) {
-        super::continuous::nominals(x);
-    }
-    fn event_indicators(&mut self, z: &mut [f64]) -> Res {
-        self.me_event_indicators(z)
-    }
-    fn update_discrete_states(&mut self) -> Res {
-        self.me_update_discrete_states()
     }
 }
 
