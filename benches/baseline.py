@@ -254,6 +254,19 @@ def cmd_report(a):
             ratio = f"{d[0] / b[0]:.2f} ({d[1] / b[1]:.2f})" if b else "–"
             print(f"| {model} | {hn} | {cell(d)} | {1 / d[1]:,.0f} | {h / d[1]:,.0f} | {cell(b)} | {ratio} | {cell(kk)} | {cell(cc)} |")
 
+    print("\nModel Exchange: fmi2GetDerivatives, an integrator's evaluation (fmi2SetTime + fmi2SetContinuousStates + fmi2GetDerivatives) vs the bare A·x + B·u (nalgebra)")
+    print("| model | fmi2GetDerivatives | evaluation | bare A·x + B·u | GetDerivatives / bare |")
+    print("|---|---|---|---|---|")
+    for model in models:
+        gd = criterion(cdir, "me_derivatives", f"fmi2GetDerivatives/{model}")
+        ev = criterion(cdir, "me_derivatives", f"evaluation/{model}")
+        bb = criterion(cdir, "me_derivatives", f"bare_ax_bu/{model}")
+        if not gd:
+            continue
+        cell = lambda x: f"{ns(x[0])} ({ns(x[1])})" if x else "–"
+        ratio = f"{gd[0] / bb[0]:.2f} ({gd[1] / bb[1]:.2f})" if bb else "–"
+        print(f"| {model} | {cell(gd)} | {cell(ev)} | {cell(bb)} | {ratio} |")
+
     print(f"\n{py['track']} track, {py['dof']} DOF: one step, Rust vs Python (best times)")
     print("| h | fmi2DoStep (Rust, C ABI) | scipy dlsim | × | numpy loop | × | fmpy FMU2Slave.doStep (our FMU) | × |")
     print("|---|---|---|---|---|---|---|---|")

@@ -163,6 +163,60 @@ fn bench_kernel(c: &mut Criterion) {
     g.finish();
 }
 
+/// Model Exchange: `fmi2GetDerivatives` alone, an integrator's evaluation
+/// (`fmi2SetTime` + `fmi2SetContinuousStates` + `fmi2GetDerivatives`), and the bare
+/// ẋ = A x + B u (nalgebra, preallocated) of the same state space, per track model.
+fn bench_derivatives(c: &mut Criterion) {
+    let nx = railvib::fmi2::variables::N_STATES;
+    let mut g = c.benchmark_group("me_derivatives");
+    g.throughput(Throughput::Elements(1));
+    for (code, track) in models() {
+        let model = Model::build(&Params::default(), track).unwrap();
+        let ss = StateSpace::new(&SecondOrder::assemble(&model));
+        let dof = ss.a.nrows() / 2;
+        let name = format!("{}-{dof}dof", track.name());
+        let vr = VR_INT + IntParam::TrackModel as u32;
+        let inst = c_abi::Instance::new_me("bench", GUID, &[(vr, code)]);
+        // SAFETY: a live instance; arrays of four.
+        let st = unsafe { fmi2SetReal(inst.0, ETA.as_ptr(), 4, U.as_ptr()) };
+        assert_eq!(st, fmi2Status::fmi2OK);
+        let mut x = vec![1e-4; nx];
+        let mut dx = vec![0.0; nx];
+        g.bench_function(BenchmarkId::new("fmi2GetDerivatives", &name), |b| {
+            b.iter(|| {
+                // SAFETY: a live instance in continuous-time mode; `dx` has nx entries.
+                let s = unsafe { fmi2GetDerivatives(inst.0, dx.as_mut_ptr(), nx) };
+                black_box(s);
+            })
+        });
+        let mut t = 0.0;
+        g.bench_function(BenchmarkId::new("evaluation", &name), |b| {
+            b.iter(|| {
+                t += 1e-6;
+                x[0] = t;
+                // SAFETY: as above; `x` has nx entries.
+                unsafe {
+                    fmi2SetTime(inst.0, t);
+                    fmi2SetContinuousStates(inst.0, x.as_ptr(), nx);
+                    black_box(fmi2GetDerivatives(inst.0, dx.as_mut_ptr(), nx));
+                }
+            })
+        });
+        assert!(dx.iter().all(|v| v.is_finite()));
+        let xs = DVector::from_element(2 * dof, 1e-4);
+        let u = DVector::from_row_slice(&U);
+        let mut d = DVector::zeros(2 * dof);
+        g.bench_function(BenchmarkId::new("bare_ax_bu", &name), |b| {
+            b.iter(|| {
+                ss.a.mul_to(black_box(&xs), &mut d);
+                d.gemv(1.0, &ss.b, black_box(&u), 1.0);
+                black_box(&d);
+            })
+        });
+    }
+    g.finish();
+}
+
 /// x ← Φx + Γ₀u + Γ₁u̇ with nalgebra's gemv, nothing allocated.
 #[inline(never)]
 fn bare_update(
@@ -186,6 +240,6 @@ criterion_group! {
         .sample_size(20)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(3));
-    targets = bench_dostep, bench_cosim_cycle, bench_bare, bench_kernel
+    targets = bench_dostep, bench_cosim_cycle, bench_bare, bench_kernel, bench_derivatives
 }
 criterion_main!(benches);
