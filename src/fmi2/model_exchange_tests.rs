@@ -146,15 +146,32 @@ fn call_sequence_and_arguments_are_checked() {
 }
 
 /// The derivatives, integrated by a fine RK4 (an independent integrator), reach the state and
-/// outputs of the exact Co-Simulation step under the same held inputs, on every track model.
+/// outputs of the exact Co-Simulation step under the same held inputs, on every track model
+/// and with the equipment rigidly and elastically mounted.
 #[test]
 fn derivatives_integrate_to_the_exact_co_simulation_step() {
     // Steps of some 10 µm: the wheel loads stay compressive on the stiff Hertz contact.
     let u = [1e-5, -0.5e-5, 0.2e-5, 0.8e-5];
     let rail = [0.3e-5, 0.0, -0.2e-5, 0.1e-5];
     let outs = output_vrs();
-    for track in 1..=5 {
+    let equipment = VR_INT + IntParam::Equipment as u32;
+    let bending = VR_INT + IntParam::BendingModes as u32;
+    // (track model, equipment, bending modes): every track, and the equipment mountings.
+    let variants = [
+        (1, 0, 1),
+        (2, 0, 1),
+        (3, 0, 2),
+        (4, 0, 2),
+        (5, 0, 1),
+        (2, 2, 2),
+        (1, 1, 2),
+    ];
+    for (track, eq, bm) in variants {
         let external = track == 5;
+        let ints = |f: &TestFmu| {
+            assert_eq!(f.set_int(equipment, eq), fmi2OK);
+            assert_eq!(f.set_int(bending, bm), fmi2OK);
+        };
         let set_inputs = |f: &TestFmu| {
             assert_eq!(f.set_real(&ETA, &u), fmi2OK);
             if external {
@@ -164,6 +181,7 @@ fn derivatives_integrate_to_the_exact_co_simulation_step() {
         // Co-Simulation: equilibrium at rest, then the inputs held for 50 ms.
         let cs = TestFmu::with_guid("cs", GUID);
         assert_eq!(cs.set_int(TRACK_MODEL, track), fmi2OK);
+        ints(&cs);
         cs.init();
         set_inputs(&cs);
         for k in 0..50 {
@@ -172,6 +190,7 @@ fn derivatives_integrate_to_the_exact_co_simulation_step() {
         let (_, want) = cs.get_real(&outs);
         // Model Exchange: the same from the same equilibrium.
         let me = vehicle_me(track);
+        ints(&me);
         me.me_init();
         let (_, mut x) = me.states(NX);
         let h = 2e-6;
@@ -193,7 +212,8 @@ fn derivatives_integrate_to_the_exact_co_simulation_step() {
             let err = (got[k] - want[k]).abs() / scale;
             assert!(
                 err < 1e-7,
-                "track {track}: {} = {} (ME, RK4) vs {} (CS exact): {err:.1e}",
+                "track {track}, equipment {eq}, {bm} bending modes: {} = {} (ME, RK4) vs {} \
+                 (CS exact): {err:.1e}",
                 variables().iter().find(|v| v.vr == *vr).unwrap().name,
                 got[k],
                 want[k]
