@@ -505,3 +505,120 @@ fn overflowing_states_are_refused() {
         fmi2Error
     );
 }
+
+/// RailBridge's `fmi2GetDirectionalDerivative` is exact: in Model Exchange each column equals
+/// the central difference of the derivatives and outputs (the model is nonlinear in
+/// `x_load`), and in initialisation mode ∂y₀/∂u₀ of the static equilibrium equals the
+/// difference of the initial outputs. Each row is compared relative to its largest entry.
+#[test]
+fn bridge_directional_derivatives_are_exact() {
+    use bridge::variables::{
+        variables as bvars, VarKind as BK, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
+    };
+    let table = bvars();
+    let name = |vr: u32| table.iter().find(|v| v.vr == vr).unwrap().name.clone();
+    let me_unknowns: Vec<u32> = table
+        .iter()
+        .filter(|v| match v.kind {
+            BK::Output(_) => true,
+            BK::ModalQdot(m) | BK::ModalAcc(m) => m < 12,
+            _ => false,
+        })
+        .map(|v| v.vr)
+        .collect();
+    let outputs: Vec<u32> = me_unknowns.iter().copied().filter(|&v| v < 100).collect();
+    let inputs: Vec<u32> = (0..4).flat_map(|j| [VR_FORCE + j, VR_X_LOAD + j]).collect();
+    let u = [1e5, 5.0, 8e4, 7.56, 0.0, -3.0, 6e4, 24.0];
+    // Steps of the central differences: 10 N for forces, 0.1 mm for positions, 1e-7 for states.
+    let step = |vr: u32| match vr {
+        v if v >= 100 => 1e-7,
+        v if v < VR_X_LOAD => 10.0,
+        _ => 1e-4,
+    };
+    // Jacobian (rows: unknowns) and differences; `perturb(k, d)` moves known k by d and
+    // returns the unknowns.
+    let check = |f: &TestFmu,
+                 unknowns: &[u32],
+                 knowns: &[u32],
+                 perturb: &dyn Fn(usize, f64) -> Vec<f64>,
+                 what: &str| {
+        let mut jac = vec![vec![0.0; knowns.len()]; unknowns.len()];
+        let mut fd = jac.clone();
+        for (k, &known) in knowns.iter().enumerate() {
+            let (s, col) = f.directional(unknowns, &[known], &[1.0]);
+            assert_eq!(s, fmi2OK, "{}", f.last_log());
+            let d = step(known);
+            let (a, b) = (perturb(k, d), perturb(k, -d));
+            perturb(k, 0.0);
+            for i in 0..unknowns.len() {
+                jac[i][k] = col[i];
+                fd[i][k] = (a[i] - b[i]) / (2.0 * d);
+            }
+        }
+        for (i, &vr) in unknowns.iter().enumerate() {
+            let scale = jac[i]
+                .iter()
+                .chain(&fd[i])
+                .fold(0.0f64, |m, v| m.max(v.abs()));
+            // A row that is 0 identically (the equilibrium's acceleration): the differences
+            // are rounding noise.
+            let floor = if jac[i].iter().all(|v| *v == 0.0) {
+                1e-9
+            } else {
+                0.0
+            };
+            for (k, &known) in knowns.iter().enumerate() {
+                assert!(
+                    (jac[i][k] - fd[i][k]).abs() <= 1e-6 * scale + floor,
+                    "{what}: d {} / d {}: {} (Jacobian) vs {} (difference), row scale {scale:e}",
+                    name(vr),
+                    name(known),
+                    jac[i][k],
+                    fd[i][k]
+                );
+            }
+        }
+    };
+    // Model Exchange, a deformed span, four loads (one off it).
+    let f = TestFmu::me_with_guid("bridge", bridge::GUID);
+    assert_eq!(f.set_real(&inputs, &u), fmi2OK);
+    f.me_init();
+    let (_, mut x) = f.states(200);
+    for i in 0..10 {
+        x[i] += 1e-4 * (1.0 + i as f64).sin();
+        x[100 + i] = 1e-3 * (i as f64).cos();
+    }
+    assert_eq!(f.set_states(&x), fmi2OK);
+    let states: Vec<u32> = (0..12).flat_map(|m| [VR_Q + m, VR_QDOT + m]).collect();
+    let knowns: Vec<u32> = states
+        .iter()
+        .copied()
+        .chain(inputs.iter().copied())
+        .collect();
+    let perturb = |k: usize, d: f64| {
+        let known = knowns[k];
+        if known >= 100 {
+            let slot = (known % 100) as usize + if known >= VR_QDOT { 100 } else { 0 };
+            let mut xp = x.clone();
+            xp[slot] += d;
+            assert_eq!(f.set_states(&xp), fmi2OK);
+        } else {
+            let mut up = u;
+            up[k - states.len()] += d;
+            assert_eq!(f.set_real(&inputs, &up), fmi2OK);
+        }
+        f.get_real(&me_unknowns).1
+    };
+    check(&f, &me_unknowns, &knowns, &perturb, "Model Exchange");
+    // Initialisation mode (Co-Simulation instance): the static equilibrium's outputs.
+    let cs = TestFmu::with_guid("bridge-cs", bridge::GUID);
+    cs.setup_enter();
+    assert_eq!(cs.set_real(&inputs, &u), fmi2OK);
+    let perturb = |k: usize, d: f64| {
+        let mut up = u;
+        up[k] += d;
+        assert_eq!(cs.set_real(&inputs, &up), fmi2OK);
+        cs.get_real(&outputs).1
+    };
+    check(&cs, &outputs, &inputs, &perturb, "initialisation");
+}

@@ -25,7 +25,7 @@ def test_both_fmus_declare_model_exchange(fmu_path):
         assert md.modelExchange is not None and md.coSimulation is not None
         assert md.numberOfContinuousStates == nx
         assert md.numberOfEventIndicators == nz
-        assert md.modelExchange.providesDirectionalDerivative == (path == fmu_path)
+        assert md.modelExchange.providesDirectionalDerivative and md.coSimulation.providesDirectionalDerivative
         # Every state derivative points at its state.
         for d in md.derivatives:
             assert d.variable.derivative is not None, d.variable.name

@@ -157,6 +157,127 @@ impl ContinuousTime for Instance {
     }
 }
 
+/// A known of the bridge's Jacobians.
+#[derive(Clone, Copy)]
+enum Known {
+    Q(usize),
+    Qdot(usize),
+    Force(usize),
+    X(usize),
+}
+
+impl Instance {
+    /// `fmi2GetDirectionalDerivative`: exact. Model Exchange after initialisation: the
+    /// Jacobians of the derivatives and outputs with respect to the states and inputs at the
+    /// current point (linear in the states; through the mode shapes at the loads' positions in
+    /// `x_load` and `force`). Initialisation mode: ∂y₀/∂u₀ of the static equilibrium
+    /// q = p/ω². Co-Simulation after initialisation: 0 (outputs are left limits).
+    pub(super) fn jacobian(
+        &mut self,
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
+    ) -> Res {
+        let me = self.core.continuous_outputs();
+        let init = self.core.state == MachineState::InitializationMode;
+        let mut ks = Vec::with_capacity(knowns.len());
+        for &vr in knowns {
+            let k = match self.vars.kind_of(vr) {
+                Some(VarKind::ModalQ(m)) if me => Known::Q(m),
+                Some(VarKind::ModalQdot(m)) if me => Known::Qdot(m),
+                Some(VarKind::Force(j)) => Known::Force(j),
+                Some(VarKind::XLoad(j)) => Known::X(j),
+                _ => {
+                    return Err(fail!(
+                        self.core,
+                        "fmi2GetDirectionalDerivative: known {} (value reference {vr}) is not an \
+                         input{}",
+                        self.vars.name(vr),
+                        if me { " or a continuous state" } else { "" }
+                    ))
+                }
+            };
+            ks.push(k);
+        }
+        for &vr in unknowns {
+            let ok = match self.vars.kind_of(vr) {
+                Some(VarKind::Output(_)) => true,
+                Some(VarKind::ModalQdot(_) | VarKind::ModalAcc(_)) => me,
+                _ => false,
+            };
+            if !ok {
+                return Err(fail!(
+                    self.core,
+                    "fmi2GetDirectionalDerivative: unknown {} (value reference {vr}) is not a Real \
+                     output{}",
+                    self.vars.name(vr),
+                    if me { " or a state derivative" } else { "" }
+                ));
+            }
+        }
+        dv_unknown.fill(0.0);
+        if !(me || init) {
+            return Ok(fmi2Status::fmi2OK);
+        }
+        if init {
+            self.initial_state(Func::GetDirectionalDerivative)?;
+        }
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(self.core.no_model(Func::GetDirectionalDerivative));
+        };
+        let b = &sim.bridge;
+        let n = b.n_modes();
+        let (zeta, mid) = (b.params().zeta, 0.5 * b.params().l);
+        let io = &self.io;
+        // dp[n] along the knowns' direction (the modal force is linear in `force` and moves
+        // with `x_load`: its rate for ẋ = dx is ∂p/∂x·dx).
+        let mut df = [0.0; N_LOADS];
+        let mut dx = [0.0; N_LOADS];
+        let mut dq = vec![0.0; 2 * n];
+        for (k, &d) in ks.iter().zip(dv_known) {
+            match *k {
+                Known::Q(m) if m < n => dq[2 * m] += d,
+                Known::Qdot(m) if m < n => dq[2 * m + 1] += d,
+                Known::Force(j) => df[j] += d,
+                Known::X(j) => dx[j] += d,
+                _ => {}
+            }
+        }
+        let (mut p0, mut dp) = (vec![0.0; n], vec![0.0; n]);
+        b.modal_force_and_rate(&io.x, &dx, &io.force, &df, &mut p0, &mut dp);
+        // The states' change: given (ME), or the equilibrium's q = p/ω² (initialisation).
+        if init {
+            for (m, &w) in b.omega().iter().enumerate() {
+                dq[2 * m] = dp[m] / (w * w);
+                dq[2 * m + 1] = 0.0;
+            }
+        }
+        // q̈'s change: ∂q̈ = ∂p − 2ζω ∂q̇ − ω² ∂q (0 at the equilibrium, identically).
+        let mut dacc = vec![0.0; 2 * n];
+        if !init {
+            for (m, &w) in b.omega().iter().enumerate() {
+                dacc[2 * m] = dp[m] - 2.0 * zeta * w * dq[2 * m + 1] - w * w * dq[2 * m];
+            }
+        }
+        for (&vr, out) in unknowns.iter().zip(dv_unknown.iter_mut()) {
+            *out = match self.vars.kind_of(vr) {
+                Some(VarKind::Output(i)) if (OUT_RAIL_Z..OUT_RAIL_Z + N_LOADS).contains(&i) => {
+                    let j = i - OUT_RAIL_Z;
+                    // z(x_j): the states' change at x_j, plus the slope times x_j's change.
+                    b.displacement(&dq, io.x[j]) + b.slope(&sim.q, io.x[j]) * dx[j]
+                }
+                Some(VarKind::Output(OUT_Z_MIDSPAN)) => b.displacement(&dq, mid),
+                Some(VarKind::Output(_)) => b.displacement(&dacc, mid),
+                Some(VarKind::ModalQdot(m)) if m < n => dq[2 * m + 1],
+                Some(VarKind::ModalAcc(m)) if m < n => dacc[2 * m],
+                _ => 0.0,
+            };
+        }
+        Ok(fmi2Status::fmi2OK)
+    }
+}
+
 /// The `<ModelStructure>` facts: the states in `<Derivatives>` order, no event indicators,
 /// and the dependencies (on the states: linear with fixed coefficients; on `x_load` and
 /// `force`: through the mode shapes at the loads' positions, "dependent").

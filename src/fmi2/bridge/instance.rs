@@ -838,17 +838,13 @@ impl Slave for Instance {
 
     fn directional_derivative(
         &mut self,
-        _unknowns: &[u32],
-        _knowns: &[u32],
-        _dv_known: &[f64],
-        _dv_unknown: &mut [f64],
+        unknowns: &[u32],
+        knowns: &[u32],
+        dv_known: &[f64],
+        dv_unknown: &mut [f64],
     ) -> Res {
         self.core.check(Func::GetDirectionalDerivative)?;
-        Err(fail!(
-            self.core,
-            "fmi2GetDirectionalDerivative: RailBridge does not provide directional derivatives \
-             (providesDirectionalDerivative = false)"
-        ))
+        self.jacobian(unknowns, knowns, dv_known, dv_unknown)
     }
 
     fn empty_state(&self) -> StateData {

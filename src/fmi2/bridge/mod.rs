@@ -61,7 +61,7 @@ pub const INFO: ModelInfo = ModelInfo {
         max_output_derivative_order: super::machine::MAX_OUTPUT_DERIVATIVE_ORDER,
         can_get_and_set_fmu_state: true,
         can_serialize_fmu_state: true,
-        provides_directional_derivative: false,
+        provides_directional_derivative: true,
     },
 };
 

@@ -357,10 +357,25 @@ fn bad_inputs_parameters_and_call_sequences_are_refused_with_the_name() {
             dv.as_mut_ptr(),
         )
     };
+    // Co-Simulation after initialisation: the outputs are left limits, ∂y/∂u = 0; a state is
+    // no known there.
+    assert_eq!(s, fmi2OK);
+    assert_eq!(dv, [0.0]);
+    let k = [VR_Q];
+    // SAFETY: one-element arrays.
+    let s = unsafe {
+        fmi2GetDirectionalDerivative(
+            f.0,
+            u.as_ptr(),
+            1,
+            k.as_ptr(),
+            1,
+            [1.0].as_ptr(),
+            dv.as_mut_ptr(),
+        )
+    };
     assert_eq!(s, fmi2Error);
-    assert!(f
-        .last_log()
-        .contains("providesDirectionalDerivative = false"));
+    assert!(f.last_log().contains("is not an input"), "{}", f.last_log());
     // An overflowing step (huge force) is refused and keeps the state.
     f.reset();
     f.init();
