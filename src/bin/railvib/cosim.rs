@@ -1,5 +1,9 @@
 //! `railvib cosim`: the vehicle FMU (external track, `track_model = 5`) coupled with the bridge
-//! FMU through the project's co-simulation master (`fmi_harness::cosim`).
+//! FMU through the project's co-simulation master (`fmi_harness::cosim`), or with
+//! `--interface me` through its Model-Exchange master (`fmi_harness::me`): both FMUs as one ODE
+//! system integrated by DOP853 at `--rtol`, the connections evaluated in causal order at every
+//! right-hand-side evaluation (no coupling error beyond the tolerance; `--step` is then only
+//! the output interval).
 //!
 //! Connections (per wheelset j): `vehicle.wheel_load[j] → bridge.force[j]`,
 //! `vehicle.x_wheelset[j] → bridge.x_load[j]`, `bridge.rail_z[j] → vehicle.rail_z[j]`.
@@ -14,6 +18,7 @@ use crate::plot::{Axis, Figure, LegendPos, Panel, Series};
 use fmi_harness::cosim::{
     cosimulate, Component, Connection, CosimOptions, CosimResult, Extrapolation, Scheme,
 };
+use fmi_harness::me::{me_simulate, MeOptions, MeStats};
 use fmi_harness::{Fmu, StartValue};
 use railvib::bridge::coupled::{monolithic_passage, Passage, PassageSpec};
 use railvib::bridge::BridgeParams;
@@ -108,6 +113,17 @@ pub struct Args {
     /// are accumulated (t ← t + h). Use with --scheme jacobi --extrapolation none.
     #[arg(long)]
     pub fmpy_compatible: bool,
+    /// Interface: cs (co-simulation, the schemes above) or me (Model Exchange: one ODE system
+    /// integrated by DOP853; --scheme, --order, --extrapolation and --output-derivatives do
+    /// not apply, --step is the output interval).
+    #[arg(long, default_value = "cs", value_parser = ["cs", "me"])]
+    pub interface: String,
+    /// Model Exchange: relative tolerance of DOP853.
+    #[arg(long, default_value_t = 1e-8)]
+    pub rtol: f64,
+    /// Model Exchange: absolute tolerance of every state (default: rtol × the state's nominal).
+    #[arg(long)]
+    pub atol: Option<f64>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -191,6 +207,18 @@ pub fn bridge_parameters(overrides: &[String]) -> Result<BridgeParams, String> {
 pub fn default_t_end(p: &Params, b: &BridgeParams, speed: f64, x_start: f64) -> f64 {
     let s = p.wheelset_positions();
     (b.l + (s[0] - s[3]) - x_start) / speed + 1.0
+}
+
+/// Errors against the monolithic reference: max error / reference peak of each series, and
+/// the relative error of the summary values.
+struct RefErrors {
+    z_midspan: f64,
+    acc_centre: f64,
+    acc_midspan: f64,
+    /// The largest of the four wheel loads' errors.
+    wheel_load: f64,
+    peak_deck_acceleration: f64,
+    min_wheel_load: f64,
 }
 
 /// What one coupled run needs besides the FMUs.
@@ -309,6 +337,42 @@ fn run_cosim(vehicle: &Fmu, bridge: &Fmu, s: &Setup) -> Result<CosimResult, Stri
     cosimulate(&components, &connections(), &s.options).map_err(with_log)
 }
 
+/// The passage with the Model-Exchange master: the same components, connections and
+/// recorded variables, output every `--step`.
+fn run_me(
+    vehicle: &Fmu,
+    bridge: &Fmu,
+    s: &Setup,
+    rtol: f64,
+    atol: Option<f64>,
+) -> Result<(CosimResult, MeStats), String> {
+    let components = [
+        Component {
+            name: "vehicle".into(),
+            fmu: vehicle,
+            parameters: vehicle_parameters(&s.params, s.speed, s.x_start),
+        },
+        Component {
+            name: "bridge".into(),
+            fmu: bridge,
+            parameters: bridge_fmu_parameters(&s.bridge),
+        },
+    ];
+    let options = MeOptions {
+        start_time: s.options.start_time,
+        stop_time: s.options.stop_time,
+        output_interval: s.options.step_size,
+        rtol,
+        atol,
+        outputs: s.options.outputs.clone(),
+        logging_on: s.options.logging_on,
+        echo_log: s.options.echo_log,
+        ..MeOptions::default()
+    };
+    let r = me_simulate(&components, &connections(), &options).map_err(with_log)?;
+    Ok((r.result, r.stats))
+}
+
 /// Reference substeps: the given number, else an RK4 step of at most 20 µs (the reference's
 /// own default, ωh ≤ 0.05 for the fastest mode of the default system).
 fn substeps(given: Option<usize>, h: f64) -> usize {
@@ -337,6 +401,19 @@ fn rel_error(a: &[f64], b: &[f64]) -> f64 {
     } else {
         err
     }
+}
+
+/// |a − b| / |b| (the absolute difference if b = 0).
+fn rel_diff(a: f64, b: f64) -> f64 {
+    if b != 0.0 {
+        (a - b).abs() / b.abs()
+    } else {
+        (a - b).abs()
+    }
+}
+
+fn min_of(y: impl Iterator<Item = f64>) -> f64 {
+    y.fold(f64::INFINITY, f64::min)
 }
 
 fn peak_abs(y: &[f64]) -> f64 {
@@ -512,7 +589,18 @@ pub fn run(a: Args) -> Result<(), String> {
     let vehicle =
         Fmu::open(&vehicle_path).map_err(|e| format!("{}: {e}", vehicle_path.display()))?;
     let bridge = Fmu::open(&bridge_path).map_err(|e| format!("{}: {e}", bridge_path.display()))?;
-    let res = run_cosim(&vehicle, &bridge, &setup)?;
+    let me = a.interface == "me";
+    if me && !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol < 1.0) {
+        return Err(format!("--rtol must be in (0, 1), got {}", a.rtol));
+    }
+    let started = std::time::Instant::now();
+    let (res, me_stats) = if me {
+        let (r, st) = run_me(&vehicle, &bridge, &setup, a.rtol, a.atol)?;
+        (r, Some(st))
+    } else {
+        (run_cosim(&vehicle, &bridge, &setup)?, None)
+    };
+    let wall = started.elapsed().as_secs_f64();
 
     let reference = if a.reference {
         Some(run_reference(
@@ -533,10 +621,28 @@ pub fn run(a: Args) -> Result<(), String> {
                     p.time[k], res.time[k]
                 ));
             }
-            Some((
-                rel_error(col(&res, "bridge.z_midspan")?, &p.z_midspan),
-                rel_error(col(&res, "vehicle.acc_centre")?, &p.acc_centre),
-            ))
+            let deck = col(&res, "bridge.acc_midspan")?;
+            let mut load_err = 0.0f64;
+            let mut min_load = f64::INFINITY;
+            for j in 0..4 {
+                let w = col(&res, &format!("vehicle.wheel_load[{}]", j + 1))?;
+                let r: Vec<f64> = p.wheel_load.iter().map(|l| l[j]).collect();
+                load_err = load_err.max(rel_error(w, &r));
+                min_load = min_load.min(min_of(w.iter().copied()));
+            }
+            let n = p.time.len().min(res.time.len());
+            let ref_min_load = min_of(p.wheel_load[..n].iter().flat_map(|l| l.iter().copied()));
+            Some(RefErrors {
+                z_midspan: rel_error(col(&res, "bridge.z_midspan")?, &p.z_midspan),
+                acc_centre: rel_error(col(&res, "vehicle.acc_centre")?, &p.acc_centre),
+                acc_midspan: rel_error(deck, &p.acc_midspan),
+                wheel_load: load_err,
+                peak_deck_acceleration: rel_diff(
+                    peak_abs(&deck[..n]),
+                    peak_abs(&p.acc_midspan[..n]),
+                ),
+                min_wheel_load: rel_diff(min_load, ref_min_load),
+            })
         }
         None => None,
     };
@@ -548,13 +654,25 @@ pub fn run(a: Args) -> Result<(), String> {
         Scheme::GaussSeidel => format!("{} ({})", scheme.name(), a.order),
         _ => scheme.name().to_string(),
     };
-    let title = format!(
-        "Vehicle–bridge, {} km/h: {}/{}, h = {} ms",
-        a.speed_kmh,
-        scheme_name,
-        extrapolation.name(),
-        a.step * 1e3
-    );
+    let title = if me {
+        format!(
+            "Vehicle–bridge, {} km/h: Model Exchange (DOP853, rtol = {:e}{}), output every {} ms",
+            a.speed_kmh,
+            a.rtol,
+            a.atol
+                .map(|t| format!(", atol = {t:e}"))
+                .unwrap_or_else(|| ", atol = rtol × nominal".into()),
+            a.step * 1e3
+        )
+    } else {
+        format!(
+            "Vehicle–bridge, {} km/h: {}/{}, h = {} ms",
+            a.speed_kmh,
+            scheme_name,
+            extrapolation.name(),
+            a.step * 1e3
+        )
+    };
     if let Some(path) = &a.plot {
         plot(
             &res,
@@ -596,6 +714,18 @@ pub fn run(a: Args) -> Result<(), String> {
     let mut o = String::new();
     if a.json {
         let v = json!({
+            "interface": a.interface,
+            "rtol": me.then_some(a.rtol),
+            "atol": if me { a.atol } else { None },
+            "wall_time_s": wall,
+            "me_stats": me_stats.as_ref().map(|st| json!({
+                "states": st.states,
+                "event_indicators": st.event_indicators,
+                "accepted_steps": st.accepted_steps,
+                "rejected_steps": st.rejected_steps,
+                "rhs_evaluations": st.rhs_evaluations,
+                "events": st.event_times.len(),
+            })),
             "speed_kmh": a.speed_kmh,
             "step": a.step,
             "scheme": scheme.name(),
@@ -616,7 +746,14 @@ pub fn run(a: Args) -> Result<(), String> {
             "axle_group_frequency_hz": f_axle_groups,
             "speed_parameter_alpha": alpha,
             "warnings": res.warnings.len(),
-            "reference": errors.map(|(ez, ea)| json!({"z_midspan_rel_error": ez, "acc_centre_rel_error": ea})),
+            "reference": errors.as_ref().map(|e| json!({
+                "z_midspan_rel_error": e.z_midspan,
+                "acc_centre_rel_error": e.acc_centre,
+                "acc_midspan_rel_error": e.acc_midspan,
+                "wheel_load_rel_error": e.wheel_load,
+                "peak_deck_acceleration_rel_error": e.peak_deck_acceleration,
+                "min_wheel_load_rel_error": e.min_wheel_load,
+            })),
         });
         outln!(
             o,
@@ -626,10 +763,11 @@ pub fn run(a: Args) -> Result<(), String> {
     } else {
         outln!(
             o,
-            "{title}\n{} + {}: {} steps to t = {:.4} s{}",
+            "{title}\n{} + {}: {} {} to t = {:.4} s{}",
             vehicle_path.display(),
             bridge_path.display(),
             res.time.len() - 1,
+            if me { "output points" } else { "steps" },
             t_end,
             if a.fmpy_compatible {
                 " (fmpy-compatible start)"
@@ -637,6 +775,19 @@ pub fn run(a: Args) -> Result<(), String> {
                 ""
             }
         );
+        if let Some(st) = &me_stats {
+            outln!(
+                o,
+                "DOP853: {} states, {} accepted / {} rejected steps, {} right-hand sides, {} \
+                 events; {:.3} s",
+                st.states,
+                st.accepted_steps,
+                st.rejected_steps,
+                st.rhs_evaluations,
+                st.event_times.len(),
+                wall
+            );
+        }
         outln!(
             o,
             "{:<40} {:>12}",
@@ -696,13 +847,32 @@ pub fn run(a: Args) -> Result<(), String> {
             "speed parameter α = V/v_cr",
             format!("{alpha:.4}")
         );
-        if let Some((ez, ea)) = errors {
+        if let Some(e) = &errors {
             outln!(
                 o,
                 "against the monolithic reference (max error / monolithic peak):"
             );
-            outln!(o, "{:<40} {:>12}", "  z_midspan", format!("{ez:.3e}"));
-            outln!(o, "{:<40} {:>12}", "  acc_centre", format!("{ea:.3e}"));
+            for (name, v) in [
+                ("  z_midspan", e.z_midspan),
+                ("  acc_centre", e.acc_centre),
+                ("  acc_midspan", e.acc_midspan),
+                ("  wheel_load (worst of 4)", e.wheel_load),
+            ] {
+                outln!(o, "{:<40} {:>12}", name, format!("{v:.3e}"));
+            }
+            outln!(o, "relative error of the summary values:");
+            outln!(
+                o,
+                "{:<40} {:>12}",
+                "  peak deck acceleration",
+                format!("{:.3e}", e.peak_deck_acceleration)
+            );
+            outln!(
+                o,
+                "{:<40} {:>12}",
+                "  min wheel load",
+                format!("{:.3e}", e.min_wheel_load)
+            );
         }
         if !res.warnings.is_empty() {
             outln!(

@@ -1,7 +1,14 @@
-//! `railvib simulate`: drives an FMU through the project's own importer (`fmi-harness`).
+//! `railvib simulate`: drives an FMU through the project's own importer (`fmi-harness`): as a
+//! Co-Simulation slave (`--interface cs`, the default), or as a Model-Exchange model integrated
+//! by the harness's DOP853 master (`--interface me`, inputs interpolated linearly and set at
+//! every right-hand-side evaluation, outputs every `--step`).
 
 use crate::common::{emit, outln};
-use fmi_harness::{simulate, Fmu, InputTable, SimulationOptions, StartValue};
+use fmi_harness::cosim::Component;
+use fmi_harness::me::{me_simulate, MeOptions};
+use fmi_harness::{
+    simulate, BaseType, Causality, Fmu, InputTable, SimulationOptions, SimulationResult, StartValue,
+};
 use railvib::ride::{comfort, welch};
 use serde_json::json;
 use std::path::PathBuf;
@@ -52,6 +59,135 @@ pub struct Args {
     /// Echo the FMU's log to stderr.
     #[arg(long)]
     pub log: bool,
+    /// Interface: cs (Co-Simulation: fmi2DoStep every --step) or me (Model Exchange: DOP853
+    /// over the FMU's derivatives, outputs every --step).
+    #[arg(long, default_value = "cs", value_parser = ["cs", "me"])]
+    pub interface: String,
+    /// Model Exchange: relative tolerance of DOP853.
+    #[arg(long, default_value_t = 1e-8)]
+    pub rtol: f64,
+    /// Model Exchange: absolute tolerance of every state (default: rtol × the state's nominal).
+    #[arg(long)]
+    pub atol: Option<f64>,
+}
+
+/// The component name of the FMU in the Model-Exchange master.
+const ME_NAME: &str = "fmu";
+
+/// `--interface me`: the FMU as the only component of the Model-Exchange master. Start values
+/// of inputs become constant input columns; the table's columns are interpolated linearly at
+/// every right-hand-side evaluation.
+fn run_me(
+    fmu: &Fmu,
+    a: &Args,
+    start_values: Vec<(String, StartValue)>,
+    inputs: Option<InputTable>,
+) -> Result<SimulationResult, String> {
+    let md = fmu.model_description();
+    let de = md.default_experiment.clone().unwrap_or_default();
+    let t0 = a.start_time.or(de.start_time).unwrap_or(0.0);
+    let stop = a
+        .stop_time
+        .or(de.stop_time)
+        .ok_or("no --stop-time and no DefaultExperiment stopTime")?;
+    let dt = a
+        .step
+        .or(de.step_size)
+        .ok_or("no --step and no DefaultExperiment stepSize")?;
+    let mut params = Vec::new();
+    let mut constant_inputs = Vec::new();
+    for (name, v) in start_values {
+        let is_input = md
+            .variable(&name)
+            .is_some_and(|var| var.causality == Causality::Input);
+        match (is_input, &v) {
+            (true, StartValue::Real(x)) => constant_inputs.push((name, *x)),
+            (true, StartValue::Integer(i)) => constant_inputs.push((name, f64::from(*i))),
+            (true, _) => {
+                return Err(format!(
+                    "--set {name}: with --interface me only Real inputs can be given"
+                ))
+            }
+            (false, _) => params.push((name, v)),
+        }
+    }
+    let table = if inputs.is_some() || !constant_inputs.is_empty() {
+        let (time, mut cols) = match &inputs {
+            Some(t) => (
+                t.time().to_vec(),
+                t.names()
+                    .iter()
+                    .map(|n| {
+                        let c = t.column(n).unwrap_or(&[]).to_vec();
+                        (format!("{ME_NAME}.{n}"), c)
+                    })
+                    .collect::<Vec<_>>(),
+            ),
+            None => (vec![t0, stop.max(t0 + dt)], Vec::new()),
+        };
+        for (name, x) in &constant_inputs {
+            let full = format!("{ME_NAME}.{name}");
+            cols.retain(|(n, _)| *n != full);
+            cols.push((full, vec![*x; time.len()]));
+        }
+        Some(InputTable::new(time, cols).map_err(|e| e.to_string())?)
+    } else {
+        None
+    };
+    let outputs: Vec<String> = if a.outputs.is_empty() {
+        md.outputs()
+            .filter(|v| v.base_type() != BaseType::String)
+            .map(|v| v.name.clone())
+            .collect()
+    } else {
+        a.outputs.clone()
+    };
+    let component = Component {
+        name: ME_NAME.into(),
+        fmu,
+        parameters: params,
+    };
+    let options = MeOptions {
+        start_time: t0,
+        stop_time: stop,
+        output_interval: dt,
+        rtol: a.rtol,
+        atol: a.atol,
+        outputs: outputs.iter().map(|n| format!("{ME_NAME}.{n}")).collect(),
+        inputs: table,
+        logging_on: a.log,
+        echo_log: a.log,
+        ..MeOptions::default()
+    };
+    let r = me_simulate(&[component], &[], &options).map_err(describe)?;
+    let log = r
+        .result
+        .logs
+        .into_iter()
+        .next()
+        .map(|(_, l)| l)
+        .unwrap_or_default();
+    Ok(SimulationResult {
+        time: r.result.time,
+        names: outputs,
+        columns: r.result.columns,
+        log,
+    })
+}
+
+/// A harness error with the FMU log it carries.
+fn describe(e: fmi_harness::HarnessError) -> String {
+    let log: Vec<String> = e
+        .log()
+        .unwrap_or(&[])
+        .iter()
+        .map(|r| format!("  [{}] {}", r.category, r.message))
+        .collect();
+    if log.is_empty() {
+        e.to_string()
+    } else {
+        format!("{e}\nFMU log:\n{}", log.join("\n"))
+    }
 }
 
 /// Runs the FMU; returns the result for callers that plot it.
@@ -73,6 +209,9 @@ pub fn run_simulation(a: &Args) -> Result<fmi_harness::SimulationResult, String>
         Some(p) => Some(InputTable::read_csv(p).map_err(|e| format!("{}: {e}", p.display()))?),
         None => None,
     };
+    if a.interface == "me" {
+        return run_me(&fmu, a, start_values, inputs);
+    }
     let opts = SimulationOptions {
         start_time: a.start_time,
         stop_time: a.stop_time,
@@ -86,19 +225,7 @@ pub fn run_simulation(a: &Args) -> Result<fmi_harness::SimulationResult, String>
         echo_log: a.log,
         ..Default::default()
     };
-    simulate(&fmu, &opts).map_err(|e| {
-        let log: Vec<String> = e
-            .log()
-            .unwrap_or(&[])
-            .iter()
-            .map(|r| format!("  [{}] {}", r.category, r.message))
-            .collect();
-        if log.is_empty() {
-            e.to_string()
-        } else {
-            format!("{e}\nFMU log:\n{}", log.join("\n"))
-        }
-    })
+    simulate(&fmu, &opts).map_err(describe)
 }
 
 /// RMS and Sperling Wz of one series after `settle` seconds (Welch PSD, Sperling's B(f)).

@@ -295,7 +295,7 @@ impl CosimResult {
 // ---- resolution ------------------------------------------------------------
 
 /// Splits `"component.variable"` at the first dot.
-fn split_name(full: &str) -> Result<(&str, &str), HarnessError> {
+pub(crate) fn split_name(full: &str) -> Result<(&str, &str), HarnessError> {
     match full.split_once('.') {
         Some((c, v)) if !c.is_empty() && !v.is_empty() => Ok((c, v)),
         _ => Err(HarnessError::InvalidArgument(format!(
@@ -305,7 +305,7 @@ fn split_name(full: &str) -> Result<(&str, &str), HarnessError> {
 }
 
 /// Finds `"component.variable"` among the components' model descriptions.
-fn resolve<'m>(
+pub(crate) fn resolve<'m>(
     names: &[&str],
     mds: &[&'m ModelDescription],
     full: &str,
@@ -600,13 +600,36 @@ fn time_grid(o: &CosimOptions) -> Result<(Vec<f64>, Vec<f64>), HarnessError> {
 // ---- FMI -------------------------------------------------------------------
 
 /// An instance with the component name, for error messages.
-struct Live {
-    inst: Instance,
-    name: String,
+pub(crate) struct Live {
+    pub(crate) inst: Instance,
+    pub(crate) name: String,
 }
 
 impl Live {
-    fn ok(&self, function: &'static str, s: Status) -> Result<bool, HarnessError> {
+    /// Adds a record naming the component to the log of an `fmi2*` error.
+    pub(crate) fn annotate(&self, e: HarnessError) -> HarnessError {
+        match e {
+            HarnessError::Fmi {
+                function,
+                status,
+                mut log,
+            } => {
+                log.push(LogRecord {
+                    status,
+                    category: HARNESS_CATEGORY.to_string(),
+                    message: format!("{function} of component {:?}", self.name),
+                });
+                HarnessError::Fmi {
+                    function,
+                    status,
+                    log,
+                }
+            }
+            other => other,
+        }
+    }
+
+    pub(crate) fn ok(&self, function: &'static str, s: Status) -> Result<bool, HarnessError> {
         if s.is_success() {
             return Ok(s == Status::Warning);
         }
@@ -666,7 +689,11 @@ impl Slave for Live {
 }
 
 /// Checks that a start value fits the variable's type and may be set before initialisation.
-fn check_parameter(full: &str, v: &ScalarVariable, value: &StartValue) -> Result<(), HarnessError> {
+pub(crate) fn check_parameter(
+    full: &str,
+    v: &ScalarVariable,
+    value: &StartValue,
+) -> Result<(), HarnessError> {
     let type_ok = matches!(
         (v.base_type(), value),
         (BaseType::Real, StartValue::Real(_) | StartValue::Integer(_))
@@ -692,7 +719,11 @@ fn check_parameter(full: &str, v: &ScalarVariable, value: &StartValue) -> Result
     Ok(())
 }
 
-fn set_parameter(live: &Live, v: &ScalarVariable, value: &StartValue) -> Result<(), HarnessError> {
+pub(crate) fn set_parameter(
+    live: &Live,
+    v: &ScalarVariable,
+    value: &StartValue,
+) -> Result<(), HarnessError> {
     let vr = [v.value_reference];
     let (f, s) = match value {
         StartValue::Real(x) => ("fmi2SetReal", live.inst.set_real(&vr, &[*x])),
@@ -708,18 +739,19 @@ fn set_parameter(live: &Live, v: &ScalarVariable, value: &StartValue) -> Result<
 
 /// The recorded variables of one component, by type.
 #[derive(Default)]
-struct RecordGroup {
-    real: (Vec<u32>, Vec<usize>),
-    integer: (Vec<u32>, Vec<usize>),
-    boolean: (Vec<u32>, Vec<usize>),
+pub(crate) struct RecordGroup {
+    pub(crate) real: (Vec<u32>, Vec<usize>),
+    pub(crate) integer: (Vec<u32>, Vec<usize>),
+    pub(crate) boolean: (Vec<u32>, Vec<usize>),
 }
 
-fn record(
-    lives: &[Live],
+pub(crate) fn record<L: std::borrow::Borrow<Live>>(
+    lives: &[L],
     groups: &[RecordGroup],
     columns: &mut [Vec<f64>],
 ) -> Result<(), HarnessError> {
     for (live, g) in lives.iter().zip(groups) {
+        let live: &Live = live.borrow();
         if !g.real.0.is_empty() {
             let mut v = vec![0.0; g.real.0.len()];
             live.ok("fmi2GetReal", live.inst.get_real_into(&g.real.0, &mut v))?;

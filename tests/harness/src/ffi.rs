@@ -248,7 +248,104 @@ pub type Fmi2GetBooleanStatus =
 pub type Fmi2GetStringStatus =
     unsafe extern "C" fn(Fmi2Component, Fmi2StatusKindRaw, *mut Fmi2String) -> Fmi2StatusRaw;
 
-/// All FMI 2.0 common and co-simulation functions, resolved from the FMU's
+// ---- fmi2FunctionTypes.h: model-exchange functions ------------------------
+
+/// `fmi2EventInfo`, laid out exactly as in `fmi2FunctionTypes.h`: five `fmi2Boolean` (C `int`)
+/// then an `fmi2Real`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Fmi2EventInfo {
+    /// `newDiscreteStatesNeeded`: call `fmi2NewDiscreteStates` again.
+    pub new_discrete_states_needed: Fmi2Boolean,
+    /// `terminateSimulation`: the FMU asks to end the simulation.
+    pub terminate_simulation: Fmi2Boolean,
+    /// `nominalsOfContinuousStatesChanged`.
+    pub nominals_of_continuous_states_changed: Fmi2Boolean,
+    /// `valuesOfContinuousStatesChanged`: the states were re-initialised at the event.
+    pub values_of_continuous_states_changed: Fmi2Boolean,
+    /// `nextEventTimeDefined`: `next_event_time` is a time event.
+    pub next_event_time_defined: Fmi2Boolean,
+    /// `nextEventTime`.
+    pub next_event_time: Fmi2Real,
+}
+
+/// `fmi2SetTime`.
+pub type Fmi2SetTime = unsafe extern "C" fn(Fmi2Component, Fmi2Real) -> Fmi2StatusRaw;
+/// `fmi2SetContinuousStates`.
+pub type Fmi2SetContinuousStates =
+    unsafe extern "C" fn(Fmi2Component, *const Fmi2Real, usize) -> Fmi2StatusRaw;
+/// `fmi2GetContinuousStates`, `fmi2GetDerivatives`, `fmi2GetNominalsOfContinuousStates` and
+/// `fmi2GetEventIndicators` (all `(fmi2Component, fmi2Real[], size_t)`).
+pub type Fmi2GetRealVector =
+    unsafe extern "C" fn(Fmi2Component, *mut Fmi2Real, usize) -> Fmi2StatusRaw;
+/// `fmi2NewDiscreteStates`.
+pub type Fmi2NewDiscreteStates =
+    unsafe extern "C" fn(Fmi2Component, *mut Fmi2EventInfo) -> Fmi2StatusRaw;
+/// `fmi2CompletedIntegratorStep`.
+pub type Fmi2CompletedIntegratorStep = unsafe extern "C" fn(
+    Fmi2Component,
+    Fmi2Boolean,
+    *mut Fmi2Boolean,
+    *mut Fmi2Boolean,
+) -> Fmi2StatusRaw;
+
+/// The ten FMI 2.0 model-exchange functions, resolved from the FMU's shared library (present
+/// only if the binary exports all of them; see [`Fmi2Functions::model_exchange`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Fmi2MeFunctions {
+    /// `fmi2EnterEventMode`
+    pub enter_event_mode: Fmi2ComponentFn,
+    /// `fmi2NewDiscreteStates`
+    pub new_discrete_states: Fmi2NewDiscreteStates,
+    /// `fmi2EnterContinuousTimeMode`
+    pub enter_continuous_time_mode: Fmi2ComponentFn,
+    /// `fmi2CompletedIntegratorStep`
+    pub completed_integrator_step: Fmi2CompletedIntegratorStep,
+    /// `fmi2SetTime`
+    pub set_time: Fmi2SetTime,
+    /// `fmi2SetContinuousStates`
+    pub set_continuous_states: Fmi2SetContinuousStates,
+    /// `fmi2GetDerivatives`
+    pub get_derivatives: Fmi2GetRealVector,
+    /// `fmi2GetEventIndicators`
+    pub get_event_indicators: Fmi2GetRealVector,
+    /// `fmi2GetContinuousStates`
+    pub get_continuous_states: Fmi2GetRealVector,
+    /// `fmi2GetNominalsOfContinuousStates`
+    pub get_nominals_of_continuous_states: Fmi2GetRealVector,
+}
+
+impl Fmi2MeFunctions {
+    /// Resolves the model-exchange functions from `lib`; the first missing symbol's name on
+    /// failure.
+    ///
+    /// # Safety
+    /// As [`Fmi2Functions::load`].
+    pub(crate) unsafe fn load(lib: &Library) -> Result<Self, (&'static str, libloading::Error)> {
+        // SAFETY (all calls below): forwarded from this function's contract; each type alias
+        // matches the fmi2FunctionTypes.h prototype of the symbol it is resolved for.
+        unsafe {
+            Ok(Fmi2MeFunctions {
+                enter_event_mode: resolve(lib, "fmi2EnterEventMode")?,
+                new_discrete_states: resolve(lib, "fmi2NewDiscreteStates")?,
+                enter_continuous_time_mode: resolve(lib, "fmi2EnterContinuousTimeMode")?,
+                completed_integrator_step: resolve(lib, "fmi2CompletedIntegratorStep")?,
+                set_time: resolve(lib, "fmi2SetTime")?,
+                set_continuous_states: resolve(lib, "fmi2SetContinuousStates")?,
+                get_derivatives: resolve(lib, "fmi2GetDerivatives")?,
+                get_event_indicators: resolve(lib, "fmi2GetEventIndicators")?,
+                get_continuous_states: resolve(lib, "fmi2GetContinuousStates")?,
+                get_nominals_of_continuous_states: resolve(
+                    lib,
+                    "fmi2GetNominalsOfContinuousStates",
+                )?,
+            })
+        }
+    }
+}
+
+/// All FMI 2.0 common and co-simulation functions (and the model-exchange ones where
+/// exported), resolved from the FMU's
 /// shared library.
 ///
 /// The pointers are only valid while the [`Library`] they were resolved from
@@ -325,6 +422,9 @@ pub struct Fmi2Functions {
     pub get_boolean_status: Fmi2GetBooleanStatus,
     /// `fmi2GetStringStatus`
     pub get_string_status: Fmi2GetStringStatus,
+    /// The model-exchange functions, `None` if the binary does not export all ten (an FMU
+    /// without them still loads for Co-Simulation).
+    pub model_exchange: Option<Fmi2MeFunctions>,
 }
 
 /// Resolves one symbol and copies the function pointer out of it.
@@ -393,6 +493,7 @@ impl Fmi2Functions {
                 get_integer_status: resolve(lib, "fmi2GetIntegerStatus")?,
                 get_boolean_status: resolve(lib, "fmi2GetBooleanStatus")?,
                 get_string_status: resolve(lib, "fmi2GetStringStatus")?,
+                model_exchange: Fmi2MeFunctions::load(lib).ok(),
             })
         }
     }

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use libloading::Library;
 
 use crate::ffi::Fmi2Functions;
-use crate::instance::Instance;
+use crate::instance::{Instance, Interface};
 use crate::model_description::ModelDescription;
 use crate::HarnessError;
 
@@ -159,13 +159,23 @@ impl Fmu {
         // other function is called); the table is stored next to the library
         // in `FmuInner`, which keeps the library loaded as long as the table
         // is reachable.
-        let functions = unsafe { Fmi2Functions::load(&library) }.map_err(|(name, source)| {
-            HarnessError::MissingSymbol {
-                name,
-                path: library_path.clone(),
-                source,
-            }
-        })?;
+        let mut functions =
+            unsafe { Fmi2Functions::load(&library) }.map_err(|(name, source)| {
+                HarnessError::MissingSymbol {
+                    name,
+                    path: library_path.clone(),
+                    source,
+                }
+            })?;
+        // The model-exchange functions are those of this binary only if <ModelExchange> names
+        // the same one (FMI 2.0 allows a separate binary per interface; not supported here).
+        if model_description
+            .model_exchange
+            .as_ref()
+            .is_none_or(|me| me.model_identifier != *id)
+        {
+            functions.model_exchange = None;
+        }
         // SAFETY: both functions take no arguments and return a pointer to a
         // static NUL-terminated string (FMI 2.0 §2.1.4); NULL is handled.
         let (types_platform, version) = unsafe {
@@ -262,6 +272,7 @@ impl Fmu {
             &guid,
             logging_on,
             false,
+            Interface::CoSimulation,
         )
     }
 
@@ -279,6 +290,7 @@ impl Fmu {
             guid,
             logging_on,
             false,
+            Interface::CoSimulation,
         )
     }
 
@@ -296,7 +308,49 @@ impl Fmu {
             &guid,
             logging_on,
             true,
+            Interface::CoSimulation,
         )
+    }
+}
+
+impl Fmu {
+    /// Instantiates the FMU for Model Exchange (`fmuType` = fmi2ModelExchange) with the GUID
+    /// from `modelDescription.xml`; the FMU must have a `<ModelExchange>` element and its
+    /// binary the ten model-exchange functions (else [`HarnessError::Unsupported`]). The
+    /// model-exchange calls are the `Instance` methods `set_time`, `set_continuous_states`,
+    /// `get_derivatives`, `get_event_indicators`, `enter_event_mode`, `new_discrete_states`, ….
+    pub fn instantiate_me(
+        &self,
+        instance_name: &str,
+        logging_on: bool,
+    ) -> Result<Instance, HarnessError> {
+        self.instantiate_me_with(instance_name, logging_on, false)
+    }
+
+    /// Like [`Fmu::instantiate_me`]; with `echo`, every log record is also written to stderr
+    /// as it arrives.
+    pub fn instantiate_me_with(
+        &self,
+        instance_name: &str,
+        logging_on: bool,
+        echo: bool,
+    ) -> Result<Instance, HarnessError> {
+        let guid = self.inner.model_description.guid.clone();
+        Instance::new(
+            Arc::clone(&self.inner),
+            instance_name,
+            &guid,
+            logging_on,
+            echo,
+            Interface::ModelExchange,
+        )
+    }
+
+    /// Whether the FMU can be instantiated for Model Exchange (a `<ModelExchange>` element and
+    /// the model-exchange functions in the binary).
+    pub fn supports_model_exchange(&self) -> bool {
+        self.inner.model_description.model_exchange.is_some()
+            && self.inner.functions.model_exchange.is_some()
     }
 }
 

@@ -20,12 +20,25 @@ use std::sync::Arc;
 
 use crate::ffi::{
     self, Fmi2Boolean, Fmi2CallbackFunctions, Fmi2Component, Fmi2FmuState, Fmi2Functions,
-    Fmi2StatusRaw, Fmi2String, FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_TRUE,
+    Fmi2StatusRaw, Fmi2String, FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_MODEL_EXCHANGE, FMI2_TRUE,
 };
 use crate::fmu::FmuInner;
 use crate::log::{LogEnv, LogRecord, HARNESS_CATEGORY};
 use crate::model_description::{CoSimulation, ModelDescription};
 use crate::HarnessError;
+
+#[path = "instance_me.rs"]
+mod me;
+pub use me::EventInfo;
+
+/// The interface an instance is created for (the `fmuType` argument of `fmi2Instantiate`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Interface {
+    /// `fmi2ModelExchange` (0).
+    ModelExchange,
+    /// `fmi2CoSimulation` (1).
+    CoSimulation,
+}
 
 /// `fmi2Status`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -106,7 +119,9 @@ pub struct RawInstance<'a> {
     pub component: Fmi2Component,
 }
 
-/// One FMU instance created by `fmi2Instantiate(…, fmi2CoSimulation, …)`.
+/// One FMU instance created by `fmi2Instantiate(…, fmi2CoSimulation, …)` or, with
+/// [`crate::Fmu::instantiate_me`], `fmi2Instantiate(…, fmi2ModelExchange, …)` (see
+/// [`Instance::interface`]).
 ///
 /// Callbacks passed to the FMU: a logger (C shim → per-instance log),
 /// `calloc`/`free` as memory functions, no `stepFinished` (asynchronous
@@ -119,6 +134,7 @@ pub struct RawInstance<'a> {
 pub struct Instance {
     component: NonNull<c_void>,
     fmu: Arc<FmuInner>,
+    interface: Interface,
     name: String,
     // Not a Box: the FMU holds raw pointers into these for the whole life of
     // the instance, so they must not be asserted unique while it runs.
@@ -160,11 +176,24 @@ impl Instance {
         guid: &str,
         logging_on: bool,
         echo: bool,
+        interface: Interface,
     ) -> Result<Instance, HarnessError> {
-        let once = fmu
-            .model_description
-            .co_simulation()?
-            .can_be_instantiated_only_once_per_process;
+        let md = &fmu.model_description;
+        let once = match interface {
+            Interface::CoSimulation => {
+                md.co_simulation()?
+                    .can_be_instantiated_only_once_per_process
+            }
+            Interface::ModelExchange => {
+                if fmu.functions.model_exchange.is_none() {
+                    return Err(HarnessError::Unsupported(
+                        "Model Exchange (the binary does not export the fmi2 model-exchange functions)",
+                    ));
+                }
+                md.model_exchange()?
+                    .can_be_instantiated_only_once_per_process
+            }
+        };
         let c_name = cstring("instance name", instance_name)?;
         let c_guid = cstring("GUID", guid)?;
         let c_uri = cstring("resource URI", &fmu.resource_uri)?;
@@ -199,7 +228,10 @@ impl Instance {
         let component = unsafe {
             (fmu.functions.instantiate)(
                 c_name.as_ptr(),
-                FMI2_CO_SIMULATION,
+                match interface {
+                    Interface::CoSimulation => FMI2_CO_SIMULATION,
+                    Interface::ModelExchange => FMI2_MODEL_EXCHANGE,
+                },
                 c_guid.as_ptr(),
                 c_uri.as_ptr(),
                 callbacks.as_ptr(),
@@ -214,6 +246,7 @@ impl Instance {
         Ok(Instance {
             component,
             fmu,
+            interface,
             name: instance_name.to_string(),
             log,
             _callbacks: callbacks,
@@ -250,6 +283,19 @@ impl Instance {
             .co_simulation
             .as_ref()
             .unwrap_or(&NONE)
+    }
+
+    /// A capability flag of the interface this instance was created for.
+    fn capability(
+        &self,
+        cs: fn(&CoSimulation) -> bool,
+        me: fn(&crate::model_description::ModelExchange) -> bool,
+    ) -> bool {
+        let md = &self.fmu.model_description;
+        match self.interface {
+            Interface::CoSimulation => md.co_simulation.as_ref().is_some_and(cs),
+            Interface::ModelExchange => md.model_exchange.as_ref().is_some_and(me),
+        }
     }
 
     /// Appends a record with the harness's own category to the log.
@@ -760,7 +806,13 @@ impl Instance {
     /// when dropped.
     pub fn get_fmu_state(&self) -> Result<FmuState<'_>, HarnessError> {
         const F: &str = "fmi2GetFMUstate";
-        self.require(self.cs().can_get_and_set_fmu_state, "canGetAndSetFMUstate")?;
+        self.require(
+            self.capability(
+                |c| c.can_get_and_set_fmu_state,
+                |m| m.can_get_and_set_fmu_state,
+            ),
+            "canGetAndSetFMUstate",
+        )?;
         let mut state = FmuState {
             instance: self,
             ptr: ptr::null_mut(),
@@ -805,7 +857,10 @@ impl Instance {
     /// `fmi2SerializedFMUstateSize` + `fmi2SerializeFMUstate` (requires
     /// `canSerializeFMUstate`).
     pub fn serialize_fmu_state(&self, state: &FmuState<'_>) -> Result<Vec<u8>, HarnessError> {
-        self.require(self.cs().can_serialize_fmu_state, "canSerializeFMUstate")?;
+        self.require(
+            self.capability(|c| c.can_serialize_fmu_state, |m| m.can_serialize_fmu_state),
+            "canSerializeFMUstate",
+        )?;
         if !ptr::eq(state.instance, self) {
             return Err(HarnessError::InvalidArgument(
                 "the FMU state belongs to another instance".into(),
@@ -838,7 +893,10 @@ impl Instance {
     /// `canSerializeFMUstate`).
     pub fn deserialize_fmu_state(&self, bytes: &[u8]) -> Result<FmuState<'_>, HarnessError> {
         const F: &str = "fmi2DeSerializeFMUstate";
-        self.require(self.cs().can_serialize_fmu_state, "canSerializeFMUstate")?;
+        self.require(
+            self.capability(|c| c.can_serialize_fmu_state, |m| m.can_serialize_fmu_state),
+            "canSerializeFMUstate",
+        )?;
         let mut state = FmuState {
             instance: self,
             ptr: ptr::null_mut(),
@@ -873,7 +931,10 @@ impl Instance {
     ) -> Result<Vec<f64>, HarnessError> {
         const F: &str = "fmi2GetDirectionalDerivative";
         self.require(
-            self.cs().provides_directional_derivative,
+            self.capability(
+                |c| c.provides_directional_derivative,
+                |m| m.provides_directional_derivative,
+            ),
             "providesDirectionalDerivative",
         )?;
         if dv_known.len() != known_vrs.len() {

@@ -1,4 +1,4 @@
-//! `fmi-harness`: a small, careful FMI 2.0 **Co-Simulation** importer.
+//! `fmi-harness`: a small, careful FMI 2.0 **Co-Simulation** and **Model Exchange** importer.
 //!
 //! It is written against the FMI 2.0 standard (`fmi2FunctionTypes.h`,
 //! `fmi2TypesPlatform.h`, `fmi2ModelDescription.xsd`) and used by railvib's
@@ -15,6 +15,10 @@
 //! # Ok(()) }
 //! ```
 //!
+//! Model Exchange: [`Fmu::instantiate_me`] and the ME methods of [`Instance`]
+//! (`set_time`, `set_continuous_states`, `get_derivatives`, `new_discrete_states`, …), and
+//! [`me::me_simulate`], a master that integrates several ME FMUs as one ODE system.
+//!
 //! Lower-level access goes through [`Fmu::instantiate`] and the
 //! [`Instance`] methods, which wrap each `fmi2*` function; [`Instance::raw`]
 //! exposes the raw function table for negative tests.
@@ -29,6 +33,7 @@ mod fmu;
 mod input;
 mod instance;
 mod log;
+pub mod me;
 pub mod model_description;
 mod simulate;
 mod uri;
@@ -38,10 +43,10 @@ use std::path::PathBuf;
 
 pub use fmu::{platform_folder, shared_library_extension, Fmu};
 pub use input::InputTable;
-pub use instance::{FmuState, Instance, RawInstance, Status, StatusKind};
+pub use instance::{EventInfo, FmuState, Instance, Interface, RawInstance, Status, StatusKind};
 pub use log::LogRecord;
 pub use model_description::{
-    BaseType, Causality, CoSimulation, DefaultExperiment, Initial, ModelDescription,
+    BaseType, Causality, CoSimulation, DefaultExperiment, Initial, ModelDescription, ModelExchange,
     ScalarVariable, Unknown, Variability, VariableKind,
 };
 pub use simulate::{

@@ -48,6 +48,9 @@ pub struct ModelDescription {
     /// `<CoSimulation>` (None if the FMU is Model-Exchange only).
     #[serde(rename = "CoSimulation", default)]
     pub co_simulation: Option<CoSimulation>,
+    /// `<ModelExchange>`, if the FMU supports Model Exchange.
+    #[serde(rename = "ModelExchange", default)]
+    pub model_exchange: Option<ModelExchange>,
     /// `<UnitDefinitions>`.
     #[serde(rename = "UnitDefinitions", default)]
     pub unit_definitions: UnitDefinitions,
@@ -102,6 +105,35 @@ pub struct CoSimulation {
     /// `canRunAsynchronuously` (sic, spelled as in the standard).
     #[serde(rename = "@canRunAsynchronuously", default)]
     pub can_run_asynchronuously: bool,
+    /// `canBeInstantiatedOnlyOncePerProcess`.
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
+    pub can_be_instantiated_only_once_per_process: bool,
+    /// `canNotUseMemoryManagementFunctions`.
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default)]
+    pub can_not_use_memory_management_functions: bool,
+    /// `canGetAndSetFMUstate`.
+    #[serde(rename = "@canGetAndSetFMUstate", default)]
+    pub can_get_and_set_fmu_state: bool,
+    /// `canSerializeFMUstate`.
+    #[serde(rename = "@canSerializeFMUstate", default)]
+    pub can_serialize_fmu_state: bool,
+    /// `providesDirectionalDerivative`.
+    #[serde(rename = "@providesDirectionalDerivative", default)]
+    pub provides_directional_derivative: bool,
+}
+
+/// `<ModelExchange>` capability flags.
+#[derive(Debug, Clone, Default, Deserialize)]
+pub struct ModelExchange {
+    /// `modelIdentifier` (the binary's file name without extension).
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    /// `needsExecutionTool`.
+    #[serde(rename = "@needsExecutionTool", default)]
+    pub needs_execution_tool: bool,
+    /// `completedIntegratorStepNotNeeded`.
+    #[serde(rename = "@completedIntegratorStepNotNeeded", default)]
+    pub completed_integrator_step_not_needed: bool,
     /// `canBeInstantiatedOnlyOncePerProcess`.
     #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default)]
     pub can_be_instantiated_only_once_per_process: bool,
@@ -826,6 +858,41 @@ impl ModelDescription {
     /// The `<Unit>` named `name`.
     pub fn unit(&self, name: &str) -> Option<&Unit> {
         self.unit_definitions.units.iter().find(|u| u.name == name)
+    }
+
+    /// The `<ModelExchange>` element or [`HarnessError::Unsupported`].
+    pub fn model_exchange(&self) -> Result<&ModelExchange, HarnessError> {
+        self.model_exchange
+            .as_ref()
+            .ok_or(HarnessError::Unsupported(
+                "Model Exchange (no <ModelExchange> element)",
+            ))
+    }
+
+    /// `numberOfEventIndicators` (0 if absent).
+    pub fn event_indicator_count(&self) -> usize {
+        self.number_of_event_indicators.unwrap_or(0) as usize
+    }
+
+    /// The continuous states in `<Derivatives>` order: for each derivative, the 1-based index
+    /// of the state variable it is the `derivative` of (the order of the state vector of
+    /// `fmi2GetContinuousStates`).
+    pub fn state_indices(&self) -> Result<Vec<u32>, HarnessError> {
+        self.model_structure
+            .derivatives
+            .iter()
+            .map(|u| {
+                self.variable_by_index(u.index)
+                    .and_then(|v| v.real())
+                    .and_then(|r| r.derivative)
+                    .ok_or_else(|| {
+                        HarnessError::ModelDescription(format!(
+                            "<Derivatives>: variable {} is not a Real with a derivative attribute",
+                            u.index
+                        ))
+                    })
+            })
+            .collect()
     }
 
     /// The `<CoSimulation>` element or [`HarnessError::NotCoSimulation`].
