@@ -570,8 +570,8 @@ impl System<f64, DVector<f64>> for Run<'_> {
             return true;
         }
         let mut out = self.out.borrow_mut();
-        out.last_h = t - out.t_prev;
         if !self.detect {
+            out.last_h = t - out.t_prev;
             // Sparse output: `y` is the state at the step end.
             out.t_prev = t;
             out.xi_prev.copy_from_slice(&y.as_slice()[..self.m.n]);
@@ -580,6 +580,8 @@ impl System<f64, DVector<f64>> for Run<'_> {
         if t >= self.detect_until {
             return false;
         }
+        // The next run starts with the last step size before the overshoot.
+        out.last_h = t - out.t_prev;
         let Some(xi) = self.state_at(t) else {
             self.m.fail(HarnessError::Simulation {
                 time: t,

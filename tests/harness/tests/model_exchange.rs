@@ -311,3 +311,47 @@ fn an_algebraic_loop_is_reported() {
     );
     assert!(ok.is_ok(), "{:?}", ok.err());
 }
+
+/// A stop time off the output grid is the last output point, reached exactly (a run without
+/// dense output after the last grid point): the same value as a run whose grid contains it.
+#[test]
+fn an_off_grid_stop_time_is_the_last_output_point() {
+    let f = fmu("RailBridge.fmu");
+    let table = InputTable::new(
+        vec![0.0, 0.004, 0.02],
+        vec![
+            ("b.force[1]".into(), vec![0.0, 1e5, 1e5]),
+            ("b.x_load[1]".into(), vec![5.0, 5.0, 5.0]),
+        ],
+    )
+    .unwrap();
+    let run = |dt: f64| {
+        me_simulate(
+            &[Component::new("b", &f)],
+            &[],
+            &MeOptions {
+                stop_time: 0.0125,
+                output_interval: dt,
+                rtol: 1e-12,
+                inputs: Some(table.clone()),
+                outputs: vec!["b.z_midspan".into()],
+                ..MeOptions::default()
+            },
+        )
+        .unwrap()
+        .result
+    };
+    let a = run(1e-3);
+    let b = run(0.5e-3);
+    assert_eq!(a.time.len(), 14);
+    assert_eq!(*a.time.last().unwrap(), 0.0125);
+    assert!((a.time[12] - 0.012).abs() < 1e-15);
+    assert_eq!(b.time.len(), 26);
+    let (za, zb) = (a.columns[0].clone(), b.columns[0].clone());
+    let peak = max_abs(&zb);
+    assert!(peak > 1e-7, "{peak}");
+    for k in 0..13 {
+        assert!((za[k] - zb[2 * k]).abs() < 1e-9 * peak, "t = {}", a.time[k]);
+    }
+    assert!((za[13] - zb[25]).abs() < 1e-9 * peak);
+}
