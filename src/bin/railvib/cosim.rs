@@ -593,6 +593,13 @@ pub fn run(a: Args) -> Result<(), String> {
     if me && !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol < 1.0) {
         return Err(format!("--rtol must be in (0, 1), got {}", a.rtol));
     }
+    if me && (a.fmpy_compatible || a.output_derivatives) {
+        return Err(
+            "--fmpy-compatible and --output-derivatives are co-simulation options; \
+             --interface me integrates the coupled system as one ODE"
+                .into(),
+        );
+    }
     let started = std::time::Instant::now();
     let (res, me_stats) = if me {
         let (r, st) = run_me(&vehicle, &bridge, &setup, a.rtol, a.atol)?;
@@ -728,9 +735,9 @@ pub fn run(a: Args) -> Result<(), String> {
             })),
             "speed_kmh": a.speed_kmh,
             "step": a.step,
-            "scheme": scheme.name(),
-            "order": a.order,
-            "extrapolation": extrapolation.name(),
+            "scheme": (!me).then(|| scheme.name()),
+            "order": (!me).then_some(&a.order),
+            "extrapolation": (!me).then(|| extrapolation.name()),
             "fmpy_compatible": a.fmpy_compatible,
             "t_end": t_end,
             "steps": res.time.len() - 1,
