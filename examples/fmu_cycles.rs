@@ -17,7 +17,12 @@
 //! * for each: take an FMU state, serialize it, deserialize it, restore it; refuse a NaN input
 //!   and recover by restoring; step; the other model's serialized state is refused by
 //!   fmi2DeSerializeFMUstate, and the instance recovers by restoring; free the states;
-//!   terminate, reset (every third cycle), free.
+//!   terminate, reset (every third cycle), free;
+//! * Model Exchange, both models: instantiate as ME, initialise, the first event iteration,
+//!   continuous-time mode, a few Euler steps of fmi2SetTime / fmi2SetContinuousStates /
+//!   fmi2GetDerivatives with the outputs and event indicators read, an event iteration, an FMU
+//!   state taken, serialized, deserialized and restored, a NaN state refused and recovered by
+//!   restoring, terminate, free.
 //!
 //! A RailVehicle step may return fmi2Warning (a wheel lost contact; counted and printed).
 //! The outputs read are the Real ones (RailVehicle's `contact_lost[j]` are Boolean). Prints a
@@ -107,6 +112,80 @@ impl BridgeVrs {
                 .collect(),
         })
     }
+}
+
+/// One Model-Exchange life cycle of an FMU (either model), with the Real inputs (value
+/// reference, value) set before initialisation; returns the sum of its outputs and
+/// derivatives.
+fn me_cycle(fmu: &Fmu, k: usize, inputs: &[(u32, f64)]) -> Result<f64, Box<dyn std::error::Error>> {
+    let inst = fmu.instantiate_me(&format!("me-{k}"), k % 4 == 1)?;
+    let outputs: Vec<u32> = fmu
+        .model_description()
+        .outputs()
+        .filter(|v| v.real().is_some())
+        .map(|v| v.value_reference)
+        .collect();
+    check(
+        "ME setup",
+        inst.setup_experiment(None, 0.0, None),
+        Status::Ok,
+    )?;
+    check("ME enter", inst.enter_initialization_mode(), Status::Ok)?;
+    let (vrs, u): (Vec<u32>, Vec<f64>) = inputs.iter().copied().unzip();
+    check("ME inputs", inst.set_real(&vrs, &u), Status::Ok)?;
+    check("ME exit", inst.exit_initialization_mode(), Status::Ok)?;
+    inst.new_discrete_states()?;
+    check(
+        "ME continuous",
+        inst.enter_continuous_time_mode(),
+        Status::Ok,
+    )?;
+    let mut x = inst.get_continuous_states()?;
+    let mut dx = vec![0.0; x.len()];
+    let mut z = vec![0.0; inst.event_indicator_count()];
+    let h = 1e-5;
+    for n in 0..20 {
+        check("ME time", inst.set_time(n as f64 * h), Status::Ok)?;
+        check("ME states", inst.set_continuous_states(&x), Status::Ok)?;
+        check(
+            "ME derivatives",
+            inst.get_derivatives_into(&mut dx),
+            Status::Ok,
+        )?;
+        check(
+            "ME indicators",
+            inst.get_event_indicators_into(&mut z),
+            Status::Ok,
+        )?;
+        for (x, d) in x.iter_mut().zip(&dx) {
+            *x += h * d;
+        }
+    }
+    let mut sum = inst.get_real(&outputs)?.iter().sum::<f64>();
+    check("ME event mode", inst.enter_event_mode(), Status::Ok)?;
+    inst.new_discrete_states()?;
+    check(
+        "ME continuous",
+        inst.enter_continuous_time_mode(),
+        Status::Ok,
+    )?;
+    let state = inst.get_fmu_state()?;
+    let bytes = inst.serialize_fmu_state(&state)?;
+    let back = inst.deserialize_fmu_state(&bytes)?;
+    check("ME restore", inst.set_fmu_state(&back), Status::Ok)?;
+    let mut bad = x.clone();
+    bad[0] = f64::NAN;
+    check(
+        "ME NaN state",
+        inst.set_continuous_states(&bad),
+        Status::Error,
+    )?;
+    check("ME recover", inst.set_fmu_state(&state), Status::Ok)?;
+    sum += inst.get_derivatives()?.iter().sum::<f64>();
+    drop(back);
+    drop(state);
+    check("ME terminate", inst.terminate(), Status::Ok)?;
+    Ok(sum)
 }
 
 fn run(
@@ -266,6 +345,16 @@ fn run(
         }
         drop(inst);
         drop(bridge);
+        let eta_u: Vec<(u32, f64)> = eta
+            .iter()
+            .enumerate()
+            .map(|(j, &vr)| (vr, 1e-4 * (1 + j + k % 3) as f64))
+            .collect();
+        sum += me_cycle(&fmu, k, &eta_u)?;
+        let loads: Vec<(u32, f64)> = (0..4)
+            .flat_map(|j| [(b.force[j], 1e5), (b.x_load[j], 3.0 + 2.5 * j as f64)])
+            .collect();
+        bridge_sum += me_cycle(&bridge_fmu, k, &loads)?;
     }
     if fmu.live_instances() != 0 || bridge_fmu.live_instances() != 0 {
         return Err("instances left alive".into());
