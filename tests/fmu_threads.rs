@@ -6,7 +6,9 @@
 //! The instances differ (all four track models, inputs or the internal irregularity generator,
 //! held or linearly interpolated inputs, two step sizes), each thread owns several and steps
 //! them in turn, so calls of different instances interleave within and across threads; an FMU
-//! state is taken, serialized, restored and freed half-way.
+//! state is taken, serialized, restored and freed half-way. Model-Exchange instances
+//! (integrated by RK4 through fmi2SetTime / fmi2SetContinuousStates / fmi2GetDerivatives) are
+//! held to the same.
 
 mod common;
 use common::fmu;
@@ -209,4 +211,135 @@ fn instances_may_move_between_threads() {
         s.step(n);
     }
     assert_eq!(record, s.record);
+}
+
+/// One Model-Exchange instance integrated by explicit RK4 through the importer: its
+/// derivatives and outputs, as bits.
+struct MeRun {
+    inst: Instance,
+    x: Vec<f64>,
+    outputs: Vec<u32>,
+    record: Vec<u64>,
+}
+
+const ME_INSTANCES: usize = 12;
+const ME_STEPS: usize = 150;
+const ME_H: f64 = 1e-5;
+
+impl MeRun {
+    fn new(fmu: &Fmu, k: usize) -> MeRun {
+        let inst = fmu
+            .instantiate_me(&format!("me-thread-{k}"), false)
+            .unwrap();
+        let track = fmu.vr("track_model").unwrap();
+        assert_eq!(
+            inst.set_integer(&[track], &[1 + (k % 5) as i32]),
+            Status::Ok
+        );
+        if k % 4 == 3 {
+            let source = fmu.vr("irregularity_source").unwrap();
+            assert_eq!(inst.set_integer(&[source], &[1]), Status::Ok);
+        }
+        assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
+        assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+        let eta: Vec<u32> = (1..=4)
+            .map(|j| fmu.vr(&format!("eta[{j}]")).unwrap())
+            .collect();
+        let u: Vec<f64> = (0..4)
+            .map(|j| 1e-4 * (0.3 * (k + j) as f64).sin())
+            .collect();
+        assert_eq!(inst.set_real(&eta, &u), Status::Ok);
+        assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+        inst.new_discrete_states().unwrap();
+        assert_eq!(inst.enter_continuous_time_mode(), Status::Ok);
+        // A displaced carbody, so that every instance moves.
+        let mut x = inst.get_continuous_states().unwrap();
+        x[0] += 1e-3 * (1 + k) as f64;
+        let outputs = fmu
+            .model_description()
+            .outputs()
+            .filter(|v| v.real().is_some())
+            .map(|v| v.value_reference)
+            .collect();
+        MeRun {
+            inst,
+            x,
+            outputs,
+            record: Vec::new(),
+        }
+    }
+
+    fn eval(&self, t: f64, x: &[f64]) -> Vec<f64> {
+        assert_eq!(self.inst.set_time(t), Status::Ok);
+        assert_eq!(self.inst.set_continuous_states(x), Status::Ok);
+        self.inst.get_derivatives().unwrap()
+    }
+
+    fn step(&mut self, n: usize) {
+        let (t, h, nx) = (n as f64 * ME_H, ME_H, self.x.len());
+        let x = self.x.clone();
+        let k1 = self.eval(t, &x);
+        let x2: Vec<f64> = (0..nx).map(|i| x[i] + 0.5 * h * k1[i]).collect();
+        let k2 = self.eval(t + 0.5 * h, &x2);
+        let x3: Vec<f64> = (0..nx).map(|i| x[i] + 0.5 * h * k2[i]).collect();
+        let k3 = self.eval(t + 0.5 * h, &x3);
+        let x4: Vec<f64> = (0..nx).map(|i| x[i] + h * k3[i]).collect();
+        let k4 = self.eval(t + h, &x4);
+        for i in 0..nx {
+            self.x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        assert_eq!(self.inst.set_time(t + h), Status::Ok);
+        assert_eq!(self.inst.set_continuous_states(&self.x), Status::Ok);
+        let y = self.inst.get_real(&self.outputs).unwrap();
+        self.record.extend(k4.iter().chain(&y).map(|v| v.to_bits()));
+    }
+}
+
+/// Model-Exchange instances (all five track models, inputs or the generator) integrated
+/// concurrently on several threads give the serial results bit for bit.
+#[test]
+fn model_exchange_instances_on_threads_give_the_serial_results() {
+    let fmu = fmu();
+    let serial: Vec<Vec<u64>> = (0..ME_INSTANCES)
+        .map(|k| {
+            let mut r = MeRun::new(&fmu, k);
+            (0..ME_STEPS).for_each(|n| r.step(n));
+            r.record
+        })
+        .collect();
+    let mut got: Vec<Option<Vec<u64>>> = (0..ME_INSTANCES).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let fmu = &fmu;
+        let handles: Vec<_> = (0..THREADS)
+            .map(|th| {
+                scope.spawn(move || {
+                    let mut runs: Vec<(usize, MeRun)> = (th..ME_INSTANCES)
+                        .step_by(THREADS)
+                        .map(|k| (k, MeRun::new(fmu, k)))
+                        .collect();
+                    for n in 0..ME_STEPS {
+                        for (_, r) in runs.iter_mut() {
+                            r.step(n);
+                        }
+                    }
+                    runs.into_iter()
+                        .map(|(k, r)| (k, r.record))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for (k, rec) in h.join().expect("an integrating thread panicked") {
+                got[k] = Some(rec);
+            }
+        }
+    });
+    for (k, (a, b)) in serial.iter().zip(got).enumerate() {
+        assert!(
+            b.as_ref() == Some(a),
+            "ME instance {k} differs between serial and concurrent"
+        );
+    }
+    assert_ne!(serial[0], serial[1]);
+    assert_eq!(fmu.live_instances(), 0);
 }
