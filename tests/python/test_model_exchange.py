@@ -84,8 +84,8 @@ def test_simulate_fmu_model_exchange_is_the_limit_of_the_co_simulation_steps(fmu
 
 def test_explicit_euler_converges_at_first_order(fmu_path):
     """fmpy's explicit Euler on the rigid track: the error against CVode halves with the step
-    (first order) and is below 1 % at 40 µs. (On the elastic tracks the stiff Hertz contact
-    makes explicit Euler unstable at any practical step: use an implicit solver there.)"""
+    (first order) and is below 1 % at 40 µs. (On the elastic track the stiff Hertz contact
+    made explicit Euler diverge at every step tried, 10–40 µs: use an implicit solver there.)"""
     sv = {"irregularity_source": 1, "track_model": 1}
     outs = ["acc_centre", "acc_bogie1", "z_c"]
     ref = simulate_fmu(fmu_path, fmi_type="ModelExchange", start_values=sv, stop_time=0.5,
