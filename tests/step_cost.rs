@@ -1,7 +1,8 @@
 //! Guard of the step cost: `fmi2DoStep` (and a master's whole communication step) through the
 //! C ABI against the bare kernel it must compute, timed side by side in this process. It fails
-//! when the FMU costs more than a generous multiple of the kernel (4× for the step, 6× for the
-//! cycle; measured at a7b4b4a: 1.4–2.7× and 1.9–4.2×, the small rigid-track model highest), so
+//! when the FMU costs more than a generous multiple of the kernel (4× for the step, 8× for the
+//! cycle; measured at a7b4b4a: 1.4–2.7× and 1.9–4.2×, the small rigid-track model highest; in
+//! session 4 up to 3.0× and 6.1× on a slower day of the VM), so
 //! that a refactor or a safety check on the step path cannot multiply the step cost
 //! unnoticed (issue 16: a per-step ‖[A B]‖₁ made `fmi2DoStep` 10× the kernel). Model
 //! Exchange's `fmi2GetDerivatives` is held to 3× the bare ẋ = A x + B u it computes.
@@ -36,8 +37,11 @@ use std::time::Instant;
 /// Largest accepted `fmi2DoStep` / kernel ratio.
 const STEP_BOUND: f64 = 4.0;
 /// Largest accepted (4 × `fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal` of every output) /
-/// kernel ratio.
-const CYCLE_BOUND: f64 = 6.0;
+/// kernel ratio. The rigid track's kernel is so small (7 DOF, 55–80 ns) that reading its 55
+/// outputs costs about as much: measured 4.1–6.1× there on this 2-core VM, depending on its
+/// state (the same code gave 4.1× and 6.1× hours apart), 2.2–4.6× on the other models. 8×
+/// still refuses a cost multiplied as in issue 16 (10×).
+const CYCLE_BOUND: f64 = 8.0;
 /// Largest accepted `fmi2GetDerivatives` / bare ẋ = A x + B u ratio (Model Exchange).
 const DERIVATIVES_BOUND: f64 = 3.0;
 /// Environment variable read once by `fmi2Instantiate` of RailVehicle: when set, every step

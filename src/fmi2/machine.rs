@@ -244,6 +244,7 @@ impl Func {
 
     /// The interface the function belongs to, if it belongs to one only (the common functions
     /// serve both).
+    #[inline]
     pub fn interface(self) -> Option<Interface> {
         match self {
             Func::SetRealInputDerivatives
@@ -274,6 +275,7 @@ impl Func {
     /// states of the other interface never occur in an instance, and `Core::check` refuses
     /// a function of the other interface first). Everything else is an illegal call sequence.
     /// `fmi2FreeInstance` is allowed in every state.
+    #[inline]
     pub fn allowed(self) -> u8 {
         match self {
             Func::SetDebugLogging | Func::Reset => INST | INIT | STEP | EVENT | CONT | TERM | ERR,
@@ -526,19 +528,20 @@ impl Core {
 
     /// Checks the call sequence: an illegal call is logged and fails.
     pub(crate) fn check(&mut self, f: Func) -> Result<(), Failure> {
-        if let Some(iface) = f.interface() {
-            if iface != self.interface {
-                let own = self.interface.name();
-                return Err(fail!(
-                    self,
-                    "{} is a {} function, and this instance was instantiated for {own}",
-                    f.name(),
-                    iface.name()
-                ));
-            }
-        }
-        if f.allowed() & self.state.bit() != 0 {
+        // One test on the path of every legal call (fmi2DoStep, fmi2GetReal, … run through
+        // here), the messages only when it fails.
+        let other = f.interface().filter(|&i| i != self.interface);
+        if other.is_none() && f.allowed() & self.state.bit() != 0 {
             return Ok(());
+        }
+        if let Some(iface) = other {
+            let own = self.interface.name();
+            return Err(fail!(
+                self,
+                "{} is a {} function, and this instance was instantiated for {own}",
+                f.name(),
+                iface.name()
+            ));
         }
         let st = self.state.name();
         Err(fail!(
