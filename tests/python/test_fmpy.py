@@ -31,11 +31,20 @@ def test_model_description_names_match_the_interface(fmu_path):
         assert names[p].causality == "parameter", p
     assert md.coSimulation.canInterpolateInputs
     assert md.coSimulation.canGetAndSetFMUstate and md.coSimulation.canSerializeFMUstate
-    # The carbody accelerations have no direct feedthrough from the inputs.
-    outputs = {md.modelVariables.index(u.variable): u for u in md.outputs}
-    for u in md.outputs:
-        if u.variable.name.startswith("acc_"):
-            assert u.dependencies == [], u.variable.name
+    # <ModelStructure> declares Model Exchange's dependencies (the Co-Simulation outputs are left
+    # limits and depend on a subset): x_wheelset on the time only; contact_force[j] feeds
+    # through from eta[j] and rail_z[j] (the Hertz spring); the carbody accelerations depend on
+    # the states and, on the rigid track (whose bogie velocity states hold the dampers' c·η), on
+    # eta, never on rail_z.
+    deps = {u.variable.name: {d.name for d in u.dependencies} for u in md.outputs if u.dependencies is not None}
+    states = {d.variable.derivative.name for d in md.derivatives}
+    eta = {f"eta[{j}]" for j in range(1, 5)}
+    for j in range(1, 5):
+        assert deps[f"x_wheelset[{j}]"] == set()
+        assert {f"eta[{j}]", f"rail_z[{j}]"} <= deps[f"contact_force[{j}]"]
+    for out in ("acc_centre", "acc_bogie1", "acc_bogie2"):
+        assert deps[out] <= states | eta, (out, deps[out] - states - eta)
+        assert deps[out] & states, out
 
 
 def test_default_ride_with_internal_generator(fmu_path):
