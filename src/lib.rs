@@ -23,6 +23,7 @@
 
 pub mod bridge;
 pub mod fmi2;
+pub mod fmi3;
 pub mod linear;
 pub mod math;
 pub mod model;

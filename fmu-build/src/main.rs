@@ -14,7 +14,12 @@
 //!    `modelDescription.xml`, `binaries/<platform>/<modelIdentifier>.<ext>` (the same library
 //!    under each name: `fmi2Instantiate` picks the model by the GUID), `resources/README.txt`,
 //!    `documentation/index.html`;
-//! 5. packs both FMUs with the vehicle–bridge system structure into
+//!
+//!    The FMI 3.0 editions (same library, which exports the `fmi3*` functions too) go to
+//!    `target/fmu/fmi3/<modelIdentifier>.fmu`, with `binaries/<platform tuple>/`
+//!    (`x86_64-linux`, `x86_64-windows`) and the modelDescription.xml checked in under
+//!    `modelDescription/fmi3/<modelIdentifier>/`;
+//! 5. packs both FMI 2.0 FMUs with the vehicle–bridge system structure into
 //!    `target/fmu/VehicleBridge.ssp` ([`ssp`]).
 //!
 //! `--check` builds nothing: it fails (exit 1) when a checked-in modelDescription.xml is not
@@ -27,6 +32,7 @@ mod platforms;
 mod ssp;
 
 use railvib::fmi2::{bridge, vehicle};
+use railvib::fmi3;
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -38,6 +44,8 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 /// checked in, relative to the workspace), documentation page.
 struct FmuSpec {
     id: &'static str,
+    /// 2 or 3: the FMI edition (3.0's go to `target/fmu/fmi3/`, with 3.0's platform tuples).
+    fmi: u8,
     xml: String,
     checked_in: &'static str,
     doc: String,
@@ -47,14 +55,30 @@ fn fmus() -> Vec<FmuSpec> {
     vec![
         FmuSpec {
             id: vehicle::MODEL_IDENTIFIER,
+            fmi: 2,
             xml: vehicle::model_description_xml(),
             checked_in: "modelDescription/modelDescription.xml",
             doc: doc::vehicle_html(),
         },
         FmuSpec {
             id: bridge::MODEL_IDENTIFIER,
+            fmi: 2,
             xml: bridge::model_description_xml(),
             checked_in: "modelDescription/RailBridge/modelDescription.xml",
+            doc: doc::bridge_html(),
+        },
+        FmuSpec {
+            id: vehicle::MODEL_IDENTIFIER,
+            fmi: 3,
+            xml: fmi3::vehicle_model_description_xml(),
+            checked_in: "modelDescription/fmi3/RailVehicle/modelDescription.xml",
+            doc: doc::vehicle_html(),
+        },
+        FmuSpec {
+            id: bridge::MODEL_IDENTIFIER,
+            fmi: 3,
+            xml: fmi3::bridge_model_description_xml(),
+            checked_in: "modelDescription/fmi3/RailBridge/modelDescription.xml",
             doc: doc::bridge_html(),
         },
     ]
@@ -63,9 +87,19 @@ fn fmus() -> Vec<FmuSpec> {
 fn resources_readme(id: &str) -> String {
     format!(
         "{id} needs no resource files: every constant is a parameter (see \
-         documentation/index.html). This folder exists because importers pass its URI to \
-         fmi2Instantiate.\n"
+         documentation/index.html). This folder exists because importers pass its location to \
+         fmi2Instantiate / fmi3Instantiate….\n"
     )
+}
+
+/// The FMI 3.0 platform tuple of an FMI 2.0 platform folder.
+fn fmi3_platform(fmi2_folder: &str) -> &'static str {
+    match fmi2_folder {
+        "linux64" => "x86_64-linux",
+        "win64" => "x86_64-windows",
+        "darwin64" => "x86_64-darwin",
+        _ => "unknown",
+    }
 }
 
 fn workspace_root() -> PathBuf {
@@ -211,22 +245,33 @@ fn main() -> ExitCode {
             ),
             ("documentation/index.html".into(), f.doc.into_bytes(), 0o644),
         ];
-        // The same library under each model's name: fmi2Instantiate picks the model by GUID.
+        // The same library under each model's name: fmi2Instantiate picks the model by GUID,
+        // fmi3Instantiate… by the instantiation token.
         for b in &builds.built {
+            let folder = if f.fmi == 3 {
+                fmi3_platform(b.folder)
+            } else {
+                b.folder
+            };
             entries.push((
-                format!("binaries/{}/{id}.{}", b.folder, b.extension),
+                format!("binaries/{folder}/{id}.{}", b.extension),
                 b.bytes.clone(),
                 0o755,
             ));
         }
-        let stage = out_dir.join(id);
+        let edition_dir = if f.fmi == 3 {
+            out_dir.join("fmi3")
+        } else {
+            out_dir.clone()
+        };
+        let stage = edition_dir.join(id);
         let _ = fs::remove_dir_all(&stage);
         for (name, bytes, _) in &entries {
             if let Err(e) = write_file(&stage.join(name), bytes) {
                 return fail(format!("cannot stage {name}: {e}"));
             }
         }
-        let fmu = out_dir.join(format!("{id}.fmu"));
+        let fmu = edition_dir.join(format!("{id}.fmu"));
         if let Err(e) = zip_fmu(&fmu, &entries) {
             return fail(format!("cannot write {}: {e}", fmu.display()));
         }

@@ -26,7 +26,7 @@ use std::any::Any;
 use std::ffi::{c_char, c_int, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-fn panic_message(payload: &(dyn Any + Send)) -> &str {
+pub(crate) fn panic_message(payload: &(dyn Any + Send)) -> &str {
     if let Some(s) = payload.downcast_ref::<&str>() {
         s
     } else if let Some(s) = payload.downcast_ref::<String>() {
@@ -78,7 +78,7 @@ unsafe fn with_instance(
 ///
 /// # Safety
 /// `p` must be NULL or point to `n` readable values that outlive the returned slice.
-unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
     } else if p.is_null() {
@@ -93,7 +93,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
 ///
 /// # Safety
 /// `p` must be NULL or point to `n` writable values, not aliased during the call.
-unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
     } else if p.is_null() {
@@ -507,47 +507,59 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
-        if FMUstate.is_null() {
-            return null_argument(inst, Func::GetFMUstate, "FMUstate");
-        }
-        // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
-        let existing = unsafe { *FMUstate };
-        if existing.is_null() {
-            let mut s = Box::new(FmuState::new(inst.empty_state()));
-            let status = inst.fill_state(&mut s.data)?;
-            // SAFETY: as above; the new state is handed over to the importer.
-            unsafe { *FMUstate = Box::into_raw(s) as fmi2FMUstate };
-            return Ok(status);
-        }
-        // SAFETY: a non-NULL *FMUstate is a state this library returned (FMI contract).
-        match unsafe { snapshot(existing) } {
-            Some(s) => inst.fill_state(&mut s.data),
-            None => Err(inst.core_mut().refuse(
-                Func::GetFMUstate,
-                "*FMUstate is not an FMU state of this FMU",
-            )),
-        }
-    };
-    // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::GetFMUstate, body) }
+    // SAFETY: c is NULL or an instance of this library (FMI contract); the pointers are the
+    // importer's, passed on as received.
+    unsafe { with_instance(c, Func::GetFMUstate, |inst| get_fmu_state(inst, FMUstate)) }
+}
+
+/// The body of `fmi2GetFMUstate`, shared with FMI 3.0's function of the same job.
+///
+/// # Safety
+/// The pointers are as `fmi2GetFMUstate` receives them from the importer (FMI contract).
+pub(crate) unsafe fn get_fmu_state(inst: &mut dyn Slave, FMUstate: *mut fmi2FMUstate) -> Res {
+    if FMUstate.is_null() {
+        return null_argument(inst, Func::GetFMUstate, "FMUstate");
+    }
+    // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
+    let existing = unsafe { *FMUstate };
+    if existing.is_null() {
+        let mut s = Box::new(FmuState::new(inst.empty_state()));
+        let status = inst.fill_state(&mut s.data)?;
+        // SAFETY: as above; the new state is handed over to the importer.
+        unsafe { *FMUstate = Box::into_raw(s) as fmi2FMUstate };
+        return Ok(status);
+    }
+    // SAFETY: a non-NULL *FMUstate is a state this library returned (FMI contract).
+    match unsafe { snapshot(existing) } {
+        Some(s) => inst.fill_state(&mut s.data),
+        None => Err(inst.core_mut().refuse(
+            Func::GetFMUstate,
+            "*FMUstate is not an FMU state of this FMU",
+        )),
+    }
 }
 
 /// `fmi2SetFMUstate`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
-        // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
-        match unsafe { snapshot(FMUstate) } {
-            Some(s) => inst.restore(&s.data),
-            None => Err(inst.core_mut().refuse(
-                Func::SetFMUstate,
-                "FMUstate is NULL or not an FMU state of this FMU",
-            )),
-        }
-    };
-    // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::SetFMUstate, body) }
+    // SAFETY: c is NULL or an instance of this library (FMI contract); the pointers are the
+    // importer's, passed on as received.
+    unsafe { with_instance(c, Func::SetFMUstate, |inst| set_fmu_state(inst, FMUstate)) }
+}
+
+/// The body of `fmi2SetFMUstate`, shared with FMI 3.0's function of the same job.
+///
+/// # Safety
+/// The pointers are as `fmi2SetFMUstate` receives them from the importer (FMI contract).
+pub(crate) unsafe fn set_fmu_state(inst: &mut dyn Slave, FMUstate: fmi2FMUstate) -> Res {
+    // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
+    match unsafe { snapshot(FMUstate) } {
+        Some(s) => inst.restore(&s.data),
+        None => Err(inst.core_mut().refuse(
+            Func::SetFMUstate,
+            "FMUstate is NULL or not an FMU state of this FMU",
+        )),
+    }
 }
 
 /// `fmi2FreeFMUstate`: frees `*FMUstate` and sets it to NULL (NULL is accepted).
@@ -556,34 +568,40 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
     c: fmi2Component,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
-        inst.core_mut().check_state_call(Func::FreeFMUstate)?;
-        if FMUstate.is_null() {
-            return Ok(fmi2Status::fmi2OK);
-        }
-        // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
-        let existing = unsafe { *FMUstate };
-        if existing.is_null() {
-            return Ok(fmi2Status::fmi2OK);
-        }
-        // SAFETY: a non-NULL *FMUstate is a state this library returned and not yet freed.
-        let Some(s) = (unsafe { snapshot(existing) }) else {
-            return Err(inst.core_mut().refuse(
-                Func::FreeFMUstate,
-                "*FMUstate is not an FMU state of this FMU",
-            ));
-        };
-        s.tag = 0;
-        // SAFETY: the state was made by Box::into_raw (fmi2GetFMUstate / DeSerializeFMUstate);
-        // the importer's pointer is set to NULL right after.
-        unsafe {
-            drop(Box::from_raw(s as *mut FmuState));
-            *FMUstate = std::ptr::null_mut();
-        }
-        Ok(fmi2Status::fmi2OK)
+    // SAFETY: c is NULL or an instance of this library (FMI contract); the pointers are the
+    // importer's, passed on as received.
+    unsafe { with_instance(c, Func::FreeFMUstate, |inst| free_fmu_state(inst, FMUstate)) }
+}
+
+/// The body of `fmi2FreeFMUstate`, shared with FMI 3.0's function of the same job.
+///
+/// # Safety
+/// The pointers are as `fmi2FreeFMUstate` receives them from the importer (FMI contract).
+pub(crate) unsafe fn free_fmu_state(inst: &mut dyn Slave, FMUstate: *mut fmi2FMUstate) -> Res {
+    inst.core_mut().check_state_call(Func::FreeFMUstate)?;
+    if FMUstate.is_null() {
+        return Ok(fmi2Status::fmi2OK);
+    }
+    // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
+    let existing = unsafe { *FMUstate };
+    if existing.is_null() {
+        return Ok(fmi2Status::fmi2OK);
+    }
+    // SAFETY: a non-NULL *FMUstate is a state this library returned and not yet freed.
+    let Some(s) = (unsafe { snapshot(existing) }) else {
+        return Err(inst.core_mut().refuse(
+            Func::FreeFMUstate,
+            "*FMUstate is not an FMU state of this FMU",
+        ));
     };
-    // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::FreeFMUstate, body) }
+    s.tag = 0;
+    // SAFETY: the state was made by Box::into_raw (fmi2GetFMUstate / DeSerializeFMUstate);
+    // the importer's pointer is set to NULL right after.
+    unsafe {
+        drop(Box::from_raw(s as *mut FmuState));
+        *FMUstate = std::ptr::null_mut();
+    }
+    Ok(fmi2Status::fmi2OK)
 }
 
 /// `fmi2SerializedFMUstateSize`.
@@ -593,27 +611,41 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
     FMUstate: fmi2FMUstate,
     size: *mut usize,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
-        inst.core_mut()
-            .check_state_call(Func::SerializedFMUstateSize)?;
-        // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
-        let Some(s) = (unsafe { snapshot(FMUstate) }) else {
-            return Err(inst.core_mut().refuse(
-                Func::SerializedFMUstateSize,
-                "FMUstate is NULL or not an FMU state of this FMU",
-            ));
-        };
-        // SAFETY: size is NULL (refused) or points to the importer's size_t.
-        match unsafe { size.as_mut() } {
-            Some(out) => {
-                *out = s.data.serialized_size();
-                Ok(fmi2Status::fmi2OK)
-            }
-            None => null_argument(inst, Func::SerializedFMUstateSize, "size"),
-        }
+    // SAFETY: c is NULL or an instance of this library (FMI contract); the pointers are the
+    // importer's, passed on as received.
+    unsafe {
+        with_instance(c, Func::SerializedFMUstateSize, |inst| {
+            serialized_fmu_state_size(inst, FMUstate, size)
+        })
+    }
+}
+
+/// The body of `fmi2SerializedFMUstateSize`, shared with FMI 3.0's function of the same job.
+///
+/// # Safety
+/// The pointers are as `fmi2SerializedFMUstateSize` receives them from the importer (FMI contract).
+pub(crate) unsafe fn serialized_fmu_state_size(
+    inst: &mut dyn Slave,
+    FMUstate: fmi2FMUstate,
+    size: *mut usize,
+) -> Res {
+    inst.core_mut()
+        .check_state_call(Func::SerializedFMUstateSize)?;
+    // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
+    let Some(s) = (unsafe { snapshot(FMUstate) }) else {
+        return Err(inst.core_mut().refuse(
+            Func::SerializedFMUstateSize,
+            "FMUstate is NULL or not an FMU state of this FMU",
+        ));
     };
-    // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::SerializedFMUstateSize, body) }
+    // SAFETY: size is NULL (refused) or points to the importer's size_t.
+    match unsafe { size.as_mut() } {
+        Some(out) => {
+            *out = s.data.serialized_size();
+            Ok(fmi2Status::fmi2OK)
+        }
+        None => null_argument(inst, Func::SerializedFMUstateSize, "size"),
+    }
 }
 
 /// `fmi2SerializeFMUstate`: `size` must be at least `fmi2SerializedFMUstateSize`.
@@ -624,33 +656,48 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     serializedState: *mut fmi2Byte,
     size: usize,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
-        inst.core_mut().check_state_call(Func::SerializeFMUstate)?;
-        // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
-        let Some(s) = (unsafe { snapshot(FMUstate) }) else {
-            return Err(inst.core_mut().refuse(
-                Func::SerializeFMUstate,
-                "FMUstate is NULL or not an FMU state of this FMU",
-            ));
-        };
-        let need = s.data.serialized_size();
-        if size < need {
-            return Err(inst.core_mut().refuse(
-                Func::SerializeFMUstate,
-                &format!("size = {size} is too small: the FMU state needs {need} bytes"),
-            ));
-        }
-        // SAFETY: the importer passes `size` writable bytes (NULL refused).
-        let Some(out) = (unsafe { slice_mut(serializedState as *mut u8, size) }) else {
-            return null_argument(inst, Func::SerializeFMUstate, "serializedState");
-        };
-        let mut blob = Vec::new();
-        s.data.serialize_into(&mut blob);
-        out[..need].copy_from_slice(&blob);
-        Ok(fmi2Status::fmi2OK)
+    // SAFETY: c is NULL or an instance of this library (FMI contract); the pointers are the
+    // importer's, passed on as received.
+    unsafe {
+        with_instance(c, Func::SerializeFMUstate, |inst| {
+            serialize_fmu_state(inst, FMUstate, serializedState, size)
+        })
+    }
+}
+
+/// The body of `fmi2SerializeFMUstate`, shared with FMI 3.0's function of the same job.
+///
+/// # Safety
+/// The pointers are as `fmi2SerializeFMUstate` receives them from the importer (FMI contract).
+pub(crate) unsafe fn serialize_fmu_state(
+    inst: &mut dyn Slave,
+    FMUstate: fmi2FMUstate,
+    serializedState: *mut fmi2Byte,
+    size: usize,
+) -> Res {
+    inst.core_mut().check_state_call(Func::SerializeFMUstate)?;
+    // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
+    let Some(s) = (unsafe { snapshot(FMUstate) }) else {
+        return Err(inst.core_mut().refuse(
+            Func::SerializeFMUstate,
+            "FMUstate is NULL or not an FMU state of this FMU",
+        ));
     };
-    // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::SerializeFMUstate, body) }
+    let need = s.data.serialized_size();
+    if size < need {
+        return Err(inst.core_mut().refuse(
+            Func::SerializeFMUstate,
+            &format!("size = {size} is too small: the FMU state needs {need} bytes"),
+        ));
+    }
+    // SAFETY: the importer passes `size` writable bytes (NULL refused).
+    let Some(out) = (unsafe { slice_mut(serializedState as *mut u8, size) }) else {
+        return null_argument(inst, Func::SerializeFMUstate, "serializedState");
+    };
+    let mut blob = Vec::new();
+    s.data.serialize_into(&mut blob);
+    out[..need].copy_from_slice(&blob);
+    Ok(fmi2Status::fmi2OK)
 }
 
 /// `fmi2DeSerializeFMUstate`: a new state (or `*FMUstate` overwritten) from bytes that
@@ -662,41 +709,56 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     size: usize,
     FMUstate: *mut fmi2FMUstate,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
-        inst.core_mut()
-            .check_state_call(Func::DeSerializeFMUstate)?;
-        if FMUstate.is_null() {
-            return null_argument(inst, Func::DeSerializeFMUstate, "FMUstate");
-        }
-        // SAFETY: the importer passes `size` readable bytes (NULL refused).
-        let Some(bytes) = (unsafe { slice(serializedState as *const u8, size) }) else {
-            return null_argument(inst, Func::DeSerializeFMUstate, "serializedState");
-        };
-        let parsed = match inst.deserialize_state(bytes) {
-            Ok(s) => s,
-            Err(why) => return Err(inst.core_mut().refuse(Func::DeSerializeFMUstate, &why)),
-        };
-        // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
-        let existing = unsafe { *FMUstate };
-        if existing.is_null() {
-            // SAFETY: as above; the new state is handed over to the importer.
-            unsafe { *FMUstate = Box::into_raw(Box::new(FmuState::new(parsed))) as fmi2FMUstate };
-            return Ok(fmi2Status::fmi2OK);
-        }
-        // SAFETY: a non-NULL *FMUstate is a state this library returned (FMI contract).
-        match unsafe { snapshot(existing) } {
-            Some(s) => {
-                s.data = parsed;
-                Ok(fmi2Status::fmi2OK)
-            }
-            None => Err(inst.core_mut().refuse(
-                Func::DeSerializeFMUstate,
-                "*FMUstate is not an FMU state of this FMU",
-            )),
-        }
+    // SAFETY: c is NULL or an instance of this library (FMI contract); the pointers are the
+    // importer's, passed on as received.
+    unsafe {
+        with_instance(c, Func::DeSerializeFMUstate, |inst| {
+            deserialize_fmu_state(inst, serializedState, size, FMUstate)
+        })
+    }
+}
+
+/// The body of `fmi2DeSerializeFMUstate`, shared with FMI 3.0's function of the same job.
+///
+/// # Safety
+/// The pointers are as `fmi2DeSerializeFMUstate` receives them from the importer (FMI contract).
+pub(crate) unsafe fn deserialize_fmu_state(
+    inst: &mut dyn Slave,
+    serializedState: *const fmi2Byte,
+    size: usize,
+    FMUstate: *mut fmi2FMUstate,
+) -> Res {
+    inst.core_mut()
+        .check_state_call(Func::DeSerializeFMUstate)?;
+    if FMUstate.is_null() {
+        return null_argument(inst, Func::DeSerializeFMUstate, "FMUstate");
+    }
+    // SAFETY: the importer passes `size` readable bytes (NULL refused).
+    let Some(bytes) = (unsafe { slice(serializedState as *const u8, size) }) else {
+        return null_argument(inst, Func::DeSerializeFMUstate, "serializedState");
     };
-    // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::DeSerializeFMUstate, body) }
+    let parsed = match inst.deserialize_state(bytes) {
+        Ok(s) => s,
+        Err(why) => return Err(inst.core_mut().refuse(Func::DeSerializeFMUstate, &why)),
+    };
+    // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
+    let existing = unsafe { *FMUstate };
+    if existing.is_null() {
+        // SAFETY: as above; the new state is handed over to the importer.
+        unsafe { *FMUstate = Box::into_raw(Box::new(FmuState::new(parsed))) as fmi2FMUstate };
+        return Ok(fmi2Status::fmi2OK);
+    }
+    // SAFETY: a non-NULL *FMUstate is a state this library returned (FMI contract).
+    match unsafe { snapshot(existing) } {
+        Some(s) => {
+            s.data = parsed;
+            Ok(fmi2Status::fmi2OK)
+        }
+        None => Err(inst.core_mut().refuse(
+            Func::DeSerializeFMUstate,
+            "*FMUstate is not an FMU state of this FMU",
+        )),
+    }
 }
 
 /// `fmi2GetDirectionalDerivative` (outputs with respect to inputs; see the instance docs).

@@ -86,14 +86,35 @@ pub struct LogRecord {
     pub message: String,
 }
 
+/// An FMI 3.0 importer's logger (`fmi3LogMessageCallback`): no format string, no varargs.
+pub type Fmi3Logger = unsafe extern "C" fn(
+    instance_environment: *mut std::ffi::c_void,
+    status: fmi2Status,
+    category: *const c_char,
+    message: *const c_char,
+);
+
+/// Whose logger the messages go to: the FMI 2.0 callbacks, or an FMI 3.0 instance's callback
+/// (then the messages name the FMI 3.0 functions, [`fmi3_names`]).
+#[derive(Clone, Copy)]
+enum Callback {
+    Fmi2(fmi2CallbackFunctions),
+    Fmi3 {
+        environment: *mut std::ffi::c_void,
+        logger: Option<Fmi3Logger>,
+    },
+}
+
 /// The logger side of an instance: the importer's callbacks, the copied instance name, the
 /// switches, and a preallocated message buffer.
 pub(crate) struct LogSink {
     name: CString,
-    callbacks: fmi2CallbackFunctions,
+    callback: Callback,
     pub(crate) logging_on: bool,
     pub(crate) categories: u8,
     buf: Vec<u8>,
+    /// The FMI 3.0 text of `buf` (preallocated as well).
+    buf3: Vec<u8>,
     #[cfg(test)]
     pub(crate) records: Vec<LogRecord>,
 }
@@ -117,7 +138,7 @@ impl LogSink {
     pub(crate) fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
         LogSink {
             name,
-            callbacks,
+            callback: Callback::Fmi2(callbacks),
             logging_on,
             categories: if logging_on {
                 ALL_CATEGORIES
@@ -125,9 +146,24 @@ impl LogSink {
                 DEFAULT_CATEGORIES
             },
             buf: Vec::with_capacity(LOG_CAPACITY),
+            buf3: Vec::new(),
             #[cfg(test)]
             records: Vec::new(),
         }
+    }
+
+    /// Sends the messages to an FMI 3.0 importer's logger instead (`fmi3Instantiate…`): same
+    /// categories and switches, the functions named as FMI 3.0 names them.
+    pub(crate) fn use_fmi3(
+        &mut self,
+        environment: *mut std::ffi::c_void,
+        logger: Option<Fmi3Logger>,
+    ) {
+        self.callback = Callback::Fmi3 {
+            environment,
+            logger,
+        };
+        self.buf3 = Vec::with_capacity(2 * LOG_CAPACITY);
     }
 
     fn enabled(&self, status: fmi2Status, cat: Category) -> bool {
@@ -151,6 +187,10 @@ impl LogSink {
                 *b = b'?';
             }
         }
+        if let Callback::Fmi3 { .. } = self.callback {
+            fmi3_names(&self.buf, &mut self.buf3);
+            std::mem::swap(&mut self.buf, &mut self.buf3);
+        }
         self.buf.push(0);
         #[cfg(test)]
         self.records.push(LogRecord {
@@ -158,21 +198,90 @@ impl LogSink {
             category: cat.c_name().to_str().unwrap_or(""),
             message: String::from_utf8_lossy(&self.buf[..self.buf.len() - 1]).into_owned(),
         });
-        if let Some(logger) = self.callbacks.logger {
-            // SAFETY: `logger` is the importer's fmi2CallbackLogger, copied at instantiation;
-            // every pointer passed is a NUL-terminated string that lives until the call returns
-            // (the instance name, a static category name, the static "%s", and the buffer that
-            // was just terminated). The format consumes exactly one `char*` vararg.
-            unsafe {
-                logger(
-                    self.callbacks.componentEnvironment,
-                    self.name.as_ptr(),
-                    status,
-                    cat.c_name().as_ptr(),
-                    c"%s".as_ptr(),
-                    self.buf.as_ptr() as *const c_char,
-                );
+        match self.callback {
+            Callback::Fmi2(callbacks) => {
+                if let Some(logger) = callbacks.logger {
+                    // SAFETY: `logger` is the importer's fmi2CallbackLogger, copied at
+                    // instantiation; every pointer passed is a NUL-terminated string that lives
+                    // until the call returns (the instance name, a static category name, the
+                    // static "%s", and the buffer that was just terminated). The format consumes
+                    // exactly one `char*` vararg.
+                    unsafe {
+                        logger(
+                            callbacks.componentEnvironment,
+                            self.name.as_ptr(),
+                            status,
+                            cat.c_name().as_ptr(),
+                            c"%s".as_ptr(),
+                            self.buf.as_ptr() as *const c_char,
+                        );
+                    }
+                }
             }
+            Callback::Fmi3 {
+                environment,
+                logger: Some(logger),
+            } => {
+                // SAFETY: `logger` is the importer's fmi3LogMessageCallback, copied at
+                // instantiation with its instanceEnvironment; the category is a static
+                // NUL-terminated string and the message the buffer just terminated, both alive
+                // until the call returns. fmi3Status has fmi2Status's values (OK … Fatal).
+                unsafe {
+                    logger(
+                        environment,
+                        status,
+                        cat.c_name().as_ptr(),
+                        self.buf.as_ptr() as *const c_char,
+                    );
+                }
+            }
+            Callback::Fmi3 { logger: None, .. } => {}
+        }
+    }
+}
+
+/// The FMI 2.0 names whose FMI 3.0 counterparts are not the same name with `fmi3` (longest
+/// first where one is a prefix of another).
+const FMI3_RENAMED: &[(&str, &str)] = &[
+    ("fmi2GetRealOutputDerivatives", "fmi3GetOutputDerivatives"),
+    ("fmi2GetReal", "fmi3GetFloat64"),
+    ("fmi2SetReal", "fmi3SetFloat64"),
+    ("fmi2GetInteger", "fmi3GetInt32"),
+    ("fmi2SetInteger", "fmi3SetInt32"),
+    ("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"),
+    ("fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"),
+    ("fmi2SetupExperiment", "fmi3EnterInitializationMode"),
+    ("fmi2DeSerializeFMUstate", "fmi3DeserializeFMUState"),
+    ("fmi2GetFMUstate", "fmi3GetFMUState"),
+    ("fmi2SetFMUstate", "fmi3SetFMUState"),
+    ("fmi2FreeFMUstate", "fmi3FreeFMUState"),
+    ("fmi2SerializedFMUstateSize", "fmi3SerializedFMUStateSize"),
+    ("fmi2SerializeFMUstate", "fmi3SerializeFMUState"),
+    ("fmi2Instantiate", "fmi3Instantiate"),
+];
+
+/// A message of the shared model code, as an FMI 3.0 instance's importer reads it: the FMI 2.0
+/// function names (and status names) are replaced by FMI 3.0's, into `out` (cleared first;
+/// no allocation when `out` has twice the message's capacity).
+pub(crate) fn fmi3_names(msg: &[u8], out: &mut Vec<u8>) {
+    out.clear();
+    let mut i = 0;
+    while i < msg.len() {
+        if msg[i..].starts_with(b"fmi2") {
+            let rest = &msg[i..];
+            if let Some((from, to)) = FMI3_RENAMED
+                .iter()
+                .find(|(from, _)| rest.starts_with(from.as_bytes()))
+            {
+                out.extend_from_slice(to.as_bytes());
+                i += from.len();
+            } else {
+                out.extend_from_slice(b"fmi3");
+                i += 4;
+            }
+        } else {
+            out.push(msg[i]);
+            i += 1;
         }
     }
 }

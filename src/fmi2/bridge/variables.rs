@@ -340,3 +340,44 @@ mod tests {
         assert_eq!(outs, (0..N_OUT).collect::<Vec<_>>());
     }
 }
+
+/// What RailBridge's FMI 3.0 edition declares beyond this table
+/// ([`crate::fmi3::variables::View`]): its instantiation token and the descriptions of the
+/// arrays (`force[1]` … are the array `force` there). It has no coded parameters.
+pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
+    crate::fmi3::variables::Extras {
+        instantiation_token: "{49ffd3f6-bbde-43cc-943c-78d7b4e734e5}",
+        arrays: vec![
+            (
+                "force",
+                "downward load of axle j on the span, positive in compression (connect the \
+                 vehicle's wheel_load); acts only while 0 <= x_load[j] <= L",
+            ),
+            (
+                "x_load",
+                "position of load j from the left support (connect the vehicle's x_wheelset); \
+                 off the span (< 0 or > L) the load acts on nothing",
+            ),
+            (
+                "rail_z",
+                "deck displacement under load j, positive upwards, 0 off the span (connect to \
+                 the vehicle's rail_z); in Co-Simulation the value at the end of the last step",
+            ),
+            (
+                "q",
+                "modal coordinates: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange's states; 0 \
+                 for n > n_modes)",
+            ),
+            (
+                "qdot",
+                "modal rates, the derivatives of q (Model Exchange's states)",
+            ),
+            (
+                "der(qdot)",
+                "modal accelerations p_n - 2*zeta*omega_n*qdot[n] - omega_n^2*q[n], p_n the \
+                 modal force of the loads now",
+            ),
+        ],
+        enumerations: Vec::new(),
+    }
+}

@@ -785,3 +785,131 @@ mod tests {
         );
     }
 }
+
+/// What RailVehicle's FMI 3.0 edition declares beyond this table
+/// ([`crate::fmi3::variables::View`]): its instantiation token, the descriptions of the
+/// arrays (`eta[1]` … `eta[4]` are the array `eta` there) and the enumeration types of the
+/// coded parameters (the codes are this table's Integer values; `spectrum`'s items are
+/// [`crate::ride::spectrum::SPECTRUM_NAMES`] in order, from 1).
+pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
+    use crate::fmi3::variables::{Enumeration, Extras, Item};
+    let items = |list: &[(&str, i64, &str)]| -> Vec<Item> {
+        list.iter()
+            .map(|&(name, value, d)| Item {
+                name: name.into(),
+                value,
+                description: d.into(),
+            })
+            .collect()
+    };
+    Extras {
+        instantiation_token: "{4df21a15-0b93-45c7-9ebf-e633ba57a4a7}",
+        arrays: vec![
+            (
+                "eta",
+                "vertical track irregularity under wheelset j (j = 1 leading), positive upwards, \
+                 m; ignored when irregularity_source = generator",
+            ),
+            (
+                "contact_force",
+                "dynamic wheel-rail force of wheelset j, positive = compression: k_H*(eta + z_r - \
+                 z_w) on track_model elastic, extended-rigid, extended-elastic, external; on the \
+                 rigid track the primary suspension force on the wheelset, -(k_zb*d + c_zb*d'), \
+                 d = z_b + s*theta_b - eta; static load excluded",
+            ),
+            (
+                "rail_z",
+                "vertical displacement of the rail top under wheelset j, positive upwards, from \
+                 another model (a track or bridge FMU); used by track_model = external only, \
+                 where the contact's far end is eta[j] + rail_z[j]; otherwise it must stay 0",
+            ),
+            (
+                "wheel_load",
+                "total wheel-rail force of wheelset j, positive = compression: the static load \
+                 Q_j0 plus contact_force[j]; what a track or bridge model is loaded with; Model \
+                 Exchange's event indicators (a contact loss is a state event)",
+            ),
+            (
+                "x_wheelset",
+                "position of wheelset j along the track: x_start + speed*t - (s_1 - s_j), s_j \
+                 the wheelset positions from the carbody centre (wheelset 1 leads)",
+            ),
+            (
+                "contact_lost",
+                "true where wheel_load[j] < 0 (at the end of the last step in Co-Simulation): \
+                 the linear contact then carries a tensile force and the results are not \
+                 physical; the onset is logged (logStatusWarning)",
+            ),
+            (
+                "eta_rate",
+                "rate d(eta[j])/dt, Model Exchange only: the rigid track's primary damper force \
+                 in contact_force and wheel_load needs it; the states do not. Co-Simulation \
+                 ignores it (inputs are held over a step), and so does the internal generator",
+            ),
+        ],
+        enumerations: vec![
+            Enumeration {
+                variable: "track_model",
+                type_name: "TrackModel",
+                items: items(&[
+                    ("rigid", 1, "rigid track, 7 DOF (seed 001)"),
+                    ("elastic", 2, "lumped elastic track, 15 DOF (seed 001)"),
+                    (
+                        "extended-rigid",
+                        3,
+                        "extended model with longitudinal motions on rigid track, 18 DOF (000)",
+                    ),
+                    (
+                        "extended-elastic",
+                        4,
+                        "extended model on elastic track, 22 DOF (002)",
+                    ),
+                    (
+                        "external",
+                        5,
+                        "external track: wheelsets on the Hertz contact whose far end is \
+                         eta[j] + rail_z[j], the rail given by another model (11 DOF)",
+                    ),
+                ]),
+            },
+            Enumeration {
+                variable: "irregularity_source",
+                type_name: "IrregularitySource",
+                items: items(&[
+                    ("inputs", 0, "the inputs eta[j]"),
+                    (
+                        "generator",
+                        1,
+                        "the internal seeded generator (spectrum, seed, speed, generator.*)",
+                    ),
+                ]),
+            },
+            Enumeration {
+                variable: "equipment",
+                type_name: "Equipment",
+                items: items(&[
+                    ("none", 0, "no suspended equipment"),
+                    ("rigid", 1, "equipment rigidly fixed to the carbody (003)"),
+                    (
+                        "elastic",
+                        2,
+                        "equipment on elastic mounts, adds z_e and theta_e (003)",
+                    ),
+                ]),
+            },
+            Enumeration {
+                variable: "spectrum",
+                type_name: "Spectrum",
+                items: crate::ride::spectrum::SPECTRUM_NAMES
+                    .iter()
+                    .zip(1..)
+                    .map(|(name, value)| Item {
+                        name: (*name).into(),
+                        value,
+                        description: format!("track irregularity spectrum {name}"),
+                    })
+                    .collect(),
+            },
+        ],
+    }
+}

@@ -1,0 +1,78 @@
+//! # The FMI 3.0 interfaces, Co-Simulation and Model Exchange (`fmi3/RailVehicle.fmu`, `fmi3/RailBridge.fmu`)
+//!
+//! The same shared library as FMI 2.0 ([`crate::fmi2`]) also exports every `fmi3*` function,
+//! so one binary per platform serves both editions of both FMUs. Nothing of a model is
+//! written here: an FMI 3.0 instance is one of the models' instances (the same
+//! [`crate::fmi2::machine::Slave`] with its call-sequence machine, exact step, states,
+//! derivatives and snapshots) seen through its [`variables::View`], which adds FMI 3.0's
+//! arrays, enumerations and `time` to the model's one variable table.
+//!
+//! * [`types`] — the C types of `fmi3PlatformTypes.h` / `fmi3FunctionTypes.h` used here;
+//! * [`functions`] — every function of `fmi3Functions.h`, thin wrappers like FMI 2.0's;
+//! * [`instance`] — [`instance::Instance3`], the translation of FMI 3.0's calls;
+//! * [`variables`] — the FMI 3.0 view of a variable table;
+//! * [`model_description`] — the FMI 3.0 `modelDescription.xml` from the same table.
+//!
+//! Co-Simulation in 3.0 has no `fmi2SetRealInputDerivatives` (the standard replaced it by
+//! intermediate update, which this FMU does not need): the inputs set at a communication point
+//! are held over the step, and the step is exact for that input. The README says what that
+//! costs at 1 ms against the 2.0 edition with input derivatives.
+
+pub mod functions;
+pub mod instance;
+pub mod model_description;
+pub mod types;
+pub mod variables;
+
+#[cfg(test)]
+mod tests;
+
+use crate::fmi2::{bridge, vehicle};
+use std::sync::OnceLock;
+use variables::View;
+
+/// RailVehicle's FMI 3.0 variables (built once per process).
+pub fn vehicle_view() -> &'static View {
+    static VIEW: OnceLock<View> = OnceLock::new();
+    VIEW.get_or_init(|| {
+        View::new(
+            &vehicle::variables::variables(),
+            vehicle::variables::fmi3_extras(),
+        )
+    })
+}
+
+/// RailBridge's FMI 3.0 variables (built once per process).
+pub fn bridge_view() -> &'static View {
+    static VIEW: OnceLock<View> = OnceLock::new();
+    VIEW.get_or_init(|| {
+        View::new(
+            &bridge::variables::variables(),
+            bridge::variables::fmi3_extras(),
+        )
+    })
+}
+
+/// RailVehicle's FMI 3.0 `modelDescription.xml` (checked in as
+/// `modelDescription/fmi3/RailVehicle/modelDescription.xml`).
+pub fn vehicle_model_description_xml() -> String {
+    model_description::model_description_xml(
+        &vehicle::INFO,
+        &vehicle::variables::variables(),
+        &vehicle::continuous::structure(),
+        vehicle_view(),
+        Some("wheel_load"),
+    )
+}
+
+/// RailBridge's FMI 3.0 `modelDescription.xml` (checked in as
+/// `modelDescription/fmi3/RailBridge/modelDescription.xml`).
+pub fn bridge_model_description_xml() -> String {
+    model_description::model_description_xml(
+        &bridge::INFO,
+        &bridge::variables::variables(),
+        &bridge::continuous::structure(),
+        bridge_view(),
+        None,
+    )
+}

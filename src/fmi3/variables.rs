@@ -1,0 +1,280 @@
+//! The FMI 3.0 view of a model's variable table: the same table the FMI 2.0 edition serves
+//! ([`crate::fmi2::variable::Variable`], one per model), seen with what FMI 3.0 adds.
+//!
+//! * **Arrays**: the scalars `name[1]` … `name[n]` of a table (consecutive value references,
+//!   in order) are one array variable `name` with `<Dimension start="n"/>`, whose value
+//!   reference is its first element's. `fmi3GetFloat64(vr of eta)` gives all four values;
+//!   the value references of the other elements are not FMI 3.0 variables.
+//! * **Enumerations**: an Integer parameter with named codes (`track_model`, …) is an
+//!   `<Enumeration>` of its [`Enumeration`] type (get/set with `fmi3GetInt64`/`fmi3SetInt64`);
+//!   a String parameter with a closed list of values (`spectrum`) is an Enumeration too, item
+//!   k standing for the k-th string.
+//! * **Time**: FMI 3.0 declares the independent variable: `time`, value reference 0.
+//!
+//! What a model adds for this view is in its [`Extras`] (the array descriptions, the
+//! enumeration items, the instantiation token); everything else comes from its table.
+
+use crate::fmi2::variable::{Causality, Initial, Type, Variability, Variable};
+use std::ffi::CString;
+
+/// Value reference of the independent variable `time`.
+pub const VR_TIME: u32 = 0;
+
+/// One item of an enumeration type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Item {
+    /// Item name (for a String parameter: the string it stands for).
+    pub name: String,
+    /// Its value (`fmi3SetInt64`).
+    pub value: i64,
+    /// One line of description.
+    pub description: String,
+}
+
+/// An enumeration type and the parameter that has it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Enumeration {
+    /// The variable of the table (an Integer or a String parameter).
+    pub variable: &'static str,
+    /// `<EnumerationType name>`.
+    pub type_name: &'static str,
+    /// The items.
+    pub items: Vec<Item>,
+}
+
+/// What a model's FMI 3.0 edition says beyond its variable table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Extras {
+    /// `instantiationToken` (checked by `fmi3Instantiate…`).
+    pub instantiation_token: &'static str,
+    /// The description of each array (its name without the index); the elements' own
+    /// descriptions name one element each.
+    pub arrays: Vec<(&'static str, &'static str)>,
+    /// The enumeration types.
+    pub enumerations: Vec<Enumeration>,
+}
+
+/// FMI 3.0 type of a variable (how it is got and set).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ty3 {
+    /// `<Float64>` (`fmi3GetFloat64`): a Real of the table, or `time`.
+    Float64,
+    /// `<Int32>` (`fmi3GetInt32`): an Integer of the table without named codes.
+    Int32,
+    /// `<Enumeration>` of an Integer (`fmi3GetInt64`): the value is the Integer's.
+    IntEnumeration,
+    /// `<Enumeration>` of a String (`fmi3GetInt64`): item k stands for its name.
+    StringEnumeration,
+    /// `<Boolean>` (`fmi3GetBoolean`).
+    Boolean,
+    /// `<String>` (`fmi3GetString`).
+    String,
+}
+
+impl Ty3 {
+    /// The element name in `modelDescription.xml` (and in messages).
+    pub fn xml_name(self) -> &'static str {
+        match self {
+            Ty3::Float64 => "Float64",
+            Ty3::Int32 => "Int32",
+            Ty3::IntEnumeration | Ty3::StringEnumeration => "Enumeration",
+            Ty3::Boolean => "Boolean",
+            Ty3::String => "String",
+        }
+    }
+}
+
+/// One FMI 3.0 variable.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Var3 {
+    /// Value reference (its first element's FMI 2.0 value reference; 0 for `time`).
+    pub vr: u32,
+    /// Name (`eta` for the array of `eta[1]` … `eta[4]`).
+    pub name: String,
+    /// Number of values (1 for a scalar).
+    pub len: usize,
+    /// True for an array (written with `<Dimension>`, even of length 1).
+    pub array: bool,
+    /// Type.
+    pub ty: Ty3,
+    /// Position of the (first) element in the model's table; `usize::MAX` for `time`.
+    pub first: usize,
+    /// Position of the enumeration type in [`Extras::enumerations`].
+    pub enumeration: Option<usize>,
+    /// Description.
+    pub description: String,
+}
+
+/// A model's FMI 3.0 variables, sorted by value reference, with a dense index.
+#[derive(Debug, Clone)]
+pub struct View {
+    /// The variables, `time` first.
+    pub vars: Vec<Var3>,
+    /// The model's extras.
+    pub extras: Extras,
+    /// Position + 1 in `vars` of each value reference (0: not an FMI 3.0 variable).
+    by_vr: Vec<u16>,
+    /// The item names of each enumeration as C strings (for a String enumeration's set).
+    item_strings: Vec<Vec<CString>>,
+    /// Total number of values of all variables.
+    pub total_values: usize,
+}
+
+/// `name[k]suffix` → (`namesuffix`, k).
+fn split_index(name: &str) -> Option<(String, usize)> {
+    let open = name.find('[')?;
+    let close = open + name[open..].find(']')?;
+    let k: usize = name[open + 1..close].parse().ok()?;
+    Some((format!("{}{}", &name[..open], &name[close + 1..]), k))
+}
+
+impl View {
+    /// The FMI 3.0 view of a table (sorted by value reference, as every model's is). Panics
+    /// on a table that breaks the rules above (an array whose elements are not numbered
+    /// 1 … n at consecutive value references, an array or enumeration without its extras,
+    /// a value reference 0): the models' tests build every view.
+    pub fn new<K>(table: &[Variable<K>], extras: Extras) -> View {
+        let mut vars = vec![Var3 {
+            vr: VR_TIME,
+            name: "time".into(),
+            len: 1,
+            array: false,
+            ty: Ty3::Float64,
+            first: usize::MAX,
+            enumeration: None,
+            description: "simulation time".into(),
+        }];
+        let mut i = 0;
+        while i < table.len() {
+            let v = &table[i];
+            assert!(v.vr != VR_TIME, "value reference 0 is time's in FMI 3.0");
+            let enumeration = extras
+                .enumerations
+                .iter()
+                .position(|e| e.variable == v.name);
+            let ty = match (&v.ty, enumeration) {
+                (Type::Real { .. }, None) => Ty3::Float64,
+                (Type::Integer { .. }, None) => Ty3::Int32,
+                (Type::Integer { .. }, Some(_)) => Ty3::IntEnumeration,
+                (Type::String { .. }, Some(_)) => Ty3::StringEnumeration,
+                (Type::Boolean { .. }, None) => Ty3::Boolean,
+                (Type::String { .. }, None) => Ty3::String,
+                _ => panic!("{}: an enumeration must be an Integer or a String", v.name),
+            };
+            let (name, len, array, description) = match split_index(&v.name) {
+                Some((base, 1)) => {
+                    let mut n = 1;
+                    while let Some(next) = table.get(i + n) {
+                        match split_index(&next.name) {
+                            Some((b, k)) if b == base && k == n + 1 => {
+                                assert_eq!(
+                                    next.vr,
+                                    v.vr + n as u32,
+                                    "{}: array elements need consecutive value references",
+                                    next.name
+                                );
+                                n += 1;
+                            }
+                            _ => break,
+                        }
+                    }
+                    let desc = extras
+                        .arrays
+                        .iter()
+                        .find(|(b, _)| *b == base)
+                        .unwrap_or_else(|| panic!("array {base} has no description in Extras"))
+                        .1;
+                    (base, n, true, desc.to_string())
+                }
+                Some((_, k)) => panic!("{}: element {k} of an array without element 1", v.name),
+                None => (v.name.clone(), 1, false, v.description.clone()),
+            };
+            vars.push(Var3 {
+                vr: v.vr,
+                name,
+                len,
+                array,
+                ty,
+                first: i,
+                enumeration,
+                description,
+            });
+            i += len;
+        }
+        let max = vars.iter().map(|v| v.vr as usize).max().unwrap_or(0);
+        let mut by_vr = vec![0u16; max + 1];
+        for (k, v) in vars.iter().enumerate() {
+            by_vr[v.vr as usize] = u16::try_from(k + 1).expect("fewer than 65535 variables");
+        }
+        let item_strings = extras
+            .enumerations
+            .iter()
+            .map(|e| {
+                e.items
+                    .iter()
+                    .map(|it| CString::new(it.name.as_str()).expect("no NUL in item names"))
+                    .collect()
+            })
+            .collect();
+        let total_values = vars.iter().map(|v| v.len).sum();
+        View {
+            vars,
+            extras,
+            by_vr,
+            item_strings,
+            total_values,
+        }
+    }
+
+    /// The variable with this FMI 3.0 value reference.
+    #[inline]
+    pub fn get(&self, vr: u32) -> Option<&Var3> {
+        match self.by_vr.get(vr as usize) {
+            Some(&k) if k > 0 => Some(&self.vars[usize::from(k) - 1]),
+            _ => None,
+        }
+    }
+
+    /// The enumeration type of a variable.
+    pub fn enumeration(&self, v: &Var3) -> Option<&Enumeration> {
+        v.enumeration.map(|k| &self.extras.enumerations[k])
+    }
+
+    /// The C string of item `value` of a String enumeration.
+    pub fn item_string(&self, v: &Var3, value: i64) -> Option<&CString> {
+        let e = v.enumeration?;
+        let k = self.extras.enumerations[e]
+            .items
+            .iter()
+            .position(|it| it.value == value)?;
+        Some(&self.item_strings[e][k])
+    }
+
+    /// The array a value reference of the table is an element of (not its first), for
+    /// messages: (array name, element number).
+    pub fn element_of(&self, vr: u32) -> Option<(&str, usize)> {
+        self.vars
+            .iter()
+            .find(|v| v.array && vr > v.vr && ((vr - v.vr) as usize) < v.len)
+            .map(|v| (v.name.as_str(), (vr - v.vr) as usize + 1))
+    }
+}
+
+/// The `causality`, `variability` and `initial` of a variable of the table (`time`:
+/// independent, continuous, no initial).
+pub fn attributes<K>(
+    table: &[Variable<K>],
+    v: &Var3,
+) -> (&'static str, Variability, Option<Initial>) {
+    if v.vr == VR_TIME {
+        return ("independent", Variability::Continuous, None);
+    }
+    let t = &table[v.first];
+    let causality = match t.causality {
+        Causality::Parameter => "parameter",
+        Causality::Input => "input",
+        Causality::Output => "output",
+        Causality::Local => "local",
+    };
+    (causality, t.variability, t.initial)
+}
