@@ -81,7 +81,7 @@ cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness
 scripts/wine/run.sh --stop
 
 fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"
-for fmu in RailVehicle RailBridge; do
+for fmu in RailVehicle RailBridge fmi3/RailVehicle fmi3/RailBridge; do
   step "fmpy validate $fmu.fmu"
   .venv/bin/fmpy validate "$fmu_dir/$fmu.fmu"
 done

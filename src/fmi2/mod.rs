@@ -59,7 +59,7 @@ pub mod vehicle;
 #[cfg(test)]
 mod model_exchange_tests;
 #[cfg(test)]
-mod test_fmu;
+pub(crate) mod test_fmu;
 #[cfg(test)]
 mod tests;
 

@@ -1,1 +1,721 @@
+//! The FMI 3.0 functions, called as an importer calls them, against the FMI 2.0 functions of
+//! the same models: the same numbers bit for bit where the same step runs (Co-Simulation with
+//! inputs held over the step, Model Exchange's derivatives and outputs), the arrays and
+//! enumerations mapping to the table's scalars, the call sequences, bad input and FMU states,
+//! and the messages reaching an FMI 3.0 logger with FMI 3.0's function names.
 
+use super::functions::*;
+use super::instance::Instance3;
+use super::types::*;
+use super::variables::VR_TIME;
+use crate::fmi2::test_fmu::TestFmu;
+use crate::fmi2::types::fmi2Status::{self, *};
+use crate::fmi2::vehicle::variables as vv;
+use crate::fmi2::{bridge, vehicle};
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::ptr::{null, null_mut};
+use std::sync::Mutex;
+
+/// Messages received by [`logger`], with the environment pointer they came with.
+static LOGGED: Mutex<Vec<(usize, String, String)>> = Mutex::new(Vec::new());
+
+unsafe extern "C" fn logger(
+    env: *mut c_void,
+    _status: fmi2Status,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    // SAFETY: the FMU passes NUL-terminated strings valid during the call.
+    let (cat, msg) = unsafe { (CStr::from_ptr(category), CStr::from_ptr(message)) };
+    LOGGED.lock().unwrap().push((
+        env as usize,
+        cat.to_string_lossy().into_owned(),
+        msg.to_string_lossy().into_owned(),
+    ));
+}
+
+fn logged_with(env: usize, needle: &str) -> bool {
+    LOGGED
+        .lock()
+        .unwrap()
+        .iter()
+        .any(|(e, _, m)| *e == env && m.contains(needle))
+}
+
+/// An FMI 3.0 instance, freed on drop.
+struct T3(fmi3Instance);
+
+impl T3 {
+    fn new(token: &str, me: bool, env: usize) -> T3 {
+        let name = CString::new("t3").unwrap();
+        let token = CString::new(token).unwrap();
+        let env = env as *mut c_void;
+        // SAFETY: valid strings; the logger is a valid callback for the whole test.
+        let p = unsafe {
+            if me {
+                fmi3InstantiateModelExchange(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    null(),
+                    0,
+                    0,
+                    env,
+                    Some(logger),
+                )
+            } else {
+                fmi3InstantiateCoSimulation(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    null(),
+                    0,
+                    0,
+                    0,
+                    0,
+                    null(),
+                    0,
+                    env,
+                    Some(logger),
+                    None,
+                )
+            }
+        };
+        assert!(!p.is_null());
+        T3(p)
+    }
+
+    fn vehicle(me: bool, env: usize) -> T3 {
+        T3::new(super::vehicle_view().extras.instantiation_token, me, env)
+    }
+
+    fn inner(&self) -> &Instance3 {
+        // SAFETY: alive while self is, no call running.
+        unsafe { &*(self.0 as *const Instance3) }
+    }
+
+    fn last_log(&self) -> String {
+        let core = match &self.inner().model {
+            crate::fmi2::component::Model::Vehicle(i) => &i.core,
+            crate::fmi2::component::Model::Bridge(i) => &i.core,
+        };
+        core.log_records()
+            .last()
+            .map(|r| r.message.clone())
+            .unwrap_or_default()
+    }
+
+    fn set_f64(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
+        // SAFETY: arrays of the lengths given.
+        unsafe { fmi3SetFloat64(self.0, vr.as_ptr(), vr.len(), v.as_ptr(), v.len()) }
+    }
+
+    fn get_f64(&self, vr: &[u32], n: usize) -> (fmi2Status, Vec<f64>) {
+        let mut v = vec![0.0; n];
+        // SAFETY: arrays of the lengths given.
+        let s = unsafe { fmi3GetFloat64(self.0, vr.as_ptr(), vr.len(), v.as_mut_ptr(), n) };
+        (s, v)
+    }
+
+    fn set_i64(&self, vr: u32, v: i64) -> fmi2Status {
+        // SAFETY: one-element arrays.
+        unsafe { fmi3SetInt64(self.0, &vr, 1, &v, 1) }
+    }
+
+    fn get_i64(&self, vr: u32) -> (fmi2Status, i64) {
+        let mut v = 0;
+        // SAFETY: one-element arrays.
+        let s = unsafe { fmi3GetInt64(self.0, &vr, 1, &mut v, 1) };
+        (s, v)
+    }
+
+    fn init(&self) {
+        // SAFETY: a live instance.
+        unsafe {
+            assert_eq!(
+                fmi3EnterInitializationMode(self.0, 0, 0.0, 0.0, 0, 0.0),
+                fmi2OK
+            );
+            assert_eq!(
+                fmi3ExitInitializationMode(self.0),
+                fmi2OK,
+                "{}",
+                self.last_log()
+            );
+        }
+    }
+
+    fn step(&self, t: f64, h: f64) -> (fmi2Status, [u8; 3], f64) {
+        let (mut a, mut b, mut c, mut last) = (9u8, 9u8, 9u8, f64::NAN);
+        // SAFETY: a live instance and valid result pointers.
+        let s = unsafe { fmi3DoStep(self.0, t, h, 1, &mut a, &mut b, &mut c, &mut last) };
+        (s, [a, b, c], last)
+    }
+}
+
+impl Drop for T3 {
+    fn drop(&mut self) {
+        // SAFETY: made by fmi3Instantiate…, freed once.
+        unsafe { fmi3FreeInstance(self.0) };
+    }
+}
+
+/// Every Float64 output of the FMI 3.0 view and the table's value references of its values.
+fn float_outputs() -> (Vec<u32>, Vec<u32>) {
+    let view = super::vehicle_view();
+    let table = vv::variables();
+    let mut v3 = Vec::new();
+    let mut v2 = Vec::new();
+    for v in &view.vars {
+        if v.vr != VR_TIME
+            && v.ty == super::variables::Ty3::Float64
+            && table[v.first].causality == crate::fmi2::variable::Causality::Output
+        {
+            v3.push(v.vr);
+            v2.extend(v.vr..v.vr + v.len as u32);
+        }
+    }
+    (v3, v2)
+}
+
+#[test]
+fn views_and_checked_in_model_descriptions_are_current() {
+    for (xml, path) in [
+        (
+            super::vehicle_model_description_xml(),
+            "modelDescription/fmi3/RailVehicle/modelDescription.xml",
+        ),
+        (
+            super::bridge_model_description_xml(),
+            "modelDescription/fmi3/RailBridge/modelDescription.xml",
+        ),
+    ] {
+        let on_disk = std::fs::read_to_string(format!("{}/{path}", env!("CARGO_MANIFEST_DIR")))
+            .unwrap_or_default();
+        assert!(
+            on_disk == xml,
+            "{path} is out of date: run `cargo run -p fmu-build --release`"
+        );
+    }
+    let v = super::vehicle_view();
+    let eta = v.get(vv::VR_ETA).unwrap();
+    assert_eq!((eta.name.as_str(), eta.len, eta.array), ("eta", 4, true));
+    assert!(v.get(vv::VR_ETA + 1).is_none());
+    assert_eq!(v.element_of(vv::VR_ETA + 2), Some(("eta", 3)));
+    let b = super::bridge_view();
+    assert_eq!(b.get(bridge::variables::VR_Q).unwrap().len, 100);
+    // Every item of the spectrum enumeration is a spectrum the library knows, in order.
+    let spectrum = v.get(vv::VR_SPECTRUM).unwrap();
+    let items = &v.enumeration(spectrum).unwrap().items;
+    assert_eq!(items.len(), crate::ride::spectrum::SPECTRUM_NAMES.len());
+    for it in items {
+        crate::ride::spectrum::TrackSpectrum::by_name(&it.name).unwrap();
+    }
+}
+
+/// The 3.0 Co-Simulation edition against the 2.0 one on the same held inputs: every output
+/// equal bit for bit after 400 steps, on every track model and with the internal generator.
+#[test]
+fn co_simulation_equals_the_fmi2_edition_bit_for_bit() {
+    let (out3, out2) = float_outputs();
+    let n = out2.len();
+    for (track, generator) in [
+        (1, false),
+        (2, false),
+        (3, false),
+        (4, false),
+        (5, false),
+        (1, true),
+        (2, true),
+    ] {
+        let f2 = TestFmu::with_guid("f2", vehicle::GUID);
+        let f3 = T3::vehicle(false, 1);
+        assert_eq!(f2.set_int(vv::VR_INT, track), fmi2OK);
+        assert_eq!(f3.set_i64(vv::VR_INT, i64::from(track)), fmi2OK);
+        if generator {
+            assert_eq!(f2.set_int(vv::VR_INT + 1, 1), fmi2OK);
+            assert_eq!(f3.set_i64(vv::VR_INT + 1, 1), fmi2OK);
+        }
+        f2.init();
+        f3.init();
+        let h = 1e-3;
+        for k in 0..400 {
+            let t = k as f64 * h;
+            let eta: Vec<f64> = (0..4)
+                .map(|j| {
+                    2e-4 * (2.0 * std::f64::consts::PI * 3.1 * (t - 0.05 * j as f64).max(0.0)).sin()
+                })
+                .collect();
+            let eta_vrs: Vec<u32> = (0..4).map(|j| vv::VR_ETA + j).collect();
+            assert_eq!(f2.set_real(&eta_vrs, &eta), fmi2OK);
+            assert_eq!(f3.set_f64(&[vv::VR_ETA], &eta), fmi2OK);
+            if track == 5 {
+                let rail: Vec<f64> = eta.iter().map(|e| 0.3 * e).collect();
+                let rail_vrs: Vec<u32> = (0..4).map(|j| vv::VR_RAIL_Z + j).collect();
+                assert_eq!(f2.set_real(&rail_vrs, &rail), fmi2OK);
+                assert_eq!(f3.set_f64(&[vv::VR_RAIL_Z], &rail), fmi2OK);
+            }
+            let s2 = f2.step(t, h);
+            let (s, flags, last) = f3.step(t, h);
+            assert_eq!(s, s2, "{}", f3.last_log());
+            assert_eq!(s2, fmi2OK, "track {track}: {}", f2.last_log());
+            assert_eq!(flags, [0, 0, 0]);
+            assert_eq!(last, t + h);
+        }
+        let (s2, y2) = f2.get_real(&out2);
+        let (s3, y3) = f3.get_f64(&out3, n);
+        assert_eq!((s2, s3), (fmi2OK, fmi2OK));
+        for k in 0..n {
+            assert_eq!(
+                y2[k].to_bits(),
+                y3[k].to_bits(),
+                "track {track}, generator {generator}: vr {} {} vs {}",
+                out2[k],
+                y2[k],
+                y3[k]
+            );
+        }
+        assert!(y2.iter().any(|&y| y != 0.0));
+        let (s, t) = f3.get_f64(&[VR_TIME], 1);
+        assert_eq!((s, t[0]), (fmi2OK, 400.0 * h));
+    }
+}
+
+/// Model Exchange: at the same states, time and inputs the 3.0 derivatives, event indicators
+/// and outputs are the 2.0 ones bit for bit.
+#[test]
+fn model_exchange_equals_the_fmi2_edition() {
+    let n = 48;
+    let f2 = TestFmu::me_with_guid("m2", vehicle::GUID);
+    let f3 = T3::vehicle(true, 2);
+    f2.me_init();
+    f3.init();
+    // SAFETY (all calls below): a live instance and arrays of the lengths given.
+    let mut nx = 0usize;
+    assert_eq!(
+        unsafe { fmi3GetNumberOfContinuousStates(f3.0, &mut nx) },
+        fmi2OK
+    );
+    let mut nz = 0usize;
+    assert_eq!(
+        unsafe { fmi3GetNumberOfEventIndicators(f3.0, &mut nz) },
+        fmi2OK
+    );
+    assert_eq!((nx, nz), (n, 4));
+    let (mut a, mut b, mut c, mut d, mut e, mut t) = (1u8, 1u8, 1u8, 1u8, 1u8, 0.0);
+    let s =
+        unsafe { fmi3UpdateDiscreteStates(f3.0, &mut a, &mut b, &mut c, &mut d, &mut e, &mut t) };
+    assert_eq!(
+        (s, a, b, c, d, e),
+        (fmi2OK, 0, 0, 0, 0, 0),
+        "{}",
+        f3.last_log()
+    );
+    assert_eq!(unsafe { fmi3EnterContinuousTimeMode(f3.0) }, fmi2OK);
+    let x: Vec<f64> = (0..n).map(|k| 1e-4 * ((k * 7 % 11) as f64 - 5.0)).collect();
+    assert_eq!(f2.set_states(&x), fmi2OK);
+    assert_eq!(
+        unsafe { fmi3SetContinuousStates(f3.0, x.as_ptr(), n) },
+        fmi2OK
+    );
+    assert_eq!(f2.set_time(0.25), fmi2OK);
+    assert_eq!(unsafe { fmi3SetTime(f3.0, 0.25) }, fmi2OK);
+    let eta = [1e-3, -2e-3, 5e-4, 0.0];
+    let eta_vrs: Vec<u32> = (0..4).map(|j| vv::VR_ETA + j).collect();
+    assert_eq!(f2.set_real(&eta_vrs, &eta), fmi2OK);
+    assert_eq!(f3.set_f64(&[vv::VR_ETA], &eta), fmi2OK);
+    let (_, dx2) = f2.derivatives(n);
+    let mut dx3 = vec![0.0; n];
+    assert_eq!(
+        unsafe { fmi3GetContinuousStateDerivatives(f3.0, dx3.as_mut_ptr(), n) },
+        fmi2OK
+    );
+    let (_, z2) = f2.event_indicators(4);
+    let mut z3 = vec![0.0; 4];
+    assert_eq!(
+        unsafe { fmi3GetEventIndicators(f3.0, z3.as_mut_ptr(), 4) },
+        fmi2OK
+    );
+    let (_, nom2) = f2.nominals(n);
+    let mut nom3 = vec![0.0; n];
+    assert_eq!(
+        unsafe { fmi3GetNominalsOfContinuousStates(f3.0, nom3.as_mut_ptr(), n) },
+        fmi2OK
+    );
+    let (out3, out2) = float_outputs();
+    let (_, y2) = f2.get_real(&out2);
+    let (_, y3) = f3.get_f64(&out3, out2.len());
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&dx2), bits(&dx3));
+    assert_eq!(bits(&z2), bits(&z3));
+    assert_eq!(bits(&nom2), bits(&nom3));
+    assert_eq!(bits(&y2), bits(&y3));
+    // The event indicators are the wheel loads, as <EventIndicator> declares.
+    let (_, wl) = f3.get_f64(&[vv::VR_WHEEL_LOAD], 4);
+    assert_eq!(bits(&wl), bits(&z3));
+    let (mut ev, mut stop) = (1u8, 1u8);
+    let s = unsafe { fmi3CompletedIntegratorStep(f3.0, 1, &mut ev, &mut stop) };
+    assert_eq!((s, ev, stop), (fmi2OK, 0, 0));
+}
+
+#[test]
+fn enumerations_and_arrays_map_to_the_table() {
+    let f3 = T3::vehicle(false, 3);
+    let view = super::vehicle_view();
+    let spectrum = view.get(vv::VR_SPECTRUM).unwrap();
+    let items = &view.enumeration(spectrum).unwrap().items;
+    let fra3 = items.iter().find(|it| it.name == "fra-3").unwrap().value;
+    assert_eq!(f3.set_i64(vv::VR_SPECTRUM, fra3), fmi2OK);
+    // Getters are refused before initialisation (FMI 3.0's Instantiated state).
+    assert_eq!(f3.get_i64(vv::VR_SPECTRUM).0, fmi2Error);
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi3Reset(f3.0) }, fmi2OK);
+    assert_eq!(f3.set_i64(vv::VR_SPECTRUM, fra3), fmi2OK);
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(
+            fmi3EnterInitializationMode(f3.0, 0, 0.0, 0.0, 0, 0.0),
+            fmi2OK
+        )
+    };
+    assert_eq!(f3.get_i64(vv::VR_SPECTRUM), (fmi2OK, fra3));
+    // Read back through the table: the String parameter holds the item's name.
+    let mut p: fmi3String = null();
+    // SAFETY: a live instance; the returned string belongs to it.
+    let s = unsafe {
+        let inst = &mut *(f3.0 as *mut Instance3);
+        inst.slave()
+            .get_string(&[vv::VR_SPECTRUM], std::slice::from_mut(&mut p))
+    };
+    assert_eq!(s, Ok(fmi2OK));
+    // SAFETY: a NUL-terminated string of the instance.
+    assert_eq!(unsafe { CStr::from_ptr(p) }.to_str().unwrap(), "fra-3");
+    assert_eq!(f3.set_i64(vv::VR_INT, 4), fmi2OK);
+    assert_eq!(f3.get_i64(vv::VR_INT), (fmi2OK, 4));
+    let mut bending = 0i32;
+    let vr = vv::VR_INT + 2;
+    // SAFETY: one-element arrays.
+    assert_eq!(
+        unsafe { fmi3GetInt32(f3.0, &vr, 1, &mut bending, 1) },
+        fmi2OK
+    );
+    assert_eq!(
+        bending, 1,
+        "the parameter's own value (track_model 4 uses 2 modes anyway)"
+    );
+    let mut lost = [7u8; 4];
+    let vr = vv::VR_CONTACT_LOST;
+    // SAFETY: arrays of the lengths given.
+    assert_eq!(
+        unsafe { fmi3GetBoolean(f3.0, &vr, 1, lost.as_mut_ptr(), 4) },
+        fmi2OK
+    );
+    assert_eq!(lost, [0; 4]);
+}
+
+#[test]
+fn bad_calls_fail_with_a_message_in_fmi3_terms() {
+    let env = 4;
+    let f3 = T3::vehicle(false, env);
+    // An element of an array is not an FMI 3.0 variable.
+    assert_eq!(f3.set_f64(&[vv::VR_ETA + 1], &[0.0]), fmi2Error);
+    assert!(
+        f3.last_log().contains("element 2 of the array eta"),
+        "{}",
+        f3.last_log()
+    );
+    assert!(logged_with(env, "fmi3SetFloat64: value reference 2"));
+    // SAFETY: a live instance (Reset leaves Error).
+    assert_eq!(unsafe { fmi3Reset(f3.0) }, fmi2OK);
+    // nValues must match the arrays' sizes.
+    assert_eq!(f3.set_f64(&[vv::VR_ETA], &[0.0; 3]), fmi2Error);
+    assert!(
+        f3.last_log().contains("stand for 4 values"),
+        "{}",
+        f3.last_log()
+    );
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi3Reset(f3.0) }, fmi2OK);
+    // The wrong getter names the right one.
+    assert_eq!(f3.set_f64(&[vv::VR_INT], &[1.0]), fmi2Error);
+    assert!(
+        f3.last_log().contains("use fmi3GetInt64/fmi3SetInt64"),
+        "{}",
+        f3.last_log()
+    );
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi3Reset(f3.0) }, fmi2OK);
+    // A value that is no item.
+    assert_eq!(f3.set_i64(vv::VR_INT, 6), fmi2Error);
+    assert!(f3.last_log().contains("5 = external"), "{}", f3.last_log());
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi3Reset(f3.0) }, fmi2OK);
+    // time cannot be set.
+    assert_eq!(f3.set_f64(&[VR_TIME], &[1.0]), fmi2Error);
+    // SAFETY: a live instance.
+    assert_eq!(unsafe { fmi3Reset(f3.0) }, fmi2OK);
+    // A NaN input, and the shared model's messages name FMI 3.0's functions.
+    f3.init();
+    assert_eq!(
+        f3.set_f64(&[vv::VR_ETA], &[f64::NAN, 0.0, 0.0, 0.0]),
+        fmi2Error
+    );
+    assert!(!f3.last_log().contains("fmi2"), "{}", f3.last_log());
+    assert!(
+        f3.last_log().contains("fmi3SetFloat64"),
+        "{}",
+        f3.last_log()
+    );
+    // Call sequence: a step in Error is refused, and says so in FMI 3.0 terms.
+    let (s, _, _) = f3.step(0.0, 1e-3);
+    assert_eq!(s, fmi2Error);
+    assert!(
+        f3.last_log().contains("fmi3DoStep in state Error"),
+        "{}",
+        f3.last_log()
+    );
+    // Capabilities it does not have.
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(fmi3Reset(f3.0), fmi2OK);
+        assert_eq!(fmi3EnterConfigurationMode(f3.0), fmi2Error);
+        assert_eq!(fmi3Reset(f3.0), fmi2OK);
+        assert_eq!(fmi3EnterStepMode(f3.0), fmi2Error);
+        assert_eq!(fmi3Reset(f3.0), fmi2OK);
+        let vr = 1u32;
+        let mut x = 0.0f32;
+        assert_eq!(fmi3GetFloat32(f3.0, &vr, 1, &mut x, 1), fmi2Error);
+        assert!(
+            f3.last_log().contains("eta, a Float64 variable"),
+            "{}",
+            f3.last_log()
+        );
+        // A Co-Simulation instance has no Model-Exchange functions.
+        assert_eq!(fmi3Reset(f3.0), fmi2OK);
+        assert_eq!(fmi3SetTime(f3.0, 0.0), fmi2Error);
+    }
+    // Instantiation with an unknown token, and Scheduled Execution: NULL and a message.
+    let bad = CString::new("{not-a-token}").unwrap();
+    let name = CString::new("x").unwrap();
+    // SAFETY: valid strings and logger.
+    let p = unsafe {
+        fmi3InstantiateModelExchange(
+            name.as_ptr(),
+            bad.as_ptr(),
+            null(),
+            0,
+            0,
+            5 as *mut c_void,
+            Some(logger),
+        )
+    };
+    assert!(p.is_null());
+    assert!(logged_with(5, "instantiationToken {not-a-token}"));
+    // An FMI 2.0 component is not an FMI 3.0 instance.
+    let f2 = TestFmu::with_guid("f2", vehicle::GUID);
+    // SAFETY: the tag check refuses the foreign pointer before using it.
+    assert_eq!(unsafe { fmi3Terminate(f2.0) }, fmi2Error);
+    // SAFETY: NULL is refused.
+    assert_eq!(unsafe { fmi3Terminate(null_mut()) }, fmi2Error);
+}
+
+/// vᵀ(J w) = (vᵀJ) w: the adjoint is the transposed Jacobian of the directional derivative,
+/// for the outputs with respect to the inputs in initialisation mode and for the derivatives
+/// with respect to the states in Model Exchange.
+#[test]
+fn adjoint_is_the_transposed_directional_derivative() {
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let f3 = T3::vehicle(false, 6);
+    assert_eq!(f3.set_i64(vv::VR_INT, 2), fmi2OK);
+    // SAFETY: a live instance; arrays of the lengths given.
+    unsafe {
+        assert_eq!(
+            fmi3EnterInitializationMode(f3.0, 0, 0.0, 0.0, 0, 0.0),
+            fmi2OK
+        )
+    };
+    let unknowns = [vv::VR_ACC, vv::VR_CONTACT];
+    let knowns = [vv::VR_ETA];
+    let (nu, nk) = (5, 4);
+    let w = [0.3, -1.0, 0.5, 2.0];
+    let v = [1.0, -0.5, 0.25, 2.0, -1.5];
+    let mut jw = vec![0.0; nu];
+    let mut vj = vec![0.0; nk];
+    // SAFETY: arrays of the lengths given.
+    unsafe {
+        assert_eq!(
+            fmi3GetDirectionalDerivative(
+                f3.0,
+                unknowns.as_ptr(),
+                2,
+                knowns.as_ptr(),
+                1,
+                w.as_ptr(),
+                nk,
+                jw.as_mut_ptr(),
+                nu
+            ),
+            fmi2OK,
+            "{}",
+            f3.last_log()
+        );
+        assert_eq!(
+            fmi3GetAdjointDerivative(
+                f3.0,
+                unknowns.as_ptr(),
+                2,
+                knowns.as_ptr(),
+                1,
+                v.as_ptr(),
+                nu,
+                vj.as_mut_ptr(),
+                nk
+            ),
+            fmi2OK,
+            "{}",
+            f3.last_log()
+        );
+    }
+    let (a, b) = (dot(&v, &jw), dot(&vj, &w));
+    assert!(a.abs() > 0.0);
+    assert!((a - b).abs() <= 1e-12 * a.abs(), "{a} vs {b}");
+    // Model Exchange: d(der x)/dx.
+    let m = T3::vehicle(true, 7);
+    m.init();
+    // SAFETY: a live instance.
+    unsafe { assert_eq!(fmi3EnterContinuousTimeMode(m.0), fmi2OK) };
+    let ders: Vec<u32> = (0..24).map(|k| vv::VR_DER_V + k).collect();
+    let states: Vec<u32> = (0..24).map(|k| vv::VR_DISP + k).collect();
+    let w: Vec<f64> = (0..24).map(|k| ((k * 5 % 7) as f64) - 3.0).collect();
+    let v: Vec<f64> = (0..24).map(|k| ((k * 3 % 5) as f64) - 2.0).collect();
+    let mut jw = vec![0.0; 24];
+    let mut vj = vec![0.0; 24];
+    // SAFETY: arrays of the lengths given.
+    unsafe {
+        assert_eq!(
+            fmi3GetDirectionalDerivative(
+                m.0,
+                ders.as_ptr(),
+                24,
+                states.as_ptr(),
+                24,
+                w.as_ptr(),
+                24,
+                jw.as_mut_ptr(),
+                24
+            ),
+            fmi2OK,
+            "{}",
+            m.last_log()
+        );
+        assert_eq!(
+            fmi3GetAdjointDerivative(
+                m.0,
+                ders.as_ptr(),
+                24,
+                states.as_ptr(),
+                24,
+                v.as_ptr(),
+                24,
+                vj.as_mut_ptr(),
+                24
+            ),
+            fmi2OK
+        );
+    }
+    let (a, b) = (dot(&v, &jw), dot(&vj, &w));
+    assert!(a.abs() > 0.0);
+    assert!((a - b).abs() <= 1e-12 * a.abs().max(b.abs()), "{a} vs {b}");
+}
+
+/// FMU states through the FMI 3.0 functions: get, step on, restore, serialize and
+/// deserialize, and the continuation equals the first one bit for bit.
+#[test]
+fn fmu_states_round_trip() {
+    let f3 = T3::vehicle(false, 8);
+    assert_eq!(f3.set_i64(vv::VR_INT + 1, 1), fmi2OK);
+    f3.init();
+    for k in 0..50 {
+        assert_eq!(f3.step(k as f64 * 1e-3, 1e-3).0, fmi2OK);
+    }
+    let mut st: fmi3FMUState = null_mut();
+    // SAFETY: a live instance, states of this library.
+    unsafe { assert_eq!(fmi3GetFMUState(f3.0, &mut st), fmi2OK) };
+    let run = |from: usize| {
+        for k in from..from + 50 {
+            assert_eq!(f3.step(k as f64 * 1e-3, 1e-3).0, fmi2OK);
+        }
+        f3.get_f64(&[vv::VR_ACC, vv::VR_CONTACT], 4 + 3 - 2).1
+    };
+    let first = run(50);
+    let mut size = 0usize;
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(fmi3SetFMUState(f3.0, st), fmi2OK);
+        assert_eq!(fmi3SerializedFMUStateSize(f3.0, st, &mut size), fmi2OK);
+    }
+    let again = run(50);
+    let mut blob = vec![0u8; size];
+    let mut st2: fmi3FMUState = null_mut();
+    // SAFETY: as above.
+    unsafe {
+        assert_eq!(
+            fmi3SerializeFMUState(f3.0, st, blob.as_mut_ptr(), size),
+            fmi2OK
+        );
+        assert_eq!(
+            fmi3DeserializeFMUState(f3.0, blob.as_ptr(), size, &mut st2),
+            fmi2OK
+        );
+        assert_eq!(fmi3SetFMUState(f3.0, st2), fmi2OK);
+    }
+    let third = run(50);
+    assert_eq!(first, again);
+    assert_eq!(first, third);
+    // SAFETY: as above; each state freed once.
+    unsafe {
+        assert_eq!(fmi3FreeFMUState(f3.0, &mut st), fmi2OK);
+        assert_eq!(fmi3FreeFMUState(f3.0, &mut st2), fmi2OK);
+    }
+    assert!(st.is_null() && st2.is_null());
+}
+
+/// The bridge's 3.0 edition steps as its 2.0 one, bit for bit, with arrays of loads.
+#[test]
+fn bridge_co_simulation_equals_the_fmi2_edition() {
+    use bridge::variables as bv;
+    let f2 = TestFmu::with_guid("b2", bridge::GUID);
+    let f3 = T3::new(super::bridge_view().extras.instantiation_token, false, 9);
+    f2.init();
+    f3.init();
+    let n = super::bridge_view().get(bv::VR_FORCE).unwrap().len;
+    let h = 1e-3;
+    for k in 0..300 {
+        let t = k as f64 * h;
+        let x: Vec<f64> = (0..n).map(|j| 55.0 * t - 2.5 * j as f64).collect();
+        let force = vec![80e3; n];
+        let xv: Vec<u32> = (0..n as u32).map(|j| bv::VR_X_LOAD + j).collect();
+        let fv: Vec<u32> = (0..n as u32).map(|j| bv::VR_FORCE + j).collect();
+        assert_eq!(f2.set_real(&xv, &x), fmi2OK);
+        assert_eq!(f2.set_real(&fv, &force), fmi2OK);
+        assert_eq!(
+            f3.set_f64(&[bv::VR_X_LOAD, bv::VR_FORCE], &[x, force].concat()),
+            fmi2OK
+        );
+        assert_eq!(f2.step(t, h), fmi2OK);
+        assert_eq!(f3.step(t, h).0, fmi2OK);
+    }
+    let vrs2: Vec<u32> = [bv::VR_Z_MIDSPAN, bv::VR_ACC_MIDSPAN]
+        .into_iter()
+        .chain((0..n as u32).map(|j| bv::VR_RAIL_Z + j))
+        .collect();
+    let (_, y2) = f2.get_real(&vrs2);
+    let (s, y3) = f3.get_f64(
+        &[bv::VR_Z_MIDSPAN, bv::VR_ACC_MIDSPAN, bv::VR_RAIL_Z],
+        2 + n,
+    );
+    assert_eq!(s, fmi2OK);
+    assert!(y2[0] != 0.0);
+    assert_eq!(
+        y2.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
+        y3.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
+    );
+}

@@ -319,28 +319,6 @@ pub fn variables() -> Vec<Variable> {
     v
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn value_references_unique_and_outputs_in_the_buffer() {
-        let t = variables();
-        for w in t.windows(2) {
-            assert!(w[0].vr < w[1].vr, "{} / {}", w[0].name, w[1].name);
-        }
-        let mut outs: Vec<usize> = t
-            .iter()
-            .filter_map(|v| match v.kind {
-                VarKind::Output(i) => Some(i),
-                _ => None,
-            })
-            .collect();
-        outs.sort();
-        assert_eq!(outs, (0..N_OUT).collect::<Vec<_>>());
-    }
-}
-
 /// What RailBridge's FMI 3.0 edition declares beyond this table
 /// ([`crate::fmi3::variables::View`]): its instantiation token and the descriptions of the
 /// arrays (`force[1]` … are the array `force` there). It has no coded parameters.
@@ -379,5 +357,27 @@ pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
             ),
         ],
         enumerations: Vec::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn value_references_unique_and_outputs_in_the_buffer() {
+        let t = variables();
+        for w in t.windows(2) {
+            assert!(w[0].vr < w[1].vr, "{} / {}", w[0].name, w[1].name);
+        }
+        let mut outs: Vec<usize> = t
+            .iter()
+            .filter_map(|v| match v.kind {
+                VarKind::Output(i) => Some(i),
+                _ => None,
+            })
+            .collect();
+        outs.sort();
+        assert_eq!(outs, (0..N_OUT).collect::<Vec<_>>());
     }
 }

@@ -703,89 +703,6 @@ pub fn find(table: &[Variable], vr: u32) -> Option<&Variable> {
     crate::fmi2::variable::find(table, vr)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::model::Model;
-
-    #[test]
-    fn value_references_unique_and_names_unique() {
-        let t = variables();
-        for w in t.windows(2) {
-            assert!(w[0].vr < w[1].vr, "{} / {}", w[0].name, w[1].name);
-        }
-        let mut names: Vec<&str> = t.iter().map(|v| v.name.as_str()).collect();
-        names.sort();
-        let n = names.len();
-        names.dedup();
-        assert_eq!(n, names.len());
-        assert!(
-            PARAMS.len() < 100,
-            "PARAMS outgrew its value-reference block"
-        );
-        let outputs = t
-            .iter()
-            .filter(|v| matches!(v.kind, VarKind::Output(_)))
-            .count();
-        assert_eq!(outputs, N_OUT);
-        for v in &t {
-            if let VarKind::Output(i) = v.kind {
-                let expected = match v.vr {
-                    r if (VR_ACC..VR_ACC + 3).contains(&r) => OUT_ACC + (r - VR_ACC) as usize,
-                    r if (VR_CONTACT..VR_CONTACT + 4).contains(&r) => {
-                        OUT_CONTACT + (r - VR_CONTACT) as usize
-                    }
-                    r if (VR_DISP..VR_DISP + 24).contains(&r) => OUT_DISP + (r - VR_DISP) as usize,
-                    r => OUT_VEL + (r - VR_VEL) as usize,
-                };
-                assert_eq!(i, expected, "{}", v.name);
-            }
-        }
-    }
-
-    /// The words of [`presence`] and the rule [`is_present`] agree with the assembled models.
-    #[test]
-    fn presence_matches_the_models() {
-        let mut all = std::collections::HashSet::new();
-        for track in TrackModel::ALL {
-            for bm in 1..=2u32 {
-                for eq in [
-                    EquipmentMount::None,
-                    EquipmentMount::Rigid,
-                    EquipmentMount::Elastic,
-                ] {
-                    let p = Params {
-                        bending_modes: bm,
-                        equipment: eq,
-                        ..Params::default()
-                    };
-                    if eq != EquipmentMount::None && p.m_e <= 0.0 {
-                        continue;
-                    }
-                    let m = Model::build(&p, track).unwrap();
-                    for c in &m.coords {
-                        assert!(COORDS.contains(c), "{} missing from COORDS", c.name());
-                        all.insert(*c);
-                    }
-                    for c in COORDS {
-                        assert_eq!(
-                            m.index(c).is_some(),
-                            is_present(c, track, bm, eq),
-                            "{}",
-                            c.name()
-                        );
-                    }
-                }
-            }
-        }
-        assert_eq!(
-            all.len(),
-            COORDS.len(),
-            "every coordinate of COORDS exists in some model"
-        );
-    }
-}
-
 /// What RailVehicle's FMI 3.0 edition declares beyond this table
 /// ([`crate::fmi3::variables::View`]): its instantiation token, the descriptions of the
 /// arrays (`eta[1]` … `eta[4]` are the array `eta` there) and the enumeration types of the
@@ -911,5 +828,88 @@ pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
                     .collect(),
             },
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Model;
+
+    #[test]
+    fn value_references_unique_and_names_unique() {
+        let t = variables();
+        for w in t.windows(2) {
+            assert!(w[0].vr < w[1].vr, "{} / {}", w[0].name, w[1].name);
+        }
+        let mut names: Vec<&str> = t.iter().map(|v| v.name.as_str()).collect();
+        names.sort();
+        let n = names.len();
+        names.dedup();
+        assert_eq!(n, names.len());
+        assert!(
+            PARAMS.len() < 100,
+            "PARAMS outgrew its value-reference block"
+        );
+        let outputs = t
+            .iter()
+            .filter(|v| matches!(v.kind, VarKind::Output(_)))
+            .count();
+        assert_eq!(outputs, N_OUT);
+        for v in &t {
+            if let VarKind::Output(i) = v.kind {
+                let expected = match v.vr {
+                    r if (VR_ACC..VR_ACC + 3).contains(&r) => OUT_ACC + (r - VR_ACC) as usize,
+                    r if (VR_CONTACT..VR_CONTACT + 4).contains(&r) => {
+                        OUT_CONTACT + (r - VR_CONTACT) as usize
+                    }
+                    r if (VR_DISP..VR_DISP + 24).contains(&r) => OUT_DISP + (r - VR_DISP) as usize,
+                    r => OUT_VEL + (r - VR_VEL) as usize,
+                };
+                assert_eq!(i, expected, "{}", v.name);
+            }
+        }
+    }
+
+    /// The words of [`presence`] and the rule [`is_present`] agree with the assembled models.
+    #[test]
+    fn presence_matches_the_models() {
+        let mut all = std::collections::HashSet::new();
+        for track in TrackModel::ALL {
+            for bm in 1..=2u32 {
+                for eq in [
+                    EquipmentMount::None,
+                    EquipmentMount::Rigid,
+                    EquipmentMount::Elastic,
+                ] {
+                    let p = Params {
+                        bending_modes: bm,
+                        equipment: eq,
+                        ..Params::default()
+                    };
+                    if eq != EquipmentMount::None && p.m_e <= 0.0 {
+                        continue;
+                    }
+                    let m = Model::build(&p, track).unwrap();
+                    for c in &m.coords {
+                        assert!(COORDS.contains(c), "{} missing from COORDS", c.name());
+                        all.insert(*c);
+                    }
+                    for c in COORDS {
+                        assert_eq!(
+                            m.index(c).is_some(),
+                            is_present(c, track, bm, eq),
+                            "{}",
+                            c.name()
+                        );
+                    }
+                }
+            }
+        }
+        assert_eq!(
+            all.len(),
+            COORDS.len(),
+            "every coordinate of COORDS exists in some model"
+        );
     }
 }

@@ -1,0 +1,186 @@
+"""The FMI 3.0 editions (target/fmu/fmi3/*.fmu) as fmpy sees them: validation, the variable
+table (arrays, enumerations, time), simulate_fmu in Co-Simulation and Model Exchange against
+the FMI 2.0 editions, the harmonic response against the library's frequency response, and what
+holding the inputs over a Co-Simulation step (FMI 3.0 has no input derivatives) costs at 1 ms
+against the 2.0 edition with input derivatives."""
+import numpy as np
+import pytest
+from fmpy import extract, read_model_description, simulate_fmu
+from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi3 import FMU3Slave
+from fmpy.validation import validate_fmu
+
+from conftest import ROOT
+from me_driver import simulate_me
+from test_fmpy import amplitude
+from test_model_exchange import KEYS, POSITIONS, SPEED, SPEED_KMH, harmonic
+
+FMI3 = ROOT / "target" / "fmu" / "fmi3"
+FMI2 = ROOT / "target" / "fmu"
+MODELS = ("RailVehicle", "RailBridge")
+
+
+@pytest.fixture(scope="module", params=MODELS)
+def model(request):
+    path = FMI3 / f"{request.param}.fmu"
+    if not path.exists():
+        pytest.fail(f"{path} is missing: build it with `cargo run --release -p fmu-build`")
+    return request.param
+
+
+def test_validate_reports_no_problem(model):
+    assert validate_fmu(str(FMI3 / f"{model}.fmu")) == []
+
+
+def test_variables_use_what_fmi3_adds():
+    md = read_model_description(str(FMI3 / "RailVehicle.fmu"))
+    assert md.fmiVersion == "3.0"
+    assert md.coSimulation is not None and md.modelExchange is not None
+    assert md.coSimulation.providesAdjointDerivatives and md.coSimulation.maxOutputDerivativeOrder == 2
+    assert not md.coSimulation.hasEventMode and not md.coSimulation.providesIntermediateUpdate
+    assert md.coSimulation.fixedInternalStepSize is None
+    v = {x.name: x for x in md.modelVariables}
+    assert v["time"].causality == "independent" and v["time"].valueReference == 0
+    for name in ("eta", "rail_z", "eta_rate", "contact_force", "wheel_load", "x_wheelset", "contact_lost"):
+        assert [int(d.start) for d in v[name].dimensions] == [4], name
+    assert v["contact_lost"].type == "Boolean"
+    items = {t.name: [i.name for i in t.items] for t in md.typeDefinitions}
+    assert items["TrackModel"] == ["rigid", "elastic", "extended-rigid", "extended-elastic", "external"]
+    assert items["Equipment"] == ["none", "rigid", "elastic"]
+    assert "fra-3" in items["Spectrum"]
+    for name, ty in (("track_model", "TrackModel"), ("equipment", "Equipment"), ("spectrum", "Spectrum")):
+        assert v[name].type == "Enumeration" and v[name].declaredType.name == ty
+    assert v["speed"].displayUnit == "km/h"
+    assert [e.variable.name for e in md.eventIndicators] == ["wheel_load"]
+    with __import__("zipfile").ZipFile(FMI3 / "RailVehicle.fmu") as z:
+        names = set(z.namelist())
+    assert "binaries/x86_64-linux/RailVehicle.so" in names
+    assert "binaries/x86_64-windows/RailVehicle.dll" in names
+
+
+@pytest.mark.parametrize("code", [1, 2, 3, 4])
+@pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
+def test_simulate_fmu_equals_the_fmi2_edition(code, fmi_type):
+    """The internal generator's ride (no inputs): fmpy makes the same calls of both editions,
+    and every sample of the carbody accelerations and wheel loads is equal bit for bit."""
+    out = ["acc_centre", "acc_bogie1", "acc_bogie2"]
+    sv = {"irregularity_source": 1, "track_model": code}
+    r3 = simulate_fmu(str(FMI3 / "RailVehicle.fmu"), fmi_type=fmi_type, stop_time=1.5, output_interval=1e-3,
+                      start_values=sv, output=out + ["wheel_load"])
+    r2 = simulate_fmu(str(FMI2 / "RailVehicle.fmu"), fmi_type=fmi_type, stop_time=1.5, output_interval=1e-3,
+                      start_values=sv, output=out + [f"wheel_load[{j}]" for j in range(1, 5)])
+    assert np.array_equal(r3["time"], r2["time"])
+    for name in out:
+        assert np.array_equal(r3[name], r2[name]), name
+        assert np.abs(r3[name]).max() > 1e-3
+    for j in range(4):
+        assert np.array_equal(r3["wheel_load"][:, j], r2[f"wheel_load[{j + 1}]"])
+
+
+def cs_run(path, v3, track, inputs, t_end, h, derivatives):
+    """Steps a CS edition with fmpy's FMU2Slave/FMU3Slave, the inputs set at each communication
+    point (and, for 2.0 with `derivatives`, their exact rates). Returns (t, {acc: array})."""
+    md = read_model_description(str(path))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    cls = FMU3Slave if v3 else FMU2Slave
+    fmu = cls(guid=md.guid, unzipDirectory=extract(str(path)), modelIdentifier="RailVehicle", instanceName="cs")
+    fmu.instantiate()
+    if v3:
+        fmu.setInt64([vr["track_model"]], [track])
+        fmu.enterInitializationMode(startTime=0.0)
+    else:
+        fmu.setInteger([vr["track_model"]], [track])
+        fmu.setupExperiment(startTime=0.0)
+        fmu.enterInitializationMode()
+    eta_vrs = [vr["eta"]] if v3 else [vr[f"eta[{j}]"] for j in range(1, 5)]
+    out_vrs = [vr[name] for _, name in KEYS]
+
+    def set_eta(t):
+        u = inputs(t)
+        values = [u[f"eta[{j}]"] for j in range(1, 5)]
+        if v3:
+            fmu.setFloat64(eta_vrs, values)
+        else:
+            fmu.setReal(eta_vrs, values)
+            if derivatives:
+                fmu.setRealInputDerivatives(eta_vrs, [1] * 4, [u[f"eta_rate[{j}]"] for j in range(1, 5)])
+
+    set_eta(0.0)
+    fmu.exitInitializationMode()
+    n = int(round(t_end / h))
+    ys = np.zeros((n + 1, len(out_vrs)))
+    get = (lambda: fmu.getFloat64(out_vrs)) if v3 else (lambda: fmu.getReal(out_vrs))
+    ys[0] = get()
+    for k in range(n):
+        t = k * h
+        set_eta(t)
+        fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+        ys[k + 1] = get()
+    fmu.terminate()
+    fmu.freeInstance()
+    return np.arange(n + 1) * h, {name: ys[:, i] for i, (_, name) in enumerate(KEYS)}
+
+
+@pytest.mark.parametrize("track,code", [("rigid", 1), ("elastic", 2)])
+def test_harmonic_response_matches_the_frequency_response(railvib, track, code):
+    """FMI 3.0 ME through fmpy's CVode (rtol 1e-8, inputs set at every evaluation), and 3.0 CS
+    at h = 0.1 ms with the inputs held over each step: the steady-state carbody accelerations
+    are the FRF's within 1e-4 (ME) and 2e-3 (CS: the hold is a half-step delay and a
+    sinc(ωh/2) gain, ~1e-5 here, plus the start transient's residue)."""
+    for f in (1.2, 8.0):
+        frf = railvib("frf", "--track", track, "--speed-kmh", str(SPEED_KMH), "--freq-hz", str(f))
+        inputs, amp = harmonic(f)
+        t_end = 12.0 + 10.0 / f
+        t, res = simulate_me(str(FMI3 / "RailVehicle.fmu"), {"track_model": code}, inputs, t_end,
+                             [n for _, n in KEYS])
+        tc, rc = cs_run(FMI3 / "RailVehicle.fmu", True, code, inputs, t_end, 1e-4, False)
+        for key, name in KEYS:
+            want = frf[key][0]
+            got = amplitude(t, res[name], f, periods=6) / amp
+            assert abs(got / want - 1) < 1e-4, ("ME", track, f, name, got, want)
+            got = amplitude(tc, rc[name], f, periods=6) / amp
+            assert abs(got / want - 1) < 2e-3, ("CS", track, f, name, got, want)
+
+
+@pytest.mark.parametrize("track,code", [("rigid", 1), ("elastic", 2)])
+def test_held_inputs_at_1ms_against_the_fmi2_edition_with_input_derivatives(track, code, record_property):
+    """What a 3.0 CS master gets at h = 1 ms: the same harmonic input (8 Hz, wheelset delays of
+    160 km/h) held over each step (3.0) and linear over each step with its exact rate (2.0 with
+    fmi2SetRealInputDerivatives, the exact solution for this input up to the cubic term). The
+    3.0 result lags by about half a step: its largest error against 2.0, relative to the
+    acceleration's peak, is of the order of ω·h/2 (0.025 at 8 Hz, 0.0038 at 1.2 Hz); measured
+    (printed): between 0.3 and 1.3 times that, the bogies' less than the centre's."""
+    for f in (1.2, 8.0):
+        inputs, _ = harmonic(f)
+        t_end = 4.0 + 10.0 / f
+        t3, r3 = cs_run(FMI3 / "RailVehicle.fmu", True, code, inputs, t_end, 1e-3, False)
+        t2, r2 = cs_run(FMI2 / "RailVehicle.fmu", False, code, inputs, t_end, 1e-3, True)
+        late = t3 > t_end - 6.0 / f
+        for _, name in KEYS:
+            peak = np.abs(r2[name][late]).max()
+            err = np.abs(r3[name][late] - r2[name][late]).max() / peak
+            expected = 2 * np.pi * f * 1e-3 / 2
+            print(f"{track} {f} Hz {name}: 3.0 held vs 2.0 with derivatives {err:.4f} (ωh/2 = {expected:.4f})")
+            record_property(f"{track}-{f}-{name}", err)
+            assert 0.3 * expected < err < 1.3 * expected, (track, f, name, err, expected)
+
+
+def test_bridge_editions_agree():
+    """RailBridge 3.0 (arrays force, x_load set as start values) against 2.0 with four loads
+    applied at once on the span (free vibration about the static deflection): CS bit for bit,
+    ME with the same CVode settings bit for bit."""
+    out = ["z_midspan", "acc_midspan"]
+    for fmi_type in ("CoSimulation", "ModelExchange"):
+        sv2 = {f"x_load[{j}]": 5.0 + 2.5 * (j - 1) for j in range(1, 5)}
+        sv2.update({f"force[{j}]": 80e3 for j in range(1, 5)})
+        sv3 = {"x_load": [5.0 + 2.5 * j for j in range(4)], "force": [80e3] * 4}
+        try:
+            r3 = simulate_fmu(str(FMI3 / "RailBridge.fmu"), fmi_type=fmi_type, stop_time=0.5,
+                              output_interval=1e-3, start_values=sv3, output=out)
+        except Exception as e:  # noqa: BLE001 - report what fmpy refused
+            pytest.fail(f"fmpy could not set the 3.0 arrays: {e}")
+        r2 = simulate_fmu(str(FMI2 / "RailBridge.fmu"), fmi_type=fmi_type, stop_time=0.5,
+                          output_interval=1e-3, start_values=sv2, output=out)
+        for name in out:
+            assert np.array_equal(r3[name], r2[name]), (fmi_type, name)
+        assert np.abs(r3["z_midspan"]).max() > 1e-5
