@@ -224,3 +224,62 @@ vehicle's <code>rail_z[j]</code>.</li>
 message naming the parameter. FMU states can be saved, restored and serialized.</li>
 </ul>
 "#;
+
+/// The page of an FMU's FMI 3.0 edition: the 2.0 page (same model, same table) with its title
+/// changed and a section on what FMI 3.0 sees (arrays, enumerations, time, held inputs)
+/// generated from the model's FMI 3.0 view.
+pub fn fmi3_html(html_2: String, guid_2: &str, view: &railvib::fmi3::variables::View) -> String {
+    let mut s = String::new();
+    s.push_str(
+        "<h2>This FMI 3.0 edition</h2>\n<p>The same model and variables as the FMI 2.0 edition \
+         described below, with FMI 3.0's types: the scalars <code>name[1]</code> … \
+         <code>name[n]</code> are one array <code>name</code> whose value reference is its \
+         first element's (the other elements' value references are not variables here); the \
+         coded parameters are enumerations, got and set with <code>fmi3GetInt64</code> / \
+         <code>fmi3SetInt64</code>; <code>time</code> has value reference 0. Inputs are held \
+         over a Co-Simulation step (FMI 3.0 has no input derivatives). Instantiation token \
+         <code>",
+    );
+    s.push_str(&escape(view.extras.instantiation_token));
+    s.push_str("</code>.</p>\n<table>\n<tr><th>FMI 3.0 variable</th><th>value reference</th><th>type</th><th>values</th></tr>\n");
+    for v in view
+        .vars
+        .iter()
+        .filter(|v| v.array || v.enumeration.is_some())
+    {
+        let values = match view.enumeration(v) {
+            Some(e) => e
+                .items
+                .iter()
+                .map(|it| format!("{} {}", it.value, escape(&it.name)))
+                .collect::<Vec<_>>()
+                .join(", "),
+            None => format!("array of {}", v.len),
+        };
+        let _ = writeln!(
+            s,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{}</td><td>{values}</td></tr>",
+            escape(&v.name),
+            v.vr,
+            v.ty.xml_name()
+        );
+    }
+    s.push_str("</table>\n");
+    let html = html_2.replacen(
+        "FMI 2.0 FMU (Co-Simulation and Model Exchange)",
+        "FMI 3.0 FMU (Co-Simulation and Model Exchange)",
+        1,
+    );
+    let html = html.replacen(
+        &format!("GUID <code>{}</code>", escape(guid_2)),
+        &format!(
+            "Instantiation token <code>{}</code>",
+            escape(view.extras.instantiation_token)
+        ),
+        1,
+    );
+    match html.find("<h2>") {
+        Some(i) => format!("{}{s}{}", &html[..i], &html[i..]),
+        None => html + &s,
+    }
+}

@@ -72,14 +72,14 @@ fn fmus() -> Vec<FmuSpec> {
             fmi: 3,
             xml: fmi3::vehicle_model_description_xml(),
             checked_in: "modelDescription/fmi3/RailVehicle/modelDescription.xml",
-            doc: doc::vehicle_html(),
+            doc: doc::fmi3_html(doc::vehicle_html(), vehicle::GUID, fmi3::vehicle_view()),
         },
         FmuSpec {
             id: bridge::MODEL_IDENTIFIER,
             fmi: 3,
             xml: fmi3::bridge_model_description_xml(),
             checked_in: "modelDescription/fmi3/RailBridge/modelDescription.xml",
-            doc: doc::bridge_html(),
+            doc: doc::fmi3_html(doc::bridge_html(), bridge::GUID, fmi3::bridge_view()),
         },
     ]
 }
