@@ -36,6 +36,92 @@ pub(crate) fn panic_message(payload: &(dyn Any + Send)) -> &str {
     }
 }
 
+/// What an instance pointer of either FMI version points to: a `repr(C)` struct whose first
+/// field is a `u64` tag (its [`Handle::TAG`] while alive, 0 once freed), and the model's
+/// instance behind it.
+pub(crate) trait Handle {
+    /// The tag of a live instance of this kind.
+    const TAG: u64;
+    /// Clears the tag (the instance is being freed).
+    fn clear_tag(&mut self);
+    /// The model's instance.
+    fn slave(&mut self) -> &mut dyn Slave;
+}
+
+impl Handle for Component {
+    const TAG: u64 = COMPONENT_TAG;
+    fn clear_tag(&mut self) {
+        self.tag = 0;
+    }
+    fn slave(&mut self) -> &mut dyn Slave {
+        self.model.slave()
+    }
+}
+
+/// The instance behind `p` if it is a live one of kind `H` (its tag read first).
+///
+/// # Safety
+/// `p` must be NULL or a pointer to a live `H` made by this library (or to at least 8
+/// readable bytes: anything else is refused by its tag), used by one thread at a time.
+unsafe fn live<'a, H: Handle>(p: *mut H) -> Option<&'a mut H> {
+    if p.is_null() {
+        return None;
+    }
+    // SAFETY: non-NULL and, by the contract above, readable for the tag, which every `H`
+    // has as its first field (repr(C)); most stale or foreign pointers are refused by it.
+    if unsafe { *(p as *const u64) } != H::TAG {
+        return None;
+    }
+    // SAFETY: a live H (its tag), the only reference during the call (one thread).
+    Some(unsafe { &mut *p })
+}
+
+/// Runs `body` on the instance behind `p`, catching panics: a panic is logged and answered
+/// with fmi2Error (fmi2Fatal in `fmi2Reset`), a failure with the instance's failure status.
+///
+/// # Safety
+/// As [`live`].
+pub(crate) unsafe fn with_handle<H: Handle>(
+    p: *mut H,
+    f: Func,
+    body: impl FnOnce(&mut H) -> Res,
+) -> fmi2Status {
+    // SAFETY: by the contract above.
+    let Some(h) = (unsafe { live(p) }) else {
+        return fmi2Status::fmi2Error;
+    };
+    let result = catch_unwind(AssertUnwindSafe(|| body(&mut *h)));
+    let core = h.slave().core_mut();
+    match result {
+        Ok(Ok(status)) => status,
+        Ok(Err(Failure)) => core.failure_status(),
+        Err(payload) => {
+            let msg = panic_message(payload.as_ref());
+            catch_unwind(AssertUnwindSafe(|| core.on_panic(f.name(), msg)))
+                .unwrap_or(fmi2Status::fmi2Fatal)
+        }
+    }
+}
+
+/// Frees the instance behind `p` (NULL and foreign pointers are ignored).
+///
+/// # Safety
+/// `p` must be NULL or made by `Box::into_raw` of a live `H` of this library, not yet freed.
+pub(crate) unsafe fn free_handle<H: Handle>(p: *mut H) {
+    // SAFETY: by the contract above.
+    if unsafe { live(p) }.is_none() {
+        return;
+    }
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        // SAFETY: made by Box::into_raw; the tag is cleared first so that a later use of the
+        // dangling pointer is likely to be refused.
+        unsafe {
+            (*p).clear_tag();
+            drop(Box::from_raw(p));
+        }
+    }));
+}
+
 /// Runs `body` on the instance behind `c`, catching panics.
 ///
 /// # Safety
@@ -46,32 +132,8 @@ unsafe fn with_instance(
     f: Func,
     body: impl FnOnce(&mut dyn Slave) -> Res,
 ) -> fmi2Status {
-    let comp = c as *mut Component;
-    if comp.is_null() {
-        return fmi2Status::fmi2Error;
-    }
-    // SAFETY: `comp` is non-NULL and, by the contract above, points to a live Component
-    // created by fmi2Instantiate; reading its tag first rejects most stale pointers.
-    if unsafe { (*comp).tag } != COMPONENT_TAG {
-        return fmi2Status::fmi2Error;
-    }
-    let result = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: as above; the importer calls an instance from one thread at a time, so this
-        // is the only reference to it during the call.
-        let inst = unsafe { (*comp).model.slave() };
-        body(inst)
-    }));
-    // SAFETY: the reference made inside the closure has ended; the instance is still alive.
-    let core = unsafe { (*comp).model.slave().core_mut() };
-    match result {
-        Ok(Ok(status)) => status,
-        Ok(Err(Failure)) => core.failure_status(),
-        Err(payload) => {
-            let msg = panic_message(payload.as_ref());
-            catch_unwind(AssertUnwindSafe(|| core.on_panic(f.name(), msg)))
-                .unwrap_or(fmi2Status::fmi2Fatal)
-        }
-    }
+    // SAFETY: by the contract above.
+    unsafe { with_handle(c as *mut Component, f, |comp| body(comp.model.slave())) }
 }
 
 /// A slice from a C array; `None` if the pointer is NULL while `n > 0`.
@@ -230,22 +292,8 @@ pub unsafe extern "C" fn fmi2Instantiate(
 /// `fmi2FreeInstance` (NULL is ignored).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-    let comp = c as *mut Component;
-    if comp.is_null() {
-        return;
-    }
-    // SAFETY: non-NULL and, by the FMI contract, returned by fmi2Instantiate and not yet freed.
-    if unsafe { (*comp).tag } != COMPONENT_TAG {
-        return;
-    }
-    let _ = catch_unwind(|| {
-        // SAFETY: the pointer came from Box::into_raw in fmi2Instantiate; the tag is cleared
-        // first so a later use of the dangling pointer is likely to be refused.
-        unsafe {
-            (*comp).tag = 0;
-            drop(Box::from_raw(comp));
-        }
-    });
+    // SAFETY: NULL or returned by fmi2Instantiate and not yet freed (FMI contract).
+    unsafe { free_handle(c as *mut Component) }
 }
 
 /// `fmi2SetDebugLogging`.

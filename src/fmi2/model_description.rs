@@ -306,49 +306,9 @@ pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>], st: &Str
         bool_attr(c.can_serialize_fmu_state),
         bool_attr(c.provides_directional_derivative),
     );
-    out.push_str("  <UnitDefinitions>\n");
-    for u in info.units {
-        let _ = write!(
-            out,
-            "    <Unit name=\"{}\">\n      <BaseUnit",
-            escape(u.name)
-        );
-        for (n, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
-            if e != 0 {
-                let _ = write!(out, " {n}=\"{e}\"");
-            }
-        }
-        out.push_str("/>\n");
-        for (name, factor, offset) in u.display {
-            let _ = writeln!(
-                out,
-                "      <DisplayUnit name=\"{}\" factor=\"{}\" offset=\"{}\"/>",
-                escape(name),
-                real(*factor),
-                real(*offset)
-            );
-        }
-        out.push_str("    </Unit>\n");
-    }
-    out.push_str("  </UnitDefinitions>\n");
-    out.push_str("  <LogCategories>\n");
-    for (name, desc) in LOG_CATEGORIES {
-        let _ = writeln!(
-            out,
-            "    <Category name=\"{}\" description=\"{}\"/>",
-            escape(name),
-            escape(desc)
-        );
-    }
-    out.push_str("  </LogCategories>\n");
-    let (t0, t1, h) = info.default_experiment;
-    let _ = writeln!(
-        out,
-        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
-        real(t0),
-        real(t1),
-        real(h)
-    );
+    unit_definitions(&mut out, info.units);
+    log_categories(&mut out, "fmi2");
+    default_experiment(&mut out, info.default_experiment);
     out.push_str("  <ModelVariables>\n");
     for (i, v) in vars.iter().enumerate() {
         let mut extra = RealExtra::default();
@@ -400,6 +360,61 @@ pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>], st: &Str
     out.push_str("  </ModelStructure>\n");
     out.push_str("</fmiModelDescription>\n");
     out
+}
+
+/// `<UnitDefinitions>` (the same in FMI 2.0 and 3.0).
+pub fn unit_definitions(out: &mut String, units: &[UnitDef]) {
+    out.push_str("  <UnitDefinitions>\n");
+    for u in units {
+        let _ = write!(
+            out,
+            "    <Unit name=\"{}\">\n      <BaseUnit",
+            escape(u.name)
+        );
+        for (n, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
+            if e != 0 {
+                let _ = write!(out, " {n}=\"{e}\"");
+            }
+        }
+        out.push_str("/>\n");
+        for (name, factor, offset) in u.display {
+            let _ = writeln!(
+                out,
+                "      <DisplayUnit name=\"{}\" factor=\"{}\" offset=\"{}\"/>",
+                escape(name),
+                real(*factor),
+                real(*offset)
+            );
+        }
+        out.push_str("    </Unit>\n");
+    }
+    out.push_str("  </UnitDefinitions>\n");
+}
+
+/// `<LogCategories>`, the descriptions naming the functions of FMI version `prefix`
+/// (`fmi2` or `fmi3`).
+pub fn log_categories(out: &mut String, prefix: &str) {
+    out.push_str("  <LogCategories>\n");
+    for (name, desc) in LOG_CATEGORIES {
+        let _ = writeln!(
+            out,
+            "    <Category name=\"{}\" description=\"{}\"/>",
+            escape(name),
+            escape(&desc.replace("fmi2", prefix))
+        );
+    }
+    out.push_str("  </LogCategories>\n");
+}
+
+/// `<DefaultExperiment>` of (start, stop, step).
+pub fn default_experiment(out: &mut String, (t0, t1, h): (f64, f64, f64)) {
+    let _ = writeln!(
+        out,
+        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
+        real(t0),
+        real(t1),
+        real(h)
+    );
 }
 
 /// Checks that every unit (and display unit) a table uses is defined in `units` (the models'

@@ -118,14 +118,7 @@ pub fn new_discrete_states(inst: &mut dyn Slave, info: &mut fmi2EventInfo) -> Re
     core.check(Func::NewDiscreteStates)?;
     core.trace(format_args!("fmi2NewDiscreteStates()"));
     let status = inst.update_discrete_states()?;
-    *info = fmi2EventInfo {
-        newDiscreteStatesNeeded: fmi2False,
-        terminateSimulation: fmi2False,
-        nominalsOfContinuousStatesChanged: fmi2False,
-        valuesOfContinuousStatesChanged: fmi2False,
-        nextEventTimeDefined: fmi2False,
-        nextEventTime: 0.0,
-    };
+    *info = fmi2EventInfo::QUIET;
     Ok(status)
 }
 

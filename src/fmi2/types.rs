@@ -168,6 +168,19 @@ pub struct fmi2EventInfo {
     pub nextEventTime: fmi2Real,
 }
 
+impl fmi2EventInfo {
+    /// Nothing to report: no further iteration, no stop, no change of the continuous states or
+    /// their nominals, no time event.
+    pub const QUIET: fmi2EventInfo = fmi2EventInfo {
+        newDiscreteStatesNeeded: fmi2False,
+        terminateSimulation: fmi2False,
+        nominalsOfContinuousStatesChanged: fmi2False,
+        valuesOfContinuousStatesChanged: fmi2False,
+        nextEventTimeDefined: fmi2False,
+        nextEventTime: 0.0,
+    };
+}
+
 /// `fmi2TypesPlatform` ("default").
 pub const fmi2TypesPlatform: &std::ffi::CStr = c"default";
 /// `fmi2Version` ("2.0").

@@ -9,21 +9,21 @@
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
-use super::instance::{Instance3, INSTANCE3_TAG};
+use super::instance::Instance3;
 use super::types::*;
 use super::variables::View;
 use crate::fmi2::component;
 use crate::fmi2::functions::{
-    deserialize_fmu_state, free_fmu_state, get_fmu_state, panic_message, serialize_fmu_state,
-    serialized_fmu_state_size, set_fmu_state, slice, slice_mut,
+    deserialize_fmu_state, free_fmu_state, free_handle, get_fmu_state, serialize_fmu_state,
+    serialized_fmu_state_size, set_fmu_state, slice, slice_mut, with_handle,
 };
-use crate::fmi2::machine::{Failure, Func, Interface, Res};
+use crate::fmi2::machine::{Func, Interface, Res};
 use crate::fmi2::model_exchange;
 use crate::fmi2::types::{fmi2CallbackFunctions, fmi2EventInfo, fmi2False, fmi2Status};
 use std::ffi::{c_char, CStr};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::panic::catch_unwind;
 
-/// Runs `body` on the instance behind `c`, catching panics.
+/// Runs `body` on the instance behind `c`, catching panics (as FMI 2.0's).
 ///
 /// # Safety
 /// `c` must be NULL or a pointer returned by an `fmi3Instantiate…` of this library and not
@@ -33,28 +33,8 @@ unsafe fn with_instance(
     f: Func,
     body: impl FnOnce(&mut Instance3) -> Res,
 ) -> fmi3Status {
-    let p = c as *mut Instance3;
-    if p.is_null() {
-        return fmi2Status::fmi2Error;
-    }
-    // SAFETY: non-NULL and, by the contract above, a live Instance3; its tag is read first
-    // so that most stale or foreign pointers (an fmi2Component too) are refused.
-    if unsafe { (*p).tag } != INSTANCE3_TAG {
-        return fmi2Status::fmi2Error;
-    }
-    // SAFETY: as above; one thread at a time, so this is the only reference during the call.
-    let result = catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *p })));
-    // SAFETY: the reference made in the closure has ended; the instance is alive.
-    let core = unsafe { (*p).slave().core_mut() };
-    match result {
-        Ok(Ok(status)) => status,
-        Ok(Err(Failure)) => core.failure_status(),
-        Err(payload) => {
-            let msg = panic_message(payload.as_ref());
-            catch_unwind(AssertUnwindSafe(|| core.on_panic(f.name(), msg)))
-                .unwrap_or(fmi2Status::fmi2Fatal)
-        }
-    }
+    // SAFETY: by the contract above; an fmi2Component is refused by its tag.
+    unsafe { with_handle(c as *mut Instance3, f, body) }
 }
 
 fn null_argument(inst: &mut Instance3, f: &str, what: &str) -> Res {
@@ -279,22 +259,8 @@ pub unsafe extern "C" fn fmi3InstantiateScheduledExecution(
 /// `fmi3FreeInstance` (NULL is ignored).
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeInstance(instance: fmi3Instance) {
-    let p = instance as *mut Instance3;
-    if p.is_null() {
-        return;
-    }
-    // SAFETY: non-NULL and, by the FMI contract, returned by fmi3Instantiate… and not freed.
-    if unsafe { (*p).tag } != INSTANCE3_TAG {
-        return;
-    }
-    let _ = catch_unwind(|| {
-        // SAFETY: made by Box::into_raw in instantiate; the tag is cleared first so a later
-        // use of the dangling pointer is likely to be refused.
-        unsafe {
-            (*p).tag = 0;
-            drop(Box::from_raw(p));
-        }
-    });
+    // SAFETY: NULL or made by fmi3Instantiate… and not yet freed (FMI contract).
+    unsafe { free_handle(instance as *mut Instance3) }
 }
 
 /// `fmi3SetDebugLogging`.
@@ -1041,14 +1007,7 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
     nextEventTime: *mut fmi3Float64,
 ) -> fmi3Status {
     let body = |inst: &mut Instance3| {
-        let mut info = fmi2EventInfo {
-            newDiscreteStatesNeeded: fmi2False,
-            terminateSimulation: fmi2False,
-            nominalsOfContinuousStatesChanged: fmi2False,
-            valuesOfContinuousStatesChanged: fmi2False,
-            nextEventTimeDefined: fmi2False,
-            nextEventTime: 0.0,
-        };
+        let mut info = fmi2EventInfo::QUIET;
         let r = model_exchange::new_discrete_states(inst.slave(), &mut info);
         let b = |x: i32| u8::from(x != fmi2False);
         // SAFETY: each pointer is NULL or the importer's writable variable.

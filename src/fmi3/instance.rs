@@ -47,11 +47,24 @@ pub struct Instance3 {
     column: Vec<f64>,
 }
 
+/// The types got and set with `fmi3GetInt64` / `fmi3SetInt64`.
+const ENUMERATIONS: [Ty3; 2] = [Ty3::IntEnumeration, Ty3::StringEnumeration];
+
 /// How [`Instance3::expand`] treats `time`.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Time {
     Refused,
     Read,
+}
+
+impl crate::fmi2::functions::Handle for Instance3 {
+    const TAG: u64 = INSTANCE3_TAG;
+    fn clear_tag(&mut self) {
+        self.tag = 0;
+    }
+    fn slave(&mut self) -> &mut dyn Slave {
+        self.model.slave()
+    }
 }
 
 impl Instance3 {
@@ -159,6 +172,19 @@ impl Instance3 {
         Ok(())
     }
 
+    /// [`Instance3::expand`] into the instance's own buffer.
+    fn expand_own(
+        &mut self,
+        f: &str,
+        vrs: &[u32],
+        want: &[Ty3],
+        time: Time,
+        n_values: usize,
+    ) -> Result<(), Failure> {
+        let inst = self.model.slave();
+        Self::expand(self.view, inst, f, vrs, want, time, n_values, &mut self.vrs)
+    }
+
     /// `fmi3GetFloat64`.
     pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> Res {
         let view = self.view;
@@ -198,72 +224,49 @@ impl Instance3 {
 
     /// `fmi3SetFloat64`.
     pub fn set_float64(&mut self, vrs: &[u32], values: &[f64]) -> Res {
-        let inst = self.model.slave();
-        Self::expand(
-            self.view,
-            inst,
+        self.expand_own(
             "fmi3SetFloat64",
             vrs,
             &[Ty3::Float64],
             Time::Refused,
             values.len(),
-            &mut self.vrs,
         )?;
-        inst.set_real(&self.vrs, values)
+        self.model.slave().set_real(&self.vrs, values)
     }
 
     /// `fmi3GetInt32`.
     pub fn get_int32(&mut self, vrs: &[u32], values: &mut [i32]) -> Res {
-        let inst = self.model.slave();
-        Self::expand(
-            self.view,
-            inst,
+        self.expand_own(
             "fmi3GetInt32",
             vrs,
             &[Ty3::Int32],
             Time::Refused,
             values.len(),
-            &mut self.vrs,
         )?;
-        inst.get_integer(&self.vrs, values)
+        self.model.slave().get_integer(&self.vrs, values)
     }
 
     /// `fmi3SetInt32`.
     pub fn set_int32(&mut self, vrs: &[u32], values: &[i32]) -> Res {
-        let inst = self.model.slave();
-        Self::expand(
-            self.view,
-            inst,
+        self.expand_own(
             "fmi3SetInt32",
             vrs,
             &[Ty3::Int32],
             Time::Refused,
             values.len(),
-            &mut self.vrs,
         )?;
-        inst.set_integer(&self.vrs, values)
+        self.model.slave().set_integer(&self.vrs, values)
     }
 
     /// `fmi3GetInt64`: the enumerations (an Integer's code, or the item of a String).
     pub fn get_int64(&mut self, vrs: &[u32], values: &mut [i64]) -> Res {
-        let view = self.view;
-        let inst = self.model.slave();
         let f = "fmi3GetInt64";
-        let enums = [Ty3::IntEnumeration, Ty3::StringEnumeration];
-        Self::expand(
-            view,
-            inst,
-            f,
-            vrs,
-            &enums,
-            Time::Refused,
-            values.len(),
-            &mut self.vrs,
-        )?;
+        self.expand_own(f, vrs, &ENUMERATIONS, Time::Refused, values.len())?;
+        let (view, inst) = (self.view, self.model.slave());
         let mut status = fmi2Status::fmi2OK;
         let mut at = 0;
         for &vr in vrs {
-            let v = Self::lookup(view, inst, f, vr, &enums)?;
+            let v = Self::lookup(view, inst, f, vr, &ENUMERATIONS)?;
             let elems: Vec<u32> = (v.vr..v.vr + v.len as u32).collect();
             let out = &mut values[at..at + v.len];
             at += v.len;
@@ -297,24 +300,13 @@ impl Instance3 {
 
     /// `fmi3SetInt64`: the enumerations; a value that is no item is refused.
     pub fn set_int64(&mut self, vrs: &[u32], values: &[i64]) -> Res {
-        let view = self.view;
-        let inst = self.model.slave();
         let f = "fmi3SetInt64";
-        let enums = [Ty3::IntEnumeration, Ty3::StringEnumeration];
-        Self::expand(
-            view,
-            inst,
-            f,
-            vrs,
-            &enums,
-            Time::Refused,
-            values.len(),
-            &mut self.vrs,
-        )?;
+        self.expand_own(f, vrs, &ENUMERATIONS, Time::Refused, values.len())?;
+        let (view, inst) = (self.view, self.model.slave());
         let mut status = fmi2Status::fmi2OK;
         let mut at = 0;
         for &vr in vrs {
-            let v = Self::lookup(view, inst, f, vr, &enums)?;
+            let v = Self::lookup(view, inst, f, vr, &ENUMERATIONS)?;
             let given = &values[at..at + v.len];
             at += v.len;
             let en = view.enumeration(v).expect("an enumeration");
@@ -349,17 +341,14 @@ impl Instance3 {
 
     /// `fmi3GetBoolean`.
     pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [u8]) -> Res {
-        let inst = self.model.slave();
-        Self::expand(
-            self.view,
-            inst,
+        self.expand_own(
             "fmi3GetBoolean",
             vrs,
             &[Ty3::Boolean],
             Time::Refused,
             values.len(),
-            &mut self.vrs,
         )?;
+        let inst = self.model.slave();
         self.ints.clear();
         self.ints.resize(values.len(), 0);
         let status = inst.get_boolean(&self.vrs, &mut self.ints)?;
@@ -371,17 +360,14 @@ impl Instance3 {
 
     /// `fmi3SetBoolean`.
     pub fn set_boolean(&mut self, vrs: &[u32], values: &[u8]) -> Res {
-        let inst = self.model.slave();
-        Self::expand(
-            self.view,
-            inst,
+        self.expand_own(
             "fmi3SetBoolean",
             vrs,
             &[Ty3::Boolean],
             Time::Refused,
             values.len(),
-            &mut self.vrs,
         )?;
+        let inst = self.model.slave();
         self.ints.clear();
         self.ints
             .extend(values.iter().map(|&b| fmi2Boolean::from(b != 0)));
@@ -390,34 +376,26 @@ impl Instance3 {
 
     /// `fmi3GetString`: the strings belong to the instance.
     pub fn get_string(&mut self, vrs: &[u32], values: &mut [fmi2String]) -> Res {
-        let inst = self.model.slave();
-        Self::expand(
-            self.view,
-            inst,
+        self.expand_own(
             "fmi3GetString",
             vrs,
             &[Ty3::String],
             Time::Refused,
             values.len(),
-            &mut self.vrs,
         )?;
-        inst.get_string(&self.vrs, values)
+        self.model.slave().get_string(&self.vrs, values)
     }
 
     /// `fmi3SetString`.
     pub fn set_string(&mut self, vrs: &[u32], values: &[Option<&CStr>]) -> Res {
-        let inst = self.model.slave();
-        Self::expand(
-            self.view,
-            inst,
+        self.expand_own(
             "fmi3SetString",
             vrs,
             &[Ty3::String],
             Time::Refused,
             values.len(),
-            &mut self.vrs,
         )?;
-        inst.set_string(&self.vrs, values)
+        self.model.slave().set_string(&self.vrs, values)
     }
 
     /// A getter or setter of a type this FMU has no variable of (Float32, the 8-, 16- and

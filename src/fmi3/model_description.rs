@@ -10,7 +10,10 @@
 //! directional derivatives are exact.
 
 use super::variables::{attributes, Ty3, Var3, View, VR_TIME};
-use crate::fmi2::model_description::{escape, real, DepKind, ModelInfo, Structure, LOG_CATEGORIES};
+use crate::fmi2::model_description::{
+    default_experiment, escape, log_categories, real, unit_definitions, DepKind, ModelInfo,
+    Structure,
+};
 use crate::fmi2::variable::{Initial, Type, Variable};
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -137,31 +140,7 @@ pub fn model_description_xml<K>(
          hasEventMode=\"false\"\n    providesEvaluateDiscreteStates=\"false\"/>",
         c.max_output_derivative_order,
     );
-    out.push_str("  <UnitDefinitions>\n");
-    for u in info.units {
-        let _ = write!(
-            out,
-            "    <Unit name=\"{}\">\n      <BaseUnit",
-            escape(u.name)
-        );
-        for (n, e) in [("kg", u.kg), ("m", u.m), ("s", u.s), ("rad", u.rad)] {
-            if e != 0 {
-                let _ = write!(out, " {n}=\"{e}\"");
-            }
-        }
-        out.push_str("/>\n");
-        for (name, factor, offset) in u.display {
-            let _ = writeln!(
-                out,
-                "      <DisplayUnit name=\"{}\" factor=\"{}\" offset=\"{}\"/>",
-                escape(name),
-                real(*factor),
-                real(*offset)
-            );
-        }
-        out.push_str("    </Unit>\n");
-    }
-    out.push_str("  </UnitDefinitions>\n");
+    unit_definitions(&mut out, info.units);
     if !view.extras.enumerations.is_empty() {
         out.push_str("  <TypeDefinitions>\n");
         for e in &view.extras.enumerations {
@@ -183,24 +162,8 @@ pub fn model_description_xml<K>(
         }
         out.push_str("  </TypeDefinitions>\n");
     }
-    out.push_str("  <LogCategories>\n");
-    for (name, desc) in LOG_CATEGORIES {
-        let _ = writeln!(
-            out,
-            "    <Category name=\"{}\" description=\"{}\"/>",
-            escape(name),
-            escape(&desc.replace("fmi2", "fmi3"))
-        );
-    }
-    out.push_str("  </LogCategories>\n");
-    let (t0, t1, h) = info.default_experiment;
-    let _ = writeln!(
-        out,
-        "  <DefaultExperiment startTime=\"{}\" stopTime=\"{}\" stepSize=\"{}\"/>",
-        real(t0),
-        real(t1),
-        real(h)
-    );
+    log_categories(&mut out, "fmi3");
+    default_experiment(&mut out, info.default_experiment);
     out.push_str("  <ModelVariables>\n");
     for v in &view.vars {
         variable(&mut out, info, table, st, view, v);
