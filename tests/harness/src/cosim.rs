@@ -7,6 +7,12 @@
 //! references once, before any FMU is instantiated, so a misspelt name fails with
 //! [`HarnessError::UnknownVariable`] and nothing runs.
 //!
+//! The components may be FMI 2.0 or FMI 3.0 FMUs, in any mix ([`crate::FmiInstance`]): names
+//! are those of the scalar view (an FMI 3.0 array element is `name[k]`, as in FMI 2.0), and
+//! the calls below are written with their FMI 2.0 names; an FMI 3.0 component gets its
+//! edition's (`fmi3SetFloat64` of whole arrays, `fmi3DoStep`, …). FMI 3.0 has no input
+//! derivatives: its inputs are always held over the step, whatever [`Extrapolation`] says.
+//!
 //! # The communication step
 //!
 //! The master steps every component from t_k to t_{k+1} = t_k + h. The value of a connection is
@@ -56,8 +62,9 @@
 
 use std::path::Path;
 
+use crate::fmi_instance::{Checked, FmiInstance};
 use crate::fmu::Fmu;
-use crate::instance::{Instance, Status};
+use crate::instance::{Interface, Status};
 use crate::log::{LogRecord, HARNESS_CATEGORY};
 use crate::model_description::{BaseType, Causality, ModelDescription, ScalarVariable};
 use crate::simulate::StartValue;
@@ -385,26 +392,26 @@ impl Plan {
             }
             if let Some((_, _, other)) = connected
                 .iter()
-                .find(|(i, vr, _)| *i == di && *vr == dv.value_reference)
+                .find(|(i, vr, _)| *i == di && *vr == dv.scalar_ref())
             {
                 return bad(format!(
                     "input {} is connected twice (from {other} and from {})",
                     c.to, c.from
                 ));
             }
-            connected.push((di, dv.value_reference, c.from.as_str()));
-            let key = (si, sv.value_reference);
+            connected.push((di, dv.scalar_ref(), c.from.as_str()));
+            let key = (si, sv.scalar_ref());
             let s = match signal_of.iter().find(|(k, _)| *k == key) {
                 Some((_, s)) => *s,
                 None => {
                     let s = plan.owner.len();
                     plan.owner.push(si);
-                    plan.sources[si].push((s, sv.value_reference));
+                    plan.sources[si].push((s, sv.scalar_ref()));
                     signal_of.push((key, s));
                     s
                 }
             };
-            plan.inputs[di].push((s, dv.value_reference));
+            plan.inputs[di].push((s, dv.scalar_ref()));
         }
         Ok(plan)
     }
@@ -413,7 +420,7 @@ impl Plan {
 // ---- the step algorithm, independent of FMI --------------------------------
 
 /// The calls the master makes on a component between communication points (implemented for
-/// [`Instance`], and by test doubles).
+/// an [`FmiInstance`] of either edition, and by test doubles).
 trait Slave {
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), HarnessError>;
     fn set_input_slopes(&mut self, vrs: &[u32], slopes: &[f64]) -> Result<(), HarnessError>;
@@ -601,8 +608,43 @@ fn time_grid(o: &CosimOptions) -> Result<(Vec<f64>, Vec<f64>), HarnessError> {
 
 /// An instance with the component name, for error messages.
 pub(crate) struct Live {
-    pub(crate) inst: Instance,
+    pub(crate) inst: Box<dyn FmiInstance>,
     pub(crate) name: String,
+}
+
+/// Instantiates component `c` for `interface`; a NULL from the instantiate function gets a
+/// record naming the component (`master` says which master: "co-simulation", …).
+pub(crate) fn instantiate(
+    c: &Component<'_>,
+    interface: Interface,
+    logging_on: bool,
+    echo: bool,
+    master: &str,
+) -> Result<Live, HarnessError> {
+    let function = match (c.fmu.fmi_major(), interface) {
+        (3, Interface::CoSimulation) => "fmi3InstantiateCoSimulation",
+        (3, Interface::ModelExchange) => "fmi3InstantiateModelExchange",
+        _ => "fmi2Instantiate",
+    };
+    let inst = c
+        .fmu
+        .instantiate_any(&c.name, interface, logging_on, echo)
+        .map_err(|e| match e {
+            // The instantiate function's NULL carries no component name: say which one.
+            HarnessError::InstantiateFailed { mut log } => {
+                log.push(LogRecord {
+                    status: Status::Error,
+                    category: HARNESS_CATEGORY.to_string(),
+                    message: format!("{master}: {function} of component {:?}", c.name),
+                });
+                HarnessError::InstantiateFailed { log }
+            }
+            other => other,
+        })?;
+    Ok(Live {
+        inst,
+        name: c.name.clone(),
+    })
 }
 
 impl Live {
@@ -629,42 +671,42 @@ impl Live {
         }
     }
 
-    pub(crate) fn ok(&self, function: &'static str, s: Status) -> Result<bool, HarnessError> {
-        if s.is_success() {
-            return Ok(s == Status::Warning);
+    /// `Ok(true)` for a Warning; an FMI error gets a record naming the component.
+    pub(crate) fn ok(&self, r: Checked) -> Result<bool, HarnessError> {
+        match r {
+            Ok(s) => Ok(s == Status::Warning),
+            Err(HarnessError::Fmi {
+                function,
+                status,
+                mut log,
+            }) => {
+                log.push(LogRecord {
+                    status,
+                    category: HARNESS_CATEGORY.to_string(),
+                    message: format!("co-simulation: {function} of component {:?}", self.name),
+                });
+                Err(HarnessError::Fmi {
+                    function,
+                    status,
+                    log,
+                })
+            }
+            Err(e) => Err(e),
         }
-        let mut log = self.inst.log();
-        log.push(LogRecord {
-            status: s,
-            category: HARNESS_CATEGORY.to_string(),
-            message: format!("co-simulation: {function} of component {:?}", self.name),
-        });
-        Err(HarnessError::Fmi {
-            function,
-            status: s,
-            log,
-        })
     }
 }
 
 impl Slave for Live {
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), HarnessError> {
-        self.ok("fmi2SetReal", self.inst.set_real(vrs, values))
-            .map(drop)
+        self.ok(self.inst.write_real(vrs, values)).map(drop)
     }
 
     fn set_input_slopes(&mut self, vrs: &[u32], slopes: &[f64]) -> Result<(), HarnessError> {
-        let orders = vec![1; vrs.len()];
-        self.ok(
-            "fmi2SetRealInputDerivatives",
-            self.inst.set_real_input_derivatives(vrs, &orders, slopes),
-        )
-        .map(drop)
+        self.ok(self.inst.write_input_slopes(vrs, slopes)).map(drop)
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), HarnessError> {
-        self.ok("fmi2GetReal", self.inst.get_real_into(vrs, values))
-            .map(drop)
+        self.ok(self.inst.read_real(vrs, values)).map(drop)
     }
 
     fn output_rates(&mut self, vrs: &[u32], rates: &mut [f64]) -> Result<bool, HarnessError> {
@@ -676,15 +718,12 @@ impl Slave for Live {
         if order == 0 {
             return Ok(false);
         }
-        let v = self
-            .inst
-            .get_real_output_derivatives(vrs, &vec![1; vrs.len()])?;
-        rates.copy_from_slice(&v);
+        self.inst.read_output_rates(vrs, rates)?;
         Ok(true)
     }
 
     fn do_step(&mut self, t: f64, h: f64) -> Result<bool, HarnessError> {
-        self.ok("fmi2DoStep", self.inst.do_step(t, h, true))
+        self.ok(self.inst.step(t, h))
     }
 }
 
@@ -724,17 +763,18 @@ pub(crate) fn set_parameter(
     v: &ScalarVariable,
     value: &StartValue,
 ) -> Result<(), HarnessError> {
-    let vr = [v.value_reference];
-    let (f, s) = match value {
-        StartValue::Real(x) => ("fmi2SetReal", live.inst.set_real(&vr, &[*x])),
+    let r = [v.scalar_ref()];
+    let inst = live.inst.as_ref();
+    live.ok(match value {
+        StartValue::Real(x) => inst.write_real(&r, &[*x]),
         StartValue::Integer(i) if v.base_type() == BaseType::Real => {
-            ("fmi2SetReal", live.inst.set_real(&vr, &[f64::from(*i)]))
+            inst.write_real(&r, &[f64::from(*i)])
         }
-        StartValue::Integer(i) => ("fmi2SetInteger", live.inst.set_integer(&vr, &[*i])),
-        StartValue::Boolean(b) => ("fmi2SetBoolean", live.inst.set_boolean(&vr, &[*b])),
+        StartValue::Integer(i) => inst.write_integer(&r, &[*i]),
+        StartValue::Boolean(b) => inst.write_boolean(&r, &[*b]),
         StartValue::String(_) => unreachable!("rejected by check_parameter"),
-    };
-    live.ok(f, s).map(drop)
+    })
+    .map(drop)
 }
 
 /// The recorded variables of one component, by type.
@@ -754,26 +794,21 @@ pub(crate) fn record<L: std::borrow::Borrow<Live>>(
         let live: &Live = live.borrow();
         if !g.real.0.is_empty() {
             let mut v = vec![0.0; g.real.0.len()];
-            live.ok("fmi2GetReal", live.inst.get_real_into(&g.real.0, &mut v))?;
+            live.ok(live.inst.read_real(&g.real.0, &mut v))?;
             for (&p, x) in g.real.1.iter().zip(v) {
                 columns[p].push(x);
             }
         }
         if !g.integer.0.is_empty() {
             let mut v = vec![0; g.integer.0.len()];
-            live.ok(
-                "fmi2GetInteger",
-                live.inst.get_integer_into(&g.integer.0, &mut v),
-            )?;
+            live.ok(live.inst.read_integer(&g.integer.0, &mut v))?;
             for (&p, x) in g.integer.1.iter().zip(v) {
                 columns[p].push(f64::from(x));
             }
         }
         if !g.boolean.0.is_empty() {
-            let v = live.inst.get_boolean(&g.boolean.0).map_err(|e| {
-                let s = e.status().unwrap_or(Status::Error);
-                live.ok("fmi2GetBoolean", s).err().unwrap_or(e)
-            })?;
+            let mut v = vec![false; g.boolean.0.len()];
+            live.ok(live.inst.read_boolean(&g.boolean.0, &mut v))?;
             for (&p, x) in g.boolean.1.iter().zip(v) {
                 columns[p].push(if x { 1.0 } else { 0.0 });
             }
@@ -789,7 +824,10 @@ pub(crate) fn record<L: std::borrow::Borrow<Live>>(
 /// (components in the given order) `fmi2SetReal` of the connected inputs,
 /// `fmi2SetRealInputDerivatives` (linear extrapolation, FMUs that can interpolate inputs),
 /// `fmi2DoStep(t_k, h, fmi2True)`, `fmi2GetReal` of its connected outputs; finally
-/// `fmi2Terminate`. See the module documentation for the values passed.
+/// `fmi2Terminate`. See the module documentation for the values passed. An FMI 3.0 component
+/// gets the same sequence in its edition's calls (`fmi3InstantiateCoSimulation`,
+/// `fmi3EnterInitializationMode`, `fmi3SetFloat64` of whole arrays, `fmi3DoStep`, …) and never
+/// input derivatives: it has none (`canInterpolateInputs` is false in its scalar view).
 pub fn cosimulate(
     components: &[Component<'_>],
     connections: &[Connection],
@@ -841,7 +879,7 @@ pub fn cosimulate(
                 )))
             }
         };
-        slot.0.push(v.value_reference);
+        slot.0.push(v.scalar_ref());
         slot.1.push(pos);
     }
     let (points, steps) = time_grid(options)?;
@@ -869,48 +907,22 @@ pub fn cosimulate(
     };
     let mut lives = Vec::with_capacity(components.len());
     for c in components {
-        let inst = if options.echo_log {
-            c.fmu.instantiate_echo(&c.name, options.logging_on)
-        } else {
-            c.fmu.instantiate(&c.name, options.logging_on)
-        }
-        .map_err(|e| match e {
-            // fmi2Instantiate's NULL carries no component name: say which one.
-            HarnessError::InstantiateFailed { mut log } => {
-                log.push(LogRecord {
-                    status: Status::Error,
-                    category: HARNESS_CATEGORY.to_string(),
-                    message: format!("co-simulation: fmi2Instantiate of component {:?}", c.name),
-                });
-                HarnessError::InstantiateFailed { log }
-            }
-            other => other,
-        })?;
-        lives.push(Live {
-            inst,
-            name: c.name.clone(),
-        });
+        lives.push(instantiate(
+            c,
+            Interface::CoSimulation,
+            options.logging_on,
+            options.echo_log,
+            "co-simulation",
+        )?);
     }
     let stop = *points.last().unwrap_or(&t0);
     for (live, p) in lives.iter().zip(&params) {
         for (v, value) in p {
             set_parameter(live, v, value).map_err(at(t0))?;
         }
-        live.ok(
-            "fmi2SetupExperiment",
-            live.inst.setup_experiment(None, t0, Some(stop)),
-        )
-        .map_err(at(t0))?;
-        live.ok(
-            "fmi2EnterInitializationMode",
-            live.inst.enter_initialization_mode(),
-        )
-        .map_err(at(t0))?;
-        live.ok(
-            "fmi2ExitInitializationMode",
-            live.inst.exit_initialization_mode(),
-        )
-        .map_err(at(t0))?;
+        live.ok(live.inst.enter_initialization(None, t0, Some(stop)))
+            .map_err(at(t0))?;
+        live.ok(live.inst.exit_initialization()).map_err(at(t0))?;
     }
     let mut initial = vec![0.0; plan.owner.len()];
     if !options.zero_initial_connectors {
@@ -949,8 +961,7 @@ pub fn cosimulate(
         record(&lives, &groups, &mut columns).map_err(at(points[k + 1]))?;
     }
     for live in &lives {
-        live.ok("fmi2Terminate", live.inst.terminate())
-            .map_err(at(stop))?;
+        live.ok(live.inst.finish()).map_err(at(stop))?;
     }
     Ok(CosimResult {
         time: points,

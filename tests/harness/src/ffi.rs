@@ -432,7 +432,7 @@ pub struct Fmi2Functions {
 /// # Safety
 /// `T` must be the correct function pointer type for the symbol `name`, and
 /// the returned pointer must not be called after `lib` is unloaded.
-unsafe fn resolve<T: Copy>(
+pub(crate) unsafe fn resolve<T: Copy>(
     lib: &Library,
     name: &'static str,
 ) -> Result<T, (&'static str, libloading::Error)> {

@@ -10,9 +10,11 @@ use std::sync::Arc;
 use libloading::Library;
 
 use crate::ffi::Fmi2Functions;
+use crate::ffi3::Fmi3Functions;
 use crate::instance::{Instance, Interface};
+use crate::instance3::Instance3;
 use crate::model_description::ModelDescription;
-use crate::HarnessError;
+use crate::{FmiInstance, HarnessError};
 
 /// Name of the `binaries/` sub-folder for this platform (FMI 2.0 §2.3).
 pub fn platform_folder() -> &'static str {
@@ -31,6 +33,34 @@ pub fn platform_folder() -> &'static str {
     }
 }
 
+/// Name of the `binaries/` sub-folder for this platform in an FMI 3.0 FMU (its platform
+/// tuple, FMI 3.0 §2.5.1.4: `x86_64-linux`, `x86_64-windows`, `aarch64-darwin`, …).
+pub fn platform_tuple() -> &'static str {
+    let arch = if cfg!(target_arch = "x86_64") {
+        "x86_64"
+    } else if cfg!(target_arch = "x86") {
+        "x86"
+    } else if cfg!(target_arch = "aarch64") {
+        "aarch64"
+    } else if cfg!(target_arch = "arm") {
+        "aarch32"
+    } else {
+        "unknown"
+    };
+    match (arch, std::env::consts::OS) {
+        ("x86_64", "linux") => "x86_64-linux",
+        ("x86_64", "windows") => "x86_64-windows",
+        ("x86_64", "macos") => "x86_64-darwin",
+        ("x86", "linux") => "x86-linux",
+        ("x86", "windows") => "x86-windows",
+        ("aarch64", "linux") => "aarch64-linux",
+        ("aarch64", "windows") => "aarch64-windows",
+        ("aarch64", "macos") => "aarch64-darwin",
+        ("aarch32", "linux") => "aarch32-linux",
+        _ => "unknown",
+    }
+}
+
 /// File extension of shared libraries on this platform (`so`, `dll`, `dylib`).
 pub fn shared_library_extension() -> &'static str {
     std::env::consts::DLL_EXTENSION
@@ -42,7 +72,7 @@ pub fn shared_library_extension() -> &'static str {
 /// used after `library` is dropped; nothing here calls them on drop.
 pub(crate) struct FmuInner {
     pub(crate) model_description: ModelDescription,
-    pub(crate) functions: Fmi2Functions,
+    pub(crate) api: Api,
     /// Keeps the binary loaded while `functions` is reachable.
     _library: Library,
     pub(crate) library_path: PathBuf,
@@ -56,7 +86,34 @@ pub(crate) struct FmuInner {
     _temp_dir: Option<tempfile::TempDir>,
 }
 
-/// An opened FMU: unpacked files, parsed model description and loaded binary.
+/// The function table of the FMU's edition.
+pub(crate) enum Api {
+    /// An FMI 2.0 FMU.
+    Fmi2(Fmi2Functions),
+    /// An FMI 3.0 FMU.
+    Fmi3(Fmi3Functions),
+}
+
+impl FmuInner {
+    /// The FMI 2.0 functions (None for an FMI 3.0 FMU).
+    pub(crate) fn fmi2(&self) -> Option<&Fmi2Functions> {
+        match &self.api {
+            Api::Fmi2(f) => Some(f),
+            Api::Fmi3(_) => None,
+        }
+    }
+
+    /// The FMI 3.0 functions (None for an FMI 2.0 FMU).
+    pub(crate) fn fmi3(&self) -> Option<&Fmi3Functions> {
+        match &self.api {
+            Api::Fmi3(f) => Some(f),
+            Api::Fmi2(_) => None,
+        }
+    }
+}
+
+/// An opened FMU (FMI 2.0 or FMI 3.0, by the `fmiVersion` of its model description):
+/// unpacked files, parsed model description and loaded binary.
 ///
 /// Cheap to share: instances keep the FMU's library and files alive on their
 /// own, so an [`Instance`] may outlive the `Fmu` it came from. `Fmu` is
@@ -119,7 +176,7 @@ impl Fmu {
     /// Opens a `.fmu` archive: unzips it into a temporary directory (deleted
     /// when the `Fmu` and all its instances are gone), parses
     /// `modelDescription.xml` and loads
-    /// `binaries/<platform>/<modelIdentifier>.<ext>`.
+    /// `binaries/<platform>/<modelIdentifier>.<ext>` (FMI 3.0: `binaries/<platform tuple>/`).
     pub fn open(path: &Path) -> Result<Fmu, HarnessError> {
         let temp = tempfile::Builder::new()
             .prefix("fmi-harness-")
@@ -142,17 +199,12 @@ impl Fmu {
         let md_path = dir.join("modelDescription.xml");
         let xml = fs::read_to_string(&md_path).map_err(io_err(&md_path))?;
         let model_description = ModelDescription::parse(&xml)?;
+        if model_description.fmi3().is_some() {
+            return Self::load3(dir, temp, model_description);
+        }
         let cs = model_description.co_simulation()?;
         let id = &cs.model_identifier;
-        if id.is_empty() || id.contains(['/', '\\', '\0']) || id.starts_with('.') {
-            return Err(HarnessError::ModelDescription(format!(
-                "invalid modelIdentifier {id:?}"
-            )));
-        }
-        let library_path = dir
-            .join("binaries")
-            .join(platform_folder())
-            .join(format!("{id}.{}", shared_library_extension()));
+        let library_path = library_path(&dir, platform_folder(), id)?;
         let library = open_library(&library_path)?;
         // SAFETY: the library is an FMI 2.0 binary (that is what the FMU
         // claims, and we check the types platform right below before any
@@ -160,13 +212,7 @@ impl Fmu {
         // in `FmuInner`, which keeps the library loaded as long as the table
         // is reachable.
         let mut functions =
-            unsafe { Fmi2Functions::load(&library) }.map_err(|(name, source)| {
-                HarnessError::MissingSymbol {
-                    name,
-                    path: library_path.clone(),
-                    source,
-                }
-            })?;
+            unsafe { Fmi2Functions::load(&library) }.map_err(missing(&library_path))?;
         // The model-exchange functions are those of this binary only if <ModelExchange> names
         // the same one (FMI 2.0 allows a separate binary per interface; not supported here).
         if model_description
@@ -198,7 +244,7 @@ impl Fmu {
         Ok(Fmu {
             inner: Arc::new(FmuInner {
                 model_description,
-                functions,
+                api: Api::Fmi2(functions),
                 _library: library,
                 library_path,
                 unpack_dir: dir,
@@ -209,6 +255,68 @@ impl Fmu {
                 _temp_dir: temp,
             }),
         })
+    }
+
+    /// [`Fmu::load`] of an FMI 3.0 FMU: the binary of `<CoSimulation>`'s modelIdentifier
+    /// (else `<ModelExchange>`'s) in `binaries/<platform tuple>/`; the Model Exchange
+    /// functions are used only if `<ModelExchange>` names the same binary.
+    fn load3(
+        dir: PathBuf,
+        temp: Option<tempfile::TempDir>,
+        model_description: ModelDescription,
+    ) -> Result<Fmu, HarnessError> {
+        let d3 = model_description
+            .fmi3()
+            .ok_or(HarnessError::NotCoSimulation)?;
+        let id = d3.model_identifier().ok_or_else(|| {
+            HarnessError::ModelDescription(
+                "(FMI 3.0) neither <CoSimulation> nor <ModelExchange>: no binary to load".into(),
+            )
+        })?;
+        let me = d3
+            .model_exchange
+            .as_ref()
+            .is_some_and(|m| m.model_identifier == id);
+        let cs = d3.co_simulation.is_some();
+        let library_path = library_path(&dir, platform_tuple(), id)?;
+        let library = open_library(&library_path)?;
+        // SAFETY: the model description says this is an FMI 3.0 binary, whose symbols have
+        // the prototypes of fmi3FunctionTypes.h (the version is checked right below, before
+        // anything else is called); the table is kept next to the library in `FmuInner`.
+        let functions =
+            unsafe { Fmi3Functions::load(&library, me, cs) }.map_err(missing(&library_path))?;
+        // SAFETY: no arguments; returns a pointer to a static NUL-terminated string (or NULL).
+        let version = unsafe { c_str_or_empty((functions.get_version)()) };
+        if !version.starts_with("3.") {
+            return Err(HarnessError::Incompatible(format!(
+                "fmi3GetVersion returned {version:?}, expected \"3.0\""
+            )));
+        }
+        // FMI 3.0 passes the resources folder as an absolute path with a trailing separator.
+        let mut resource = dir.join("resources").into_os_string();
+        resource.push(std::path::MAIN_SEPARATOR_STR);
+        let resource_uri = resource.into_string().map_err(|p| {
+            HarnessError::InvalidArgument(format!("resource path {p:?} is not UTF-8"))
+        })?;
+        Ok(Fmu {
+            inner: Arc::new(FmuInner {
+                model_description,
+                api: Api::Fmi3(functions),
+                _library: library,
+                library_path,
+                unpack_dir: dir,
+                resource_uri,
+                live_instances: AtomicUsize::new(0),
+                version,
+                types_platform: String::new(),
+                _temp_dir: temp,
+            }),
+        })
+    }
+
+    /// The major FMI version of the FMU: 2 or 3.
+    pub fn fmi_major(&self) -> u8 {
+        self.inner.model_description.fmi_major()
     }
 
     /// The parsed `modelDescription.xml`.
@@ -231,24 +339,35 @@ impl Fmu {
         &self.inner.library_path
     }
 
-    /// The `fmuResourceLocation` URI passed to `fmi2Instantiate`.
+    /// The `fmuResourceLocation` URI passed to `fmi2Instantiate` (FMI 3.0: the
+    /// `resourcePath` passed to `fmi3Instantiate…`, an absolute path ending in a separator).
     pub fn resource_uri(&self) -> &str {
         &self.inner.resource_uri
     }
 
-    /// What `fmi2GetVersion` returned.
+    /// What `fmi2GetVersion` (`fmi3GetVersion`) returned.
     pub fn version(&self) -> &str {
         &self.inner.version
     }
 
-    /// What `fmi2GetTypesPlatform` returned.
+    /// What `fmi2GetTypesPlatform` returned (empty for FMI 3.0, which has none).
     pub fn types_platform(&self) -> &str {
         &self.inner.types_platform
     }
 
-    /// The raw function table (for negative tests).
+    /// The raw FMI 2.0 function table (for negative tests).
+    ///
+    /// # Panics
+    /// For an FMI 3.0 FMU (see [`Fmu::functions3`]).
     pub fn functions(&self) -> &Fmi2Functions {
-        &self.inner.functions
+        self.inner
+            .fmi2()
+            .expect("Fmu::functions of an FMI 3.0 FMU: use Fmu::functions3")
+    }
+
+    /// The raw FMI 3.0 function table, `None` for an FMI 2.0 FMU.
+    pub fn functions3(&self) -> Option<&Fmi3Functions> {
+        self.inner.fmi3()
     }
 
     /// Number of live instances created from this FMU.
@@ -350,7 +469,85 @@ impl Fmu {
     /// the model-exchange functions in the binary).
     pub fn supports_model_exchange(&self) -> bool {
         self.inner.model_description.model_exchange.is_some()
-            && self.inner.functions.model_exchange.is_some()
+            && match &self.inner.api {
+                Api::Fmi2(f) => f.model_exchange.is_some(),
+                Api::Fmi3(f) => f.model_exchange.is_some(),
+            }
+    }
+
+    /// Instantiates an FMI 3.0 FMU (`fmi3InstantiateCoSimulation` or
+    /// `fmi3InstantiateModelExchange`) with the `instantiationToken` of its model description;
+    /// see [`Instance3`].
+    pub fn instantiate3(
+        &self,
+        instance_name: &str,
+        interface: Interface,
+        logging_on: bool,
+    ) -> Result<Instance3, HarnessError> {
+        self.instantiate3_with(instance_name, interface, logging_on, false)
+    }
+
+    /// Like [`Fmu::instantiate3`]; with `echo`, every log record is also written to stderr.
+    pub fn instantiate3_with(
+        &self,
+        instance_name: &str,
+        interface: Interface,
+        logging_on: bool,
+        echo: bool,
+    ) -> Result<Instance3, HarnessError> {
+        Instance3::new(
+            Arc::clone(&self.inner),
+            instance_name,
+            logging_on,
+            echo,
+            interface,
+        )
+    }
+
+    /// Instantiates the FMU, of either edition, for `interface`, as the scalar-view instance
+    /// the masters drive ([`FmiInstance`]).
+    pub fn instantiate_any(
+        &self,
+        instance_name: &str,
+        interface: Interface,
+        logging_on: bool,
+        echo: bool,
+    ) -> Result<Box<dyn FmiInstance>, HarnessError> {
+        let guid = &self.inner.model_description.guid;
+        Ok(match self.fmi_major() {
+            3 => Box::new(self.instantiate3_with(instance_name, interface, logging_on, echo)?),
+            _ => Box::new(Instance::new(
+                Arc::clone(&self.inner),
+                instance_name,
+                guid,
+                logging_on,
+                echo,
+                interface,
+            )?),
+        })
+    }
+}
+
+/// `binaries/<folder>/<id>.<ext>` of the unpacked FMU in `dir`, after checking the
+/// modelIdentifier is a plain file name.
+fn library_path(dir: &Path, folder: &str, id: &str) -> Result<PathBuf, HarnessError> {
+    if id.is_empty() || id.contains(['/', '\\', '\0']) || id.starts_with('.') {
+        return Err(HarnessError::ModelDescription(format!(
+            "invalid modelIdentifier {id:?}"
+        )));
+    }
+    Ok(dir
+        .join("binaries")
+        .join(folder)
+        .join(format!("{id}.{}", shared_library_extension())))
+}
+
+/// The error of a symbol the binary at `path` does not export.
+fn missing(path: &Path) -> impl FnOnce((&'static str, libloading::Error)) -> HarnessError + '_ {
+    move |(name, source)| HarnessError::MissingSymbol {
+        name,
+        path: path.to_path_buf(),
+        source,
     }
 }
 

@@ -19,17 +19,20 @@ use std::sync::atomic::Ordering;
 use std::sync::Arc;
 
 use crate::ffi::{
-    self, Fmi2Boolean, Fmi2CallbackFunctions, Fmi2Component, Fmi2FmuState, Fmi2Functions,
-    Fmi2StatusRaw, Fmi2String, FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_MODEL_EXCHANGE, FMI2_TRUE,
+    self, Fmi2Boolean, Fmi2CallbackFunctions, Fmi2Component, Fmi2Functions, Fmi2StatusRaw,
+    Fmi2String, FMI2_CO_SIMULATION, FMI2_FALSE, FMI2_MODEL_EXCHANGE, FMI2_TRUE,
 };
 use crate::fmu::FmuInner;
 use crate::log::{LogEnv, LogRecord, HARNESS_CATEGORY};
-use crate::model_description::{CoSimulation, ModelDescription};
+use crate::model_description::CoSimulation;
 use crate::HarnessError;
 
 #[path = "instance_me.rs"]
 mod me;
 pub use me::EventInfo;
+
+pub use crate::state::FmuState;
+use crate::state::{state_methods, StateFns};
 
 /// The interface an instance is created for (the `fmuType` argument of `fmi2Instantiate`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -74,6 +77,17 @@ impl Status {
     /// The C value.
     pub fn to_raw(self) -> Fmi2StatusRaw {
         self as Fmi2StatusRaw
+    }
+
+    /// The C name in the edition of `function`: `fmi3Error` for an `fmi3…` function,
+    /// `fmi2Error` otherwise (the [`Display`](fmt::Display) form).
+    pub fn name_for(self, function: &str) -> String {
+        let name = self.to_string();
+        if function.starts_with("fmi3") {
+            name.replacen("fmi2", "fmi3", 1)
+        } else {
+            name
+        }
     }
 
     /// `true` for `Ok` and `Warning`, the statuses after which the
@@ -133,15 +147,220 @@ pub struct RawInstance<'a> {
 /// after that call returns.
 pub struct Instance {
     component: NonNull<c_void>,
-    fmu: Arc<FmuInner>,
-    interface: Interface,
-    name: String,
-    // Not a Box: the FMU holds raw pointers into these for the whole life of
-    // the instance, so they must not be asserted unique while it runs.
-    log: Arc<LogEnv>,
+    base: Base,
     _callbacks: CallbackBox,
     _c_strings: [CString; 3],
 }
+
+/// What an instance of either FMI edition has besides its C pointer: its FMU, interface,
+/// name and log sink, and its place in the FMU's count of live instances (taken in
+/// [`Base::new`], given back on drop), with the conventions of the module docs for
+/// statuses and refusals.
+pub(crate) struct Base {
+    pub(crate) fmu: Arc<FmuInner>,
+    pub(crate) interface: Interface,
+    pub(crate) name: String,
+    // Not a Box: the FMU holds a raw pointer to it for the whole life of the instance, so it
+    // must not be asserted unique while it runs.
+    pub(crate) log: Arc<LogEnv>,
+}
+
+impl Base {
+    /// Counts a new live instance of `fmu` (refused if the FMU can be instantiated only once
+    /// per process and one is alive) and makes its log sink.
+    pub(crate) fn new(
+        fmu: Arc<FmuInner>,
+        interface: Interface,
+        name: &str,
+        once: bool,
+        echo: bool,
+    ) -> Result<Base, HarnessError> {
+        if once {
+            if fmu
+                .live_instances
+                .compare_exchange(0, 1, Ordering::SeqCst, Ordering::SeqCst)
+                .is_err()
+            {
+                return Err(HarnessError::InvalidArgument(
+                    "canBeInstantiatedOnlyOncePerProcess=true and an instance is already alive"
+                        .into(),
+                ));
+            }
+        } else {
+            fmu.live_instances.fetch_add(1, Ordering::SeqCst);
+        }
+        Ok(Base {
+            fmu,
+            interface,
+            name: name.to_string(),
+            log: Arc::new(LogEnv::new(echo, name)),
+        })
+    }
+
+    /// The pointer handed to the FMU as its component / instance environment.
+    pub(crate) fn environment(&self) -> *mut c_void {
+        Arc::as_ptr(&self.log) as *mut c_void
+    }
+
+    /// Appends a record with the harness's own category to the log.
+    pub(crate) fn note(&self, status: Status, message: String) {
+        self.log.push(
+            &self.name,
+            LogRecord {
+                status,
+                category: HARNESS_CATEGORY.to_string(),
+                message,
+            },
+        );
+    }
+
+    /// Records a harness-side rejection in the log and returns `Status::Error`.
+    pub(crate) fn reject(&self, function: &str, why: String) -> Status {
+        self.note(Status::Error, format!("{function} not called: {why}"));
+        Status::Error
+    }
+
+    /// Converts a raw status, logging values outside the range of the function's edition
+    /// (reported as `Fatal`; FMI 3.0 has no Pending).
+    pub(crate) fn status(&self, function: &str, raw: Fmi2StatusRaw) -> Status {
+        let edition = if function.starts_with("fmi3") {
+            "fmi3Status"
+        } else {
+            "fmi2Status"
+        };
+        Status::from_raw(raw)
+            .filter(|s| !(*s == Status::Pending && edition == "fmi3Status"))
+            .unwrap_or_else(|| {
+                self.note(
+                    Status::Fatal,
+                    format!("{function} returned invalid {edition} value {raw}"),
+                );
+                Status::Fatal
+            })
+    }
+
+    pub(crate) fn check(&self, function: &'static str, status: Status) -> Result<(), HarnessError> {
+        if status.is_success() {
+            Ok(())
+        } else {
+            Err(self.fmi_error(function, status))
+        }
+    }
+
+    pub(crate) fn fmi_error(&self, function: &'static str, status: Status) -> HarnessError {
+        HarnessError::Fmi {
+            function,
+            status,
+            log: self.log.snapshot(),
+        }
+    }
+
+    pub(crate) fn lengths(
+        &self,
+        function: &str,
+        what: &str,
+        expected: usize,
+        got: usize,
+    ) -> Option<Status> {
+        (expected != got).then(|| {
+            self.reject(
+                function,
+                format!("{what} has length {got}, expected {expected}"),
+            )
+        })
+    }
+
+    /// A capability flag of the interface this instance was created for.
+    pub(crate) fn capability(
+        &self,
+        cs: fn(&CoSimulation) -> bool,
+        me: fn(&crate::model_description::ModelExchange) -> bool,
+    ) -> bool {
+        let md = &self.fmu.model_description;
+        match self.interface {
+            Interface::CoSimulation => md.co_simulation.as_ref().is_some_and(cs),
+            Interface::ModelExchange => md.model_exchange.as_ref().is_some_and(me),
+        }
+    }
+
+    /// `require` of the instance methods: `Unsupported(name)` unless `flag`.
+    pub(crate) fn require(&self, flag: bool, name: &'static str) -> Result<(), HarnessError> {
+        if flag {
+            Ok(())
+        } else {
+            Err(HarnessError::Unsupported(name))
+        }
+    }
+}
+
+impl Drop for Base {
+    fn drop(&mut self) {
+        self.fmu.live_instances.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
+/// The accessors every instance type has (name, model description, log), written once.
+macro_rules! base_accessors {
+    () => {
+        /// The instance name passed to the instantiate function.
+        pub fn name(&self) -> &str {
+            &self.base.name
+        }
+
+        /// The FMU's model description (for FMI 3.0 its scalar view; see
+        /// [`crate::model_description::fmi3`]).
+        pub fn model_description(&self) -> &crate::ModelDescription {
+            &self.base.fmu.model_description
+        }
+
+        /// The interface this instance was instantiated for.
+        pub fn interface(&self) -> Interface {
+            self.base.interface
+        }
+
+        /// A copy of all log records received so far.
+        pub fn log(&self) -> Vec<LogRecord> {
+            self.base.log.snapshot()
+        }
+
+        /// Removes and returns all log records received so far.
+        pub fn take_log(&self) -> Vec<LogRecord> {
+            self.base.log.take()
+        }
+
+        /// Number of log records currently held.
+        pub fn log_len(&self) -> usize {
+            self.base.log.len()
+        }
+
+        /// Records from position `start` on (e.g. a previous `log_len()`).
+        pub fn log_since(&self, start: usize) -> Vec<LogRecord> {
+            self.base.log.records_since(start)
+        }
+
+        /// Turns echoing of log records to stderr on or off.
+        pub fn set_echo(&self, on: bool) {
+            self.base.log.set_echo(on);
+        }
+
+        /// Number of continuous states (`<Derivatives>` / `<ContinuousStateDerivative>`
+        /// entries of the model description).
+        pub fn state_count(&self) -> usize {
+            self.base
+                .fmu
+                .model_description
+                .model_structure
+                .derivatives
+                .len()
+        }
+
+        /// Number of event indicators of the model description.
+        pub fn event_indicator_count(&self) -> usize {
+            self.base.fmu.model_description.event_indicator_count()
+        }
+    };
+}
+pub(crate) use base_accessors;
 
 // SAFETY: `Instance` is `!Sync`, so at most one thread at a time can call
 // into a given `fmi2Component`, which is exactly what FMI 2.0 requires of an
@@ -158,7 +377,7 @@ unsafe impl Send for Instance {}
 impl fmt::Debug for Instance {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Instance")
-            .field("name", &self.name)
+            .field("name", &self.base.name)
             .field("component", &self.component)
             .finish()
     }
@@ -185,7 +404,7 @@ impl Instance {
                     .can_be_instantiated_only_once_per_process
             }
             Interface::ModelExchange => {
-                if fmu.functions.model_exchange.is_none() {
+                if fmu.fmi2().is_some_and(|f| f.model_exchange.is_none()) {
                     return Err(HarnessError::Unsupported(
                         "Model Exchange (the binary does not export the fmi2 model-exchange functions)",
                     ));
@@ -197,36 +416,24 @@ impl Instance {
         let c_name = cstring("instance name", instance_name)?;
         let c_guid = cstring("GUID", guid)?;
         let c_uri = cstring("resource URI", &fmu.resource_uri)?;
-
-        if once {
-            if fmu
-                .live_instances
-                .compare_exchange(0, 1, Ordering::SeqCst, Ordering::SeqCst)
-                .is_err()
-            {
-                return Err(HarnessError::InvalidArgument(
-                    "canBeInstantiatedOnlyOncePerProcess=true and an instance is already alive"
-                        .into(),
-                ));
-            }
-        } else {
-            fmu.live_instances.fetch_add(1, Ordering::SeqCst);
-        }
-
-        let log = Arc::new(LogEnv::new(echo));
+        let base = Base::new(fmu, interface, instance_name, once, echo)?;
         let callbacks = CallbackBox::new(Fmi2CallbackFunctions {
             logger: Some(ffi::fmi_harness_logger),
             allocate_memory: Some(ffi::calloc),
             free_memory: Some(ffi::free),
             step_finished: None,
-            component_environment: Arc::as_ptr(&log) as *mut c_void,
+            component_environment: base.environment(),
         });
+        let f = base.fmu.fmi2().ok_or(HarnessError::Incompatible(
+            "an FMI 3.0 FMU is instantiated with Fmu::instantiate3 (or Fmu::instantiate_any)"
+                .into(),
+        ))?;
         // SAFETY: all string arguments are NUL-terminated CStrings, and the
         // callback struct and the LogEnv its componentEnvironment points to
         // are heap allocations the Instance keeps until after fmi2FreeInstance;
         // the prototype matches fmi2InstantiateTYPE.
         let component = unsafe {
-            (fmu.functions.instantiate)(
+            (f.instantiate)(
                 c_name.as_ptr(),
                 match interface {
                     Interface::CoSimulation => FMI2_CO_SIMULATION,
@@ -240,15 +447,13 @@ impl Instance {
             )
         };
         let Some(component) = NonNull::new(component) else {
-            fmu.live_instances.fetch_sub(1, Ordering::SeqCst);
-            return Err(HarnessError::InstantiateFailed { log: log.take() });
+            return Err(HarnessError::InstantiateFailed {
+                log: base.log.take(),
+            });
         };
         Ok(Instance {
             component,
-            fmu,
-            interface,
-            name: instance_name.to_string(),
-            log,
+            base,
             _callbacks: callbacks,
             _c_strings: [c_name, c_guid, c_uri],
         })
@@ -259,7 +464,10 @@ impl Instance {
     }
 
     fn f(&self) -> &Fmi2Functions {
-        &self.fmu.functions
+        self.base
+            .fmu
+            .fmi2()
+            .expect("an FMI 2.0 instance's FMU has the FMI 2.0 functions")
     }
 
     fn cs(&self) -> &CoSimulation {
@@ -278,117 +486,21 @@ impl Instance {
             can_serialize_fmu_state: false,
             provides_directional_derivative: false,
         };
-        self.fmu
+        self.base
+            .fmu
             .model_description
             .co_simulation
             .as_ref()
             .unwrap_or(&NONE)
     }
 
-    /// A capability flag of the interface this instance was created for.
-    fn capability(
-        &self,
-        cs: fn(&CoSimulation) -> bool,
-        me: fn(&crate::model_description::ModelExchange) -> bool,
-    ) -> bool {
-        let md = &self.fmu.model_description;
-        match self.interface {
-            Interface::CoSimulation => md.co_simulation.as_ref().is_some_and(cs),
-            Interface::ModelExchange => md.model_exchange.as_ref().is_some_and(me),
-        }
-    }
-
-    /// Appends a record with the harness's own category to the log.
-    fn note(&self, status: Status, message: String) {
-        self.log.push(
-            &self.name,
-            LogRecord {
-                status,
-                category: HARNESS_CATEGORY.to_string(),
-                message,
-            },
-        );
-    }
-
-    /// Records a harness-side rejection in the log and returns `Status::Error`.
-    fn reject(&self, function: &str, why: String) -> Status {
-        self.note(Status::Error, format!("{function} not called: {why}"));
-        Status::Error
-    }
-
-    /// Converts a raw status, logging values outside the fmi2Status range
-    /// (reported as `Fatal`).
-    fn status(&self, function: &str, raw: Fmi2StatusRaw) -> Status {
-        Status::from_raw(raw).unwrap_or_else(|| {
-            self.note(
-                Status::Fatal,
-                format!("{function} returned invalid fmi2Status value {raw}"),
-            );
-            Status::Fatal
-        })
-    }
-
-    fn check(&self, function: &'static str, status: Status) -> Result<(), HarnessError> {
-        if status.is_success() {
-            Ok(())
-        } else {
-            Err(self.fmi_error(function, status))
-        }
-    }
-
     pub(crate) fn fmi_error(&self, function: &'static str, status: Status) -> HarnessError {
-        HarnessError::Fmi {
-            function,
-            status,
-            log: self.log.snapshot(),
-        }
-    }
-
-    fn lengths(&self, function: &str, what: &str, expected: usize, got: usize) -> Option<Status> {
-        (expected != got).then(|| {
-            self.reject(
-                function,
-                format!("{what} has length {got}, expected {expected}"),
-            )
-        })
+        self.base.fmi_error(function, status)
     }
 
     // ---- accessors ---------------------------------------------------------
 
-    /// The instance name passed to `fmi2Instantiate`.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-
-    /// The FMU's model description.
-    pub fn model_description(&self) -> &ModelDescription {
-        &self.fmu.model_description
-    }
-
-    /// A copy of all log records received so far.
-    pub fn log(&self) -> Vec<LogRecord> {
-        self.log.snapshot()
-    }
-
-    /// Removes and returns all log records received so far.
-    pub fn take_log(&self) -> Vec<LogRecord> {
-        self.log.take()
-    }
-
-    /// Number of log records currently held.
-    pub fn log_len(&self) -> usize {
-        self.log.len()
-    }
-
-    /// Records from position `start` on (e.g. a previous [`Instance::log_len`]).
-    pub fn log_since(&self, start: usize) -> Vec<LogRecord> {
-        self.log.records_since(start)
-    }
-
-    /// Turns echoing of log records to stderr on or off.
-    pub fn set_echo(&self, on: bool) {
-        self.log.set_echo(on);
-    }
+    base_accessors!();
 
     /// Raw function table and component pointer, for negative tests that
     /// need to call `fmi2*` functions out of sequence or with bad arguments.
@@ -404,9 +516,8 @@ impl Instance {
     /// `fmi2SetDebugLogging`. An empty `categories` means "all categories".
     pub fn set_debug_logging(&self, logging_on: bool, categories: &[&str]) -> Status {
         const F: &str = "fmi2SetDebugLogging";
-        let owned: Result<Vec<CString>, _> = categories.iter().map(|c| CString::new(*c)).collect();
-        let Ok(owned) = owned else {
-            return self.reject(F, "a category contains a NUL byte".into());
+        let Some(owned) = crate::instance3::c_strings(categories) else {
+            return self.base.reject(F, "a category contains a NUL byte".into());
         };
         let ptrs: Vec<Fmi2String> = owned.iter().map(|c| c.as_ptr()).collect();
         let arr = if ptrs.is_empty() {
@@ -424,7 +535,7 @@ impl Instance {
                 arr,
             )
         };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// `fmi2SetupExperiment`. `None` tolerance / stop time are passed as
@@ -446,14 +557,14 @@ impl Instance {
                 stop_time.unwrap_or(0.0),
             )
         };
-        self.status("fmi2SetupExperiment", raw)
+        self.base.status("fmi2SetupExperiment", raw)
     }
 
     fn call0(&self, function: &'static str, f: ffi::Fmi2ComponentFn) -> Status {
         // SAFETY: `f` is one of the fmi2*(fmi2Component) functions from the
         // table of this instance's FMU; `c()` is a live instance.
         let raw = unsafe { f(self.c()) };
-        self.status(function, raw)
+        self.base.status(function, raw)
     }
 
     /// `fmi2EnterInitializationMode`.
@@ -488,27 +599,27 @@ impl Instance {
     /// `values.len()` must equal `vrs.len()`.
     pub fn get_real_into(&self, vrs: &[u32], values: &mut [f64]) -> Status {
         const F: &str = "fmi2GetReal";
-        if let Some(s) = self.lengths(F, "values", vrs.len(), values.len()) {
+        if let Some(s) = self.base.lengths(F, "values", vrs.len(), values.len()) {
             return s;
         }
         // SAFETY: both arrays have vrs.len() elements; the output buffer is
         // writable; `c()` is a live instance.
         let raw =
             unsafe { (self.f().get_real)(self.c(), vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// `fmi2GetReal`.
     pub fn get_real(&self, vrs: &[u32]) -> Result<Vec<f64>, HarnessError> {
         let mut v = vec![0.0; vrs.len()];
         let s = self.get_real_into(vrs, &mut v);
-        self.check("fmi2GetReal", s).map(|_| v)
+        self.base.check("fmi2GetReal", s).map(|_| v)
     }
 
     /// `fmi2GetInteger` into a caller-provided buffer (no allocation).
     pub fn get_integer_into(&self, vrs: &[u32], values: &mut [i32]) -> Status {
         const F: &str = "fmi2GetInteger";
-        if let Some(s) = self.lengths(F, "values", vrs.len(), values.len()) {
+        if let Some(s) = self.base.lengths(F, "values", vrs.len(), values.len()) {
             return s;
         }
         // SAFETY: both arrays have vrs.len() elements; the output buffer is
@@ -516,14 +627,14 @@ impl Instance {
         let raw = unsafe {
             (self.f().get_integer)(self.c(), vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
         };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// `fmi2GetInteger` (also used for Enumeration variables).
     pub fn get_integer(&self, vrs: &[u32]) -> Result<Vec<i32>, HarnessError> {
         let mut v = vec![0; vrs.len()];
         let s = self.get_integer_into(vrs, &mut v);
-        self.check("fmi2GetInteger", s).map(|_| v)
+        self.base.check("fmi2GetInteger", s).map(|_| v)
     }
 
     /// `fmi2GetBoolean` (any non-zero `fmi2Boolean` is `true`).
@@ -534,8 +645,9 @@ impl Instance {
         // writable; `c()` is a live instance.
         let raw =
             unsafe { (self.f().get_boolean)(self.c(), vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
-        let s = self.status(F, raw);
-        self.check(F, s)
+        let s = self.base.status(F, raw);
+        self.base
+            .check(F, s)
             .map(|_| v.into_iter().map(|b| b != FMI2_FALSE).collect())
     }
 
@@ -548,8 +660,8 @@ impl Instance {
         // writable; `c()` is a live instance.
         let raw =
             unsafe { (self.f().get_string)(self.c(), vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
-        let s = self.status(F, raw);
-        self.check(F, s)?;
+        let s = self.base.status(F, raw);
+        self.base.check(F, s)?;
         v.iter()
             .zip(vrs)
             .map(|(&p, vr)| {
@@ -571,33 +683,33 @@ impl Instance {
     /// `fmi2SetReal`. `values.len()` must equal `vrs.len()`.
     pub fn set_real(&self, vrs: &[u32], values: &[f64]) -> Status {
         const F: &str = "fmi2SetReal";
-        if let Some(s) = self.lengths(F, "values", vrs.len(), values.len()) {
+        if let Some(s) = self.base.lengths(F, "values", vrs.len(), values.len()) {
             return s;
         }
         // SAFETY: both arrays have vrs.len() readable elements; `c()` is a
         // live instance.
         let raw =
             unsafe { (self.f().set_real)(self.c(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// `fmi2SetInteger` (also for Enumeration variables).
     pub fn set_integer(&self, vrs: &[u32], values: &[i32]) -> Status {
         const F: &str = "fmi2SetInteger";
-        if let Some(s) = self.lengths(F, "values", vrs.len(), values.len()) {
+        if let Some(s) = self.base.lengths(F, "values", vrs.len(), values.len()) {
             return s;
         }
         // SAFETY: both arrays have vrs.len() readable elements; `c()` is a
         // live instance.
         let raw =
             unsafe { (self.f().set_integer)(self.c(), vrs.as_ptr(), vrs.len(), values.as_ptr()) };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// `fmi2SetBoolean` (`true` → fmi2True, `false` → fmi2False).
     pub fn set_boolean(&self, vrs: &[u32], values: &[bool]) -> Status {
         const F: &str = "fmi2SetBoolean";
-        if let Some(s) = self.lengths(F, "values", vrs.len(), values.len()) {
+        if let Some(s) = self.base.lengths(F, "values", vrs.len(), values.len()) {
             return s;
         }
         let v: Vec<Fmi2Boolean> = values
@@ -607,25 +719,24 @@ impl Instance {
         // SAFETY: both arrays have vrs.len() readable elements; `c()` is a
         // live instance.
         let raw = unsafe { (self.f().set_boolean)(self.c(), vrs.as_ptr(), vrs.len(), v.as_ptr()) };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// `fmi2SetString`. Strings containing NUL bytes are rejected.
     pub fn set_string(&self, vrs: &[u32], values: &[&str]) -> Status {
         const F: &str = "fmi2SetString";
-        if let Some(s) = self.lengths(F, "values", vrs.len(), values.len()) {
+        if let Some(s) = self.base.lengths(F, "values", vrs.len(), values.len()) {
             return s;
         }
-        let owned: Result<Vec<CString>, _> = values.iter().map(|s| CString::new(*s)).collect();
-        let Ok(owned) = owned else {
-            return self.reject(F, "a value contains a NUL byte".into());
+        let Some(owned) = crate::instance3::c_strings(values) else {
+            return self.base.reject(F, "a value contains a NUL byte".into());
         };
         let ptrs: Vec<*const c_char> = owned.iter().map(|s| s.as_ptr()).collect();
         // SAFETY: `ptrs` holds vrs.len() NUL-terminated strings that outlive
         // the call (FMI 2.0: the FMU copies them); `c()` is a live instance.
         let raw =
             unsafe { (self.f().set_string)(self.c(), vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     // ---- co-simulation -----------------------------------------------------
@@ -651,7 +762,7 @@ impl Instance {
                 },
             )
         };
-        self.status("fmi2DoStep", raw)
+        self.base.status("fmi2DoStep", raw)
     }
 
     /// `fmi2CancelStep`.
@@ -669,16 +780,17 @@ impl Instance {
     ) -> Status {
         const F: &str = "fmi2SetRealInputDerivatives";
         if !self.cs().can_interpolate_inputs {
-            return self.reject(F, "canInterpolateInputs is false".into());
+            return self.base.reject(F, "canInterpolateInputs is false".into());
         }
         if let Some(s) = self
+            .base
             .lengths(F, "orders", vrs.len(), orders.len())
-            .or_else(|| self.lengths(F, "values", vrs.len(), values.len()))
+            .or_else(|| self.base.lengths(F, "values", vrs.len(), values.len()))
         {
             return s;
         }
         if let Some(o) = orders.iter().find(|&&o| o < 1) {
-            return self.reject(F, format!("derivative order {o} < 1"));
+            return self.base.reject(F, format!("derivative order {o} < 1"));
         }
         // SAFETY: all three arrays have vrs.len() readable elements; `c()` is
         // a live instance.
@@ -691,7 +803,7 @@ impl Instance {
                 values.as_ptr(),
             )
         };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// `fmi2GetRealOutputDerivatives`. Orders must be in
@@ -727,8 +839,8 @@ impl Instance {
                 v.as_mut_ptr(),
             )
         };
-        let s = self.status(F, raw);
-        self.check(F, s).map(|_| v)
+        let s = self.base.status(F, raw);
+        self.base.check(F, s).map(|_| v)
     }
 
     /// `fmi2GetStatus(kind)`: the status value the FMU reports (the call's
@@ -738,9 +850,9 @@ impl Instance {
         let mut value: Fmi2StatusRaw = 0;
         // SAFETY: `value` is a valid out-pointer; `c()` is a live instance.
         let raw = unsafe { (self.f().get_status)(self.c(), kind as c_int, &mut value) };
-        let s = self.status(F, raw);
-        self.check(F, s)?;
-        Ok(self.status(F, value))
+        let s = self.base.status(F, raw);
+        self.base.check(F, s)?;
+        Ok(self.base.status(F, value))
     }
 
     /// `fmi2GetRealStatus(kind)` (e.g. `LastSuccessfulTime`).
@@ -749,8 +861,8 @@ impl Instance {
         let mut value = 0.0;
         // SAFETY: `value` is a valid out-pointer; `c()` is a live instance.
         let raw = unsafe { (self.f().get_real_status)(self.c(), kind as c_int, &mut value) };
-        let s = self.status(F, raw);
-        self.check(F, s).map(|_| value)
+        let s = self.base.status(F, raw);
+        self.base.check(F, s).map(|_| value)
     }
 
     /// `fmi2GetIntegerStatus(kind)`.
@@ -759,8 +871,8 @@ impl Instance {
         let mut value = 0;
         // SAFETY: `value` is a valid out-pointer; `c()` is a live instance.
         let raw = unsafe { (self.f().get_integer_status)(self.c(), kind as c_int, &mut value) };
-        let s = self.status(F, raw);
-        self.check(F, s).map(|_| value)
+        let s = self.base.status(F, raw);
+        self.base.check(F, s).map(|_| value)
     }
 
     /// `fmi2GetBooleanStatus(kind)` (e.g. `Terminated`).
@@ -769,8 +881,8 @@ impl Instance {
         let mut value: Fmi2Boolean = FMI2_FALSE;
         // SAFETY: `value` is a valid out-pointer; `c()` is a live instance.
         let raw = unsafe { (self.f().get_boolean_status)(self.c(), kind as c_int, &mut value) };
-        let s = self.status(F, raw);
-        self.check(F, s).map(|_| value != FMI2_FALSE)
+        let s = self.base.status(F, raw);
+        self.base.check(F, s).map(|_| value != FMI2_FALSE)
     }
 
     /// `fmi2GetStringStatus(kind)` (e.g. `PendingStatus`).
@@ -779,8 +891,8 @@ impl Instance {
         let mut value: Fmi2String = ptr::null();
         // SAFETY: `value` is a valid out-pointer; `c()` is a live instance.
         let raw = unsafe { (self.f().get_string_status)(self.c(), kind as c_int, &mut value) };
-        let s = self.status(F, raw);
-        self.check(F, s)?;
+        let s = self.base.status(F, raw);
+        self.base.check(F, s)?;
         if value.is_null() {
             return Ok(String::new());
         }
@@ -793,133 +905,44 @@ impl Instance {
 
     // ---- FMU state ---------------------------------------------------------
 
-    fn require(&self, flag: bool, name: &'static str) -> Result<(), HarnessError> {
-        if flag {
-            Ok(())
-        } else {
-            Err(HarnessError::Unsupported(name))
-        }
-    }
-
-    /// `fmi2GetFMUstate` into a new state (requires `canGetAndSetFMUstate`).
-    /// The state borrows the instance and is freed with `fmi2FreeFMUstate`
-    /// when dropped.
-    pub fn get_fmu_state(&self) -> Result<FmuState<'_>, HarnessError> {
-        const F: &str = "fmi2GetFMUstate";
-        self.require(
-            self.capability(
-                |c| c.can_get_and_set_fmu_state,
-                |m| m.can_get_and_set_fmu_state,
+    fn state_fns(&self) -> StateFns<c_char> {
+        let f = self.f();
+        StateFns {
+            get: f.get_fmu_state,
+            set: f.set_fmu_state,
+            free: f.free_fmu_state,
+            size: f.serialized_fmu_state_size,
+            serialize: f.serialize_fmu_state,
+            deserialize: f.deserialize_fmu_state,
+            names: [
+                "fmi2GetFMUstate",
+                "fmi2SetFMUstate",
+                "fmi2FreeFMUstate",
+                "fmi2SerializedFMUstateSize",
+                "fmi2SerializeFMUstate",
+                "fmi2DeSerializeFMUstate",
+            ],
+            can_get_and_set: (
+                self.base.capability(
+                    |c| c.can_get_and_set_fmu_state,
+                    |m| m.can_get_and_set_fmu_state,
+                ),
+                "canGetAndSetFMUstate",
             ),
-            "canGetAndSetFMUstate",
-        )?;
-        let mut state = FmuState {
-            instance: self,
-            ptr: ptr::null_mut(),
-        };
-        // SAFETY: `state.ptr` is NULL, so the FMU allocates a new state and
-        // writes it through the valid out-pointer; `c()` is a live instance.
-        let raw = unsafe { (self.f().get_fmu_state)(self.c(), &mut state.ptr) };
-        let s = self.status(F, raw);
-        self.check(F, s)?;
-        if state.ptr.is_null() {
-            return Err(HarnessError::Incompatible(
-                "fmi2GetFMUstate returned a NULL state".into(),
-            ));
+            can_serialize: (
+                self.base
+                    .capability(|c| c.can_serialize_fmu_state, |m| m.can_serialize_fmu_state),
+                "canSerializeFMUstate",
+            ),
         }
-        Ok(state)
     }
 
-    /// `fmi2GetFMUstate` overwriting an existing state of this instance.
-    pub fn update_fmu_state(&self, state: &mut FmuState<'_>) -> Status {
-        const F: &str = "fmi2GetFMUstate";
-        if !ptr::eq(state.instance, self) {
-            return self.reject(F, "the state belongs to another instance".into());
-        }
-        // SAFETY: `state.ptr` is a state previously returned by this
-        // instance, which the FMU updates in place; `c()` is a live instance.
-        let raw = unsafe { (self.f().get_fmu_state)(self.c(), &mut state.ptr) };
-        self.status(F, raw)
-    }
-
-    /// `fmi2SetFMUstate` (the state must come from this instance).
-    pub fn set_fmu_state(&self, state: &FmuState<'_>) -> Status {
-        const F: &str = "fmi2SetFMUstate";
-        if !ptr::eq(state.instance, self) {
-            return self.reject(F, "the state belongs to another instance".into());
-        }
-        // SAFETY: `state.ptr` is a live state created by this instance (it
-        // is only freed when `state` is dropped); `c()` is a live instance.
-        let raw = unsafe { (self.f().set_fmu_state)(self.c(), state.ptr) };
-        self.status(F, raw)
-    }
-
-    /// `fmi2SerializedFMUstateSize` + `fmi2SerializeFMUstate` (requires
-    /// `canSerializeFMUstate`).
-    pub fn serialize_fmu_state(&self, state: &FmuState<'_>) -> Result<Vec<u8>, HarnessError> {
-        self.require(
-            self.capability(|c| c.can_serialize_fmu_state, |m| m.can_serialize_fmu_state),
-            "canSerializeFMUstate",
-        )?;
-        if !ptr::eq(state.instance, self) {
-            return Err(HarnessError::InvalidArgument(
-                "the FMU state belongs to another instance".into(),
-            ));
-        }
-        const F1: &str = "fmi2SerializedFMUstateSize";
-        let mut size = 0usize;
-        // SAFETY: `state.ptr` is a live state of this instance and `size` a
-        // valid out-pointer; `c()` is a live instance.
-        let raw = unsafe { (self.f().serialized_fmu_state_size)(self.c(), state.ptr, &mut size) };
-        let s = self.status(F1, raw);
-        self.check(F1, s)?;
-        const F2: &str = "fmi2SerializeFMUstate";
-        let mut buf = vec![0u8; size];
-        // SAFETY: `buf` has exactly `size` writable bytes (fmi2Byte is a
-        // byte-sized char); `state.ptr` is a live state of this instance.
-        let raw = unsafe {
-            (self.f().serialize_fmu_state)(
-                self.c(),
-                state.ptr,
-                buf.as_mut_ptr() as *mut c_char,
-                size,
-            )
-        };
-        let s = self.status(F2, raw);
-        self.check(F2, s).map(|_| buf)
-    }
-
-    /// `fmi2DeSerializeFMUstate` into a new state of this instance (requires
-    /// `canSerializeFMUstate`).
-    pub fn deserialize_fmu_state(&self, bytes: &[u8]) -> Result<FmuState<'_>, HarnessError> {
-        const F: &str = "fmi2DeSerializeFMUstate";
-        self.require(
-            self.capability(|c| c.can_serialize_fmu_state, |m| m.can_serialize_fmu_state),
-            "canSerializeFMUstate",
-        )?;
-        let mut state = FmuState {
-            instance: self,
-            ptr: ptr::null_mut(),
-        };
-        // SAFETY: `bytes` has `bytes.len()` readable bytes; `state.ptr` is
-        // NULL so the FMU allocates a new state; `c()` is a live instance.
-        let raw = unsafe {
-            (self.f().deserialize_fmu_state)(
-                self.c(),
-                bytes.as_ptr() as *const c_char,
-                bytes.len(),
-                &mut state.ptr,
-            )
-        };
-        let s = self.status(F, raw);
-        self.check(F, s)?;
-        if state.ptr.is_null() {
-            return Err(HarnessError::Incompatible(
-                "fmi2DeSerializeFMUstate returned a NULL state".into(),
-            ));
-        }
-        Ok(state)
-    }
+    state_methods!(
+        "fmi2GetFMUstate",
+        "fmi2SetFMUstate",
+        "fmi2SerializeFMUstate",
+        "fmi2DeSerializeFMUstate"
+    );
 
     /// `fmi2GetDirectionalDerivative`: returns `dv_unknown = J · dv_known`
     /// with `J = ∂unknowns/∂knowns` (requires `providesDirectionalDerivative`).
@@ -930,8 +953,8 @@ impl Instance {
         dv_known: &[f64],
     ) -> Result<Vec<f64>, HarnessError> {
         const F: &str = "fmi2GetDirectionalDerivative";
-        self.require(
-            self.capability(
+        self.base.require(
+            self.base.capability(
                 |c| c.provides_directional_derivative,
                 |m| m.provides_directional_derivative,
             ),
@@ -958,8 +981,8 @@ impl Instance {
                 out.as_mut_ptr(),
             )
         };
-        let s = self.status(F, raw);
-        self.check(F, s).map(|_| out)
+        let s = self.base.status(F, raw);
+        self.base.check(F, s).map(|_| out)
     }
 }
 
@@ -970,8 +993,7 @@ impl Drop for Instance {
         // borrow it), so all states were already freed. The callbacks, log
         // sink and strings are dropped only after this call returns, and the
         // library stays loaded because `self.fmu` is still alive.
-        unsafe { (self.fmu.functions.free_instance)(self.c()) };
-        self.fmu.live_instances.fetch_sub(1, Ordering::SeqCst);
+        unsafe { (self.f().free_instance)(self.c()) };
     }
 }
 
@@ -997,46 +1019,5 @@ impl Drop for CallbackBox {
         // fmi2FreeInstance (it is a field of `Instance`, whose Drop body runs
         // first) or after a failed fmi2Instantiate, so the FMU no longer uses it.
         drop(unsafe { Box::from_raw(self.0.as_ptr()) });
-    }
-}
-
-/// A saved FMU state (`fmi2FMUstate`) of one instance.
-///
-/// It borrows its [`Instance`], so it is always freed (with
-/// `fmi2FreeFMUstate`, on drop) before the instance is.
-pub struct FmuState<'a> {
-    instance: &'a Instance,
-    ptr: Fmi2FmuState,
-}
-
-impl FmuState<'_> {
-    /// The raw `fmi2FMUstate` pointer (still owned by this value).
-    pub fn as_raw(&self) -> Fmi2FmuState {
-        self.ptr
-    }
-}
-
-impl fmt::Debug for FmuState<'_> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.debug_struct("FmuState")
-            .field("instance", &self.instance.name)
-            .field("ptr", &self.ptr)
-            .finish()
-    }
-}
-
-impl Drop for FmuState<'_> {
-    fn drop(&mut self) {
-        if self.ptr.is_null() {
-            return;
-        }
-        let inst = self.instance;
-        // SAFETY: `ptr` is a live state created by `inst`, which is still
-        // alive (borrowed); it is freed exactly once, here.
-        let raw = unsafe { (inst.f().free_fmu_state)(inst.c(), &mut self.ptr) };
-        let s = inst.status("fmi2FreeFMUstate", raw);
-        if !s.is_success() {
-            inst.note(s, format!("fmi2FreeFMUstate returned {s}; state leaked"));
-        }
     }
 }

@@ -37,31 +37,16 @@ impl From<Fmi2EventInfo> for EventInfo {
 }
 
 impl Instance {
-    /// The interface this instance was instantiated for.
-    pub fn interface(&self) -> Interface {
-        self.interface
-    }
-
-    /// Number of continuous states (`<Derivatives>` entries of the model description).
-    pub fn state_count(&self) -> usize {
-        self.fmu.model_description.model_structure.derivatives.len()
-    }
-
-    /// Number of event indicators (`numberOfEventIndicators`).
-    pub fn event_indicator_count(&self) -> usize {
-        self.fmu.model_description.event_indicator_count()
-    }
-
     /// The model-exchange function table, or the reason the call is refused.
     fn me_functions(&self, function: &str) -> Result<&Fmi2MeFunctions, Status> {
-        if self.interface != Interface::ModelExchange {
-            return Err(self.reject(
+        if self.base.interface != Interface::ModelExchange {
+            return Err(self.base.reject(
                 function,
                 "the instance was instantiated for Co-Simulation".into(),
             ));
         }
-        self.fmu.functions.model_exchange.as_ref().ok_or_else(|| {
-            self.reject(
+        self.f().model_exchange.as_ref().ok_or_else(|| {
+            self.base.reject(
                 function,
                 "the binary does not export the model-exchange functions".into(),
             )
@@ -78,7 +63,7 @@ impl Instance {
         // SAFETY: scalar argument only; `c()` is a live instance of this FMU, and `f` comes
         // from its function table.
         let raw = unsafe { f(self.c(), time) };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// `fmi2SetContinuousStates` (`x.len()` is passed as `nx`).
@@ -91,7 +76,7 @@ impl Instance {
         // SAFETY: `x` has `x.len()` readable elements, the count passed; `c()` is a live
         // instance of this FMU.
         let raw = unsafe { f(self.c(), x.as_ptr(), x.len()) };
-        self.status(F, raw)
+        self.base.status(F, raw)
     }
 
     /// One of the `(fmi2Component, fmi2Real[], size_t)` getters into `out`.
@@ -108,7 +93,7 @@ impl Instance {
         // SAFETY: `out` has `out.len()` writable elements, the count passed; `c()` is a live
         // instance of this FMU and `f` one of its model-exchange getters.
         let raw = unsafe { f(self.c(), out.as_mut_ptr(), out.len()) };
-        self.status(function, raw)
+        self.base.status(function, raw)
     }
 
     /// `fmi2GetContinuousStates` into a caller-provided buffer.
@@ -120,7 +105,7 @@ impl Instance {
     pub fn get_continuous_states(&self) -> Result<Vec<f64>, HarnessError> {
         let mut x = vec![0.0; self.state_count()];
         let s = self.get_continuous_states_into(&mut x);
-        self.check("fmi2GetContinuousStates", s).map(|_| x)
+        self.base.check("fmi2GetContinuousStates", s).map(|_| x)
     }
 
     /// `fmi2GetDerivatives` into a caller-provided buffer (no allocation).
@@ -132,7 +117,7 @@ impl Instance {
     pub fn get_derivatives(&self) -> Result<Vec<f64>, HarnessError> {
         let mut dx = vec![0.0; self.state_count()];
         let s = self.get_derivatives_into(&mut dx);
-        self.check("fmi2GetDerivatives", s).map(|_| dx)
+        self.base.check("fmi2GetDerivatives", s).map(|_| dx)
     }
 
     /// `fmi2GetNominalsOfContinuousStates` ([`Instance::state_count`] values).
@@ -140,7 +125,7 @@ impl Instance {
         const F: &str = "fmi2GetNominalsOfContinuousStates";
         let mut x = vec![0.0; self.state_count()];
         let s = self.get_vector(F, |f| f.get_nominals_of_continuous_states, &mut x);
-        self.check(F, s).map(|_| x)
+        self.base.check(F, s).map(|_| x)
     }
 
     /// `fmi2GetEventIndicators` into a caller-provided buffer (no allocation).
@@ -152,7 +137,7 @@ impl Instance {
     pub fn get_event_indicators(&self) -> Result<Vec<f64>, HarnessError> {
         let mut z = vec![0.0; self.event_indicator_count()];
         let s = self.get_event_indicators_into(&mut z);
-        self.check("fmi2GetEventIndicators", s).map(|_| z)
+        self.base.check("fmi2GetEventIndicators", s).map(|_| z)
     }
 
     /// `fmi2EnterEventMode`.
@@ -184,8 +169,8 @@ impl Instance {
         // SAFETY: `info` is a valid, writable fmi2EventInfo (repr(C), the layout of
         // fmi2FunctionTypes.h); `c()` is a live instance of this FMU.
         let raw = unsafe { f(self.c(), &mut info) };
-        let s = self.status(F, raw);
-        self.check(F, s).map(|_| info.into())
+        let s = self.base.status(F, raw);
+        self.base.check(F, s).map(|_| info.into())
     }
 
     /// `fmi2CompletedIntegratorStep(noSetFMUStatePriorToCurrentPoint)`: returns
@@ -208,8 +193,9 @@ impl Instance {
         // SAFETY: both out-pointers are valid, writable fmi2Booleans; `c()` is a live
         // instance of this FMU.
         let raw = unsafe { f(self.c(), flag, &mut enter, &mut terminate) };
-        let s = self.status(F, raw);
-        self.check(F, s)
+        let s = self.base.status(F, raw);
+        self.base
+            .check(F, s)
             .map(|_| (enter != FMI2_FALSE, terminate != FMI2_FALSE))
     }
 }

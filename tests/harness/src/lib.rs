@@ -1,8 +1,18 @@
-//! `fmi-harness`: a small, careful FMI 2.0 **Co-Simulation** and **Model Exchange** importer.
+//! `fmi-harness`: a small, careful FMI 2.0 and FMI 3.0 **Co-Simulation** and **Model
+//! Exchange** importer.
 //!
 //! It is written against the FMI 2.0 standard (`fmi2FunctionTypes.h`,
-//! `fmi2TypesPlatform.h`, `fmi2ModelDescription.xsd`) and used by railvib's
-//! integration tests and by `railvib simulate`.
+//! `fmi2TypesPlatform.h`, `fmi2ModelDescription.xsd`) and the FMI 3.0 one (v3.0.2:
+//! `fmi3FunctionTypes.h`, `fmi3PlatformTypes.h`, `fmi3ModelDescription.xsd`), and used by
+//! railvib's integration tests and by `railvib simulate` / `railvib cosim`.
+//!
+//! [`Fmu::open`] reads either edition (by the `fmiVersion` of its model description). An FMI
+//! 2.0 FMU is instantiated as an [`Instance`] ([`Fmu::instantiate`],
+//! [`Fmu::instantiate_me`]), an FMI 3.0 one as an [`Instance3`] ([`Fmu::instantiate3`]), each
+//! with wrappers of its own edition's functions. The masters ([`simulate()`], [`cosim`],
+//! [`me`]) drive both through [`FmiInstance`] ([`Fmu::instantiate_any`]) on the *scalar view*
+//! of the model description: FMI 3.0 arrays are scalars `name[k]` there, so the same
+//! variable names work for both editions (see [`model_description::fmi3`]).
 //!
 //! Typical use:
 //!
@@ -29,21 +39,27 @@
 pub mod cosim;
 pub mod csv;
 pub mod ffi;
+pub mod ffi3;
+mod fmi_instance;
 mod fmu;
 mod input;
 mod instance;
+mod instance3;
 mod log;
 pub mod me;
 pub mod model_description;
 mod simulate;
+mod state;
 mod uri;
 
 use std::fmt;
 use std::path::PathBuf;
 
-pub use fmu::{platform_folder, shared_library_extension, Fmu};
+pub use fmi_instance::{Checked, FmiInstance};
+pub use fmu::{platform_folder, platform_tuple, shared_library_extension, Fmu};
 pub use input::InputTable;
 pub use instance::{EventInfo, FmuState, Instance, Interface, RawInstance, Status, StatusKind};
+pub use instance3::{Instance3, RawInstance3, StepOutcome};
 pub use log::LogRecord;
 pub use model_description::{
     BaseType, Causality, CoSimulation, DefaultExperiment, Initial, ModelDescription, ModelExchange,
@@ -118,16 +134,16 @@ pub enum HarnessError {
     /// The FMU does not declare the capability needed for the call.
     #[error("the FMU does not declare the capability {0}")]
     Unsupported(&'static str),
-    /// `fmi2Instantiate` returned NULL.
-    #[error("fmi2Instantiate returned NULL{}", log_tail(log))]
+    /// `fmi2Instantiate` (or `fmi3Instantiate…`) returned NULL.
+    #[error("the instantiate function returned NULL{}", log_tail(log))]
     InstantiateFailed {
         /// Log records emitted by the FMU during the failed call.
         log: Vec<LogRecord>,
     },
-    /// An `fmi2*` function returned a status other than OK/Warning.
-    #[error("{function} returned {status}{}", log_tail(log))]
+    /// An `fmi2*` / `fmi3*` function returned a status other than OK/Warning.
+    #[error("{function} returned {}{}", status.name_for(function), log_tail(log))]
     Fmi {
-        /// The C function name, e.g. `fmi2DoStep`.
+        /// The C function name, e.g. `fmi2DoStep` or `fmi3DoStep`.
         function: &'static str,
         /// The status it returned.
         status: Status,

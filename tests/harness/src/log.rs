@@ -42,14 +42,17 @@ pub(crate) struct LogEnv {
     forward: ForwardFn,
     records: Mutex<Vec<LogRecord>>,
     echo: AtomicBool,
+    /// The instance name (FMI 3.0's logger does not pass it).
+    name: String,
 }
 
 impl LogEnv {
-    pub(crate) fn new(echo: bool) -> LogEnv {
+    pub(crate) fn new(echo: bool, name: &str) -> LogEnv {
         LogEnv {
             forward: forward_log_message,
             records: Mutex::new(Vec::new()),
             echo: AtomicBool::new(echo),
+            name: name.to_string(),
         }
     }
 
@@ -130,6 +133,36 @@ unsafe extern "C" fn forward_log_message(
     let status = Status::from_raw(status).unwrap_or(Status::Fatal);
     env.push(
         &instance_name,
+        LogRecord {
+            status,
+            category,
+            message,
+        },
+    );
+}
+
+/// The `fmi3LogMessageCallback` handed to FMI 3.0 FMUs (not variadic: the message is final).
+///
+/// Never unwinds, as [`forward_log_message`].
+pub(crate) unsafe extern "C" fn fmi3_log_message(
+    env: *mut std::os::raw::c_void,
+    status: std::os::raw::c_int,
+    category: *const c_char,
+    message: *const c_char,
+) {
+    if env.is_null() {
+        return;
+    }
+    // SAFETY: `env` is the instanceEnvironment passed to fmi3Instantiate…, a live `LogEnv`
+    // owned by the instance until after fmi3FreeInstance returns; only shared access.
+    let env = unsafe { &*(env as *const LogEnv) };
+    // SAFETY: NUL-terminated strings (or NULL) valid during the callback.
+    let (category, message) = unsafe { (lossy(category), lossy(message)) };
+    let status = Status::from_raw(status)
+        .filter(|s| *s != Status::Pending)
+        .unwrap_or(Status::Fatal);
+    env.push(
+        &env.name,
         LogRecord {
             status,
             category,

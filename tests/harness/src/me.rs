@@ -6,6 +6,11 @@
 //! [`Component`]s and of [`Connection`]s from a Real output to a Real input, names written
 //! `"component.variable"`; the result is a [`CosimResult`] sampled at a fixed output interval.
 //!
+//! FMI 3.0 components are driven the same way through [`crate::FmiInstance`] (the calls below
+//! are written with their FMI 2.0 names: `fmi3SetTime`, `fmi3GetContinuousStateDerivatives`,
+//! `fmi3UpdateDiscreteStates`, … for an FMI 3.0 FMU); the same system of either edition gets
+//! the same calls with the same values, so the two integrate bit for bit alike.
+//!
 //! # The right-hand side
 //!
 //! The state vector is the concatenation of every component's continuous states, in component
@@ -76,12 +81,11 @@ use std::collections::VecDeque;
 use ode_solvers::{DVector, Dop853, OutputType, System};
 
 use crate::cosim::{
-    check_parameter, record, resolve, set_parameter, Component, Connection, CosimResult, Live,
-    RecordGroup, StepWarning,
+    check_parameter, instantiate, record, resolve, set_parameter, Component, Connection,
+    CosimResult, Live, RecordGroup, StepWarning,
 };
 use crate::input::InputTable;
-use crate::instance::Status;
-use crate::log::{LogRecord, HARNESS_CATEGORY};
+use crate::instance::{Interface, Status};
 use crate::model_description::{BaseType, Causality, ModelDescription};
 use crate::HarnessError;
 
@@ -324,8 +328,8 @@ struct Scratch {
 struct Master {
     nodes: Vec<Node>,
     levels: Vec<Level>,
-    /// External inputs: (component, value reference, table column).
-    external: Vec<(usize, u32, usize)>,
+    /// External inputs, per component: (component, scalar references, table columns).
+    external: Vec<(usize, Vec<u32>, Vec<usize>)>,
     table: Option<InputTable>,
     scale: Vec<f64>,
     n: usize,
@@ -350,13 +354,11 @@ impl Master {
     /// Sets the external inputs at t and propagates the connections in causal order.
     fn propagate(&self, t: f64, s: &mut Scratch) -> Result<(), HarnessError> {
         if let Some(table) = &self.table {
-            for (k, &(c, vr, col)) in self.external.iter().enumerate() {
-                s.inputs[k] = table.value(col, t);
-                let node = &self.nodes[c];
-                node.live.ok(
-                    "fmi2SetReal",
-                    node.live.inst.set_real(&[vr], &s.inputs[k..k + 1]),
-                )?;
+            for (c, refs, cols) in &self.external {
+                s.inputs.clear();
+                s.inputs.extend(cols.iter().map(|&col| table.value(col, t)));
+                let node = &self.nodes[*c];
+                node.live.ok(node.live.inst.write_real(refs, &s.inputs))?;
             }
         }
         for (lv, buf) in self.levels.iter().zip(s.levels.iter_mut()) {
@@ -364,16 +366,14 @@ impl Master {
             for (c, vrs) in &lv.gets {
                 let node = &self.nodes[*c];
                 let out = &mut buf[at..at + vrs.len()];
-                node.live
-                    .ok("fmi2GetReal", node.live.inst.get_real_into(vrs, out))?;
+                node.live.ok(node.live.inst.read_real(vrs, out))?;
                 at += vrs.len();
             }
             for (c, vrs, ps) in &lv.sets {
                 s.set_buf.clear();
                 s.set_buf.extend(ps.iter().map(|&p| buf[p]));
                 let node = &self.nodes[*c];
-                node.live
-                    .ok("fmi2SetReal", node.live.inst.set_real(vrs, &s.set_buf))?;
+                node.live.ok(node.live.inst.write_real(vrs, &s.set_buf))?;
             }
         }
         Ok(())
@@ -385,13 +385,10 @@ impl Master {
             *x = v * sc;
         }
         for node in &self.nodes {
-            node.live.ok("fmi2SetTime", node.live.inst.set_time(t))?;
+            node.live.ok(node.live.inst.set_time_to(t))?;
             if node.nx > 0 {
                 let x = &s.x[node.x0..node.x0 + node.nx];
-                node.live.ok(
-                    "fmi2SetContinuousStates",
-                    node.live.inst.set_continuous_states(x),
-                )?;
+                node.live.ok(node.live.inst.write_states(x))?;
             }
         }
         self.propagate(t, s)
@@ -405,10 +402,7 @@ impl Master {
         for node in &self.nodes {
             if node.nx > 0 {
                 let dx = &mut s.dx[node.x0..node.x0 + node.nx];
-                node.live.ok(
-                    "fmi2GetDerivatives",
-                    node.live.inst.get_derivatives_into(dx),
-                )?;
+                node.live.ok(node.live.inst.read_derivatives(dx))?;
             }
         }
         for ((d, &v), &sc) in dxi.iter_mut().zip(&s.dx).zip(&self.scale) {
@@ -423,12 +417,8 @@ impl Master {
         self.load(t, xi, &mut s)?;
         for node in &self.nodes {
             if node.nz > 0 {
-                node.live.ok(
-                    "fmi2GetEventIndicators",
-                    node.live
-                        .inst
-                        .get_event_indicators_into(&mut z[node.z0..node.z0 + node.nz]),
-                )?;
+                let z = &mut z[node.z0..node.z0 + node.nz];
+                node.live.ok(node.live.inst.read_indicators(z))?;
             }
         }
         Ok(())
@@ -454,7 +444,7 @@ impl Master {
             let (e, t) = node
                 .live
                 .inst
-                .completed_integrator_step(true)
+                .integrator_step_done(true)
                 .map_err(|e| node.live.annotate(e))?;
             enter |= e;
             stop |= t;
@@ -774,8 +764,7 @@ fn event_iteration(
         if !in_event_mode {
             m.load(t, xi, &mut s)?;
             for node in &m.nodes {
-                node.live
-                    .ok("fmi2EnterEventMode", node.live.inst.enter_event_mode())?;
+                node.live.ok(node.live.inst.event_mode())?;
             }
         }
     }
@@ -794,7 +783,7 @@ fn event_iteration(
             let info = node
                 .live
                 .inst
-                .new_discrete_states()
+                .discrete_states()
                 .map_err(|e| node.live.annotate(e))?;
             if node
                 .live
@@ -830,10 +819,7 @@ fn event_iteration(
         )));
     }
     for node in &m.nodes {
-        node.live.ok(
-            "fmi2EnterContinuousTimeMode",
-            node.live.inst.enter_continuous_time_mode(),
-        )?;
+        node.live.ok(node.live.inst.continuous_time_mode())?;
     }
     Ok((terminate, values, nominals, warned))
 }
@@ -845,25 +831,16 @@ fn read_states(m: &mut Master, xi: &mut [f64], nominals: bool) -> Result<(), Har
         if node.nx == 0 {
             continue;
         }
-        let v = node
-            .live
+        let states = &mut x[node.x0..node.x0 + node.nx];
+        node.live
             .inst
-            .get_continuous_states()
+            .read_states(states)
             .map_err(|e| node.live.annotate(e))?;
-        if v.len() != node.nx {
-            return Err(HarnessError::InvalidArgument(format!(
-                "component {:?}: {} states, <Derivatives> lists {}",
-                node.live.name,
-                v.len(),
-                node.nx
-            )));
-        }
-        x[node.x0..node.x0 + node.nx].copy_from_slice(&v);
         if nominals {
-            let nom = node
-                .live
+            let mut nom = vec![1.0; node.nx];
+            node.live
                 .inst
-                .get_nominals_of_continuous_states()
+                .read_nominals(&mut nom)
                 .map_err(|e| node.live.annotate(e))?;
             for (k, s) in nom.iter().enumerate() {
                 m.scale[node.x0 + k] = if s.is_finite() && *s > 0.0 { *s } else { 1.0 };
@@ -948,7 +925,7 @@ pub fn me_simulate(
         .collect();
     for (c, md) in components.iter().zip(&mds) {
         md.model_exchange()?;
-        if c.fmu.functions().model_exchange.is_none() {
+        if !c.fmu.supports_model_exchange() {
             return Err(HarnessError::InvalidArgument(format!(
                 "component {:?}: the binary does not export the model-exchange functions",
                 c.name
@@ -978,25 +955,25 @@ pub fn me_simulate(
         }
         if links
             .iter()
-            .any(|l: &Link| l.dst == di && l.dst_vr == dv.value_reference)
+            .any(|l: &Link| l.dst == di && l.dst_vr == dv.scalar_ref())
         {
             return bad(format!("input {} is connected twice", c.to));
         }
         let index_of = |md: &ModelDescription, vr: u32, name: &str| {
             md.variables()
                 .iter()
-                .position(|v| v.name == name && v.value_reference == vr)
+                .position(|v| v.name == name && v.scalar_ref() == vr)
                 .map(|i| i as u32 + 1)
                 .unwrap_or(0)
         };
-        let s_index = index_of(mds[si], sv.value_reference, &sv.name);
+        let s_index = index_of(mds[si], sv.scalar_ref(), &sv.name);
         source_deps.push(input_dependencies(mds[si], s_index));
-        dst_index.push(index_of(mds[di], dv.value_reference, &dv.name));
+        dst_index.push(index_of(mds[di], dv.scalar_ref(), &dv.name));
         links.push(Link {
             src: si,
-            src_vr: sv.value_reference,
+            src_vr: sv.scalar_ref(),
             dst: di,
-            dst_vr: dv.value_reference,
+            dst_vr: dv.scalar_ref(),
         });
         link_names.push(format!("{} → {}", c.from, c.to));
     }
@@ -1006,7 +983,7 @@ pub fn me_simulate(
         .map(|m| build_level(&links, m))
         .collect();
     // External inputs.
-    let mut external = Vec::new();
+    let mut external: Vec<(usize, Vec<u32>, Vec<usize>)> = Vec::new();
     if let Some(table) = &options.inputs {
         for (col, full) in table.names().iter().enumerate() {
             let (i, v) = resolve(&names, &mds, full)?;
@@ -1017,13 +994,19 @@ pub fn me_simulate(
             }
             if links
                 .iter()
-                .any(|l| l.dst == i && l.dst_vr == v.value_reference)
+                .any(|l| l.dst == i && l.dst_vr == v.scalar_ref())
             {
                 return Err(HarnessError::InvalidArgument(format!(
                     "input table column {full}: the input is connected"
                 )));
             }
-            external.push((i, v.value_reference, col));
+            match external.iter_mut().find(|(c, _, _)| *c == i) {
+                Some((_, refs, cols)) => {
+                    refs.push(v.scalar_ref());
+                    cols.push(col);
+                }
+                None => external.push((i, vec![v.scalar_ref()], vec![col])),
+            }
         }
     }
     // Parameters and recorded variables.
@@ -1054,7 +1037,7 @@ pub fn me_simulate(
                 )))
             }
         };
-        slot.0.push(v.value_reference);
+        slot.0.push(v.scalar_ref());
         slot.1.push(pos);
     }
     let points = output_points(options)?;
@@ -1073,30 +1056,17 @@ pub fn me_simulate(
     let mut nodes = Vec::with_capacity(components.len());
     let (mut nx, mut nz) = (0, 0);
     for (c, md) in components.iter().zip(&mds) {
-        let inst = c
-            .fmu
-            .instantiate_me_with(&c.name, options.logging_on, options.echo_log)
-            .map_err(|e| match e {
-                HarnessError::InstantiateFailed { mut log } => {
-                    log.push(LogRecord {
-                        status: Status::Error,
-                        category: HARNESS_CATEGORY.to_string(),
-                        message: format!(
-                            "model exchange: fmi2Instantiate of component {:?}",
-                            c.name
-                        ),
-                    });
-                    HarnessError::InstantiateFailed { log }
-                }
-                other => other,
-            })?;
+        let live = instantiate(
+            c,
+            Interface::ModelExchange,
+            options.logging_on,
+            options.echo_log,
+            "model exchange",
+        )?;
         let n_states = md.model_structure.derivatives.len();
         let n_ind = md.event_indicator_count();
         nodes.push(Node {
-            live: Live {
-                inst,
-                name: c.name.clone(),
-            },
+            live,
             x0: nx,
             nx: n_states,
             z0: nz,
@@ -1117,7 +1087,7 @@ pub fn me_simulate(
             dx: vec![0.0; nx],
             levels: level_members.iter().map(|l| vec![0.0; l.len()]).collect(),
             set_buf: Vec::new(),
-            inputs: vec![0.0; options.inputs.as_ref().map_or(0, |t| t.names().len())],
+            inputs: Vec::with_capacity(options.inputs.as_ref().map_or(0, |t| t.names().len())),
         }),
         error: RefCell::new(None),
         evals: Cell::new(0),
@@ -1128,18 +1098,10 @@ pub fn me_simulate(
             set_parameter(&node.live, v, value).map_err(at(t0))?;
         }
         node.live
-            .ok(
-                "fmi2SetupExperiment",
-                node.live
-                    .inst
-                    .setup_experiment(Some(options.rtol), t0, None),
-            )
-            .map_err(at(t0))?;
-        node.live
-            .ok(
-                "fmi2EnterInitializationMode",
-                node.live.inst.enter_initialization_mode(),
-            )
+            .ok(node
+                .live
+                .inst
+                .enter_initialization(Some(options.rtol), t0, None))
             .map_err(at(t0))?;
     }
     {
@@ -1148,10 +1110,7 @@ pub fn me_simulate(
     }
     for node in &m.nodes {
         node.live
-            .ok(
-                "fmi2ExitInitializationMode",
-                node.live.inst.exit_initialization_mode(),
-            )
+            .ok(node.live.inst.exit_initialization())
             .map_err(at(t0))?;
     }
     let mut xi = vec![0.0; nx];
@@ -1349,9 +1308,7 @@ pub fn me_simulate(
     }
     stats.rhs_evaluations = m.evals.get();
     for node in &m.nodes {
-        node.live
-            .ok("fmi2Terminate", node.live.inst.terminate())
-            .map_err(at(t))?;
+        node.live.ok(node.live.inst.finish()).map_err(at(t))?;
     }
     let logs = m
         .nodes

@@ -1,4 +1,5 @@
-//! Typed view of `modelDescription.xml` (FMI 2.0 schema `fmi2ModelDescription.xsd`).
+//! Typed view of `modelDescription.xml` (FMI 2.0 schema `fmi2ModelDescription.xsd`), and
+//! the same view of an FMI 3.0 description ([`fmi3`]: arrays flattened into scalars).
 //!
 //! Attributes map to `@name` serde fields (quick-xml convention), child
 //! elements to plain names. Optional attributes are `Option`s, so an absent
@@ -12,16 +13,20 @@ use serde::{Deserialize, Deserializer};
 
 use crate::HarnessError;
 
-/// The root `<fmiModelDescription>` element.
+#[path = "model_description3.rs"]
+pub mod fmi3;
+
+/// The root `<fmiModelDescription>` element (for an FMI 3.0 FMU: its scalar view, see
+/// [`fmi3`]; the description as FMI 3.0 writes it is [`ModelDescription::fmi3`]).
 #[derive(Debug, Clone, Deserialize)]
 pub struct ModelDescription {
-    /// `fmiVersion` (must start with "2.").
+    /// `fmiVersion` ("2.…" or "3.…").
     #[serde(rename = "@fmiVersion")]
     pub fmi_version: String,
     /// `modelName`.
     #[serde(rename = "@modelName")]
     pub model_name: String,
-    /// `guid`, passed to `fmi2Instantiate`.
+    /// `guid`, passed to `fmi2Instantiate` (FMI 3.0: the `instantiationToken`).
     #[serde(rename = "@guid")]
     pub guid: String,
     /// `description`.
@@ -72,6 +77,9 @@ pub struct ModelDescription {
     /// Name → position in `model_variables.variables`.
     #[serde(skip)]
     by_name: HashMap<String, usize>,
+    /// The FMI 3.0 description this is the scalar view of.
+    #[serde(skip)]
+    fmi3: Option<Box<fmi3::Fmi3Parts>>,
 }
 
 /// `variableNamingConvention`.
@@ -373,6 +381,9 @@ pub struct ScalarVariable {
     pub kind: VariableKind,
     #[serde(rename = "Annotations", default)]
     _annotations: Option<serde::de::IgnoredAny>,
+    /// See [`ScalarVariable::scalar_ref`].
+    #[serde(skip)]
+    sref: u32,
 }
 
 /// `causality`.
@@ -556,6 +567,22 @@ pub struct EnumerationAttributes {
     pub start: Option<i32>,
 }
 
+/// The `fmiVersion` attribute of the root element, read without parsing the document.
+fn fmi_version_of(xml: &str) -> Option<&str> {
+    let root = xml.find("<fmiModelDescription")?;
+    let rest = &xml[root..];
+    let end = rest.find('>')?;
+    let head = &rest[..end];
+    let at = head.find("fmiVersion")?;
+    let after = head[at + "fmiVersion".len()..]
+        .trim_start()
+        .strip_prefix('=')?;
+    let after = after.trim_start();
+    let quote = after.chars().next().filter(|c| *c == '"' || *c == '\'')?;
+    let value = &after[1..];
+    value.find(quote).map(|e| &value[..e])
+}
+
 /// `<ModelStructure>`.
 #[derive(Debug, Clone, Default, Deserialize)]
 pub struct ModelStructure {
@@ -677,6 +704,14 @@ impl VariableKind {
 }
 
 impl ScalarVariable {
+    /// The reference of this scalar in the calls of [`crate::FmiInstance`]: for FMI 2.0 its
+    /// value reference, for FMI 3.0 its position in [`ModelDescription::variables`] (an array
+    /// element has no value reference of its own: [`ScalarVariable::value_reference`] is the
+    /// array's).
+    pub fn scalar_ref(&self) -> u32 {
+        self.sref
+    }
+
     /// The base type (`Real`, `Integer`, …).
     pub fn base_type(&self) -> BaseType {
         self.kind.base_type()
@@ -734,19 +769,48 @@ impl ScalarVariable {
 }
 
 impl ModelDescription {
-    /// Parses and validates a `modelDescription.xml` document.
+    /// Parses and validates a `modelDescription.xml` document: FMI 2.0, or FMI 3.0 (by its
+    /// `fmiVersion`; the result is then the scalar view of [`fmi3`]).
     pub fn parse(xml: &str) -> Result<Self, HarnessError> {
+        if fmi_version_of(xml).is_some_and(|v| v.trim().starts_with("3.")) {
+            return fmi3::ModelDescription3::parse(xml)?.scalar_view();
+        }
         let mut md: ModelDescription = quick_xml::de::from_str(xml)
             .map_err(|e| HarnessError::ModelDescription(e.to_string()))?;
+        if !md.fmi_version.trim().starts_with("2.") {
+            return Err(HarnessError::ModelDescription(format!(
+                "fmiVersion {:?} is neither FMI 2.x nor FMI 3.x",
+                md.fmi_version
+            )));
+        }
+        for v in &mut md.model_variables.variables {
+            v.sref = v.value_reference;
+        }
         md.validate()?;
         Ok(md)
     }
 
+    /// The FMI 3.0 description, if this is the scalar view of one.
+    pub fn fmi3(&self) -> Option<&fmi3::ModelDescription3> {
+        self.fmi3.as_deref().map(|p| &p.description)
+    }
+
+    /// The major FMI version: 2 or 3.
+    pub fn fmi_major(&self) -> u8 {
+        if self.fmi3.is_some() {
+            3
+        } else {
+            2
+        }
+    }
+
+    /// Where each scalar lives in an FMI 3.0 FMU (indexed by [`ScalarVariable::scalar_ref`]).
+    pub(crate) fn slots(&self) -> &[fmi3::Slot] {
+        self.fmi3.as_deref().map_or(&[], |p| &p.slots)
+    }
+
     fn validate(&mut self) -> Result<(), HarnessError> {
         let bad = |m: String| Err(HarnessError::ModelDescription(m));
-        if !self.fmi_version.trim().starts_with("2.") {
-            return bad(format!("fmiVersion {:?} is not FMI 2.x", self.fmi_version));
-        }
         let n = self.model_variables.variables.len();
         let mut by_name = HashMap::with_capacity(n);
         for (i, v) in self.model_variables.variables.iter().enumerate() {
@@ -1197,7 +1261,8 @@ mod tests {
 
     #[test]
     fn malformed_descriptions_are_errors_not_panics() {
-        assert!(parse_err(&with("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")).contains("fmiVersion"));
+        assert!(parse_err(&with("fmiVersion=\"2.0\"", "fmiVersion=\"3.0\"")).contains("FMI 3.0"));
+        assert!(parse_err(&with("fmiVersion=\"2.0\"", "fmiVersion=\"4.0\"")).contains("fmiVersion"));
         parse_err(&with("<Unknown index=\"4\"/>", "<Unknown index=\"40\"/>"));
         parse_err(&with("<Unknown index=\"4\"/>", "<Unknown index=\"0\"/>"));
         parse_err(&with("dependencies=\"2 3\"", "dependencies=\"2 x\""));

@@ -2,9 +2,10 @@
 
 use std::path::Path;
 
+use crate::fmi_instance::FmiInstance;
 use crate::fmu::Fmu;
 use crate::input::InputTable;
-use crate::instance::{Instance, Status};
+use crate::instance::Interface;
 use crate::log::LogRecord;
 use crate::model_description::{BaseType, Causality, ModelDescription, ScalarVariable};
 use crate::HarnessError;
@@ -45,6 +46,37 @@ impl StartValue {
                 _ => return Err(bad()),
             }),
             BaseType::String => StartValue::String(text.to_string()),
+        })
+    }
+
+    /// Like [`StartValue::parse`], and an Enumeration also takes the name of one of the items
+    /// of its type in `md` (`spectrum=ore-b176-low` for FMI 3.0's enumeration of what FMI 2.0
+    /// has as a String parameter).
+    pub fn parse_in(
+        md: &ModelDescription,
+        var: &ScalarVariable,
+        text: &str,
+    ) -> Result<StartValue, HarnessError> {
+        let parsed = Self::parse(var, text);
+        if parsed.is_ok() || var.base_type() != BaseType::Enumeration {
+            return parsed;
+        }
+        let item = var
+            .kind
+            .declared_type()
+            .and_then(|t| md.simple_type(t))
+            .and_then(|t| match &t.kind {
+                crate::model_description::SimpleTypeKind::Enumeration(e) => {
+                    e.items.iter().find(|i| i.name == text.trim())
+                }
+                _ => None,
+            });
+        item.map(|i| StartValue::Integer(i.value)).ok_or_else(|| {
+            HarnessError::InvalidArgument(format!(
+                "{:?} is neither an integer nor an item of the enumeration of {:?}",
+                text.trim(),
+                var.name
+            ))
         })
     }
 }
@@ -235,7 +267,7 @@ impl Groups {
                 )))
             }
         };
-        g.0.push(v.value_reference);
+        g.0.push(v.scalar_ref());
         g.1.push(pos);
         Ok(())
     }
@@ -250,7 +282,6 @@ struct InputPlan {
     ibuf: Vec<i32>,
     bbuf: Vec<bool>,
     rbuf: Vec<f64>,
-    orders: Vec<i32>,
 }
 
 fn lookup<'m>(md: &'m ModelDescription, name: &str) -> Result<&'m ScalarVariable, HarnessError> {
@@ -278,19 +309,18 @@ impl InputPlan {
             ibuf: Vec::with_capacity(groups.integer.0.len()),
             bbuf: Vec::with_capacity(groups.boolean.0.len()),
             rbuf: Vec::with_capacity(groups.real.0.len()),
-            orders: vec![1; groups.real.0.len()],
             groups,
         })
     }
 
     /// Sets `self.values` (and, if `with_derivs`, the real inputs'
     /// derivatives) on the instance.
-    fn apply(&mut self, inst: &Instance, with_derivs: bool) -> Result<(), HarnessError> {
+    fn apply(&mut self, inst: &dyn FmiInstance, with_derivs: bool) -> Result<(), HarnessError> {
         let g = &self.groups;
         if !g.real.0.is_empty() {
             self.rbuf.clear();
             self.rbuf.extend(g.real.1.iter().map(|&p| self.values[p]));
-            check(inst, "fmi2SetReal", inst.set_real(&g.real.0, &self.rbuf))?;
+            inst.write_real(&g.real.0, &self.rbuf)?;
         }
         if !g.integer.0.is_empty() {
             self.ibuf.clear();
@@ -303,40 +333,20 @@ impl InputPlan {
                 }
                 self.ibuf.push(x as i32);
             }
-            check(
-                inst,
-                "fmi2SetInteger",
-                inst.set_integer(&g.integer.0, &self.ibuf),
-            )?;
+            inst.write_integer(&g.integer.0, &self.ibuf)?;
         }
         if !g.boolean.0.is_empty() {
             self.bbuf.clear();
             self.bbuf
                 .extend(g.boolean.1.iter().map(|&p| self.values[p] != 0.0));
-            check(
-                inst,
-                "fmi2SetBoolean",
-                inst.set_boolean(&g.boolean.0, &self.bbuf),
-            )?;
+            inst.write_boolean(&g.boolean.0, &self.bbuf)?;
         }
         if with_derivs && !g.real.0.is_empty() {
             self.rbuf.clear();
             self.rbuf.extend(g.real.1.iter().map(|&p| self.derivs[p]));
-            check(
-                inst,
-                "fmi2SetRealInputDerivatives",
-                inst.set_real_input_derivatives(&g.real.0, &self.orders, &self.rbuf),
-            )?;
+            inst.write_input_slopes(&g.real.0, &self.rbuf)?;
         }
         Ok(())
-    }
-}
-
-fn check(inst: &Instance, function: &'static str, s: Status) -> Result<(), HarnessError> {
-    if s.is_success() {
-        Ok(())
-    } else {
-        Err(inst.fmi_error(function, s))
     }
 }
 
@@ -387,6 +397,7 @@ struct Recorder {
     groups: Groups,
     rbuf: Vec<f64>,
     ibuf: Vec<i32>,
+    bbuf: Vec<bool>,
     columns: Vec<Vec<f64>>,
 }
 
@@ -399,36 +410,29 @@ impl Recorder {
         Ok(Recorder {
             rbuf: vec![0.0; groups.real.0.len()],
             ibuf: vec![0; groups.integer.0.len()],
+            bbuf: vec![false; groups.boolean.0.len()],
             columns: vec![Vec::with_capacity(capacity); names.len()],
             groups,
         })
     }
 
-    fn record(&mut self, inst: &Instance) -> Result<(), HarnessError> {
+    fn record(&mut self, inst: &dyn FmiInstance) -> Result<(), HarnessError> {
         let g = &self.groups;
         if !g.real.0.is_empty() {
-            check(
-                inst,
-                "fmi2GetReal",
-                inst.get_real_into(&g.real.0, &mut self.rbuf),
-            )?;
+            inst.read_real(&g.real.0, &mut self.rbuf)?;
             for (&p, &x) in g.real.1.iter().zip(&self.rbuf) {
                 self.columns[p].push(x);
             }
         }
         if !g.integer.0.is_empty() {
-            check(
-                inst,
-                "fmi2GetInteger",
-                inst.get_integer_into(&g.integer.0, &mut self.ibuf),
-            )?;
+            inst.read_integer(&g.integer.0, &mut self.ibuf)?;
             for (&p, &x) in g.integer.1.iter().zip(&self.ibuf) {
                 self.columns[p].push(f64::from(x));
             }
         }
         if !g.boolean.0.is_empty() {
-            let b = inst.get_boolean(&g.boolean.0)?;
-            for (&p, &x) in g.boolean.1.iter().zip(&b) {
+            inst.read_boolean(&g.boolean.0, &mut self.bbuf)?;
+            for (&p, &x) in g.boolean.1.iter().zip(&self.bbuf) {
                 self.columns[p].push(if x { 1.0 } else { 0.0 });
             }
         }
@@ -557,11 +561,8 @@ fn run(
     let mut rec = Recorder::new(md, &output_names, capacity)?;
 
     let name = o.instance_name.as_deref().unwrap_or("instance");
-    let inst = if o.echo_log {
-        fmu.instantiate_echo(name, o.logging_on)?
-    } else {
-        fmu.instantiate(name, o.logging_on)?
-    };
+    let inst = fmu.instantiate_any(name, Interface::CoSimulation, o.logging_on, o.echo_log)?;
+    let inst = inst.as_ref();
     let at = |time: f64| {
         move |e: HarnessError| HarnessError::Simulation {
             time,
@@ -572,60 +573,39 @@ fn run(
 
     if !o.log_categories.is_empty() {
         let cats: Vec<&str> = o.log_categories.iter().map(String::as_str).collect();
-        check(
-            &inst,
-            "fmi2SetDebugLogging",
-            inst.set_debug_logging(true, &cats),
-        )
-        .map_err(at(t0))?;
+        inst.debug_logging(true, &cats).map_err(at(t0))?;
     }
     for (v, value) in &before_init {
-        set_start(&inst, v, value).map_err(at(t0))?;
+        set_start(inst, v, value).map_err(at(t0))?;
     }
-    check(
-        &inst,
-        "fmi2SetupExperiment",
-        inst.setup_experiment(tolerance, t0, Some(grid.stop)),
-    )
-    .map_err(at(t0))?;
-    check(
-        &inst,
-        "fmi2EnterInitializationMode",
-        inst.enter_initialization_mode(),
-    )
-    .map_err(at(t0))?;
+    inst.enter_initialization(tolerance, t0, Some(grid.stop))
+        .map_err(at(t0))?;
     for (v, value) in &in_init {
-        set_start(&inst, v, value).map_err(at(t0))?;
+        set_start(inst, v, value).map_err(at(t0))?;
     }
     if plan.n > 0 {
         inputs.eval(&mut plan, t0, grid.step(0)).map_err(at(t0))?;
-        plan.apply(&inst, false).map_err(at(t0))?;
+        plan.apply(inst, false).map_err(at(t0))?;
     }
-    check(
-        &inst,
-        "fmi2ExitInitializationMode",
-        inst.exit_initialization_mode(),
-    )
-    .map_err(at(t0))?;
+    inst.exit_initialization().map_err(at(t0))?;
 
     let mut time = Vec::with_capacity(capacity);
     time.push(t0);
-    rec.record(&inst).map_err(at(t0))?;
+    rec.record(inst).map_err(at(t0))?;
 
     for k in 0..grid.n {
         let t = grid.point(k);
         let h = grid.step(k);
         if plan.n > 0 {
             let have_derivs = inputs.eval(&mut plan, t, h).map_err(at(t))?;
-            plan.apply(&inst, use_derivs && have_derivs)
-                .map_err(at(t))?;
+            plan.apply(inst, use_derivs && have_derivs).map_err(at(t))?;
         }
-        check(&inst, "fmi2DoStep", inst.do_step(t, h, true)).map_err(at(t))?;
+        inst.step(t, h).map_err(at(t))?;
         let t_next = grid.point(k + 1);
         time.push(t_next);
-        rec.record(&inst).map_err(at(t_next))?;
+        rec.record(inst).map_err(at(t_next))?;
     }
-    check(&inst, "fmi2Terminate", inst.terminate()).map_err(at(grid.stop))?;
+    inst.finish().map_err(at(grid.stop))?;
 
     Ok(SimulationResult {
         time,
@@ -657,16 +637,20 @@ fn check_start_type(v: &ScalarVariable, value: &StartValue) -> Result<(), Harnes
     }
 }
 
-fn set_start(inst: &Instance, v: &ScalarVariable, value: &StartValue) -> Result<(), HarnessError> {
-    let vr = [v.value_reference];
-    let (function, s) = match value {
-        StartValue::Real(x) => ("fmi2SetReal", inst.set_real(&vr, &[*x])),
+fn set_start(
+    inst: &dyn FmiInstance,
+    v: &ScalarVariable,
+    value: &StartValue,
+) -> Result<(), HarnessError> {
+    let r = [v.scalar_ref()];
+    match value {
+        StartValue::Real(x) => inst.write_real(&r, &[*x]),
         StartValue::Integer(i) if v.base_type() == BaseType::Real => {
-            ("fmi2SetReal", inst.set_real(&vr, &[f64::from(*i)]))
+            inst.write_real(&r, &[f64::from(*i)])
         }
-        StartValue::Integer(i) => ("fmi2SetInteger", inst.set_integer(&vr, &[*i])),
-        StartValue::Boolean(b) => ("fmi2SetBoolean", inst.set_boolean(&vr, &[*b])),
-        StartValue::String(s) => ("fmi2SetString", inst.set_string(&vr, &[s.as_str()])),
-    };
-    check(inst, function, s)
+        StartValue::Integer(i) => inst.write_integer(&r, &[*i]),
+        StartValue::Boolean(b) => inst.write_boolean(&r, &[*b]),
+        StartValue::String(s) => inst.write_string(&r, &[s.as_str()]),
+    }
+    .map(drop)
 }
