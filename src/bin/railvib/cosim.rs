@@ -672,8 +672,15 @@ pub fn run(a: Args) -> Result<(), String> {
             a.step * 1e3
         )
     } else {
+        // FMI 3.0 has no input derivatives: its FMUs' inputs are held whatever the option.
+        let fmi3 = vehicle.fmi_major() == 3 || bridge.fmi_major() == 3;
+        let held = if fmi3 && extrapolation == Extrapolation::Linear {
+            " (FMI 3.0 FMUs: held, no input derivatives)"
+        } else {
+            ""
+        };
         format!(
-            "Vehicle–bridge, {} km/h: {}/{}, h = {} ms",
+            "Vehicle–bridge, {} km/h: {}/{}{held}, h = {} ms",
             a.speed_kmh,
             scheme_name,
             extrapolation.name(),
@@ -882,12 +889,18 @@ pub fn run(a: Args) -> Result<(), String> {
             );
         }
         if !res.warnings.is_empty() {
+            let first = &res.warnings[0];
+            let edition = if first.component == "vehicle" {
+                vehicle.fmi_major()
+            } else {
+                bridge.fmi_major()
+            };
             outln!(
                 o,
-                "{} steps returned fmi2Warning (first at t = {} s, {})",
+                "{} steps returned fmi{edition}Warning (first at t = {} s, {})",
                 res.warnings.len(),
-                res.warnings[0].time,
-                res.warnings[0].component
+                first.time,
+                first.component
             );
         }
     }

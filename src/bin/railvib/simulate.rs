@@ -202,7 +202,8 @@ pub fn run_simulation(a: &Args) -> Result<fmi_harness::SimulationResult, String>
             .model_description()
             .variable(name.trim())
             .ok_or_else(|| format!("--set {s}: the FMU has no variable '{}'", name.trim()))?;
-        let v = StartValue::parse(var, value.trim()).map_err(|e| format!("--set {s}: {e}"))?;
+        let v = StartValue::parse_in(fmu.model_description(), var, value.trim())
+            .map_err(|e| format!("--set {s}: {e}"))?;
         start_values.push((name.trim().to_string(), v));
     }
     let inputs = match &a.input {
