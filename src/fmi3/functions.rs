@@ -1208,6 +1208,7 @@ pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
 /// `out` is NULL (refused) or the importer's writable `size_t`.
 unsafe fn count(
     instance: fmi3Instance,
+    f: Func,
     name: &'static str,
     out: *mut usize,
     n: fn(&dyn crate::fmi2::machine::Slave) -> usize,
@@ -1224,7 +1225,7 @@ unsafe fn count(
         }
     };
     // SAFETY: NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(instance, Func::GetContinuousStates, body) }
+    unsafe { with_instance(instance, f, body) }
 }
 
 /// `fmi3GetNumberOfContinuousStates` (fixed: 48 for RailVehicle, 200 for RailBridge).
@@ -1237,6 +1238,7 @@ pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
     unsafe {
         count(
             instance,
+            Func::GetContinuousStates,
             "fmi3GetNumberOfContinuousStates",
             nContinuousStates,
             |s| s.n_states(),
@@ -1254,6 +1256,7 @@ pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
     unsafe {
         count(
             instance,
+            Func::GetEventIndicators,
             "fmi3GetNumberOfEventIndicators",
             nEventIndicators,
             |s| s.n_event_indicators(),

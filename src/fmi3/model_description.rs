@@ -140,7 +140,12 @@ pub fn model_description_xml<K>(
          hasEventMode=\"false\"\n    providesEvaluateDiscreteStates=\"false\"/>",
         c.max_output_derivative_order,
     );
-    unit_definitions(&mut out, info.units);
+    // `time` is in seconds: the unit is declared even where no other variable uses it.
+    let mut units = info.units.to_vec();
+    if !units.iter().any(|u| u.name == "s") {
+        units.push(crate::fmi2::model_description::unit("s", 0, 0, 1, 0));
+    }
+    unit_definitions(&mut out, &units);
     if !view.extras.enumerations.is_empty() {
         out.push_str("  <TypeDefinitions>\n");
         for e in &view.extras.enumerations {
@@ -166,7 +171,7 @@ pub fn model_description_xml<K>(
     default_experiment(&mut out, info.default_experiment);
     out.push_str("  <ModelVariables>\n");
     for v in &view.vars {
-        variable(&mut out, info, table, st, view, v);
+        variable(&mut out, table, st, view, v);
     }
     out.push_str("  </ModelVariables>\n");
     out.push_str("  <ModelStructure>\n");
@@ -218,14 +223,7 @@ pub fn model_description_xml<K>(
     out
 }
 
-fn variable<K>(
-    out: &mut String,
-    info: &ModelInfo,
-    table: &[Variable<K>],
-    st: &Structure,
-    view: &View,
-    v: &Var3,
-) {
+fn variable<K>(out: &mut String, table: &[Variable<K>], st: &Structure, view: &View, v: &Var3) {
     let (causality, variability, initial) = attributes(table, v);
     let _ = write!(
         out,
@@ -275,7 +273,7 @@ fn variable<K>(
                 let _ = write!(out, " start=\"{s}\"");
             }
         }
-    } else if info.units.iter().any(|u| u.name == "s") {
+    } else {
         out.push_str(" unit=\"s\"");
     }
     let dims = v.array;

@@ -56,6 +56,9 @@
     <Unit name="N.m2">
       <BaseUnit kg="1" m="3" s="-2"/>
     </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
   </UnitDefinitions>
   <LogCategories>
     <Category name="logStatusWarning" description="Messages with status fmi3Warning"/>
@@ -66,7 +69,7 @@
   </LogCategories>
   <DefaultExperiment startTime="0" stopTime="5" stepSize="0.001"/>
   <ModelVariables>
-    <Float64 name="time" valueReference="0" description="simulation time" causality="independent" variability="continuous"/>
+    <Float64 name="time" valueReference="0" description="simulation time" causality="independent" variability="continuous" unit="s"/>
     <Float64 name="force" valueReference="1" description="downward load of axle j on the span, positive in compression (connect the vehicle&apos;s wheel_load); acts only while 0 &lt;= x_load[j] &lt;= L" causality="input" variability="continuous" unit="N" start="0 0 0 0">
       <Dimension start="4"/>
     </Float64>
