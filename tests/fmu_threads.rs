@@ -8,11 +8,11 @@
 //! them in turn, so calls of different instances interleave within and across threads; an FMU
 //! state is taken, serialized, restored and freed half-way. Model-Exchange instances
 //! (integrated by RK4 through fmi2SetTime / fmi2SetContinuousStates / fmi2GetDerivatives) are
-//! held to the same.
+//! held to the same, and so is the FMI 3.0 edition (`fmi3/RailVehicle.fmu`).
 
 mod common;
 use common::fmu;
-use fmi_harness::{Fmu, Instance, Status, VariableKind};
+use fmi_harness::{FmiInstance, Fmu, Instance, Interface, Status, VariableKind};
 
 const INSTANCES: usize = 24;
 const THREADS: usize = 4;
@@ -341,5 +341,100 @@ fn model_exchange_instances_on_threads_give_the_serial_results() {
         );
     }
     assert_ne!(serial[0], serial[1]);
+    assert_eq!(fmu.live_instances(), 0);
+}
+
+/// One FMI 3.0 instance's whole run (`case(k)`, held inputs: 3.0 has no input derivatives),
+/// through the importer's edition-independent face; the outputs' bits, step by step.
+fn run3(inst: &dyn FmiInstance, fmu: &Fmu, k: usize, steps: usize) -> Vec<u64> {
+    let c = case(k);
+    let md = fmu.model_description();
+    // The importer names scalars of either edition by their scalar reference.
+    let sref = |name: &str| md.variable(name).expect("a variable").scalar_ref();
+    let track = sref("track_model");
+    inst.write_integer(&[track], &[c.track]).unwrap();
+    if c.generator {
+        let (source, seed) = (sref("irregularity_source"), sref("seed"));
+        inst.write_integer(&[source, seed], &[1, k as i32]).unwrap();
+    }
+    inst.enter_initialization(None, 0.0, None).unwrap();
+    inst.exit_initialization().unwrap();
+    let outputs: Vec<u32> = md
+        .outputs()
+        .filter(|v| matches!(v.kind, VariableKind::Real(_)))
+        .map(|v| v.scalar_ref())
+        .collect();
+    assert!(outputs.len() >= 50, "{} outputs", outputs.len());
+    let eta: Vec<u32> = (1..=4).map(|j| sref(&format!("eta[{j}]"))).collect();
+    let mut y = vec![0.0; outputs.len()];
+    let mut record = Vec::with_capacity(steps * outputs.len());
+    for n in 0..steps {
+        let t = n as f64 * c.h;
+        if !c.generator {
+            let u: Vec<f64> = (0..4)
+                .map(|j| {
+                    1e-3 * (2.0 * std::f64::consts::PI * (1.3 + 0.7 * j as f64) * t + c.phase).sin()
+                })
+                .collect();
+            inst.write_real(&eta, &u).unwrap();
+        }
+        // fmi3Warning reports a (linear-model) loss of contact after an input jump.
+        inst.step(t, c.h).unwrap();
+        inst.read_real(&outputs, &mut y).unwrap();
+        record.extend(y.iter().map(|v| v.to_bits()));
+    }
+    record
+}
+
+/// The FMI 3.0 edition (`fmi3/RailVehicle.fmu`: the same library through its fmi3 functions)
+/// is held to the same: 16 instances stepped in turn on 4 threads give the serial results bit
+/// for bit.
+#[test]
+fn fmi3_concurrent_instances_give_the_serial_results_bit_for_bit() {
+    const N: usize = 16;
+    const STEPS3: usize = 300;
+    let fmu = Fmu::open(&common::built("fmi3/RailVehicle.fmu")).expect("the FMI 3.0 FMU opens");
+    assert_eq!(fmu.fmi_major(), 3);
+    let make = |k: usize| {
+        fmu.instantiate_any(
+            &format!("fmi3-thread-{k}"),
+            Interface::CoSimulation,
+            false,
+            false,
+        )
+        .unwrap()
+    };
+    let reference: Vec<Vec<u64>> = (0..N)
+        .map(|k| run3(make(k).as_ref(), &fmu, k, STEPS3))
+        .collect();
+    let mut got: Vec<Option<Vec<u64>>> = (0..N).map(|_| None).collect();
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..THREADS)
+            .map(|th| {
+                let (fmu, make) = (&fmu, &make);
+                scope.spawn(move || {
+                    // Each thread runs its instances one after another, while the others run
+                    // theirs: calls of different instances interleave across threads.
+                    (th..N)
+                        .step_by(THREADS)
+                        .map(|k| (k, run3(make(k).as_ref(), fmu, k, STEPS3)))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        for h in handles {
+            for (k, rec) in h.join().expect("a stepping thread panicked") {
+                got[k] = Some(rec);
+            }
+        }
+    });
+    for (k, (a, b)) in reference.iter().zip(got).enumerate() {
+        assert!(
+            *a == b.unwrap(),
+            "FMI 3.0 instance {k} ({:?}) differs",
+            case(k)
+        );
+    }
+    assert_ne!(reference[0], reference[1]);
     assert_eq!(fmu.live_instances(), 0);
 }
