@@ -7,12 +7,12 @@
 //! import an FMI 3.0 FMU whose `<Float64>` has a `unit` (or `displayUnit`, `nominal`,
 //! `quantity`, `unbounded`, `relativeQuantity`): `fmi::import::from_path` returns
 //! `Schema(XmlParse(UnknownField { name: "FmiFloat64", field: "unit" }))`, because the
-//! `impl_float_type!` struct of fmi-schema 0.8.0 (src/fmi3/variable/mod.rs, lines 247-290) is
+//! `impl_float_type!` struct of fmi-schema 0.8.0 (src/fmi3/variable/mod.rs, line 247 on) is
 //! `strict(unknown_attribute)` and has none of those attributes of the FMI 3.0 schema.
 //!
 //! What fmi 0.5.0 does not offer, and these tests therefore do not check: its FMI 3.0 instance
-//! has no `fmi3GetOutputDerivatives` (0.8.0 has it), no `fmi3GetDirectionalDerivative` or
-//! `fmi3GetAdjointDerivative` (no release has them for FMI 3.0), no
+//! has no `fmi3GetOutputDerivatives` (0.6.0 to 0.8.0 have it), no `fmi3GetDirectionalDerivative`
+//! or `fmi3GetAdjointDerivative` (no release from 0.5.0 to 0.8.0 has them for FMI 3.0), no
 //! `fmi3GetNumberOfContinuousStates`, no FMU state; its schema drops `<Enumeration>` variables
 //! and `<EnumerationType>` definitions without a word, so the enumerations are set below by
 //! their value references and item values as our modelDescription.xml declares them (the 2.0
