@@ -224,6 +224,7 @@ pub struct Discrete {
 
 /// Rows of the state computed in one pass of the AVX kernel: 8 registers of 4 (of the 16),
 /// so the accumulators, the broadcast input and the loads all stay in registers.
+#[cfg(target_arch = "x86_64")]
 const PASS_VECTORS: usize = 8;
 
 impl Discrete {
@@ -308,8 +309,10 @@ impl Discrete {
     /// order, fused multiply–adds from 0, the columns of u̇ (ü) left out when u̇ (ü) is zero
     /// (the common held input costs nothing for them). On x86-64 with AVX and FMA (every such
     /// CPU since 2013) four rows share a register and up to 32 rows are summed at once, bit for
-    /// bit the portable fused reference of the tests; elsewhere (no FMA) the same sums with
-    /// separate multiplies and adds, which differ in the last bits.
+    /// bit the portable fused reference of the tests; on aarch64 that reference itself, with
+    /// the FMA instruction every such CPU has (so x86-64 and aarch64 give the same bits);
+    /// elsewhere (x86-64 without FMA) the same sums with separate multiplies and adds, which
+    /// differ in the last bits.
     pub fn step_quadratic(
         &self,
         x: &mut DVector<f64>,
@@ -326,20 +329,8 @@ impl Discrete {
         let inputs = [u, du, ddu];
         let used = [true, nonzero(du), nonzero(ddu)];
         let out = scratch.as_mut_slice();
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                let segs = segments(x.as_slice(), &inputs, &used);
-                // SAFETY: the CPU supports AVX and FMA (checked just above).
-                unsafe { cols_fma(&self.packed, self.rows, &segs, out) };
-                std::mem::swap(x, scratch);
-                return;
-            }
-        }
         let segs = segments(x.as_slice(), &inputs, &used);
-        cols::<false>(&self.packed, self.rows, &segs, out);
+        sum_columns(&self.packed, self.rows, &segs, out);
         std::mem::swap(x, scratch);
     }
 
@@ -367,17 +358,7 @@ impl Discrete {
         let inputs = [u, du, ddu];
         let used = [true, nonzero(du), nonzero(ddu)];
         let segs = segments(x, &inputs, &used);
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX and FMA (checked just above).
-                unsafe { cols_fma(&self.packed, self.rows, &segs, out) };
-                return;
-            }
-        }
-        cols::<false>(&self.packed, self.rows, &segs, out);
+        sum_columns(&self.packed, self.rows, &segs, out);
     }
 }
 
@@ -436,25 +417,36 @@ impl ColumnMajor {
     pub fn mul(&self, z: &[f64], out: &mut [f64]) {
         assert!(z.len() == self.ncols && out.len() == self.nrows);
         let segs = [(0, z), (0, &[][..]), (0, &[][..]), (0, &[][..])];
-        #[cfg(target_arch = "x86_64")]
-        {
-            if std::arch::is_x86_feature_detected!("avx")
-                && std::arch::is_x86_feature_detected!("fma")
-            {
-                // SAFETY: the CPU supports AVX and FMA (checked just above).
-                unsafe { cols_fma(&self.packed, self.rows, &segs, out) };
-                return;
-            }
-        }
-        cols::<false>(&self.packed, self.rows, &segs, out);
+        sum_columns(&self.packed, self.rows, &segs, out);
     }
+}
+
+/// The kernel of [`Discrete::step`], [`Discrete::map`] and [`ColumnMajor::mul`]:
+/// `out[i] = Σ_c packed[c][i]·z_c` over the columns of the segments in order, from 0, with one
+/// rounding per term (fused multiply–add) wherever the CPU has it — on x86-64 with AVX and FMA
+/// ([`cols_fma`], detected at run time), on aarch64 always (FMA is part of its base
+/// instruction set) — so both give the same bits as the portable fused reference; elsewhere
+/// (x86-64 without FMA) separate multiplies and adds, which differ in the last bits.
+#[inline(always)]
+fn sum_columns(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX and FMA (checked just above).
+            unsafe { cols_fma(packed, rows, segs, out) };
+            return;
+        }
+    }
+    cols::<{ cfg!(target_arch = "aarch64") }>(packed, rows, segs, out);
 }
 
 /// The portable kernel: `out[i] = Σ_c packed[c][i]·z_c` over the columns of the segments
 /// (first column, entries of z) in order, fused (one rounding per term, from 0) or not. The
-/// fused form is the reference of the FMA kernel's test: `libm::fma` rounds correctly
-/// everywhere, where `f64::mul_add` without the FMA instruction calls the C runtime's `fma`
-/// (mingw's is wrong in the last bit).
+/// fused form is the reference of the FMA kernel's test and the kernel on aarch64: there
+/// `f64::mul_add` is the `fmadd` instruction (vectorised to `fmla` over the rows), elsewhere
+/// `libm::fma`, which rounds correctly everywhere, where `f64::mul_add` without the FMA
+/// instruction calls the C runtime's `fma` (mingw's is wrong in the last bit).
 #[inline(always)]
 fn cols<const FUSED: bool>(
     packed: &[f64],
@@ -468,7 +460,11 @@ fn cols<const FUSED: bool>(
             let col = &packed[c * rows..c * rows + out.len()];
             for (o, &p) in out.iter_mut().zip(col) {
                 *o = if FUSED {
-                    libm::fma(p, zc, *o)
+                    if cfg!(target_arch = "aarch64") {
+                        p.mul_add(zc, *o)
+                    } else {
+                        libm::fma(p, zc, *o)
+                    }
                 } else {
                     *o + p * zc
                 };
@@ -586,54 +582,74 @@ mod tests {
         }
     }
 
-    #[test]
-    fn fma_kernel_equals_the_portable_fused_reference_bit_for_bit() {
-        #[cfg(target_arch = "x86_64")]
-        {
-            if !(std::arch::is_x86_feature_detected!("avx")
-                && std::arch::is_x86_feature_detected!("fma"))
-            {
-                return;
+    /// `Σ_c P_ic·z_c` written out with `libm::fma`, which rounds correctly on every platform.
+    fn fused_reference(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4]) -> Vec<f64> {
+        let nx = segs[0].1.len();
+        let mut out = vec![0.0; nx];
+        for &(first, values) in segs {
+            for (c, &zc) in (first..).zip(values) {
+                for (i, o) in out.iter_mut().enumerate() {
+                    *o = libm::fma(packed[c * rows + i], zc, *o);
+                }
             }
-            let v = |i: usize| ((i as f64) * 0.613).sin() * 10f64.powi((i % 7) as i32 - 3);
-            // State sizes around the vector width and the pass length (32 rows), up to more
-            // than two passes; every combination of the derivative columns.
-            for nx in [1usize, 3, 4, 5, 14, 30, 31, 32, 33, 36, 44, 70] {
-                let rows = nx.div_ceil(4) * 4;
-                let ncols = nx + 3 * N_INPUTS;
-                let packed: Vec<f64> = (0..rows * ncols)
-                    .map(|i| if i % rows < nx { v(i) } else { 0.0 })
-                    .collect();
-                let x: Vec<f64> = (0..nx).map(|i| v(i + 1000)).collect();
-                let u = [v(1), v(2), v(3), v(4)];
-                let du = [v(5), 0.0, v(7), -v(8)];
-                let ddu = [-v(9), v(10), 0.0, v(12)];
-                for used in [
-                    [true, false, false],
-                    [true, true, false],
-                    [true, false, true],
-                    [true, true, true],
-                ] {
-                    let inputs = [&u, &du, &ddu];
-                    let mut a = vec![0.0; nx];
-                    let mut b = vec![0.0; nx];
-                    let mut c = vec![0.0; nx];
-                    let segs = segments(&x, &inputs, &used);
-                    cols::<true>(&packed, rows, &segs, &mut a);
-                    // SAFETY: AVX and FMA are available (checked above); the sizes match.
-                    unsafe { cols_fma(&packed, rows, &segs, &mut b) };
-                    cols::<false>(&packed, rows, &segs, &mut c);
-                    // Σ|P_ic·z_c|, the scale of the rounding errors.
-                    let abs = |w: &[f64]| w.iter().map(|t| t.abs()).collect::<Vec<_>>();
-                    let (pa, xa) = (abs(&packed), abs(&x));
-                    let (ua, dua, ddua) = (u.map(f64::abs), du.map(f64::abs), ddu.map(f64::abs));
-                    let mut scale = vec![0.0; nx];
-                    let segs = segments(&xa, &[&ua, &dua, &ddua], &used);
-                    cols::<false>(&pa, rows, &segs, &mut scale);
-                    for (((p, q), r), m) in a.iter().zip(&b).zip(&c).zip(&scale) {
-                        assert_eq!(p.to_bits(), q.to_bits(), "nx = {nx}, {used:?}");
-                        // The unfused fallback agrees to rounding.
-                        assert!((p - r).abs() <= 1e-15 * ncols as f64 * m, "{p} vs {r}");
+        }
+        out
+    }
+
+    /// The kernel this CPU runs ([`sum_columns`]: AVX+FMA on x86-64 where detected, `fmadd`
+    /// on aarch64) and [`cols`]`::<true>` against the fused reference bit for bit; the kernel
+    /// without FMA (x86-64 CPUs lacking it) and [`cols`]`::<false>` to rounding.
+    #[test]
+    fn the_kernel_equals_the_portable_fused_reference_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        let fused = std::arch::is_x86_feature_detected!("avx")
+            && std::arch::is_x86_feature_detected!("fma");
+        #[cfg(not(target_arch = "x86_64"))]
+        let fused = cfg!(target_arch = "aarch64");
+        let v = |i: usize| ((i as f64) * 0.613).sin() * 10f64.powi((i % 7) as i32 - 3);
+        // State sizes around the vector width and the pass length (32 rows), up to more
+        // than two passes; every combination of the derivative columns.
+        for nx in [1usize, 3, 4, 5, 14, 30, 31, 32, 33, 36, 44, 70] {
+            let rows = nx.div_ceil(4) * 4;
+            let ncols = nx + 3 * N_INPUTS;
+            let packed: Vec<f64> = (0..rows * ncols)
+                .map(|i| if i % rows < nx { v(i) } else { 0.0 })
+                .collect();
+            let x: Vec<f64> = (0..nx).map(|i| v(i + 1000)).collect();
+            let u = [v(1), v(2), v(3), v(4)];
+            let du = [v(5), 0.0, v(7), -v(8)];
+            let ddu = [-v(9), v(10), 0.0, v(12)];
+            for used in [
+                [true, false, false],
+                [true, true, false],
+                [true, false, true],
+                [true, true, true],
+            ] {
+                let inputs = [&u, &du, &ddu];
+                let mut a = vec![0.0; nx];
+                let mut b = vec![0.0; nx];
+                let mut c = vec![0.0; nx];
+                let segs = segments(&x, &inputs, &used);
+                let reference = fused_reference(&packed, rows, &segs);
+                cols::<true>(&packed, rows, &segs, &mut a);
+                sum_columns(&packed, rows, &segs, &mut b);
+                cols::<false>(&packed, rows, &segs, &mut c);
+                // Σ|P_ic·z_c|, the scale of the rounding errors.
+                let abs = |w: &[f64]| w.iter().map(|t| t.abs()).collect::<Vec<_>>();
+                let (pa, xa) = (abs(&packed), abs(&x));
+                let (ua, dua, ddua) = (u.map(f64::abs), du.map(f64::abs), ddu.map(f64::abs));
+                let mut scale = vec![0.0; nx];
+                let segs = segments(&xa, &[&ua, &dua, &ddua], &used);
+                cols::<false>(&pa, rows, &segs, &mut scale);
+                for (i, m) in scale.iter().enumerate() {
+                    let r = reference[i];
+                    assert_eq!(a[i].to_bits(), r.to_bits(), "nx = {nx}, {used:?}");
+                    if fused {
+                        assert_eq!(b[i].to_bits(), r.to_bits(), "nx = {nx}, {used:?}");
+                    }
+                    // The unfused sums (and the kernel without FMA) agree to rounding.
+                    for q in [b[i], c[i]] {
+                        assert!((q - r).abs() <= 1e-15 * ncols as f64 * m, "{q} vs {r}");
                     }
                 }
             }
