@@ -1,5 +1,6 @@
 //! What a packaged FMU binary needs from the machine that loads it, read from the binary itself:
-//! the glibc symbol versions of a Linux `.so` (its `.gnu.version_r` requirements) and the DLLs
+//! the CPU, glibc symbol versions, needed libraries and exported names of a Linux `.so` (its ELF
+//! header, `.gnu.version_r` requirements, `DT_NEEDED` entries and dynamic symbols) and the DLLs
 //! and exported names of a Windows `.dll` (its PE import and export tables).
 //!
 //! `fmu-build` refuses to package a binary that fails [`check_linux`] or [`check_windows`], and
@@ -8,7 +9,7 @@
 use object::read::elf::{Dyn, ElfFile64};
 use object::{Endianness, Object, ObjectKind};
 
-/// The oldest glibc the linux64 binaries support: the manylinux2014 baseline (RHEL/CentOS 7;
+/// The oldest glibc the Linux binaries (x86_64 and aarch64) support: the manylinux2014 baseline (RHEL/CentOS 7;
 /// every maintained enterprise Linux is newer).
 pub const GLIBC_BASELINE: (u32, u32) = (2, 17);
 
@@ -82,9 +83,49 @@ pub const WINDOWS_SYSTEM_DLLS: &[&str] = &[
     "synchronization.dll",
 ];
 
+/// The CPU of a Linux FMU binary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LinuxArch {
+    /// x86-64 (FMI 2.0 `linux64`, FMI 3.0 `x86_64-linux`).
+    X86_64,
+    /// 64-bit Arm (FMI 3.0 `aarch64-linux`; FMI 2.0 names no folder for it).
+    Aarch64,
+}
+
+impl LinuxArch {
+    /// The ELF header's `e_machine`.
+    pub fn e_machine(self) -> u16 {
+        match self {
+            LinuxArch::X86_64 => object::elf::EM_X86_64,
+            LinuxArch::Aarch64 => object::elf::EM_AARCH64,
+        }
+    }
+
+    /// The libraries a binary for this CPU may need: glibc's own (libc, libm, libdl,
+    /// libpthread, librt), libgcc_s, and this CPU's dynamic loader. Every glibc system has
+    /// them; anything else (libstdc++, …) would have to be shipped beside the FMU's binary.
+    pub fn allowed_libraries(self) -> [&'static str; 7] {
+        let loader = match self {
+            LinuxArch::X86_64 => "ld-linux-x86-64.so.2",
+            LinuxArch::Aarch64 => "ld-linux-aarch64.so.1",
+        };
+        [
+            "libc.so.6",
+            "libm.so.6",
+            "libdl.so.2",
+            "libpthread.so.0",
+            "librt.so.1",
+            "libgcc_s.so.1",
+            loader,
+        ]
+    }
+}
+
 /// What a Linux shared library requires of the loading machine.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ElfNeeds {
+    /// The ELF header's `e_machine` (`object::elf::EM_X86_64`, `EM_AARCH64`, …).
+    pub machine: u16,
     /// Every `GLIBC_x.y[.z]` version its symbols are bound to, parsed, ascending.
     pub glibc_versions: Vec<Vec<u32>>,
     /// Its `DT_NEEDED` libraries.
@@ -118,6 +159,7 @@ pub fn elf_needs(bytes: &[u8]) -> Result<ElfNeeds, String> {
     let file =
         ElfFile64::<Endianness>::parse(bytes).map_err(|e| format!("not a 64-bit ELF: {e}"))?;
     let endian = file.endian();
+    let machine = file.elf_header().e_machine.get(endian);
     let sections = file.elf_section_table();
     let mut versions: Vec<Vec<u32>> = Vec::new();
     if let Some((mut needs, link)) = sections
@@ -157,6 +199,7 @@ pub fn elf_needs(bytes: &[u8]) -> Result<ElfNeeds, String> {
         }
     }
     Ok(ElfNeeds {
+        machine,
         glibc_versions: versions,
         libraries,
     })
@@ -190,10 +233,19 @@ pub fn pe_tables(bytes: &[u8]) -> Result<PeTables, String> {
     })
 }
 
-/// Checks a linux64 FMU binary: no glibc symbol version above [`GLIBC_BASELINE`].
-/// Returns what it read, or why the binary would not load on the baseline.
-pub fn check_linux(bytes: &[u8]) -> Result<ElfNeeds, String> {
+/// Checks a Linux FMU binary for `arch`: an ELF object for that CPU, no glibc symbol version
+/// above [`GLIBC_BASELINE`], no needed library beyond [`LinuxArch::allowed_libraries`], and
+/// every function of [`FMI2_FUNCTIONS`] exported. Returns what it read, or why the binary
+/// would not load on the baseline (checked in that order).
+pub fn check_linux(bytes: &[u8], arch: LinuxArch) -> Result<ElfNeeds, String> {
     let needs = elf_needs(bytes)?;
+    if needs.machine != arch.e_machine() {
+        return Err(format!(
+            "an ELF object for machine {} instead of {arch:?} ({})",
+            needs.machine,
+            arch.e_machine()
+        ));
+    }
     let too_new = baseline_excess(&needs);
     if !too_new.is_empty() {
         let (major, minor) = GLIBC_BASELINE;
@@ -202,7 +254,39 @@ pub fn check_linux(bytes: &[u8]) -> Result<ElfNeeds, String> {
             too_new.join(", ")
         ));
     }
+    let allowed = arch.allowed_libraries();
+    let foreign: Vec<&String> = needs
+        .libraries
+        .iter()
+        .filter(|l| !allowed.contains(&l.as_str()))
+        .collect();
+    if !foreign.is_empty() {
+        return Err(format!(
+            "needs libraries that would have to be shipped beside it: {foreign:?}"
+        ));
+    }
+    let exports = elf_exports(bytes)?;
+    let missing: Vec<&&str> = FMI2_FUNCTIONS
+        .iter()
+        .filter(|f| exports.binary_search_by(|e| e.as_str().cmp(f)).is_err())
+        .collect();
+    if !missing.is_empty() {
+        return Err(format!("does not export {missing:?}"));
+    }
     Ok(needs)
+}
+
+/// The names a Linux shared object exports (its dynamic symbols defined in it), sorted.
+pub fn elf_exports(bytes: &[u8]) -> Result<Vec<String>, String> {
+    let file = object::File::parse(bytes).map_err(|e| format!("not an object file: {e}"))?;
+    let mut exports: Vec<String> = file
+        .exports()
+        .map_err(|e| format!("bad dynamic symbol table: {e}"))?
+        .iter()
+        .map(|e| String::from_utf8_lossy(e.name()).into_owned())
+        .collect();
+    exports.sort();
+    Ok(exports)
 }
 
 /// The glibc versions of `needs` above [`GLIBC_BASELINE`], as `GLIBC_x.y` names.
@@ -266,6 +350,7 @@ mod tests {
         // 2.4 < 2.17 numerically although "2.4" > "2.17" as strings: the baseline check
         // passes 2.4 and 2.17 and refuses 2.18 and 2.34.
         let needs = |v: &[&str]| ElfNeeds {
+            machine: object::elf::EM_X86_64,
             glibc_versions: v.iter().map(|s| version_numbers(s).unwrap()).collect(),
             libraries: vec![],
         };

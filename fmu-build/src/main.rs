@@ -150,8 +150,8 @@ fn zip_fmu(fmu: &Path, entries: &[(String, Vec<u8>, u32)]) -> zip::result::ZipRe
 const USAGE: &str = "usage: cargo run -p fmu-build --release [-- --check | --all-platforms]
   (none)           build the FMUs with every platform this machine can build, and say which
                    were left out and how to add them
-  --all-platforms  the same, but fail unless linux64 (at the glibc 2.17 baseline) and win64
-                   are both built (CI)
+  --all-platforms  the same, but fail unless linux64 (at the glibc 2.17 baseline), win64 and,
+                   on an x86_64 Linux host, aarch64-linux are all built (CI)
   --check          only verify that the checked-in modelDescription.xml files are current";
 
 fn main() -> ExitCode {
@@ -177,7 +177,7 @@ fn main() -> ExitCode {
         Err(e) => return fail(e),
     };
     for b in &builds.built {
-        println!("fmu-build: binaries/{}: {}", b.folder, b.note);
+        println!("fmu-build: {}: {}", b.fmi3_platform, b.note);
     }
     for l in &builds.left_out {
         println!("fmu-build: left out {}: {}", l.folder, l.why);
@@ -212,9 +212,13 @@ fn main() -> ExitCode {
             ("documentation/index.html".into(), f.doc.into_bytes(), 0o644),
         ];
         // The same library under each model's name: fmi2Instantiate picks the model by GUID.
+        // FMI 2.0 names no folder for some platforms (aarch64-linux): not in these archives.
         for b in &builds.built {
+            let Some(folder) = b.fmi2_folder else {
+                continue;
+            };
             entries.push((
-                format!("binaries/{}/{id}.{}", b.folder, b.extension),
+                format!("binaries/{folder}/{id}.{}", b.extension),
                 b.bytes.clone(),
                 0o755,
             ));

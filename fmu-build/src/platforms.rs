@@ -1,15 +1,24 @@
 //! Building the one cdylib for every FMI platform this machine can build, and checking each
 //! binary before it is packaged ([`fmu_build::inspect`]).
 //!
-//! * **linux64** on an x86_64 Linux host: with `cargo zigbuild` for
+//! * **linux64** (FMI 3.0 `x86_64-linux`) on an x86_64 Linux host: with `cargo zigbuild` for
 //!   `x86_64-unknown-linux-gnu.2.17`, so the `.so` loads on glibc ≥ 2.17 (RHEL 7 and every
 //!   later enterprise Linux); without cargo-zigbuild, the host build, which needs the host's
 //!   glibc (said so, and refused by `--all-platforms`).
-//! * **win64**: cross-compiled for `x86_64-pc-windows-gnu` with mingw-w64 (on a Windows host,
-//!   the host build). Rust links mingw's runtime statically, so the DLL imports Windows system
-//!   DLLs only; [`fmu_build::inspect::check_windows`] makes sure.
+//! * **win64** (`x86_64-windows`): cross-compiled for `x86_64-pc-windows-gnu` with mingw-w64
+//!   (on a Windows host, the host build). Rust links mingw's runtime statically, so the DLL
+//!   imports Windows system DLLs only; [`fmu_build::inspect::check_windows`] makes sure.
+//! * **aarch64-linux** (FMI 3.0 only: FMI 2.0 names no folder for 64-bit Arm, and importers of
+//!   2.0 such as fmpy look in `linux64` there): on a Linux host, cross-compiled with `cargo
+//!   zigbuild` for `aarch64-unknown-linux-gnu.2.17`, the same glibc baseline (the first glibc
+//!   with aarch64). Required by `--all-platforms` on an x86_64 Linux host, where the test suite
+//!   runs it under qemu (scripts/test.sh).
 //! * darwin64: on a macOS host, the host build. Nothing here can build or test it for macOS from
 //!   Linux, so a Linux build leaves it out (README, "Platforms").
+//!
+//! Each built library is also written to `<target>/fmu/binaries/<FMI 3.0 platform>/` under its
+//! cargo name (`librailvib.so`, `railvib.dll`; [`expose`]), a stable path for the tests that
+//! load one platform's binary directly (the aarch64 one is in no FMI 2.0 archive).
 
 use fmu_build::inspect;
 use std::path::{Path, PathBuf};
@@ -17,8 +26,12 @@ use std::process::Command;
 
 /// One platform's binary, checked and ready to package.
 pub struct Built {
-    /// FMI 2.0 platform folder under `binaries/`.
-    pub folder: &'static str,
+    /// FMI 3.0 platform tuple, the folder under `binaries/` of an FMI 3.0 FMU
+    /// (`x86_64-linux`, `x86_64-windows`, `aarch64-linux`, `x86_64-darwin`, `aarch64-darwin`).
+    pub fmi3_platform: &'static str,
+    /// FMI 2.0 platform folder under `binaries/` (`linux64`, `win64`, `darwin64`), or `None`
+    /// where FMI 2.0 names none (aarch64 Linux): such a binary goes into FMI 3.0 FMUs only.
+    pub fmi2_folder: Option<&'static str>,
     /// Shared-library extension (`so`, `dll`, `dylib`).
     pub extension: &'static str,
     /// The library.
@@ -29,7 +42,7 @@ pub struct Built {
 
 /// A platform that was not built, and how to add it.
 pub struct LeftOut {
-    /// FMI 2.0 platform folder.
+    /// The platform's name (its FMI 2.0 folder, or the FMI 3.0 tuple where 2.0 has none).
     pub folder: &'static str,
     /// Why, and what to install.
     pub why: String,
@@ -46,6 +59,9 @@ pub struct Builds {
 }
 
 const ZIG_TARGET: &str = "x86_64-unknown-linux-gnu.2.17";
+/// The aarch64 Linux target at the same glibc baseline (cargo-zigbuild's `.2.17` suffix).
+const AARCH64_ZIG_TARGET: &str = "aarch64-unknown-linux-gnu.2.17";
+const AARCH64_TARGET: &str = "aarch64-unknown-linux-gnu";
 const WINDOWS_TARGET: &str = "x86_64-pc-windows-gnu";
 const MINGW_GCC: &str = "x86_64-w64-mingw32-gcc";
 
@@ -139,7 +155,8 @@ fn linux64(cargo: &str, root: &Path, target_dir: &Path) -> Result<(Built, Option
             .unwrap_or_else(|| "no glibc version".into())
     };
     let (note, short_of_baseline) = if baseline {
-        let needs = inspect::check_linux(&bytes).map_err(|e| format!("{}: {e}", lib.display()))?;
+        let needs = inspect::check_linux(&bytes, inspect::LinuxArch::X86_64)
+            .map_err(|e| format!("{}: {e}", lib.display()))?;
         (
             format!(
                 "{ZIG_TARGET} with zig; needs {} at most; libraries {}",
@@ -162,7 +179,8 @@ fn linux64(cargo: &str, root: &Path, target_dir: &Path) -> Result<(Built, Option
         )
     };
     let built = Built {
-        folder: "linux64",
+        fmi3_platform: "x86_64-linux",
+        fmi2_folder: Some("linux64"),
         extension: "so",
         bytes,
         note,
@@ -197,7 +215,8 @@ fn win64(cargo: &str, root: &Path, target_dir: &Path, native: bool) -> Result<Bu
     let bytes = read(&lib)?;
     let t = inspect::check_windows(&bytes).map_err(|e| format!("{}: {e}", lib.display()))?;
     Ok(Built {
-        folder: "win64",
+        fmi3_platform: "x86_64-windows",
+        fmi2_folder: Some("win64"),
         extension: "dll",
         bytes,
         note: format!(
@@ -206,6 +225,66 @@ fn win64(cargo: &str, root: &Path, target_dir: &Path, native: bool) -> Result<Bu
             inspect::FMI2_FUNCTIONS.len()
         ),
     })
+}
+
+/// The aarch64 Linux build, cross-compiled with cargo-zigbuild at the glibc 2.17 baseline.
+fn aarch64_linux(cargo: &str, root: &Path, target_dir: &Path) -> Result<Built, String> {
+    let mut missing = Vec::new();
+    if !rust_target_installed(AARCH64_TARGET) {
+        missing.push(format!("`rustup target add {AARCH64_TARGET}`"));
+    }
+    if !(cargo_has_subcommand(cargo, "zigbuild") && zig_available()) {
+        missing.push(
+            "zig and cargo-zigbuild (`pip install ziglang`, `cargo install cargo-zigbuild`)".into(),
+        );
+    }
+    if !missing.is_empty() {
+        return Err(format!(
+            "to cross-compile it, add {}",
+            missing.join(" and ")
+        ));
+    }
+    cargo_build(cargo, root, "zigbuild", Some(AARCH64_ZIG_TARGET))?;
+    // cargo-zigbuild drops the glibc suffix from the output folder (which `cargo test --target
+    // aarch64-unknown-linux-gnu` shares, so the library is read right away).
+    let lib = target_dir.join(format!("{AARCH64_TARGET}/release/librailvib.so"));
+    let bytes = read(&lib)?;
+    let needs = inspect::check_linux(&bytes, inspect::LinuxArch::Aarch64)
+        .map_err(|e| format!("{}: {e}", lib.display()))?;
+    Ok(Built {
+        fmi3_platform: "aarch64-linux",
+        fmi2_folder: None,
+        extension: "so",
+        bytes,
+        note: format!(
+            "{AARCH64_ZIG_TARGET} with zig; needs {} at most; libraries {}; FMI 3.0 only",
+            needs
+                .newest_glibc()
+                .map(inspect::glibc_name)
+                .unwrap_or_else(|| "no glibc version".into()),
+            needs.libraries.join(" ")
+        ),
+    })
+}
+
+/// Writes each built library to `<target_dir>/fmu/binaries/<fmi3_platform>/` under its cargo
+/// name (`librailvib.so`, `railvib.dll`, `librailvib.dylib`), the path tests load one
+/// platform's binary from. Returns the paths written.
+pub fn expose(built: &[Built], target_dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut paths = Vec::new();
+    for b in built {
+        let name = match b.extension {
+            "dll" => "railvib.dll".to_string(),
+            ext => format!("librailvib.{ext}"),
+        };
+        let dir = target_dir.join("fmu/binaries").join(b.fmi3_platform);
+        let path = dir.join(name);
+        std::fs::create_dir_all(&dir)
+            .and_then(|()| std::fs::write(&path, &b.bytes))
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        paths.push(path);
+    }
+    Ok(paths)
 }
 
 /// Builds every platform this machine can build; a platform that cannot be built here is
@@ -243,10 +322,32 @@ pub fn build_all(cargo: &str, root: &Path, target_dir: &Path) -> Result<Builds, 
             Err(e) => return Err(e),
         }
     }
+    if cfg!(target_os = "linux") {
+        match aarch64_linux(cargo, root, target_dir) {
+            Ok(b) => built.push(b),
+            Err(why) if why.starts_with("to cross-compile") => left_out.push(LeftOut {
+                folder: "aarch64-linux",
+                why,
+                required: linux_host,
+            }),
+            Err(e) => return Err(e),
+        }
+    } else {
+        left_out.push(LeftOut {
+            folder: "aarch64-linux",
+            why: "build it on a Linux machine with zig and cargo-zigbuild".into(),
+            required: false,
+        });
+    }
     if cfg!(target_os = "macos") {
         cargo_build(cargo, root, "build", None)?;
         built.push(Built {
-            folder: "darwin64",
+            fmi3_platform: if cfg!(target_arch = "aarch64") {
+                "aarch64-darwin"
+            } else {
+                "x86_64-darwin"
+            },
+            fmi2_folder: Some("darwin64"),
             extension: "dylib",
             bytes: read(&target_dir.join("release/librailvib.dylib"))?,
             note: "host build".into(),
@@ -259,5 +360,6 @@ pub fn build_all(cargo: &str, root: &Path, target_dir: &Path) -> Result<Builds, 
             required: false,
         });
     }
+    expose(&built, target_dir)?;
     Ok(Builds { built, left_out })
 }

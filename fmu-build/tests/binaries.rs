@@ -1,9 +1,11 @@
 //! The packaged FMUs carry binaries that load where we promise: linux64 needing at most
-//! GLIBC_2.17, win64 importing Windows system DLLs only and exporting every fmi2 function.
-//! Read from the archives `fmu-build` wrote (scripts/test.sh builds them first, with
-//! `--all-platforms`), so what is checked is what ships.
+//! GLIBC_2.17, win64 importing Windows system DLLs only and exporting every fmi2 function; and
+//! the aarch64-linux library (FMI 3.0 only, so in no archive here) is an aarch64 ELF object at
+//! the same baseline. Read from the archives `fmu-build` wrote and from the libraries it wrote
+//! beside them (`target/fmu/binaries/<FMI 3.0 platform>/`; scripts/test.sh builds them first,
+//! with `--all-platforms`), so what is checked is what ships.
 
-use fmu_build::inspect::{self, FMI2_FUNCTIONS};
+use fmu_build::inspect::{self, LinuxArch, FMI2_FUNCTIONS};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -46,6 +48,18 @@ fn entry(fmu: &Path, name: &str) -> Vec<u8> {
 
 const MODELS: [&str; 2] = ["RailVehicle", "RailBridge"];
 
+/// The library fmu-build wrote for one platform beside the archives.
+fn exposed(platform: &str, file: &str) -> Vec<u8> {
+    let path = fmu_dir().join("binaries").join(platform).join(file);
+    std::fs::read(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; build it with `cargo run --release -p fmu-build -- --all-platforms` \
+             (scripts/test.sh does; it installs the cross toolchains)",
+            path.display()
+        )
+    })
+}
+
 #[test]
 fn linux64_binaries_need_at_most_glibc_2_17_and_export_every_fmi2_function() {
     for id in MODELS {
@@ -53,35 +67,67 @@ fn linux64_binaries_need_at_most_glibc_2_17_and_export_every_fmi2_function() {
             &fmu_dir().join(format!("{id}.fmu")),
             &format!("binaries/linux64/{id}.so"),
         );
-        // check_linux refuses any GLIBC_x.y above the baseline.
-        let needs = inspect::check_linux(&so).unwrap_or_else(|e| panic!("{id}.so: {e}"));
+        // check_linux refuses another CPU, any GLIBC_x.y above the baseline, a library beyond
+        // glibc's own, libgcc_s and the loader (no libstdc++), and a missing fmi2 export.
+        let needs =
+            inspect::check_linux(&so, LinuxArch::X86_64).unwrap_or_else(|e| panic!("{id}.so: {e}"));
         assert!(
             needs.newest_glibc().is_some(),
             "{id}.so links against no glibc version"
         );
-        // Only libraries every glibc system has (no libstdc++, no libgcc_s beyond glibc's own).
-        for lib in &needs.libraries {
-            assert!(
-                [
-                    "libc.so.6",
-                    "libm.so.6",
-                    "libdl.so.2",
-                    "libpthread.so.0",
-                    "librt.so.1",
-                    "libgcc_s.so.1",
-                    "ld-linux-x86-64.so.2"
-                ]
-                .contains(&lib.as_str()),
-                "{id}.so needs {lib}"
-            );
-        }
-        let exports = elf_exports(&so);
-        for f in FMI2_FUNCTIONS {
-            assert!(
-                exports.iter().any(|e| e == f),
-                "{id}.so does not export {f}"
-            );
-        }
+        assert!(
+            needs.libraries.iter().any(|l| l == "libc.so.6"),
+            "{needs:?}"
+        );
+        let exports = inspect::elf_exports(&so).unwrap();
+        assert_eq!(
+            exports.iter().filter(|e| e.starts_with("fmi2")).count(),
+            FMI2_FUNCTIONS.len(),
+            "{exports:?}"
+        );
+    }
+}
+
+#[test]
+fn the_aarch64_library_needs_at_most_glibc_2_17_and_exports_every_fmi2_function() {
+    let so = exposed("aarch64-linux", "librailvib.so");
+    let needs = inspect::check_linux(&so, LinuxArch::Aarch64)
+        .unwrap_or_else(|e| panic!("aarch64-linux/librailvib.so: {e}"));
+    assert_eq!(needs.machine, object::elf::EM_AARCH64);
+    // GLIBC_2.17 is the first glibc with aarch64: every versioned symbol is bound to it.
+    assert_eq!(needs.newest_glibc(), Some(&[2, 17][..]), "{needs:?}");
+    assert!(
+        needs.libraries.iter().any(|l| l == "libc.so.6"),
+        "{needs:?}"
+    );
+    let exports = inspect::elf_exports(&so).unwrap();
+    assert_eq!(
+        exports.iter().filter(|e| e.starts_with("fmi2")).count(),
+        FMI2_FUNCTIONS.len(),
+        "{exports:?}"
+    );
+    // An x86_64 library is refused as aarch64, and the other way round.
+    let x86 = exposed("x86_64-linux", "librailvib.so");
+    let err = inspect::check_linux(&x86, LinuxArch::Aarch64).unwrap_err();
+    assert!(err.contains("machine"), "{err}");
+    let err = inspect::check_linux(&so, LinuxArch::X86_64).unwrap_err();
+    assert!(err.contains("machine"), "{err}");
+}
+
+#[test]
+fn the_fmi2_archives_carry_linux64_and_win64_only() {
+    for id in MODELS {
+        let file = std::fs::File::open(fmu_dir().join(format!("{id}.fmu"))).unwrap();
+        let zip = zip::ZipArchive::new(file).unwrap();
+        let mut folders: Vec<&str> = zip
+            .file_names()
+            .filter_map(|n| n.strip_prefix("binaries/")?.split('/').next())
+            .filter(|f| !f.is_empty())
+            .collect();
+        folders.sort();
+        folders.dedup();
+        // FMI 2.0 names no folder for aarch64 (fmpy would look in linux64 there).
+        assert_eq!(folders, ["linux64", "win64"], "{id}.fmu");
     }
 }
 
@@ -124,7 +170,10 @@ fn win64_binaries_import_only_system_dlls_and_export_every_fmi2_function() {
 
 #[test]
 fn both_fmus_carry_the_same_library_for_each_platform() {
-    for (folder, ext) in [("linux64", "so"), ("win64", "dll")] {
+    for (folder, ext, platform, file) in [
+        ("linux64", "so", "x86_64-linux", "librailvib.so"),
+        ("win64", "dll", "x86_64-windows", "railvib.dll"),
+    ] {
         let [a, b] = MODELS.map(|id| {
             entry(
                 &fmu_dir().join(format!("{id}.fmu")),
@@ -132,17 +181,12 @@ fn both_fmus_carry_the_same_library_for_each_platform() {
             )
         });
         assert!(a == b, "{folder}: the two FMUs carry different libraries");
+        // The library beside the archives is the one packaged.
+        assert!(
+            exposed(platform, file) == a,
+            "{platform}/{file} is not the packaged binary"
+        );
     }
-}
-
-fn elf_exports(so: &[u8]) -> Vec<String> {
-    use object::Object;
-    let file = object::File::parse(so).unwrap();
-    file.exports()
-        .unwrap()
-        .iter()
-        .map(|e| String::from_utf8_lossy(e.name()).into_owned())
-        .collect()
 }
 
 /// The checks can fail: this test program is built against the host's glibc (2.34 or newer
@@ -153,7 +197,7 @@ fn the_glibc_check_refuses_a_host_binary() {
     let needs = inspect::elf_needs(&exe).unwrap();
     let newest = needs.newest_glibc().unwrap().to_vec();
     if newest.as_slice() > [2, 17].as_slice() {
-        let err = inspect::check_linux(&exe).unwrap_err();
+        let err = inspect::check_linux(&exe, LinuxArch::X86_64).unwrap_err();
         assert!(err.contains(&inspect::glibc_name(&newest)), "{err}");
     } else {
         panic!(
