@@ -1,26 +1,40 @@
-//! One FMU, two platforms: a serialized FMU state written by the linux64 binary restores in the
-//! win64 binary (this test program cross-compiled for Windows and run under Wine) and the
-//! simulation continues there with the same outputs, bit for bit.
+//! One FMU, three platforms: the x86_64 Linux binary (linux64) writes, for each scenario, its
+//! ride from the start and a serialized FMU state part-way; the win64 binary (this test program
+//! cross-compiled for Windows and run under Wine) and the aarch64-linux binary (this test
+//! program cross-compiled for aarch64 and run under qemu) must give the same ride from the
+//! start and, restored from that state, continue with the same outputs, bit for bit.
 //!
-//! On Linux the test writes, for each scenario, the serialized state after a ride and the
-//! outputs of the next steps to `$CARGO_TARGET_DIR/fmu/cross-platform/<scenario>.txt`; on
-//! Windows it reads that file, deserializes the state into a fresh instance of the win64 binary,
-//! takes the same steps with the same inputs and compares every Real output's bits. The
-//! Windows instance starts with the default parameters: the state carries the scenario's.
-//! `scripts/test.sh` runs the Linux suite before the Wine suite. Both binaries run the same
-//! code and pick the same step kernel on the same CPU (AVX+FMA when present), and the model's
-//! sin/cos/exp come from the `libm` crate rather than the platform's C library
-//! (`railvib::math`), so the results are identical to the last bit; a difference is a failure.
-//! (Before that, the internal generator's ride differed by 1.5e-11 of its peak: mingw's sin.)
+//! On x86_64 Linux the test writes, for each scenario, the serialized state after `BEFORE`
+//! steps and the inputs and outputs of all `BEFORE + AFTER` steps to
+//! `$CARGO_TARGET_DIR/fmu/cross-platform/<scenario>.txt`, and the recorded outputs of a
+//! vehicle–bridge passage through the project's co-simulation master to `passage.txt`; on
+//! Windows and aarch64 it reads those files, rides each scenario from the start with the
+//! recorded inputs, deserializes the state into a fresh instance (default parameters: the
+//! state carries the scenario's), takes the remaining steps, runs the passage, and compares
+//! every Real output's bits. `scripts/test.sh` runs the Linux suite before the other two.
 //!
-//! Also checked on each platform: the importer loads `binaries/<platform>/` of that platform
-//! and hands the FMU a `file:///` URI of that platform's form (`file:///C:/…` on Windows).
+//! Why bits: every platform runs the same code, with the same rounding of every operation.
+//! The step kernel fuses its multiply–adds on x86-64 with AVX and FMA (detected at run time)
+//! and on aarch64 (always there), the same sums in the same order; the model's sin/cos/exp
+//! come from the `libm` crate rather than the platform's C library (`railvib::math`); and the
+//! matrix exponential (nalgebra, with matrixmultiply's x86 and Arm kernels for its products)
+//! gives the same Φ and Γ in these scenarios. A difference is a failure, reported with its
+//! size relative to the output's peak. (Before `railvib::math`, the internal generator's ride
+//! differed by 1.5e-11 of its peak on Windows: mingw's sin; before the fused aarch64 kernel,
+//! aarch64's rides by about 1e-14.) An x86-64 CPU without FMA would take the unfused kernel
+//! and differ in the last bits: this test then fails on Windows too, and says so.
+//!
+//! Also checked on each platform: the importer loads that platform's binary
+//! (`binaries/<platform>/`, or on aarch64 the aarch64 library beside the FMUs: FMI 2.0 has no
+//! aarch64 folder) and hands the FMU a `file:///` URI of that platform's form
+//! (`file:///C:/…` on Windows).
 
 mod common;
 
 use common::{bridge_fmu, fmu, fmu_dir};
+use fmi_harness::cosim::{cosimulate, Component, Connection, CosimOptions};
 use fmi_harness::model_description::{Causality, VariableKind};
-use fmi_harness::{Fmu, Instance, Status};
+use fmi_harness::{Fmu, Instance, StartValue, Status};
 use std::path::PathBuf;
 
 const STEP: f64 = 1e-3;
@@ -94,6 +108,25 @@ const SCENARIOS: &[Scenario] = &[
         name: "vehicle-elastic-generator",
         bridge: false,
         integers: &[("track_model", 2), ("irregularity_source", 1), ("seed", 7)],
+        reals: &[],
+        inputs: no_inputs,
+    },
+    Scenario {
+        name: "vehicle-extended-rigid-harmonic",
+        bridge: false,
+        integers: &[("track_model", 3)],
+        reals: &[],
+        inputs: harmonic_eta,
+    },
+    Scenario {
+        name: "vehicle-extended-elastic-generator",
+        bridge: false,
+        integers: &[
+            ("track_model", 4),
+            ("irregularity_source", 1),
+            ("seed", 3),
+            ("equipment", 2),
+        ],
         reals: &[],
         inputs: no_inputs,
     },
@@ -183,23 +216,75 @@ fn ride(
         .collect()
 }
 
-fn record_path(s: &Scenario) -> PathBuf {
-    fmu_dir()
-        .join("cross-platform")
-        .join(format!("{}.txt", s.name))
+fn record_path(name: &str) -> PathBuf {
+    fmu_dir().join("cross-platform").join(format!("{name}.txt"))
 }
 
-#[cfg(not(windows))]
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
 fn hex(bytes: &[u8]) -> String {
     bytes.iter().map(|b| format!("{b:02x}")).collect()
 }
 
-#[cfg(windows)]
+#[cfg(any(windows, all(target_os = "linux", target_arch = "aarch64")))]
 fn unhex(s: &str) -> Vec<u8> {
     (0..s.len())
         .step_by(2)
         .map(|i| u8::from_str_radix(&s[i..i + 2], 16).unwrap())
         .collect()
+}
+
+/// The recorded platform's file, or a panic that says how to make it.
+#[cfg(any(windows, all(target_os = "linux", target_arch = "aarch64")))]
+fn read_record(name: &str) -> String {
+    let path = record_path(name);
+    std::fs::read_to_string(&path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; run the x86_64 Linux suite first (`cargo test --release --test \
+             cross_platform_state`; scripts/test.sh runs it before the Wine and qemu suites)",
+            path.display()
+        )
+    })
+}
+
+/// Every communication point's bits equal the recorded platform's, or a failure naming the
+/// largest difference relative to that output's peak over the record.
+#[cfg(any(windows, all(target_os = "linux", target_arch = "aarch64")))]
+fn assert_same_bits(what: &str, here: &[Vec<u64>], recorded: &[Vec<u64>]) {
+    assert_eq!(here.len(), recorded.len(), "{what}");
+    let n_out = recorded[0].len();
+    // (difference relative to the output's peak, output, point) of the worst differing bits.
+    let mut worst: Option<(f64, usize, usize)> = None;
+    for i in 0..n_out {
+        let col =
+            |r: &[Vec<u64>]| -> Vec<f64> { r.iter().map(|row| f64::from_bits(row[i])).collect() };
+        let (h, r) = (col(here), col(recorded));
+        let peak = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for (k, (a, b)) in h.iter().zip(&r).enumerate() {
+            if a.to_bits() != b.to_bits() {
+                let d = (a - b).abs();
+                let rel = if peak > 0.0 { d / peak } else { d };
+                let larger = match worst {
+                    None => true,
+                    Some((w, _, _)) => rel > w,
+                };
+                if larger {
+                    worst = Some((rel, i, k));
+                }
+            }
+        }
+    }
+    let differing = here.iter().zip(recorded).filter(|(a, b)| a != b).count();
+    if let Some((rel, i, k)) = worst {
+        panic!(
+            "{what}: differs from x86_64 Linux (bits) at {differing} of {} points; largest \
+             difference {rel:e} of the output's peak, output #{i} at point {k}",
+            recorded.len()
+        );
+    }
+    println!(
+        "{what}: {} points × {n_out} outputs identical to x86_64 Linux",
+        recorded.len()
+    );
 }
 
 #[test]
@@ -215,7 +300,15 @@ fn the_importer_loads_this_platforms_binary_with_this_platforms_uri() {
             "{uri}"
         );
     } else {
-        assert!(lib.ends_with("binaries/linux64/RailVehicle.so"), "{lib}");
+        if cfg!(target_arch = "aarch64") {
+            // FMI 2.0 has no aarch64 folder: the library fmu-build wrote beside the FMUs.
+            assert!(
+                lib.ends_with("binaries/aarch64-linux/librailvib.so"),
+                "{lib}"
+            );
+        } else {
+            assert!(lib.ends_with("binaries/linux64/RailVehicle.so"), "{lib}");
+        }
         assert!(
             uri.starts_with("file:///") && !uri[8..].contains(':'),
             "{uri}"
@@ -228,28 +321,34 @@ fn the_importer_loads_this_platforms_binary_with_this_platforms_uri() {
     assert_eq!(ride(&fmu, &inst, s, 0, &inputs(s, 0, 3)).len(), 3);
 }
 
-#[cfg(not(windows))]
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
 #[test]
-fn linux_writes_states_that_windows_must_continue_bit_identically() {
+fn x86_64_linux_records_rides_and_states_the_other_platforms_must_repeat() {
     std::fs::create_dir_all(fmu_dir().join("cross-platform")).unwrap();
     for s in SCENARIOS {
         let fmu = open(s);
         let inst = instance(&fmu, s, "linux");
-        ride(&fmu, &inst, s, 0, &inputs(s, 0, BEFORE));
+        let u = inputs(s, 0, BEFORE + AFTER);
+        let mut rows = ride(&fmu, &inst, s, 0, &u[..BEFORE]);
         let state = inst.get_fmu_state().unwrap();
         let blob = inst.serialize_fmu_state(&state).unwrap();
-        let u = inputs(s, BEFORE, AFTER);
-        let after = ride(&fmu, &inst, s, BEFORE, &u);
+        let after = ride(&fmu, &inst, s, BEFORE, &u[BEFORE..]);
         // The record is only worth comparing against if Linux itself continues identically
         // from the serialized state in a fresh instance.
         let other = instance(&fmu, s, "linux-copy");
         let restored = other.deserialize_fmu_state(&blob).unwrap();
         assert_eq!(other.set_fmu_state(&restored), Status::Ok);
-        assert_eq!(ride(&fmu, &other, s, BEFORE, &u), after, "{}", s.name);
+        assert_eq!(
+            ride(&fmu, &other, s, BEFORE, &u[BEFORE..]),
+            after,
+            "{}",
+            s.name
+        );
+        rows.extend(after);
         // The inputs are recorded too: they are computed with sin/exp, whose last bit differs
-        // between glibc's and Windows' C runtimes, and the FMU is to get the same numbers.
+        // between the C runtimes, and the FMU is to get the same numbers.
         let mut text = format!("state {}\n", hex(&blob));
-        for (row, inp) in after.iter().zip(&u) {
+        for (row, inp) in rows.iter().zip(&u) {
             let mut r: Vec<String> = inp
                 .iter()
                 .map(|(_, v)| format!("{:016x}", v.to_bits()))
@@ -259,22 +358,15 @@ fn linux_writes_states_that_windows_must_continue_bit_identically() {
             text.push_str(&r.join(" "));
             text.push('\n');
         }
-        std::fs::write(record_path(s), text).unwrap();
+        std::fs::write(record_path(s.name), text).unwrap();
     }
 }
 
-#[cfg(windows)]
+#[cfg(any(windows, all(target_os = "linux", target_arch = "aarch64")))]
 #[test]
-fn windows_continues_linux_states_bit_identically() {
+fn this_platform_repeats_the_x86_64_linux_rides_and_states_bit_identically() {
     for s in SCENARIOS {
-        let path = record_path(s);
-        let text = std::fs::read_to_string(&path).unwrap_or_else(|e| {
-            panic!(
-                "{}: {e}; run the Linux suite first (`cargo test --release --test \
-                 cross_platform_state`; scripts/test.sh runs it before the Wine suite)",
-                path.display()
-            )
-        });
+        let text = read_record(s.name);
         let mut lines = text.lines();
         let blob = unhex(lines.next().unwrap().strip_prefix("state ").unwrap());
         let bits = |w: &str| u64::from_str_radix(w, 16).unwrap();
@@ -285,7 +377,7 @@ fn windows_continues_linux_states_bit_identically() {
                 .split_once(" | ")
                 .unwrap_or(("", l.trim_start_matches("| ")));
             let values: Vec<u64> = inp.split_whitespace().map(bits).collect();
-            assert_eq!(values.len(), names.len(), "{}", path.display());
+            assert_eq!(values.len(), names.len(), "{}", s.name);
             u.push(
                 names
                     .iter()
@@ -295,8 +387,12 @@ fn windows_continues_linux_states_bit_identically() {
             );
             linux.push(out.split_whitespace().map(bits).collect::<Vec<u64>>());
         }
-        assert_eq!(linux.len(), AFTER);
+        assert_eq!(linux.len(), BEFORE + AFTER, "{}", s.name);
         let fmu = open(s);
+        // The whole ride, from initialisation on, with the scenario's parameters.
+        let inst = instance(&fmu, s, "ride");
+        let here = ride(&fmu, &inst, s, 0, &u);
+        assert_same_bits(&format!("{}: ride from t = 0", s.name), &here, &linux);
         // A fresh instance with the default parameters: the state brings its own (track
         // model, generator, stiffnesses, span) and the FMU rebuilds the model from them.
         let defaults = Scenario {
@@ -304,40 +400,94 @@ fn windows_continues_linux_states_bit_identically() {
             reals: &[],
             ..*s
         };
-        let inst = instance(&fmu, &defaults, "windows");
+        let inst = instance(&fmu, &defaults, "restored");
         let restored = inst.deserialize_fmu_state(&blob).unwrap();
         assert_eq!(inst.set_fmu_state(&restored), Status::Ok, "{}", s.name);
-        let windows = ride(&fmu, &inst, s, BEFORE, &u);
-        // Largest difference of each output relative to that output's peak over the record.
-        let n_out = linux[0].len();
-        let mut worst = (0.0f64, 0usize);
-        for i in 0..n_out {
-            let col = |r: &Vec<Vec<u64>>| -> Vec<f64> {
-                r.iter().map(|row| f64::from_bits(row[i])).collect()
-            };
-            let (w, l) = (col(&windows), col(&linux));
-            let peak = l.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-            let diff = w
-                .iter()
-                .zip(&l)
-                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
-            let rel = if peak > 0.0 { diff / peak } else { diff };
-            if rel > worst.0 {
-                worst = (rel, i);
-            }
-        }
-        assert!(
-            windows == linux,
-            "{}: Windows differs from Linux (bits); largest difference {:e} of the peak, \
-             output #{}",
-            s.name,
-            worst.0,
-            worst.1
-        );
-        println!(
-            "{}: {AFTER} steps × {} outputs identical to Linux",
-            s.name,
-            linux[0].len()
+        let here = ride(&fmu, &inst, s, BEFORE, &u[BEFORE..]);
+        assert_same_bits(
+            &format!("{}: continued from the x86_64 state", s.name),
+            &here,
+            &linux[BEFORE..],
         );
     }
+}
+
+/// The vehicle (external track) on the 25-m bridge at 200 km/h through the project's master
+/// (Gauss–Seidel, linear extrapolation, h = 1 ms, until the last wheelset has left the span):
+/// every Real output of both FMUs at every communication point, as bits.
+fn passage() -> Vec<Vec<u64>> {
+    let (vehicle, bridge) = (fmu(), bridge_fmu());
+    let mut recorded = Vec::new();
+    for (component, f) in [("vehicle", &vehicle), ("bridge", &bridge)] {
+        for v in &f.model_description().model_variables.variables {
+            if v.causality == Causality::Output && matches!(v.kind, VariableKind::Real(_)) {
+                recorded.push(format!("{component}.{}", v.name));
+            }
+        }
+    }
+    let components = [
+        Component::new("bridge", &bridge),
+        Component::new("vehicle", &vehicle)
+            .with("track_model", StartValue::Integer(5))
+            .with("speed", StartValue::Real(200.0 / 3.6))
+            .with("x_start", StartValue::Real(-1.0)),
+    ];
+    let connections: Vec<Connection> = railvib::bridge::system::connections()
+        .into_iter()
+        .map(|l| {
+            Connection::new(
+                format!("{}.{}", l.from.0, l.from.1),
+                format!("{}.{}", l.to.0, l.to.1),
+            )
+        })
+        .collect();
+    let options = CosimOptions {
+        stop_time: 1.9,
+        outputs: recorded,
+        ..CosimOptions::default()
+    };
+    let r = cosimulate(&components, &connections, &options).expect("the passage runs");
+    (0..r.time.len())
+        .map(|k| {
+            std::iter::once(r.time[k])
+                .chain(r.columns.iter().map(|c| c[k]))
+                .map(f64::to_bits)
+                .collect()
+        })
+        .collect()
+}
+
+#[cfg(all(target_os = "linux", target_arch = "x86_64"))]
+#[test]
+fn x86_64_linux_records_a_vehicle_bridge_passage_the_other_platforms_must_repeat() {
+    std::fs::create_dir_all(fmu_dir().join("cross-platform")).unwrap();
+    let rows = passage();
+    assert_eq!(rows.len(), 1901);
+    let text: String = rows
+        .iter()
+        .map(|r| {
+            let mut l = r
+                .iter()
+                .map(|b| format!("{b:016x}"))
+                .collect::<Vec<_>>()
+                .join(" ");
+            l.push('\n');
+            l
+        })
+        .collect();
+    std::fs::write(record_path("passage"), text).unwrap();
+}
+
+#[cfg(any(windows, all(target_os = "linux", target_arch = "aarch64")))]
+#[test]
+fn this_platform_repeats_the_x86_64_linux_passage_bit_identically() {
+    let linux: Vec<Vec<u64>> = read_record("passage")
+        .lines()
+        .map(|l| {
+            l.split_whitespace()
+                .map(|w| u64::from_str_radix(w, 16).unwrap())
+                .collect()
+        })
+        .collect();
+    assert_same_bits("vehicle-bridge passage", &passage(), &linux);
 }

@@ -37,15 +37,33 @@ pub fn built(name: &str) -> PathBuf {
     path
 }
 
+/// The library loaded instead of the archive's `binaries/<platform>/` on a platform the FMI
+/// 2.0 archives have no folder for: on aarch64 Linux, the aarch64 build that fmu-build wrote to
+/// `fmu_dir()/binaries/aarch64-linux/librailvib.so` (it ships in the FMI 3.0 FMUs only).
+pub fn foreign_binary() -> Option<PathBuf> {
+    cfg!(all(target_os = "linux", target_arch = "aarch64"))
+        .then(|| built("binaries/aarch64-linux/librailvib.so"))
+}
+
+/// Opens `fmu_dir()/name` through the project's importer, with [`foreign_binary`] if any.
+pub fn open_fmu(name: &str) -> fmi_harness::Fmu {
+    let path = built(name);
+    match foreign_binary() {
+        Some(lib) => fmi_harness::Fmu::open_with_binary(&path, &lib),
+        None => fmi_harness::Fmu::open(&path),
+    }
+    .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 /// The packaged FMU, `$CARGO_TARGET_DIR/fmu/RailVehicle.fmu` (default `target/`), built by
 /// `cargo run --release -p fmu-build` (scripts/test.sh builds it before the tests).
 pub fn fmu() -> fmi_harness::Fmu {
-    fmi_harness::Fmu::open(&built("RailVehicle.fmu")).expect("the FMU opens")
+    open_fmu("RailVehicle.fmu")
 }
 
 /// The bridge FMU, `$CARGO_TARGET_DIR/fmu/RailBridge.fmu`, built with the vehicle FMU.
 pub fn bridge_fmu() -> fmi_harness::Fmu {
-    fmi_harness::Fmu::open(&built("RailBridge.fmu")).expect("the bridge FMU opens")
+    open_fmu("RailBridge.fmu")
 }
 
 /// The vehicle–bridge SSP package, `$CARGO_TARGET_DIR/fmu/VehicleBridge.ssp`.

@@ -14,9 +14,13 @@ use crate::instance::{Instance, Interface};
 use crate::model_description::ModelDescription;
 use crate::HarnessError;
 
-/// Name of the `binaries/` sub-folder for this platform (FMI 2.0 §2.3).
+/// Name of the `binaries/` sub-folder for this platform (FMI 2.0 §2.3). FMI 2.0 names no
+/// folder for 64-bit Arm Linux; there this is FMI 3.0's `aarch64-linux` (where our FMI 3.0
+/// FMUs carry that binary), and an FMI 2.0 archive is opened with [`Fmu::open_with_binary`].
 pub fn platform_folder() -> &'static str {
-    if cfg!(all(target_os = "linux", target_pointer_width = "64")) {
+    if cfg!(all(target_os = "linux", target_arch = "aarch64")) {
+        "aarch64-linux"
+    } else if cfg!(all(target_os = "linux", target_pointer_width = "64")) {
         "linux64"
     } else if cfg!(all(target_os = "linux", target_pointer_width = "32")) {
         "linux32"
@@ -127,7 +131,22 @@ impl Fmu {
             .map_err(io_err(&std::env::temp_dir()))?;
         unzip(path, temp.path())?;
         let dir = temp.path().to_path_buf();
-        Self::load(dir, Some(temp))
+        Self::load(dir, Some(temp), None)
+    }
+
+    /// Like [`Fmu::open`], but loads `library` instead of the archive's
+    /// `binaries/<platform>/` binary: for a platform the archive has no folder for (an FMI 2.0
+    /// FMU on aarch64 Linux, whose binary ships in the FMI 3.0 FMU only), with the same
+    /// library built for it. The archive's `resources/` is still the resource location.
+    pub fn open_with_binary(path: &Path, library: &Path) -> Result<Fmu, HarnessError> {
+        let library = std::path::absolute(library).map_err(io_err(library))?;
+        let temp = tempfile::Builder::new()
+            .prefix("fmi-harness-")
+            .tempdir()
+            .map_err(io_err(&std::env::temp_dir()))?;
+        unzip(path, temp.path())?;
+        let dir = temp.path().to_path_buf();
+        Self::load(dir, Some(temp), Some(library))
     }
 
     /// Opens an already unpacked FMU directory (containing
@@ -135,10 +154,14 @@ impl Fmu {
     /// directory is not modified or deleted.
     pub fn open_unpacked(dir: &Path) -> Result<Fmu, HarnessError> {
         let dir = std::path::absolute(dir).map_err(io_err(dir))?;
-        Self::load(dir, None)
+        Self::load(dir, None, None)
     }
 
-    fn load(dir: PathBuf, temp: Option<tempfile::TempDir>) -> Result<Fmu, HarnessError> {
+    fn load(
+        dir: PathBuf,
+        temp: Option<tempfile::TempDir>,
+        library: Option<PathBuf>,
+    ) -> Result<Fmu, HarnessError> {
         let md_path = dir.join("modelDescription.xml");
         let xml = fs::read_to_string(&md_path).map_err(io_err(&md_path))?;
         let model_description = ModelDescription::parse(&xml)?;
@@ -149,10 +172,11 @@ impl Fmu {
                 "invalid modelIdentifier {id:?}"
             )));
         }
-        let library_path = dir
-            .join("binaries")
-            .join(platform_folder())
-            .join(format!("{id}.{}", shared_library_extension()));
+        let library_path = library.unwrap_or_else(|| {
+            dir.join("binaries")
+                .join(platform_folder())
+                .join(format!("{id}.{}", shared_library_extension()))
+        });
         let library = open_library(&library_path)?;
         // SAFETY: the library is an FMI 2.0 binary (that is what the FMU
         // claims, and we check the types platform right below before any

@@ -19,6 +19,12 @@ fn fmu(name: &str) -> Fmu {
         "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
         p.display()
     );
+    if cfg!(all(target_os = "linux", target_arch = "aarch64")) {
+        // FMI 2.0 names no aarch64 folder: the aarch64 library fmu-build wrote beside the FMUs
+        // (it ships in the FMI 3.0 FMUs only).
+        let lib = target.join("fmu/binaries/aarch64-linux/librailvib.so");
+        return Fmu::open_with_binary(&p, &lib).expect("the FMU opens with the aarch64 library");
+    }
     Fmu::open(&p).expect("the FMU opens")
 }
 
