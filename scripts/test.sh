@@ -2,23 +2,28 @@
 # The README's test command: sets up what it needs on a fresh machine, then runs every test.
 #   bash scripts/test.sh
 # Steps: formatting, lints and docs; the FMUs for every platform (linux64 at the glibc 2.17
-# baseline with zig, win64 cross-compiled with mingw-w64); the Rust test suite on Linux (unit,
+# baseline with zig, win64 cross-compiled with mingw-w64, and the aarch64-linux library at the
+# same baseline with zig, for the FMI 3.0 FMUs); the Rust test suite on Linux (unit,
 # integration, the project's own FMI importer, the `fmi` crate as a second importer); the
-# importer and the FMU suites again as Windows programs under Wine against the win64 DLLs; the
-# external validation with fmpy in a Python venv.
+# library's tests and the FMU tests again as aarch64 programs under qemu-user against the
+# aarch64 library (its rides compared bit for bit with the x86_64 binary's); the importer and
+# the FMU suites again as Windows programs under Wine against the win64 DLLs; the external
+# validation with fmpy in a Python venv.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 step() { printf '\n==> %s\n' "$*"; }
 SECONDS=0
 
-step "toolchain components (rustfmt, clippy, the x86_64-pc-windows-gnu standard library)"
+step "toolchain components (rustfmt, clippy, the x86_64-pc-windows-gnu and aarch64-unknown-linux-gnu standard libraries)"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
-rustup target add x86_64-pc-windows-gnu >/dev/null
+rustup target add x86_64-pc-windows-gnu aarch64-unknown-linux-gnu >/dev/null
 
 # System packages: libclang for the second importer (the `fmi` crate generates its bindings
 # with bindgen); libatomic for libcosimpy, the second SSP master of tests/python; mingw-w64 to
-# cross-compile the win64 DLL and the Windows test programs; Wine to run them.
+# cross-compile the win64 DLL and the Windows test programs; Wine to run them; Debian's aarch64
+# cross gcc and glibc (/usr/aarch64-linux-gnu) to link the aarch64 test programs, qemu-user to
+# run them (.cargo/config.toml).
 missing=()
 ldconfig=$(command -v ldconfig || echo /sbin/ldconfig)
 "$ldconfig" -p 2>/dev/null | grep -q 'libclang[-.0-9]*\.so' || missing+=(libclang-dev)
@@ -28,6 +33,9 @@ python3 -c 'import ensurepip' 2>/dev/null || missing+=(python3-venv)
 command -v x86_64-w64-mingw32-gcc >/dev/null || missing+=(gcc-mingw-w64-x86-64)
 command -v wine64 >/dev/null || [ -x /usr/lib/wine/wine64 ] || missing+=(wine64)
 command -v wine >/dev/null || missing+=(wine)
+command -v qemu-aarch64 >/dev/null || missing+=(qemu-user)
+command -v aarch64-linux-gnu-gcc >/dev/null || missing+=(gcc-aarch64-linux-gnu)
+[ -e /usr/aarch64-linux-gnu/lib/libc.so ] || missing+=(libc6-dev-arm64-cross)
 if [ ${#missing[@]} -gt 0 ]; then
   step "installing ${missing[*]}"
   sudo_if_needed=()
@@ -67,11 +75,31 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 step "modelDescription.xml files are what the variable tables generate"
 cargo run --release -q -p fmu-build -- --check
 
-step "build the FMUs for linux64 (glibc 2.17) and win64 (target/fmu/*.fmu, the SSP)"
+step "build the FMUs for linux64 (glibc 2.17) and win64 (target/fmu/*.fmu, the SSP), and the aarch64-linux library (target/fmu/binaries/aarch64-linux)"
 cargo run --release -q -p fmu-build -- --all-platforms
 
 step "cargo test (workspace, Linux, against binaries/linux64)"
 cargo test --workspace --release
+
+step "cargo test as aarch64 programs under qemu (the library's tests; the FMU tests against target/fmu/binaries/aarch64-linux)"
+# Cross-compiled for aarch64-unknown-linux-gnu; .cargo/config.toml runs each program under
+# qemu-aarch64. The library's unit tests (every fmi2 C function in-process, the models, the
+# step kernel against its fused reference) and the integration tests that load the aarch64
+# library through the importer (tests/common: FMI 2.0 names no aarch64 folder, so the 2.0
+# archive's files with that library): harmonic response against the FRF and bad input
+# (fmu_end_to_end), the bridge FMU (bridge_fmu), and cross_platform_state, which repeats the
+# rides and the vehicle–bridge passage the x86_64 suite just recorded and requires the same
+# bits; the importer's own tests (the variadic logger callback, Model Exchange through dlopen).
+# Left to x86_64, where they take seconds and here minutes each: four statistical tests of the
+# library's analyses (a long profile's spectrum, the comfort P95 model, the generator's ride
+# against the frequency domain, the parallel FRF sweep), whose arithmetic the bitwise
+# comparison covers; and the tests that start the `railvib` program (no binfmt for qemu here).
+cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib \
+  --test cross_platform_state --test fmu_end_to_end --test bridge_fmu -- \
+  --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
+  --skip generator_ride_matches_the_frequency_domain_rms \
+  --skip sweep_equals_pointwise_and_parallel_equals_serial
+cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness
 
 step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
 # Every test of the library, the CLI and the importer, cross-compiled for x86_64-pc-windows-gnu;
