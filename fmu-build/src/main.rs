@@ -17,7 +17,7 @@
 //!
 //!    The FMI 3.0 editions (same library, which exports the `fmi3*` functions too) go to
 //!    `target/fmu/fmi3/<modelIdentifier>.fmu`, with `binaries/<platform tuple>/`
-//!    (`x86_64-linux`, `x86_64-windows`) and the modelDescription.xml checked in under
+//!    (`x86_64-linux`, `x86_64-windows`, `aarch64-linux`) and the modelDescription.xml checked in under
 //!    `modelDescription/fmi3/<modelIdentifier>/`;
 //! 5. packs both FMI 2.0 FMUs with the vehicle–bridge system structure into
 //!    `target/fmu/VehicleBridge.ssp` ([`ssp`]).
@@ -90,16 +90,6 @@ fn resources_readme(id: &str) -> String {
          documentation/index.html). This folder exists because importers pass its location to \
          fmi2Instantiate / fmi3Instantiate….\n"
     )
-}
-
-/// The FMI 3.0 platform tuple of an FMI 2.0 platform folder.
-fn fmi3_platform(fmi2_folder: &str) -> &'static str {
-    match fmi2_folder {
-        "linux64" => "x86_64-linux",
-        "win64" => "x86_64-windows",
-        "darwin64" => "x86_64-darwin",
-        _ => "unknown",
-    }
 }
 
 fn workspace_root() -> PathBuf {
@@ -184,8 +174,8 @@ fn zip_fmu(fmu: &Path, entries: &[(String, Vec<u8>, u32)]) -> zip::result::ZipRe
 const USAGE: &str = "usage: cargo run -p fmu-build --release [-- --check | --all-platforms]
   (none)           build the FMUs with every platform this machine can build, and say which
                    were left out and how to add them
-  --all-platforms  the same, but fail unless linux64 (at the glibc 2.17 baseline) and win64
-                   are both built (CI)
+  --all-platforms  the same, but fail unless linux64 (at the glibc 2.17 baseline), win64 and,
+                   on an x86_64 Linux host, aarch64-linux are all built (CI)
   --check          only verify that the checked-in modelDescription.xml files are current";
 
 fn main() -> ExitCode {
@@ -211,7 +201,7 @@ fn main() -> ExitCode {
         Err(e) => return fail(e),
     };
     for b in &builds.built {
-        println!("fmu-build: binaries/{}: {}", b.folder, b.note);
+        println!("fmu-build: {}: {}", b.fmi3_platform, b.note);
     }
     for l in &builds.left_out {
         println!("fmu-build: left out {}: {}", l.folder, l.why);
@@ -246,12 +236,15 @@ fn main() -> ExitCode {
             ("documentation/index.html".into(), f.doc.into_bytes(), 0o644),
         ];
         // The same library under each model's name: fmi2Instantiate picks the model by GUID,
-        // fmi3Instantiate… by the instantiation token.
+        // fmi3Instantiate… by the instantiation token. FMI 2.0 names no folder for some
+        // platforms (aarch64-linux): those binaries go into the FMI 3.0 archives only.
         for b in &builds.built {
             let folder = if f.fmi == 3 {
-                fmi3_platform(b.folder)
+                b.fmi3_platform
+            } else if let Some(folder) = b.fmi2_folder {
+                folder
             } else {
-                b.folder
+                continue;
             };
             entries.push((
                 format!("binaries/{folder}/{id}.{}", b.extension),
