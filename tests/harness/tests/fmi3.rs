@@ -30,6 +30,12 @@ fn fmu_at(edition: &str, name: &str) -> Fmu {
         "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
         p.display()
     );
+    if edition.is_empty() && cfg!(all(target_os = "linux", target_arch = "aarch64")) {
+        // FMI 2.0 names no aarch64 folder: the 2.0 archive with the aarch64 library that
+        // fmu-build wrote beside the FMUs (the one the 3.0 archives carry).
+        let lib = target.join("fmu/binaries/aarch64-linux/librailvib.so");
+        return Fmu::open_with_binary(&p, &lib).expect("the FMU opens with the aarch64 library");
+    }
     Fmu::open(&p).expect("the FMU opens")
 }
 
