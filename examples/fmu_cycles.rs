@@ -24,6 +24,10 @@
 //!   state taken, serialized, deserialized and restored, a NaN state refused and recovered by
 //!   restoring, terminate, free.
 //!
+//! * FMI 3.0, when `fmi3/RailVehicle.fmu` and `fmi3/RailBridge.fmu` lie beside the 2.0
+//!   FMUs: a CS or ME life cycle of each through the fmi3 functions (enumeration and Int32
+//!   parameters, steps or derivative evaluations, every output read, terminate, free).
+//!
 //! A RailVehicle step may return fmi2Warning (a wheel lost contact; counted and printed).
 //! The outputs read are the Real ones (RailVehicle's `contact_lost[j]` are Boolean). Prints a
 //! checksum of the outputs of each model and exits non-zero on any unexpected status.
@@ -114,6 +118,66 @@ impl BridgeVrs {
     }
 }
 
+/// One life cycle of an FMI 3.0 edition through the fmi3 functions, Co-Simulation (even `k`)
+/// or Model Exchange (odd `k`): instantiate, set the Integer parameters (an enumeration by
+/// Int64, an Int32), initialise, a few steps (CS) or RK-free evaluations (ME: set time and
+/// states, derivatives, event indicators) with every Real output read, terminate, free.
+fn fmi3_cycle(
+    fmu: &Fmu,
+    k: usize,
+    ints: &[(&str, i32)],
+) -> Result<f64, Box<dyn std::error::Error>> {
+    use fmi_harness::Interface;
+    let me = k % 2 == 1;
+    let interface = if me {
+        Interface::ModelExchange
+    } else {
+        Interface::CoSimulation
+    };
+    let md = fmu.model_description();
+    let sref = |name: &str| md.variable(name).map(|v| v.scalar_ref());
+    let inst = fmu.instantiate_any(&format!("fmi3-{k}"), interface, k % 4 == 1, false)?;
+    for &(name, value) in ints {
+        let r = sref(name).ok_or_else(|| format!("no {name}"))?;
+        inst.write_integer(&[r], &[value])?;
+    }
+    inst.enter_initialization(Some(1e-6), 0.0, Some(1.0))?;
+    inst.exit_initialization()?;
+    let outputs: Vec<u32> = md
+        .outputs()
+        .filter(|v| v.real().is_some())
+        .map(|v| v.scalar_ref())
+        .collect();
+    let mut y = vec![0.0; outputs.len()];
+    let mut sum = 0.0;
+    if me {
+        inst.discrete_states()?;
+        inst.continuous_time_mode()?;
+        let n = md.state_indices()?.len();
+        let mut x = vec![0.0; n];
+        let mut dx = vec![0.0; n];
+        inst.read_states(&mut x)?;
+        for i in 0..3 {
+            inst.set_time_to(1e-3 * i as f64)?;
+            inst.write_states(&x)?;
+            inst.read_derivatives(&mut dx)?;
+            for (x, d) in x.iter_mut().zip(&dx) {
+                *x += 1e-4 * d;
+            }
+            inst.read_real(&outputs, &mut y)?;
+            sum += y.iter().sum::<f64>() + dx.iter().sum::<f64>();
+        }
+    } else {
+        for i in 0..5 {
+            inst.step(1e-3 * i as f64, 1e-3)?;
+            inst.read_real(&outputs, &mut y)?;
+            sum += y.iter().sum::<f64>();
+        }
+    }
+    inst.finish()?;
+    Ok(sum)
+}
+
 /// One Model-Exchange life cycle of an FMU (either model), with the Real inputs (value
 /// reference, value) set before initialisation; returns the sum of its outputs and
 /// derivatives.
@@ -195,6 +259,15 @@ fn run(
 ) -> Result<(f64, f64), Box<dyn std::error::Error>> {
     let fmu = Fmu::open(path)?;
     let bridge_fmu = Fmu::open(bridge_path)?;
+    // The FMI 3.0 editions beside them (`fmi3/`), when they are there.
+    let dir3 = path.parent().unwrap_or(Path::new(".")).join("fmi3");
+    let fmi3 = match (
+        Fmu::open(&dir3.join("RailVehicle.fmu")),
+        Fmu::open(&dir3.join("RailBridge.fmu")),
+    ) {
+        (Ok(v), Ok(b)) => Some((v, b)),
+        _ => None,
+    };
     let b = BridgeVrs::of(&bridge_fmu)?;
     let mut bridge_sum = 0.0;
     let mut warnings = 0;
@@ -355,9 +428,16 @@ fn run(
             .flat_map(|j| [(b.force[j], 1e5), (b.x_load[j], 3.0 + 2.5 * j as f64)])
             .collect();
         bridge_sum += me_cycle(&bridge_fmu, k, &loads)?;
+        if let Some((v3, b3)) = &fmi3 {
+            sum += fmi3_cycle(v3, k, &[("track_model", 1 + (k % 4) as i32)])?;
+            bridge_sum += fmi3_cycle(b3, k, &[("n_modes", 1 + (k % 10) as i32)])?;
+        }
     }
     if fmu.live_instances() != 0 || bridge_fmu.live_instances() != 0 {
         return Err("instances left alive".into());
+    }
+    if fmi3.is_some_and(|(v3, b3)| v3.live_instances() + b3.live_instances() != 0) {
+        return Err("FMI 3.0 instances left alive".into());
     }
     println!("RailVehicle steps with fmi2Warning (contact loss): {warnings}");
     Ok((sum, bridge_sum))

@@ -56,15 +56,23 @@ pub extern "C" fn fmi3GetVersion() -> *const c_char {
     fmi3Version.as_ptr()
 }
 
-/// The model views, one per model of the library (built once per process).
-fn view_of_token(token: &[u8]) -> Option<(&'static View, &'static str)> {
+/// The FMI 3.0 view and the FMI 2.0 GUID of the model whose instantiation token this is. The
+/// view is built for each instance and freed with it: the library keeps no allocation of its
+/// own alive between instances (so a loaded and unloaded FMU leaves nothing behind).
+fn view_of_token(token: &[u8]) -> Option<(View, &'static str)> {
     use crate::fmi2::{bridge, vehicle};
-    let v = super::vehicle_view();
-    let b = super::bridge_view();
-    if token == v.extras.instantiation_token.as_bytes() {
+    if token == vehicle::variables::FMI3_TOKEN.as_bytes() {
+        let v = View::new(
+            &vehicle::variables::variables(),
+            vehicle::variables::fmi3_extras(),
+        );
         Some((v, vehicle::GUID))
-    } else if token == b.extras.instantiation_token.as_bytes() {
-        Some((b, bridge::GUID))
+    } else if token == bridge::variables::FMI3_TOKEN.as_bytes() {
+        let v = View::new(
+            &bridge::variables::variables(),
+            bridge::variables::fmi3_extras(),
+        );
+        Some((v, bridge::GUID))
     } else {
         None
     }
@@ -109,9 +117,11 @@ unsafe fn instantiate(
     };
     let Some((view, guid)) = token.and_then(|t| view_of_token(t.to_bytes())) else {
         let given = token.map_or("NULL".into(), |t| t.to_string_lossy().into_owned());
-        let known = [super::vehicle_view(), super::bridge_view()]
-            .map(|v| v.extras.instantiation_token)
-            .join(", ");
+        let known = [
+            crate::fmi2::vehicle::variables::FMI3_TOKEN,
+            crate::fmi2::bridge::variables::FMI3_TOKEN,
+        ]
+        .join(", ");
         early_log(
             env,
             logger,
@@ -149,7 +159,7 @@ unsafe fn instantiate(
             interface.name()
         ),
     );
-    Box::into_raw(Box::new(Instance3::new(model, view))) as fmi3Instance
+    Box::into_raw(Box::new(Instance3::new(model, Box::new(view)))) as fmi3Instance
 }
 
 /// `fmi3InstantiateModelExchange`.

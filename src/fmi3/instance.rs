@@ -36,7 +36,7 @@ pub struct Instance3 {
     /// The model's instance.
     pub model: Model,
     /// The model's FMI 3.0 variables.
-    pub view: &'static View,
+    pub view: Box<View>,
     /// Expanded value references (the table's), reused.
     vrs: Vec<u32>,
     /// A second list (the knowns of a derivative), reused.
@@ -69,15 +69,15 @@ impl crate::fmi2::functions::Handle for Instance3 {
 
 impl Instance3 {
     /// An FMI 3.0 instance of `model`.
-    pub fn new(model: Model, view: &'static View) -> Self {
+    pub fn new(model: Model, view: Box<View>) -> Self {
         Instance3 {
             tag: INSTANCE3_TAG,
             model,
-            view,
             vrs: Vec::with_capacity(view.total_values),
             vrs2: Vec::with_capacity(view.total_values),
             ints: Vec::with_capacity(view.total_values),
             column: Vec::with_capacity(view.total_values),
+            view,
         }
     }
 
@@ -88,13 +88,13 @@ impl Instance3 {
 
     /// The variable with value reference `vr` of one of the types `want`, or a failure that
     /// says what the value reference is instead.
-    fn lookup(
-        view: &'static View,
+    fn lookup<'v>(
+        view: &'v View,
         inst: &mut dyn Slave,
         f: &str,
         vr: u32,
         want: &[Ty3],
-    ) -> Result<&'static Var3, Failure> {
+    ) -> Result<&'v Var3, Failure> {
         match view.get(vr) {
             Some(v) if want.contains(&v.ty) => Ok(v),
             Some(v) => {
@@ -136,7 +136,7 @@ impl Instance3 {
     /// the check that they have `n_values` values.
     #[allow(clippy::too_many_arguments)] // the call's parts, each checked here once
     fn expand(
-        view: &'static View,
+        view: &View,
         inst: &mut dyn Slave,
         f: &str,
         vrs: &[u32],
@@ -182,12 +182,21 @@ impl Instance3 {
         n_values: usize,
     ) -> Result<(), Failure> {
         let inst = self.model.slave();
-        Self::expand(self.view, inst, f, vrs, want, time, n_values, &mut self.vrs)
+        Self::expand(
+            &self.view,
+            inst,
+            f,
+            vrs,
+            want,
+            time,
+            n_values,
+            &mut self.vrs,
+        )
     }
 
     /// `fmi3GetFloat64`.
     pub fn get_float64(&mut self, vrs: &[u32], values: &mut [f64]) -> Res {
-        let view = self.view;
+        let view = &*self.view;
         let inst = self.model.slave();
         let f = "fmi3GetFloat64";
         Self::expand(
@@ -262,7 +271,7 @@ impl Instance3 {
     pub fn get_int64(&mut self, vrs: &[u32], values: &mut [i64]) -> Res {
         let f = "fmi3GetInt64";
         self.expand_own(f, vrs, &ENUMERATIONS, Time::Refused, values.len())?;
-        let (view, inst) = (self.view, self.model.slave());
+        let (view, inst) = (&*self.view, self.model.slave());
         let mut status = fmi2Status::fmi2OK;
         let mut at = 0;
         for &vr in vrs {
@@ -302,7 +311,7 @@ impl Instance3 {
     pub fn set_int64(&mut self, vrs: &[u32], values: &[i64]) -> Res {
         let f = "fmi3SetInt64";
         self.expand_own(f, vrs, &ENUMERATIONS, Time::Refused, values.len())?;
-        let (view, inst) = (self.view, self.model.slave());
+        let (view, inst) = (&*self.view, self.model.slave());
         let mut status = fmi2Status::fmi2OK;
         let mut at = 0;
         for &vr in vrs {
@@ -405,7 +414,7 @@ impl Instance3 {
         let Some(&vr) = vrs.first() else {
             return Ok(fmi2Status::fmi2OK);
         };
-        let view = self.view;
+        let view = &*self.view;
         let inst = self.model.slave();
         // Every type is "wrong": the message says which one the variable has.
         Self::lookup(view, inst, f, vr, &[])?;
@@ -414,7 +423,7 @@ impl Instance3 {
 
     /// `fmi3GetOutputDerivatives`: an array's order applies to each of its elements.
     pub fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
-        let view = self.view;
+        let view = &*self.view;
         let inst = self.model.slave();
         let f = "fmi3GetOutputDerivatives";
         Self::expand(
@@ -446,7 +455,7 @@ impl Instance3 {
         n_sensitivity: usize,
         seed_of_unknowns: bool,
     ) -> Result<(), Failure> {
-        let view = self.view;
+        let view = &*self.view;
         let inst = self.model.slave();
         let float = [Ty3::Float64];
         let (n_unknown, n_known) = if seed_of_unknowns {

@@ -319,12 +319,15 @@ pub fn variables() -> Vec<Variable> {
     v
 }
 
+/// The FMI 3.0 edition's `instantiationToken` (checked by `fmi3Instantiate…`).
+pub const FMI3_TOKEN: &str = "{49ffd3f6-bbde-43cc-943c-78d7b4e734e5}";
+
 /// What RailBridge's FMI 3.0 edition declares beyond this table
 /// ([`crate::fmi3::variables::View`]): its instantiation token and the descriptions of the
 /// arrays (`force[1]` … are the array `force` there). It has no coded parameters.
 pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
     crate::fmi3::variables::Extras {
-        instantiation_token: "{49ffd3f6-bbde-43cc-943c-78d7b4e734e5}",
+        instantiation_token: FMI3_TOKEN,
         arrays: vec![
             (
                 "force",

@@ -703,6 +703,9 @@ pub fn find(table: &[Variable], vr: u32) -> Option<&Variable> {
     crate::fmi2::variable::find(table, vr)
 }
 
+/// The FMI 3.0 edition's `instantiationToken` (checked by `fmi3Instantiate…`).
+pub const FMI3_TOKEN: &str = "{4df21a15-0b93-45c7-9ebf-e633ba57a4a7}";
+
 /// What RailVehicle's FMI 3.0 edition declares beyond this table
 /// ([`crate::fmi3::variables::View`]): its instantiation token, the descriptions of the
 /// arrays (`eta[1]` … `eta[4]` are the array `eta` there) and the enumeration types of the
@@ -720,7 +723,7 @@ pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
             .collect()
     };
     Extras {
-        instantiation_token: "{4df21a15-0b93-45c7-9ebf-e633ba57a4a7}",
+        instantiation_token: FMI3_TOKEN,
         arrays: vec![
             (
                 "eta",
