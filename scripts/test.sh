@@ -87,15 +87,17 @@ step "cargo test as aarch64 programs under qemu (the library's tests; the FMU te
 # step kernel against its fused reference) and the integration tests that load the aarch64
 # library through the importer (tests/common: FMI 2.0 names no aarch64 folder, so the 2.0
 # archive's files with that library): harmonic response against the FRF and bad input
-# (fmu_end_to_end), the bridge FMU (bridge_fmu), and cross_platform_state, which repeats the
-# rides and the vehicle–bridge passage the x86_64 suite just recorded and requires the same
-# bits; the importer's own tests (the variadic logger callback, Model Exchange through dlopen).
-# Left to x86_64, where they take seconds and here minutes each: four statistical tests of the
-# library's analyses (a long profile's spectrum, the comfort P95 model, the generator's ride
-# against the frequency domain, the parallel FRF sweep), whose arithmetic the bitwise
-# comparison covers; and the tests that start the `railvib` program (no binfmt for qemu here).
+# (fmu_end_to_end), the bridge FMU (bridge_fmu), instances on several threads (fmu_threads),
+# and cross_platform_state, which repeats the rides and the vehicle–bridge passage the x86_64
+# suite just recorded and requires the same bits; the importer's own tests (the variadic logger
+# callback, Model Exchange through dlopen). Left to x86_64, where they take seconds and here
+# minutes each: four statistical tests of the library's analyses (a long profile's spectrum,
+# the comfort P95 model, the generator's ride against the frequency domain, the parallel FRF
+# sweep), whose arithmetic the bitwise comparison covers, and the co-simulation master's error
+# and order studies (tests/cosim.rs, 90 s here; one such passage is compared bit for bit); and the
+# tests that start the `railvib` program (no binfmt registration for qemu here).
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib \
-  --test cross_platform_state --test fmu_end_to_end --test bridge_fmu -- \
+  --test cross_platform_state --test fmu_end_to_end --test bridge_fmu --test fmu_threads -- \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
   --skip generator_ride_matches_the_frequency_domain_rms \
   --skip sweep_equals_pointwise_and_parallel_equals_serial
