@@ -75,7 +75,7 @@ RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 step "modelDescription.xml files are what the variable tables generate"
 cargo run --release -q -p fmu-build -- --check
 
-step "build the FMUs for linux64 (glibc 2.17) and win64 (target/fmu/*.fmu, the SSP), and the aarch64-linux library (target/fmu/binaries/aarch64-linux)"
+step "build the FMUs (2.0: linux64 at glibc 2.17, win64; the 3.0 editions in target/fmu/fmi3 also aarch64-linux) and the SSP"
 cargo run --release -q -p fmu-build -- --all-platforms
 
 step "cargo test (workspace, Linux, against binaries/linux64)"
@@ -83,19 +83,21 @@ cargo test --workspace --release
 
 step "cargo test as aarch64 programs under qemu (the library's tests; the FMU tests against target/fmu/binaries/aarch64-linux)"
 # Cross-compiled for aarch64-unknown-linux-gnu; .cargo/config.toml runs each program under
-# qemu-aarch64. The library's unit tests (every fmi2 C function in-process, the models, the
-# step kernel against its fused reference) and the integration tests that load the aarch64
+# qemu-aarch64. The library's unit tests (every fmi2 and fmi3 C function in-process, the models,
+# the step kernel against its fused reference) and the integration tests that load the aarch64
 # library through the importer (tests/common: FMI 2.0 names no aarch64 folder, so the 2.0
 # archive's files with that library): harmonic response against the FRF and bad input
-# (fmu_end_to_end), the bridge FMU (bridge_fmu), instances on several threads (fmu_threads),
-# and cross_platform_state, which repeats the rides and the vehicle–bridge passage the x86_64
-# suite just recorded and requires the same bits; the importer's own tests (the variadic logger
-# callback, Model Exchange through dlopen). Left to x86_64, where they take seconds and here
-# minutes each: four statistical tests of the library's analyses (a long profile's spectrum,
-# the comfort P95 model, the generator's ride against the frequency domain, the parallel FRF
-# sweep), whose arithmetic the bitwise comparison covers, and the co-simulation master's error
-# and order studies (tests/cosim.rs, 90 s here; one such passage is compared bit for bit); and the
-# tests that start the `railvib` program (no binfmt registration for qemu here).
+# (fmu_end_to_end), the bridge FMU (bridge_fmu), instances on several threads (fmu_threads), and
+# cross_platform_state, which repeats the rides and the vehicle–bridge passage the x86_64 suite
+# just recorded and requires the same bits; the importer's own tests (the variadic logger
+# callback, Model Exchange through dlopen, and tests/harness/tests/fmi3.rs: the FMI 3.0
+# editions, loaded from their own binaries/aarch64-linux, against 2.0 bit for bit). Left to
+# x86_64, where they take seconds and here minutes each: four statistical tests of the library's
+# analyses (a long profile's spectrum, the comfort P95 model, the generator's ride against the
+# frequency domain, the parallel FRF sweep), whose arithmetic the bitwise comparison covers, and
+# the co-simulation master's error and order studies (tests/cosim.rs, 90 s here; one such
+# passage is compared bit for bit); and the tests that start the `railvib` program (no binfmt
+# registration for qemu here).
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib \
   --test cross_platform_state --test fmu_end_to_end --test bridge_fmu --test fmu_threads -- \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \

@@ -1,9 +1,9 @@
 //! The packaged FMUs carry binaries that load where we promise: linux64 needing at most
 //! GLIBC_2.17, win64 importing Windows system DLLs only and exporting every fmi2 function; and
-//! the aarch64-linux library (FMI 3.0 only, so in no archive here) is an aarch64 ELF object at
-//! the same baseline. Read from the archives `fmu-build` wrote and from the libraries it wrote
-//! beside them (`target/fmu/binaries/<FMI 3.0 platform>/`; scripts/test.sh builds them first,
-//! with `--all-platforms`), so what is checked is what ships.
+//! the aarch64-linux library (in the FMI 3.0 editions only) is an aarch64 ELF object at the
+//! same baseline exporting what the x86_64 one does. Read from the archives `fmu-build` wrote
+//! and from the libraries it wrote beside them (`target/fmu/binaries/<FMI 3.0 platform>/`;
+//! scripts/test.sh builds them first, with `--all-platforms`), so what is checked is what ships.
 
 use fmu_build::inspect::{self, LinuxArch, FMI2_FUNCTIONS};
 use std::io::Read;
@@ -106,8 +106,10 @@ fn the_aarch64_library_needs_at_most_glibc_2_17_and_exports_every_fmi2_function(
         FMI2_FUNCTIONS.len(),
         "{exports:?}"
     );
-    // An x86_64 library is refused as aarch64, and the other way round.
+    // The same C interface as the x86_64 build (fmi2* and fmi3*).
     let x86 = exposed("x86_64-linux", "librailvib.so");
+    assert_eq!(exports, inspect::elf_exports(&x86).unwrap());
+    // An x86_64 library is refused as aarch64, and the other way round.
     let err = inspect::check_linux(&x86, LinuxArch::Aarch64).unwrap_err();
     assert!(err.contains("machine"), "{err}");
     let err = inspect::check_linux(&so, LinuxArch::X86_64).unwrap_err();
@@ -128,6 +130,24 @@ fn the_fmi2_archives_carry_linux64_and_win64_only() {
         folders.dedup();
         // FMI 2.0 names no folder for aarch64 (fmpy would look in linux64 there).
         assert_eq!(folders, ["linux64", "win64"], "{id}.fmu");
+    }
+}
+
+#[test]
+fn the_fmi3_archives_carry_the_three_libraries_under_their_platform_tuples() {
+    for id in MODELS {
+        let fmu = fmu_dir().join(format!("fmi3/{id}.fmu"));
+        for (platform, ext, file) in [
+            ("x86_64-linux", "so", "librailvib.so"),
+            ("x86_64-windows", "dll", "railvib.dll"),
+            ("aarch64-linux", "so", "librailvib.so"),
+        ] {
+            let packaged = entry(&fmu, &format!("binaries/{platform}/{id}.{ext}"));
+            assert!(
+                packaged == exposed(platform, file),
+                "fmi3/{id}.fmu: binaries/{platform} is not the library fmu-build built"
+            );
+        }
     }
 }
 
