@@ -739,7 +739,7 @@ pub(crate) unsafe fn serialize_fmu_state(
         ));
     }
     // SAFETY: the importer passes `size` writable bytes (NULL refused).
-    let Some(out) = (unsafe { slice_mut(serializedState as *mut u8, size) }) else {
+    let Some(out) = (unsafe { slice_mut(serializedState.cast::<u8>(), size) }) else {
         return null_argument(inst, Func::SerializeFMUstate, "serializedState");
     };
     let mut blob = Vec::new();
@@ -782,7 +782,7 @@ pub(crate) unsafe fn deserialize_fmu_state(
         return null_argument(inst, Func::DeSerializeFMUstate, "FMUstate");
     }
     // SAFETY: the importer passes `size` readable bytes (NULL refused).
-    let Some(bytes) = (unsafe { slice(serializedState as *const u8, size) }) else {
+    let Some(bytes) = (unsafe { slice(serializedState.cast::<u8>(), size) }) else {
         return null_argument(inst, Func::DeSerializeFMUstate, "serializedState");
     };
     let parsed = match inst.deserialize_state(bytes) {
