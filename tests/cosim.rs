@@ -408,7 +408,7 @@ fn b_c_passage_matches_the_monolithic_reference_with_the_schemes_order() {
         );
         assert_eq!(r.warnings, 0);
     }
-    // Stability limits at 1 ms, asserted so that the README's statements stay true:
+    // Stability limits at 1 ms, asserted so that docs/coupling.md's statements stay true:
     // Jacobi with linear extrapolation is unstable (the 215 Hz wheelset-on-contact mode),
     let r = get(Jacobi, Linear, 1e-3);
     assert!(

@@ -32,7 +32,7 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
 /// deflection, carbody acceleration, deck acceleration, wheel loads, and the summary's peak
 /// deck acceleration and minimum wheel load. The reference runs RK4 at 10 µs (100 substeps per
 /// ms), whose own error is below 1e-8 of these peaks (halving its step changes them by less
-/// than that: README numbers in the report).
+/// than that: docs/coupling.md's numbers in the report).
 #[test]
 fn me_passage_matches_the_monolithic_reference() {
     let (vf, bf) = fmus();

@@ -14,7 +14,7 @@
 //!   with aarch64). Required by `--all-platforms` on an x86_64 Linux host, where the test suite
 //!   runs it under qemu (scripts/test.sh).
 //! * darwin64: on a macOS host, the host build. Nothing here can build or test it for macOS from
-//!   Linux, so a Linux build leaves it out (README, "Platforms").
+//!   Linux, so a Linux build leaves it out (docs/fmu.md, "Building for a Mac").
 //!
 //! Each built library is also written to `<target>/fmu/binaries/<FMI 3.0 platform>/` under its
 //! cargo name (`librailvib.so`, `railvib.dll`; [`expose`]), a stable path for the tests that
@@ -355,8 +355,7 @@ pub fn build_all(cargo: &str, root: &Path, target_dir: &Path) -> Result<Builds, 
     } else {
         left_out.push(LeftOut {
             folder: "darwin64",
-            why: "needs a Mac (no macOS SDK here): run fmu-build there (README, \"Platforms\")"
-                .into(),
+            why: "needs a Mac (no macOS SDK here): run fmu-build there (docs/fmu.md)".into(),
             required: false,
         });
     }

@@ -256,7 +256,7 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
          acc_centre against the monolithic reference; Jacobi with linear extrapolation needs \
          h <= 0.5 ms (0.41 % / 0.68 %). Held inputs (what the masters of fmpy, libcosim and \
          ecos do) need h = 0.1 ms (9.8 % / 18 %) down to 12.5 us (1 % / 1.9 %); the \
-         DefaultExperiment is a whole number of 0.1 ms steps (railvib cosim, README). -->"
+         DefaultExperiment is a whole number of 0.1 ms steps (railvib cosim, docs/coupling.md). -->"
     );
     let _ = writeln!(
         o,

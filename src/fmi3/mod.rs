@@ -15,8 +15,8 @@
 //!
 //! Co-Simulation in 3.0 has no `fmi2SetRealInputDerivatives` (the standard replaced it by
 //! intermediate update, which this FMU does not need): the inputs set at a communication point
-//! are held over the step, and the step is exact for that input. The README says what that
-//! costs at 1 ms against the 2.0 edition with input derivatives.
+//! are held over the step, and the step is exact for that input. docs/fmu.md (FMI 3.0) says what
+//! that costs at 1 ms against the 2.0 edition with input derivatives.
 
 pub mod functions;
 pub mod instance;

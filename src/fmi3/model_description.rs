@@ -6,7 +6,7 @@
 //! the enumeration types; value references instead of indices in `<ModelStructure>` and in
 //! `derivative`; the event indicators are variables (`<EventIndicator>`); the capability flags
 //! say that Co-Simulation has no event mode and no intermediate update (inputs are held over a
-//! communication step; see the README for what that costs at 1 ms), and that both adjoint and
+//! communication step; see docs/fmu.md for what that costs at 1 ms), and that both adjoint and
 //! directional derivatives are exact.
 
 use super::variables::{attributes, Ty3, Var3, View, VR_TIME};

@@ -14,7 +14,7 @@
 //!
 //! The table [`PARAMS`] is the one list of every real-valued constant: name (also the FMU
 //! variable name and the CLI's `--param NAME=VALUE`), unit, seed symbol, description. The FMU's
-//! modelDescription.xml, the README table and the CLI all come from it.
+//! modelDescription.xml, the parameter table of docs/model.md and the CLI all come from it.
 
 #![allow(non_snake_case)] // fields carry the seeds' symbols (J_c, EI, k_H)
 

@@ -28,7 +28,7 @@ SCHEMA = pathlib.Path(fmpy.ssp.__file__).parent / "schema"
 SSV = "resources/parameters.ssv"
 # the components' own parameter sets (unprefixed names), bound on each component
 COMPONENT_SSV = {"vehicle": "resources/vehicle.ssv", "bridge": "resources/bridge.ssv"}
-# fmpy's master holds the inputs: at 1 ms that coupling is unstable (see the README), at
+# fmpy's master holds the inputs: at 1 ms that coupling is unstable (see docs/coupling.md), at
 # 0.1 ms it is stable (about 10 % from the monolithic reference), and fmpy runs it in seconds.
 H = 1e-4
 

@@ -43,7 +43,7 @@ pub struct Args {
     /// carbody acceleration): 0.26 % / 0.41 % at 1 ms with gauss-seidel, bridge first, linear
     /// (the defaults); 0.41 % / 0.68 % at 0.5 ms with jacobi + linear (unstable at 1 ms); held
     /// inputs (--extrapolation none) need 0.1 ms (9.8 % / 18 %) or less: the stiff wheel–rail
-    /// contact damps the bridge negatively otherwise (README, "Coupling").
+    /// contact damps the bridge negatively otherwise (docs/coupling.md).
     #[arg(long, default_value_t = 1e-3)]
     pub step: f64,
     /// Coupling scheme: jacobi or gauss-seidel (in the order of --order).

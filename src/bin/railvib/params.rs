@@ -13,7 +13,7 @@ pub struct Args {
     /// Print JSON.
     #[arg(long)]
     json: bool,
-    /// Print a Markdown table (as in the README).
+    /// Print a Markdown table (as in docs/model.md).
     #[arg(long)]
     markdown: bool,
 }
@@ -33,7 +33,7 @@ pub fn run(a: Args) -> Result<(), String> {
             serde_json::to_string_pretty(&out).map_err(|e| e.to_string())?
         );
     } else if a.markdown {
-        // Every preset side by side, as in the README.
+        // Every preset side by side, as in docs/model.md.
         let sets: Vec<_> = PRESET_NAMES
             .iter()
             .map(|n| preset(n).expect("preset"))
