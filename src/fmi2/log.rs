@@ -166,6 +166,7 @@ impl LogSink {
         self.buf3 = Vec::with_capacity(2 * LOG_CAPACITY);
     }
 
+    #[inline(always)]
     fn enabled(&self, status: fmi2Status, cat: Category) -> bool {
         match status {
             fmi2Status::fmi2Error | fmi2Status::fmi2Fatal => true,
@@ -176,10 +177,19 @@ impl LogSink {
 
     /// Formats the message into the preallocated buffer and calls the importer's logger with
     /// the format `"%s"` and the message as its one argument.
+    ///
+    /// The switch is tested inline (a trace on the step path costs one branch when logging
+    /// is off, issue 16); the formatting is out of line.
+    #[inline(always)]
     pub(crate) fn log(&mut self, status: fmi2Status, cat: Category, args: fmt::Arguments<'_>) {
-        if !self.enabled(status, cat) {
-            return;
+        if self.enabled(status, cat) {
+            self.emit(status, cat, args);
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn emit(&mut self, status: fmi2Status, cat: Category, args: fmt::Arguments<'_>) {
         self.buf.clear();
         let _ = fmt::write(&mut Bounded(&mut self.buf), args);
         for b in self.buf.iter_mut() {

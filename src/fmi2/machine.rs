@@ -522,11 +522,13 @@ impl Core {
         status
     }
 
+    #[inline(always)]
     pub(crate) fn trace(&mut self, args: fmt::Arguments<'_>) {
         self.log.log(fmi2Status::fmi2OK, Category::Calls, args);
     }
 
     /// Checks the call sequence: an illegal call is logged and fails.
+    #[inline(always)]
     pub(crate) fn check(&mut self, f: Func) -> Result<(), Failure> {
         // One test on the path of every legal call (fmi2DoStep, fmi2GetReal, … run through
         // here), the messages only when it fails.
@@ -534,6 +536,14 @@ impl Core {
         if other.is_none() && f.allowed() & self.state.bit() != 0 {
             return Ok(());
         }
+        self.refuse_call(f, other)
+    }
+
+    /// The failure of [`Core::check`]: the message for a call in the wrong state or of the
+    /// other interface.
+    #[cold]
+    #[inline(never)]
+    fn refuse_call(&mut self, f: Func, other: Option<Interface>) -> Result<(), Failure> {
         if let Some(iface) = other {
             let own = self.interface.name();
             return Err(fail!(

@@ -1563,3 +1563,99 @@ fn serialized_states_carry_the_pending_second_input_derivatives() {
     f.free_state(&mut st);
     g.free_state(&mut restored);
 }
+
+/// `fmi2GetReal` answers a repeated request of outputs from the step's map buffer through
+/// places resolved once (issue 16); whatever the request — the same one again, each output
+/// alone, the reverse order, a mix with other variables, after a refused step or a restored
+/// state — every output has the same bits as when read alone.
+#[test]
+fn repeated_output_requests_read_what_single_reads_read() {
+    // The 55 outputs of the fast path (wheel_load and x_wheelset are computed when read).
+    let all: Vec<u32> = (0..N_OUT as u32)
+        .map(|i| match i {
+            0..=2 => VR_ACC + i,
+            3..=6 => VR_CONTACT + i - 3,
+            7..=30 => VR_DISP + i - 7,
+            _ => VR_VEL + i - 31,
+        })
+        .collect();
+    let every_output = all_real_outputs();
+    assert!(all.iter().all(|vr| every_output.contains(vr)));
+    let mut reversed = all.clone();
+    reversed.reverse();
+    let mixed: Vec<u32> = all
+        .iter()
+        .copied()
+        .chain([VR_ETA, VR_WHEEL_LOAD + 2, VR_SPEED])
+        .collect();
+    let wheel_load: Vec<u32> = (0..4).map(|j| VR_WHEEL_LOAD + j).collect();
+    let singles = |f: &Fmu| -> Vec<u64> {
+        all.iter()
+            .map(|&vr| {
+                let (s, v) = f.get_real(&[vr]);
+                assert_eq!(s, fmi2OK);
+                v[0].to_bits()
+            })
+            .collect()
+    };
+    for track in 1..=5 {
+        let f = Fmu::new("repeat");
+        assert_eq!(f.set_int(TRACK_MODEL, track), fmi2OK);
+        f.init();
+        let mut state: fmi2FMUstate = null_mut();
+        let mut rest = [None; 4];
+        for k in 0..40 {
+            let u = [1e-4 * (k as f64).sin(), 2e-4, -1e-4, 0.5e-4 * k as f64];
+            assert_eq!(f.set_real(&ETA, &u), fmi2OK);
+            assert!(matches!(
+                f.step(k as f64 * 1e-3, 1e-3),
+                fmi2OK | fmi2Warning
+            ));
+            let first = bits(&f.get_real(&all).1);
+            let again = bits(&f.get_real(&all).1);
+            assert_eq!(
+                first, again,
+                "track {track}, step {k}: the repeated request"
+            );
+            assert_eq!(first, singles(&f), "track {track}, step {k}: one by one");
+            let mut back = bits(&f.get_real(&reversed).1);
+            back.reverse();
+            assert_eq!(first, back, "track {track}, step {k}: reversed");
+            let (s, m) = f.get_real(&mixed);
+            assert_eq!(s, fmi2OK);
+            assert_eq!(
+                first,
+                bits(&m[..all.len()]),
+                "track {track}, step {k}: mixed"
+            );
+            assert_eq!(m[all.len()], u[0]);
+            // wheel_load = Q_j0 + contact_force, from the same buffer.
+            let q = f.get_real(&wheel_load).1;
+            for j in 0..4 {
+                let static_load = q[j] - m[3 + j];
+                let at_rest = *rest[j].get_or_insert(static_load);
+                assert!(static_load > 1e4 && (static_load - at_rest).abs() < 1e-6);
+            }
+            if k == 20 {
+                assert_eq!(f.get_state(&mut state), fmi2OK);
+            }
+        }
+        // Back to step 20: the outputs saved with the state, read through the same request.
+        let at_40 = bits(&f.get_real(&all).1);
+        assert_eq!(f.set_state(state), fmi2OK);
+        let restored = bits(&f.get_real(&all).1);
+        assert_ne!(
+            restored, at_40,
+            "track {track}: the restored outputs are step 20's"
+        );
+        assert_eq!(restored, singles(&f));
+        // A refused step keeps them.
+        assert_eq!(f.step(21e-3, 1e300), fmi2Error);
+        assert_eq!(
+            bits(&f.get_real(&all).1),
+            restored,
+            "track {track}: after a refused step"
+        );
+        f.free_state(&mut state);
+    }
+}

@@ -341,7 +341,8 @@ impl Discrete {
 
     /// The new state and the outputs at the end of the step in one pass, into `out` (2n + p
     /// entries: x_{k+1}, then y_{k+1}); `x` is not changed. Summed as in
-    /// [`Discrete::step_quadratic`].
+    /// [`Discrete::step_quadratic`]. Returns whether every entry of `out` is finite (an
+    /// overflowing step).
     pub fn map(
         &self,
         x: &[f64],
@@ -349,7 +350,7 @@ impl Discrete {
         du: &[f64; N_INPUTS],
         ddu: &[f64; N_INPUTS],
         out: &mut [f64],
-    ) {
+    ) -> bool {
         let n2 = self.phi.nrows();
         assert!(
             x.len() == n2 && out.len() == n2 + self.outputs,
@@ -359,6 +360,7 @@ impl Discrete {
         let used = [true, nonzero(du), nonzero(ddu)];
         let segs = segments(x, &inputs, &used);
         sum_columns(&self.packed, self.rows, &segs, out);
+        all_finite(out)
     }
 }
 
@@ -439,6 +441,23 @@ fn sum_columns(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out: &m
         }
     }
     cols::<{ cfg!(target_arch = "aarch64") }>(packed, rows, segs, out);
+}
+
+/// Whether every entry of `v` is finite: x·0 is ±0 for a finite x and NaN otherwise; four
+/// lanes (vectorised), one test at the end.
+pub(crate) fn all_finite(v: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let chunks = v.chunks_exact(4);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for k in 0..4 {
+            acc[k] += c[k] * 0.0;
+        }
+    }
+    for (k, x) in rest.iter().enumerate() {
+        acc[k] += x * 0.0;
+    }
+    (acc[0] + acc[1] + acc[2] + acc[3]).is_finite()
 }
 
 /// The portable kernel: `out[i] = Σ_c packed[c][i]·z_c` over the columns of the segments
@@ -539,11 +558,17 @@ unsafe fn pass_fma<const V: usize>(
         }
         let mut lanes = [0.0f64; 4];
         for (k, a) in acc.iter().enumerate() {
-            _mm256_storeu_pd(lanes.as_mut_ptr(), *a);
             let start = r0 + 4 * k;
-            let end = (start + 4).min(out.len());
-            if start < end {
-                out[start..end].copy_from_slice(&lanes[..end - start]);
+            if start + 4 <= out.len() {
+                // Whole vectors straight into `out` (a copy through `lanes` costs a memcpy
+                // call each).
+                _mm256_storeu_pd(out[start..start + 4].as_mut_ptr(), *a);
+            } else if start < out.len() {
+                _mm256_storeu_pd(lanes.as_mut_ptr(), *a);
+                let n = out.len() - start;
+                for (o, &l) in out[start..].iter_mut().zip(&lanes[..n]) {
+                    *o = l;
+                }
             }
         }
     }

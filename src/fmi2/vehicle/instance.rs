@@ -72,7 +72,7 @@ use crate::fmi2::machine::{
 };
 use crate::fmi2::types::*;
 use crate::fmi2::variable::VarIndex;
-use crate::linear::statespace::{ColumnMajor, Discrete, OutputMap, Signal, StateSpace};
+use crate::linear::statespace::{all_finite, ColumnMajor, Discrete, OutputMap, Signal, StateSpace};
 use crate::linear::SecondOrder;
 use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G, N_INPUTS};
 use crate::params::{Params, PARAMS};
@@ -269,9 +269,32 @@ impl DiscreteCache {
     }
 }
 
-/// Length of [`Simulation::map_out`]: the 2n state entries (n ≤ every coordinate of every
+/// Length of each of [`Simulation::maps`]: the 2n state entries (n ≤ every coordinate of every
 /// model), at most N_OUT dense rows, 2·4 input values and a 0 fit, and u8 indices cover it.
 const MAP_LEN: usize = 256;
+/// Longest `fmi2GetReal` request that [`Simulation::repeat`] keeps (every output twice over).
+const REPEAT_MAX: usize = 2 * N_OUT;
+
+/// A request of outputs: value references and their places in a map buffer.
+struct Request {
+    vrs: Vec<u32>,
+    places: Vec<u8>,
+}
+
+/// Length of the output gathers: 128 entries, so that an index below 0x80 (the fast path's
+/// output codes) needs no bounds check.
+const GATHER_LEN: usize = 128;
+const _: () = assert!(N_OUT < GATHER_LEN);
+/// The outputs in their own order (the gather of the instance's `outputs`).
+const IN_ORDER: [u8; GATHER_LEN] = {
+    let mut g = [0u8; GATHER_LEN];
+    let mut i = 0;
+    while i < N_OUT {
+        g[i] = i as u8;
+        i += 1;
+    }
+    g
+};
 const _: () = assert!(2 * COORDS.len() + N_OUT + 2 * N_INPUTS < MAP_LEN);
 
 /// The output map y = C_x x + D_u u + D_u̇ u̇ over z = [x; u; u̇]: most outputs are one entry
@@ -329,9 +352,9 @@ impl SparseOutputs {
         }
     }
 
-    /// Where each output is in [`Simulation::map_out`] (2n = `nx` state entries, the dense
+    /// Where each output is in a [`Simulation::maps`] buffer (2n = `nx` state entries, the dense
     /// rows, u, u̇, 0).
-    fn gather(&self, nx: usize) -> Result<[u8; N_OUT], String> {
+    fn gather(&self, nx: usize) -> Result<[u8; GATHER_LEN], String> {
         let p = self.dense_rows.len();
         let zero = nx + p + 2 * N_INPUTS;
         let mut g = [zero; N_OUT];
@@ -342,7 +365,7 @@ impl SparseOutputs {
         for (r, &i) in self.dense_rows.iter().enumerate() {
             g[i] = nx + r;
         }
-        let mut out = [0u8; N_OUT];
+        let mut out = [0u8; GATHER_LEN];
         for (o, v) in out.iter_mut().zip(g) {
             // u8 indices into a MAP_LEN = 256 buffer: the gather needs no bounds checks.
             *o = u8::try_from(v).map_err(|_| "internal: output map too large".to_string())?;
@@ -413,13 +436,22 @@ pub(super) struct Simulation {
     z: Vec<f64>,
     /// The dense rows of the output map (work space of [`SparseOutputs::apply`]).
     dense_y: Vec<f64>,
-    /// [`Discrete::map`]'s result: x_{k+1}, then the dense output rows; after them the
-    /// input's value and rate at the end of the step, and a 0 (the rest unused). Its fixed
-    /// length of 256 lets `gather`'s u8 indices read it without bounds checks.
-    map_out: Box<[f64; MAP_LEN]>,
-    /// Where each output is in `map_out`.
-    gather: [u8; N_OUT],
-    /// The used length of `map_out`.
+    /// Two buffers for [`Discrete::map`]'s result: x_{k+1}, then the dense output rows; after
+    /// them the input's value and rate at the end of the step, and a 0 (the rest unused).
+    /// `maps[front]` holds the last step's; a step writes the other and makes it the front
+    /// only if it succeeds, so a refused step leaves the outputs as they were. Their fixed
+    /// length of 256 lets `gather`'s u8 indices read them without bounds checks.
+    maps: Box<[[f64; MAP_LEN]; 2]>,
+    front: usize,
+    /// The outputs are those of the last step, still in `maps[front]` (gathered when read:
+    /// a step alone does not copy 55 outputs, issue 16); false once anything else computed
+    /// the instance's `outputs`.
+    pub(super) outputs_in_map: bool,
+    /// Where each output is in a map buffer (the rest 0).
+    gather: [u8; GATHER_LEN],
+    /// The last `fmi2GetReal` request of outputs only, resolved through `gather`.
+    repeat: Request,
+    /// The used length of each map buffer.
     map_len: usize,
     cache: DiscreteCache,
     pub(super) generator: Option<Generator>,
@@ -579,7 +611,14 @@ impl Simulation {
             out_map: out,
             fingerprint: s.fingerprint(),
             dense_y: vec![0.0; sparse_out.dense_rows.len()],
-            map_out: Box::new([0.0; MAP_LEN]),
+            maps: Box::new([[0.0; MAP_LEN]; 2]),
+            front: 0,
+            outputs_in_map: false,
+            // Allocated here, so that no call on the step path allocates.
+            repeat: Request {
+                vrs: Vec::with_capacity(REPEAT_MAX),
+                places: Vec::with_capacity(REPEAT_MAX),
+            },
             map_len: 2 * n + sparse_out.dense_rows.len() + 2 * N_INPUTS + 1,
             gather: sparse_out.gather(2 * n)?,
             sparse_out,
@@ -658,22 +697,31 @@ impl Simulation {
         self.z[nx..nx + N_INPUTS].copy_from_slice(u);
         self.z[nx + N_INPUTS..nx + 2 * N_INPUTS].copy_from_slice(du);
         self.sparse_out.apply(&self.z, outputs, &mut self.dense_y);
+        self.outputs_in_map = false;
     }
 
-    /// Completes `map_out` with `u_end`, `du_end` (and the 0 after them) and says whether the
-    /// step's result is finite: the new state and the dense output rows computed by
-    /// [`Discrete::map`], and the input's end values (every output is one of these).
+    /// Completes the back map buffer with `u_end`, `du_end` (and the 0 after them) and says
+    /// whether they are finite (those of the new state and the dense output rows before them
+    /// are [`Discrete::map`]'s answer; every output is one of these).
     fn finish_map(&mut self, u_end: &[f64; N_INPUTS], du_end: &[f64; N_INPUTS]) -> bool {
         let tail = self.map_len - 2 * N_INPUTS - 1;
-        self.map_out[tail..tail + N_INPUTS].copy_from_slice(u_end);
-        self.map_out[tail + N_INPUTS..tail + 2 * N_INPUTS].copy_from_slice(du_end);
-        all_finite(&self.map_out[..tail + 2 * N_INPUTS])
+        let back = &mut self.maps[1 - self.front];
+        back[tail..tail + N_INPUTS].copy_from_slice(u_end);
+        back[tail + N_INPUTS..tail + 2 * N_INPUTS].copy_from_slice(du_end);
+        all_finite(&back[tail..tail + 2 * N_INPUTS])
     }
 
-    /// The outputs of the step, gathered from `map_out` (after [`Simulation::finish_map`]).
+    /// The front map buffer and where each output is in it.
+    #[inline(always)]
+    fn step_outputs(&self) -> (&[f64; MAP_LEN], &[u8; GATHER_LEN]) {
+        (&self.maps[self.front], &self.gather)
+    }
+
+    /// The outputs of the last step, gathered from the front map buffer.
     fn gather_outputs(&self, y: &mut [f64; N_OUT]) {
-        for (y, &k) in y.iter_mut().zip(&self.gather) {
-            *y = self.map_out[usize::from(k)];
+        let (map, gather) = self.step_outputs();
+        for (y, &k) in y.iter_mut().zip(gather) {
+            *y = map[usize::from(k)];
         }
     }
 
@@ -823,7 +871,64 @@ impl Instance {
     /// `wheel_load[j]` = Q_j0 + contact force (N); the contact force alone while no model is
     /// built.
     pub(super) fn wheel_load(&self, j: usize) -> f64 {
-        self.sim.as_ref().map_or(0.0, |s| s.static_loads[j]) + self.outputs[OUT_CONTACT + j]
+        self.sim.as_ref().map_or(0.0, |s| s.static_loads[j]) + self.output(OUT_CONTACT + j)
+    }
+
+    /// Output `i` (index into [`N_OUT`]): the last step's, read from its map buffer, or the
+    /// instance's `outputs`.
+    #[inline(always)]
+    pub(super) fn output(&self, i: usize) -> f64 {
+        let (src, index) = self.output_source();
+        src[usize::from(index[i])]
+    }
+
+    /// Where the outputs are: the last step's map buffer and the output's place in it, or the
+    /// instance's `outputs` in order.
+    #[inline(always)]
+    fn output_source(&self) -> (&[f64], &[u8; GATHER_LEN]) {
+        match self.sim.as_deref() {
+            Some(s) if s.outputs_in_map => {
+                let (map, gather) = s.step_outputs();
+                (map, gather)
+            }
+            _ => (&self.outputs, &IN_ORDER),
+        }
+    }
+
+    /// Remembers a request of outputs only, as places in the map buffer (see
+    /// [`Simulation::repeat`]); requests longer than [`REPEAT_MAX`] are not kept.
+    fn remember_request(&mut self, vrs: &[u32]) {
+        let Some(sim) = self.sim.as_deref_mut() else {
+            return;
+        };
+        if vrs.len() > REPEAT_MAX || vrs == &sim.repeat.vrs[..] {
+            return;
+        }
+        sim.repeat.vrs.clear();
+        sim.repeat.places.clear();
+        for &vr in vrs {
+            match self.fast_vr.get(vr as usize) {
+                Some(&code) if (1..0x80).contains(&code) => {
+                    sim.repeat.vrs.push(vr);
+                    sim.repeat.places.push(sim.gather[usize::from(code - 1)]);
+                }
+                _ => {
+                    sim.repeat.vrs.clear();
+                    sim.repeat.places.clear();
+                    return;
+                }
+            }
+        }
+    }
+
+    /// Copies the last step's outputs into `outputs` (before they are saved as a whole).
+    fn settle_outputs(&mut self) {
+        if let Some(s) = self.sim.as_deref_mut() {
+            if s.outputs_in_map {
+                s.gather_outputs(&mut self.outputs);
+                s.outputs_in_map = false;
+            }
+        }
     }
 
     /// `x_wheelset[j]` = x_start + V·t − (s_1 − s_j) (m), at the instance's time.
@@ -836,8 +941,12 @@ impl Instance {
     /// and says whether there was one.
     pub(super) fn update_contact(&mut self, when: fmt::Arguments<'_>) -> fmi2Status {
         let mut status = fmi2Status::fmi2OK;
-        for j in 0..N_INPUTS {
-            let q = self.wheel_load(j);
+        let loads: [f64; N_INPUTS] = std::array::from_fn(|j| self.wheel_load(j));
+        // One test for the common case: every wheel in contact before and after.
+        if loads.iter().all(|&q| q >= 0.0) && self.contact_lost == [false; N_INPUTS] {
+            return status;
+        }
+        for (j, &q) in loads.iter().enumerate() {
             let lost = q < 0.0;
             if lost && !self.contact_lost[j] {
                 status = fmi2Status::fmi2Warning;
@@ -913,17 +1022,42 @@ impl Instance {
         if self.stale && self.core.continuous_outputs() {
             self.refresh_outputs(Func::GetReal)?;
         }
-        for (vr, out) in vrs.iter().zip(values.iter_mut()) {
-            if let Some(&code) = self.fast_vr.get(*vr as usize) {
-                if code != 0 && code < 0x80 {
-                    *out = self.outputs[usize::from(code) - 1];
-                    continue;
+        // A master asks for the same outputs after every step: that request, resolved once to
+        // places in the step's map buffer, is answered by one comparison and a gather.
+        if let Some(sim) = self.sim.as_deref() {
+            if sim.outputs_in_map && vrs == &sim.repeat.vrs[..] {
+                let map = &sim.maps[sim.front];
+                for (out, &p) in values.iter_mut().zip(&sim.repeat.places) {
+                    *out = map[usize::from(p)];
                 }
+                return Ok(fmi2Status::fmi2OK);
             }
+        }
+        // The fast path while the value references are outputs, then the general one.
+        let (src, index) = self.output_source();
+        let mut fast = vrs.len();
+        for (k, (vr, out)) in vrs.iter().zip(values.iter_mut()).enumerate() {
+            // Output codes are 1..0x7f: code − 1 < 0x7f (0 and the input codes wrap above).
+            let i = self
+                .fast_vr
+                .get(*vr as usize)
+                .map_or(0, |&c| c)
+                .wrapping_sub(1);
+            if i >= 0x7f {
+                fast = k;
+                break;
+            }
+            *out = src[usize::from(index[usize::from(i)])];
+        }
+        if fast == vrs.len() {
+            self.remember_request(vrs);
+        }
+        let mut unknown = None;
+        for (vr, out) in vrs.iter().zip(values.iter_mut()).skip(fast) {
             *out = match self.vars.kind_of(*vr) {
                 Some(VarKind::Input(j)) => self.io.eta[j],
                 Some(VarKind::RailZ(j)) => self.io.rail_z[j],
-                Some(VarKind::Output(i)) => self.outputs[i],
+                Some(VarKind::Output(i)) => self.output(i),
                 Some(VarKind::WheelLoad(j)) => self.wheel_load(j),
                 Some(VarKind::XWheelset(j)) => self.x_wheelset(j),
                 Some(VarKind::RealParam(i)) => PARAMS[i].get(&self.settings.params),
@@ -935,12 +1069,16 @@ impl Instance {
                 Some(VarKind::VState(k)) => self.v_state(k),
                 Some(VarKind::DerVState(k)) => self.der_v_state(k),
                 _ => {
-                    return Err(fail!(
-                        self.core,
-                        "fmi2GetReal: no Real variable has value reference {vr}"
-                    ))
+                    unknown = Some(*vr);
+                    break;
                 }
             };
+        }
+        if let Some(vr) = unknown {
+            return Err(fail!(
+                self.core,
+                "fmi2GetReal: no Real variable has value reference {vr}"
+            ));
         }
         Ok(fmi2Status::fmi2OK)
     }
@@ -1290,7 +1428,8 @@ impl Instance {
             ));
         };
         let rows = sim.x.len() + d.output_rows();
-        d.map(sim.x.as_slice(), &u, &du, &ddu, &mut sim.map_out[..rows]);
+        let back = 1 - sim.front;
+        let finite = d.map(sim.x.as_slice(), &u, &du, &ddu, &mut sim.maps[back][..rows]);
         // The input's value and rate at the end of the step, for the outputs that copy them.
         let mut u_end = u;
         let mut du_end = du;
@@ -1298,7 +1437,7 @@ impl Instance {
             u_end[j] += h * du[j] + 0.5 * h * h * ddu[j];
             du_end[j] += h * ddu[j];
         }
-        if !sim.finish_map(&u_end, &du_end) {
+        if !(sim.finish_map(&u_end, &du_end) && finite) {
             // An overflow (a step size whose exact discretisation does not exist in double
             // precision, e.g. h = 1e100 s, or inputs near the largest double): refuse the step
             // rather than go on with NaN; the state is not changed yet.
@@ -1309,9 +1448,10 @@ impl Instance {
                  inputs are too large; the state before the step is kept"
             ));
         }
+        sim.front = back;
+        sim.outputs_in_map = true;
         let nx = sim.x.len();
-        sim.x.as_mut_slice().copy_from_slice(&sim.map_out[..nx]);
-        sim.gather_outputs(&mut self.outputs);
+        sim.x.as_mut_slice().copy_from_slice(&sim.maps[back][..nx]);
         // For fmi2GetRealOutputDerivatives: the step's input at its end.
         sim.last = InputJet {
             u: u_end,
@@ -1457,6 +1597,7 @@ impl Instance {
         s.start_time = self.core.start_time;
         s.time = self.core.time;
         s.io = self.io;
+        self.settle_outputs();
         s.outputs = self.outputs;
         s.contact_lost = self.contact_lost;
         s.x.clear();
@@ -1555,6 +1696,9 @@ impl Instance {
         self.core.time = s.time;
         self.io = s.io;
         self.outputs = s.outputs;
+        if let Some(sim) = self.sim.as_deref_mut() {
+            sim.outputs_in_map = false;
+        }
         self.contact_lost = s.contact_lost;
         self.stale = true;
         Ok(fmi2Status::fmi2OK)
@@ -1637,22 +1781,4 @@ impl Slave for Instance {
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
         Snapshot::deserialize(bytes).map(|s| StateData::Vehicle(Box::new(s)))
     }
-}
-
-/// True if no entry is NaN or ±∞ (all exponent bits set), tested without branches so that
-/// the check vectorises.
-fn all_finite(v: &[f64]) -> bool {
-    // x·0 is ±0 for a finite x and NaN otherwise; four lanes (vectorised), one test at the end.
-    let mut acc = [0.0f64; 4];
-    let chunks = v.chunks_exact(4);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for k in 0..4 {
-            acc[k] += c[k] * 0.0;
-        }
-    }
-    for (k, x) in rest.iter().enumerate() {
-        acc[k] += x * 0.0;
-    }
-    (acc[0] + acc[1] + acc[2] + acc[3]).is_finite()
 }
