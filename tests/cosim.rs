@@ -569,3 +569,48 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
     assert!(!ok && err.contains("unknown bridge parameter 'E'"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `railvib cosim --coaches N`: a train by the monolithic model, with clear refusals.
+#[test]
+fn railvib_cosim_coaches_runs_the_train_and_refuses_bad_input() {
+    let vf = common::built("RailVehicle.fmu");
+    let bf = common::built("RailBridge.fmu");
+    let fmus = [
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+    ];
+    let mut args = vec!["cosim", "--coaches", "2", "--speed-kmh", "250", "--json"];
+    args.extend(fmus);
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["coaches"].as_u64(), Some(2));
+    assert_eq!(v["model"], "monolithic");
+    // The static envelope of two coaches 26.4 m apart on a 25-m span is one coach's (they
+    // are never on the span together with both bogies): 2.4635 mm (docs/bridge.md).
+    let ds = v["static_midspan_deflection_m"].as_f64().unwrap();
+    assert!((ds - 2.4635e-3).abs() < 1e-7, "{ds}");
+    let r = v["resonance_speeds_kmh"][0].as_f64().unwrap();
+    let f1 = std::f64::consts::PI / (2.0 * 25.0f64.powi(2)) * (3.0e10f64 / 15000.0).sqrt();
+    assert!((r - f1 * 26.4 * 3.6).abs() < 1e-9, "{r}");
+    for (bad, msg) in [
+        (vec!["--coaches", "0"], "between 1 and 64"),
+        (vec!["--coaches", "65"], "between 1 and 64"),
+        (
+            vec!["--coaches", "3", "--coach-length", "10"],
+            "wheelset spread",
+        ),
+        (
+            vec!["--coaches", "3", "--reference"],
+            "monolithic model only",
+        ),
+    ] {
+        let mut args = vec!["cosim"];
+        args.extend(bad.iter().copied());
+        args.extend(fmus);
+        let (ok, _, err) = railvib(&args);
+        assert!(!ok && err.contains(msg), "{bad:?}: {err}");
+    }
+}

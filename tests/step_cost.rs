@@ -1,11 +1,12 @@
 //! Guard of the step cost: `fmi2DoStep` (and a master's whole communication step) through the
 //! C ABI against the bare kernel it must compute, timed side by side in this process. It fails
-//! when the FMU costs more than a generous multiple of the kernel (4× for the step, 8× for the
-//! cycle; measured at a7b4b4a: 1.4–2.7× and 1.9–4.2×, the small rigid-track model highest; in
-//! session 4 up to 3.0× and 6.1× on a slower day of the VM), so
-//! that a refactor or a safety check on the step path cannot multiply the step cost
-//! unnoticed (issue 16: a per-step ‖[A B]‖₁ made `fmi2DoStep` 10× the kernel). Model
-//! Exchange's `fmi2GetDerivatives` is held to 3× the bare ẋ = A x + B u it computes.
+//! when the FMU costs more than a generous multiple of the kernel (3× for the step, 4.5× for
+//! the cycle; measured at 61d46cc under a load of 4–5: step 1.2–2.35×, cycle 1.35–3.15×, the
+//! small rigid-track model highest, repeatable to ±0.02 between runs; other CPUs of the same
+//! VM kind have given up to 20 % higher ratios), so that a refactor or a safety check on the
+//! step path cannot multiply the step cost unnoticed (issue 16: a per-step ‖[A B]‖₁ made
+//! `fmi2DoStep` 10× the kernel). Model Exchange's `fmi2GetDerivatives` is held to 3× the bare
+//! ẋ = A x + B u it computes.
 //!
 //! Robust on a loaded 2-core machine because only ratios are asserted, never absolute times:
 //! both sides are timed in batches (long enough to dwarf the clock's resolution, short
@@ -35,13 +36,11 @@ use std::hint::black_box;
 use std::time::Instant;
 
 /// Largest accepted `fmi2DoStep` / kernel ratio.
-const STEP_BOUND: f64 = 4.0;
+const STEP_BOUND: f64 = 3.0;
 /// Largest accepted (4 × `fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal` of every output) /
-/// kernel ratio. The rigid track's kernel is so small (7 DOF, 55–80 ns) that reading its 55
-/// outputs costs about as much: measured 4.1–6.1× there on this 2-core VM, depending on its
-/// state (the same code gave 4.1× and 6.1× hours apart), 2.2–4.6× on the other models. 8×
-/// still refuses a cost multiplied as in issue 16 (10×).
-const CYCLE_BOUND: f64 = 8.0;
+/// kernel ratio. The rigid track's kernel is so small (7 DOF, 32–50 ns) that reading its 55
+/// outputs costs a good part of it: 3.1× there, 1.35–2.45× on the other models.
+const CYCLE_BOUND: f64 = 4.5;
 /// Largest accepted `fmi2GetDerivatives` / bare ẋ = A x + B u ratio (Model Exchange).
 const DERIVATIVES_BOUND: f64 = 3.0;
 /// Environment variable read once by `fmi2Instantiate` of RailVehicle: when set, every step

@@ -222,10 +222,12 @@ pub struct Discrete {
     outputs: usize,
 }
 
-/// Rows of the state computed in one pass of the AVX kernel: 8 registers of 4 (of the 16),
-/// so the accumulators, the broadcast input and the loads all stay in registers.
+/// Most rows computed in one pass of the AVX kernel: 12 registers of 4 (of the 16), so the
+/// accumulators and the broadcast input stay in registers (the loads are the FMAs' memory
+/// operands). One pass covers the elastic track's 30 states and 7 dense outputs, which a
+/// limit of 8 made two (issue 16: 1.88× → 1.54× the bare kernel).
 #[cfg(target_arch = "x86_64")]
-const PASS_VECTORS: usize = 8;
+const PASS_VECTORS: usize = 12;
 
 impl Discrete {
     /// Discretises for step `h` (> 0) by one augmented matrix exponential,
@@ -445,6 +447,7 @@ fn sum_columns(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out: &m
 
 /// Whether every entry of `v` is finite: x·0 is ±0 for a finite x and NaN otherwise; four
 /// lanes (vectorised), one test at the end.
+#[inline(always)]
 pub(crate) fn all_finite(v: &[f64]) -> bool {
     let mut acc = [0.0f64; 4];
     let chunks = v.chunks_exact(4);
@@ -506,8 +509,11 @@ unsafe fn cols_fma(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out
         assert!((first + values.len()) * rows <= packed.len());
     }
     let mut r0 = 0;
+    // The fewest passes, of near-equal sizes (13 vectors as 7 + 6, not 12 + 1).
+    let mut passes = out.len().div_ceil(4).div_ceil(PASS_VECTORS);
     while r0 < out.len() {
-        let v = (out.len() - r0).div_ceil(4).min(PASS_VECTORS);
+        let v = (out.len() - r0).div_ceil(4).div_ceil(passes);
+        passes = passes.saturating_sub(1).max(1);
         // SAFETY (all arms): AVX and FMA are available (the caller's contract); the rows
         // r0..r0 + 4v lie inside every padded column (r0 + 4v ≤ rows), and every column of
         // the segments inside `packed`, asserted above.
@@ -520,6 +526,10 @@ unsafe fn cols_fma(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out
                 5 => pass_fma::<5>(packed, rows, r0, segs, out),
                 6 => pass_fma::<6>(packed, rows, r0, segs, out),
                 7 => pass_fma::<7>(packed, rows, r0, segs, out),
+                8 => pass_fma::<8>(packed, rows, r0, segs, out),
+                9 => pass_fma::<9>(packed, rows, r0, segs, out),
+                10 => pass_fma::<10>(packed, rows, r0, segs, out),
+                11 => pass_fma::<11>(packed, rows, r0, segs, out),
                 _ => pass_fma::<PASS_VECTORS>(packed, rows, r0, segs, out),
             }
         }
