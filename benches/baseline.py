@@ -268,8 +268,8 @@ def cmd_report(a):
         print(f"| {model} | {cell(gd)} | {cell(ev)} | {cell(bb)} | {ratio} |")
 
     print(f"\n{py['track']} track, {py['dof']} DOF: one step, Rust vs Python (best times)")
-    print("| h | fmi2DoStep (Rust, C ABI) | scipy dlsim | × | numpy loop | × | fmpy FMU2Slave.doStep (our FMU) | × |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| h | fmi2DoStep (Rust, C ABI) | scipy dlsim | × | numpy loop | × | fmpy FMU2Slave.doStep (our FMU) | × | set + step + get (Rust, C ABI) | dlsim × cycle |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     dof_model = next((mm for mm in models if mm.endswith(f"-{py['dof']}dof") and mm.startswith(py["track"])), None)
     for h, hn in ((1e-3, "1ms"), (1e-4, "0.1ms")):
         d = criterion(cdir, "dostep", f"{dof_model}/{hn}") if dof_model else None
@@ -280,7 +280,12 @@ def cmd_report(a):
         fm = pyr.get(f"fmpy_dostep/{h:g}", {}).get("seconds_per_step")
         x = lambda p: f"{p / d[1]:.1f}×" if p else "–"
         t = lambda p: ns(p) if p else "–"
-        print(f"| {hn} | {ns(d[1])} | {t(dl)} | {x(dl)} | {t(nl)} | {x(nl)} | {t(fm)} | {x(fm)} |")
+        # The whole co-simulation cycle (4 inputs set, the step, all 55 outputs read) against
+        # dlsim stepping the same Φ, Γ (issue 16's goal: ≥ 30×).
+        cc = criterion(cdir, "cosim_cycle", f"{dof_model}/{hn}")
+        cyc = ns(cc[1]) if cc else "–"
+        xc = f"{dl / cc[1]:.1f}×" if (cc and dl) else "–"
+        print(f"| {hn} | {ns(d[1])} | {t(dl)} | {x(dl)} | {t(nl)} | {x(nl)} | {t(fm)} | {x(fm)} | {cyc} | {xc} |")
 
     print("\nFRF sweep (carbody accelerations at 3 points), frequencies × speeds")
     print("| grid | Rust carbody_sweep (2 threads) | Rust, 1 thread | Rust pointwise (baseline) | numpy (a) every speed a RHS | × vs (a) | numpy (b) same algorithm | × vs (b) |")
