@@ -28,3 +28,15 @@ def railvib_json(*args):
 @pytest.fixture(scope="session")
 def railvib():
     return railvib_json
+
+
+def pytest_addoption(parser):
+    """Options of the regression kit (tests/python/test_regression.py); the other tests ignore them."""
+    group = parser.getgroup("railvib regression kit")
+    group.addoption("--fmu", action="append", default=[], metavar="PATH",
+                    help="an FMU to test against the cross-check bundles (repeatable; default: "
+                         "target/fmu/RailVehicle.fmu and RailBridge.fmu and their FMI 3.0 editions)")
+    group.addoption("--bundles", default=str(ROOT / "target" / "cross-check"), metavar="DIR",
+                    help="the cross-check bundles (python python/railvib_crosscheck.py DIR)")
+    group.addoption("--plots", default=str(ROOT / "target" / "regression-plots"), metavar="DIR",
+                    help="where a failing comparison writes its plot of result, reference and band")

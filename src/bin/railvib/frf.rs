@@ -21,9 +21,15 @@ pub struct Args {
         default_value = "0.5,1,1.17,1.5,2,4,6.65,8,9.6,12,20,43"
     )]
     freq_hz: String,
+    /// Frequencies k·DF, k = 1…N, instead of --freq-hz (e.g. an FFT's grid).
+    #[arg(long, value_name = "DF:N")]
+    grid: Option<String>,
     /// Excite all wheelsets in phase instead (no geometric filtering).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "wheelset")]
     in_phase: bool,
+    /// Excite wheelset J alone (1 = leading), the others at rest: the FRF of one input.
+    #[arg(long, value_name = "J")]
+    wheelset: Option<usize>,
     /// Also report the carbody acceleration at this x (m from the rear end).
     #[arg(long, value_name = "X")]
     point: Option<f64>,
@@ -38,7 +44,21 @@ pub struct Args {
 pub fn run(a: Args) -> Result<(), String> {
     let mut o = String::new();
     let model = a.model.model()?;
-    let freqs = parse_list(&a.freq_hz)?;
+    let freqs = match &a.grid {
+        Some(g) => {
+            let (df, n) = g
+                .split_once(':')
+                .ok_or_else(|| format!("--grid {g}: expected DF:N"))?;
+            let df: f64 = df
+                .parse()
+                .map_err(|_| format!("--grid: '{df}' is not a number"))?;
+            let n: usize = n
+                .parse()
+                .map_err(|_| format!("--grid: '{n}' is not a count"))?;
+            (1..=n).map(|k| k as f64 * df).collect()
+        }
+        None => parse_list(&a.freq_hz)?,
+    };
     if freqs.is_empty() || freqs.iter().any(|f| !f.is_finite() || *f <= 0.0) {
         return Err("--freq-hz needs positive frequencies".into());
     }
@@ -51,7 +71,12 @@ pub fn run(a: Args) -> Result<(), String> {
     } else {
         Frf::new(&model)
     };
-    let exc = if a.in_phase {
+    let exc = if let Some(j) = a.wheelset {
+        if !(1..=4).contains(&j) {
+            return Err(format!("--wheelset {j}: expected 1 … 4"));
+        }
+        Excitation::Single(j - 1)
+    } else if a.in_phase {
         Excitation::InPhase
     } else {
         Excitation::Track {
@@ -92,6 +117,10 @@ pub fn run(a: Args) -> Result<(), String> {
             .collect()
     });
     let mag = |v: &Vec<num_complex::Complex64>| v.iter().map(|c| c.norm()).collect::<Vec<f64>>();
+    // The complex values (JSON `complex`): the response to η₁(t) = Re(e^{iωt}) is
+    // Re(H·e^{iωt}), the other wheelsets delayed by their distance over V.
+    let re = |v: &Vec<num_complex::Complex64>| v.iter().map(|c| c.re).collect::<Vec<f64>>();
+    let im = |v: &Vec<num_complex::Complex64>| v.iter().map(|c| c.im).collect::<Vec<f64>>();
     if a.model.json {
         let mut out = json!({
             "frequency_hz": freqs,
@@ -100,7 +129,13 @@ pub fn run(a: Args) -> Result<(), String> {
             "bogie2": mag(&res.bogie2),
             "speed_kmh": a.speed_kmh,
             "in_phase": a.in_phase,
+            "wheelset": a.wheelset,
             "units": "(m/s^2)/m",
+            "complex": {
+                "centre": {"re": re(&res.centre), "im": im(&res.centre)},
+                "bogie1": {"re": re(&res.bogie1), "im": im(&res.bogie1)},
+                "bogie2": {"re": re(&res.bogie2), "im": im(&res.bogie2)},
+            },
         });
         if let Some(p) = &extra_point {
             out["point"] = json!({"x_m": a.point, "magnitude": p});

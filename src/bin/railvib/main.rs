@@ -8,6 +8,7 @@ mod frf;
 mod modes;
 mod params;
 mod plot;
+mod profile;
 mod ride;
 mod simulate;
 mod study;
@@ -37,6 +38,8 @@ enum Command {
     Study(study::Args),
     /// Drive an FMU through the project's own importer; CSV time series and a summary.
     Simulate(simulate::Args),
+    /// The internal generator's track profile under each wheelset, as CSV.
+    Profile(profile::Args),
     /// Couple the vehicle FMU with the bridge FMU (Jacobi / Gauss–Seidel master); passage summary.
     Cosim(cosim::Args),
 }
@@ -51,6 +54,7 @@ fn main() -> ExitCode {
         Command::Study(a) => study::run(a),
         Command::Simulate(a) => simulate::run(a),
         Command::Cosim(a) => cosim::run(a),
+        Command::Profile(a) => profile::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,515 @@
+"""FMI cross-check bundles of RailVehicle.fmu and RailBridge.fmu, with references that are not
+the FMUs' own output.
+
+    python python/railvib_crosscheck.py DIR [--fmu-dir target/fmu] [--railvib target/release/railvib]
+
+writes DIR/<fmi-version>/<cs|me>/<platform>/railvib/<version>/<Model>/ with <Model>.fmu,
+<Model>_in.csv, <Model>_ref.csv, <Model>_ref.opt, ReadMe.txt and scenario.json for every
+scenario, interface and platform the FMUs ship (FMI 2.0: linux64, win64; FMI 3.0: x86_64-linux,
+x86_64-windows, aarch64-linux). A cross-check FMU is a self-contained experiment: each bundle's
+FMU is the built archive with the scenario's parameters written as start values into its
+modelDescription.xml (binaries untouched).
+
+References (independent of the FMUs' code):
+* vehicle scenarios: the exact linear response computed in the frequency domain. For each
+  wheelset j, the complex frequency response H_j(f) of the carbody accelerations to that
+  wheelset's irregularity alone comes from `railvib frf --wheelset j --grid DF:N` (the library's
+  dynamic-stiffness solve, not the FMU's time stepping); the input η_j(t) − η_j(0) (the FMU
+  starts in static equilibrium with the inputs at t = 0), tapered smoothly to zero after the
+  stop time and followed by a tail long enough for every mode to decay, is transformed with an
+  FFT, multiplied by H_j and transformed back; the four responses add up.
+* the random ride uses the FMU's internal generator; its profile under each wheelset comes
+  from `railvib profile` (the library's generator: the input definition, not the response).
+* the bridge scenario: four constant moving loads; the closed-form modal solution of the
+  simply supported beam (each mode a damped oscillator under F·sin(nπx(t)/L) from rest, solved
+  analytically, free vibration after the load leaves), summed over the FMU's modes.
+
+Every bundle is checked against the FMU (on this machine's platform, with fmpy) when it is
+made; a bundle whose FMU run misses its reference is not written (the script fails).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import zipfile
+import xml.etree.ElementTree as ET
+
+import numpy as np
+
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+VERSION = "0.1.0"
+TOOL = "railvib"
+PLATFORMS = {"2.0": ["linux64", "win64"], "3.0": ["x86_64-linux", "x86_64-windows", "aarch64-linux"]}
+HOST = {"2.0": "linux64", "3.0": "x86_64-linux"}
+V = 200 / 3.6  # running speed of every scenario, m/s
+ACC = ["acc_centre", "acc_bogie1", "acc_bogie2"]
+
+# The kit's tolerance band: fmpy.util.validate_signal's construction (the FMI cross-check's),
+# with the band resampled at the reference's own samples, a horizontal tolerance of DX samples
+# and a vertical one of DY times the reference's range; a run passes with no sample outside.
+DX = 3
+DY = 0.01
+
+# ---------------------------------------------------------------------------------------------
+# Scenarios
+
+
+def scenarios():
+    """Every scenario: name, FMU, start values, stop time, step, outputs, input function."""
+    out = []
+    track_names = {1: "rigid", 2: "elastic", 3: "extended-rigid", 4: "extended-elastic"}
+    for code, name in track_names.items():
+        out.append(dict(
+            name=f"RailVehicle_harmonic_{name.replace('-', '_')}", fmu="RailVehicle",
+            kind="harmonic", track=name, start={"track_model": code, "speed": V},
+            stop=6.0, step=2.5e-4, outputs=ACC, me=code == 1,
+            about=f"harmonic track, {name} track model (track_model = {code}), 200 km/h: "
+                  "eta(x) = 2 mm sin(2π·1.2 Hz·x/V) + 0.3 mm sin(2π·8 Hz·x/V) under each wheelset "
+                  "at its position x = V·t + s_j"))
+    out.append(dict(
+        name="RailVehicle_random_generator", fmu="RailVehicle", kind="random", track="elastic",
+        start={"track_model": 2, "speed": V, "irregularity_source": 1, "seed": 3},
+        stop=6.0, step=2.5e-4, outputs=ACC, me=True,
+        about="random ride with the internal generator (irregularity_source = 1), ORE B176 low, "
+              "seed 3, 600 lines 0.2–100 Hz, elastic track, 200 km/h"))
+    out.append(dict(
+        name="RailVehicle_dipped_joint_external", fmu="RailVehicle", kind="dip", track="external",
+        start={"track_model": 5, "speed": V},
+        stop=2.0, step=1e-4, outputs=ACC, me=False,
+        about="a dipped joint (cosine dip 1 mm deep, 2.5 m long, starting 10 m ahead of wheelset 1) "
+              "on the external track (track_model = 5, rail_z = 0: the wheelsets on the Hertz "
+              "contact over a rigid rail), 200 km/h"))
+    out.append(dict(
+        name="RailBridge_moving_loads", fmu="RailBridge", kind="bridge",
+        start={}, stop=1.5, step=1e-4, outputs=["z_midspan", "rail_z[1]", "acc_midspan"], me=True,
+        about="the bridge alone: four constant 100 kN loads at the seed001 axle spacing (2a_b = 2.56 m, "
+              "2a_c = 19 m) crossing the 25 m span at 200 km/h, the leading one 1 m before it at t = 0"))
+    return out
+
+
+def wheelset_offsets():
+    """s_j of the seed001 vehicle (m, from the carbody centre, + forwards)."""
+    a_c, a_b = 9.5, 1.28
+    return np.array([a_c + a_b, a_c - a_b, -a_c + a_b, -a_c - a_b])
+
+
+def profile(sc, t, railvib):
+    """η_j(t), shape (4, len(t)): what each wheelset sees."""
+    s = wheelset_offsets()
+    if sc["kind"] == "harmonic":
+        x = V * t[None, :] + s[:, None]
+        return 2e-3 * np.sin(2 * np.pi * 1.2 * x / V) + 0.3e-3 * np.sin(2 * np.pi * 8.0 * x / V)
+    if sc["kind"] == "dip":
+        x = V * t[None, :] + (s[:, None] - s[0]) - 10.0  # from the dip's start
+        lam, d = 2.5, 1e-3
+        return np.where((x > 0) & (x < lam), -0.5 * d * (1 - np.cos(2 * np.pi * x / lam)), 0.0)
+    if sc["kind"] == "random":
+        st = sc["start"]
+        dt = t[1] - t[0]
+        out = subprocess.run([railvib, "profile", "--speed-kmh", repr(st["speed"] * 3.6), "--spectrum", "ore-b176-low",
+                              "--seed", str(st["seed"]), "--step", repr(float(dt)), "--stop-time", repr(float(t[-1] + dt / 2))],
+                             check=True, capture_output=True, text=True).stdout
+        a = np.loadtxt(out.splitlines(), delimiter=",", skiprows=1)
+        assert np.allclose(a[:, 0], t, atol=1e-9)
+        return a[:, 1:5].T
+    raise ValueError(sc["kind"])
+
+
+# ---------------------------------------------------------------------------------------------
+# References
+
+
+FFT_DT = 5e-4     # sample interval of the frequency-domain solution (Nyquist 1 kHz)
+FFT_N = 2 ** 17   # 65.5 s: the record, a 1-s taper and a tail of ≥ 57 s in which every mode decays
+
+
+def frf(railvib, track, j, df, n):
+    """Complex H_j(k·df), k = 1…n, of the three carbody accelerations to wheelset j alone."""
+    out = subprocess.run([railvib, "frf", "--track", track, "--wheelset", str(j), "--grid", f"{df!r}:{n}", "--json"],
+                         check=True, capture_output=True, text=True).stdout
+    c = json.loads(out)["complex"]
+    return {k: np.array(c[p]["re"]) + 1j * np.array(c[p]["im"])
+            for k, p in zip(ACC, ("centre", "bogie1", "bogie2"))}
+
+
+def vehicle_reference(sc, t_out, railvib):
+    """The exact response of the carbody accelerations at t_out (see the module's docstring)."""
+    t = np.arange(FFT_N) * FFT_DT
+    stop = sc["stop"]
+    eta = profile(sc, t[t <= stop + 1.0 + 1e-9], railvib)
+    m = eta.shape[1]
+    x = np.zeros((4, FFT_N))
+    x[:, :m] = eta - eta[:, :1]
+    # smooth taper to zero over the second after the stop time (causal: t ≤ stop is unaffected)
+    tt = t[:m]
+    w = np.where(tt <= stop, 1.0, 0.5 * (1 + np.cos(np.pi * np.clip(tt - stop, 0, 1))))
+    x[:, :m] *= w
+    X = np.fft.rfft(x, axis=1)
+    df = 1.0 / (FFT_N * FFT_DT)
+    nf = X.shape[1] - 1
+    y = {k: np.zeros(X.shape[1], complex) for k in ACC}
+    for j in range(4):
+        H = frf(railvib, sc["track"], j + 1, df, nf)
+        for k in ACC:
+            y[k][1:] += H[k] * X[j, 1:]   # H(0) of an acceleration is 0
+    res = {k: np.interp(t_out, t, np.fft.irfft(y[k], n=FFT_N)) for k in ACC}
+    return res, x
+
+
+def bridge_params(md):
+    v = {s.name: s.start for s in md.modelVariables}
+    return dict(L=float(v["L"]), EI=float(v["EI"]), mu=float(v["mu"]), zeta=float(v["zeta"]), n=int(v["n_modes"]))
+
+
+BRIDGE_F = 1e5
+BRIDGE_X0 = -1.0 - np.array([0.0, 2.56, 19.0, 21.56])   # positions at t = 0, m
+
+
+def bridge_loads(t):
+    return np.full((4, len(t)), BRIDGE_F), BRIDGE_X0[:, None] + V * t[None, :]
+
+
+def bridge_reference(p, t):
+    """Closed-form modal solution for constant loads moving at V (module docstring).
+
+    q̈ + 2ζωq̇ + ω²q = −(2/(μL))·F·sin(Ω(t − t_in)) while the load is on the span (Ω = nπV/L),
+    from rest at t_in; free vibration after t_out. Returns z_midspan, rail_z[1], acc_midspan."""
+    L, EI, mu, zeta, nm = p["L"], p["EI"], p["mu"], p["zeta"], p["n"]
+    z_mid = np.zeros_like(t)
+    a_mid = np.zeros_like(t)
+    z_r1 = np.zeros_like(t)
+    x1 = BRIDGE_X0[0] + V * t
+    for n in range(1, nm + 1):
+        w = (n * np.pi / L) ** 2 * np.sqrt(EI / mu)
+        wd = w * np.sqrt(1 - zeta ** 2)
+        Om = n * np.pi * V / L
+        q = np.zeros_like(t)
+        qd = np.zeros_like(t)
+        qdd = np.zeros_like(t)
+        for x0 in BRIDGE_X0:
+            t_in, t_out = -x0 / V, (L - x0) / V
+            A = -2 * BRIDGE_F / (mu * L)
+            # particular solution of A·sin(Ω τ): Im(P e^{iΩτ}), P = A / (ω² − Ω² + 2iζωΩ)
+            P = A / (w ** 2 - Om ** 2 + 2j * zeta * w * Om)
+            def part(tau):
+                e = np.exp(1j * Om * tau)
+                return (P * e).imag, (1j * Om * P * e).imag
+            # homogeneous part e^{−ζωτ}(c1 cos ωdτ + c2 sin ωdτ) cancels the particular at τ = 0
+            q0, v0 = part(0.0)
+            c1 = -q0
+            c2 = (-v0 + zeta * w * c1) / wd
+            def free(tau, a, b):
+                e = np.exp(-zeta * w * tau)
+                c, s = np.cos(wd * tau), np.sin(wd * tau)
+                qq = e * (a * c + b * s)
+                vv = e * ((-zeta * w * a + wd * b) * c + (-zeta * w * b - wd * a) * s)
+                return qq, vv
+            on = (t > t_in) & (t <= t_out)
+            tau = t[on] - t_in
+            qp, vp = part(tau)
+            qh, vh = free(tau, c1, c2)
+            q[on] += qp + qh
+            qd[on] += vp + vh
+            qdd[on] += A * np.sin(Om * tau)
+            # after the exit: free vibration from the state at t_out
+            T = t_out - t_in
+            qp, vp = part(T)
+            qh, vh = free(T, c1, c2)
+            qe, ve = qp + qh, vp + vh
+            after = t > t_out
+            a2 = qe
+            b2 = (ve + zeta * w * qe) / wd
+            qf, vf = free(t[after] - t_out, a2, b2)
+            q[after] += qf
+            qd[after] += vf
+        qdd += -2 * zeta * w * qd - w ** 2 * q
+        z_mid += np.sin(n * np.pi / 2) * q
+        a_mid += np.sin(n * np.pi / 2) * qdd
+        on1 = (x1 > 0) & (x1 < L)
+        z_r1 += np.where(on1, np.sin(n * np.pi * np.clip(x1, 0, L) / L), 0.0) * q
+    return {"z_midspan": z_mid, "rail_z[1]": z_r1, "acc_midspan": a_mid}
+
+
+# ---------------------------------------------------------------------------------------------
+# Running an FMU with fmpy and comparing
+
+
+def input_table(sc, fmi_version, railvib=None):
+    """The scenario's input as a structured array in fmpy's layout (None: no inputs)."""
+    if sc["kind"] == "random":
+        return None
+    dt = 1e-3 if sc["kind"] != "dip" else 2.5e-4   # the dip: 10 samples per metre
+    t = np.round(np.arange(0, sc["stop"] + dt / 2, dt), 12)
+    if sc["kind"] == "bridge":
+        f, x = bridge_loads(t)
+        groups = [("force", f), ("x_load", x)]
+    else:
+        groups = [("eta", profile(sc, t, railvib))]
+    if fmi_version == "3.0":
+        dtype = [("time", np.float64)] + [(g, np.float64, (4,)) for g, _ in groups]
+        a = np.zeros(len(t), dtype=dtype)
+        for g, v in groups:
+            a[g] = v.T
+    else:
+        dtype = [("time", np.float64)] + [(f"{g}[{j}]", np.float64) for g, _ in groups for j in range(1, 5)]
+        a = np.zeros(len(t), dtype=dtype)
+        for g, v in groups:
+            for j in range(4):
+                a[f"{g}[{j + 1}]"] = v[j]
+    a["time"] = t
+    return a
+
+
+def run_fmu(fmu, sc, fmi_type, inputs, start_values=None):
+    """The scenario through fmpy's simulate_fmu (held inputs, as the cross-check importers)."""
+    from fmpy import simulate_fmu
+    sv = dict(start_values if start_values is not None else sc["start"])
+    kw = {}
+    if fmi_type == "ModelExchange":
+        kw = dict(solver="CVode", relative_tolerance=1e-8)
+    return simulate_fmu(str(fmu), fmi_type=fmi_type, start_values=sv, stop_time=sc["stop"],
+                        step_size=sc["step"], output_interval=sc["step"], input=inputs,
+                        output=sc["outputs"], **kw)
+
+
+def compare(result, reference, dx=DX, dy=DY):
+    """fmpy's band around each reference signal; per signal: outlier fraction, max error / range,
+    and the band (t, lo, hi). `result` and `reference` are structured arrays with 'time'."""
+    from fmpy.util import validate_signal
+    t_ref = np.array(reference["time"], dtype=float)
+    t = np.array(result["time"], dtype=float)
+    out = {}
+    for name in reference.dtype.names[1:]:
+        y_ref = np.array(reference[name], dtype=float)
+        y = np.array(result[name], dtype=float)
+        tb, lo, hi, i_out = validate_signal(t=t, y=y, t_ref=t_ref.copy(), y_ref=y_ref, num=len(t_ref), dx=dx, dy=dy)
+        rng = np.ptp(y_ref)
+        err = np.max(np.abs(np.interp(t_ref, t, y) - y_ref)) / rng
+        out[name] = dict(outliers=float(np.mean(i_out)), error=float(err), band=(tb, lo, hi))
+    return out
+
+
+def cross_check_verdict(result, reference):
+    """The FMI cross-check's own criterion (fmpy.util.validate_result, default band): the largest
+    fraction of samples outside the band; the cross-check passes below 0.1."""
+    from fmpy.util import validate_result
+    return float(validate_result(result=result, reference=reference))
+
+
+def plot(path, result, reference, cmp, title):
+    """Result, reference and the band of every signal, one panel each (PNG)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    names = list(cmp)
+    fig, axes = plt.subplots(len(names), 1, figsize=(10, 2.6 * len(names)), sharex=True, squeeze=False)
+    for ax, name in zip(axes[:, 0], names):
+        tb, lo, hi = cmp[name]["band"]
+        ax.fill_between(tb, lo, hi, color="0.85", label="band")
+        ax.plot(reference["time"], reference[name], "k-", lw=0.8, label="reference")
+        ax.plot(result["time"], result[name], "r-", lw=0.6, label="result")
+        ax.set_ylabel(name)
+        ax.set_title(f"{name}: {100 * cmp[name]['outliers']:.1f} % of samples outside the band", fontsize=9)
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+# ---------------------------------------------------------------------------------------------
+# Writing bundles
+
+
+def csv_write(path, table):
+    """fmpy.util.write_csv's format (arrays as space-separated values) with %.12g numbers."""
+    with open(path, "w") as f:
+        f.write(",".join(f'"{n}"' for n in table.dtype.names) + "\n")
+        for row in table:
+            cells = []
+            for n in table.dtype.names:
+                v = row[n]
+                cells.append(" ".join(f"{x:.12g}" for x in np.ravel(v)) if np.ndim(v) else f"{v:.12g}")
+            f.write(",".join(cells) + "\n")
+
+
+def scenario_fmu(src, dst, sc):
+    """Copy of the FMU archive with the scenario's start values and DefaultExperiment in its
+    modelDescription.xml (binaries untouched)."""
+    with zipfile.ZipFile(src) as z:
+        md = z.read("modelDescription.xml").decode()
+        root = ET.fromstring(md)
+        for sv in root.iter("ModelVariables"):
+            for v in sv:
+                if v.get("name") in sc["start"]:
+                    val = sc["start"][v.get("name")]
+                    el = v.find("./*") if len(v) else v  # 2.0: <Real start=…/>; 3.0: attributes on v
+                    target = v if root.get("fmiVersion", "").startswith("3") else el
+                    target.set("start", str(val) if not isinstance(val, float) else repr(val))
+        de = root.find("DefaultExperiment")
+        if de is None:
+            de = ET.SubElement(root, "DefaultExperiment")
+        de.set("startTime", "0.0")
+        de.set("stopTime", repr(sc["stop"]))
+        de.set("stepSize", repr(sc["step"]))
+        de.attrib.pop("tolerance", None)
+        new = ET.tostring(root, encoding="unicode", xml_declaration=False)
+        new = '<?xml version="1.0" encoding="UTF-8"?>\n' + new
+        with zipfile.ZipFile(dst, "w", zipfile.ZIP_DEFLATED) as out:
+            for item in z.infolist():
+                data = new.encode() if item.filename == "modelDescription.xml" else z.read(item.filename)
+                out.writestr(item, data)
+
+
+def readme(sc, fmi_version, fmi_type, platform, checks):
+    lines = [
+        f"{sc['name']}: {sc['about']}.",
+        "",
+        f"FMU: railvib {VERSION} {sc['fmu']}.fmu (FMI {fmi_version}, {'Co-Simulation' if fmi_type == 'cs' else 'Model Exchange'}), platform {platform}.",
+        "The archive is the built FMU with these start values in its modelDescription.xml: "
+        + (", ".join(f"{k} = {v}" for k, v in sc["start"].items()) or "none (defaults)") + ".",
+        f"Experiment: 0 … {sc['stop']} s, communication step {sc['step']} s, inputs (if any) from {sc['name']}_in.csv, "
+        "linearly interpolated and held over each step.",
+        "",
+        "Reference (" + sc["name"] + "_ref.csv): not this FMU's output. "
+        + ("The closed-form modal solution of the simply supported beam under constant moving loads."
+           if sc["kind"] == "bridge" else
+           "The exact linear response in the frequency domain: the library's complex FRF of each wheelset "
+           "(railvib frf --wheelset j) times the FFT of that wheelset's input, transformed back."),
+        "",
+        "Checked against the FMU when this bundle was made (fmpy, this machine's binary): "
+        "max |FMU − reference| / range of the reference, fraction of samples outside the kit's band "
+        f"(fmpy.util.validate_signal, dx = {DX} samples, dy = {DY} of the range):",
+    ]
+    for name, c in checks.items():
+        lines.append(f"  {name}: error {c['error']:.2e}, outside the band {100 * c['outliers']:.2f} %")
+    lines.append("")
+    lines.append("Made by: python python/railvib_crosscheck.py DIR (docs/regression-testing.md).")
+    return "\n".join(lines) + "\n"
+
+
+def bundle_dirs(root):
+    """Every bundle directory under root (depth 6: version/type/platform/tool/version/model)."""
+    root = pathlib.Path(root)
+    return sorted(p for p in root.glob("*/*/*/*/*/*") if p.is_dir())
+
+
+def validate(root):
+    """fmpy's cross-check validation of every bundle: fmpy.cross_check.validate_vendor_repo's
+    validate_repo on a vendor tree whose `fmus` is `root` (it walks FMI 1.0/2.0 only), and its
+    validate_test_fmu on every bundle, FMI 3.0 included. Returns (count, problems)."""
+    import tempfile
+    from fmpy.cross_check.validate_vendor_repo import validate_repo, validate_test_fmu
+    root = pathlib.Path(root).resolve()
+    problems = []
+    dirs = bundle_dirs(root)
+    for d in dirs:
+        problems += validate_test_fmu(str(d))
+    with tempfile.TemporaryDirectory() as vendor:
+        os.symlink(root, os.path.join(vendor, "fmus"))
+        n2, _, p2 = validate_repo(vendor)
+    problems += p2
+    n2_expected = sum(1 for d in dirs if d.relative_to(root).parts[0] == "2.0")
+    if n2 != n2_expected:
+        problems.append(f"validate_repo found {n2} FMI 2.0 bundles, expected {n2_expected}")
+    return len(dirs), problems
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("dir", type=pathlib.Path)
+    ap.add_argument("--fmu-dir", type=pathlib.Path, default=ROOT / "target" / "fmu")
+    ap.add_argument("--railvib", default=str(ROOT / "target" / "release" / "railvib"))
+    ap.add_argument("--only", help="comma-separated scenario names (default: all)")
+    ap.add_argument("--validate-only", action="store_true", help="only run fmpy's cross-check validation of DIR")
+    a = ap.parse_args(argv)
+    if a.validate_only:
+        n, problems = validate(a.dir)
+        print(f"fmpy cross-check validation: {n} bundles, {len(problems)} problems")
+        for p in problems:
+            print("  " + p)
+        return 1 if problems or n == 0 else 0
+    from fmpy import read_model_description
+
+    failures = []
+    for sc in scenarios():
+        if a.only and sc["name"] not in a.only.split(","):
+            continue
+        # the reference, on the output grid of the step (subsampled for the CSV)
+        n_ref = int(round(sc["stop"] / 2e-3))
+        t_ref = np.linspace(0, sc["stop"], n_ref + 1)
+        if sc["kind"] == "bridge":
+            md = read_model_description(str(a.fmu_dir / "RailBridge.fmu"))
+            ref = bridge_reference(bridge_params(md), t_ref)
+        else:
+            ref, _ = vehicle_reference(sc, t_ref, a.railvib)
+        reference = np.zeros(len(t_ref), dtype=[("time", float)] + [(k, float) for k in sc["outputs"]])
+        reference["time"] = t_ref
+        for k in sc["outputs"]:
+            reference[k] = ref[k]
+        for fmi_version in ("2.0", "3.0"):
+            src = a.fmu_dir / (f"{sc['fmu']}.fmu" if fmi_version == "2.0" else f"fmi3/{sc['fmu']}.fmu")
+            inputs = input_table(sc, fmi_version, a.railvib)
+            for fmi_type, ftype in (("cs", "CoSimulation"), ("me", "ModelExchange")):
+                if fmi_type == "me" and not sc["me"]:
+                    # fmpy 0.3.32's simulate_fmu applies a time-varying input to a Model Exchange
+                    # FMU only at output points and root-function calls; with the stiff Hertz
+                    # contact (elastic and external tracks) its CVode then stops with "mxstep
+                    # steps taken" (README, Model Exchange); the same on the extended-rigid
+                    # track (stiff longitudinal links): no ME bundle for these scenarios.
+                    print(f"{sc['name']:36s} FMI {fmi_version} me: no bundle (fmpy's ME input handling)")
+                    continue
+                # the check on this machine's platform
+                try:
+                    res = run_fmu(src, sc, ftype, inputs)
+                except Exception as e:
+                    failures.append(f"{sc['name']} {fmi_version} {fmi_type}: {e}")
+                    print(f"{sc['name']:36s} FMI {fmi_version} {fmi_type}: FAILED to run: {e}", flush=True)
+                    continue
+                cmp = compare(res, reference)
+                verdict = cross_check_verdict(res, reference)
+                bad = [n for n, c in cmp.items() if c["outliers"] > 0]
+                status = "ok" if not bad else "FAILED"
+                print(f"{sc['name']:36s} FMI {fmi_version} {fmi_type}: " +
+                      ", ".join(f"{n} {c['error']:.2e}" for n, c in cmp.items()) +
+                      f"; cross-check criterion {verdict:.3f}; {status}", flush=True)
+                if bad:
+                    failures.append(f"{sc['name']} {fmi_version} {fmi_type}: {bad}")
+                    a.dir.mkdir(parents=True, exist_ok=True)
+                    plot(a.dir / f"FAILED_{sc['name']}_{fmi_version}_{fmi_type}.png", res, reference, cmp,
+                         f"{sc['name']} FMI {fmi_version} {fmi_type}")
+                    continue
+                for platform in PLATFORMS[fmi_version]:
+                    d = a.dir / fmi_version / fmi_type / platform / TOOL / VERSION / sc["name"]
+                    if d.exists():
+                        shutil.rmtree(d)
+                    d.mkdir(parents=True)
+                    scenario_fmu(src, d / f"{sc['name']}.fmu", sc)
+                    if inputs is not None:
+                        csv_write(d / f"{sc['name']}_in.csv", inputs)
+                    csv_write(d / f"{sc['name']}_ref.csv", reference)
+                    (d / f"{sc['name']}_ref.opt").write_text(
+                        f"StartTime,0.0\nStopTime,{sc['stop']!r}\nStepSize,{sc['step']!r}\nRelTol,1e-08\n")
+                    (d / "ReadMe.txt").write_text(readme(sc, fmi_version, fmi_type, platform, cmp))
+                    (d / "scenario.json").write_text(json.dumps(
+                        {k: sc[k] for k in ("name", "fmu", "kind", "start", "stop", "step", "outputs", "me", "about")}, indent=1))
+    n, problems = validate(a.dir)
+    print(f"fmpy cross-check validation: {n} bundles, {len(problems)} problems")
+    for p in problems:
+        print("  " + p)
+    if problems:
+        return 1
+    if failures:
+        print("bundles not written, the FMU misses its reference:\n  " + "\n  ".join(failures), file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
