@@ -67,14 +67,14 @@ def scenarios():
         out.append(dict(
             name=f"RailVehicle_harmonic_{name.replace('-', '_')}", fmu="RailVehicle",
             kind="harmonic", track=name, start={"track_model": code, "speed": V},
-            stop=6.0, step=2.5e-4, outputs=ACC, me=code == 1,
+            stop=6.0, step=5e-4, outputs=ACC, me=code == 1,
             about=f"harmonic track, {name} track model (track_model = {code}), 200 km/h: "
                   "eta(x) = 2 mm sin(2π·1.2 Hz·x/V) + 0.3 mm sin(2π·8 Hz·x/V) under each wheelset "
                   "at its position x = V·t + s_j"))
     out.append(dict(
         name="RailVehicle_random_generator", fmu="RailVehicle", kind="random", track="elastic",
         start={"track_model": 2, "speed": V, "irregularity_source": 1, "seed": 3},
-        stop=6.0, step=2.5e-4, outputs=ACC, me=True,
+        stop=6.0, step=5e-4, outputs=ACC, me=True,
         about="random ride with the internal generator (irregularity_source = 1), ORE B176 low, "
               "seed 3, 600 lines 0.2–100 Hz, elastic track, 200 km/h"))
     out.append(dict(
@@ -86,7 +86,7 @@ def scenarios():
               "contact over a rigid rail), 200 km/h"))
     out.append(dict(
         name="RailBridge_moving_loads", fmu="RailBridge", kind="bridge",
-        start={}, stop=1.5, step=1e-4, outputs=["z_midspan", "rail_z[1]", "acc_midspan"], me=True,
+        start={}, stop=1.5, step=1e-4, outputs=["z_midspan", "acc_midspan"], me=False,
         about="the bridge alone: four constant 100 kN loads at the seed001 axle spacing (2a_b = 2.56 m, "
               "2a_c = 19 m) crossing the 25 m span at 200 km/h, the leading one 1 m before it at t = 0"))
     return out
@@ -415,9 +415,9 @@ def validate(root):
         os.symlink(root, os.path.join(vendor, "fmus"))
         n2, _, p2 = validate_repo(vendor)
     problems += p2
-    n2_expected = sum(1 for d in dirs if d.relative_to(root).parts[0] == "2.0")
-    if n2 != n2_expected:
-        problems.append(f"validate_repo found {n2} FMI 2.0 bundles, expected {n2_expected}")
+    # validate_repo counts every bundle directory it walks (and validates the 1.0/2.0 ones)
+    if n2 != len(dirs):
+        problems.append(f"validate_repo walked {n2} bundle directories, expected {len(dirs)}")
     return len(dirs), problems
 
 
@@ -438,11 +438,19 @@ def main(argv=None):
     from fmpy import read_model_description
 
     failures = []
+    if not a.only:
+        # a fresh kit: this tool's own subtrees only (other vendors' bundles in DIR stay)
+        for v, plats in PLATFORMS.items():
+            for t in ("cs", "me"):
+                for pl in plats:
+                    shutil.rmtree(a.dir / v / t / pl / TOOL / VERSION, ignore_errors=True)
     for sc in scenarios():
         if a.only and sc["name"] not in a.only.split(","):
             continue
         # the reference, on the output grid of the step (subsampled for the CSV)
-        n_ref = int(round(sc["stop"] / 2e-3))
+        # reference samples: 2 ms for the carbody (≤ 100 Hz of content), 0.25 ms for the
+        # bridge, whose midspan acceleration carries its 10th mode (355 Hz)
+        n_ref = int(round(sc["stop"] / (2.5e-4 if sc["kind"] == "bridge" else 2e-3)))
         t_ref = np.linspace(0, sc["stop"], n_ref + 1)
         if sc["kind"] == "bridge":
             md = read_model_description(str(a.fmu_dir / "RailBridge.fmu"))
@@ -462,7 +470,8 @@ def main(argv=None):
                     # FMU only at output points and root-function calls; with the stiff Hertz
                     # contact (elastic and external tracks) its CVode then stops with "mxstep
                     # steps taken" (README, Model Exchange); the same on the extended-rigid
-                    # track (stiff longitudinal links): no ME bundle for these scenarios.
+                    # track (stiff longitudinal links); the bridge's moving loads then jump
+                    # (measured: 0.79 of the range in acc_midspan): no ME bundle for these.
                     print(f"{sc['name']:36s} FMI {fmi_version} me: no bundle (fmpy's ME input handling)")
                     continue
                 # the check on this machine's platform

@@ -8,7 +8,8 @@
 # library's tests and the FMU tests again as aarch64 programs under qemu-user against the
 # aarch64 library (its rides compared bit for bit with the x86_64 binary's); the importer and
 # the FMU suites again as Windows programs under Wine against the win64 DLLs; the external
-# validation with fmpy in a Python venv.
+# validation with fmpy in a Python venv, the cross-check bundles of the regression kit and its
+# tests (docs/regression-testing.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -117,7 +118,10 @@ for fmu in RailVehicle RailBridge fmi3/RailVehicle fmi3/RailBridge; do
   step "fmpy validate $fmu.fmu"
   .venv/bin/fmpy validate "$fmu_dir/$fmu.fmu"
 done
-step "Python tests (fmpy against the FMU and the library)"
+step "cross-check bundles (python/railvib_crosscheck.py: every scenario, interface and platform; each reference checked against the FMU)"
+.venv/bin/python python/railvib_crosscheck.py target/cross-check --fmu-dir "$fmu_dir" \
+  --railvib "${CARGO_TARGET_DIR:-target}/release/railvib"
+step "Python tests (fmpy against the FMU and the library; the regression kit against the bundles; Dask sweeps)"
 .venv/bin/python -m pytest -q tests/python
 
 printf '\nscripts/test.sh: all passed in %d min %d s\n' $((SECONDS / 60)) $((SECONDS % 60))

@@ -1,0 +1,122 @@
+"""python/railvib_sweep.py on a LocalCluster with 2 workers: the Dask results equal the serial
+ones bit for bit (a failed run included, as a row with its error), the worker-side reduction
+equals `railvib simulate --summary` on the same run, and a speed sweep of time-domain RMS agrees
+with `railvib study speed`'s frequency-domain curve within the statistical scatter of the
+record length."""
+import csv
+import json
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, RAILVIB
+
+sys.path.insert(0, str(ROOT / "python"))
+import railvib_sweep as sweep  # noqa: E402
+
+FMU = str(ROOT / "target" / "fmu" / "RailVehicle.fmu")
+SPEEDS = [80, 120, 160, 200, 240]
+RECORD = 60.0   # s after settling
+SETTLE = 2.0
+
+
+@pytest.fixture(scope="module")
+def client():
+    c = sweep.local_client(2)
+    assert len(c.scheduler_info()["workers"]) == 2
+    yield c
+    c.close()
+    c.cluster.close()
+
+
+def speed_rows():
+    return [dict(id=f"v{v}", fmu=FMU, speed_kmh=v, spectrum="ore-b176-low", seed=11 + i,
+                 stop_time=SETTLE + RECORD, step=1e-3, settle=SETTLE, track_model=1)
+            for i, v in enumerate(SPEEDS)]
+
+
+@pytest.fixture(scope="module")
+def dask_speed_sweep(client):
+    rows = speed_rows() + [dict(id="bad", fmu=FMU, speed_kmh=200, spectrum="no-such-spectrum", seed=1,
+                                stop_time=1.0, step=1e-3, settle=0.0, track_model=1)]
+    return rows, sweep.run_dask(rows, client)
+
+
+def test_dask_equals_serial_bit_for_bit(dask_speed_sweep):
+    rows, par = dask_speed_sweep
+    ser = sweep.run_serial(rows[:2] + rows[-1:])
+    par = par[:2] + par[-1:]
+    for a, b in zip(par, ser):
+        for k in sweep.RESULT_COLUMNS:
+            if k == "seconds":
+                continue
+            assert a[k] == b[k], (a["id"], k, a[k], b[k])   # == on floats: the same bits
+    assert par[0]["rms_centre"] > 0.01
+    # the unknown spectrum: the FMU refuses it at initialisation, the row keeps its columns
+    bad = par[-1]
+    assert bad["id"] == "bad" and bad["spectrum"] == "no-such-spectrum" and bad["rms_centre"] == ""
+    assert "fmi2ExitInitializationMode" in bad["error"], bad["error"]
+    assert all(r["error"] == "" for r in par[:-1])
+
+
+def test_reduction_equals_railvib_simulate_summary():
+    """The worker's reduction against `railvib simulate --summary` (our own importer, the same FMU
+    and run; its RMS is the record's, its Wz from a Welch PSD with Sperling's B(f) in Rust): RMS
+    and Wz equal to 1e-9. N_MV,z (the same PSD with Wb) is checked against the library's
+    frequency-domain value in the speed-sweep test below."""
+    row = dict(id="x", fmu=FMU, speed_kmh=200, spectrum="", seed=5, stop_time=12.0, step=1e-3, settle=2.0,
+               track_model=1)
+    r = sweep.run_one(row)
+    assert r["error"] == ""
+    out = subprocess.run([str(RAILVIB), "simulate", "--fmu", FMU, "--stop-time", "12", "--step", "0.001",
+                          "--set", "irregularity_source=1", "--set", f"speed={200 / 3.6!r}", "--set", "seed=5",
+                          "--summary", "--settle", "2", "--json"], check=True, capture_output=True, text=True).stdout
+    j = json.loads(out)
+    for p in sweep.POINTS:
+        s = j[f"acc_{p}"]
+        print(f"{p}: RMS {r[f'rms_{p}']:.6f} / railvib {s['rms']:.6f}, Wz {r[f'wz_{p}']:.6f} / railvib {s['wz']:.6f}")
+        assert abs(r[f"rms_{p}"] / s["rms"] - 1) < 1e-9, (p, r[f"rms_{p}"], s["rms"])
+        assert abs(r[f"wz_{p}"] / s["wz"] - 1) < 1e-9, (p, r[f"wz_{p}"], s["wz"])
+        assert r[f"peak_{p}"] > r[f"rms_{p}"] * 2
+def equivalent_bandwidth(psd_csv, column, weighting=None):
+    """B_e = (∫G)²/∫G² of the (weighted) frequency-domain acceleration PSD, Hz."""
+    a = np.genfromtxt(psd_csv, delimiter=",", names=True, skip_header=1)
+    f, g = a["frequency_hz"], a[column]
+    if weighting is not None:
+        g = g * np.abs(weighting(f)) ** 2
+    return np.trapezoid(g, f) ** 2 / np.trapezoid(g * g, f)
+
+
+def test_speed_sweep_rms_agrees_with_the_frequency_domain(dask_speed_sweep, tmp_path, record_property):
+    """RMS and N_MV,z. Bound: for a stationary Gaussian response of equivalent bandwidth B_e = (∫G)²/∫G², the
+    mean square of a record of length T scatters with a relative standard deviation of
+    1/√(B_e·T), its RMS with σ = 1/(2√(B_e·T)); B_e comes from the frequency-domain PSD of the
+    same speed (`railvib ride --psd-csv`). Each run must lie within 3σ (the generator's lines have
+    fixed amplitudes and random phases, which scatters less than a Gaussian record: the bound is
+    conservative). The five speeds use different seeds, so they are independent draws."""
+    _, par = dask_speed_sweep
+    subprocess.run([str(RAILVIB), "study", "speed", "--speed-kmh", ",".join(map(str, SPEEDS)),
+                    "--band-hz", "0.2,100", "--out", str(tmp_path)], check=True, capture_output=True)
+    with open(tmp_path / "speed.csv") as f:
+        fd = [r for r in csv.DictReader(l for l in f if not l.startswith("#")) if r["track"] == "rigid"]
+    fd = {float(r["speed_kmh"]): r for r in fd}
+    for v, r in zip(SPEEDS, par):
+        psd = tmp_path / f"psd{v}.csv"
+        subprocess.run([str(RAILVIB), "ride", "--speed-kmh", str(v), "--spectrum", "ore-b176-low",
+                        "--psd-csv", str(psd)], check=True, capture_output=True)
+        for p in ("centre", "bogie1"):
+            be = equivalent_bandwidth(psd, p)
+            sigma = 1 / (2 * np.sqrt(be * RECORD))
+            ratio = r[f"rms_{p}"] / float(fd[float(v)][f"rms_{p}"])
+            record_property(f"{v} km/h {p}: td/fd - 1, 3 sigma", (ratio - 1, 3 * sigma))
+            print(f"{v} km/h {p}: time/frequency domain RMS {ratio:.4f}, B_e {be:.2f} Hz, 3σ {3 * sigma:.3f}")
+            assert abs(ratio - 1) < 3 * sigma, (v, p, ratio, sigma)
+            # N_MV,z = 6·a_Wb,rms: the same bound with B_e of the Wb-weighted PSD
+            be_w = equivalent_bandwidth(psd, p, sweep.wb)
+            sigma_w = 1 / (2 * np.sqrt(be_w * RECORD))
+            ratio_w = r[f"nmv_z_{p}"] / float(fd[float(v)][f"nmv_z_{p}"])
+            print(f"{v} km/h {p}: N_MV,z time/frequency domain {ratio_w:.4f}, 3σ {3 * sigma_w:.3f}")
+            assert abs(ratio_w - 1) < 3 * sigma_w, (v, p, ratio_w, sigma_w)
