@@ -127,6 +127,20 @@ def start_values(row):
     return sv
 
 
+_EXTRACTED = {}
+
+
+def _unzipped(fmu):
+    """The FMU extracted once per process (and again if the file changes): fmpy's simulate_fmu
+    would otherwise unzip the archive for every run."""
+    from fmpy import extract
+    st = os.stat(fmu)
+    key = (os.path.abspath(fmu), st.st_mtime_ns, st.st_size)
+    if key not in _EXTRACTED:
+        _EXTRACTED[key] = extract(fmu)
+    return _EXTRACTED[key]
+
+
 def run_one(row):
     """Runs one scenario row with fmpy and returns the row with its results (or its error)."""
     from fmpy import simulate_fmu
@@ -136,7 +150,7 @@ def run_one(row):
     t0 = time.perf_counter()
     try:
         step = float(row.get("step") or 1e-3)
-        res = simulate_fmu(str(row.get("fmu") or DEFAULT_FMU), start_values=start_values(row),
+        res = simulate_fmu(_unzipped(str(row.get("fmu") or DEFAULT_FMU)), start_values=start_values(row),
                            stop_time=float(row["stop_time"]), step_size=step, output_interval=step,
                            output=[f"acc_{p}" for p in POINTS])
         out.update(reduce_series(res["time"], res, float(row.get("settle") or 2.0)))
