@@ -92,15 +92,17 @@ def scenarios():
     return out
 
 
-def wheelset_offsets():
-    """s_j of the seed001 vehicle (m, from the carbody centre, + forwards)."""
-    a_c, a_b = 9.5, 1.28
+def wheelset_offsets(params=None):
+    """s_j (m, from the carbody centre, + forwards) of the seed001 vehicle, or with the a_c, a_b
+    of --param."""
+    params = params or {}
+    a_c, a_b = params.get("a_c", 9.5), params.get("a_b", 1.28)
     return np.array([a_c + a_b, a_c - a_b, -a_c + a_b, -a_c - a_b])
 
 
 def profile(sc, t, railvib):
     """η_j(t), shape (4, len(t)): what each wheelset sees."""
-    s = wheelset_offsets()
+    s = wheelset_offsets(sc.get("params"))
     if sc["kind"] == "harmonic":
         x = V * t[None, :] + s[:, None]
         return 2e-3 * np.sin(2 * np.pi * 1.2 * x / V) + 0.3e-3 * np.sin(2 * np.pi * 8.0 * x / V)
@@ -112,7 +114,8 @@ def profile(sc, t, railvib):
         st = sc["start"]
         dt = t[1] - t[0]
         out = subprocess.run([railvib, "profile", "--speed-kmh", repr(st["speed"] * 3.6), "--spectrum", "ore-b176-low",
-                              "--seed", str(st["seed"]), "--step", repr(float(dt)), "--stop-time", repr(float(t[-1] + dt / 2))],
+                              "--seed", str(st["seed"]), "--step", repr(float(dt)), "--stop-time", repr(float(t[-1] + dt / 2))]
+                             + cli_params(sc),
                              check=True, capture_output=True, text=True).stdout
         a = np.loadtxt(out.splitlines(), delimiter=",", skiprows=1)
         assert np.allclose(a[:, 0], t, atol=1e-9)
@@ -128,9 +131,15 @@ FFT_DT = 5e-4     # sample interval of the frequency-domain solution (Nyquist 1 
 FFT_N = 2 ** 17   # 65.5 s: the record, a 1-s taper and a tail of ≥ 57 s in which every mode decays
 
 
-def frf(railvib, track, j, df, n):
+def cli_params(sc):
+    """The scenario's --param overrides as railvib arguments (the same names as the FMU's)."""
+    return [a for k, v in sc.get("params", {}).items() for a in ("--param", f"{k}={v!r}")]
+
+
+def frf(railvib, sc, j, df, n):
     """Complex H_j(k·df), k = 1…n, of the three carbody accelerations to wheelset j alone."""
-    out = subprocess.run([railvib, "frf", "--track", track, "--wheelset", str(j), "--grid", f"{df!r}:{n}", "--json"],
+    out = subprocess.run([railvib, "frf", "--track", sc["track"], "--wheelset", str(j), "--grid", f"{df!r}:{n}", "--json"]
+                         + cli_params(sc),
                          check=True, capture_output=True, text=True).stdout
     c = json.loads(out)["complex"]
     return {k: np.array(c[p]["re"]) + 1j * np.array(c[p]["im"])
@@ -154,7 +163,7 @@ def vehicle_reference(sc, t_out, railvib):
     nf = X.shape[1] - 1
     y = {k: np.zeros(X.shape[1], complex) for k in ACC}
     for j in range(4):
-        H = frf(railvib, sc["track"], j + 1, df, nf)
+        H = frf(railvib, sc, j + 1, df, nf)
         for k in ACC:
             y[k][1:] += H[k] * X[j, 1:]   # H(0) of an acceleration is 0
     res = {k: np.interp(t_out, t, np.fft.irfft(y[k], n=FFT_N)) for k in ACC}
@@ -290,7 +299,7 @@ def compare(result, reference, dx=DX, dy=DY):
         tb, lo, hi, i_out = validate_signal(t=t, y=y, t_ref=t_ref.copy(), y_ref=y_ref, num=len(t_ref), dx=dx, dy=dy)
         rng = np.ptp(y_ref)
         err = np.max(np.abs(np.interp(t_ref, t, y) - y_ref)) / rng
-        out[name] = dict(outliers=float(np.mean(i_out)), error=float(err), band=(tb, lo, hi))
+        out[name] = dict(outliers=float(np.mean(i_out)), error=float(err), band=(tb, lo, hi), outside=i_out)
     return out
 
 
@@ -301,8 +310,9 @@ def cross_check_verdict(result, reference):
     return float(validate_result(result=result, reference=reference))
 
 
-def plot(path, result, reference, cmp, title):
-    """Result, reference and the band of every signal, one panel each (PNG)."""
+def plot(path, result, reference, cmp, title, window=None):
+    """Result, reference and the band of every signal, one panel each (PNG); `window` = (t0, t1)
+    limits the time axis."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -310,12 +320,18 @@ def plot(path, result, reference, cmp, title):
     fig, axes = plt.subplots(len(names), 1, figsize=(10, 2.6 * len(names)), sharex=True, squeeze=False)
     for ax, name in zip(axes[:, 0], names):
         tb, lo, hi = cmp[name]["band"]
-        ax.fill_between(tb, lo, hi, color="0.85", label="band")
+        ax.fill_between(tb, lo, hi, color="tab:blue", alpha=0.3, lw=0, label="band")
         ax.plot(reference["time"], reference[name], "k-", lw=0.8, label="reference")
         ax.plot(result["time"], result[name], "r-", lw=0.6, label="result")
+        t_out = np.asarray(result["time"])[np.asarray(cmp[name]["outside"])] if "outside" in cmp[name] else []
+        if len(t_out):
+            y_out = np.asarray(result[name])[np.asarray(cmp[name]["outside"])]
+            ax.plot(t_out, y_out, "r.", ms=2, label="outside the band")
+        if window is not None:
+            ax.set_xlim(*window)
         ax.set_ylabel(name)
         ax.set_title(f"{name}: {100 * cmp[name]['outliers']:.1f} % of samples outside the band", fontsize=9)
-    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[0, 0].legend(loc="lower left", bbox_to_anchor=(0, 1.12), ncol=4, fontsize=8, frameon=False)
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
@@ -427,6 +443,9 @@ def main(argv=None):
     ap.add_argument("--fmu-dir", type=pathlib.Path, default=ROOT / "target" / "fmu")
     ap.add_argument("--railvib", default=str(ROOT / "target" / "release" / "railvib"))
     ap.add_argument("--only", help="comma-separated scenario names (default: all)")
+    ap.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
+                    help="a vehicle parameter for every RailVehicle scenario (repeatable): a start value "
+                         "of the bundle's FMU and a --param of the references' railvib calls")
     ap.add_argument("--validate-only", action="store_true", help="only run fmpy's cross-check validation of DIR")
     a = ap.parse_args(argv)
     if a.validate_only:
@@ -444,9 +463,16 @@ def main(argv=None):
             for t in ("cs", "me"):
                 for pl in plats:
                     shutil.rmtree(a.dir / v / t / pl / TOOL / VERSION, ignore_errors=True)
+    params = {}
+    for p in a.param:
+        k, _, v = p.partition("=")
+        params[k.strip()] = float(v)
     for sc in scenarios():
         if a.only and sc["name"] not in a.only.split(","):
             continue
+        if params and sc["fmu"] == "RailVehicle":
+            sc["params"] = params
+            sc["start"] = dict(sc["start"], **params)
         # the reference, on the output grid of the step (subsampled for the CSV)
         # reference samples: 2 ms for the carbody (≤ 100 Hz of content), 0.25 ms for the
         # bridge, whose midspan acceleration carries its 10th mode (355 Hz)

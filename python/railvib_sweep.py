@@ -148,14 +148,24 @@ def run_one(row):
     for c in RESULT_COLUMNS:
         out[c] = ""
     t0 = time.perf_counter()
+    messages = []
+
+    def logger(env, instance, status, category, message):
+        # the FMU's own messages at fmi2Error and above go into the row's error
+        if status >= 3:
+            messages.append(message.decode(errors="replace") if isinstance(message, bytes) else str(message))
+
     try:
         step = float(row.get("step") or 1e-3)
-        res = simulate_fmu(_unzipped(str(row.get("fmu") or DEFAULT_FMU)), start_values=start_values(row),
+        fmu = _unzipped(str(row.get("fmu") or DEFAULT_FMU))
+        from fmpy import read_model_description
+        fmi2 = read_model_description(fmu).fmiVersion == "2.0"
+        res = simulate_fmu(fmu, start_values=start_values(row),
                            stop_time=float(row["stop_time"]), step_size=step, output_interval=step,
-                           output=[f"acc_{p}" for p in POINTS])
+                           output=[f"acc_{p}" for p in POINTS], logger=logger if fmi2 else None)
         out.update(reduce_series(res["time"], res, float(row.get("settle") or 2.0)))
     except Exception as e:  # a failed run is a row, not a lost sweep
-        out["error"] = f"{type(e).__name__}: {e}".replace("\n", " ")
+        out["error"] = " | ".join([f"{type(e).__name__}: {e}"] + messages).replace("\n", " ")
     out["seconds"] = time.perf_counter() - t0
     return out
 

@@ -59,6 +59,7 @@ def test_dask_equals_serial_bit_for_bit(dask_speed_sweep):
     bad = par[-1]
     assert bad["id"] == "bad" and bad["spectrum"] == "no-such-spectrum" and bad["rms_centre"] == ""
     assert "fmi2ExitInitializationMode" in bad["error"], bad["error"]
+    assert "unknown track spectrum `no-such-spectrum`" in bad["error"], bad["error"]   # the FMU's message
     assert all(r["error"] == "" for r in par[:-1])
 
 
