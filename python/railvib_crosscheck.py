@@ -383,6 +383,11 @@ def scenario_fmu(src, dst, sc):
                 out.writestr(item, data)
 
 
+def fmpy_version():
+    import fmpy
+    return fmpy.__version__
+
+
 def readme(sc, fmi_version, fmi_type, platform, checks):
     lines = [
         f"{sc['name']}: {sc['about']}.",
@@ -399,7 +404,8 @@ def readme(sc, fmi_version, fmi_type, platform, checks):
            "The exact linear response in the frequency domain: the library's complex FRF of each wheelset "
            "(railvib frf --wheelset j) times the FFT of that wheelset's input, transformed back."),
         "",
-        "Checked against the FMU when this bundle was made (fmpy, this machine's binary): "
+        f"Checked against the FMU when this bundle was made (fmpy {fmpy_version()}, with the {HOST[fmi_version]} binary of "
+        "this same archive; linux64, win64 and aarch64-linux give identical outputs bit for bit, README 'Platforms'): "
         "max |FMU − reference| / range of the reference, fraction of samples outside the kit's band "
         f"(fmpy.util.validate_signal, dx = {DX} samples, dy = {DY} of the range):",
     ]
