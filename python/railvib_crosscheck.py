@@ -183,26 +183,29 @@ def bridge_loads(t):
     return np.full((4, len(t)), BRIDGE_F), BRIDGE_X0[:, None] + V * t[None, :]
 
 
-def bridge_reference(p, t):
+def bridge_reference(p, t, speed=None, x0=None, force=None):
     """Closed-form modal solution for constant loads moving at V (module docstring).
 
     q̈ + 2ζωq̇ + ω²q = −(2/(μL))·F·sin(Ω(t − t_in)) while the load is on the span (Ω = nπV/L),
     from rest at t_in; free vibration after t_out. Returns z_midspan, rail_z[1], acc_midspan."""
     L, EI, mu, zeta, nm = p["L"], p["EI"], p["mu"], p["zeta"], p["n"]
+    V_ = V if speed is None else speed
+    X0 = BRIDGE_X0 if x0 is None else np.asarray(x0, dtype=float)
+    F_ = BRIDGE_F if force is None else force
     z_mid = np.zeros_like(t)
     a_mid = np.zeros_like(t)
     z_r1 = np.zeros_like(t)
-    x1 = BRIDGE_X0[0] + V * t
+    x1 = X0[0] + V_ * t
     for n in range(1, nm + 1):
         w = (n * np.pi / L) ** 2 * np.sqrt(EI / mu)
         wd = w * np.sqrt(1 - zeta ** 2)
-        Om = n * np.pi * V / L
+        Om = n * np.pi * V_ / L
         q = np.zeros_like(t)
         qd = np.zeros_like(t)
         qdd = np.zeros_like(t)
-        for x0 in BRIDGE_X0:
-            t_in, t_out = -x0 / V, (L - x0) / V
-            A = -2 * BRIDGE_F / (mu * L)
+        for x0 in X0:
+            t_in, t_out = -x0 / V_, (L - x0) / V_
+            A = -2 * F_ / (mu * L)
             # particular solution of A·sin(Ω τ): Im(P e^{iΩτ}), P = A / (ω² − Ω² + 2iζωΩ)
             P = A / (w ** 2 - Om ** 2 + 2j * zeta * w * Om)
             def part(tau):

@@ -132,3 +132,42 @@ def test_bundles_pass_fmpy_cross_check_validation(request, tmp_path):
     ref.write_text(ref.read_text().replace('"acc_centre"', '"acc_center"', 1))
     found = validate_test_fmu(str(bad))
     assert len(found) == 1 and "acc_center" in found[0], found
+
+
+def test_the_reference_methods_against_independent_results(railvib):
+    """The references' own machinery, against results that share nothing with it:
+    * the frequency-domain solution of a 1.2-Hz ride (the four per-wheelset FRFs, FFT of the
+      inputs from rest), after 20 s, is the steady state A·Im(H·e^{iωt}) of `railvib frf` with the
+      wheelset delays of the speed (one FRF of the whole vehicle, no FFT), amplitude and phase,
+      to 1e-4 of its amplitude;
+    * the bridge's closed form for one load crossing slowly (1 m/s, dynamic effects ~ (V/v_cr)²)
+      gives, with the load at midspan, the static beam deflection F·L³/(48·EI) to 1e-3
+      (ten modes hold 99.99 % of it)."""
+    sc = dict(kit.scenarios()[0], stop=25.0)
+    orig = kit.profile
+
+    def one_tone(sc_, t, rv):
+        x = kit.V * t[None, :] + kit.wheelset_offsets()[:, None]
+        return 2e-3 * np.sin(2 * np.pi * 1.2 * x / kit.V)
+
+    kit.profile = one_tone
+    try:
+        t = np.linspace(0, 25, 50001)
+        ref, _ = kit.vehicle_reference(sc, t, str(kit.ROOT / "target" / "release" / "railvib"))
+    finally:
+        kit.profile = orig
+    frf = railvib("frf", "--freq-hz", "1.2", "--speed-kmh", "200")
+    late = t > 20
+    for k, p in zip(kit.ACC, ("centre", "bogie1", "bogie2")):
+        # η₀(t) = A·sin(ωt) at the carbody centre → a(t) = A·Im(H·e^{iωt}), H with the delays
+        h = frf["complex"][p]["re"][0] + 1j * frf["complex"][p]["im"][0]
+        exact = 2e-3 * np.imag(h * np.exp(2j * np.pi * 1.2 * t[late]))
+        assert np.max(np.abs(ref[k][late] - exact)) < 1e-4 * 2e-3 * abs(h), k
+        assert abs(abs(h) - frf[p][0]) < 1e-12 * frf[p][0]
+
+    md = read_model_description(str(ROOT / "target" / "fmu" / "RailBridge.fmu"))
+    p = kit.bridge_params(md)
+    t = np.array([(p["L"] / 2 + 0.0) / 1.0])
+    z = kit.bridge_reference(p, t, speed=1.0, x0=[0.0], force=1e5)["z_midspan"][0]
+    static = -1e5 * p["L"] ** 3 / (48 * p["EI"])
+    assert abs(z / static - 1) < 1e-3, (z, static)
