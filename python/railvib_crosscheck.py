@@ -20,6 +20,9 @@ References (independent of the FMUs' code):
   FFT, multiplied by H_j and transformed back; the four responses add up.
 * the random ride uses the FMU's internal generator; its profile under each wheelset comes
   from `railvib profile` (the library's generator: the input definition, not the response).
+* the vehicle–bridge passage: the monolithic reference of the coupled system (`railvib
+  passage`, vehicle and span as one linear system); its deck displacement under each wheelset
+  is the vehicle FMU's input, its carbody accelerations the reference.
 * the bridge scenario: four constant moving loads; the closed-form modal solution of the
   simply supported beam (each mode a damped oscillator under F·sin(nπx(t)/L) from rest, solved
   analytically, free vibration after the load leaves), summed over the FMU's modes.
@@ -85,6 +88,14 @@ def scenarios():
               "on the external track (track_model = 5, rail_z = 0: the wheelsets on the Hertz "
               "contact over a rigid rail), 200 km/h"))
     out.append(dict(
+        name="RailVehicle_bridge_passage", fmu="RailVehicle", kind="passage", track="external",
+        start={"track_model": 5, "speed": V, "x_start": -1.0},
+        stop=1.5, step=1e-4, outputs=ACC, me=False,
+        about="the vehicle–bridge passage: the vehicle on the external track (track_model = 5, "
+              "x_start = -1 m) over the 25 m span of RailBridge.fmu's defaults at 200 km/h, its rail_z[j] "
+              "(the deck under wheelset j) taken from the monolithic vehicle–bridge reference "
+              "(railvib passage: vehicle and span as one linear system, RK4 at 20 µs)"))
+    out.append(dict(
         name="RailBridge_moving_loads", fmu="RailBridge", kind="bridge",
         start={}, stop=1.5, step=1e-4, outputs=["z_midspan", "acc_midspan"], me=False,
         about="the bridge alone: four constant 100 kN loads at the seed001 axle spacing (2a_b = 2.56 m, "
@@ -98,6 +109,21 @@ def wheelset_offsets(params=None):
     params = params or {}
     a_c, a_b = params.get("a_c", 9.5), params.get("a_b", 1.28)
     return np.array([a_c + a_b, a_c - a_b, -a_c + a_b, -a_c - a_b])
+
+
+_PASSAGE = {}
+
+
+def passage(railvib, sc):
+    """The monolithic vehicle–bridge passage (`railvib passage`), every 0.1 ms."""
+    key = (railvib, tuple(cli_params(sc)))
+    if key not in _PASSAGE:
+        out = subprocess.run([railvib, "passage", "--speed-kmh", repr(sc["start"]["speed"] * 3.6),
+                              "--x-start", repr(sc["start"]["x_start"]), "--step", "1e-4", "--substeps", "5",
+                              "--stop-time", repr(sc["stop"])] + cli_params(sc),
+                             check=True, capture_output=True, text=True).stdout
+        _PASSAGE[key] = np.genfromtxt(out.splitlines(), delimiter=",", names=True, deletechars="")
+    return _PASSAGE[key]
 
 
 def profile(sc, t, railvib):
@@ -260,6 +286,13 @@ def input_table(sc, fmi_version, railvib=None):
     if sc["kind"] == "bridge":
         f, x = bridge_loads(t)
         groups = [("force", f), ("x_load", x)]
+    elif sc["kind"] == "passage":
+        # 0.25 ms samples of the reference's deck displacement under each wheelset (the
+        # cross-check's 1 MB limit on a CSV), linearly interpolated by the importer
+        dt = 2.5e-4
+        t = np.round(np.arange(0, sc["stop"] + dt / 2, dt), 12)
+        m = passage(railvib, sc)
+        groups = [("rail_z", np.array([np.interp(t, m["time"], m[f"rail_z[{j}]"]) for j in range(1, 5)]))]
     else:
         groups = [("eta", profile(sc, t, railvib))]
     if fmi_version == "3.0":
@@ -402,10 +435,13 @@ def readme(sc, fmi_version, fmi_type, platform, checks):
         "linearly interpolated and held over each step.",
         "",
         "Reference (" + sc["name"] + "_ref.csv): not this FMU's output. "
-        + ("The closed-form modal solution of the simply supported beam under constant moving loads."
-           if sc["kind"] == "bridge" else
-           "The exact linear response in the frequency domain: the library's complex FRF of each wheelset "
-           "(railvib frf --wheelset j) times the FFT of that wheelset's input, transformed back."),
+        + {"bridge": "The closed-form modal solution of the simply supported beam under constant moving loads.",
+           "passage": "The monolithic vehicle–bridge passage (railvib passage: vehicle and span as one "
+                      "time-varying linear system, RK4 at 20 µs), whose deck displacement under each wheelset "
+                      "is the input rail_z[j] (" + sc["name"] + "_in.csv) and whose carbody accelerations are the reference."
+           }.get(sc["kind"],
+                 "The exact linear response in the frequency domain: the library's complex FRF of each wheelset "
+                 "(railvib frf --wheelset j) times the FFT of that wheelset's input, transformed back."),
         "",
         f"Checked against the FMU when this bundle was made (fmpy {fmpy_version()}, with the {HOST[fmi_version]} binary of "
         "this same archive; linux64, win64 and aarch64-linux give identical outputs bit for bit, README 'Platforms'): "
@@ -490,6 +526,9 @@ def main(argv=None):
         if sc["kind"] == "bridge":
             md = read_model_description(str(a.fmu_dir / "RailBridge.fmu"))
             ref = bridge_reference(bridge_params(md), t_ref)
+        elif sc["kind"] == "passage":
+            m = passage(a.railvib, sc)
+            ref = {k: np.interp(t_ref, m["time"], m[k]) for k in ACC}
         else:
             ref, _ = vehicle_reference(sc, t_ref, a.railvib)
         reference = np.zeros(len(t_ref), dtype=[("time", float)] + [(k, float) for k in sc["outputs"]])

@@ -124,7 +124,7 @@ def test_bundles_pass_fmpy_cross_check_validation(request, tmp_path):
     from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
     bundles = pathlib.Path(request.config.getoption("--bundles"))
     n, problems = kit.validate(bundles)
-    assert n == 45 and problems == [], (n, problems)
+    assert n == 50 and problems == [], (n, problems)
     good = bundles / "2.0" / "cs" / "linux64" / kit.TOOL / kit.VERSION / "RailVehicle_harmonic_rigid"
     bad = tmp_path / "2.0" / "cs" / "linux64" / kit.TOOL / kit.VERSION / good.name
     shutil.copytree(good, bad)

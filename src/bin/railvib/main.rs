@@ -7,6 +7,7 @@ mod cosim;
 mod frf;
 mod modes;
 mod params;
+mod passage;
 mod plot;
 mod profile;
 mod ride;
@@ -38,6 +39,8 @@ enum Command {
     Study(study::Args),
     /// Drive an FMU through the project's own importer; CSV time series and a summary.
     Simulate(simulate::Args),
+    /// The monolithic vehicle–bridge passage (the co-simulation's reference) as CSV.
+    Passage(passage::Args),
     /// The internal generator's track profile under each wheelset, as CSV.
     Profile(profile::Args),
     /// Couple the vehicle FMU with the bridge FMU (Jacobi / Gauss–Seidel master); passage summary.
@@ -55,6 +58,7 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a),
         Command::Cosim(a) => cosim::run(a),
         Command::Profile(a) => profile::run(a),
+        Command::Passage(a) => passage::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
