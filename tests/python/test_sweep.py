@@ -104,6 +104,7 @@ def test_speed_sweep_rms_agrees_with_the_frequency_domain(dask_speed_sweep, tmp_
     with open(tmp_path / "speed.csv") as f:
         fd = [r for r in csv.DictReader(l for l in f if not l.startswith("#")) if r["track"] == "rigid"]
     fd = {float(r["speed_kmh"]): r for r in fd}
+    dev = {"centre": [], "bogie1": []}
     for v, r in zip(SPEEDS, par):
         psd = tmp_path / f"psd{v}.csv"
         subprocess.run([str(RAILVIB), "ride", "--speed-kmh", str(v), "--spectrum", "ore-b176-low",
@@ -115,9 +116,17 @@ def test_speed_sweep_rms_agrees_with_the_frequency_domain(dask_speed_sweep, tmp_
             record_property(f"{v} km/h {p}: td/fd - 1, 3 sigma", (ratio - 1, 3 * sigma))
             print(f"{v} km/h {p}: time/frequency domain RMS {ratio:.4f}, B_e {be:.2f} Hz, 3σ {3 * sigma:.3f}")
             assert abs(ratio - 1) < 3 * sigma, (v, p, ratio, sigma)
+            dev[p].append((ratio - 1, sigma))
             # N_MV,z = 6·a_Wb,rms: the same bound with B_e of the Wb-weighted PSD
             be_w = equivalent_bandwidth(psd, p, sweep.wb)
             sigma_w = 1 / (2 * np.sqrt(be_w * RECORD))
             ratio_w = r[f"nmv_z_{p}"] / float(fd[float(v)][f"nmv_z_{p}"])
             print(f"{v} km/h {p}: N_MV,z time/frequency domain {ratio_w:.4f}, 3σ {3 * sigma_w:.3f}")
             assert abs(ratio_w - 1) < 3 * sigma_w, (v, p, ratio_w, sigma_w)
+    # the five speeds are independent records: their mean deviation has σ = √(Σσᵢ²)/5, a bound
+    # √5 times tighter than each run's (a bias common to all speeds would show here)
+    for p, d in dev.items():
+        mean = np.mean([x for x, _ in d])
+        s_mean = np.sqrt(sum(sg * sg for _, sg in d)) / len(d)
+        print(f"{p}: mean deviation over the speeds {mean:+.4f}, 3σ {3 * s_mean:.3f}")
+        assert abs(mean) < 3 * s_mean, (p, mean, s_mean)
