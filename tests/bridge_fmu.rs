@@ -147,3 +147,173 @@ fn the_span_vibrates_at_the_euler_bernoulli_eigenfrequencies() {
         assert!(rel < 1e-8, "mode {}: {omega} vs {formula}", n + 1);
     }
 }
+
+/// EN 1991-2 6.4.6.5(3): the deck acceleration of a bridge check counts the modes up to
+/// f_max = max(30 Hz, 1.5 f₁, f₃). One force P = 100 kN crosses the default span (f₁ = 3.554
+/// Hz, f₃ = 9 f₁ = 32.0 Hz, so modes 1–3) at α = 0.5; the FMU's `acc_midspan_en` against
+/// the closed-form modal superposition truncated here by hand to those three modes
+/// (q̈ₙ = fₙ(t) − 2ζωₙq̇ₙ − ωₙ²qₙ from Frýba's qₙ, q̇ₙ), and `acc_midspan` against the same
+/// sum over all ten modes. The two differ by the high modes (the force's direct term
+/// included), which is what the filter removes.
+#[test]
+fn the_en_filtered_deck_acceleration_is_the_three_mode_closed_form() {
+    use railvib::bridge::analytic::moving_force_mode;
+    let fmu = bridge_fmu();
+    let vr = |n: &str| fmu.vr(n).unwrap();
+    let (force, x) = (
+        [1, 2, 3, 4].map(|j| vr(&format!("force[{j}]"))),
+        [1, 2, 3, 4].map(|j| vr(&format!("x_load[{j}]"))),
+    );
+    let (acc, acc_en) = (vr("acc_midspan"), vr("acc_midspan_en"));
+    let b = BridgeParams::default();
+    // Written out: f_n = n²·(π/(2L²))·√(EI/μ); f_max = max(30, 1.5 f₁, f₃) = f₃ = 31.99 Hz.
+    let f1 = PI / (2.0 * b.l * b.l) * (b.ei / b.mu).sqrt();
+    let f_max = 30f64.max(1.5 * f1).max(9.0 * f1);
+    let n_en = (1..=b.n_modes)
+        .filter(|&n| (n * n) as f64 * f1 <= f_max * (1.0 + 1e-9))
+        .count();
+    assert_eq!(n_en, 3);
+    // At 1 ms the all-mode sum is off by 1.8 % (mode 10 at ω₁₀h = 2.2 under the chord of
+    // the modal force), the three EN modes by 5.7e-4; at 0.25 ms both are resolved.
+    let (p, h) = (100e3, 2.5e-4);
+    let v = 0.5 * b.critical_speed();
+    // Σ_{n ≤ m} sin(nπ/2)·q̈ₙ(t) of the closed form.
+    let closed = |t: f64, m: usize| -> f64 {
+        (1..=m)
+            .map(|n| {
+                let w = (n * n) as f64 * 2.0 * PI * f1;
+                let (q, qd) = moving_force_mode(&b, n, p, v, t);
+                let f = if t <= b.l / v {
+                    -2.0 * p / (b.mu * b.l) * (n as f64 * PI * v * t / b.l).sin()
+                } else {
+                    0.0
+                };
+                (n as f64 * PI / 2.0).sin() * (f - 2.0 * b.zeta * w * qd - w * w * q)
+            })
+            .sum()
+    };
+    let inst = bridge(&fmu, &b, "en");
+    let t_end = b.l / v + 0.5;
+    let n = (t_end / h).ceil() as usize;
+    let (mut peak_en, mut err_en, mut peak_all, mut err_all, mut diff) =
+        (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
+    for k in 0..n {
+        let t = k as f64 * h;
+        assert_eq!(
+            inst.set_real(
+                &[force[0], force[1], force[2], force[3], x[0], x[1], x[2], x[3]],
+                &[p, 0.0, 0.0, 0.0, v * t, -100.0, -100.0, -100.0],
+            ),
+            Status::Ok
+        );
+        assert_eq!(
+            inst.set_real_input_derivatives(&[x[0]], &[1], &[v]),
+            Status::Ok
+        );
+        assert_eq!(inst.do_step(t, h, true), Status::Ok);
+        let y = inst.get_real(&[acc, acc_en]).unwrap();
+        let (e_all, e_en) = (closed(t + h, b.n_modes), closed(t + h, 3));
+        peak_en = peak_en.max(e_en.abs());
+        peak_all = peak_all.max(e_all.abs());
+        err_en = err_en.max((y[1] - e_en).abs());
+        err_all = err_all.max((y[0] - e_all).abs());
+        diff = diff.max((e_all - e_en).abs());
+    }
+    println!(
+        "peak acc: EN modes {peak_en:.4}, all {peak_all:.4} m/s²; max |FMU − closed| / peak: \
+         EN {:.2e}, all {:.2e}; max |all − EN| / peak EN {:.2e}",
+        err_en / peak_en,
+        err_all / peak_all,
+        diff / peak_en
+    );
+    assert!(err_en < 1e-3 * peak_en, "{:e}", err_en / peak_en);
+    assert!(err_all < 5e-3 * peak_all, "{:e}", err_all / peak_all);
+    // The filter matters: the high modes change the peak by more than the FMU's error.
+    assert!(diff > 10.0 * err_en, "{diff} vs {err_en}");
+}
+
+/// The first mode's free vibration amplitude A = √(q₁² + (q̇₁/ω₁)²) (undamped) read from the
+/// FMU's `q[1]`, `qdot[1]` after `loads` constant forces P spaced `d` apart have crossed the
+/// span at `v`; h = 0.1 ms, 10 modes, each load given with its velocity (linear extrapolation).
+fn free_amplitude_after(b: &BridgeParams, loads: usize, d: f64, v: f64) -> f64 {
+    let fmu = bridge_fmu();
+    let vr = |n: &str| fmu.vr(n).unwrap();
+    let force = [1, 2, 3, 4].map(|j| vr(&format!("force[{j}]")));
+    let x = [1, 2, 3, 4].map(|j| vr(&format!("x_load[{j}]")));
+    let (q1, qd1) = (vr("q[1]"), vr("qdot[1]"));
+    let inst = bridge(&fmu, b, "free");
+    let (p, h) = (100e3, 1e-4);
+    let t_end = (b.l + (loads - 1) as f64 * d) / v + 0.01;
+    let n = (t_end / h).ceil() as usize;
+    for k in 0..n {
+        let t = k as f64 * h;
+        let mut vrs = force.to_vec();
+        vrs.extend(x);
+        let mut vals: Vec<f64> = (0..4).map(|j| if j < loads { p } else { 0.0 }).collect();
+        vals.extend((0..4).map(|j| v * t - j as f64 * d));
+        assert_eq!(inst.set_real(&vrs, &vals), Status::Ok);
+        assert_eq!(
+            inst.set_real_input_derivatives(&x, &[1; 4], &[v; 4]),
+            Status::Ok
+        );
+        assert_eq!(inst.do_step(t, h, true), Status::Ok);
+    }
+    let y = inst.get_real(&[q1, qd1]).unwrap();
+    let w1 = b.omega(1);
+    (y[0] * y[0] + (y[1] / w1).powi(2)).sqrt()
+}
+
+/// Closed-form speeds of a span under a row of equal loads (EN 1991-2's resonance check):
+/// at V = f₁·d the free vibrations that four loads spaced d leave behind are in phase, so
+/// the first mode's free amplitude is 4× that of one load (undamped, linear); at the
+/// cancellation speed V = 2f₁L/3 a single load leaves the first mode at rest, and so does a
+/// row of them. Both through the FMU, against numbers written out here (not the FMU's own
+/// output captured once).
+#[test]
+fn resonance_and_cancellation_speeds_of_a_row_of_loads() {
+    use railvib::bridge::en1990::{cancellation_speeds, resonance_speeds};
+    let b = BridgeParams {
+        zeta: 0.0,
+        ..BridgeParams::default()
+    };
+    let f1 = b.omega(1) / (2.0 * PI);
+    let d = 18.0;
+    // f₁·d = 63.98 m/s (230 km/h).
+    let v_res = resonance_speeds(f1, d, 1)[0];
+    assert!((v_res - 3.5543 * 18.0).abs() < 1e-2, "{v_res}");
+    let one = free_amplitude_after(&b, 1, d, v_res);
+    let four = free_amplitude_after(&b, 4, d, v_res);
+    println!(
+        "V = f1·d = {v_res:.3} m/s: A(4 loads)/A(1 load) = {:.5}",
+        four / one
+    );
+    assert!((four / one - 4.0).abs() < 1e-3, "{}", four / one);
+    // Off resonance (V = 0.9 f₁d) the four do not add up: |Σ e^{iω₁ k d/V}| < 4.
+    let off = 0.9 * v_res;
+    let ratio_off = free_amplitude_after(&b, 4, d, off) / free_amplitude_after(&b, 1, d, off);
+    let phase = 2.0 * PI * f1 * d / off;
+    let expect = ((0..4)
+        .map(|k| (k as f64 * phase).cos())
+        .sum::<f64>()
+        .powi(2)
+        + (0..4)
+            .map(|k| (k as f64 * phase).sin())
+            .sum::<f64>()
+            .powi(2))
+    .sqrt();
+    println!("V = 0.9 f1·d: ratio {ratio_off:.5}, |Σ exp(iω₁kd/V)| = {expect:.5}");
+    assert!(
+        (ratio_off - expect).abs() < 1e-3 * 4.0,
+        "{ratio_off} vs {expect}"
+    );
+    // Cancellation: V = 2f₁L/3 = 59.24 m/s; one load's free amplitude there is < 0.2 % of the
+    // one at 0.8 of that speed (the second-order residual of the 0.1-ms chord).
+    let v_can = cancellation_speeds(f1, b.l, 1)[0];
+    assert!((v_can - 2.0 * 3.5543 * 25.0 / 3.0).abs() < 1e-2, "{v_can}");
+    let at = free_amplitude_after(&b, 1, d, v_can);
+    let near = free_amplitude_after(&b, 1, d, 0.8 * v_can);
+    println!("V_can = {v_can:.3} m/s: A = {at:.3e} m vs {near:.3e} m at 0.8 V_can");
+    assert!(at < 2e-3 * near, "{at} vs {near}");
+    let row = free_amplitude_after(&b, 4, d, v_can);
+    assert!(row < 8e-3 * near, "{row} vs {near}");
+}

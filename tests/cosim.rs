@@ -526,10 +526,32 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let ez = v["reference"]["z_midspan_rel_error"].as_f64().unwrap();
     let ea = v["reference"]["acc_centre_rel_error"].as_f64().unwrap();
-    // the defaults: Gauss–Seidel with the bridge first, linear extrapolation, 1 ms (the table
-    // of the test above: 2.6e-3 and 4.1e-3)
-    assert!(ez < 5e-3 && ea < 8e-3, "{out}");
-    assert!(ez > 1e-4, "{out}");
+    // The defaults: Gauss–Seidel with the bridge first, linear extrapolation, 0.1 ms (the
+    // table of the test above: 2.4e-5 and 4.0e-5).
+    assert!(ez < 1e-4 && ea < 1e-4, "{out}");
+    assert!(ez > 1e-7, "{out}");
+    // Every figure of the summary within 1 % of the monolithic reference's (issue 15; the
+    // worst measured 0.35 %, the all-mode peak deck acceleration), and the step-doubling
+    // estimate of the same order as the true error (within a factor 3 where the error is
+    // resolved, and below 1 % too).
+    let figures = v["figures"].as_object().unwrap();
+    assert_eq!(figures.len(), 12, "{out}");
+    for (k, f) in figures {
+        let e = f["rel_error"].as_f64().unwrap().abs();
+        let est = f["estimated_rel_error"].as_f64().unwrap();
+        assert!(e < 1e-2, "{k}: {e}");
+        assert!(est < 1e-2, "{k}: estimate {est}");
+        if e > 1e-3 {
+            assert!(est > e / 3.0 && est < 3.0 * e, "{k}: {est} vs {e}");
+        }
+    }
+    let en = &v["en1990"];
+    assert_eq!(en["en1991_modes"].as_u64(), Some(3));
+    let deck_en = figures["peak_deck_acceleration_en"]["value"]
+        .as_f64()
+        .unwrap();
+    let deck = figures["peak_deck_acceleration"]["value"].as_f64().unwrap();
+    assert!(deck_en < 0.8 * deck, "{deck_en} vs {deck}");
     assert_eq!(v["contact_lost"], false);
     let f1 = v["bridge_f1_hz"].as_f64().unwrap();
     assert!((f1 - 3.55).abs() < 0.01, "{f1}");
@@ -541,6 +563,9 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
         "time",
         "z_midspan",
         "acc_midspan",
+        "acc_midspan_en",
+        "theta_left",
+        "theta_right",
         "acc_centre",
         "acc_bogie1",
         "acc_bogie2",
@@ -565,6 +590,19 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
     ]);
     assert!(ok, "{err}");
     assert!(out.contains("peak midspan deflection"), "{out}");
+    // The old default step, 1 ms: the deck acceleration is far off, and the summary says so
+    // from its step-doubling estimate alone (no reference run).
+    let (ok, out, err) = railvib(&[
+        "cosim",
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+        "--step",
+        "1e-3",
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("above 1 %: reduce --step"), "{out}");
     let (ok, _, err) = railvib(&["cosim", "--bridge-param", "E=1"]);
     assert!(!ok && err.contains("unknown bridge parameter 'E'"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();

@@ -44,6 +44,9 @@
     <Unit name="m/s2">
       <BaseUnit m="1" s="-2"/>
     </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
     <Unit name="kg/m">
       <BaseUnit kg="1" m="-1"/>
     </Unit>
@@ -116,1243 +119,1255 @@
       <Real unit="m"/>
     </ScalarVariable>
     <!-- index 14 -->
-    <ScalarVariable name="acc_midspan" valueReference="31" description="deck vertical acceleration at x = L/2, positive upwards (value at the end of the last step, with the modal force reached then)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="acc_midspan" valueReference="31" description="deck vertical acceleration at x = L/2, positive upwards, every mode of n_modes (value at the end of the last step, with the modal force reached then)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
     <!-- index 15 -->
+    <ScalarVariable name="acc_midspan_en" valueReference="32" description="deck vertical acceleration at x = L/2 as EN 1991-2 6.4.6.5 checks it: the modes with f_n &lt;= max(30 Hz, 1.5 f_1, f_3) only (of the n_modes retained), positive upwards, computed like acc_midspan" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s2"/>
+    </ScalarVariable>
+    <!-- index 16 -->
+    <ScalarVariable name="theta_left" valueReference="33" description="end rotation of the deck at the support x = 0: the slope dz/dx there (z upwards, so a sagging span has theta_left &lt; 0 &lt; theta_right); value at the end of the last step" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <!-- index 17 -->
+    <ScalarVariable name="theta_right" valueReference="34" description="end rotation of the deck at the support x = L: the slope dz/dx there (z upwards, so a sagging span has theta_left &lt; 0 &lt; theta_right); value at the end of the last step" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad"/>
+    </ScalarVariable>
+    <!-- index 18 -->
     <ScalarVariable name="q[1]" valueReference="100" description="modal coordinate of mode 1: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 16 -->
+    <!-- index 19 -->
     <ScalarVariable name="q[2]" valueReference="101" description="modal coordinate of mode 2: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 17 -->
+    <!-- index 20 -->
     <ScalarVariable name="q[3]" valueReference="102" description="modal coordinate of mode 3: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 18 -->
+    <!-- index 21 -->
     <ScalarVariable name="q[4]" valueReference="103" description="modal coordinate of mode 4: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 19 -->
+    <!-- index 22 -->
     <ScalarVariable name="q[5]" valueReference="104" description="modal coordinate of mode 5: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 20 -->
+    <!-- index 23 -->
     <ScalarVariable name="q[6]" valueReference="105" description="modal coordinate of mode 6: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 21 -->
+    <!-- index 24 -->
     <ScalarVariable name="q[7]" valueReference="106" description="modal coordinate of mode 7: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 22 -->
+    <!-- index 25 -->
     <ScalarVariable name="q[8]" valueReference="107" description="modal coordinate of mode 8: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 23 -->
+    <!-- index 26 -->
     <ScalarVariable name="q[9]" valueReference="108" description="modal coordinate of mode 9: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 24 -->
+    <!-- index 27 -->
     <ScalarVariable name="q[10]" valueReference="109" description="modal coordinate of mode 10: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 25 -->
+    <!-- index 28 -->
     <ScalarVariable name="q[11]" valueReference="110" description="modal coordinate of mode 11: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 26 -->
+    <!-- index 29 -->
     <ScalarVariable name="q[12]" valueReference="111" description="modal coordinate of mode 12: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 27 -->
+    <!-- index 30 -->
     <ScalarVariable name="q[13]" valueReference="112" description="modal coordinate of mode 13: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 28 -->
+    <!-- index 31 -->
     <ScalarVariable name="q[14]" valueReference="113" description="modal coordinate of mode 14: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 29 -->
+    <!-- index 32 -->
     <ScalarVariable name="q[15]" valueReference="114" description="modal coordinate of mode 15: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 30 -->
+    <!-- index 33 -->
     <ScalarVariable name="q[16]" valueReference="115" description="modal coordinate of mode 16: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 31 -->
+    <!-- index 34 -->
     <ScalarVariable name="q[17]" valueReference="116" description="modal coordinate of mode 17: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 32 -->
+    <!-- index 35 -->
     <ScalarVariable name="q[18]" valueReference="117" description="modal coordinate of mode 18: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 33 -->
+    <!-- index 36 -->
     <ScalarVariable name="q[19]" valueReference="118" description="modal coordinate of mode 19: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 34 -->
+    <!-- index 37 -->
     <ScalarVariable name="q[20]" valueReference="119" description="modal coordinate of mode 20: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 35 -->
+    <!-- index 38 -->
     <ScalarVariable name="q[21]" valueReference="120" description="modal coordinate of mode 21: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 36 -->
+    <!-- index 39 -->
     <ScalarVariable name="q[22]" valueReference="121" description="modal coordinate of mode 22: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 37 -->
+    <!-- index 40 -->
     <ScalarVariable name="q[23]" valueReference="122" description="modal coordinate of mode 23: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 38 -->
+    <!-- index 41 -->
     <ScalarVariable name="q[24]" valueReference="123" description="modal coordinate of mode 24: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 39 -->
+    <!-- index 42 -->
     <ScalarVariable name="q[25]" valueReference="124" description="modal coordinate of mode 25: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 40 -->
+    <!-- index 43 -->
     <ScalarVariable name="q[26]" valueReference="125" description="modal coordinate of mode 26: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 41 -->
+    <!-- index 44 -->
     <ScalarVariable name="q[27]" valueReference="126" description="modal coordinate of mode 27: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 42 -->
+    <!-- index 45 -->
     <ScalarVariable name="q[28]" valueReference="127" description="modal coordinate of mode 28: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 43 -->
+    <!-- index 46 -->
     <ScalarVariable name="q[29]" valueReference="128" description="modal coordinate of mode 29: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 44 -->
+    <!-- index 47 -->
     <ScalarVariable name="q[30]" valueReference="129" description="modal coordinate of mode 30: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 45 -->
+    <!-- index 48 -->
     <ScalarVariable name="q[31]" valueReference="130" description="modal coordinate of mode 31: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 46 -->
+    <!-- index 49 -->
     <ScalarVariable name="q[32]" valueReference="131" description="modal coordinate of mode 32: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 47 -->
+    <!-- index 50 -->
     <ScalarVariable name="q[33]" valueReference="132" description="modal coordinate of mode 33: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 48 -->
+    <!-- index 51 -->
     <ScalarVariable name="q[34]" valueReference="133" description="modal coordinate of mode 34: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 49 -->
+    <!-- index 52 -->
     <ScalarVariable name="q[35]" valueReference="134" description="modal coordinate of mode 35: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 50 -->
+    <!-- index 53 -->
     <ScalarVariable name="q[36]" valueReference="135" description="modal coordinate of mode 36: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 51 -->
+    <!-- index 54 -->
     <ScalarVariable name="q[37]" valueReference="136" description="modal coordinate of mode 37: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 52 -->
+    <!-- index 55 -->
     <ScalarVariable name="q[38]" valueReference="137" description="modal coordinate of mode 38: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 53 -->
+    <!-- index 56 -->
     <ScalarVariable name="q[39]" valueReference="138" description="modal coordinate of mode 39: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 54 -->
+    <!-- index 57 -->
     <ScalarVariable name="q[40]" valueReference="139" description="modal coordinate of mode 40: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 55 -->
+    <!-- index 58 -->
     <ScalarVariable name="q[41]" valueReference="140" description="modal coordinate of mode 41: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 56 -->
+    <!-- index 59 -->
     <ScalarVariable name="q[42]" valueReference="141" description="modal coordinate of mode 42: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 57 -->
+    <!-- index 60 -->
     <ScalarVariable name="q[43]" valueReference="142" description="modal coordinate of mode 43: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 58 -->
+    <!-- index 61 -->
     <ScalarVariable name="q[44]" valueReference="143" description="modal coordinate of mode 44: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 59 -->
+    <!-- index 62 -->
     <ScalarVariable name="q[45]" valueReference="144" description="modal coordinate of mode 45: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 60 -->
+    <!-- index 63 -->
     <ScalarVariable name="q[46]" valueReference="145" description="modal coordinate of mode 46: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 61 -->
+    <!-- index 64 -->
     <ScalarVariable name="q[47]" valueReference="146" description="modal coordinate of mode 47: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 62 -->
+    <!-- index 65 -->
     <ScalarVariable name="q[48]" valueReference="147" description="modal coordinate of mode 48: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 63 -->
+    <!-- index 66 -->
     <ScalarVariable name="q[49]" valueReference="148" description="modal coordinate of mode 49: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 64 -->
+    <!-- index 67 -->
     <ScalarVariable name="q[50]" valueReference="149" description="modal coordinate of mode 50: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 65 -->
+    <!-- index 68 -->
     <ScalarVariable name="q[51]" valueReference="150" description="modal coordinate of mode 51: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 66 -->
+    <!-- index 69 -->
     <ScalarVariable name="q[52]" valueReference="151" description="modal coordinate of mode 52: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 67 -->
+    <!-- index 70 -->
     <ScalarVariable name="q[53]" valueReference="152" description="modal coordinate of mode 53: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 68 -->
+    <!-- index 71 -->
     <ScalarVariable name="q[54]" valueReference="153" description="modal coordinate of mode 54: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 69 -->
+    <!-- index 72 -->
     <ScalarVariable name="q[55]" valueReference="154" description="modal coordinate of mode 55: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 70 -->
+    <!-- index 73 -->
     <ScalarVariable name="q[56]" valueReference="155" description="modal coordinate of mode 56: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 71 -->
+    <!-- index 74 -->
     <ScalarVariable name="q[57]" valueReference="156" description="modal coordinate of mode 57: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 72 -->
+    <!-- index 75 -->
     <ScalarVariable name="q[58]" valueReference="157" description="modal coordinate of mode 58: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 73 -->
+    <!-- index 76 -->
     <ScalarVariable name="q[59]" valueReference="158" description="modal coordinate of mode 59: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 74 -->
+    <!-- index 77 -->
     <ScalarVariable name="q[60]" valueReference="159" description="modal coordinate of mode 60: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 75 -->
+    <!-- index 78 -->
     <ScalarVariable name="q[61]" valueReference="160" description="modal coordinate of mode 61: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 76 -->
+    <!-- index 79 -->
     <ScalarVariable name="q[62]" valueReference="161" description="modal coordinate of mode 62: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 77 -->
+    <!-- index 80 -->
     <ScalarVariable name="q[63]" valueReference="162" description="modal coordinate of mode 63: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 78 -->
+    <!-- index 81 -->
     <ScalarVariable name="q[64]" valueReference="163" description="modal coordinate of mode 64: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 79 -->
+    <!-- index 82 -->
     <ScalarVariable name="q[65]" valueReference="164" description="modal coordinate of mode 65: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 80 -->
+    <!-- index 83 -->
     <ScalarVariable name="q[66]" valueReference="165" description="modal coordinate of mode 66: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 81 -->
+    <!-- index 84 -->
     <ScalarVariable name="q[67]" valueReference="166" description="modal coordinate of mode 67: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 82 -->
+    <!-- index 85 -->
     <ScalarVariable name="q[68]" valueReference="167" description="modal coordinate of mode 68: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 83 -->
+    <!-- index 86 -->
     <ScalarVariable name="q[69]" valueReference="168" description="modal coordinate of mode 69: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 84 -->
+    <!-- index 87 -->
     <ScalarVariable name="q[70]" valueReference="169" description="modal coordinate of mode 70: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 85 -->
+    <!-- index 88 -->
     <ScalarVariable name="q[71]" valueReference="170" description="modal coordinate of mode 71: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 86 -->
+    <!-- index 89 -->
     <ScalarVariable name="q[72]" valueReference="171" description="modal coordinate of mode 72: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 87 -->
+    <!-- index 90 -->
     <ScalarVariable name="q[73]" valueReference="172" description="modal coordinate of mode 73: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 88 -->
+    <!-- index 91 -->
     <ScalarVariable name="q[74]" valueReference="173" description="modal coordinate of mode 74: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 89 -->
+    <!-- index 92 -->
     <ScalarVariable name="q[75]" valueReference="174" description="modal coordinate of mode 75: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 90 -->
+    <!-- index 93 -->
     <ScalarVariable name="q[76]" valueReference="175" description="modal coordinate of mode 76: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 91 -->
+    <!-- index 94 -->
     <ScalarVariable name="q[77]" valueReference="176" description="modal coordinate of mode 77: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 92 -->
+    <!-- index 95 -->
     <ScalarVariable name="q[78]" valueReference="177" description="modal coordinate of mode 78: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 93 -->
+    <!-- index 96 -->
     <ScalarVariable name="q[79]" valueReference="178" description="modal coordinate of mode 79: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 94 -->
+    <!-- index 97 -->
     <ScalarVariable name="q[80]" valueReference="179" description="modal coordinate of mode 80: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 95 -->
+    <!-- index 98 -->
     <ScalarVariable name="q[81]" valueReference="180" description="modal coordinate of mode 81: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 96 -->
+    <!-- index 99 -->
     <ScalarVariable name="q[82]" valueReference="181" description="modal coordinate of mode 82: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 97 -->
+    <!-- index 100 -->
     <ScalarVariable name="q[83]" valueReference="182" description="modal coordinate of mode 83: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 98 -->
+    <!-- index 101 -->
     <ScalarVariable name="q[84]" valueReference="183" description="modal coordinate of mode 84: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 99 -->
+    <!-- index 102 -->
     <ScalarVariable name="q[85]" valueReference="184" description="modal coordinate of mode 85: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 100 -->
+    <!-- index 103 -->
     <ScalarVariable name="q[86]" valueReference="185" description="modal coordinate of mode 86: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 101 -->
+    <!-- index 104 -->
     <ScalarVariable name="q[87]" valueReference="186" description="modal coordinate of mode 87: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 102 -->
+    <!-- index 105 -->
     <ScalarVariable name="q[88]" valueReference="187" description="modal coordinate of mode 88: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 103 -->
+    <!-- index 106 -->
     <ScalarVariable name="q[89]" valueReference="188" description="modal coordinate of mode 89: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 104 -->
+    <!-- index 107 -->
     <ScalarVariable name="q[90]" valueReference="189" description="modal coordinate of mode 90: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 105 -->
+    <!-- index 108 -->
     <ScalarVariable name="q[91]" valueReference="190" description="modal coordinate of mode 91: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 106 -->
+    <!-- index 109 -->
     <ScalarVariable name="q[92]" valueReference="191" description="modal coordinate of mode 92: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 107 -->
+    <!-- index 110 -->
     <ScalarVariable name="q[93]" valueReference="192" description="modal coordinate of mode 93: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 108 -->
+    <!-- index 111 -->
     <ScalarVariable name="q[94]" valueReference="193" description="modal coordinate of mode 94: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 109 -->
+    <!-- index 112 -->
     <ScalarVariable name="q[95]" valueReference="194" description="modal coordinate of mode 95: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 110 -->
+    <!-- index 113 -->
     <ScalarVariable name="q[96]" valueReference="195" description="modal coordinate of mode 96: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 111 -->
+    <!-- index 114 -->
     <ScalarVariable name="q[97]" valueReference="196" description="modal coordinate of mode 97: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 112 -->
+    <!-- index 115 -->
     <ScalarVariable name="q[98]" valueReference="197" description="modal coordinate of mode 98: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 113 -->
+    <!-- index 116 -->
     <ScalarVariable name="q[99]" valueReference="198" description="modal coordinate of mode 99: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 114 -->
+    <!-- index 117 -->
     <ScalarVariable name="q[100]" valueReference="199" description="modal coordinate of mode 100: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 115 -->
-    <ScalarVariable name="qdot[1]" valueReference="200" description="rate of q[1] (Model Exchange&apos;s state, the derivative of q[1])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="15"/>
-    </ScalarVariable>
-    <!-- index 116 -->
-    <ScalarVariable name="qdot[2]" valueReference="201" description="rate of q[2] (Model Exchange&apos;s state, the derivative of q[2])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="16"/>
-    </ScalarVariable>
-    <!-- index 117 -->
-    <ScalarVariable name="qdot[3]" valueReference="202" description="rate of q[3] (Model Exchange&apos;s state, the derivative of q[3])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="17"/>
-    </ScalarVariable>
     <!-- index 118 -->
-    <ScalarVariable name="qdot[4]" valueReference="203" description="rate of q[4] (Model Exchange&apos;s state, the derivative of q[4])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[1]" valueReference="200" description="rate of q[1] (Model Exchange&apos;s state, the derivative of q[1])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="18"/>
     </ScalarVariable>
     <!-- index 119 -->
-    <ScalarVariable name="qdot[5]" valueReference="204" description="rate of q[5] (Model Exchange&apos;s state, the derivative of q[5])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[2]" valueReference="201" description="rate of q[2] (Model Exchange&apos;s state, the derivative of q[2])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="19"/>
     </ScalarVariable>
     <!-- index 120 -->
-    <ScalarVariable name="qdot[6]" valueReference="205" description="rate of q[6] (Model Exchange&apos;s state, the derivative of q[6])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[3]" valueReference="202" description="rate of q[3] (Model Exchange&apos;s state, the derivative of q[3])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="20"/>
     </ScalarVariable>
     <!-- index 121 -->
-    <ScalarVariable name="qdot[7]" valueReference="206" description="rate of q[7] (Model Exchange&apos;s state, the derivative of q[7])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[4]" valueReference="203" description="rate of q[4] (Model Exchange&apos;s state, the derivative of q[4])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="21"/>
     </ScalarVariable>
     <!-- index 122 -->
-    <ScalarVariable name="qdot[8]" valueReference="207" description="rate of q[8] (Model Exchange&apos;s state, the derivative of q[8])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[5]" valueReference="204" description="rate of q[5] (Model Exchange&apos;s state, the derivative of q[5])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="22"/>
     </ScalarVariable>
     <!-- index 123 -->
-    <ScalarVariable name="qdot[9]" valueReference="208" description="rate of q[9] (Model Exchange&apos;s state, the derivative of q[9])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[6]" valueReference="205" description="rate of q[6] (Model Exchange&apos;s state, the derivative of q[6])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="23"/>
     </ScalarVariable>
     <!-- index 124 -->
-    <ScalarVariable name="qdot[10]" valueReference="209" description="rate of q[10] (Model Exchange&apos;s state, the derivative of q[10])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[7]" valueReference="206" description="rate of q[7] (Model Exchange&apos;s state, the derivative of q[7])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="24"/>
     </ScalarVariable>
     <!-- index 125 -->
-    <ScalarVariable name="qdot[11]" valueReference="210" description="rate of q[11] (Model Exchange&apos;s state, the derivative of q[11])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[8]" valueReference="207" description="rate of q[8] (Model Exchange&apos;s state, the derivative of q[8])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="25"/>
     </ScalarVariable>
     <!-- index 126 -->
-    <ScalarVariable name="qdot[12]" valueReference="211" description="rate of q[12] (Model Exchange&apos;s state, the derivative of q[12])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[9]" valueReference="208" description="rate of q[9] (Model Exchange&apos;s state, the derivative of q[9])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="26"/>
     </ScalarVariable>
     <!-- index 127 -->
-    <ScalarVariable name="qdot[13]" valueReference="212" description="rate of q[13] (Model Exchange&apos;s state, the derivative of q[13])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[10]" valueReference="209" description="rate of q[10] (Model Exchange&apos;s state, the derivative of q[10])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="27"/>
     </ScalarVariable>
     <!-- index 128 -->
-    <ScalarVariable name="qdot[14]" valueReference="213" description="rate of q[14] (Model Exchange&apos;s state, the derivative of q[14])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[11]" valueReference="210" description="rate of q[11] (Model Exchange&apos;s state, the derivative of q[11])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="28"/>
     </ScalarVariable>
     <!-- index 129 -->
-    <ScalarVariable name="qdot[15]" valueReference="214" description="rate of q[15] (Model Exchange&apos;s state, the derivative of q[15])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[12]" valueReference="211" description="rate of q[12] (Model Exchange&apos;s state, the derivative of q[12])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="29"/>
     </ScalarVariable>
     <!-- index 130 -->
-    <ScalarVariable name="qdot[16]" valueReference="215" description="rate of q[16] (Model Exchange&apos;s state, the derivative of q[16])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[13]" valueReference="212" description="rate of q[13] (Model Exchange&apos;s state, the derivative of q[13])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="30"/>
     </ScalarVariable>
     <!-- index 131 -->
-    <ScalarVariable name="qdot[17]" valueReference="216" description="rate of q[17] (Model Exchange&apos;s state, the derivative of q[17])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[14]" valueReference="213" description="rate of q[14] (Model Exchange&apos;s state, the derivative of q[14])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="31"/>
     </ScalarVariable>
     <!-- index 132 -->
-    <ScalarVariable name="qdot[18]" valueReference="217" description="rate of q[18] (Model Exchange&apos;s state, the derivative of q[18])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[15]" valueReference="214" description="rate of q[15] (Model Exchange&apos;s state, the derivative of q[15])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="32"/>
     </ScalarVariable>
     <!-- index 133 -->
-    <ScalarVariable name="qdot[19]" valueReference="218" description="rate of q[19] (Model Exchange&apos;s state, the derivative of q[19])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[16]" valueReference="215" description="rate of q[16] (Model Exchange&apos;s state, the derivative of q[16])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="33"/>
     </ScalarVariable>
     <!-- index 134 -->
-    <ScalarVariable name="qdot[20]" valueReference="219" description="rate of q[20] (Model Exchange&apos;s state, the derivative of q[20])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[17]" valueReference="216" description="rate of q[17] (Model Exchange&apos;s state, the derivative of q[17])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="34"/>
     </ScalarVariable>
     <!-- index 135 -->
-    <ScalarVariable name="qdot[21]" valueReference="220" description="rate of q[21] (Model Exchange&apos;s state, the derivative of q[21])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[18]" valueReference="217" description="rate of q[18] (Model Exchange&apos;s state, the derivative of q[18])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="35"/>
     </ScalarVariable>
     <!-- index 136 -->
-    <ScalarVariable name="qdot[22]" valueReference="221" description="rate of q[22] (Model Exchange&apos;s state, the derivative of q[22])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[19]" valueReference="218" description="rate of q[19] (Model Exchange&apos;s state, the derivative of q[19])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="36"/>
     </ScalarVariable>
     <!-- index 137 -->
-    <ScalarVariable name="qdot[23]" valueReference="222" description="rate of q[23] (Model Exchange&apos;s state, the derivative of q[23])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[20]" valueReference="219" description="rate of q[20] (Model Exchange&apos;s state, the derivative of q[20])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="37"/>
     </ScalarVariable>
     <!-- index 138 -->
-    <ScalarVariable name="qdot[24]" valueReference="223" description="rate of q[24] (Model Exchange&apos;s state, the derivative of q[24])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[21]" valueReference="220" description="rate of q[21] (Model Exchange&apos;s state, the derivative of q[21])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="38"/>
     </ScalarVariable>
     <!-- index 139 -->
-    <ScalarVariable name="qdot[25]" valueReference="224" description="rate of q[25] (Model Exchange&apos;s state, the derivative of q[25])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[22]" valueReference="221" description="rate of q[22] (Model Exchange&apos;s state, the derivative of q[22])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="39"/>
     </ScalarVariable>
     <!-- index 140 -->
-    <ScalarVariable name="qdot[26]" valueReference="225" description="rate of q[26] (Model Exchange&apos;s state, the derivative of q[26])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[23]" valueReference="222" description="rate of q[23] (Model Exchange&apos;s state, the derivative of q[23])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="40"/>
     </ScalarVariable>
     <!-- index 141 -->
-    <ScalarVariable name="qdot[27]" valueReference="226" description="rate of q[27] (Model Exchange&apos;s state, the derivative of q[27])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[24]" valueReference="223" description="rate of q[24] (Model Exchange&apos;s state, the derivative of q[24])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="41"/>
     </ScalarVariable>
     <!-- index 142 -->
-    <ScalarVariable name="qdot[28]" valueReference="227" description="rate of q[28] (Model Exchange&apos;s state, the derivative of q[28])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[25]" valueReference="224" description="rate of q[25] (Model Exchange&apos;s state, the derivative of q[25])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="42"/>
     </ScalarVariable>
     <!-- index 143 -->
-    <ScalarVariable name="qdot[29]" valueReference="228" description="rate of q[29] (Model Exchange&apos;s state, the derivative of q[29])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[26]" valueReference="225" description="rate of q[26] (Model Exchange&apos;s state, the derivative of q[26])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="43"/>
     </ScalarVariable>
     <!-- index 144 -->
-    <ScalarVariable name="qdot[30]" valueReference="229" description="rate of q[30] (Model Exchange&apos;s state, the derivative of q[30])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[27]" valueReference="226" description="rate of q[27] (Model Exchange&apos;s state, the derivative of q[27])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="44"/>
     </ScalarVariable>
     <!-- index 145 -->
-    <ScalarVariable name="qdot[31]" valueReference="230" description="rate of q[31] (Model Exchange&apos;s state, the derivative of q[31])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[28]" valueReference="227" description="rate of q[28] (Model Exchange&apos;s state, the derivative of q[28])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="45"/>
     </ScalarVariable>
     <!-- index 146 -->
-    <ScalarVariable name="qdot[32]" valueReference="231" description="rate of q[32] (Model Exchange&apos;s state, the derivative of q[32])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[29]" valueReference="228" description="rate of q[29] (Model Exchange&apos;s state, the derivative of q[29])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="46"/>
     </ScalarVariable>
     <!-- index 147 -->
-    <ScalarVariable name="qdot[33]" valueReference="232" description="rate of q[33] (Model Exchange&apos;s state, the derivative of q[33])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[30]" valueReference="229" description="rate of q[30] (Model Exchange&apos;s state, the derivative of q[30])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="47"/>
     </ScalarVariable>
     <!-- index 148 -->
-    <ScalarVariable name="qdot[34]" valueReference="233" description="rate of q[34] (Model Exchange&apos;s state, the derivative of q[34])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[31]" valueReference="230" description="rate of q[31] (Model Exchange&apos;s state, the derivative of q[31])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="48"/>
     </ScalarVariable>
     <!-- index 149 -->
-    <ScalarVariable name="qdot[35]" valueReference="234" description="rate of q[35] (Model Exchange&apos;s state, the derivative of q[35])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[32]" valueReference="231" description="rate of q[32] (Model Exchange&apos;s state, the derivative of q[32])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="49"/>
     </ScalarVariable>
     <!-- index 150 -->
-    <ScalarVariable name="qdot[36]" valueReference="235" description="rate of q[36] (Model Exchange&apos;s state, the derivative of q[36])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[33]" valueReference="232" description="rate of q[33] (Model Exchange&apos;s state, the derivative of q[33])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="50"/>
     </ScalarVariable>
     <!-- index 151 -->
-    <ScalarVariable name="qdot[37]" valueReference="236" description="rate of q[37] (Model Exchange&apos;s state, the derivative of q[37])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[34]" valueReference="233" description="rate of q[34] (Model Exchange&apos;s state, the derivative of q[34])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="51"/>
     </ScalarVariable>
     <!-- index 152 -->
-    <ScalarVariable name="qdot[38]" valueReference="237" description="rate of q[38] (Model Exchange&apos;s state, the derivative of q[38])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[35]" valueReference="234" description="rate of q[35] (Model Exchange&apos;s state, the derivative of q[35])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="52"/>
     </ScalarVariable>
     <!-- index 153 -->
-    <ScalarVariable name="qdot[39]" valueReference="238" description="rate of q[39] (Model Exchange&apos;s state, the derivative of q[39])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[36]" valueReference="235" description="rate of q[36] (Model Exchange&apos;s state, the derivative of q[36])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="53"/>
     </ScalarVariable>
     <!-- index 154 -->
-    <ScalarVariable name="qdot[40]" valueReference="239" description="rate of q[40] (Model Exchange&apos;s state, the derivative of q[40])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[37]" valueReference="236" description="rate of q[37] (Model Exchange&apos;s state, the derivative of q[37])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="54"/>
     </ScalarVariable>
     <!-- index 155 -->
-    <ScalarVariable name="qdot[41]" valueReference="240" description="rate of q[41] (Model Exchange&apos;s state, the derivative of q[41])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[38]" valueReference="237" description="rate of q[38] (Model Exchange&apos;s state, the derivative of q[38])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="55"/>
     </ScalarVariable>
     <!-- index 156 -->
-    <ScalarVariable name="qdot[42]" valueReference="241" description="rate of q[42] (Model Exchange&apos;s state, the derivative of q[42])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[39]" valueReference="238" description="rate of q[39] (Model Exchange&apos;s state, the derivative of q[39])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="56"/>
     </ScalarVariable>
     <!-- index 157 -->
-    <ScalarVariable name="qdot[43]" valueReference="242" description="rate of q[43] (Model Exchange&apos;s state, the derivative of q[43])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[40]" valueReference="239" description="rate of q[40] (Model Exchange&apos;s state, the derivative of q[40])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="57"/>
     </ScalarVariable>
     <!-- index 158 -->
-    <ScalarVariable name="qdot[44]" valueReference="243" description="rate of q[44] (Model Exchange&apos;s state, the derivative of q[44])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[41]" valueReference="240" description="rate of q[41] (Model Exchange&apos;s state, the derivative of q[41])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="58"/>
     </ScalarVariable>
     <!-- index 159 -->
-    <ScalarVariable name="qdot[45]" valueReference="244" description="rate of q[45] (Model Exchange&apos;s state, the derivative of q[45])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[42]" valueReference="241" description="rate of q[42] (Model Exchange&apos;s state, the derivative of q[42])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="59"/>
     </ScalarVariable>
     <!-- index 160 -->
-    <ScalarVariable name="qdot[46]" valueReference="245" description="rate of q[46] (Model Exchange&apos;s state, the derivative of q[46])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[43]" valueReference="242" description="rate of q[43] (Model Exchange&apos;s state, the derivative of q[43])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="60"/>
     </ScalarVariable>
     <!-- index 161 -->
-    <ScalarVariable name="qdot[47]" valueReference="246" description="rate of q[47] (Model Exchange&apos;s state, the derivative of q[47])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[44]" valueReference="243" description="rate of q[44] (Model Exchange&apos;s state, the derivative of q[44])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="61"/>
     </ScalarVariable>
     <!-- index 162 -->
-    <ScalarVariable name="qdot[48]" valueReference="247" description="rate of q[48] (Model Exchange&apos;s state, the derivative of q[48])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[45]" valueReference="244" description="rate of q[45] (Model Exchange&apos;s state, the derivative of q[45])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="62"/>
     </ScalarVariable>
     <!-- index 163 -->
-    <ScalarVariable name="qdot[49]" valueReference="248" description="rate of q[49] (Model Exchange&apos;s state, the derivative of q[49])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[46]" valueReference="245" description="rate of q[46] (Model Exchange&apos;s state, the derivative of q[46])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="63"/>
     </ScalarVariable>
     <!-- index 164 -->
-    <ScalarVariable name="qdot[50]" valueReference="249" description="rate of q[50] (Model Exchange&apos;s state, the derivative of q[50])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[47]" valueReference="246" description="rate of q[47] (Model Exchange&apos;s state, the derivative of q[47])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="64"/>
     </ScalarVariable>
     <!-- index 165 -->
-    <ScalarVariable name="qdot[51]" valueReference="250" description="rate of q[51] (Model Exchange&apos;s state, the derivative of q[51])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[48]" valueReference="247" description="rate of q[48] (Model Exchange&apos;s state, the derivative of q[48])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="65"/>
     </ScalarVariable>
     <!-- index 166 -->
-    <ScalarVariable name="qdot[52]" valueReference="251" description="rate of q[52] (Model Exchange&apos;s state, the derivative of q[52])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[49]" valueReference="248" description="rate of q[49] (Model Exchange&apos;s state, the derivative of q[49])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="66"/>
     </ScalarVariable>
     <!-- index 167 -->
-    <ScalarVariable name="qdot[53]" valueReference="252" description="rate of q[53] (Model Exchange&apos;s state, the derivative of q[53])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[50]" valueReference="249" description="rate of q[50] (Model Exchange&apos;s state, the derivative of q[50])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="67"/>
     </ScalarVariable>
     <!-- index 168 -->
-    <ScalarVariable name="qdot[54]" valueReference="253" description="rate of q[54] (Model Exchange&apos;s state, the derivative of q[54])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[51]" valueReference="250" description="rate of q[51] (Model Exchange&apos;s state, the derivative of q[51])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="68"/>
     </ScalarVariable>
     <!-- index 169 -->
-    <ScalarVariable name="qdot[55]" valueReference="254" description="rate of q[55] (Model Exchange&apos;s state, the derivative of q[55])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[52]" valueReference="251" description="rate of q[52] (Model Exchange&apos;s state, the derivative of q[52])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="69"/>
     </ScalarVariable>
     <!-- index 170 -->
-    <ScalarVariable name="qdot[56]" valueReference="255" description="rate of q[56] (Model Exchange&apos;s state, the derivative of q[56])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[53]" valueReference="252" description="rate of q[53] (Model Exchange&apos;s state, the derivative of q[53])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="70"/>
     </ScalarVariable>
     <!-- index 171 -->
-    <ScalarVariable name="qdot[57]" valueReference="256" description="rate of q[57] (Model Exchange&apos;s state, the derivative of q[57])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[54]" valueReference="253" description="rate of q[54] (Model Exchange&apos;s state, the derivative of q[54])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="71"/>
     </ScalarVariable>
     <!-- index 172 -->
-    <ScalarVariable name="qdot[58]" valueReference="257" description="rate of q[58] (Model Exchange&apos;s state, the derivative of q[58])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[55]" valueReference="254" description="rate of q[55] (Model Exchange&apos;s state, the derivative of q[55])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="72"/>
     </ScalarVariable>
     <!-- index 173 -->
-    <ScalarVariable name="qdot[59]" valueReference="258" description="rate of q[59] (Model Exchange&apos;s state, the derivative of q[59])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[56]" valueReference="255" description="rate of q[56] (Model Exchange&apos;s state, the derivative of q[56])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="73"/>
     </ScalarVariable>
     <!-- index 174 -->
-    <ScalarVariable name="qdot[60]" valueReference="259" description="rate of q[60] (Model Exchange&apos;s state, the derivative of q[60])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[57]" valueReference="256" description="rate of q[57] (Model Exchange&apos;s state, the derivative of q[57])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="74"/>
     </ScalarVariable>
     <!-- index 175 -->
-    <ScalarVariable name="qdot[61]" valueReference="260" description="rate of q[61] (Model Exchange&apos;s state, the derivative of q[61])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[58]" valueReference="257" description="rate of q[58] (Model Exchange&apos;s state, the derivative of q[58])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="75"/>
     </ScalarVariable>
     <!-- index 176 -->
-    <ScalarVariable name="qdot[62]" valueReference="261" description="rate of q[62] (Model Exchange&apos;s state, the derivative of q[62])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[59]" valueReference="258" description="rate of q[59] (Model Exchange&apos;s state, the derivative of q[59])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="76"/>
     </ScalarVariable>
     <!-- index 177 -->
-    <ScalarVariable name="qdot[63]" valueReference="262" description="rate of q[63] (Model Exchange&apos;s state, the derivative of q[63])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[60]" valueReference="259" description="rate of q[60] (Model Exchange&apos;s state, the derivative of q[60])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="77"/>
     </ScalarVariable>
     <!-- index 178 -->
-    <ScalarVariable name="qdot[64]" valueReference="263" description="rate of q[64] (Model Exchange&apos;s state, the derivative of q[64])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[61]" valueReference="260" description="rate of q[61] (Model Exchange&apos;s state, the derivative of q[61])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="78"/>
     </ScalarVariable>
     <!-- index 179 -->
-    <ScalarVariable name="qdot[65]" valueReference="264" description="rate of q[65] (Model Exchange&apos;s state, the derivative of q[65])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[62]" valueReference="261" description="rate of q[62] (Model Exchange&apos;s state, the derivative of q[62])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="79"/>
     </ScalarVariable>
     <!-- index 180 -->
-    <ScalarVariable name="qdot[66]" valueReference="265" description="rate of q[66] (Model Exchange&apos;s state, the derivative of q[66])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[63]" valueReference="262" description="rate of q[63] (Model Exchange&apos;s state, the derivative of q[63])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="80"/>
     </ScalarVariable>
     <!-- index 181 -->
-    <ScalarVariable name="qdot[67]" valueReference="266" description="rate of q[67] (Model Exchange&apos;s state, the derivative of q[67])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[64]" valueReference="263" description="rate of q[64] (Model Exchange&apos;s state, the derivative of q[64])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="81"/>
     </ScalarVariable>
     <!-- index 182 -->
-    <ScalarVariable name="qdot[68]" valueReference="267" description="rate of q[68] (Model Exchange&apos;s state, the derivative of q[68])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[65]" valueReference="264" description="rate of q[65] (Model Exchange&apos;s state, the derivative of q[65])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="82"/>
     </ScalarVariable>
     <!-- index 183 -->
-    <ScalarVariable name="qdot[69]" valueReference="268" description="rate of q[69] (Model Exchange&apos;s state, the derivative of q[69])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[66]" valueReference="265" description="rate of q[66] (Model Exchange&apos;s state, the derivative of q[66])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="83"/>
     </ScalarVariable>
     <!-- index 184 -->
-    <ScalarVariable name="qdot[70]" valueReference="269" description="rate of q[70] (Model Exchange&apos;s state, the derivative of q[70])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[67]" valueReference="266" description="rate of q[67] (Model Exchange&apos;s state, the derivative of q[67])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="84"/>
     </ScalarVariable>
     <!-- index 185 -->
-    <ScalarVariable name="qdot[71]" valueReference="270" description="rate of q[71] (Model Exchange&apos;s state, the derivative of q[71])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[68]" valueReference="267" description="rate of q[68] (Model Exchange&apos;s state, the derivative of q[68])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="85"/>
     </ScalarVariable>
     <!-- index 186 -->
-    <ScalarVariable name="qdot[72]" valueReference="271" description="rate of q[72] (Model Exchange&apos;s state, the derivative of q[72])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[69]" valueReference="268" description="rate of q[69] (Model Exchange&apos;s state, the derivative of q[69])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="86"/>
     </ScalarVariable>
     <!-- index 187 -->
-    <ScalarVariable name="qdot[73]" valueReference="272" description="rate of q[73] (Model Exchange&apos;s state, the derivative of q[73])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[70]" valueReference="269" description="rate of q[70] (Model Exchange&apos;s state, the derivative of q[70])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="87"/>
     </ScalarVariable>
     <!-- index 188 -->
-    <ScalarVariable name="qdot[74]" valueReference="273" description="rate of q[74] (Model Exchange&apos;s state, the derivative of q[74])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[71]" valueReference="270" description="rate of q[71] (Model Exchange&apos;s state, the derivative of q[71])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="88"/>
     </ScalarVariable>
     <!-- index 189 -->
-    <ScalarVariable name="qdot[75]" valueReference="274" description="rate of q[75] (Model Exchange&apos;s state, the derivative of q[75])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[72]" valueReference="271" description="rate of q[72] (Model Exchange&apos;s state, the derivative of q[72])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="89"/>
     </ScalarVariable>
     <!-- index 190 -->
-    <ScalarVariable name="qdot[76]" valueReference="275" description="rate of q[76] (Model Exchange&apos;s state, the derivative of q[76])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[73]" valueReference="272" description="rate of q[73] (Model Exchange&apos;s state, the derivative of q[73])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="90"/>
     </ScalarVariable>
     <!-- index 191 -->
-    <ScalarVariable name="qdot[77]" valueReference="276" description="rate of q[77] (Model Exchange&apos;s state, the derivative of q[77])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[74]" valueReference="273" description="rate of q[74] (Model Exchange&apos;s state, the derivative of q[74])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="91"/>
     </ScalarVariable>
     <!-- index 192 -->
-    <ScalarVariable name="qdot[78]" valueReference="277" description="rate of q[78] (Model Exchange&apos;s state, the derivative of q[78])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[75]" valueReference="274" description="rate of q[75] (Model Exchange&apos;s state, the derivative of q[75])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="92"/>
     </ScalarVariable>
     <!-- index 193 -->
-    <ScalarVariable name="qdot[79]" valueReference="278" description="rate of q[79] (Model Exchange&apos;s state, the derivative of q[79])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[76]" valueReference="275" description="rate of q[76] (Model Exchange&apos;s state, the derivative of q[76])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="93"/>
     </ScalarVariable>
     <!-- index 194 -->
-    <ScalarVariable name="qdot[80]" valueReference="279" description="rate of q[80] (Model Exchange&apos;s state, the derivative of q[80])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[77]" valueReference="276" description="rate of q[77] (Model Exchange&apos;s state, the derivative of q[77])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="94"/>
     </ScalarVariable>
     <!-- index 195 -->
-    <ScalarVariable name="qdot[81]" valueReference="280" description="rate of q[81] (Model Exchange&apos;s state, the derivative of q[81])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[78]" valueReference="277" description="rate of q[78] (Model Exchange&apos;s state, the derivative of q[78])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="95"/>
     </ScalarVariable>
     <!-- index 196 -->
-    <ScalarVariable name="qdot[82]" valueReference="281" description="rate of q[82] (Model Exchange&apos;s state, the derivative of q[82])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[79]" valueReference="278" description="rate of q[79] (Model Exchange&apos;s state, the derivative of q[79])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="96"/>
     </ScalarVariable>
     <!-- index 197 -->
-    <ScalarVariable name="qdot[83]" valueReference="282" description="rate of q[83] (Model Exchange&apos;s state, the derivative of q[83])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[80]" valueReference="279" description="rate of q[80] (Model Exchange&apos;s state, the derivative of q[80])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="97"/>
     </ScalarVariable>
     <!-- index 198 -->
-    <ScalarVariable name="qdot[84]" valueReference="283" description="rate of q[84] (Model Exchange&apos;s state, the derivative of q[84])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[81]" valueReference="280" description="rate of q[81] (Model Exchange&apos;s state, the derivative of q[81])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="98"/>
     </ScalarVariable>
     <!-- index 199 -->
-    <ScalarVariable name="qdot[85]" valueReference="284" description="rate of q[85] (Model Exchange&apos;s state, the derivative of q[85])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[82]" valueReference="281" description="rate of q[82] (Model Exchange&apos;s state, the derivative of q[82])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="99"/>
     </ScalarVariable>
     <!-- index 200 -->
-    <ScalarVariable name="qdot[86]" valueReference="285" description="rate of q[86] (Model Exchange&apos;s state, the derivative of q[86])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[83]" valueReference="282" description="rate of q[83] (Model Exchange&apos;s state, the derivative of q[83])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="100"/>
     </ScalarVariable>
     <!-- index 201 -->
-    <ScalarVariable name="qdot[87]" valueReference="286" description="rate of q[87] (Model Exchange&apos;s state, the derivative of q[87])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[84]" valueReference="283" description="rate of q[84] (Model Exchange&apos;s state, the derivative of q[84])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="101"/>
     </ScalarVariable>
     <!-- index 202 -->
-    <ScalarVariable name="qdot[88]" valueReference="287" description="rate of q[88] (Model Exchange&apos;s state, the derivative of q[88])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[85]" valueReference="284" description="rate of q[85] (Model Exchange&apos;s state, the derivative of q[85])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="102"/>
     </ScalarVariable>
     <!-- index 203 -->
-    <ScalarVariable name="qdot[89]" valueReference="288" description="rate of q[89] (Model Exchange&apos;s state, the derivative of q[89])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[86]" valueReference="285" description="rate of q[86] (Model Exchange&apos;s state, the derivative of q[86])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="103"/>
     </ScalarVariable>
     <!-- index 204 -->
-    <ScalarVariable name="qdot[90]" valueReference="289" description="rate of q[90] (Model Exchange&apos;s state, the derivative of q[90])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[87]" valueReference="286" description="rate of q[87] (Model Exchange&apos;s state, the derivative of q[87])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="104"/>
     </ScalarVariable>
     <!-- index 205 -->
-    <ScalarVariable name="qdot[91]" valueReference="290" description="rate of q[91] (Model Exchange&apos;s state, the derivative of q[91])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[88]" valueReference="287" description="rate of q[88] (Model Exchange&apos;s state, the derivative of q[88])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="105"/>
     </ScalarVariable>
     <!-- index 206 -->
-    <ScalarVariable name="qdot[92]" valueReference="291" description="rate of q[92] (Model Exchange&apos;s state, the derivative of q[92])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[89]" valueReference="288" description="rate of q[89] (Model Exchange&apos;s state, the derivative of q[89])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="106"/>
     </ScalarVariable>
     <!-- index 207 -->
-    <ScalarVariable name="qdot[93]" valueReference="292" description="rate of q[93] (Model Exchange&apos;s state, the derivative of q[93])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[90]" valueReference="289" description="rate of q[90] (Model Exchange&apos;s state, the derivative of q[90])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="107"/>
     </ScalarVariable>
     <!-- index 208 -->
-    <ScalarVariable name="qdot[94]" valueReference="293" description="rate of q[94] (Model Exchange&apos;s state, the derivative of q[94])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[91]" valueReference="290" description="rate of q[91] (Model Exchange&apos;s state, the derivative of q[91])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="108"/>
     </ScalarVariable>
     <!-- index 209 -->
-    <ScalarVariable name="qdot[95]" valueReference="294" description="rate of q[95] (Model Exchange&apos;s state, the derivative of q[95])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[92]" valueReference="291" description="rate of q[92] (Model Exchange&apos;s state, the derivative of q[92])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="109"/>
     </ScalarVariable>
     <!-- index 210 -->
-    <ScalarVariable name="qdot[96]" valueReference="295" description="rate of q[96] (Model Exchange&apos;s state, the derivative of q[96])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[93]" valueReference="292" description="rate of q[93] (Model Exchange&apos;s state, the derivative of q[93])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="110"/>
     </ScalarVariable>
     <!-- index 211 -->
-    <ScalarVariable name="qdot[97]" valueReference="296" description="rate of q[97] (Model Exchange&apos;s state, the derivative of q[97])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[94]" valueReference="293" description="rate of q[94] (Model Exchange&apos;s state, the derivative of q[94])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="111"/>
     </ScalarVariable>
     <!-- index 212 -->
-    <ScalarVariable name="qdot[98]" valueReference="297" description="rate of q[98] (Model Exchange&apos;s state, the derivative of q[98])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[95]" valueReference="294" description="rate of q[95] (Model Exchange&apos;s state, the derivative of q[95])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="112"/>
     </ScalarVariable>
     <!-- index 213 -->
-    <ScalarVariable name="qdot[99]" valueReference="298" description="rate of q[99] (Model Exchange&apos;s state, the derivative of q[99])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[96]" valueReference="295" description="rate of q[96] (Model Exchange&apos;s state, the derivative of q[96])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="113"/>
     </ScalarVariable>
     <!-- index 214 -->
-    <ScalarVariable name="qdot[100]" valueReference="299" description="rate of q[100] (Model Exchange&apos;s state, the derivative of q[100])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[97]" valueReference="296" description="rate of q[97] (Model Exchange&apos;s state, the derivative of q[97])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="114"/>
     </ScalarVariable>
     <!-- index 215 -->
-    <ScalarVariable name="der(qdot[1])" valueReference="300" description="modal acceleration of mode 1: p_n - 2*zeta*omega_n*qdot[1] - omega_n^2*q[1], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="115"/>
+    <ScalarVariable name="qdot[98]" valueReference="297" description="rate of q[98] (Model Exchange&apos;s state, the derivative of q[98])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="115"/>
     </ScalarVariable>
     <!-- index 216 -->
-    <ScalarVariable name="der(qdot[2])" valueReference="301" description="modal acceleration of mode 2: p_n - 2*zeta*omega_n*qdot[2] - omega_n^2*q[2], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="116"/>
+    <ScalarVariable name="qdot[99]" valueReference="298" description="rate of q[99] (Model Exchange&apos;s state, the derivative of q[99])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="116"/>
     </ScalarVariable>
     <!-- index 217 -->
-    <ScalarVariable name="der(qdot[3])" valueReference="302" description="modal acceleration of mode 3: p_n - 2*zeta*omega_n*qdot[3] - omega_n^2*q[3], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="117"/>
+    <ScalarVariable name="qdot[100]" valueReference="299" description="rate of q[100] (Model Exchange&apos;s state, the derivative of q[100])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="117"/>
     </ScalarVariable>
     <!-- index 218 -->
-    <ScalarVariable name="der(qdot[4])" valueReference="303" description="modal acceleration of mode 4: p_n - 2*zeta*omega_n*qdot[4] - omega_n^2*q[4], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[1])" valueReference="300" description="modal acceleration of mode 1: p_n - 2*zeta*omega_n*qdot[1] - omega_n^2*q[1], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="118"/>
     </ScalarVariable>
     <!-- index 219 -->
-    <ScalarVariable name="der(qdot[5])" valueReference="304" description="modal acceleration of mode 5: p_n - 2*zeta*omega_n*qdot[5] - omega_n^2*q[5], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[2])" valueReference="301" description="modal acceleration of mode 2: p_n - 2*zeta*omega_n*qdot[2] - omega_n^2*q[2], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="119"/>
     </ScalarVariable>
     <!-- index 220 -->
-    <ScalarVariable name="der(qdot[6])" valueReference="305" description="modal acceleration of mode 6: p_n - 2*zeta*omega_n*qdot[6] - omega_n^2*q[6], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[3])" valueReference="302" description="modal acceleration of mode 3: p_n - 2*zeta*omega_n*qdot[3] - omega_n^2*q[3], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="120"/>
     </ScalarVariable>
     <!-- index 221 -->
-    <ScalarVariable name="der(qdot[7])" valueReference="306" description="modal acceleration of mode 7: p_n - 2*zeta*omega_n*qdot[7] - omega_n^2*q[7], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[4])" valueReference="303" description="modal acceleration of mode 4: p_n - 2*zeta*omega_n*qdot[4] - omega_n^2*q[4], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="121"/>
     </ScalarVariable>
     <!-- index 222 -->
-    <ScalarVariable name="der(qdot[8])" valueReference="307" description="modal acceleration of mode 8: p_n - 2*zeta*omega_n*qdot[8] - omega_n^2*q[8], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[5])" valueReference="304" description="modal acceleration of mode 5: p_n - 2*zeta*omega_n*qdot[5] - omega_n^2*q[5], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="122"/>
     </ScalarVariable>
     <!-- index 223 -->
-    <ScalarVariable name="der(qdot[9])" valueReference="308" description="modal acceleration of mode 9: p_n - 2*zeta*omega_n*qdot[9] - omega_n^2*q[9], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[6])" valueReference="305" description="modal acceleration of mode 6: p_n - 2*zeta*omega_n*qdot[6] - omega_n^2*q[6], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="123"/>
     </ScalarVariable>
     <!-- index 224 -->
-    <ScalarVariable name="der(qdot[10])" valueReference="309" description="modal acceleration of mode 10: p_n - 2*zeta*omega_n*qdot[10] - omega_n^2*q[10], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[7])" valueReference="306" description="modal acceleration of mode 7: p_n - 2*zeta*omega_n*qdot[7] - omega_n^2*q[7], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="124"/>
     </ScalarVariable>
     <!-- index 225 -->
-    <ScalarVariable name="der(qdot[11])" valueReference="310" description="modal acceleration of mode 11: p_n - 2*zeta*omega_n*qdot[11] - omega_n^2*q[11], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[8])" valueReference="307" description="modal acceleration of mode 8: p_n - 2*zeta*omega_n*qdot[8] - omega_n^2*q[8], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="125"/>
     </ScalarVariable>
     <!-- index 226 -->
-    <ScalarVariable name="der(qdot[12])" valueReference="311" description="modal acceleration of mode 12: p_n - 2*zeta*omega_n*qdot[12] - omega_n^2*q[12], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[9])" valueReference="308" description="modal acceleration of mode 9: p_n - 2*zeta*omega_n*qdot[9] - omega_n^2*q[9], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="126"/>
     </ScalarVariable>
     <!-- index 227 -->
-    <ScalarVariable name="der(qdot[13])" valueReference="312" description="modal acceleration of mode 13: p_n - 2*zeta*omega_n*qdot[13] - omega_n^2*q[13], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[10])" valueReference="309" description="modal acceleration of mode 10: p_n - 2*zeta*omega_n*qdot[10] - omega_n^2*q[10], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="127"/>
     </ScalarVariable>
     <!-- index 228 -->
-    <ScalarVariable name="der(qdot[14])" valueReference="313" description="modal acceleration of mode 14: p_n - 2*zeta*omega_n*qdot[14] - omega_n^2*q[14], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[11])" valueReference="310" description="modal acceleration of mode 11: p_n - 2*zeta*omega_n*qdot[11] - omega_n^2*q[11], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="128"/>
     </ScalarVariable>
     <!-- index 229 -->
-    <ScalarVariable name="der(qdot[15])" valueReference="314" description="modal acceleration of mode 15: p_n - 2*zeta*omega_n*qdot[15] - omega_n^2*q[15], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[12])" valueReference="311" description="modal acceleration of mode 12: p_n - 2*zeta*omega_n*qdot[12] - omega_n^2*q[12], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="129"/>
     </ScalarVariable>
     <!-- index 230 -->
-    <ScalarVariable name="der(qdot[16])" valueReference="315" description="modal acceleration of mode 16: p_n - 2*zeta*omega_n*qdot[16] - omega_n^2*q[16], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[13])" valueReference="312" description="modal acceleration of mode 13: p_n - 2*zeta*omega_n*qdot[13] - omega_n^2*q[13], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="130"/>
     </ScalarVariable>
     <!-- index 231 -->
-    <ScalarVariable name="der(qdot[17])" valueReference="316" description="modal acceleration of mode 17: p_n - 2*zeta*omega_n*qdot[17] - omega_n^2*q[17], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[14])" valueReference="313" description="modal acceleration of mode 14: p_n - 2*zeta*omega_n*qdot[14] - omega_n^2*q[14], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="131"/>
     </ScalarVariable>
     <!-- index 232 -->
-    <ScalarVariable name="der(qdot[18])" valueReference="317" description="modal acceleration of mode 18: p_n - 2*zeta*omega_n*qdot[18] - omega_n^2*q[18], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[15])" valueReference="314" description="modal acceleration of mode 15: p_n - 2*zeta*omega_n*qdot[15] - omega_n^2*q[15], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="132"/>
     </ScalarVariable>
     <!-- index 233 -->
-    <ScalarVariable name="der(qdot[19])" valueReference="318" description="modal acceleration of mode 19: p_n - 2*zeta*omega_n*qdot[19] - omega_n^2*q[19], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[16])" valueReference="315" description="modal acceleration of mode 16: p_n - 2*zeta*omega_n*qdot[16] - omega_n^2*q[16], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="133"/>
     </ScalarVariable>
     <!-- index 234 -->
-    <ScalarVariable name="der(qdot[20])" valueReference="319" description="modal acceleration of mode 20: p_n - 2*zeta*omega_n*qdot[20] - omega_n^2*q[20], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[17])" valueReference="316" description="modal acceleration of mode 17: p_n - 2*zeta*omega_n*qdot[17] - omega_n^2*q[17], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="134"/>
     </ScalarVariable>
     <!-- index 235 -->
-    <ScalarVariable name="der(qdot[21])" valueReference="320" description="modal acceleration of mode 21: p_n - 2*zeta*omega_n*qdot[21] - omega_n^2*q[21], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[18])" valueReference="317" description="modal acceleration of mode 18: p_n - 2*zeta*omega_n*qdot[18] - omega_n^2*q[18], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="135"/>
     </ScalarVariable>
     <!-- index 236 -->
-    <ScalarVariable name="der(qdot[22])" valueReference="321" description="modal acceleration of mode 22: p_n - 2*zeta*omega_n*qdot[22] - omega_n^2*q[22], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[19])" valueReference="318" description="modal acceleration of mode 19: p_n - 2*zeta*omega_n*qdot[19] - omega_n^2*q[19], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="136"/>
     </ScalarVariable>
     <!-- index 237 -->
-    <ScalarVariable name="der(qdot[23])" valueReference="322" description="modal acceleration of mode 23: p_n - 2*zeta*omega_n*qdot[23] - omega_n^2*q[23], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[20])" valueReference="319" description="modal acceleration of mode 20: p_n - 2*zeta*omega_n*qdot[20] - omega_n^2*q[20], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="137"/>
     </ScalarVariable>
     <!-- index 238 -->
-    <ScalarVariable name="der(qdot[24])" valueReference="323" description="modal acceleration of mode 24: p_n - 2*zeta*omega_n*qdot[24] - omega_n^2*q[24], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[21])" valueReference="320" description="modal acceleration of mode 21: p_n - 2*zeta*omega_n*qdot[21] - omega_n^2*q[21], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="138"/>
     </ScalarVariable>
     <!-- index 239 -->
-    <ScalarVariable name="der(qdot[25])" valueReference="324" description="modal acceleration of mode 25: p_n - 2*zeta*omega_n*qdot[25] - omega_n^2*q[25], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[22])" valueReference="321" description="modal acceleration of mode 22: p_n - 2*zeta*omega_n*qdot[22] - omega_n^2*q[22], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="139"/>
     </ScalarVariable>
     <!-- index 240 -->
-    <ScalarVariable name="der(qdot[26])" valueReference="325" description="modal acceleration of mode 26: p_n - 2*zeta*omega_n*qdot[26] - omega_n^2*q[26], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[23])" valueReference="322" description="modal acceleration of mode 23: p_n - 2*zeta*omega_n*qdot[23] - omega_n^2*q[23], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="140"/>
     </ScalarVariable>
     <!-- index 241 -->
-    <ScalarVariable name="der(qdot[27])" valueReference="326" description="modal acceleration of mode 27: p_n - 2*zeta*omega_n*qdot[27] - omega_n^2*q[27], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[24])" valueReference="323" description="modal acceleration of mode 24: p_n - 2*zeta*omega_n*qdot[24] - omega_n^2*q[24], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="141"/>
     </ScalarVariable>
     <!-- index 242 -->
-    <ScalarVariable name="der(qdot[28])" valueReference="327" description="modal acceleration of mode 28: p_n - 2*zeta*omega_n*qdot[28] - omega_n^2*q[28], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[25])" valueReference="324" description="modal acceleration of mode 25: p_n - 2*zeta*omega_n*qdot[25] - omega_n^2*q[25], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="142"/>
     </ScalarVariable>
     <!-- index 243 -->
-    <ScalarVariable name="der(qdot[29])" valueReference="328" description="modal acceleration of mode 29: p_n - 2*zeta*omega_n*qdot[29] - omega_n^2*q[29], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[26])" valueReference="325" description="modal acceleration of mode 26: p_n - 2*zeta*omega_n*qdot[26] - omega_n^2*q[26], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="143"/>
     </ScalarVariable>
     <!-- index 244 -->
-    <ScalarVariable name="der(qdot[30])" valueReference="329" description="modal acceleration of mode 30: p_n - 2*zeta*omega_n*qdot[30] - omega_n^2*q[30], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[27])" valueReference="326" description="modal acceleration of mode 27: p_n - 2*zeta*omega_n*qdot[27] - omega_n^2*q[27], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="144"/>
     </ScalarVariable>
     <!-- index 245 -->
-    <ScalarVariable name="der(qdot[31])" valueReference="330" description="modal acceleration of mode 31: p_n - 2*zeta*omega_n*qdot[31] - omega_n^2*q[31], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[28])" valueReference="327" description="modal acceleration of mode 28: p_n - 2*zeta*omega_n*qdot[28] - omega_n^2*q[28], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="145"/>
     </ScalarVariable>
     <!-- index 246 -->
-    <ScalarVariable name="der(qdot[32])" valueReference="331" description="modal acceleration of mode 32: p_n - 2*zeta*omega_n*qdot[32] - omega_n^2*q[32], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[29])" valueReference="328" description="modal acceleration of mode 29: p_n - 2*zeta*omega_n*qdot[29] - omega_n^2*q[29], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="146"/>
     </ScalarVariable>
     <!-- index 247 -->
-    <ScalarVariable name="der(qdot[33])" valueReference="332" description="modal acceleration of mode 33: p_n - 2*zeta*omega_n*qdot[33] - omega_n^2*q[33], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[30])" valueReference="329" description="modal acceleration of mode 30: p_n - 2*zeta*omega_n*qdot[30] - omega_n^2*q[30], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="147"/>
     </ScalarVariable>
     <!-- index 248 -->
-    <ScalarVariable name="der(qdot[34])" valueReference="333" description="modal acceleration of mode 34: p_n - 2*zeta*omega_n*qdot[34] - omega_n^2*q[34], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[31])" valueReference="330" description="modal acceleration of mode 31: p_n - 2*zeta*omega_n*qdot[31] - omega_n^2*q[31], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="148"/>
     </ScalarVariable>
     <!-- index 249 -->
-    <ScalarVariable name="der(qdot[35])" valueReference="334" description="modal acceleration of mode 35: p_n - 2*zeta*omega_n*qdot[35] - omega_n^2*q[35], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[32])" valueReference="331" description="modal acceleration of mode 32: p_n - 2*zeta*omega_n*qdot[32] - omega_n^2*q[32], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="149"/>
     </ScalarVariable>
     <!-- index 250 -->
-    <ScalarVariable name="der(qdot[36])" valueReference="335" description="modal acceleration of mode 36: p_n - 2*zeta*omega_n*qdot[36] - omega_n^2*q[36], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[33])" valueReference="332" description="modal acceleration of mode 33: p_n - 2*zeta*omega_n*qdot[33] - omega_n^2*q[33], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="150"/>
     </ScalarVariable>
     <!-- index 251 -->
-    <ScalarVariable name="der(qdot[37])" valueReference="336" description="modal acceleration of mode 37: p_n - 2*zeta*omega_n*qdot[37] - omega_n^2*q[37], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[34])" valueReference="333" description="modal acceleration of mode 34: p_n - 2*zeta*omega_n*qdot[34] - omega_n^2*q[34], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="151"/>
     </ScalarVariable>
     <!-- index 252 -->
-    <ScalarVariable name="der(qdot[38])" valueReference="337" description="modal acceleration of mode 38: p_n - 2*zeta*omega_n*qdot[38] - omega_n^2*q[38], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[35])" valueReference="334" description="modal acceleration of mode 35: p_n - 2*zeta*omega_n*qdot[35] - omega_n^2*q[35], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="152"/>
     </ScalarVariable>
     <!-- index 253 -->
-    <ScalarVariable name="der(qdot[39])" valueReference="338" description="modal acceleration of mode 39: p_n - 2*zeta*omega_n*qdot[39] - omega_n^2*q[39], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[36])" valueReference="335" description="modal acceleration of mode 36: p_n - 2*zeta*omega_n*qdot[36] - omega_n^2*q[36], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="153"/>
     </ScalarVariable>
     <!-- index 254 -->
-    <ScalarVariable name="der(qdot[40])" valueReference="339" description="modal acceleration of mode 40: p_n - 2*zeta*omega_n*qdot[40] - omega_n^2*q[40], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[37])" valueReference="336" description="modal acceleration of mode 37: p_n - 2*zeta*omega_n*qdot[37] - omega_n^2*q[37], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="154"/>
     </ScalarVariable>
     <!-- index 255 -->
-    <ScalarVariable name="der(qdot[41])" valueReference="340" description="modal acceleration of mode 41: p_n - 2*zeta*omega_n*qdot[41] - omega_n^2*q[41], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[38])" valueReference="337" description="modal acceleration of mode 38: p_n - 2*zeta*omega_n*qdot[38] - omega_n^2*q[38], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="155"/>
     </ScalarVariable>
     <!-- index 256 -->
-    <ScalarVariable name="der(qdot[42])" valueReference="341" description="modal acceleration of mode 42: p_n - 2*zeta*omega_n*qdot[42] - omega_n^2*q[42], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[39])" valueReference="338" description="modal acceleration of mode 39: p_n - 2*zeta*omega_n*qdot[39] - omega_n^2*q[39], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="156"/>
     </ScalarVariable>
     <!-- index 257 -->
-    <ScalarVariable name="der(qdot[43])" valueReference="342" description="modal acceleration of mode 43: p_n - 2*zeta*omega_n*qdot[43] - omega_n^2*q[43], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[40])" valueReference="339" description="modal acceleration of mode 40: p_n - 2*zeta*omega_n*qdot[40] - omega_n^2*q[40], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="157"/>
     </ScalarVariable>
     <!-- index 258 -->
-    <ScalarVariable name="der(qdot[44])" valueReference="343" description="modal acceleration of mode 44: p_n - 2*zeta*omega_n*qdot[44] - omega_n^2*q[44], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[41])" valueReference="340" description="modal acceleration of mode 41: p_n - 2*zeta*omega_n*qdot[41] - omega_n^2*q[41], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="158"/>
     </ScalarVariable>
     <!-- index 259 -->
-    <ScalarVariable name="der(qdot[45])" valueReference="344" description="modal acceleration of mode 45: p_n - 2*zeta*omega_n*qdot[45] - omega_n^2*q[45], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[42])" valueReference="341" description="modal acceleration of mode 42: p_n - 2*zeta*omega_n*qdot[42] - omega_n^2*q[42], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="159"/>
     </ScalarVariable>
     <!-- index 260 -->
-    <ScalarVariable name="der(qdot[46])" valueReference="345" description="modal acceleration of mode 46: p_n - 2*zeta*omega_n*qdot[46] - omega_n^2*q[46], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[43])" valueReference="342" description="modal acceleration of mode 43: p_n - 2*zeta*omega_n*qdot[43] - omega_n^2*q[43], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="160"/>
     </ScalarVariable>
     <!-- index 261 -->
-    <ScalarVariable name="der(qdot[47])" valueReference="346" description="modal acceleration of mode 47: p_n - 2*zeta*omega_n*qdot[47] - omega_n^2*q[47], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[44])" valueReference="343" description="modal acceleration of mode 44: p_n - 2*zeta*omega_n*qdot[44] - omega_n^2*q[44], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="161"/>
     </ScalarVariable>
     <!-- index 262 -->
-    <ScalarVariable name="der(qdot[48])" valueReference="347" description="modal acceleration of mode 48: p_n - 2*zeta*omega_n*qdot[48] - omega_n^2*q[48], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[45])" valueReference="344" description="modal acceleration of mode 45: p_n - 2*zeta*omega_n*qdot[45] - omega_n^2*q[45], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="162"/>
     </ScalarVariable>
     <!-- index 263 -->
-    <ScalarVariable name="der(qdot[49])" valueReference="348" description="modal acceleration of mode 49: p_n - 2*zeta*omega_n*qdot[49] - omega_n^2*q[49], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[46])" valueReference="345" description="modal acceleration of mode 46: p_n - 2*zeta*omega_n*qdot[46] - omega_n^2*q[46], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="163"/>
     </ScalarVariable>
     <!-- index 264 -->
-    <ScalarVariable name="der(qdot[50])" valueReference="349" description="modal acceleration of mode 50: p_n - 2*zeta*omega_n*qdot[50] - omega_n^2*q[50], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[47])" valueReference="346" description="modal acceleration of mode 47: p_n - 2*zeta*omega_n*qdot[47] - omega_n^2*q[47], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="164"/>
     </ScalarVariable>
     <!-- index 265 -->
-    <ScalarVariable name="der(qdot[51])" valueReference="350" description="modal acceleration of mode 51: p_n - 2*zeta*omega_n*qdot[51] - omega_n^2*q[51], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[48])" valueReference="347" description="modal acceleration of mode 48: p_n - 2*zeta*omega_n*qdot[48] - omega_n^2*q[48], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="165"/>
     </ScalarVariable>
     <!-- index 266 -->
-    <ScalarVariable name="der(qdot[52])" valueReference="351" description="modal acceleration of mode 52: p_n - 2*zeta*omega_n*qdot[52] - omega_n^2*q[52], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[49])" valueReference="348" description="modal acceleration of mode 49: p_n - 2*zeta*omega_n*qdot[49] - omega_n^2*q[49], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="166"/>
     </ScalarVariable>
     <!-- index 267 -->
-    <ScalarVariable name="der(qdot[53])" valueReference="352" description="modal acceleration of mode 53: p_n - 2*zeta*omega_n*qdot[53] - omega_n^2*q[53], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[50])" valueReference="349" description="modal acceleration of mode 50: p_n - 2*zeta*omega_n*qdot[50] - omega_n^2*q[50], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="167"/>
     </ScalarVariable>
     <!-- index 268 -->
-    <ScalarVariable name="der(qdot[54])" valueReference="353" description="modal acceleration of mode 54: p_n - 2*zeta*omega_n*qdot[54] - omega_n^2*q[54], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[51])" valueReference="350" description="modal acceleration of mode 51: p_n - 2*zeta*omega_n*qdot[51] - omega_n^2*q[51], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="168"/>
     </ScalarVariable>
     <!-- index 269 -->
-    <ScalarVariable name="der(qdot[55])" valueReference="354" description="modal acceleration of mode 55: p_n - 2*zeta*omega_n*qdot[55] - omega_n^2*q[55], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[52])" valueReference="351" description="modal acceleration of mode 52: p_n - 2*zeta*omega_n*qdot[52] - omega_n^2*q[52], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="169"/>
     </ScalarVariable>
     <!-- index 270 -->
-    <ScalarVariable name="der(qdot[56])" valueReference="355" description="modal acceleration of mode 56: p_n - 2*zeta*omega_n*qdot[56] - omega_n^2*q[56], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[53])" valueReference="352" description="modal acceleration of mode 53: p_n - 2*zeta*omega_n*qdot[53] - omega_n^2*q[53], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="170"/>
     </ScalarVariable>
     <!-- index 271 -->
-    <ScalarVariable name="der(qdot[57])" valueReference="356" description="modal acceleration of mode 57: p_n - 2*zeta*omega_n*qdot[57] - omega_n^2*q[57], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[54])" valueReference="353" description="modal acceleration of mode 54: p_n - 2*zeta*omega_n*qdot[54] - omega_n^2*q[54], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="171"/>
     </ScalarVariable>
     <!-- index 272 -->
-    <ScalarVariable name="der(qdot[58])" valueReference="357" description="modal acceleration of mode 58: p_n - 2*zeta*omega_n*qdot[58] - omega_n^2*q[58], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[55])" valueReference="354" description="modal acceleration of mode 55: p_n - 2*zeta*omega_n*qdot[55] - omega_n^2*q[55], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="172"/>
     </ScalarVariable>
     <!-- index 273 -->
-    <ScalarVariable name="der(qdot[59])" valueReference="358" description="modal acceleration of mode 59: p_n - 2*zeta*omega_n*qdot[59] - omega_n^2*q[59], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[56])" valueReference="355" description="modal acceleration of mode 56: p_n - 2*zeta*omega_n*qdot[56] - omega_n^2*q[56], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="173"/>
     </ScalarVariable>
     <!-- index 274 -->
-    <ScalarVariable name="der(qdot[60])" valueReference="359" description="modal acceleration of mode 60: p_n - 2*zeta*omega_n*qdot[60] - omega_n^2*q[60], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[57])" valueReference="356" description="modal acceleration of mode 57: p_n - 2*zeta*omega_n*qdot[57] - omega_n^2*q[57], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="174"/>
     </ScalarVariable>
     <!-- index 275 -->
-    <ScalarVariable name="der(qdot[61])" valueReference="360" description="modal acceleration of mode 61: p_n - 2*zeta*omega_n*qdot[61] - omega_n^2*q[61], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[58])" valueReference="357" description="modal acceleration of mode 58: p_n - 2*zeta*omega_n*qdot[58] - omega_n^2*q[58], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="175"/>
     </ScalarVariable>
     <!-- index 276 -->
-    <ScalarVariable name="der(qdot[62])" valueReference="361" description="modal acceleration of mode 62: p_n - 2*zeta*omega_n*qdot[62] - omega_n^2*q[62], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[59])" valueReference="358" description="modal acceleration of mode 59: p_n - 2*zeta*omega_n*qdot[59] - omega_n^2*q[59], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="176"/>
     </ScalarVariable>
     <!-- index 277 -->
-    <ScalarVariable name="der(qdot[63])" valueReference="362" description="modal acceleration of mode 63: p_n - 2*zeta*omega_n*qdot[63] - omega_n^2*q[63], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[60])" valueReference="359" description="modal acceleration of mode 60: p_n - 2*zeta*omega_n*qdot[60] - omega_n^2*q[60], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="177"/>
     </ScalarVariable>
     <!-- index 278 -->
-    <ScalarVariable name="der(qdot[64])" valueReference="363" description="modal acceleration of mode 64: p_n - 2*zeta*omega_n*qdot[64] - omega_n^2*q[64], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[61])" valueReference="360" description="modal acceleration of mode 61: p_n - 2*zeta*omega_n*qdot[61] - omega_n^2*q[61], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="178"/>
     </ScalarVariable>
     <!-- index 279 -->
-    <ScalarVariable name="der(qdot[65])" valueReference="364" description="modal acceleration of mode 65: p_n - 2*zeta*omega_n*qdot[65] - omega_n^2*q[65], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[62])" valueReference="361" description="modal acceleration of mode 62: p_n - 2*zeta*omega_n*qdot[62] - omega_n^2*q[62], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="179"/>
     </ScalarVariable>
     <!-- index 280 -->
-    <ScalarVariable name="der(qdot[66])" valueReference="365" description="modal acceleration of mode 66: p_n - 2*zeta*omega_n*qdot[66] - omega_n^2*q[66], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[63])" valueReference="362" description="modal acceleration of mode 63: p_n - 2*zeta*omega_n*qdot[63] - omega_n^2*q[63], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="180"/>
     </ScalarVariable>
     <!-- index 281 -->
-    <ScalarVariable name="der(qdot[67])" valueReference="366" description="modal acceleration of mode 67: p_n - 2*zeta*omega_n*qdot[67] - omega_n^2*q[67], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[64])" valueReference="363" description="modal acceleration of mode 64: p_n - 2*zeta*omega_n*qdot[64] - omega_n^2*q[64], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="181"/>
     </ScalarVariable>
     <!-- index 282 -->
-    <ScalarVariable name="der(qdot[68])" valueReference="367" description="modal acceleration of mode 68: p_n - 2*zeta*omega_n*qdot[68] - omega_n^2*q[68], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[65])" valueReference="364" description="modal acceleration of mode 65: p_n - 2*zeta*omega_n*qdot[65] - omega_n^2*q[65], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="182"/>
     </ScalarVariable>
     <!-- index 283 -->
-    <ScalarVariable name="der(qdot[69])" valueReference="368" description="modal acceleration of mode 69: p_n - 2*zeta*omega_n*qdot[69] - omega_n^2*q[69], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[66])" valueReference="365" description="modal acceleration of mode 66: p_n - 2*zeta*omega_n*qdot[66] - omega_n^2*q[66], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="183"/>
     </ScalarVariable>
     <!-- index 284 -->
-    <ScalarVariable name="der(qdot[70])" valueReference="369" description="modal acceleration of mode 70: p_n - 2*zeta*omega_n*qdot[70] - omega_n^2*q[70], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[67])" valueReference="366" description="modal acceleration of mode 67: p_n - 2*zeta*omega_n*qdot[67] - omega_n^2*q[67], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="184"/>
     </ScalarVariable>
     <!-- index 285 -->
-    <ScalarVariable name="der(qdot[71])" valueReference="370" description="modal acceleration of mode 71: p_n - 2*zeta*omega_n*qdot[71] - omega_n^2*q[71], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[68])" valueReference="367" description="modal acceleration of mode 68: p_n - 2*zeta*omega_n*qdot[68] - omega_n^2*q[68], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="185"/>
     </ScalarVariable>
     <!-- index 286 -->
-    <ScalarVariable name="der(qdot[72])" valueReference="371" description="modal acceleration of mode 72: p_n - 2*zeta*omega_n*qdot[72] - omega_n^2*q[72], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[69])" valueReference="368" description="modal acceleration of mode 69: p_n - 2*zeta*omega_n*qdot[69] - omega_n^2*q[69], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="186"/>
     </ScalarVariable>
     <!-- index 287 -->
-    <ScalarVariable name="der(qdot[73])" valueReference="372" description="modal acceleration of mode 73: p_n - 2*zeta*omega_n*qdot[73] - omega_n^2*q[73], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[70])" valueReference="369" description="modal acceleration of mode 70: p_n - 2*zeta*omega_n*qdot[70] - omega_n^2*q[70], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="187"/>
     </ScalarVariable>
     <!-- index 288 -->
-    <ScalarVariable name="der(qdot[74])" valueReference="373" description="modal acceleration of mode 74: p_n - 2*zeta*omega_n*qdot[74] - omega_n^2*q[74], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[71])" valueReference="370" description="modal acceleration of mode 71: p_n - 2*zeta*omega_n*qdot[71] - omega_n^2*q[71], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="188"/>
     </ScalarVariable>
     <!-- index 289 -->
-    <ScalarVariable name="der(qdot[75])" valueReference="374" description="modal acceleration of mode 75: p_n - 2*zeta*omega_n*qdot[75] - omega_n^2*q[75], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[72])" valueReference="371" description="modal acceleration of mode 72: p_n - 2*zeta*omega_n*qdot[72] - omega_n^2*q[72], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="189"/>
     </ScalarVariable>
     <!-- index 290 -->
-    <ScalarVariable name="der(qdot[76])" valueReference="375" description="modal acceleration of mode 76: p_n - 2*zeta*omega_n*qdot[76] - omega_n^2*q[76], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[73])" valueReference="372" description="modal acceleration of mode 73: p_n - 2*zeta*omega_n*qdot[73] - omega_n^2*q[73], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="190"/>
     </ScalarVariable>
     <!-- index 291 -->
-    <ScalarVariable name="der(qdot[77])" valueReference="376" description="modal acceleration of mode 77: p_n - 2*zeta*omega_n*qdot[77] - omega_n^2*q[77], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[74])" valueReference="373" description="modal acceleration of mode 74: p_n - 2*zeta*omega_n*qdot[74] - omega_n^2*q[74], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="191"/>
     </ScalarVariable>
     <!-- index 292 -->
-    <ScalarVariable name="der(qdot[78])" valueReference="377" description="modal acceleration of mode 78: p_n - 2*zeta*omega_n*qdot[78] - omega_n^2*q[78], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[75])" valueReference="374" description="modal acceleration of mode 75: p_n - 2*zeta*omega_n*qdot[75] - omega_n^2*q[75], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="192"/>
     </ScalarVariable>
     <!-- index 293 -->
-    <ScalarVariable name="der(qdot[79])" valueReference="378" description="modal acceleration of mode 79: p_n - 2*zeta*omega_n*qdot[79] - omega_n^2*q[79], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[76])" valueReference="375" description="modal acceleration of mode 76: p_n - 2*zeta*omega_n*qdot[76] - omega_n^2*q[76], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="193"/>
     </ScalarVariable>
     <!-- index 294 -->
-    <ScalarVariable name="der(qdot[80])" valueReference="379" description="modal acceleration of mode 80: p_n - 2*zeta*omega_n*qdot[80] - omega_n^2*q[80], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[77])" valueReference="376" description="modal acceleration of mode 77: p_n - 2*zeta*omega_n*qdot[77] - omega_n^2*q[77], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="194"/>
     </ScalarVariable>
     <!-- index 295 -->
-    <ScalarVariable name="der(qdot[81])" valueReference="380" description="modal acceleration of mode 81: p_n - 2*zeta*omega_n*qdot[81] - omega_n^2*q[81], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[78])" valueReference="377" description="modal acceleration of mode 78: p_n - 2*zeta*omega_n*qdot[78] - omega_n^2*q[78], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="195"/>
     </ScalarVariable>
     <!-- index 296 -->
-    <ScalarVariable name="der(qdot[82])" valueReference="381" description="modal acceleration of mode 82: p_n - 2*zeta*omega_n*qdot[82] - omega_n^2*q[82], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[79])" valueReference="378" description="modal acceleration of mode 79: p_n - 2*zeta*omega_n*qdot[79] - omega_n^2*q[79], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="196"/>
     </ScalarVariable>
     <!-- index 297 -->
-    <ScalarVariable name="der(qdot[83])" valueReference="382" description="modal acceleration of mode 83: p_n - 2*zeta*omega_n*qdot[83] - omega_n^2*q[83], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[80])" valueReference="379" description="modal acceleration of mode 80: p_n - 2*zeta*omega_n*qdot[80] - omega_n^2*q[80], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="197"/>
     </ScalarVariable>
     <!-- index 298 -->
-    <ScalarVariable name="der(qdot[84])" valueReference="383" description="modal acceleration of mode 84: p_n - 2*zeta*omega_n*qdot[84] - omega_n^2*q[84], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[81])" valueReference="380" description="modal acceleration of mode 81: p_n - 2*zeta*omega_n*qdot[81] - omega_n^2*q[81], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="198"/>
     </ScalarVariable>
     <!-- index 299 -->
-    <ScalarVariable name="der(qdot[85])" valueReference="384" description="modal acceleration of mode 85: p_n - 2*zeta*omega_n*qdot[85] - omega_n^2*q[85], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[82])" valueReference="381" description="modal acceleration of mode 82: p_n - 2*zeta*omega_n*qdot[82] - omega_n^2*q[82], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="199"/>
     </ScalarVariable>
     <!-- index 300 -->
-    <ScalarVariable name="der(qdot[86])" valueReference="385" description="modal acceleration of mode 86: p_n - 2*zeta*omega_n*qdot[86] - omega_n^2*q[86], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[83])" valueReference="382" description="modal acceleration of mode 83: p_n - 2*zeta*omega_n*qdot[83] - omega_n^2*q[83], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="200"/>
     </ScalarVariable>
     <!-- index 301 -->
-    <ScalarVariable name="der(qdot[87])" valueReference="386" description="modal acceleration of mode 87: p_n - 2*zeta*omega_n*qdot[87] - omega_n^2*q[87], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[84])" valueReference="383" description="modal acceleration of mode 84: p_n - 2*zeta*omega_n*qdot[84] - omega_n^2*q[84], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="201"/>
     </ScalarVariable>
     <!-- index 302 -->
-    <ScalarVariable name="der(qdot[88])" valueReference="387" description="modal acceleration of mode 88: p_n - 2*zeta*omega_n*qdot[88] - omega_n^2*q[88], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[85])" valueReference="384" description="modal acceleration of mode 85: p_n - 2*zeta*omega_n*qdot[85] - omega_n^2*q[85], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="202"/>
     </ScalarVariable>
     <!-- index 303 -->
-    <ScalarVariable name="der(qdot[89])" valueReference="388" description="modal acceleration of mode 89: p_n - 2*zeta*omega_n*qdot[89] - omega_n^2*q[89], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[86])" valueReference="385" description="modal acceleration of mode 86: p_n - 2*zeta*omega_n*qdot[86] - omega_n^2*q[86], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="203"/>
     </ScalarVariable>
     <!-- index 304 -->
-    <ScalarVariable name="der(qdot[90])" valueReference="389" description="modal acceleration of mode 90: p_n - 2*zeta*omega_n*qdot[90] - omega_n^2*q[90], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[87])" valueReference="386" description="modal acceleration of mode 87: p_n - 2*zeta*omega_n*qdot[87] - omega_n^2*q[87], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="204"/>
     </ScalarVariable>
     <!-- index 305 -->
-    <ScalarVariable name="der(qdot[91])" valueReference="390" description="modal acceleration of mode 91: p_n - 2*zeta*omega_n*qdot[91] - omega_n^2*q[91], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[88])" valueReference="387" description="modal acceleration of mode 88: p_n - 2*zeta*omega_n*qdot[88] - omega_n^2*q[88], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="205"/>
     </ScalarVariable>
     <!-- index 306 -->
-    <ScalarVariable name="der(qdot[92])" valueReference="391" description="modal acceleration of mode 92: p_n - 2*zeta*omega_n*qdot[92] - omega_n^2*q[92], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[89])" valueReference="388" description="modal acceleration of mode 89: p_n - 2*zeta*omega_n*qdot[89] - omega_n^2*q[89], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="206"/>
     </ScalarVariable>
     <!-- index 307 -->
-    <ScalarVariable name="der(qdot[93])" valueReference="392" description="modal acceleration of mode 93: p_n - 2*zeta*omega_n*qdot[93] - omega_n^2*q[93], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[90])" valueReference="389" description="modal acceleration of mode 90: p_n - 2*zeta*omega_n*qdot[90] - omega_n^2*q[90], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="207"/>
     </ScalarVariable>
     <!-- index 308 -->
-    <ScalarVariable name="der(qdot[94])" valueReference="393" description="modal acceleration of mode 94: p_n - 2*zeta*omega_n*qdot[94] - omega_n^2*q[94], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[91])" valueReference="390" description="modal acceleration of mode 91: p_n - 2*zeta*omega_n*qdot[91] - omega_n^2*q[91], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="208"/>
     </ScalarVariable>
     <!-- index 309 -->
-    <ScalarVariable name="der(qdot[95])" valueReference="394" description="modal acceleration of mode 95: p_n - 2*zeta*omega_n*qdot[95] - omega_n^2*q[95], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[92])" valueReference="391" description="modal acceleration of mode 92: p_n - 2*zeta*omega_n*qdot[92] - omega_n^2*q[92], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="209"/>
     </ScalarVariable>
     <!-- index 310 -->
-    <ScalarVariable name="der(qdot[96])" valueReference="395" description="modal acceleration of mode 96: p_n - 2*zeta*omega_n*qdot[96] - omega_n^2*q[96], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[93])" valueReference="392" description="modal acceleration of mode 93: p_n - 2*zeta*omega_n*qdot[93] - omega_n^2*q[93], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="210"/>
     </ScalarVariable>
     <!-- index 311 -->
-    <ScalarVariable name="der(qdot[97])" valueReference="396" description="modal acceleration of mode 97: p_n - 2*zeta*omega_n*qdot[97] - omega_n^2*q[97], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[94])" valueReference="393" description="modal acceleration of mode 94: p_n - 2*zeta*omega_n*qdot[94] - omega_n^2*q[94], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="211"/>
     </ScalarVariable>
     <!-- index 312 -->
-    <ScalarVariable name="der(qdot[98])" valueReference="397" description="modal acceleration of mode 98: p_n - 2*zeta*omega_n*qdot[98] - omega_n^2*q[98], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[95])" valueReference="394" description="modal acceleration of mode 95: p_n - 2*zeta*omega_n*qdot[95] - omega_n^2*q[95], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="212"/>
     </ScalarVariable>
     <!-- index 313 -->
-    <ScalarVariable name="der(qdot[99])" valueReference="398" description="modal acceleration of mode 99: p_n - 2*zeta*omega_n*qdot[99] - omega_n^2*q[99], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[96])" valueReference="395" description="modal acceleration of mode 96: p_n - 2*zeta*omega_n*qdot[96] - omega_n^2*q[96], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="213"/>
     </ScalarVariable>
     <!-- index 314 -->
-    <ScalarVariable name="der(qdot[100])" valueReference="399" description="modal acceleration of mode 100: p_n - 2*zeta*omega_n*qdot[100] - omega_n^2*q[100], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[97])" valueReference="396" description="modal acceleration of mode 97: p_n - 2*zeta*omega_n*qdot[97] - omega_n^2*q[97], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="214"/>
     </ScalarVariable>
     <!-- index 315 -->
+    <ScalarVariable name="der(qdot[98])" valueReference="397" description="modal acceleration of mode 98: p_n - 2*zeta*omega_n*qdot[98] - omega_n^2*q[98], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="215"/>
+    </ScalarVariable>
+    <!-- index 316 -->
+    <ScalarVariable name="der(qdot[99])" valueReference="398" description="modal acceleration of mode 99: p_n - 2*zeta*omega_n*qdot[99] - omega_n^2*q[99], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="216"/>
+    </ScalarVariable>
+    <!-- index 317 -->
+    <ScalarVariable name="der(qdot[100])" valueReference="399" description="modal acceleration of mode 100: p_n - 2*zeta*omega_n*qdot[100] - omega_n^2*q[100], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="217"/>
+    </ScalarVariable>
+    <!-- index 318 -->
     <ScalarVariable name="L" valueReference="1000" description="span between the supports (simply supported)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="25"/>
     </ScalarVariable>
-    <!-- index 316 -->
+    <!-- index 319 -->
     <ScalarVariable name="EI" valueReference="1001" description="bending stiffness of the deck" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m2" start="3e10"/>
     </ScalarVariable>
-    <!-- index 317 -->
+    <!-- index 320 -->
     <ScalarVariable name="mu" valueReference="1002" description="mass per unit length of the deck" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg/m" start="15000"/>
     </ScalarVariable>
-    <!-- index 318 -->
+    <!-- index 321 -->
     <ScalarVariable name="zeta" valueReference="1003" description="modal damping ratio of every mode, 0 &lt;= zeta &lt; 1" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.02"/>
     </ScalarVariable>
-    <!-- index 319 -->
+    <!-- index 322 -->
     <ScalarVariable name="n_modes" valueReference="2000" description="number of modes sin(n*pi*x/L), n = 1 ... n_modes (a structural parameter: it sizes the state)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="100" start="10"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="9" dependencies="5 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="10" dependencies="6 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="11" dependencies="7 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="12" dependencies="8 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="13" dependencies="15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="14" dependencies="1 2 3 4 5 6 7 8 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117 118 119 120 121 122 123 124 125 126 127 128 129 130 131 132 133 134 135 136 137 138 139 140 141 142 143 144 145 146 147 148 149 150 151 152 153 154 155 156 157 158 159 160 161 162 163 164 165 166 167 168 169 170 171 172 173 174 175 176 177 178 179 180 181 182 183 184 185 186 187 188 189 190 191 192 193 194 195 196 197 198 199 200 201 202 203 204 205 206 207 208 209 210 211 212 213 214" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="9" dependencies="5 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="10" dependencies="6 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="11" dependencies="7 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="12" dependencies="8 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="13" dependencies="18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="14" dependencies="1 2 3 4 5 6 7 8 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117 118 119 120 121 122 123 124 125 126 127 128 129 130 131 132 133 134 135 136 137 138 139 140 141 142 143 144 145 146 147 148 149 150 151 152 153 154 155 156 157 158 159 160 161 162 163 164 165 166 167 168 169 170 171 172 173 174 175 176 177 178 179 180 181 182 183 184 185 186 187 188 189 190 191 192 193 194 195 196 197 198 199 200 201 202 203 204 205 206 207 208 209 210 211 212 213 214 215 216 217" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="15" dependencies="1 2 3 4 5 6 7 8 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117 118 119 120 121 122 123 124 125 126 127 128 129 130 131 132 133 134 135 136 137 138 139 140 141 142 143 144 145 146 147 148 149 150 151 152 153 154 155 156 157 158 159 160 161 162 163 164 165 166 167 168 169 170 171 172 173 174 175 176 177 178 179 180 181 182 183 184 185 186 187 188 189 190 191 192 193 194 195 196 197 198 199 200 201 202 203 204 205 206 207 208 209 210 211 212 213 214 215 216 217" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="16" dependencies="18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="17" dependencies="18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
     </Outputs>
     <Derivatives>
-      <Unknown index="115" dependencies="115" dependenciesKind="fixed"/>
-      <Unknown index="116" dependencies="116" dependenciesKind="fixed"/>
-      <Unknown index="117" dependencies="117" dependenciesKind="fixed"/>
       <Unknown index="118" dependencies="118" dependenciesKind="fixed"/>
       <Unknown index="119" dependencies="119" dependenciesKind="fixed"/>
       <Unknown index="120" dependencies="120" dependenciesKind="fixed"/>
@@ -1450,9 +1465,9 @@
       <Unknown index="212" dependencies="212" dependenciesKind="fixed"/>
       <Unknown index="213" dependencies="213" dependenciesKind="fixed"/>
       <Unknown index="214" dependencies="214" dependenciesKind="fixed"/>
-      <Unknown index="215" dependencies="1 2 3 4 5 6 7 8 15 115" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="216" dependencies="1 2 3 4 5 6 7 8 16 116" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="217" dependencies="1 2 3 4 5 6 7 8 17 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
+      <Unknown index="215" dependencies="215" dependenciesKind="fixed"/>
+      <Unknown index="216" dependencies="216" dependenciesKind="fixed"/>
+      <Unknown index="217" dependencies="217" dependenciesKind="fixed"/>
       <Unknown index="218" dependencies="1 2 3 4 5 6 7 8 18 118" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
       <Unknown index="219" dependencies="1 2 3 4 5 6 7 8 19 119" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
       <Unknown index="220" dependencies="1 2 3 4 5 6 7 8 20 120" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
@@ -1550,6 +1565,9 @@
       <Unknown index="312" dependencies="1 2 3 4 5 6 7 8 112 212" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
       <Unknown index="313" dependencies="1 2 3 4 5 6 7 8 113 213" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
       <Unknown index="314" dependencies="1 2 3 4 5 6 7 8 114 214" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
+      <Unknown index="315" dependencies="1 2 3 4 5 6 7 8 115 215" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
+      <Unknown index="316" dependencies="1 2 3 4 5 6 7 8 116 216" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
+      <Unknown index="317" dependencies="1 2 3 4 5 6 7 8 117 217" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
     </Derivatives>
     <InitialUnknowns>
       <Unknown index="9"/>
@@ -1858,6 +1876,9 @@
       <Unknown index="312"/>
       <Unknown index="313"/>
       <Unknown index="314"/>
+      <Unknown index="315"/>
+      <Unknown index="316"/>
+      <Unknown index="317"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

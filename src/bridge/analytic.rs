@@ -130,9 +130,53 @@ pub fn static_z(p: f64, a: f64, x: f64, l: f64, ei: f64) -> f64 {
     -p * b * x * (l * l - b * b - x * x) / (6.0 * l * ei)
 }
 
+/// The static envelope at midspan: the largest static midspan deflection δ_stat (m, downward,
+/// so ≥ 0) of a group of point loads crossing the span, over every position of the group.
+/// `loads[j]` = (Pⱼ in N downward, dⱼ in m: its distance behind the leading load, ≥ 0). Each
+/// load contributes [`static_z`] at L/2; the maximum is searched on a grid of L/4000 in the
+/// leading load's position and at every position that puts one load at midspan (where the
+/// sum of the piecewise-cubic influence lines has its kinks). The denominator of the dynamic
+/// amplification φ = δ_dyn/δ_stat.
+pub fn static_midspan_envelope(loads: &[(f64, f64)], l: f64, ei: f64) -> f64 {
+    let z = |x1: f64| -> f64 {
+        loads
+            .iter()
+            .map(|&(p, d)| static_z(p, x1 - d, l / 2.0, l, ei))
+            .sum()
+    };
+    let d_max = loads.iter().fold(0.0f64, |m, &(_, d)| m.max(d));
+    let n = 4000usize;
+    let span = l + d_max;
+    let grid = (0..=n).map(|i| span * i as f64 / n as f64);
+    let kinks = loads.iter().map(|&(_, d)| l / 2.0 + d);
+    grid.chain(kinks).map(|x1| -z(x1)).fold(0.0f64, f64::max)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One load: δ_stat = PL³/(48EI); two equal loads a apart, symmetric about midspan at the
+    /// maximum (for a < 0.586L): 2·P·b·(3L² − 4b²)/(48EI) with b = (L − a)/2 (each load at b
+    /// from a support), written out here.
+    #[test]
+    fn static_envelope_of_one_and_two_loads() {
+        let (p, l, ei) = (1e5, 25.0, 3e10);
+        let one = static_midspan_envelope(&[(p, 0.0)], l, ei);
+        assert!((one / (p * l.powi(3) / (48.0 * ei)) - 1.0).abs() < 1e-12);
+        // Two loads 2.5 m apart: the envelope is reached with one load at midspan (the
+        // other at 10 m) or symmetric? For a point x = L/2 the influence line is
+        // z = P·x'(3L² − 4x'²)/(48EI) for a load at x' ≤ L/2: with one load at midspan the
+        // other at L/2 − a gives P L³/48EI + P(L/2 − a)(3L² − 4(L/2 − a)²)/(48EI).
+        let a = 2.5;
+        let infl = |x: f64| p * x * (3.0 * l * l - 4.0 * x * x) / (48.0 * ei);
+        let at_mid = infl(l / 2.0) + infl(l / 2.0 - a);
+        let b = (l - a) / 2.0;
+        let symmetric = 2.0 * infl(b);
+        let two = static_midspan_envelope(&[(p, 0.0), (p, a)], l, ei);
+        let expect = at_mid.max(symmetric);
+        assert!((two / expect - 1.0).abs() < 1e-6, "{two} vs {expect}");
+    }
 
     #[test]
     fn static_line_is_consistent() {

@@ -110,6 +110,13 @@ pub struct Passage {
     pub z_midspan: Vec<f64>,
     /// ∂²z/∂t²(L/2) — bridge midspan acceleration, m/s², positive upward.
     pub acc_midspan: Vec<f64>,
+    /// The same acceleration of the modes up to max(30 Hz, 1.5 f₁, f₃) only (EN 1991-2
+    /// 6.4.6.5, [`Bridge::en1991_modes`]), m/s², positive upward (the bridge FMU's
+    /// `acc_midspan_en`).
+    pub acc_midspan_en: Vec<f64>,
+    /// θ_left = ∂z/∂x(0), θ_right = ∂z/∂x(L) — end rotations of the deck, rad (a sagging span
+    /// has θ_left < 0 < θ_right; the bridge FMU's `theta_left`, `theta_right`).
+    pub theta: Vec<[f64; 2]>,
     /// Carbody vertical acceleration at its centre, m/s² (the vehicle FMU's `acc_centre`).
     pub acc_centre: Vec<f64>,
     /// Carbody vertical acceleration above bogie 1 (leading), m/s² (`acc_bogie1`).
@@ -404,6 +411,8 @@ pub fn monolithic_passage(
         time: Vec::with_capacity(n_out),
         z_midspan: Vec::with_capacity(n_out),
         acc_midspan: Vec::with_capacity(n_out),
+        acc_midspan_en: Vec::with_capacity(n_out),
+        theta: Vec::with_capacity(n_out),
         acc_centre: Vec::with_capacity(n_out),
         acc_bogie1: Vec::with_capacity(n_out),
         acc_bogie2: Vec::with_capacity(n_out),
@@ -423,6 +432,7 @@ pub fn monolithic_passage(
     events.sort_by(f64::total_cmp);
     let nv = sys.nv;
     let mid = bridge.l / 2.0;
+    let n_en = sys.bridge.en1991_modes();
     let dot = |r: &[f64], a: &DVector<f64>| r.iter().zip(a.iter()).map(|(r, a)| r * a).sum();
     for k in 0..n_out {
         let t0 = k as f64 * spec.dt_out;
@@ -433,6 +443,10 @@ pub fn monolithic_passage(
         out.z_midspan.push(sys.bridge.displacement(qb, mid));
         out.acc_midspan
             .push(sys.bridge.acceleration(qb, &sc.p, mid));
+        out.acc_midspan_en
+            .push(sys.bridge.acceleration_up_to(qb, &sc.p, mid, n_en));
+        out.theta
+            .push([sys.bridge.slope(qb, 0.0), sys.bridge.slope(qb, bridge.l)]);
         out.acc_centre.push(dot(&sys.rows[0], &sc.acc));
         out.acc_bogie1.push(dot(&sys.rows[1], &sc.acc));
         out.acc_bogie2.push(dot(&sys.rows[2], &sc.acc));

@@ -35,11 +35,13 @@
 //!
 //! * [`analytic`] — the closed-form response to one moving constant force (Frýba) and the
 //!   static deflection line, written independently of the discretised code, to check it;
+//! * [`en1990`] — the EN 1990 A2 / EN 1991-2 limits and levels a passage is checked against;
 //! * [`coupled`] — the monolithic vehicle–bridge reference (vehicle on
 //!   [`crate::model::TrackModel::External`] coupled with this span, integrated with RK4).
 
 pub mod analytic;
 pub mod coupled;
+pub mod en1990;
 pub mod system;
 
 use crate::math;
@@ -149,6 +151,14 @@ impl BridgeParams {
     pub fn critical_speed(&self) -> f64 {
         self.omega(1) * self.l / PI
     }
+
+    /// f_max = max(30 Hz, 1.5·f₁, f₃), Hz: the highest frequency EN 1991-2 6.4.6.5(3) asks to
+    /// include in the peak deck acceleration (fₙ = ωₙ/(2π); for this span f₃ = 9·f₁, so
+    /// f_max = max(30 Hz, f₃)). Does not depend on `n_modes`.
+    pub fn en1991_max_frequency_hz(&self) -> f64 {
+        let f = |n: usize| self.omega(n) / (2.0 * PI);
+        30.0f64.max(1.5 * f(1)).max(f(3))
+    }
 }
 
 /// A validated span with its modal frequencies: modal forces and point responses.
@@ -200,11 +210,30 @@ impl Bridge {
         self.omega.iter().map(|w| w / (2.0 * PI)).collect()
     }
 
+    /// N_EN — the number of modes the EN 1991-2 deck acceleration counts: those of the N
+    /// retained with fₙ ≤ [`BridgeParams::en1991_max_frequency_hz`] (modes 1 … 3 at least,
+    /// as f₃ ≤ f_max; fewer only if N < 3).
+    pub fn en1991_modes(&self) -> usize {
+        let f_max = self.params.en1991_max_frequency_hz();
+        // fₙ = ωₙ/(2π) computed as in `en1991_max_frequency_hz`, so f₃ compares equal to
+        // itself; the relative slack only guards against a different rounding path.
+        self.omega
+            .iter()
+            .take_while(|&&w| w / (2.0 * PI) <= f_max * (1.0 + 1e-12))
+            .count()
+    }
+
     /// Calls `f(n, φₙ(x), φₙ'(x))` for n = 0 … N−1 (mode n + 1), or nothing if x is off the
     /// span. sin and cos of nθ come from the rotation recurrence (one sin_cos per point):
     /// its rounding error grows like n·ε, below 1e-13 for 100 modes.
     #[inline]
-    fn for_each_shape(&self, x: f64, mut f: impl FnMut(usize, f64, f64)) {
+    fn for_each_shape(&self, x: f64, f: impl FnMut(usize, f64, f64)) {
+        self.for_each_shape_up_to(x, self.omega.len(), f)
+    }
+
+    /// [`Bridge::for_each_shape`] for the first min(`n_max`, N) modes only.
+    #[inline]
+    fn for_each_shape_up_to(&self, x: f64, n_max: usize, mut f: impl FnMut(usize, f64, f64)) {
         let l = self.params.l;
         // Closed interval: at the supports φ = 0 anyway, and φ' is the one-sided value.
         if !(0.0..=l).contains(&x) {
@@ -213,7 +242,7 @@ impl Bridge {
         let theta = PI * x / l;
         let (s1, c1) = math::sin_cos(theta);
         let (mut s, mut c) = (s1, c1);
-        for n in 0..self.omega.len() {
+        for n in 0..n_max.min(self.omega.len()) {
             let k = (n + 1) as f64 * PI / l;
             f(n, s, k * c);
             (s, c) = (s * c1 + c * s1, c * c1 - s * s1);
@@ -310,12 +339,30 @@ impl Bridge {
     /// modal force `p` acting at the same instant as `state` (at the end of a step: pₖ + h·ṗₖ,
     /// or the force recomputed from the new loads).
     pub fn acceleration(&self, state: &[f64], p: &[f64], x: f64) -> f64 {
+        self.acceleration_up_to(state, p, x, self.n_modes())
+    }
+
+    /// The deck acceleration Σ_{n ≤ n_max} φₙ(x)·q̈ₙ (m/s², upward) of the first `n_max`
+    /// modes only (all N if `n_max` ≥ N), as [`Bridge::acceleration`]. With
+    /// `n_max` = [`Bridge::en1991_modes`] it is the deck acceleration EN 1991-2 6.4.6.5
+    /// checks (modes up to max(30 Hz, 1.5 f₁, f₃)).
+    pub fn acceleration_up_to(&self, state: &[f64], p: &[f64], x: f64, n_max: usize) -> f64 {
         assert!(state.len() == self.state_len() && p.len() == self.n_modes());
         let mut a = 0.0;
-        self.for_each_shape(x, |n, phi, _| {
+        self.for_each_shape_up_to(x, n_max, |n, phi, _| {
             a += phi * self.modal_acceleration(state, p, n + 1)
         });
         a
+    }
+
+    /// Σ_{n ≤ n_max} φₙ(x)·sₙ of the even entries sₙ = `state`[2(n−1)] of an interleaved
+    /// vector: z(x) of the first `n_max` modes if `state` is the modal state (as
+    /// [`Bridge::displacement`]), or any other modal quantity stored in the q slots.
+    pub fn displacement_up_to(&self, state: &[f64], x: f64, n_max: usize) -> f64 {
+        assert_eq!(state.len(), self.state_len());
+        let mut z = 0.0;
+        self.for_each_shape_up_to(x, n_max, |n, phi, _| z += phi * state[2 * n]);
+        z
     }
 
     /// The exact one-step map for a step `h` (s, finite and > 0).
@@ -447,6 +494,51 @@ mod tests {
         // Spec: f₁ = (π/(2L²))·√(EI/μ) = 3.554 Hz.
         assert!((f[0] - 3.5543).abs() < 1e-4, "f1 = {}", f[0]);
         assert!((p.critical_speed() - 177.72).abs() < 0.01);
+    }
+
+    /// EN 1991-2 6.4.6.5(3): f_max = max(30 Hz, 1.5 f₁, f₃), counted by hand from
+    /// fₙ = n²·f₁, f₁ = (π/(2L²))·√(EI/μ) for three spans.
+    #[test]
+    fn en1991_mode_count() {
+        let count = |l: f64, n_modes: usize| {
+            let p = BridgeParams {
+                l,
+                n_modes,
+                ..Default::default()
+            };
+            let f1 = PI / (2.0 * l * l) * (p.ei / p.mu).sqrt();
+            (
+                Bridge::new(&p).unwrap().en1991_modes(),
+                p.en1991_max_frequency_hz(),
+                f1,
+            )
+        };
+        // L = 25 m: f₁ = 3.554, f₃ = 31.99 Hz > 30 → f_max = f₃, modes 1–3.
+        let (n, fmax, f1) = count(25.0, 10);
+        assert_eq!(n, 3);
+        assert!((fmax - 9.0 * f1).abs() < 1e-12 * fmax);
+        // L = 40 m: f₁ = 1.388 Hz, f₃ = 12.5 Hz → f_max = 30 Hz: n² ≤ 21.6, modes 1–4.
+        let (n, fmax, f1) = count(40.0, 10);
+        assert!((f1 - 1.3884).abs() < 1e-4, "{f1}");
+        assert_eq!((n, fmax), (4, 30.0));
+        // L = 10 m: f₁ = 22.2 Hz, 1.5 f₁ = 33.3, f₃ = 200 Hz → modes 1–3.
+        let (n, fmax, f1) = count(10.0, 10);
+        assert_eq!(n, 3);
+        assert!((fmax - 9.0 * f1).abs() < 1e-12 * fmax);
+        // Fewer retained modes than the EN asks for: all of them.
+        assert_eq!(count(25.0, 2).0, 2);
+        // The truncated acceleration of all modes is the full one.
+        let b = Bridge::new(&BridgeParams::default()).unwrap();
+        let st: Vec<f64> = (0..20).map(|i| (i as f64 * 0.37).sin() * 1e-3).collect();
+        let pf: Vec<f64> = (0..10).map(|i| (i as f64).cos()).collect();
+        assert_eq!(
+            b.acceleration_up_to(&st, &pf, 7.0, 10),
+            b.acceleration(&st, &pf, 7.0)
+        );
+        let three: f64 = (1..=3)
+            .map(|n| b.shape(n, 7.0) * b.modal_acceleration(&st, &pf, n))
+            .sum();
+        assert!((b.acceleration_up_to(&st, &pf, 7.0, 3) - three).abs() < 1e-12 * three.abs());
     }
 
     #[test]

@@ -47,6 +47,9 @@
     <Unit name="m/s2">
       <BaseUnit m="1" s="-2"/>
     </Unit>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+    </Unit>
     <Unit name="kg/m">
       <BaseUnit kg="1" m="-1"/>
     </Unit>
@@ -80,7 +83,10 @@
       <Dimension start="4"/>
     </Float64>
     <Float64 name="z_midspan" valueReference="30" description="deck displacement at x = L/2, positive upwards (value at the end of the last step)" causality="output" variability="continuous" initial="calculated" unit="m"/>
-    <Float64 name="acc_midspan" valueReference="31" description="deck vertical acceleration at x = L/2, positive upwards (value at the end of the last step, with the modal force reached then)" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="acc_midspan" valueReference="31" description="deck vertical acceleration at x = L/2, positive upwards, every mode of n_modes (value at the end of the last step, with the modal force reached then)" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="acc_midspan_en" valueReference="32" description="deck vertical acceleration at x = L/2 as EN 1991-2 6.4.6.5 checks it: the modes with f_n &lt;= max(30 Hz, 1.5 f_1, f_3) only (of the n_modes retained), positive upwards, computed like acc_midspan" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
+    <Float64 name="theta_left" valueReference="33" description="end rotation of the deck at the support x = 0: the slope dz/dx there (z upwards, so a sagging span has theta_left &lt; 0 &lt; theta_right); value at the end of the last step" causality="output" variability="continuous" initial="calculated" unit="rad"/>
+    <Float64 name="theta_right" valueReference="34" description="end rotation of the deck at the support x = L: the slope dz/dx there (z upwards, so a sagging span has theta_left &lt; 0 &lt; theta_right); value at the end of the last step" causality="output" variability="continuous" initial="calculated" unit="rad"/>
     <Float64 name="q" valueReference="100" description="modal coordinates: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s states; 0 for n &gt; n_modes)" causality="local" variability="continuous" initial="calculated" unit="m" nominal="0.001">
       <Dimension start="100"/>
     </Float64>
@@ -100,11 +106,17 @@
     <Output valueReference="21" dependencies="11 100" dependenciesKind="dependent dependent"/>
     <Output valueReference="30" dependencies="100" dependenciesKind="fixed"/>
     <Output valueReference="31" dependencies="1 11 100 200" dependenciesKind="dependent dependent fixed fixed"/>
+    <Output valueReference="32" dependencies="1 11 100 200" dependenciesKind="dependent dependent fixed fixed"/>
+    <Output valueReference="33" dependencies="100" dependenciesKind="fixed"/>
+    <Output valueReference="34" dependencies="100" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="200" dependencies="200" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="300" dependencies="1 11 100 200" dependenciesKind="dependent dependent fixed fixed"/>
     <InitialUnknown valueReference="21"/>
     <InitialUnknown valueReference="30"/>
     <InitialUnknown valueReference="31"/>
+    <InitialUnknown valueReference="32"/>
+    <InitialUnknown valueReference="33"/>
+    <InitialUnknown valueReference="34"/>
     <InitialUnknown valueReference="100"/>
     <InitialUnknown valueReference="200"/>
     <InitialUnknown valueReference="300"/>

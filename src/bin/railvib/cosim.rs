@@ -20,8 +20,10 @@ use fmi_harness::cosim::{
 };
 use fmi_harness::me::{me_simulate, MeOptions, MeStats};
 use fmi_harness::{Fmu, StartValue};
+use railvib::bridge::analytic::static_midspan_envelope;
 use railvib::bridge::coupled::{monolithic_passage, Passage, PassageSpec};
-use railvib::bridge::BridgeParams;
+use railvib::bridge::en1990::{Comfort, DECK_ACC_LIMIT_BALLASTED, DECK_ACC_LIMIT_DIRECT_FASTENED};
+use railvib::bridge::{Bridge, BridgeParams};
 use railvib::params::{Params, PARAMS};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -39,13 +41,21 @@ pub struct Args {
     /// Running speed, km/h.
     #[arg(long, default_value_t = 200.0)]
     pub speed_kmh: f64,
-    /// Communication step, s. Error against the monolithic reference (midspan deflection /
-    /// carbody acceleration): 0.26 % / 0.41 % at 1 ms with gauss-seidel, bridge first, linear
-    /// (the defaults); 0.41 % / 0.68 % at 0.5 ms with jacobi + linear (unstable at 1 ms); held
-    /// inputs (--extrapolation none) need 0.1 ms (9.8 % / 18 %) or less: the stiff wheel–rail
-    /// contact damps the bridge negatively otherwise (README, "Coupling").
-    #[arg(long, default_value_t = 1e-3)]
+    /// Communication step, s. The default 0.1 ms keeps every figure of the summary within
+    /// 0.5 % of the converged passage at 200 and 300 km/h with the default scheme (measured
+    /// against the monolithic reference: worst 0.35 % / 0.41 %, the all-mode deck
+    /// acceleration; docs/bridge.md). At 1 ms the midspan deflection and carbody
+    /// accelerations are still within 0.3 %, but the deck acceleration is off by +139 % and the
+    /// wheel loads by 8 %: the bridge evaluates its acceleration with the extrapolated wheel
+    /// loads, whose 215 Hz contact oscillation the 1-ms extrapolation gets wrong by tens of
+    /// kN. Held inputs (--extrapolation none) need a much smaller step (README, "Coupling").
+    #[arg(long, default_value_t = 1e-4)]
     pub step: f64,
+    /// Do not run the passage a second time at 2h for the step-doubling error estimate of
+    /// each figure (|F(h) − F(2h)|/3, the coupling being second order), printed as "est.
+    /// error" (co-simulation only).
+    #[arg(long)]
+    pub no_error_estimate: bool,
     /// Coupling scheme: jacobi or gauss-seidel (in the order of --order).
     #[arg(long, default_value = "gauss-seidel", value_parser = parse_scheme)]
     pub scheme: Scheme,
@@ -215,6 +225,7 @@ struct RefErrors {
     z_midspan: f64,
     acc_centre: f64,
     acc_midspan: f64,
+    acc_midspan_en: f64,
     /// The largest of the four wheel loads' errors.
     wheel_load: f64,
     peak_deck_acceleration: f64,
@@ -238,6 +249,9 @@ fn recorded() -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = [
         ("bridge.z_midspan", "z_midspan"),
         ("bridge.acc_midspan", "acc_midspan"),
+        ("bridge.acc_midspan_en", "acc_midspan_en"),
+        ("bridge.theta_left", "theta_left"),
+        ("bridge.theta_right", "theta_right"),
         ("vehicle.acc_centre", "acc_centre"),
         ("vehicle.acc_bogie1", "acc_bogie1"),
         ("vehicle.acc_bogie2", "acc_bogie2"),
@@ -608,6 +622,28 @@ pub fn run(a: Args) -> Result<(), String> {
         (run_cosim(&vehicle, &bridge, &setup)?, None)
     };
     let wall = started.elapsed().as_secs_f64();
+    // Step doubling: the same passage at 2h, to at least the same end time.
+    let estimate = if me || a.fmpy_compatible || a.no_error_estimate {
+        None
+    } else {
+        let h2 = 2.0 * a.step;
+        let mut coarse = Setup {
+            options: CosimOptions {
+                step_size: h2,
+                stop_time: (t_end / h2 - 1e-9).ceil().max(1.0) * h2,
+                ..setup.options.clone()
+            },
+            params: setup.params.clone(),
+            bridge: setup.bridge.clone(),
+            speed: setup.speed,
+            x_start: setup.x_start,
+            t_end: 0.0,
+            bridge_first: setup.bridge_first,
+        };
+        coarse.t_end = coarse.options.stop_time;
+        let r = run_cosim(&vehicle, &bridge, &coarse)?;
+        Some(figures_of_cosim(&r, t_end)?)
+    };
 
     let reference = if a.reference {
         Some(run_reference(
@@ -643,6 +679,7 @@ pub fn run(a: Args) -> Result<(), String> {
                 z_midspan: rel_error(col(&res, "bridge.z_midspan")?, &p.z_midspan),
                 acc_centre: rel_error(col(&res, "vehicle.acc_centre")?, &p.acc_centre),
                 acc_midspan: rel_error(deck, &p.acc_midspan),
+                acc_midspan_en: rel_error(col(&res, "bridge.acc_midspan_en")?, &p.acc_midspan_en),
                 wheel_load: load_err,
                 peak_deck_acceleration: rel_diff(
                     peak_abs(&deck[..n]),
@@ -697,28 +734,24 @@ pub fn run(a: Args) -> Result<(), String> {
         )?;
     }
 
-    // Summary.
-    let z = col(&res, "bridge.z_midspan")?;
-    let z_down = -z.iter().cloned().fold(f64::INFINITY, f64::min);
-    let deck_acc = peak_abs(col(&res, "bridge.acc_midspan")?);
-    let mut carbody = Vec::new();
-    for name in ["acc_centre", "acc_bogie1", "acc_bogie2"] {
-        let y = col(&res, &format!("vehicle.{name}"))?;
-        carbody.push((name, peak_abs(y), rms(y)));
-    }
-    let mut min_load = f64::INFINITY;
-    let mut lost = false;
-    for j in 1..=4 {
-        min_load = min_load.min(
-            col(&res, &format!("vehicle.wheel_load[{j}]"))?
-                .iter()
-                .cloned()
-                .fold(f64::INFINITY, f64::min),
-        );
-        lost |= col(&res, &format!("vehicle.contact_lost[{j}]"))?
-            .iter()
-            .any(|&b| b != 0.0);
-    }
+    // Summary: every figure, with its error against the reference when there is one.
+    let fig = figures_of_cosim(&res, t_end)?;
+    let ref_fig = match &reference {
+        Some(p) => Some(figures_of_reference(p, res.time.len())),
+        None => None,
+    };
+    let rows = summary_rows(&fig);
+    let ref_rows = ref_fig.as_ref().map(summary_rows);
+    let est_rows = estimate.as_ref().map(summary_rows);
+    // |F(h) − F(2h)|/3 relative to F(h): the leading error term of a second-order scheme.
+    let est = |i: usize| {
+        est_rows
+            .as_ref()
+            .map(|er| rel_diff(rows[i].value, er[i].value) / 3.0)
+    };
+    let en = en_checks(&setup, &fig)?;
+    let lost = fig.contact_lost;
+    let min_load = fig.min_load;
     let f1 = setup.bridge.omega(1) / (2.0 * std::f64::consts::PI);
     let f_n = setup.bridge.omega(setup.bridge.n_modes) / (2.0 * std::f64::consts::PI);
     let f_load = speed / (2.0 * setup.bridge.l);
@@ -727,7 +760,45 @@ pub fn run(a: Args) -> Result<(), String> {
 
     let mut o = String::new();
     if a.json {
+        let figures: serde_json::Map<String, serde_json::Value> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let reference = ref_rows.as_ref().map(|rr| rr[i].value);
+                (
+                    r.key.to_string(),
+                    json!({
+                        "value": r.value,
+                        "unit": r.unit,
+                        "reference": reference,
+                        "rel_error": reference.map(|v| signed_rel(r.value, v)),
+                        "estimated_rel_error": est(i),
+                    }),
+                )
+            })
+            .collect();
+        let carbody_json: serde_json::Map<String, serde_json::Value> =
+            ["acc_centre", "acc_bogie1", "acc_bogie2"]
+                .iter()
+                .zip(&fig.carbody)
+                .map(|(n, (p, r))| (n.to_string(), json!({"peak": p, "rms": r})))
+                .collect();
+        let worst_json = worst_figure(&rows, ref_rows.as_deref())
+            .map(|(k, e)| json!({"figure": k, "rel_error": e}));
+        let en_json = json!({
+            "en1991_modes": en.n_en,
+            "en1991_max_frequency_hz": en.f_max,
+            "peak_deck_acceleration_en": fig.deck_acc_en,
+            "deck_acceleration_limit_ballasted": DECK_ACC_LIMIT_BALLASTED,
+            "deck_acceleration_limit_direct_fastened": DECK_ACC_LIMIT_DIRECT_FASTENED,
+            "static_midspan_deflection_m": en.delta_stat,
+            "dynamic_amplification": fig.z_down / en.delta_stat,
+            "max_end_rotation_rad": fig.theta,
+            "comfort_peak_carbody_acceleration": en.b_v,
+            "comfort_level": format!("{:?}", Comfort::of(en.b_v)),
+        });
         let v = json!({
+            "en1990": en_json,
             "interface": a.interface,
             "rtol": me.then_some(a.rtol),
             "atol": if me { a.atol } else { None },
@@ -748,10 +819,13 @@ pub fn run(a: Args) -> Result<(), String> {
             "fmpy_compatible": a.fmpy_compatible,
             "t_end": t_end,
             "steps": res.time.len() - 1,
-            "peak_midspan_deflection_m": z_down,
-            "peak_deck_acceleration": deck_acc,
-            "carbody": carbody.iter().map(|(n, p, r)| (n.to_string(), json!({"peak": p, "rms": r}))).collect::<serde_json::Map<_, _>>(),
+            "figures": figures,
+            "peak_midspan_deflection_m": fig.z_down,
+            "peak_deck_acceleration": fig.deck_acc,
+            "peak_deck_acceleration_en": fig.deck_acc_en,
+            "carbody": carbody_json,
             "min_wheel_load_n": min_load,
+            "max_wheel_load_n": fig.max_load,
             "contact_lost": lost,
             "bridge_f1_hz": f1,
             "bridge_modes": setup.bridge.n_modes,
@@ -764,9 +838,11 @@ pub fn run(a: Args) -> Result<(), String> {
                 "z_midspan_rel_error": e.z_midspan,
                 "acc_centre_rel_error": e.acc_centre,
                 "acc_midspan_rel_error": e.acc_midspan,
+                "acc_midspan_en_rel_error": e.acc_midspan_en,
                 "wheel_load_rel_error": e.wheel_load,
                 "peak_deck_acceleration_rel_error": e.peak_deck_acceleration,
                 "min_wheel_load_rel_error": e.min_wheel_load,
+                "worst_figure": worst_json,
             })),
         });
         outln!(
@@ -802,91 +878,96 @@ pub fn run(a: Args) -> Result<(), String> {
                 wall
             );
         }
-        outln!(
-            o,
-            "{:<40} {:>12}",
-            "peak midspan deflection [mm]",
-            format!("{:.4}", z_down * 1e3)
-        );
-        outln!(
-            o,
-            "{:<40} {:>12}",
-            "peak deck acceleration [m/s²]",
-            format!("{deck_acc:.4}")
-        );
-        // The deck acceleration sums every mode modelled; design checks (EN 1991-2 6.4.6.5)
-        // consider modes up to max(30 Hz, 1.5 f₁, f₃) only.
-        outln!(
-            o,
-            "{:<40} {:>12}",
-            format!("  (all {} modes, up to f_N [Hz])", setup.bridge.n_modes),
-            format!("{f_n:.1}")
-        );
-        for (n, p, r) in &carbody {
-            outln!(
-                o,
-                "{:<40} {:>12}",
-                format!("{n} peak / rms [m/s²]"),
-                format!("{p:.4} / {r:.4}")
-            );
+        let mut head = format!("{:<52} {:>10}", "", if me { "ME" } else { "co-sim" });
+        if est_rows.is_some() {
+            head += &format!(" {:>10}", "est. error");
+        }
+        if ref_rows.is_some() {
+            head += &format!(" {:>10} {:>10}", "reference", "error");
+        }
+        if est_rows.is_some() || ref_rows.is_some() {
+            outln!(o, "{head}");
+        }
+        for (i, r) in rows.iter().enumerate() {
+            let mut line = format!("{:<52} {:>10}", r.label(&en), r.show(r.value));
+            if let Some(e) = est(i) {
+                line += &format!(" {:>10}", format!("{:.3} %", 100.0 * e));
+            }
+            if let Some(rr) = &ref_rows {
+                line += &format!(
+                    " {:>10} {:>10}",
+                    r.show(rr[i].value),
+                    format!("{:+.3} %", 100.0 * signed_rel(r.value, rr[i].value))
+                );
+            }
+            outln!(o, "{line}");
         }
         outln!(
             o,
-            "{:<40} {:>12}",
-            "min wheel load [kN]",
-            format!("{:.2}", min_load / 1e3)
-        );
-        outln!(
-            o,
-            "{:<40} {:>12}",
+            "{:<52} {:>10}",
             "contact lost",
             if lost { "yes" } else { "no" }
         );
-        outln!(o, "{:<40} {:>12}", "bridge f_1 [Hz]", format!("{f1:.3}"));
+        let worst_est = (0..rows.len())
+            .filter_map(|i| est(i).map(|e| (rows[i].key, e)))
+            .max_by(|x, y| x.1.total_cmp(&y.1));
+        for (what, worst) in [
+            (
+                "estimated error (step doubling, |F(h) − F(2h)|/3)",
+                worst_est,
+            ),
+            (
+                "error against the monolithic reference",
+                worst_figure(&rows, ref_rows.as_deref()),
+            ),
+        ] {
+            if let Some((k, e)) = worst {
+                outln!(
+                    o,
+                    "largest {what}: {:.3} % ({k}){}",
+                    100.0 * e,
+                    if e > 0.01 {
+                        " — above 1 %: reduce --step"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
+        outln!(o, "{:<52} {:>10}", "bridge f_1 [Hz]", format!("{f1:.3}"));
         outln!(
             o,
-            "{:<40} {:>12}",
+            "{:<52} {:>10}",
             "loading frequency V/(2L) [Hz]",
             format!("{f_load:.3}")
         );
         outln!(
             o,
-            "{:<40} {:>12}",
+            "{:<52} {:>10}",
             "bogie passage frequency V/(2a_c) [Hz]",
             format!("{f_axle_groups:.3}")
         );
         outln!(
             o,
-            "{:<40} {:>12}",
+            "{:<52} {:>10}",
             "speed parameter α = V/v_cr",
             format!("{alpha:.4}")
         );
+        en.print(&mut o, &fig);
         if let Some(e) = &errors {
             outln!(
                 o,
-                "against the monolithic reference (max error / monolithic peak):"
+                "time series against the monolithic reference (max error / monolithic peak):"
             );
             for (name, v) in [
                 ("  z_midspan", e.z_midspan),
                 ("  acc_centre", e.acc_centre),
-                ("  acc_midspan", e.acc_midspan),
+                ("  acc_midspan (all modes)", e.acc_midspan),
+                ("  acc_midspan_en (EN 1991-2 modes)", e.acc_midspan_en),
                 ("  wheel_load (worst of 4)", e.wheel_load),
             ] {
-                outln!(o, "{:<40} {:>12}", name, format!("{v:.3e}"));
+                outln!(o, "{:<52} {:>10}", name, format!("{v:.3e}"));
             }
-            outln!(o, "relative error of the summary values:");
-            outln!(
-                o,
-                "{:<40} {:>12}",
-                "  peak deck acceleration",
-                format!("{:.3e}", e.peak_deck_acceleration)
-            );
-            outln!(
-                o,
-                "{:<40} {:>12}",
-                "  min wheel load",
-                format!("{:.3e}", e.min_wheel_load)
-            );
         }
         if !res.warnings.is_empty() {
             let first = &res.warnings[0];
@@ -905,4 +986,277 @@ pub fn run(a: Args) -> Result<(), String> {
         }
     }
     emit(&o)
+}
+
+/// The figures the passage summary prints, from the co-simulation's record or the reference.
+#[derive(Debug, Clone)]
+struct Figures {
+    /// Peak midspan deflection, m (downward, ≥ 0).
+    z_down: f64,
+    /// Largest end rotation |θ| at either support, rad.
+    theta: f64,
+    /// Peak |acc_midspan| (all modes), m/s².
+    deck_acc: f64,
+    /// Peak |acc_midspan_en| (EN 1991-2 modes), m/s².
+    deck_acc_en: f64,
+    /// (peak |a|, rms a) at the carbody centre, above bogie 1, above bogie 2, m/s².
+    carbody: [(f64, f64); 3],
+    /// Smallest and largest wheel load of the four wheelsets, N.
+    min_load: f64,
+    max_load: f64,
+    contact_lost: bool,
+}
+
+/// The figures of a co-simulation record over its samples up to `t_end` (s).
+fn figures_of_cosim<'a>(r: &'a CosimResult, t_end: f64) -> Result<Figures, String> {
+    let n = r
+        .time
+        .iter()
+        .take_while(|&&t| t <= t_end * (1.0 + 1e-12) + 1e-12)
+        .count();
+    let col = |r: &'a CosimResult, name: &str| col(r, name).map(|c| &c[..n]);
+    let mut carbody = [(0.0, 0.0); 3];
+    for (c, name) in carbody
+        .iter_mut()
+        .zip(["acc_centre", "acc_bogie1", "acc_bogie2"])
+    {
+        let y = col(r, &format!("vehicle.{name}"))?;
+        *c = (peak_abs(y), rms(y));
+    }
+    let (mut min_load, mut max_load, mut lost) = (f64::INFINITY, f64::NEG_INFINITY, false);
+    for j in 1..=4 {
+        let w = col(r, &format!("vehicle.wheel_load[{j}]"))?;
+        min_load = min_load.min(min_of(w.iter().copied()));
+        max_load = max_load.max(w.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        lost |= col(r, &format!("vehicle.contact_lost[{j}]"))?
+            .iter()
+            .any(|&b| b != 0.0);
+    }
+    Ok(Figures {
+        z_down: -min_of(col(r, "bridge.z_midspan")?.iter().copied()),
+        theta: peak_abs(col(r, "bridge.theta_left")?).max(peak_abs(col(r, "bridge.theta_right")?)),
+        deck_acc: peak_abs(col(r, "bridge.acc_midspan")?),
+        deck_acc_en: peak_abs(col(r, "bridge.acc_midspan_en")?),
+        carbody,
+        min_load,
+        max_load,
+        contact_lost: lost,
+    })
+}
+
+/// The same figures of the monolithic reference over its first `n` samples (the co-simulation's
+/// record length).
+fn figures_of_reference(p: &Passage, n: usize) -> Figures {
+    let n = n.min(p.time.len());
+    let loads = p.wheel_load[..n].iter().flat_map(|l| l.iter().copied());
+    let carbody =
+        [&p.acc_centre, &p.acc_bogie1, &p.acc_bogie2].map(|y| (peak_abs(&y[..n]), rms(&y[..n])));
+    Figures {
+        z_down: -min_of(p.z_midspan[..n].iter().copied()),
+        theta: p.theta[..n]
+            .iter()
+            .fold(0.0f64, |m, t| m.max(t[0].abs()).max(t[1].abs())),
+        deck_acc: peak_abs(&p.acc_midspan[..n]),
+        deck_acc_en: peak_abs(&p.acc_midspan_en[..n]),
+        carbody,
+        min_load: min_of(loads.clone()),
+        max_load: loads.fold(f64::NEG_INFINITY, f64::max),
+        contact_lost: p.wheel_load[..n].iter().flatten().any(|&f| f < 0.0),
+    }
+}
+
+/// One printed figure: its JSON key, label, value in SI units, display scale and decimals.
+struct Row {
+    key: &'static str,
+    label: &'static str,
+    unit: &'static str,
+    value: f64,
+    scale: f64,
+    decimals: usize,
+}
+
+impl Row {
+    fn show(&self, v: f64) -> String {
+        format!("{:.*}", self.decimals, v * self.scale)
+    }
+
+    /// The label, with the EN 1991-2 mode range filled in for the deck accelerations.
+    fn label(&self, en: &EnChecks) -> String {
+        match self.key {
+            "peak_deck_acceleration_en" => format!(
+                "peak deck acc. EN 1991-2, modes 1–{} ≤ {:.0} Hz [m/s²]",
+                en.n_en, en.f_max
+            ),
+            "peak_deck_acceleration" => format!(
+                "peak deck acc. all {} modes ≤ {:.0} Hz [m/s²]",
+                en.n_modes, en.f_n
+            ),
+            _ => self.label.to_string(),
+        }
+    }
+}
+
+fn summary_rows(f: &Figures) -> Vec<Row> {
+    let row = |key, label, unit, value, scale, decimals| Row {
+        key,
+        label,
+        unit,
+        value,
+        scale,
+        decimals,
+    };
+    let mut v = vec![
+        row(
+            "peak_midspan_deflection",
+            "peak midspan deflection [mm]",
+            "m",
+            f.z_down,
+            1e3,
+            4,
+        ),
+        row(
+            "max_end_rotation",
+            "max end rotation |θ| [mrad]",
+            "rad",
+            f.theta,
+            1e3,
+            4,
+        ),
+        row(
+            "peak_deck_acceleration_en",
+            "",
+            "m/s2",
+            f.deck_acc_en,
+            1.0,
+            4,
+        ),
+        row("peak_deck_acceleration", "", "m/s2", f.deck_acc, 1.0, 4),
+    ];
+    for (i, (key_p, key_r, lp, lr)) in [
+        (
+            "acc_centre_peak",
+            "acc_centre_rms",
+            "acc_centre peak [m/s²]",
+            "acc_centre rms [m/s²]",
+        ),
+        (
+            "acc_bogie1_peak",
+            "acc_bogie1_rms",
+            "acc_bogie1 peak [m/s²]",
+            "acc_bogie1 rms [m/s²]",
+        ),
+        (
+            "acc_bogie2_peak",
+            "acc_bogie2_rms",
+            "acc_bogie2 peak [m/s²]",
+            "acc_bogie2 rms [m/s²]",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        v.push(row(key_p, lp, "m/s2", f.carbody[i].0, 1.0, 4));
+        v.push(row(key_r, lr, "m/s2", f.carbody[i].1, 1.0, 4));
+    }
+    v.push(row(
+        "min_wheel_load",
+        "min wheel load [kN]",
+        "N",
+        f.min_load,
+        1e-3,
+        2,
+    ));
+    v.push(row(
+        "max_wheel_load",
+        "max wheel load [kN]",
+        "N",
+        f.max_load,
+        1e-3,
+        2,
+    ));
+    v
+}
+
+/// (a − b)/|b| (a − b if b = 0).
+fn signed_rel(a: f64, b: f64) -> f64 {
+    if b != 0.0 {
+        (a - b) / b.abs()
+    } else {
+        a - b
+    }
+}
+
+/// The figure with the largest relative error against the reference, and that error.
+fn worst_figure(rows: &[Row], reference: Option<&[Row]>) -> Option<(&'static str, f64)> {
+    let rr = reference?;
+    rows.iter()
+        .zip(rr)
+        .map(|(a, b)| (a.key, rel_diff(a.value, b.value)))
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+}
+
+/// The EN 1990 A2 / EN 1991-2 figures of a passage.
+struct EnChecks {
+    /// N_EN modes counted, of n_modes; f_max = max(30 Hz, 1.5 f₁, f₃); f_N, Hz.
+    n_en: usize,
+    n_modes: usize,
+    f_max: f64,
+    f_n: f64,
+    /// δ_stat — static envelope of the midspan deflection under the static wheel loads, m.
+    delta_stat: f64,
+    /// b_v — peak carbody vertical acceleration (worst of the three points), m/s².
+    b_v: f64,
+    span: f64,
+}
+
+fn en_checks(s: &Setup, f: &Figures) -> Result<EnChecks, String> {
+    let bridge = Bridge::new(&s.bridge).map_err(|e| e.to_string())?;
+    let model = railvib::model::Model::build(&s.params, railvib::model::TrackModel::External)
+        .map_err(|e| e.to_string())?;
+    let q0 = model.static_wheel_loads(railvib::model::G);
+    let pos = s.params.wheelset_positions();
+    let loads: Vec<(f64, f64)> = (0..4).map(|j| (q0[j], pos[0] - pos[j])).collect();
+    Ok(EnChecks {
+        n_en: bridge.en1991_modes(),
+        n_modes: bridge.n_modes(),
+        f_max: s.bridge.en1991_max_frequency_hz(),
+        f_n: bridge.frequencies_hz()[bridge.n_modes() - 1],
+        delta_stat: static_midspan_envelope(&loads, s.bridge.l, s.bridge.ei),
+        b_v: f.carbody.iter().fold(0.0f64, |m, c| m.max(c.0)),
+        span: s.bridge.l,
+    })
+}
+
+impl EnChecks {
+    fn print(&self, o: &mut String, f: &Figures) {
+        let ok = |v: f64, lim: f64| if v <= lim { "ok" } else { "EXCEEDED" };
+        outln!(o, "EN 1990 A2 / EN 1991-2 (co-simulation figures):");
+        outln!(
+            o,
+            "  deck acceleration (EN-filtered) {:.3} m/s² vs {DECK_ACC_LIMIT_BALLASTED} \
+             (ballasted): {}; vs {DECK_ACC_LIMIT_DIRECT_FASTENED} (direct fastening): {}",
+            f.deck_acc_en,
+            ok(f.deck_acc_en, DECK_ACC_LIMIT_BALLASTED),
+            ok(f.deck_acc_en, DECK_ACC_LIMIT_DIRECT_FASTENED)
+        );
+        outln!(
+            o,
+            "  dynamic amplification δ_dyn/δ_stat {:.4} (δ_stat = {:.4} mm, static envelope of \
+             the static wheel loads)",
+            f.z_down / self.delta_stat,
+            self.delta_stat * 1e3
+        );
+        outln!(
+            o,
+            "  deflection δ_dyn = L/{:.0}; end rotation {:.3e} rad",
+            self.span / f.z_down,
+            f.theta
+        );
+        outln!(
+            o,
+            "  passenger comfort: peak carbody acceleration {:.3} m/s²: {}",
+            self.b_v,
+            Comfort::of(self.b_v)
+        );
+    }
 }

@@ -12,7 +12,8 @@
 //!
 //! # Outputs
 //!
-//! `rail_z[j]` = z(`x_load[j]`) and `acc_midspan` with the modal force of the loads now: both
+//! `rail_z[j]` = z(`x_load[j]`) and `acc_midspan` (`acc_midspan_en`: its modes up to
+//! max(30 Hz, 1.5 f₁, f₃)) with the modal force of the loads now: both
 //! depend directly on the inputs (`x_load`, and `force` for the acceleration), declared in
 //! `<Outputs>`; `rail_z` does not depend on `force`, so the vehicle–bridge loop
 //! (`wheel_load` → `force`, `rail_z` → the vehicle's `rail_z` → its `wheel_load`) has no
@@ -20,8 +21,8 @@
 
 use super::instance::Instance;
 use super::variables::{
-    variables, VarKind, NOMINAL_Q, NOMINAL_QDOT, N_STATES, OUT_ACC_MIDSPAN, OUT_RAIL_Z,
-    OUT_Z_MIDSPAN, VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
+    variables, VarKind, NOMINAL_Q, NOMINAL_QDOT, N_STATES, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN,
+    OUT_RAIL_Z, OUT_THETA, OUT_Z_MIDSPAN, VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
 };
 use crate::bridge::{MAX_MODES, N_LOADS};
 use crate::fmi2::machine::{fail, ContinuousTime, Failure, Func, MachineState, Res};
@@ -43,6 +44,11 @@ impl Instance {
             }
             self.outputs[OUT_Z_MIDSPAN] = sim.bridge.displacement(&sim.q, mid);
             self.outputs[OUT_ACC_MIDSPAN] = sim.bridge.acceleration(&sim.q, &sim.p_now, mid);
+            let n_en = sim.bridge.en1991_modes();
+            self.outputs[OUT_ACC_MIDSPAN_EN] =
+                sim.bridge.acceleration_up_to(&sim.q, &sim.p_now, mid, n_en);
+            self.outputs[OUT_THETA] = sim.bridge.slope(&sim.q, 0.0);
+            self.outputs[OUT_THETA + 1] = sim.bridge.slope(&sim.q, 2.0 * mid);
         }
         if !self.outputs.iter().all(|v| v.is_finite()) {
             return Err(fail!(
@@ -268,6 +274,11 @@ impl Instance {
                     b.displacement(&dq, io.x[j]) + b.slope(&sim.q, io.x[j]) * dx[j]
                 }
                 Some(VarKind::Output(OUT_Z_MIDSPAN)) => b.displacement(&dq, mid),
+                Some(VarKind::Output(OUT_THETA)) => b.slope(&dq, 0.0),
+                Some(VarKind::Output(i)) if i == OUT_THETA + 1 => b.slope(&dq, 2.0 * mid),
+                Some(VarKind::Output(OUT_ACC_MIDSPAN_EN)) => {
+                    b.displacement_up_to(&dacc, mid, b.en1991_modes())
+                }
                 Some(VarKind::Output(_)) => b.displacement(&dacc, mid),
                 Some(VarKind::ModalQdot(m)) if m < n => dq[2 * m + 1],
                 Some(VarKind::ModalAcc(m)) if m < n => dacc[2 * m],
@@ -303,7 +314,7 @@ pub fn structure() -> Structure {
                     .chain([(VR_X_LOAD + j, DepKind::Dependent)])
                     .collect()
             }
-            VarKind::Output(OUT_Z_MIDSPAN) => {
+            VarKind::Output(i) if i == OUT_Z_MIDSPAN || i == OUT_THETA || i == OUT_THETA + 1 => {
                 (0..MAX_MODES).map(|m| (q(m), DepKind::Fixed)).collect()
             }
             VarKind::Output(_) => (0..MAX_MODES)

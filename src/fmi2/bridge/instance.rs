@@ -18,7 +18,9 @@
 //!
 //! At the end of the step the outputs are computed from the new modal state and the input
 //! used over the step, evaluated at its end: `rail_z[j]` = z(x_j + h·ẋ_j), `z_midspan` =
-//! z(L/2), `acc_midspan` = Σ sin(nπ/2)·q̈_n with the modal force at the step end. An input set at the
+//! z(L/2), `acc_midspan` = Σ sin(nπ/2)·q̈_n with the modal force at the step end
+//! (`acc_midspan_en` the same sum over the modes up to max(30 Hz, 1.5 f₁, f₃), EN 1991-2
+//! 6.4.6.5, [`Bridge::en1991_modes`]). An input set at the
 //! new communication point acts over the next step only, so the outputs do not depend on it
 //! (`dependencies=""`): a master needs no algebraic loop through the bridge.
 //!
@@ -34,7 +36,8 @@
 
 use super::snapshot::Snapshot;
 use super::variables::{
-    variables, RealParam, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_RAIL_Z, OUT_Z_MIDSPAN,
+    variables, RealParam, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN, OUT_RAIL_Z,
+    OUT_THETA, OUT_Z_MIDSPAN,
 };
 use crate::bridge::{Bridge, BridgeParams, DiscreteBridge, MAX_MODES, N_LOADS};
 use crate::fmi2::component::StateData;
@@ -266,6 +269,9 @@ impl Simulation {
         let mid = 0.5 * l;
         out[OUT_Z_MIDSPAN] = b.displacement(&d[k], mid);
         out[OUT_ACC_MIDSPAN] = b.displacement(&d[k + 2], mid);
+        out[OUT_ACC_MIDSPAN_EN] = b.displacement_up_to(&d[k + 2], mid, b.en1991_modes());
+        out[OUT_THETA] = b.slope(&d[k], 0.0);
+        out[OUT_THETA + 1] = b.slope(&d[k], l);
         out
     }
 
@@ -277,6 +283,11 @@ impl Simulation {
         }
         outputs[OUT_Z_MIDSPAN] = self.bridge.displacement(&self.q, mid);
         outputs[OUT_ACC_MIDSPAN] = self.bridge.acceleration(&self.q, &self.p_end, mid);
+        outputs[OUT_ACC_MIDSPAN_EN] =
+            self.bridge
+                .acceleration_up_to(&self.q, &self.p_end, mid, self.bridge.en1991_modes());
+        outputs[OUT_THETA] = self.bridge.slope(&self.q, 0.0);
+        outputs[OUT_THETA + 1] = self.bridge.slope(&self.q, 2.0 * mid);
     }
 }
 

@@ -4,7 +4,7 @@
 //! discretisation); this module is its FMU face:
 //!
 //! * [`variables`] — the one table of variables (inputs `force[j]`, `x_load[j]`; outputs
-//!   `rail_z[j]`, `z_midspan`, `acc_midspan`; parameters `L`, `EI`, `mu`, `zeta`, `n_modes`);
+//!   `rail_z[j]`, `z_midspan`, `acc_midspan`, `acc_midspan_en`, `theta_left`, `theta_right`; parameters `L`, `EI`, `mu`, `zeta`, `n_modes`);
 //! * [`instance`] — one instance: parameters, the modal state and its exact step, FMU states;
 //!   implements [`crate::fmi2::machine::Slave`];
 //! * [`continuous`] — the continuous-time face for Model Exchange: modal states, derivatives,
@@ -41,6 +41,7 @@ pub const UNITS: &[UnitDef] = &[
     unit("m", 0, 1, 0, 0),
     unit("m/s", 0, 1, -1, 0),
     unit("m/s2", 0, 1, -2, 0),
+    unit("rad", 0, 0, 0, 1),
     unit("kg/m", 1, -1, 0, 0),
     unit("N", 1, 1, -2, 0),
     unit("N.m2", 1, 3, -2, 0),

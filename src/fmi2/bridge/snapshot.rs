@@ -7,15 +7,15 @@
 //! output derivatives (`fmi2GetRealOutputDerivatives`) need of the last step: the loads'
 //! positions at its end and their velocities, the modal force at its end and its rate.
 //!
-//! # Serialized layout (format version 2, all numbers little-endian)
+//! # Serialized layout (format version 3, all numbers little-endian)
 //!
-//! Version 2 (issue 11) added the last step's loads and modal force; version 1 blobs are
-//! refused with a message.
+//! Version 2 (issue 11) added the last step's loads and modal force, version 3 (issue 15) the
+//! outputs `acc_midspan_en`, `theta_left`, `theta_right`; older blobs are refused with a message.
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `RBFMUST\0` |
-//! | 8 | 4 | format version (u32) = 2 |
+//! | 8 | 4 | format version (u32) = 3 |
 //! | 12 | 4 | reserved (u32) = 0 |
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
@@ -25,7 +25,7 @@
 //! | 80 | 8 + 8 | start time, time (f64) |
 //! | 96 | 24 × 8 | force[1..4], x_load[1..4], their first and second derivatives for the next step (f64) |
 //! | 288 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
-//! | | 4 + 8·6 | n_out (u32) = 6, output buffer rail_z[1..4], z_midspan, acc_midspan (f64) |
+//! | | 4 + 8·9 | n_out (u32) = 9, output buffer rail_z[1..4], z_midspan, acc_midspan, acc_midspan_en, theta_left, theta_right (f64) |
 //! | | 12 × 8 | x_load[1..4] at the end of the last step, their velocities and accelerations over it (f64) |
 //! | | 2 × 8·n_q/2 | modal force at the end of the last step, its rate over it (f64) |
 //! | end − 4 | 4 | CRC-32 (IEEE 802.3) of all bytes before it |
@@ -43,7 +43,7 @@ use crate::fmi2::machine::MachineState;
 /// First bytes of a serialized RailBridge state.
 pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
 /// Version of the serialized layout.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 /// The frame of a RailBridge blob.
 const ENVELOPE: Envelope = Envelope {
     magic: MAGIC,

@@ -533,6 +533,9 @@ fn output_derivatives_match_central_differences_of_the_outputs() {
         RAIL_Z[3],
         VR_Z_MIDSPAN,
         VR_ACC_MIDSPAN,
+        VR_ACC_MIDSPAN_EN,
+        VR_THETA_LEFT,
+        VR_THETA_RIGHT,
     ];
     let w = 2.0 * std::f64::consts::PI * 3.0;
     let varying = move |f: &Fmu, t: f64| {
@@ -597,7 +600,7 @@ fn output_derivatives_match_central_differences_of_the_outputs() {
             "RailBridge, {name}: FD vs exact, order 1 {:.1e} ({} outputs), order 2 {:.1e} ({} outputs)",
             errs[0].0, errs[0].1, errs[1].0, errs[1].1
         );
-        assert!(errs[0].1 == 6 && errs[1].1 == 6, "{name}: {errs:?}");
+        assert!(errs[0].1 == 9 && errs[1].1 == 9, "{name}: {errs:?}");
         assert!(
             errs[0].0 < 1e-6,
             "{name}: first derivatives {:e}",
@@ -637,7 +640,15 @@ fn states_in_error_and_cancel_step() {
     assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
     assert!(f.last_log().contains("nothing was cancelled"));
     assert_eq!(f.step(1e-3, 1e-3), fmi2OK, "{}", f.last_log());
-    let outs = [RAIL_Z[0], RAIL_Z[3], VR_Z_MIDSPAN, VR_ACC_MIDSPAN];
+    let outs = [
+        RAIL_Z[0],
+        RAIL_Z[3],
+        VR_Z_MIDSPAN,
+        VR_ACC_MIDSPAN,
+        VR_ACC_MIDSPAN_EN,
+        VR_THETA_LEFT,
+        VR_THETA_RIGHT,
+    ];
     let (_, before) = f.get_real(&outs);
     assert_eq!(f.step(0.0, 1e-3), fmi2Error, "wrong communication point");
     assert_eq!(f.state(), MachineState::Error);

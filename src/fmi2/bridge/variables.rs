@@ -8,7 +8,9 @@
 //! | 1–4 | inputs `force[1]` … `force[4]`: downward load of axle j, N (connect `wheel_load[j]`) | Real |
 //! | 11–14 | inputs `x_load[1]` … `x_load[4]`: position of load j from the left support, m (connect `x_wheelset[j]`) | Real |
 //! | 21–24 | outputs `rail_z[1]` … `rail_z[4]`: deck displacement under load j, m (connect to the vehicle's `rail_z[j]`) | Real |
-//! | 30, 31 | outputs `z_midspan` (m), `acc_midspan` (m/s²) | Real |
+//! | 30, 31 | outputs `z_midspan` (m), `acc_midspan` (m/s², all modes) | Real |
+//! | 32 | output `acc_midspan_en` (m/s², the modes up to max(30 Hz, 1.5 f₁, f₃): EN 1991-2 6.4.6.5) | Real |
+//! | 33, 34 | outputs `theta_left`, `theta_right`: end rotations ∂z/∂x at x = 0 and x = L, rad | Real |
 //! | 100–199 | locals `q[n]`: modal coordinate of mode n (Model Exchange's states), m | Real |
 //! | 200–299 | locals `qdot[n]`: its rate (state, and the derivative of `q[n]`), m/s | Real |
 //! | 300–399 | locals `der(qdot[n])`: modal acceleration, m/s² | Real |
@@ -31,6 +33,12 @@ pub const VR_RAIL_Z: u32 = 21;
 pub const VR_Z_MIDSPAN: u32 = 30;
 /// Value reference of `acc_midspan`.
 pub const VR_ACC_MIDSPAN: u32 = 31;
+/// Value reference of `acc_midspan_en` (EN 1991-2 6.4.6.5 deck acceleration).
+pub const VR_ACC_MIDSPAN_EN: u32 = 32;
+/// Value reference of `theta_left` (end rotation at x = 0).
+pub const VR_THETA_LEFT: u32 = 33;
+/// Value reference of `theta_right` (end rotation at x = L).
+pub const VR_THETA_RIGHT: u32 = 34;
 /// First value reference of the modal coordinates `q[n]`.
 pub const VR_Q: u32 = 100;
 /// First value reference of the modal rates `qdot[n]`.
@@ -55,8 +63,12 @@ pub const OUT_RAIL_Z: usize = 0;
 pub const OUT_Z_MIDSPAN: usize = N_LOADS;
 /// Offset of `acc_midspan` in the output buffer.
 pub const OUT_ACC_MIDSPAN: usize = N_LOADS + 1;
+/// Offset of `acc_midspan_en` in the output buffer.
+pub const OUT_ACC_MIDSPAN_EN: usize = N_LOADS + 2;
+/// Offset of `theta_left` in the output buffer (`theta_right` follows).
+pub const OUT_THETA: usize = N_LOADS + 3;
 /// Length of the output buffer.
-pub const N_OUT: usize = N_LOADS + 2;
+pub const N_OUT: usize = N_LOADS + 5;
 
 /// The Real parameters, in value-reference order (vr = [`VR_PARAMS`] + discriminant).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -114,7 +126,7 @@ pub enum VarKind {
     /// Input `x_load[j+1]`.
     XLoad(usize),
     /// An output: index into the output buffer ([`OUT_RAIL_Z`], [`OUT_Z_MIDSPAN`],
-    /// [`OUT_ACC_MIDSPAN`]).
+    /// [`OUT_ACC_MIDSPAN`], [`OUT_ACC_MIDSPAN_EN`], [`OUT_THETA`]).
     Output(usize),
     /// A Real parameter.
     Real(RealParam),
@@ -240,10 +252,33 @@ pub fn variables() -> Vec<Variable> {
         "acc_midspan".into(),
         OUT_ACC_MIDSPAN,
         "m/s2",
-        "deck vertical acceleration at x = L/2, positive upwards (value at the end of the last \
-         step, with the modal force reached then)"
+        "deck vertical acceleration at x = L/2, positive upwards, every mode of n_modes (value \
+         at the end of the last step, with the modal force reached then)"
             .into(),
     ));
+    v.push(output(
+        VR_ACC_MIDSPAN_EN,
+        "acc_midspan_en".into(),
+        OUT_ACC_MIDSPAN_EN,
+        "m/s2",
+        "deck vertical acceleration at x = L/2 as EN 1991-2 6.4.6.5 checks it: the modes with \
+         f_n <= max(30 Hz, 1.5 f_1, f_3) only (of the n_modes retained), positive upwards, \
+         computed like acc_midspan"
+            .into(),
+    ));
+    for (k, name, side) in [(0, "theta_left", "x = 0"), (1, "theta_right", "x = L")] {
+        v.push(output(
+            VR_THETA_LEFT + k,
+            name.into(),
+            OUT_THETA + k as usize,
+            "rad",
+            format!(
+                "end rotation of the deck at the support {side}: the slope dz/dx there (z \
+                 upwards, so a sagging span has theta_left < 0 < theta_right); value at the \
+                 end of the last step"
+            ),
+        ));
+    }
     for rp in RealParam::ALL {
         let (unit, desc) = match rp {
             RealParam::L => ("m", "span between the supports (simply supported)"),
