@@ -607,3 +607,68 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
     assert!(!ok && err.contains("unknown bridge parameter 'E'"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `railvib cosim --sweep`: one row per speed, and the first mode's cancellation speed of
+/// a load crossing the span, V = 2f₁L/5 (i = 2: 127.96 km/h for the default span, written
+/// out here), is where the peak midspan deflection has its local minimum (the free
+/// vibration a bogie leaves behind vanishes there, so the trailing bogie adds least). Also
+/// the quasi-static limit of the dynamic amplification and a clear refusal of a bad range.
+#[test]
+fn railvib_cosim_sweep_finds_the_cancellation_speed() {
+    let vf = common::built("RailVehicle.fmu");
+    let bf = common::built("RailBridge.fmu");
+    let fmus = [
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+    ];
+    let mut args = vec!["cosim", "--sweep", "118:138:2", "--json"];
+    args.extend(fmus);
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 11);
+    let f1 = std::f64::consts::PI / (2.0 * 25.0f64.powi(2)) * (3.0e10f64 / 15000.0).sqrt();
+    let v_can = 2.0 * f1 * 25.0 / 5.0 * 3.6;
+    assert!((v_can - 127.96).abs() < 0.01, "{v_can}");
+    let cancellation: Vec<f64> = v["cancellation_speeds_kmh"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        cancellation.iter().any(|c| (c - v_can).abs() < 1e-9),
+        "{cancellation:?}"
+    );
+    let (mut best, mut at) = (f64::INFINITY, 0.0);
+    for r in rows {
+        let z = r["peak_midspan_deflection_m"].as_f64().unwrap();
+        if z < best {
+            (best, at) = (z, r["speed_kmh"].as_f64().unwrap());
+        }
+        assert!(r["estimated_rel_error"].as_f64().unwrap() <= 5e-3, "{r}");
+    }
+    assert!(
+        (at - v_can).abs() <= 2.0,
+        "minimum at {at} km/h, predicted {v_can}"
+    );
+    // Quasi-static: at 10 km/h (α = 0.016) the peak deflection is the static envelope of
+    // the four static wheel loads (PL³/48EI-type influence lines) to within 0.5 %.
+    let mut args = vec!["cosim", "--speed-kmh", "10", "--json"];
+    args.extend(fmus);
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let daf = v["en1990"]["dynamic_amplification"].as_f64().unwrap();
+    assert!((daf - 1.0).abs() < 5e-3, "{daf}");
+    for bad in ["350:100:5", "100:350", "100:x:5", "100:350:0"] {
+        let (ok, _, err) = railvib(&["cosim", "--sweep", bad]);
+        assert!(
+            !ok && err.contains("--sweep") && err.contains("FROM:TO:STEP"),
+            "{bad}: {err}"
+        );
+    }
+}

@@ -134,6 +134,13 @@ pub struct Args {
     /// Model Exchange: absolute tolerance of every state (default: rtol × the state's nominal).
     #[arg(long)]
     pub atol: Option<f64>,
+    /// A speed sweep instead of one passage: FROM:TO:STEP in km/h (e.g. 100:350:5), one
+    /// co-simulated passage per speed (all cores), each with its step-doubling error
+    /// estimate; --csv writes one row per speed, --plot the deck acceleration, deflection and
+    /// carbody acceleration against speed with the resonance speeds f₁·2a_c/i and the
+    /// cancellation speeds 2f₁L/(2i+1) marked.
+    #[arg(long, value_name = "FROM:TO:STEP", allow_negative_numbers = true)]
+    pub sweep: Option<String>,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -604,6 +611,16 @@ pub fn run(a: Args) -> Result<(), String> {
         Fmu::open(&vehicle_path).map_err(|e| format!("{}: {e}", vehicle_path.display()))?;
     let bridge = Fmu::open(&bridge_path).map_err(|e| format!("{}: {e}", bridge_path.display()))?;
     let me = a.interface == "me";
+    if let Some(spec) = &a.sweep {
+        if me || a.fmpy_compatible || a.t_end.is_some() {
+            return Err(
+                "--sweep runs co-simulated passages of the default length: it does not take \
+                 --interface me, --fmpy-compatible or --t-end"
+                    .into(),
+            );
+        }
+        return sweep(&a, spec, &setup, &vehicle, &bridge);
+    }
     if me && !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol < 1.0) {
         return Err(format!("--rtol must be in (0, 1), got {}", a.rtol));
     }
@@ -1259,4 +1276,404 @@ impl EnChecks {
             Comfort::of(self.b_v)
         );
     }
+}
+
+/// The sweep halves a speed's step until the step-doubling estimate of every figure is below
+/// this (relative; the estimate has been 0.6–0.7 of the true error at 200 km/h, so that the
+/// figures stay within 1 %).
+const SWEEP_TARGET: f64 = 5e-3;
+
+/// Parses FROM:TO:STEP (km/h) into the list of speeds FROM, FROM + STEP, … ≤ TO.
+fn parse_sweep(spec: &str) -> Result<Vec<f64>, String> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    let bad = |why: &str| {
+        format!("--sweep {spec}: {why} (expected FROM:TO:STEP in km/h, e.g. 100:350:5)")
+    };
+    if parts.len() != 3 {
+        return Err(bad("three numbers separated by ':'"));
+    }
+    let v: Vec<f64> = parts
+        .iter()
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| bad(&format!("'{p}' is not a number")))
+        })
+        .collect::<Result<_, _>>()?;
+    let (from, to, step) = (v[0], v[1], v[2]);
+    if !(from.is_finite() && to.is_finite() && step.is_finite())
+        || from <= 0.0
+        || to < from
+        || step <= 0.0
+    {
+        return Err(bad("need 0 < FROM <= TO and STEP > 0"));
+    }
+    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+    if n > 10_000 {
+        return Err(bad(&format!("{n} speeds: at most 10000")));
+    }
+    Ok((0..n).map(|i| from + i as f64 * step).collect())
+}
+
+/// One speed of a sweep: its figures, the step-doubling estimate of the worst figure, and
+/// (with --reference) the worst error against the monolithic reference.
+struct SweepRow {
+    speed_kmh: f64,
+    /// The communication step chosen, s.
+    step: f64,
+    fig: Figures,
+    estimate: (&'static str, f64),
+    reference: Option<(&'static str, f64)>,
+}
+
+fn sweep(a: &Args, spec: &str, base: &Setup, vehicle: &Fmu, bridge: &Fmu) -> Result<(), String> {
+    use rayon::prelude::*;
+    let speeds = parse_sweep(spec)?;
+    let h = base.options.step_size;
+    let one = |kmh: f64| -> Result<SweepRow, String> {
+        let speed = kmh / 3.6;
+        let t_end = default_t_end(&base.params, &base.bridge, speed, base.x_start);
+        let at = |step: f64| {
+            let stop = (t_end / step - 1e-9).ceil().max(1.0) * step;
+            Setup {
+                params: base.params.clone(),
+                bridge: base.bridge.clone(),
+                speed,
+                x_start: base.x_start,
+                t_end: stop,
+                options: CosimOptions {
+                    stop_time: stop,
+                    step_size: step,
+                    ..base.options.clone()
+                },
+                bridge_first: base.bridge_first,
+            }
+        };
+        // Step doubling, halving h (at most 3 times) until the estimate of every figure is
+        // below SWEEP_TARGET; the coarse run of one try is the fine run of the last.
+        let mut step = h;
+        let mut coarse_fig = figures_of_cosim(&run_cosim(vehicle, bridge, &at(2.0 * h))?, t_end)?;
+        let (fine, res, fig, estimate) = loop {
+            let fine = at(step);
+            let res = run_cosim(vehicle, bridge, &fine)?;
+            let fig = figures_of_cosim(&res, t_end)?;
+            let estimate = summary_rows(&fig)
+                .iter()
+                .zip(summary_rows(&coarse_fig))
+                .map(|(r, c)| (r.key, rel_diff(r.value, c.value) / 3.0))
+                .max_by(|x, y| x.1.total_cmp(&y.1))
+                .unwrap_or(("", 0.0));
+            if estimate.1 <= SWEEP_TARGET || step < h / 7.0 {
+                break (fine, res, fig, estimate);
+            }
+            coarse_fig = fig;
+            step /= 2.0;
+        };
+        let rows = summary_rows(&fig);
+        let reference = if a.reference {
+            let p = run_reference(&fine, substeps(a.reference_substeps, step))?;
+            let rr = summary_rows(&figures_of_reference(&p, res.time.len()));
+            worst_figure(&rows, Some(&rr))
+        } else {
+            None
+        };
+        Ok(SweepRow {
+            speed_kmh: kmh,
+            step,
+            fig,
+            estimate,
+            reference,
+        })
+    };
+    let started = std::time::Instant::now();
+    let rows: Vec<SweepRow> = speeds
+        .par_iter()
+        .map(|&v| one(v))
+        .collect::<Result<_, _>>()?;
+    let wall = started.elapsed().as_secs_f64();
+    let en = en_checks(base, &rows[0].fig)?;
+    let f1 = base.bridge.omega(1) / (2.0 * std::f64::consts::PI);
+    let (lo, hi) = (speeds[0] / 3.6, speeds[speeds.len() - 1] / 3.6);
+    let in_range =
+        |v: &Vec<f64>| -> Vec<f64> { v.iter().copied().filter(|&x| x >= lo && x <= hi).collect() };
+    // One coach: its axle groups (the bogies) repeat every 2a_c.
+    let resonance = in_range(&railvib::bridge::en1990::resonance_speeds(
+        f1,
+        2.0 * base.params.a_c,
+        20,
+    ));
+    let cancellation = in_range(&railvib::bridge::en1990::cancellation_speeds(
+        f1,
+        base.bridge.l,
+        20,
+    ));
+
+    let header = [
+        "speed_kmh",
+        "peak_midspan_deflection_m",
+        "dynamic_amplification",
+        "max_end_rotation_rad",
+        "peak_deck_acceleration_en",
+        "peak_deck_acceleration",
+        "peak_carbody_acceleration",
+        "acc_centre_rms",
+        "min_wheel_load_n",
+        "max_wheel_load_n",
+        "estimated_rel_error",
+        "reference_rel_error",
+        "step_s",
+    ];
+    let values = |r: &SweepRow| -> Vec<f64> {
+        vec![
+            r.speed_kmh,
+            r.fig.z_down,
+            r.fig.z_down / en.delta_stat,
+            r.fig.theta,
+            r.fig.deck_acc_en,
+            r.fig.deck_acc,
+            r.fig.carbody.iter().fold(0.0f64, |m, c| m.max(c.0)),
+            r.fig.carbody[0].1,
+            r.fig.min_load,
+            r.fig.max_load,
+            r.estimate.1,
+            r.reference.map_or(f64::NAN, |x| x.1),
+            r.step,
+        ]
+    };
+    if let Some(path) = &a.csv {
+        let text = fmi_harness::csv::format(&header, rows.iter().map(|r| values(r).into_iter()));
+        if let Some(dir) = path.parent() {
+            if !dir.as_os_str().is_empty() {
+                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            }
+        }
+        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if let Some(path) = &a.plot {
+        sweep_plot(&rows, &resonance, &cancellation, &en, path)?;
+    }
+    let kmh = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{:.1}", x * 3.6))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut o = String::new();
+    if a.json {
+        let list: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|r| {
+                let v = values(r);
+                serde_json::Value::Object(
+                    header
+                        .iter()
+                        .zip(v)
+                        .map(|(k, x)| {
+                            (
+                                k.to_string(),
+                                json!(if x.is_nan() { None } else { Some(x) }),
+                            )
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        let v = json!({
+            "step": h,
+            "wall_time_s": wall,
+            "bridge_f1_hz": f1,
+            "en1991_modes": en.n_en,
+            "static_midspan_deflection_m": en.delta_stat,
+            "resonance_speeds_kmh": resonance.iter().map(|x| x * 3.6).collect::<Vec<_>>(),
+            "cancellation_speeds_kmh": cancellation.iter().map(|x| x * 3.6).collect::<Vec<_>>(),
+            "rows": list,
+        });
+        outln!(
+            o,
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+        return emit(&o);
+    }
+    outln!(
+        o,
+        "Speed sweep {spec} km/h: {} passages, {}/{}, h = {} ms halved per speed until the \
+         step-doubling estimate of every figure is below {} %, {} threads, {wall:.2} s",
+        rows.len(),
+        base.options.scheme.name(),
+        base.options.extrapolation.name(),
+        h * 1e3,
+        100.0 * SWEEP_TARGET,
+        rayon::current_num_threads()
+    );
+    outln!(
+        o,
+        "bridge f₁ = {f1:.3} Hz; δ_stat = {:.4} mm; deck acceleration: EN 1991-2 modes 1–{} (≤ {:.1} Hz)",
+        en.delta_stat * 1e3,
+        en.n_en,
+        en.f_max
+    );
+    outln!(o, "resonance speeds f₁·2a_c/i [km/h]: {}", kmh(&resonance));
+    outln!(
+        o,
+        "cancellation speeds 2f₁L/(2i+1) [km/h]: {}",
+        kmh(&cancellation)
+    );
+    outln!(
+        o,
+        "{:>7} {:>7} {:>9} {:>7} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>9}{}",
+        "km/h",
+        "h [ms]",
+        "δ [mm]",
+        "φ",
+        "θ [mrad]",
+        "a_EN",
+        "a_all",
+        "b_v",
+        "Qmin kN",
+        "Qmax kN",
+        "est.err",
+        if a.reference { "   ref.err" } else { "" }
+    );
+    for r in &rows {
+        let v = values(r);
+        outln!(
+            o,
+            "{:>7.1} {:>7.4} {:>9.4} {:>7.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>8.2} {:>8.2} {:>8.3}%{}",
+            v[0],
+            r.step * 1e3,
+            v[1] * 1e3,
+            v[2],
+            v[3] * 1e3,
+            v[4],
+            v[5],
+            v[6],
+            v[8] / 1e3,
+            v[9] / 1e3,
+            100.0 * v[10],
+            r.reference
+                .map(|x| format!(" {:>8.3}%", 100.0 * x.1))
+                .unwrap_or_default()
+        );
+    }
+    let worst = rows
+        .iter()
+        .max_by(|x, y| x.estimate.1.total_cmp(&y.estimate.1))
+        .map(|r| (r.speed_kmh, r.estimate));
+    if let Some((v, (k, e))) = worst {
+        outln!(
+            o,
+            "largest estimated error (step doubling): {:.3} % ({k} at {v} km/h){}",
+            100.0 * e,
+            if e > 0.01 {
+                " — above 1 %: reduce --step"
+            } else {
+                ""
+            }
+        );
+    }
+    let peak = rows
+        .iter()
+        .max_by(|x, y| x.fig.deck_acc_en.total_cmp(&y.fig.deck_acc_en))
+        .map(|r| (r.speed_kmh, r.fig.deck_acc_en));
+    if let Some((v, acc)) = peak {
+        outln!(
+            o,
+            "peak EN deck acceleration {acc:.3} m/s² at {v} km/h: {} the {DECK_ACC_LIMIT_BALLASTED} m/s² limit (ballasted), {} the {DECK_ACC_LIMIT_DIRECT_FASTENED} m/s² limit (direct fastening)",
+            if acc <= DECK_ACC_LIMIT_BALLASTED { "within" } else { "ABOVE" },
+            if acc <= DECK_ACC_LIMIT_DIRECT_FASTENED { "within" } else { "ABOVE" },
+        );
+    }
+    emit(&o)
+}
+
+fn sweep_plot(
+    rows: &[SweepRow],
+    resonance: &[f64],
+    cancellation: &[f64],
+    en: &EnChecks,
+    path: &Path,
+) -> Result<(), String> {
+    let v: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
+    let axis = "speed V [km/h]";
+    // Vertical dashed markers at the resonance (colour 1) and cancellation (colour 4) speeds.
+    let marks = |mut p: Panel, top: f64| {
+        for (i, x) in resonance.iter().enumerate() {
+            let name = if i == 0 { "resonance f₁·2a_c/i" } else { "" };
+            p = p.with(
+                Series::new(name, vec![x * 3.6; 2], vec![0.0, top])
+                    .color(1)
+                    .dashed(),
+            );
+        }
+        for (i, x) in cancellation.iter().enumerate() {
+            let name = if i == 0 {
+                "cancellation 2f₁L/(2i+1)"
+            } else {
+                ""
+            };
+            p = p.with(
+                Series::new(name, vec![x * 3.6; 2], vec![0.0, top])
+                    .color(4)
+                    .dashed(),
+            );
+        }
+        p
+    };
+    let top = |y: &[f64]| 1.1 * y.iter().fold(0.0f64, |m, x| m.max(*x));
+    let a_en: Vec<f64> = rows.iter().map(|r| r.fig.deck_acc_en).collect();
+    let a_all: Vec<f64> = rows.iter().map(|r| r.fig.deck_acc).collect();
+    let acc = marks(
+        Panel::new(
+            format!(
+                "Peak deck acceleration at midspan (EN 1991-2: modes 1–{})",
+                en.n_en
+            ),
+            Axis::linear(axis),
+            Axis::linear("acceleration [m/s²]"),
+        )
+        .legend(LegendPos::UpperLeft)
+        .with(Series::new("EN 1991-2 modes", v.clone(), a_en.clone()).color(0))
+        .with(Series::new("all modes", v.clone(), a_all.clone()).color(2)),
+        top(&a_all),
+    );
+    let z: Vec<f64> = rows.iter().map(|r| r.fig.z_down * 1e3).collect();
+    let defl = marks(
+        Panel::new(
+            "Peak midspan deflection",
+            Axis::linear(axis),
+            Axis::linear("deflection [mm]"),
+        )
+        .legend(LegendPos::UpperLeft)
+        .with(Series::new("dynamic", v.clone(), z.clone()).color(0))
+        .with(
+            Series::new(
+                "static envelope",
+                vec![v[0], v[v.len() - 1]],
+                vec![en.delta_stat * 1e3; 2],
+            )
+            .color(3)
+            .dashed(),
+        ),
+        top(&z),
+    );
+    let b: Vec<f64> = rows
+        .iter()
+        .map(|r| r.fig.carbody.iter().fold(0.0f64, |m, c| m.max(c.0)))
+        .collect();
+    let car = marks(
+        Panel::new(
+            "Peak carbody vertical acceleration (worst of centre, bogie 1, bogie 2)",
+            Axis::linear(axis),
+            Axis::linear("acceleration [m/s²]"),
+        )
+        .legend(LegendPos::UpperLeft)
+        .with(Series::new("b_v", v.clone(), b.clone()).color(0)),
+        top(&b),
+    );
+    Figure::new("Speed sweep", 1)
+        .with(acc)
+        .with(defl)
+        .with(car)
+        .write_svg(path)
 }
