@@ -379,3 +379,124 @@ fn rk4_reference_has_converged() {
         assert!(e < 1e-6, "{name}: {e:e}");
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Trains of N coaches on one span (the monolithic reference extended).
+
+use railvib::bridge::coupled::{monolithic_train, Train};
+
+fn train_spec(p: &Params, train: &Train, bp: &BridgeParams, speed: f64) -> PassageSpec {
+    let mut spec = PassageSpec::new(p, bp, speed, X_START);
+    spec.t_end += (train.coaches - 1) as f64 * train.coach_length / speed;
+    spec
+}
+
+/// A train of N coaches: (a) the 4N static loads carry N coaches' weight (g × the masses,
+/// written out); (b) its midspan deflection is Frýba's series of 4N moving constant forces
+/// Q_j0 entering at their own times, plus the interaction: peaks within 0.5 % (measured
+/// 0.03 %), the time series within 8 % of the peak (measured 6.3 %: the interaction of four
+/// coaches accumulates where the one-coach test has 3 %); (c) on a span 10⁴ times stiffer every coach's carbody acceleration is
+/// below 1e-3 of its value on the normal span (independent coaches on a rigid rail, which
+/// do not move on smooth rails).
+#[test]
+fn a_train_of_coaches_carries_its_weight_and_is_frybas_moving_loads() {
+    let p = Params::default();
+    let bp = BridgeParams::default();
+    let q0 = Model::build(&p, TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(G);
+    let train = Train {
+        coaches: 4,
+        coach_length: 26.4,
+    };
+    let speed = 30.0;
+    let spec = train_spec(&p, &train, &bp, speed);
+    let run = monolithic_train(&p, &train, &bp, &spec).unwrap();
+    let weight = G * (p.m_c + 2.0 * p.m_b + 4.0 * p.m_w) * train.coaches as f64;
+    let total: f64 = run.wheel_load[0].iter().sum();
+    assert!(
+        (total - weight).abs() < 1e-9 * weight,
+        "{total} vs {weight}"
+    );
+    assert_eq!(run.wheel_load[0].len(), 16);
+    let s = p.wheelset_positions();
+    let loads: Vec<(f64, f64)> = (0..train.coaches)
+        .flat_map(|c| {
+            (0..4).map(move |j| {
+                let lag = c as f64 * train.coach_length + s[0] - s[j];
+                (q0[j], (lag - X_START) / speed)
+            })
+        })
+        .collect();
+    let closed: Vec<f64> = run
+        .time
+        .iter()
+        .map(|&t| analytic::moving_forces_midspan_z(&bp, &loads, speed, t, bp.n_modes))
+        .collect();
+    let peak = max_abs(closed.iter().copied());
+    let diff = max_diff(&run.z_midspan, &closed) / peak;
+    println!(
+        "4 coaches at {speed} m/s: peak z_mid {:.4} mm, Frýba's 16 forces {:.4} mm, max \
+         |difference| / peak = {diff:.3e}",
+        max_abs(run.z_midspan.iter().copied()) * 1e3,
+        peak * 1e3
+    );
+    let peak_mono = max_abs(run.z_midspan.iter().copied());
+    assert!(
+        (peak_mono / peak - 1.0).abs() < 5e-3,
+        "{peak_mono} vs {peak}"
+    );
+    assert!(diff < 0.08, "{diff}");
+    assert!(diff > 1e-3, "the interaction is there: {diff}");
+    let stiff = BridgeParams {
+        ei: bp.ei * 1e4,
+        ..bp.clone()
+    };
+    let mut stiff_spec = spec.clone();
+    stiff_spec.substeps =
+        railvib::bridge::coupled::stable_train_substeps(&p, &train, &stiff, spec.dt_out)
+            .unwrap()
+            .max(50);
+    let rigid = monolithic_train(&p, &train, &stiff, &stiff_spec).unwrap();
+    for c in 0..train.coaches {
+        for point in 0..3 {
+            let normal = max_abs(run.carbody.iter().map(|a| a[c][point]));
+            let on_rigid = max_abs(rigid.carbody.iter().map(|a| a[c][point]));
+            assert!(normal > 1e-3, "coach {c} point {point}: {normal}");
+            assert!(
+                on_rigid < 1e-3 * normal,
+                "coach {c} point {point}: {on_rigid} vs {normal}"
+            );
+        }
+    }
+}
+
+/// Resonance of a train at V = f₁·d (EN 1991-2's repeated axle groups, closed form): eight
+/// coaches of d = 26.4 m at V = 3.554 Hz × 26.4 m = 93.8 m/s (338 km/h) build the first
+/// mode up coach after coach, so the peak EN deck acceleration is several times the one
+/// coach's; at V = f₁·d/1.5, halfway between resonances, it is not.
+#[test]
+fn a_train_resonates_at_f1_times_the_coach_length() {
+    let p = Params::default();
+    let bp = BridgeParams::default();
+    let d = 26.4;
+    let f1 = bp.omega(1) / (2.0 * std::f64::consts::PI);
+    let peak_en = |coaches: usize, speed: f64| {
+        let train = Train {
+            coaches,
+            coach_length: d,
+        };
+        let run = monolithic_train(&p, &train, &bp, &train_spec(&p, &train, &bp, speed)).unwrap();
+        max_abs(run.acc_midspan_en.iter().copied())
+    };
+    let v_res = f1 * d;
+    let (one, eight) = (peak_en(1, v_res), peak_en(8, v_res));
+    let v_off = v_res / 1.5;
+    let (one_off, eight_off) = (peak_en(1, v_off), peak_en(8, v_off));
+    println!(
+        "V = f1·d = {v_res:.2} m/s: peak EN deck acc 1 coach {one:.3}, 8 coaches {eight:.3} m/s²; \
+         V = f1·d/1.5: {one_off:.3}, {eight_off:.3}"
+    );
+    assert!(eight > 3.0 * one, "{eight} vs {one}");
+    assert!(eight_off < 1.5 * one_off, "{eight_off} vs {one_off}");
+}

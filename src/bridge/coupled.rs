@@ -149,11 +149,14 @@ pub fn entry_time(vehicle: &Params, j: usize, speed: f64, x_start: f64) -> f64 {
     time_at(vehicle, j, 0.0, speed, x_start)
 }
 
-/// The coupled system's matrices and the bridge, built once per passage.
+/// The coupled system's matrices and the bridge, built once per passage: `coaches` identical
+/// vehicles one behind the other, each with its own n_v coordinates, on one span.
 struct System {
     bridge: Bridge,
-    /// Vehicle DOF n_v.
+    /// Vehicle DOF n_v (per coach).
     nv: usize,
+    /// Number of coaches N_c; the loads are 4·N_c, coach c's wheelset j is load 4c + j.
+    coaches: usize,
     /// M⁻¹K, M⁻¹C (n_v×n_v), M⁻¹K_u, M⁻¹C_u (n_v×4), column-major (nalgebra).
     minv_k: DMatrix<f64>,
     minv_c: DMatrix<f64>,
@@ -161,10 +164,10 @@ struct System {
     minv_cu: DMatrix<f64>,
     /// The contact element of each wheelset.
     contact: Vec<Contact>,
-    /// Q_j0, N.
+    /// Q_j0, N (per wheelset of a coach).
     q0: [f64; 4],
-    /// s₁ − s_j, m.
-    lag: [f64; 4],
+    /// Distance of load 4c + j behind the leading wheelset of coach 1: c·d + s₁ − s_j, m.
+    lag: Vec<f64>,
     x_start: f64,
     speed: f64,
     /// Carbody rows (centre, bogie 1, bogie 2) over q_v.
@@ -181,23 +184,30 @@ struct Contact {
 
 /// Everything the right-hand side computes besides ẋ, kept for the outputs.
 struct Scratch {
-    /// φ_n(x_j), φ_n'(x_j), indexed [n][j].
-    phi: Vec<[f64; N_LOADS]>,
-    dphi: Vec<[f64; N_LOADS]>,
-    u: [f64; 4],
-    udot: [f64; 4],
-    force: [f64; 4],
+    /// φ_n(x_l), φ_n'(x_l), indexed [n·4N_c + l] (l = 4c + j).
+    phi: Vec<f64>,
+    dphi: Vec<f64>,
+    /// Rail displacement, its rate and the wheel load under each of the 4N_c loads.
+    u: Vec<f64>,
+    udot: Vec<f64>,
+    force: Vec<f64>,
     /// Modal forces p_n.
     p: Vec<f64>,
-    /// Vehicle accelerations q̈_v.
-    acc: DVector<f64>,
+    /// Vehicle accelerations q̈_v of every coach, [c·n_v + i].
+    acc: Vec<f64>,
     /// Scratch for M⁻¹(…) products.
     rhs: DVector<f64>,
 }
 
 impl System {
-    fn new(vehicle: &Params, bp: &BridgeParams, spec: &PassageSpec) -> Result<Self, ParamError> {
+    fn new(
+        vehicle: &Params,
+        bp: &BridgeParams,
+        spec: &PassageSpec,
+        train: &Train,
+    ) -> Result<Self, ParamError> {
         spec.validate()?;
+        train.validate()?;
         let bridge = Bridge::new(bp)?;
         let model = Model::build(vehicle, TrackModel::External)?;
         let sys = SecondOrder::assemble(&model);
@@ -221,15 +231,19 @@ impl System {
             })
             .collect();
         let s = vehicle.wheelset_positions();
+        let lag = (0..train.coaches)
+            .flat_map(|c| (0..N_LOADS).map(move |j| c as f64 * train.coach_length + s[0] - s[j]))
+            .collect();
         let s = Self {
             nv,
+            coaches: train.coaches,
             minv_k: chol.solve(&sys.k),
             minv_c: chol.solve(&sys.c),
             minv_ku: chol.solve(&sys.ku),
             minv_cu: chol.solve(&sys.cu),
             contact,
             q0: model.static_wheel_loads(G),
-            lag: std::array::from_fn(|j| s[0] - s[j]),
+            lag,
             x_start: spec.x_start,
             speed: spec.speed,
             rows: [
@@ -239,7 +253,7 @@ impl System {
             ],
             bridge,
         };
-        let needed = min_substeps(&model, &sys, &s.bridge, spec.dt_out);
+        let needed = min_substeps(&model, &sys, &s.bridge, spec.dt_out, train.coaches);
         if spec.substeps < needed {
             return Err(ParamError::Invalid {
                 name: "substeps".into(),
@@ -255,85 +269,96 @@ impl System {
     }
 
     fn state_len(&self) -> usize {
-        2 * self.nv + self.bridge.state_len()
+        2 * self.nv * self.coaches + self.bridge.state_len()
+    }
+
+    fn loads(&self) -> usize {
+        N_LOADS * self.coaches
     }
 
     /// ẋ = f(t, x); fills `sc` with the loads, inputs and accelerations at (t, x).
     fn rhs(&self, t: f64, x: &[f64], dx: &mut [f64], sc: &mut Scratch) {
-        let nv = self.nv;
-        let (q, rest) = x.split_at(nv);
-        let (qd, qb) = rest.split_at(nv);
+        let (nv, nc, nl) = (self.nv, self.coaches, self.loads());
+        let (q, rest) = x.split_at(nv * nc);
+        let (qd, qb) = rest.split_at(nv * nc);
         let nb = self.bridge.n_modes();
-        // Rail under each wheelset: u_j = Σ φ_n q_bn, u̇_j = Σ φ_n q̇_bn + v Σ φ_n' q_bn.
-        for j in 0..N_LOADS {
-            let xj = self.x_start + self.speed * t - self.lag[j];
-            for n in 0..nb {
-                sc.phi[n][j] = 0.0;
-                sc.dphi[n][j] = 0.0;
-            }
+        // Rail under each load: u_l = Σ φ_n q_bn, u̇_l = Σ φ_n q̇_bn + v Σ φ_n' q_bn.
+        sc.phi.fill(0.0);
+        sc.dphi.fill(0.0);
+        for l in 0..nl {
+            let xl = self.x_start + self.speed * t - self.lag[l];
             let (phi, dphi) = (&mut sc.phi, &mut sc.dphi);
-            self.bridge.for_each_shape(xj, |n, f, d| {
-                phi[n][j] = f;
-                dphi[n][j] = d;
+            self.bridge.for_each_shape(xl, |n, f, d| {
+                phi[n * nl + l] = f;
+                dphi[n * nl + l] = d;
             });
             let (mut u, mut ud) = (0.0, 0.0);
             for n in 0..nb {
-                u += sc.phi[n][j] * qb[2 * n];
-                ud += sc.phi[n][j] * qb[2 * n + 1] + self.speed * sc.dphi[n][j] * qb[2 * n];
+                let (f, d) = (sc.phi[n * nl + l], sc.dphi[n * nl + l]);
+                u += f * qb[2 * n];
+                ud += f * qb[2 * n + 1] + self.speed * d * qb[2 * n];
             }
-            sc.u[j] = u;
-            sc.udot[j] = ud;
+            sc.u[l] = u;
+            sc.udot[l] = ud;
         }
-        // Vehicle: q̈ = −M⁻¹K q − M⁻¹C q̇ + M⁻¹K_u u + M⁻¹C_u u̇.
-        let qv = DVectorView::from_slice(q, nv);
-        let qdv = DVectorView::from_slice(qd, nv);
-        let uv = DVectorView::from_slice(&sc.u, N_LOADS);
-        let udv = DVectorView::from_slice(&sc.udot, N_LOADS);
-        sc.rhs.gemv(-1.0, &self.minv_k, &qv, 0.0);
-        sc.rhs.gemv(-1.0, &self.minv_c, &qdv, 1.0);
-        sc.rhs.gemv(1.0, &self.minv_ku, &uv, 1.0);
-        sc.rhs.gemv(1.0, &self.minv_cu, &udv, 1.0);
-        sc.acc.copy_from(&sc.rhs);
-        // Total wheel loads F_j = Q_j0 − (kΔ + cΔ̇), Δ = a·q − b·u.
-        for (j, Contact { k, c, a, b }) in self.contact.iter().enumerate() {
-            let mut d = 0.0;
-            let mut dd = 0.0;
-            for &(i, ai) in a {
-                d += ai * q[i];
-                dd += ai * qd[i];
+        for c in 0..nc {
+            // Vehicle c: q̈ = −M⁻¹K q − M⁻¹C q̇ + M⁻¹K_u u + M⁻¹C_u u̇.
+            let (qc, qdc) = (&q[c * nv..(c + 1) * nv], &qd[c * nv..(c + 1) * nv]);
+            let (uc, udc) = (
+                &sc.u[c * N_LOADS..(c + 1) * N_LOADS],
+                &sc.udot[c * N_LOADS..(c + 1) * N_LOADS],
+            );
+            let qv = DVectorView::from_slice(qc, nv);
+            let qdv = DVectorView::from_slice(qdc, nv);
+            let uv = DVectorView::from_slice(uc, N_LOADS);
+            let udv = DVectorView::from_slice(udc, N_LOADS);
+            sc.rhs.gemv(-1.0, &self.minv_k, &qv, 0.0);
+            sc.rhs.gemv(-1.0, &self.minv_c, &qdv, 1.0);
+            sc.rhs.gemv(1.0, &self.minv_ku, &uv, 1.0);
+            sc.rhs.gemv(1.0, &self.minv_cu, &udv, 1.0);
+            sc.acc[c * nv..(c + 1) * nv].copy_from_slice(sc.rhs.as_slice());
+            // Total wheel loads F_j = Q_j0 − (kΔ + cΔ̇), Δ = a·q − b·u.
+            for (j, Contact { k, c: cd, a, b }) in self.contact.iter().enumerate() {
+                let mut d = 0.0;
+                let mut dd = 0.0;
+                for &(i, ai) in a {
+                    d += ai * qc[i];
+                    dd += ai * qdc[i];
+                }
+                for &(i, bi) in b {
+                    d -= bi * uc[i];
+                    dd -= bi * udc[i];
+                }
+                sc.force[c * N_LOADS + j] = self.q0[j] - (k * d + cd * dd);
             }
-            for &(i, bi) in b {
-                d -= bi * sc.u[i];
-                dd -= bi * sc.udot[i];
-            }
-            sc.force[j] = self.q0[j] - (k * d + c * dd);
         }
-        // Bridge: q̈_bn = p_n − 2ζω_n q̇_bn − ω_n² q_bn, p_n = −(2/(μL)) Σ_j φ_n(x_j) F_j.
+        // Bridge: q̈_bn = p_n − 2ζω_n q̇_bn − ω_n² q_bn, p_n = −(2/(μL)) Σ_l φ_n(x_l) F_l.
         for n in 0..nb {
             let mut pn = 0.0;
-            for j in 0..N_LOADS {
-                pn += sc.phi[n][j] * sc.force[j];
+            for l in 0..nl {
+                pn += sc.phi[n * nl + l] * sc.force[l];
             }
             sc.p[n] = -self.bridge.gain * pn;
         }
-        dx[..nv].copy_from_slice(qd);
-        dx[nv..2 * nv].copy_from_slice(sc.acc.as_slice());
+        let nq = nv * nc;
+        dx[..nq].copy_from_slice(qd);
+        dx[nq..2 * nq].copy_from_slice(&sc.acc);
         for n in 0..nb {
-            dx[2 * nv + 2 * n] = qb[2 * n + 1];
-            dx[2 * nv + 2 * n + 1] = self.bridge.modal_acceleration(qb, &sc.p, n + 1);
+            dx[2 * nq + 2 * n] = qb[2 * n + 1];
+            dx[2 * nq + 2 * n + 1] = self.bridge.modal_acceleration(qb, &sc.p, n + 1);
         }
     }
 
     fn scratch(&self) -> Scratch {
-        let nb = self.bridge.n_modes();
+        let (nb, nl) = (self.bridge.n_modes(), self.loads());
         Scratch {
-            phi: vec![[0.0; N_LOADS]; nb],
-            dphi: vec![[0.0; N_LOADS]; nb],
-            u: [0.0; 4],
-            udot: [0.0; 4],
-            force: [0.0; 4],
+            phi: vec![0.0; nb * nl],
+            dphi: vec![0.0; nb * nl],
+            u: vec![0.0; nl],
+            udot: vec![0.0; nl],
+            force: vec![0.0; nl],
             p: vec![0.0; nb],
-            acc: DVector::zeros(self.nv),
+            acc: vec![0.0; self.nv * self.coaches],
             rhs: DVector::zeros(self.nv),
         }
     }
@@ -344,8 +369,15 @@ impl System {
 /// conservative bound |λ|_max ≤ ω_max + c_max: ω_max² from splitting the contact energy
 /// ½k_H(z_w − u)² ≤ k_H z_w² + k_H u² into a vehicle part (the wheelsets on 2k_H) and a
 /// bridge part (ω_N² + (2/(μL))·2k_H·Σ_j|φ(x_j)|², Σ_j|φ(x_j)|² ≤ 4N), and c_max the
-/// largest eigenvalue of M⁻¹C (or 2ζω_N).
-fn min_substeps(model: &Model, sys: &SecondOrder, bridge: &Bridge, dt_out: f64) -> usize {
+/// largest eigenvalue of M⁻¹C (or 2ζω_N); with N_c coaches the loads are 4N_c
+/// (Σ_l|φ(x_l)|² ≤ 4N_c·N).
+fn min_substeps(
+    model: &Model,
+    sys: &SecondOrder,
+    bridge: &Bridge,
+    dt_out: f64,
+    coaches: usize,
+) -> usize {
     let l = sys
         .m
         .clone()
@@ -377,7 +409,7 @@ fn min_substeps(model: &Model, sys: &SecondOrder, bridge: &Bridge, dt_out: f64) 
     let bp = bridge.params();
     let wn = *bridge.omega().last().unwrap();
     let n = bridge.n_modes() as f64;
-    let w_bridge2 = wn * wn + 2.0 / (bp.mu * bp.l) * 2.0 * k_h_max * 4.0 * n;
+    let w_bridge2 = wn * wn + 2.0 / (bp.mu * bp.l) * 2.0 * k_h_max * (4 * coaches) as f64 * n;
     let bound = w_vehicle2.max(w_bridge2).sqrt() + c_vehicle.max(2.0 * bp.zeta * wn);
     ((dt_out * bound / 2.5).ceil() as usize).max(1)
 }
@@ -395,7 +427,107 @@ pub fn monolithic_passage(
     bridge: &BridgeParams,
     spec: &PassageSpec,
 ) -> Result<Passage, ParamError> {
-    let sys = System::new(vehicle, bridge, spec)?;
+    let t = monolithic_train(vehicle, &Train::single(), bridge, spec)?;
+    let four = |v: &[f64]| -> [f64; 4] { [v[0], v[1], v[2], v[3]] };
+    Ok(Passage {
+        time: t.time,
+        z_midspan: t.z_midspan,
+        acc_midspan: t.acc_midspan,
+        acc_midspan_en: t.acc_midspan_en,
+        theta: t.theta,
+        acc_centre: t.carbody.iter().map(|c| c[0][0]).collect(),
+        acc_bogie1: t.carbody.iter().map(|c| c[0][1]).collect(),
+        acc_bogie2: t.carbody.iter().map(|c| c[0][2]).collect(),
+        rail_z: t.rail_z.iter().map(|r| four(r)).collect(),
+        wheel_load: t.wheel_load.iter().map(|r| four(r)).collect(),
+    })
+}
+
+/// A train of identical coaches: N_c ≥ 1 vehicles, the leading wheelsets of neighbours
+/// `coach_length` apart.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Train {
+    /// N_c — number of coaches, 1 … [`MAX_COACHES`].
+    pub coaches: usize,
+    /// d — coach length: distance between corresponding wheelsets of neighbouring coaches, m
+    /// (must exceed the coach's own wheelset spread 2a_c + 2a_b so that coaches do not overlap;
+    /// unused for one coach).
+    pub coach_length: f64,
+}
+
+/// Largest train accepted by [`monolithic_train`].
+pub const MAX_COACHES: usize = 64;
+
+impl Train {
+    /// One coach (the [`monolithic_passage`] case).
+    pub fn single() -> Self {
+        Train {
+            coaches: 1,
+            coach_length: 0.0,
+        }
+    }
+
+    fn validate(&self) -> Result<(), ParamError> {
+        let bad = |name: &str, value: f64, reason: &str| ParamError::Invalid {
+            name: name.into(),
+            value,
+            reason: reason.into(),
+        };
+        if !(1..=MAX_COACHES).contains(&self.coaches) {
+            return Err(bad(
+                "coaches",
+                self.coaches as f64,
+                "the number of coaches must be between 1 and 64",
+            ));
+        }
+        if self.coaches > 1 && !(self.coach_length.is_finite() && self.coach_length > 0.0) {
+            return Err(bad(
+                "coach_length",
+                self.coach_length,
+                "the coach length must be a positive finite number",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The sampled result of a train's passage, one entry per output time; loads are numbered
+/// l = 4c + j (coach c = 0 … N_c − 1 from the front, wheelset j of it).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrainPassage {
+    /// t — output times, s.
+    pub time: Vec<f64>,
+    /// z(L/2), m, upward.
+    pub z_midspan: Vec<f64>,
+    /// ∂²z/∂t²(L/2), all modes, m/s².
+    pub acc_midspan: Vec<f64>,
+    /// The same, modes up to max(30 Hz, 1.5 f₁, f₃) (EN 1991-2 6.4.6.5), m/s².
+    pub acc_midspan_en: Vec<f64>,
+    /// θ_left, θ_right — end rotations ∂z/∂x at x = 0 and L, rad.
+    pub theta: Vec<[f64; 2]>,
+    /// Carbody vertical acceleration of coach c at [centre, above bogie 1, above bogie 2],
+    /// m/s²: `carbody[k][c]`.
+    pub carbody: Vec<Vec<[f64; 3]>>,
+    /// Rail displacement under load l, m, upward: `rail_z[k][l]`.
+    pub rail_z: Vec<Vec<f64>>,
+    /// Total wheel load of load l, N, positive in compression: `wheel_load[k][l]`.
+    pub wheel_load: Vec<Vec<f64>>,
+}
+
+/// The passage of a train of `train.coaches` identical coaches (`vehicle`) over the span, as
+/// [`monolithic_passage`] for each coach — coach c's leading wheelset c·d behind coach 1's,
+/// which is at `spec.x_start` at t = 0 — all coupled through the one span: the state is
+/// [q₁ … q_N, q̇₁ … q̇_N, bridge] and every stage of RK4 evaluates the 4N_c loads at its own
+/// time; steps are split where any wheelset crosses a support.
+///
+/// Errors: as [`monolithic_passage`], and an invalid [`Train`].
+pub fn monolithic_train(
+    vehicle: &Params,
+    train: &Train,
+    bridge: &BridgeParams,
+    spec: &PassageSpec,
+) -> Result<TrainPassage, ParamError> {
+    let sys = System::new(vehicle, bridge, spec, train)?;
     let n_out = (spec.t_end / spec.dt_out * (1.0 + 1e-12)).floor() as usize + 1;
     let len = sys.state_len();
     let mut x = vec![0.0; len];
@@ -407,38 +539,38 @@ pub fn monolithic_passage(
     );
     let mut tmp = vec![0.0; len];
     let mut sc = sys.scratch();
-    let mut out = Passage {
+    let mut out = TrainPassage {
         time: Vec::with_capacity(n_out),
         z_midspan: Vec::with_capacity(n_out),
         acc_midspan: Vec::with_capacity(n_out),
         acc_midspan_en: Vec::with_capacity(n_out),
         theta: Vec::with_capacity(n_out),
-        acc_centre: Vec::with_capacity(n_out),
-        acc_bogie1: Vec::with_capacity(n_out),
-        acc_bogie2: Vec::with_capacity(n_out),
+        carbody: Vec::with_capacity(n_out),
         rail_z: Vec::with_capacity(n_out),
         wheel_load: Vec::with_capacity(n_out),
     };
     let h = spec.h_ref();
     // The times at which a wheelset enters or leaves the span, in order.
-    let mut events: Vec<f64> = (0..N_LOADS)
-        .flat_map(|j| {
+    let mut events: Vec<f64> = sys
+        .lag
+        .iter()
+        .flat_map(|&lag| {
             [
-                time_at(vehicle, j, 0.0, spec.speed, spec.x_start),
-                time_at(vehicle, j, bridge.l, spec.speed, spec.x_start),
+                (lag - spec.x_start) / spec.speed,
+                (bridge.l + lag - spec.x_start) / spec.speed,
             ]
         })
         .collect();
     events.sort_by(f64::total_cmp);
-    let nv = sys.nv;
+    let (nv, nc) = (sys.nv, sys.coaches);
     let mid = bridge.l / 2.0;
     let n_en = sys.bridge.en1991_modes();
-    let dot = |r: &[f64], a: &DVector<f64>| r.iter().zip(a.iter()).map(|(r, a)| r * a).sum();
+    let dot = |r: &[f64], a: &[f64]| r.iter().zip(a.iter()).map(|(r, a)| r * a).sum();
     for k in 0..n_out {
         let t0 = k as f64 * spec.dt_out;
         // Outputs at t0: the right-hand side gives q̈_v, the loads and the modal forces.
         sys.rhs(t0, &x, &mut k1, &mut sc);
-        let qb = &x[2 * nv..];
+        let qb = &x[2 * nv * nc..];
         out.time.push(t0);
         out.z_midspan.push(sys.bridge.displacement(qb, mid));
         out.acc_midspan
@@ -447,11 +579,20 @@ pub fn monolithic_passage(
             .push(sys.bridge.acceleration_up_to(qb, &sc.p, mid, n_en));
         out.theta
             .push([sys.bridge.slope(qb, 0.0), sys.bridge.slope(qb, bridge.l)]);
-        out.acc_centre.push(dot(&sys.rows[0], &sc.acc));
-        out.acc_bogie1.push(dot(&sys.rows[1], &sc.acc));
-        out.acc_bogie2.push(dot(&sys.rows[2], &sc.acc));
-        out.rail_z.push(sc.u);
-        out.wheel_load.push(sc.force);
+        out.carbody.push(
+            (0..nc)
+                .map(|c| {
+                    let a = &sc.acc[c * nv..(c + 1) * nv];
+                    [
+                        dot(&sys.rows[0], a),
+                        dot(&sys.rows[1], a),
+                        dot(&sys.rows[2], a),
+                    ]
+                })
+                .collect(),
+        );
+        out.rail_z.push(sc.u.clone());
+        out.wheel_load.push(sc.force.clone());
         if k + 1 == n_out {
             break;
         }
@@ -525,6 +666,19 @@ pub fn stable_substeps(
     bridge: &BridgeParams,
     dt_out: f64,
 ) -> Result<usize, ParamError> {
+    stable_train_substeps(vehicle, &Train::single(), bridge, dt_out)
+}
+
+/// [`stable_substeps`] for a train: the fewest RK4 substeps per `dt_out` (s) for which
+/// [`monolithic_train`] accepts `train` (its 4N_c loads stiffen the bridge's part of the
+/// bound).
+pub fn stable_train_substeps(
+    vehicle: &Params,
+    train: &Train,
+    bridge: &BridgeParams,
+    dt_out: f64,
+) -> Result<usize, ParamError> {
+    train.validate()?;
     let spec = PassageSpec {
         speed: 1.0,
         x_start: 0.0,
@@ -536,7 +690,7 @@ pub fn stable_substeps(
     let bridge = Bridge::new(bridge)?;
     let model = Model::build(vehicle, TrackModel::External)?;
     let sys = SecondOrder::assemble(&model);
-    Ok(min_substeps(&model, &sys, &bridge, dt_out))
+    Ok(min_substeps(&model, &sys, &bridge, dt_out, train.coaches))
 }
 
 #[cfg(test)]
