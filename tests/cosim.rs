@@ -672,3 +672,62 @@ fn railvib_cosim_sweep_finds_the_cancellation_speed() {
         );
     }
 }
+
+/// `railvib cosim --coaches N`: a train by the monolithic model, with clear refusals.
+#[test]
+fn railvib_cosim_coaches_runs_the_train_and_refuses_bad_input() {
+    let vf = common::built("RailVehicle.fmu");
+    let bf = common::built("RailBridge.fmu");
+    let fmus = [
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+    ];
+    let mut args = vec!["cosim", "--coaches", "2", "--speed-kmh", "250", "--json"];
+    args.extend(fmus);
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["coaches"].as_u64(), Some(2));
+    assert_eq!(v["model"], "monolithic");
+    // The static envelope of two coaches 26.4 m apart: the worst group is the rear bogie of
+    // coach 1 and the front bogie of coach 2 (axles at 19, 21.56, 26.4, 28.96 m behind the
+    // front one), centred on midspan — each load at e from midspan adds
+    // Q·b(3L² − 4b²)/(48EI), b = L/2 − |e| (written out here).
+    let p = railvib::params::Params::default();
+    let q0 = railvib::model::Model::build(&p, railvib::model::TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(railvib::model::G);
+    let (l, ei) = (25.0f64, 3.0e10f64);
+    let infl = |q: f64, e: f64| {
+        let b = l / 2.0 - f64::abs(e);
+        q * b * (3.0 * l * l - 4.0 * b * b) / (48.0 * ei)
+    };
+    let group = [(q0[2], 19.0), (q0[3], 21.56), (q0[0], 26.4), (q0[1], 28.96)];
+    let centre = (19.0 + 28.96) / 2.0;
+    let expect: f64 = group.iter().map(|&(q, x)| infl(q, x - centre)).sum();
+    let ds = v["static_midspan_deflection_m"].as_f64().unwrap();
+    assert!((ds / expect - 1.0).abs() < 1e-3, "{ds} vs {expect}");
+    let r = v["resonance_speeds_kmh"][0].as_f64().unwrap();
+    let f1 = std::f64::consts::PI / (2.0 * 25.0f64.powi(2)) * (3.0e10f64 / 15000.0).sqrt();
+    assert!((r - f1 * 26.4 * 3.6).abs() < 1e-9, "{r}");
+    for (bad, msg) in [
+        (vec!["--coaches", "0"], "between 1 and 64"),
+        (vec!["--coaches", "65"], "between 1 and 64"),
+        (
+            vec!["--coaches", "3", "--coach-length", "10"],
+            "wheelset spread",
+        ),
+        (
+            vec!["--coaches", "3", "--reference"],
+            "monolithic model only",
+        ),
+    ] {
+        let mut args = vec!["cosim"];
+        args.extend(bad.iter().copied());
+        args.extend(fmus);
+        let (ok, _, err) = railvib(&args);
+        assert!(!ok && err.contains(msg), "{bad:?}: {err}");
+    }
+}

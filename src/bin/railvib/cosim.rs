@@ -21,7 +21,9 @@ use fmi_harness::cosim::{
 use fmi_harness::me::{me_simulate, MeOptions, MeStats};
 use fmi_harness::{Fmu, StartValue};
 use railvib::bridge::analytic::static_midspan_envelope;
-use railvib::bridge::coupled::{monolithic_passage, Passage, PassageSpec};
+use railvib::bridge::coupled::{
+    monolithic_passage, monolithic_train, Passage, PassageSpec, Train, TrainPassage,
+};
 use railvib::bridge::en1990::{Comfort, DECK_ACC_LIMIT_BALLASTED, DECK_ACC_LIMIT_DIRECT_FASTENED};
 use railvib::bridge::{Bridge, BridgeParams};
 use railvib::params::{Params, PARAMS};
@@ -141,6 +143,16 @@ pub struct Args {
     /// cancellation speeds 2f₁L/(2i+1) marked.
     #[arg(long, value_name = "FROM:TO:STEP", allow_negative_numbers = true)]
     pub sweep: Option<String>,
+    /// A train of N identical coaches (1 … 64). With N > 1 the passage is computed by the
+    /// monolithic model only (`railvib::bridge::coupled::monolithic_train`, RK4 at ≤ 20 µs,
+    /// sampled every --step): the bridge FMU takes four loads, so a co-simulated train is not
+    /// available yet.
+    #[arg(long, default_value_t = 1)]
+    pub coaches: usize,
+    /// Coach length d, m: distance between corresponding wheelsets of neighbouring coaches
+    /// (the resonance speeds of a train are f₁·d/i).
+    #[arg(long, default_value_t = 26.4)]
+    pub coach_length: f64,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -611,6 +623,34 @@ pub fn run(a: Args) -> Result<(), String> {
         Fmu::open(&vehicle_path).map_err(|e| format!("{}: {e}", vehicle_path.display()))?;
     let bridge = Fmu::open(&bridge_path).map_err(|e| format!("{}: {e}", bridge_path.display()))?;
     let me = a.interface == "me";
+    let train = Train {
+        coaches: a.coaches,
+        coach_length: a.coach_length,
+    };
+    if a.coaches != 1 {
+        if !(1..=railvib::bridge::coupled::MAX_COACHES).contains(&a.coaches) {
+            return Err(format!(
+                "--coaches must be between 1 and 64, got {}",
+                a.coaches
+            ));
+        }
+        let spread = setup.params.wheelset_positions();
+        let spread = spread[0] - spread[3];
+        if !(a.coach_length.is_finite() && a.coach_length > spread) {
+            return Err(format!(
+                "--coach-length must exceed the coach's wheelset spread 2a_c + 2a_b = {spread} m, \
+                 got {}",
+                a.coach_length
+            ));
+        }
+        if me || a.fmpy_compatible || a.reference {
+            return Err(
+                "--coaches N > 1 runs the monolithic model only (no co-simulation of trains \
+                 yet): --interface, --fmpy-compatible and --reference do not apply"
+                    .into(),
+            );
+        }
+    }
     if let Some(spec) = &a.sweep {
         if me || a.fmpy_compatible || a.t_end.is_some() {
             return Err(
@@ -619,7 +659,10 @@ pub fn run(a: Args) -> Result<(), String> {
                     .into(),
             );
         }
-        return sweep(&a, spec, &setup, &vehicle, &bridge);
+        return sweep(&a, spec, &setup, &train, &vehicle, &bridge);
+    }
+    if a.coaches > 1 {
+        return train_summary(&a, &setup, &train);
     }
     if me && !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol < 1.0) {
         return Err(format!("--rtol must be in (0, 1), got {}", a.rtol));
@@ -766,7 +809,7 @@ pub fn run(a: Args) -> Result<(), String> {
             .as_ref()
             .map(|er| rel_diff(rows[i].value, er[i].value) / 3.0)
     };
-    let en = en_checks(&setup, &fig)?;
+    let en = en_checks(&setup, &train, &fig)?;
     let lost = fig.contact_lost;
     let min_load = fig.min_load;
     let f1 = setup.bridge.omega(1) / (2.0 * std::f64::consts::PI);
@@ -970,7 +1013,15 @@ pub fn run(a: Args) -> Result<(), String> {
             "speed parameter α = V/v_cr",
             format!("{alpha:.4}")
         );
-        en.print(&mut o, &fig);
+        en.print(
+            &mut o,
+            &fig,
+            if me {
+                "Model-Exchange"
+            } else {
+                "co-simulation"
+            },
+        );
         if let Some(e) = &errors {
             outln!(
                 o,
@@ -1226,13 +1277,15 @@ struct EnChecks {
     span: f64,
 }
 
-fn en_checks(s: &Setup, f: &Figures) -> Result<EnChecks, String> {
+fn en_checks(s: &Setup, train: &Train, f: &Figures) -> Result<EnChecks, String> {
     let bridge = Bridge::new(&s.bridge).map_err(|e| e.to_string())?;
     let model = railvib::model::Model::build(&s.params, railvib::model::TrackModel::External)
         .map_err(|e| e.to_string())?;
     let q0 = model.static_wheel_loads(railvib::model::G);
     let pos = s.params.wheelset_positions();
-    let loads: Vec<(f64, f64)> = (0..4).map(|j| (q0[j], pos[0] - pos[j])).collect();
+    let loads: Vec<(f64, f64)> = (0..train.coaches)
+        .flat_map(|c| (0..4).map(move |j| (q0[j], c as f64 * train.coach_length + pos[0] - pos[j])))
+        .collect();
     Ok(EnChecks {
         n_en: bridge.en1991_modes(),
         n_modes: bridge.n_modes(),
@@ -1245,9 +1298,9 @@ fn en_checks(s: &Setup, f: &Figures) -> Result<EnChecks, String> {
 }
 
 impl EnChecks {
-    fn print(&self, o: &mut String, f: &Figures) {
+    fn print(&self, o: &mut String, f: &Figures, source: &str) {
         let ok = |v: f64, lim: f64| if v <= lim { "ok" } else { "EXCEEDED" };
-        outln!(o, "EN 1990 A2 / EN 1991-2 (co-simulation figures):");
+        outln!(o, "EN 1990 A2 / EN 1991-2 ({source} figures):");
         outln!(
             o,
             "  deck acceleration (EN-filtered) {:.3} m/s² vs {DECK_ACC_LIMIT_BALLASTED} \
@@ -1326,12 +1379,29 @@ struct SweepRow {
     reference: Option<(&'static str, f64)>,
 }
 
-fn sweep(a: &Args, spec: &str, base: &Setup, vehicle: &Fmu, bridge: &Fmu) -> Result<(), String> {
+fn sweep(
+    a: &Args,
+    spec: &str,
+    base: &Setup,
+    train: &Train,
+    vehicle: &Fmu,
+    bridge: &Fmu,
+) -> Result<(), String> {
     use rayon::prelude::*;
     let speeds = parse_sweep(spec)?;
     let h = base.options.step_size;
     let one = |kmh: f64| -> Result<SweepRow, String> {
         let speed = kmh / 3.6;
+        if train.coaches > 1 {
+            let (fig, _) = run_train(base, train, speed)?;
+            return Ok(SweepRow {
+                speed_kmh: kmh,
+                step: h,
+                fig,
+                estimate: ("", 0.0),
+                reference: None,
+            });
+        }
         let t_end = default_t_end(&base.params, &base.bridge, speed, base.x_start);
         let at = |step: f64| {
             let stop = (t_end / step - 1e-9).ceil().max(1.0) * step;
@@ -1391,17 +1461,18 @@ fn sweep(a: &Args, spec: &str, base: &Setup, vehicle: &Fmu, bridge: &Fmu) -> Res
         .map(|&v| one(v))
         .collect::<Result<_, _>>()?;
     let wall = started.elapsed().as_secs_f64();
-    let en = en_checks(base, &rows[0].fig)?;
+    let en = en_checks(base, train, &rows[0].fig)?;
     let f1 = base.bridge.omega(1) / (2.0 * std::f64::consts::PI);
     let (lo, hi) = (speeds[0] / 3.6, speeds[speeds.len() - 1] / 3.6);
     let in_range =
         |v: &Vec<f64>| -> Vec<f64> { v.iter().copied().filter(|&x| x >= lo && x <= hi).collect() };
-    // One coach: its axle groups (the bogies) repeat every 2a_c.
-    let resonance = in_range(&railvib::bridge::en1990::resonance_speeds(
-        f1,
-        2.0 * base.params.a_c,
-        20,
-    ));
+    // One coach: its axle groups (the bogies) repeat every 2a_c; a train: every coach length.
+    let d = if train.coaches > 1 {
+        train.coach_length
+    } else {
+        2.0 * base.params.a_c
+    };
+    let resonance = in_range(&railvib::bridge::en1990::resonance_speeds(f1, d, 20));
     let cancellation = in_range(&railvib::bridge::en1990::cancellation_speeds(
         f1,
         base.bridge.l,
@@ -1450,7 +1521,7 @@ fn sweep(a: &Args, spec: &str, base: &Setup, vehicle: &Fmu, bridge: &Fmu) -> Res
         std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
     }
     if let Some(path) = &a.plot {
-        sweep_plot(&rows, &resonance, &cancellation, &en, path)?;
+        sweep_plot(&rows, &resonance, &cancellation, &en, train, path)?;
     }
     let kmh = |v: &[f64]| {
         v.iter()
@@ -1513,7 +1584,21 @@ fn sweep(a: &Args, spec: &str, base: &Setup, vehicle: &Fmu, bridge: &Fmu) -> Res
         en.n_en,
         en.f_max
     );
-    outln!(o, "resonance speeds f₁·2a_c/i [km/h]: {}", kmh(&resonance));
+    if train.coaches > 1 {
+        outln!(
+            o,
+            "{} coaches of d = {} m, monolithic model (RK4 at ≤ 20 µs, sampled every {} ms; no \
+             co-simulation, no error estimate)",
+            train.coaches,
+            train.coach_length,
+            h * 1e3
+        );
+    }
+    outln!(
+        o,
+        "resonance speeds f₁·d/i, d = {d} m [km/h]: {}",
+        kmh(&resonance)
+    );
     outln!(
         o,
         "cancellation speeds 2f₁L/(2i+1) [km/h]: {}",
@@ -1592,14 +1677,20 @@ fn sweep_plot(
     resonance: &[f64],
     cancellation: &[f64],
     en: &EnChecks,
+    train: &Train,
     path: &Path,
 ) -> Result<(), String> {
     let v: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
+    let res_label = if train.coaches > 1 {
+        "resonance f₁·d/i"
+    } else {
+        "resonance f₁·2a_c/i"
+    };
     let axis = "speed V [km/h]";
     // Vertical dashed markers at the resonance (colour 1) and cancellation (colour 4) speeds.
     let marks = |mut p: Panel, top: f64| {
         for (i, x) in resonance.iter().enumerate() {
-            let name = if i == 0 { "resonance f₁·2a_c/i" } else { "" };
+            let name = if i == 0 { res_label } else { "" };
             p = p.with(
                 Series::new(name, vec![x * 3.6; 2], vec![0.0, top])
                     .color(1)
@@ -1663,7 +1754,7 @@ fn sweep_plot(
         .collect();
     let car = marks(
         Panel::new(
-            "Peak carbody vertical acceleration (worst of centre, bogie 1, bogie 2)",
+            "Peak carbody vertical acceleration (worst of centre, bogie 1, bogie 2, every coach)",
             Axis::linear(axis),
             Axis::linear("acceleration [m/s²]"),
         )
@@ -1671,9 +1762,130 @@ fn sweep_plot(
         .with(Series::new("b_v", v.clone(), b.clone()).color(0)),
         top(&b),
     );
-    Figure::new("Speed sweep", 1)
+    let title = if train.coaches > 1 {
+        format!(
+            "Speed sweep, {} coaches of {} m (monolithic model)",
+            train.coaches, train.coach_length
+        )
+    } else {
+        "Speed sweep, one coach (co-simulation)".to_string()
+    };
+    Figure::new(title, 1)
         .with(acc)
         .with(defl)
         .with(car)
         .write_svg(path)
+}
+
+/// The monolithic passage of `train` at `speed` (m/s), sampled every `--step`, and its figures.
+fn run_train(base: &Setup, train: &Train, speed: f64) -> Result<(Figures, TrainPassage), String> {
+    let h = base.options.step_size;
+    let t_end = default_t_end(&base.params, &base.bridge, speed, base.x_start)
+        + (train.coaches - 1) as f64 * train.coach_length / speed;
+    let spec = PassageSpec {
+        speed,
+        x_start: base.x_start,
+        t_end: (t_end / h - 1e-9).ceil() * h,
+        dt_out: h,
+        substeps: substeps(None, h),
+    };
+    let t =
+        monolithic_train(&base.params, train, &base.bridge, &spec).map_err(|e| e.to_string())?;
+    Ok((figures_of_train(&t), t))
+}
+
+/// The summary's figures of a train passage: carbody and wheel-load figures are the worst of
+/// every coach.
+fn figures_of_train(t: &TrainPassage) -> Figures {
+    let nc = t.carbody.first().map_or(0, |c| c.len());
+    let mut carbody = [(0.0f64, 0.0f64); 3];
+    for (point, c) in carbody.iter_mut().enumerate() {
+        for coach in 0..nc {
+            let y: Vec<f64> = t.carbody.iter().map(|a| a[coach][point]).collect();
+            *c = (c.0.max(peak_abs(&y)), c.1.max(rms(&y)));
+        }
+    }
+    let loads = t.wheel_load.iter().flatten().copied();
+    Figures {
+        z_down: -min_of(t.z_midspan.iter().copied()),
+        theta: t
+            .theta
+            .iter()
+            .fold(0.0f64, |m, x| m.max(x[0].abs()).max(x[1].abs())),
+        deck_acc: peak_abs(&t.acc_midspan),
+        deck_acc_en: peak_abs(&t.acc_midspan_en),
+        carbody,
+        min_load: min_of(loads.clone()),
+        max_load: loads.clone().fold(f64::NEG_INFINITY, f64::max),
+        contact_lost: loads.clone().any(|f| f < 0.0),
+    }
+}
+
+/// `railvib cosim --coaches N` (N > 1): the train's passage by the monolithic model.
+fn train_summary(a: &Args, s: &Setup, train: &Train) -> Result<(), String> {
+    let started = std::time::Instant::now();
+    let (fig, t) = run_train(s, train, s.speed)?;
+    let wall = started.elapsed().as_secs_f64();
+    let en = en_checks(s, train, &fig)?;
+    let f1 = s.bridge.omega(1) / (2.0 * std::f64::consts::PI);
+    let rows = summary_rows(&fig);
+    let resonance = railvib::bridge::en1990::resonance_speeds(f1, train.coach_length, 4);
+    let mut o = String::new();
+    if a.json {
+        let figures: serde_json::Map<String, serde_json::Value> = rows
+            .iter()
+            .map(|r| (r.key.to_string(), json!({"value": r.value, "unit": r.unit})))
+            .collect();
+        let v = json!({
+            "model": "monolithic",
+            "coaches": train.coaches,
+            "coach_length_m": train.coach_length,
+            "speed_kmh": a.speed_kmh,
+            "step": s.options.step_size,
+            "t_end": t.time.last().copied().unwrap_or(0.0),
+            "wall_time_s": wall,
+            "figures": figures,
+            "bridge_f1_hz": f1,
+            "resonance_speeds_kmh": resonance.iter().map(|v| v * 3.6).collect::<Vec<_>>(),
+            "static_midspan_deflection_m": en.delta_stat,
+            "dynamic_amplification": fig.z_down / en.delta_stat,
+            "en1991_modes": en.n_en,
+        });
+        outln!(
+            o,
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+        return emit(&o);
+    }
+    outln!(
+        o,
+        "Train of {} coaches (d = {} m) over the span, {} km/h: monolithic model (RK4 at ≤ 20 µs, \
+         sampled every {} ms; no co-simulation of trains yet), {:.2} s",
+        train.coaches,
+        train.coach_length,
+        a.speed_kmh,
+        s.options.step_size * 1e3,
+        wall
+    );
+    for r in &rows {
+        outln!(o, "{:<52} {:>10}", r.label(&en), r.show(r.value));
+    }
+    outln!(
+        o,
+        "{:<52} {:>10}",
+        "contact lost",
+        if fig.contact_lost { "yes" } else { "no" }
+    );
+    outln!(
+        o,
+        "resonance speeds f₁·d/i [km/h]: {}",
+        resonance
+            .iter()
+            .map(|v| format!("{:.1}", v * 3.6))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    en.print(&mut o, &fig, "monolithic");
+    emit(&o)
 }
