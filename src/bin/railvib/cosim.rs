@@ -1566,24 +1566,26 @@ fn sweep(
         );
         return emit(&o);
     }
-    outln!(
-        o,
-        "Speed sweep {spec} km/h: {} passages, {}/{}, h = {} ms halved per speed until the \
-         step-doubling estimate of every figure is below {} %, {} threads, {wall:.2} s",
-        rows.len(),
-        base.options.scheme.name(),
-        base.options.extrapolation.name(),
-        h * 1e3,
-        100.0 * SWEEP_TARGET,
-        rayon::current_num_threads()
-    );
-    outln!(
-        o,
-        "bridge f₁ = {f1:.3} Hz; δ_stat = {:.4} mm; deck acceleration: EN 1991-2 modes 1–{} (≤ {:.1} Hz)",
-        en.delta_stat * 1e3,
-        en.n_en,
-        en.f_max
-    );
+    if train.coaches > 1 {
+        outln!(
+            o,
+            "Speed sweep {spec} km/h: {} passages, {} threads, {wall:.2} s",
+            rows.len(),
+            rayon::current_num_threads()
+        );
+    } else {
+        outln!(
+            o,
+            "Speed sweep {spec} km/h: {} passages, {}/{}, h = {} ms halved per speed until the \
+             step-doubling estimate of every figure is below {} %, {} threads, {wall:.2} s",
+            rows.len(),
+            base.options.scheme.name(),
+            base.options.extrapolation.name(),
+            h * 1e3,
+            100.0 * SWEEP_TARGET,
+            rayon::current_num_threads()
+        );
+    }
     if train.coaches > 1 {
         outln!(
             o,
@@ -1624,7 +1626,7 @@ fn sweep(
         let v = values(r);
         outln!(
             o,
-            "{:>7.1} {:>7.4} {:>9.4} {:>7.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>8.2} {:>8.2} {:>8.3}%{}",
+            "{:>7.1} {:>7.4} {:>9.4} {:>7.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>8.2} {:>8.2} {:>9}{}",
             v[0],
             r.step * 1e3,
             v[1] * 1e3,
@@ -1635,7 +1637,11 @@ fn sweep(
             v[6],
             v[8] / 1e3,
             v[9] / 1e3,
-            100.0 * v[10],
+            if train.coaches > 1 {
+                "–".to_string()
+            } else {
+                format!("{:.3}%", 100.0 * v[10])
+            },
             r.reference
                 .map(|x| format!(" {:>8.3}%", 100.0 * x.1))
                 .unwrap_or_default()
@@ -1645,7 +1651,7 @@ fn sweep(
         .iter()
         .max_by(|x, y| x.estimate.1.total_cmp(&y.estimate.1))
         .map(|r| (r.speed_kmh, r.estimate));
-    if let Some((v, (k, e))) = worst {
+    if let Some((v, (k, e))) = worst.filter(|_| train.coaches == 1) {
         outln!(
             o,
             "largest estimated error (step doubling): {:.3} % ({k} at {v} km/h){}",
@@ -1655,6 +1661,18 @@ fn sweep(
             } else {
                 ""
             }
+        );
+    }
+    if rows.iter().any(|r| r.fig.contact_lost) {
+        outln!(
+            o,
+            "contact lost (a wheel load below 0) at {} km/h: the linear contact carries tension \
+             there and the figures at those speeds are not physical",
+            rows.iter()
+                .filter(|r| r.fig.contact_lost)
+                .map(|r| format!("{}", r.speed_kmh))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     let peak = rows
