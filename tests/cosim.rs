@@ -526,10 +526,32 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let ez = v["reference"]["z_midspan_rel_error"].as_f64().unwrap();
     let ea = v["reference"]["acc_centre_rel_error"].as_f64().unwrap();
-    // the defaults: Gauss–Seidel with the bridge first, linear extrapolation, 1 ms (the table
-    // of the test above: 2.6e-3 and 4.1e-3)
-    assert!(ez < 5e-3 && ea < 8e-3, "{out}");
-    assert!(ez > 1e-4, "{out}");
+    // The defaults: Gauss–Seidel with the bridge first, linear extrapolation, 0.1 ms (the
+    // table of the test above: 2.4e-5 and 4.0e-5).
+    assert!(ez < 1e-4 && ea < 1e-4, "{out}");
+    assert!(ez > 1e-7, "{out}");
+    // Every figure of the summary within 1 % of the monolithic reference's (issue 15; the
+    // worst measured 0.35 %, the all-mode peak deck acceleration), and the step-doubling
+    // estimate of the same order as the true error (within a factor 3 where the error is
+    // resolved, and below 1 % too).
+    let figures = v["figures"].as_object().unwrap();
+    assert_eq!(figures.len(), 12, "{out}");
+    for (k, f) in figures {
+        let e = f["rel_error"].as_f64().unwrap().abs();
+        let est = f["estimated_rel_error"].as_f64().unwrap();
+        assert!(e < 1e-2, "{k}: {e}");
+        assert!(est < 1e-2, "{k}: estimate {est}");
+        if e > 1e-3 {
+            assert!(est > e / 3.0 && est < 3.0 * e, "{k}: {est} vs {e}");
+        }
+    }
+    let en = &v["en1990"];
+    assert_eq!(en["en1991_modes"].as_u64(), Some(3));
+    let deck_en = figures["peak_deck_acceleration_en"]["value"]
+        .as_f64()
+        .unwrap();
+    let deck = figures["peak_deck_acceleration"]["value"].as_f64().unwrap();
+    assert!(deck_en < 0.8 * deck, "{deck_en} vs {deck}");
     assert_eq!(v["contact_lost"], false);
     let f1 = v["bridge_f1_hz"].as_f64().unwrap();
     assert!((f1 - 3.55).abs() < 0.01, "{f1}");
@@ -541,6 +563,9 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
         "time",
         "z_midspan",
         "acc_midspan",
+        "acc_midspan_en",
+        "theta_left",
+        "theta_right",
         "acc_centre",
         "acc_bogie1",
         "acc_bogie2",
@@ -565,7 +590,144 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
     ]);
     assert!(ok, "{err}");
     assert!(out.contains("peak midspan deflection"), "{out}");
+    // The old default step, 1 ms: the deck acceleration is far off, and the summary says so
+    // from its step-doubling estimate alone (no reference run).
+    let (ok, out, err) = railvib(&[
+        "cosim",
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+        "--step",
+        "1e-3",
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("above 1 %: reduce --step"), "{out}");
     let (ok, _, err) = railvib(&["cosim", "--bridge-param", "E=1"]);
     assert!(!ok && err.contains("unknown bridge parameter 'E'"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `railvib cosim --sweep`: one row per speed, and the first mode's cancellation speed of
+/// a load crossing the span, V = 2f₁L/5 (i = 2: 127.96 km/h for the default span, written
+/// out here), is where the peak midspan deflection has its local minimum (the free
+/// vibration a bogie leaves behind vanishes there, so the trailing bogie adds least). Also
+/// the quasi-static limit of the dynamic amplification and a clear refusal of a bad range.
+#[test]
+fn railvib_cosim_sweep_finds_the_cancellation_speed() {
+    let vf = common::built("RailVehicle.fmu");
+    let bf = common::built("RailBridge.fmu");
+    let fmus = [
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+    ];
+    let mut args = vec!["cosim", "--sweep", "118:138:2", "--json"];
+    args.extend(fmus);
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 11);
+    let f1 = std::f64::consts::PI / (2.0 * 25.0f64.powi(2)) * (3.0e10f64 / 15000.0).sqrt();
+    let v_can = 2.0 * f1 * 25.0 / 5.0 * 3.6;
+    assert!((v_can - 127.96).abs() < 0.01, "{v_can}");
+    let cancellation: Vec<f64> = v["cancellation_speeds_kmh"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert!(
+        cancellation.iter().any(|c| (c - v_can).abs() < 1e-9),
+        "{cancellation:?}"
+    );
+    let (mut best, mut at) = (f64::INFINITY, 0.0);
+    for r in rows {
+        let z = r["peak_midspan_deflection_m"].as_f64().unwrap();
+        if z < best {
+            (best, at) = (z, r["speed_kmh"].as_f64().unwrap());
+        }
+        assert!(r["estimated_rel_error"].as_f64().unwrap() <= 5e-3, "{r}");
+    }
+    assert!(
+        (at - v_can).abs() <= 2.0,
+        "minimum at {at} km/h, predicted {v_can}"
+    );
+    // Quasi-static: at 10 km/h (α = 0.016) the peak deflection is the static envelope of
+    // the four static wheel loads (PL³/48EI-type influence lines) to within 0.5 %.
+    let mut args = vec!["cosim", "--speed-kmh", "10", "--json"];
+    args.extend(fmus);
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let daf = v["en1990"]["dynamic_amplification"].as_f64().unwrap();
+    assert!((daf - 1.0).abs() < 5e-3, "{daf}");
+    for bad in ["350:100:5", "100:350", "100:x:5", "100:350:0"] {
+        let (ok, _, err) = railvib(&["cosim", "--sweep", bad]);
+        assert!(
+            !ok && err.contains("--sweep") && err.contains("FROM:TO:STEP"),
+            "{bad}: {err}"
+        );
+    }
+}
+
+/// `railvib cosim --coaches N`: a train by the monolithic model, with clear refusals.
+#[test]
+fn railvib_cosim_coaches_runs_the_train_and_refuses_bad_input() {
+    let vf = common::built("RailVehicle.fmu");
+    let bf = common::built("RailBridge.fmu");
+    let fmus = [
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+    ];
+    let mut args = vec!["cosim", "--coaches", "2", "--speed-kmh", "250", "--json"];
+    args.extend(fmus);
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["coaches"].as_u64(), Some(2));
+    assert_eq!(v["model"], "monolithic");
+    // The static envelope of two coaches 26.4 m apart: the worst group is the rear bogie of
+    // coach 1 and the front bogie of coach 2 (axles at 19, 21.56, 26.4, 28.96 m behind the
+    // front one), centred on midspan — each load at e from midspan adds
+    // Q·b(3L² − 4b²)/(48EI), b = L/2 − |e| (written out here).
+    let p = railvib::params::Params::default();
+    let q0 = railvib::model::Model::build(&p, railvib::model::TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(railvib::model::G);
+    let (l, ei) = (25.0f64, 3.0e10f64);
+    let infl = |q: f64, e: f64| {
+        let b = l / 2.0 - f64::abs(e);
+        q * b * (3.0 * l * l - 4.0 * b * b) / (48.0 * ei)
+    };
+    let group = [(q0[2], 19.0), (q0[3], 21.56), (q0[0], 26.4), (q0[1], 28.96)];
+    let centre = (19.0 + 28.96) / 2.0;
+    let expect: f64 = group.iter().map(|&(q, x)| infl(q, x - centre)).sum();
+    let ds = v["static_midspan_deflection_m"].as_f64().unwrap();
+    assert!((ds / expect - 1.0).abs() < 1e-3, "{ds} vs {expect}");
+    let r = v["resonance_speeds_kmh"][0].as_f64().unwrap();
+    let f1 = std::f64::consts::PI / (2.0 * 25.0f64.powi(2)) * (3.0e10f64 / 15000.0).sqrt();
+    assert!((r - f1 * 26.4 * 3.6).abs() < 1e-9, "{r}");
+    for (bad, msg) in [
+        (vec!["--coaches", "0"], "between 1 and 64"),
+        (vec!["--coaches", "65"], "between 1 and 64"),
+        (
+            vec!["--coaches", "3", "--coach-length", "10"],
+            "wheelset spread",
+        ),
+        (
+            vec!["--coaches", "3", "--reference"],
+            "monolithic model only",
+        ),
+    ] {
+        let mut args = vec!["cosim"];
+        args.extend(bad.iter().copied());
+        args.extend(fmus);
+        let (ok, _, err) = railvib(&args);
+        assert!(!ok && err.contains(msg), "{bad:?}: {err}");
+    }
 }

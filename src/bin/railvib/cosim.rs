@@ -20,8 +20,12 @@ use fmi_harness::cosim::{
 };
 use fmi_harness::me::{me_simulate, MeOptions, MeStats};
 use fmi_harness::{Fmu, StartValue};
-use railvib::bridge::coupled::{monolithic_passage, Passage, PassageSpec};
-use railvib::bridge::BridgeParams;
+use railvib::bridge::analytic::static_midspan_envelope;
+use railvib::bridge::coupled::{
+    monolithic_passage, monolithic_train, Passage, PassageSpec, Train, TrainPassage,
+};
+use railvib::bridge::en1990::{Comfort, DECK_ACC_LIMIT_BALLASTED, DECK_ACC_LIMIT_DIRECT_FASTENED};
+use railvib::bridge::{Bridge, BridgeParams};
 use railvib::params::{Params, PARAMS};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -39,13 +43,21 @@ pub struct Args {
     /// Running speed, km/h.
     #[arg(long, default_value_t = 200.0)]
     pub speed_kmh: f64,
-    /// Communication step, s. Error against the monolithic reference (midspan deflection /
-    /// carbody acceleration): 0.26 % / 0.41 % at 1 ms with gauss-seidel, bridge first, linear
-    /// (the defaults); 0.41 % / 0.68 % at 0.5 ms with jacobi + linear (unstable at 1 ms); held
-    /// inputs (--extrapolation none) need 0.1 ms (9.8 % / 18 %) or less: the stiff wheel–rail
-    /// contact damps the bridge negatively otherwise (docs/coupling.md).
-    #[arg(long, default_value_t = 1e-3)]
+    /// Communication step, s. The default 0.1 ms keeps every figure of the summary within
+    /// 0.5 % of the converged passage at 200 and 300 km/h with the default scheme (measured
+    /// against the monolithic reference: worst 0.35 % / 0.41 %, the all-mode deck
+    /// acceleration; docs/bridge.md). At 1 ms the midspan deflection and carbody
+    /// accelerations are still within 0.3 %, but the deck acceleration is off by +139 % and the
+    /// wheel loads by 8 %: the bridge evaluates its acceleration with the extrapolated wheel
+    /// loads, whose 215 Hz contact oscillation the 1-ms extrapolation gets wrong by tens of
+    /// kN. Held inputs (--extrapolation none) need a much smaller step (docs/coupling.md).
+    #[arg(long, default_value_t = 1e-4)]
     pub step: f64,
+    /// Do not run the passage a second time at 2h for the step-doubling error estimate of
+    /// each figure (|F(h) − F(2h)|/3, the coupling being second order), printed as "est.
+    /// error" (co-simulation only).
+    #[arg(long)]
+    pub no_error_estimate: bool,
     /// Coupling scheme: jacobi or gauss-seidel (in the order of --order).
     #[arg(long, default_value = "gauss-seidel", value_parser = parse_scheme)]
     pub scheme: Scheme,
@@ -124,6 +136,23 @@ pub struct Args {
     /// Model Exchange: absolute tolerance of every state (default: rtol × the state's nominal).
     #[arg(long)]
     pub atol: Option<f64>,
+    /// A speed sweep instead of one passage: FROM:TO:STEP in km/h (e.g. 100:350:5), one
+    /// co-simulated passage per speed (all cores), each with its step-doubling error
+    /// estimate; --csv writes one row per speed, --plot the deck acceleration, deflection and
+    /// carbody acceleration against speed with the resonance speeds f₁·2a_c/i and the
+    /// cancellation speeds 2f₁L/(2i+1) marked.
+    #[arg(long, value_name = "FROM:TO:STEP", allow_negative_numbers = true)]
+    pub sweep: Option<String>,
+    /// A train of N identical coaches (1 … 64). With N > 1 the passage is computed by the
+    /// monolithic model only (`railvib::bridge::coupled::monolithic_train`, RK4 at ≤ 20 µs,
+    /// sampled every --step): the bridge FMU takes four loads, so a co-simulated train is not
+    /// available yet.
+    #[arg(long, default_value_t = 1)]
+    pub coaches: usize,
+    /// Coach length d, m: distance between corresponding wheelsets of neighbouring coaches
+    /// (the resonance speeds of a train are f₁·d/i).
+    #[arg(long, default_value_t = 26.4)]
+    pub coach_length: f64,
     /// Print the summary as JSON.
     #[arg(long)]
     pub json: bool,
@@ -215,6 +244,7 @@ struct RefErrors {
     z_midspan: f64,
     acc_centre: f64,
     acc_midspan: f64,
+    acc_midspan_en: f64,
     /// The largest of the four wheel loads' errors.
     wheel_load: f64,
     peak_deck_acceleration: f64,
@@ -238,6 +268,9 @@ fn recorded() -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = [
         ("bridge.z_midspan", "z_midspan"),
         ("bridge.acc_midspan", "acc_midspan"),
+        ("bridge.acc_midspan_en", "acc_midspan_en"),
+        ("bridge.theta_left", "theta_left"),
+        ("bridge.theta_right", "theta_right"),
         ("vehicle.acc_centre", "acc_centre"),
         ("vehicle.acc_bogie1", "acc_bogie1"),
         ("vehicle.acc_bogie2", "acc_bogie2"),
@@ -590,6 +623,47 @@ pub fn run(a: Args) -> Result<(), String> {
         Fmu::open(&vehicle_path).map_err(|e| format!("{}: {e}", vehicle_path.display()))?;
     let bridge = Fmu::open(&bridge_path).map_err(|e| format!("{}: {e}", bridge_path.display()))?;
     let me = a.interface == "me";
+    let train = Train {
+        coaches: a.coaches,
+        coach_length: a.coach_length,
+    };
+    if a.coaches != 1 {
+        if !(1..=railvib::bridge::coupled::MAX_COACHES).contains(&a.coaches) {
+            return Err(format!(
+                "--coaches must be between 1 and 64, got {}",
+                a.coaches
+            ));
+        }
+        let spread = setup.params.wheelset_positions();
+        let spread = spread[0] - spread[3];
+        if !(a.coach_length.is_finite() && a.coach_length > spread) {
+            return Err(format!(
+                "--coach-length must exceed the coach's wheelset spread 2a_c + 2a_b = {spread} m, \
+                 got {}",
+                a.coach_length
+            ));
+        }
+        if me || a.fmpy_compatible || a.reference {
+            return Err(
+                "--coaches N > 1 runs the monolithic model only (no co-simulation of trains \
+                 yet): --interface, --fmpy-compatible and --reference do not apply"
+                    .into(),
+            );
+        }
+    }
+    if let Some(spec) = &a.sweep {
+        if me || a.fmpy_compatible || a.t_end.is_some() {
+            return Err(
+                "--sweep runs co-simulated passages of the default length: it does not take \
+                 --interface me, --fmpy-compatible or --t-end"
+                    .into(),
+            );
+        }
+        return sweep(&a, spec, &setup, &train, &vehicle, &bridge);
+    }
+    if a.coaches > 1 {
+        return train_summary(&a, &setup, &train);
+    }
     if me && !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol < 1.0) {
         return Err(format!("--rtol must be in (0, 1), got {}", a.rtol));
     }
@@ -608,6 +682,28 @@ pub fn run(a: Args) -> Result<(), String> {
         (run_cosim(&vehicle, &bridge, &setup)?, None)
     };
     let wall = started.elapsed().as_secs_f64();
+    // Step doubling: the same passage at 2h, to at least the same end time.
+    let estimate = if me || a.fmpy_compatible || a.no_error_estimate {
+        None
+    } else {
+        let h2 = 2.0 * a.step;
+        let mut coarse = Setup {
+            options: CosimOptions {
+                step_size: h2,
+                stop_time: (t_end / h2 - 1e-9).ceil().max(1.0) * h2,
+                ..setup.options.clone()
+            },
+            params: setup.params.clone(),
+            bridge: setup.bridge.clone(),
+            speed: setup.speed,
+            x_start: setup.x_start,
+            t_end: 0.0,
+            bridge_first: setup.bridge_first,
+        };
+        coarse.t_end = coarse.options.stop_time;
+        let r = run_cosim(&vehicle, &bridge, &coarse)?;
+        Some(figures_of_cosim(&r, t_end)?)
+    };
 
     let reference = if a.reference {
         Some(run_reference(
@@ -643,6 +739,7 @@ pub fn run(a: Args) -> Result<(), String> {
                 z_midspan: rel_error(col(&res, "bridge.z_midspan")?, &p.z_midspan),
                 acc_centre: rel_error(col(&res, "vehicle.acc_centre")?, &p.acc_centre),
                 acc_midspan: rel_error(deck, &p.acc_midspan),
+                acc_midspan_en: rel_error(col(&res, "bridge.acc_midspan_en")?, &p.acc_midspan_en),
                 wheel_load: load_err,
                 peak_deck_acceleration: rel_diff(
                     peak_abs(&deck[..n]),
@@ -697,28 +794,24 @@ pub fn run(a: Args) -> Result<(), String> {
         )?;
     }
 
-    // Summary.
-    let z = col(&res, "bridge.z_midspan")?;
-    let z_down = -z.iter().cloned().fold(f64::INFINITY, f64::min);
-    let deck_acc = peak_abs(col(&res, "bridge.acc_midspan")?);
-    let mut carbody = Vec::new();
-    for name in ["acc_centre", "acc_bogie1", "acc_bogie2"] {
-        let y = col(&res, &format!("vehicle.{name}"))?;
-        carbody.push((name, peak_abs(y), rms(y)));
-    }
-    let mut min_load = f64::INFINITY;
-    let mut lost = false;
-    for j in 1..=4 {
-        min_load = min_load.min(
-            col(&res, &format!("vehicle.wheel_load[{j}]"))?
-                .iter()
-                .cloned()
-                .fold(f64::INFINITY, f64::min),
-        );
-        lost |= col(&res, &format!("vehicle.contact_lost[{j}]"))?
-            .iter()
-            .any(|&b| b != 0.0);
-    }
+    // Summary: every figure, with its error against the reference when there is one.
+    let fig = figures_of_cosim(&res, t_end)?;
+    let ref_fig = match &reference {
+        Some(p) => Some(figures_of_reference(p, res.time.len())),
+        None => None,
+    };
+    let rows = summary_rows(&fig);
+    let ref_rows = ref_fig.as_ref().map(summary_rows);
+    let est_rows = estimate.as_ref().map(summary_rows);
+    // |F(h) − F(2h)|/3 relative to F(h): the leading error term of a second-order scheme.
+    let est = |i: usize| {
+        est_rows
+            .as_ref()
+            .map(|er| rel_diff(rows[i].value, er[i].value) / 3.0)
+    };
+    let en = en_checks(&setup, &train, &fig)?;
+    let lost = fig.contact_lost;
+    let min_load = fig.min_load;
     let f1 = setup.bridge.omega(1) / (2.0 * std::f64::consts::PI);
     let f_n = setup.bridge.omega(setup.bridge.n_modes) / (2.0 * std::f64::consts::PI);
     let f_load = speed / (2.0 * setup.bridge.l);
@@ -727,7 +820,45 @@ pub fn run(a: Args) -> Result<(), String> {
 
     let mut o = String::new();
     if a.json {
+        let figures: serde_json::Map<String, serde_json::Value> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let reference = ref_rows.as_ref().map(|rr| rr[i].value);
+                (
+                    r.key.to_string(),
+                    json!({
+                        "value": r.value,
+                        "unit": r.unit,
+                        "reference": reference,
+                        "rel_error": reference.map(|v| signed_rel(r.value, v)),
+                        "estimated_rel_error": est(i),
+                    }),
+                )
+            })
+            .collect();
+        let carbody_json: serde_json::Map<String, serde_json::Value> =
+            ["acc_centre", "acc_bogie1", "acc_bogie2"]
+                .iter()
+                .zip(&fig.carbody)
+                .map(|(n, (p, r))| (n.to_string(), json!({"peak": p, "rms": r})))
+                .collect();
+        let worst_json = worst_figure(&rows, ref_rows.as_deref())
+            .map(|(k, e)| json!({"figure": k, "rel_error": e}));
+        let en_json = json!({
+            "en1991_modes": en.n_en,
+            "en1991_max_frequency_hz": en.f_max,
+            "peak_deck_acceleration_en": fig.deck_acc_en,
+            "deck_acceleration_limit_ballasted": DECK_ACC_LIMIT_BALLASTED,
+            "deck_acceleration_limit_direct_fastened": DECK_ACC_LIMIT_DIRECT_FASTENED,
+            "static_midspan_deflection_m": en.delta_stat,
+            "dynamic_amplification": fig.z_down / en.delta_stat,
+            "max_end_rotation_rad": fig.theta,
+            "comfort_peak_carbody_acceleration": en.b_v,
+            "comfort_level": format!("{:?}", Comfort::of(en.b_v)),
+        });
         let v = json!({
+            "en1990": en_json,
             "interface": a.interface,
             "rtol": me.then_some(a.rtol),
             "atol": if me { a.atol } else { None },
@@ -748,10 +879,13 @@ pub fn run(a: Args) -> Result<(), String> {
             "fmpy_compatible": a.fmpy_compatible,
             "t_end": t_end,
             "steps": res.time.len() - 1,
-            "peak_midspan_deflection_m": z_down,
-            "peak_deck_acceleration": deck_acc,
-            "carbody": carbody.iter().map(|(n, p, r)| (n.to_string(), json!({"peak": p, "rms": r}))).collect::<serde_json::Map<_, _>>(),
+            "figures": figures,
+            "peak_midspan_deflection_m": fig.z_down,
+            "peak_deck_acceleration": fig.deck_acc,
+            "peak_deck_acceleration_en": fig.deck_acc_en,
+            "carbody": carbody_json,
             "min_wheel_load_n": min_load,
+            "max_wheel_load_n": fig.max_load,
             "contact_lost": lost,
             "bridge_f1_hz": f1,
             "bridge_modes": setup.bridge.n_modes,
@@ -764,9 +898,11 @@ pub fn run(a: Args) -> Result<(), String> {
                 "z_midspan_rel_error": e.z_midspan,
                 "acc_centre_rel_error": e.acc_centre,
                 "acc_midspan_rel_error": e.acc_midspan,
+                "acc_midspan_en_rel_error": e.acc_midspan_en,
                 "wheel_load_rel_error": e.wheel_load,
                 "peak_deck_acceleration_rel_error": e.peak_deck_acceleration,
                 "min_wheel_load_rel_error": e.min_wheel_load,
+                "worst_figure": worst_json,
             })),
         });
         outln!(
@@ -802,91 +938,104 @@ pub fn run(a: Args) -> Result<(), String> {
                 wall
             );
         }
-        outln!(
-            o,
-            "{:<40} {:>12}",
-            "peak midspan deflection [mm]",
-            format!("{:.4}", z_down * 1e3)
-        );
-        outln!(
-            o,
-            "{:<40} {:>12}",
-            "peak deck acceleration [m/s²]",
-            format!("{deck_acc:.4}")
-        );
-        // The deck acceleration sums every mode modelled; design checks (EN 1991-2 6.4.6.5)
-        // consider modes up to max(30 Hz, 1.5 f₁, f₃) only.
-        outln!(
-            o,
-            "{:<40} {:>12}",
-            format!("  (all {} modes, up to f_N [Hz])", setup.bridge.n_modes),
-            format!("{f_n:.1}")
-        );
-        for (n, p, r) in &carbody {
-            outln!(
-                o,
-                "{:<40} {:>12}",
-                format!("{n} peak / rms [m/s²]"),
-                format!("{p:.4} / {r:.4}")
-            );
+        let mut head = format!("{:<52} {:>10}", "", if me { "ME" } else { "co-sim" });
+        if est_rows.is_some() {
+            head += &format!(" {:>10}", "est. error");
+        }
+        if ref_rows.is_some() {
+            head += &format!(" {:>10} {:>10}", "reference", "error");
+        }
+        if est_rows.is_some() || ref_rows.is_some() {
+            outln!(o, "{head}");
+        }
+        for (i, r) in rows.iter().enumerate() {
+            let mut line = format!("{:<52} {:>10}", r.label(&en), r.show(r.value));
+            if let Some(e) = est(i) {
+                line += &format!(" {:>10}", format!("{:.3} %", 100.0 * e));
+            }
+            if let Some(rr) = &ref_rows {
+                line += &format!(
+                    " {:>10} {:>10}",
+                    r.show(rr[i].value),
+                    format!("{:+.3} %", 100.0 * signed_rel(r.value, rr[i].value))
+                );
+            }
+            outln!(o, "{line}");
         }
         outln!(
             o,
-            "{:<40} {:>12}",
-            "min wheel load [kN]",
-            format!("{:.2}", min_load / 1e3)
-        );
-        outln!(
-            o,
-            "{:<40} {:>12}",
+            "{:<52} {:>10}",
             "contact lost",
             if lost { "yes" } else { "no" }
         );
-        outln!(o, "{:<40} {:>12}", "bridge f_1 [Hz]", format!("{f1:.3}"));
+        let worst_est = (0..rows.len())
+            .filter_map(|i| est(i).map(|e| (rows[i].key, e)))
+            .max_by(|x, y| x.1.total_cmp(&y.1));
+        for (what, worst) in [
+            (
+                "estimated error (step doubling, |F(h) − F(2h)|/3)",
+                worst_est,
+            ),
+            (
+                "error against the monolithic reference",
+                worst_figure(&rows, ref_rows.as_deref()),
+            ),
+        ] {
+            if let Some((k, e)) = worst {
+                outln!(
+                    o,
+                    "largest {what}: {:.3} % ({k}){}",
+                    100.0 * e,
+                    if e > 0.01 {
+                        " — above 1 %: reduce --step"
+                    } else {
+                        ""
+                    }
+                );
+            }
+        }
+        outln!(o, "{:<52} {:>10}", "bridge f_1 [Hz]", format!("{f1:.3}"));
         outln!(
             o,
-            "{:<40} {:>12}",
+            "{:<52} {:>10}",
             "loading frequency V/(2L) [Hz]",
             format!("{f_load:.3}")
         );
         outln!(
             o,
-            "{:<40} {:>12}",
+            "{:<52} {:>10}",
             "bogie passage frequency V/(2a_c) [Hz]",
             format!("{f_axle_groups:.3}")
         );
         outln!(
             o,
-            "{:<40} {:>12}",
+            "{:<52} {:>10}",
             "speed parameter α = V/v_cr",
             format!("{alpha:.4}")
+        );
+        en.print(
+            &mut o,
+            &fig,
+            if me {
+                "Model-Exchange"
+            } else {
+                "co-simulation"
+            },
         );
         if let Some(e) = &errors {
             outln!(
                 o,
-                "against the monolithic reference (max error / monolithic peak):"
+                "time series against the monolithic reference (max error / monolithic peak):"
             );
             for (name, v) in [
                 ("  z_midspan", e.z_midspan),
                 ("  acc_centre", e.acc_centre),
-                ("  acc_midspan", e.acc_midspan),
+                ("  acc_midspan (all modes)", e.acc_midspan),
+                ("  acc_midspan_en (EN 1991-2 modes)", e.acc_midspan_en),
                 ("  wheel_load (worst of 4)", e.wheel_load),
             ] {
-                outln!(o, "{:<40} {:>12}", name, format!("{v:.3e}"));
+                outln!(o, "{:<52} {:>10}", name, format!("{v:.3e}"));
             }
-            outln!(o, "relative error of the summary values:");
-            outln!(
-                o,
-                "{:<40} {:>12}",
-                "  peak deck acceleration",
-                format!("{:.3e}", e.peak_deck_acceleration)
-            );
-            outln!(
-                o,
-                "{:<40} {:>12}",
-                "  min wheel load",
-                format!("{:.3e}", e.min_wheel_load)
-            );
         }
         if !res.warnings.is_empty() {
             let first = &res.warnings[0];
@@ -904,5 +1053,857 @@ pub fn run(a: Args) -> Result<(), String> {
             );
         }
     }
+    emit(&o)
+}
+
+/// The figures the passage summary prints, from the co-simulation's record or the reference.
+#[derive(Debug, Clone)]
+struct Figures {
+    /// Peak midspan deflection, m (downward, ≥ 0).
+    z_down: f64,
+    /// Largest end rotation |θ| at either support, rad.
+    theta: f64,
+    /// Peak |acc_midspan| (all modes), m/s².
+    deck_acc: f64,
+    /// Peak |acc_midspan_en| (EN 1991-2 modes), m/s².
+    deck_acc_en: f64,
+    /// (peak |a|, rms a) at the carbody centre, above bogie 1, above bogie 2, m/s².
+    carbody: [(f64, f64); 3],
+    /// Smallest and largest wheel load of the four wheelsets, N.
+    min_load: f64,
+    max_load: f64,
+    contact_lost: bool,
+}
+
+/// The figures of a co-simulation record over its samples up to `t_end` (s).
+fn figures_of_cosim<'a>(r: &'a CosimResult, t_end: f64) -> Result<Figures, String> {
+    let n = r
+        .time
+        .iter()
+        .take_while(|&&t| t <= t_end * (1.0 + 1e-12) + 1e-12)
+        .count();
+    let col = |r: &'a CosimResult, name: &str| col(r, name).map(|c| &c[..n]);
+    let mut carbody = [(0.0, 0.0); 3];
+    for (c, name) in carbody
+        .iter_mut()
+        .zip(["acc_centre", "acc_bogie1", "acc_bogie2"])
+    {
+        let y = col(r, &format!("vehicle.{name}"))?;
+        *c = (peak_abs(y), rms(y));
+    }
+    let (mut min_load, mut max_load, mut lost) = (f64::INFINITY, f64::NEG_INFINITY, false);
+    for j in 1..=4 {
+        let w = col(r, &format!("vehicle.wheel_load[{j}]"))?;
+        min_load = min_load.min(min_of(w.iter().copied()));
+        max_load = max_load.max(w.iter().copied().fold(f64::NEG_INFINITY, f64::max));
+        lost |= col(r, &format!("vehicle.contact_lost[{j}]"))?
+            .iter()
+            .any(|&b| b != 0.0);
+    }
+    Ok(Figures {
+        z_down: -min_of(col(r, "bridge.z_midspan")?.iter().copied()),
+        theta: peak_abs(col(r, "bridge.theta_left")?).max(peak_abs(col(r, "bridge.theta_right")?)),
+        deck_acc: peak_abs(col(r, "bridge.acc_midspan")?),
+        deck_acc_en: peak_abs(col(r, "bridge.acc_midspan_en")?),
+        carbody,
+        min_load,
+        max_load,
+        contact_lost: lost,
+    })
+}
+
+/// The same figures of the monolithic reference over its first `n` samples (the co-simulation's
+/// record length).
+fn figures_of_reference(p: &Passage, n: usize) -> Figures {
+    let n = n.min(p.time.len());
+    let loads = p.wheel_load[..n].iter().flat_map(|l| l.iter().copied());
+    let carbody =
+        [&p.acc_centre, &p.acc_bogie1, &p.acc_bogie2].map(|y| (peak_abs(&y[..n]), rms(&y[..n])));
+    Figures {
+        z_down: -min_of(p.z_midspan[..n].iter().copied()),
+        theta: p.theta[..n]
+            .iter()
+            .fold(0.0f64, |m, t| m.max(t[0].abs()).max(t[1].abs())),
+        deck_acc: peak_abs(&p.acc_midspan[..n]),
+        deck_acc_en: peak_abs(&p.acc_midspan_en[..n]),
+        carbody,
+        min_load: min_of(loads.clone()),
+        max_load: loads.fold(f64::NEG_INFINITY, f64::max),
+        contact_lost: p.wheel_load[..n].iter().flatten().any(|&f| f < 0.0),
+    }
+}
+
+/// One printed figure: its JSON key, label, value in SI units, display scale and decimals.
+struct Row {
+    key: &'static str,
+    label: &'static str,
+    unit: &'static str,
+    value: f64,
+    scale: f64,
+    decimals: usize,
+}
+
+impl Row {
+    fn show(&self, v: f64) -> String {
+        format!("{:.*}", self.decimals, v * self.scale)
+    }
+
+    /// The label, with the EN 1991-2 mode range filled in for the deck accelerations.
+    fn label(&self, en: &EnChecks) -> String {
+        match self.key {
+            "peak_deck_acceleration_en" => format!(
+                "peak deck acc. EN 1991-2, modes 1–{} ≤ {:.0} Hz [m/s²]",
+                en.n_en, en.f_max
+            ),
+            "peak_deck_acceleration" => format!(
+                "peak deck acc. all {} modes ≤ {:.0} Hz [m/s²]",
+                en.n_modes, en.f_n
+            ),
+            _ => self.label.to_string(),
+        }
+    }
+}
+
+fn summary_rows(f: &Figures) -> Vec<Row> {
+    let row = |key, label, unit, value, scale, decimals| Row {
+        key,
+        label,
+        unit,
+        value,
+        scale,
+        decimals,
+    };
+    let mut v = vec![
+        row(
+            "peak_midspan_deflection",
+            "peak midspan deflection [mm]",
+            "m",
+            f.z_down,
+            1e3,
+            4,
+        ),
+        row(
+            "max_end_rotation",
+            "max end rotation |θ| [mrad]",
+            "rad",
+            f.theta,
+            1e3,
+            4,
+        ),
+        row(
+            "peak_deck_acceleration_en",
+            "",
+            "m/s2",
+            f.deck_acc_en,
+            1.0,
+            4,
+        ),
+        row("peak_deck_acceleration", "", "m/s2", f.deck_acc, 1.0, 4),
+    ];
+    for (i, (key_p, key_r, lp, lr)) in [
+        (
+            "acc_centre_peak",
+            "acc_centre_rms",
+            "acc_centre peak [m/s²]",
+            "acc_centre rms [m/s²]",
+        ),
+        (
+            "acc_bogie1_peak",
+            "acc_bogie1_rms",
+            "acc_bogie1 peak [m/s²]",
+            "acc_bogie1 rms [m/s²]",
+        ),
+        (
+            "acc_bogie2_peak",
+            "acc_bogie2_rms",
+            "acc_bogie2 peak [m/s²]",
+            "acc_bogie2 rms [m/s²]",
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        v.push(row(key_p, lp, "m/s2", f.carbody[i].0, 1.0, 4));
+        v.push(row(key_r, lr, "m/s2", f.carbody[i].1, 1.0, 4));
+    }
+    v.push(row(
+        "min_wheel_load",
+        "min wheel load [kN]",
+        "N",
+        f.min_load,
+        1e-3,
+        2,
+    ));
+    v.push(row(
+        "max_wheel_load",
+        "max wheel load [kN]",
+        "N",
+        f.max_load,
+        1e-3,
+        2,
+    ));
+    v
+}
+
+/// (a − b)/|b| (a − b if b = 0).
+fn signed_rel(a: f64, b: f64) -> f64 {
+    if b != 0.0 {
+        (a - b) / b.abs()
+    } else {
+        a - b
+    }
+}
+
+/// The figure with the largest relative error against the reference, and that error.
+fn worst_figure(rows: &[Row], reference: Option<&[Row]>) -> Option<(&'static str, f64)> {
+    let rr = reference?;
+    rows.iter()
+        .zip(rr)
+        .map(|(a, b)| (a.key, rel_diff(a.value, b.value)))
+        .max_by(|x, y| x.1.total_cmp(&y.1))
+}
+
+/// The EN 1990 A2 / EN 1991-2 figures of a passage.
+struct EnChecks {
+    /// N_EN modes counted, of n_modes; f_max = max(30 Hz, 1.5 f₁, f₃); f_N, Hz.
+    n_en: usize,
+    n_modes: usize,
+    f_max: f64,
+    f_n: f64,
+    /// δ_stat — static envelope of the midspan deflection under the static wheel loads, m.
+    delta_stat: f64,
+    /// b_v — peak carbody vertical acceleration (worst of the three points), m/s².
+    b_v: f64,
+    span: f64,
+}
+
+fn en_checks(s: &Setup, train: &Train, f: &Figures) -> Result<EnChecks, String> {
+    let bridge = Bridge::new(&s.bridge).map_err(|e| e.to_string())?;
+    let model = railvib::model::Model::build(&s.params, railvib::model::TrackModel::External)
+        .map_err(|e| e.to_string())?;
+    let q0 = model.static_wheel_loads(railvib::model::G);
+    let pos = s.params.wheelset_positions();
+    let loads: Vec<(f64, f64)> = (0..train.coaches)
+        .flat_map(|c| (0..4).map(move |j| (q0[j], c as f64 * train.coach_length + pos[0] - pos[j])))
+        .collect();
+    Ok(EnChecks {
+        n_en: bridge.en1991_modes(),
+        n_modes: bridge.n_modes(),
+        f_max: s.bridge.en1991_max_frequency_hz(),
+        f_n: bridge.frequencies_hz()[bridge.n_modes() - 1],
+        delta_stat: static_midspan_envelope(&loads, s.bridge.l, s.bridge.ei),
+        b_v: f.carbody.iter().fold(0.0f64, |m, c| m.max(c.0)),
+        span: s.bridge.l,
+    })
+}
+
+impl EnChecks {
+    fn print(&self, o: &mut String, f: &Figures, source: &str) {
+        let ok = |v: f64, lim: f64| if v <= lim { "ok" } else { "EXCEEDED" };
+        outln!(o, "EN 1990 A2 / EN 1991-2 ({source} figures):");
+        outln!(
+            o,
+            "  deck acceleration (EN-filtered) {:.3} m/s² vs {DECK_ACC_LIMIT_BALLASTED} \
+             (ballasted): {}; vs {DECK_ACC_LIMIT_DIRECT_FASTENED} (direct fastening): {}",
+            f.deck_acc_en,
+            ok(f.deck_acc_en, DECK_ACC_LIMIT_BALLASTED),
+            ok(f.deck_acc_en, DECK_ACC_LIMIT_DIRECT_FASTENED)
+        );
+        outln!(
+            o,
+            "  dynamic amplification δ_dyn/δ_stat {:.4} (δ_stat = {:.4} mm, static envelope of \
+             the static wheel loads)",
+            f.z_down / self.delta_stat,
+            self.delta_stat * 1e3
+        );
+        outln!(
+            o,
+            "  deflection δ_dyn = L/{:.0}; end rotation {:.3e} rad",
+            self.span / f.z_down,
+            f.theta
+        );
+        outln!(
+            o,
+            "  passenger comfort: peak carbody acceleration {:.3} m/s²: {}",
+            self.b_v,
+            Comfort::of(self.b_v)
+        );
+    }
+}
+
+/// The sweep halves a speed's step until the step-doubling estimate of every figure is below
+/// this (relative; the estimate has been 0.6–0.7 of the true error at 200 km/h, so that the
+/// figures stay within 1 %).
+const SWEEP_TARGET: f64 = 5e-3;
+
+/// Parses FROM:TO:STEP (km/h) into the list of speeds FROM, FROM + STEP, … ≤ TO.
+fn parse_sweep(spec: &str) -> Result<Vec<f64>, String> {
+    let parts: Vec<&str> = spec.split(':').collect();
+    let bad = |why: &str| {
+        format!("--sweep {spec}: {why} (expected FROM:TO:STEP in km/h, e.g. 100:350:5)")
+    };
+    if parts.len() != 3 {
+        return Err(bad("three numbers separated by ':'"));
+    }
+    let v: Vec<f64> = parts
+        .iter()
+        .map(|p| {
+            p.trim()
+                .parse::<f64>()
+                .map_err(|_| bad(&format!("'{p}' is not a number")))
+        })
+        .collect::<Result<_, _>>()?;
+    let (from, to, step) = (v[0], v[1], v[2]);
+    if !(from.is_finite() && to.is_finite() && step.is_finite())
+        || from <= 0.0
+        || to < from
+        || step <= 0.0
+    {
+        return Err(bad("need 0 < FROM <= TO and STEP > 0"));
+    }
+    let n = ((to - from) / step + 1e-9).floor() as usize + 1;
+    if n > 10_000 {
+        return Err(bad(&format!("{n} speeds: at most 10000")));
+    }
+    Ok((0..n).map(|i| from + i as f64 * step).collect())
+}
+
+/// One speed of a sweep: its figures, the step-doubling estimate of the worst figure, and
+/// (with --reference) the worst error against the monolithic reference.
+struct SweepRow {
+    speed_kmh: f64,
+    /// The communication step chosen, s.
+    step: f64,
+    fig: Figures,
+    estimate: (&'static str, f64),
+    reference: Option<(&'static str, f64)>,
+}
+
+fn sweep(
+    a: &Args,
+    spec: &str,
+    base: &Setup,
+    train: &Train,
+    vehicle: &Fmu,
+    bridge: &Fmu,
+) -> Result<(), String> {
+    use rayon::prelude::*;
+    let speeds = parse_sweep(spec)?;
+    let h = base.options.step_size;
+    let one = |kmh: f64| -> Result<SweepRow, String> {
+        let speed = kmh / 3.6;
+        if train.coaches > 1 {
+            let (fig, _) = run_train(base, train, speed)?;
+            return Ok(SweepRow {
+                speed_kmh: kmh,
+                step: h,
+                fig,
+                estimate: ("", 0.0),
+                reference: None,
+            });
+        }
+        let t_end = default_t_end(&base.params, &base.bridge, speed, base.x_start);
+        let at = |step: f64| {
+            let stop = (t_end / step - 1e-9).ceil().max(1.0) * step;
+            Setup {
+                params: base.params.clone(),
+                bridge: base.bridge.clone(),
+                speed,
+                x_start: base.x_start,
+                t_end: stop,
+                options: CosimOptions {
+                    stop_time: stop,
+                    step_size: step,
+                    ..base.options.clone()
+                },
+                bridge_first: base.bridge_first,
+            }
+        };
+        // Step doubling, halving h (at most 3 times) until the estimate of every figure is
+        // below SWEEP_TARGET; the coarse run of one try is the fine run of the last.
+        let mut step = h;
+        let mut coarse_fig = figures_of_cosim(&run_cosim(vehicle, bridge, &at(2.0 * h))?, t_end)?;
+        let (fine, res, fig, estimate) = loop {
+            let fine = at(step);
+            let res = run_cosim(vehicle, bridge, &fine)?;
+            let fig = figures_of_cosim(&res, t_end)?;
+            let estimate = summary_rows(&fig)
+                .iter()
+                .zip(summary_rows(&coarse_fig))
+                .map(|(r, c)| (r.key, rel_diff(r.value, c.value) / 3.0))
+                .max_by(|x, y| x.1.total_cmp(&y.1))
+                .unwrap_or(("", 0.0));
+            if estimate.1 <= SWEEP_TARGET || step < h / 7.0 {
+                break (fine, res, fig, estimate);
+            }
+            coarse_fig = fig;
+            step /= 2.0;
+        };
+        let rows = summary_rows(&fig);
+        let reference = if a.reference {
+            let p = run_reference(&fine, substeps(a.reference_substeps, step))?;
+            let rr = summary_rows(&figures_of_reference(&p, res.time.len()));
+            worst_figure(&rows, Some(&rr))
+        } else {
+            None
+        };
+        Ok(SweepRow {
+            speed_kmh: kmh,
+            step,
+            fig,
+            estimate,
+            reference,
+        })
+    };
+    let started = std::time::Instant::now();
+    let rows: Vec<SweepRow> = speeds
+        .par_iter()
+        .map(|&v| one(v))
+        .collect::<Result<_, _>>()?;
+    let wall = started.elapsed().as_secs_f64();
+    let en = en_checks(base, train, &rows[0].fig)?;
+    let f1 = base.bridge.omega(1) / (2.0 * std::f64::consts::PI);
+    let (lo, hi) = (speeds[0] / 3.6, speeds[speeds.len() - 1] / 3.6);
+    let in_range =
+        |v: &Vec<f64>| -> Vec<f64> { v.iter().copied().filter(|&x| x >= lo && x <= hi).collect() };
+    // One coach: its axle groups (the bogies) repeat every 2a_c; a train: every coach length.
+    let d = if train.coaches > 1 {
+        train.coach_length
+    } else {
+        2.0 * base.params.a_c
+    };
+    let resonance = in_range(&railvib::bridge::en1990::resonance_speeds(f1, d, 20));
+    let cancellation = in_range(&railvib::bridge::en1990::cancellation_speeds(
+        f1,
+        base.bridge.l,
+        20,
+    ));
+
+    let header = [
+        "speed_kmh",
+        "peak_midspan_deflection_m",
+        "dynamic_amplification",
+        "max_end_rotation_rad",
+        "peak_deck_acceleration_en",
+        "peak_deck_acceleration",
+        "peak_carbody_acceleration",
+        "acc_centre_rms",
+        "min_wheel_load_n",
+        "max_wheel_load_n",
+        "estimated_rel_error",
+        "reference_rel_error",
+        "step_s",
+    ];
+    let values = |r: &SweepRow| -> Vec<f64> {
+        vec![
+            r.speed_kmh,
+            r.fig.z_down,
+            r.fig.z_down / en.delta_stat,
+            r.fig.theta,
+            r.fig.deck_acc_en,
+            r.fig.deck_acc,
+            r.fig.carbody.iter().fold(0.0f64, |m, c| m.max(c.0)),
+            r.fig.carbody[0].1,
+            r.fig.min_load,
+            r.fig.max_load,
+            r.estimate.1,
+            r.reference.map_or(f64::NAN, |x| x.1),
+            r.step,
+        ]
+    };
+    if let Some(path) = &a.csv {
+        let text = fmi_harness::csv::format(&header, rows.iter().map(|r| values(r).into_iter()));
+        if let Some(dir) = path.parent() {
+            if !dir.as_os_str().is_empty() {
+                std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+            }
+        }
+        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if let Some(path) = &a.plot {
+        sweep_plot(&rows, &resonance, &cancellation, &en, train, path)?;
+    }
+    let kmh = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{:.1}", x * 3.6))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut o = String::new();
+    if a.json {
+        let list: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|r| {
+                let v = values(r);
+                serde_json::Value::Object(
+                    header
+                        .iter()
+                        .zip(v)
+                        .map(|(k, x)| {
+                            (
+                                k.to_string(),
+                                json!(if x.is_nan() { None } else { Some(x) }),
+                            )
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        let v = json!({
+            "step": h,
+            "wall_time_s": wall,
+            "bridge_f1_hz": f1,
+            "en1991_modes": en.n_en,
+            "static_midspan_deflection_m": en.delta_stat,
+            "resonance_speeds_kmh": resonance.iter().map(|x| x * 3.6).collect::<Vec<_>>(),
+            "cancellation_speeds_kmh": cancellation.iter().map(|x| x * 3.6).collect::<Vec<_>>(),
+            "rows": list,
+        });
+        outln!(
+            o,
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+        return emit(&o);
+    }
+    if train.coaches > 1 {
+        outln!(
+            o,
+            "Speed sweep {spec} km/h: {} passages, {} threads, {wall:.2} s",
+            rows.len(),
+            rayon::current_num_threads()
+        );
+    } else {
+        outln!(
+            o,
+            "Speed sweep {spec} km/h: {} passages, {}/{}, h = {} ms halved per speed until the \
+             step-doubling estimate of every figure is below {} %, {} threads, {wall:.2} s",
+            rows.len(),
+            base.options.scheme.name(),
+            base.options.extrapolation.name(),
+            h * 1e3,
+            100.0 * SWEEP_TARGET,
+            rayon::current_num_threads()
+        );
+    }
+    if train.coaches > 1 {
+        outln!(
+            o,
+            "{} coaches of d = {} m, monolithic model (RK4 at ≤ 20 µs, sampled every {} ms; no \
+             co-simulation, no error estimate)",
+            train.coaches,
+            train.coach_length,
+            h * 1e3
+        );
+    }
+    outln!(
+        o,
+        "resonance speeds f₁·d/i, d = {d} m [km/h]: {}",
+        kmh(&resonance)
+    );
+    outln!(
+        o,
+        "cancellation speeds 2f₁L/(2i+1) [km/h]: {}",
+        kmh(&cancellation)
+    );
+    outln!(
+        o,
+        "{:>7} {:>7} {:>9} {:>7} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>9}{}",
+        "km/h",
+        "h [ms]",
+        "δ [mm]",
+        "φ",
+        "θ [mrad]",
+        "a_EN",
+        "a_all",
+        "b_v",
+        "Qmin kN",
+        "Qmax kN",
+        "est.err",
+        if a.reference { "   ref.err" } else { "" }
+    );
+    for r in &rows {
+        let v = values(r);
+        outln!(
+            o,
+            "{:>7.1} {:>7.4} {:>9.4} {:>7.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>8.2} {:>8.2} {:>9}{}",
+            v[0],
+            r.step * 1e3,
+            v[1] * 1e3,
+            v[2],
+            v[3] * 1e3,
+            v[4],
+            v[5],
+            v[6],
+            v[8] / 1e3,
+            v[9] / 1e3,
+            if train.coaches > 1 {
+                "–".to_string()
+            } else {
+                format!("{:.3}%", 100.0 * v[10])
+            },
+            r.reference
+                .map(|x| format!(" {:>8.3}%", 100.0 * x.1))
+                .unwrap_or_default()
+        );
+    }
+    let worst = rows
+        .iter()
+        .max_by(|x, y| x.estimate.1.total_cmp(&y.estimate.1))
+        .map(|r| (r.speed_kmh, r.estimate));
+    if let Some((v, (k, e))) = worst.filter(|_| train.coaches == 1) {
+        outln!(
+            o,
+            "largest estimated error (step doubling): {:.3} % ({k} at {v} km/h){}",
+            100.0 * e,
+            if e > 0.01 {
+                " — above 1 %: reduce --step"
+            } else {
+                ""
+            }
+        );
+    }
+    if rows.iter().any(|r| r.fig.contact_lost) {
+        outln!(
+            o,
+            "contact lost (a wheel load below 0) at {} km/h: the linear contact carries tension \
+             there and the figures at those speeds are not physical",
+            rows.iter()
+                .filter(|r| r.fig.contact_lost)
+                .map(|r| format!("{}", r.speed_kmh))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let peak = rows
+        .iter()
+        .max_by(|x, y| x.fig.deck_acc_en.total_cmp(&y.fig.deck_acc_en))
+        .map(|r| (r.speed_kmh, r.fig.deck_acc_en));
+    if let Some((v, acc)) = peak {
+        outln!(
+            o,
+            "peak EN deck acceleration {acc:.3} m/s² at {v} km/h: {} the {DECK_ACC_LIMIT_BALLASTED} m/s² limit (ballasted), {} the {DECK_ACC_LIMIT_DIRECT_FASTENED} m/s² limit (direct fastening)",
+            if acc <= DECK_ACC_LIMIT_BALLASTED { "within" } else { "ABOVE" },
+            if acc <= DECK_ACC_LIMIT_DIRECT_FASTENED { "within" } else { "ABOVE" },
+        );
+    }
+    emit(&o)
+}
+
+fn sweep_plot(
+    rows: &[SweepRow],
+    resonance: &[f64],
+    cancellation: &[f64],
+    en: &EnChecks,
+    train: &Train,
+    path: &Path,
+) -> Result<(), String> {
+    let v: Vec<f64> = rows.iter().map(|r| r.speed_kmh).collect();
+    let res_label = if train.coaches > 1 {
+        "resonance f₁·d/i"
+    } else {
+        "resonance f₁·2a_c/i"
+    };
+    let axis = "speed V [km/h]";
+    // Vertical dashed markers at the resonance (colour 1) and cancellation (colour 4) speeds.
+    let marks = |mut p: Panel, top: f64| {
+        for (i, x) in resonance.iter().enumerate() {
+            let name = if i == 0 { res_label } else { "" };
+            p = p.with(
+                Series::new(name, vec![x * 3.6; 2], vec![0.0, top])
+                    .color(1)
+                    .dashed(),
+            );
+        }
+        for (i, x) in cancellation.iter().enumerate() {
+            let name = if i == 0 {
+                "cancellation 2f₁L/(2i+1)"
+            } else {
+                ""
+            };
+            p = p.with(
+                Series::new(name, vec![x * 3.6; 2], vec![0.0, top])
+                    .color(4)
+                    .dashed(),
+            );
+        }
+        p
+    };
+    let top = |y: &[f64]| 1.1 * y.iter().fold(0.0f64, |m, x| m.max(*x));
+    let a_en: Vec<f64> = rows.iter().map(|r| r.fig.deck_acc_en).collect();
+    let a_all: Vec<f64> = rows.iter().map(|r| r.fig.deck_acc).collect();
+    let acc = marks(
+        Panel::new(
+            format!(
+                "Peak deck acceleration at midspan (EN 1991-2: modes 1–{})",
+                en.n_en
+            ),
+            Axis::linear(axis),
+            Axis::linear("acceleration [m/s²]"),
+        )
+        .legend(LegendPos::UpperLeft)
+        .with(Series::new("EN 1991-2 modes", v.clone(), a_en.clone()).color(0))
+        .with(Series::new("all modes", v.clone(), a_all.clone()).color(2)),
+        top(&a_all),
+    );
+    let z: Vec<f64> = rows.iter().map(|r| r.fig.z_down * 1e3).collect();
+    let defl = marks(
+        Panel::new(
+            "Peak midspan deflection",
+            Axis::linear(axis),
+            Axis::linear("deflection [mm]"),
+        )
+        .legend(LegendPos::UpperLeft)
+        .with(Series::new("dynamic", v.clone(), z.clone()).color(0))
+        .with(
+            Series::new(
+                "static envelope",
+                vec![v[0], v[v.len() - 1]],
+                vec![en.delta_stat * 1e3; 2],
+            )
+            .color(3)
+            .dashed(),
+        ),
+        top(&z),
+    );
+    let b: Vec<f64> = rows
+        .iter()
+        .map(|r| r.fig.carbody.iter().fold(0.0f64, |m, c| m.max(c.0)))
+        .collect();
+    let car = marks(
+        Panel::new(
+            "Peak carbody vertical acceleration (worst of centre, bogie 1, bogie 2, every coach)",
+            Axis::linear(axis),
+            Axis::linear("acceleration [m/s²]"),
+        )
+        .legend(LegendPos::UpperLeft)
+        .with(Series::new("b_v", v.clone(), b.clone()).color(0)),
+        top(&b),
+    );
+    let title = if train.coaches > 1 {
+        format!(
+            "Speed sweep, {} coaches of {} m (monolithic model)",
+            train.coaches, train.coach_length
+        )
+    } else {
+        "Speed sweep, one coach (co-simulation)".to_string()
+    };
+    Figure::new(title, 1)
+        .with(acc)
+        .with(defl)
+        .with(car)
+        .write_svg(path)
+}
+
+/// The monolithic passage of `train` at `speed` (m/s), sampled every `--step`, and its figures.
+fn run_train(base: &Setup, train: &Train, speed: f64) -> Result<(Figures, TrainPassage), String> {
+    let h = base.options.step_size;
+    let t_end = default_t_end(&base.params, &base.bridge, speed, base.x_start)
+        + (train.coaches - 1) as f64 * train.coach_length / speed;
+    let spec = PassageSpec {
+        speed,
+        x_start: base.x_start,
+        t_end: (t_end / h - 1e-9).ceil() * h,
+        dt_out: h,
+        substeps: substeps(None, h),
+    };
+    let t =
+        monolithic_train(&base.params, train, &base.bridge, &spec).map_err(|e| e.to_string())?;
+    Ok((figures_of_train(&t), t))
+}
+
+/// The summary's figures of a train passage: carbody and wheel-load figures are the worst of
+/// every coach.
+fn figures_of_train(t: &TrainPassage) -> Figures {
+    let nc = t.carbody.first().map_or(0, |c| c.len());
+    let mut carbody = [(0.0f64, 0.0f64); 3];
+    for (point, c) in carbody.iter_mut().enumerate() {
+        for coach in 0..nc {
+            let y: Vec<f64> = t.carbody.iter().map(|a| a[coach][point]).collect();
+            *c = (c.0.max(peak_abs(&y)), c.1.max(rms(&y)));
+        }
+    }
+    let loads = t.wheel_load.iter().flatten().copied();
+    Figures {
+        z_down: -min_of(t.z_midspan.iter().copied()),
+        theta: t
+            .theta
+            .iter()
+            .fold(0.0f64, |m, x| m.max(x[0].abs()).max(x[1].abs())),
+        deck_acc: peak_abs(&t.acc_midspan),
+        deck_acc_en: peak_abs(&t.acc_midspan_en),
+        carbody,
+        min_load: min_of(loads.clone()),
+        max_load: loads.clone().fold(f64::NEG_INFINITY, f64::max),
+        contact_lost: loads.clone().any(|f| f < 0.0),
+    }
+}
+
+/// `railvib cosim --coaches N` (N > 1): the train's passage by the monolithic model.
+fn train_summary(a: &Args, s: &Setup, train: &Train) -> Result<(), String> {
+    let started = std::time::Instant::now();
+    let (fig, t) = run_train(s, train, s.speed)?;
+    let wall = started.elapsed().as_secs_f64();
+    let en = en_checks(s, train, &fig)?;
+    let f1 = s.bridge.omega(1) / (2.0 * std::f64::consts::PI);
+    let rows = summary_rows(&fig);
+    let resonance = railvib::bridge::en1990::resonance_speeds(f1, train.coach_length, 4);
+    let mut o = String::new();
+    if a.json {
+        let figures: serde_json::Map<String, serde_json::Value> = rows
+            .iter()
+            .map(|r| (r.key.to_string(), json!({"value": r.value, "unit": r.unit})))
+            .collect();
+        let v = json!({
+            "model": "monolithic",
+            "coaches": train.coaches,
+            "coach_length_m": train.coach_length,
+            "speed_kmh": a.speed_kmh,
+            "step": s.options.step_size,
+            "t_end": t.time.last().copied().unwrap_or(0.0),
+            "wall_time_s": wall,
+            "figures": figures,
+            "bridge_f1_hz": f1,
+            "resonance_speeds_kmh": resonance.iter().map(|v| v * 3.6).collect::<Vec<_>>(),
+            "static_midspan_deflection_m": en.delta_stat,
+            "dynamic_amplification": fig.z_down / en.delta_stat,
+            "en1991_modes": en.n_en,
+        });
+        outln!(
+            o,
+            "{}",
+            serde_json::to_string_pretty(&v).map_err(|e| e.to_string())?
+        );
+        return emit(&o);
+    }
+    outln!(
+        o,
+        "Train of {} coaches (d = {} m) over the span, {} km/h: monolithic model (RK4 at ≤ 20 µs, \
+         sampled every {} ms; no co-simulation of trains yet), {:.2} s",
+        train.coaches,
+        train.coach_length,
+        a.speed_kmh,
+        s.options.step_size * 1e3,
+        wall
+    );
+    for r in &rows {
+        outln!(o, "{:<52} {:>10}", r.label(&en), r.show(r.value));
+    }
+    outln!(
+        o,
+        "{:<52} {:>10}",
+        "contact lost",
+        if fig.contact_lost { "yes" } else { "no" }
+    );
+    outln!(
+        o,
+        "resonance speeds f₁·d/i [km/h]: {}",
+        resonance
+            .iter()
+            .map(|v| format!("{:.1}", v * 3.6))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    en.print(&mut o, &fig, "monolithic");
     emit(&o)
 }
