@@ -70,6 +70,9 @@ if grep -E '^(clap|fmi-harness|plotters|indicatif|rayon) ' <<<"$fmu_deps"; then
   exit 1
 fi
 
+step "the relative links and #anchors of README.md and docs/*.md resolve"
+python3 scripts/check-doc-links.py
+
 step "cargo doc (warnings denied)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
 
