@@ -263,14 +263,7 @@ fn non_finite_inputs_and_bad_steps_are_refused() {
 /// kept: restoring a saved state is not even needed to read it.
 #[test]
 fn overflowing_steps_are_refused_not_turned_into_nan() {
-    let outputs: Vec<u32> = (0..N_OUT as u32)
-        .map(|i| match i {
-            0..=2 => VR_ACC + i,
-            3..=6 => VR_CONTACT + i - 3,
-            7..=30 => VR_DISP + i - 7,
-            _ => VR_VEL + i - 31,
-        })
-        .collect();
+    let outputs = fast_outputs();
     for track in 1..=5 {
         for (h, u) in [
             // h = 1e37…1e49 made nalgebra's matrix exponential loop without end (a fuzzing
@@ -949,14 +942,7 @@ fn step_get_set_real_do_not_allocate() {
     let f = Fmu::new("alloc");
     f.set_int(TRACK_MODEL, 4);
     f.init();
-    let vrs: Vec<u32> = (0..N_OUT as u32)
-        .map(|i| match i {
-            0..=2 => VR_ACC + i,
-            3..=6 => VR_CONTACT + i - 3,
-            7..=30 => VR_DISP + i - 7,
-            _ => VR_VEL + i - 31,
-        })
-        .collect();
+    let vrs = fast_outputs();
     let mut y = vec![0.0; vrs.len()];
     // Small enough that no wheel lifts off (the onset message's test-only log record would
     // allocate; the message itself goes through the preallocated buffer).
@@ -1197,6 +1183,20 @@ impl Fmu {
         let s = unsafe { fmi2GetBoolean(self.0, vr.as_ptr(), vr.len(), v.as_mut_ptr()) };
         (s, v)
     }
+}
+
+/// The 55 outputs of `fmi2GetReal`'s fast path, in the order of the instance's output buffer:
+/// accelerations, contact forces, displacements, velocities (wheel_load and x_wheelset are
+/// computed when read).
+fn fast_outputs() -> Vec<u32> {
+    (0..N_OUT as u32)
+        .map(|i| match i {
+            0..=2 => VR_ACC + i,
+            3..=6 => VR_CONTACT + i - 3,
+            7..=30 => VR_DISP + i - 7,
+            _ => VR_VEL + i - 31,
+        })
+        .collect()
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -1570,15 +1570,7 @@ fn serialized_states_carry_the_pending_second_input_derivatives() {
 /// state — every output has the same bits as when read alone.
 #[test]
 fn repeated_output_requests_read_what_single_reads_read() {
-    // The 55 outputs of the fast path (wheel_load and x_wheelset are computed when read).
-    let all: Vec<u32> = (0..N_OUT as u32)
-        .map(|i| match i {
-            0..=2 => VR_ACC + i,
-            3..=6 => VR_CONTACT + i - 3,
-            7..=30 => VR_DISP + i - 7,
-            _ => VR_VEL + i - 31,
-        })
-        .collect();
+    let all = fast_outputs();
     let every_output = all_real_outputs();
     assert!(all.iter().all(|vr| every_output.contains(vr)));
     let mut reversed = all.clone();
