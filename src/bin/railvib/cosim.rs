@@ -183,7 +183,20 @@ fn locate(given: &Option<PathBuf>, name: &str) -> Result<PathBuf, String> {
         tried.push(dir.join("..").join("fmu").join(name));
     }
     tried.push(Path::new("target").join("fmu").join(name));
-    tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
+    let found = tried.iter().find(|p| p.is_file()).map(|p| {
+        // Shown relative to the working directory where it lies below it
+        // (`target/fmu/RailVehicle.fmu`, not `…/target/release/../fmu/RailVehicle.fmu`).
+        let p = p.canonicalize().unwrap_or_else(|_| p.clone());
+        std::env::current_dir()
+            .ok()
+            .and_then(|cwd| {
+                p.strip_prefix(cwd.canonicalize().ok()?)
+                    .ok()
+                    .map(Path::to_path_buf)
+            })
+            .unwrap_or(p)
+    });
+    found.ok_or_else(|| {
         format!(
             "{name} not found (tried {}): build it with `cargo run --release -p fmu-build` or \
              pass its path",
