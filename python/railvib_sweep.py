@@ -21,6 +21,20 @@ carbody point (centre, bogie1, bogie2): RMS, peak |a|, Sperling Wz = 4.42·a_B,r
 `railvib simulate --summary`. Only that row of numbers
 travels back. A run that fails becomes a row with its `error`; the sweep goes on.
 
+A row with `kind = passage` is a vehicle–bridge passage instead: the worker runs
+`railvib cosim --json` (the project's co-simulation master coupling RailVehicle.fmu with
+RailBridge.fmu; a train of `coaches` coaches by the monolithic model) and keeps its figures:
+
+    speed_kmh, coaches (default 1), coach_length (m, default 26.4), step (s, default the
+    command's 0.1 ms), bridge.NAME (a `--bridge-param NAME=VALUE`, e.g. bridge.L = 25),
+    railvib (the program, default target/release/railvib; every worker must see it)
+
+giving per row the value of every figure of the passage summary (peak_midspan_deflection,
+peak_deck_acceleration_en, peak_deck_acceleration, max_end_rotation, the carbody peaks and
+RMS, min/max wheel load; SI units) and the largest step-doubling error estimate of the
+co-simulation (`est_rel_error_max`; empty for trains). A bridge check over speeds in steps of
+10 km/h is a table of such rows (python/examples/bridge_sweep.csv).
+
 Without --scheduler a LocalCluster of --workers processes (one thread each) is started; with it,
 the sweep runs on that cluster (`dask scheduler` + `dask worker tcp://HOST:8786` on each
 machine; every worker needs fmpy, numpy and this file's directory on its PYTHONPATH, and the
@@ -43,6 +57,13 @@ DEFAULT_FMU = str(ROOT / "target" / "fmu" / "RailVehicle.fmu")
 POINTS = ("centre", "bogie1", "bogie2")
 METRICS = ("rms", "peak", "wz", "nmv_z")
 RESULT_COLUMNS = [f"{m}_{p}" for p in POINTS for m in METRICS] + ["error", "seconds"]
+DEFAULT_RAILVIB = str(ROOT / "target" / "release" / ("railvib.exe" if os.name == "nt" else "railvib"))
+#: The figures of `railvib cosim --json` a passage row keeps (its "figures" object).
+PASSAGE_FIGURES = ("peak_midspan_deflection", "peak_deck_acceleration_en", "peak_deck_acceleration",
+                   "max_end_rotation", "acc_centre_peak", "acc_centre_rms", "acc_bogie1_peak",
+                   "acc_bogie1_rms", "acc_bogie2_peak", "acc_bogie2_rms", "min_wheel_load",
+                   "max_wheel_load")
+PASSAGE_COLUMNS = list(PASSAGE_FIGURES) + ["est_rel_error_max", "error", "seconds"]
 
 
 # --- weightings (the formulas of src/ride/weighting.rs) ---------------------------------------
@@ -141,8 +162,55 @@ def _unzipped(fmu):
     return _EXTRACTED[key]
 
 
+def passage_command(row):
+    """The `railvib cosim` command line of a passage row."""
+    # --option=value: a negative number is then a value (the command refuses it by name).
+    cmd = [str(row.get("railvib") or DEFAULT_RAILVIB), "cosim", "--json",
+           f"--speed-kmh={float(row['speed_kmh'])!r}"]
+    if row.get("coaches") not in (None, ""):
+        cmd.append(f"--coaches={int(_num(row['coaches']))}")
+    if row.get("coach_length") not in (None, ""):
+        cmd.append(f"--coach-length={float(row['coach_length'])!r}")
+    if row.get("step") not in (None, ""):
+        cmd.append(f"--step={float(row['step'])!r}")
+    for k, v in row.items():
+        if k.startswith("bridge.") and v not in (None, ""):
+            cmd += ["--bridge-param", f"{k[len('bridge.'):]}={_num(v)}"]
+    return cmd
+
+
+def run_passage(row):
+    """Runs one passage row with `railvib cosim` and returns the row with its figures."""
+    import json
+    import subprocess
+    out = dict(row)
+    for c in PASSAGE_COLUMNS:
+        out[c] = ""
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(passage_command(row), capture_output=True, text=True)
+        if proc.returncode != 0:
+            lines = proc.stderr.strip().splitlines() or ["railvib cosim failed"]
+            raise RuntimeError(next((ln for ln in lines if "error" in ln), lines[-1]))
+        figures = json.loads(proc.stdout)["figures"]
+        est = []
+        for name in PASSAGE_FIGURES:
+            fig = figures[name]
+            out[name] = float(fig["value"])
+            if fig.get("estimated_rel_error") is not None:
+                est.append(abs(float(fig["estimated_rel_error"])))
+        out["est_rel_error_max"] = max(est) if est else ""
+    except Exception as e:  # a failed run is a row, not a lost sweep
+        out["error"] = f"{type(e).__name__}: {e}".replace("\n", " ")
+    out["seconds"] = time.perf_counter() - t0
+    return out
+
+
 def run_one(row):
-    """Runs one scenario row with fmpy and returns the row with its results (or its error)."""
+    """Runs one scenario row (a ride with fmpy, or a passage with `railvib cosim`) and returns
+    the row with its results (or its error)."""
+    if str(row.get("kind") or "ride") == "passage":
+        return run_passage(row)
     from fmpy import simulate_fmu
     out = dict(row)
     for c in RESULT_COLUMNS:
@@ -230,17 +298,21 @@ def local_client(n_workers=2):
 
 
 def write_results(path, rows):
+    results = [c for c in RESULT_COLUMNS if c not in ("error", "seconds")]
+    if any(str(r.get("kind") or "ride") == "passage" for r in rows):
+        results += [c for c in PASSAGE_COLUMNS if c not in ("error", "seconds")]
+    results += ["error", "seconds"]
     cols = []
     for r in rows:
         for k in r:
-            if k not in cols and k not in RESULT_COLUMNS:
+            if k not in cols and k not in results:
                 cols.append(k)
-    cols += RESULT_COLUMNS
+    cols += results
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=cols)
         w.writeheader()
         for r in rows:
-            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items()})
+            w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in r.items() if k in cols})
 
 
 def main(argv=None):

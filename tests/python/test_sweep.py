@@ -130,3 +130,48 @@ def test_speed_sweep_rms_agrees_with_the_frequency_domain(dask_speed_sweep, tmp_
         s_mean = np.sqrt(sum(sg * sg for _, sg in d)) / len(d)
         print(f"{p}: mean deviation over the speeds {mean:+.4f}, 3σ {3 * s_mean:.3f}")
         assert abs(mean) < 3 * s_mean, (p, mean, s_mean)
+
+
+# --- vehicle–bridge passages (rows of kind "passage", run by `railvib cosim` on the worker) ----
+
+def passage_rows():
+    rows = [dict(id=f"p{v}", kind="passage", speed_kmh=v, railvib=str(RAILVIB))
+            for v in (118, 128, 138, 300)]
+    rows.append(dict(id="bad-speed", kind="passage", speed_kmh=-10, railvib=str(RAILVIB)))
+    return rows
+
+
+def test_passage_rows_on_dask(client):
+    """Passages over the default 25-m span on 2 workers: the same bits as serially and as
+    `railvib cosim --json` run directly, every figure converged (step-doubling estimate below
+    1 %), the midspan deflection smallest at the cancellation speed 2·f₁·L/5 of the span (an
+    independent closed form: a load crossing the span at that speed leaves no free vibration
+    of the first mode), and a bad row kept with its error."""
+    rows = passage_rows()
+    par = sweep.run_dask(rows, client)
+    ser = sweep.run_serial(rows)
+    for a, b in zip(par, ser):
+        for k in sweep.PASSAGE_COLUMNS:
+            if k != "seconds":
+                assert a[k] == b[k], (a["id"], k, a[k], b[k])
+    direct = json.loads(subprocess.run([str(RAILVIB), "cosim", "--json", "--speed-kmh", "300.0"],
+                                       check=True, capture_output=True, text=True).stdout)
+    p300 = par[3]
+    for name in sweep.PASSAGE_FIGURES:
+        assert p300[name] == direct["figures"][name]["value"], name
+    for r in par[:4]:
+        assert r["error"] == "" and 0 < r["est_rel_error_max"] < 0.01, r
+    # V = 2·f₁·L/(2i+1), i = 2: near 128 km/h for the default span
+    f1, span = direct["bridge_f1_hz"], 25.0
+    v_cancel = 2 * f1 * span / 5 * 3.6
+    assert abs(v_cancel - 128.0) < 1.0
+    z = {r["speed_kmh"]: r["peak_midspan_deflection"] for r in par[:3]}
+    assert z[128] < z[118] and z[128] < z[138], z
+    bad = par[4]
+    assert bad["peak_midspan_deflection"] == "" and "speed" in bad["error"], bad
+    out = ROOT / "target" / "passage_sweep_test.csv"
+    sweep.write_results(out, par)
+    with open(out) as f:
+        written = list(csv.DictReader(f))
+    assert [w["id"] for w in written] == [r["id"] for r in rows]
+    assert float(written[1]["peak_deck_acceleration_en"]) == par[1]["peak_deck_acceleration_en"]
