@@ -115,6 +115,10 @@ pub(crate) struct LogSink {
     buf: Vec<u8>,
     /// The FMI 3.0 text of `buf` (preallocated as well).
     buf3: Vec<u8>,
+    /// The FMI 3.0 function being served where it reads or writes through FMI 2.0's
+    /// Integer/String calls (`fmi3SetInt64` sets an enumeration with `fmi2SetInteger` or
+    /// `fmi2SetString`): the names of those calls in its messages become this one.
+    pub(crate) fmi3_caller: Option<&'static str>,
     #[cfg(test)]
     pub(crate) records: Vec<LogRecord>,
 }
@@ -147,6 +151,7 @@ impl LogSink {
             },
             buf: Vec::with_capacity(LOG_CAPACITY),
             buf3: Vec::new(),
+            fmi3_caller: None,
             #[cfg(test)]
             records: Vec::new(),
         }
@@ -198,7 +203,7 @@ impl LogSink {
             }
         }
         if let Callback::Fmi3 { .. } = self.callback {
-            fmi3_names(&self.buf, &mut self.buf3);
+            fmi3_names(&self.buf, &mut self.buf3, self.fmi3_caller);
             std::mem::swap(&mut self.buf, &mut self.buf3);
         }
         self.buf.push(0);
@@ -270,16 +275,35 @@ const FMI3_RENAMED: &[(&str, &str)] = &[
     ("fmi2Instantiate", "fmi3Instantiate"),
 ];
 
+/// The FMI 2.0 calls an FMI 3.0 function may serve its enumerations with
+/// ([`LogSink::fmi3_caller`]).
+const FMI3_THROUGH: &[&str] = &[
+    "fmi2GetInteger",
+    "fmi2SetInteger",
+    "fmi2GetString",
+    "fmi2SetString",
+];
+
 /// A message of the shared model code, as an FMI 3.0 instance's importer reads it: the FMI 2.0
 /// function names (and status names) are replaced by FMI 3.0's, into `out` (cleared first;
-/// no allocation when `out` has twice the message's capacity).
-pub(crate) fn fmi3_names(msg: &[u8], out: &mut Vec<u8>) {
+/// no allocation when `out` has twice the message's capacity); those of [`FMI3_THROUGH`] by
+/// `caller` when one is given.
+pub(crate) fn fmi3_names(msg: &[u8], out: &mut Vec<u8>, caller: Option<&str>) {
     out.clear();
     let mut i = 0;
     while i < msg.len() {
         if msg[i..].starts_with(b"fmi2") {
             let rest = &msg[i..];
-            if let Some((from, to)) = FMI3_RENAMED
+            let through = caller.and_then(|c| {
+                FMI3_THROUGH
+                    .iter()
+                    .find(|from| rest.starts_with(from.as_bytes()))
+                    .map(|from| (from.len(), c))
+            });
+            if let Some((n, to)) = through {
+                out.extend_from_slice(to.as_bytes());
+                i += n;
+            } else if let Some((from, to)) = FMI3_RENAMED
                 .iter()
                 .find(|(from, _)| rest.starts_with(from.as_bytes()))
             {

@@ -267,8 +267,21 @@ impl Instance3 {
         self.model.slave().set_integer(&self.vrs, values)
     }
 
+    /// Runs `body` with the model's messages naming `f` for the FMI 2.0 Integer and String
+    /// calls it makes (an enumeration is read or written through them).
+    fn as_caller(&mut self, f: &'static str, body: impl FnOnce(&mut Self) -> Res) -> Res {
+        self.model.slave().core_mut().log.fmi3_caller = Some(f);
+        let r = body(self);
+        self.model.slave().core_mut().log.fmi3_caller = None;
+        r
+    }
+
     /// `fmi3GetInt64`: the enumerations (an Integer's code, or the item of a String).
     pub fn get_int64(&mut self, vrs: &[u32], values: &mut [i64]) -> Res {
+        self.as_caller("fmi3GetInt64", |s| s.get_int64_through(vrs, values))
+    }
+
+    fn get_int64_through(&mut self, vrs: &[u32], values: &mut [i64]) -> Res {
         let f = "fmi3GetInt64";
         self.expand_own(f, vrs, &ENUMERATIONS, Time::Refused, values.len())?;
         let (view, inst) = (&*self.view, self.model.slave());
@@ -309,6 +322,10 @@ impl Instance3 {
 
     /// `fmi3SetInt64`: the enumerations; a value that is no item is refused.
     pub fn set_int64(&mut self, vrs: &[u32], values: &[i64]) -> Res {
+        self.as_caller("fmi3SetInt64", |s| s.set_int64_through(vrs, values))
+    }
+
+    fn set_int64_through(&mut self, vrs: &[u32], values: &[i64]) -> Res {
         let f = "fmi3SetInt64";
         self.expand_own(f, vrs, &ENUMERATIONS, Time::Refused, values.len())?;
         let (view, inst) = (&*self.view, self.model.slave());

@@ -719,3 +719,40 @@ fn bridge_co_simulation_equals_the_fmi2_edition() {
         y3.iter().map(|v| v.to_bits()).collect::<Vec<_>>()
     );
 }
+
+/// An enumeration refused by the shared model code (a fixed parameter after initialisation) is
+/// reported under the FMI 3.0 function the importer called, `fmi3SetInt64`, not under the FMI
+/// 3.0 name of the FMI 2.0 call that served it (`fmi3SetInt32` for an Integer code,
+/// `fmi3SetString` for the spectrum's item); other messages keep their own names.
+#[test]
+fn enumeration_refusals_name_fmi3_set_int64() {
+    for vr in [vv::VR_INT, vv::VR_SPECTRUM] {
+        // A refused call leaves the instance in Error: a new one for each.
+        let f3 = T3::vehicle(false, 4);
+        f3.init();
+        let value = if vr == vv::VR_INT { 2 } else { 1 };
+        assert_eq!(f3.set_i64(vr, value), fmi2Error, "vr {vr}");
+        let msg = f3.last_log();
+        assert!(
+            msg.starts_with("fmi3SetInt64: ")
+                && !msg.contains("fmi3SetInt32")
+                && !msg.contains("fmi3SetString")
+                && msg.contains("fixed parameter"),
+            "vr {vr}: {msg}"
+        );
+    }
+    // Outside fmi3SetInt64 the renaming is back to FMI 3.0's names of the FMI 2.0 calls.
+    let f3 = T3::vehicle(false, 4);
+    f3.init();
+    let v = 2i32;
+    // `seed`, a plain Integer: refused by the same fmi2SetInteger, under fmi3SetInt32.
+    let vr = vv::VR_INT + crate::fmi2::variables::IntParam::Seed as u32;
+    // SAFETY: one-element arrays.
+    let s = unsafe { fmi3SetInt32(f3.0, &vr, 1, &v, 1) };
+    assert_eq!(s, fmi2Error);
+    let msg = f3.last_log();
+    assert!(
+        msg.starts_with("fmi3SetInt32: ") && msg.contains("fixed parameter"),
+        "{msg}"
+    );
+}
