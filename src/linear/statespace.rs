@@ -553,7 +553,8 @@ unsafe fn pass_fma<const V: usize>(
 ) {
     use std::arch::x86_64::*;
     // SAFETY: every load reads entries r0 + 4k … r0 + 4k + 3 < rows of a column of a
-    // segment, inside `packed` by the caller's contract; unaligned loads throughout.
+    // segment, inside `packed` by the caller's contract; a whole-vector store writes
+    // out[start..start + 4], a slice just bounds-checked; unaligned loads and stores throughout.
     unsafe {
         let mut acc = [_mm256_setzero_pd(); V];
         for &(first, values) in segs {
