@@ -361,8 +361,7 @@ impl Discrete {
         let inputs = [u, du, ddu];
         let used = [true, nonzero(du), nonzero(ddu)];
         let segs = segments(x, &inputs, &used);
-        sum_columns(&self.packed, self.rows, &segs, out);
-        all_finite(out)
+        sum_columns_checked(&self.packed, self.rows, &segs, out)
     }
 }
 
@@ -438,11 +437,35 @@ fn sum_columns(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out: &m
         if std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("fma")
         {
             // SAFETY: the CPU supports AVX and FMA (checked just above).
-            unsafe { cols_fma(packed, rows, segs, out) };
+            unsafe { cols_fma::<false>(packed, rows, segs, out) };
             return;
         }
     }
     cols::<{ cfg!(target_arch = "aarch64") }>(packed, rows, segs, out);
+}
+
+/// [`sum_columns`], and whether every entry of `out` is finite. The AVX kernel tests the
+/// accumulators while they are still in registers (one fused multiply–add per vector, issue
+/// 16: a second pass over `out` cost as much as 12 of the kernel's columns); elsewhere
+/// [`all_finite`] over `out`. The two agree: a padding lane can only be non-finite when an
+/// entry of z is, and then every row is (0·∞ is NaN).
+#[inline(always)]
+fn sum_columns_checked(
+    packed: &[f64],
+    rows: usize,
+    segs: &[(usize, &[f64]); 4],
+    out: &mut [f64],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU supports AVX and FMA (checked just above).
+            return unsafe { cols_fma::<true>(packed, rows, segs, out) };
+        }
+    }
+    cols::<{ cfg!(target_arch = "aarch64") }>(packed, rows, segs, out);
+    all_finite(out)
 }
 
 /// Whether every entry of `v` is finite: x·0 is ±0 for a finite x and NaN otherwise; four
@@ -497,18 +520,25 @@ fn cols<const FUSED: bool>(
 
 /// [`cols`]`::<true>` with AVX and FMA: the rows in passes of up to [`PASS_VECTORS`]·4,
 /// each pass's accumulators in registers for all the columns (no horizontal sums, and as
-/// many independent chains of fused multiply–adds as registers).
+/// many independent chains of fused multiply–adds as registers). With `CHECK`, returns
+/// whether every row (padding included) is finite, else `true`.
 ///
 /// # Safety
 /// The CPU must support AVX and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,fma")]
-unsafe fn cols_fma(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out: &mut [f64]) {
+unsafe fn cols_fma<const CHECK: bool>(
+    packed: &[f64],
+    rows: usize,
+    segs: &[(usize, &[f64]); 4],
+    out: &mut [f64],
+) -> bool {
     assert!(rows % 4 == 0 && rows >= out.len());
     for &(first, values) in segs {
         assert!((first + values.len()) * rows <= packed.len());
     }
     let mut r0 = 0;
+    let mut finite = true;
     // The fewest passes, of near-equal sizes (13 vectors as 7 + 6, not 12 + 1).
     let mut passes = out.len().div_ceil(4).div_ceil(PASS_VECTORS);
     while r0 < out.len() {
@@ -517,40 +547,43 @@ unsafe fn cols_fma(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out
         // SAFETY (all arms): AVX and FMA are available (the caller's contract); the rows
         // r0..r0 + 4v lie inside every padded column (r0 + 4v ≤ rows), and every column of
         // the segments inside `packed`, asserted above.
-        unsafe {
+        finite &= unsafe {
             match v {
-                1 => pass_fma::<1>(packed, rows, r0, segs, out),
-                2 => pass_fma::<2>(packed, rows, r0, segs, out),
-                3 => pass_fma::<3>(packed, rows, r0, segs, out),
-                4 => pass_fma::<4>(packed, rows, r0, segs, out),
-                5 => pass_fma::<5>(packed, rows, r0, segs, out),
-                6 => pass_fma::<6>(packed, rows, r0, segs, out),
-                7 => pass_fma::<7>(packed, rows, r0, segs, out),
-                8 => pass_fma::<8>(packed, rows, r0, segs, out),
-                9 => pass_fma::<9>(packed, rows, r0, segs, out),
-                10 => pass_fma::<10>(packed, rows, r0, segs, out),
-                11 => pass_fma::<11>(packed, rows, r0, segs, out),
-                _ => pass_fma::<PASS_VECTORS>(packed, rows, r0, segs, out),
+                1 => pass_fma::<1, CHECK>(packed, rows, r0, segs, out),
+                2 => pass_fma::<2, CHECK>(packed, rows, r0, segs, out),
+                3 => pass_fma::<3, CHECK>(packed, rows, r0, segs, out),
+                4 => pass_fma::<4, CHECK>(packed, rows, r0, segs, out),
+                5 => pass_fma::<5, CHECK>(packed, rows, r0, segs, out),
+                6 => pass_fma::<6, CHECK>(packed, rows, r0, segs, out),
+                7 => pass_fma::<7, CHECK>(packed, rows, r0, segs, out),
+                8 => pass_fma::<8, CHECK>(packed, rows, r0, segs, out),
+                9 => pass_fma::<9, CHECK>(packed, rows, r0, segs, out),
+                10 => pass_fma::<10, CHECK>(packed, rows, r0, segs, out),
+                11 => pass_fma::<11, CHECK>(packed, rows, r0, segs, out),
+                _ => pass_fma::<PASS_VECTORS, CHECK>(packed, rows, r0, segs, out),
             }
-        }
+        };
         r0 += 4 * v;
     }
+    finite
 }
 
-/// Rows r0..r0 + 4V of [`cols_fma`] (the last vector may run into the padding).
+/// Rows r0..r0 + 4V of [`cols_fma`] (the last vector may run into the padding). With
+/// `CHECK`, returns whether they are all finite (a·0 is ±0 for finite a, NaN otherwise), else
+/// `true`.
 ///
 /// # Safety
 /// AVX and FMA; r0 + 4V ≤ `rows`, and `packed` holds every column of the segments.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,fma")]
 #[inline]
-unsafe fn pass_fma<const V: usize>(
+unsafe fn pass_fma<const V: usize, const CHECK: bool>(
     packed: &[f64],
     rows: usize,
     r0: usize,
     segs: &[(usize, &[f64]); 4],
     out: &mut [f64],
-) {
+) -> bool {
     use std::arch::x86_64::*;
     // SAFETY: every load reads entries r0 + 4k … r0 + 4k + 3 < rows of a column of a
     // segment, inside `packed` by the caller's contract; a whole-vector store writes
@@ -582,6 +615,16 @@ unsafe fn pass_fma<const V: usize>(
                 }
             }
         }
+        if !CHECK {
+            return true;
+        }
+        let zero = _mm256_setzero_pd();
+        let mut probe = zero;
+        for a in &acc {
+            probe = _mm256_fmadd_pd(*a, zero, probe);
+        }
+        // Lanes equal to themselves are not NaN: all four, or an entry was not finite.
+        _mm256_movemask_pd(_mm256_cmp_pd::<_CMP_ORD_Q>(probe, probe)) == 0b1111
     }
 }
 
@@ -687,6 +730,61 @@ mod tests {
                     for q in [b[i], c[i]] {
                         assert!((q - r).abs() <= 1e-15 * ncols as f64 * m, "{q} vs {r}");
                     }
+                }
+            }
+        }
+    }
+
+    /// The checked kernel of [`Discrete::map`] gives the same bits as the plain one, and its
+    /// verdict is [`all_finite`] over the result: for finite sums, for an ∞ or NaN in x, u or
+    /// u̇ (in a column whose rows are all 0, too), and for sums that overflow.
+    #[test]
+    fn the_checked_kernel_says_whether_the_result_is_finite() {
+        let v = |i: usize| ((i as f64) * 0.613).sin() * 10f64.powi((i % 7) as i32 - 3);
+        for nx in [1usize, 3, 4, 5, 14, 30, 33, 44, 70] {
+            let rows = nx.div_ceil(4) * 4;
+            let ncols = nx + 3 * N_INPUTS;
+            // Column nx + 1 (u₂'s) is all zero.
+            let packed: Vec<f64> = (0..rows * ncols)
+                .map(|i| {
+                    let zero_col = i / rows == nx + 1;
+                    if i % rows < nx && !zero_col {
+                        v(i)
+                    } else {
+                        0.0
+                    }
+                })
+                .collect();
+            let x0: Vec<f64> = (0..nx).map(|i| v(i + 1000)).collect();
+            let u0 = [v(1), v(2), v(3), v(4)];
+            let du = [v(5), 0.0, v(7), -v(8)];
+            let cases: [(&str, usize, f64); 6] = [
+                ("finite", usize::MAX, 0.0),
+                ("x = ∞", nx / 2, f64::INFINITY),
+                ("x = NaN", nx - 1, f64::NAN),
+                ("u₂ = ∞ on a zero column", nx + 1, f64::INFINITY),
+                ("u₁ = NaN", nx, f64::NAN),
+                ("overflow", nx + 3, f64::MAX),
+            ];
+            for (what, at, value) in cases {
+                let mut x = x0.clone();
+                let mut u = u0;
+                if at < nx {
+                    x[at] = value;
+                } else if at != usize::MAX {
+                    u[at - nx] = value;
+                }
+                let inputs = [&u, &du, &[0.0; N_INPUTS]];
+                let segs = segments(&x, &inputs, &[true, true, false]);
+                let (mut plain, mut checked) = (vec![0.0; nx], vec![0.0; nx]);
+                sum_columns(&packed, rows, &segs, &mut plain);
+                let verdict = sum_columns_checked(&packed, rows, &segs, &mut checked);
+                assert_eq!(verdict, all_finite(&plain), "nx = {nx}, {what}");
+                if what != "overflow" {
+                    assert_eq!(verdict, what == "finite", "nx = {nx}, {what}");
+                }
+                for (p, c) in plain.iter().zip(&checked) {
+                    assert!(p.to_bits() == c.to_bits() || (p.is_nan() && c.is_nan()));
                 }
             }
         }

@@ -57,8 +57,9 @@ impl Simulation {
 
     /// ẋ = [A | B]·[x; u] into `ab_dx` (no allocation).
     fn rates(&mut self, u: &[f64; N_INPUTS]) {
-        let n2 = self.x.len();
-        self.ab_z[..n2].copy_from_slice(self.x.as_slice());
+        let n2 = self.nx;
+        let front = self.front;
+        self.ab_z[..n2].copy_from_slice(&self.maps[front][..n2]);
         self.ab_z[n2..].copy_from_slice(u);
         self.ab.mul(&self.ab_z, &mut self.ab_dx);
     }
@@ -88,8 +89,8 @@ impl Instance {
     /// The state v of [`COORDS`]`[k]` (0 where the variant lacks it or no model is built).
     pub(super) fn v_state(&self, k: usize) -> f64 {
         self.sim.as_ref().map_or(0.0, |sim| {
-            let n = sim.x.len() / 2;
-            sim.index_of(k).map_or(0.0, |i| sim.x[n + i])
+            let n = sim.nx / 2;
+            sim.index_of(k).map_or(0.0, |i| sim.x()[n + i])
         })
     }
 
@@ -110,13 +111,13 @@ impl Instance {
             sim.last.u
         };
         sim.rates(&u);
-        sim.ab_dx[sim.x.len() / 2 + i]
+        sim.ab_dx[sim.nx / 2 + i]
     }
 
     /// The column a known stands for in this variant (None: the output does not depend on
     /// it here), or Err if it is no known of Model Exchange.
     fn known_column(&self, sim: &Simulation, vr: u32) -> Result<Option<Col>, ()> {
-        let n = sim.x.len() / 2;
+        let n = sim.nx / 2;
         Ok(match self.vars.kind_of(vr) {
             Some(VarKind::Output(i)) if (OUT_DISP..OUT_DISP + NC).contains(&i) => {
                 sim.index_of(i - OUT_DISP).map(Col::X)
@@ -156,7 +157,7 @@ impl Instance {
                 }
             }
         }
-        let n = sim.x.len() / 2;
+        let n = sim.nx / 2;
         for (&vr, d) in unknowns.iter().zip(dv_unknown.iter_mut()) {
             // The row: of the output map, or of [A | B] for der(v_state).
             enum Row {
@@ -230,10 +231,10 @@ impl ContinuousTime for Instance {
         let Some(sim) = self.sim.as_ref() else {
             return Err(self.core.no_model(Func::GetContinuousStates));
         };
-        let n = sim.x.len() / 2;
+        let n = sim.nx / 2;
         for (i, &k) in sim.slot.iter().enumerate() {
-            x[k] = sim.x[i];
-            x[NC + k] = sim.x[n + i];
+            x[k] = sim.x()[i];
+            x[NC + k] = sim.x()[n + i];
         }
         Ok(fmi2Status::fmi2OK)
     }
@@ -243,10 +244,11 @@ impl ContinuousTime for Instance {
         let Some(sim) = self.sim.as_mut() else {
             return Err(self.core.no_model(Func::SetContinuousStates));
         };
-        let n = sim.x.len() / 2;
+        let n = sim.nx / 2;
+        let state = &mut sim.maps[sim.front][..2 * n];
         for (i, &k) in sim.slot.iter().enumerate() {
-            sim.x[i] = x[k];
-            sim.x[n + i] = x[NC + k];
+            state[i] = x[k];
+            state[n + i] = x[NC + k];
         }
         self.stale = true;
         Ok(fmi2Status::fmi2OK)
@@ -261,7 +263,7 @@ impl ContinuousTime for Instance {
         let (u, _) = sim.input_now(t, &self.io);
         sim.rates(&u);
         dx.fill(0.0);
-        let n = sim.x.len() / 2;
+        let n = sim.nx / 2;
         for (i, &k) in sim.slot.iter().enumerate() {
             dx[k] = sim.ab_dx[i];
             dx[NC + k] = sim.ab_dx[n + i];
@@ -338,7 +340,7 @@ pub fn structure() -> Structure {
                 let sim = Simulation::build(&s).unwrap_or_else(|e| {
                     panic!("variant track {track}, bending {bending}, equipment {equipment}: {e}")
                 });
-                let n = sim.x.len() / 2;
+                let n = sim.nx / 2;
                 let x_vr = |c: usize| {
                     if c < n {
                         VR_DISP + sim.slot[c] as u32

@@ -76,7 +76,7 @@ use crate::linear::statespace::{all_finite, ColumnMajor, Discrete, OutputMap, Si
 use crate::linear::SecondOrder;
 use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G, N_INPUTS};
 use crate::params::{Params, PARAMS};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DMatrix;
 use std::ffi::{CStr, CString};
 use std::fmt;
 
@@ -431,18 +431,21 @@ pub(super) struct Simulation {
     x_eq: DMatrix<f64>,
     /// ∂y₀/∂u₀ of the initial outputs (N_OUT×4).
     init_jacobian: DMatrix<f64>,
-    pub(super) x: DVector<f64>,
+    /// The length 2n of the state x, which lives in `maps[front][..nx]` (a step writes
+    /// x_{k+1} into the other buffer and swaps: no copy, issue 16).
+    pub(super) nx: usize,
     /// z = [x; u; u̇] for the output map.
     z: Vec<f64>,
     /// The dense rows of the output map (work space of [`SparseOutputs::apply`]).
     dense_y: Vec<f64>,
     /// Two buffers for [`Discrete::map`]'s result: x_{k+1}, then the dense output rows; after
     /// them the input's value and rate at the end of the step, and a 0 (the rest unused).
-    /// `maps[front]` holds the last step's; a step writes the other and makes it the front
-    /// only if it succeeds, so a refused step leaves the outputs as they were. Their fixed
+    /// `maps[front]` holds the state x and the last step's outputs; a step writes the other
+    /// and makes it the front only if it succeeds, so a refused step leaves the state and the
+    /// outputs as they were. Their fixed
     /// length of 256 lets `gather`'s u8 indices read them without bounds checks.
-    maps: Box<[[f64; MAP_LEN]; 2]>,
-    front: usize,
+    pub(super) maps: Box<[[f64; MAP_LEN]; 2]>,
+    pub(super) front: usize,
     /// The outputs are those of the last step, still in `maps[front]` (gathered when read:
     /// a step alone does not copy 55 outputs, issue 16); false once anything else computed
     /// the instance's `outputs`.
@@ -624,7 +627,7 @@ impl Simulation {
             sparse_out,
             x_eq,
             init_jacobian,
-            x: DVector::zeros(2 * n),
+            nx: 2 * n,
             z: vec![0.0; 2 * n + 2 * N_INPUTS],
             cache: DiscreteCache::new(),
             generator,
@@ -637,9 +640,22 @@ impl Simulation {
         })
     }
 
+    /// The state x (2n entries).
+    #[inline(always)]
+    pub(super) fn x(&self) -> &[f64] {
+        &self.maps[self.front][..self.nx]
+    }
+
+    /// The state x, to be written.
+    #[inline(always)]
+    pub(super) fn x_mut(&mut self) -> &mut [f64] {
+        &mut self.maps[self.front][..self.nx]
+    }
+
     /// The input over the step starting at t: the generator's exact value and rate, or the
     /// inputs with the derivatives given for this step; on the external track (5) plus the
     /// rail displacement and its derivative.
+    #[inline(always)]
     fn input_at(&self, t: f64, io: &Inputs) -> ([f64; N_INPUTS], [f64; N_INPUTS], [f64; N_INPUTS]) {
         let (mut u, mut du, mut ddu) = match &self.generator {
             Some(g) => {
@@ -692,8 +708,9 @@ impl Simulation {
         du: &[f64; N_INPUTS],
         outputs: &mut [f64; N_OUT],
     ) {
-        let nx = self.x.len();
-        self.z[..nx].copy_from_slice(self.x.as_slice());
+        let nx = self.nx;
+        let front = self.front;
+        self.z[..nx].copy_from_slice(&self.maps[front][..nx]);
         self.z[nx..nx + N_INPUTS].copy_from_slice(u);
         self.z[nx + N_INPUTS..nx + 2 * N_INPUTS].copy_from_slice(du);
         self.sparse_out.apply(&self.z, outputs, &mut self.dense_y);
@@ -709,6 +726,17 @@ impl Simulation {
         back[tail..tail + N_INPUTS].copy_from_slice(u_end);
         back[tail + N_INPUTS..tail + 2 * N_INPUTS].copy_from_slice(du_end);
         all_finite(&back[tail..tail + 2 * N_INPUTS])
+    }
+
+    /// Whether every wheel load of the last step, Q_j0 + `contact_force[j]` as
+    /// [`Instance::wheel_load`] computes it, is ≥ 0 (the step path's test of
+    /// [`Instance::update_contact`]'s common case; valid while `outputs_in_map`).
+    #[inline(always)]
+    fn all_in_contact(&self) -> bool {
+        let (map, gather) = self.step_outputs();
+        (0..N_INPUTS).fold(true, |all, j| {
+            all & (self.static_loads[j] + map[usize::from(gather[OUT_CONTACT + j])] >= 0.0)
+        })
     }
 
     /// The front map buffer and where each output is in it.
@@ -732,10 +760,14 @@ impl Simulation {
         du: &[f64; N_INPUTS],
         outputs: &mut [f64; N_OUT],
     ) {
-        self.x.fill(0.0);
+        let front = self.front;
+        let x = &mut self.maps[front][..self.nx];
+        x.fill(0.0);
         for (j, &uj) in u.iter().enumerate() {
             if uj != 0.0 {
-                self.x.axpy(uj, &self.x_eq.column(j), 1.0);
+                for (xi, &e) in x.iter_mut().zip(self.x_eq.column(j).iter()) {
+                    *xi += uj * e;
+                }
             }
         }
         self.compute_outputs(u, du, outputs);
@@ -1427,9 +1459,11 @@ impl Instance {
                 sim.ss.max_step()
             ));
         };
-        let rows = sim.x.len() + d.output_rows();
+        let rows = sim.nx + d.output_rows();
         let back = 1 - sim.front;
-        let finite = d.map(sim.x.as_slice(), &u, &du, &ddu, &mut sim.maps[back][..rows]);
+        let [m0, m1] = &mut *sim.maps;
+        let (from, to) = if back == 1 { (m0, m1) } else { (m1, m0) };
+        let finite = d.map(&from[..sim.nx], &u, &du, &ddu, &mut to[..rows]);
         // The input's value and rate at the end of the step, for the outputs that copy them.
         let mut u_end = u;
         let mut du_end = du;
@@ -1450,8 +1484,6 @@ impl Instance {
         }
         sim.front = back;
         sim.outputs_in_map = true;
-        let nx = sim.x.len();
-        sim.x.as_mut_slice().copy_from_slice(&sim.maps[back][..nx]);
         // For fmi2GetRealOutputDerivatives: the step's input at its end.
         sim.last = InputJet {
             u: u_end,
@@ -1463,6 +1495,10 @@ impl Instance {
         self.io.rail_z_der = [0.0; N_INPUTS];
         self.io.eta_der2 = [0.0; N_INPUTS];
         self.io.rail_z_der2 = [0.0; N_INPUTS];
+        // The common case in four comparisons, without going through the output table.
+        if self.contact_lost == [false; N_INPUTS] && sim.all_in_contact() {
+            return Ok(fmi2Status::fmi2OK);
+        }
         Ok(self.update_contact(format_args!("in the step from t = {t}")))
     }
 
@@ -1511,8 +1547,9 @@ impl Instance {
             let k = (order - 1) as usize;
             let r = rates[k].get_or_insert_with(|| {
                 let mut out = [0.0; N_OUT];
+                let x = &sim.maps[sim.front][..sim.nx];
                 sim.rates
-                    .compute(order, &sim.x, &sim.last, &sim.sparse_out, &mut out);
+                    .compute(order, x, &sim.last, &sim.sparse_out, &mut out);
                 out
             });
             *v = r[i];
@@ -1610,7 +1647,7 @@ impl Instance {
                 .as_ref()
                 .filter(|sim| sim.fingerprint == s.fingerprint)
             {
-                s.x.extend_from_slice(sim.x.as_slice());
+                s.x.extend_from_slice(sim.x());
                 s.last = sim.last;
             }
         }
@@ -1669,10 +1706,7 @@ impl Instance {
                     }
                 }
             }
-            let n = built
-                .as_ref()
-                .or(self.sim.as_ref())
-                .map_or(0, |sim| sim.x.len());
+            let n = built.as_ref().or(self.sim.as_ref()).map_or(0, |sim| sim.nx);
             if n != s.x.len() {
                 let len = s.x.len();
                 return Err(fail!(
@@ -1684,7 +1718,7 @@ impl Instance {
                 self.sim = built;
             }
             if let Some(sim) = self.sim.as_mut() {
-                sim.x.as_mut_slice().copy_from_slice(&s.x);
+                sim.x_mut().copy_from_slice(&s.x);
                 sim.last = s.last;
             }
         } else if s.machine == MachineState::Error {

@@ -23,7 +23,7 @@ use super::instance::SparseOutputs;
 use super::variables::N_OUT;
 use crate::linear::statespace::StateSpace;
 use crate::model::N_INPUTS;
-use nalgebra::{DMatrix, DVector};
+use nalgebra::{DMatrix, DVector, DVectorView};
 
 /// The input and its first two derivatives at one instant, 1/s per order.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -67,9 +67,14 @@ impl OutputRates {
     }
 
     /// out = A·x + B·u.
-    fn rate(ab: &DMatrix<f64>, x: &DVector<f64>, u: &[f64; N_INPUTS], out: &mut DVector<f64>) {
+    fn rate(ab: &DMatrix<f64>, x: &[f64], u: &[f64; N_INPUTS], out: &mut DVector<f64>) {
         let n2 = x.len();
-        out.gemv(1.0, &ab.columns(0, n2), x, 0.0);
+        out.gemv(
+            1.0,
+            &ab.columns(0, n2),
+            &DVectorView::from_slice(x, n2),
+            0.0,
+        );
         for (j, &uj) in u.iter().enumerate() {
             if uj != 0.0 {
                 out.axpy(uj, &ab.column(n2 + j), 1.0);
@@ -82,7 +87,7 @@ impl OutputRates {
     pub(crate) fn compute(
         &mut self,
         order: i32,
-        x: &DVector<f64>,
+        x: &[f64],
         jet: &InputJet,
         map: &SparseOutputs,
         out: &mut [f64; N_OUT],
@@ -93,7 +98,7 @@ impl OutputRates {
             (&self.xd, jet.du, jet.ddu)
         } else {
             // ẍ = A ẋ + B u̇; u⃛ = 0.
-            Self::rate(&self.ab, &self.xd, &jet.du, &mut self.xdd);
+            Self::rate(&self.ab, self.xd.as_slice(), &jet.du, &mut self.xdd);
             (&self.xdd, jet.ddu, [0.0; N_INPUTS])
         };
         self.z[..n2].copy_from_slice(state.as_slice());
