@@ -176,7 +176,35 @@ const USAGE: &str = "usage: cargo run -p fmu-build --release [-- --check | --all
                    were left out and how to add them
   --all-platforms  the same, but fail unless linux64 (at the glibc 2.17 baseline), win64 and,
                    on an x86_64 Linux host, aarch64-linux are all built (CI)
-  --check          only verify that the checked-in modelDescription.xml files are current";
+  --check          only verify that the checked-in modelDescription.xml files are current
+  --ssp-coaches N FILE
+                   write the SSP of a train of N coaches (1 … 16: vehicle1 … vehicleN on one
+                   bridge with n_loads = 4N) to FILE from the FMUs already built in
+                   target/fmu (build them first)";
+
+/// `--ssp-coaches N FILE`: the N-coach SSP from the FMUs in `target/fmu`.
+fn train_ssp(root: &Path, n: &str, out: &Path) -> ExitCode {
+    let Ok(coaches) = n.parse::<usize>() else {
+        return fail(format!(
+            "--ssp-coaches {n}: not a number of coaches\n{USAGE}"
+        ));
+    };
+    let dir = target_dir(root).join("fmu");
+    let setup = ssp::SystemSetup {
+        coaches,
+        ..ssp::SystemSetup::default()
+    };
+    if let Err(e) = ssp::write_ssp(
+        out,
+        &dir.join("RailVehicle.fmu"),
+        &dir.join("RailBridge.fmu"),
+        &setup,
+    ) {
+        return fail(format!("cannot write {}: {e}", out.display()));
+    }
+    println!("fmu-build: wrote {} ({coaches} coaches)", out.display());
+    ExitCode::SUCCESS
+}
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -190,6 +218,7 @@ fn main() -> ExitCode {
         [] => false,
         ["--all-platforms"] => true,
         ["--check"] => return check(&root),
+        ["--ssp-coaches", n, file] => return train_ssp(&root, n, Path::new(file)),
         _ => return fail(USAGE),
     };
 

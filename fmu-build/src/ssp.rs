@@ -18,6 +18,12 @@
 //!   names carry the component prefix (`vehicle.track_model`, `bridge.EI`, …);
 //! * `resources/RailVehicle.fmu`, `resources/RailBridge.fmu` (stored, they are archives).
 //!
+//! A train of N coaches ([`SystemSetup::coaches`], `fmu-build --ssp-coaches N FILE`) is the
+//! same system with the components `vehicle1` … `vehicleN` (all `resources/RailVehicle.fmu`,
+//! coach c's `x_start` (c − 1)·d behind coach 1's, each bound to its own
+//! `resources/vehicleC.ssv`) and one `bridge` with `n_loads = 4N`; coach c's wheelset j is the
+//! bridge's load 4(c − 1) + j ([`railvib::bridge::system::train_connections`]).
+//!
 //! fmpy 0.3.32's `simulate_ssp` reads the SSD but applies none of its ParameterBindings; pass
 //! it `parameter_set=read_ssv(ssp, resource="resources/parameters.ssv")` (it matches names by
 //! the component prefix). It sets every parameter through its type's setter, so only Real and
@@ -41,11 +47,14 @@ pub const SSV_PATH: &str = "resources/parameters.ssv";
 pub const VEHICLE_SSV_PATH: &str = "resources/vehicle.ssv";
 /// The bridge's parameter set, bound on the component `bridge` (unprefixed names).
 pub const BRIDGE_SSV_PATH: &str = "resources/bridge.ssv";
-/// The components: name in the SSD, FMU inside the archive, its own parameter set.
+/// The components of the one-coach system: name in the SSD, FMU inside the archive, its own
+/// parameter set ([`SystemSetup::components`] for a train).
 pub const COMPONENTS: [(&str, &str, &str); 2] = [
     ("vehicle", "resources/RailVehicle.fmu", VEHICLE_SSV_PATH),
     ("bridge", "resources/RailBridge.fmu", BRIDGE_SSV_PATH),
 ];
+/// The vehicle FMU inside the archive.
+const VEHICLE_FMU_PATH: &str = "resources/RailVehicle.fmu";
 /// Communication step the DefaultExperiment's stop time is a whole multiple of, s (the step
 /// held-input masters need, see the comment in the SSD).
 pub const STEP: f64 = 1e-4;
@@ -61,6 +70,10 @@ pub struct SystemSetup {
     pub bridge: BridgeParams,
     /// Distance from the leading to the last wheelset, m (for the DefaultExperiment only).
     pub wheelbase: f64,
+    /// N — coaches, 1 … 16 (1: the components `vehicle` and `bridge`).
+    pub coaches: usize,
+    /// d — coach length, m: coach c starts (c − 1)·d behind coach 1 (unused for one coach).
+    pub coach_length: f64,
 }
 
 impl Default for SystemSetup {
@@ -74,6 +87,8 @@ impl Default for SystemSetup {
             x_start: -1.0,
             bridge: BridgeParams::default(),
             wheelbase: s[0] - s[3],
+            coaches: 1,
+            coach_length: 26.4,
         }
     }
 }
@@ -81,7 +96,32 @@ impl Default for SystemSetup {
 impl SystemSetup {
     /// Time at which the last wheelset has left the span, plus 1 s of free vibration.
     pub fn passage_time(&self) -> f64 {
-        (self.bridge.l + self.wheelbase - self.x_start) / self.speed + 1.0
+        let train = (self.coaches.max(1) - 1) as f64 * self.coach_length;
+        (self.bridge.l + self.wheelbase + train - self.x_start) / self.speed + 1.0
+    }
+
+    /// The components: (name in the SSD, FMU inside the archive, its own parameter set), the
+    /// coaches first, then the bridge.
+    pub fn components(&self) -> Vec<(String, &'static str, String)> {
+        if self.coaches <= 1 {
+            return COMPONENTS
+                .iter()
+                .map(|(n, f, v)| (n.to_string(), *f, v.to_string()))
+                .collect();
+        }
+        let mut v: Vec<(String, &'static str, String)> = (1..=self.coaches)
+            .map(|c| {
+                let name = railvib::bridge::system::vehicle_name(c, self.coaches);
+                let ssv = format!("resources/{name}.ssv");
+                (name, VEHICLE_FMU_PATH, ssv)
+            })
+            .collect();
+        v.push((
+            "bridge".into(),
+            "resources/RailBridge.fmu",
+            BRIDGE_SSV_PATH.into(),
+        ));
+        v
     }
 
     /// The DefaultExperiment's stop time: [`passage_time`](Self::passage_time) rounded up to a
@@ -96,21 +136,29 @@ impl SystemSetup {
 
     /// `(component, name, value)` of every parameter: `name` is the FMU's variable; the value
     /// is written as its XML type (Integer or Real).
-    fn parameters(&self) -> Vec<(&'static str, &'static str, Value)> {
-        vec![
-            ("vehicle", "track_model", Value::Integer(5)),
-            ("vehicle", "speed", Value::Real(self.speed)),
-            ("vehicle", "x_start", Value::Real(self.x_start)),
-            ("bridge", "L", Value::Real(self.bridge.l)),
-            ("bridge", "EI", Value::Real(self.bridge.ei)),
-            ("bridge", "mu", Value::Real(self.bridge.mu)),
-            ("bridge", "zeta", Value::Real(self.bridge.zeta)),
-            (
-                "bridge",
-                "n_modes",
-                Value::Integer(i32::try_from(self.bridge.n_modes).unwrap_or(i32::MAX)),
-            ),
-        ]
+    fn parameters(&self) -> Vec<(String, &'static str, Value)> {
+        let n = self.coaches.max(1);
+        let mut v = Vec::new();
+        for c in 1..=n {
+            let name = railvib::bridge::system::vehicle_name(c, n);
+            let x = self.x_start - (c - 1) as f64 * self.coach_length;
+            v.push((name.clone(), "track_model", Value::Integer(5)));
+            v.push((name.clone(), "speed", Value::Real(self.speed)));
+            v.push((name, "x_start", Value::Real(x)));
+        }
+        let b = |n: &'static str, x| ("bridge".to_string(), n, x);
+        v.push(b("L", Value::Real(self.bridge.l)));
+        v.push(b("EI", Value::Real(self.bridge.ei)));
+        v.push(b("mu", Value::Real(self.bridge.mu)));
+        v.push(b("zeta", Value::Real(self.bridge.zeta)));
+        v.push(b(
+            "n_modes",
+            Value::Integer(i32::try_from(self.bridge.n_modes).unwrap_or(i32::MAX)),
+        ));
+        if n > 1 {
+            v.push(b("n_loads", Value::Integer(4 * n as i32)));
+        }
+        v
     }
 }
 
@@ -143,7 +191,16 @@ fn conn(name: impl Into<String>, kind: &'static str, ty: Ty) -> Conn {
 }
 
 fn indexed<'a>(base: &'a str, kind: &'static str, ty: Ty) -> impl Iterator<Item = Conn> + 'a {
-    (1..=4).map(move |j| conn(format!("{base}[{j}]"), kind, ty))
+    indexed_n(base, kind, ty, 4)
+}
+
+fn indexed_n<'a>(
+    base: &'a str,
+    kind: &'static str,
+    ty: Ty,
+    n: usize,
+) -> impl Iterator<Item = Conn> + 'a {
+    (1..=n).map(move |j| conn(format!("{base}[{j}]"), kind, ty))
 }
 
 fn vehicle_connectors() -> Vec<Conn> {
@@ -160,10 +217,12 @@ fn vehicle_connectors() -> Vec<Conn> {
     c
 }
 
-fn bridge_connectors() -> Vec<Conn> {
-    let mut c: Vec<Conn> = indexed("force", "input", Ty::Real("N")).collect();
-    c.extend(indexed("x_load", "input", Ty::Real("m")));
-    c.extend(indexed("rail_z", "output", Ty::Real("m")));
+/// The bridge's connectors for `coaches` coaches: 4N loads (and `n_loads` for a train).
+fn bridge_connectors(coaches: usize) -> Vec<Conn> {
+    let n = 4 * coaches.max(1);
+    let mut c: Vec<Conn> = indexed_n("force", "input", Ty::Real("N"), n).collect();
+    c.extend(indexed_n("x_load", "input", Ty::Real("m"), n));
+    c.extend(indexed_n("rail_z", "output", Ty::Real("m"), n));
     c.push(conn("z_midspan", "output", Ty::Real("m")));
     c.push(conn("acc_midspan", "output", Ty::Real("m/s2")));
     c.push(conn("L", "parameter", Ty::Real("m")));
@@ -171,12 +230,21 @@ fn bridge_connectors() -> Vec<Conn> {
     c.push(conn("mu", "parameter", Ty::Real("kg/m")));
     c.push(conn("zeta", "parameter", Ty::Real("1")));
     c.push(conn("n_modes", "parameter", Ty::Integer));
+    if coaches > 1 {
+        c.push(conn("n_loads", "parameter", Ty::Integer));
+    }
     c
 }
 
 /// The connections of the coupled system: (start element, connector, end element, connector).
-pub fn connections() -> Vec<(&'static str, String, &'static str, String)> {
-    railvib::bridge::system::connections()
+#[cfg(test)]
+pub fn connections() -> Vec<(String, String, String, String)> {
+    train_connections(1)
+}
+
+/// The connections of a train of `coaches` coaches on the bridge.
+pub fn train_connections(coaches: usize) -> Vec<(String, String, String, String)> {
+    railvib::bridge::system::train_connections(coaches.max(1))
         .into_iter()
         .map(|l| (l.from.0, l.from.1, l.to.0, l.to.1))
         .collect()
@@ -265,16 +333,16 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
     );
     parameter_bindings(&mut o, "    ", SSV_PATH);
     let _ = writeln!(o, "    <ssd:Elements>");
-    for (name, source, ssv) in COMPONENTS {
-        let connectors = if name == "vehicle" {
-            vehicle_connectors()
+    for (name, source, ssv) in setup.components() {
+        let connectors = if name == "bridge" {
+            bridge_connectors(setup.coaches)
         } else {
-            bridge_connectors()
+            vehicle_connectors()
         };
-        component(&mut o, name, source, ssv, &connectors);
+        component(&mut o, &name, source, &ssv, &connectors);
     }
     let _ = writeln!(o, "    </ssd:Elements>\n    <ssd:Connections>");
-    for (se, sc, ee, ec) in connections() {
+    for (se, sc, ee, ec) in train_connections(setup.coaches) {
         let _ = writeln!(
             o,
             "      <ssd:Connection startElement=\"{se}\" startConnector=\"{}\" \
@@ -323,7 +391,7 @@ pub fn component_ssv(setup: &SystemSetup, component: &str) -> String {
     let named = setup
         .parameters()
         .into_iter()
-        .filter(|(c, _, _)| *c == component)
+        .filter(|(c, _, _)| c == component)
         .map(|(_, n, v)| (n.to_string(), v))
         .collect::<Vec<_>>();
     parameter_set(component, &named)
@@ -378,39 +446,53 @@ pub fn write_ssp(
         .validate()
         .map_err(|e| format!("bridge parameters: {e}"))?;
     let read = |p: &Path| fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()));
-    let entries: Vec<(&str, Vec<u8>, CompressionMethod)> = vec![
+    if !(1..=railvib::bridge::system::MAX_COSIM_COACHES).contains(&setup.coaches) {
+        return Err(format!(
+            "coaches = {}: the bridge FMU carries 1 … {} coaches",
+            setup.coaches,
+            railvib::bridge::system::MAX_COSIM_COACHES
+        ));
+    }
+    if setup.coaches > 1
+        && !(setup.coach_length.is_finite() && setup.coach_length > setup.wheelbase)
+    {
+        return Err(format!(
+            "coach length {} m must exceed the wheelset spread {} m",
+            setup.coach_length, setup.wheelbase
+        ));
+    }
+    let mut entries: Vec<(String, Vec<u8>, CompressionMethod)> = vec![
         (
-            "SystemStructure.ssd",
+            "SystemStructure.ssd".into(),
             system_structure_ssd(setup).into_bytes(),
             CompressionMethod::Deflated,
         ),
         (
-            SSV_PATH,
+            SSV_PATH.into(),
             parameters_ssv(setup).into_bytes(),
             CompressionMethod::Deflated,
         ),
-        (
-            VEHICLE_SSV_PATH,
-            component_ssv(setup, "vehicle").into_bytes(),
+    ];
+    for (name, _, ssv) in setup.components() {
+        entries.push((
+            ssv,
+            component_ssv(setup, &name).into_bytes(),
             CompressionMethod::Deflated,
-        ),
-        (
-            BRIDGE_SSV_PATH,
-            component_ssv(setup, "bridge").into_bytes(),
-            CompressionMethod::Deflated,
-        ),
+        ));
+    }
+    entries.extend([
         // FMUs are archives already: stored, not compressed again
         (
-            "resources/RailVehicle.fmu",
+            VEHICLE_FMU_PATH.into(),
             read(vehicle_fmu)?,
             CompressionMethod::Stored,
         ),
         (
-            "resources/RailBridge.fmu",
+            "resources/RailBridge.fmu".into(),
             read(bridge_fmu)?,
             CompressionMethod::Stored,
         ),
-    ];
+    ]);
     if let Some(dir) = out.parent() {
         fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
@@ -441,7 +523,7 @@ mod tests {
     fn every_input_is_connected_once_and_every_connection_has_connectors() {
         // fmpy's simulate_ssp needs a connection for every input connector.
         let v = vehicle_connectors();
-        let b = bridge_connectors();
+        let b = bridge_connectors(1);
         let conns = connections();
         for (comp, list) in [("vehicle", &v), ("bridge", &b)] {
             for c in list.iter().filter(|c| c.kind == "input") {
@@ -522,7 +604,7 @@ mod tests {
         // parameter connector of that component
         for (comp, list, text) in [
             ("vehicle", vehicle_connectors(), &v),
-            ("bridge", bridge_connectors(), &b),
+            ("bridge", bridge_connectors(1), &b),
         ] {
             assert!(!text.contains(&format!("\"{comp}.")), "{comp}");
             for (c, n, _) in s.parameters() {
@@ -600,5 +682,60 @@ mod tests {
         };
         assert!(write_ssp(&out, &v, &b, &bad).is_err());
         fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A three-coach system: every input of every component driven once, coach c at
+    /// x_start − (c − 1)·d, the bridge with n_loads = 12, its loads 9–12 from vehicle3.
+    #[test]
+    fn a_train_has_one_vehicle_per_coach_on_one_bridge() {
+        let s = SystemSetup {
+            coaches: 3,
+            ..Default::default()
+        };
+        let comps = s.components();
+        let names: Vec<&str> = comps.iter().map(|c| c.0.as_str()).collect();
+        assert_eq!(names, ["vehicle1", "vehicle2", "vehicle3", "bridge"]);
+        let conns = train_connections(3);
+        assert_eq!(conns.len(), 36);
+        let b = bridge_connectors(3);
+        let v = vehicle_connectors();
+        for (comp, _, _) in &comps {
+            let list = if comp == "bridge" { &b } else { &v };
+            for c in list.iter().filter(|c| c.kind == "input") {
+                let n = conns
+                    .iter()
+                    .filter(|(_, _, ee, ec)| ee == comp && *ec == c.name)
+                    .count();
+                assert_eq!(n, 1, "{comp}.{}", c.name);
+            }
+        }
+        assert!(conns.contains(&(
+            "vehicle3".into(),
+            "wheel_load[1]".into(),
+            "bridge".into(),
+            "force[9]".into()
+        )));
+        let ssd = system_structure_ssd(&s);
+        assert!(ssd.contains("source=\"resources/vehicle2.ssv\""));
+        let v3 = component_ssv(&s, "vehicle3");
+        // −1 − 2·26.4
+        assert!(
+            v3.contains("name=\"x_start\"><ssv:Real value=\"-53.8\"/>"),
+            "{v3}"
+        );
+        let br = component_ssv(&s, "bridge");
+        assert!(
+            br.contains("name=\"n_loads\"><ssv:Integer value=\"12\"/>"),
+            "{br}"
+        );
+        // the train is 2d longer than the coach
+        let one = SystemSetup::default().passage_time();
+        assert!((s.passage_time() - one - 2.0 * 26.4 / s.speed).abs() < 1e-12);
+        let bad = SystemSetup {
+            coaches: 17,
+            ..Default::default()
+        };
+        let dir = std::env::temp_dir();
+        assert!(write_ssp(&dir.join("never.ssp"), &dir, &dir, &bad).is_err());
     }
 }

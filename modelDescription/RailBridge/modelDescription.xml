@@ -67,1307 +67,2103 @@
   <DefaultExperiment startTime="0" stopTime="5" stepSize="0.001"/>
   <ModelVariables>
     <!-- index 1 -->
-    <ScalarVariable name="force[1]" valueReference="1" description="downward load of axle 1 on the span, positive in compression (connect the vehicle&apos;s wheel_load[1]); acts only while 0 &lt;= x_load[1] &lt;= L" causality="input" variability="continuous">
-      <Real unit="N" start="0"/>
-    </ScalarVariable>
-    <!-- index 2 -->
-    <ScalarVariable name="force[2]" valueReference="2" description="downward load of axle 2 on the span, positive in compression (connect the vehicle&apos;s wheel_load[2]); acts only while 0 &lt;= x_load[2] &lt;= L" causality="input" variability="continuous">
-      <Real unit="N" start="0"/>
-    </ScalarVariable>
-    <!-- index 3 -->
-    <ScalarVariable name="force[3]" valueReference="3" description="downward load of axle 3 on the span, positive in compression (connect the vehicle&apos;s wheel_load[3]); acts only while 0 &lt;= x_load[3] &lt;= L" causality="input" variability="continuous">
-      <Real unit="N" start="0"/>
-    </ScalarVariable>
-    <!-- index 4 -->
-    <ScalarVariable name="force[4]" valueReference="4" description="downward load of axle 4 on the span, positive in compression (connect the vehicle&apos;s wheel_load[4]); acts only while 0 &lt;= x_load[4] &lt;= L" causality="input" variability="continuous">
-      <Real unit="N" start="0"/>
-    </ScalarVariable>
-    <!-- index 5 -->
-    <ScalarVariable name="x_load[1]" valueReference="11" description="position of load 1 from the left support (connect the vehicle&apos;s x_wheelset[1]); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
-    </ScalarVariable>
-    <!-- index 6 -->
-    <ScalarVariable name="x_load[2]" valueReference="12" description="position of load 2 from the left support (connect the vehicle&apos;s x_wheelset[2]); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
-    </ScalarVariable>
-    <!-- index 7 -->
-    <ScalarVariable name="x_load[3]" valueReference="13" description="position of load 3 from the left support (connect the vehicle&apos;s x_wheelset[3]); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
-    </ScalarVariable>
-    <!-- index 8 -->
-    <ScalarVariable name="x_load[4]" valueReference="14" description="position of load 4 from the left support (connect the vehicle&apos;s x_wheelset[4]); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous">
-      <Real unit="m" start="0"/>
-    </ScalarVariable>
-    <!-- index 9 -->
-    <ScalarVariable name="rail_z[1]" valueReference="21" description="deck displacement under load 1, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[1]); value at the end of the last step, at the position x_load[1] reached then" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
-    </ScalarVariable>
-    <!-- index 10 -->
-    <ScalarVariable name="rail_z[2]" valueReference="22" description="deck displacement under load 2, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[2]); value at the end of the last step, at the position x_load[2] reached then" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
-    </ScalarVariable>
-    <!-- index 11 -->
-    <ScalarVariable name="rail_z[3]" valueReference="23" description="deck displacement under load 3, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[3]); value at the end of the last step, at the position x_load[3] reached then" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
-    </ScalarVariable>
-    <!-- index 12 -->
-    <ScalarVariable name="rail_z[4]" valueReference="24" description="deck displacement under load 4, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[4]); value at the end of the last step, at the position x_load[4] reached then" causality="output" variability="continuous" initial="calculated">
-      <Real unit="m"/>
-    </ScalarVariable>
-    <!-- index 13 -->
     <ScalarVariable name="z_midspan" valueReference="30" description="deck displacement at x = L/2, positive upwards (value at the end of the last step)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <!-- index 14 -->
+    <!-- index 2 -->
     <ScalarVariable name="acc_midspan" valueReference="31" description="deck vertical acceleration at x = L/2, positive upwards, every mode of n_modes (value at the end of the last step, with the modal force reached then)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 15 -->
+    <!-- index 3 -->
     <ScalarVariable name="acc_midspan_en" valueReference="32" description="deck vertical acceleration at x = L/2 as EN 1991-2 6.4.6.5 checks it: the modes with f_n &lt;= max(30 Hz, 1.5 f_1, f_3) only (of the n_modes retained), positive upwards, computed like acc_midspan" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s2"/>
     </ScalarVariable>
-    <!-- index 16 -->
+    <!-- index 4 -->
     <ScalarVariable name="theta_left" valueReference="33" description="end rotation of the deck at the support x = 0: the slope dz/dx there (z upwards, so a sagging span has theta_left &lt; 0 &lt; theta_right); value at the end of the last step" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 17 -->
+    <!-- index 5 -->
     <ScalarVariable name="theta_right" valueReference="34" description="end rotation of the deck at the support x = L: the slope dz/dx there (z upwards, so a sagging span has theta_left &lt; 0 &lt; theta_right); value at the end of the last step" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad"/>
     </ScalarVariable>
-    <!-- index 18 -->
+    <!-- index 6 -->
     <ScalarVariable name="q[1]" valueReference="100" description="modal coordinate of mode 1: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 19 -->
+    <!-- index 7 -->
     <ScalarVariable name="q[2]" valueReference="101" description="modal coordinate of mode 2: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 20 -->
+    <!-- index 8 -->
     <ScalarVariable name="q[3]" valueReference="102" description="modal coordinate of mode 3: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 21 -->
+    <!-- index 9 -->
     <ScalarVariable name="q[4]" valueReference="103" description="modal coordinate of mode 4: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 22 -->
+    <!-- index 10 -->
     <ScalarVariable name="q[5]" valueReference="104" description="modal coordinate of mode 5: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 23 -->
+    <!-- index 11 -->
     <ScalarVariable name="q[6]" valueReference="105" description="modal coordinate of mode 6: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 24 -->
+    <!-- index 12 -->
     <ScalarVariable name="q[7]" valueReference="106" description="modal coordinate of mode 7: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 25 -->
+    <!-- index 13 -->
     <ScalarVariable name="q[8]" valueReference="107" description="modal coordinate of mode 8: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 26 -->
+    <!-- index 14 -->
     <ScalarVariable name="q[9]" valueReference="108" description="modal coordinate of mode 9: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 27 -->
+    <!-- index 15 -->
     <ScalarVariable name="q[10]" valueReference="109" description="modal coordinate of mode 10: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 28 -->
+    <!-- index 16 -->
     <ScalarVariable name="q[11]" valueReference="110" description="modal coordinate of mode 11: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 29 -->
+    <!-- index 17 -->
     <ScalarVariable name="q[12]" valueReference="111" description="modal coordinate of mode 12: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 30 -->
+    <!-- index 18 -->
     <ScalarVariable name="q[13]" valueReference="112" description="modal coordinate of mode 13: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 31 -->
+    <!-- index 19 -->
     <ScalarVariable name="q[14]" valueReference="113" description="modal coordinate of mode 14: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 32 -->
+    <!-- index 20 -->
     <ScalarVariable name="q[15]" valueReference="114" description="modal coordinate of mode 15: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 33 -->
+    <!-- index 21 -->
     <ScalarVariable name="q[16]" valueReference="115" description="modal coordinate of mode 16: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 34 -->
+    <!-- index 22 -->
     <ScalarVariable name="q[17]" valueReference="116" description="modal coordinate of mode 17: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 35 -->
+    <!-- index 23 -->
     <ScalarVariable name="q[18]" valueReference="117" description="modal coordinate of mode 18: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 36 -->
+    <!-- index 24 -->
     <ScalarVariable name="q[19]" valueReference="118" description="modal coordinate of mode 19: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 37 -->
+    <!-- index 25 -->
     <ScalarVariable name="q[20]" valueReference="119" description="modal coordinate of mode 20: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 38 -->
+    <!-- index 26 -->
     <ScalarVariable name="q[21]" valueReference="120" description="modal coordinate of mode 21: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 39 -->
+    <!-- index 27 -->
     <ScalarVariable name="q[22]" valueReference="121" description="modal coordinate of mode 22: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 40 -->
+    <!-- index 28 -->
     <ScalarVariable name="q[23]" valueReference="122" description="modal coordinate of mode 23: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 41 -->
+    <!-- index 29 -->
     <ScalarVariable name="q[24]" valueReference="123" description="modal coordinate of mode 24: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 42 -->
+    <!-- index 30 -->
     <ScalarVariable name="q[25]" valueReference="124" description="modal coordinate of mode 25: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 43 -->
+    <!-- index 31 -->
     <ScalarVariable name="q[26]" valueReference="125" description="modal coordinate of mode 26: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 44 -->
+    <!-- index 32 -->
     <ScalarVariable name="q[27]" valueReference="126" description="modal coordinate of mode 27: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 45 -->
+    <!-- index 33 -->
     <ScalarVariable name="q[28]" valueReference="127" description="modal coordinate of mode 28: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 46 -->
+    <!-- index 34 -->
     <ScalarVariable name="q[29]" valueReference="128" description="modal coordinate of mode 29: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 47 -->
+    <!-- index 35 -->
     <ScalarVariable name="q[30]" valueReference="129" description="modal coordinate of mode 30: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 48 -->
+    <!-- index 36 -->
     <ScalarVariable name="q[31]" valueReference="130" description="modal coordinate of mode 31: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 49 -->
+    <!-- index 37 -->
     <ScalarVariable name="q[32]" valueReference="131" description="modal coordinate of mode 32: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 50 -->
+    <!-- index 38 -->
     <ScalarVariable name="q[33]" valueReference="132" description="modal coordinate of mode 33: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 51 -->
+    <!-- index 39 -->
     <ScalarVariable name="q[34]" valueReference="133" description="modal coordinate of mode 34: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 52 -->
+    <!-- index 40 -->
     <ScalarVariable name="q[35]" valueReference="134" description="modal coordinate of mode 35: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 53 -->
+    <!-- index 41 -->
     <ScalarVariable name="q[36]" valueReference="135" description="modal coordinate of mode 36: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 54 -->
+    <!-- index 42 -->
     <ScalarVariable name="q[37]" valueReference="136" description="modal coordinate of mode 37: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 55 -->
+    <!-- index 43 -->
     <ScalarVariable name="q[38]" valueReference="137" description="modal coordinate of mode 38: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 56 -->
+    <!-- index 44 -->
     <ScalarVariable name="q[39]" valueReference="138" description="modal coordinate of mode 39: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 57 -->
+    <!-- index 45 -->
     <ScalarVariable name="q[40]" valueReference="139" description="modal coordinate of mode 40: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 58 -->
+    <!-- index 46 -->
     <ScalarVariable name="q[41]" valueReference="140" description="modal coordinate of mode 41: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 59 -->
+    <!-- index 47 -->
     <ScalarVariable name="q[42]" valueReference="141" description="modal coordinate of mode 42: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 60 -->
+    <!-- index 48 -->
     <ScalarVariable name="q[43]" valueReference="142" description="modal coordinate of mode 43: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 61 -->
+    <!-- index 49 -->
     <ScalarVariable name="q[44]" valueReference="143" description="modal coordinate of mode 44: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 62 -->
+    <!-- index 50 -->
     <ScalarVariable name="q[45]" valueReference="144" description="modal coordinate of mode 45: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 63 -->
+    <!-- index 51 -->
     <ScalarVariable name="q[46]" valueReference="145" description="modal coordinate of mode 46: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 64 -->
+    <!-- index 52 -->
     <ScalarVariable name="q[47]" valueReference="146" description="modal coordinate of mode 47: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 65 -->
+    <!-- index 53 -->
     <ScalarVariable name="q[48]" valueReference="147" description="modal coordinate of mode 48: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 66 -->
+    <!-- index 54 -->
     <ScalarVariable name="q[49]" valueReference="148" description="modal coordinate of mode 49: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 67 -->
+    <!-- index 55 -->
     <ScalarVariable name="q[50]" valueReference="149" description="modal coordinate of mode 50: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 68 -->
+    <!-- index 56 -->
     <ScalarVariable name="q[51]" valueReference="150" description="modal coordinate of mode 51: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 69 -->
+    <!-- index 57 -->
     <ScalarVariable name="q[52]" valueReference="151" description="modal coordinate of mode 52: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 70 -->
+    <!-- index 58 -->
     <ScalarVariable name="q[53]" valueReference="152" description="modal coordinate of mode 53: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 71 -->
+    <!-- index 59 -->
     <ScalarVariable name="q[54]" valueReference="153" description="modal coordinate of mode 54: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 72 -->
+    <!-- index 60 -->
     <ScalarVariable name="q[55]" valueReference="154" description="modal coordinate of mode 55: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 73 -->
+    <!-- index 61 -->
     <ScalarVariable name="q[56]" valueReference="155" description="modal coordinate of mode 56: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 74 -->
+    <!-- index 62 -->
     <ScalarVariable name="q[57]" valueReference="156" description="modal coordinate of mode 57: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 75 -->
+    <!-- index 63 -->
     <ScalarVariable name="q[58]" valueReference="157" description="modal coordinate of mode 58: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 76 -->
+    <!-- index 64 -->
     <ScalarVariable name="q[59]" valueReference="158" description="modal coordinate of mode 59: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 77 -->
+    <!-- index 65 -->
     <ScalarVariable name="q[60]" valueReference="159" description="modal coordinate of mode 60: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 78 -->
+    <!-- index 66 -->
     <ScalarVariable name="q[61]" valueReference="160" description="modal coordinate of mode 61: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 79 -->
+    <!-- index 67 -->
     <ScalarVariable name="q[62]" valueReference="161" description="modal coordinate of mode 62: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 80 -->
+    <!-- index 68 -->
     <ScalarVariable name="q[63]" valueReference="162" description="modal coordinate of mode 63: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 81 -->
+    <!-- index 69 -->
     <ScalarVariable name="q[64]" valueReference="163" description="modal coordinate of mode 64: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 82 -->
+    <!-- index 70 -->
     <ScalarVariable name="q[65]" valueReference="164" description="modal coordinate of mode 65: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 83 -->
+    <!-- index 71 -->
     <ScalarVariable name="q[66]" valueReference="165" description="modal coordinate of mode 66: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 84 -->
+    <!-- index 72 -->
     <ScalarVariable name="q[67]" valueReference="166" description="modal coordinate of mode 67: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 85 -->
+    <!-- index 73 -->
     <ScalarVariable name="q[68]" valueReference="167" description="modal coordinate of mode 68: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 86 -->
+    <!-- index 74 -->
     <ScalarVariable name="q[69]" valueReference="168" description="modal coordinate of mode 69: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 87 -->
+    <!-- index 75 -->
     <ScalarVariable name="q[70]" valueReference="169" description="modal coordinate of mode 70: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 88 -->
+    <!-- index 76 -->
     <ScalarVariable name="q[71]" valueReference="170" description="modal coordinate of mode 71: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 89 -->
+    <!-- index 77 -->
     <ScalarVariable name="q[72]" valueReference="171" description="modal coordinate of mode 72: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 90 -->
+    <!-- index 78 -->
     <ScalarVariable name="q[73]" valueReference="172" description="modal coordinate of mode 73: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 91 -->
+    <!-- index 79 -->
     <ScalarVariable name="q[74]" valueReference="173" description="modal coordinate of mode 74: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 92 -->
+    <!-- index 80 -->
     <ScalarVariable name="q[75]" valueReference="174" description="modal coordinate of mode 75: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 93 -->
+    <!-- index 81 -->
     <ScalarVariable name="q[76]" valueReference="175" description="modal coordinate of mode 76: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 94 -->
+    <!-- index 82 -->
     <ScalarVariable name="q[77]" valueReference="176" description="modal coordinate of mode 77: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 95 -->
+    <!-- index 83 -->
     <ScalarVariable name="q[78]" valueReference="177" description="modal coordinate of mode 78: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 96 -->
+    <!-- index 84 -->
     <ScalarVariable name="q[79]" valueReference="178" description="modal coordinate of mode 79: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 97 -->
+    <!-- index 85 -->
     <ScalarVariable name="q[80]" valueReference="179" description="modal coordinate of mode 80: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 98 -->
+    <!-- index 86 -->
     <ScalarVariable name="q[81]" valueReference="180" description="modal coordinate of mode 81: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 99 -->
+    <!-- index 87 -->
     <ScalarVariable name="q[82]" valueReference="181" description="modal coordinate of mode 82: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 100 -->
+    <!-- index 88 -->
     <ScalarVariable name="q[83]" valueReference="182" description="modal coordinate of mode 83: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 101 -->
+    <!-- index 89 -->
     <ScalarVariable name="q[84]" valueReference="183" description="modal coordinate of mode 84: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 102 -->
+    <!-- index 90 -->
     <ScalarVariable name="q[85]" valueReference="184" description="modal coordinate of mode 85: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 103 -->
+    <!-- index 91 -->
     <ScalarVariable name="q[86]" valueReference="185" description="modal coordinate of mode 86: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 104 -->
+    <!-- index 92 -->
     <ScalarVariable name="q[87]" valueReference="186" description="modal coordinate of mode 87: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 105 -->
+    <!-- index 93 -->
     <ScalarVariable name="q[88]" valueReference="187" description="modal coordinate of mode 88: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 106 -->
+    <!-- index 94 -->
     <ScalarVariable name="q[89]" valueReference="188" description="modal coordinate of mode 89: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 107 -->
+    <!-- index 95 -->
     <ScalarVariable name="q[90]" valueReference="189" description="modal coordinate of mode 90: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 108 -->
+    <!-- index 96 -->
     <ScalarVariable name="q[91]" valueReference="190" description="modal coordinate of mode 91: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 109 -->
+    <!-- index 97 -->
     <ScalarVariable name="q[92]" valueReference="191" description="modal coordinate of mode 92: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 110 -->
+    <!-- index 98 -->
     <ScalarVariable name="q[93]" valueReference="192" description="modal coordinate of mode 93: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 111 -->
+    <!-- index 99 -->
     <ScalarVariable name="q[94]" valueReference="193" description="modal coordinate of mode 94: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 112 -->
+    <!-- index 100 -->
     <ScalarVariable name="q[95]" valueReference="194" description="modal coordinate of mode 95: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 113 -->
+    <!-- index 101 -->
     <ScalarVariable name="q[96]" valueReference="195" description="modal coordinate of mode 96: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 114 -->
+    <!-- index 102 -->
     <ScalarVariable name="q[97]" valueReference="196" description="modal coordinate of mode 97: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 115 -->
+    <!-- index 103 -->
     <ScalarVariable name="q[98]" valueReference="197" description="modal coordinate of mode 98: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 116 -->
+    <!-- index 104 -->
     <ScalarVariable name="q[99]" valueReference="198" description="modal coordinate of mode 99: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 117 -->
+    <!-- index 105 -->
     <ScalarVariable name="q[100]" valueReference="199" description="modal coordinate of mode 100: z(x) = sum of sin(n*pi*x/L)*q[n] (Model Exchange&apos;s state; 0 if n &gt; n_modes)" causality="local" variability="continuous" initial="calculated">
       <Real unit="m" nominal="0.001"/>
     </ScalarVariable>
-    <!-- index 118 -->
+    <!-- index 106 -->
     <ScalarVariable name="qdot[1]" valueReference="200" description="rate of q[1] (Model Exchange&apos;s state, the derivative of q[1])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="6"/>
+    </ScalarVariable>
+    <!-- index 107 -->
+    <ScalarVariable name="qdot[2]" valueReference="201" description="rate of q[2] (Model Exchange&apos;s state, the derivative of q[2])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="7"/>
+    </ScalarVariable>
+    <!-- index 108 -->
+    <ScalarVariable name="qdot[3]" valueReference="202" description="rate of q[3] (Model Exchange&apos;s state, the derivative of q[3])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="8"/>
+    </ScalarVariable>
+    <!-- index 109 -->
+    <ScalarVariable name="qdot[4]" valueReference="203" description="rate of q[4] (Model Exchange&apos;s state, the derivative of q[4])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="9"/>
+    </ScalarVariable>
+    <!-- index 110 -->
+    <ScalarVariable name="qdot[5]" valueReference="204" description="rate of q[5] (Model Exchange&apos;s state, the derivative of q[5])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="10"/>
+    </ScalarVariable>
+    <!-- index 111 -->
+    <ScalarVariable name="qdot[6]" valueReference="205" description="rate of q[6] (Model Exchange&apos;s state, the derivative of q[6])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="11"/>
+    </ScalarVariable>
+    <!-- index 112 -->
+    <ScalarVariable name="qdot[7]" valueReference="206" description="rate of q[7] (Model Exchange&apos;s state, the derivative of q[7])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="12"/>
+    </ScalarVariable>
+    <!-- index 113 -->
+    <ScalarVariable name="qdot[8]" valueReference="207" description="rate of q[8] (Model Exchange&apos;s state, the derivative of q[8])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="13"/>
+    </ScalarVariable>
+    <!-- index 114 -->
+    <ScalarVariable name="qdot[9]" valueReference="208" description="rate of q[9] (Model Exchange&apos;s state, the derivative of q[9])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="14"/>
+    </ScalarVariable>
+    <!-- index 115 -->
+    <ScalarVariable name="qdot[10]" valueReference="209" description="rate of q[10] (Model Exchange&apos;s state, the derivative of q[10])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="15"/>
+    </ScalarVariable>
+    <!-- index 116 -->
+    <ScalarVariable name="qdot[11]" valueReference="210" description="rate of q[11] (Model Exchange&apos;s state, the derivative of q[11])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="16"/>
+    </ScalarVariable>
+    <!-- index 117 -->
+    <ScalarVariable name="qdot[12]" valueReference="211" description="rate of q[12] (Model Exchange&apos;s state, the derivative of q[12])" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s" nominal="0.01" derivative="17"/>
+    </ScalarVariable>
+    <!-- index 118 -->
+    <ScalarVariable name="qdot[13]" valueReference="212" description="rate of q[13] (Model Exchange&apos;s state, the derivative of q[13])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="18"/>
     </ScalarVariable>
     <!-- index 119 -->
-    <ScalarVariable name="qdot[2]" valueReference="201" description="rate of q[2] (Model Exchange&apos;s state, the derivative of q[2])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[14]" valueReference="213" description="rate of q[14] (Model Exchange&apos;s state, the derivative of q[14])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="19"/>
     </ScalarVariable>
     <!-- index 120 -->
-    <ScalarVariable name="qdot[3]" valueReference="202" description="rate of q[3] (Model Exchange&apos;s state, the derivative of q[3])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[15]" valueReference="214" description="rate of q[15] (Model Exchange&apos;s state, the derivative of q[15])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="20"/>
     </ScalarVariable>
     <!-- index 121 -->
-    <ScalarVariable name="qdot[4]" valueReference="203" description="rate of q[4] (Model Exchange&apos;s state, the derivative of q[4])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[16]" valueReference="215" description="rate of q[16] (Model Exchange&apos;s state, the derivative of q[16])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="21"/>
     </ScalarVariable>
     <!-- index 122 -->
-    <ScalarVariable name="qdot[5]" valueReference="204" description="rate of q[5] (Model Exchange&apos;s state, the derivative of q[5])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[17]" valueReference="216" description="rate of q[17] (Model Exchange&apos;s state, the derivative of q[17])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="22"/>
     </ScalarVariable>
     <!-- index 123 -->
-    <ScalarVariable name="qdot[6]" valueReference="205" description="rate of q[6] (Model Exchange&apos;s state, the derivative of q[6])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[18]" valueReference="217" description="rate of q[18] (Model Exchange&apos;s state, the derivative of q[18])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="23"/>
     </ScalarVariable>
     <!-- index 124 -->
-    <ScalarVariable name="qdot[7]" valueReference="206" description="rate of q[7] (Model Exchange&apos;s state, the derivative of q[7])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[19]" valueReference="218" description="rate of q[19] (Model Exchange&apos;s state, the derivative of q[19])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="24"/>
     </ScalarVariable>
     <!-- index 125 -->
-    <ScalarVariable name="qdot[8]" valueReference="207" description="rate of q[8] (Model Exchange&apos;s state, the derivative of q[8])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[20]" valueReference="219" description="rate of q[20] (Model Exchange&apos;s state, the derivative of q[20])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="25"/>
     </ScalarVariable>
     <!-- index 126 -->
-    <ScalarVariable name="qdot[9]" valueReference="208" description="rate of q[9] (Model Exchange&apos;s state, the derivative of q[9])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[21]" valueReference="220" description="rate of q[21] (Model Exchange&apos;s state, the derivative of q[21])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="26"/>
     </ScalarVariable>
     <!-- index 127 -->
-    <ScalarVariable name="qdot[10]" valueReference="209" description="rate of q[10] (Model Exchange&apos;s state, the derivative of q[10])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[22]" valueReference="221" description="rate of q[22] (Model Exchange&apos;s state, the derivative of q[22])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="27"/>
     </ScalarVariable>
     <!-- index 128 -->
-    <ScalarVariable name="qdot[11]" valueReference="210" description="rate of q[11] (Model Exchange&apos;s state, the derivative of q[11])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[23]" valueReference="222" description="rate of q[23] (Model Exchange&apos;s state, the derivative of q[23])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="28"/>
     </ScalarVariable>
     <!-- index 129 -->
-    <ScalarVariable name="qdot[12]" valueReference="211" description="rate of q[12] (Model Exchange&apos;s state, the derivative of q[12])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[24]" valueReference="223" description="rate of q[24] (Model Exchange&apos;s state, the derivative of q[24])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="29"/>
     </ScalarVariable>
     <!-- index 130 -->
-    <ScalarVariable name="qdot[13]" valueReference="212" description="rate of q[13] (Model Exchange&apos;s state, the derivative of q[13])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[25]" valueReference="224" description="rate of q[25] (Model Exchange&apos;s state, the derivative of q[25])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="30"/>
     </ScalarVariable>
     <!-- index 131 -->
-    <ScalarVariable name="qdot[14]" valueReference="213" description="rate of q[14] (Model Exchange&apos;s state, the derivative of q[14])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[26]" valueReference="225" description="rate of q[26] (Model Exchange&apos;s state, the derivative of q[26])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="31"/>
     </ScalarVariable>
     <!-- index 132 -->
-    <ScalarVariable name="qdot[15]" valueReference="214" description="rate of q[15] (Model Exchange&apos;s state, the derivative of q[15])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[27]" valueReference="226" description="rate of q[27] (Model Exchange&apos;s state, the derivative of q[27])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="32"/>
     </ScalarVariable>
     <!-- index 133 -->
-    <ScalarVariable name="qdot[16]" valueReference="215" description="rate of q[16] (Model Exchange&apos;s state, the derivative of q[16])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[28]" valueReference="227" description="rate of q[28] (Model Exchange&apos;s state, the derivative of q[28])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="33"/>
     </ScalarVariable>
     <!-- index 134 -->
-    <ScalarVariable name="qdot[17]" valueReference="216" description="rate of q[17] (Model Exchange&apos;s state, the derivative of q[17])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[29]" valueReference="228" description="rate of q[29] (Model Exchange&apos;s state, the derivative of q[29])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="34"/>
     </ScalarVariable>
     <!-- index 135 -->
-    <ScalarVariable name="qdot[18]" valueReference="217" description="rate of q[18] (Model Exchange&apos;s state, the derivative of q[18])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[30]" valueReference="229" description="rate of q[30] (Model Exchange&apos;s state, the derivative of q[30])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="35"/>
     </ScalarVariable>
     <!-- index 136 -->
-    <ScalarVariable name="qdot[19]" valueReference="218" description="rate of q[19] (Model Exchange&apos;s state, the derivative of q[19])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[31]" valueReference="230" description="rate of q[31] (Model Exchange&apos;s state, the derivative of q[31])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="36"/>
     </ScalarVariable>
     <!-- index 137 -->
-    <ScalarVariable name="qdot[20]" valueReference="219" description="rate of q[20] (Model Exchange&apos;s state, the derivative of q[20])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[32]" valueReference="231" description="rate of q[32] (Model Exchange&apos;s state, the derivative of q[32])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="37"/>
     </ScalarVariable>
     <!-- index 138 -->
-    <ScalarVariable name="qdot[21]" valueReference="220" description="rate of q[21] (Model Exchange&apos;s state, the derivative of q[21])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[33]" valueReference="232" description="rate of q[33] (Model Exchange&apos;s state, the derivative of q[33])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="38"/>
     </ScalarVariable>
     <!-- index 139 -->
-    <ScalarVariable name="qdot[22]" valueReference="221" description="rate of q[22] (Model Exchange&apos;s state, the derivative of q[22])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[34]" valueReference="233" description="rate of q[34] (Model Exchange&apos;s state, the derivative of q[34])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="39"/>
     </ScalarVariable>
     <!-- index 140 -->
-    <ScalarVariable name="qdot[23]" valueReference="222" description="rate of q[23] (Model Exchange&apos;s state, the derivative of q[23])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[35]" valueReference="234" description="rate of q[35] (Model Exchange&apos;s state, the derivative of q[35])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="40"/>
     </ScalarVariable>
     <!-- index 141 -->
-    <ScalarVariable name="qdot[24]" valueReference="223" description="rate of q[24] (Model Exchange&apos;s state, the derivative of q[24])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[36]" valueReference="235" description="rate of q[36] (Model Exchange&apos;s state, the derivative of q[36])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="41"/>
     </ScalarVariable>
     <!-- index 142 -->
-    <ScalarVariable name="qdot[25]" valueReference="224" description="rate of q[25] (Model Exchange&apos;s state, the derivative of q[25])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[37]" valueReference="236" description="rate of q[37] (Model Exchange&apos;s state, the derivative of q[37])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="42"/>
     </ScalarVariable>
     <!-- index 143 -->
-    <ScalarVariable name="qdot[26]" valueReference="225" description="rate of q[26] (Model Exchange&apos;s state, the derivative of q[26])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[38]" valueReference="237" description="rate of q[38] (Model Exchange&apos;s state, the derivative of q[38])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="43"/>
     </ScalarVariable>
     <!-- index 144 -->
-    <ScalarVariable name="qdot[27]" valueReference="226" description="rate of q[27] (Model Exchange&apos;s state, the derivative of q[27])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[39]" valueReference="238" description="rate of q[39] (Model Exchange&apos;s state, the derivative of q[39])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="44"/>
     </ScalarVariable>
     <!-- index 145 -->
-    <ScalarVariable name="qdot[28]" valueReference="227" description="rate of q[28] (Model Exchange&apos;s state, the derivative of q[28])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[40]" valueReference="239" description="rate of q[40] (Model Exchange&apos;s state, the derivative of q[40])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="45"/>
     </ScalarVariable>
     <!-- index 146 -->
-    <ScalarVariable name="qdot[29]" valueReference="228" description="rate of q[29] (Model Exchange&apos;s state, the derivative of q[29])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[41]" valueReference="240" description="rate of q[41] (Model Exchange&apos;s state, the derivative of q[41])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="46"/>
     </ScalarVariable>
     <!-- index 147 -->
-    <ScalarVariable name="qdot[30]" valueReference="229" description="rate of q[30] (Model Exchange&apos;s state, the derivative of q[30])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[42]" valueReference="241" description="rate of q[42] (Model Exchange&apos;s state, the derivative of q[42])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="47"/>
     </ScalarVariable>
     <!-- index 148 -->
-    <ScalarVariable name="qdot[31]" valueReference="230" description="rate of q[31] (Model Exchange&apos;s state, the derivative of q[31])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[43]" valueReference="242" description="rate of q[43] (Model Exchange&apos;s state, the derivative of q[43])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="48"/>
     </ScalarVariable>
     <!-- index 149 -->
-    <ScalarVariable name="qdot[32]" valueReference="231" description="rate of q[32] (Model Exchange&apos;s state, the derivative of q[32])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[44]" valueReference="243" description="rate of q[44] (Model Exchange&apos;s state, the derivative of q[44])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="49"/>
     </ScalarVariable>
     <!-- index 150 -->
-    <ScalarVariable name="qdot[33]" valueReference="232" description="rate of q[33] (Model Exchange&apos;s state, the derivative of q[33])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[45]" valueReference="244" description="rate of q[45] (Model Exchange&apos;s state, the derivative of q[45])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="50"/>
     </ScalarVariable>
     <!-- index 151 -->
-    <ScalarVariable name="qdot[34]" valueReference="233" description="rate of q[34] (Model Exchange&apos;s state, the derivative of q[34])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[46]" valueReference="245" description="rate of q[46] (Model Exchange&apos;s state, the derivative of q[46])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="51"/>
     </ScalarVariable>
     <!-- index 152 -->
-    <ScalarVariable name="qdot[35]" valueReference="234" description="rate of q[35] (Model Exchange&apos;s state, the derivative of q[35])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[47]" valueReference="246" description="rate of q[47] (Model Exchange&apos;s state, the derivative of q[47])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="52"/>
     </ScalarVariable>
     <!-- index 153 -->
-    <ScalarVariable name="qdot[36]" valueReference="235" description="rate of q[36] (Model Exchange&apos;s state, the derivative of q[36])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[48]" valueReference="247" description="rate of q[48] (Model Exchange&apos;s state, the derivative of q[48])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="53"/>
     </ScalarVariable>
     <!-- index 154 -->
-    <ScalarVariable name="qdot[37]" valueReference="236" description="rate of q[37] (Model Exchange&apos;s state, the derivative of q[37])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[49]" valueReference="248" description="rate of q[49] (Model Exchange&apos;s state, the derivative of q[49])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="54"/>
     </ScalarVariable>
     <!-- index 155 -->
-    <ScalarVariable name="qdot[38]" valueReference="237" description="rate of q[38] (Model Exchange&apos;s state, the derivative of q[38])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[50]" valueReference="249" description="rate of q[50] (Model Exchange&apos;s state, the derivative of q[50])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="55"/>
     </ScalarVariable>
     <!-- index 156 -->
-    <ScalarVariable name="qdot[39]" valueReference="238" description="rate of q[39] (Model Exchange&apos;s state, the derivative of q[39])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[51]" valueReference="250" description="rate of q[51] (Model Exchange&apos;s state, the derivative of q[51])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="56"/>
     </ScalarVariable>
     <!-- index 157 -->
-    <ScalarVariable name="qdot[40]" valueReference="239" description="rate of q[40] (Model Exchange&apos;s state, the derivative of q[40])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[52]" valueReference="251" description="rate of q[52] (Model Exchange&apos;s state, the derivative of q[52])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="57"/>
     </ScalarVariable>
     <!-- index 158 -->
-    <ScalarVariable name="qdot[41]" valueReference="240" description="rate of q[41] (Model Exchange&apos;s state, the derivative of q[41])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[53]" valueReference="252" description="rate of q[53] (Model Exchange&apos;s state, the derivative of q[53])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="58"/>
     </ScalarVariable>
     <!-- index 159 -->
-    <ScalarVariable name="qdot[42]" valueReference="241" description="rate of q[42] (Model Exchange&apos;s state, the derivative of q[42])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[54]" valueReference="253" description="rate of q[54] (Model Exchange&apos;s state, the derivative of q[54])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="59"/>
     </ScalarVariable>
     <!-- index 160 -->
-    <ScalarVariable name="qdot[43]" valueReference="242" description="rate of q[43] (Model Exchange&apos;s state, the derivative of q[43])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[55]" valueReference="254" description="rate of q[55] (Model Exchange&apos;s state, the derivative of q[55])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="60"/>
     </ScalarVariable>
     <!-- index 161 -->
-    <ScalarVariable name="qdot[44]" valueReference="243" description="rate of q[44] (Model Exchange&apos;s state, the derivative of q[44])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[56]" valueReference="255" description="rate of q[56] (Model Exchange&apos;s state, the derivative of q[56])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="61"/>
     </ScalarVariable>
     <!-- index 162 -->
-    <ScalarVariable name="qdot[45]" valueReference="244" description="rate of q[45] (Model Exchange&apos;s state, the derivative of q[45])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[57]" valueReference="256" description="rate of q[57] (Model Exchange&apos;s state, the derivative of q[57])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="62"/>
     </ScalarVariable>
     <!-- index 163 -->
-    <ScalarVariable name="qdot[46]" valueReference="245" description="rate of q[46] (Model Exchange&apos;s state, the derivative of q[46])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[58]" valueReference="257" description="rate of q[58] (Model Exchange&apos;s state, the derivative of q[58])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="63"/>
     </ScalarVariable>
     <!-- index 164 -->
-    <ScalarVariable name="qdot[47]" valueReference="246" description="rate of q[47] (Model Exchange&apos;s state, the derivative of q[47])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[59]" valueReference="258" description="rate of q[59] (Model Exchange&apos;s state, the derivative of q[59])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="64"/>
     </ScalarVariable>
     <!-- index 165 -->
-    <ScalarVariable name="qdot[48]" valueReference="247" description="rate of q[48] (Model Exchange&apos;s state, the derivative of q[48])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[60]" valueReference="259" description="rate of q[60] (Model Exchange&apos;s state, the derivative of q[60])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="65"/>
     </ScalarVariable>
     <!-- index 166 -->
-    <ScalarVariable name="qdot[49]" valueReference="248" description="rate of q[49] (Model Exchange&apos;s state, the derivative of q[49])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[61]" valueReference="260" description="rate of q[61] (Model Exchange&apos;s state, the derivative of q[61])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="66"/>
     </ScalarVariable>
     <!-- index 167 -->
-    <ScalarVariable name="qdot[50]" valueReference="249" description="rate of q[50] (Model Exchange&apos;s state, the derivative of q[50])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[62]" valueReference="261" description="rate of q[62] (Model Exchange&apos;s state, the derivative of q[62])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="67"/>
     </ScalarVariable>
     <!-- index 168 -->
-    <ScalarVariable name="qdot[51]" valueReference="250" description="rate of q[51] (Model Exchange&apos;s state, the derivative of q[51])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[63]" valueReference="262" description="rate of q[63] (Model Exchange&apos;s state, the derivative of q[63])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="68"/>
     </ScalarVariable>
     <!-- index 169 -->
-    <ScalarVariable name="qdot[52]" valueReference="251" description="rate of q[52] (Model Exchange&apos;s state, the derivative of q[52])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[64]" valueReference="263" description="rate of q[64] (Model Exchange&apos;s state, the derivative of q[64])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="69"/>
     </ScalarVariable>
     <!-- index 170 -->
-    <ScalarVariable name="qdot[53]" valueReference="252" description="rate of q[53] (Model Exchange&apos;s state, the derivative of q[53])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[65]" valueReference="264" description="rate of q[65] (Model Exchange&apos;s state, the derivative of q[65])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="70"/>
     </ScalarVariable>
     <!-- index 171 -->
-    <ScalarVariable name="qdot[54]" valueReference="253" description="rate of q[54] (Model Exchange&apos;s state, the derivative of q[54])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[66]" valueReference="265" description="rate of q[66] (Model Exchange&apos;s state, the derivative of q[66])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="71"/>
     </ScalarVariable>
     <!-- index 172 -->
-    <ScalarVariable name="qdot[55]" valueReference="254" description="rate of q[55] (Model Exchange&apos;s state, the derivative of q[55])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[67]" valueReference="266" description="rate of q[67] (Model Exchange&apos;s state, the derivative of q[67])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="72"/>
     </ScalarVariable>
     <!-- index 173 -->
-    <ScalarVariable name="qdot[56]" valueReference="255" description="rate of q[56] (Model Exchange&apos;s state, the derivative of q[56])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[68]" valueReference="267" description="rate of q[68] (Model Exchange&apos;s state, the derivative of q[68])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="73"/>
     </ScalarVariable>
     <!-- index 174 -->
-    <ScalarVariable name="qdot[57]" valueReference="256" description="rate of q[57] (Model Exchange&apos;s state, the derivative of q[57])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[69]" valueReference="268" description="rate of q[69] (Model Exchange&apos;s state, the derivative of q[69])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="74"/>
     </ScalarVariable>
     <!-- index 175 -->
-    <ScalarVariable name="qdot[58]" valueReference="257" description="rate of q[58] (Model Exchange&apos;s state, the derivative of q[58])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[70]" valueReference="269" description="rate of q[70] (Model Exchange&apos;s state, the derivative of q[70])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="75"/>
     </ScalarVariable>
     <!-- index 176 -->
-    <ScalarVariable name="qdot[59]" valueReference="258" description="rate of q[59] (Model Exchange&apos;s state, the derivative of q[59])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[71]" valueReference="270" description="rate of q[71] (Model Exchange&apos;s state, the derivative of q[71])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="76"/>
     </ScalarVariable>
     <!-- index 177 -->
-    <ScalarVariable name="qdot[60]" valueReference="259" description="rate of q[60] (Model Exchange&apos;s state, the derivative of q[60])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[72]" valueReference="271" description="rate of q[72] (Model Exchange&apos;s state, the derivative of q[72])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="77"/>
     </ScalarVariable>
     <!-- index 178 -->
-    <ScalarVariable name="qdot[61]" valueReference="260" description="rate of q[61] (Model Exchange&apos;s state, the derivative of q[61])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[73]" valueReference="272" description="rate of q[73] (Model Exchange&apos;s state, the derivative of q[73])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="78"/>
     </ScalarVariable>
     <!-- index 179 -->
-    <ScalarVariable name="qdot[62]" valueReference="261" description="rate of q[62] (Model Exchange&apos;s state, the derivative of q[62])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[74]" valueReference="273" description="rate of q[74] (Model Exchange&apos;s state, the derivative of q[74])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="79"/>
     </ScalarVariable>
     <!-- index 180 -->
-    <ScalarVariable name="qdot[63]" valueReference="262" description="rate of q[63] (Model Exchange&apos;s state, the derivative of q[63])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[75]" valueReference="274" description="rate of q[75] (Model Exchange&apos;s state, the derivative of q[75])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="80"/>
     </ScalarVariable>
     <!-- index 181 -->
-    <ScalarVariable name="qdot[64]" valueReference="263" description="rate of q[64] (Model Exchange&apos;s state, the derivative of q[64])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[76]" valueReference="275" description="rate of q[76] (Model Exchange&apos;s state, the derivative of q[76])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="81"/>
     </ScalarVariable>
     <!-- index 182 -->
-    <ScalarVariable name="qdot[65]" valueReference="264" description="rate of q[65] (Model Exchange&apos;s state, the derivative of q[65])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[77]" valueReference="276" description="rate of q[77] (Model Exchange&apos;s state, the derivative of q[77])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="82"/>
     </ScalarVariable>
     <!-- index 183 -->
-    <ScalarVariable name="qdot[66]" valueReference="265" description="rate of q[66] (Model Exchange&apos;s state, the derivative of q[66])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[78]" valueReference="277" description="rate of q[78] (Model Exchange&apos;s state, the derivative of q[78])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="83"/>
     </ScalarVariable>
     <!-- index 184 -->
-    <ScalarVariable name="qdot[67]" valueReference="266" description="rate of q[67] (Model Exchange&apos;s state, the derivative of q[67])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[79]" valueReference="278" description="rate of q[79] (Model Exchange&apos;s state, the derivative of q[79])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="84"/>
     </ScalarVariable>
     <!-- index 185 -->
-    <ScalarVariable name="qdot[68]" valueReference="267" description="rate of q[68] (Model Exchange&apos;s state, the derivative of q[68])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[80]" valueReference="279" description="rate of q[80] (Model Exchange&apos;s state, the derivative of q[80])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="85"/>
     </ScalarVariable>
     <!-- index 186 -->
-    <ScalarVariable name="qdot[69]" valueReference="268" description="rate of q[69] (Model Exchange&apos;s state, the derivative of q[69])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[81]" valueReference="280" description="rate of q[81] (Model Exchange&apos;s state, the derivative of q[81])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="86"/>
     </ScalarVariable>
     <!-- index 187 -->
-    <ScalarVariable name="qdot[70]" valueReference="269" description="rate of q[70] (Model Exchange&apos;s state, the derivative of q[70])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[82]" valueReference="281" description="rate of q[82] (Model Exchange&apos;s state, the derivative of q[82])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="87"/>
     </ScalarVariable>
     <!-- index 188 -->
-    <ScalarVariable name="qdot[71]" valueReference="270" description="rate of q[71] (Model Exchange&apos;s state, the derivative of q[71])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[83]" valueReference="282" description="rate of q[83] (Model Exchange&apos;s state, the derivative of q[83])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="88"/>
     </ScalarVariable>
     <!-- index 189 -->
-    <ScalarVariable name="qdot[72]" valueReference="271" description="rate of q[72] (Model Exchange&apos;s state, the derivative of q[72])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[84]" valueReference="283" description="rate of q[84] (Model Exchange&apos;s state, the derivative of q[84])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="89"/>
     </ScalarVariable>
     <!-- index 190 -->
-    <ScalarVariable name="qdot[73]" valueReference="272" description="rate of q[73] (Model Exchange&apos;s state, the derivative of q[73])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[85]" valueReference="284" description="rate of q[85] (Model Exchange&apos;s state, the derivative of q[85])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="90"/>
     </ScalarVariable>
     <!-- index 191 -->
-    <ScalarVariable name="qdot[74]" valueReference="273" description="rate of q[74] (Model Exchange&apos;s state, the derivative of q[74])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[86]" valueReference="285" description="rate of q[86] (Model Exchange&apos;s state, the derivative of q[86])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="91"/>
     </ScalarVariable>
     <!-- index 192 -->
-    <ScalarVariable name="qdot[75]" valueReference="274" description="rate of q[75] (Model Exchange&apos;s state, the derivative of q[75])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[87]" valueReference="286" description="rate of q[87] (Model Exchange&apos;s state, the derivative of q[87])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="92"/>
     </ScalarVariable>
     <!-- index 193 -->
-    <ScalarVariable name="qdot[76]" valueReference="275" description="rate of q[76] (Model Exchange&apos;s state, the derivative of q[76])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[88]" valueReference="287" description="rate of q[88] (Model Exchange&apos;s state, the derivative of q[88])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="93"/>
     </ScalarVariable>
     <!-- index 194 -->
-    <ScalarVariable name="qdot[77]" valueReference="276" description="rate of q[77] (Model Exchange&apos;s state, the derivative of q[77])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[89]" valueReference="288" description="rate of q[89] (Model Exchange&apos;s state, the derivative of q[89])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="94"/>
     </ScalarVariable>
     <!-- index 195 -->
-    <ScalarVariable name="qdot[78]" valueReference="277" description="rate of q[78] (Model Exchange&apos;s state, the derivative of q[78])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[90]" valueReference="289" description="rate of q[90] (Model Exchange&apos;s state, the derivative of q[90])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="95"/>
     </ScalarVariable>
     <!-- index 196 -->
-    <ScalarVariable name="qdot[79]" valueReference="278" description="rate of q[79] (Model Exchange&apos;s state, the derivative of q[79])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[91]" valueReference="290" description="rate of q[91] (Model Exchange&apos;s state, the derivative of q[91])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="96"/>
     </ScalarVariable>
     <!-- index 197 -->
-    <ScalarVariable name="qdot[80]" valueReference="279" description="rate of q[80] (Model Exchange&apos;s state, the derivative of q[80])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[92]" valueReference="291" description="rate of q[92] (Model Exchange&apos;s state, the derivative of q[92])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="97"/>
     </ScalarVariable>
     <!-- index 198 -->
-    <ScalarVariable name="qdot[81]" valueReference="280" description="rate of q[81] (Model Exchange&apos;s state, the derivative of q[81])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[93]" valueReference="292" description="rate of q[93] (Model Exchange&apos;s state, the derivative of q[93])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="98"/>
     </ScalarVariable>
     <!-- index 199 -->
-    <ScalarVariable name="qdot[82]" valueReference="281" description="rate of q[82] (Model Exchange&apos;s state, the derivative of q[82])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[94]" valueReference="293" description="rate of q[94] (Model Exchange&apos;s state, the derivative of q[94])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="99"/>
     </ScalarVariable>
     <!-- index 200 -->
-    <ScalarVariable name="qdot[83]" valueReference="282" description="rate of q[83] (Model Exchange&apos;s state, the derivative of q[83])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[95]" valueReference="294" description="rate of q[95] (Model Exchange&apos;s state, the derivative of q[95])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="100"/>
     </ScalarVariable>
     <!-- index 201 -->
-    <ScalarVariable name="qdot[84]" valueReference="283" description="rate of q[84] (Model Exchange&apos;s state, the derivative of q[84])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[96]" valueReference="295" description="rate of q[96] (Model Exchange&apos;s state, the derivative of q[96])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="101"/>
     </ScalarVariable>
     <!-- index 202 -->
-    <ScalarVariable name="qdot[85]" valueReference="284" description="rate of q[85] (Model Exchange&apos;s state, the derivative of q[85])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[97]" valueReference="296" description="rate of q[97] (Model Exchange&apos;s state, the derivative of q[97])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="102"/>
     </ScalarVariable>
     <!-- index 203 -->
-    <ScalarVariable name="qdot[86]" valueReference="285" description="rate of q[86] (Model Exchange&apos;s state, the derivative of q[86])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[98]" valueReference="297" description="rate of q[98] (Model Exchange&apos;s state, the derivative of q[98])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="103"/>
     </ScalarVariable>
     <!-- index 204 -->
-    <ScalarVariable name="qdot[87]" valueReference="286" description="rate of q[87] (Model Exchange&apos;s state, the derivative of q[87])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[99]" valueReference="298" description="rate of q[99] (Model Exchange&apos;s state, the derivative of q[99])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="104"/>
     </ScalarVariable>
     <!-- index 205 -->
-    <ScalarVariable name="qdot[88]" valueReference="287" description="rate of q[88] (Model Exchange&apos;s state, the derivative of q[88])" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="qdot[100]" valueReference="299" description="rate of q[100] (Model Exchange&apos;s state, the derivative of q[100])" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s" nominal="0.01" derivative="105"/>
     </ScalarVariable>
     <!-- index 206 -->
-    <ScalarVariable name="qdot[89]" valueReference="288" description="rate of q[89] (Model Exchange&apos;s state, the derivative of q[89])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="106"/>
+    <ScalarVariable name="der(qdot[1])" valueReference="300" description="modal acceleration of mode 1: p_n - 2*zeta*omega_n*qdot[1] - omega_n^2*q[1], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="106"/>
     </ScalarVariable>
     <!-- index 207 -->
-    <ScalarVariable name="qdot[90]" valueReference="289" description="rate of q[90] (Model Exchange&apos;s state, the derivative of q[90])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="107"/>
+    <ScalarVariable name="der(qdot[2])" valueReference="301" description="modal acceleration of mode 2: p_n - 2*zeta*omega_n*qdot[2] - omega_n^2*q[2], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="107"/>
     </ScalarVariable>
     <!-- index 208 -->
-    <ScalarVariable name="qdot[91]" valueReference="290" description="rate of q[91] (Model Exchange&apos;s state, the derivative of q[91])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="108"/>
+    <ScalarVariable name="der(qdot[3])" valueReference="302" description="modal acceleration of mode 3: p_n - 2*zeta*omega_n*qdot[3] - omega_n^2*q[3], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="108"/>
     </ScalarVariable>
     <!-- index 209 -->
-    <ScalarVariable name="qdot[92]" valueReference="291" description="rate of q[92] (Model Exchange&apos;s state, the derivative of q[92])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="109"/>
+    <ScalarVariable name="der(qdot[4])" valueReference="303" description="modal acceleration of mode 4: p_n - 2*zeta*omega_n*qdot[4] - omega_n^2*q[4], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="109"/>
     </ScalarVariable>
     <!-- index 210 -->
-    <ScalarVariable name="qdot[93]" valueReference="292" description="rate of q[93] (Model Exchange&apos;s state, the derivative of q[93])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="110"/>
+    <ScalarVariable name="der(qdot[5])" valueReference="304" description="modal acceleration of mode 5: p_n - 2*zeta*omega_n*qdot[5] - omega_n^2*q[5], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="110"/>
     </ScalarVariable>
     <!-- index 211 -->
-    <ScalarVariable name="qdot[94]" valueReference="293" description="rate of q[94] (Model Exchange&apos;s state, the derivative of q[94])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="111"/>
+    <ScalarVariable name="der(qdot[6])" valueReference="305" description="modal acceleration of mode 6: p_n - 2*zeta*omega_n*qdot[6] - omega_n^2*q[6], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="111"/>
     </ScalarVariable>
     <!-- index 212 -->
-    <ScalarVariable name="qdot[95]" valueReference="294" description="rate of q[95] (Model Exchange&apos;s state, the derivative of q[95])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="112"/>
+    <ScalarVariable name="der(qdot[7])" valueReference="306" description="modal acceleration of mode 7: p_n - 2*zeta*omega_n*qdot[7] - omega_n^2*q[7], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="112"/>
     </ScalarVariable>
     <!-- index 213 -->
-    <ScalarVariable name="qdot[96]" valueReference="295" description="rate of q[96] (Model Exchange&apos;s state, the derivative of q[96])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="113"/>
+    <ScalarVariable name="der(qdot[8])" valueReference="307" description="modal acceleration of mode 8: p_n - 2*zeta*omega_n*qdot[8] - omega_n^2*q[8], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="113"/>
     </ScalarVariable>
     <!-- index 214 -->
-    <ScalarVariable name="qdot[97]" valueReference="296" description="rate of q[97] (Model Exchange&apos;s state, the derivative of q[97])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="114"/>
+    <ScalarVariable name="der(qdot[9])" valueReference="308" description="modal acceleration of mode 9: p_n - 2*zeta*omega_n*qdot[9] - omega_n^2*q[9], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="114"/>
     </ScalarVariable>
     <!-- index 215 -->
-    <ScalarVariable name="qdot[98]" valueReference="297" description="rate of q[98] (Model Exchange&apos;s state, the derivative of q[98])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="115"/>
+    <ScalarVariable name="der(qdot[10])" valueReference="309" description="modal acceleration of mode 10: p_n - 2*zeta*omega_n*qdot[10] - omega_n^2*q[10], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="115"/>
     </ScalarVariable>
     <!-- index 216 -->
-    <ScalarVariable name="qdot[99]" valueReference="298" description="rate of q[99] (Model Exchange&apos;s state, the derivative of q[99])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="116"/>
+    <ScalarVariable name="der(qdot[11])" valueReference="310" description="modal acceleration of mode 11: p_n - 2*zeta*omega_n*qdot[11] - omega_n^2*q[11], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="116"/>
     </ScalarVariable>
     <!-- index 217 -->
-    <ScalarVariable name="qdot[100]" valueReference="299" description="rate of q[100] (Model Exchange&apos;s state, the derivative of q[100])" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s" nominal="0.01" derivative="117"/>
+    <ScalarVariable name="der(qdot[12])" valueReference="311" description="modal acceleration of mode 12: p_n - 2*zeta*omega_n*qdot[12] - omega_n^2*q[12], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+      <Real unit="m/s2" derivative="117"/>
     </ScalarVariable>
     <!-- index 218 -->
-    <ScalarVariable name="der(qdot[1])" valueReference="300" description="modal acceleration of mode 1: p_n - 2*zeta*omega_n*qdot[1] - omega_n^2*q[1], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[13])" valueReference="312" description="modal acceleration of mode 13: p_n - 2*zeta*omega_n*qdot[13] - omega_n^2*q[13], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="118"/>
     </ScalarVariable>
     <!-- index 219 -->
-    <ScalarVariable name="der(qdot[2])" valueReference="301" description="modal acceleration of mode 2: p_n - 2*zeta*omega_n*qdot[2] - omega_n^2*q[2], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[14])" valueReference="313" description="modal acceleration of mode 14: p_n - 2*zeta*omega_n*qdot[14] - omega_n^2*q[14], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="119"/>
     </ScalarVariable>
     <!-- index 220 -->
-    <ScalarVariable name="der(qdot[3])" valueReference="302" description="modal acceleration of mode 3: p_n - 2*zeta*omega_n*qdot[3] - omega_n^2*q[3], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[15])" valueReference="314" description="modal acceleration of mode 15: p_n - 2*zeta*omega_n*qdot[15] - omega_n^2*q[15], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="120"/>
     </ScalarVariable>
     <!-- index 221 -->
-    <ScalarVariable name="der(qdot[4])" valueReference="303" description="modal acceleration of mode 4: p_n - 2*zeta*omega_n*qdot[4] - omega_n^2*q[4], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[16])" valueReference="315" description="modal acceleration of mode 16: p_n - 2*zeta*omega_n*qdot[16] - omega_n^2*q[16], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="121"/>
     </ScalarVariable>
     <!-- index 222 -->
-    <ScalarVariable name="der(qdot[5])" valueReference="304" description="modal acceleration of mode 5: p_n - 2*zeta*omega_n*qdot[5] - omega_n^2*q[5], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[17])" valueReference="316" description="modal acceleration of mode 17: p_n - 2*zeta*omega_n*qdot[17] - omega_n^2*q[17], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="122"/>
     </ScalarVariable>
     <!-- index 223 -->
-    <ScalarVariable name="der(qdot[6])" valueReference="305" description="modal acceleration of mode 6: p_n - 2*zeta*omega_n*qdot[6] - omega_n^2*q[6], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[18])" valueReference="317" description="modal acceleration of mode 18: p_n - 2*zeta*omega_n*qdot[18] - omega_n^2*q[18], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="123"/>
     </ScalarVariable>
     <!-- index 224 -->
-    <ScalarVariable name="der(qdot[7])" valueReference="306" description="modal acceleration of mode 7: p_n - 2*zeta*omega_n*qdot[7] - omega_n^2*q[7], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[19])" valueReference="318" description="modal acceleration of mode 19: p_n - 2*zeta*omega_n*qdot[19] - omega_n^2*q[19], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="124"/>
     </ScalarVariable>
     <!-- index 225 -->
-    <ScalarVariable name="der(qdot[8])" valueReference="307" description="modal acceleration of mode 8: p_n - 2*zeta*omega_n*qdot[8] - omega_n^2*q[8], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[20])" valueReference="319" description="modal acceleration of mode 20: p_n - 2*zeta*omega_n*qdot[20] - omega_n^2*q[20], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="125"/>
     </ScalarVariable>
     <!-- index 226 -->
-    <ScalarVariable name="der(qdot[9])" valueReference="308" description="modal acceleration of mode 9: p_n - 2*zeta*omega_n*qdot[9] - omega_n^2*q[9], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[21])" valueReference="320" description="modal acceleration of mode 21: p_n - 2*zeta*omega_n*qdot[21] - omega_n^2*q[21], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="126"/>
     </ScalarVariable>
     <!-- index 227 -->
-    <ScalarVariable name="der(qdot[10])" valueReference="309" description="modal acceleration of mode 10: p_n - 2*zeta*omega_n*qdot[10] - omega_n^2*q[10], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[22])" valueReference="321" description="modal acceleration of mode 22: p_n - 2*zeta*omega_n*qdot[22] - omega_n^2*q[22], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="127"/>
     </ScalarVariable>
     <!-- index 228 -->
-    <ScalarVariable name="der(qdot[11])" valueReference="310" description="modal acceleration of mode 11: p_n - 2*zeta*omega_n*qdot[11] - omega_n^2*q[11], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[23])" valueReference="322" description="modal acceleration of mode 23: p_n - 2*zeta*omega_n*qdot[23] - omega_n^2*q[23], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="128"/>
     </ScalarVariable>
     <!-- index 229 -->
-    <ScalarVariable name="der(qdot[12])" valueReference="311" description="modal acceleration of mode 12: p_n - 2*zeta*omega_n*qdot[12] - omega_n^2*q[12], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[24])" valueReference="323" description="modal acceleration of mode 24: p_n - 2*zeta*omega_n*qdot[24] - omega_n^2*q[24], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="129"/>
     </ScalarVariable>
     <!-- index 230 -->
-    <ScalarVariable name="der(qdot[13])" valueReference="312" description="modal acceleration of mode 13: p_n - 2*zeta*omega_n*qdot[13] - omega_n^2*q[13], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[25])" valueReference="324" description="modal acceleration of mode 25: p_n - 2*zeta*omega_n*qdot[25] - omega_n^2*q[25], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="130"/>
     </ScalarVariable>
     <!-- index 231 -->
-    <ScalarVariable name="der(qdot[14])" valueReference="313" description="modal acceleration of mode 14: p_n - 2*zeta*omega_n*qdot[14] - omega_n^2*q[14], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[26])" valueReference="325" description="modal acceleration of mode 26: p_n - 2*zeta*omega_n*qdot[26] - omega_n^2*q[26], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="131"/>
     </ScalarVariable>
     <!-- index 232 -->
-    <ScalarVariable name="der(qdot[15])" valueReference="314" description="modal acceleration of mode 15: p_n - 2*zeta*omega_n*qdot[15] - omega_n^2*q[15], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[27])" valueReference="326" description="modal acceleration of mode 27: p_n - 2*zeta*omega_n*qdot[27] - omega_n^2*q[27], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="132"/>
     </ScalarVariable>
     <!-- index 233 -->
-    <ScalarVariable name="der(qdot[16])" valueReference="315" description="modal acceleration of mode 16: p_n - 2*zeta*omega_n*qdot[16] - omega_n^2*q[16], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[28])" valueReference="327" description="modal acceleration of mode 28: p_n - 2*zeta*omega_n*qdot[28] - omega_n^2*q[28], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="133"/>
     </ScalarVariable>
     <!-- index 234 -->
-    <ScalarVariable name="der(qdot[17])" valueReference="316" description="modal acceleration of mode 17: p_n - 2*zeta*omega_n*qdot[17] - omega_n^2*q[17], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[29])" valueReference="328" description="modal acceleration of mode 29: p_n - 2*zeta*omega_n*qdot[29] - omega_n^2*q[29], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="134"/>
     </ScalarVariable>
     <!-- index 235 -->
-    <ScalarVariable name="der(qdot[18])" valueReference="317" description="modal acceleration of mode 18: p_n - 2*zeta*omega_n*qdot[18] - omega_n^2*q[18], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[30])" valueReference="329" description="modal acceleration of mode 30: p_n - 2*zeta*omega_n*qdot[30] - omega_n^2*q[30], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="135"/>
     </ScalarVariable>
     <!-- index 236 -->
-    <ScalarVariable name="der(qdot[19])" valueReference="318" description="modal acceleration of mode 19: p_n - 2*zeta*omega_n*qdot[19] - omega_n^2*q[19], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[31])" valueReference="330" description="modal acceleration of mode 31: p_n - 2*zeta*omega_n*qdot[31] - omega_n^2*q[31], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="136"/>
     </ScalarVariable>
     <!-- index 237 -->
-    <ScalarVariable name="der(qdot[20])" valueReference="319" description="modal acceleration of mode 20: p_n - 2*zeta*omega_n*qdot[20] - omega_n^2*q[20], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[32])" valueReference="331" description="modal acceleration of mode 32: p_n - 2*zeta*omega_n*qdot[32] - omega_n^2*q[32], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="137"/>
     </ScalarVariable>
     <!-- index 238 -->
-    <ScalarVariable name="der(qdot[21])" valueReference="320" description="modal acceleration of mode 21: p_n - 2*zeta*omega_n*qdot[21] - omega_n^2*q[21], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[33])" valueReference="332" description="modal acceleration of mode 33: p_n - 2*zeta*omega_n*qdot[33] - omega_n^2*q[33], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="138"/>
     </ScalarVariable>
     <!-- index 239 -->
-    <ScalarVariable name="der(qdot[22])" valueReference="321" description="modal acceleration of mode 22: p_n - 2*zeta*omega_n*qdot[22] - omega_n^2*q[22], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[34])" valueReference="333" description="modal acceleration of mode 34: p_n - 2*zeta*omega_n*qdot[34] - omega_n^2*q[34], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="139"/>
     </ScalarVariable>
     <!-- index 240 -->
-    <ScalarVariable name="der(qdot[23])" valueReference="322" description="modal acceleration of mode 23: p_n - 2*zeta*omega_n*qdot[23] - omega_n^2*q[23], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[35])" valueReference="334" description="modal acceleration of mode 35: p_n - 2*zeta*omega_n*qdot[35] - omega_n^2*q[35], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="140"/>
     </ScalarVariable>
     <!-- index 241 -->
-    <ScalarVariable name="der(qdot[24])" valueReference="323" description="modal acceleration of mode 24: p_n - 2*zeta*omega_n*qdot[24] - omega_n^2*q[24], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[36])" valueReference="335" description="modal acceleration of mode 36: p_n - 2*zeta*omega_n*qdot[36] - omega_n^2*q[36], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="141"/>
     </ScalarVariable>
     <!-- index 242 -->
-    <ScalarVariable name="der(qdot[25])" valueReference="324" description="modal acceleration of mode 25: p_n - 2*zeta*omega_n*qdot[25] - omega_n^2*q[25], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[37])" valueReference="336" description="modal acceleration of mode 37: p_n - 2*zeta*omega_n*qdot[37] - omega_n^2*q[37], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="142"/>
     </ScalarVariable>
     <!-- index 243 -->
-    <ScalarVariable name="der(qdot[26])" valueReference="325" description="modal acceleration of mode 26: p_n - 2*zeta*omega_n*qdot[26] - omega_n^2*q[26], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[38])" valueReference="337" description="modal acceleration of mode 38: p_n - 2*zeta*omega_n*qdot[38] - omega_n^2*q[38], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="143"/>
     </ScalarVariable>
     <!-- index 244 -->
-    <ScalarVariable name="der(qdot[27])" valueReference="326" description="modal acceleration of mode 27: p_n - 2*zeta*omega_n*qdot[27] - omega_n^2*q[27], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[39])" valueReference="338" description="modal acceleration of mode 39: p_n - 2*zeta*omega_n*qdot[39] - omega_n^2*q[39], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="144"/>
     </ScalarVariable>
     <!-- index 245 -->
-    <ScalarVariable name="der(qdot[28])" valueReference="327" description="modal acceleration of mode 28: p_n - 2*zeta*omega_n*qdot[28] - omega_n^2*q[28], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[40])" valueReference="339" description="modal acceleration of mode 40: p_n - 2*zeta*omega_n*qdot[40] - omega_n^2*q[40], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="145"/>
     </ScalarVariable>
     <!-- index 246 -->
-    <ScalarVariable name="der(qdot[29])" valueReference="328" description="modal acceleration of mode 29: p_n - 2*zeta*omega_n*qdot[29] - omega_n^2*q[29], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[41])" valueReference="340" description="modal acceleration of mode 41: p_n - 2*zeta*omega_n*qdot[41] - omega_n^2*q[41], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="146"/>
     </ScalarVariable>
     <!-- index 247 -->
-    <ScalarVariable name="der(qdot[30])" valueReference="329" description="modal acceleration of mode 30: p_n - 2*zeta*omega_n*qdot[30] - omega_n^2*q[30], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[42])" valueReference="341" description="modal acceleration of mode 42: p_n - 2*zeta*omega_n*qdot[42] - omega_n^2*q[42], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="147"/>
     </ScalarVariable>
     <!-- index 248 -->
-    <ScalarVariable name="der(qdot[31])" valueReference="330" description="modal acceleration of mode 31: p_n - 2*zeta*omega_n*qdot[31] - omega_n^2*q[31], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[43])" valueReference="342" description="modal acceleration of mode 43: p_n - 2*zeta*omega_n*qdot[43] - omega_n^2*q[43], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="148"/>
     </ScalarVariable>
     <!-- index 249 -->
-    <ScalarVariable name="der(qdot[32])" valueReference="331" description="modal acceleration of mode 32: p_n - 2*zeta*omega_n*qdot[32] - omega_n^2*q[32], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[44])" valueReference="343" description="modal acceleration of mode 44: p_n - 2*zeta*omega_n*qdot[44] - omega_n^2*q[44], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="149"/>
     </ScalarVariable>
     <!-- index 250 -->
-    <ScalarVariable name="der(qdot[33])" valueReference="332" description="modal acceleration of mode 33: p_n - 2*zeta*omega_n*qdot[33] - omega_n^2*q[33], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[45])" valueReference="344" description="modal acceleration of mode 45: p_n - 2*zeta*omega_n*qdot[45] - omega_n^2*q[45], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="150"/>
     </ScalarVariable>
     <!-- index 251 -->
-    <ScalarVariable name="der(qdot[34])" valueReference="333" description="modal acceleration of mode 34: p_n - 2*zeta*omega_n*qdot[34] - omega_n^2*q[34], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[46])" valueReference="345" description="modal acceleration of mode 46: p_n - 2*zeta*omega_n*qdot[46] - omega_n^2*q[46], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="151"/>
     </ScalarVariable>
     <!-- index 252 -->
-    <ScalarVariable name="der(qdot[35])" valueReference="334" description="modal acceleration of mode 35: p_n - 2*zeta*omega_n*qdot[35] - omega_n^2*q[35], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[47])" valueReference="346" description="modal acceleration of mode 47: p_n - 2*zeta*omega_n*qdot[47] - omega_n^2*q[47], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="152"/>
     </ScalarVariable>
     <!-- index 253 -->
-    <ScalarVariable name="der(qdot[36])" valueReference="335" description="modal acceleration of mode 36: p_n - 2*zeta*omega_n*qdot[36] - omega_n^2*q[36], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[48])" valueReference="347" description="modal acceleration of mode 48: p_n - 2*zeta*omega_n*qdot[48] - omega_n^2*q[48], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="153"/>
     </ScalarVariable>
     <!-- index 254 -->
-    <ScalarVariable name="der(qdot[37])" valueReference="336" description="modal acceleration of mode 37: p_n - 2*zeta*omega_n*qdot[37] - omega_n^2*q[37], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[49])" valueReference="348" description="modal acceleration of mode 49: p_n - 2*zeta*omega_n*qdot[49] - omega_n^2*q[49], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="154"/>
     </ScalarVariable>
     <!-- index 255 -->
-    <ScalarVariable name="der(qdot[38])" valueReference="337" description="modal acceleration of mode 38: p_n - 2*zeta*omega_n*qdot[38] - omega_n^2*q[38], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[50])" valueReference="349" description="modal acceleration of mode 50: p_n - 2*zeta*omega_n*qdot[50] - omega_n^2*q[50], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="155"/>
     </ScalarVariable>
     <!-- index 256 -->
-    <ScalarVariable name="der(qdot[39])" valueReference="338" description="modal acceleration of mode 39: p_n - 2*zeta*omega_n*qdot[39] - omega_n^2*q[39], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[51])" valueReference="350" description="modal acceleration of mode 51: p_n - 2*zeta*omega_n*qdot[51] - omega_n^2*q[51], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="156"/>
     </ScalarVariable>
     <!-- index 257 -->
-    <ScalarVariable name="der(qdot[40])" valueReference="339" description="modal acceleration of mode 40: p_n - 2*zeta*omega_n*qdot[40] - omega_n^2*q[40], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[52])" valueReference="351" description="modal acceleration of mode 52: p_n - 2*zeta*omega_n*qdot[52] - omega_n^2*q[52], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="157"/>
     </ScalarVariable>
     <!-- index 258 -->
-    <ScalarVariable name="der(qdot[41])" valueReference="340" description="modal acceleration of mode 41: p_n - 2*zeta*omega_n*qdot[41] - omega_n^2*q[41], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[53])" valueReference="352" description="modal acceleration of mode 53: p_n - 2*zeta*omega_n*qdot[53] - omega_n^2*q[53], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="158"/>
     </ScalarVariable>
     <!-- index 259 -->
-    <ScalarVariable name="der(qdot[42])" valueReference="341" description="modal acceleration of mode 42: p_n - 2*zeta*omega_n*qdot[42] - omega_n^2*q[42], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[54])" valueReference="353" description="modal acceleration of mode 54: p_n - 2*zeta*omega_n*qdot[54] - omega_n^2*q[54], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="159"/>
     </ScalarVariable>
     <!-- index 260 -->
-    <ScalarVariable name="der(qdot[43])" valueReference="342" description="modal acceleration of mode 43: p_n - 2*zeta*omega_n*qdot[43] - omega_n^2*q[43], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[55])" valueReference="354" description="modal acceleration of mode 55: p_n - 2*zeta*omega_n*qdot[55] - omega_n^2*q[55], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="160"/>
     </ScalarVariable>
     <!-- index 261 -->
-    <ScalarVariable name="der(qdot[44])" valueReference="343" description="modal acceleration of mode 44: p_n - 2*zeta*omega_n*qdot[44] - omega_n^2*q[44], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[56])" valueReference="355" description="modal acceleration of mode 56: p_n - 2*zeta*omega_n*qdot[56] - omega_n^2*q[56], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="161"/>
     </ScalarVariable>
     <!-- index 262 -->
-    <ScalarVariable name="der(qdot[45])" valueReference="344" description="modal acceleration of mode 45: p_n - 2*zeta*omega_n*qdot[45] - omega_n^2*q[45], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[57])" valueReference="356" description="modal acceleration of mode 57: p_n - 2*zeta*omega_n*qdot[57] - omega_n^2*q[57], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="162"/>
     </ScalarVariable>
     <!-- index 263 -->
-    <ScalarVariable name="der(qdot[46])" valueReference="345" description="modal acceleration of mode 46: p_n - 2*zeta*omega_n*qdot[46] - omega_n^2*q[46], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[58])" valueReference="357" description="modal acceleration of mode 58: p_n - 2*zeta*omega_n*qdot[58] - omega_n^2*q[58], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="163"/>
     </ScalarVariable>
     <!-- index 264 -->
-    <ScalarVariable name="der(qdot[47])" valueReference="346" description="modal acceleration of mode 47: p_n - 2*zeta*omega_n*qdot[47] - omega_n^2*q[47], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[59])" valueReference="358" description="modal acceleration of mode 59: p_n - 2*zeta*omega_n*qdot[59] - omega_n^2*q[59], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="164"/>
     </ScalarVariable>
     <!-- index 265 -->
-    <ScalarVariable name="der(qdot[48])" valueReference="347" description="modal acceleration of mode 48: p_n - 2*zeta*omega_n*qdot[48] - omega_n^2*q[48], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[60])" valueReference="359" description="modal acceleration of mode 60: p_n - 2*zeta*omega_n*qdot[60] - omega_n^2*q[60], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="165"/>
     </ScalarVariable>
     <!-- index 266 -->
-    <ScalarVariable name="der(qdot[49])" valueReference="348" description="modal acceleration of mode 49: p_n - 2*zeta*omega_n*qdot[49] - omega_n^2*q[49], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[61])" valueReference="360" description="modal acceleration of mode 61: p_n - 2*zeta*omega_n*qdot[61] - omega_n^2*q[61], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="166"/>
     </ScalarVariable>
     <!-- index 267 -->
-    <ScalarVariable name="der(qdot[50])" valueReference="349" description="modal acceleration of mode 50: p_n - 2*zeta*omega_n*qdot[50] - omega_n^2*q[50], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[62])" valueReference="361" description="modal acceleration of mode 62: p_n - 2*zeta*omega_n*qdot[62] - omega_n^2*q[62], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="167"/>
     </ScalarVariable>
     <!-- index 268 -->
-    <ScalarVariable name="der(qdot[51])" valueReference="350" description="modal acceleration of mode 51: p_n - 2*zeta*omega_n*qdot[51] - omega_n^2*q[51], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[63])" valueReference="362" description="modal acceleration of mode 63: p_n - 2*zeta*omega_n*qdot[63] - omega_n^2*q[63], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="168"/>
     </ScalarVariable>
     <!-- index 269 -->
-    <ScalarVariable name="der(qdot[52])" valueReference="351" description="modal acceleration of mode 52: p_n - 2*zeta*omega_n*qdot[52] - omega_n^2*q[52], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[64])" valueReference="363" description="modal acceleration of mode 64: p_n - 2*zeta*omega_n*qdot[64] - omega_n^2*q[64], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="169"/>
     </ScalarVariable>
     <!-- index 270 -->
-    <ScalarVariable name="der(qdot[53])" valueReference="352" description="modal acceleration of mode 53: p_n - 2*zeta*omega_n*qdot[53] - omega_n^2*q[53], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[65])" valueReference="364" description="modal acceleration of mode 65: p_n - 2*zeta*omega_n*qdot[65] - omega_n^2*q[65], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="170"/>
     </ScalarVariable>
     <!-- index 271 -->
-    <ScalarVariable name="der(qdot[54])" valueReference="353" description="modal acceleration of mode 54: p_n - 2*zeta*omega_n*qdot[54] - omega_n^2*q[54], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[66])" valueReference="365" description="modal acceleration of mode 66: p_n - 2*zeta*omega_n*qdot[66] - omega_n^2*q[66], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="171"/>
     </ScalarVariable>
     <!-- index 272 -->
-    <ScalarVariable name="der(qdot[55])" valueReference="354" description="modal acceleration of mode 55: p_n - 2*zeta*omega_n*qdot[55] - omega_n^2*q[55], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[67])" valueReference="366" description="modal acceleration of mode 67: p_n - 2*zeta*omega_n*qdot[67] - omega_n^2*q[67], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="172"/>
     </ScalarVariable>
     <!-- index 273 -->
-    <ScalarVariable name="der(qdot[56])" valueReference="355" description="modal acceleration of mode 56: p_n - 2*zeta*omega_n*qdot[56] - omega_n^2*q[56], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[68])" valueReference="367" description="modal acceleration of mode 68: p_n - 2*zeta*omega_n*qdot[68] - omega_n^2*q[68], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="173"/>
     </ScalarVariable>
     <!-- index 274 -->
-    <ScalarVariable name="der(qdot[57])" valueReference="356" description="modal acceleration of mode 57: p_n - 2*zeta*omega_n*qdot[57] - omega_n^2*q[57], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[69])" valueReference="368" description="modal acceleration of mode 69: p_n - 2*zeta*omega_n*qdot[69] - omega_n^2*q[69], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="174"/>
     </ScalarVariable>
     <!-- index 275 -->
-    <ScalarVariable name="der(qdot[58])" valueReference="357" description="modal acceleration of mode 58: p_n - 2*zeta*omega_n*qdot[58] - omega_n^2*q[58], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[70])" valueReference="369" description="modal acceleration of mode 70: p_n - 2*zeta*omega_n*qdot[70] - omega_n^2*q[70], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="175"/>
     </ScalarVariable>
     <!-- index 276 -->
-    <ScalarVariable name="der(qdot[59])" valueReference="358" description="modal acceleration of mode 59: p_n - 2*zeta*omega_n*qdot[59] - omega_n^2*q[59], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[71])" valueReference="370" description="modal acceleration of mode 71: p_n - 2*zeta*omega_n*qdot[71] - omega_n^2*q[71], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="176"/>
     </ScalarVariable>
     <!-- index 277 -->
-    <ScalarVariable name="der(qdot[60])" valueReference="359" description="modal acceleration of mode 60: p_n - 2*zeta*omega_n*qdot[60] - omega_n^2*q[60], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[72])" valueReference="371" description="modal acceleration of mode 72: p_n - 2*zeta*omega_n*qdot[72] - omega_n^2*q[72], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="177"/>
     </ScalarVariable>
     <!-- index 278 -->
-    <ScalarVariable name="der(qdot[61])" valueReference="360" description="modal acceleration of mode 61: p_n - 2*zeta*omega_n*qdot[61] - omega_n^2*q[61], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[73])" valueReference="372" description="modal acceleration of mode 73: p_n - 2*zeta*omega_n*qdot[73] - omega_n^2*q[73], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="178"/>
     </ScalarVariable>
     <!-- index 279 -->
-    <ScalarVariable name="der(qdot[62])" valueReference="361" description="modal acceleration of mode 62: p_n - 2*zeta*omega_n*qdot[62] - omega_n^2*q[62], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[74])" valueReference="373" description="modal acceleration of mode 74: p_n - 2*zeta*omega_n*qdot[74] - omega_n^2*q[74], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="179"/>
     </ScalarVariable>
     <!-- index 280 -->
-    <ScalarVariable name="der(qdot[63])" valueReference="362" description="modal acceleration of mode 63: p_n - 2*zeta*omega_n*qdot[63] - omega_n^2*q[63], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[75])" valueReference="374" description="modal acceleration of mode 75: p_n - 2*zeta*omega_n*qdot[75] - omega_n^2*q[75], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="180"/>
     </ScalarVariable>
     <!-- index 281 -->
-    <ScalarVariable name="der(qdot[64])" valueReference="363" description="modal acceleration of mode 64: p_n - 2*zeta*omega_n*qdot[64] - omega_n^2*q[64], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[76])" valueReference="375" description="modal acceleration of mode 76: p_n - 2*zeta*omega_n*qdot[76] - omega_n^2*q[76], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="181"/>
     </ScalarVariable>
     <!-- index 282 -->
-    <ScalarVariable name="der(qdot[65])" valueReference="364" description="modal acceleration of mode 65: p_n - 2*zeta*omega_n*qdot[65] - omega_n^2*q[65], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[77])" valueReference="376" description="modal acceleration of mode 77: p_n - 2*zeta*omega_n*qdot[77] - omega_n^2*q[77], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="182"/>
     </ScalarVariable>
     <!-- index 283 -->
-    <ScalarVariable name="der(qdot[66])" valueReference="365" description="modal acceleration of mode 66: p_n - 2*zeta*omega_n*qdot[66] - omega_n^2*q[66], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[78])" valueReference="377" description="modal acceleration of mode 78: p_n - 2*zeta*omega_n*qdot[78] - omega_n^2*q[78], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="183"/>
     </ScalarVariable>
     <!-- index 284 -->
-    <ScalarVariable name="der(qdot[67])" valueReference="366" description="modal acceleration of mode 67: p_n - 2*zeta*omega_n*qdot[67] - omega_n^2*q[67], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[79])" valueReference="378" description="modal acceleration of mode 79: p_n - 2*zeta*omega_n*qdot[79] - omega_n^2*q[79], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="184"/>
     </ScalarVariable>
     <!-- index 285 -->
-    <ScalarVariable name="der(qdot[68])" valueReference="367" description="modal acceleration of mode 68: p_n - 2*zeta*omega_n*qdot[68] - omega_n^2*q[68], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[80])" valueReference="379" description="modal acceleration of mode 80: p_n - 2*zeta*omega_n*qdot[80] - omega_n^2*q[80], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="185"/>
     </ScalarVariable>
     <!-- index 286 -->
-    <ScalarVariable name="der(qdot[69])" valueReference="368" description="modal acceleration of mode 69: p_n - 2*zeta*omega_n*qdot[69] - omega_n^2*q[69], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[81])" valueReference="380" description="modal acceleration of mode 81: p_n - 2*zeta*omega_n*qdot[81] - omega_n^2*q[81], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="186"/>
     </ScalarVariable>
     <!-- index 287 -->
-    <ScalarVariable name="der(qdot[70])" valueReference="369" description="modal acceleration of mode 70: p_n - 2*zeta*omega_n*qdot[70] - omega_n^2*q[70], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[82])" valueReference="381" description="modal acceleration of mode 82: p_n - 2*zeta*omega_n*qdot[82] - omega_n^2*q[82], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="187"/>
     </ScalarVariable>
     <!-- index 288 -->
-    <ScalarVariable name="der(qdot[71])" valueReference="370" description="modal acceleration of mode 71: p_n - 2*zeta*omega_n*qdot[71] - omega_n^2*q[71], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[83])" valueReference="382" description="modal acceleration of mode 83: p_n - 2*zeta*omega_n*qdot[83] - omega_n^2*q[83], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="188"/>
     </ScalarVariable>
     <!-- index 289 -->
-    <ScalarVariable name="der(qdot[72])" valueReference="371" description="modal acceleration of mode 72: p_n - 2*zeta*omega_n*qdot[72] - omega_n^2*q[72], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[84])" valueReference="383" description="modal acceleration of mode 84: p_n - 2*zeta*omega_n*qdot[84] - omega_n^2*q[84], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="189"/>
     </ScalarVariable>
     <!-- index 290 -->
-    <ScalarVariable name="der(qdot[73])" valueReference="372" description="modal acceleration of mode 73: p_n - 2*zeta*omega_n*qdot[73] - omega_n^2*q[73], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[85])" valueReference="384" description="modal acceleration of mode 85: p_n - 2*zeta*omega_n*qdot[85] - omega_n^2*q[85], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="190"/>
     </ScalarVariable>
     <!-- index 291 -->
-    <ScalarVariable name="der(qdot[74])" valueReference="373" description="modal acceleration of mode 74: p_n - 2*zeta*omega_n*qdot[74] - omega_n^2*q[74], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[86])" valueReference="385" description="modal acceleration of mode 86: p_n - 2*zeta*omega_n*qdot[86] - omega_n^2*q[86], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="191"/>
     </ScalarVariable>
     <!-- index 292 -->
-    <ScalarVariable name="der(qdot[75])" valueReference="374" description="modal acceleration of mode 75: p_n - 2*zeta*omega_n*qdot[75] - omega_n^2*q[75], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[87])" valueReference="386" description="modal acceleration of mode 87: p_n - 2*zeta*omega_n*qdot[87] - omega_n^2*q[87], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="192"/>
     </ScalarVariable>
     <!-- index 293 -->
-    <ScalarVariable name="der(qdot[76])" valueReference="375" description="modal acceleration of mode 76: p_n - 2*zeta*omega_n*qdot[76] - omega_n^2*q[76], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[88])" valueReference="387" description="modal acceleration of mode 88: p_n - 2*zeta*omega_n*qdot[88] - omega_n^2*q[88], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="193"/>
     </ScalarVariable>
     <!-- index 294 -->
-    <ScalarVariable name="der(qdot[77])" valueReference="376" description="modal acceleration of mode 77: p_n - 2*zeta*omega_n*qdot[77] - omega_n^2*q[77], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[89])" valueReference="388" description="modal acceleration of mode 89: p_n - 2*zeta*omega_n*qdot[89] - omega_n^2*q[89], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="194"/>
     </ScalarVariable>
     <!-- index 295 -->
-    <ScalarVariable name="der(qdot[78])" valueReference="377" description="modal acceleration of mode 78: p_n - 2*zeta*omega_n*qdot[78] - omega_n^2*q[78], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[90])" valueReference="389" description="modal acceleration of mode 90: p_n - 2*zeta*omega_n*qdot[90] - omega_n^2*q[90], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="195"/>
     </ScalarVariable>
     <!-- index 296 -->
-    <ScalarVariable name="der(qdot[79])" valueReference="378" description="modal acceleration of mode 79: p_n - 2*zeta*omega_n*qdot[79] - omega_n^2*q[79], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[91])" valueReference="390" description="modal acceleration of mode 91: p_n - 2*zeta*omega_n*qdot[91] - omega_n^2*q[91], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="196"/>
     </ScalarVariable>
     <!-- index 297 -->
-    <ScalarVariable name="der(qdot[80])" valueReference="379" description="modal acceleration of mode 80: p_n - 2*zeta*omega_n*qdot[80] - omega_n^2*q[80], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[92])" valueReference="391" description="modal acceleration of mode 92: p_n - 2*zeta*omega_n*qdot[92] - omega_n^2*q[92], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="197"/>
     </ScalarVariable>
     <!-- index 298 -->
-    <ScalarVariable name="der(qdot[81])" valueReference="380" description="modal acceleration of mode 81: p_n - 2*zeta*omega_n*qdot[81] - omega_n^2*q[81], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[93])" valueReference="392" description="modal acceleration of mode 93: p_n - 2*zeta*omega_n*qdot[93] - omega_n^2*q[93], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="198"/>
     </ScalarVariable>
     <!-- index 299 -->
-    <ScalarVariable name="der(qdot[82])" valueReference="381" description="modal acceleration of mode 82: p_n - 2*zeta*omega_n*qdot[82] - omega_n^2*q[82], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[94])" valueReference="393" description="modal acceleration of mode 94: p_n - 2*zeta*omega_n*qdot[94] - omega_n^2*q[94], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="199"/>
     </ScalarVariable>
     <!-- index 300 -->
-    <ScalarVariable name="der(qdot[83])" valueReference="382" description="modal acceleration of mode 83: p_n - 2*zeta*omega_n*qdot[83] - omega_n^2*q[83], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[95])" valueReference="394" description="modal acceleration of mode 95: p_n - 2*zeta*omega_n*qdot[95] - omega_n^2*q[95], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="200"/>
     </ScalarVariable>
     <!-- index 301 -->
-    <ScalarVariable name="der(qdot[84])" valueReference="383" description="modal acceleration of mode 84: p_n - 2*zeta*omega_n*qdot[84] - omega_n^2*q[84], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[96])" valueReference="395" description="modal acceleration of mode 96: p_n - 2*zeta*omega_n*qdot[96] - omega_n^2*q[96], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="201"/>
     </ScalarVariable>
     <!-- index 302 -->
-    <ScalarVariable name="der(qdot[85])" valueReference="384" description="modal acceleration of mode 85: p_n - 2*zeta*omega_n*qdot[85] - omega_n^2*q[85], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[97])" valueReference="396" description="modal acceleration of mode 97: p_n - 2*zeta*omega_n*qdot[97] - omega_n^2*q[97], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="202"/>
     </ScalarVariable>
     <!-- index 303 -->
-    <ScalarVariable name="der(qdot[86])" valueReference="385" description="modal acceleration of mode 86: p_n - 2*zeta*omega_n*qdot[86] - omega_n^2*q[86], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[98])" valueReference="397" description="modal acceleration of mode 98: p_n - 2*zeta*omega_n*qdot[98] - omega_n^2*q[98], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="203"/>
     </ScalarVariable>
     <!-- index 304 -->
-    <ScalarVariable name="der(qdot[87])" valueReference="386" description="modal acceleration of mode 87: p_n - 2*zeta*omega_n*qdot[87] - omega_n^2*q[87], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[99])" valueReference="398" description="modal acceleration of mode 99: p_n - 2*zeta*omega_n*qdot[99] - omega_n^2*q[99], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="204"/>
     </ScalarVariable>
     <!-- index 305 -->
-    <ScalarVariable name="der(qdot[88])" valueReference="387" description="modal acceleration of mode 88: p_n - 2*zeta*omega_n*qdot[88] - omega_n^2*q[88], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="der(qdot[100])" valueReference="399" description="modal acceleration of mode 100: p_n - 2*zeta*omega_n*qdot[100] - omega_n^2*q[100], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
       <Real unit="m/s2" derivative="205"/>
     </ScalarVariable>
     <!-- index 306 -->
-    <ScalarVariable name="der(qdot[89])" valueReference="388" description="modal acceleration of mode 89: p_n - 2*zeta*omega_n*qdot[89] - omega_n^2*q[89], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="206"/>
+    <ScalarVariable name="force[1]" valueReference="400" description="downward load of axle 1 on the span, positive in compression (connect the vehicle&apos;s wheel_load[1]); acts only while 0 &lt;= x_load[1] &lt;= L" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 307 -->
-    <ScalarVariable name="der(qdot[90])" valueReference="389" description="modal acceleration of mode 90: p_n - 2*zeta*omega_n*qdot[90] - omega_n^2*q[90], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="207"/>
+    <ScalarVariable name="force[2]" valueReference="401" description="downward load of axle 2 on the span, positive in compression (connect the vehicle&apos;s wheel_load[2]); acts only while 0 &lt;= x_load[2] &lt;= L" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 308 -->
-    <ScalarVariable name="der(qdot[91])" valueReference="390" description="modal acceleration of mode 91: p_n - 2*zeta*omega_n*qdot[91] - omega_n^2*q[91], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="208"/>
+    <ScalarVariable name="force[3]" valueReference="402" description="downward load of axle 3 on the span, positive in compression (connect the vehicle&apos;s wheel_load[3]); acts only while 0 &lt;= x_load[3] &lt;= L" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 309 -->
-    <ScalarVariable name="der(qdot[92])" valueReference="391" description="modal acceleration of mode 92: p_n - 2*zeta*omega_n*qdot[92] - omega_n^2*q[92], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="209"/>
+    <ScalarVariable name="force[4]" valueReference="403" description="downward load of axle 4 on the span, positive in compression (connect the vehicle&apos;s wheel_load[4]); acts only while 0 &lt;= x_load[4] &lt;= L" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 310 -->
-    <ScalarVariable name="der(qdot[93])" valueReference="392" description="modal acceleration of mode 93: p_n - 2*zeta*omega_n*qdot[93] - omega_n^2*q[93], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="210"/>
+    <ScalarVariable name="force[5]" valueReference="404" description="downward load of axle 5 on the span, positive in compression (connect the vehicle&apos;s wheel_load[5]); acts only while 0 &lt;= x_load[5] &lt;= L (only if n_loads &gt;= 5: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 311 -->
-    <ScalarVariable name="der(qdot[94])" valueReference="393" description="modal acceleration of mode 94: p_n - 2*zeta*omega_n*qdot[94] - omega_n^2*q[94], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="211"/>
+    <ScalarVariable name="force[6]" valueReference="405" description="downward load of axle 6 on the span, positive in compression (connect the vehicle&apos;s wheel_load[6]); acts only while 0 &lt;= x_load[6] &lt;= L (only if n_loads &gt;= 6: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 312 -->
-    <ScalarVariable name="der(qdot[95])" valueReference="394" description="modal acceleration of mode 95: p_n - 2*zeta*omega_n*qdot[95] - omega_n^2*q[95], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="212"/>
+    <ScalarVariable name="force[7]" valueReference="406" description="downward load of axle 7 on the span, positive in compression (connect the vehicle&apos;s wheel_load[7]); acts only while 0 &lt;= x_load[7] &lt;= L (only if n_loads &gt;= 7: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 313 -->
-    <ScalarVariable name="der(qdot[96])" valueReference="395" description="modal acceleration of mode 96: p_n - 2*zeta*omega_n*qdot[96] - omega_n^2*q[96], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="213"/>
+    <ScalarVariable name="force[8]" valueReference="407" description="downward load of axle 8 on the span, positive in compression (connect the vehicle&apos;s wheel_load[8]); acts only while 0 &lt;= x_load[8] &lt;= L (only if n_loads &gt;= 8: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 314 -->
-    <ScalarVariable name="der(qdot[97])" valueReference="396" description="modal acceleration of mode 97: p_n - 2*zeta*omega_n*qdot[97] - omega_n^2*q[97], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="214"/>
+    <ScalarVariable name="force[9]" valueReference="408" description="downward load of axle 9 on the span, positive in compression (connect the vehicle&apos;s wheel_load[9]); acts only while 0 &lt;= x_load[9] &lt;= L (only if n_loads &gt;= 9: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 315 -->
-    <ScalarVariable name="der(qdot[98])" valueReference="397" description="modal acceleration of mode 98: p_n - 2*zeta*omega_n*qdot[98] - omega_n^2*q[98], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="215"/>
+    <ScalarVariable name="force[10]" valueReference="409" description="downward load of axle 10 on the span, positive in compression (connect the vehicle&apos;s wheel_load[10]); acts only while 0 &lt;= x_load[10] &lt;= L (only if n_loads &gt;= 10: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 316 -->
-    <ScalarVariable name="der(qdot[99])" valueReference="398" description="modal acceleration of mode 99: p_n - 2*zeta*omega_n*qdot[99] - omega_n^2*q[99], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="216"/>
+    <ScalarVariable name="force[11]" valueReference="410" description="downward load of axle 11 on the span, positive in compression (connect the vehicle&apos;s wheel_load[11]); acts only while 0 &lt;= x_load[11] &lt;= L (only if n_loads &gt;= 11: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 317 -->
-    <ScalarVariable name="der(qdot[100])" valueReference="399" description="modal acceleration of mode 100: p_n - 2*zeta*omega_n*qdot[100] - omega_n^2*q[100], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated">
-      <Real unit="m/s2" derivative="217"/>
+    <ScalarVariable name="force[12]" valueReference="411" description="downward load of axle 12 on the span, positive in compression (connect the vehicle&apos;s wheel_load[12]); acts only while 0 &lt;= x_load[12] &lt;= L (only if n_loads &gt;= 12: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
     </ScalarVariable>
     <!-- index 318 -->
+    <ScalarVariable name="force[13]" valueReference="412" description="downward load of axle 13 on the span, positive in compression (connect the vehicle&apos;s wheel_load[13]); acts only while 0 &lt;= x_load[13] &lt;= L (only if n_loads &gt;= 13: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 319 -->
+    <ScalarVariable name="force[14]" valueReference="413" description="downward load of axle 14 on the span, positive in compression (connect the vehicle&apos;s wheel_load[14]); acts only while 0 &lt;= x_load[14] &lt;= L (only if n_loads &gt;= 14: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 320 -->
+    <ScalarVariable name="force[15]" valueReference="414" description="downward load of axle 15 on the span, positive in compression (connect the vehicle&apos;s wheel_load[15]); acts only while 0 &lt;= x_load[15] &lt;= L (only if n_loads &gt;= 15: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 321 -->
+    <ScalarVariable name="force[16]" valueReference="415" description="downward load of axle 16 on the span, positive in compression (connect the vehicle&apos;s wheel_load[16]); acts only while 0 &lt;= x_load[16] &lt;= L (only if n_loads &gt;= 16: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 322 -->
+    <ScalarVariable name="force[17]" valueReference="416" description="downward load of axle 17 on the span, positive in compression (connect the vehicle&apos;s wheel_load[17]); acts only while 0 &lt;= x_load[17] &lt;= L (only if n_loads &gt;= 17: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 323 -->
+    <ScalarVariable name="force[18]" valueReference="417" description="downward load of axle 18 on the span, positive in compression (connect the vehicle&apos;s wheel_load[18]); acts only while 0 &lt;= x_load[18] &lt;= L (only if n_loads &gt;= 18: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 324 -->
+    <ScalarVariable name="force[19]" valueReference="418" description="downward load of axle 19 on the span, positive in compression (connect the vehicle&apos;s wheel_load[19]); acts only while 0 &lt;= x_load[19] &lt;= L (only if n_loads &gt;= 19: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 325 -->
+    <ScalarVariable name="force[20]" valueReference="419" description="downward load of axle 20 on the span, positive in compression (connect the vehicle&apos;s wheel_load[20]); acts only while 0 &lt;= x_load[20] &lt;= L (only if n_loads &gt;= 20: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 326 -->
+    <ScalarVariable name="force[21]" valueReference="420" description="downward load of axle 21 on the span, positive in compression (connect the vehicle&apos;s wheel_load[21]); acts only while 0 &lt;= x_load[21] &lt;= L (only if n_loads &gt;= 21: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 327 -->
+    <ScalarVariable name="force[22]" valueReference="421" description="downward load of axle 22 on the span, positive in compression (connect the vehicle&apos;s wheel_load[22]); acts only while 0 &lt;= x_load[22] &lt;= L (only if n_loads &gt;= 22: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 328 -->
+    <ScalarVariable name="force[23]" valueReference="422" description="downward load of axle 23 on the span, positive in compression (connect the vehicle&apos;s wheel_load[23]); acts only while 0 &lt;= x_load[23] &lt;= L (only if n_loads &gt;= 23: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 329 -->
+    <ScalarVariable name="force[24]" valueReference="423" description="downward load of axle 24 on the span, positive in compression (connect the vehicle&apos;s wheel_load[24]); acts only while 0 &lt;= x_load[24] &lt;= L (only if n_loads &gt;= 24: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 330 -->
+    <ScalarVariable name="force[25]" valueReference="424" description="downward load of axle 25 on the span, positive in compression (connect the vehicle&apos;s wheel_load[25]); acts only while 0 &lt;= x_load[25] &lt;= L (only if n_loads &gt;= 25: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 331 -->
+    <ScalarVariable name="force[26]" valueReference="425" description="downward load of axle 26 on the span, positive in compression (connect the vehicle&apos;s wheel_load[26]); acts only while 0 &lt;= x_load[26] &lt;= L (only if n_loads &gt;= 26: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 332 -->
+    <ScalarVariable name="force[27]" valueReference="426" description="downward load of axle 27 on the span, positive in compression (connect the vehicle&apos;s wheel_load[27]); acts only while 0 &lt;= x_load[27] &lt;= L (only if n_loads &gt;= 27: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 333 -->
+    <ScalarVariable name="force[28]" valueReference="427" description="downward load of axle 28 on the span, positive in compression (connect the vehicle&apos;s wheel_load[28]); acts only while 0 &lt;= x_load[28] &lt;= L (only if n_loads &gt;= 28: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 334 -->
+    <ScalarVariable name="force[29]" valueReference="428" description="downward load of axle 29 on the span, positive in compression (connect the vehicle&apos;s wheel_load[29]); acts only while 0 &lt;= x_load[29] &lt;= L (only if n_loads &gt;= 29: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 335 -->
+    <ScalarVariable name="force[30]" valueReference="429" description="downward load of axle 30 on the span, positive in compression (connect the vehicle&apos;s wheel_load[30]); acts only while 0 &lt;= x_load[30] &lt;= L (only if n_loads &gt;= 30: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 336 -->
+    <ScalarVariable name="force[31]" valueReference="430" description="downward load of axle 31 on the span, positive in compression (connect the vehicle&apos;s wheel_load[31]); acts only while 0 &lt;= x_load[31] &lt;= L (only if n_loads &gt;= 31: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 337 -->
+    <ScalarVariable name="force[32]" valueReference="431" description="downward load of axle 32 on the span, positive in compression (connect the vehicle&apos;s wheel_load[32]); acts only while 0 &lt;= x_load[32] &lt;= L (only if n_loads &gt;= 32: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 338 -->
+    <ScalarVariable name="force[33]" valueReference="432" description="downward load of axle 33 on the span, positive in compression (connect the vehicle&apos;s wheel_load[33]); acts only while 0 &lt;= x_load[33] &lt;= L (only if n_loads &gt;= 33: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 339 -->
+    <ScalarVariable name="force[34]" valueReference="433" description="downward load of axle 34 on the span, positive in compression (connect the vehicle&apos;s wheel_load[34]); acts only while 0 &lt;= x_load[34] &lt;= L (only if n_loads &gt;= 34: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 340 -->
+    <ScalarVariable name="force[35]" valueReference="434" description="downward load of axle 35 on the span, positive in compression (connect the vehicle&apos;s wheel_load[35]); acts only while 0 &lt;= x_load[35] &lt;= L (only if n_loads &gt;= 35: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 341 -->
+    <ScalarVariable name="force[36]" valueReference="435" description="downward load of axle 36 on the span, positive in compression (connect the vehicle&apos;s wheel_load[36]); acts only while 0 &lt;= x_load[36] &lt;= L (only if n_loads &gt;= 36: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 342 -->
+    <ScalarVariable name="force[37]" valueReference="436" description="downward load of axle 37 on the span, positive in compression (connect the vehicle&apos;s wheel_load[37]); acts only while 0 &lt;= x_load[37] &lt;= L (only if n_loads &gt;= 37: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 343 -->
+    <ScalarVariable name="force[38]" valueReference="437" description="downward load of axle 38 on the span, positive in compression (connect the vehicle&apos;s wheel_load[38]); acts only while 0 &lt;= x_load[38] &lt;= L (only if n_loads &gt;= 38: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 344 -->
+    <ScalarVariable name="force[39]" valueReference="438" description="downward load of axle 39 on the span, positive in compression (connect the vehicle&apos;s wheel_load[39]); acts only while 0 &lt;= x_load[39] &lt;= L (only if n_loads &gt;= 39: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 345 -->
+    <ScalarVariable name="force[40]" valueReference="439" description="downward load of axle 40 on the span, positive in compression (connect the vehicle&apos;s wheel_load[40]); acts only while 0 &lt;= x_load[40] &lt;= L (only if n_loads &gt;= 40: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 346 -->
+    <ScalarVariable name="force[41]" valueReference="440" description="downward load of axle 41 on the span, positive in compression (connect the vehicle&apos;s wheel_load[41]); acts only while 0 &lt;= x_load[41] &lt;= L (only if n_loads &gt;= 41: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 347 -->
+    <ScalarVariable name="force[42]" valueReference="441" description="downward load of axle 42 on the span, positive in compression (connect the vehicle&apos;s wheel_load[42]); acts only while 0 &lt;= x_load[42] &lt;= L (only if n_loads &gt;= 42: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 348 -->
+    <ScalarVariable name="force[43]" valueReference="442" description="downward load of axle 43 on the span, positive in compression (connect the vehicle&apos;s wheel_load[43]); acts only while 0 &lt;= x_load[43] &lt;= L (only if n_loads &gt;= 43: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 349 -->
+    <ScalarVariable name="force[44]" valueReference="443" description="downward load of axle 44 on the span, positive in compression (connect the vehicle&apos;s wheel_load[44]); acts only while 0 &lt;= x_load[44] &lt;= L (only if n_loads &gt;= 44: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 350 -->
+    <ScalarVariable name="force[45]" valueReference="444" description="downward load of axle 45 on the span, positive in compression (connect the vehicle&apos;s wheel_load[45]); acts only while 0 &lt;= x_load[45] &lt;= L (only if n_loads &gt;= 45: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 351 -->
+    <ScalarVariable name="force[46]" valueReference="445" description="downward load of axle 46 on the span, positive in compression (connect the vehicle&apos;s wheel_load[46]); acts only while 0 &lt;= x_load[46] &lt;= L (only if n_loads &gt;= 46: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 352 -->
+    <ScalarVariable name="force[47]" valueReference="446" description="downward load of axle 47 on the span, positive in compression (connect the vehicle&apos;s wheel_load[47]); acts only while 0 &lt;= x_load[47] &lt;= L (only if n_loads &gt;= 47: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 353 -->
+    <ScalarVariable name="force[48]" valueReference="447" description="downward load of axle 48 on the span, positive in compression (connect the vehicle&apos;s wheel_load[48]); acts only while 0 &lt;= x_load[48] &lt;= L (only if n_loads &gt;= 48: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 354 -->
+    <ScalarVariable name="force[49]" valueReference="448" description="downward load of axle 49 on the span, positive in compression (connect the vehicle&apos;s wheel_load[49]); acts only while 0 &lt;= x_load[49] &lt;= L (only if n_loads &gt;= 49: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 355 -->
+    <ScalarVariable name="force[50]" valueReference="449" description="downward load of axle 50 on the span, positive in compression (connect the vehicle&apos;s wheel_load[50]); acts only while 0 &lt;= x_load[50] &lt;= L (only if n_loads &gt;= 50: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 356 -->
+    <ScalarVariable name="force[51]" valueReference="450" description="downward load of axle 51 on the span, positive in compression (connect the vehicle&apos;s wheel_load[51]); acts only while 0 &lt;= x_load[51] &lt;= L (only if n_loads &gt;= 51: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 357 -->
+    <ScalarVariable name="force[52]" valueReference="451" description="downward load of axle 52 on the span, positive in compression (connect the vehicle&apos;s wheel_load[52]); acts only while 0 &lt;= x_load[52] &lt;= L (only if n_loads &gt;= 52: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 358 -->
+    <ScalarVariable name="force[53]" valueReference="452" description="downward load of axle 53 on the span, positive in compression (connect the vehicle&apos;s wheel_load[53]); acts only while 0 &lt;= x_load[53] &lt;= L (only if n_loads &gt;= 53: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 359 -->
+    <ScalarVariable name="force[54]" valueReference="453" description="downward load of axle 54 on the span, positive in compression (connect the vehicle&apos;s wheel_load[54]); acts only while 0 &lt;= x_load[54] &lt;= L (only if n_loads &gt;= 54: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 360 -->
+    <ScalarVariable name="force[55]" valueReference="454" description="downward load of axle 55 on the span, positive in compression (connect the vehicle&apos;s wheel_load[55]); acts only while 0 &lt;= x_load[55] &lt;= L (only if n_loads &gt;= 55: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 361 -->
+    <ScalarVariable name="force[56]" valueReference="455" description="downward load of axle 56 on the span, positive in compression (connect the vehicle&apos;s wheel_load[56]); acts only while 0 &lt;= x_load[56] &lt;= L (only if n_loads &gt;= 56: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 362 -->
+    <ScalarVariable name="force[57]" valueReference="456" description="downward load of axle 57 on the span, positive in compression (connect the vehicle&apos;s wheel_load[57]); acts only while 0 &lt;= x_load[57] &lt;= L (only if n_loads &gt;= 57: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 363 -->
+    <ScalarVariable name="force[58]" valueReference="457" description="downward load of axle 58 on the span, positive in compression (connect the vehicle&apos;s wheel_load[58]); acts only while 0 &lt;= x_load[58] &lt;= L (only if n_loads &gt;= 58: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 364 -->
+    <ScalarVariable name="force[59]" valueReference="458" description="downward load of axle 59 on the span, positive in compression (connect the vehicle&apos;s wheel_load[59]); acts only while 0 &lt;= x_load[59] &lt;= L (only if n_loads &gt;= 59: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 365 -->
+    <ScalarVariable name="force[60]" valueReference="459" description="downward load of axle 60 on the span, positive in compression (connect the vehicle&apos;s wheel_load[60]); acts only while 0 &lt;= x_load[60] &lt;= L (only if n_loads &gt;= 60: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 366 -->
+    <ScalarVariable name="force[61]" valueReference="460" description="downward load of axle 61 on the span, positive in compression (connect the vehicle&apos;s wheel_load[61]); acts only while 0 &lt;= x_load[61] &lt;= L (only if n_loads &gt;= 61: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 367 -->
+    <ScalarVariable name="force[62]" valueReference="461" description="downward load of axle 62 on the span, positive in compression (connect the vehicle&apos;s wheel_load[62]); acts only while 0 &lt;= x_load[62] &lt;= L (only if n_loads &gt;= 62: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 368 -->
+    <ScalarVariable name="force[63]" valueReference="462" description="downward load of axle 63 on the span, positive in compression (connect the vehicle&apos;s wheel_load[63]); acts only while 0 &lt;= x_load[63] &lt;= L (only if n_loads &gt;= 63: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 369 -->
+    <ScalarVariable name="force[64]" valueReference="463" description="downward load of axle 64 on the span, positive in compression (connect the vehicle&apos;s wheel_load[64]); acts only while 0 &lt;= x_load[64] &lt;= L (only if n_loads &gt;= 64: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="N" start="0"/>
+    </ScalarVariable>
+    <!-- index 370 -->
+    <ScalarVariable name="x_load[1]" valueReference="500" description="position of load 1 from the left support (connect the vehicle&apos;s x_wheelset[1]); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 371 -->
+    <ScalarVariable name="x_load[2]" valueReference="501" description="position of load 2 from the left support (connect the vehicle&apos;s x_wheelset[2]); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 372 -->
+    <ScalarVariable name="x_load[3]" valueReference="502" description="position of load 3 from the left support (connect the vehicle&apos;s x_wheelset[3]); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 373 -->
+    <ScalarVariable name="x_load[4]" valueReference="503" description="position of load 4 from the left support (connect the vehicle&apos;s x_wheelset[4]); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 374 -->
+    <ScalarVariable name="x_load[5]" valueReference="504" description="position of load 5 from the left support (connect the vehicle&apos;s x_wheelset[5]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 5: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 375 -->
+    <ScalarVariable name="x_load[6]" valueReference="505" description="position of load 6 from the left support (connect the vehicle&apos;s x_wheelset[6]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 6: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 376 -->
+    <ScalarVariable name="x_load[7]" valueReference="506" description="position of load 7 from the left support (connect the vehicle&apos;s x_wheelset[7]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 7: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 377 -->
+    <ScalarVariable name="x_load[8]" valueReference="507" description="position of load 8 from the left support (connect the vehicle&apos;s x_wheelset[8]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 8: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 378 -->
+    <ScalarVariable name="x_load[9]" valueReference="508" description="position of load 9 from the left support (connect the vehicle&apos;s x_wheelset[9]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 9: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 379 -->
+    <ScalarVariable name="x_load[10]" valueReference="509" description="position of load 10 from the left support (connect the vehicle&apos;s x_wheelset[10]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 10: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 380 -->
+    <ScalarVariable name="x_load[11]" valueReference="510" description="position of load 11 from the left support (connect the vehicle&apos;s x_wheelset[11]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 11: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 381 -->
+    <ScalarVariable name="x_load[12]" valueReference="511" description="position of load 12 from the left support (connect the vehicle&apos;s x_wheelset[12]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 12: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 382 -->
+    <ScalarVariable name="x_load[13]" valueReference="512" description="position of load 13 from the left support (connect the vehicle&apos;s x_wheelset[13]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 13: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 383 -->
+    <ScalarVariable name="x_load[14]" valueReference="513" description="position of load 14 from the left support (connect the vehicle&apos;s x_wheelset[14]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 14: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 384 -->
+    <ScalarVariable name="x_load[15]" valueReference="514" description="position of load 15 from the left support (connect the vehicle&apos;s x_wheelset[15]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 15: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 385 -->
+    <ScalarVariable name="x_load[16]" valueReference="515" description="position of load 16 from the left support (connect the vehicle&apos;s x_wheelset[16]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 16: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 386 -->
+    <ScalarVariable name="x_load[17]" valueReference="516" description="position of load 17 from the left support (connect the vehicle&apos;s x_wheelset[17]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 17: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 387 -->
+    <ScalarVariable name="x_load[18]" valueReference="517" description="position of load 18 from the left support (connect the vehicle&apos;s x_wheelset[18]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 18: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 388 -->
+    <ScalarVariable name="x_load[19]" valueReference="518" description="position of load 19 from the left support (connect the vehicle&apos;s x_wheelset[19]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 19: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 389 -->
+    <ScalarVariable name="x_load[20]" valueReference="519" description="position of load 20 from the left support (connect the vehicle&apos;s x_wheelset[20]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 20: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 390 -->
+    <ScalarVariable name="x_load[21]" valueReference="520" description="position of load 21 from the left support (connect the vehicle&apos;s x_wheelset[21]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 21: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 391 -->
+    <ScalarVariable name="x_load[22]" valueReference="521" description="position of load 22 from the left support (connect the vehicle&apos;s x_wheelset[22]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 22: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 392 -->
+    <ScalarVariable name="x_load[23]" valueReference="522" description="position of load 23 from the left support (connect the vehicle&apos;s x_wheelset[23]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 23: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 393 -->
+    <ScalarVariable name="x_load[24]" valueReference="523" description="position of load 24 from the left support (connect the vehicle&apos;s x_wheelset[24]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 24: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 394 -->
+    <ScalarVariable name="x_load[25]" valueReference="524" description="position of load 25 from the left support (connect the vehicle&apos;s x_wheelset[25]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 25: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 395 -->
+    <ScalarVariable name="x_load[26]" valueReference="525" description="position of load 26 from the left support (connect the vehicle&apos;s x_wheelset[26]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 26: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 396 -->
+    <ScalarVariable name="x_load[27]" valueReference="526" description="position of load 27 from the left support (connect the vehicle&apos;s x_wheelset[27]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 27: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 397 -->
+    <ScalarVariable name="x_load[28]" valueReference="527" description="position of load 28 from the left support (connect the vehicle&apos;s x_wheelset[28]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 28: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 398 -->
+    <ScalarVariable name="x_load[29]" valueReference="528" description="position of load 29 from the left support (connect the vehicle&apos;s x_wheelset[29]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 29: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 399 -->
+    <ScalarVariable name="x_load[30]" valueReference="529" description="position of load 30 from the left support (connect the vehicle&apos;s x_wheelset[30]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 30: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 400 -->
+    <ScalarVariable name="x_load[31]" valueReference="530" description="position of load 31 from the left support (connect the vehicle&apos;s x_wheelset[31]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 31: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 401 -->
+    <ScalarVariable name="x_load[32]" valueReference="531" description="position of load 32 from the left support (connect the vehicle&apos;s x_wheelset[32]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 32: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 402 -->
+    <ScalarVariable name="x_load[33]" valueReference="532" description="position of load 33 from the left support (connect the vehicle&apos;s x_wheelset[33]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 33: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 403 -->
+    <ScalarVariable name="x_load[34]" valueReference="533" description="position of load 34 from the left support (connect the vehicle&apos;s x_wheelset[34]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 34: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 404 -->
+    <ScalarVariable name="x_load[35]" valueReference="534" description="position of load 35 from the left support (connect the vehicle&apos;s x_wheelset[35]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 35: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 405 -->
+    <ScalarVariable name="x_load[36]" valueReference="535" description="position of load 36 from the left support (connect the vehicle&apos;s x_wheelset[36]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 36: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 406 -->
+    <ScalarVariable name="x_load[37]" valueReference="536" description="position of load 37 from the left support (connect the vehicle&apos;s x_wheelset[37]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 37: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 407 -->
+    <ScalarVariable name="x_load[38]" valueReference="537" description="position of load 38 from the left support (connect the vehicle&apos;s x_wheelset[38]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 38: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 408 -->
+    <ScalarVariable name="x_load[39]" valueReference="538" description="position of load 39 from the left support (connect the vehicle&apos;s x_wheelset[39]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 39: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 409 -->
+    <ScalarVariable name="x_load[40]" valueReference="539" description="position of load 40 from the left support (connect the vehicle&apos;s x_wheelset[40]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 40: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 410 -->
+    <ScalarVariable name="x_load[41]" valueReference="540" description="position of load 41 from the left support (connect the vehicle&apos;s x_wheelset[41]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 41: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 411 -->
+    <ScalarVariable name="x_load[42]" valueReference="541" description="position of load 42 from the left support (connect the vehicle&apos;s x_wheelset[42]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 42: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 412 -->
+    <ScalarVariable name="x_load[43]" valueReference="542" description="position of load 43 from the left support (connect the vehicle&apos;s x_wheelset[43]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 43: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 413 -->
+    <ScalarVariable name="x_load[44]" valueReference="543" description="position of load 44 from the left support (connect the vehicle&apos;s x_wheelset[44]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 44: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 414 -->
+    <ScalarVariable name="x_load[45]" valueReference="544" description="position of load 45 from the left support (connect the vehicle&apos;s x_wheelset[45]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 45: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 415 -->
+    <ScalarVariable name="x_load[46]" valueReference="545" description="position of load 46 from the left support (connect the vehicle&apos;s x_wheelset[46]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 46: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 416 -->
+    <ScalarVariable name="x_load[47]" valueReference="546" description="position of load 47 from the left support (connect the vehicle&apos;s x_wheelset[47]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 47: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 417 -->
+    <ScalarVariable name="x_load[48]" valueReference="547" description="position of load 48 from the left support (connect the vehicle&apos;s x_wheelset[48]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 48: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 418 -->
+    <ScalarVariable name="x_load[49]" valueReference="548" description="position of load 49 from the left support (connect the vehicle&apos;s x_wheelset[49]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 49: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 419 -->
+    <ScalarVariable name="x_load[50]" valueReference="549" description="position of load 50 from the left support (connect the vehicle&apos;s x_wheelset[50]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 50: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 420 -->
+    <ScalarVariable name="x_load[51]" valueReference="550" description="position of load 51 from the left support (connect the vehicle&apos;s x_wheelset[51]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 51: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 421 -->
+    <ScalarVariable name="x_load[52]" valueReference="551" description="position of load 52 from the left support (connect the vehicle&apos;s x_wheelset[52]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 52: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 422 -->
+    <ScalarVariable name="x_load[53]" valueReference="552" description="position of load 53 from the left support (connect the vehicle&apos;s x_wheelset[53]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 53: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 423 -->
+    <ScalarVariable name="x_load[54]" valueReference="553" description="position of load 54 from the left support (connect the vehicle&apos;s x_wheelset[54]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 54: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 424 -->
+    <ScalarVariable name="x_load[55]" valueReference="554" description="position of load 55 from the left support (connect the vehicle&apos;s x_wheelset[55]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 55: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 425 -->
+    <ScalarVariable name="x_load[56]" valueReference="555" description="position of load 56 from the left support (connect the vehicle&apos;s x_wheelset[56]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 56: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 426 -->
+    <ScalarVariable name="x_load[57]" valueReference="556" description="position of load 57 from the left support (connect the vehicle&apos;s x_wheelset[57]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 57: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 427 -->
+    <ScalarVariable name="x_load[58]" valueReference="557" description="position of load 58 from the left support (connect the vehicle&apos;s x_wheelset[58]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 58: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 428 -->
+    <ScalarVariable name="x_load[59]" valueReference="558" description="position of load 59 from the left support (connect the vehicle&apos;s x_wheelset[59]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 59: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 429 -->
+    <ScalarVariable name="x_load[60]" valueReference="559" description="position of load 60 from the left support (connect the vehicle&apos;s x_wheelset[60]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 60: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 430 -->
+    <ScalarVariable name="x_load[61]" valueReference="560" description="position of load 61 from the left support (connect the vehicle&apos;s x_wheelset[61]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 61: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 431 -->
+    <ScalarVariable name="x_load[62]" valueReference="561" description="position of load 62 from the left support (connect the vehicle&apos;s x_wheelset[62]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 62: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 432 -->
+    <ScalarVariable name="x_load[63]" valueReference="562" description="position of load 63 from the left support (connect the vehicle&apos;s x_wheelset[63]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 63: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 433 -->
+    <ScalarVariable name="x_load[64]" valueReference="563" description="position of load 64 from the left support (connect the vehicle&apos;s x_wheelset[64]); off the span (&lt; 0 or &gt; L) the load acts on nothing (only if n_loads &gt;= 64: loads above n_loads act on nothing)" causality="input" variability="continuous">
+      <Real unit="m" start="0"/>
+    </ScalarVariable>
+    <!-- index 434 -->
+    <ScalarVariable name="rail_z[1]" valueReference="600" description="deck displacement under load 1, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[1]); value at the end of the last step, at the position x_load[1] reached then; 0 if 1 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 435 -->
+    <ScalarVariable name="rail_z[2]" valueReference="601" description="deck displacement under load 2, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[2]); value at the end of the last step, at the position x_load[2] reached then; 0 if 2 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 436 -->
+    <ScalarVariable name="rail_z[3]" valueReference="602" description="deck displacement under load 3, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[3]); value at the end of the last step, at the position x_load[3] reached then; 0 if 3 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 437 -->
+    <ScalarVariable name="rail_z[4]" valueReference="603" description="deck displacement under load 4, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[4]); value at the end of the last step, at the position x_load[4] reached then; 0 if 4 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 438 -->
+    <ScalarVariable name="rail_z[5]" valueReference="604" description="deck displacement under load 5, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[5]); value at the end of the last step, at the position x_load[5] reached then; 0 if 5 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 439 -->
+    <ScalarVariable name="rail_z[6]" valueReference="605" description="deck displacement under load 6, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[6]); value at the end of the last step, at the position x_load[6] reached then; 0 if 6 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 440 -->
+    <ScalarVariable name="rail_z[7]" valueReference="606" description="deck displacement under load 7, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[7]); value at the end of the last step, at the position x_load[7] reached then; 0 if 7 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 441 -->
+    <ScalarVariable name="rail_z[8]" valueReference="607" description="deck displacement under load 8, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[8]); value at the end of the last step, at the position x_load[8] reached then; 0 if 8 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 442 -->
+    <ScalarVariable name="rail_z[9]" valueReference="608" description="deck displacement under load 9, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[9]); value at the end of the last step, at the position x_load[9] reached then; 0 if 9 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 443 -->
+    <ScalarVariable name="rail_z[10]" valueReference="609" description="deck displacement under load 10, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[10]); value at the end of the last step, at the position x_load[10] reached then; 0 if 10 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 444 -->
+    <ScalarVariable name="rail_z[11]" valueReference="610" description="deck displacement under load 11, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[11]); value at the end of the last step, at the position x_load[11] reached then; 0 if 11 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 445 -->
+    <ScalarVariable name="rail_z[12]" valueReference="611" description="deck displacement under load 12, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[12]); value at the end of the last step, at the position x_load[12] reached then; 0 if 12 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 446 -->
+    <ScalarVariable name="rail_z[13]" valueReference="612" description="deck displacement under load 13, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[13]); value at the end of the last step, at the position x_load[13] reached then; 0 if 13 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 447 -->
+    <ScalarVariable name="rail_z[14]" valueReference="613" description="deck displacement under load 14, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[14]); value at the end of the last step, at the position x_load[14] reached then; 0 if 14 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 448 -->
+    <ScalarVariable name="rail_z[15]" valueReference="614" description="deck displacement under load 15, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[15]); value at the end of the last step, at the position x_load[15] reached then; 0 if 15 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 449 -->
+    <ScalarVariable name="rail_z[16]" valueReference="615" description="deck displacement under load 16, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[16]); value at the end of the last step, at the position x_load[16] reached then; 0 if 16 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 450 -->
+    <ScalarVariable name="rail_z[17]" valueReference="616" description="deck displacement under load 17, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[17]); value at the end of the last step, at the position x_load[17] reached then; 0 if 17 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 451 -->
+    <ScalarVariable name="rail_z[18]" valueReference="617" description="deck displacement under load 18, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[18]); value at the end of the last step, at the position x_load[18] reached then; 0 if 18 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 452 -->
+    <ScalarVariable name="rail_z[19]" valueReference="618" description="deck displacement under load 19, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[19]); value at the end of the last step, at the position x_load[19] reached then; 0 if 19 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 453 -->
+    <ScalarVariable name="rail_z[20]" valueReference="619" description="deck displacement under load 20, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[20]); value at the end of the last step, at the position x_load[20] reached then; 0 if 20 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 454 -->
+    <ScalarVariable name="rail_z[21]" valueReference="620" description="deck displacement under load 21, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[21]); value at the end of the last step, at the position x_load[21] reached then; 0 if 21 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 455 -->
+    <ScalarVariable name="rail_z[22]" valueReference="621" description="deck displacement under load 22, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[22]); value at the end of the last step, at the position x_load[22] reached then; 0 if 22 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 456 -->
+    <ScalarVariable name="rail_z[23]" valueReference="622" description="deck displacement under load 23, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[23]); value at the end of the last step, at the position x_load[23] reached then; 0 if 23 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 457 -->
+    <ScalarVariable name="rail_z[24]" valueReference="623" description="deck displacement under load 24, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[24]); value at the end of the last step, at the position x_load[24] reached then; 0 if 24 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 458 -->
+    <ScalarVariable name="rail_z[25]" valueReference="624" description="deck displacement under load 25, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[25]); value at the end of the last step, at the position x_load[25] reached then; 0 if 25 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 459 -->
+    <ScalarVariable name="rail_z[26]" valueReference="625" description="deck displacement under load 26, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[26]); value at the end of the last step, at the position x_load[26] reached then; 0 if 26 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 460 -->
+    <ScalarVariable name="rail_z[27]" valueReference="626" description="deck displacement under load 27, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[27]); value at the end of the last step, at the position x_load[27] reached then; 0 if 27 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 461 -->
+    <ScalarVariable name="rail_z[28]" valueReference="627" description="deck displacement under load 28, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[28]); value at the end of the last step, at the position x_load[28] reached then; 0 if 28 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 462 -->
+    <ScalarVariable name="rail_z[29]" valueReference="628" description="deck displacement under load 29, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[29]); value at the end of the last step, at the position x_load[29] reached then; 0 if 29 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 463 -->
+    <ScalarVariable name="rail_z[30]" valueReference="629" description="deck displacement under load 30, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[30]); value at the end of the last step, at the position x_load[30] reached then; 0 if 30 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 464 -->
+    <ScalarVariable name="rail_z[31]" valueReference="630" description="deck displacement under load 31, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[31]); value at the end of the last step, at the position x_load[31] reached then; 0 if 31 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 465 -->
+    <ScalarVariable name="rail_z[32]" valueReference="631" description="deck displacement under load 32, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[32]); value at the end of the last step, at the position x_load[32] reached then; 0 if 32 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 466 -->
+    <ScalarVariable name="rail_z[33]" valueReference="632" description="deck displacement under load 33, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[33]); value at the end of the last step, at the position x_load[33] reached then; 0 if 33 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 467 -->
+    <ScalarVariable name="rail_z[34]" valueReference="633" description="deck displacement under load 34, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[34]); value at the end of the last step, at the position x_load[34] reached then; 0 if 34 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 468 -->
+    <ScalarVariable name="rail_z[35]" valueReference="634" description="deck displacement under load 35, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[35]); value at the end of the last step, at the position x_load[35] reached then; 0 if 35 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 469 -->
+    <ScalarVariable name="rail_z[36]" valueReference="635" description="deck displacement under load 36, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[36]); value at the end of the last step, at the position x_load[36] reached then; 0 if 36 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 470 -->
+    <ScalarVariable name="rail_z[37]" valueReference="636" description="deck displacement under load 37, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[37]); value at the end of the last step, at the position x_load[37] reached then; 0 if 37 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 471 -->
+    <ScalarVariable name="rail_z[38]" valueReference="637" description="deck displacement under load 38, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[38]); value at the end of the last step, at the position x_load[38] reached then; 0 if 38 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 472 -->
+    <ScalarVariable name="rail_z[39]" valueReference="638" description="deck displacement under load 39, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[39]); value at the end of the last step, at the position x_load[39] reached then; 0 if 39 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 473 -->
+    <ScalarVariable name="rail_z[40]" valueReference="639" description="deck displacement under load 40, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[40]); value at the end of the last step, at the position x_load[40] reached then; 0 if 40 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 474 -->
+    <ScalarVariable name="rail_z[41]" valueReference="640" description="deck displacement under load 41, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[41]); value at the end of the last step, at the position x_load[41] reached then; 0 if 41 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 475 -->
+    <ScalarVariable name="rail_z[42]" valueReference="641" description="deck displacement under load 42, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[42]); value at the end of the last step, at the position x_load[42] reached then; 0 if 42 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 476 -->
+    <ScalarVariable name="rail_z[43]" valueReference="642" description="deck displacement under load 43, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[43]); value at the end of the last step, at the position x_load[43] reached then; 0 if 43 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 477 -->
+    <ScalarVariable name="rail_z[44]" valueReference="643" description="deck displacement under load 44, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[44]); value at the end of the last step, at the position x_load[44] reached then; 0 if 44 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 478 -->
+    <ScalarVariable name="rail_z[45]" valueReference="644" description="deck displacement under load 45, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[45]); value at the end of the last step, at the position x_load[45] reached then; 0 if 45 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 479 -->
+    <ScalarVariable name="rail_z[46]" valueReference="645" description="deck displacement under load 46, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[46]); value at the end of the last step, at the position x_load[46] reached then; 0 if 46 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 480 -->
+    <ScalarVariable name="rail_z[47]" valueReference="646" description="deck displacement under load 47, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[47]); value at the end of the last step, at the position x_load[47] reached then; 0 if 47 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 481 -->
+    <ScalarVariable name="rail_z[48]" valueReference="647" description="deck displacement under load 48, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[48]); value at the end of the last step, at the position x_load[48] reached then; 0 if 48 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 482 -->
+    <ScalarVariable name="rail_z[49]" valueReference="648" description="deck displacement under load 49, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[49]); value at the end of the last step, at the position x_load[49] reached then; 0 if 49 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 483 -->
+    <ScalarVariable name="rail_z[50]" valueReference="649" description="deck displacement under load 50, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[50]); value at the end of the last step, at the position x_load[50] reached then; 0 if 50 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 484 -->
+    <ScalarVariable name="rail_z[51]" valueReference="650" description="deck displacement under load 51, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[51]); value at the end of the last step, at the position x_load[51] reached then; 0 if 51 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 485 -->
+    <ScalarVariable name="rail_z[52]" valueReference="651" description="deck displacement under load 52, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[52]); value at the end of the last step, at the position x_load[52] reached then; 0 if 52 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 486 -->
+    <ScalarVariable name="rail_z[53]" valueReference="652" description="deck displacement under load 53, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[53]); value at the end of the last step, at the position x_load[53] reached then; 0 if 53 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 487 -->
+    <ScalarVariable name="rail_z[54]" valueReference="653" description="deck displacement under load 54, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[54]); value at the end of the last step, at the position x_load[54] reached then; 0 if 54 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 488 -->
+    <ScalarVariable name="rail_z[55]" valueReference="654" description="deck displacement under load 55, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[55]); value at the end of the last step, at the position x_load[55] reached then; 0 if 55 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 489 -->
+    <ScalarVariable name="rail_z[56]" valueReference="655" description="deck displacement under load 56, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[56]); value at the end of the last step, at the position x_load[56] reached then; 0 if 56 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 490 -->
+    <ScalarVariable name="rail_z[57]" valueReference="656" description="deck displacement under load 57, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[57]); value at the end of the last step, at the position x_load[57] reached then; 0 if 57 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 491 -->
+    <ScalarVariable name="rail_z[58]" valueReference="657" description="deck displacement under load 58, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[58]); value at the end of the last step, at the position x_load[58] reached then; 0 if 58 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 492 -->
+    <ScalarVariable name="rail_z[59]" valueReference="658" description="deck displacement under load 59, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[59]); value at the end of the last step, at the position x_load[59] reached then; 0 if 59 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 493 -->
+    <ScalarVariable name="rail_z[60]" valueReference="659" description="deck displacement under load 60, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[60]); value at the end of the last step, at the position x_load[60] reached then; 0 if 60 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 494 -->
+    <ScalarVariable name="rail_z[61]" valueReference="660" description="deck displacement under load 61, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[61]); value at the end of the last step, at the position x_load[61] reached then; 0 if 61 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 495 -->
+    <ScalarVariable name="rail_z[62]" valueReference="661" description="deck displacement under load 62, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[62]); value at the end of the last step, at the position x_load[62] reached then; 0 if 62 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 496 -->
+    <ScalarVariable name="rail_z[63]" valueReference="662" description="deck displacement under load 63, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[63]); value at the end of the last step, at the position x_load[63] reached then; 0 if 63 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 497 -->
+    <ScalarVariable name="rail_z[64]" valueReference="663" description="deck displacement under load 64, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z[64]); value at the end of the last step, at the position x_load[64] reached then; 0 if 64 &gt; n_loads" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <!-- index 498 -->
     <ScalarVariable name="L" valueReference="1000" description="span between the supports (simply supported)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="25"/>
     </ScalarVariable>
-    <!-- index 319 -->
+    <!-- index 499 -->
     <ScalarVariable name="EI" valueReference="1001" description="bending stiffness of the deck" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m2" start="3e10"/>
     </ScalarVariable>
-    <!-- index 320 -->
+    <!-- index 500 -->
     <ScalarVariable name="mu" valueReference="1002" description="mass per unit length of the deck" causality="parameter" variability="fixed" initial="exact">
       <Real unit="kg/m" start="15000"/>
     </ScalarVariable>
-    <!-- index 321 -->
+    <!-- index 501 -->
     <ScalarVariable name="zeta" valueReference="1003" description="modal damping ratio of every mode, 0 &lt;= zeta &lt; 1" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.02"/>
     </ScalarVariable>
-    <!-- index 322 -->
+    <!-- index 502 -->
     <ScalarVariable name="n_modes" valueReference="2000" description="number of modes sin(n*pi*x/L), n = 1 ... n_modes (a structural parameter: it sizes the state)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="100" start="10"/>
+    </ScalarVariable>
+    <!-- index 503 -->
+    <ScalarVariable name="n_loads" valueReference="2001" description="number of active moving loads: force[j], x_load[j] and rail_z[j] for j = 1 ... n_loads (4 per coach: a train of N coaches needs 4N; loads above n_loads act on nothing and their rail_z reads 0)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" max="64" start="4"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="9" dependencies="5 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="10" dependencies="6 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="11" dependencies="7 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="12" dependencies="8 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
-      <Unknown index="13" dependencies="18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="14" dependencies="1 2 3 4 5 6 7 8 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117 118 119 120 121 122 123 124 125 126 127 128 129 130 131 132 133 134 135 136 137 138 139 140 141 142 143 144 145 146 147 148 149 150 151 152 153 154 155 156 157 158 159 160 161 162 163 164 165 166 167 168 169 170 171 172 173 174 175 176 177 178 179 180 181 182 183 184 185 186 187 188 189 190 191 192 193 194 195 196 197 198 199 200 201 202 203 204 205 206 207 208 209 210 211 212 213 214 215 216 217" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="15" dependencies="1 2 3 4 5 6 7 8 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117 118 119 120 121 122 123 124 125 126 127 128 129 130 131 132 133 134 135 136 137 138 139 140 141 142 143 144 145 146 147 148 149 150 151 152 153 154 155 156 157 158 159 160 161 162 163 164 165 166 167 168 169 170 171 172 173 174 175 176 177 178 179 180 181 182 183 184 185 186 187 188 189 190 191 192 193 194 195 196 197 198 199 200 201 202 203 204 205 206 207 208 209 210 211 212 213 214 215 216 217" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="16" dependencies="18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-      <Unknown index="17" dependencies="18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="1" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="2" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117 118 119 120 121 122 123 124 125 126 127 128 129 130 131 132 133 134 135 136 137 138 139 140 141 142 143 144 145 146 147 148 149 150 151 152 153 154 155 156 157 158 159 160 161 162 163 164 165 166 167 168 169 170 171 172 173 174 175 176 177 178 179 180 181 182 183 184 185 186 187 188 189 190 191 192 193 194 195 196 197 198 199 200 201 202 203 204 205 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="3" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 106 107 108 109 110 111 112 113 114 115 116 117 118 119 120 121 122 123 124 125 126 127 128 129 130 131 132 133 134 135 136 137 138 139 140 141 142 143 144 145 146 147 148 149 150 151 152 153 154 155 156 157 158 159 160 161 162 163 164 165 166 167 168 169 170 171 172 173 174 175 176 177 178 179 180 181 182 183 184 185 186 187 188 189 190 191 192 193 194 195 196 197 198 199 200 201 202 203 204 205 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="4" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="5" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+      <Unknown index="434" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 370" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="435" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 371" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="436" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 372" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="437" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 373" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="438" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 374" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="439" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 375" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="440" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 376" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="441" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 377" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="442" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 378" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="443" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 379" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="444" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 380" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="445" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 381" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="446" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 382" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="447" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 383" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="448" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 384" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="449" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 385" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="450" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 386" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="451" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 387" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="452" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 388" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="453" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 389" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="454" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 390" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="455" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 391" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="456" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 392" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="457" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 393" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="458" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 394" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="459" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 395" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="460" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 396" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="461" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 397" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="462" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 398" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="463" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 399" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="464" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 400" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="465" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 401" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="466" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 402" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="467" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 403" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="468" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 404" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="469" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 405" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="470" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 406" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="471" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 407" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="472" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 408" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="473" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 409" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="474" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 410" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="475" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 411" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="476" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 412" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="477" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 413" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="478" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 414" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="479" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 415" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="480" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 416" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="481" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 417" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="482" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 418" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="483" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 419" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="484" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 420" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="485" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 421" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="486" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 422" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="487" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 423" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="488" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 424" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="489" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 425" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="490" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 426" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="491" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 427" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="492" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 428" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="493" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 429" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="494" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 430" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="495" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 431" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="496" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 432" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="497" dependencies="6 7 8 9 10 11 12 13 14 15 16 17 18 19 20 21 22 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69 70 71 72 73 74 75 76 77 78 79 80 81 82 83 84 85 86 87 88 89 90 91 92 93 94 95 96 97 98 99 100 101 102 103 104 105 433" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </Outputs>
     <Derivatives>
+      <Unknown index="106" dependencies="106" dependenciesKind="fixed"/>
+      <Unknown index="107" dependencies="107" dependenciesKind="fixed"/>
+      <Unknown index="108" dependencies="108" dependenciesKind="fixed"/>
+      <Unknown index="109" dependencies="109" dependenciesKind="fixed"/>
+      <Unknown index="110" dependencies="110" dependenciesKind="fixed"/>
+      <Unknown index="111" dependencies="111" dependenciesKind="fixed"/>
+      <Unknown index="112" dependencies="112" dependenciesKind="fixed"/>
+      <Unknown index="113" dependencies="113" dependenciesKind="fixed"/>
+      <Unknown index="114" dependencies="114" dependenciesKind="fixed"/>
+      <Unknown index="115" dependencies="115" dependenciesKind="fixed"/>
+      <Unknown index="116" dependencies="116" dependenciesKind="fixed"/>
+      <Unknown index="117" dependencies="117" dependenciesKind="fixed"/>
       <Unknown index="118" dependencies="118" dependenciesKind="fixed"/>
       <Unknown index="119" dependencies="119" dependenciesKind="fixed"/>
       <Unknown index="120" dependencies="120" dependenciesKind="fixed"/>
@@ -1456,120 +2252,116 @@
       <Unknown index="203" dependencies="203" dependenciesKind="fixed"/>
       <Unknown index="204" dependencies="204" dependenciesKind="fixed"/>
       <Unknown index="205" dependencies="205" dependenciesKind="fixed"/>
-      <Unknown index="206" dependencies="206" dependenciesKind="fixed"/>
-      <Unknown index="207" dependencies="207" dependenciesKind="fixed"/>
-      <Unknown index="208" dependencies="208" dependenciesKind="fixed"/>
-      <Unknown index="209" dependencies="209" dependenciesKind="fixed"/>
-      <Unknown index="210" dependencies="210" dependenciesKind="fixed"/>
-      <Unknown index="211" dependencies="211" dependenciesKind="fixed"/>
-      <Unknown index="212" dependencies="212" dependenciesKind="fixed"/>
-      <Unknown index="213" dependencies="213" dependenciesKind="fixed"/>
-      <Unknown index="214" dependencies="214" dependenciesKind="fixed"/>
-      <Unknown index="215" dependencies="215" dependenciesKind="fixed"/>
-      <Unknown index="216" dependencies="216" dependenciesKind="fixed"/>
-      <Unknown index="217" dependencies="217" dependenciesKind="fixed"/>
-      <Unknown index="218" dependencies="1 2 3 4 5 6 7 8 18 118" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="219" dependencies="1 2 3 4 5 6 7 8 19 119" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="220" dependencies="1 2 3 4 5 6 7 8 20 120" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="221" dependencies="1 2 3 4 5 6 7 8 21 121" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="222" dependencies="1 2 3 4 5 6 7 8 22 122" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="223" dependencies="1 2 3 4 5 6 7 8 23 123" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="224" dependencies="1 2 3 4 5 6 7 8 24 124" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="225" dependencies="1 2 3 4 5 6 7 8 25 125" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="226" dependencies="1 2 3 4 5 6 7 8 26 126" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="227" dependencies="1 2 3 4 5 6 7 8 27 127" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="228" dependencies="1 2 3 4 5 6 7 8 28 128" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="229" dependencies="1 2 3 4 5 6 7 8 29 129" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="230" dependencies="1 2 3 4 5 6 7 8 30 130" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="231" dependencies="1 2 3 4 5 6 7 8 31 131" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="232" dependencies="1 2 3 4 5 6 7 8 32 132" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="233" dependencies="1 2 3 4 5 6 7 8 33 133" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="234" dependencies="1 2 3 4 5 6 7 8 34 134" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="235" dependencies="1 2 3 4 5 6 7 8 35 135" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="236" dependencies="1 2 3 4 5 6 7 8 36 136" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="237" dependencies="1 2 3 4 5 6 7 8 37 137" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="238" dependencies="1 2 3 4 5 6 7 8 38 138" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="239" dependencies="1 2 3 4 5 6 7 8 39 139" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="240" dependencies="1 2 3 4 5 6 7 8 40 140" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="241" dependencies="1 2 3 4 5 6 7 8 41 141" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="242" dependencies="1 2 3 4 5 6 7 8 42 142" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="243" dependencies="1 2 3 4 5 6 7 8 43 143" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="244" dependencies="1 2 3 4 5 6 7 8 44 144" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="245" dependencies="1 2 3 4 5 6 7 8 45 145" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="246" dependencies="1 2 3 4 5 6 7 8 46 146" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="247" dependencies="1 2 3 4 5 6 7 8 47 147" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="248" dependencies="1 2 3 4 5 6 7 8 48 148" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="249" dependencies="1 2 3 4 5 6 7 8 49 149" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="250" dependencies="1 2 3 4 5 6 7 8 50 150" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="251" dependencies="1 2 3 4 5 6 7 8 51 151" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="252" dependencies="1 2 3 4 5 6 7 8 52 152" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="253" dependencies="1 2 3 4 5 6 7 8 53 153" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="254" dependencies="1 2 3 4 5 6 7 8 54 154" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="255" dependencies="1 2 3 4 5 6 7 8 55 155" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="256" dependencies="1 2 3 4 5 6 7 8 56 156" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="257" dependencies="1 2 3 4 5 6 7 8 57 157" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="258" dependencies="1 2 3 4 5 6 7 8 58 158" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="259" dependencies="1 2 3 4 5 6 7 8 59 159" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="260" dependencies="1 2 3 4 5 6 7 8 60 160" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="261" dependencies="1 2 3 4 5 6 7 8 61 161" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="262" dependencies="1 2 3 4 5 6 7 8 62 162" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="263" dependencies="1 2 3 4 5 6 7 8 63 163" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="264" dependencies="1 2 3 4 5 6 7 8 64 164" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="265" dependencies="1 2 3 4 5 6 7 8 65 165" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="266" dependencies="1 2 3 4 5 6 7 8 66 166" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="267" dependencies="1 2 3 4 5 6 7 8 67 167" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="268" dependencies="1 2 3 4 5 6 7 8 68 168" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="269" dependencies="1 2 3 4 5 6 7 8 69 169" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="270" dependencies="1 2 3 4 5 6 7 8 70 170" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="271" dependencies="1 2 3 4 5 6 7 8 71 171" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="272" dependencies="1 2 3 4 5 6 7 8 72 172" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="273" dependencies="1 2 3 4 5 6 7 8 73 173" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="274" dependencies="1 2 3 4 5 6 7 8 74 174" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="275" dependencies="1 2 3 4 5 6 7 8 75 175" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="276" dependencies="1 2 3 4 5 6 7 8 76 176" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="277" dependencies="1 2 3 4 5 6 7 8 77 177" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="278" dependencies="1 2 3 4 5 6 7 8 78 178" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="279" dependencies="1 2 3 4 5 6 7 8 79 179" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="280" dependencies="1 2 3 4 5 6 7 8 80 180" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="281" dependencies="1 2 3 4 5 6 7 8 81 181" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="282" dependencies="1 2 3 4 5 6 7 8 82 182" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="283" dependencies="1 2 3 4 5 6 7 8 83 183" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="284" dependencies="1 2 3 4 5 6 7 8 84 184" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="285" dependencies="1 2 3 4 5 6 7 8 85 185" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="286" dependencies="1 2 3 4 5 6 7 8 86 186" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="287" dependencies="1 2 3 4 5 6 7 8 87 187" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="288" dependencies="1 2 3 4 5 6 7 8 88 188" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="289" dependencies="1 2 3 4 5 6 7 8 89 189" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="290" dependencies="1 2 3 4 5 6 7 8 90 190" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="291" dependencies="1 2 3 4 5 6 7 8 91 191" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="292" dependencies="1 2 3 4 5 6 7 8 92 192" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="293" dependencies="1 2 3 4 5 6 7 8 93 193" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="294" dependencies="1 2 3 4 5 6 7 8 94 194" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="295" dependencies="1 2 3 4 5 6 7 8 95 195" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="296" dependencies="1 2 3 4 5 6 7 8 96 196" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="297" dependencies="1 2 3 4 5 6 7 8 97 197" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="298" dependencies="1 2 3 4 5 6 7 8 98 198" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="299" dependencies="1 2 3 4 5 6 7 8 99 199" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="300" dependencies="1 2 3 4 5 6 7 8 100 200" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="301" dependencies="1 2 3 4 5 6 7 8 101 201" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="302" dependencies="1 2 3 4 5 6 7 8 102 202" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="303" dependencies="1 2 3 4 5 6 7 8 103 203" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="304" dependencies="1 2 3 4 5 6 7 8 104 204" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="305" dependencies="1 2 3 4 5 6 7 8 105 205" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="306" dependencies="1 2 3 4 5 6 7 8 106 206" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="307" dependencies="1 2 3 4 5 6 7 8 107 207" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="308" dependencies="1 2 3 4 5 6 7 8 108 208" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="309" dependencies="1 2 3 4 5 6 7 8 109 209" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="310" dependencies="1 2 3 4 5 6 7 8 110 210" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="311" dependencies="1 2 3 4 5 6 7 8 111 211" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="312" dependencies="1 2 3 4 5 6 7 8 112 212" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="313" dependencies="1 2 3 4 5 6 7 8 113 213" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="314" dependencies="1 2 3 4 5 6 7 8 114 214" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="315" dependencies="1 2 3 4 5 6 7 8 115 215" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="316" dependencies="1 2 3 4 5 6 7 8 116 216" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
-      <Unknown index="317" dependencies="1 2 3 4 5 6 7 8 117 217" dependenciesKind="dependent dependent dependent dependent dependent dependent dependent dependent fixed fixed"/>
+      <Unknown index="206" dependencies="6 106 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="207" dependencies="7 107 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="208" dependencies="8 108 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="209" dependencies="9 109 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="210" dependencies="10 110 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="211" dependencies="11 111 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="212" dependencies="12 112 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="213" dependencies="13 113 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="214" dependencies="14 114 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="215" dependencies="15 115 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="216" dependencies="16 116 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="217" dependencies="17 117 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="218" dependencies="18 118 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="219" dependencies="19 119 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="220" dependencies="20 120 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="221" dependencies="21 121 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="222" dependencies="22 122 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="223" dependencies="23 123 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="224" dependencies="24 124 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="225" dependencies="25 125 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="226" dependencies="26 126 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="227" dependencies="27 127 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="228" dependencies="28 128 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="229" dependencies="29 129 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="230" dependencies="30 130 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="231" dependencies="31 131 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="232" dependencies="32 132 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="233" dependencies="33 133 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="234" dependencies="34 134 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="235" dependencies="35 135 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="236" dependencies="36 136 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="237" dependencies="37 137 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="238" dependencies="38 138 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="239" dependencies="39 139 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="240" dependencies="40 140 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="241" dependencies="41 141 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="242" dependencies="42 142 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="243" dependencies="43 143 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="244" dependencies="44 144 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="245" dependencies="45 145 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="246" dependencies="46 146 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="247" dependencies="47 147 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="248" dependencies="48 148 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="249" dependencies="49 149 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="250" dependencies="50 150 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="251" dependencies="51 151 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="252" dependencies="52 152 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="253" dependencies="53 153 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="254" dependencies="54 154 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="255" dependencies="55 155 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="256" dependencies="56 156 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="257" dependencies="57 157 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="258" dependencies="58 158 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="259" dependencies="59 159 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="260" dependencies="60 160 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="261" dependencies="61 161 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="262" dependencies="62 162 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="263" dependencies="63 163 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="264" dependencies="64 164 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="265" dependencies="65 165 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="266" dependencies="66 166 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="267" dependencies="67 167 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="268" dependencies="68 168 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="269" dependencies="69 169 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="270" dependencies="70 170 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="271" dependencies="71 171 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="272" dependencies="72 172 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="273" dependencies="73 173 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="274" dependencies="74 174 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="275" dependencies="75 175 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="276" dependencies="76 176 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="277" dependencies="77 177 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="278" dependencies="78 178 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="279" dependencies="79 179 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="280" dependencies="80 180 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="281" dependencies="81 181 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="282" dependencies="82 182 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="283" dependencies="83 183 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="284" dependencies="84 184 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="285" dependencies="85 185 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="286" dependencies="86 186 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="287" dependencies="87 187 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="288" dependencies="88 188 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="289" dependencies="89 189 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="290" dependencies="90 190 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="291" dependencies="91 191 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="292" dependencies="92 192 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="293" dependencies="93 193 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="294" dependencies="94 194 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="295" dependencies="95 195 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="296" dependencies="96 196 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="297" dependencies="97 197 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="298" dependencies="98 198 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="299" dependencies="99 199 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="300" dependencies="100 200 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="301" dependencies="101 201 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="302" dependencies="102 202 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="303" dependencies="103 203 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="304" dependencies="104 204 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
+      <Unknown index="305" dependencies="105 205 306 307 308 309 310 311 312 313 314 315 316 317 318 319 320 321 322 323 324 325 326 327 328 329 330 331 332 333 334 335 336 337 338 339 340 341 342 343 344 345 346 347 348 349 350 351 352 353 354 355 356 357 358 359 360 361 362 363 364 365 366 367 368 369 370 371 372 373 374 375 376 377 378 379 380 381 382 383 384 385 386 387 388 389 390 391 392 393 394 395 396 397 398 399 400 401 402 403 404 405 406 407 408 409 410 411 412 413 414 415 416 417 418 419 420 421 422 423 424 425 426 427 428 429 430 431 432 433" dependenciesKind="fixed fixed dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent dependent"/>
     </Derivatives>
     <InitialUnknowns>
+      <Unknown index="1"/>
+      <Unknown index="2"/>
+      <Unknown index="3"/>
+      <Unknown index="4"/>
+      <Unknown index="5"/>
+      <Unknown index="6"/>
+      <Unknown index="7"/>
+      <Unknown index="8"/>
       <Unknown index="9"/>
       <Unknown index="10"/>
       <Unknown index="11"/>
@@ -1867,18 +2659,70 @@
       <Unknown index="303"/>
       <Unknown index="304"/>
       <Unknown index="305"/>
-      <Unknown index="306"/>
-      <Unknown index="307"/>
-      <Unknown index="308"/>
-      <Unknown index="309"/>
-      <Unknown index="310"/>
-      <Unknown index="311"/>
-      <Unknown index="312"/>
-      <Unknown index="313"/>
-      <Unknown index="314"/>
-      <Unknown index="315"/>
-      <Unknown index="316"/>
-      <Unknown index="317"/>
+      <Unknown index="434"/>
+      <Unknown index="435"/>
+      <Unknown index="436"/>
+      <Unknown index="437"/>
+      <Unknown index="438"/>
+      <Unknown index="439"/>
+      <Unknown index="440"/>
+      <Unknown index="441"/>
+      <Unknown index="442"/>
+      <Unknown index="443"/>
+      <Unknown index="444"/>
+      <Unknown index="445"/>
+      <Unknown index="446"/>
+      <Unknown index="447"/>
+      <Unknown index="448"/>
+      <Unknown index="449"/>
+      <Unknown index="450"/>
+      <Unknown index="451"/>
+      <Unknown index="452"/>
+      <Unknown index="453"/>
+      <Unknown index="454"/>
+      <Unknown index="455"/>
+      <Unknown index="456"/>
+      <Unknown index="457"/>
+      <Unknown index="458"/>
+      <Unknown index="459"/>
+      <Unknown index="460"/>
+      <Unknown index="461"/>
+      <Unknown index="462"/>
+      <Unknown index="463"/>
+      <Unknown index="464"/>
+      <Unknown index="465"/>
+      <Unknown index="466"/>
+      <Unknown index="467"/>
+      <Unknown index="468"/>
+      <Unknown index="469"/>
+      <Unknown index="470"/>
+      <Unknown index="471"/>
+      <Unknown index="472"/>
+      <Unknown index="473"/>
+      <Unknown index="474"/>
+      <Unknown index="475"/>
+      <Unknown index="476"/>
+      <Unknown index="477"/>
+      <Unknown index="478"/>
+      <Unknown index="479"/>
+      <Unknown index="480"/>
+      <Unknown index="481"/>
+      <Unknown index="482"/>
+      <Unknown index="483"/>
+      <Unknown index="484"/>
+      <Unknown index="485"/>
+      <Unknown index="486"/>
+      <Unknown index="487"/>
+      <Unknown index="488"/>
+      <Unknown index="489"/>
+      <Unknown index="490"/>
+      <Unknown index="491"/>
+      <Unknown index="492"/>
+      <Unknown index="493"/>
+      <Unknown index="494"/>
+      <Unknown index="495"/>
+      <Unknown index="496"/>
+      <Unknown index="497"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -49,8 +49,12 @@ use crate::params::ParamError;
 use nalgebra::Matrix4;
 use std::f64::consts::PI;
 
-/// Number of moving loads (the four wheelsets).
+/// Number of moving loads of one vehicle (its four wheelsets).
 pub const N_LOADS: usize = 4;
+
+/// Largest number of moving loads of the RailBridge FMU: 16 coaches of [`N_LOADS`] wheelsets
+/// (its parameter `n_loads`, 1 … 64). The library's [`Bridge::modal_force`] takes any number.
+pub const MAX_LOADS: usize = 16 * N_LOADS;
 
 /// Largest number of modes accepted by [`BridgeParams::validate`].
 pub const MAX_MODES: usize = 100;
@@ -260,26 +264,29 @@ impl Bridge {
 
     /// Modal forces pₙ = −(2/(μL))·Σⱼ φₙ(xⱼ)·Fⱼ (m/s²) of the loads `force` (N, downward,
     /// positive in compression) at the positions `x` (m from the left support), into `p`
-    /// (length N).
-    pub fn modal_force(&self, x: &[f64; N_LOADS], force: &[f64; N_LOADS], p: &mut [f64]) {
+    /// (length N). Any number of loads, `x` and `force` of the same length; the loads are
+    /// summed in their order.
+    pub fn modal_force(&self, x: &[f64], force: &[f64], p: &mut [f64]) {
         assert_eq!(p.len(), self.n_modes(), "p must have one entry per mode");
+        assert_eq!(x.len(), force.len(), "one position per load");
         p.fill(0.0);
-        for j in 0..N_LOADS {
-            let g = -self.gain * force[j];
-            self.for_each_shape(x[j], |n, phi, _| p[n] += g * phi);
+        for (&xj, &fj) in x.iter().zip(force) {
+            let g = -self.gain * fj;
+            self.for_each_shape(xj, |n, phi, _| p[n] += g * phi);
         }
     }
 
     /// Modal forces pₙ (as [`Bridge::modal_force`]) and their time rates
     /// ṗₙ = −(2/(μL))·Σⱼ (φₙ'(xⱼ)·ẋⱼ·Fⱼ + φₙ(xⱼ)·Ḟⱼ) (m/s³), given the load velocities `xdot`
     /// (m/s) and force rates `fdot` (N/s): the tangent at the step start, one choice of the
-    /// exact step's pₖ, ṗₖ (the FMU uses the chord instead, see the module docs).
+    /// exact step's pₖ, ṗₖ (the FMU uses the chord instead, see the module docs). Any number
+    /// of loads, the four load slices of the same length.
     pub fn modal_force_and_rate(
         &self,
-        x: &[f64; N_LOADS],
-        xdot: &[f64; N_LOADS],
-        force: &[f64; N_LOADS],
-        fdot: &[f64; N_LOADS],
+        x: &[f64],
+        xdot: &[f64],
+        force: &[f64],
+        fdot: &[f64],
         p: &mut [f64],
         pdot: &mut [f64],
     ) {
@@ -288,9 +295,14 @@ impl Bridge {
             p.len() == n && pdot.len() == n,
             "p and pdot must have one entry per mode"
         );
+        let loads = x.len();
+        assert!(
+            xdot.len() == loads && force.len() == loads && fdot.len() == loads,
+            "one position, velocity, force and force rate per load"
+        );
         p.fill(0.0);
         pdot.fill(0.0);
-        for j in 0..N_LOADS {
+        for j in 0..loads {
             // The same products as `modal_force`, so that both give identical pₙ.
             let g = -self.gain * force[j];
             let gv = g * xdot[j];
@@ -775,8 +787,8 @@ mod tests {
         b.modal_force_and_rate(&x, &xdot, &f, &fdot, &mut p, &mut pd);
         let dt = 1e-6;
         let shift = |s: f64| {
-            let xs = std::array::from_fn(|j| x[j] + s * xdot[j]);
-            let fs = std::array::from_fn(|j| f[j] + s * fdot[j]);
+            let xs: [f64; 4] = std::array::from_fn(|j| x[j] + s * xdot[j]);
+            let fs: [f64; 4] = std::array::from_fn(|j| f[j] + s * fdot[j]);
             let mut out = vec![0.0; n];
             b.modal_force(&xs, &fs, &mut out);
             out

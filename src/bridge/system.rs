@@ -1,47 +1,78 @@
-//! The coupled vehicle–bridge system as two FMUs: the component names and the connections,
-//! one list for `railvib cosim`, the SSP that `fmu-build` writes, and the tests.
+//! The coupled vehicle–bridge system as FMUs: the component names and the connections, one
+//! list for `railvib cosim`, the SSP that `fmu-build` writes, and the tests — for one coach
+//! (components `vehicle` and `bridge`) or a train of N coaches on one bridge (`vehicle1` …
+//! `vehicleN` and `bridge`, the bridge with `n_loads = 4N`).
 
-/// Name of the RailVehicle component (`track_model = 5`).
+use super::N_LOADS;
+
+/// Name of the RailVehicle component of a one-coach system (`track_model = 5`).
 pub const VEHICLE: &str = "vehicle";
 /// Name of the RailBridge component.
 pub const BRIDGE: &str = "bridge";
+/// Largest train the bridge FMU carries: its 64 loads are 16 coaches of four wheelsets.
+pub const MAX_COSIM_COACHES: usize = crate::bridge::MAX_LOADS / N_LOADS;
 
 /// One connection: the output `from.1` of component `from.0` drives the input `to.1` of `to.0`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Link {
     /// (component, output variable).
-    pub from: (&'static str, String),
+    pub from: (String, String),
     /// (component, input variable).
-    pub to: (&'static str, String),
+    pub to: (String, String),
 }
 
 impl Link {
-    fn new(from: (&'static str, String), to: (&'static str, String)) -> Self {
-        Link { from, to }
+    fn new(from: (&str, String), to: (&str, String)) -> Self {
+        Link {
+            from: (from.0.to_string(), from.1),
+            to: (to.0.to_string(), to.1),
+        }
     }
 }
 
-/// The twelve connections, per wheelset j = 1…4: the wheel load loads the span
+/// The component name of coach `c` (1-based, 1 = leading) of a train of `coaches`: `vehicle`
+/// for a single coach (the names of the one-coach system), else `vehicle1` … `vehicleN`.
+pub fn vehicle_name(c: usize, coaches: usize) -> String {
+    if coaches == 1 {
+        VEHICLE.to_string()
+    } else {
+        format!("{VEHICLE}{c}")
+    }
+}
+
+/// The twelve connections of one coach, per wheelset j = 1…4: the wheel load loads the span
 /// (`wheel_load[j] → force[j]`, N, positive downward), the wheelset's position places it
 /// (`x_wheelset[j] → x_load[j]`, m), and the deck under it is the vehicle's rail
 /// (`rail_z[j] → rail_z[j]`, m, positive upward).
 pub fn connections() -> Vec<Link> {
-    (1..=4)
-        .flat_map(|j| {
-            [
-                Link::new(
-                    (VEHICLE, format!("wheel_load[{j}]")),
-                    (BRIDGE, format!("force[{j}]")),
-                ),
-                Link::new(
-                    (VEHICLE, format!("x_wheelset[{j}]")),
-                    (BRIDGE, format!("x_load[{j}]")),
-                ),
-                Link::new(
-                    (BRIDGE, format!("rail_z[{j}]")),
-                    (VEHICLE, format!("rail_z[{j}]")),
-                ),
-            ]
+    train_connections(1)
+}
+
+/// The 12N connections of a train of N coaches on one bridge: coach c's (1-based) wheelset j
+/// is the bridge's load l = 4(c − 1) + j: `vehicleC.wheel_load[j] → bridge.force[l]`,
+/// `vehicleC.x_wheelset[j] → bridge.x_load[l]`, `bridge.rail_z[l] → vehicleC.rail_z[j]`. For
+/// N = 1 these are [`connections`].
+pub fn train_connections(coaches: usize) -> Vec<Link> {
+    (1..=coaches)
+        .flat_map(|c| {
+            let v = vehicle_name(c, coaches);
+            (1..=N_LOADS).flat_map(move |j| {
+                let l = N_LOADS * (c - 1) + j;
+                [
+                    Link::new(
+                        (&v, format!("wheel_load[{j}]")),
+                        (BRIDGE, format!("force[{l}]")),
+                    ),
+                    Link::new(
+                        (&v, format!("x_wheelset[{j}]")),
+                        (BRIDGE, format!("x_load[{l}]")),
+                    ),
+                    Link::new(
+                        (BRIDGE, format!("rail_z[{l}]")),
+                        (&v, format!("rail_z[{j}]")),
+                    ),
+                ]
+            })
         })
         .collect()
 }
@@ -52,11 +83,20 @@ mod tests {
 
     #[test]
     fn every_input_is_driven_once() {
-        let c = connections();
-        assert_eq!(c.len(), 12);
-        let mut inputs: Vec<_> = c.iter().map(|l| l.to.clone()).collect();
-        inputs.sort();
-        inputs.dedup();
-        assert_eq!(inputs.len(), 12);
+        for n in [1, 3, 16] {
+            let c = train_connections(n);
+            assert_eq!(c.len(), 12 * n);
+            let mut inputs: Vec<_> = c.iter().map(|l| l.to.clone()).collect();
+            inputs.sort();
+            inputs.dedup();
+            assert_eq!(inputs.len(), 12 * n);
+        }
+        assert_eq!(connections(), train_connections(1));
+        let c = train_connections(3);
+        assert!(c.contains(&Link::new(
+            ("vehicle3", "wheel_load[2]".into()),
+            (BRIDGE, "force[10]".into())
+        )));
+        assert_eq!(MAX_COSIM_COACHES, 16);
     }
 }

@@ -513,25 +513,31 @@ fn overflowing_states_are_refused() {
 #[test]
 fn bridge_directional_derivatives_are_exact() {
     use bridge::variables::{
-        variables as bvars, VarKind as BK, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
+        variables as bvars, VarKind as BK, VR_FORCE, VR_Q, VR_QDOT, VR_RAIL_Z, VR_X_LOAD,
     };
     let table = bvars();
     let name = |vr: u32| table.iter().find(|v| v.vr == vr).unwrap().name.clone();
     let me_unknowns: Vec<u32> = table
         .iter()
         .filter(|v| match v.kind {
-            BK::Output(_) => true,
+            // rail_z[1..4] of the four active loads and rail_z[5] of an inactive one (0).
+            BK::Output(_) => v.vr < VR_RAIL_Z + 5,
             BK::ModalQdot(m) | BK::ModalAcc(m) => m < 12,
             _ => false,
         })
         .map(|v| v.vr)
         .collect();
-    let outputs: Vec<u32> = me_unknowns.iter().copied().filter(|&v| v < 100).collect();
+    let is_state = |vr: u32| (VR_Q..VR_FORCE).contains(&vr);
+    let outputs: Vec<u32> = me_unknowns
+        .iter()
+        .copied()
+        .filter(|&v| !is_state(v))
+        .collect();
     let inputs: Vec<u32> = (0..4).flat_map(|j| [VR_FORCE + j, VR_X_LOAD + j]).collect();
     let u = [1e5, 5.0, 8e4, 7.56, 0.0, -3.0, 6e4, 24.0];
     // Steps of the central differences: 10 N for forces, 0.1 mm for positions, 1e-7 for states.
     let step = |vr: u32| match vr {
-        v if v >= 100 => 1e-7,
+        v if is_state(v) => 1e-7,
         v if v < VR_X_LOAD => 10.0,
         _ => 1e-4,
     };
@@ -597,7 +603,7 @@ fn bridge_directional_derivatives_are_exact() {
         .collect();
     let perturb = |k: usize, d: f64| {
         let known = knowns[k];
-        if known >= 100 {
+        if is_state(known) {
             let slot = (known % 100) as usize + if known >= VR_QDOT { 100 } else { 0 };
             let mut xp = x.clone();
             xp[slot] += d;

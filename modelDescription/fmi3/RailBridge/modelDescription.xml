@@ -73,15 +73,6 @@
   <DefaultExperiment startTime="0" stopTime="5" stepSize="0.001"/>
   <ModelVariables>
     <Float64 name="time" valueReference="0" description="simulation time" causality="independent" variability="continuous" unit="s"/>
-    <Float64 name="force" valueReference="1" description="downward load of axle j on the span, positive in compression (connect the vehicle&apos;s wheel_load); acts only while 0 &lt;= x_load[j] &lt;= L" causality="input" variability="continuous" unit="N" start="0 0 0 0">
-      <Dimension start="4"/>
-    </Float64>
-    <Float64 name="x_load" valueReference="11" description="position of load j from the left support (connect the vehicle&apos;s x_wheelset); off the span (&lt; 0 or &gt; L) the load acts on nothing" causality="input" variability="continuous" unit="m" start="0 0 0 0">
-      <Dimension start="4"/>
-    </Float64>
-    <Float64 name="rail_z" valueReference="21" description="deck displacement under load j, positive upwards, 0 off the span (connect to the vehicle&apos;s rail_z); in Co-Simulation the value at the end of the last step" causality="output" variability="continuous" initial="calculated" unit="m">
-      <Dimension start="4"/>
-    </Float64>
     <Float64 name="z_midspan" valueReference="30" description="deck displacement at x = L/2, positive upwards (value at the end of the last step)" causality="output" variability="continuous" initial="calculated" unit="m"/>
     <Float64 name="acc_midspan" valueReference="31" description="deck vertical acceleration at x = L/2, positive upwards, every mode of n_modes (value at the end of the last step, with the modal force reached then)" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
     <Float64 name="acc_midspan_en" valueReference="32" description="deck vertical acceleration at x = L/2 as EN 1991-2 6.4.6.5 checks it: the modes with f_n &lt;= max(30 Hz, 1.5 f_1, f_3) only (of the n_modes retained), positive upwards, computed like acc_midspan" causality="output" variability="continuous" initial="calculated" unit="m/s2"/>
@@ -96,22 +87,31 @@
     <Float64 name="der(qdot)" valueReference="300" description="modal accelerations p_n - 2*zeta*omega_n*qdot[n] - omega_n^2*q[n], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="200">
       <Dimension start="100"/>
     </Float64>
+    <Float64 name="force" valueReference="400" description="downward load of axle j on the span, positive in compression (connect the vehicle&apos;s wheel_load; coach c&apos;s wheelset j is load 4(c-1)+j); acts only while 0 &lt;= x_load[j] &lt;= L and j &lt;= n_loads" causality="input" variability="continuous" unit="N" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
+      <Dimension start="64"/>
+    </Float64>
+    <Float64 name="x_load" valueReference="500" description="position of load j from the left support (connect the vehicle&apos;s x_wheelset); off the span (&lt; 0 or &gt; L), or j &gt; n_loads, the load acts on nothing" causality="input" variability="continuous" unit="m" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
+      <Dimension start="64"/>
+    </Float64>
+    <Float64 name="rail_z" valueReference="600" description="deck displacement under load j, positive upwards, 0 off the span and for j &gt; n_loads (connect to the vehicle&apos;s rail_z); in Co-Simulation the value at the end of the last step" causality="output" variability="continuous" initial="calculated" unit="m">
+      <Dimension start="64"/>
+    </Float64>
     <Float64 name="L" valueReference="1000" description="span between the supports (simply supported)" causality="parameter" variability="fixed" initial="exact" unit="m" start="25"/>
     <Float64 name="EI" valueReference="1001" description="bending stiffness of the deck" causality="parameter" variability="fixed" initial="exact" unit="N.m2" start="3e10"/>
     <Float64 name="mu" valueReference="1002" description="mass per unit length of the deck" causality="parameter" variability="fixed" initial="exact" unit="kg/m" start="15000"/>
     <Float64 name="zeta" valueReference="1003" description="modal damping ratio of every mode, 0 &lt;= zeta &lt; 1" causality="parameter" variability="fixed" initial="exact" unit="1" start="0.02"/>
     <Int32 name="n_modes" valueReference="2000" description="number of modes sin(n*pi*x/L), n = 1 ... n_modes (a structural parameter: it sizes the state)" causality="parameter" variability="fixed" initial="exact" min="1" max="100" start="10"/>
+    <Int32 name="n_loads" valueReference="2001" description="number of active moving loads: force[j], x_load[j] and rail_z[j] for j = 1 ... n_loads (4 per coach: a train of N coaches needs 4N; loads above n_loads act on nothing and their rail_z reads 0)" causality="parameter" variability="fixed" initial="exact" min="1" max="64" start="4"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="21" dependencies="11 100" dependenciesKind="dependent dependent"/>
     <Output valueReference="30" dependencies="100" dependenciesKind="fixed"/>
-    <Output valueReference="31" dependencies="1 11 100 200" dependenciesKind="dependent dependent fixed fixed"/>
-    <Output valueReference="32" dependencies="1 11 100 200" dependenciesKind="dependent dependent fixed fixed"/>
+    <Output valueReference="31" dependencies="100 200 400 500" dependenciesKind="fixed fixed dependent dependent"/>
+    <Output valueReference="32" dependencies="100 200 400 500" dependenciesKind="fixed fixed dependent dependent"/>
     <Output valueReference="33" dependencies="100" dependenciesKind="fixed"/>
     <Output valueReference="34" dependencies="100" dependenciesKind="fixed"/>
+    <Output valueReference="600" dependencies="100 500" dependenciesKind="dependent dependent"/>
     <ContinuousStateDerivative valueReference="200" dependencies="200" dependenciesKind="fixed"/>
-    <ContinuousStateDerivative valueReference="300" dependencies="1 11 100 200" dependenciesKind="dependent dependent fixed fixed"/>
-    <InitialUnknown valueReference="21"/>
+    <ContinuousStateDerivative valueReference="300" dependencies="100 200 400 500" dependenciesKind="fixed fixed dependent dependent"/>
     <InitialUnknown valueReference="30"/>
     <InitialUnknown valueReference="31"/>
     <InitialUnknown valueReference="32"/>
@@ -120,5 +120,6 @@
     <InitialUnknown valueReference="100"/>
     <InitialUnknown valueReference="200"/>
     <InitialUnknown valueReference="300"/>
+    <InitialUnknown valueReference="600"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -7,6 +7,10 @@
 //!
 //! Connections (per wheelset j): `vehicle.wheel_load[j] → bridge.force[j]`,
 //! `vehicle.x_wheelset[j] → bridge.x_load[j]`, `bridge.rail_z[j] → vehicle.rail_z[j]`.
+//! A train (`--coaches N`, N ≤ 16) is N vehicle FMU instances `vehicle1` … `vehicleN` (coach
+//! c's leading wheelset (c − 1)·d behind coach 1's, as the monolithic `Train`) on one bridge
+//! instance with `n_loads = 4N`: coach c's wheelset j is the bridge's load 4(c − 1) + j
+//! (`railvib::bridge::system::train_connections`).
 //! With Gauss–Seidel the bridge steps first by default (`--order bridge-first`): it takes the
 //! wheel loads and positions of the step start (extrapolated), and the vehicle then takes the
 //! bridge's fresh rail displacements (interpolated over the step). With linear extrapolation
@@ -143,12 +147,20 @@ pub struct Args {
     /// cancellation speeds 2f₁L/(2i+1) marked.
     #[arg(long, value_name = "FROM:TO:STEP", allow_negative_numbers = true)]
     pub sweep: Option<String>,
-    /// A train of N identical coaches (1 … 64). With N > 1 the passage is computed by the
-    /// monolithic model only (`railvib::bridge::coupled::monolithic_train`, RK4 at ≤ 20 µs,
-    /// sampled every --step): the bridge FMU takes four loads, so a co-simulated train is not
-    /// available yet.
+    /// A train of N identical coaches. Co-simulated (the default, 1 … 16 coaches): N vehicle
+    /// FMU instances on one bridge FMU instance with n_loads = 4N, with the same summary,
+    /// step-doubling estimate and --reference (the N-coach monolithic model) as one coach; the
+    /// carbody and wheel-load figures are the worst coach's (the summary names it). With
+    /// --monolithic (1 … 64 coaches) the monolithic model alone. --sweep with N > 1 always
+    /// runs the monolithic model (one co-simulated train passage per speed and step halving
+    /// would be too slow for a sweep).
     #[arg(long, default_value_t = 1)]
     pub coaches: usize,
+    /// Compute the passage by the monolithic model only
+    /// (`railvib::bridge::coupled::monolithic_train`: vehicles and span as one linear system,
+    /// RK4 at ≤ 20 µs, sampled every --step), no FMUs: trains of up to 64 coaches.
+    #[arg(long)]
+    pub monolithic: bool,
     /// Coach length d, m: distance between corresponding wheelsets of neighbouring coaches
     /// (the resonance speeds of a train are f₁·d/i).
     #[arg(long, default_value_t = 26.4)]
@@ -265,7 +277,12 @@ struct RefErrors {
 }
 
 /// What one coupled run needs besides the FMUs.
+#[derive(Clone)]
 struct Setup {
+    /// N — coaches (1 … 16), each a vehicle FMU instance.
+    coaches: usize,
+    /// d — coach length, m (coach c starts (c − 1)·d behind coach 1).
+    coach_length: f64,
     params: Params,
     bridge: BridgeParams,
     speed: f64,
@@ -276,37 +293,65 @@ struct Setup {
     bridge_first: bool,
 }
 
-/// The recorded variables, in CSV order, with their CSV names.
-fn recorded() -> Vec<(String, String)> {
+/// The recorded variables of a train of `n` coaches, in CSV order, with their CSV names (the
+/// last, the leading wheelset's position, is not written): for one coach the components
+/// `vehicle` and `bridge` and the columns `acc_centre`, `rail_z_j`, …; for a train the carbody
+/// accelerations of coach c as `vehicleC_acc_centre`, … and the loads numbered as the
+/// bridge's, `rail_z_l`, `wheel_load_l`, `contact_lost_l` with l = 4(c − 1) + j.
+fn recorded(n: usize) -> Vec<(String, String)> {
     let mut v: Vec<(String, String)> = [
         ("bridge.z_midspan", "z_midspan"),
         ("bridge.acc_midspan", "acc_midspan"),
         ("bridge.acc_midspan_en", "acc_midspan_en"),
         ("bridge.theta_left", "theta_left"),
         ("bridge.theta_right", "theta_right"),
-        ("vehicle.acc_centre", "acc_centre"),
-        ("vehicle.acc_bogie1", "acc_bogie1"),
-        ("vehicle.acc_bogie2", "acc_bogie2"),
     ]
     .iter()
     .map(|(a, b)| (a.to_string(), b.to_string()))
     .collect();
-    for (var, csv) in [
-        ("bridge.rail_z", "rail_z"),
-        ("vehicle.wheel_load", "wheel_load"),
-        ("vehicle.contact_lost", "contact_lost"),
-    ] {
-        for j in 1..=4 {
-            v.push((format!("{var}[{j}]"), format!("{csv}_{j}")));
+    for c in 1..=n {
+        let veh = vehicle_name(c, n);
+        for a in ["acc_centre", "acc_bogie1", "acc_bogie2"] {
+            let csv = if n == 1 {
+                a.to_string()
+            } else {
+                format!("{veh}_{a}")
+            };
+            v.push((format!("{veh}.{a}"), csv));
         }
     }
-    v.push(("vehicle.x_wheelset[1]".into(), "x_wheelset_1".into()));
+    for l in 1..=4 * n {
+        v.push((format!("bridge.rail_z[{l}]"), format!("rail_z_{l}")));
+    }
+    for (var, csv) in [
+        ("wheel_load", "wheel_load"),
+        ("contact_lost", "contact_lost"),
+    ] {
+        for c in 1..=n {
+            for j in 1..=4 {
+                let l = 4 * (c - 1) + j;
+                v.push((
+                    format!("{}.{var}[{j}]", vehicle_name(c, n)),
+                    format!("{csv}_{l}"),
+                ));
+            }
+        }
+    }
+    v.push((
+        format!("{}.x_wheelset[1]", vehicle_name(1, n)),
+        "x_wheelset_1".into(),
+    ));
     v
 }
 
-/// The spec's connections.
-fn connections() -> Vec<Connection> {
-    railvib::bridge::system::connections()
+/// The component name of coach c (1-based) of n.
+fn vehicle_name(c: usize, n: usize) -> String {
+    railvib::bridge::system::vehicle_name(c, n)
+}
+
+/// The connections of a train of `n` coaches (n = 1: the spec's twelve).
+fn connections(n: usize) -> Vec<Connection> {
+    railvib::bridge::system::train_connections(n)
         .into_iter()
         .map(|l| {
             Connection::new(
@@ -338,14 +383,45 @@ fn vehicle_parameters(p: &Params, speed: f64, x_start: f64) -> Vec<(String, Star
     v
 }
 
-fn bridge_fmu_parameters(b: &BridgeParams) -> Vec<(String, StartValue)> {
-    vec![
+/// The bridge FMU's parameters; `n_loads` = 4·coaches is set for a train only (one coach
+/// is the FMU's default, 4).
+fn bridge_fmu_parameters(b: &BridgeParams, coaches: usize) -> Vec<(String, StartValue)> {
+    let mut v = vec![
         ("L".into(), StartValue::Real(b.l)),
         ("EI".into(), StartValue::Real(b.ei)),
         ("mu".into(), StartValue::Real(b.mu)),
         ("zeta".into(), StartValue::Real(b.zeta)),
         ("n_modes".into(), StartValue::Integer(b.n_modes as i32)),
-    ]
+    ];
+    if coaches > 1 {
+        v.push(("n_loads".into(), StartValue::Integer(4 * coaches as i32)));
+    }
+    v
+}
+
+/// The components of a run: the bridge, then the coaches (coach c's `x_start` is
+/// `x_start − (c − 1)·d`), or the coaches first (`bridge_first` false).
+fn components<'f>(vehicle: &'f Fmu, bridge: &'f Fmu, s: &Setup) -> Vec<Component<'f>> {
+    let mut v = vec![Component {
+        name: "bridge".into(),
+        fmu: bridge,
+        parameters: bridge_fmu_parameters(&s.bridge, s.coaches),
+    }];
+    for c in 1..=s.coaches {
+        v.push(Component {
+            name: vehicle_name(c, s.coaches),
+            fmu: vehicle,
+            parameters: vehicle_parameters(
+                &s.params,
+                s.speed,
+                s.x_start - (c - 1) as f64 * s.coach_length,
+            ),
+        });
+    }
+    if !s.bridge_first {
+        v.rotate_left(1);
+    }
+    v
 }
 
 /// Formats a harness error with the FMU log it carries.
@@ -364,23 +440,12 @@ fn with_log(e: fmi_harness::HarnessError) -> String {
 }
 
 fn run_cosim(vehicle: &Fmu, bridge: &Fmu, s: &Setup) -> Result<CosimResult, String> {
-    let components = [
-        Component {
-            name: "vehicle".into(),
-            fmu: vehicle,
-            parameters: vehicle_parameters(&s.params, s.speed, s.x_start),
-        },
-        Component {
-            name: "bridge".into(),
-            fmu: bridge,
-            parameters: bridge_fmu_parameters(&s.bridge),
-        },
-    ];
-    let mut components = components;
-    if s.bridge_first {
-        components.reverse();
-    }
-    cosimulate(&components, &connections(), &s.options).map_err(with_log)
+    cosimulate(
+        &components(vehicle, bridge, s),
+        &connections(s.coaches),
+        &s.options,
+    )
+    .map_err(with_log)
 }
 
 /// The passage with the Model-Exchange master: the same components, connections and
@@ -392,18 +457,7 @@ fn run_me(
     rtol: f64,
     atol: Option<f64>,
 ) -> Result<(CosimResult, MeStats), String> {
-    let components = [
-        Component {
-            name: "vehicle".into(),
-            fmu: vehicle,
-            parameters: vehicle_parameters(&s.params, s.speed, s.x_start),
-        },
-        Component {
-            name: "bridge".into(),
-            fmu: bridge,
-            parameters: bridge_fmu_parameters(&s.bridge),
-        },
-    ];
+    let components = components(vehicle, bridge, s);
     let options = MeOptions {
         start_time: s.options.start_time,
         stop_time: s.options.stop_time,
@@ -415,7 +469,7 @@ fn run_me(
         echo_log: s.options.echo_log,
         ..MeOptions::default()
     };
-    let r = me_simulate(&components, &connections(), &options).map_err(with_log)?;
+    let r = me_simulate(&components, &connections(s.coaches), &options).map_err(with_log)?;
     Ok((r.result, r.stats))
 }
 
@@ -425,7 +479,9 @@ fn substeps(given: Option<usize>, h: f64) -> usize {
     given.unwrap_or_else(|| (h / 2e-5 - 1e-9).ceil().max(1.0) as usize)
 }
 
-fn run_reference(s: &Setup, sub: usize) -> Result<Passage, String> {
+/// The monolithic reference on the communication grid: [`monolithic_passage`] for one coach
+/// (as a one-coach [`TrainPassage`]), [`monolithic_train`] for a train.
+fn run_reference(s: &Setup, sub: usize) -> Result<TrainPassage, String> {
     let spec = PassageSpec {
         speed: s.speed,
         x_start: s.x_start,
@@ -433,7 +489,32 @@ fn run_reference(s: &Setup, sub: usize) -> Result<Passage, String> {
         dt_out: s.options.step_size,
         substeps: sub,
     };
-    monolithic_passage(&s.params, &s.bridge, &spec).map_err(|e| e.to_string())
+    if s.coaches == 1 {
+        let p = monolithic_passage(&s.params, &s.bridge, &spec).map_err(|e| e.to_string())?;
+        return Ok(one_coach(p));
+    }
+    let train = Train {
+        coaches: s.coaches,
+        coach_length: s.coach_length,
+    };
+    monolithic_train(&s.params, &train, &s.bridge, &spec).map_err(|e| e.to_string())
+}
+
+/// A one-coach passage in the train's layout.
+fn one_coach(p: Passage) -> TrainPassage {
+    let carbody = (0..p.time.len())
+        .map(|k| vec![[p.acc_centre[k], p.acc_bogie1[k], p.acc_bogie2[k]]])
+        .collect();
+    TrainPassage {
+        carbody,
+        rail_z: p.rail_z.iter().map(|r| r.to_vec()).collect(),
+        wheel_load: p.wheel_load.iter().map(|r| r.to_vec()).collect(),
+        time: p.time,
+        z_midspan: p.z_midspan,
+        acc_midspan: p.acc_midspan,
+        acc_midspan_en: p.acc_midspan_en,
+        theta: p.theta,
+    }
 }
 
 /// max |a − b| / max |b| over the common communication points.
@@ -475,8 +556,8 @@ fn col<'a>(r: &'a CosimResult, name: &str) -> Result<&'a [f64], String> {
         .ok_or_else(|| format!("internal: {name} was not recorded"))
 }
 
-fn write_csv(r: &CosimResult, path: &Path) -> Result<(), String> {
-    let rec = recorded();
+fn write_csv(r: &CosimResult, path: &Path, coaches: usize) -> Result<(), String> {
+    let rec = recorded(coaches);
     let mut header = vec!["time"];
     header.extend(rec.iter().take(rec.len() - 1).map(|(_, c)| c.as_str()));
     let cols: Vec<&[f64]> = rec
@@ -495,15 +576,19 @@ fn write_csv(r: &CosimResult, path: &Path) -> Result<(), String> {
     std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
+/// The co-simulation's midspan deflection and coach 1's carbody accelerations (and the
+/// reference's coach 1).
 fn plot(
     r: &CosimResult,
-    reference: Option<&Passage>,
+    reference: Option<&TrainPassage>,
     over_position: bool,
     title: &str,
     path: &Path,
+    coaches: usize,
 ) -> Result<(), String> {
+    let lead = vehicle_name(1, coaches);
     let x: Vec<f64> = if over_position {
-        col(r, "vehicle.x_wheelset[1]")?.to_vec()
+        col(r, &format!("{lead}.x_wheelset[1]"))?.to_vec()
     } else {
         r.time.clone()
     };
@@ -546,18 +631,18 @@ fn plot(
             Series::new(
                 *name,
                 x.clone(),
-                col(r, &format!("vehicle.{name}"))?.to_vec(),
+                col(r, &format!("{lead}.{name}"))?.to_vec(),
             )
             .color(i + 2),
         );
     }
     if let Some(p) = reference {
-        let n = p.acc_centre.len().min(x.len());
+        let n = p.carbody.len().min(x.len());
         acc = acc.with(
             Series::new(
                 "acc_centre (monolithic)",
                 x[..n].to_vec(),
-                p.acc_centre[..n].to_vec(),
+                p.carbody[..n].iter().map(|c| c[0][0]).collect(),
             )
             .color(1)
             .dashed(),
@@ -590,9 +675,11 @@ pub fn run(a: Args) -> Result<(), String> {
         return Err(format!("--x-start must be a number, got {}", a.x_start));
     }
     let speed = a.speed_kmh / 3.6;
-    let t_end = a
-        .t_end
-        .unwrap_or_else(|| default_t_end(&params, &bridge_p, speed, a.x_start));
+    let coaches = a.coaches.max(1);
+    let t_end = a.t_end.unwrap_or_else(|| {
+        default_t_end(&params, &bridge_p, speed, a.x_start)
+            + (coaches - 1) as f64 * a.coach_length / speed
+    });
     if !(t_end.is_finite() && t_end > 0.0) {
         return Err(format!("--t-end must be positive, got {t_end}"));
     }
@@ -615,12 +702,14 @@ pub fn run(a: Args) -> Result<(), String> {
         extrapolation,
         zero_initial_connectors: a.fmpy_compatible,
         accumulate_time: a.fmpy_compatible,
-        outputs: recorded().into_iter().map(|(n, _)| n).collect(),
+        outputs: recorded(coaches).into_iter().map(|(n, _)| n).collect(),
         logging_on: a.log,
         echo_log: a.log,
         output_derivatives: a.output_derivatives,
     };
     let setup = Setup {
+        coaches,
+        coach_length: a.coach_length,
         params,
         bridge: bridge_p,
         speed,
@@ -640,10 +729,19 @@ pub fn run(a: Args) -> Result<(), String> {
         coaches: a.coaches,
         coach_length: a.coach_length,
     };
-    if a.coaches != 1 {
+    let cosim_max = railvib::bridge::system::MAX_COSIM_COACHES;
+    if a.coaches != 1 || a.monolithic {
         if !(1..=railvib::bridge::coupled::MAX_COACHES).contains(&a.coaches) {
             return Err(format!(
                 "--coaches must be between 1 and 64, got {}",
+                a.coaches
+            ));
+        }
+        let monolithic = a.monolithic || (a.sweep.is_some() && a.coaches > 1);
+        if !monolithic && a.coaches > cosim_max {
+            return Err(format!(
+                "--coaches {}: the bridge FMU carries at most 64 loads, {cosim_max} coaches; \
+                 --monolithic computes trains of up to 64 coaches by the monolithic model",
                 a.coaches
             ));
         }
@@ -656,10 +754,10 @@ pub fn run(a: Args) -> Result<(), String> {
                 a.coach_length
             ));
         }
-        if me || a.fmpy_compatible || a.reference {
+        if monolithic && (me || a.fmpy_compatible || a.reference) {
             return Err(
-                "--coaches N > 1 runs the monolithic model only (no co-simulation of trains \
-                 yet): --interface, --fmpy-compatible and --reference do not apply"
+                "--monolithic (and --sweep with --coaches N > 1) runs the monolithic model \
+                 only: --interface, --fmpy-compatible and --reference do not apply"
                     .into(),
             );
         }
@@ -674,7 +772,7 @@ pub fn run(a: Args) -> Result<(), String> {
         }
         return sweep(&a, spec, &setup, &train, &vehicle, &bridge);
     }
-    if a.coaches > 1 {
+    if a.monolithic {
         return train_summary(&a, &setup, &train);
     }
     if me && !(a.rtol.is_finite() && a.rtol > 0.0 && a.rtol < 1.0) {
@@ -706,16 +804,12 @@ pub fn run(a: Args) -> Result<(), String> {
                 stop_time: (t_end / h2 - 1e-9).ceil().max(1.0) * h2,
                 ..setup.options.clone()
             },
-            params: setup.params.clone(),
-            bridge: setup.bridge.clone(),
-            speed: setup.speed,
-            x_start: setup.x_start,
             t_end: 0.0,
-            bridge_first: setup.bridge_first,
+            ..setup.clone()
         };
         coarse.t_end = coarse.options.stop_time;
         let r = run_cosim(&vehicle, &bridge, &coarse)?;
-        Some(figures_of_cosim(&r, t_end)?)
+        Some(figures_of_cosim(&r, t_end, coaches)?)
     };
 
     let reference = if a.reference {
@@ -740,17 +834,23 @@ pub fn run(a: Args) -> Result<(), String> {
             let deck = col(&res, "bridge.acc_midspan")?;
             let mut load_err = 0.0f64;
             let mut min_load = f64::INFINITY;
-            for j in 0..4 {
-                let w = col(&res, &format!("vehicle.wheel_load[{}]", j + 1))?;
-                let r: Vec<f64> = p.wheel_load.iter().map(|l| l[j]).collect();
-                load_err = load_err.max(rel_error(w, &r));
-                min_load = min_load.min(min_of(w.iter().copied()));
+            let mut acc_err = 0.0f64;
+            for c in 0..coaches {
+                let veh = vehicle_name(c + 1, coaches);
+                let r: Vec<f64> = p.carbody.iter().map(|a| a[c][0]).collect();
+                acc_err = acc_err.max(rel_error(col(&res, &format!("{veh}.acc_centre"))?, &r));
+                for j in 0..4 {
+                    let w = col(&res, &format!("{veh}.wheel_load[{}]", j + 1))?;
+                    let r: Vec<f64> = p.wheel_load.iter().map(|l| l[4 * c + j]).collect();
+                    load_err = load_err.max(rel_error(w, &r));
+                    min_load = min_load.min(min_of(w.iter().copied()));
+                }
             }
             let n = p.time.len().min(res.time.len());
             let ref_min_load = min_of(p.wheel_load[..n].iter().flat_map(|l| l.iter().copied()));
             Some(RefErrors {
                 z_midspan: rel_error(col(&res, "bridge.z_midspan")?, &p.z_midspan),
-                acc_centre: rel_error(col(&res, "vehicle.acc_centre")?, &p.acc_centre),
+                acc_centre: acc_err,
                 acc_midspan: rel_error(deck, &p.acc_midspan),
                 acc_midspan_en: rel_error(col(&res, "bridge.acc_midspan_en")?, &p.acc_midspan_en),
                 wheel_load: load_err,
@@ -765,7 +865,7 @@ pub fn run(a: Args) -> Result<(), String> {
     };
 
     if let Some(path) = &a.csv {
-        write_csv(&res, path)?;
+        write_csv(&res, path, coaches)?;
     }
     let scheme_name = match scheme {
         Scheme::GaussSeidel => format!("{} ({})", scheme.name(), a.order),
@@ -789,8 +889,18 @@ pub fn run(a: Args) -> Result<(), String> {
         } else {
             ""
         };
+        let what = if coaches > 1 {
+            format!(
+                "Train of {coaches} coaches (d = {} m, {coaches} vehicle FMU instances, bridge \
+                 n_loads = {})–bridge",
+                a.coach_length,
+                4 * coaches
+            )
+        } else {
+            "Vehicle–bridge".to_string()
+        };
         format!(
-            "Vehicle–bridge, {} km/h: {}/{}{held}, h = {} ms",
+            "{what}, {} km/h: {}/{}{held}, h = {} ms",
             a.speed_kmh,
             scheme_name,
             extrapolation.name(),
@@ -804,15 +914,15 @@ pub fn run(a: Args) -> Result<(), String> {
             a.plot_over == "position",
             &title,
             path,
+            coaches,
         )?;
     }
 
     // Summary: every figure, with its error against the reference when there is one.
-    let fig = figures_of_cosim(&res, t_end)?;
-    let ref_fig = match &reference {
-        Some(p) => Some(figures_of_reference(p, res.time.len())),
-        None => None,
-    };
+    let fig = figures_of_cosim(&res, t_end, coaches)?;
+    let ref_fig = reference
+        .as_ref()
+        .map(|p| figures_of_train(p, res.time.len()));
     let rows = summary_rows(&fig);
     let ref_rows = ref_fig.as_ref().map(summary_rows);
     let est_rows = estimate.as_ref().map(summary_rows);
@@ -870,7 +980,14 @@ pub fn run(a: Args) -> Result<(), String> {
             "comfort_peak_carbody_acceleration": en.b_v,
             "comfort_level": format!("{:?}", Comfort::of(en.b_v)),
         });
-        let v = json!({
+        let cc = &fig.coach;
+        let worst_coach = json!({
+            "acc_centre_peak": cc.carbody[0].0, "acc_centre_rms": cc.carbody[0].1,
+            "acc_bogie1_peak": cc.carbody[1].0, "acc_bogie1_rms": cc.carbody[1].1,
+            "acc_bogie2_peak": cc.carbody[2].0, "acc_bogie2_rms": cc.carbody[2].1,
+            "min_wheel_load": cc.min_load, "max_wheel_load": cc.max_load,
+        });
+        let mut v = json!({
             "en1990": en_json,
             "interface": a.interface,
             "rtol": me.then_some(a.rtol),
@@ -918,6 +1035,9 @@ pub fn run(a: Args) -> Result<(), String> {
                 "worst_figure": worst_json,
             })),
         });
+        v["coaches"] = json!(coaches);
+        v["coach_length_m"] = json!((coaches > 1).then_some(a.coach_length));
+        v["worst_coach"] = worst_coach;
         outln!(
             o,
             "{}",
@@ -981,6 +1101,9 @@ pub fn run(a: Args) -> Result<(), String> {
             "contact lost",
             if lost { "yes" } else { "no" }
         );
+        if coaches > 1 {
+            outln!(o, "{}", worst_coach_line(&fig.coach, coaches));
+        }
         let worst_est = (0..rows.len())
             .filter_map(|i| est(i).map(|e| (rows[i].key, e)))
             .max_by(|x, y| x.1.total_cmp(&y.1));
@@ -1045,8 +1168,13 @@ pub fn run(a: Args) -> Result<(), String> {
                 ("  acc_centre", e.acc_centre),
                 ("  acc_midspan (all modes)", e.acc_midspan),
                 ("  acc_midspan_en (EN 1991-2 modes)", e.acc_midspan_en),
-                ("  wheel_load (worst of 4)", e.wheel_load),
+                ("  wheel_load (worst of 4N)", e.wheel_load),
             ] {
+                let name = if coaches == 1 {
+                    name.replace("4N", "4")
+                } else {
+                    name.replace("4N", &(4 * coaches).to_string())
+                };
                 outln!(o, "{:<52} {:>10}", name, format!("{v:.3e}"));
             }
         }
@@ -1082,68 +1210,102 @@ struct Figures {
     deck_acc_en: f64,
     /// (peak |a|, rms a) at the carbody centre, above bogie 1, above bogie 2, m/s².
     carbody: [(f64, f64); 3],
-    /// Smallest and largest wheel load of the four wheelsets, N.
+    /// Smallest and largest wheel load of the four wheelsets (of every coach), N.
     min_load: f64,
     max_load: f64,
     contact_lost: bool,
+    /// The coach (1-based) whose figure it is: (peak, rms) of each carbody point, the
+    /// smallest and the largest wheel load (all 1 for one coach).
+    coach: Coaches,
 }
 
-/// The figures of a co-simulation record over its samples up to `t_end` (s).
-fn figures_of_cosim<'a>(r: &'a CosimResult, t_end: f64) -> Result<Figures, String> {
+/// "worst coach (of N): …" — which coach each carbody and wheel-load figure is from.
+fn worst_coach_line(c: &Coaches, n: usize) -> String {
+    let mut parts = Vec::new();
+    for (i, name) in ["acc_centre", "acc_bogie1", "acc_bogie2"]
+        .iter()
+        .enumerate()
+    {
+        parts.push(format!(
+            "{name} peak {} / rms {}",
+            c.carbody[i].0, c.carbody[i].1
+        ));
+    }
+    parts.push(format!("min wheel load {}", c.min_load));
+    parts.push(format!("max wheel load {}", c.max_load));
+    format!(
+        "carbody and wheel-load figures are the worst coach's (1 = leading, of {n}): {}",
+        parts.join(", ")
+    )
+}
+
+/// Which coach (1-based) each worst-coach figure comes from.
+#[derive(Debug, Clone, Copy, Default)]
+struct Coaches {
+    carbody: [(usize, usize); 3],
+    min_load: usize,
+    max_load: usize,
+}
+
+/// Folds coach `c`'s value into the worst (largest) so far, remembering the coach.
+fn worst(acc: &mut (f64, usize), v: f64, c: usize) {
+    if v > acc.0 || acc.1 == 0 {
+        *acc = (v, c);
+    }
+}
+
+/// The figures of a co-simulation record of `coaches` coaches over its samples up to `t_end`
+/// (s): the carbody and wheel-load figures are the worst coach's.
+fn figures_of_cosim<'a>(r: &'a CosimResult, t_end: f64, coaches: usize) -> Result<Figures, String> {
     let n = r
         .time
         .iter()
         .take_while(|&&t| t <= t_end * (1.0 + 1e-12) + 1e-12)
         .count();
     let col = |r: &'a CosimResult, name: &str| col(r, name).map(|c| &c[..n]);
-    let mut carbody = [(0.0, 0.0); 3];
-    for (c, name) in carbody
-        .iter_mut()
-        .zip(["acc_centre", "acc_bogie1", "acc_bogie2"])
-    {
-        let y = col(r, &format!("vehicle.{name}"))?;
-        *c = (peak_abs(y), rms(y));
-    }
-    let (mut min_load, mut max_load, mut lost) = (f64::INFINITY, f64::NEG_INFINITY, false);
-    for j in 1..=4 {
-        let w = col(r, &format!("vehicle.wheel_load[{j}]"))?;
-        min_load = min_load.min(min_of(w.iter().copied()));
-        max_load = max_load.max(w.iter().copied().fold(f64::NEG_INFINITY, f64::max));
-        lost |= col(r, &format!("vehicle.contact_lost[{j}]"))?
-            .iter()
-            .any(|&b| b != 0.0);
+    let mut carbody = [((0.0, 0), (0.0, 0)); 3];
+    let (mut min_load, mut max_load, mut lost) =
+        ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0), false);
+    for c in 1..=coaches {
+        let veh = vehicle_name(c, coaches);
+        for (w, name) in carbody
+            .iter_mut()
+            .zip(["acc_centre", "acc_bogie1", "acc_bogie2"])
+        {
+            let y = col(r, &format!("{veh}.{name}"))?;
+            worst(&mut w.0, peak_abs(y), c);
+            worst(&mut w.1, rms(y), c);
+        }
+        for j in 1..=4 {
+            let w = col(r, &format!("{veh}.wheel_load[{j}]"))?;
+            let lo = min_of(w.iter().copied());
+            if lo < min_load.0 {
+                min_load = (lo, c);
+            }
+            let hi = w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            if hi > max_load.0 {
+                max_load = (hi, c);
+            }
+            lost |= col(r, &format!("{veh}.contact_lost[{j}]"))?
+                .iter()
+                .any(|&b| b != 0.0);
+        }
     }
     Ok(Figures {
         z_down: -min_of(col(r, "bridge.z_midspan")?.iter().copied()),
         theta: peak_abs(col(r, "bridge.theta_left")?).max(peak_abs(col(r, "bridge.theta_right")?)),
         deck_acc: peak_abs(col(r, "bridge.acc_midspan")?),
         deck_acc_en: peak_abs(col(r, "bridge.acc_midspan_en")?),
-        carbody,
-        min_load,
-        max_load,
+        carbody: carbody.map(|(p, r)| (p.0, r.0)),
+        min_load: min_load.0,
+        max_load: max_load.0,
         contact_lost: lost,
+        coach: Coaches {
+            carbody: carbody.map(|(p, r)| (p.1, r.1)),
+            min_load: min_load.1,
+            max_load: max_load.1,
+        },
     })
-}
-
-/// The same figures of the monolithic reference over its first `n` samples (the co-simulation's
-/// record length).
-fn figures_of_reference(p: &Passage, n: usize) -> Figures {
-    let n = n.min(p.time.len());
-    let loads = p.wheel_load[..n].iter().flat_map(|l| l.iter().copied());
-    let carbody =
-        [&p.acc_centre, &p.acc_bogie1, &p.acc_bogie2].map(|y| (peak_abs(&y[..n]), rms(&y[..n])));
-    Figures {
-        z_down: -min_of(p.z_midspan[..n].iter().copied()),
-        theta: p.theta[..n]
-            .iter()
-            .fold(0.0f64, |m, t| m.max(t[0].abs()).max(t[1].abs())),
-        deck_acc: peak_abs(&p.acc_midspan[..n]),
-        deck_acc_en: peak_abs(&p.acc_midspan_en[..n]),
-        carbody,
-        min_load: min_of(loads.clone()),
-        max_load: loads.fold(f64::NEG_INFINITY, f64::max),
-        contact_lost: p.wheel_load[..n].iter().flatten().any(|&f| f < 0.0),
-    }
 }
 
 /// One printed figure: its JSON key, label, value in SI units, display scale and decimals.
@@ -1287,6 +1449,8 @@ struct EnChecks {
     delta_stat: f64,
     /// b_v — peak carbody vertical acceleration (worst of the three points), m/s².
     b_v: f64,
+    /// The coach b_v is from (1-based), and the number of coaches.
+    b_v_coach: (usize, usize),
     span: f64,
 }
 
@@ -1306,6 +1470,12 @@ fn en_checks(s: &Setup, train: &Train, f: &Figures) -> Result<EnChecks, String> 
         f_n: bridge.frequencies_hz()[bridge.n_modes() - 1],
         delta_stat: static_midspan_envelope(&loads, s.bridge.l, s.bridge.ei),
         b_v: f.carbody.iter().fold(0.0f64, |m, c| m.max(c.0)),
+        b_v_coach: (
+            (0..3)
+                .max_by(|&i, &k| f.carbody[i].0.total_cmp(&f.carbody[k].0))
+                .map_or(1, |i| f.coach.carbody[i].0),
+            train.coaches,
+        ),
         span: s.bridge.l,
     })
 }
@@ -1335,9 +1505,14 @@ impl EnChecks {
             self.span / f.z_down,
             f.theta
         );
+        let coach = if self.b_v_coach.1 > 1 {
+            format!(" (coach {} of {})", self.b_v_coach.0, self.b_v_coach.1)
+        } else {
+            String::new()
+        };
         outln!(
             o,
-            "  passenger comfort: peak carbody acceleration {:.3} m/s²: {}",
+            "  passenger comfort: peak carbody acceleration {:.3} m/s²{coach}: {}",
             self.b_v,
             Comfort::of(self.b_v)
         );
@@ -1419,27 +1594,25 @@ fn sweep(
         let at = |step: f64| {
             let stop = (t_end / step - 1e-9).ceil().max(1.0) * step;
             Setup {
-                params: base.params.clone(),
-                bridge: base.bridge.clone(),
                 speed,
-                x_start: base.x_start,
                 t_end: stop,
                 options: CosimOptions {
                     stop_time: stop,
                     step_size: step,
                     ..base.options.clone()
                 },
-                bridge_first: base.bridge_first,
+                ..base.clone()
             }
         };
         // Step doubling, halving h (at most 3 times) until the estimate of every figure is
         // below SWEEP_TARGET; the coarse run of one try is the fine run of the last.
         let mut step = h;
-        let mut coarse_fig = figures_of_cosim(&run_cosim(vehicle, bridge, &at(2.0 * h))?, t_end)?;
+        let mut coarse_fig =
+            figures_of_cosim(&run_cosim(vehicle, bridge, &at(2.0 * h))?, t_end, 1)?;
         let (fine, res, fig, estimate) = loop {
             let fine = at(step);
             let res = run_cosim(vehicle, bridge, &fine)?;
-            let fig = figures_of_cosim(&res, t_end)?;
+            let fig = figures_of_cosim(&res, t_end, 1)?;
             let estimate = summary_rows(&fig)
                 .iter()
                 .zip(summary_rows(&coarse_fig))
@@ -1455,7 +1628,7 @@ fn sweep(
         let rows = summary_rows(&fig);
         let reference = if a.reference {
             let p = run_reference(&fine, substeps(a.reference_substeps, step))?;
-            let rr = summary_rows(&figures_of_reference(&p, res.time.len()));
+            let rr = summary_rows(&figures_of_train(&p, res.time.len()));
             worst_figure(&rows, Some(&rr))
         } else {
             None
@@ -1822,33 +1995,49 @@ fn run_train(base: &Setup, train: &Train, speed: f64) -> Result<(Figures, TrainP
     };
     let t =
         monolithic_train(&base.params, train, &base.bridge, &spec).map_err(|e| e.to_string())?;
-    Ok((figures_of_train(&t), t))
+    Ok((figures_of_train(&t, usize::MAX), t))
 }
 
-/// The summary's figures of a train passage: carbody and wheel-load figures are the worst of
-/// every coach.
-fn figures_of_train(t: &TrainPassage) -> Figures {
+/// The summary's figures of a train passage (the monolithic model, or the reference) over
+/// its first `n` samples: carbody and wheel-load figures are the worst of every coach.
+fn figures_of_train(t: &TrainPassage, n: usize) -> Figures {
+    let n = n.min(t.time.len());
     let nc = t.carbody.first().map_or(0, |c| c.len());
-    let mut carbody = [(0.0f64, 0.0f64); 3];
-    for (point, c) in carbody.iter_mut().enumerate() {
+    let mut carbody = [((0.0, 0), (0.0, 0)); 3];
+    for (point, w) in carbody.iter_mut().enumerate() {
         for coach in 0..nc {
-            let y: Vec<f64> = t.carbody.iter().map(|a| a[coach][point]).collect();
-            *c = (c.0.max(peak_abs(&y)), c.1.max(rms(&y)));
+            let y: Vec<f64> = t.carbody[..n].iter().map(|a| a[coach][point]).collect();
+            worst(&mut w.0, peak_abs(&y), coach + 1);
+            worst(&mut w.1, rms(&y), coach + 1);
         }
     }
-    let loads = t.wheel_load.iter().flatten().copied();
+    let (mut min_load, mut max_load) = ((f64::INFINITY, 0), (f64::NEG_INFINITY, 0));
+    for row in &t.wheel_load[..n] {
+        for (l, &f) in row.iter().enumerate() {
+            if f < min_load.0 {
+                min_load = (f, l / 4 + 1);
+            }
+            if f > max_load.0 {
+                max_load = (f, l / 4 + 1);
+            }
+        }
+    }
     Figures {
-        z_down: -min_of(t.z_midspan.iter().copied()),
-        theta: t
-            .theta
+        z_down: -min_of(t.z_midspan[..n].iter().copied()),
+        theta: t.theta[..n]
             .iter()
             .fold(0.0f64, |m, x| m.max(x[0].abs()).max(x[1].abs())),
-        deck_acc: peak_abs(&t.acc_midspan),
-        deck_acc_en: peak_abs(&t.acc_midspan_en),
-        carbody,
-        min_load: min_of(loads.clone()),
-        max_load: loads.clone().fold(f64::NEG_INFINITY, f64::max),
-        contact_lost: loads.clone().any(|f| f < 0.0),
+        deck_acc: peak_abs(&t.acc_midspan[..n]),
+        deck_acc_en: peak_abs(&t.acc_midspan_en[..n]),
+        carbody: carbody.map(|(p, r)| (p.0, r.0)),
+        min_load: min_load.0,
+        max_load: max_load.0,
+        contact_lost: min_load.0 < 0.0,
+        coach: Coaches {
+            carbody: carbody.map(|(p, r)| (p.1, r.1)),
+            min_load: min_load.1,
+            max_load: max_load.1,
+        },
     }
 }
 
@@ -1892,7 +2081,7 @@ fn train_summary(a: &Args, s: &Setup, train: &Train) -> Result<(), String> {
     outln!(
         o,
         "Train of {} coaches (d = {} m) over the span, {} km/h: monolithic model (RK4 at ≤ 20 µs, \
-         sampled every {} ms; no co-simulation of trains yet), {:.2} s",
+         sampled every {} ms; --monolithic), {:.2} s",
         train.coaches,
         train.coach_length,
         a.speed_kmh,
@@ -1908,6 +2097,9 @@ fn train_summary(a: &Args, s: &Setup, train: &Train) -> Result<(), String> {
         "contact lost",
         if fig.contact_lost { "yes" } else { "no" }
     );
+    if train.coaches > 1 {
+        outln!(o, "{}", worst_coach_line(&fig.coach, train.coaches));
+    }
     outln!(
         o,
         "resonance speeds f₁·d/i [km/h]: {}",

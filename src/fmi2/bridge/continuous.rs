@@ -17,14 +17,16 @@
 //! depend directly on the inputs (`x_load`, and `force` for the acceleration), declared in
 //! `<Outputs>`; `rail_z` does not depend on `force`, so the vehicle–bridge loop
 //! (`wheel_load` → `force`, `rail_z` → the vehicle's `rail_z` → its `wheel_load`) has no
-//! algebraic loop.
+//! algebraic loop. Only the loads 1 … `n_loads` act; `rail_z[j]` of j > `n_loads` reads 0.
+//! `<ModelStructure>` declares the dependencies of all 64 loads (a parameter cannot change
+//! it), the inactive ones included.
 
 use super::instance::Instance;
 use super::variables::{
     variables, VarKind, NOMINAL_Q, NOMINAL_QDOT, N_STATES, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN,
     OUT_RAIL_Z, OUT_THETA, OUT_Z_MIDSPAN, VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
 };
-use crate::bridge::{MAX_MODES, N_LOADS};
+use crate::bridge::{MAX_LOADS, MAX_MODES};
 use crate::fmi2::machine::{fail, ContinuousTime, Failure, Func, MachineState, Res};
 use crate::fmi2::model_description::{DepKind, Structure};
 use crate::fmi2::types::fmi2Status;
@@ -36,10 +38,11 @@ impl Instance {
     /// largest double).
     pub(super) fn refresh_outputs(&mut self, f: Func) -> Result<(), Failure> {
         if let Some(sim) = self.sim.as_mut() {
+            let nl = sim.n_loads;
             sim.bridge
-                .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);
+                .modal_force(&self.io.x[..nl], &self.io.force[..nl], &mut sim.p_now);
             let mid = 0.5 * sim.bridge.params().l;
-            for j in 0..N_LOADS {
+            for j in 0..nl {
                 self.outputs[OUT_RAIL_Z + j] = sim.bridge.displacement(&sim.q, self.io.x[j]);
             }
             self.outputs[OUT_Z_MIDSPAN] = sim.bridge.displacement(&sim.q, mid);
@@ -77,8 +80,9 @@ impl Instance {
         if m >= sim.bridge.n_modes() {
             return 0.0;
         }
+        let nl = sim.n_loads;
         sim.bridge
-            .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);
+            .modal_force(&self.io.x[..nl], &self.io.force[..nl], &mut sim.p_now);
         sim.bridge.modal_acceleration(&sim.q, &sim.p_now, m + 1)
     }
 }
@@ -152,8 +156,9 @@ impl ContinuousTime for Instance {
         let Some(sim) = self.sim.as_mut() else {
             return Err(self.core.no_model(Func::GetDerivatives));
         };
+        let nl = sim.n_loads;
         sim.bridge
-            .modal_force(&self.io.x, &self.io.force, &mut sim.p_now);
+            .modal_force(&self.io.x[..nl], &self.io.force[..nl], &mut sim.p_now);
         dx.fill(0.0);
         for m in 0..sim.bridge.n_modes() {
             dx[m] = sim.q[2 * m + 1];
@@ -238,8 +243,9 @@ impl Instance {
         let io = &self.io;
         // dp[n] along the knowns' direction (the modal force is linear in `force` and moves
         // with `x_load`: its rate for ẋ = dx is ∂p/∂x·dx).
-        let mut df = [0.0; N_LOADS];
-        let mut dx = [0.0; N_LOADS];
+        let nl = sim.n_loads;
+        let mut df = [0.0; MAX_LOADS];
+        let mut dx = [0.0; MAX_LOADS];
         let mut dq = vec![0.0; 2 * n];
         for (k, &d) in ks.iter().zip(dv_known) {
             match *k {
@@ -251,7 +257,14 @@ impl Instance {
             }
         }
         let (mut p0, mut dp) = (vec![0.0; n], vec![0.0; n]);
-        b.modal_force_and_rate(&io.x, &dx, &io.force, &df, &mut p0, &mut dp);
+        b.modal_force_and_rate(
+            &io.x[..nl],
+            &dx[..nl],
+            &io.force[..nl],
+            &df[..nl],
+            &mut p0,
+            &mut dp,
+        );
         // The states' change: given (ME), or the equilibrium's q = p/ω² (initialisation).
         if init {
             for (m, &w) in b.omega().iter().enumerate() {
@@ -268,10 +281,16 @@ impl Instance {
         }
         for (&vr, out) in unknowns.iter().zip(dv_unknown.iter_mut()) {
             *out = match self.vars.kind_of(vr) {
-                Some(VarKind::Output(i)) if (OUT_RAIL_Z..OUT_RAIL_Z + N_LOADS).contains(&i) => {
+                Some(VarKind::Output(i)) if (OUT_RAIL_Z..OUT_RAIL_Z + MAX_LOADS).contains(&i) => {
                     let j = i - OUT_RAIL_Z;
+                    if j >= nl {
+                        // An inactive load: rail_z reads 0 whatever the knowns.
+                        0.0
+                    } else
                     // z(x_j): the states' change at x_j, plus the slope times x_j's change.
-                    b.displacement(&dq, io.x[j]) + b.slope(&sim.q, io.x[j]) * dx[j]
+                    {
+                        b.displacement(&dq, io.x[j]) + b.slope(&sim.q, io.x[j]) * dx[j]
+                    }
                 }
                 Some(VarKind::Output(OUT_Z_MIDSPAN)) => b.displacement(&dq, mid),
                 Some(VarKind::Output(OUT_THETA)) => b.slope(&dq, 0.0),
@@ -297,7 +316,7 @@ pub fn structure() -> Structure {
     let q = |m: usize| VR_Q + m as u32;
     let qd = |m: usize| VR_QDOT + m as u32;
     let loads = || {
-        (0..N_LOADS).flat_map(|j| {
+        (0..MAX_LOADS).flat_map(|j| {
             [
                 (VR_FORCE + j as u32, DepKind::Dependent),
                 (VR_X_LOAD + j as u32, DepKind::Dependent),
@@ -307,7 +326,7 @@ pub fn structure() -> Structure {
     let mut deps = BTreeMap::new();
     for v in &table {
         let d: Vec<(u32, DepKind)> = match v.kind {
-            VarKind::Output(i) if (OUT_RAIL_Z..OUT_RAIL_Z + N_LOADS).contains(&i) => {
+            VarKind::Output(i) if (OUT_RAIL_Z..OUT_RAIL_Z + MAX_LOADS).contains(&i) => {
                 let j = (i - OUT_RAIL_Z) as u32;
                 (0..MAX_MODES)
                     .map(|m| (q(m), DepKind::Dependent))

@@ -36,10 +36,10 @@
 
 use super::snapshot::Snapshot;
 use super::variables::{
-    variables, RealParam, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN, OUT_RAIL_Z,
-    OUT_THETA, OUT_Z_MIDSPAN,
+    variables, RealParam, VarKind, DEFAULT_N_LOADS, N_OUT, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN,
+    OUT_RAIL_Z, OUT_THETA, OUT_Z_MIDSPAN,
 };
-use crate::bridge::{Bridge, BridgeParams, DiscreteBridge, MAX_MODES, N_LOADS};
+use crate::bridge::{Bridge, BridgeParams, DiscreteBridge, MAX_LOADS, MAX_MODES};
 use crate::fmi2::component::StateData;
 use crate::fmi2::machine::{
     fail, Core, Failure, Func, Interface, MachineState, Res, Slave, TIME_TOLERANCE,
@@ -51,13 +51,16 @@ use std::ffi::{CStr, CString};
 /// Number of step sizes whose discretisation is kept (least recently used is replaced).
 pub const DISCRETE_CACHE: usize = 8;
 
-/// Every parameter of the FMU. `n_modes` is kept as set and checked when the model is built.
+/// Every parameter of the FMU. `n_modes` and `n_loads` are kept as set and checked when the
+/// model is built.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Settings {
     /// `L`, `EI`, `mu`, `zeta` ([`RealParam`] order).
     pub reals: [f64; 4],
     /// `n_modes`.
     pub n_modes: i32,
+    /// `n_loads`: the number of active loads, 1 … [`MAX_LOADS`].
+    pub n_loads: i32,
 }
 
 impl Default for Settings {
@@ -66,8 +69,22 @@ impl Default for Settings {
         Settings {
             reals: RealParam::ALL.map(|r| r.get(&p)),
             n_modes: p.n_modes as i32,
+            n_loads: DEFAULT_N_LOADS as i32,
         }
     }
+}
+
+/// Checks a value of `n_loads` (the message names it).
+pub fn check_n_loads(n_loads: i32) -> Result<usize, String> {
+    usize::try_from(n_loads)
+        .ok()
+        .filter(|n| (1..=MAX_LOADS).contains(n))
+        .ok_or_else(|| {
+            format!(
+                "invalid parameter n_loads = {n_loads}: the number of moving loads must be \
+                 between 1 and {MAX_LOADS} (4 per coach, up to 16 coaches)"
+            )
+        })
 }
 
 impl Settings {
@@ -100,6 +117,7 @@ impl Settings {
             f(&v.to_le_bytes());
         }
         f(&self.n_modes.to_le_bytes());
+        f(&self.n_loads.to_le_bytes());
     }
 
     /// FNV-1a (64 bit) of [`Settings::visit_bytes`].
@@ -117,30 +135,59 @@ impl Settings {
                 return format!("{} = {a} vs {b}", r.name());
             }
         }
-        format!("n_modes = {} vs {}", self.n_modes, other.n_modes)
+        if self.n_modes != other.n_modes {
+            return format!("n_modes = {} vs {}", self.n_modes, other.n_modes);
+        }
+        format!("n_loads = {} vs {}", self.n_loads, other.n_loads)
     }
 }
 
-/// The inputs and the derivatives given for the next step.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+/// The inputs and the derivatives given for the next step, for all [`MAX_LOADS`] loads
+/// (those above `n_loads` are kept but act on nothing).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Inputs {
     /// `force[j]`, N.
-    pub force: [f64; N_LOADS],
+    pub force: [f64; MAX_LOADS],
     /// `x_load[j]`, m.
-    pub x: [f64; N_LOADS],
+    pub x: [f64; MAX_LOADS],
     /// d force_j/dt for the next step, N/s.
-    pub force_der: [f64; N_LOADS],
+    pub force_der: [f64; MAX_LOADS],
     /// d x_j/dt for the next step, m/s.
-    pub x_der: [f64; N_LOADS],
+    pub x_der: [f64; MAX_LOADS],
     /// d² force_j/dt² for the next step, N/s².
-    pub force_der2: [f64; N_LOADS],
+    pub force_der2: [f64; MAX_LOADS],
     /// d² x_j/dt² for the next step, m/s².
-    pub x_der2: [f64; N_LOADS],
+    pub x_der2: [f64; MAX_LOADS],
+}
+
+impl Default for Inputs {
+    fn default() -> Self {
+        Inputs {
+            force: [0.0; MAX_LOADS],
+            x: [0.0; MAX_LOADS],
+            force_der: [0.0; MAX_LOADS],
+            x_der: [0.0; MAX_LOADS],
+            force_der2: [0.0; MAX_LOADS],
+            x_der2: [0.0; MAX_LOADS],
+        }
+    }
+}
+
+impl Inputs {
+    /// Clears the input derivatives of the loads `r` (after a step: the active ones).
+    fn clear_derivatives(&mut self, r: std::ops::Range<usize>) {
+        self.force_der[r.clone()].fill(0.0);
+        self.x_der[r.clone()].fill(0.0);
+        self.force_der2[r.clone()].fill(0.0);
+        self.x_der2[r].fill(0.0);
+    }
 }
 
 /// The built span of an initialised instance and its preallocated work space.
 pub(super) struct Simulation {
     settings: Settings,
+    /// `n_loads`, checked: the loads 0 … n − 1 act.
+    pub(super) n_loads: usize,
     pub(super) bridge: Bridge,
     /// Interleaved modal state [q₁, q̇₁, …].
     pub(super) q: Vec<f64>,
@@ -153,10 +200,14 @@ pub(super) struct Simulation {
     p_end: Vec<f64>,
     /// Load positions at the communication point and their velocities: the last step's at
     /// its end (with `p_end` and `pdot`, what the output derivatives need), or at the start.
-    x_end: [f64; N_LOADS],
-    x_rate: [f64; N_LOADS],
+    x_end: [f64; MAX_LOADS],
+    x_rate: [f64; MAX_LOADS],
     /// The loads' acceleration over the last step (the second input derivative, 0 without).
-    x_acc: [f64; N_LOADS],
+    x_acc: [f64; MAX_LOADS],
+    /// Work space of a step: the loads' positions, forces and velocities at its end.
+    x_new: [f64; MAX_LOADS],
+    f_new: [f64; MAX_LOADS],
+    v_new: [f64; MAX_LOADS],
     cache: Vec<(u64, u64, DiscreteBridge)>,
     tick: u64,
     #[cfg(test)]
@@ -166,6 +217,7 @@ pub(super) struct Simulation {
 impl Simulation {
     fn build(s: &Settings) -> Result<Simulation, String> {
         let p = s.params()?;
+        let n_loads = check_n_loads(s.n_loads)?;
         let bridge = Bridge::new(&p).map_err(|e| e.to_string())?;
         let n = bridge.n_modes();
         Ok(Simulation {
@@ -176,9 +228,13 @@ impl Simulation {
             p: vec![0.0; n],
             pdot: vec![0.0; n],
             p_end: vec![0.0; n],
-            x_end: [0.0; N_LOADS],
-            x_rate: [0.0; N_LOADS],
-            x_acc: [0.0; N_LOADS],
+            x_end: [0.0; MAX_LOADS],
+            x_rate: [0.0; MAX_LOADS],
+            x_acc: [0.0; MAX_LOADS],
+            x_new: [0.0; MAX_LOADS],
+            f_new: [0.0; MAX_LOADS],
+            v_new: [0.0; MAX_LOADS],
+            n_loads,
             cache: Vec::with_capacity(DISCRETE_CACHE),
             tick: 0,
             #[cfg(test)]
@@ -217,7 +273,9 @@ impl Simulation {
 
     /// Static equilibrium under the loads `io` (q_n = p_n/ω_n², q̇_n = 0) and its outputs.
     fn equilibrium(&mut self, io: &Inputs, outputs: &mut [f64; N_OUT]) {
-        self.bridge.modal_force(&io.x, &io.force, &mut self.p);
+        let nl = self.n_loads;
+        self.bridge
+            .modal_force(&io.x[..nl], &io.force[..nl], &mut self.p);
         for (n, &w) in self.bridge.omega().iter().enumerate() {
             self.q[2 * n] = self.p[n] / (w * w);
             self.q[2 * n + 1] = 0.0;
@@ -232,7 +290,7 @@ impl Simulation {
     /// mode q̈ₙ = pₙ − 2ζωₙq̇ₙ − ωₙ²qₙ differentiated once and twice more. `rail_z[j]` is
     /// z(x_j(t), t): d/dt = ∂z/∂t + ẋ∂z/∂x,
     /// d²/dt² = ∂²z/∂t² + 2ẋ∂²z/∂x∂t + ẋ²∂²z/∂x² + ẍ∂z/∂x.
-    /// A load off the span reads 0, and so do its derivatives.
+    /// A load off the span reads 0, and so do its derivatives (and those above `n_loads`).
     fn output_rates(&self, order: i32) -> [f64; N_OUT] {
         let b = &self.bridge;
         let (zeta, l) = (b.params().zeta, b.params().l);
@@ -255,7 +313,7 @@ impl Simulation {
         }
         let mut out = [0.0; N_OUT];
         let k = order as usize;
-        for j in 0..N_LOADS {
+        for j in 0..self.n_loads {
             let (x, xd) = (self.x_end[j], self.x_rate[j]);
             out[OUT_RAIL_Z + j] = if order == 1 {
                 b.displacement(&d[1], x) + xd * b.slope(&d[0], x)
@@ -275,10 +333,11 @@ impl Simulation {
         out
     }
 
-    /// The outputs of the current state with the loads at `x` and the modal force `p_end`.
-    fn outputs(&self, x: &[f64; N_LOADS], outputs: &mut [f64; N_OUT]) {
+    /// The outputs of the current state with the loads at `x` and the modal force `p_end`
+    /// (`rail_z[j]` for the active loads only: the others are left as they are, 0).
+    fn outputs(&self, x: &[f64; MAX_LOADS], outputs: &mut [f64; N_OUT]) {
         let mid = 0.5 * self.bridge.params().l;
-        for j in 0..N_LOADS {
+        for j in 0..self.n_loads {
             outputs[OUT_RAIL_Z + j] = self.bridge.displacement(&self.q, x[j]);
         }
         outputs[OUT_Z_MIDSPAN] = self.bridge.displacement(&self.q, mid);
@@ -376,17 +435,21 @@ impl Instance {
                 ));
             }
             self.outputs = outputs;
+            // Derivatives of the inactive loads (given before n_loads was lowered) act on
+            // nothing; the steps clear the active ones only.
+            self.io.clear_derivatives(sim.n_loads..MAX_LOADS);
             // The first step's loads at the start, for the output derivatives (the tangent
             // of the modal force: the step size is not known yet).
             sim.x_end = self.io.x;
             sim.x_rate = self.io.x_der;
             sim.x_acc = self.io.x_der2;
             let io = &self.io;
+            let nl = sim.n_loads;
             sim.bridge.modal_force_and_rate(
-                &io.x,
-                &io.x_der,
-                &io.force,
-                &io.force_der,
+                &io.x[..nl],
+                &io.x_der[..nl],
+                &io.force[..nl],
+                &io.force_der[..nl],
                 &mut sim.p,
                 &mut sim.pdot,
             );
@@ -406,7 +469,7 @@ impl Instance {
         s.q.clear();
         s.p_end.clear();
         s.pdot.clear();
-        (s.x_end, s.x_rate, s.x_acc) = ([0.0; N_LOADS], [0.0; N_LOADS], [0.0; N_LOADS]);
+        (s.x_end, s.x_rate, s.x_acc) = ([0.0; MAX_LOADS], [0.0; MAX_LOADS], [0.0; MAX_LOADS]);
         // In Error the modal state is kept if there is a span of these parameters: it is the
         // one the instance had when the call failed (failing calls leave it unchanged).
         if self.core.state.has_model_state() {
@@ -610,7 +673,7 @@ impl Slave for Instance {
                         self.vars.name(vr)
                     ))
                 }
-                None | Some(VarKind::NModes) => {
+                None | Some(VarKind::NModes | VarKind::NLoads) => {
                     return Err(self.no_variable(Func::SetReal, "Real", vr))
                 }
                 Some(VarKind::ModalQ(_) | VarKind::ModalQdot(_) | VarKind::ModalAcc(_)) => {
@@ -645,6 +708,7 @@ impl Slave for Instance {
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.vars.kind_of(vr) {
                 Some(VarKind::NModes) => *out = self.settings.n_modes,
+                Some(VarKind::NLoads) => *out = self.settings.n_loads,
                 _ => return Err(self.no_variable(Func::GetInteger, "Integer", vr)),
             }
         }
@@ -663,6 +727,17 @@ impl Slave for Instance {
                     ))
                 }
                 Some(VarKind::NModes) => self.settings.n_modes = x,
+                Some(VarKind::NLoads) if self.core.state.is_running() => {
+                    return Err(fail!(
+                        self.core,
+                        "fmi2SetInteger: n_loads is a fixed parameter: it can only be set before \
+                         fmi2ExitInitializationMode (reset the instance to change it)"
+                    ))
+                }
+                Some(VarKind::NLoads) => match check_n_loads(x) {
+                    Ok(_) => self.settings.n_loads = x,
+                    Err(msg) => return Err(fail!(self.core, "fmi2SetInteger: {msg}")),
+                },
                 _ => return Err(self.no_variable(Func::SetInteger, "Integer", vr)),
             }
         }
@@ -720,7 +795,10 @@ impl Slave for Instance {
             let order = self
                 .core
                 .input_derivative_order(name, order, x, &mut status)?;
+            // The loads above n_loads act on nothing: their derivatives are not kept.
+            let active = usize::try_from(self.settings.n_loads).unwrap_or(0);
             match (kind, order) {
+                (Some(VarKind::Force(j) | VarKind::XLoad(j)), _) if j >= active => {}
                 (Some(VarKind::Force(j)), Some(1)) => self.io.force_der[j] = x,
                 (Some(VarKind::XLoad(j)), Some(1)) => self.io.x_der[j] = x,
                 (Some(VarKind::Force(j)), Some(2)) => self.io.force_der2[j] = x,
@@ -793,7 +871,7 @@ impl Slave for Instance {
                 "fmi2DoStep: internal: no model in state StepComplete"
             ));
         };
-        let io = self.io;
+        let io = &self.io;
         let slot = match sim.discrete(h) {
             Ok(slot) => slot,
             Err(msg) => return Err(fail!(self.core, "fmi2DoStep: {msg}")),
@@ -802,14 +880,13 @@ impl Slave for Instance {
         // positions and forces at both ends (the chord, not the tangent ṗ at the start): a
         // load that leaves the span during the step then ends with zero force instead of
         // being pushed on past the support. Without input derivatives it is held; with them
-        // the end values are those of the inputs' Taylor polynomial (order 1 or 2).
-        let mut x_end = io.x;
-        let mut f_end = io.force;
-        let mut x_rate = io.x_der;
-        for j in 0..N_LOADS {
-            x_end[j] += h * io.x_der[j] + 0.5 * h * h * io.x_der2[j];
-            f_end[j] += h * io.force_der[j] + 0.5 * h * h * io.force_der2[j];
-            x_rate[j] += h * io.x_der2[j];
+        // the end values are those of the inputs' Taylor polynomial (order 1 or 2). Only the
+        // n_loads active loads are computed.
+        let nl = sim.n_loads;
+        for j in 0..nl {
+            sim.x_new[j] = io.x[j] + h * io.x_der[j] + 0.5 * h * h * io.x_der2[j];
+            sim.f_new[j] = io.force[j] + h * io.force_der[j] + 0.5 * h * h * io.force_der2[j];
+            sim.v_new[j] = io.x_der[j] + h * io.x_der2[j];
         }
         // Kept for a refused step: q, and the last step's modal force and rate (the output
         // derivatives and FMU states read them).
@@ -817,14 +894,16 @@ impl Slave for Instance {
         sim.backup[..2 * n].copy_from_slice(&sim.q);
         sim.backup[2 * n..3 * n].copy_from_slice(&sim.p_end);
         sim.backup[3 * n..].copy_from_slice(&sim.pdot);
-        sim.bridge.modal_force(&io.x, &io.force, &mut sim.p);
-        sim.bridge.modal_force(&x_end, &f_end, &mut sim.p_end);
+        sim.bridge
+            .modal_force(&io.x[..nl], &io.force[..nl], &mut sim.p);
+        sim.bridge
+            .modal_force(&sim.x_new[..nl], &sim.f_new[..nl], &mut sim.p_end);
         for ((d, &p), &e) in sim.pdot.iter_mut().zip(&sim.p).zip(&sim.p_end) {
             *d = (e - p) / h;
         }
         sim.cache[slot].2.step(&mut sim.q, &sim.p, &sim.pdot);
         let mut outputs = [0.0; N_OUT];
-        sim.outputs(&x_end, &mut outputs);
+        sim.outputs(&sim.x_new, &mut outputs);
         if !(sim.q.iter().all(|v| v.is_finite()) && outputs.iter().all(|v| v.is_finite())) {
             sim.q.copy_from_slice(&sim.backup[..2 * n]);
             sim.p_end.copy_from_slice(&sim.backup[2 * n..3 * n]);
@@ -838,12 +917,11 @@ impl Slave for Instance {
         }
         self.outputs = outputs;
         // For fmi2GetRealOutputDerivatives (p_end and pdot are this step's already).
-        (sim.x_end, sim.x_rate, sim.x_acc) = (x_end, x_rate, io.x_der2);
+        sim.x_end[..nl].copy_from_slice(&sim.x_new[..nl]);
+        sim.x_rate[..nl].copy_from_slice(&sim.v_new[..nl]);
+        sim.x_acc[..nl].copy_from_slice(&io.x_der2[..nl]);
         self.core.time = t + h;
-        self.io.force_der = [0.0; N_LOADS];
-        self.io.x_der = [0.0; N_LOADS];
-        self.io.force_der2 = [0.0; N_LOADS];
-        self.io.x_der2 = [0.0; N_LOADS];
+        self.io.clear_derivatives(0..nl);
         Ok(fmi2Status::fmi2OK)
     }
 

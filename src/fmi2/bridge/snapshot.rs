@@ -7,26 +7,28 @@
 //! output derivatives (`fmi2GetRealOutputDerivatives`) need of the last step: the loads'
 //! positions at its end and their velocities, the modal force at its end and its rate.
 //!
-//! # Serialized layout (format version 3, all numbers little-endian)
+//! # Serialized layout (format version 4, all numbers little-endian)
 //!
 //! Version 2 (issue 11) added the last step's loads and modal force, version 3 (issue 15) the
-//! outputs `acc_midspan_en`, `theta_left`, `theta_right`; older blobs are refused with a message.
+//! outputs `acc_midspan_en`, `theta_left`, `theta_right`, version 4 (issue 15, trains) the
+//! parameter `n_loads` and 64 loads instead of 4 (every load's inputs are kept, the inactive
+//! ones too); older blobs are refused with a message.
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `RBFMUST\0` |
-//! | 8 | 4 | format version (u32) = 3 |
+//! | 8 | 4 | format version (u32) = 4 |
 //! | 12 | 4 | reserved (u32) = 0 |
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
 //! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
 //! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
-//! | 44 | 36 | parameter block: L, EI, mu, zeta (f64), n_modes (i32) |
-//! | 80 | 8 + 8 | start time, time (f64) |
-//! | 96 | 24 × 8 | force[1..4], x_load[1..4], their first and second derivatives for the next step (f64) |
-//! | 288 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
-//! | | 4 + 8·9 | n_out (u32) = 9, output buffer rail_z[1..4], z_midspan, acc_midspan, acc_midspan_en, theta_left, theta_right (f64) |
-//! | | 12 × 8 | x_load[1..4] at the end of the last step, their velocities and accelerations over it (f64) |
+//! | 44 | 40 | parameter block: L, EI, mu, zeta (f64), n_modes (i32), n_loads (i32, 1 … 64) |
+//! | 84 | 8 + 8 | start time, time (f64) |
+//! | 100 | 384 × 8 | force[1..64], x_load[1..64], their first and second derivatives for the next step (f64) |
+//! | 3172 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
+//! | | 4 + 8·69 | n_out (u32) = 69, output buffer rail_z[1..64], z_midspan, acc_midspan, acc_midspan_en, theta_left, theta_right (f64) |
+//! | | 192 × 8 | x_load[1..64] at the end of the last step, their velocities and accelerations over it (f64) |
 //! | | 2 × 8·n_q/2 | modal force at the end of the last step, its rate over it (f64) |
 //! | end − 4 | 4 | CRC-32 (IEEE 802.3) of all bytes before it |
 //!
@@ -36,14 +38,14 @@
 use super::instance::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
-use crate::bridge::{MAX_MODES, N_LOADS};
+use crate::bridge::{MAX_LOADS, MAX_MODES};
 use crate::fmi2::fmu_state::Envelope;
 use crate::fmi2::machine::MachineState;
 
 /// First bytes of a serialized RailBridge state.
 pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
 /// Version of the serialized layout.
-pub const FORMAT_VERSION: u32 = 3;
+pub const FORMAT_VERSION: u32 = 4;
 /// The frame of a RailBridge blob.
 const ENVELOPE: Envelope = Envelope {
     magic: MAGIC,
@@ -51,7 +53,7 @@ const ENVELOPE: Envelope = Envelope {
     guid: GUID,
     model: "RailBridge",
 };
-const SETTINGS: usize = 4 * 8 + 4;
+const SETTINGS: usize = 4 * 8 + 4 + 4;
 
 /// A saved RailBridge state.
 #[derive(Debug, Clone)]
@@ -71,11 +73,11 @@ pub struct Snapshot {
     /// Output buffer.
     pub(crate) outputs: [f64; N_OUT],
     /// Load positions at the end of the last step, m.
-    pub(crate) x_end: [f64; N_LOADS],
+    pub(crate) x_end: [f64; MAX_LOADS],
     /// Load velocities over the last step, m/s.
-    pub(crate) x_rate: [f64; N_LOADS],
+    pub(crate) x_rate: [f64; MAX_LOADS],
     /// The loads' acceleration over the last step.
-    pub(crate) x_acc: [f64; N_LOADS],
+    pub(crate) x_acc: [f64; MAX_LOADS],
     /// Modal force at the end of the last step (one per mode; empty with `q`).
     pub(crate) p_end: Vec<f64>,
     /// Its rate over the last step.
@@ -93,9 +95,9 @@ impl Snapshot {
             io: Inputs::default(),
             q: Vec::new(),
             outputs: [0.0; N_OUT],
-            x_end: [0.0; N_LOADS],
-            x_rate: [0.0; N_LOADS],
-            x_acc: [0.0; N_LOADS],
+            x_end: [0.0; MAX_LOADS],
+            x_rate: [0.0; MAX_LOADS],
+            x_acc: [0.0; MAX_LOADS],
             p_end: Vec::new(),
             pdot: Vec::new(),
         }
@@ -106,12 +108,12 @@ impl Snapshot {
         Envelope::OVERHEAD
             + SETTINGS
             + 16
-            + 24 * 8
+            + 6 * MAX_LOADS * 8
             + 4
             + 8 * self.q.len()
             + 4
             + 8 * N_OUT
-            + 12 * 8
+            + 3 * MAX_LOADS * 8
             + 8 * self.q.len()
     }
 
@@ -164,12 +166,15 @@ impl Snapshot {
             *v = r.f64()?;
         }
         settings.n_modes = r.i32()?;
+        settings.n_loads = r.i32()?;
         if settings.fingerprint() != fingerprint {
             return Err(
                 "the serialized FMU state's parameter fingerprint does not match its parameters"
                     .into(),
             );
         }
+        super::instance::check_n_loads(settings.n_loads)
+            .map_err(|e| format!("the serialized FMU state is not RailBridge's: {e}"))?;
         let start_time = r.f64()?;
         let time = r.f64()?;
         let mut io = Inputs::default();
@@ -205,9 +210,9 @@ impl Snapshot {
         for v in outputs.iter_mut() {
             *v = r.f64()?;
         }
-        let mut x_end = [0.0; N_LOADS];
-        let mut x_rate = [0.0; N_LOADS];
-        let mut x_acc = [0.0; N_LOADS];
+        let mut x_end = [0.0; MAX_LOADS];
+        let mut x_rate = [0.0; MAX_LOADS];
+        let mut x_acc = [0.0; MAX_LOADS];
         for v in x_end
             .iter_mut()
             .chain(x_rate.iter_mut())
@@ -291,5 +296,23 @@ mod tests {
         blob.extend([0u8; 16]);
         let e = Snapshot::deserialize(&blob).unwrap_err();
         assert!(e.contains("trailing"), "{e}");
+    }
+
+    /// A version-3 blob (four loads, before `n_loads`) and a crafted one with n_loads = 65
+    /// are refused with a message saying why.
+    #[test]
+    fn older_versions_and_bad_n_loads_are_refused() {
+        let mut blob = Vec::new();
+        Snapshot::empty().serialize_into(&mut blob);
+        let mut v3 = blob.clone();
+        v3[8..12].copy_from_slice(&3u32.to_le_bytes());
+        let e = Snapshot::deserialize(&v3).unwrap_err();
+        assert!(e.contains("version 3"), "{e}");
+        let mut s = Snapshot::empty();
+        s.settings.n_loads = 65;
+        let mut bad = Vec::new();
+        s.serialize_into(&mut bad);
+        let e = Snapshot::deserialize(&bad).unwrap_err();
+        assert!(e.contains("n_loads = 65"), "{e}");
     }
 }

@@ -728,3 +728,76 @@ fn checked_in_model_description_is_current() {
         "modelDescription/RailBridge/modelDescription.xml is out of date: run `cargo run -p fmu-build --release`"
     );
 }
+
+/// `n_loads` out of range (0, 65, −1) or set after initialisation is refused with an error
+/// status and a logged message naming it; 1 and 64 are accepted.
+#[test]
+fn bad_n_loads_is_refused_with_the_name() {
+    let f = Fmu::new_bridge();
+    for n in [0, 65, -1, i32::MAX] {
+        f.reset();
+        assert_eq!(f.set_int(VR_N_LOADS, n), fmi2Error, "n_loads = {n}");
+        assert!(
+            f.last_log().contains(&format!("n_loads = {n}")),
+            "{}",
+            f.last_log()
+        );
+    }
+    for n in [1, 64] {
+        f.reset();
+        assert_eq!(f.set_int(VR_N_LOADS, n), fmi2OK);
+        f.init();
+        assert_eq!(f.step(0.0, 1e-3), fmi2OK, "{}", f.last_log());
+    }
+    f.reset();
+    f.init();
+    assert_eq!(f.set_int(VR_N_LOADS, 8), fmi2Error);
+    assert!(
+        f.last_log().contains("n_loads is a fixed parameter"),
+        "{}",
+        f.last_log()
+    );
+    assert_eq!(f.state(), MachineState::Error);
+}
+
+/// Loads above `n_loads` act on nothing and read `rail_z` = 0; the same loads as loads 1 … 4
+/// of a four-load instance or as loads 61 … 64 of a 64-load one give the same span (the modal
+/// force sums the same products, in another order: equal to rounding).
+#[test]
+fn loads_above_n_loads_act_on_nothing() {
+    let run = |n_loads: i32, first: u32| -> (f64, Vec<f64>) {
+        let f = Fmu::new_bridge();
+        assert_eq!(f.set_int(VR_N_LOADS, n_loads), fmi2OK);
+        f.init();
+        let h = 1e-3;
+        for k in 0..400 {
+            let t = k as f64 * h;
+            for j in 0..4u32 {
+                let (x, p) = (40.0 * t - 2.5 * j as f64, 1e5);
+                assert_eq!(
+                    f.set_real(&[VR_FORCE + first + j, VR_X_LOAD + first + j], &[p, x]),
+                    fmi2OK
+                );
+                // An inactive load right at midspan: it must not act.
+                if n_loads == 4 {
+                    assert_eq!(
+                        f.set_real(&[VR_FORCE + 10 + j, VR_X_LOAD + 10 + j], &[1e6, 12.5]),
+                        fmi2OK
+                    );
+                }
+            }
+            assert_eq!(f.step(t, h), fmi2OK);
+        }
+        let rz: Vec<u32> = (0..64).map(|j| VR_RAIL_Z + j).collect();
+        (f.real(VR_Z_MIDSPAN), f.get_real(&rz).1)
+    };
+    let (z4, r4) = run(4, 0);
+    let (z64, r64) = run(64, 60);
+    assert!(z4 < -1e-4, "the span deflects: {z4}");
+    assert!((z4 - z64).abs() <= 1e-12 * z4.abs(), "{z4} vs {z64}");
+    for j in 0..4 {
+        assert!((r4[j] - r64[60 + j]).abs() <= 1e-12 * z4.abs());
+    }
+    assert!(r4[4..].iter().all(|v| *v == 0.0), "inactive rail_z read 0");
+    assert!(r64[..60].iter().all(|v| *v == 0.0), "loads before the span");
+}

@@ -3,32 +3,50 @@
 //!
 //! # Value references (stable)
 //!
+//! Users script against the names; the value references below stay as they are. Each indexed
+//! family is one block of consecutive value references, so that FMI 3.0 sees it as one array.
+//!
 //! | range | variables | type |
 //! |---|---|---|
-//! | 1–4 | inputs `force[1]` … `force[4]`: downward load of axle j, N (connect `wheel_load[j]`) | Real |
-//! | 11–14 | inputs `x_load[1]` … `x_load[4]`: position of load j from the left support, m (connect `x_wheelset[j]`) | Real |
-//! | 21–24 | outputs `rail_z[1]` … `rail_z[4]`: deck displacement under load j, m (connect to the vehicle's `rail_z[j]`) | Real |
 //! | 30, 31 | outputs `z_midspan` (m), `acc_midspan` (m/s², all modes) | Real |
 //! | 32 | output `acc_midspan_en` (m/s², the modes up to max(30 Hz, 1.5 f₁, f₃): EN 1991-2 6.4.6.5) | Real |
 //! | 33, 34 | outputs `theta_left`, `theta_right`: end rotations ∂z/∂x at x = 0 and x = L, rad | Real |
 //! | 100–199 | locals `q[n]`: modal coordinate of mode n (Model Exchange's states), m | Real |
 //! | 200–299 | locals `qdot[n]`: its rate (state, and the derivative of `q[n]`), m/s | Real |
 //! | 300–399 | locals `der(qdot[n])`: modal acceleration, m/s² | Real |
+//! | 400–463 | inputs `force[1]` … `force[64]`: downward load of axle j, N (connect `wheel_load[j]` of coach c to `force[4(c−1)+j]`) | Real |
+//! | 500–563 | inputs `x_load[1]` … `x_load[64]`: position of load j from the left support, m (connect `x_wheelset[j]`) | Real |
+//! | 600–663 | outputs `rail_z[1]` … `rail_z[64]`: deck displacement under load j, m (connect to the vehicle's `rail_z[j]`) | Real |
 //! | 1000–1003 | parameters `L`, `EI`, `mu`, `zeta` | Real |
 //! | 2000 | parameter `n_modes` | Integer |
+//! | 2001 | parameter `n_loads`: the number of active loads, 1 … 64 (default 4) | Integer |
+//!
+//! Until issue 15's trains the loads were `force[1..4]` = 1–4, `x_load[1..4]` = 11–14,
+//! `rail_z[1..4]` = 21–24; those value references are no longer used. Names are unchanged.
+//!
+//! Only loads 1 … `n_loads` act on the span: the inputs `force[j]`, `x_load[j]` of
+//! j > `n_loads` can be set and read back but act on nothing, and `rail_z[j]` reads 0 for
+//! them (as for a load off the span). With the default `n_loads = 4` the FMU computes exactly
+//! what the four-load FMU did.
 //!
 //! All parameters are `causality="parameter" variability="fixed" initial="exact"` (FMI 2.0
-//! has no structural parameters; `n_modes` sizes the state, so it is one in spirit).
+//! has no structural parameters; `n_modes` sizes the state and `n_loads` the active loads, so
+//! they are structural in spirit).
 
-use crate::bridge::{BridgeParams, MAX_MODES, N_LOADS};
+use crate::bridge::{BridgeParams, MAX_LOADS, MAX_MODES, N_LOADS};
 pub use crate::fmi2::variable::{Causality, Initial, Type, Variability};
 
-/// First value reference of the inputs `force[j]`.
-pub const VR_FORCE: u32 = 1;
+/// First value reference of the inputs `force[j]` (`force[j]` is `VR_FORCE + j − 1`, j = 1 …
+/// [`MAX_LOADS`]).
+pub const VR_FORCE: u32 = 400;
 /// First value reference of the inputs `x_load[j]`.
-pub const VR_X_LOAD: u32 = 11;
+pub const VR_X_LOAD: u32 = 500;
 /// First value reference of the outputs `rail_z[j]`.
-pub const VR_RAIL_Z: u32 = 21;
+pub const VR_RAIL_Z: u32 = 600;
+/// Value reference of `n_loads`.
+pub const VR_N_LOADS: u32 = 2001;
+/// Default of `n_loads`: one vehicle's four wheelsets.
+pub const DEFAULT_N_LOADS: usize = N_LOADS;
 /// Value reference of `z_midspan`.
 pub const VR_Z_MIDSPAN: u32 = 30;
 /// Value reference of `acc_midspan`.
@@ -57,18 +75,18 @@ pub const VR_PARAMS: u32 = 1000;
 /// Value reference of `n_modes`.
 pub const VR_N_MODES: u32 = 2000;
 
-/// Offset of `rail_z[j]` in the output buffer.
+/// Offset of `rail_z[j]` in the output buffer ([`MAX_LOADS`] of them).
 pub const OUT_RAIL_Z: usize = 0;
 /// Offset of `z_midspan` in the output buffer.
-pub const OUT_Z_MIDSPAN: usize = N_LOADS;
+pub const OUT_Z_MIDSPAN: usize = MAX_LOADS;
 /// Offset of `acc_midspan` in the output buffer.
-pub const OUT_ACC_MIDSPAN: usize = N_LOADS + 1;
+pub const OUT_ACC_MIDSPAN: usize = MAX_LOADS + 1;
 /// Offset of `acc_midspan_en` in the output buffer.
-pub const OUT_ACC_MIDSPAN_EN: usize = N_LOADS + 2;
+pub const OUT_ACC_MIDSPAN_EN: usize = MAX_LOADS + 2;
 /// Offset of `theta_left` in the output buffer (`theta_right` follows).
-pub const OUT_THETA: usize = N_LOADS + 3;
+pub const OUT_THETA: usize = MAX_LOADS + 3;
 /// Length of the output buffer.
-pub const N_OUT: usize = N_LOADS + 5;
+pub const N_OUT: usize = MAX_LOADS + 5;
 
 /// The Real parameters, in value-reference order (vr = [`VR_PARAMS`] + discriminant).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -132,6 +150,8 @@ pub enum VarKind {
     Real(RealParam),
     /// `n_modes`.
     NModes,
+    /// `n_loads`.
+    NLoads,
     /// Local `q[m+1]`.
     ModalQ(usize),
     /// Local `qdot[m+1]`.
@@ -188,7 +208,7 @@ pub fn states() -> Vec<crate::fmi2::model_description::StateVar> {
 /// Builds the table, sorted by value reference. Start values are [`BridgeParams::default`].
 pub fn variables() -> Vec<Variable> {
     let p = BridgeParams::default();
-    let mut v = Vec::with_capacity(24);
+    let mut v = Vec::with_capacity(3 * MAX_LOADS + 3 * MAX_MODES + 12);
     let input = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| Variable {
         vr,
         name,
@@ -206,8 +226,16 @@ pub fn variables() -> Vec<Variable> {
     let output = |vr: u32, name: String, i: usize, unit: &'static str, desc: String| {
         computed(vr, name, VarKind::Output(i), Causality::Output, unit, desc)
     };
-    for j in 0..N_LOADS {
+    let inactive = |k: usize| {
+        if k > DEFAULT_N_LOADS {
+            format!(" (only if n_loads >= {k}: loads above n_loads act on nothing)")
+        } else {
+            String::new()
+        }
+    };
+    for j in 0..MAX_LOADS {
         let k = j + 1;
+        let note = inactive(k);
         v.push(input(
             VR_FORCE + j as u32,
             format!("force[{k}]"),
@@ -215,7 +243,7 @@ pub fn variables() -> Vec<Variable> {
             "N",
             format!(
                 "downward load of axle {k} on the span, positive in compression (connect the \
-                 vehicle's wheel_load[{k}]); acts only while 0 <= x_load[{k}] <= L"
+                 vehicle's wheel_load[{k}]); acts only while 0 <= x_load[{k}] <= L{note}"
             ),
         ));
         v.push(input(
@@ -225,7 +253,7 @@ pub fn variables() -> Vec<Variable> {
             "m",
             format!(
                 "position of load {k} from the left support (connect the vehicle's \
-                 x_wheelset[{k}]); off the span (< 0 or > L) the load acts on nothing"
+                 x_wheelset[{k}]); off the span (< 0 or > L) the load acts on nothing{note}"
             ),
         ));
         v.push(output(
@@ -236,7 +264,7 @@ pub fn variables() -> Vec<Variable> {
             format!(
                 "deck displacement under load {k}, positive upwards, 0 off the span (connect \
                  to the vehicle's rail_z[{k}]); value at the end of the last step, at the \
-                 position x_load[{k}] reached then"
+                 position x_load[{k}] reached then; 0 if {k} > n_loads"
             ),
         ));
     }
@@ -317,6 +345,23 @@ pub fn variables() -> Vec<Variable> {
                       it sizes the state)"
             .into(),
     });
+    v.push(Variable {
+        vr: VR_N_LOADS,
+        name: "n_loads".into(),
+        kind: VarKind::NLoads,
+        causality: Causality::Parameter,
+        variability: Variability::Fixed,
+        initial: Some(Initial::Exact),
+        ty: Type::Integer {
+            start: DEFAULT_N_LOADS as i32,
+            min: Some(1),
+            max: Some(MAX_LOADS as i32),
+        },
+        description: "number of active moving loads: force[j], x_load[j] and rail_z[j] for j = 1 \
+                      ... n_loads (4 per coach: a train of N coaches needs 4N; loads above \
+                      n_loads act on nothing and their rail_z reads 0)"
+            .into(),
+    });
     let local = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| {
         computed(vr, name, kind, Causality::Local, unit, desc)
     };
@@ -367,17 +412,19 @@ pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
             (
                 "force",
                 "downward load of axle j on the span, positive in compression (connect the \
-                 vehicle's wheel_load); acts only while 0 <= x_load[j] <= L",
+                 vehicle's wheel_load; coach c's wheelset j is load 4(c-1)+j); acts only while \
+                 0 <= x_load[j] <= L and j <= n_loads",
             ),
             (
                 "x_load",
                 "position of load j from the left support (connect the vehicle's x_wheelset); \
-                 off the span (< 0 or > L) the load acts on nothing",
+                 off the span (< 0 or > L), or j > n_loads, the load acts on nothing",
             ),
             (
                 "rail_z",
-                "deck displacement under load j, positive upwards, 0 off the span (connect to \
-                 the vehicle's rail_z); in Co-Simulation the value at the end of the last step",
+                "deck displacement under load j, positive upwards, 0 off the span and for j > \
+                 n_loads (connect to the vehicle's rail_z); in Co-Simulation the value at the \
+                 end of the last step",
             ),
             (
                 "q",
