@@ -317,3 +317,140 @@ fn resonance_and_cancellation_speeds_of_a_row_of_loads() {
     let row = free_amplitude_after(&b, 4, d, v_can);
     assert!(row < 8e-3 * near, "{row} vs {near}");
 }
+
+/// The axle offsets (m behind the train's first axle) of `coaches` seed001 coaches of
+/// length `d`: per coach 0, 2a_b, 2a_c, 2a_c + 2a_b (the vehicle's wheelset positions).
+fn train_offsets(coaches: usize, d: f64) -> Vec<f64> {
+    let s = railvib::params::Params::default().wheelset_positions();
+    (0..coaches)
+        .flat_map(|c| (0..4).map(move |j| c as f64 * d + s[0] - s[j]))
+        .collect()
+}
+
+/// Runs one bridge instance with `n_loads` = the number of loads: constant forces `p` at the
+/// offsets behind a first axle that enters the span at t = 0 at speed v, each given with its
+/// velocity (a master's linear extrapolation), over `t_end`; returns (t, z_midspan) at every
+/// communication point and the first mode's free amplitude √(q₁² + (q̇₁/ω₁)²) at the end.
+fn train_of_loads(
+    b: &BridgeParams,
+    offsets: &[f64],
+    p: f64,
+    v: f64,
+    h: f64,
+    t_end: f64,
+) -> (Vec<(f64, f64)>, f64) {
+    let fmu = bridge_fmu();
+    let vr = |n: &str| fmu.vr(n).unwrap();
+    let n = offsets.len();
+    let force: Vec<u32> = (1..=n).map(|j| vr(&format!("force[{j}]"))).collect();
+    let x: Vec<u32> = (1..=n).map(|j| vr(&format!("x_load[{j}]"))).collect();
+    // The loads are consecutive value references (one FMI 3.0 array).
+    assert!(force.windows(2).all(|w| w[1] == w[0] + 1));
+    assert!(x.windows(2).all(|w| w[1] == w[0] + 1));
+    let (zm, q1, qd1) = (vr("z_midspan"), vr("q[1]"), vr("qdot[1]"));
+    let inst = fmu.instantiate("train", true).unwrap();
+    assert_eq!(
+        inst.set_real(
+            &[vr("L"), vr("EI"), vr("mu"), vr("zeta")],
+            &[b.l, b.ei, b.mu, b.zeta]
+        ),
+        Status::Ok
+    );
+    assert_eq!(
+        inst.set_integer(
+            &[vr("n_modes"), vr("n_loads")],
+            &[b.n_modes as i32, n as i32]
+        ),
+        Status::Ok
+    );
+    assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+    assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+    let steps = (t_end / h).ceil() as usize;
+    let mut z = Vec::with_capacity(steps);
+    let mut vrs = force.clone();
+    vrs.extend(&x);
+    for k in 0..steps {
+        let t = k as f64 * h;
+        let mut vals = vec![p; n];
+        vals.extend(offsets.iter().map(|o| v * t - o));
+        assert_eq!(inst.set_real(&vrs, &vals), Status::Ok);
+        assert_eq!(
+            inst.set_real_input_derivatives(&x, &vec![1; n], &vec![v; n]),
+            Status::Ok
+        );
+        assert_eq!(inst.do_step(t, h, true), Status::Ok);
+        z.push((t + h, inst.get_real(&[zm]).unwrap()[0]));
+    }
+    let y = inst.get_real(&[q1, qd1]).unwrap();
+    let w1 = b.omega(1);
+    (z, (y[0] * y[0] + (y[1] / w1).powi(2)).sqrt())
+}
+
+/// The bridge FMU alone under a train of ten coaches' 40 constant axle loads (n_loads = 40)
+/// at 200 km/h against Frýba's closed-form series superposed over the 40 loads (200 terms,
+/// damped), at every communication point over the passage and 0.5 s after it.
+#[test]
+fn forty_moving_loads_match_frybas_series() {
+    use railvib::bridge::analytic::moving_forces_midspan_z;
+    let b = BridgeParams::default();
+    let offsets = train_offsets(10, 26.4);
+    assert_eq!(offsets.len(), 40);
+    let (p, v, h) = (100e3, 200.0 / 3.6, 2.5e-4);
+    let t_end = (b.l + offsets[39]) / v + 0.5;
+    let (z, _) = train_of_loads(&b, &offsets, p, v, h, t_end);
+    let loads: Vec<(f64, f64)> = offsets.iter().map(|o| (p, o / v)).collect();
+    let (mut peak, mut err) = (0.0f64, 0.0f64);
+    for &(t, zf) in &z {
+        let exact = moving_forces_midspan_z(&b, &loads, v, t, 200);
+        peak = peak.max(exact.abs());
+        err = err.max((zf - exact).abs());
+    }
+    println!(
+        "40 loads at 200 km/h: peak {:.4} mm, max |FMU − Frýba| / peak = {:.2e}",
+        peak * 1e3,
+        err / peak
+    );
+    // Several loads on the span at once: millimetres, more than one 100-kN load's 1.3 mm.
+    assert!(peak > 3e-3, "{peak}");
+    assert!(err < 1e-3 * peak, "{:e}", err / peak);
+}
+
+/// A train resonates the span at V = f₁·d (d the coach length, EN 1991-2's resonance speed
+/// with i = 1): the first mode's free vibration after ten coaches (40 loads) is ten times
+/// that after one coach (undamped: each coach leaves the same vibration, in phase); at
+/// 0.9·f₁·d the ten add up to |Σₖ e^{iω₁kd/V}| (k = 0 … 9), 1.4 here — nearly cancelled.
+#[test]
+fn a_train_of_forty_loads_resonates_at_f1_d() {
+    use railvib::bridge::en1990::resonance_speeds;
+    let b = BridgeParams {
+        zeta: 0.0,
+        ..BridgeParams::default()
+    };
+    let f1 = b.omega(1) / (2.0 * PI);
+    let d = 26.4;
+    let v_res = resonance_speeds(f1, d, 1)[0];
+    assert!((v_res - 3.5543 * 26.4).abs() < 1e-2, "{v_res}");
+    let amp = |coaches: usize, v: f64| {
+        let o = train_offsets(coaches, d);
+        let t_end = (b.l + o[o.len() - 1]) / v + 0.01;
+        train_of_loads(&b, &o, 100e3, v, 1e-4, t_end).1
+    };
+    let ratio = amp(10, v_res) / amp(1, v_res);
+    println!(
+        "V = f1·d = {:.1} km/h: A(10 coaches)/A(1 coach) = {ratio:.5}",
+        v_res * 3.6
+    );
+    assert!((ratio - 10.0).abs() < 1e-2, "{ratio}");
+    let off = 0.9 * v_res;
+    let phase = 2.0 * PI * f1 * d / off;
+    let (c, s) = (0..10).fold((0.0, 0.0), |(c, s), k| {
+        let a = k as f64 * phase;
+        (c + a.cos(), s + a.sin())
+    });
+    let expect = (c * c + s * s).sqrt();
+    let ratio_off = amp(10, off) / amp(1, off);
+    println!("V = 0.9 f1·d: ratio {ratio_off:.5}, |Σ exp(iω₁kd/V)| = {expect:.5}");
+    assert!(expect < 2.0, "{expect}");
+    assert!((ratio_off - expect).abs() < 1e-2, "{ratio_off} vs {expect}");
+}

@@ -684,7 +684,15 @@ fn railvib_cosim_coaches_runs_the_train_and_refuses_bad_input() {
         "--bridge-fmu",
         bf.to_str().unwrap(),
     ];
-    let mut args = vec!["cosim", "--coaches", "2", "--speed-kmh", "250", "--json"];
+    let mut args = vec![
+        "cosim",
+        "--coaches",
+        "2",
+        "--monolithic",
+        "--speed-kmh",
+        "250",
+        "--json",
+    ];
     args.extend(fmus);
     let (ok, out, err) = railvib(&args);
     assert!(ok, "{err}");
@@ -720,14 +728,167 @@ fn railvib_cosim_coaches_runs_the_train_and_refuses_bad_input() {
             "wheelset spread",
         ),
         (
-            vec!["--coaches", "3", "--reference"],
+            vec!["--coaches", "3", "--monolithic", "--reference"],
             "monolithic model only",
         ),
+        (vec!["--coaches", "17"], "at most 64 loads"),
     ] {
         let mut args = vec!["cosim"];
         args.extend(bad.iter().copied());
         args.extend(fmus);
         let (ok, _, err) = railvib(&args);
         assert!(!ok && err.contains(msg), "{bad:?}: {err}");
+    }
+}
+
+/// `railvib cosim --coaches 4 --reference`: four vehicle FMU instances on one bridge instance
+/// (n_loads = 16) against the four-coach monolithic model (`monolithic_train`, RK4 at 20 µs),
+/// 200 km/h, the default step 0.1 ms. Measured: the all-mode deck acceleration 0.37 %, the
+/// minimum wheel load 0.12 %, the deflection and carbody figures ≤ 0.001 %; z_midspan's and
+/// acc_centre's time series 2.0e-5 and 3.6e-5 of their peaks.
+#[test]
+fn a_cosimulated_train_of_four_coaches_matches_the_monolithic_train() {
+    let vf = common::built("RailVehicle.fmu");
+    let bf = common::built("RailBridge.fmu");
+    let args = [
+        "cosim",
+        "--coaches",
+        "4",
+        "--reference",
+        "--no-error-estimate",
+        "--json",
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+    ];
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["coaches"].as_u64(), Some(4));
+    let figures = v["figures"].as_object().unwrap();
+    assert_eq!(figures.len(), 12);
+    for (k, f) in figures {
+        let e = f["rel_error"].as_f64().unwrap().abs();
+        println!("{k:<28} {:.4} %", 100.0 * e);
+        let bound = match k.as_str() {
+            "peak_deck_acceleration" | "peak_deck_acceleration_en" => 1e-2,
+            "min_wheel_load" | "max_wheel_load" => 3e-3,
+            _ => 1e-4,
+        };
+        assert!(e < bound, "{k}: {e:e}");
+    }
+    let r = &v["reference"];
+    assert!(r["z_midspan_rel_error"].as_f64().unwrap() < 1e-4);
+    assert!(r["acc_centre_rel_error"].as_f64().unwrap() < 1e-4);
+    assert!(r["wheel_load_rel_error"].as_f64().unwrap() < 1e-2);
+    // A train deflects the span more than one coach (4.36 mm static envelope vs 2.46).
+    assert!(
+        figures["peak_midspan_deflection"]["value"]
+            .as_f64()
+            .unwrap()
+            > 4.5e-3
+    );
+    let worst = v["worst_coach"]["min_wheel_load"].as_u64().unwrap();
+    assert!((1..=4).contains(&worst));
+}
+
+/// A co-simulated train of three coaches on a span 10⁶ times stiffer, with the vehicle FMU's
+/// internal irregularity (seed 11), against the vehicle FMU alone on its external track with
+/// rail_z = 0 (a rigid rail): every coach's carbody accelerations are the lone vehicle's. (The
+/// internal generator is attached to the vehicle — wheelset j sees track position V·t + s_j —
+/// so each coach meets the same profile at the same time, whatever its x_start; what differs
+/// between the coaches is only when each crosses the span, which a rigid span does not see.)
+/// On the default span the coaches differ from the lone vehicle by more than 10 % of its peak.
+#[test]
+fn a_train_on_a_very_stiff_bridge_is_coaches_on_a_rigid_rail() {
+    let (vehicle, bridge) = (fmu(), bridge_fmu());
+    let n = 3;
+    let d = 26.4;
+    let b0 = BridgeParams::default();
+    let h = 1e-3;
+    let s = Params::default().wheelset_positions();
+    let t = ((b0.l + (n - 1) as f64 * d + s[0] - s[3] - X_START) / SPEED / 4e-3).ceil() * 4e-3;
+    let irregular = [
+        ("irregularity_source", StartValue::Integer(1)),
+        ("seed", StartValue::Integer(11)),
+    ];
+    let names = ["acc_centre", "acc_bogie1", "acc_bogie2"];
+    let alone = simulate(
+        &vehicle,
+        &SimulationOptions {
+            start_time: Some(0.0),
+            stop_time: Some(t),
+            step_size: Some(h),
+            start_values: vehicle_parameters(&irregular),
+            outputs: names.iter().map(|s| s.to_string()).collect(),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let run = |factor: f64| {
+        let b = BridgeParams {
+            ei: b0.ei * factor,
+            ..b0.clone()
+        };
+        let mut bp = bridge_parameters(&b);
+        bp.push(("n_loads".into(), StartValue::Integer(4 * n as i32)));
+        let mut comps = vec![Component {
+            name: "bridge".into(),
+            fmu: &bridge,
+            parameters: bp,
+        }];
+        for c in 1..=n {
+            let mut p = vehicle_parameters(&irregular);
+            p.retain(|(k, _)| k != "x_start");
+            p.push((
+                "x_start".into(),
+                StartValue::Real(X_START - (c - 1) as f64 * d),
+            ));
+            comps.push(Component {
+                name: format!("vehicle{c}"),
+                fmu: &vehicle,
+                parameters: p,
+            });
+        }
+        let conns: Vec<Connection> = railvib::bridge::system::train_connections(n)
+            .into_iter()
+            .map(|l| {
+                Connection::new(
+                    format!("{}.{}", l.from.0, l.from.1),
+                    format!("{}.{}", l.to.0, l.to.1),
+                )
+            })
+            .collect();
+        let opts = CosimOptions {
+            start_time: 0.0,
+            stop_time: t,
+            step_size: h,
+            scheme: Scheme::GaussSeidel,
+            extrapolation: Extrapolation::Linear,
+            outputs: (1..=n)
+                .flat_map(|c| names.iter().map(move |a| format!("vehicle{c}.{a}")))
+                .collect(),
+            ..Default::default()
+        };
+        cosimulate(&comps, &conns, &opts).unwrap()
+    };
+    let diff = |r: &CosimResult, c: usize, name: &str| {
+        let a = alone.column(name).unwrap();
+        let y = r.column(&format!("vehicle{c}.{name}")).unwrap();
+        assert_eq!(a.len(), y.len());
+        y.iter()
+            .zip(a)
+            .fold(0.0f64, |m, (x, z)| m.max((x - z).abs()))
+            / peak(a)
+    };
+    let (normal, stiff) = (run(1.0), run(1e6));
+    for c in 1..=n {
+        for name in names {
+            let (dn, ds) = (diff(&normal, c, name), diff(&stiff, c, name));
+            println!("coach {c} {name:<11} EI × 1: {dn:.3e}  EI × 1e6: {ds:.3e}");
+            assert!(dn > 1e-1, "coach {c} {name}: {dn:e}");
+            assert!(ds < 1e-5, "coach {c} {name}: {ds:e}");
+        }
     }
 }
