@@ -296,10 +296,13 @@ def input_table(sc, fmi_version, railvib=None):
     else:
         groups = [("eta", profile(sc, t, railvib))]
     if fmi_version == "3.0":
-        dtype = [("time", np.float64)] + [(g, np.float64, (4,)) for g, _ in groups]
+        # RailBridge's force and x_load are arrays of 64 (n_loads = 4 of them act): the
+        # four loads, the others 0 (acting on nothing)
+        size = {"force": 64, "x_load": 64}
+        dtype = [("time", np.float64)] + [(g, np.float64, (size.get(g, 4),)) for g, _ in groups]
         a = np.zeros(len(t), dtype=dtype)
         for g, v in groups:
-            a[g] = v.T
+            a[g][:, :4] = v.T
     else:
         dtype = [("time", np.float64)] + [(f"{g}[{j}]", np.float64) for g, _ in groups for j in range(1, 5)]
         a = np.zeros(len(t), dtype=dtype)

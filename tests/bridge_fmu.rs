@@ -419,7 +419,7 @@ fn forty_moving_loads_match_frybas_series() {
 /// A train resonates the span at V = f₁·d (d the coach length, EN 1991-2's resonance speed
 /// with i = 1): the first mode's free vibration after ten coaches (40 loads) is ten times
 /// that after one coach (undamped: each coach leaves the same vibration, in phase); at
-/// 0.9·f₁·d the ten add up to |Σₖ e^{iω₁kd/V}| (k = 0 … 9), 1.4 here — nearly cancelled.
+/// 0.9·f₁·d the ten add up to |Σₖ e^{iω₁kd/V}| (k = 0 … 9), 1.0000 here (measured 1.00000).
 #[test]
 fn a_train_of_forty_loads_resonates_at_f1_d() {
     use railvib::bridge::en1990::resonance_speeds;

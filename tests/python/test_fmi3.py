@@ -173,7 +173,9 @@ def test_bridge_editions_agree():
     for fmi_type in ("CoSimulation", "ModelExchange"):
         sv2 = {f"x_load[{j}]": 5.0 + 2.5 * (j - 1) for j in range(1, 5)}
         sv2.update({f"force[{j}]": 80e3 for j in range(1, 5)})
-        sv3 = {"x_load": [5.0 + 2.5 * j for j in range(4)], "force": [80e3] * 4}
+        # the 3.0 arrays have 64 elements (n_loads = 4 of them act; the rest act on nothing)
+        sv3 = {"x_load": [5.0 + 2.5 * j for j in range(4)] + [0.0] * 60,
+               "force": [80e3] * 4 + [0.0] * 60}
         try:
             r3 = simulate_fmu(str(FMI3 / "RailBridge.fmu"), fmi_type=fmi_type, stop_time=0.5,
                               output_interval=1e-3, start_values=sv3, output=out)
