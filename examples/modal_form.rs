@@ -24,7 +24,8 @@
 //! only), (c) the modal step (one AVX/FMA pass: the 2×2 blocks as two fused multiply–adds per
 //! vector of four states, then the input columns), (d) the modal step plus the reconstruction
 //! of every output the FMU reads from the state (state copies and dense rows, one
-//! `ColumnMajor::mul`); and, for context, the FMU itself through its C ABI.
+//! `ColumnMajor::mul`), (e) the modal step plus the dense rows only (a master that reads no
+//! displacement or velocity); and, for context, the FMU itself through its C ABI.
 
 #[path = "../tests/common/c_abi.rs"]
 mod c_abi;
@@ -301,6 +302,11 @@ struct Modal {
     /// Its rows without the u̇ columns (a held input: u̇ = 0).
     recon_held: ColumnMajor,
     recon_rows: usize,
+    /// The number of state copies (the first rows of `recon`).
+    copies: usize,
+    /// The dense rows of `recon` alone (and without the u̇ columns).
+    dense: ColumnMajor,
+    dense_held: ColumnMajor,
     /// cond₂(V).
     cond: f64,
     /// ‖off-block part of V⁻¹ΦV‖_F / ‖Φ‖_F.
@@ -427,6 +433,9 @@ impl Modal {
             recon: ColumnMajor::new(&r),
             recon_held: ColumnMajor::new(&r.columns(0, n + N_INPUTS).into_owned()),
             recon_rows: nc + p,
+            copies: nc,
+            dense: ColumnMajor::new(&r.rows(nc, p).into_owned()),
+            dense_held: ColumnMajor::new(&r.view((nc, 0), (p, n + N_INPUTS)).into_owned()),
             v,
             vinv,
             lambda,
@@ -693,41 +702,46 @@ fn measure(sys: &FmuSystem, modal: &Modal, ramp: bool, reps: usize, steps: usize
     zc[n..].fill(0.0);
     let mut zc2 = vec![0.0; modal.npad];
     let mut zd = zc.clone();
+    let mut ze = zc.clone();
     let mut c = || {
         time_min(1, steps, |k| {
             modal.step(&zc, &table[k % TABLE][..ncols], &mut zc2);
             std::mem::swap(&mut zc, &mut zc2);
         })
     };
-    // (d) the modal step and every output the FMU reads from the state and dense rows.
-    let mut zd2 = vec![0.0; modal.npad];
-    let mut wd = vec![0.0; n + 2 * N_INPUTS];
-    let mut yd = vec![0.0; modal.recon_rows];
+    // (d) the modal step and every output the FMU reads from the state and dense rows;
+    // (e) the modal step and the dense rows only (a master reading no displacement or velocity).
     let mut d = || {
-        time_min(1, steps, |k| {
-            let inp = &table[k % TABLE];
-            modal.step(&zd, &inp[..ncols], &mut zd2);
-            std::mem::swap(&mut zd, &mut zd2);
-            wd[..n].copy_from_slice(&zd[..n]);
-            for j in 0..N_INPUTS {
-                wd[n + j] = inp[j] + H * inp[N_INPUTS + j];
-                wd[n + N_INPUTS + j] = inp[N_INPUTS + j];
-            }
-            if ramp {
-                modal.recon.mul(&wd, &mut yd);
-            } else {
-                modal.recon_held.mul(&wd[..n + N_INPUTS], &mut yd);
-            }
-            black_box(&yd);
-        })
+        time_outputs(
+            modal,
+            &table,
+            ramp,
+            steps,
+            &mut zd,
+            &modal.recon,
+            &modal.recon_held,
+            modal.recon_rows,
+        )
     };
-    let mut best = [f64::INFINITY; 4];
+    let mut e = || {
+        time_outputs(
+            modal,
+            &table,
+            ramp,
+            steps,
+            &mut ze,
+            &modal.dense,
+            &modal.dense_held,
+            modal.recon_rows - modal.copies,
+        )
+    };
+    let mut best = [f64::INFINITY; 5];
     for _ in 0..reps {
-        for (slot, t) in best.iter_mut().zip([a(), b(), c(), d()]) {
+        for (slot, t) in best.iter_mut().zip([a(), b(), c(), d(), e()]) {
             *slot = slot.min(t);
         }
     }
-    black_box((&xa, &xb, &zc, &zd));
+    black_box((&xa, &xb, &zc, &zd, &ze));
     let cols = n + ncols;
     vec![
         Row {
@@ -750,7 +764,45 @@ fn measure(sys: &FmuSystem, modal: &Modal, ramp: bool, reps: usize, steps: usize
             macs: modal.step_macs(ncols) + modal.recon_rows * n + p * ncols,
             ns: best[3],
         },
+        Row {
+            name: "(e) modal step + the dense rows only (no state copies)",
+            macs: modal.step_macs(ncols) + p * (n + ncols),
+            ns: best[4],
+        },
     ]
+}
+
+/// One repetition of `steps` modal steps from `z` (npad entries), each followed by the
+/// output rows `full` over [z; u_{k+1}; u̇_{k+1}] (`held`: the same without the u̇ columns,
+/// for a held input), `out_rows` rows; ns per step.
+fn time_outputs(
+    modal: &Modal,
+    table: &[[f64; 2 * N_INPUTS]],
+    ramp: bool,
+    steps: usize,
+    z: &mut Vec<f64>,
+    full: &ColumnMajor,
+    held: &ColumnMajor,
+    out_rows: usize,
+) -> f64 {
+    let n = modal.n;
+    let ncols = if ramp { 2 * N_INPUTS } else { N_INPUTS };
+    let rows = if ramp { full } else { held };
+    let mut z2 = vec![0.0; modal.npad];
+    let mut w = vec![0.0; n + 2 * N_INPUTS];
+    let mut y = vec![0.0; modal.recon_rows];
+    time_min(1, steps, |k| {
+        let inp = &table[k % table.len()];
+        modal.step(z, &inp[..ncols], &mut z2);
+        std::mem::swap(z, &mut z2);
+        w[..n].copy_from_slice(&z[..n]);
+        for j in 0..N_INPUTS {
+            w[n + j] = inp[j] + H * inp[N_INPUTS + j];
+            w[n + N_INPUTS + j] = inp[N_INPUTS + j];
+        }
+        rows.mul(&w[..n + ncols], &mut y[..out_rows]);
+        black_box(&y);
+    })
 }
 
 /// The FMU through its C ABI (held inputs, as a master that sets η only): `fmi2DoStep`
