@@ -718,9 +718,7 @@ fn measure(sys: &FmuSystem, modal: &Modal, ramp: bool, reps: usize, steps: usize
             ramp,
             steps,
             &mut zd,
-            &modal.recon,
-            &modal.recon_held,
-            modal.recon_rows,
+            (&modal.recon, &modal.recon_held, modal.recon_rows),
         )
     };
     let mut e = || {
@@ -730,9 +728,11 @@ fn measure(sys: &FmuSystem, modal: &Modal, ramp: bool, reps: usize, steps: usize
             ramp,
             steps,
             &mut ze,
-            &modal.dense,
-            &modal.dense_held,
-            modal.recon_rows - modal.copies,
+            (
+                &modal.dense,
+                &modal.dense_held,
+                modal.recon_rows - modal.copies,
+            ),
         )
     };
     let mut best = [f64::INFINITY; 5];
@@ -781,9 +781,7 @@ fn time_outputs(
     ramp: bool,
     steps: usize,
     z: &mut Vec<f64>,
-    full: &ColumnMajor,
-    held: &ColumnMajor,
-    out_rows: usize,
+    (full, held, out_rows): (&ColumnMajor, &ColumnMajor, usize),
 ) -> f64 {
     let n = modal.n;
     let ncols = if ramp { 2 * N_INPUTS } else { N_INPUTS };
