@@ -7,10 +7,12 @@
 //! ```
 //!
 //! Φ = V Λ V⁻¹ with Λ block-diagonal (1×1 blocks for real eigenvalues, 2×2 for complex pairs):
-//! the eigenvectors of A (those of e^{Ah}) by inverse iteration with a complex LU, each complex
-//! pair v = p + iq turned into the real columns [p, q] (phase chosen so that p ⊥ q), every column
-//! scaled to unit length; Λ is then read off V⁻¹ΦV (its off-block part is reported: it is the
-//! error of V). In z = V⁻¹x the step is
+//! the eigenvectors of Φ (those of A, with eigenvalues e^{λh}) by inverse iteration with a
+//! complex LU, separately in the mirror-symmetric and -antisymmetric states (`Model::mirror`;
+//! the symmetric and antisymmetric wheelset–rail modes are 10⁻¹⁰ apart, too close to separate
+//! otherwise); each complex pair v = p + iq turned into the real columns [p, q] (phase chosen
+//! so that p ⊥ q, one scale for both), a real eigenvector into a unit column; Λ is then read off
+//! V⁻¹ΦV (its off-block part is reported: it is the error of V). In z = V⁻¹x the step is
 //!
 //! z_{k+1} = Λ z_k + Γ̃₀ u_k + Γ̃₁ u̇_k,  Γ̃ = V⁻¹Γ,
 //!
@@ -943,7 +945,8 @@ mod tests {
     fn the_check_catches_a_perturbed_block() {
         let sys = FmuSystem::new(TrackModel::Elastic);
         let mut modal = Modal::new(&sys);
-        // The slowest pair's block: the largest memory, so the error accumulates.
+        // The first block: the lowest-frequency pair of the symmetric states (carbody bounce,
+        // the longest memory, so that the error accumulates).
         modal.alpha[0] *= 1.0 + 1e-9;
         let (err, _) = exactness(&sys, &modal, 10_000);
         assert!(err > BOUND, "a perturbation of 1e-9 gave only {err:e}");
