@@ -422,6 +422,14 @@ impl ColumnMajor {
         let segs = [(0, z), (0, &[][..]), (0, &[][..]), (0, &[][..])];
         sum_columns(&self.packed, self.rows, &segs, out);
     }
+
+    /// out = M·[x; u] for z = [x; u] in two parts (no copy into one vector), summed as
+    /// [`ColumnMajor::mul`] sums it.
+    pub fn mul_parts(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
+        assert!(x.len() + u.len() == self.ncols && out.len() == self.nrows);
+        let segs = [(0, x), (x.len(), u), (0, &[][..]), (0, &[][..])];
+        sum_columns(&self.packed, self.rows, &segs, out);
+    }
 }
 
 /// The kernel of [`Discrete::step`], [`Discrete::map`] and [`ColumnMajor::mul`]:
@@ -731,6 +739,25 @@ mod tests {
                         assert!((q - r).abs() <= 1e-15 * ncols as f64 * m, "{q} vs {r}");
                     }
                 }
+            }
+        }
+    }
+
+    /// [`ColumnMajor::mul_parts`] gives [`ColumnMajor::mul`]'s bits for z = [x; u].
+    #[test]
+    fn the_product_in_two_parts_equals_the_product_of_the_joined_vector() {
+        let v = |i: usize| ((i as f64) * 0.411).cos() * 10f64.powi((i % 5) as i32 - 2);
+        for nx in [1usize, 4, 14, 30, 44] {
+            let m = DMatrix::from_fn(nx, nx + N_INPUTS, |r, c| v(r * 97 + c));
+            let cm = ColumnMajor::new(&m);
+            let z: Vec<f64> = (0..nx + N_INPUTS).map(|i| v(i + 5000)).collect();
+            let (mut joined, mut parts) = (vec![0.0; nx], vec![0.0; nx]);
+            cm.mul(&z, &mut joined);
+            cm.mul_parts(&z[..nx], &z[nx..], &mut parts);
+            assert_eq!(joined, parts, "nx = {nx}");
+            let reference = &m * DVector::from_column_slice(&z);
+            for (a, b) in joined.iter().zip(reference.iter()) {
+                assert!((a - b).abs() <= 1e-13 * b.abs().max(1.0), "{a} vs {b}");
             }
         }
     }

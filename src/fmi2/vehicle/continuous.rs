@@ -57,11 +57,8 @@ impl Simulation {
 
     /// ẋ = [A | B]·[x; u] into `ab_dx` (no allocation).
     fn rates(&mut self, u: &[f64; N_INPUTS]) {
-        let n2 = self.nx;
-        let front = self.front;
-        self.ab_z[..n2].copy_from_slice(&self.maps[front][..n2]);
-        self.ab_z[n2..].copy_from_slice(u);
-        self.ab.mul(&self.ab_z, &mut self.ab_dx);
+        let x = &self.maps[self.front][..self.nx];
+        self.ab.mul_parts(x, u, &mut self.ab_dx);
     }
 }
 

@@ -424,8 +424,7 @@ pub(super) struct Simulation {
     pub(super) slot: Vec<usize>,
     /// Model Exchange: [A | B], multiplied by [x; u] for ẋ.
     pub(super) ab: ColumnMajor,
-    /// Model Exchange: [x; u] and ẋ (work space of `fmi2GetDerivatives`).
-    pub(super) ab_z: Vec<f64>,
+    /// Model Exchange: ẋ (work space of `fmi2GetDerivatives`).
     pub(super) ab_dx: Vec<f64>,
     /// x in static equilibrium per unit input: [K⁻¹K_u; −M⁻¹C_u] (2n×4).
     x_eq: DMatrix<f64>,
@@ -609,7 +608,6 @@ impl Simulation {
         Ok(Simulation {
             slot,
             ab: ColumnMajor::new(&ab),
-            ab_z: vec![0.0; 2 * n + N_INPUTS],
             ab_dx: vec![0.0; 2 * n],
             out_map: out,
             fingerprint: s.fingerprint(),
