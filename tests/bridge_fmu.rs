@@ -454,3 +454,81 @@ fn a_train_of_forty_loads_resonates_at_f1_d() {
     assert!(expect < 2.0, "{expect}");
     assert!((ratio_off - expect).abs() < 1e-2, "{ratio_off} vs {expect}");
 }
+
+/// EN 1991-2's cancellation for a train: one constant load crossing the span leaves its first
+/// mode with the free amplitude A ∝ |cos(π/(2S))|, S = V/(2f₁L) (undamped), which vanishes at
+/// V_i = 2f₁L/(2i + 1) (`cancellation_speeds`) whatever the coach length; every axle of a
+/// train then leaves the span at rest, so the train leaves nothing either, even where the
+/// coaches' vibrations would add up in phase. Ten coaches (40 loads, n_loads = 40) at
+/// V₁ = 2f₁L/3 = 213.3 km/h for two coach lengths d: 26.4 m (seed001's), where the ten free
+/// vibrations off cancellation would sum to |Σₖ e^{iω₁kd/V}| = 0.50 of one coach's, and
+/// d = 4L/3 = 33.3 m, for which V₁ is also the train's resonance speed f₁d/2 (ω₁d/V₁ = 4π:
+/// L/d = (2i + 1)/(2j) with i = 1, j = 2), so that they would add up tenfold. Measured
+/// against one coach at the generic speed 0.8·V₁ (A₀, what a coach leaves where nothing
+/// cancels). In exact arithmetic the residual is 0; the FMU's comes from the 0.1-ms chord of
+/// each load's modal force (second order in h), per coach the residual r₁ of one coach at
+/// V₁, and ten coaches' residuals add up to at most 10·r₁ (triangle inequality).
+#[test]
+fn a_train_of_forty_loads_leaves_the_span_at_rest_at_the_cancellation_speed() {
+    use railvib::bridge::en1990::{cancellation_speeds, resonance_speeds};
+    let b = BridgeParams {
+        zeta: 0.0,
+        ..BridgeParams::default()
+    };
+    let f1 = b.omega(1) / (2.0 * PI);
+    let v_can = cancellation_speeds(f1, b.l, 1)[0];
+    assert!((v_can - 2.0 * 3.5543 * 25.0 / 3.0).abs() < 1e-2, "{v_can}");
+    // (free amplitude after the train, peak |z_midspan| once the last coach is alone on the
+    // span: from the exit of the second last coach's last axle)
+    let run = |coaches: usize, d: f64, v: f64| {
+        let o = train_offsets(coaches, d);
+        let t_end = (b.l + o[o.len() - 1]) / v + 0.01;
+        let (z, a) = train_of_loads(&b, &o, 100e3, v, 1e-4, t_end);
+        let alone = if coaches > 1 {
+            (b.l + o[o.len() - 5]) / v
+        } else {
+            0.0
+        };
+        let peak = z
+            .iter()
+            .filter(|&&(t, _)| t >= alone)
+            .fold(0.0f64, |m, &(_, z)| m.max(z.abs()));
+        (a, peak)
+    };
+    let d_res = 4.0 * b.l / 3.0;
+    let v_res2 = resonance_speeds(f1, d_res, 2)[1];
+    assert!((v_res2 - v_can).abs() < 1e-9 * v_can, "{v_res2} vs {v_can}");
+    for d in [26.4, d_res] {
+        let a0 = run(1, d, 0.8 * v_can).0;
+        let (r1, z1) = run(1, d, v_can);
+        let (r10, z10) = run(10, d, v_can);
+        let phase = 2.0 * PI * f1 * d / v_can;
+        let (c, s) = (0..10).fold((0.0, 0.0), |(c, s), k| {
+            let a = k as f64 * phase;
+            (c + a.cos(), s + a.sin())
+        });
+        let in_phase = (c * c + s * s).sqrt();
+        println!(
+            "d = {d:.2} m, V1 = {:.2} km/h: A0 (1 coach, 0.8 V1) = {a0:.4e} m; at V1: r1 (1 coach) \
+             = {r1:.3e} m = {:.2e} A0, A (10 coaches) = {r10:.3e} m = {:.2e} A0 = {:.3} r1; \
+             |Σ exp(iω1kd/V1)| = {in_phase:.4}; peak |z| with coach 10 alone on the span {:.4} mm (1 coach: {:.4} mm)",
+            v_can * 3.6,
+            r1 / a0,
+            r10 / a0,
+            r10 / r1,
+            z10 * 1e3,
+            z1 * 1e3
+        );
+        // The last coach's loads (37–40) act: once coach 9 has left the span at rest, coach
+        // 10 deflects it as one coach an empty span (measured 3.1132 mm both, both d).
+        assert!((z10 - z1).abs() < 1e-3 * z1, "{z10} vs {z1}");
+        // Measured: r₁ = 5.3e-7 A₀ for both d; ten coaches 3.98e-6 A₀ (7.46 r₁) at d = 26.4
+        // m and 3.88e-6 A₀ (7.27 r₁) at d = 4L/3, where off cancellation they would leave
+        // 10 A₀. Each coach's chord residual is r₁ up to where its axles fall in the step
+        // grid, so the sum stays below 10·r₁ with a margin of 1.5 for that, and below 1e-5 A₀
+        // (10·r₁ = 5.3e-6 A₀, doubled).
+        assert!(r10 <= 1.5 * 10.0 * r1, "{r10} vs 10 × {r1}");
+        assert!(r10 < 1e-5 * a0, "{:e}", r10 / a0);
+        assert!(r1 < 1e-6 * a0, "{:e}", r1 / a0);
+    }
+}
