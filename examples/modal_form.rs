@@ -34,11 +34,11 @@ mod c_abi;
 
 use nalgebra::{Complex, DMatrix, DVector};
 use railvib::fmi2::functions::*;
-use railvib::fmi2::variables::{IntParam, COORDS, VR_ETA, VR_INT};
+use railvib::fmi2::variables::{output_signals, IntParam, VR_ETA, VR_INT};
 use railvib::fmi2::GUID;
-use railvib::linear::statespace::{ColumnMajor, Discrete, Signal, StateSpace};
+use railvib::linear::statespace::{ColumnMajor, Discrete, StateSpace};
 use railvib::linear::SecondOrder;
-use railvib::model::{CarbodyPoint, ElementKind, Model, TrackModel, N_INPUTS};
+use railvib::model::{Model, TrackModel, N_INPUTS};
 use railvib::params::Params;
 use std::hint::black_box;
 use std::time::Instant;
@@ -61,60 +61,11 @@ struct FmuSystem {
     mirror: Option<Vec<(usize, f64)>>,
 }
 
-/// The FMU's 55 output signals for a track model, built as `Simulation::build` builds them.
-fn fmu_signals(model: &Model, track: TrackModel) -> Vec<Signal> {
-    let n = model.dof();
-    let mut signals = Vec::new();
-    for point in [
-        CarbodyPoint::Centre,
-        CarbodyPoint::Bogie1,
-        CarbodyPoint::Bogie2,
-    ] {
-        signals.push(Signal::Acceleration(model.carbody_row(point)));
-    }
-    for j in 0..N_INPUTS {
-        let kind = if track.has_wheelsets() {
-            ElementKind::Contact(j)
-        } else {
-            ElementKind::PrimaryVertical(j)
-        };
-        let e = model.element(kind).expect("contact or primary element");
-        let mut a = vec![0.0; n];
-        for &(i, v) in &e.on_coords {
-            a[i] += v;
-        }
-        let mut b = vec![0.0; N_INPUTS];
-        for &(i, v) in &e.on_inputs {
-            b[i] += v;
-        }
-        signals.push(Signal::ElementForce {
-            stiffness: -e.stiffness,
-            damping: -e.damping,
-            on_coords: a,
-            on_inputs: b,
-        });
-    }
-    let unit_row = |c| {
-        let mut r = vec![0.0; n];
-        if let Some(i) = model.index(c) {
-            r[i] = 1.0;
-        }
-        r
-    };
-    for c in COORDS {
-        signals.push(Signal::Displacement(unit_row(c)));
-    }
-    for c in COORDS {
-        signals.push(Signal::Velocity(unit_row(c)));
-    }
-    signals
-}
-
 impl FmuSystem {
     fn new(track: TrackModel) -> Self {
         let model = Model::build(&Params::default(), track).expect("model");
         let ss = StateSpace::new(&SecondOrder::assemble(&model));
-        let out = ss.outputs(&fmu_signals(&model, track));
+        let out = ss.outputs(&output_signals(&model, track).expect("the FMU's outputs"));
         let nx = out.cx.ncols();
         let nz = nx + 2 * N_INPUTS;
         let z_row = |i: usize, c: usize| {

@@ -62,8 +62,8 @@ use super::generator::Generator;
 use super::rates::{InputJet, OutputRates};
 use super::snapshot::Snapshot;
 use super::variables::{
-    defaults, equipment_code, equipment_from_code, variables, ExtraReal, IntParam, VarKind, COORDS,
-    N_OUT, OUT_CONTACT,
+    defaults, equipment_code, equipment_from_code, output_signals, variables, ExtraReal, IntParam,
+    VarKind, COORDS, N_OUT, OUT_CONTACT,
 };
 use crate::fmi2::component::StateData;
 use crate::fmi2::log::Category;
@@ -72,9 +72,9 @@ use crate::fmi2::machine::{
 };
 use crate::fmi2::types::*;
 use crate::fmi2::variable::VarIndex;
-use crate::linear::statespace::{all_finite, ColumnMajor, Discrete, OutputMap, Signal, StateSpace};
+use crate::linear::statespace::{all_finite, ColumnMajor, Discrete, OutputMap, StateSpace};
 use crate::linear::SecondOrder;
-use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G, N_INPUTS};
+use crate::model::{Model, TrackModel, G, N_INPUTS};
 use crate::params::{Params, PARAMS};
 use nalgebra::DMatrix;
 use std::ffi::{CStr, CString};
@@ -513,53 +513,7 @@ impl Simulation {
         let ss = StateSpace::new(&sys);
         let n = ss.dof;
 
-        let mut signals = Vec::with_capacity(N_OUT);
-        for point in [
-            CarbodyPoint::Centre,
-            CarbodyPoint::Bogie1,
-            CarbodyPoint::Bogie2,
-        ] {
-            signals.push(Signal::Acceleration(model.carbody_row(point)));
-        }
-        for j in 0..N_INPUTS {
-            let kind = if track.has_wheelsets() {
-                ElementKind::Contact(j)
-            } else {
-                ElementKind::PrimaryVertical(j)
-            };
-            let e = model
-                .element(kind)
-                .ok_or_else(|| format!("internal: the model has no element {kind:?}"))?;
-            let mut a = vec![0.0; n];
-            for &(i, v) in &e.on_coords {
-                a[i] += v;
-            }
-            let mut b = vec![0.0; N_INPUTS];
-            for &(i, v) in &e.on_inputs {
-                b[i] += v;
-            }
-            // The element force k·Δ + c·Δ̇ is positive in extension; report compression.
-            signals.push(Signal::ElementForce {
-                stiffness: -e.stiffness,
-                damping: -e.damping,
-                on_coords: a,
-                on_inputs: b,
-            });
-        }
-        let unit_row = |c| {
-            let mut r = vec![0.0; n];
-            if let Some(i) = model.index(c) {
-                r[i] = 1.0;
-            }
-            r
-        };
-        for c in COORDS {
-            signals.push(Signal::Displacement(unit_row(c)));
-        }
-        for c in COORDS {
-            signals.push(Signal::Velocity(unit_row(c)));
-        }
-        debug_assert_eq!(signals.len(), N_OUT);
+        let signals = output_signals(&model, track)?;
         let out = ss.outputs(&signals);
 
         // Static equilibrium K q = K_u u (minimum-norm where K is singular, e.g. a free
