@@ -50,6 +50,11 @@ def ssp_path():
     ],
 )
 def test_documents_validate_against_the_ssp_schemas(ssp_path, entry, xsd):
+    assert_valid(ssp_path, entry, xsd)
+
+
+def assert_valid(ssp_path, entry, xsd):
+    """The archive's document `entry` validates against fmpy's SSP 1.0 schema `xsd`."""
     schema = etree.XMLSchema(file=str(SCHEMA / xsd))
     with zipfile.ZipFile(ssp_path) as z:
         doc = etree.fromstring(z.read(entry))

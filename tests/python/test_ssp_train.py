@@ -16,12 +16,11 @@ import zipfile
 
 import numpy as np
 import pytest
-from lxml import etree
 from fmpy import read_model_description
 from fmpy.ssp.simulation import simulate_ssp
 from fmpy.ssp.ssd import read_ssd, read_ssv
 
-from test_ssp import H, SCHEMA, SSV, TARGET, default_experiment_stop_time, railvib_cosim_csv
+from test_ssp import H, SSV, TARGET, assert_valid, default_experiment_stop_time, railvib_cosim_csv
 
 COACHES = 3
 # `railvib cosim --coach-length` (default) and `--x-start` (default), which the SSP's
@@ -57,11 +56,7 @@ def component_ssv(name):
     + [(component_ssv(n), "SystemStructureParameterValues.xsd") for n in VEHICLES + ["bridge"]],
 )
 def test_train_documents_validate_against_the_ssp_schemas(train_ssp, entry, xsd):
-    schema = etree.XMLSchema(file=str(SCHEMA / xsd))
-    with zipfile.ZipFile(train_ssp) as z:
-        doc = etree.fromstring(z.read(entry))
-    ok = schema.validate(doc)
-    assert ok, [str(e) for e in schema.error_log]
+    assert_valid(train_ssp, entry, xsd)
 
 
 def test_train_structure_components_connections_and_parameters(train_ssp, tmp_path):
