@@ -891,8 +891,8 @@ pub fn run(a: Args) -> Result<(), String> {
         };
         let what = if coaches > 1 {
             format!(
-                "Train of {coaches} coaches (d = {} m, {coaches} vehicle FMU instances, bridge \
-                 n_loads = {})–bridge",
+                "Train–bridge ({coaches} coaches of d = {} m: {coaches} vehicle FMU instances, \
+                 bridge n_loads = {})",
                 a.coach_length,
                 4 * coaches
             )
