@@ -635,7 +635,8 @@ fn fmi3_model_exchange_rk4_reaches_the_co_simulation_step() {
 }
 
 /// The bridge's FMI 3.0 Co-Simulation edition equals its FMI 2.0 edition bit for bit through
-/// the crate: four axle loads crossing the span (the arrays force and x_load in, rail_z out),
+/// the crate: four axle loads crossing the span (the arrays force and x_load of 64 loads in,
+/// the default n_loads = 4 of them active; rail_z out),
 /// every Float64 output and the 100 modal coordinates q after each of 800 steps of 1 ms.
 #[test]
 fn fmi3_bridge_co_simulation_equals_fmi2_bit_for_bit() {
@@ -654,7 +655,8 @@ fn fmi3_bridge_co_simulation_equals_fmi2_bit_for_bit() {
         .map(|v| v.len)
         .sum::<usize>();
     let (force, x_load) = (var3(&i3, "force"), var3(&i3, "x_load"));
-    assert_eq!((force.len, x_load.len), (4, 4));
+    // Arrays of 64 loads, of which the default n_loads = 4 act.
+    assert_eq!((force.len, x_load.len), (64, 64));
     let (f2, x2) = (vrs2(&i2, &force), vrs2(&i2, &x_load));
 
     let mut cs3 = i3
@@ -675,9 +677,18 @@ fn fmi3_bridge_co_simulation_equals_fmi2_bit_for_bit() {
     let mut peak: f64 = 0.0;
     for k in 0..800 {
         let t = k as f64 * H;
-        let x: Vec<f64> = axles.iter().map(|s| speed * t - 1.0 - s).collect();
-        let f: Vec<f64> = (0..4)
-            .map(|j| 1.1e5 + 5e3 * (30.0 * t + j as f64).sin())
+        // The 60 inactive loads: a weight far off the span (they must act on nothing).
+        let x: Vec<f64> = (0..force.len)
+            .map(|j| axles.get(j).map_or(-50.0, |s| speed * t - 1.0 - s))
+            .collect();
+        let f: Vec<f64> = (0..force.len)
+            .map(|j| {
+                if j < axles.len() {
+                    1.1e5 + 5e3 * (30.0 * t + j as f64).sin()
+                } else {
+                    1e5
+                }
+            })
             .collect();
         cs3.set_float64(&[force.vr, x_load.vr], &[f.clone(), x.clone()].concat())
             .ok()
