@@ -68,15 +68,7 @@ impl FmuSystem {
         let out = ss.outputs(&output_signals(&model, track).expect("the FMU's outputs"));
         let nx = out.cx.ncols();
         let nz = nx + 2 * N_INPUTS;
-        let z_row = |i: usize, c: usize| {
-            if c < nx {
-                out.cx[(i, c)]
-            } else if c < nx + N_INPUTS {
-                out.du[(i, c - nx)]
-            } else {
-                out.ddu[(i, c - nx - N_INPUTS)]
-            }
-        };
+        let z_row = |i: usize, c: usize| out.z_entry(i, c);
         // The classification of `SparseOutputs::new`: no entry → 0, one entry 1 → a copy, else
         // a dense row.
         let mut copies = Vec::new();

@@ -76,6 +76,20 @@ pub struct OutputMap {
     pub ddu: DMatrix<f64>,
 }
 
+impl OutputMap {
+    /// Entry (i, c) of [C_x | D_u | D_u̇], the map over z = [x; u; u̇].
+    pub fn z_entry(&self, i: usize, c: usize) -> f64 {
+        let nx = self.cx.ncols();
+        if c < nx {
+            self.cx[(i, c)]
+        } else if c < nx + N_INPUTS {
+            self.du[(i, c - nx)]
+        } else {
+            self.ddu[(i, c - nx - N_INPUTS)]
+        }
+    }
+}
+
 /// Largest ‖M·h‖₁ for which a step is discretised: nalgebra's matrix exponential squares
 /// ⌈log₂(‖M·h‖/4.25)⌉ times, and for norms near the top of the f64 range that count (and the
 /// time it takes) has no bound; 1e12 is 38 squarings, and a step beyond it would span

@@ -321,15 +321,7 @@ impl SparseOutputs {
         let mut copies = Vec::new();
         let mut zeros = Vec::new();
         let mut dense_rows = Vec::new();
-        let z_row = |i: usize, c: usize| {
-            if c < nx {
-                out.cx[(i, c)]
-            } else if c < nx + N_INPUTS {
-                out.du[(i, c - nx)]
-            } else {
-                out.ddu[(i, c - nx - N_INPUTS)]
-            }
-        };
+        let z_row = |i: usize, c: usize| out.z_entry(i, c);
         let nz = nx + 2 * N_INPUTS;
         for i in 0..n_rows {
             let entries: Vec<(usize, f64)> = (0..nz)
