@@ -13,7 +13,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-step() { printf '\n==> %s\n' "$*"; }
+# Each step prints the seconds spent so far, so a CI log shows where the time goes.
+step() { printf '\n==> [%d s] %s\n' "$SECONDS" "$*"; }
 SECONDS=0
 
 step "toolchain components (rustfmt, clippy, the x86_64-pc-windows-gnu and aarch64-unknown-linux-gnu standard libraries)"
