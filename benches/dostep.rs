@@ -55,12 +55,14 @@ fn discrete(track: TrackModel, h: f64) -> Discrete {
     Discrete::new(&StateSpace::new(&SecondOrder::assemble(&model)), h)
 }
 
-fn models() -> [(i32, TrackModel); 4] {
+/// Every track model (the external track with its rail inputs left at 0: the same step).
+fn models() -> [(i32, TrackModel); 5] {
     [
         (1, TrackModel::Rigid),
         (2, TrackModel::Elastic),
         (3, TrackModel::ExtendedRigid),
         (4, TrackModel::ExtendedElastic),
+        (5, TrackModel::External),
     ]
 }
 

@@ -99,15 +99,19 @@ step "cargo test as aarch64 programs under qemu (the library's tests; the FMU te
 # editions, loaded from their own binaries/aarch64-linux, against 2.0 bit for bit). Left to
 # x86_64, where they take seconds and here minutes each: four statistical tests of the library's
 # analyses (a long profile's spectrum, the comfort P95 model, the generator's ride against the
-# frequency domain, the parallel FRF sweep), whose arithmetic the bitwise comparison covers, and
-# the co-simulation master's error and order studies (tests/cosim.rs, 90 s here; one such
-# passage is compared bit for bit); and the tests that start the `railvib` program (no binfmt
-# registration for qemu here).
-cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib \
-  --test cross_platform_state --test fmu_end_to_end --test bridge_fmu --test fmu_threads -- \
+# frequency domain, the parallel FRF sweep), whose arithmetic the bitwise comparison covers; the
+# co-simulation master's error and order studies (cosim::, 90 s here; one such passage is
+# compared bit for bit); the bridge FMU under trains of 40 loads (three tests of bridge_fmu::,
+# 6 s on x86_64; cross_platform_state:: repeats a 40-load ride bit for bit); and the tests that
+# start the `railvib` program (no binfmt registration for qemu here). The integration tests are
+# one program (tests/integration), its modules chosen by name.
+cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
   --skip generator_ride_matches_the_frequency_domain_rms \
   --skip sweep_equals_pointwise_and_parallel_equals_serial
+cargo test --release --target aarch64-unknown-linux-gnu -p railvib --test integration -- \
+  cross_platform_state:: fmu_end_to_end:: bridge_fmu:: fmu_threads:: \
+  --skip forty_moving_loads_match_frybas_series --skip a_train_of_forty_loads
 cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness
 
 step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
@@ -126,6 +130,8 @@ step "cross-check bundles (python/railvib_crosscheck.py: every scenario, interfa
 .venv/bin/python python/railvib_crosscheck.py target/cross-check --fmu-dir "$fmu_dir" \
   --railvib "${CARGO_TARGET_DIR:-target}/release/railvib"
 step "Python tests (fmpy against the FMU and the library; the regression kit against the bundles; Dask sweeps)"
-.venv/bin/python -m pytest -q tests/python
+# On both cores, each test file on one worker (its module fixtures built once); the slowest
+# tests listed, so a CI log shows where the time goes.
+.venv/bin/python -m pytest -q -n 2 --dist loadfile --durations=12 tests/python
 
 printf '\nscripts/test.sh: all passed in %d min %d s\n' $((SECONDS / 60)) $((SECONDS % 60))

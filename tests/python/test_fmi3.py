@@ -161,7 +161,7 @@ def test_held_inputs_at_1ms_against_the_fmi2_edition_with_input_derivatives(trac
             err = np.abs(r3[name][late] - r2[name][late]).max() / peak
             expected = 2 * np.pi * f * 1e-3 / 2
             print(f"{track} {f} Hz {name}: 3.0 held vs 2.0 with derivatives {err:.4f} (ωh/2 = {expected:.4f})")
-            record_property(f"{track}-{f}-{name}", err)
+            record_property(f"{track}-{f}-{name}", float(err))
             assert 0.3 * expected < err < 1.3 * expected, (track, f, name, err, expected)
 
 

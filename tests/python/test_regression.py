@@ -91,7 +91,7 @@ def test_scenario_matches_its_reference(case, request, record_property):
     cmp = check(fmu, sc, fmi_type, inputs, reference, plots, f"{version}-{fmi_type}-{bundle.name}")
     for n, c in cmp.items():
         if n != "plot":
-            record_property(f"{n} error", c["error"])
+            record_property(f"{n} error", float(c["error"]))
     bad = failures(cmp)
     assert not bad, f"{bundle.name} ({fmu}): {bad}; plot: {cmp.get('plot')}"
 

@@ -113,7 +113,7 @@ def test_speed_sweep_rms_agrees_with_the_frequency_domain(dask_speed_sweep, tmp_
             be = equivalent_bandwidth(psd, p)
             sigma = 1 / (2 * np.sqrt(be * RECORD))
             ratio = r[f"rms_{p}"] / float(fd[float(v)][f"rms_{p}"])
-            record_property(f"{v} km/h {p}: td/fd - 1, 3 sigma", (ratio - 1, 3 * sigma))
+            record_property(f"{v} km/h {p}: td/fd - 1, 3 sigma", (float(ratio - 1), float(3 * sigma)))
             print(f"{v} km/h {p}: time/frequency domain RMS {ratio:.4f}, B_e {be:.2f} Hz, 3σ {3 * sigma:.3f}")
             assert abs(ratio - 1) < 3 * sigma, (v, p, ratio, sigma)
             dev[p].append((ratio - 1, sigma))

@@ -29,7 +29,7 @@
 //! aarch64 folder) and hands the FMU a `file:///` URI of that platform's form
 //! (`file:///C:/…` on Windows).
 
-mod common;
+use crate::common;
 
 use common::{bridge_fmu, fmu, fmu_dir};
 use fmi_harness::cosim::{cosimulate, Component, Connection, CosimOptions};
@@ -92,6 +92,25 @@ fn moving_loads(t: f64) -> Vec<(&'static str, f64)> {
     ]
 }
 
+/// Ten seed001 coaches' 40 axle loads of 100 kN entering the span at 200 km/h (axles 0, 2.5,
+/// 19 and 21.5 m behind each coach's first, coaches 26.4 m apart), for the bridge with
+/// `n_loads = 40`: the first two coaches cross the 25-m span within the recorded 0.7 s, up
+/// to four axles on it at once; the others stand off it and must change nothing.
+fn forty_loads(t: f64) -> Vec<(&'static str, f64)> {
+    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
+    let names = NAMES.get_or_init(|| {
+        (1..=40)
+            .map(|j| format!("force[{j}]"))
+            .chain((1..=40).map(|j| format!("x_load[{j}]")))
+            .collect()
+    });
+    let v = 200.0 / 3.6;
+    let axle = [0.0, 2.5, 19.0, 21.5];
+    let x = (0..40).map(|j| v * t - (j / 4) as f64 * 26.4 - axle[j % 4]);
+    let values: Vec<f64> = std::iter::repeat(100e3).take(40).chain(x).collect();
+    names.iter().map(String::as_str).zip(values).collect()
+}
+
 fn no_inputs(_: f64) -> Vec<(&'static str, f64)> {
     Vec::new()
 }
@@ -143,6 +162,13 @@ const SCENARIOS: &[Scenario] = &[
         integers: &[("n_modes", 6)],
         reals: &[("L", 30.0)],
         inputs: moving_loads,
+    },
+    Scenario {
+        name: "bridge-forty-loads",
+        bridge: true,
+        integers: &[("n_loads", 40)],
+        reals: &[],
+        inputs: forty_loads,
     },
 ];
 
@@ -240,7 +266,7 @@ fn read_record(name: &str) -> String {
     std::fs::read_to_string(&path).unwrap_or_else(|e| {
         panic!(
             "{}: {e}; run the x86_64 Linux suite first (`cargo test --release --test \
-             cross_platform_state`; scripts/test.sh runs it before the Wine and qemu suites)",
+             integration cross_platform_state::`; scripts/test.sh runs it before the Wine and qemu suites)",
             path.display()
         )
     })

@@ -10,7 +10,7 @@
 //! (integrated by RK4 through fmi2SetTime / fmi2SetContinuousStates / fmi2GetDerivatives) are
 //! held to the same, and so is the FMI 3.0 edition (`fmi3/RailVehicle.fmu`).
 
-mod common;
+use crate::common;
 use common::fmu;
 use fmi_harness::{FmiInstance, Fmu, Instance, Interface, Status, VariableKind};
 

@@ -6,7 +6,7 @@
 //!
 //! Needs target/fmu/RailVehicle.fmu and RailBridge.fmu (scripts/test.sh builds them first).
 
-mod common;
+use crate::common;
 
 use common::railvib;
 

@@ -1,6 +1,6 @@
 //! The command line as a user runs it: tables, JSON, errors.
 
-mod common;
+use crate::common;
 use common::railvib;
 
 #[test]

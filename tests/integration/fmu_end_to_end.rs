@@ -2,7 +2,7 @@
 //! loaded with dlopen through the project's importer: bad input, state, and the time-domain
 //! response against the library's frequency response as the communication step shrinks.
 
-mod common;
+use crate::common;
 use common::fmu;
 use fmi_harness::{Fmu, Status};
 use railvib::linear::frf::{Excitation, Frf};

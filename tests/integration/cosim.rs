@@ -3,9 +3,9 @@
 //! monolithic reference `railvib::bridge::coupled::monolithic_passage`.
 //!
 //! Needs target/fmu/RailVehicle.fmu and RailBridge.fmu (scripts/test.sh builds them first).
-//! `cargo test --release --test cosim -- --nocapture` prints the error and order tables.
+//! `cargo test --release --test integration cosim:: -- --nocapture` prints the error and order tables.
 
-mod common;
+use crate::common;
 use common::{bridge_fmu, fmu, railvib};
 use fmi_harness::cosim::{
     cosimulate, Component, Connection, CosimOptions, CosimResult, Extrapolation, Scheme,

@@ -1,6 +1,6 @@
 //! `railvib ride` and `railvib study` as a user runs them.
 
-mod common;
+use crate::common;
 use common::railvib;
 
 #[test]

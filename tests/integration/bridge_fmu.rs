@@ -2,7 +2,7 @@
 //! forms: a single moving constant force against Frýba's solution at mid-span, and the
 //! span's eigenfrequencies against (nπ/L)²√(EI/μ).
 
-mod common;
+use crate::common;
 
 use common::bridge_fmu;
 use fmi_harness::{Instance, Status};
@@ -389,7 +389,8 @@ fn train_of_loads(
 
 /// The bridge FMU alone under a train of ten coaches' 40 constant axle loads (n_loads = 40)
 /// at 200 km/h against Frýba's closed-form series superposed over the 40 loads (200 terms,
-/// damped), at every communication point over the passage and 0.5 s after it.
+/// damped), every 2 ms (each 8th communication point: the series' 40 × 200 terms at all 22 450
+/// would take half a minute) over the passage and 0.5 s after it.
 #[test]
 fn forty_moving_loads_match_frybas_series() {
     use railvib::bridge::analytic::moving_forces_midspan_z;
@@ -401,7 +402,7 @@ fn forty_moving_loads_match_frybas_series() {
     let (z, _) = train_of_loads(&b, &offsets, p, v, h, t_end);
     let loads: Vec<(f64, f64)> = offsets.iter().map(|o| (p, o / v)).collect();
     let (mut peak, mut err) = (0.0f64, 0.0f64);
-    for &(t, zf) in &z {
+    for &(t, zf) in z.iter().step_by(8) {
         let exact = moving_forces_midspan_z(&b, &loads, v, t, 200);
         peak = peak.max(exact.abs());
         err = err.max((zf - exact).abs());
