@@ -6,8 +6,9 @@
 //! ```
 //!
 //! Modes: `dostep` (fmi2DoStep alone), `cycle` (4 × fmi2SetReal + fmi2DoStep + fmi2GetReal of
-//! all outputs), `kernel` (`Discrete::step` alone); then the track model (1…5) and the number
-//! of steps.
+//! all outputs), `kernel` (`Discrete::step` alone), `derivatives` (Model Exchange's
+//! fmi2GetDerivatives), `bare_ax_bu` (A·x + B·u with nalgebra); then the track model (1…5) and
+//! the number of steps.
 
 #[path = "../tests/common/c_abi.rs"]
 mod c_abi;
@@ -46,6 +47,10 @@ fn main() {
         black_box(&x);
         return;
     }
+    if mode == "bare_ax_bu" || mode == "derivatives" {
+        derivatives(mode, track, steps);
+        return;
+    }
     let vrs = c_abi::output_vrs();
     let mut y = vec![0.0; vrs.len()];
     let vr = VR_INT + IntParam::TrackModel as u32;
@@ -70,4 +75,41 @@ fn main() {
         }
         black_box(&y);
     }
+}
+
+/// Model Exchange: `fmi2GetDerivatives` of an instance in continuous-time mode
+/// (`derivatives`), or the bare ẋ = A·x + B·u of the same state space with nalgebra
+/// (`bare_ax_bu`), `steps` times.
+fn derivatives(mode: &str, track: i32, steps: usize) {
+    let u = [1e-3, -2e-3, 1.5e-3, 0.5e-3];
+    if mode == "bare_ax_bu" {
+        let tm = TrackModel::from_code(track).expect("track model 1…5");
+        let model = Model::build(&Params::default(), tm).expect("model");
+        let ss = StateSpace::new(&SecondOrder::assemble(&model));
+        let x = DVector::from_element(ss.a.nrows(), 1e-4);
+        let u = DVector::from_row_slice(&u);
+        let mut d = DVector::zeros(ss.a.nrows());
+        for _ in 0..steps {
+            ss.a.mul_to(black_box(&x), &mut d);
+            d.gemv(1.0, &ss.b, black_box(&u), 1.0);
+            black_box(&d);
+        }
+        return;
+    }
+    let nx = railvib::fmi2::variables::N_STATES;
+    let eta = [VR_ETA, VR_ETA + 1, VR_ETA + 2, VR_ETA + 3];
+    let vr = VR_INT + IntParam::TrackModel as u32;
+    let inst = c_abi::Instance::new_me("profile", GUID, &[(vr, track)]);
+    let mut dx = vec![0.0; nx];
+    // SAFETY: a live instance in continuous-time mode; arrays of matching lengths.
+    unsafe {
+        assert_eq!(
+            fmi2SetReal(inst.0, eta.as_ptr(), 4, u.as_ptr()),
+            fmi2Status::fmi2OK
+        );
+        for _ in 0..steps {
+            black_box(fmi2GetDerivatives(inst.0, dx.as_mut_ptr(), nx));
+        }
+    }
+    black_box(&dx);
 }
