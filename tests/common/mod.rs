@@ -70,3 +70,12 @@ pub fn bridge_fmu() -> fmi_harness::Fmu {
 pub fn ssp() -> PathBuf {
     built("VehicleBridge.ssp")
 }
+
+/// The axle offsets (m behind the train's first axle) of `coaches` seed001 coaches of
+/// length `d`: per coach 0, 2a_b, 2a_c, 2a_c + 2a_b (the vehicle's wheelset positions).
+pub fn train_offsets(coaches: usize, d: f64) -> Vec<f64> {
+    let s = railvib::params::Params::default().wheelset_positions();
+    (0..coaches)
+        .flat_map(|c| (0..4).map(move |j| c as f64 * d + s[0] - s[j]))
+        .collect()
+}

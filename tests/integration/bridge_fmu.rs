@@ -4,7 +4,7 @@
 
 use crate::common;
 
-use common::bridge_fmu;
+use common::{bridge_fmu, train_offsets};
 use fmi_harness::{Instance, Status};
 use railvib::bridge::analytic::moving_force_midspan_z;
 use railvib::bridge::BridgeParams;
@@ -316,15 +316,6 @@ fn resonance_and_cancellation_speeds_of_a_row_of_loads() {
     assert!(at < 2e-3 * near, "{at} vs {near}");
     let row = free_amplitude_after(&b, 4, d, v_can);
     assert!(row < 8e-3 * near, "{row} vs {near}");
-}
-
-/// The axle offsets (m behind the train's first axle) of `coaches` seed001 coaches of
-/// length `d`: per coach 0, 2a_b, 2a_c, 2a_c + 2a_b (the vehicle's wheelset positions).
-fn train_offsets(coaches: usize, d: f64) -> Vec<f64> {
-    let s = railvib::params::Params::default().wheelset_positions();
-    (0..coaches)
-        .flat_map(|c| (0..4).map(move |j| c as f64 * d + s[0] - s[j]))
-        .collect()
 }
 
 /// Runs one bridge instance with `n_loads` = the number of loads: constant forces `p` at the

@@ -31,7 +31,7 @@
 
 use crate::common;
 
-use common::{bridge_fmu, fmu, fmu_dir};
+use common::{bridge_fmu, fmu, fmu_dir, train_offsets};
 use fmi_harness::cosim::{cosimulate, Component, Connection, CosimOptions};
 use fmi_harness::model_description::{Causality, VariableKind};
 use fmi_harness::{Fmu, Instance, StartValue, Status};
@@ -92,21 +92,21 @@ fn moving_loads(t: f64) -> Vec<(&'static str, f64)> {
     ]
 }
 
-/// Ten seed001 coaches' 40 axle loads of 100 kN entering the span at 200 km/h (axles 0, 2.5,
-/// 19 and 21.5 m behind each coach's first, coaches 26.4 m apart), for the bridge with
-/// `n_loads = 40`: the first two coaches cross the 25-m span within the recorded 0.7 s, up
-/// to four axles on it at once; the others stand off it and must change nothing.
+/// Ten seed001 coaches' 40 axle loads of 100 kN entering the span at 200 km/h (coaches 26.4 m
+/// apart, `common::train_offsets`), for the bridge with `n_loads = 40`: the first two coaches
+/// cross the 25-m span within the recorded 0.7 s, up to four axles on it at once; the others
+/// stand off it and must change nothing.
 fn forty_loads(t: f64) -> Vec<(&'static str, f64)> {
-    static NAMES: std::sync::OnceLock<Vec<String>> = std::sync::OnceLock::new();
-    let names = NAMES.get_or_init(|| {
-        (1..=40)
+    static TRAIN: std::sync::OnceLock<(Vec<String>, Vec<f64>)> = std::sync::OnceLock::new();
+    let (names, offsets) = TRAIN.get_or_init(|| {
+        let names = (1..=40)
             .map(|j| format!("force[{j}]"))
             .chain((1..=40).map(|j| format!("x_load[{j}]")))
-            .collect()
+            .collect();
+        (names, train_offsets(10, 26.4))
     });
     let v = 200.0 / 3.6;
-    let axle = [0.0, 2.5, 19.0, 21.5];
-    let x = (0..40).map(|j| v * t - (j / 4) as f64 * 26.4 - axle[j % 4]);
+    let x = offsets.iter().map(|o| v * t - o);
     let values: Vec<f64> = std::iter::repeat(100e3).take(40).chain(x).collect();
     names.iter().map(String::as_str).zip(values).collect()
 }
