@@ -226,22 +226,18 @@ pub struct Discrete {
     pub gamma1: DMatrix<f64>,
     /// Γ₂ (response to the input's second derivative: u(t_k + τ) = u + τu̇ + τ²ü/2).
     pub gamma2: DMatrix<f64>,
-    /// [Φ | Γ₀ | Γ₁ | Γ₂] column by column, each column padded with zeros to `rows` entries
-    /// (2n rounded up to a multiple of 4), copied from the matrices by [`Discrete::new`]: the
-    /// layout [`Discrete::step`] reads. (The public matrices are for inspection: changing
-    /// them afterwards does not change `step`.)
-    packed: Vec<f64>,
-    rows: usize,
+    /// [Φ | Γ₀ | Γ₁ | Γ₂] (with the output rows below, [`Discrete::with_outputs`]) packed for
+    /// the kernel, copied from the matrices by [`Discrete::new`]: what [`Discrete::step`]
+    /// reads. (The public matrices are for inspection: changing them afterwards does not
+    /// change `step`.)
+    packed: Packed,
+    /// The kernel's passes over the 2n state rows ([`Discrete::step`]).
+    state_plan: Plan,
+    /// Its passes over the state and output rows ([`Discrete::map`]).
+    map_plan: Plan,
     /// Output rows after the state rows ([`Discrete::with_outputs`]; 0 for [`Discrete::new`]).
     outputs: usize,
 }
-
-/// Most rows computed in one pass of the AVX kernel: 12 registers of 4 (of the 16), so the
-/// accumulators and the broadcast input stay in registers (the loads are the FMAs' memory
-/// operands). One pass covers the elastic track's 30 states and 7 dense outputs, which a
-/// limit of 8 made two (issue 16: 1.88× → 1.54× the bare kernel).
-#[cfg(target_arch = "x86_64")]
-const PASS_VECTORS: usize = 12;
 
 impl Discrete {
     /// Discretises for step `h` (> 0) by one augmented matrix exponential,
@@ -281,8 +277,7 @@ impl Discrete {
         let y_u = c * &gamma0 + d_u;
         let y_du = c * &gamma1 + d_u * h + d_du;
         let y_ddu = c * &gamma2 + d_u * (0.5 * h * h) + d_du * h;
-        let rows = (n2 + p).div_ceil(4) * 4;
-        let mut packed = Vec::with_capacity(rows * (n2 + 3 * m));
+        let mut columns = Vec::with_capacity(n2 + 3 * m);
         for (state, outs) in [
             (&phi, &y_x),
             (&gamma0, &y_u),
@@ -290,11 +285,10 @@ impl Discrete {
             (&gamma2, &y_ddu),
         ] {
             for (cs, co) in state.column_iter().zip(outs.column_iter()) {
-                packed.extend(cs.iter());
-                packed.extend(co.iter());
-                packed.resize(packed.len() + rows - n2 - p, 0.0);
+                columns.push(cs.iter().chain(co.iter()).copied().collect::<Vec<_>>());
             }
         }
+        let packed = Packed::new(n2 + p, &columns);
         Self {
             h,
             phi,
@@ -302,7 +296,8 @@ impl Discrete {
             gamma1,
             gamma2,
             packed,
-            rows,
+            state_plan: Plan::new(n2),
+            map_plan: Plan::new(n2 + p),
             outputs: p,
         }
     }
@@ -322,13 +317,14 @@ impl Discrete {
     /// (length 2n) so nothing is allocated.
     ///
     /// Column by column: each new state entry is Σ_c P_ic·z_c over z = [x; u; u̇; ü] in column
-    /// order, fused multiply–adds from 0, the columns of u̇ (ü) left out when u̇ (ü) is zero
-    /// (the common held input costs nothing for them). On x86-64 with AVX and FMA (every such
-    /// CPU since 2013) four rows share a register and up to 32 rows are summed at once, bit for
-    /// bit the portable fused reference of the tests; on aarch64 that reference itself, with
-    /// the FMA instruction every such CPU has (so x86-64 and aarch64 give the same bits);
-    /// elsewhere (x86-64 without FMA) the same sums with separate multiplies and adds, which
-    /// differ in the last bits.
+    /// order, fused multiply–adds from 0, the columns of ü left out when ü is zero and those of
+    /// u̇ too when u̇ is also zero (the common held input costs nothing for them; a zero u̇ with
+    /// a non-zero ü adds zeros). On x86-64 with AVX and FMA (every such CPU since 2013) four
+    /// rows share a register and up to 48 rows are summed at once, bit for bit the portable
+    /// fused reference of the tests; on aarch64 that reference itself, with the FMA
+    /// instruction every such CPU has (so x86-64 and aarch64 give the same bits); elsewhere
+    /// (x86-64 without FMA) the same sums with separate multiplies and adds, which differ in
+    /// the last bits.
     pub fn step_quadratic(
         &self,
         x: &mut DVector<f64>,
@@ -342,11 +338,13 @@ impl Discrete {
             x.len() == n2 && scratch.len() == n2,
             "state and scratch must have 2n entries"
         );
-        let inputs = [u, du, ddu];
-        let used = [true, nonzero(du), nonzero(ddu)];
+        let (jet, k) = input_jet(u, du, ddu);
         let out = scratch.as_mut_slice();
-        let segs = segments(x.as_slice(), &inputs, &used);
-        sum_columns(&self.packed, self.rows, &segs, out);
+        self.packed.mul::<false>(
+            &self.state_plan,
+            &[x.as_slice(), &jet.as_flattened()[..k]],
+            out,
+        );
         std::mem::swap(x, scratch);
     }
 
@@ -372,10 +370,9 @@ impl Discrete {
             x.len() == n2 && out.len() == n2 + self.outputs,
             "x must have 2n entries and out 2n + p"
         );
-        let inputs = [u, du, ddu];
-        let used = [true, nonzero(du), nonzero(ddu)];
-        let segs = segments(x, &inputs, &used);
-        sum_columns_checked(&self.packed, self.rows, &segs, out)
+        let (jet, k) = input_jet(u, du, ddu);
+        self.packed
+            .mul::<true>(&self.map_plan, &[x, &jet.as_flattened()[..k]], out)
     }
 }
 
@@ -385,109 +382,162 @@ fn nonzero(v: &[f64; N_INPUTS]) -> bool {
     v.iter().fold(0u64, |a, x| a | (x.to_bits() << 1)) != 0
 }
 
-/// The parts of z = [x; u; u̇; ü] in use, in column order: (first column, values); the
-/// unused derivative parts are empty.
+/// The input part of z = [x; u; u̇; ü] in one array, and how much of it is used: u alone
+/// while u̇ and ü are zero, [u; u̇] while ü is, else all three (a zero u̇ then adds zeros).
 #[inline(always)]
-fn segments<'a>(
-    x: &'a [f64],
-    inputs: &[&'a [f64; N_INPUTS]; 3],
-    used: &[bool; 3],
-) -> [(usize, &'a [f64]); 4] {
-    let nx = x.len();
-    let part = |k: usize| -> (usize, &'a [f64]) {
-        let v: &'a [f64] = if used[k] { inputs[k] } else { &[] };
-        (nx + k * N_INPUTS, v)
+fn input_jet(
+    u: &[f64; N_INPUTS],
+    du: &[f64; N_INPUTS],
+    ddu: &[f64; N_INPUTS],
+) -> ([[f64; N_INPUTS]; 3], usize) {
+    let parts = if nonzero(ddu) {
+        3
+    } else if nonzero(du) {
+        2
+    } else {
+        1
     };
-    [(0, x), part(0), part(1), part(2)]
+    ([*u, *du, *ddu], parts * N_INPUTS)
 }
+
+/// A vector z in two consecutive parts, z = [z₀; z₁] (the state and the input jet), so that
+/// the state is not copied into one vector with the inputs for each product. (Two parts, not
+/// one per input: each part's loop has its own set-up, about 25 instructions.)
+type ZParts<'a> = [&'a [f64]; 2];
 
 /// A dense matrix stored column by column, each column zero-padded to a multiple of 4 rows,
 /// multiplied by vectors with the kernel of [`Discrete::step`] (no allocation).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ColumnMajor {
-    nrows: usize,
-    rows: usize,
-    ncols: usize,
-    packed: Vec<f64>,
+    packed: Packed,
+    plan: Plan,
 }
 
 impl ColumnMajor {
     /// Copies `m`.
     pub fn new(m: &DMatrix<f64>) -> Self {
-        let (nrows, ncols) = m.shape();
-        let rows = nrows.div_ceil(4) * 4;
-        let mut packed = Vec::with_capacity(rows * ncols);
-        for c in m.column_iter() {
-            packed.extend(c.iter());
-            packed.resize(packed.len() + rows - nrows, 0.0);
-        }
+        let columns: Vec<Vec<f64>> = m
+            .column_iter()
+            .map(|c| c.iter().copied().collect())
+            .collect();
         Self {
-            nrows,
-            rows,
-            ncols,
-            packed,
+            packed: Packed::new(m.nrows(), &columns),
+            plan: Plan::new(m.nrows()),
         }
     }
 
     /// out = M·z (`z`: one entry per column, `out`: one per row), summed as in
     /// [`Discrete::step`].
     pub fn mul(&self, z: &[f64], out: &mut [f64]) {
-        assert!(z.len() == self.ncols && out.len() == self.nrows);
-        let segs = [(0, z), (0, &[][..]), (0, &[][..]), (0, &[][..])];
-        sum_columns(&self.packed, self.rows, &segs, out);
+        assert!(z.len() == self.packed.ncols);
+        self.packed.mul::<false>(&self.plan, &[z, &[]], out);
     }
 
     /// out = M·[x; u] for z = [x; u] in two parts (no copy into one vector), summed as
     /// [`ColumnMajor::mul`] sums it.
     pub fn mul_parts(&self, x: &[f64], u: &[f64], out: &mut [f64]) {
-        assert!(x.len() + u.len() == self.ncols && out.len() == self.nrows);
-        let segs = [(0, x), (x.len(), u), (0, &[][..]), (0, &[][..])];
-        sum_columns(&self.packed, self.rows, &segs, out);
+        assert!(x.len() + u.len() == self.packed.ncols);
+        self.packed.mul::<false>(&self.plan, &[x, u], out);
     }
 }
 
-/// The kernel of [`Discrete::step`], [`Discrete::map`] and [`ColumnMajor::mul`]:
-/// `out[i] = Σ_c packed[c][i]·z_c` over the columns of the segments in order, from 0, with one
-/// rounding per term (fused multiply–add) wherever the CPU has it — on x86-64 with AVX and FMA
-/// ([`cols_fma`], detected at run time), on aarch64 always (FMA is part of its base
-/// instruction set) — so both give the same bits as the portable fused reference; elsewhere
-/// (x86-64 without FMA) separate multiplies and adds, which differ in the last bits.
-#[inline(always)]
-fn sum_columns(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX and FMA (checked just above).
-            unsafe { cols_fma::<false>(packed, rows, segs, out) };
-            return;
-        }
-    }
-    cols::<{ cfg!(target_arch = "aarch64") }>(packed, rows, segs, out);
-}
-
-/// [`sum_columns`], and whether every entry of `out` is finite. The AVX kernel tests the
-/// accumulators while they are still in registers (one fused multiply–add per vector, issue
-/// 16: a second pass over `out` cost as much as 12 of the kernel's columns); elsewhere
-/// [`all_finite`] over `out`. The two agree: a padding lane can only be non-finite when an
-/// entry of z is, and then every row is (0·∞ is NaN).
-#[inline(always)]
-fn sum_columns_checked(
-    packed: &[f64],
+/// The columns of a matrix as the kernel reads them: column by column, each zero-padded to
+/// `rows` (the row count rounded up to a multiple of 4), and which kernel this CPU runs,
+/// tested once here rather than at every product.
+#[derive(Debug, Clone, PartialEq)]
+struct Packed {
+    data: Vec<f64>,
+    /// Rows of a padded column (a multiple of 4).
     rows: usize,
-    segs: &[(usize, &[f64]); 4],
-    out: &mut [f64],
-) -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        if std::arch::is_x86_feature_detected!("avx") && std::arch::is_x86_feature_detected!("fma")
-        {
-            // SAFETY: the CPU supports AVX and FMA (checked just above).
-            return unsafe { cols_fma::<true>(packed, rows, segs, out) };
+    ncols: usize,
+    /// x86-64 with AVX and FMA: [`cols_fma`] (detected when packed).
+    fma: bool,
+}
+
+/// How the AVX kernel covers `len` rows: the fewest passes of at most [`PASS_VECTORS`]
+/// vectors of 4 rows, of near-equal sizes (13 vectors as 7 + 6, not 12 + 1), fixed once with
+/// the matrix (issue 16: working it out at each product, two integer divisions and a jump
+/// table, cost a third of the 7-DOF step).
+#[derive(Debug, Clone, PartialEq)]
+struct Plan {
+    /// Vectors in each pass, in row order.
+    passes: Vec<u8>,
+    /// Rows covered (the product's output length).
+    len: usize,
+}
+
+/// Most vectors of 4 rows in one pass of the AVX kernel: 12 registers (of the 16), so the
+/// accumulators and the broadcast input stay in registers (the loads are the FMAs' memory
+/// operands). One pass covers the elastic track's 30 states and 7 dense outputs, which a
+/// limit of 8 made two (issue 16: 1.88× → 1.54× the bare kernel).
+const PASS_VECTORS: usize = 12;
+
+impl Plan {
+    fn new(len: usize) -> Self {
+        let vectors = len.div_ceil(4);
+        let mut count = vectors.div_ceil(PASS_VECTORS);
+        let mut passes = Vec::with_capacity(count);
+        let mut left = vectors;
+        while left > 0 {
+            let v = left.div_ceil(count);
+            passes.push(v as u8);
+            left -= v;
+            count -= 1;
+        }
+        Self { passes, len }
+    }
+}
+
+impl Packed {
+    /// `columns[c]` holds the `nrows` entries of column c.
+    fn new(nrows: usize, columns: &[Vec<f64>]) -> Self {
+        let rows = nrows.div_ceil(4) * 4;
+        let mut data = Vec::with_capacity(rows * columns.len());
+        for c in columns {
+            assert_eq!(c.len(), nrows, "every column has the matrix's rows");
+            data.extend_from_slice(c);
+            data.resize(data.len() + rows - nrows, 0.0);
+        }
+        #[cfg(target_arch = "x86_64")]
+        let fma = std::arch::is_x86_feature_detected!("avx")
+            && std::arch::is_x86_feature_detected!("fma");
+        #[cfg(not(target_arch = "x86_64"))]
+        let fma = false;
+        Self {
+            data,
+            rows,
+            ncols: columns.len(),
+            fma,
         }
     }
-    cols::<{ cfg!(target_arch = "aarch64") }>(packed, rows, segs, out);
-    all_finite(out)
+
+    /// The kernel of [`Discrete::step`], [`Discrete::map`] and [`ColumnMajor::mul`]:
+    /// `out[i] = Σ_c P_ic·z_c` over z = [z₀; z₁] (the first |z| columns), in
+    /// column order, from 0, with one rounding per term (fused multiply–add) wherever the CPU
+    /// has it — on x86-64 with AVX and FMA ([`cols_fma`]), on aarch64 always (FMA is part of
+    /// its base instruction set) — so both give the same bits as the portable fused
+    /// reference; elsewhere (x86-64 without FMA) separate multiplies and adds, which differ
+    /// in the last bits. `plan` covers `out`'s rows. With `CHECK`, returns whether every entry
+    /// of `out` is finite (the AVX kernel tests its accumulators while they are still in
+    /// registers; elsewhere [`all_finite`] over `out`), else `true`.
+    #[inline(always)]
+    fn mul<const CHECK: bool>(&self, plan: &Plan, z: &ZParts, out: &mut [f64]) -> bool {
+        let columns = z[0].len() + z[1].len();
+        assert!(
+            columns <= self.ncols && out.len() == plan.len && plan.len <= self.rows,
+            "z must fit the columns and out the plan"
+        );
+        #[cfg(target_arch = "x86_64")]
+        if self.fma {
+            // SAFETY: `fma` is set only where AVX and FMA were detected (Packed::new); the
+            // columns of z and the plan's rows lie inside `data` (asserted above: every
+            // column has `rows` entries, and a plan of `len` ≤ `rows` rows stays below the
+            // next multiple of 4, which `rows` is).
+            return unsafe { cols_fma::<CHECK>(self, plan, z, out) };
+        }
+        cols::<{ cfg!(target_arch = "aarch64") }>(&self.data, self.rows, z, out);
+        !CHECK || all_finite(out)
+    }
 }
 
 /// Whether every entry of `v` is finite: x·0 is ±0 for a finite x and NaN otherwise; four
@@ -508,113 +558,111 @@ pub(crate) fn all_finite(v: &[f64]) -> bool {
     (acc[0] + acc[1] + acc[2] + acc[3]).is_finite()
 }
 
-/// The portable kernel: `out[i] = Σ_c packed[c][i]·z_c` over the columns of the segments
-/// (first column, entries of z) in order, fused (one rounding per term, from 0) or not. The
-/// fused form is the reference of the FMA kernel's test and the kernel on aarch64: there
-/// `f64::mul_add` is the `fmadd` instruction (vectorised to `fmla` over the rows), elsewhere
-/// `libm::fma`, which rounds correctly everywhere, where `f64::mul_add` without the FMA
-/// instruction calls the C runtime's `fma` (mingw's is wrong in the last bit).
+/// The portable kernel: `out[i] = Σ_c data[c][i]·z_c` over z in column order,
+/// fused (one rounding per term, from 0) or not. The fused form is the reference of the FMA
+/// kernel's test and the kernel on aarch64: there `f64::mul_add` is the `fmadd` instruction
+/// (vectorised to `fmla` over the rows), elsewhere `libm::fma`, which rounds correctly
+/// everywhere, where `f64::mul_add` without the FMA instruction calls the C runtime's `fma`
+/// (mingw's is wrong in the last bit).
 #[inline(always)]
-fn cols<const FUSED: bool>(
-    packed: &[f64],
-    rows: usize,
-    segs: &[(usize, &[f64]); 4],
-    out: &mut [f64],
-) {
+fn cols<const FUSED: bool>(data: &[f64], rows: usize, z: &ZParts, out: &mut [f64]) {
     out.fill(0.0);
-    for &(first, values) in segs {
-        for (c, &zc) in (first..).zip(values) {
-            let col = &packed[c * rows..c * rows + out.len()];
-            for (o, &p) in out.iter_mut().zip(col) {
-                *o = if FUSED {
-                    if cfg!(target_arch = "aarch64") {
-                        p.mul_add(zc, *o)
-                    } else {
-                        libm::fma(p, zc, *o)
-                    }
+    for (c, &zc) in z.iter().copied().flatten().enumerate() {
+        let col = &data[c * rows..c * rows + out.len()];
+        for (o, &p) in out.iter_mut().zip(col) {
+            *o = if FUSED {
+                if cfg!(target_arch = "aarch64") {
+                    p.mul_add(zc, *o)
                 } else {
-                    *o + p * zc
-                };
-            }
+                    libm::fma(p, zc, *o)
+                }
+            } else {
+                *o + p * zc
+            };
         }
     }
 }
 
-/// [`cols`]`::<true>` with AVX and FMA: the rows in passes of up to [`PASS_VECTORS`]·4,
-/// each pass's accumulators in registers for all the columns (no horizontal sums, and as
-/// many independent chains of fused multiply–adds as registers). With `CHECK`, returns
-/// whether every row (padding included) is finite, else `true`.
+/// [`cols`]`::<true>` with AVX and FMA: the rows in the passes of `plan`, each pass's
+/// accumulators in registers for all the columns (no horizontal sums, and as many
+/// independent chains of fused multiply–adds as registers). With `CHECK`, returns whether
+/// every row (padding included) is finite, else `true`; the two agree: a padding lane can
+/// only be non-finite when an entry of z is, and then every row is (0·∞ is NaN).
 ///
 /// # Safety
-/// The CPU must support AVX and FMA.
+/// The CPU must support AVX and FMA; |z| ≤ the columns of `p`, and the
+/// plan's rows (`out.len()`) ≤ `p.rows`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,fma")]
 unsafe fn cols_fma<const CHECK: bool>(
-    packed: &[f64],
-    rows: usize,
-    segs: &[(usize, &[f64]); 4],
+    p: &Packed,
+    plan: &Plan,
+    z: &ZParts,
     out: &mut [f64],
 ) -> bool {
-    assert!(rows % 4 == 0 && rows >= out.len());
-    for &(first, values) in segs {
-        assert!((first + values.len()) * rows <= packed.len());
-    }
     let mut r0 = 0;
     let mut finite = true;
-    // The fewest passes, of near-equal sizes (13 vectors as 7 + 6, not 12 + 1).
-    let mut passes = out.len().div_ceil(4).div_ceil(PASS_VECTORS);
-    while r0 < out.len() {
-        let v = (out.len() - r0).div_ceil(4).div_ceil(passes);
-        passes = passes.saturating_sub(1).max(1);
-        // SAFETY (all arms): AVX and FMA are available (the caller's contract); the rows
-        // r0..r0 + 4v lie inside every padded column (r0 + 4v ≤ rows), and every column of
-        // the segments inside `packed`, asserted above.
+    for &v in &plan.passes {
+        let cols = p.data.as_ptr().wrapping_add(r0);
+        let out = &mut out[r0..];
+        // SAFETY (all arms): AVX and FMA (the caller's contract); the rows r0..r0 + 4v lie
+        // inside every padded column (r0 + 4v ≤ the plan's rows rounded up to 4 ≤ p.rows),
+        // and the columns of z inside `data` (the caller's contract).
         finite &= unsafe {
             match v {
-                1 => pass_fma::<1, CHECK>(packed, rows, r0, segs, out),
-                2 => pass_fma::<2, CHECK>(packed, rows, r0, segs, out),
-                3 => pass_fma::<3, CHECK>(packed, rows, r0, segs, out),
-                4 => pass_fma::<4, CHECK>(packed, rows, r0, segs, out),
-                5 => pass_fma::<5, CHECK>(packed, rows, r0, segs, out),
-                6 => pass_fma::<6, CHECK>(packed, rows, r0, segs, out),
-                7 => pass_fma::<7, CHECK>(packed, rows, r0, segs, out),
-                8 => pass_fma::<8, CHECK>(packed, rows, r0, segs, out),
-                9 => pass_fma::<9, CHECK>(packed, rows, r0, segs, out),
-                10 => pass_fma::<10, CHECK>(packed, rows, r0, segs, out),
-                11 => pass_fma::<11, CHECK>(packed, rows, r0, segs, out),
-                _ => pass_fma::<PASS_VECTORS, CHECK>(packed, rows, r0, segs, out),
+                1 => pass_fma::<1, CHECK>(cols, p.rows, z, out),
+                2 => pass_fma::<2, CHECK>(cols, p.rows, z, out),
+                3 => pass_fma::<3, CHECK>(cols, p.rows, z, out),
+                4 => pass_fma::<4, CHECK>(cols, p.rows, z, out),
+                5 => pass_fma::<5, CHECK>(cols, p.rows, z, out),
+                6 => pass_fma::<6, CHECK>(cols, p.rows, z, out),
+                7 => pass_fma::<7, CHECK>(cols, p.rows, z, out),
+                8 => pass_fma::<8, CHECK>(cols, p.rows, z, out),
+                9 => pass_fma::<9, CHECK>(cols, p.rows, z, out),
+                10 => pass_fma::<10, CHECK>(cols, p.rows, z, out),
+                11 => pass_fma::<11, CHECK>(cols, p.rows, z, out),
+                _ => pass_fma::<PASS_VECTORS, CHECK>(cols, p.rows, z, out),
             }
         };
-        r0 += 4 * v;
+        r0 += 4 * usize::from(v);
     }
     finite
 }
 
-/// Rows r0..r0 + 4V of [`cols_fma`] (the last vector may run into the padding). With
-/// `CHECK`, returns whether they are all finite (a·0 is ±0 for finite a, NaN otherwise), else
-/// `true`.
+/// Lane masks of `_mm256_maskstore_pd` for the first 1, 2 or 3 lanes (index 1…3).
+#[cfg(target_arch = "x86_64")]
+const TAIL_MASKS: [[i64; 4]; 4] = [[0; 4], [-1, 0, 0, 0], [-1, -1, 0, 0], [-1, -1, -1, 0]];
+
+/// The first 4V rows of [`cols_fma`] from `cols` (the pass's first row of column 0) into
+/// `out` (its first `min(4V, out.len())` entries; the last vector may be partial). With
+/// `CHECK`, returns whether the 4V rows are all finite (a·0 is ±0 for finite a, NaN
+/// otherwise), else `true`.
 ///
 /// # Safety
-/// AVX and FMA; r0 + 4V ≤ `rows`, and `packed` holds every column of the segments.
+/// AVX and FMA; `cols` + c·`rows` + 4V stays inside the packed data for every column c of
+/// z.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx,fma")]
-#[inline]
+// Not inlined: inlined into `cols_fma`, the loop set-up of all twelve variants was hoisted to
+// the start of every call (about 100 instructions for the 7-DOF step).
+#[inline(never)]
 unsafe fn pass_fma<const V: usize, const CHECK: bool>(
-    packed: &[f64],
+    cols: *const f64,
     rows: usize,
-    r0: usize,
-    segs: &[(usize, &[f64]); 4],
+    z: &ZParts,
     out: &mut [f64],
 ) -> bool {
     use std::arch::x86_64::*;
-    // SAFETY: every load reads entries r0 + 4k … r0 + 4k + 3 < rows of a column of a
-    // segment, inside `packed` by the caller's contract; a whole-vector store writes
-    // out[start..start + 4], a slice just bounds-checked; unaligned loads and stores throughout.
+    // SAFETY: every load reads entries 4k … 4k + 3 < 4V of a column of z, inside the data by
+    // the caller's contract; a whole-vector store writes out[start..start + 4], a masked
+    // store only out[start..out.len()], both bounds-checked; unaligned loads and stores.
     unsafe {
         let mut acc = [_mm256_setzero_pd(); V];
-        for &(first, values) in segs {
-            let mut col = packed.as_ptr().wrapping_add(first * rows + r0);
-            for &zc in values {
+        let mut col = cols;
+        // A plain loop per part, not `flatten`: that tests which part it is in at every
+        // column (4 more instructions a column).
+        for part in z {
+            for &zc in *part {
                 let b = _mm256_set1_pd(zc);
                 for (k, a) in acc.iter_mut().enumerate() {
                     *a = _mm256_fmadd_pd(_mm256_loadu_pd(col.add(4 * k)), b, *a);
@@ -622,19 +670,14 @@ unsafe fn pass_fma<const V: usize, const CHECK: bool>(
                 col = col.wrapping_add(rows);
             }
         }
-        let mut lanes = [0.0f64; 4];
         for (k, a) in acc.iter().enumerate() {
-            let start = r0 + 4 * k;
+            let start = 4 * k;
             if start + 4 <= out.len() {
-                // Whole vectors straight into `out` (a copy through `lanes` costs a memcpy
-                // call each).
                 _mm256_storeu_pd(out[start..start + 4].as_mut_ptr(), *a);
             } else if start < out.len() {
-                _mm256_storeu_pd(lanes.as_mut_ptr(), *a);
-                let n = out.len() - start;
-                for (o, &l) in out[start..].iter_mut().zip(&lanes[..n]) {
-                    *o = l;
-                }
+                let tail = &mut out[start..];
+                let mask = _mm256_loadu_si256(TAIL_MASKS[tail.len()].as_ptr().cast());
+                _mm256_maskstore_pd(tail.as_mut_ptr(), mask, *a);
             }
         }
         if !CHECK {
@@ -683,77 +726,121 @@ mod tests {
         }
     }
 
-    /// `Σ_c P_ic·z_c` written out with `libm::fma`, which rounds correctly on every platform.
-    fn fused_reference(packed: &[f64], rows: usize, segs: &[(usize, &[f64]); 4]) -> Vec<f64> {
-        let nx = segs[0].1.len();
-        let mut out = vec![0.0; nx];
-        for &(first, values) in segs {
-            for (c, &zc) in (first..).zip(values) {
-                for (i, o) in out.iter_mut().enumerate() {
-                    *o = libm::fma(packed[c * rows + i], zc, *o);
-                }
+    /// `Σ_c P_ic·z_c` over z = [x; w] written out with `libm::fma`, which rounds correctly
+    /// on every platform.
+    fn fused_reference(data: &[f64], rows: usize, x: &[f64], w: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; x.len()];
+        for (c, &zc) in x.iter().chain(w).enumerate() {
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = libm::fma(data[c * rows + i], zc, *o);
             }
         }
         out
     }
 
-    /// The kernel this CPU runs ([`sum_columns`]: AVX+FMA on x86-64 where detected, `fmadd`
+    /// z = [x; w] as the kernel's parts.
+    fn parts<'a>(x: &'a [f64], w: &'a [f64]) -> ZParts<'a> {
+        [x, w]
+    }
+
+    /// A packed nx × (nx + 12) test matrix (entries over many magnitudes, one all-zero
+    /// column if `zero_col` is given) and its columns.
+    fn test_matrix(nx: usize, zero_col: Option<usize>) -> Packed {
+        let v = |i: usize| ((i as f64) * 0.613).sin() * 10f64.powi((i % 7) as i32 - 3);
+        let rows = nx.div_ceil(4) * 4;
+        let columns: Vec<Vec<f64>> = (0..nx + 3 * N_INPUTS)
+            .map(|c| {
+                (0..nx)
+                    .map(|r| {
+                        if Some(c) == zero_col {
+                            0.0
+                        } else {
+                            v(c * rows + r)
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        Packed::new(nx, &columns)
+    }
+
+    /// The kernel this CPU runs ([`Packed::mul`]: AVX+FMA on x86-64 where detected, `fmadd`
     /// on aarch64) and [`cols`]`::<true>` against the fused reference bit for bit; the kernel
-    /// without FMA (x86-64 CPUs lacking it) and [`cols`]`::<false>` to rounding.
+    /// without FMA (x86-64 CPUs lacking it) and [`cols`]`::<false>` to rounding. The inputs
+    /// are those [`input_jet`] passes: u, [u; u̇], [u; u̇; ü].
     #[test]
     fn the_kernel_equals_the_portable_fused_reference_bit_for_bit() {
-        #[cfg(target_arch = "x86_64")]
-        let fused = std::arch::is_x86_feature_detected!("avx")
-            && std::arch::is_x86_feature_detected!("fma");
-        #[cfg(not(target_arch = "x86_64"))]
-        let fused = cfg!(target_arch = "aarch64");
         let v = |i: usize| ((i as f64) * 0.613).sin() * 10f64.powi((i % 7) as i32 - 3);
-        // State sizes around the vector width and the pass length (32 rows), up to more
-        // than two passes; every combination of the derivative columns.
-        for nx in [1usize, 3, 4, 5, 14, 30, 31, 32, 33, 36, 44, 70] {
-            let rows = nx.div_ceil(4) * 4;
-            let ncols = nx + 3 * N_INPUTS;
-            let packed: Vec<f64> = (0..rows * ncols)
-                .map(|i| if i % rows < nx { v(i) } else { 0.0 })
-                .collect();
+        // State sizes around the vector width and the pass length (48 rows), up to more
+        // than two passes; every jet length.
+        for nx in [
+            1usize, 3, 4, 5, 14, 30, 31, 32, 33, 36, 44, 47, 48, 49, 70, 101,
+        ] {
+            let packed = test_matrix(nx, None);
+            let plan = Plan::new(nx);
+            assert_eq!(
+                plan.passes
+                    .iter()
+                    .map(|&p| 4 * usize::from(p))
+                    .sum::<usize>(),
+                nx.div_ceil(4) * 4
+            );
+            let (data, rows) = (&packed.data, packed.rows);
             let x: Vec<f64> = (0..nx).map(|i| v(i + 1000)).collect();
-            let u = [v(1), v(2), v(3), v(4)];
-            let du = [v(5), 0.0, v(7), -v(8)];
-            let ddu = [-v(9), v(10), 0.0, v(12)];
-            for used in [
-                [true, false, false],
-                [true, true, false],
-                [true, false, true],
-                [true, true, true],
-            ] {
-                let inputs = [&u, &du, &ddu];
+            let jet: Vec<f64> = (0..3 * N_INPUTS).map(|i| v(i + 1)).collect();
+            for k in [N_INPUTS, 2 * N_INPUTS, 3 * N_INPUTS] {
+                let w = &jet[..k];
+                let z = parts(&x, w);
                 let mut a = vec![0.0; nx];
                 let mut b = vec![0.0; nx];
                 let mut c = vec![0.0; nx];
-                let segs = segments(&x, &inputs, &used);
-                let reference = fused_reference(&packed, rows, &segs);
-                cols::<true>(&packed, rows, &segs, &mut a);
-                sum_columns(&packed, rows, &segs, &mut b);
-                cols::<false>(&packed, rows, &segs, &mut c);
+                let reference = fused_reference(data, rows, &x, w);
+                cols::<true>(data, rows, &z, &mut a);
+                assert!(packed.mul::<false>(&plan, &z, &mut b));
+                cols::<false>(data, rows, &z, &mut c);
                 // Σ|P_ic·z_c|, the scale of the rounding errors.
                 let abs = |w: &[f64]| w.iter().map(|t| t.abs()).collect::<Vec<_>>();
-                let (pa, xa) = (abs(&packed), abs(&x));
-                let (ua, dua, ddua) = (u.map(f64::abs), du.map(f64::abs), ddu.map(f64::abs));
                 let mut scale = vec![0.0; nx];
-                let segs = segments(&xa, &[&ua, &dua, &ddua], &used);
-                cols::<false>(&pa, rows, &segs, &mut scale);
+                let (xa, wa) = (abs(&x), abs(w));
+                cols::<false>(&abs(data), rows, &parts(&xa, &wa), &mut scale);
                 for (i, m) in scale.iter().enumerate() {
                     let r = reference[i];
-                    assert_eq!(a[i].to_bits(), r.to_bits(), "nx = {nx}, {used:?}");
-                    if fused {
-                        assert_eq!(b[i].to_bits(), r.to_bits(), "nx = {nx}, {used:?}");
+                    assert_eq!(a[i].to_bits(), r.to_bits(), "nx = {nx}, k = {k}");
+                    if packed.fma || cfg!(target_arch = "aarch64") {
+                        assert_eq!(b[i].to_bits(), r.to_bits(), "nx = {nx}, k = {k}");
                     }
                     // The unfused sums (and the kernel without FMA) agree to rounding.
+                    let ncols = (nx + k) as f64;
                     for q in [b[i], c[i]] {
-                        assert!((q - r).abs() <= 1e-15 * ncols as f64 * m, "{q} vs {r}");
+                        assert!((q - r).abs() <= 1e-15 * ncols * m, "{q} vs {r}");
                     }
                 }
             }
+        }
+    }
+
+    /// A plan over fewer rows than the matrix has (the state rows of a map with outputs)
+    /// writes exactly those rows: their bits are the full product's, nothing past them.
+    #[test]
+    fn a_plan_over_the_first_rows_writes_only_those() {
+        let v = |i: usize| ((i as f64) * 0.29).cos();
+        for (len, nrows) in [(14usize, 25usize), (30, 37), (44, 55), (5, 8), (3, 3)] {
+            let columns: Vec<Vec<f64>> = (0..len + N_INPUTS)
+                .map(|c| (0..nrows).map(|r| v(c * 131 + r)).collect())
+                .collect();
+            let packed = Packed::new(nrows, &columns);
+            let x: Vec<f64> = (0..len).map(|i| v(i + 777)).collect();
+            let u: Vec<f64> = (0..N_INPUTS).map(|i| v(i + 999)).collect();
+            let mut full = vec![0.0; nrows];
+            let z = [&x[..], &u[..]];
+            packed.mul::<false>(&Plan::new(nrows), &z, &mut full);
+            let mut buf = vec![f64::MAX; nrows];
+            packed.mul::<false>(&Plan::new(len), &z, &mut buf[..len]);
+            assert_eq!(buf[..len], full[..len], "{len} of {nrows}");
+            assert!(
+                buf[len..].iter().all(|&b| b == f64::MAX),
+                "{len} of {nrows}"
+            );
         }
     }
 
@@ -783,22 +870,11 @@ mod tests {
     fn the_checked_kernel_says_whether_the_result_is_finite() {
         let v = |i: usize| ((i as f64) * 0.613).sin() * 10f64.powi((i % 7) as i32 - 3);
         for nx in [1usize, 3, 4, 5, 14, 30, 33, 44, 70] {
-            let rows = nx.div_ceil(4) * 4;
-            let ncols = nx + 3 * N_INPUTS;
             // Column nx + 1 (u₂'s) is all zero.
-            let packed: Vec<f64> = (0..rows * ncols)
-                .map(|i| {
-                    let zero_col = i / rows == nx + 1;
-                    if i % rows < nx && !zero_col {
-                        v(i)
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
+            let packed = test_matrix(nx, Some(nx + 1));
+            let plan = Plan::new(nx);
             let x0: Vec<f64> = (0..nx).map(|i| v(i + 1000)).collect();
-            let u0 = [v(1), v(2), v(3), v(4)];
-            let du = [v(5), 0.0, v(7), -v(8)];
+            let w0 = [v(1), v(2), v(3), v(4), v(5), 0.0, v(7), -v(8)];
             let cases: [(&str, usize, f64); 6] = [
                 ("finite", usize::MAX, 0.0),
                 ("x = ∞", nx / 2, f64::INFINITY),
@@ -809,17 +885,16 @@ mod tests {
             ];
             for (what, at, value) in cases {
                 let mut x = x0.clone();
-                let mut u = u0;
+                let mut w = w0;
                 if at < nx {
                     x[at] = value;
                 } else if at != usize::MAX {
-                    u[at - nx] = value;
+                    w[at - nx] = value;
                 }
-                let inputs = [&u, &du, &[0.0; N_INPUTS]];
-                let segs = segments(&x, &inputs, &[true, true, false]);
                 let (mut plain, mut checked) = (vec![0.0; nx], vec![0.0; nx]);
-                sum_columns(&packed, rows, &segs, &mut plain);
-                let verdict = sum_columns_checked(&packed, rows, &segs, &mut checked);
+                let z = parts(&x, &w);
+                packed.mul::<false>(&plan, &z, &mut plain);
+                let verdict = packed.mul::<true>(&plan, &z, &mut checked);
                 assert_eq!(verdict, all_finite(&plain), "nx = {nx}, {what}");
                 if what != "overflow" {
                     assert_eq!(verdict, what == "finite", "nx = {nx}, {what}");
