@@ -357,6 +357,7 @@ impl Discrete {
     /// entries: x_{k+1}, then y_{k+1}); `x` is not changed. Summed as in
     /// [`Discrete::step_quadratic`]. Returns whether every entry of `out` is finite (an
     /// overflowing step).
+    #[inline]
     pub fn map(
         &self,
         x: &[f64],
