@@ -1,9 +1,11 @@
 //! Guard of the step cost: `fmi2DoStep` (and a master's whole communication step) through the
 //! C ABI against the bare kernel it must compute, timed side by side in this process. It fails
 //! when the FMU costs more than a generous multiple of the kernel (3× for the step, 4.5× for
-//! the cycle; measured at 61d46cc under a load of 4–5: step 1.2–2.35×, cycle 1.35–3.15×, the
-//! small rigid-track model highest, repeatable to ±0.02 between runs; other CPUs of the same
-//! VM kind have given up to 20 % higher ratios), so that a refactor or a safety check on the
+//! the cycle; measured at a1d2d45 under a load of 1–1.5: step 1.3–1.95×, cycle 1.6–3.45×, the
+//! small rigid-track model highest — its kernel lost a third of its instructions at 97fb78f,
+//! the FMU's fixed cost around it less, so its ratios rose from 2.0× and 3.0× — repeatable to
+//! ±0.05 between runs; other CPUs of the same VM kind have given up to 20 % higher ratios), so
+//! that a refactor or a safety check on the
 //! step path cannot multiply the step cost unnoticed (issue 16: a per-step ‖[A B]‖₁ made
 //! `fmi2DoStep` 10× the kernel). Model Exchange's `fmi2GetDerivatives` is held to 3× the bare
 //! ẋ = A x + B u it computes.
@@ -38,8 +40,9 @@ use std::time::Instant;
 /// Largest accepted `fmi2DoStep` / kernel ratio.
 const STEP_BOUND: f64 = 3.0;
 /// Largest accepted (4 × `fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal` of every output) /
-/// kernel ratio. The rigid track's kernel is so small (7 DOF, 32–50 ns) that reading its 55
-/// outputs costs a good part of it: 3.1× there, 1.35–2.45× on the other models.
+/// kernel ratio. The rigid track's kernel is so small (7 DOF, 50–70 ns on the AMD EPYC host)
+/// that reading its 55 outputs costs a good part of it: 3.4× there, 1.6–2.7× on the other
+/// models (a1d2d45).
 const CYCLE_BOUND: f64 = 4.5;
 /// Largest accepted `fmi2GetDerivatives` / bare ẋ = A x + B u ratio (Model Exchange).
 const DERIVATIVES_BOUND: f64 = 3.0;
