@@ -457,8 +457,8 @@ struct Packed {
 
 /// How the AVX kernel covers `len` rows: the fewest passes of at most [`PASS_VECTORS`]
 /// vectors of 4 rows, of near-equal sizes (13 vectors as 7 + 6, not 12 + 1), fixed once with
-/// the matrix (issue 16: working it out at each product, two integer divisions and a jump
-/// table, cost a third of the 7-DOF step).
+/// the matrix (issue 16: worked out at each product, it cost two integer divisions, one of
+/// them a `div` instruction of 20–40 cycles).
 #[derive(Debug, Clone, PartialEq)]
 struct Plan {
     /// Vectors in each pass, in row order.
