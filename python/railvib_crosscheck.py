@@ -313,6 +313,36 @@ def input_table(sc, fmi_version, railvib=None):
     return a
 
 
+def complete_inputs(fmu, inputs):
+    """`inputs` with a column for every Real input variable it leaves out, held at the
+    variable's start value: what fmpy does with a missing input anyway, without its warning
+    for each of them (rail_z and eta_rate of the vehicle, the idle loads 5…64 of the bridge)."""
+    if inputs is None:
+        return None
+    from fmpy import read_model_description
+    extra = []
+    for v in read_model_description(str(fmu)).modelVariables:
+        if v.causality != "input" or v.name in inputs.dtype.names or v.type not in ("Real", "Float64"):
+            continue
+        dims = tuple(int(d.start) for d in v.dimensions if d.start is not None)
+        if len(dims) != len(v.dimensions):
+            continue   # sized by a structural parameter: left to fmpy
+        start = np.array(str(v.start if v.start is not None else 0).split(), dtype=np.float64)
+        if dims:
+            start = np.broadcast_to(start, dims) if start.size == 1 else start.reshape(dims)
+        extra.append((v.name, dims, start if dims else start[0]))
+    if not extra:
+        return inputs
+    dtype = inputs.dtype.descr + [(name, np.float64, dims) if dims else (name, np.float64)
+                                  for name, dims, _ in extra]
+    out = np.zeros(len(inputs), dtype=dtype)
+    for name in inputs.dtype.names:
+        out[name] = inputs[name]
+    for name, _, start in extra:
+        out[name] = start
+    return out
+
+
 def run_fmu(fmu, sc, fmi_type, inputs, start_values=None):
     """The scenario through fmpy's simulate_fmu (held inputs, as the cross-check importers)."""
     from fmpy import simulate_fmu
@@ -321,8 +351,8 @@ def run_fmu(fmu, sc, fmi_type, inputs, start_values=None):
     if fmi_type == "ModelExchange":
         kw = dict(solver="CVode", relative_tolerance=1e-8)
     return simulate_fmu(str(fmu), fmi_type=fmi_type, start_values=sv, stop_time=sc["stop"],
-                        step_size=sc["step"], output_interval=sc["step"], input=inputs,
-                        output=sc["outputs"], **kw)
+                        step_size=sc["step"], output_interval=sc["step"],
+                        input=complete_inputs(fmu, inputs), output=sc["outputs"], **kw)
 
 
 def compare(result, reference, dx=DX, dy=DY):
