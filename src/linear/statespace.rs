@@ -739,11 +739,6 @@ mod tests {
         out
     }
 
-    /// z = [x; w] as the kernel's parts.
-    fn parts<'a>(x: &'a [f64], w: &'a [f64]) -> ZParts<'a> {
-        [x, w]
-    }
-
     /// A packed nx × (nx + 12) test matrix (entries over many magnitudes, one all-zero
     /// column if `zero_col` is given) and its columns.
     fn test_matrix(nx: usize, zero_col: Option<usize>) -> Packed {
@@ -791,7 +786,7 @@ mod tests {
             let jet: Vec<f64> = (0..3 * N_INPUTS).map(|i| v(i + 1)).collect();
             for k in [N_INPUTS, 2 * N_INPUTS, 3 * N_INPUTS] {
                 let w = &jet[..k];
-                let z = parts(&x, w);
+                let z = [&x[..], w];
                 let mut a = vec![0.0; nx];
                 let mut b = vec![0.0; nx];
                 let mut c = vec![0.0; nx];
@@ -803,7 +798,7 @@ mod tests {
                 let abs = |w: &[f64]| w.iter().map(|t| t.abs()).collect::<Vec<_>>();
                 let mut scale = vec![0.0; nx];
                 let (xa, wa) = (abs(&x), abs(w));
-                cols::<false>(&abs(data), rows, &parts(&xa, &wa), &mut scale);
+                cols::<false>(&abs(data), rows, &[&xa[..], &wa[..]], &mut scale);
                 for (i, m) in scale.iter().enumerate() {
                     let r = reference[i];
                     assert_eq!(a[i].to_bits(), r.to_bits(), "nx = {nx}, k = {k}");
@@ -893,7 +888,7 @@ mod tests {
                     w[at - nx] = value;
                 }
                 let (mut plain, mut checked) = (vec![0.0; nx], vec![0.0; nx]);
-                let z = parts(&x, &w);
+                let z = [&x[..], &w[..]];
                 packed.mul::<false>(&plan, &z, &mut plain);
                 let verdict = packed.mul::<true>(&plan, &z, &mut checked);
                 assert_eq!(verdict, all_finite(&plain), "nx = {nx}, {what}");
