@@ -21,8 +21,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Through
 use nalgebra::{DMatrix, DVector};
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{IntParam, VR_ETA, VR_INT};
-use railvib::fmi2::GUID;
+use railvib::fmu::vehicle::variables::{IntParam, VR_ETA, VR_INT};
+use railvib::fmu::vehicle::GUID;
 use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
 use railvib::model::{Model, TrackModel};
@@ -169,7 +169,7 @@ fn bench_kernel(c: &mut Criterion) {
 /// (`fmi2SetTime` + `fmi2SetContinuousStates` + `fmi2GetDerivatives`), and the bare
 /// ẋ = A x + B u (nalgebra, preallocated) of the same state space, per track model.
 fn bench_derivatives(c: &mut Criterion) {
-    let nx = railvib::fmi2::variables::N_STATES;
+    let nx = railvib::fmu::vehicle::variables::N_STATES;
     let mut g = c.benchmark_group("me_derivatives");
     g.throughput(Throughput::Elements(1));
     for (code, track) in models() {

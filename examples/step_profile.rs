@@ -16,8 +16,8 @@ mod c_abi;
 use nalgebra::DVector;
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{IntParam, VR_ETA, VR_INT};
-use railvib::fmi2::GUID;
+use railvib::fmu::vehicle::variables::{IntParam, VR_ETA, VR_INT};
+use railvib::fmu::vehicle::GUID;
 use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
 use railvib::model::{Model, TrackModel};
@@ -96,7 +96,7 @@ fn derivatives(mode: &str, track: i32, steps: usize) {
         }
         return;
     }
-    let nx = railvib::fmi2::variables::N_STATES;
+    let nx = railvib::fmu::vehicle::variables::N_STATES;
     let eta = [VR_ETA, VR_ETA + 1, VR_ETA + 2, VR_ETA + 3];
     let vr = VR_INT + IntParam::TrackModel as u32;
     let inst = c_abi::Instance::new_me("profile", GUID, &[(vr, track)]);

@@ -22,10 +22,16 @@
 //! by z + s·θ. The carbody deflection is w(x,t) = z_c + (x − l_c/2)·θ_c + Σ X_n(x)·T_n.
 
 pub mod bridge;
+pub mod c_abi;
 pub mod fmi2;
 pub mod fmi3;
+pub mod fmu;
 pub mod linear;
 pub mod math;
 pub mod model;
 pub mod params;
 pub mod ride;
+pub mod xml;
+
+#[cfg(test)]
+mod edition_tests;

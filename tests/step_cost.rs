@@ -26,10 +26,10 @@ mod c_abi;
 
 use nalgebra::DVector;
 use railvib::bridge::{Bridge, BridgeParams, N_LOADS};
-use railvib::fmi2::bridge::variables as bv;
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{IntParam, VR_ETA, VR_INT};
+use railvib::fmu::bridge::variables as bv;
+use railvib::fmu::vehicle::variables::{IntParam, VR_ETA, VR_INT};
 use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
 use railvib::model::{Model, TrackModel};
@@ -48,7 +48,7 @@ const CYCLE_BOUND: f64 = 4.5;
 const DERIVATIVES_BOUND: f64 = 3.0;
 /// Environment variable read once by `fmi2Instantiate` of RailVehicle: when set, every step
 /// also computes the ‖[A B]‖₁ bound of issue 16 again (the deliberate slowdown shown below).
-const SLOW_KNOB: &str = railvib::fmi2::instance::SLOW_STEP_KNOB;
+const SLOW_KNOB: &str = railvib::fmu::vehicle::instance::SLOW_STEP_KNOB;
 const H: f64 = 1e-3;
 const U: [f64; 4] = [1e-3, -2e-3, 1.5e-3, 0.5e-3];
 
@@ -175,7 +175,7 @@ const ETA: [u32; 4] = [VR_ETA, VR_ETA + 1, VR_ETA + 2, VR_ETA + 3];
 
 fn vehicle(code: i32) -> Fmu {
     let fmu = Fmu::new(
-        railvib::fmi2::GUID,
+        railvib::fmu::vehicle::GUID,
         &[(VR_INT + IntParam::TrackModel as u32, code)],
     );
     assert_eq!(fmu.set(&ETA, &U), fmi2Status::fmi2OK);
@@ -254,7 +254,7 @@ fn vehicle_ratios(failures: &mut Vec<String>) {
 /// Model Exchange: `fmi2GetDerivatives` of RailVehicle against the bare ẋ = A x + B u of the
 /// same state space (nalgebra's matrix–vector products into preallocated vectors).
 fn derivative_ratios(failures: &mut Vec<String>) {
-    let nx = railvib::fmi2::variables::N_STATES;
+    let nx = railvib::fmu::vehicle::variables::N_STATES;
     for code in 1..=5 {
         let track = TrackModel::from_code(code).unwrap();
         let model = Model::build(&Params::default(), track).unwrap();
@@ -269,7 +269,7 @@ fn derivative_ratios(failures: &mut Vec<String>) {
         };
         let inst = c_abi::Instance::new_me(
             "derivatives",
-            railvib::fmi2::GUID,
+            railvib::fmu::vehicle::GUID,
             &[(VR_INT + IntParam::TrackModel as u32, code)],
         );
         // SAFETY: a live instance; arrays of matching lengths.
@@ -324,7 +324,7 @@ fn bridge_ratio(failures: &mut Vec<String>) {
         out[N_LOADS + 1] = bridge.acceleration(&q, &p_end, 0.5 * params.l);
         black_box(out);
     };
-    let mut fmu = Fmu::new(railvib::fmi2::bridge::GUID, &[]);
+    let mut fmu = Fmu::new(railvib::fmu::bridge::GUID, &[]);
     let xs: Vec<u32> = (0..N_LOADS as u32).map(|j| bv::VR_X_LOAD + j).collect();
     let fs: Vec<u32> = (0..N_LOADS as u32).map(|j| bv::VR_FORCE + j).collect();
     assert_eq!(fmu.set(&xs, &x), fmi2Status::fmi2OK);

@@ -1,10 +1,11 @@
 //! `documentation/index.html` of each FMU, generated from the same tables as its
 //! modelDescription.xml (the variable table, and for RailVehicle `PARAMS`).
 
-use railvib::fmi2::model_description::{escape, real, ModelInfo};
-use railvib::fmi2::variable::{Causality, Type, Variable};
-use railvib::fmi2::{bridge, vehicle, VERSION};
+use railvib::fmu::description::ModelInfo;
+use railvib::fmu::variable::{Causality, Type, Variable};
+use railvib::fmu::{bridge, vehicle, VERSION};
 use railvib::params::PARAMS;
+use railvib::xml::{escape, real};
 use std::fmt::Write;
 
 fn start<K>(v: &Variable<K>) -> String {
@@ -49,7 +50,11 @@ fn table<K>(out: &mut String, title: &str, rows: &[&Variable<K>], with_start: bo
         if with_start {
             let _ = write!(out, "<td>{}</td>", escape(&start(v)));
         }
-        let _ = writeln!(out, "<td>{}</td></tr>", escape(&v.description));
+        let _ = writeln!(
+            out,
+            "<td>{}</td></tr>",
+            escape(&v.description.replace('@', "fmi2"))
+        );
     }
     out.push_str("</table>\n");
 }

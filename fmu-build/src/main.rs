@@ -31,8 +31,9 @@ mod doc;
 mod platforms;
 mod ssp;
 
-use railvib::fmi2::{bridge, vehicle};
+use railvib::fmi2;
 use railvib::fmi3;
+use railvib::fmu::{bridge, vehicle};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -56,14 +57,14 @@ fn fmus() -> Vec<FmuSpec> {
         FmuSpec {
             id: vehicle::MODEL_IDENTIFIER,
             fmi: 2,
-            xml: vehicle::model_description_xml(),
+            xml: fmi2::vehicle_model_description_xml(),
             checked_in: "modelDescription/modelDescription.xml",
             doc: doc::vehicle_html(),
         },
         FmuSpec {
             id: bridge::MODEL_IDENTIFIER,
             fmi: 2,
-            xml: bridge::model_description_xml(),
+            xml: fmi2::bridge_model_description_xml(),
             checked_in: "modelDescription/RailBridge/modelDescription.xml",
             doc: doc::bridge_html(),
         },

@@ -30,8 +30,8 @@
 //! Integer parameters are used here (it would turn any Boolean string into `true`).
 
 use railvib::bridge::BridgeParams;
-use railvib::fmi2::model_description::{escape, real};
 use railvib::params::Params;
+use railvib::xml::{escape, real};
 use std::fmt::Write as _;
 use std::fs;
 use std::io::Write as _;

@@ -19,7 +19,7 @@
 
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
-use railvib::fmi2::types::fmi2Status;
+use railvib::fmi3::types::fmi3Status;
 use railvib::fmi3::functions::*;
 use railvib::fmi3::types::*;
 use railvib::fmi3::{bridge_view, vehicle_view};

@@ -23,16 +23,16 @@
 use arbitrary::Arbitrary;
 use libfuzzer_sys::fuzz_target;
 use railvib::bridge::{BridgeParams, MAX_MODES, N_LOADS};
-use railvib::fmi2::bridge::variables::{
+use railvib::fmu::bridge::variables::{
     variables as bridge_variables, RealParam, VarKind as BridgeKind, VR_FORCE, VR_N_MODES,
     VR_PARAMS, VR_RAIL_Z, VR_X_LOAD,
 };
-use railvib::fmi2::bridge::GUID as BRIDGE_GUID;
-use railvib::fmi2::fmu_state::{crc32, fnv1a};
+use railvib::fmu::bridge::GUID as BRIDGE_GUID;
+use railvib::fmu::state_bytes::{crc32, fnv1a};
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{defaults, variables, VarKind};
-use railvib::fmi2::GUID;
+use railvib::fmu::vehicle::variables::{defaults, variables, VarKind};
+use railvib::fmu::vehicle::GUID;
 use railvib::params::{Params, PARAMS};
 use std::ffi::{c_char, c_int, CStr, CString};
 use std::ptr::{null, null_mut};
@@ -538,8 +538,8 @@ impl Harness {
     /// indicators), sometimes another.
     fn me_len(&self, c: fmi2Component, len: u8) -> usize {
         let own = match self.kind_of(c) {
-            Some(Kind::Bridge) => railvib::fmi2::bridge::variables::N_STATES,
-            _ => railvib::fmi2::variables::N_STATES,
+            Some(Kind::Bridge) => railvib::fmu::bridge::variables::N_STATES,
+            _ => railvib::fmu::vehicle::variables::N_STATES,
         };
         match len {
             0..=199 => own,

@@ -1,84 +1,16 @@
-//! Which models this one library serves, and what the C pointers point to.
+//! What FMI 2.0's C pointers point to.
 //!
-//! * [`MODELS`]: every model's `modelIdentifier` and GUID. `fmi2Instantiate` creates the model
-//!   whose GUID it is given ([`instantiate`]); the same shared library is shipped in each
-//!   FMU under that FMU's `modelIdentifier`.
 //! * An `fmi2Component` is a `Box<Component>`: a tag (checked on every call, so a stale or
-//!   foreign pointer is usually refused rather than used) and the [`Model`], an enum with one
-//!   variant per model, each holding that model's instance; [`Model::slave`] gives the
-//!   [`Slave`] the C functions call.
-//! * An `fmi2FMUstate` is a `Box<FmuState>`: a tag and the model's snapshot ([`StateData`]).
+//!   foreign pointer is usually refused rather than used) and the model layer's [`Model`], an
+//!   enum with one variant per model ([`crate::fmu::registry`]).
+//! * An `fmi2FMUstate` is a `Box<FmuState>` of [`crate::c_abi::fmu_state`], as in FMI 3.0.
 
-use super::machine::{Interface, Slave};
-use super::types::fmi2CallbackFunctions;
-use super::{bridge, vehicle};
-use std::ffi::CString;
-
-/// (modelIdentifier, GUID) of every model the library serves.
-pub const MODELS: [(&str, &str); 2] = [
-    (vehicle::MODEL_IDENTIFIER, vehicle::GUID),
-    (bridge::MODEL_IDENTIFIER, bridge::GUID),
-];
+use crate::c_abi::Handle;
+use crate::fmu::faces::ModelInstance;
+use crate::fmu::registry::Model;
 
 /// Tag of a live [`Component`] (its first field).
 pub(crate) const COMPONENT_TAG: u64 = 0x5241_494c_5645_4831;
-/// Tag of a live [`FmuState`] (its first field).
-pub(crate) const STATE_TAG: u64 = 0x5256_534e_4150_0001;
-
-/// The instance of one of the models.
-pub enum Model {
-    /// `RailVehicle`.
-    Vehicle(Box<vehicle::instance::Instance>),
-    /// `RailBridge`.
-    Bridge(Box<bridge::instance::Instance>),
-}
-
-impl Model {
-    /// The instance as the C functions see it.
-    pub fn slave(&mut self) -> &mut dyn Slave {
-        match self {
-            Model::Vehicle(i) => i.as_mut(),
-            Model::Bridge(i) => i.as_mut(),
-        }
-    }
-
-    /// The instance, shared.
-    pub fn slave_ref(&self) -> &dyn Slave {
-        match self {
-            Model::Vehicle(i) => i.as_ref(),
-            Model::Bridge(i) => i.as_ref(),
-        }
-    }
-
-    /// The model's `modelIdentifier`.
-    pub fn model_identifier(&self) -> &'static str {
-        match self {
-            Model::Vehicle(_) => vehicle::MODEL_IDENTIFIER,
-            Model::Bridge(_) => bridge::MODEL_IDENTIFIER,
-        }
-    }
-}
-
-/// A new instance of the model with this GUID for the interface, or None for an unknown GUID.
-pub fn instantiate(
-    guid: &[u8],
-    interface: Interface,
-    name: CString,
-    callbacks: fmi2CallbackFunctions,
-    logging_on: bool,
-) -> Option<Model> {
-    if guid == vehicle::GUID.as_bytes() {
-        Some(Model::Vehicle(Box::new(
-            vehicle::instance::Instance::with_interface(interface, name, callbacks, logging_on),
-        )))
-    } else if guid == bridge::GUID.as_bytes() {
-        Some(Model::Bridge(Box::new(
-            bridge::instance::Instance::with_interface(interface, name, callbacks, logging_on),
-        )))
-    } else {
-        None
-    }
-}
 
 /// What an `fmi2Component` points to.
 #[repr(C)]
@@ -87,6 +19,8 @@ pub struct Component {
     pub(crate) tag: u64,
     /// The instance.
     pub model: Model,
+    /// Booleans on their way between `fmi2Boolean` and the model layer's `bool`, reused.
+    pub(crate) bools: Vec<bool>,
 }
 
 impl Component {
@@ -95,66 +29,17 @@ impl Component {
         Component {
             tag: COMPONENT_TAG,
             model,
+            bools: Vec::new(),
         }
     }
 }
 
-/// A saved state of one of the models.
-#[derive(Debug, Clone)]
-pub enum StateData {
-    /// A `RailVehicle` state.
-    Vehicle(Box<vehicle::snapshot::Snapshot>),
-    /// A `RailBridge` state.
-    Bridge(Box<bridge::snapshot::Snapshot>),
-}
-
-impl StateData {
-    /// The `modelIdentifier` of the model it belongs to.
-    pub fn model_identifier(&self) -> &'static str {
-        match self {
-            StateData::Vehicle(_) => vehicle::MODEL_IDENTIFIER,
-            StateData::Bridge(_) => bridge::MODEL_IDENTIFIER,
-        }
+impl Handle for Component {
+    const TAG: u64 = COMPONENT_TAG;
+    fn clear_tag(&mut self) {
+        self.tag = 0;
     }
-
-    /// Size of the serialized form, bytes.
-    pub fn serialized_size(&self) -> usize {
-        match self {
-            StateData::Vehicle(s) => s.serialized_size(),
-            StateData::Bridge(s) => s.serialized_size(),
-        }
-    }
-
-    /// Writes the serialized form into `out` (cleared first).
-    pub fn serialize_into(&self, out: &mut Vec<u8>) {
-        match self {
-            StateData::Vehicle(s) => s.serialize_into(out),
-            StateData::Bridge(s) => s.serialize_into(out),
-        }
-    }
-}
-
-/// What an `fmi2FMUstate` points to.
-#[repr(C)]
-#[derive(Debug)]
-pub struct FmuState {
-    /// [`STATE_TAG`] while alive, 0 once freed.
-    pub(crate) tag: u64,
-    /// The model's snapshot.
-    pub data: StateData,
-}
-
-impl FmuState {
-    /// A live state box.
-    pub fn new(data: StateData) -> Self {
-        FmuState {
-            tag: STATE_TAG,
-            data,
-        }
-    }
-
-    /// True if the tag says this is a live state.
-    pub fn is_valid(&self) -> bool {
-        self.tag == STATE_TAG
+    fn slave(&mut self) -> &mut dyn ModelInstance {
+        self.model.slave()
     }
 }

@@ -1,12 +1,14 @@
 //! The exported FMI 2.0 functions: every common, Co-Simulation and Model-Exchange function
 //! (also those of capabilities this FMU declares, and the status queries of asynchronous
-//! stepping it does not have). Each is a thin wrapper: it checks the pointers it was given, turns C arrays into
-//! slices, calls a safe [`Slave`] method inside `catch_unwind` (a panic never unwinds into
-//! the importer: it is logged and answered with fmi2Error), and maps the result to a status.
+//! stepping it does not have). Each is a thin wrapper: it checks the call sequence against FMI
+//! 2.0's state table ([`super::state_table`]) and the pointers it was given, turns C arrays
+//! into slices, calls the model layer inside `catch_unwind` (a panic never unwinds into the
+//! importer: it is logged and answered with fmi2Error), and maps the result to a status.
 //!
 //! They are the same for every model: `fmi2Instantiate` picks the model by its GUID
-//! ([`super::component`]), every other function calls the instance's [`Slave`] methods (or its
-//! [`super::machine::Core`] for what no model changes).
+//! ([`crate::fmu::registry`]), every other function calls the instance's
+//! [`crate::fmu::faces::ModelInstance`] methods (or its [`crate::fmu::base::Core`] for what no
+//! model changes).
 //!
 //! An `fmi2Component` is a `Box<Component>` turned into a raw pointer by `fmi2Instantiate` and
 //! taken back by `fmi2FreeInstance`; the component's first field is a tag, checked on every
@@ -17,157 +19,61 @@
 #![allow(non_snake_case, clippy::missing_safety_doc)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
-use super::component::{instantiate, Component, FmuState, COMPONENT_TAG, MODELS};
-use super::log::{Category, LogSink};
-use super::machine::{Failure, Func, Interface, Res, Slave};
-use super::model_exchange;
+use super::component::Component;
+use super::log::{early_log, Fmi2Logger};
+use super::modes;
+use super::state_table::{check, Func};
 use super::types::*;
-use std::any::Any;
+use crate::c_abi::fmu_state::{
+    deserialize_fmu_state, free_fmu_state, get_fmu_state, serialize_fmu_state,
+    serialized_fmu_state_size, set_fmu_state,
+};
+use crate::c_abi::{free_handle, slice, slice_mut, with_handle};
+use crate::fmu::base::{Interface, Res, Status};
+use crate::fmu::continuous;
+use crate::fmu::faces::ModelInstance;
+use crate::fmu::log::Category;
+use crate::fmu::registry::{instantiate, MODELS};
 use std::ffi::{c_char, c_int, CStr};
-use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::panic::catch_unwind;
 
-pub(crate) fn panic_message(payload: &(dyn Any + Send)) -> &str {
-    if let Some(s) = payload.downcast_ref::<&str>() {
-        s
-    } else if let Some(s) = payload.downcast_ref::<String>() {
-        s.as_str()
-    } else {
-        "unknown panic payload"
-    }
-}
-
-/// What an instance pointer of either FMI version points to: a `repr(C)` struct whose first
-/// field is a `u64` tag (its [`Handle::TAG`] while alive, 0 once freed), and the model's
-/// instance behind it.
-pub(crate) trait Handle {
-    /// The tag of a live instance of this kind.
-    const TAG: u64;
-    /// Clears the tag (the instance is being freed).
-    fn clear_tag(&mut self);
-    /// The model's instance.
-    fn slave(&mut self) -> &mut dyn Slave;
-}
-
-impl Handle for Component {
-    const TAG: u64 = COMPONENT_TAG;
-    fn clear_tag(&mut self) {
-        self.tag = 0;
-    }
-    fn slave(&mut self) -> &mut dyn Slave {
-        self.model.slave()
-    }
-}
-
-/// The instance behind `p` if it is a live one of kind `H` (its tag read first).
-///
-/// # Safety
-/// `p` must be NULL or a pointer to a live `H` made by this library (or to at least 8
-/// readable bytes: anything else is refused by its tag), used by one thread at a time.
-unsafe fn live<'a, H: Handle>(p: *mut H) -> Option<&'a mut H> {
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: non-NULL and, by the contract above, readable for the tag, which every `H`
-    // has as its first field (repr(C)); most stale or foreign pointers are refused by it.
-    if unsafe { *(p as *const u64) } != H::TAG {
-        return None;
-    }
-    // SAFETY: a live H (its tag), the only reference during the call (one thread).
-    Some(unsafe { &mut *p })
-}
-
-/// Runs `body` on the instance behind `p`, catching panics: a panic is logged and answered
-/// with fmi2Error (fmi2Fatal in `fmi2Reset`), a failure with the instance's failure status.
-///
-/// # Safety
-/// As [`live`].
-pub(crate) unsafe fn with_handle<H: Handle>(
-    p: *mut H,
-    f: Func,
-    body: impl FnOnce(&mut H) -> Res,
-) -> fmi2Status {
-    // SAFETY: by the contract above.
-    let Some(h) = (unsafe { live(p) }) else {
-        return fmi2Status::fmi2Error;
-    };
-    let result = catch_unwind(AssertUnwindSafe(|| body(&mut *h)));
-    let core = h.slave().core_mut();
-    match result {
-        Ok(Ok(status)) => status,
-        Ok(Err(Failure)) => core.failure_status(),
-        Err(payload) => {
-            let msg = panic_message(payload.as_ref());
-            catch_unwind(AssertUnwindSafe(|| core.on_panic(f.name(), msg)))
-                .unwrap_or(fmi2Status::fmi2Fatal)
-        }
-    }
-}
-
-/// Frees the instance behind `p` (NULL and foreign pointers are ignored).
-///
-/// # Safety
-/// `p` must be NULL or made by `Box::into_raw` of a live `H` of this library, not yet freed.
-pub(crate) unsafe fn free_handle<H: Handle>(p: *mut H) {
-    // SAFETY: by the contract above.
-    if unsafe { live(p) }.is_none() {
-        return;
-    }
-    let _ = catch_unwind(AssertUnwindSafe(|| {
-        // SAFETY: made by Box::into_raw; the tag is cleared first so that a later use of the
-        // dangling pointer is likely to be refused.
-        unsafe {
-            (*p).clear_tag();
-            drop(Box::from_raw(p));
-        }
-    }));
-}
-
-/// Runs `body` on the instance behind `c`, catching panics.
+/// Runs `body` on the component behind `c` once FMI 2.0's state table allows `f` in its state
+/// ([`check`]), catching panics.
 ///
 /// # Safety
 /// `c` must be NULL or a pointer returned by [`fmi2Instantiate`] and not yet freed, used by
 /// one thread at a time.
+unsafe fn with_component(
+    c: fmi2Component,
+    f: Func,
+    body: impl FnOnce(&mut Component) -> Res,
+) -> fmi2Status {
+    let checked = |comp: &mut Component| {
+        if f != Func::CancelStep {
+            check(comp.model.slave().core_mut(), f)?;
+        }
+        body(comp)
+    };
+    // SAFETY: by the contract above.
+    unsafe { with_handle(c as *mut Component, f.name(), f == Func::Reset, checked) }.into()
+}
+
+/// [`with_component`] for a body that needs the model's instance only.
+///
+/// # Safety
+/// As [`with_component`].
 unsafe fn with_instance(
     c: fmi2Component,
     f: Func,
-    body: impl FnOnce(&mut dyn Slave) -> Res,
+    body: impl FnOnce(&mut dyn ModelInstance) -> Res,
 ) -> fmi2Status {
     // SAFETY: by the contract above.
-    unsafe { with_handle(c as *mut Component, f, |comp| body(comp.model.slave())) }
+    unsafe { with_component(c, f, |comp| body(comp.model.slave())) }
 }
 
-/// A slice from a C array; `None` if the pointer is NULL while `n > 0`.
-///
-/// # Safety
-/// `p` must be NULL or point to `n` readable values that outlive the returned slice.
-pub(crate) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
-    if n == 0 {
-        Some(&[])
-    } else if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-NULL, and the caller guarantees n readable elements.
-        Some(unsafe { std::slice::from_raw_parts(p, n) })
-    }
-}
-
-/// A mutable slice from a C array; `None` if the pointer is NULL while `n > 0`.
-///
-/// # Safety
-/// `p` must be NULL or point to `n` writable values, not aliased during the call.
-pub(crate) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
-    if n == 0 {
-        Some(&mut [])
-    } else if p.is_null() {
-        None
-    } else {
-        // SAFETY: non-NULL, and the caller guarantees n writable, unaliased elements.
-        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
-    }
-}
-
-fn null_argument(inst: &mut dyn Slave, f: Func, what: &str) -> Res {
-    Err(inst.core_mut().refuse(f, &format!("{what} is NULL")))
+/// Fails the call because an argument pointer is NULL.
+fn null_argument(inst: &mut dyn ModelInstance, f: Func, what: &str) -> Res {
+    crate::c_abi::null_argument(inst, f.name(), what)
 }
 
 /// `fmi2GetTypesPlatform`: "default".
@@ -180,17 +86,6 @@ pub extern "C" fn fmi2GetTypesPlatform() -> *const c_char {
 #[no_mangle]
 pub extern "C" fn fmi2GetVersion() -> *const c_char {
     fmi2Version.as_ptr()
-}
-
-/// Logs through the importer's logger before an instance exists.
-fn early_log(callbacks: &fmi2CallbackFunctions, name: Option<&CStr>, msg: &str) {
-    let name = name.map(|n| n.to_owned()).unwrap_or_default();
-    let mut sink = LogSink::new(name, *callbacks, false);
-    sink.log(
-        fmi2Status::fmi2Error,
-        Category::Error,
-        format_args!("{msg}"),
-    );
 }
 
 /// `fmi2Instantiate`: a Co-Simulation or Model-Exchange instance (`fmuType`) of the model whose
@@ -255,7 +150,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
                 g.to_bytes(),
                 interface,
                 name.to_owned(),
-                callbacks,
+                Box::new(Fmi2Logger(callbacks)),
                 loggingOn != fmi2False,
             )
         });
@@ -275,7 +170,7 @@ pub unsafe extern "C" fn fmi2Instantiate(
         };
         let id = model.model_identifier();
         model.slave().core_mut().log(
-            fmi2Status::fmi2OK,
+            Status::Ok,
             Category::Calls,
             format_args!(
                 "fmi2Instantiate(instanceName = {:?}, loggingOn = {loggingOn}): {id}, {}",
@@ -304,7 +199,7 @@ pub unsafe extern "C" fn fmi2SetDebugLogging(
     nCategories: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes nCategories valid pointers (NULL array refused).
         let Some(cats) = (unsafe { slice(categories, nCategories) }) else {
             return null_argument(inst, Func::SetDebugLogging, "categories");
@@ -336,7 +231,8 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
 ) -> fmi2Status {
     let tol = (toleranceDefined != fmi2False).then_some(tolerance);
     let stop = (stopTimeDefined != fmi2False).then_some(stopTime);
-    let body = |inst: &mut dyn Slave| inst.core_mut().setup_experiment(tol, startTime, stop);
+    let body =
+        |inst: &mut dyn ModelInstance| inst.core_mut().setup_experiment(tol, startTime, stop);
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::SetupExperiment, body) }
 }
@@ -385,7 +281,7 @@ pub unsafe extern "C" fn fmi2GetReal(
     nvr: usize,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice_mut(value, nvr)) } {
             (Some(vr), Some(value)) => inst.get_real(vr, value),
@@ -404,7 +300,7 @@ pub unsafe extern "C" fn fmi2GetInteger(
     nvr: usize,
     value: *mut fmi2Integer,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice_mut(value, nvr)) } {
             (Some(vr), Some(value)) => inst.get_integer(vr, value),
@@ -423,15 +319,22 @@ pub unsafe extern "C" fn fmi2GetBoolean(
     nvr: usize,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |comp: &mut Component| {
+        let inst = comp.model.slave();
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
-        match unsafe { (slice(vr, nvr), slice_mut(value, nvr)) } {
-            (Some(vr), Some(value)) => inst.get_boolean(vr, value),
-            _ => null_argument(inst, Func::GetBoolean, "vr or value"),
+        let (Some(vr), Some(value)) = (unsafe { (slice(vr, nvr), slice_mut(value, nvr)) }) else {
+            return null_argument(inst, Func::GetBoolean, "vr or value");
+        };
+        comp.bools.clear();
+        comp.bools.resize(vr.len(), false);
+        let status = inst.get_boolean(vr, &mut comp.bools)?;
+        for (out, &b) in value.iter_mut().zip(&comp.bools) {
+            *out = if b { fmi2True } else { fmi2False };
         }
+        Ok(status)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::GetBoolean, body) }
+    unsafe { with_component(c, Func::GetBoolean, body) }
 }
 
 /// `fmi2GetString`: the returned strings belong to the instance.
@@ -442,7 +345,7 @@ pub unsafe extern "C" fn fmi2GetString(
     nvr: usize,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice_mut(value, nvr)) } {
             (Some(vr), Some(value)) => inst.get_string(vr, value),
@@ -461,7 +364,7 @@ pub unsafe extern "C" fn fmi2SetReal(
     nvr: usize,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice(value, nvr)) } {
             (Some(vr), Some(value)) => inst.set_real(vr, value),
@@ -480,7 +383,7 @@ pub unsafe extern "C" fn fmi2SetInteger(
     nvr: usize,
     value: *const fmi2Integer,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice(value, nvr)) } {
             (Some(vr), Some(value)) => inst.set_integer(vr, value),
@@ -499,15 +402,18 @@ pub unsafe extern "C" fn fmi2SetBoolean(
     nvr: usize,
     value: *const fmi2Boolean,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |comp: &mut Component| {
+        let inst = comp.model.slave();
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
-        match unsafe { (slice(vr, nvr), slice(value, nvr)) } {
-            (Some(vr), Some(value)) => inst.set_boolean(vr, value),
-            _ => null_argument(inst, Func::SetBoolean, "vr or value"),
-        }
+        let (Some(vr), Some(value)) = (unsafe { (slice(vr, nvr), slice(value, nvr)) }) else {
+            return null_argument(inst, Func::SetBoolean, "vr or value");
+        };
+        comp.bools.clear();
+        comp.bools.extend(value.iter().map(|&v| v != fmi2False));
+        inst.set_boolean(vr, &comp.bools)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::SetBoolean, body) }
+    unsafe { with_component(c, Func::SetBoolean, body) }
 }
 
 /// `fmi2SetString`.
@@ -518,7 +424,7 @@ pub unsafe extern "C" fn fmi2SetString(
     nvr: usize,
     value: *const fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         let (Some(vr), Some(value)) = (unsafe { (slice(vr, nvr), slice(value, nvr)) }) else {
             return null_argument(inst, Func::SetString, "vr or value");
@@ -537,18 +443,6 @@ pub unsafe extern "C" fn fmi2SetString(
 /// The snapshot behind an `fmi2FMUstate`, if the pointer is one of ours.
 ///
 /// # Safety
-/// `state` must be NULL or a pointer made by this library and not yet freed.
-unsafe fn snapshot<'a>(state: fmi2FMUstate) -> Option<&'a mut FmuState> {
-    let p = state as *mut FmuState;
-    if p.is_null() {
-        return None;
-    }
-    // SAFETY: non-NULL and (by the contract) a live Box<FmuState>; the tag is checked before
-    // anything else is trusted.
-    let s = unsafe { &mut *p };
-    s.is_valid().then_some(s)
-}
-
 /// `fmi2GetFMUstate`: a new state, or the one `*FMUstate` points to, overwritten.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(
@@ -563,30 +457,6 @@ pub unsafe extern "C" fn fmi2GetFMUstate(
 /// The body of `fmi2GetFMUstate`, shared with FMI 3.0's function of the same job.
 ///
 /// # Safety
-/// The pointers are as `fmi2GetFMUstate` receives them from the importer (FMI contract).
-pub(crate) unsafe fn get_fmu_state(inst: &mut dyn Slave, FMUstate: *mut fmi2FMUstate) -> Res {
-    if FMUstate.is_null() {
-        return null_argument(inst, Func::GetFMUstate, "FMUstate");
-    }
-    // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
-    let existing = unsafe { *FMUstate };
-    if existing.is_null() {
-        let mut s = Box::new(FmuState::new(inst.empty_state()));
-        let status = inst.fill_state(&mut s.data)?;
-        // SAFETY: as above; the new state is handed over to the importer.
-        unsafe { *FMUstate = Box::into_raw(s) as fmi2FMUstate };
-        return Ok(status);
-    }
-    // SAFETY: a non-NULL *FMUstate is a state this library returned (FMI contract).
-    match unsafe { snapshot(existing) } {
-        Some(s) => inst.fill_state(&mut s.data),
-        None => Err(inst.core_mut().refuse(
-            Func::GetFMUstate,
-            "*FMUstate is not an FMU state of this FMU",
-        )),
-    }
-}
-
 /// `fmi2SetFMUstate`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstate) -> fmi2Status {
@@ -598,18 +468,6 @@ pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, FMUstate: fmi2FMUstat
 /// The body of `fmi2SetFMUstate`, shared with FMI 3.0's function of the same job.
 ///
 /// # Safety
-/// The pointers are as `fmi2SetFMUstate` receives them from the importer (FMI contract).
-pub(crate) unsafe fn set_fmu_state(inst: &mut dyn Slave, FMUstate: fmi2FMUstate) -> Res {
-    // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
-    match unsafe { snapshot(FMUstate) } {
-        Some(s) => inst.restore(&s.data),
-        None => Err(inst.core_mut().refuse(
-            Func::SetFMUstate,
-            "FMUstate is NULL or not an FMU state of this FMU",
-        )),
-    }
-}
-
 /// `fmi2FreeFMUstate`: frees `*FMUstate` and sets it to NULL (NULL is accepted).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(
@@ -624,34 +482,6 @@ pub unsafe extern "C" fn fmi2FreeFMUstate(
 /// The body of `fmi2FreeFMUstate`, shared with FMI 3.0's function of the same job.
 ///
 /// # Safety
-/// The pointers are as `fmi2FreeFMUstate` receives them from the importer (FMI contract).
-pub(crate) unsafe fn free_fmu_state(inst: &mut dyn Slave, FMUstate: *mut fmi2FMUstate) -> Res {
-    inst.core_mut().check_state_call(Func::FreeFMUstate)?;
-    if FMUstate.is_null() {
-        return Ok(fmi2Status::fmi2OK);
-    }
-    // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
-    let existing = unsafe { *FMUstate };
-    if existing.is_null() {
-        return Ok(fmi2Status::fmi2OK);
-    }
-    // SAFETY: a non-NULL *FMUstate is a state this library returned and not yet freed.
-    let Some(s) = (unsafe { snapshot(existing) }) else {
-        return Err(inst.core_mut().refuse(
-            Func::FreeFMUstate,
-            "*FMUstate is not an FMU state of this FMU",
-        ));
-    };
-    s.tag = 0;
-    // SAFETY: the state was made by Box::into_raw (fmi2GetFMUstate / DeSerializeFMUstate);
-    // the importer's pointer is set to NULL right after.
-    unsafe {
-        drop(Box::from_raw(s as *mut FmuState));
-        *FMUstate = std::ptr::null_mut();
-    }
-    Ok(fmi2Status::fmi2OK)
-}
-
 /// `fmi2SerializedFMUstateSize`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
@@ -671,31 +501,6 @@ pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
 /// The body of `fmi2SerializedFMUstateSize`, shared with FMI 3.0's function of the same job.
 ///
 /// # Safety
-/// The pointers are as `fmi2SerializedFMUstateSize` receives them from the importer (FMI contract).
-pub(crate) unsafe fn serialized_fmu_state_size(
-    inst: &mut dyn Slave,
-    FMUstate: fmi2FMUstate,
-    size: *mut usize,
-) -> Res {
-    inst.core_mut()
-        .check_state_call(Func::SerializedFMUstateSize)?;
-    // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
-    let Some(s) = (unsafe { snapshot(FMUstate) }) else {
-        return Err(inst.core_mut().refuse(
-            Func::SerializedFMUstateSize,
-            "FMUstate is NULL or not an FMU state of this FMU",
-        ));
-    };
-    // SAFETY: size is NULL (refused) or points to the importer's size_t.
-    match unsafe { size.as_mut() } {
-        Some(out) => {
-            *out = s.data.serialized_size();
-            Ok(fmi2Status::fmi2OK)
-        }
-        None => null_argument(inst, Func::SerializedFMUstateSize, "size"),
-    }
-}
-
 /// `fmi2SerializeFMUstate`: `size` must be at least `fmi2SerializedFMUstateSize`.
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(
@@ -708,7 +513,7 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
     // importer's, passed on as received.
     unsafe {
         with_instance(c, Func::SerializeFMUstate, |inst| {
-            serialize_fmu_state(inst, FMUstate, serializedState, size)
+            serialize_fmu_state(inst, FMUstate, serializedState.cast::<u8>(), size)
         })
     }
 }
@@ -716,38 +521,6 @@ pub unsafe extern "C" fn fmi2SerializeFMUstate(
 /// The body of `fmi2SerializeFMUstate`, shared with FMI 3.0's function of the same job.
 ///
 /// # Safety
-/// The pointers are as `fmi2SerializeFMUstate` receives them from the importer (FMI contract).
-pub(crate) unsafe fn serialize_fmu_state(
-    inst: &mut dyn Slave,
-    FMUstate: fmi2FMUstate,
-    serializedState: *mut fmi2Byte,
-    size: usize,
-) -> Res {
-    inst.core_mut().check_state_call(Func::SerializeFMUstate)?;
-    // SAFETY: FMUstate is NULL or a state this library returned (FMI contract).
-    let Some(s) = (unsafe { snapshot(FMUstate) }) else {
-        return Err(inst.core_mut().refuse(
-            Func::SerializeFMUstate,
-            "FMUstate is NULL or not an FMU state of this FMU",
-        ));
-    };
-    let need = s.data.serialized_size();
-    if size < need {
-        return Err(inst.core_mut().refuse(
-            Func::SerializeFMUstate,
-            &format!("size = {size} is too small: the FMU state needs {need} bytes"),
-        ));
-    }
-    // SAFETY: the importer passes `size` writable bytes (NULL refused).
-    let Some(out) = (unsafe { slice_mut(serializedState.cast::<u8>(), size) }) else {
-        return null_argument(inst, Func::SerializeFMUstate, "serializedState");
-    };
-    let mut blob = Vec::new();
-    s.data.serialize_into(&mut blob);
-    out[..need].copy_from_slice(&blob);
-    Ok(fmi2Status::fmi2OK)
-}
-
 /// `fmi2DeSerializeFMUstate`: a new state (or `*FMUstate` overwritten) from bytes that
 /// `fmi2SerializeFMUstate` wrote; anything else is refused with a message.
 #[no_mangle]
@@ -761,7 +534,7 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
     // importer's, passed on as received.
     unsafe {
         with_instance(c, Func::DeSerializeFMUstate, |inst| {
-            deserialize_fmu_state(inst, serializedState, size, FMUstate)
+            deserialize_fmu_state(inst, serializedState.cast::<u8>(), size, FMUstate)
         })
     }
 }
@@ -769,46 +542,6 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
 /// The body of `fmi2DeSerializeFMUstate`, shared with FMI 3.0's function of the same job.
 ///
 /// # Safety
-/// The pointers are as `fmi2DeSerializeFMUstate` receives them from the importer (FMI contract).
-pub(crate) unsafe fn deserialize_fmu_state(
-    inst: &mut dyn Slave,
-    serializedState: *const fmi2Byte,
-    size: usize,
-    FMUstate: *mut fmi2FMUstate,
-) -> Res {
-    inst.core_mut()
-        .check_state_call(Func::DeSerializeFMUstate)?;
-    if FMUstate.is_null() {
-        return null_argument(inst, Func::DeSerializeFMUstate, "FMUstate");
-    }
-    // SAFETY: the importer passes `size` readable bytes (NULL refused).
-    let Some(bytes) = (unsafe { slice(serializedState.cast::<u8>(), size) }) else {
-        return null_argument(inst, Func::DeSerializeFMUstate, "serializedState");
-    };
-    let parsed = match inst.deserialize_state(bytes) {
-        Ok(s) => s,
-        Err(why) => return Err(inst.core_mut().refuse(Func::DeSerializeFMUstate, &why)),
-    };
-    // SAFETY: FMUstate is non-NULL and points to the importer's fmi2FMUstate variable.
-    let existing = unsafe { *FMUstate };
-    if existing.is_null() {
-        // SAFETY: as above; the new state is handed over to the importer.
-        unsafe { *FMUstate = Box::into_raw(Box::new(FmuState::new(parsed))) as fmi2FMUstate };
-        return Ok(fmi2Status::fmi2OK);
-    }
-    // SAFETY: a non-NULL *FMUstate is a state this library returned (FMI contract).
-    match unsafe { snapshot(existing) } {
-        Some(s) => {
-            s.data = parsed;
-            Ok(fmi2Status::fmi2OK)
-        }
-        None => Err(inst.core_mut().refuse(
-            Func::DeSerializeFMUstate,
-            "*FMUstate is not an FMU state of this FMU",
-        )),
-    }
-}
-
 /// `fmi2GetDirectionalDerivative` (outputs with respect to inputs; see the instance docs).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
@@ -820,7 +553,7 @@ pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     dvKnown: *const fmi2Real,
     dvUnknown: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nUnknown / nKnown elements (NULL refused).
         let arrays = unsafe {
             (
@@ -848,7 +581,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
     order: *const fmi2Integer,
     value: *const fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice(order, nvr), slice(value, nvr)) } {
             (Some(vr), Some(order), Some(value)) => {
@@ -871,7 +604,7 @@ pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     order: *const fmi2Integer,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: the importer passes arrays of nvr elements (NULL refused).
         match unsafe { (slice(vr, nvr), slice(order, nvr), slice_mut(value, nvr)) } {
             (Some(vr), Some(order), Some(value)) => inst.output_derivatives(vr, order, value),
@@ -890,8 +623,9 @@ pub unsafe extern "C" fn fmi2DoStep(
     communicationStepSize: fmi2Real,
     _noSetFMUStatePriorToCurrentPoint: fmi2Boolean,
 ) -> fmi2Status {
-    let body =
-        |inst: &mut dyn Slave| inst.do_step(currentCommunicationPoint, communicationStepSize);
+    let body = |inst: &mut dyn ModelInstance| {
+        inst.do_step(currentCommunicationPoint, communicationStepSize)
+    };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::DoStep, body) }
 }
@@ -901,7 +635,11 @@ pub unsafe extern "C" fn fmi2DoStep(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
     // SAFETY: c is NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(c, Func::CancelStep, |inst| inst.core_mut().cancel_step()) }
+    unsafe {
+        with_instance(c, Func::CancelStep, |inst| {
+            modes::cancel_step(inst.core_mut())
+        })
+    }
 }
 
 /// `fmi2GetStatus`: fmi2Discard (the statuses of asynchronous steps are not available).
@@ -911,11 +649,11 @@ pub unsafe extern "C" fn fmi2GetStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Status,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         if value.is_null() {
             return null_argument(inst, Func::GetStatus, "value");
         }
-        inst.core_mut().get_status(s)
+        modes::get_status(inst.core_mut(), s)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::GetStatus, body) }
@@ -928,10 +666,10 @@ pub unsafe extern "C" fn fmi2GetRealStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Real,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: value is NULL (refused) or points to the importer's double.
         match unsafe { value.as_mut() } {
-            Some(v) => inst.core_mut().get_real_status(s, v),
+            Some(v) => modes::get_real_status(inst.core_mut(), s, v),
             None => null_argument(inst, Func::GetRealStatus, "value"),
         }
     };
@@ -946,11 +684,11 @@ pub unsafe extern "C" fn fmi2GetIntegerStatus(
     s: fmi2StatusKind,
     value: *mut c_int,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         if value.is_null() {
             return null_argument(inst, Func::GetIntegerStatus, "value");
         }
-        inst.core_mut().get_integer_status(s)
+        modes::get_integer_status(inst.core_mut(), s)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::GetIntegerStatus, body) }
@@ -963,10 +701,10 @@ pub unsafe extern "C" fn fmi2GetBooleanStatus(
     s: fmi2StatusKind,
     value: *mut fmi2Boolean,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         // SAFETY: value is NULL (refused) or points to the importer's int.
         match unsafe { value.as_mut() } {
-            Some(v) => inst.core_mut().get_boolean_status(s, v),
+            Some(v) => modes::get_boolean_status(inst.core_mut(), s, v),
             None => null_argument(inst, Func::GetBooleanStatus, "value"),
         }
     };
@@ -981,11 +719,11 @@ pub unsafe extern "C" fn fmi2GetStringStatus(
     s: fmi2StatusKind,
     value: *mut fmi2String,
 ) -> fmi2Status {
-    let body = |inst: &mut dyn Slave| {
+    let body = |inst: &mut dyn ModelInstance| {
         if value.is_null() {
             return null_argument(inst, Func::GetStringStatus, "value");
         }
-        inst.core_mut().get_string_status(s)
+        modes::get_string_status(inst.core_mut(), s)
     };
     // SAFETY: c is NULL or an instance of this library (FMI contract).
     unsafe { with_instance(c, Func::GetStringStatus, body) }
@@ -1005,7 +743,7 @@ unsafe fn me_vector(
     p: *mut fmi2Real,
     n: usize,
     what: &'static str,
-    body: fn(&mut dyn Slave, &mut [f64]) -> Res,
+    body: fn(&mut dyn ModelInstance, &mut [f64]) -> Res,
 ) -> fmi2Status {
     // SAFETY: forwarded from this function's contract.
     unsafe {
@@ -1020,7 +758,7 @@ unsafe fn me_vector(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, time: fmi2Real) -> fmi2Status {
     // SAFETY: `c` is forwarded under fmi2SetTime's contract (NULL or a live instance).
-    unsafe { with_instance(c, Func::SetTime, |i| model_exchange::set_time(i, time)) }
+    unsafe { with_instance(c, Func::SetTime, |i| continuous::set_time(i, time)) }
 }
 
 /// `fmi2SetContinuousStates`.
@@ -1034,7 +772,7 @@ pub unsafe extern "C" fn fmi2SetContinuousStates(
     // SAFETY: `c` as in fmi2SetTime; `x` points to `nx` values (the importer's contract).
     unsafe {
         with_instance(c, f, |i| match slice(x, nx) {
-            Some(x) => model_exchange::set_continuous_states(i, x),
+            Some(x) => continuous::set_continuous_states(i, x),
             None => null_argument(i, f, "x"),
         })
     }
@@ -1056,7 +794,7 @@ pub unsafe extern "C" fn fmi2GetContinuousStates(
             x,
             nx,
             "x",
-            model_exchange::get_continuous_states,
+            continuous::get_continuous_states,
         )
     }
 }
@@ -1077,7 +815,7 @@ pub unsafe extern "C" fn fmi2GetDerivatives(
             derivatives,
             nx,
             "derivatives",
-            model_exchange::get_derivatives,
+            continuous::get_derivatives,
         )
     }
 }
@@ -1098,7 +836,7 @@ pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(
             x_nominal,
             nx,
             "x_nominal",
-            model_exchange::get_nominals,
+            continuous::get_nominals,
         )
     }
 }
@@ -1119,7 +857,7 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
             eventIndicators,
             ni,
             "eventIndicators",
-            model_exchange::get_event_indicators,
+            continuous::get_event_indicators,
         )
     }
 }
@@ -1128,7 +866,7 @@ pub unsafe extern "C" fn fmi2GetEventIndicators(
 #[no_mangle]
 pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status {
     // SAFETY: `c` as in fmi2SetTime.
-    unsafe { with_instance(c, Func::EnterEventMode, model_exchange::enter_event_mode) }
+    unsafe { with_instance(c, Func::EnterEventMode, modes::enter_event_mode) }
 }
 
 /// `fmi2NewDiscreteStates`.
@@ -1141,7 +879,7 @@ pub unsafe extern "C" fn fmi2NewDiscreteStates(
     // SAFETY: `c` as in fmi2SetTime; `eventInfo` is NULL or points to a writable struct.
     unsafe {
         with_instance(c, f, |i| match eventInfo.as_mut() {
-            Some(info) => model_exchange::new_discrete_states(i, info),
+            Some(info) => modes::new_discrete_states(i, info),
             None => null_argument(i, f, "eventInfo"),
         })
     }
@@ -1155,7 +893,7 @@ pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2St
         with_instance(
             c,
             Func::EnterContinuousTimeMode,
-            model_exchange::enter_continuous_time_mode,
+            modes::enter_continuous_time_mode,
         )
     }
 }
@@ -1173,12 +911,10 @@ pub unsafe extern "C" fn fmi2CompletedIntegratorStep(
     unsafe {
         with_instance(c, f, |i| {
             match (enterEventMode.as_mut(), terminateSimulation.as_mut()) {
-                (Some(e), Some(t)) => model_exchange::completed_integrator_step(
-                    i,
-                    noSetFMUStatePriorToCurrentPoint != fmi2False,
-                    e,
-                    t,
-                ),
+                (Some(e), Some(t)) => {
+                    let _ = noSetFMUStatePriorToCurrentPoint;
+                    modes::completed_integrator_step(e, t)
+                }
                 (None, _) => null_argument(i, f, "enterEventMode"),
                 (_, None) => null_argument(i, f, "terminateSimulation"),
             }

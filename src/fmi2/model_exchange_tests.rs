@@ -3,14 +3,14 @@
 //! Co-Simulation step and against the analytic moving-load solution, Jacobians against finite
 //! differences, the contact-loss event, FMU states, and no allocation in `fmi2GetDerivatives`.
 
-use super::bridge;
 use super::functions::*;
-use super::machine::MachineState;
 use super::test_fmu::TestFmu;
 use super::types::fmi2Status::*;
 use super::types::*;
-use super::vehicle::variables::*;
-use super::vehicle::GUID;
+use crate::fmu::base::Mode;
+use crate::fmu::bridge;
+use crate::fmu::vehicle::variables::*;
+use crate::fmu::vehicle::GUID;
 
 const NX: usize = N_STATES;
 const TRACK_MODEL: u32 = VR_INT + IntParam::TrackModel as u32;
@@ -76,7 +76,7 @@ fn call_sequence_and_arguments_are_checked() {
         "nominals are available in Instantiated"
     );
     f.me_init();
-    assert_eq!(f.state(), MachineState::ContinuousTimeMode);
+    assert_eq!(f.state(), Mode::ContinuousTimeMode);
     let (s, x0) = f.states(NX);
     assert_eq!(s, fmi2OK);
     // The states of the coordinates the rigid track lacks are 0.
@@ -90,7 +90,7 @@ fn call_sequence_and_arguments_are_checked() {
         "{}",
         f.last_log()
     );
-    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.state(), Mode::Error);
     assert_eq!(f.reset(), fmi2OK);
     f.me_init();
     // Wrong lengths, NaN, and the wrong mode.
@@ -135,7 +135,7 @@ fn call_sequence_and_arguments_are_checked() {
     f.me_init();
     // SAFETY: live instance.
     assert_eq!(unsafe { fmi2Terminate(f.0) }, fmi2OK);
-    assert_eq!(f.state(), MachineState::Terminated);
+    assert_eq!(f.state(), Mode::Terminated);
     // A Co-Simulation instance refuses the Model-Exchange functions.
     let cs = TestFmu::with_guid("cs", GUID);
     cs.init();
@@ -361,7 +361,7 @@ fn fmu_states_restore_model_exchange_instances() {
     let mut back: fmi2FMUstate = std::ptr::null_mut();
     assert_eq!(f.deserialize(&blob, &mut back), fmi2OK, "{}", f.last_log());
     assert_eq!(f.set_state(back), fmi2OK, "{}", f.last_log());
-    assert_eq!(f.state(), MachineState::ContinuousTimeMode);
+    assert_eq!(f.state(), Mode::ContinuousTimeMode);
     assert_eq!(f.states(NX).1, x);
     assert_eq!(f.derivatives(NX).1, d1);
     assert_eq!(f.free_state(&mut st), fmi2OK);

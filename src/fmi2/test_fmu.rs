@@ -2,11 +2,12 @@
 //! model (`fmi2Instantiate` picks it by the GUID). Each model's tests add their own
 //! constructor and accessor to the instance behind it.
 
-use super::component::{Component, Model};
+use super::component::Component;
 use super::functions::*;
-use super::machine::{Core, MachineState};
 use super::types::fmi2Status::*;
 use super::types::*;
+use crate::fmu::base::{Core, Mode};
+use crate::fmu::registry::Model;
 use std::ffi::CString;
 use std::ptr::null;
 
@@ -48,7 +49,7 @@ impl TestFmu {
         }
     }
 
-    pub(crate) fn state(&self) -> MachineState {
+    pub(crate) fn state(&self) -> Mode {
         self.core().state()
     }
 
@@ -330,7 +331,7 @@ impl TestFmu {
     pub(crate) fn me_init(&self) {
         self.setup_enter();
         assert_eq!(self.exit(), fmi2OK, "{}", self.last_log());
-        assert_eq!(self.state(), MachineState::EventMode);
+        assert_eq!(self.state(), Mode::EventMode);
         let (s, info) = self.new_discrete_states();
         assert_eq!(s, fmi2OK);
         assert_eq!(info.newDiscreteStatesNeeded, fmi2False);

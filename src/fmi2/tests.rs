@@ -1,15 +1,14 @@
 //! Tests of the exported functions, called directly from Rust (no logger, or messages read
 //! back from the instance's test-only log record).
 
-use super::component;
 use super::functions::*;
-use super::machine::MachineState;
 use super::test_fmu::TestFmu;
 use super::types::fmi2Status::*;
 use super::types::*;
-use super::variables::*;
-use super::vehicle::instance::Instance;
-use super::GUID;
+use crate::fmu::base::Mode;
+use crate::fmu::vehicle::instance::Instance;
+use crate::fmu::vehicle::variables::*;
+use crate::fmu::vehicle::GUID;
 use crate::linear::frf::{Excitation, Frf};
 use crate::model::{CarbodyPoint, Model, TrackModel};
 use crate::params::{Params, PARAMS};
@@ -78,8 +77,8 @@ impl TestFmu {
     /// The RailVehicle instance behind it.
     fn inst(&self) -> &Instance {
         match self.model() {
-            component::Model::Vehicle(i) => i,
-            component::Model::Bridge(_) => panic!("not a RailVehicle instance"),
+            crate::fmu::registry::Model::Vehicle(i) => i,
+            crate::fmu::registry::Model::Bridge(_) => panic!("not a RailVehicle instance"),
         }
     }
 }
@@ -171,13 +170,13 @@ fn illegal_call_sequences_are_refused_and_reset_recovers() {
     assert!(f
         .last_log()
         .contains("Illegal call sequence: fmi2DoStep in state Instantiated"));
-    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.state(), Mode::Error);
     assert_eq!(f.enter(), fmi2Error);
     assert!(f
         .last_log()
         .contains("fmi2EnterInitializationMode in state Error"));
     assert_eq!(f.reset(), fmi2OK);
-    assert_eq!(f.state(), MachineState::Instantiated);
+    assert_eq!(f.state(), Mode::Instantiated);
 
     assert_eq!(f.exit(), fmi2Error);
     assert!(f
@@ -327,7 +326,7 @@ fn invalid_parameters_fail_initialisation_with_their_name() {
         "{}",
         f.last_log()
     );
-    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.state(), Mode::Error);
     for (vr, v, name) in [
         (TRACK_MODEL, 9, "track_model"),
         (SOURCE, 5, "irregularity_source"),
@@ -516,7 +515,7 @@ fn status_queries() {
     }
     assert_eq!(
         f.state(),
-        MachineState::StepComplete,
+        Mode::StepMode,
         "Discard does not end the instance"
     );
 }
@@ -598,9 +597,9 @@ fn error_state_is_left_by_restoring_a_state() {
     let mut state: fmi2FMUstate = null_mut();
     f.get_state(&mut state);
     assert_eq!(f.step(0.0, -1.0), fmi2Error);
-    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.state(), Mode::Error);
     assert_eq!(f.set_state(state), fmi2OK);
-    assert_eq!(f.state(), MachineState::StepComplete);
+    assert_eq!(f.state(), Mode::StepMode);
     assert_eq!(f.step(0.0, 1e-3), fmi2OK);
     f.free_state(&mut state);
 }
@@ -629,7 +628,7 @@ fn serialized_state_round_trip_and_refusals() {
         g.last_log()
     );
     assert_eq!(g.set_state(restored), fmi2OK, "{}", g.last_log());
-    assert_eq!(g.state(), MachineState::StepComplete);
+    assert_eq!(g.state(), Mode::StepMode);
     let mut got = Vec::new();
     run(&g, 0.05, 100, 1e-3, &mut got);
     assert_eq!(expected, got);
@@ -689,7 +688,7 @@ fn cancel_step_is_discarded_and_leaves_the_instance_usable() {
     let f = Fmu::new("cancel");
     // SAFETY: valid component.
     assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
-    assert_eq!(f.state(), MachineState::Instantiated);
+    assert_eq!(f.state(), Mode::Instantiated);
     f.init();
     let mut a = Vec::new();
     run(&f, 0.0, 10, 1e-3, &mut a);
@@ -697,7 +696,7 @@ fn cancel_step_is_discarded_and_leaves_the_instance_usable() {
     assert_eq!(unsafe { fmi2CancelStep(f.0) }, fmi2Discard);
     assert!(f.last_log().contains("fmi2CancelStep"), "{}", f.last_log());
     assert!(f.last_log().contains("nothing was cancelled"));
-    assert_eq!(f.state(), MachineState::StepComplete);
+    assert_eq!(f.state(), Mode::StepMode);
     run(&f, 0.01, 10, 1e-3, &mut a);
     // The same 20 steps without the cancel: identical.
     let g = Fmu::new("nocancel");
@@ -722,7 +721,7 @@ fn a_state_taken_in_error_restores_into_error() {
     let outs = all_real_outputs();
     let (_, before) = f.get_real(&outs);
     assert_eq!(f.step(0.02, -1.0), fmi2Error);
-    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.state(), Mode::Error);
     let mut bad: fmi2FMUstate = null_mut();
     assert_eq!(f.get_state(&mut bad), fmi2OK, "{}", f.last_log());
     let blob = f.serialize(bad);
@@ -736,7 +735,7 @@ fn a_state_taken_in_error_restores_into_error() {
         g.last_log()
     );
     assert_eq!(g.set_state(restored), fmi2OK, "{}", g.last_log());
-    assert_eq!(g.state(), MachineState::Error);
+    assert_eq!(g.state(), Mode::Error);
     let (s, after) = g.get_real(&outs);
     assert_eq!(s, fmi2OK);
     assert_eq!(bits(&before), bits(&after));
@@ -745,7 +744,7 @@ fn a_state_taken_in_error_restores_into_error() {
     // Back to a good state: g continues exactly like f does from it.
     assert_eq!(g.set_state(good), fmi2OK);
     assert_eq!(f.set_state(good), fmi2OK);
-    assert_eq!(g.state(), MachineState::StepComplete);
+    assert_eq!(g.state(), Mode::StepMode);
     let (mut a, mut b) = (Vec::new(), Vec::new());
     run(&f, 0.02, 20, 1e-3, &mut a);
     run(&g, 0.02, 20, 1e-3, &mut b);
@@ -780,7 +779,7 @@ fn a_restored_state_adopts_its_parameters_and_continues_bit_identically() {
     let mut restored: fmi2FMUstate = null_mut();
     assert_eq!(g.deserialize(&blob, &mut restored), fmi2OK);
     assert_eq!(g.set_state(restored), fmi2OK, "{}", g.last_log());
-    assert_eq!(g.state(), MachineState::StepComplete);
+    assert_eq!(g.state(), Mode::StepMode);
     assert_eq!(g.real(param_vr("m_c")), 41_000.0);
     assert_eq!(g.real(VR_SPEED), 45.0);
     let mut track = 0;
@@ -1384,7 +1383,7 @@ fn a_large_rail_drop_loses_contact_with_a_warning() {
     // Short steps: the wheelset on the Hertz contact oscillates at about 130 Hz.
     assert_eq!(f.step(1e-3, 2e-4), fmi2Warning);
     let rec = f.inst().core.log_records().last().cloned().unwrap();
-    assert_eq!(rec.status, fmi2Warning);
+    assert_eq!(rec.status, crate::fmu::base::Status::Warning);
     assert_eq!(rec.category, "logStatusWarning");
     assert!(
         rec.message.contains("contact lost: wheelset 1") && rec.message.contains("wheel_load"),
@@ -1488,7 +1487,7 @@ fn second_input_derivatives_are_integrated_exactly() {
                 };
             }
             assert!(matches!(fmu.step(0.0, h), fmi2OK | fmi2Warning));
-            assert_eq!(fmu.state(), MachineState::StepComplete);
+            assert_eq!(fmu.state(), Mode::StepMode);
             let q: Vec<(usize, f64)> = COORDS
                 .iter()
                 .enumerate()

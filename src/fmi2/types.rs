@@ -54,6 +54,19 @@ pub enum fmi2Status {
     fmi2Pending = 5,
 }
 
+impl From<crate::fmu::base::Status> for fmi2Status {
+    fn from(s: crate::fmu::base::Status) -> Self {
+        use crate::fmu::base::Status;
+        match s {
+            Status::Ok => fmi2Status::fmi2OK,
+            Status::Warning => fmi2Status::fmi2Warning,
+            Status::Discard => fmi2Status::fmi2Discard,
+            Status::Error => fmi2Status::fmi2Error,
+            Status::Fatal => fmi2Status::fmi2Fatal,
+        }
+    }
+}
+
 impl fmi2Status {
     /// The name used in log messages.
     pub fn name(self) -> &'static str {

@@ -1,29 +1,34 @@
 //! The exported FMI 3.0 functions: all of `fmi3Functions.h` (v3.0.2), also those of
 //! capabilities this FMU does not have (clocks, Scheduled Execution, Configuration Mode, the
 //! types it has no variable of), which answer with a message and fmi3Error rather than being
-//! missing (importers bind every symbol). Each is a thin wrapper like FMI 2.0's
-//! ([`crate::fmi2::functions`]): pointer checks, C arrays to slices, the call inside
-//! `catch_unwind`, the result as a status; the work is the shared model instance's, through
+//! missing (importers bind every symbol). Each is a thin wrapper: FMI 3.0's state table
+//! ([`super::state_table`]), pointer checks, C arrays to slices, the call inside
+//! `catch_unwind`, the result as a status; the work is the model layer's, through
 //! [`Instance3`].
 
 #![allow(non_snake_case, clippy::missing_safety_doc, clippy::too_many_arguments)]
 #![deny(unsafe_op_in_unsafe_fn)]
 
 use super::instance::Instance3;
+use super::log::Fmi3Logger;
+use super::state_table::{check, Func};
 use super::types::*;
 use super::variables::View;
-use crate::fmi2::component;
-use crate::fmi2::functions::{
-    deserialize_fmu_state, free_fmu_state, free_handle, get_fmu_state, serialize_fmu_state,
-    serialized_fmu_state_size, set_fmu_state, slice, slice_mut, with_handle,
+use crate::c_abi::fmu_state::{
+    deserialize_fmu_state, free_fmu_state, get_fmu_state, serialize_fmu_state,
+    serialized_fmu_state_size, set_fmu_state,
 };
-use crate::fmi2::machine::{Func, Interface, Res};
-use crate::fmi2::model_exchange;
-use crate::fmi2::types::{fmi2CallbackFunctions, fmi2EventInfo, fmi2False, fmi2Status};
+use crate::c_abi::{free_handle, slice, slice_mut, with_handle};
+use crate::fmu::base::{Interface, Mode, Res, Status};
+use crate::fmu::continuous;
+use crate::fmu::faces::ModelInstance;
+use crate::fmu::log::Category;
+use crate::fmu::registry;
 use std::ffi::{c_char, CStr};
 use std::panic::catch_unwind;
 
-/// Runs `body` on the instance behind `c`, catching panics (as FMI 2.0's).
+/// Runs `body` on the instance behind `c` once FMI 3.0's state table allows `f` in its state
+/// ([`check`]), catching panics.
 ///
 /// # Safety
 /// `c` must be NULL or a pointer returned by an `fmi3Instantiate…` of this library and not
@@ -33,12 +38,24 @@ unsafe fn with_instance(
     f: Func,
     body: impl FnOnce(&mut Instance3) -> Res,
 ) -> fmi3Status {
+    let checked = |inst: &mut Instance3| {
+        check(inst.slave().core_mut(), f)?;
+        body(inst)
+    };
     // SAFETY: by the contract above; an fmi2Component is refused by its tag.
-    unsafe { with_handle(c as *mut Instance3, f, body) }
+    unsafe { with_handle(c as *mut Instance3, f.name(), f == Func::Reset, checked) }.into()
 }
 
 fn null_argument(inst: &mut Instance3, f: &str, what: &str) -> Res {
-    inst.not_provided(f, &format!("{what} is NULL"))
+    inst.null_argument(f, what)
+}
+
+/// Enters a mode of Model Exchange (the table has allowed it), with the call's trace.
+fn enter(inst: &mut Instance3, f: Func, mode: Mode) -> Res {
+    let core = inst.slave().core_mut();
+    core.trace(format_args!("{}()", f.name()));
+    core.set_state(mode);
+    Ok(Status::Ok)
 }
 
 /// The C string behind an `fmi3String` argument, if not NULL.
@@ -60,18 +77,15 @@ pub extern "C" fn fmi3GetVersion() -> *const c_char {
 /// view is built for each instance and freed with it: the library keeps no allocation of its
 /// own alive between instances (so a loaded and unloaded FMU leaves nothing behind).
 fn view_of_token(token: &[u8]) -> Option<(View, &'static str)> {
-    use crate::fmi2::{bridge, vehicle};
-    if token == vehicle::variables::FMI3_TOKEN.as_bytes() {
+    use crate::fmu::{bridge, vehicle};
+    if token == vehicle::variables::INSTANTIATION_TOKEN.as_bytes() {
         let v = View::new(
             &vehicle::variables::variables(),
-            vehicle::variables::fmi3_extras(),
+            vehicle::variables::extras(),
         );
         Some((v, vehicle::GUID))
-    } else if token == bridge::variables::FMI3_TOKEN.as_bytes() {
-        let v = View::new(
-            &bridge::variables::variables(),
-            bridge::variables::fmi3_extras(),
-        );
+    } else if token == bridge::variables::INSTANTIATION_TOKEN.as_bytes() {
+        let v = View::new(&bridge::variables::variables(), bridge::variables::extras());
         Some((v, bridge::GUID))
     } else {
         None
@@ -87,7 +101,7 @@ fn early_log(env: fmi3InstanceEnvironment, logger: Option<fmi3LogMessageCallback
         unsafe {
             logger(
                 env,
-                fmi2Status::fmi2Error,
+                fmi3Status::fmi3Error,
                 c"logStatusError".as_ptr(),
                 text.as_ptr(),
             )
@@ -118,8 +132,8 @@ unsafe fn instantiate(
     let Some((view, guid)) = token.and_then(|t| view_of_token(t.to_bytes())) else {
         let given = token.map_or("NULL".into(), |t| t.to_string_lossy().into_owned());
         let known = [
-            crate::fmi2::vehicle::variables::FMI3_TOKEN,
-            crate::fmi2::bridge::variables::FMI3_TOKEN,
+            crate::fmu::vehicle::variables::INSTANTIATION_TOKEN,
+            crate::fmu::bridge::variables::INSTANTIATION_TOKEN,
         ]
         .join(", ");
         early_log(
@@ -132,28 +146,27 @@ unsafe fn instantiate(
         );
         return std::ptr::null_mut();
     };
-    let Some(mut model) = component::instantiate(
+    let target = Box::new(Fmi3Logger {
+        environment: env,
+        logger,
+    });
+    let Some(mut model) = registry::instantiate(
         guid.as_bytes(),
         interface,
         name.to_owned(),
-        fmi2CallbackFunctions::NONE,
+        target,
         loggingOn != fmi3False,
     ) else {
         return std::ptr::null_mut();
     };
     let id = model.model_identifier();
     let core = model.slave().core_mut();
-    core.log.use_fmi3(env, logger);
     for w in warnings {
-        core.log(
-            fmi2Status::fmi2Warning,
-            crate::fmi2::log::Category::Warning,
-            format_args!("{f}: {w}"),
-        );
+        core.log(Status::Warning, Category::Warning, format_args!("{f}: {w}"));
     }
     core.log(
-        fmi2Status::fmi2OK,
-        crate::fmi2::log::Category::Calls,
+        Status::Ok,
+        Category::Calls,
         format_args!(
             "{f}(instanceName = {name:?}, loggingOn = {loggingOn}): {id}, {}",
             interface.name()
@@ -339,7 +352,7 @@ pub unsafe extern "C" fn fmi3EnterEventMode(instance: fmi3Instance) -> fmi3Statu
     // SAFETY: NULL or an instance of this library (FMI contract).
     unsafe {
         with_instance(instance, Func::EnterEventMode, |inst| {
-            model_exchange::enter_event_mode(inst.slave())
+            enter(inst, Func::EnterEventMode, Mode::EventMode)
         })
     }
 }
@@ -451,27 +464,27 @@ macro_rules! no_type {
 
 getter!(
     /// `fmi3GetFloat64`: an array gives all its values, `time` (value reference 0) the time.
-    fmi3GetFloat64, f64, get_float64, Func::GetReal
+    fmi3GetFloat64, f64, get_float64, Func::GetFloat64
 );
 setter!(
     /// `fmi3SetFloat64`.
-    fmi3SetFloat64, f64, set_float64, Func::SetReal
+    fmi3SetFloat64, f64, set_float64, Func::SetFloat64
 );
 getter!(
     /// `fmi3GetInt32`.
-    fmi3GetInt32, i32, get_int32, Func::GetInteger
+    fmi3GetInt32, i32, get_int32, Func::GetInt32
 );
 setter!(
     /// `fmi3SetInt32`.
-    fmi3SetInt32, i32, set_int32, Func::SetInteger
+    fmi3SetInt32, i32, set_int32, Func::SetInt32
 );
 getter!(
     /// `fmi3GetInt64`: the enumerations.
-    fmi3GetInt64, i64, get_int64, Func::GetInteger
+    fmi3GetInt64, i64, get_int64, Func::GetInt64
 );
 setter!(
     /// `fmi3SetInt64`: the enumerations.
-    fmi3SetInt64, i64, set_int64, Func::SetInteger
+    fmi3SetInt64, i64, set_int64, Func::SetInt64
 );
 getter!(
     /// `fmi3GetBoolean`.
@@ -516,59 +529,59 @@ pub unsafe extern "C" fn fmi3SetString(
 
 no_type!(
     /// `fmi3GetFloat32`: no Float32 variables.
-    fmi3GetFloat32, *mut f32, Func::GetReal
+    fmi3GetFloat32, *mut f32, Func::GetFloat32
 );
 no_type!(
     /// `fmi3SetFloat32`: no Float32 variables.
-    fmi3SetFloat32, *const f32, Func::SetReal
+    fmi3SetFloat32, *const f32, Func::SetFloat32
 );
 no_type!(
     /// `fmi3GetInt8`: no Int8 variables.
-    fmi3GetInt8, *mut i8, Func::GetInteger
+    fmi3GetInt8, *mut i8, Func::GetInt8
 );
 no_type!(
     /// `fmi3SetInt8`: no Int8 variables.
-    fmi3SetInt8, *const i8, Func::SetInteger
+    fmi3SetInt8, *const i8, Func::SetInt8
 );
 no_type!(
     /// `fmi3GetUInt8`: no UInt8 variables.
-    fmi3GetUInt8, *mut u8, Func::GetInteger
+    fmi3GetUInt8, *mut u8, Func::GetUInt8
 );
 no_type!(
     /// `fmi3SetUInt8`: no UInt8 variables.
-    fmi3SetUInt8, *const u8, Func::SetInteger
+    fmi3SetUInt8, *const u8, Func::SetUInt8
 );
 no_type!(
     /// `fmi3GetInt16`: no Int16 variables.
-    fmi3GetInt16, *mut i16, Func::GetInteger
+    fmi3GetInt16, *mut i16, Func::GetInt16
 );
 no_type!(
     /// `fmi3SetInt16`: no Int16 variables.
-    fmi3SetInt16, *const i16, Func::SetInteger
+    fmi3SetInt16, *const i16, Func::SetInt16
 );
 no_type!(
     /// `fmi3GetUInt16`: no UInt16 variables.
-    fmi3GetUInt16, *mut u16, Func::GetInteger
+    fmi3GetUInt16, *mut u16, Func::GetUInt16
 );
 no_type!(
     /// `fmi3SetUInt16`: no UInt16 variables.
-    fmi3SetUInt16, *const u16, Func::SetInteger
+    fmi3SetUInt16, *const u16, Func::SetUInt16
 );
 no_type!(
     /// `fmi3GetUInt32`: no UInt32 variables.
-    fmi3GetUInt32, *mut u32, Func::GetInteger
+    fmi3GetUInt32, *mut u32, Func::GetUInt32
 );
 no_type!(
     /// `fmi3SetUInt32`: no UInt32 variables.
-    fmi3SetUInt32, *const u32, Func::SetInteger
+    fmi3SetUInt32, *const u32, Func::SetUInt32
 );
 no_type!(
     /// `fmi3GetUInt64`: no UInt64 variables.
-    fmi3GetUInt64, *mut u64, Func::GetInteger
+    fmi3GetUInt64, *mut u64, Func::GetUInt64
 );
 no_type!(
     /// `fmi3SetUInt64`: no UInt64 variables.
-    fmi3SetUInt64, *const u64, Func::SetInteger
+    fmi3SetUInt64, *const u64, Func::SetUInt64
 );
 
 /// `fmi3GetBinary`: no Binary variables.
@@ -589,7 +602,7 @@ pub unsafe extern "C" fn fmi3GetBinary(
         }
     };
     // SAFETY: NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(instance, Func::GetString, body) }
+    unsafe { with_instance(instance, Func::GetBinary, body) }
 }
 
 /// `fmi3SetBinary`: no Binary variables.
@@ -610,19 +623,19 @@ pub unsafe extern "C" fn fmi3SetBinary(
         }
     };
     // SAFETY: NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(instance, Func::SetString, body) }
+    unsafe { with_instance(instance, Func::SetBinary, body) }
 }
 
 /// A function of a capability this FMU does not have: fmi3Error with a message.
 macro_rules! not_provided {
-    ($(#[$doc:meta])* $name:ident ( $($arg:ident : $t:ty),* ), $why:expr) => {
+    ($(#[$doc:meta])* $name:ident / $func:ident ( $($arg:ident : $t:ty),* ), $why:expr) => {
         $(#[$doc])*
         #[no_mangle]
         pub unsafe extern "C" fn $name(instance: fmi3Instance $(, $arg: $t)*) -> fmi3Status {
             $(let _ = $arg;)*
             // SAFETY: NULL or an instance of this library (FMI contract).
             unsafe {
-                with_instance(instance, Func::SetDebugLogging, |inst| {
+                with_instance(instance, Func::SetBinary, |inst| {
                     inst.not_provided(stringify!($name), $why)
                 })
             }
@@ -636,105 +649,105 @@ const NO_CONFIGURATION: &str = "this FMU has no tunable structural parameters (e
 
 not_provided!(
     /// `fmi3GetClock`: no clocks.
-    fmi3GetClock(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
+    fmi3GetClock / GetClock(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
                  values: *mut fmi3Clock),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3SetClock`: no clocks.
-    fmi3SetClock(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
+    fmi3SetClock / SetClock(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
                  values: *const fmi3Clock),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3GetIntervalDecimal`: no clocks.
-    fmi3GetIntervalDecimal(valueReferences: *const fmi3ValueReference,
+    fmi3GetIntervalDecimal / GetIntervalDecimal(valueReferences: *const fmi3ValueReference,
                            nValueReferences: usize, intervals: *mut f64,
                            qualifiers: *mut fmi3IntervalQualifier),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3GetIntervalFraction`: no clocks.
-    fmi3GetIntervalFraction(valueReferences: *const fmi3ValueReference,
+    fmi3GetIntervalFraction / GetIntervalFraction(valueReferences: *const fmi3ValueReference,
                             nValueReferences: usize, counters: *mut u64,
                             resolutions: *mut u64, qualifiers: *mut fmi3IntervalQualifier),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3GetShiftDecimal`: no clocks.
-    fmi3GetShiftDecimal(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
+    fmi3GetShiftDecimal / GetShiftDecimal(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
                         shifts: *mut f64),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3GetShiftFraction`: no clocks.
-    fmi3GetShiftFraction(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
+    fmi3GetShiftFraction / GetShiftFraction(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
                          counters: *mut u64, resolutions: *mut u64),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3SetIntervalDecimal`: no clocks.
-    fmi3SetIntervalDecimal(valueReferences: *const fmi3ValueReference,
+    fmi3SetIntervalDecimal / SetIntervalDecimal(valueReferences: *const fmi3ValueReference,
                            nValueReferences: usize, intervals: *const f64),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3SetIntervalFraction`: no clocks.
-    fmi3SetIntervalFraction(valueReferences: *const fmi3ValueReference,
+    fmi3SetIntervalFraction / SetIntervalFraction(valueReferences: *const fmi3ValueReference,
                             nValueReferences: usize, counters: *const u64,
                             resolutions: *const u64),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3SetShiftDecimal`: no clocks.
-    fmi3SetShiftDecimal(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
+    fmi3SetShiftDecimal / SetShiftDecimal(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
                         shifts: *const f64),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3SetShiftFraction`: no clocks.
-    fmi3SetShiftFraction(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
+    fmi3SetShiftFraction / SetShiftFraction(valueReferences: *const fmi3ValueReference, nValueReferences: usize,
                          counters: *const u64, resolutions: *const u64),
     NO_CLOCKS
 );
 not_provided!(
     /// `fmi3ActivateModelPartition`: no Scheduled Execution.
-    fmi3ActivateModelPartition(clockReference: fmi3ValueReference, activationTime: f64),
+    fmi3ActivateModelPartition / ActivateModelPartition(clockReference: fmi3ValueReference, activationTime: f64),
     "this FMU has no Scheduled Execution"
 );
 not_provided!(
     /// `fmi3EnterConfigurationMode`: no tunable structural parameters.
-    fmi3EnterConfigurationMode(),
+    fmi3EnterConfigurationMode / EnterConfigurationMode(),
     NO_CONFIGURATION
 );
 not_provided!(
     /// `fmi3ExitConfigurationMode`: no tunable structural parameters.
-    fmi3ExitConfigurationMode(),
+    fmi3ExitConfigurationMode / ExitConfigurationMode(),
     NO_CONFIGURATION
 );
 not_provided!(
     /// `fmi3EvaluateDiscreteStates`: no clocked or event-mode partitions
     /// (`providesEvaluateDiscreteStates = false`).
-    fmi3EvaluateDiscreteStates(),
+    fmi3EvaluateDiscreteStates / EvaluateDiscreteStates(),
     "providesEvaluateDiscreteStates = false: this FMU has no discrete states to evaluate \
      outside Model Exchange's event mode"
 );
 not_provided!(
     /// `fmi3EnterStepMode`: Co-Simulation has no event mode here, so Step Mode is entered by
     /// `fmi3ExitInitializationMode`.
-    fmi3EnterStepMode(),
+    fmi3EnterStepMode / EnterStepMode(),
     "this FMU has no event mode in Co-Simulation (hasEventMode = false): \
      fmi3ExitInitializationMode enters Step Mode"
 );
 not_provided!(
     /// `fmi3GetNumberOfVariableDependencies`: the dependencies are in `<ModelStructure>`.
-    fmi3GetNumberOfVariableDependencies(valueReference: fmi3ValueReference,
+    fmi3GetNumberOfVariableDependencies / GetNumberOfVariableDependencies(valueReference: fmi3ValueReference,
                                         nDependencies: *mut usize),
     "the dependencies are declared in modelDescription.xml (<ModelStructure>), not at run time"
 );
 not_provided!(
     /// `fmi3GetVariableDependencies`: the dependencies are in `<ModelStructure>`.
-    fmi3GetVariableDependencies(dependent: fmi3ValueReference,
+    fmi3GetVariableDependencies / GetVariableDependencies(dependent: fmi3ValueReference,
                                 elementIndicesOfDependent: *mut usize,
                                 independents: *mut fmi3ValueReference,
                                 elementIndicesOfIndependents: *mut usize,
@@ -751,7 +764,7 @@ pub unsafe extern "C" fn fmi3GetFMUState(
 ) -> fmi3Status {
     // SAFETY: NULL or an instance of this library; the pointer is the importer's (FMI contract).
     unsafe {
-        with_instance(instance, Func::GetFMUstate, |inst| {
+        with_instance(instance, Func::GetFMUState, |inst| {
             get_fmu_state(inst.slave(), FMUState)
         })
     }
@@ -765,7 +778,7 @@ pub unsafe extern "C" fn fmi3SetFMUState(
 ) -> fmi3Status {
     // SAFETY: NULL or an instance of this library; the state is NULL or ours (FMI contract).
     unsafe {
-        with_instance(instance, Func::SetFMUstate, |inst| {
+        with_instance(instance, Func::SetFMUState, |inst| {
             set_fmu_state(inst.slave(), FMUState)
         })
     }
@@ -779,7 +792,7 @@ pub unsafe extern "C" fn fmi3FreeFMUState(
 ) -> fmi3Status {
     // SAFETY: NULL or an instance of this library; the pointer is the importer's (FMI contract).
     unsafe {
-        with_instance(instance, Func::FreeFMUstate, |inst| {
+        with_instance(instance, Func::FreeFMUState, |inst| {
             free_fmu_state(inst.slave(), FMUState)
         })
     }
@@ -794,7 +807,7 @@ pub unsafe extern "C" fn fmi3SerializedFMUStateSize(
 ) -> fmi3Status {
     // SAFETY: NULL or an instance of this library; the pointers are the importer's.
     unsafe {
-        with_instance(instance, Func::SerializedFMUstateSize, |inst| {
+        with_instance(instance, Func::SerializedFMUStateSize, |inst| {
             serialized_fmu_state_size(inst.slave(), FMUState, size)
         })
     }
@@ -810,7 +823,7 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(
 ) -> fmi3Status {
     // SAFETY: NULL or an instance of this library; the pointers are the importer's.
     unsafe {
-        with_instance(instance, Func::SerializeFMUstate, |inst| {
+        with_instance(instance, Func::SerializeFMUState, |inst| {
             serialize_fmu_state(inst.slave(), FMUState, serializedState as *mut _, size)
         })
     }
@@ -826,7 +839,7 @@ pub unsafe extern "C" fn fmi3DeserializeFMUState(
 ) -> fmi3Status {
     // SAFETY: NULL or an instance of this library; the pointers are the importer's.
     unsafe {
-        with_instance(instance, Func::DeSerializeFMUstate, |inst| {
+        with_instance(instance, Func::DeserializeFMUState, |inst| {
             deserialize_fmu_state(inst.slave(), serializedState as *const _, size, FMUState)
         })
     }
@@ -868,7 +881,7 @@ unsafe fn derivative(
         }
     };
     // SAFETY: NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(instance, Func::GetDirectionalDerivative, body) }
+    unsafe { with_instance(instance, Func::DeserializeFMUState, body) }
 }
 
 /// `fmi3GetDirectionalDerivative`: exact (the model's matrices).
@@ -963,7 +976,7 @@ pub unsafe extern "C" fn fmi3GetOutputDerivatives(
         }
     };
     // SAFETY: NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(instance, Func::GetRealOutputDerivatives, body) }
+    unsafe { with_instance(instance, Func::GetOutputDerivatives, body) }
 }
 
 /// Writes a Boolean result if the pointer is not NULL.
@@ -1017,28 +1030,22 @@ pub unsafe extern "C" fn fmi3UpdateDiscreteStates(
     nextEventTime: *mut fmi3Float64,
 ) -> fmi3Status {
     let body = |inst: &mut Instance3| {
-        let mut info = fmi2EventInfo::QUIET;
-        let r = model_exchange::new_discrete_states(inst.slave(), &mut info);
-        let b = |x: i32| u8::from(x != fmi2False);
+        let r = continuous::new_discrete_states(inst.slave());
+        // One iteration always suffices, no time event is pending, the continuous states and
+        // their nominals do not change at an event.
         // SAFETY: each pointer is NULL or the importer's writable variable.
         unsafe {
-            put(discreteStatesNeedUpdate, b(info.newDiscreteStatesNeeded));
-            put(terminateSimulation, b(info.terminateSimulation));
-            put(
-                nominalsOfContinuousStatesChanged,
-                b(info.nominalsOfContinuousStatesChanged),
-            );
-            put(
-                valuesOfContinuousStatesChanged,
-                b(info.valuesOfContinuousStatesChanged),
-            );
-            put(nextEventTimeDefined, b(info.nextEventTimeDefined));
-            put(nextEventTime, info.nextEventTime);
+            put(discreteStatesNeedUpdate, fmi3False);
+            put(terminateSimulation, fmi3False);
+            put(nominalsOfContinuousStatesChanged, fmi3False);
+            put(valuesOfContinuousStatesChanged, fmi3False);
+            put(nextEventTimeDefined, fmi3False);
+            put(nextEventTime, 0.0);
         }
         r
     };
     // SAFETY: NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(instance, Func::NewDiscreteStates, body) }
+    unsafe { with_instance(instance, Func::UpdateDiscreteStates, body) }
 }
 
 /// `fmi3EnterContinuousTimeMode`.
@@ -1047,7 +1054,11 @@ pub unsafe extern "C" fn fmi3EnterContinuousTimeMode(instance: fmi3Instance) -> 
     // SAFETY: NULL or an instance of this library (FMI contract).
     unsafe {
         with_instance(instance, Func::EnterContinuousTimeMode, |inst| {
-            model_exchange::enter_continuous_time_mode(inst.slave())
+            enter(
+                inst,
+                Func::EnterContinuousTimeMode,
+                Mode::ContinuousTimeMode,
+            )
         })
     }
 }
@@ -1061,20 +1072,15 @@ pub unsafe extern "C" fn fmi3CompletedIntegratorStep(
     enterEventMode: *mut fmi3Boolean,
     terminateSimulation: *mut fmi3Boolean,
 ) -> fmi3Status {
-    let body = |inst: &mut Instance3| {
-        let (mut event, mut stop) = (fmi2False, fmi2False);
-        let r = model_exchange::completed_integrator_step(
-            inst.slave(),
-            noSetFMUStatePriorToCurrentPoint != fmi3False,
-            &mut event,
-            &mut stop,
-        );
+    let body = |_: &mut Instance3| {
+        let _ = noSetFMUStatePriorToCurrentPoint;
+        // No step events (needsCompletedIntegratorStep = false): never an event or a stop.
         // SAFETY: each pointer is NULL or the importer's writable variable.
         unsafe {
-            put(enterEventMode, u8::from(event != fmi2False));
-            put(terminateSimulation, u8::from(stop != fmi2False));
+            put(enterEventMode, fmi3False);
+            put(terminateSimulation, fmi3False);
         }
-        r
+        Ok(Status::Ok)
     };
     // SAFETY: NULL or an instance of this library (FMI contract).
     unsafe { with_instance(instance, Func::CompletedIntegratorStep, body) }
@@ -1086,7 +1092,7 @@ pub unsafe extern "C" fn fmi3SetTime(instance: fmi3Instance, time: fmi3Float64) 
     // SAFETY: NULL or an instance of this library (FMI contract).
     unsafe {
         with_instance(instance, Func::SetTime, |inst| {
-            model_exchange::set_time(inst.slave(), time)
+            continuous::set_time(inst.slave(), time)
         })
     }
 }
@@ -1101,7 +1107,7 @@ pub unsafe extern "C" fn fmi3SetContinuousStates(
     let body = |inst: &mut Instance3| {
         // SAFETY: an array of nContinuousStates values (NULL refused).
         match unsafe { slice(continuousStates, nContinuousStates) } {
-            Some(x) => model_exchange::set_continuous_states(inst.slave(), x),
+            Some(x) => continuous::set_continuous_states(inst.slave(), x),
             None => null_argument(inst, "fmi3SetContinuousStates", "continuousStates"),
         }
     };
@@ -1119,7 +1125,7 @@ unsafe fn me_array(
     name: &'static str,
     p: *mut f64,
     n: usize,
-    run: fn(&mut dyn crate::fmi2::machine::Slave, &mut [f64]) -> Res,
+    run: fn(&mut dyn ModelInstance, &mut [f64]) -> Res,
 ) -> fmi3Status {
     let body = |inst: &mut Instance3| {
         // SAFETY: an array of n values (NULL refused).
@@ -1143,11 +1149,11 @@ pub unsafe extern "C" fn fmi3GetContinuousStateDerivatives(
     unsafe {
         me_array(
             instance,
-            Func::GetDerivatives,
+            Func::GetContinuousStateDerivatives,
             "fmi3GetContinuousStateDerivatives",
             derivatives,
             nContinuousStates,
-            model_exchange::get_derivatives,
+            continuous::get_derivatives,
         )
     }
 }
@@ -1167,7 +1173,7 @@ pub unsafe extern "C" fn fmi3GetEventIndicators(
             "fmi3GetEventIndicators",
             eventIndicators,
             nEventIndicators,
-            model_exchange::get_event_indicators,
+            continuous::get_event_indicators,
         )
     }
 }
@@ -1187,7 +1193,7 @@ pub unsafe extern "C" fn fmi3GetContinuousStates(
             "fmi3GetContinuousStates",
             continuousStates,
             nContinuousStates,
-            model_exchange::get_continuous_states,
+            continuous::get_continuous_states,
         )
     }
 }
@@ -1207,7 +1213,7 @@ pub unsafe extern "C" fn fmi3GetNominalsOfContinuousStates(
             "fmi3GetNominalsOfContinuousStates",
             nominals,
             nContinuousStates,
-            model_exchange::get_nominals,
+            continuous::get_nominals,
         )
     }
 }
@@ -1221,7 +1227,7 @@ unsafe fn count(
     f: Func,
     name: &'static str,
     out: *mut usize,
-    n: fn(&dyn crate::fmi2::machine::Slave) -> usize,
+    n: fn(&dyn ModelInstance) -> usize,
 ) -> fmi3Status {
     let body = |inst: &mut Instance3| {
         let value = n(inst.slave());
@@ -1229,7 +1235,7 @@ unsafe fn count(
         match unsafe { out.as_mut() } {
             Some(o) => {
                 *o = value;
-                Ok(fmi2Status::fmi2OK)
+                Ok(Status::Ok)
             }
             None => null_argument(inst, name, "the result pointer"),
         }
@@ -1248,7 +1254,7 @@ pub unsafe extern "C" fn fmi3GetNumberOfContinuousStates(
     unsafe {
         count(
             instance,
-            Func::GetContinuousStates,
+            Func::GetNumberOfContinuousStates,
             "fmi3GetNumberOfContinuousStates",
             nContinuousStates,
             |s| s.n_states(),
@@ -1266,7 +1272,7 @@ pub unsafe extern "C" fn fmi3GetNumberOfEventIndicators(
     unsafe {
         count(
             instance,
-            Func::GetEventIndicators,
+            Func::GetNumberOfEventIndicators,
             "fmi3GetNumberOfEventIndicators",
             nEventIndicators,
             |s| s.n_event_indicators(),

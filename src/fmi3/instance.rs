@@ -1,28 +1,29 @@
-//! An FMI 3.0 instance: one of the models' instances (the same [`Slave`] the FMI 2.0 functions
-//! drive, with the same call-sequence machine in its [`crate::fmi2::machine::Core`]) and its
-//! model's FMI 3.0 [`View`]. What is FMI 3.0's is translated here, and nothing else:
+//! An FMI 3.0 instance: one of the model layer's instances ([`ModelInstance`], the same
+//! model the FMI 2.0 room drives) and its model's FMI 3.0 [`View`]. What is FMI 3.0's is translated here, and nothing else:
 //!
 //! * array and enumeration variables to the table's scalars (an array's value reference
 //!   stands for its elements' value references, consecutive from it; an enumeration of a
 //!   String parameter to the item's string), `time` at value reference 0;
 //! * the typed getters and setters (`Int64` for enumerations, one-byte `fmi3Boolean`);
-//! * `fmi3EnterInitializationMode` = FMI 2.0's SetupExperiment + EnterInitializationMode,
+//! * `fmi3EnterInitializationMode` = the experiment's times and entering initialisation,
 //!   `fmi3DoStep`'s extra results, `fmi3UpdateDiscreteStates`' flags;
 //! * the adjoint derivative vᵀ·J from the exact Jacobian columns J·eᵢ of
-//!   [`Slave::directional_derivative`].
+//!   [`crate::fmu::faces::Derivatives::directional_derivative`].
 //!
-//! The FMI 3.0 state machine maps onto FMI 2.0's: Step Mode is StepComplete, and the other
-//! states have the same names. Configuration Mode, clocks and Co-Simulation's Event Mode do
-//! not exist here (no structural parameters, no clocks, `hasEventMode = false`).
+//! Which call is allowed in which state is FMI 3.0's own table ([`super::state_table`]),
+//! checked before anything here runs. Configuration Mode, clocks and Co-Simulation's Event
+//! Mode do not exist here (no structural parameters, no clocks, `hasEventMode = false`).
 //!
 //! No allocation in `fmi3GetFloat64`/`fmi3SetFloat64` after the first call: the expanded
 //! value references go to a buffer sized for every value of the model at instantiation.
 
 use super::variables::{Ty3, Var3, View, VR_TIME};
-use crate::fmi2::component::Model;
-use crate::fmi2::machine::{fail, Failure, Func, Res, Slave};
-use crate::fmi2::types::{fmi2Boolean, fmi2Status, fmi2String};
-use std::ffi::{CStr, CString};
+use crate::c_abi::Handle;
+use crate::fmu::base::{fail, Failure, Res, Status};
+use crate::fmu::faces::ModelInstance;
+use crate::fmu::log::Category;
+use crate::fmu::registry::Model;
+use std::ffi::{c_char, CStr, CString};
 
 /// Tag of a live [`Instance3`] (its first field); differs from FMI 2.0's component tag, so
 /// an `fmi2Component` given to an FMI 3.0 function is refused.
@@ -41,8 +42,10 @@ pub struct Instance3 {
     vrs: Vec<u32>,
     /// A second list (the knowns of a derivative), reused.
     vrs2: Vec<u32>,
-    /// Integers and Booleans on their way to or from the table's types, reused.
+    /// Integers (orders of output derivatives) on their way to the table's, reused.
     ints: Vec<i32>,
+    /// Booleans on their way between `fmi3Boolean` and the model layer's `bool`, reused.
+    bools: Vec<bool>,
     /// A Jacobian column (adjoint derivatives), reused.
     column: Vec<f64>,
 }
@@ -57,12 +60,12 @@ enum Time {
     Read,
 }
 
-impl crate::fmi2::functions::Handle for Instance3 {
+impl Handle for Instance3 {
     const TAG: u64 = INSTANCE3_TAG;
     fn clear_tag(&mut self) {
         self.tag = 0;
     }
-    fn slave(&mut self) -> &mut dyn Slave {
+    fn slave(&mut self) -> &mut dyn ModelInstance {
         self.model.slave()
     }
 }
@@ -76,13 +79,14 @@ impl Instance3 {
             vrs: Vec::with_capacity(view.total_values),
             vrs2: Vec::with_capacity(view.total_values),
             ints: Vec::with_capacity(view.total_values),
+            bools: Vec::with_capacity(view.total_values),
             column: Vec::with_capacity(view.total_values),
             view,
         }
     }
 
     /// The model's instance.
-    pub fn slave(&mut self) -> &mut dyn Slave {
+    pub fn slave(&mut self) -> &mut dyn ModelInstance {
         self.model.slave()
     }
 
@@ -90,7 +94,7 @@ impl Instance3 {
     /// says what the value reference is instead.
     fn lookup<'v>(
         view: &'v View,
-        inst: &mut dyn Slave,
+        inst: &mut dyn ModelInstance,
         f: &str,
         vr: u32,
         want: &[Ty3],
@@ -137,7 +141,7 @@ impl Instance3 {
     #[allow(clippy::too_many_arguments)] // the call's parts, each checked here once
     fn expand(
         view: &View,
-        inst: &mut dyn Slave,
+        inst: &mut dyn ModelInstance,
         f: &str,
         vrs: &[u32],
         want: &[Ty3],
@@ -213,7 +217,7 @@ impl Instance3 {
             return inst.get_real(&self.vrs, values);
         }
         // `time` among the variables: the table's values around it, in runs.
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Status::Ok;
         let mut start = 0;
         for end in 0..=self.vrs.len() {
             if end == self.vrs.len() || self.vrs[end] == VR_TIME {
@@ -222,7 +226,6 @@ impl Instance3 {
                     status = status.max(s);
                 }
                 if end < self.vrs.len() {
-                    inst.core_mut().check(Func::GetReal)?;
                     values[end] = inst.core().time();
                 }
                 start = end + 1;
@@ -270,9 +273,9 @@ impl Instance3 {
     /// Runs `body` with the model's messages naming `f` for the FMI 2.0 Integer and String
     /// calls it makes (an enumeration is read or written through them).
     fn as_caller(&mut self, f: &'static str, body: impl FnOnce(&mut Self) -> Res) -> Res {
-        self.model.slave().core_mut().log.fmi3_caller = Some(f);
+        self.model.slave().core_mut().log.serving = Some(f);
         let r = body(self);
-        self.model.slave().core_mut().log.fmi3_caller = None;
+        self.model.slave().core_mut().log.serving = None;
         r
     }
 
@@ -285,7 +288,7 @@ impl Instance3 {
         let f = "fmi3GetInt64";
         self.expand_own(f, vrs, &ENUMERATIONS, Time::Refused, values.len())?;
         let (view, inst) = (&*self.view, self.model.slave());
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Status::Ok;
         let mut at = 0;
         for &vr in vrs {
             let v = Self::lookup(view, inst, f, vr, &ENUMERATIONS)?;
@@ -299,7 +302,7 @@ impl Instance3 {
                     *o = i64::from(c);
                 }
             } else {
-                let mut ptrs: Vec<fmi2String> = vec![std::ptr::null(); v.len];
+                let mut ptrs: Vec<*const c_char> = vec![std::ptr::null(); v.len];
                 status = status.max(inst.get_string(&elems, &mut ptrs)?);
                 let items = &view.enumeration(v).expect("an enumeration").items;
                 for (o, p) in out.iter_mut().zip(ptrs) {
@@ -329,7 +332,7 @@ impl Instance3 {
         let f = "fmi3SetInt64";
         self.expand_own(f, vrs, &ENUMERATIONS, Time::Refused, values.len())?;
         let (view, inst) = (&*self.view, self.model.slave());
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Status::Ok;
         let mut at = 0;
         for &vr in vrs {
             let v = Self::lookup(view, inst, f, vr, &ENUMERATIONS)?;
@@ -375,11 +378,11 @@ impl Instance3 {
             values.len(),
         )?;
         let inst = self.model.slave();
-        self.ints.clear();
-        self.ints.resize(values.len(), 0);
-        let status = inst.get_boolean(&self.vrs, &mut self.ints)?;
-        for (o, &b) in values.iter_mut().zip(&self.ints) {
-            *o = u8::from(b != 0);
+        self.bools.clear();
+        self.bools.resize(values.len(), false);
+        let status = inst.get_boolean(&self.vrs, &mut self.bools)?;
+        for (o, &b) in values.iter_mut().zip(&self.bools) {
+            *o = u8::from(b);
         }
         Ok(status)
     }
@@ -394,14 +397,13 @@ impl Instance3 {
             values.len(),
         )?;
         let inst = self.model.slave();
-        self.ints.clear();
-        self.ints
-            .extend(values.iter().map(|&b| fmi2Boolean::from(b != 0)));
-        inst.set_boolean(&self.vrs, &self.ints)
+        self.bools.clear();
+        self.bools.extend(values.iter().map(|&b| b != 0));
+        inst.set_boolean(&self.vrs, &self.bools)
     }
 
     /// `fmi3GetString`: the strings belong to the instance.
-    pub fn get_string(&mut self, vrs: &[u32], values: &mut [fmi2String]) -> Res {
+    pub fn get_string(&mut self, vrs: &[u32], values: &mut [*const c_char]) -> Res {
         self.expand_own(
             "fmi3GetString",
             vrs,
@@ -429,13 +431,13 @@ impl Instance3 {
     /// failure naming what the value reference is.
     pub fn no_such_type(&mut self, f: &str, vrs: &[u32]) -> Res {
         let Some(&vr) = vrs.first() else {
-            return Ok(fmi2Status::fmi2OK);
+            return Ok(Status::Ok);
         };
         let view = &*self.view;
         let inst = self.model.slave();
         // Every type is "wrong": the message says which one the variable has.
         Self::lookup(view, inst, f, vr, &[])?;
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
     /// `fmi3GetOutputDerivatives`: an array's order applies to each of its elements.
@@ -542,7 +544,7 @@ impl Instance3 {
         let inst = self.model.slave();
         self.column.clear();
         self.column.resize(self.vrs.len(), 0.0);
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Status::Ok;
         for (i, s) in sensitivity.iter_mut().enumerate() {
             let known = [self.vrs2[i]];
             status = status.max(inst.directional_derivative(
@@ -556,8 +558,8 @@ impl Instance3 {
         Ok(status)
     }
 
-    /// `fmi3EnterInitializationMode`: FMI 2.0's SetupExperiment and EnterInitializationMode
-    /// in one call.
+    /// `fmi3EnterInitializationMode`: the experiment's times and entering initialisation in
+    /// one call.
     pub fn enter_initialization_mode(
         &mut self,
         tolerance: Option<f64>,
@@ -577,15 +579,27 @@ impl Instance3 {
         (r, inst.core().time())
     }
 
-    /// Configuration Mode, clocks, Co-Simulation's Event Mode and Scheduled Execution: this
-    /// FMU has none of them; the call fails with a message that says so.
+    /// Configuration Mode, clocks, Co-Simulation's Event Mode, run-time dependencies and
+    /// Scheduled Execution: this FMU has none of them; the call returns fmi3Error with a
+    /// message that says so, and the instance stays in its mode, usable (what the standard asks
+    /// of an optional function an FMU does not provide).
     pub fn not_provided(&mut self, f: &str, why: &str) -> Res {
-        Err(fail!(self.model.slave().core_mut(), "{f}: {why}"))
+        self.model.slave().core_mut().log(
+            Status::Error,
+            Category::Error,
+            format_args!("{f}: {why}"),
+        );
+        Ok(Status::Error)
+    }
+
+    /// Fails the call because an argument pointer is NULL.
+    pub fn null_argument(&mut self, f: &str, what: &str) -> Res {
+        Err(fail!(self.model.slave().core_mut(), "{f}: {what} is NULL"))
     }
 }
 
 /// The text of a string the instance returned (its own, NUL-terminated).
-fn own_string<'a>(p: fmi2String) -> &'a str {
+fn own_string<'a>(p: *const c_char) -> &'a str {
     // SAFETY: `p` is non-NULL (checked by the caller) and was returned by the instance's
     // get_string, which hands out pointers to its own NUL-terminated strings that live until
     // the instance's next call; the caller uses the text before that.

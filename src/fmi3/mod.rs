@@ -1,14 +1,17 @@
 //! # The FMI 3.0 interfaces, Co-Simulation and Model Exchange (`fmi3/RailVehicle.fmu`, `fmi3/RailBridge.fmu`)
 //!
-//! The same shared library as FMI 2.0 ([`crate::fmi2`]) also exports every `fmi3*` function,
-//! so one binary per platform serves both editions of both FMUs. Nothing of a model is
-//! written here: an FMI 3.0 instance is one of the models' instances (the same
-//! [`crate::fmi2::machine::Slave`] with its call-sequence machine, exact step, states,
-//! derivatives and snapshots) seen through its [`variables::View`], which adds FMI 3.0's
-//! arrays, enumerations and `time` to the model's one variable table.
+//! The same shared library as FMI 2.0 ([`crate::fmi2`], a sibling: neither imports the other)
+//! also exports every `fmi3*` function, so one binary per platform serves both editions of
+//! both FMUs. Nothing of a model is written here: an FMI 3.0 instance is one of the model
+//! layer's instances ([`crate::fmu::faces::ModelInstance`]: exact step, states, derivatives,
+//! snapshots) seen through its [`variables::View`], which adds FMI 3.0's arrays, enumerations
+//! and `time` to the model's one variable table.
 //!
 //! * [`types`] — the C types of `fmi3PlatformTypes.h` / `fmi3FunctionTypes.h` used here;
-//! * [`functions`] — every function of `fmi3Functions.h`, thin wrappers like FMI 2.0's;
+//! * [`functions`] — every function of `fmi3Functions.h`, thin wrappers;
+//! * [`state_table`] — FMI 3.0's own state table: in which state each function may be called;
+//! * [`log`] — the importer's `fmi3LogMessageCallback` as the model layer's log target, FMI
+//!   3.0's names;
 //! * [`instance`] — [`instance::Instance3`], the translation of FMI 3.0's calls;
 //! * [`variables`] — the FMI 3.0 view of a variable table;
 //! * [`model_description`] — the FMI 3.0 `modelDescription.xml` from the same table.
@@ -20,14 +23,13 @@
 
 pub mod functions;
 pub mod instance;
+pub mod log;
 pub mod model_description;
+pub mod state_table;
 pub mod types;
 pub mod variables;
 
-#[cfg(test)]
-mod tests;
-
-use crate::fmi2::{bridge, vehicle};
+use crate::fmu::{bridge, vehicle};
 use std::sync::OnceLock;
 use variables::View;
 
@@ -37,7 +39,7 @@ pub fn vehicle_view() -> &'static View {
     VIEW.get_or_init(|| {
         View::new(
             &vehicle::variables::variables(),
-            vehicle::variables::fmi3_extras(),
+            vehicle::variables::extras(),
         )
     })
 }
@@ -45,12 +47,7 @@ pub fn vehicle_view() -> &'static View {
 /// RailBridge's FMI 3.0 variables (built once per process).
 pub fn bridge_view() -> &'static View {
     static VIEW: OnceLock<View> = OnceLock::new();
-    VIEW.get_or_init(|| {
-        View::new(
-            &bridge::variables::variables(),
-            bridge::variables::fmi3_extras(),
-        )
-    })
+    VIEW.get_or_init(|| View::new(&bridge::variables::variables(), bridge::variables::extras()))
 }
 
 /// RailVehicle's FMI 3.0 `modelDescription.xml` (checked in as

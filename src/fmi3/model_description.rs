@@ -1,5 +1,5 @@
 //! The FMI 3.0 `modelDescription.xml` writer: from the same [`ModelInfo`], variable table and
-//! [`Structure`] as the FMI 2.0 one ([`crate::fmi2::model_description`]), through the model's
+//! [`Structure`] of the model layer as FMI 2.0's writer, through the model's
 //! FMI 3.0 [`View`] (arrays, enumerations, `time`).
 //!
 //! What differs from 2.0 besides the syntax: `<Dimension>` on arrays; `<TypeDefinitions>` with
@@ -10,11 +10,9 @@
 //! directional derivatives are exact.
 
 use super::variables::{attributes, Ty3, Var3, View, VR_TIME};
-use crate::fmi2::model_description::{
-    default_experiment, escape, log_categories, real, unit_definitions, DepKind, ModelInfo,
-    Structure,
-};
-use crate::fmi2::variable::{Initial, Type, Variable};
+use crate::fmu::description::{DepKind, ModelInfo, Structure};
+use crate::fmu::variable::{Initial, Type, Variable};
+use crate::xml::{default_experiment, escape, log_categories, real, unit_definitions};
 use std::collections::BTreeMap;
 use std::fmt::Write;
 
@@ -143,7 +141,7 @@ pub fn model_description_xml<K>(
     // `time` is in seconds: the unit is declared even where no other variable uses it.
     let mut units = info.units.to_vec();
     if !units.iter().any(|u| u.name == "s") {
-        units.push(crate::fmi2::model_description::unit("s", 0, 0, 1, 0));
+        units.push(crate::fmu::description::unit("s", 0, 0, 1, 0));
     }
     unit_definitions(&mut out, &units);
     if !view.extras.enumerations.is_empty() {

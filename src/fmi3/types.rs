@@ -32,17 +32,48 @@ pub const fmi3True: fmi3Boolean = 1;
 /// `fmi3False` as returned.
 pub const fmi3False: fmi3Boolean = 0;
 
-/// `fmi3Status`: the same values as `fmi2Status` (OK, Warning, Discard, Error, Fatal), so the
-/// shared call-sequence code's status is returned as it is.
-pub type fmi3Status = crate::fmi2::types::fmi2Status;
+/// Return status of every FMI 3.0 function (`fmi3Status`). The FMU only produces it, so a
+/// `#[repr(C)]` enum is safe.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum fmi3Status {
+    /// All well.
+    fmi3OK = 0,
+    /// Done, with something to know (logged).
+    fmi3Warning = 1,
+    /// Not done; the instance is unchanged and usable.
+    fmi3Discard = 2,
+    /// Failed.
+    fmi3Error = 3,
+    /// Failed beyond recovery.
+    fmi3Fatal = 4,
+}
+
+impl From<crate::fmu::base::Status> for fmi3Status {
+    fn from(s: crate::fmu::base::Status) -> Self {
+        use crate::fmu::base::Status;
+        match s {
+            Status::Ok => fmi3Status::fmi3OK,
+            Status::Warning => fmi3Status::fmi3Warning,
+            Status::Discard => fmi3Status::fmi3Discard,
+            Status::Error => fmi3Status::fmi3Error,
+            Status::Fatal => fmi3Status::fmi3Fatal,
+        }
+    }
+}
 
 /// `fmi3IntervalQualifier` (only in the signatures of the clock functions this FMU refuses).
 pub type fmi3IntervalQualifier = i32;
 /// `fmi3DependencyKind` (only in `fmi3GetVariableDependencies`' signature).
 pub type fmi3DependencyKind = i32;
 
-/// `fmi3LogMessageCallback`.
-pub type fmi3LogMessageCallback = crate::fmi2::log::Fmi3Logger;
+/// `fmi3LogMessageCallback`: no format string, no varargs.
+pub type fmi3LogMessageCallback = unsafe extern "C" fn(
+    instance_environment: fmi3InstanceEnvironment,
+    status: fmi3Status,
+    category: *const std::ffi::c_char,
+    message: *const std::ffi::c_char,
+);
 
 /// `fmi3IntermediateUpdateCallback` (accepted and never called: no intermediate update).
 pub type fmi3IntermediateUpdateCallback = Option<

@@ -1,5 +1,5 @@
 //! The FMI 3.0 view of a model's variable table: the same table the FMI 2.0 edition serves
-//! ([`crate::fmi2::variable::Variable`], one per model), seen with what FMI 3.0 adds.
+//! ([`crate::fmu::variable::Variable`], one per model), seen with what FMI 3.0 adds.
 //!
 //! * **Arrays**: the scalars `name[1]` … `name[n]` of a table (consecutive value references,
 //!   in order) are one array variable `name` with `<Dimension start="n"/>`, whose value
@@ -14,45 +14,11 @@
 //! What a model adds for this view is in its [`Extras`] (the array descriptions, the
 //! enumeration items, the instantiation token); everything else comes from its table.
 
-use crate::fmi2::variable::{Causality, Initial, Type, Variability, Variable};
+use crate::fmu::variable::{Causality, Enumeration, Extras, Initial, Type, Variability, Variable};
 use std::ffi::CString;
 
 /// Value reference of the independent variable `time`.
 pub const VR_TIME: u32 = 0;
-
-/// One item of an enumeration type.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Item {
-    /// Item name (for a String parameter: the string it stands for).
-    pub name: String,
-    /// Its value (`fmi3SetInt64`).
-    pub value: i64,
-    /// One line of description.
-    pub description: String,
-}
-
-/// An enumeration type and the parameter that has it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Enumeration {
-    /// The variable of the table (an Integer or a String parameter).
-    pub variable: &'static str,
-    /// `<EnumerationType name>`.
-    pub type_name: &'static str,
-    /// The items.
-    pub items: Vec<Item>,
-}
-
-/// What a model's FMI 3.0 edition says beyond its variable table.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Extras {
-    /// `instantiationToken` (checked by `fmi3Instantiate…`).
-    pub instantiation_token: &'static str,
-    /// The description of each array (its name without the index); the elements' own
-    /// descriptions name one element each.
-    pub arrays: Vec<(&'static str, &'static str)>,
-    /// The enumeration types.
-    pub enumerations: Vec<Enumeration>,
-}
 
 /// FMI 3.0 type of a variable (how it is got and set).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -6,7 +6,7 @@
 
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
-use railvib::fmi2::variables::{N_OUT, VR_ACC, VR_CONTACT, VR_DISP, VR_VEL};
+use railvib::fmu::vehicle::variables::{N_OUT, VR_ACC, VR_CONTACT, VR_DISP, VR_VEL};
 use std::ffi::CString;
 use std::ptr::null;
 

@@ -375,7 +375,9 @@ fn vehicle_parameters(p: &Params, speed: f64, x_start: f64) -> Vec<(String, Star
     ));
     v.push((
         "equipment".into(),
-        StartValue::Integer(railvib::fmi2::variables::equipment_code(p.equipment)),
+        StartValue::Integer(railvib::fmu::vehicle::variables::equipment_code(
+            p.equipment,
+        )),
     ));
     v.push(("track_model".into(), StartValue::Integer(5)));
     v.push(("speed".into(), StartValue::Real(speed)));

@@ -32,7 +32,7 @@
 //! has no structural parameters, and every parameter here changes the assembled model, so none
 //! can be changed after initialisation.
 
-pub use crate::fmi2::variable::{Causality, Initial, Type, Variability};
+pub use crate::fmu::variable::{Causality, Initial, Type, Variability};
 use crate::linear::statespace::Signal;
 use crate::model::{CarbodyPoint, Coord, ElementKind, Model, TrackModel, N_INPUTS};
 use crate::params::{EquipmentMount, Params, PARAMS};
@@ -202,7 +202,7 @@ pub enum VarKind {
 }
 
 /// One variable of RailVehicle.
-pub type Variable = crate::fmi2::variable::Variable<VarKind>;
+pub type Variable = crate::fmu::variable::Variable<VarKind>;
 
 /// Defaults of the non-`PARAMS` parameters.
 pub mod defaults {
@@ -392,7 +392,7 @@ pub fn variables() -> Vec<Variable> {
                 "vertical displacement of the rail top under wheelset {}, positive upwards, from \
                  another model (a track or bridge FMU: connect its rail displacement); used by \
                  track_model = 5 only, where the contact's far end is eta[{0}] + rail_z[{0}]; in \
-                 track_model 1-4 it must stay 0 (otherwise the next fmi2DoStep fails)",
+                 track_model 1-4 it must stay 0 (otherwise the next @DoStep fails)",
                 j + 1
             ),
         });
@@ -437,7 +437,7 @@ pub fn variables() -> Vec<Variable> {
             description: format!(
                 "true if wheel_load[{}] < 0 at the end of the last step: the linear contact then \
                  carries a tensile force and the results are not physical; the onset is logged \
-                 (logStatusWarning) and that fmi2DoStep returns fmi2Warning",
+                 (logStatusWarning) and that @DoStep returns @Warning",
                 j + 1
             ),
         });
@@ -459,7 +459,7 @@ pub fn variables() -> Vec<Variable> {
                 "rate d(eta[{0}])/dt, Model Exchange only: the rigid track's (track_model 1) \
                  primary damper force in contact_force[{0}] and wheel_load[{0}] needs it; the \
                  states do not (v = q' - M^-1*C_u*u). Co-Simulation ignores it (the rates come \
-                 with fmi2SetRealInputDerivatives), and so does the internal generator",
+                 with @SetRealInputDerivatives), and so does the internal generator",
                 j + 1
             ),
         });
@@ -684,8 +684,8 @@ pub fn variables() -> Vec<Variable> {
 
 /// Model Exchange's continuous states in `<Derivatives>` order: the displacement outputs q
 /// (derivatives `vel.*`), then the locals `v_state.*` (derivatives `der(v_state.*)`).
-pub fn states() -> Vec<crate::fmi2::model_description::StateVar> {
-    use crate::fmi2::model_description::StateVar;
+pub fn states() -> Vec<crate::fmu::description::StateVar> {
+    use crate::fmu::description::StateVar;
     let q = (0..COORDS.len()).map(|k| StateVar {
         state: VR_DISP + k as u32,
         derivative: VR_VEL + k as u32,
@@ -701,19 +701,19 @@ pub fn states() -> Vec<crate::fmi2::model_description::StateVar> {
 
 /// Binary search of the sorted table by value reference (no allocation).
 pub fn find(table: &[Variable], vr: u32) -> Option<&Variable> {
-    crate::fmi2::variable::find(table, vr)
+    crate::fmu::variable::find(table, vr)
 }
 
-/// The FMI 3.0 edition's `instantiationToken` (checked by `fmi3Instantiate…`).
-pub const FMI3_TOKEN: &str = "{4df21a15-0b93-45c7-9ebf-e633ba57a4a7}";
+/// The `instantiationToken` of the edition with arrays and enumerations (FMI 3.0).
+pub const INSTANTIATION_TOKEN: &str = "{4df21a15-0b93-45c7-9ebf-e633ba57a4a7}";
 
 /// What RailVehicle's FMI 3.0 edition declares beyond this table
-/// ([`crate::fmi3::variables::View`]): its instantiation token, the descriptions of the
+/// (`crate::fmi3::variables::View`): its instantiation token, the descriptions of the
 /// arrays (`eta[1]` … `eta[4]` are the array `eta` there) and the enumeration types of the
 /// coded parameters (the codes are this table's Integer values; `spectrum`'s items are
 /// [`crate::ride::spectrum::SPECTRUM_NAMES`] in order, from 1).
-pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
-    use crate::fmi3::variables::{Enumeration, Extras, Item};
+pub fn extras() -> crate::fmu::variable::Extras {
+    use crate::fmu::variable::{Enumeration, Extras, Item};
     let items = |list: &[(&str, i64, &str)]| -> Vec<Item> {
         list.iter()
             .map(|&(name, value, d)| Item {
@@ -724,7 +724,7 @@ pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
             .collect()
     };
     Extras {
-        instantiation_token: FMI3_TOKEN,
+        instantiation_token: INSTANTIATION_TOKEN,
         arrays: vec![
             (
                 "eta",

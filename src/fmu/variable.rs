@@ -2,7 +2,9 @@
 //! base type with its start value, and [`Variable`], generic over the model's own "what is
 //! it" kind `K` (each model's `variables.rs` defines its kind and builds its table). The
 //! instance looks variables up by value reference through a [`VarIndex`]; `modelDescription.xml`
-//! is written from the same table ([`super::model_description`]).
+//! is written from the same table, by each edition (`crate::fmi2::model_description`,
+//! `crate::fmi3::model_description`). A description may name calls by the model layer's
+//! tokens (`@DoStep`, [`super::log`]): each edition's writer names them its way.
 
 /// FMI causality.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -132,7 +134,7 @@ pub fn find<K>(table: &[Variable<K>], vr: u32) -> Option<&Variable<K>> {
         .map(|i| &table[i])
 }
 
-/// A table sorted by value reference with a dense index, so that `fmi2GetReal`/`fmi2SetReal`
+/// A table sorted by value reference with a dense index, so that `GetReal`/`SetReal`
 /// find a variable with one load instead of a binary search.
 #[derive(Debug, Clone)]
 pub struct VarIndex<K> {
@@ -173,4 +175,40 @@ impl<K: Copy> VarIndex<K> {
     pub fn table(&self) -> &[Variable<K>] {
         &self.table
     }
+}
+
+/// One item of an enumeration type.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Item {
+    /// Item name (for a String parameter: the string it stands for).
+    pub name: String,
+    /// Its value (the Integer's code, or k for the k-th string).
+    pub value: i64,
+    /// One line of description.
+    pub description: String,
+}
+
+/// An enumeration type and the parameter that has it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Enumeration {
+    /// The variable of the table (an Integer or a String parameter).
+    pub variable: &'static str,
+    /// `<EnumerationType name>`.
+    pub type_name: &'static str,
+    /// The items.
+    pub items: Vec<Item>,
+}
+
+/// What a model declares beyond its table of scalars, for an edition with arrays and
+/// enumerations (FMI 3.0): the scalars `name[1]` … `name[n]` (consecutive value references) as
+/// one array, coded Integer and closed-list String parameters as enumerations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Extras {
+    /// The token an importer of that edition instantiates with (its `instantiationToken`).
+    pub instantiation_token: &'static str,
+    /// The description of each array (its name without the index); the elements' own
+    /// descriptions name one element each.
+    pub arrays: Vec<(&'static str, &'static str)>,
+    /// The enumeration types.
+    pub enumerations: Vec<Enumeration>,
 }

@@ -1,12 +1,12 @@
-//! RailVehicle's FMU states: the snapshot behind an `fmi2FMUstate` pointer
-//! ([`crate::fmi2::component::StateData::Vehicle`]), and its serialized form.
+//! RailVehicle's FMU states: the snapshot behind an `FMUstate` pointer
+//! ([`crate::fmu::registry::StateData::Vehicle`]), and its serialized form.
 //!
 //! A snapshot holds everything that determines the instance's future: the call-sequence
 //! state, every parameter (restoring a state adopts them and rebuilds the model if they
 //! differ from the instance's), the start time and time, the inputs and their derivatives for the next step,
 //! the state vector x = [q; q̇ − M⁻¹C_u u], the output buffer and the `contact_lost` flags
 //! (their onset is reported once, so they are state), and the input jet the outputs were
-//! computed with (their derivatives, `fmi2GetRealOutputDerivatives`, need it). The internal
+//! computed with (their derivatives, `GetRealOutputDerivatives`, need it). The internal
 //! generator is a pure function of the parameters and the time, so its "position" is the time.
 //!
 //! # Serialized layout (format version 4, all numbers little-endian)
@@ -24,7 +24,7 @@
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
 //! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
-//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
+//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepMode, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
 //! | 44 | … | parameter block: n_real (u32), n_real × f64 (`PARAMS` order, then speed, generator.f_min, generator.f_max, x_start); n_int (u32) = 6, 6 × i32 (track_model, irregularity_source, bending_modes, equipment, seed, generator.lines); spectrum length (u32), UTF-8 bytes |
 //! | | 8 + 8 | start time, time (f64) |
 //! | | 7 × 4 × 8 | inputs eta[1..4], their first and second derivatives for the next step, rail_z[1..4], their first and second derivatives, eta_rate[1..4] (f64) |
@@ -42,8 +42,8 @@ use super::instance::{Inputs, Settings};
 use super::rates::InputJet;
 use super::variables::N_OUT;
 use super::GUID;
-use crate::fmi2::fmu_state::{fnv1a, Envelope};
-use crate::fmi2::machine::MachineState;
+use crate::fmu::base::Mode;
+use crate::fmu::state_bytes::{fnv1a, Envelope};
 use crate::model::N_INPUTS;
 use std::ffi::CString;
 
@@ -63,14 +63,14 @@ const MAX_STATES: usize = 256;
 
 /// The GUID hash written into every blob.
 pub fn guid_hash() -> u64 {
-    crate::fmi2::fmu_state::guid_hash(GUID)
+    crate::fmu::state_bytes::guid_hash(GUID)
 }
 
 /// A saved RailVehicle state.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
     /// Call-sequence state.
-    pub(crate) machine: MachineState,
+    pub(crate) machine: Mode,
     /// Every parameter.
     pub(crate) settings: Settings,
     /// [`Settings::fingerprint`] of `settings`.
@@ -95,7 +95,7 @@ impl Snapshot {
     /// An empty snapshot (to be filled by the instance).
     pub fn empty() -> Self {
         Snapshot {
-            machine: MachineState::Instantiated,
+            machine: Mode::Instantiated,
             settings: Settings::default(),
             fingerprint: 0,
             start_time: 0.0,

@@ -29,9 +29,10 @@ use super::variables::{
     variables, IntParam, VarKind, COORDS, NOMINAL_Q, NOMINAL_V, N_STATES, OUT_CONTACT, OUT_DISP,
     VR_DISP, VR_ETA, VR_ETA_RATE, VR_RAIL_Z, VR_V_STATE,
 };
-use crate::fmi2::machine::{fail, ContinuousTime, Failure, Func, MachineState, Res};
-use crate::fmi2::model_description::{DepKind, Structure};
-use crate::fmi2::types::fmi2Status;
+use crate::fmu::base::Status;
+use crate::fmu::base::{fail, Call, Failure, Mode, Res};
+use crate::fmu::description::{DepKind, Structure};
+use crate::fmu::faces::ContinuousTime;
 use crate::model::N_INPUTS;
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -66,7 +67,7 @@ impl Instance {
     /// Model Exchange: the outputs at the current time, states and inputs. Fails (for `f`,
     /// logged) if they are not finite: states and inputs are finite, but near the largest
     /// double their combinations overflow.
-    pub(super) fn refresh_outputs(&mut self, f: Func) -> Result<(), Failure> {
+    pub(super) fn refresh_outputs(&mut self, f: Call) -> Result<(), Failure> {
         if let Some(sim) = self.sim.as_mut() {
             let (u, du) = sim.input_now(self.core.time, &self.io);
             sim.compute_outputs(&u, &du, &mut self.outputs);
@@ -127,7 +128,7 @@ impl Instance {
         })
     }
 
-    /// `fmi2GetDirectionalDerivative` in Model Exchange after initialisation: the exact
+    /// `GetDirectionalDerivative` in Model Exchange after initialisation: the exact
     /// Jacobians of [ẋ; y] with respect to [x; u] (A, B, C, D), unknowns being outputs or
     /// state derivatives, knowns states or inputs.
     pub(super) fn me_directional_derivative(
@@ -138,7 +139,7 @@ impl Instance {
         dv_unknown: &mut [f64],
     ) -> Res {
         let Some(sim) = self.sim.as_deref() else {
-            return Err(self.core.no_model(Func::GetDirectionalDerivative));
+            return Err(self.core.no_model(Call::GetDirectionalDerivative));
         };
         let mut cols = Vec::with_capacity(knowns.len());
         for &vr in knowns {
@@ -147,7 +148,7 @@ impl Instance {
                 Err(()) => {
                     return Err(fail!(
                         self.core,
-                        "fmi2GetDirectionalDerivative: known {} (value reference {vr}) is neither \
+                        "@GetDirectionalDerivative: known {} (value reference {vr}) is neither \
                          a continuous state nor an input",
                         self.vars.name(vr)
                     ))
@@ -172,7 +173,7 @@ impl Instance {
                 _ => {
                     return Err(fail!(
                         self.core,
-                        "fmi2GetDirectionalDerivative: unknown {} (value reference {vr}) is \
+                        "@GetDirectionalDerivative: unknown {} (value reference {vr}) is \
                          neither a Real output nor a state derivative",
                         self.vars.name(vr)
                     ))
@@ -192,15 +193,11 @@ impl Instance {
             }
             *d = sum;
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 }
 
 impl ContinuousTime for Instance {
-    fn model_identifier(&self) -> &'static str {
-        super::MODEL_IDENTIFIER
-    }
-
     fn n_states(&self) -> usize {
         N_STATES
     }
@@ -219,27 +216,27 @@ impl ContinuousTime for Instance {
         }
     }
 
-    /// `fmi2GetContinuousStates` (in initialisation mode: the static equilibrium).
+    /// `GetContinuousStates` (in initialisation mode: the static equilibrium).
     fn states(&mut self, x: &mut [f64]) -> Res {
-        if self.core.state == MachineState::InitializationMode {
-            self.initial_state(Func::GetContinuousStates)?;
+        if self.core.state == Mode::InitializationMode {
+            self.initial_state(Call::GetContinuousStates)?;
         }
         x.fill(0.0);
         let Some(sim) = self.sim.as_ref() else {
-            return Err(self.core.no_model(Func::GetContinuousStates));
+            return Err(self.core.no_model(Call::GetContinuousStates));
         };
         let n = sim.nx / 2;
         for (i, &k) in sim.slot.iter().enumerate() {
             x[k] = sim.x()[i];
             x[NC + k] = sim.x()[n + i];
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetContinuousStates`: the variant's entries are taken, the others ignored.
+    /// `SetContinuousStates`: the variant's entries are taken, the others ignored.
     fn set_states(&mut self, x: &[f64]) -> Res {
         let Some(sim) = self.sim.as_mut() else {
-            return Err(self.core.no_model(Func::SetContinuousStates));
+            return Err(self.core.no_model(Call::SetContinuousStates));
         };
         let n = sim.nx / 2;
         let state = &mut sim.maps[sim.front][..2 * n];
@@ -248,14 +245,14 @@ impl ContinuousTime for Instance {
             state[n + i] = x[NC + k];
         }
         self.stale = true;
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2GetDerivatives`: ẋ = A x + B u, u at the current time (no allocation).
+    /// `GetDerivatives`: ẋ = A x + B u, u at the current time (no allocation).
     fn derivatives(&mut self, dx: &mut [f64]) -> Res {
         let t = self.core.time;
         let Some(sim) = self.sim.as_mut() else {
-            return Err(self.core.no_model(Func::GetDerivatives));
+            return Err(self.core.no_model(Call::GetDerivatives));
         };
         let (u, _) = sim.input_now(t, &self.io);
         sim.rates(&u);
@@ -265,15 +262,15 @@ impl ContinuousTime for Instance {
             dx[k] = sim.ab_dx[i];
             dx[NC + k] = sim.ab_dx[n + i];
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2GetEventIndicators`: the wheel loads (N).
+    /// `GetEventIndicators`: the wheel loads (N).
     fn event_indicators(&mut self, z: &mut [f64]) -> Res {
-        if self.core.state == MachineState::InitializationMode {
-            self.initial_state(Func::GetEventIndicators)?;
+        if self.core.state == Mode::InitializationMode {
+            self.initial_state(Call::GetEventIndicators)?;
         } else if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs(Func::GetEventIndicators)?;
+            self.refresh_outputs(Call::GetEventIndicators)?;
         }
         for (j, z) in z.iter_mut().enumerate() {
             *z = self.wheel_load(j);
@@ -281,18 +278,18 @@ impl ContinuousTime for Instance {
         if !z.iter().all(|v| v.is_finite()) {
             return Err(fail!(
                 self.core,
-                "fmi2GetEventIndicators: the wheel loads overflow (the states or inputs are too \
+                "@GetEventIndicators: the wheel loads overflow (the states or inputs are too \
                  large)"
             ));
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2NewDiscreteStates`: `contact_lost` from the wheel loads now (the onset of a loss
-    /// is logged and answered with fmi2Warning).
+    /// `NewDiscreteStates`: `contact_lost` from the wheel loads now (the onset of a loss
+    /// is logged and answered with Warning).
     fn update_discrete_states(&mut self) -> Res {
         if self.stale {
-            self.refresh_outputs(Func::NewDiscreteStates)?;
+            self.refresh_outputs(Call::NewDiscreteStates)?;
         }
         let t = self.core.time;
         Ok(self.update_contact(format_args!("at the event at t = {t}")))

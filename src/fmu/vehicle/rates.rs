@@ -1,7 +1,7 @@
-//! Exact time derivatives of RailVehicle's outputs (`fmi2GetRealOutputDerivatives`).
+//! Exact time derivatives of RailVehicle's outputs (`GetRealOutputDerivatives`).
 //!
 //! Over a step the input is a polynomial u(t) (held, or linear with the derivatives of
-//! `fmi2SetRealInputDerivatives`), the state x = [q; q̇ − M⁻¹C_u·u] obeys ẋ = A x + B u
+//! `SetRealInputDerivatives`), the state x = [q; q̇ − M⁻¹C_u·u] obeys ẋ = A x + B u
 //! *without* input-rate terms (the realisation of [`crate::linear::statespace`] moved them into
 //! the state), and every output is y = C_x x + D_u u + D_u̇ u̇ — the physical quantity, the
 //! rigid track's damper forces and the carbody accelerations included. Differentiating that
@@ -37,7 +37,7 @@ pub struct InputJet {
 }
 
 /// [A | B] of the state space, copied when the model is built, and work space; nothing here
-/// runs in `fmi2DoStep`.
+/// runs in `DoStep`.
 pub(crate) struct OutputRates {
     /// [A | B] (2n × (2n + 4)).
     ab: DMatrix<f64>,
@@ -104,7 +104,7 @@ impl OutputRates {
         self.z[..n2].copy_from_slice(state.as_slice());
         self.z[n2..n2 + N_INPUTS].copy_from_slice(&du);
         self.z[n2 + N_INPUTS..].copy_from_slice(&ddu);
-        // Sized on the first request (never in fmi2DoStep).
+        // Sized on the first request (never in DoStep).
         self.work.resize(map.dense_len(), 0.0);
         map.apply(&self.z, out, &mut self.work);
     }

@@ -1,15 +1,15 @@
 //! One RailVehicle instance: the parameters, the exact discrete-time simulation and FMU
 //! states, on the shared [`Core`] (call-sequence state machine, logging). Safe Rust only;
-//! [`crate::fmi2::functions`] is the C face, through [`Slave`].
+//! the editions reach it through [`crate::fmu::faces`].
 //!
 //! # What a communication step computes
 //!
 //! The model is linear, M q̈ + C q̇ + K q = K_u u + C_u u̇, in the state
-//! x = [q; q̇ − M⁻¹C_u u] of [`crate::linear::statespace`]. `fmi2DoStep(t, h)` advances x
+//! x = [q; q̇ − M⁻¹C_u u] of [`crate::linear::statespace`]. `DoStep(t, h)` advances x
 //! *exactly* (matrix exponential, cached per step size) under the input
 //!
 //! * **held** over the step, u(t + τ) = u(t) (the FMI default), or
-//! * **linear** over the step, u(t + τ) = u(t) + τ·u̇, when `fmi2SetRealInputDerivatives` gave
+//! * **linear** over the step, u(t + τ) = u(t) + τ·u̇, when `SetRealInputDerivatives` gave
 //!   first derivatives (order 1) for this step; they are reset to 0 after each step.
 //!
 //! With `irregularity_source = 1` the inputs `eta[j]` are ignored: wheelset j sees
@@ -21,41 +21,41 @@
 //! On the external track the far end of wheelset j's Hertz contact is u_j = η_j + rail_z_j
 //! (values and input derivatives add), `rail_z` coming from another model (a track or bridge
 //! FMU). In track models 1–4 the rail is part of this model, so a non-zero `rail_z` (or
-//! derivative) makes the next `fmi2DoStep` fail before anything changes. On every track
+//! derivative) makes the next `DoStep` fail before anything changes. On every track
 //! `wheel_load[j]` = Q_j0 + `contact_force[j]`, Q_j0 the static load of the model's own
 //! equilibrium under gravity ([`Model::static_wheel_loads`]); `contact_lost[j]` is
 //! `wheel_load[j] < 0` after the last step — the linear contact is then in tension, which a
-//! real wheel cannot be: the onset is logged as a warning and that step returns fmi2Warning
+//! real wheel cannot be: the onset is logged as a warning and that step returns Warning
 //! (the simulation goes on, linearly). `x_wheelset[j]` = x_start + V·t − (s_1 − s_j).
 //!
 //! # Outputs are left limits
 //!
 //! At the end of each step the outputs are computed from the new state and the input that was
 //! used *over that step*, evaluated at its end (u + h·u̇, or the held u), and stored in a
-//! buffer that `fmi2GetReal` reads. They are the left limits y(t_{k+1}⁻). An input set at the
+//! buffer that `GetReal` reads. They are the left limits y(t_{k+1}⁻). An input set at the
 //! new communication point acts over the *next* step only, so it does not change the outputs
 //! now: `ModelStructure/Outputs` honestly declares `dependencies=""`, a master needs no
-//! algebraic loop through this FMU, and `fmi2GetDirectionalDerivative` of an output with respect
+//! algebraic loop through this FMU, and `GetDirectionalDerivative` of an output with respect
 //! to an input returns 0 after initialisation (consistent with the declared dependencies).
 //! For the carbody accelerations this is also the physical value: the carbody is not directly
 //! coupled to the track, so its acceleration has no jump when an input jumps; a rigid-track
 //! contact force (a damper on η) does jump, and its left limit is what the last step produced.
 //!
-//! At `fmi2ExitInitializationMode` the state starts in **static equilibrium** with the inputs
+//! At `ExitInitializationMode` the state starts in **static equilibrium** with the inputs
 //! at the start time (K q = K_u u, q̇ = 0), and the outputs are computed from it. During
 //! initialisation mode the outputs do depend on the inputs and the parameters (no
-//! `dependencies` attribute in `InitialUnknowns`); there `fmi2GetDirectionalDerivative`
+//! `dependencies` attribute in `InitialUnknowns`); there `GetDirectionalDerivative`
 //! returns ∂y₀/∂u₀ of that equilibrium.
 //!
 //! # Allocation
 //!
-//! `fmi2DoStep`, `fmi2SetReal` and `fmi2GetReal` do not allocate after initialisation, with two
+//! `DoStep`, `SetReal` and `GetReal` do not allocate after initialisation, with two
 //! documented exceptions: the first step with a new step size computes and caches its
 //! discretisation (an LRU of [`DISCRETE_CACHE`] entries keyed by the bits of h; masters that
 //! compute communication points as t₀ + n·h produce a few step sizes that differ in the last
 //! bits: fmpy's 10 000 steps of 1 ms use 13, i.e. 13 discretisations), and a call trace
 //! (`logCalls`) formats into a preallocated buffer. Error messages also use that buffer. The model is built (and allocates) at
-//! `fmi2ExitInitializationMode`, or when an output is read during initialisation mode.
+//! `ExitInitializationMode`, or when an output is read during initialisation mode.
 //!
 
 use super::generator::Generator;
@@ -65,18 +65,19 @@ use super::variables::{
     defaults, equipment_code, equipment_from_code, output_signals, variables, ExtraReal, IntParam,
     VarKind, COORDS, N_OUT, OUT_CONTACT,
 };
-use crate::fmi2::component::StateData;
-use crate::fmi2::log::Category;
-use crate::fmi2::machine::{
-    fail, Core, Failure, Func, Interface, MachineState, Res, Slave, TIME_TOLERANCE,
-};
-use crate::fmi2::types::*;
-use crate::fmi2::variable::VarIndex;
+use crate::fmu::base::Status;
+use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res, TIME_TOLERANCE};
+use crate::fmu::faces::{Derivatives, DiscreteStep, ModelInstance, Snapshots, Variables};
+use crate::fmu::log::Category;
+use crate::fmu::log::LogTarget;
+use crate::fmu::registry::StateData;
+use crate::fmu::variable::VarIndex;
 use crate::linear::statespace::{all_finite, ColumnMajor, Discrete, OutputMap, StateSpace};
 use crate::linear::SecondOrder;
 use crate::model::{Model, TrackModel, G, N_INPUTS};
 use crate::params::{Params, PARAMS};
 use nalgebra::DMatrix;
+use std::ffi::c_char;
 use std::ffi::{CStr, CString};
 use std::fmt;
 
@@ -180,7 +181,7 @@ impl Settings {
 
     /// FNV-1a (64 bit) of [`Settings::visit_bytes`]: equal settings, equal fingerprints.
     pub fn fingerprint(&self) -> u64 {
-        let mut h = crate::fmi2::fmu_state::Fnv1a::new();
+        let mut h = crate::fmu::state_bytes::Fnv1a::new();
         self.visit_bytes(&mut |b| h.write(b));
         h.finish()
     }
@@ -272,7 +273,7 @@ impl DiscreteCache {
 /// Length of each of [`Simulation::maps`]: the 2n state entries (n ≤ every coordinate of every
 /// model), at most N_OUT dense rows, 2·4 input values and a 0 fit, and u8 indices cover it.
 const MAP_LEN: usize = 256;
-/// Longest `fmi2GetReal` request that [`Simulation::repeat`] keeps (every output twice over).
+/// Longest `GetReal` request that [`Simulation::repeat`] keeps (every output twice over).
 const REPEAT_MAX: usize = 2 * N_OUT;
 
 /// A request of outputs: value references and their places in a map buffer.
@@ -416,7 +417,7 @@ pub(super) struct Simulation {
     pub(super) slot: Vec<usize>,
     /// Model Exchange: [A | B], multiplied by [x; u] for ẋ.
     pub(super) ab: ColumnMajor,
-    /// Model Exchange: ẋ (work space of `fmi2GetDerivatives`).
+    /// Model Exchange: ẋ (work space of `GetDerivatives`).
     pub(super) ab_dx: Vec<f64>,
     /// x in static equilibrium per unit input: [K⁻¹K_u; −M⁻¹C_u] (2n×4).
     x_eq: DMatrix<f64>,
@@ -443,7 +444,7 @@ pub(super) struct Simulation {
     pub(super) outputs_in_map: bool,
     /// Where each output is in a map buffer (the rest 0).
     gather: [u8; GATHER_LEN],
-    /// The last `fmi2GetReal` request of outputs only, resolved through `gather`.
+    /// The last `GetReal` request of outputs only, resolved through `gather`.
     repeat: Request,
     /// The used length of each map buffer.
     map_len: usize,
@@ -735,7 +736,7 @@ pub struct Instance {
     pub(super) stale: bool,
     /// [`SLOW_STEP_KNOB`] was set at instantiation.
     slow_step: bool,
-    /// The fast path of `fmi2GetReal` / `fmi2SetReal`, indexed by value reference (up to the
+    /// The fast path of `GetReal` / `SetReal`, indexed by value reference (up to the
     /// last output): output index + 1 of an `Output`, `eta` index + 1 of an `Input` (as
     /// `0x80 | j`), 0 for anything else (the general path).
     fast_vr: Vec<u8>,
@@ -762,7 +763,7 @@ fn fast_vr_table(vars: &VarIndex<VarKind>) -> Vec<u8> {
 }
 
 /// Environment variable for the step-cost guard (`tests/step_cost.rs`): when it is set as an
-/// instance is created, that instance's `fmi2DoStep` recomputes ‖[A B]‖₁ on every step, the
+/// instance is created, that instance's `DoStep` recomputes ‖[A B]‖₁ on every step, the
 /// cost issue 16 removed, so that the guard can be shown to catch it. Read once, in
 /// [`Instance::new`]; unset, a step pays one predictable branch.
 pub const SLOW_STEP_KNOB: &str = "RAILVIB_TEST_SLOW_STEP";
@@ -770,20 +771,20 @@ pub const SLOW_STEP_KNOB: &str = "RAILVIB_TEST_SLOW_STEP";
 impl Instance {
     /// A new Co-Simulation instance in state Instantiated with the default parameters (seed
     /// 001, rigid track, inputs as the irregularity source).
-    pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
-        Self::with_interface(Interface::CoSimulation, name, callbacks, logging_on)
+    pub fn new(name: CString, target: Box<dyn LogTarget>, logging_on: bool) -> Self {
+        Self::with_interface(Interface::CoSimulation, name, target, logging_on)
     }
 
     /// A new instance for the interface, in state Instantiated with the default parameters.
     pub fn with_interface(
         interface: Interface,
         name: CString,
-        callbacks: fmi2CallbackFunctions,
+        target: Box<dyn LogTarget>,
         logging_on: bool,
     ) -> Self {
         let vars = VarIndex::new(variables());
         Instance {
-            core: Core::new(interface, name, callbacks, logging_on),
+            core: Core::new(interface, name, target, logging_on),
             stale: true,
             fast_vr: fast_vr_table(&vars),
             vars,
@@ -803,7 +804,7 @@ impl Instance {
     }
 
     /// Builds the simulation if it is missing or the parameters changed.
-    fn ensure_sim(&mut self, f: Func) -> Result<(), Failure> {
+    fn ensure_sim(&mut self, f: Call) -> Result<(), Failure> {
         let fingerprint = self.settings.fingerprint();
         if self
             .sim
@@ -825,7 +826,7 @@ impl Instance {
     }
 
     /// Static equilibrium at the start time and the initial outputs (and contact flags).
-    pub(super) fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
+    pub(super) fn initial_state(&mut self, f: Call) -> Result<(), Failure> {
         self.ensure_sim(f)?;
         let me = self.core.interface() == Interface::ModelExchange;
         if let Some(sim) = self.sim.as_mut() {
@@ -915,8 +916,8 @@ impl Instance {
 
     /// Updates `contact_lost` from the wheel loads; logs the onset of each loss (a warning)
     /// and says whether there was one.
-    pub(super) fn update_contact(&mut self, when: fmt::Arguments<'_>) -> fmi2Status {
-        let mut status = fmi2Status::fmi2OK;
+    pub(super) fn update_contact(&mut self, when: fmt::Arguments<'_>) -> Status {
+        let mut status = Status::Ok;
         let loads: [f64; N_INPUTS] = std::array::from_fn(|j| self.wheel_load(j));
         // One test for the common case: every wheel in contact before and after.
         if loads.iter().all(|&q| q >= 0.0) && self.contact_lost == [false; N_INPUTS] {
@@ -925,10 +926,10 @@ impl Instance {
         for (j, &q) in loads.iter().enumerate() {
             let lost = q < 0.0;
             if lost && !self.contact_lost[j] {
-                status = fmi2Status::fmi2Warning;
+                status = Status::Warning;
                 let x = self.x_wheelset(j);
                 self.core.log.log(
-                    fmi2Status::fmi2Warning,
+                    Status::Warning,
                     Category::Warning,
                     format_args!(
                         "contact lost: wheelset {} {when} (t = {}, x_wheelset = {x} m): \
@@ -945,25 +946,22 @@ impl Instance {
         status
     }
 
-    /// `fmi2ExitInitializationMode`: validates the parameters, builds the model, starts in
-    /// static equilibrium (fmi2Warning if a wheel load is tensile there).
+    /// `ExitInitializationMode`: validates the parameters, builds the model, starts in
+    /// static equilibrium (Warning if a wheel load is tensile there).
     pub fn exit_initialization_mode(&mut self) -> Res {
-        self.core.check(Func::ExitInitializationMode)?;
-        self.core
-            .trace(format_args!("fmi2ExitInitializationMode()"));
-        self.initial_state(Func::ExitInitializationMode)?;
+        self.core.trace(format_args!("@ExitInitializationMode()"));
+        self.initial_state(Call::ExitInitializationMode)?;
         self.core.state = self.core.initialized_state();
         self.stale = false;
         self.contact_lost = [false; N_INPUTS];
         Ok(self.update_contact(format_args!("in the initial static equilibrium")))
     }
 
-    /// `fmi2Reset`: back to Instantiated with the default parameters (the logging switches are
+    /// `Reset`: back to Instantiated with the default parameters (the logging switches are
     /// kept).
     pub fn reset(&mut self) -> Res {
-        self.core.check(Func::Reset)?;
-        self.core.trace(format_args!("fmi2Reset()"));
-        self.core.state = MachineState::Instantiated;
+        self.core.trace(format_args!("@Reset()"));
+        self.core.state = Mode::Instantiated;
         self.settings = Settings::default();
         self.sim = None;
         self.core.start_time = 0.0;
@@ -972,15 +970,14 @@ impl Instance {
         self.outputs = [0.0; N_OUT];
         self.contact_lost = [false; N_INPUTS];
         self.stale = true;
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2GetReal`.
+    /// `GetReal`.
     pub fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Res {
-        self.core.check(Func::GetReal)?;
         self.core
-            .trace(format_args!("fmi2GetReal(nvr = {})", vrs.len()));
-        if self.core.state == MachineState::InitializationMode
+            .trace(format_args!("@GetReal(nvr = {})", vrs.len()));
+        if self.core.state == Mode::InitializationMode
             && vrs.iter().any(|vr| {
                 matches!(
                     self.vars.kind_of(*vr),
@@ -993,10 +990,10 @@ impl Instance {
                 )
             })
         {
-            self.initial_state(Func::GetReal)?;
+            self.initial_state(Call::GetReal)?;
         }
         if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs(Func::GetReal)?;
+            self.refresh_outputs(Call::GetReal)?;
         }
         // A master asks for the same outputs after every step: that request, resolved once to
         // places in the step's map buffer, is answered by one comparison and a gather.
@@ -1006,7 +1003,7 @@ impl Instance {
                 for (out, &p) in values.iter_mut().zip(&sim.repeat.places) {
                     *out = map[usize::from(p)];
                 }
-                return Ok(fmi2Status::fmi2OK);
+                return Ok(Status::Ok);
             }
         }
         // The fast path while the value references are outputs, then the general one.
@@ -1053,18 +1050,17 @@ impl Instance {
         if let Some(vr) = unknown {
             return Err(fail!(
                 self.core,
-                "fmi2GetReal: no Real variable has value reference {vr}"
+                "@GetReal: no Real variable has value reference {vr}"
             ));
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetReal`: inputs in Instantiated, InitializationMode and StepComplete; parameters
-    /// before `fmi2ExitInitializationMode` only. Non-finite values are refused.
+    /// `SetReal`: inputs in Instantiated, InitializationMode and StepMode; parameters
+    /// before `ExitInitializationMode` only. Non-finite values are refused.
     pub fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Res {
-        self.core.check(Func::SetReal)?;
         self.core
-            .trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
+            .trace(format_args!("@SetReal(nvr = {})", vrs.len()));
         self.stale = true;
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             if let Some(&code) = self.fast_vr.get(vr as usize) {
@@ -1078,8 +1074,8 @@ impl Instance {
             if is_param && self.core.state.is_running() {
                 return Err(fail!(
                     self.core,
-                    "fmi2SetReal: {} is a fixed parameter: it can only be set before \
-                     fmi2ExitInitializationMode (reset the instance to change it)",
+                    "@SetReal: {} is a fixed parameter: it can only be set before \
+                     @ExitInitializationMode (reset the instance to change it)",
                     self.vars.name(vr)
                 ));
             }
@@ -1096,7 +1092,7 @@ impl Instance {
             {
                 return Err(fail!(
                     self.core,
-                    "fmi2SetReal: {} = {x} is not a finite number",
+                    "@SetReal: {} = {x} is not a finite number",
                     self.vars.name(vr)
                 ));
             }
@@ -1116,61 +1112,59 @@ impl Instance {
                 Some(VarKind::Output(_) | VarKind::WheelLoad(_) | VarKind::XWheelset(_)) => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetReal: {} is an output and cannot be set",
+                        "@SetReal: {} is an output and cannot be set",
                         self.vars.name(vr)
                     ))
                 }
                 Some(VarKind::VState(_) | VarKind::DerVState(_)) => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetReal: {} is computed by the model and cannot be set (Model \
-                         Exchange sets the states with fmi2SetContinuousStates)",
+                        "@SetReal: {} is computed by the model and cannot be set (Model \
+                         Exchange sets the states with @SetContinuousStates)",
                         self.vars.name(vr)
                     ))
                 }
                 _ => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetReal: no Real variable has value reference {vr}"
+                        "@SetReal: no Real variable has value reference {vr}"
                     ))
                 }
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2GetInteger`.
+    /// `GetInteger`.
     pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Res {
-        self.core.check(Func::GetInteger)?;
         self.core
-            .trace(format_args!("fmi2GetInteger(nvr = {})", vrs.len()));
+            .trace(format_args!("@GetInteger(nvr = {})", vrs.len()));
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.vars.kind_of(*vr) {
                 Some(VarKind::Int(ip)) => *out = self.settings.ints[ip as usize],
                 _ => {
                     return Err(fail!(
                         self.core,
-                        "fmi2GetInteger: no Integer variable has value reference {vr}"
+                        "@GetInteger: no Integer variable has value reference {vr}"
                     ))
                 }
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetInteger` (all Integer variables are fixed parameters; ranges are checked when
+    /// `SetInteger` (all Integer variables are fixed parameters; ranges are checked when
     /// the model is built).
     pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Res {
-        self.core.check(Func::SetInteger)?;
         self.core
-            .trace(format_args!("fmi2SetInteger(nvr = {})", vrs.len()));
+            .trace(format_args!("@SetInteger(nvr = {})", vrs.len()));
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             match self.vars.kind_of(vr) {
                 Some(VarKind::Int(_)) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetInteger: {} is a fixed parameter: it can only be set before \
-                         fmi2ExitInitializationMode (reset the instance to change it)",
+                        "@SetInteger: {} is a fixed parameter: it can only be set before \
+                         @ExitInitializationMode (reset the instance to change it)",
                         self.vars.name(vr)
                     ))
                 }
@@ -1180,92 +1174,82 @@ impl Instance {
                 _ => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetInteger: no Integer variable has value reference {vr}"
+                        "@SetInteger: no Integer variable has value reference {vr}"
                     ))
                 }
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2GetBoolean`: the outputs `contact_lost[j]`.
-    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [fmi2Boolean]) -> Res {
-        self.core.check(Func::GetBoolean)?;
+    /// `GetBoolean`: the outputs `contact_lost[j]`.
+    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Res {
         self.core
-            .trace(format_args!("fmi2GetBoolean(nvr = {})", vrs.len()));
-        if self.core.state == MachineState::InitializationMode && !vrs.is_empty() {
-            self.initial_state(Func::GetBoolean)?;
+            .trace(format_args!("@GetBoolean(nvr = {})", vrs.len()));
+        if self.core.state == Mode::InitializationMode && !vrs.is_empty() {
+            self.initial_state(Call::GetBoolean)?;
         }
         if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs(Func::GetBoolean)?;
+            self.refresh_outputs(Call::GetBoolean)?;
         }
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.vars.kind_of(*vr) {
-                Some(VarKind::ContactLost(j)) => {
-                    *out = if self.contact_lost[j] {
-                        fmi2True
-                    } else {
-                        fmi2False
-                    }
-                }
+                Some(VarKind::ContactLost(j)) => *out = self.contact_lost[j],
                 _ => {
                     return Err(fail!(
                         self.core,
-                        "fmi2GetBoolean: no Boolean variable has value reference {vr}"
+                        "@GetBoolean: no Boolean variable has value reference {vr}"
                     ))
                 }
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetBoolean` (the only Boolean variables are outputs).
+    /// `SetBoolean` (the only Boolean variables are outputs).
     pub fn set_boolean(&mut self, vrs: &[u32]) -> Res {
-        self.core.check(Func::SetBoolean)?;
         match vrs.first() {
-            None => Ok(fmi2Status::fmi2OK),
+            None => Ok(Status::Ok),
             Some(&vr) => match self.vars.kind_of(vr) {
                 Some(VarKind::ContactLost(_)) => Err(fail!(
                     self.core,
-                    "fmi2SetBoolean: {} is an output and cannot be set",
+                    "@SetBoolean: {} is an output and cannot be set",
                     self.vars.name(vr)
                 )),
                 _ => Err(fail!(
                     self.core,
-                    "fmi2SetBoolean: no Boolean variable has value reference {vr}"
+                    "@SetBoolean: no Boolean variable has value reference {vr}"
                 )),
             },
         }
     }
 
-    /// `fmi2GetString`: pointers to the instance's strings, valid until the string is set again
+    /// `GetString`: pointers to the instance's strings, valid until the string is set again
     /// or the instance is freed or reset.
-    pub fn get_string(&mut self, vrs: &[u32], values: &mut [fmi2String]) -> Res {
-        self.core.check(Func::GetString)?;
+    pub fn get_string(&mut self, vrs: &[u32], values: &mut [*const c_char]) -> Res {
         for (vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.vars.kind_of(*vr) {
                 Some(VarKind::Spectrum) => *out = self.settings.spectrum.as_ptr(),
                 _ => {
                     return Err(fail!(
                         self.core,
-                        "fmi2GetString: no String variable has value reference {vr}"
+                        "@GetString: no String variable has value reference {vr}"
                     ))
                 }
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetString` (`None` = a NULL pointer was passed).
+    /// `SetString` (`None` = a NULL pointer was passed).
     pub fn set_string(&mut self, vrs: &[u32], values: &[Option<&CStr>]) -> Res {
-        self.core.check(Func::SetString)?;
         for (&vr, v) in vrs.iter().zip(values.iter()) {
             match self.vars.kind_of(vr) {
                 Some(VarKind::Spectrum) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetString: spectrum is a fixed parameter: it can only be set before \
-                         fmi2ExitInitializationMode"
+                        "@SetString: spectrum is a fixed parameter: it can only be set before \
+                         @ExitInitializationMode"
                     ))
                 }
                 Some(VarKind::Spectrum) => match v {
@@ -1273,47 +1257,41 @@ impl Instance {
                         self.settings.spectrum = (*s).to_owned();
                     }
                     Some(_) => {
-                        return Err(fail!(
-                            self.core,
-                            "fmi2SetString: spectrum is not valid UTF-8"
-                        ))
+                        return Err(fail!(self.core, "@SetString: spectrum is not valid UTF-8"))
                     }
-                    None => {
-                        return Err(fail!(self.core, "fmi2SetString: NULL string for spectrum"))
-                    }
+                    None => return Err(fail!(self.core, "@SetString: NULL string for spectrum")),
                 },
                 _ => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetString: no String variable has value reference {vr}"
+                        "@SetString: no String variable has value reference {vr}"
                     ))
                 }
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetRealInputDerivatives`: first (order 1) and second (order 2) derivatives of
+    /// `SetRealInputDerivatives`: first (order 1) and second (order 2) derivatives of
     /// inputs at the start of the next step, which then integrates the input
-    /// u + τu̇ + τ²ü/2 exactly; a higher order is ignored with fmi2Warning.
+    /// u + τu̇ + τ²ü/2 exactly; a higher order is ignored with Warning.
     pub fn set_real_input_derivatives(
         &mut self,
         vrs: &[u32],
         orders: &[i32],
         values: &[f64],
     ) -> Res {
-        self.core.check(Func::SetRealInputDerivatives)?;
         self.core.trace(format_args!(
-            "fmi2SetRealInputDerivatives(nvr = {})",
+            "@SetRealInputDerivatives(nvr = {})",
             vrs.len()
         ));
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Status::Ok;
         for ((&vr, &order), &x) in vrs.iter().zip(orders.iter()).zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
             if !matches!(kind, Some(VarKind::Input(_) | VarKind::RailZ(_))) {
                 return Err(fail!(
                     self.core,
-                    "fmi2SetRealInputDerivatives: value reference {vr} is not a Real input"
+                    "@SetRealInputDerivatives: value reference {vr} is not a Real input"
                 ));
             }
             let name = self.vars.name(vr);
@@ -1331,16 +1309,15 @@ impl Instance {
         Ok(status)
     }
 
-    /// `fmi2DoStep`: one exact step of size h from the current communication point.
+    /// `DoStep`: one exact step of size h from the current communication point.
     pub fn do_step(&mut self, t: f64, h: f64) -> Res {
-        self.core.check(Func::DoStep)?;
         self.core.trace(format_args!(
-            "fmi2DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
+            "@DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
         ));
         if !(h.is_finite() && h > 0.0) {
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: communicationStepSize = {h} must be positive and finite"
+                "@DoStep: communicationStepSize = {h} must be positive and finite"
             ));
         }
         // A NaN on either side fails the check too.
@@ -1349,7 +1326,7 @@ impl Instance {
             let now = self.core.time;
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
+                "@DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
                  (steps must continue from the last communication point)"
             ));
         }
@@ -1373,7 +1350,7 @@ impl Instance {
                 let code = self.settings.ints[IntParam::TrackModel as usize];
                 return Err(fail!(
                     self.core,
-                    "fmi2DoStep: {what}[{}] = {value} is not 0, but track_model = {code} does not \
+                    "@DoStep: {what}[{}] = {value} is not 0, but track_model = {code} does not \
                      use the rail inputs: rail_z[j] is the rail displacement of the external \
                      track, track_model = 5 (set track_model = 5 to couple a track or bridge \
                      model, or keep rail_z = 0); the step was not made, the state before it is kept",
@@ -1384,20 +1361,20 @@ impl Instance {
         let Some(sim) = self.sim.as_mut() else {
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: internal: no model in state StepComplete"
+                "@DoStep: internal: no model in state StepComplete"
             ));
         };
         if self.slow_step && h > std::hint::black_box(sim.ss.max_step()) {
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: {SLOW_STEP_KNOB}: step too large"
+                "@DoStep: {SLOW_STEP_KNOB}: step too large"
             ));
         }
         let (u, du, ddu) = sim.input_at(t, &self.io);
         let Some(d) = sim.cache.get(&sim.ss, &sim.sparse_out.dense_m, h) else {
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: communicationStepSize = {h:e} s is too large to discretise (at most \
+                "@DoStep: communicationStepSize = {h:e} s is too large to discretise (at most \
                  {:e} s for this model: the matrix exponential would not finish); the state \
                  before the step is kept",
                 sim.ss.max_step()
@@ -1421,14 +1398,14 @@ impl Instance {
             // rather than go on with NaN; the state is not changed yet.
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
+                "@DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
                  (the new state or outputs would not be finite numbers): the step size or the \
                  inputs are too large; the state before the step is kept"
             ));
         }
         sim.front = back;
         sim.outputs_in_map = true;
-        // For fmi2GetRealOutputDerivatives: the step's input at its end.
+        // For GetRealOutputDerivatives: the step's input at its end.
         sim.last = InputJet {
             u: u_end,
             du: du_end,
@@ -1441,19 +1418,18 @@ impl Instance {
         self.io.rail_z_der2 = [0.0; N_INPUTS];
         // The common case in four comparisons, without going through the output table.
         if self.contact_lost == [false; N_INPUTS] && sim.all_in_contact() {
-            return Ok(fmi2Status::fmi2OK);
+            return Ok(Status::Ok);
         }
         Ok(self.update_contact(format_args!("in the step from t = {t}")))
     }
 
-    /// `fmi2GetRealOutputDerivatives`: the exact first or second time derivative of Real
+    /// `GetRealOutputDerivatives`: the exact first or second time derivative of Real
     /// outputs at the current communication point ([`super::rates`]): of the output buffer
     /// along the input the outputs were computed with; `wheel_load[j]` has those of
     /// `contact_force[j]`, `x_wheelset[j]` the speed and 0. Computed only when asked for.
     pub fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
-        self.core.check(Func::GetRealOutputDerivatives)?;
         self.core.trace(format_args!(
-            "fmi2GetRealOutputDerivatives(nvr = {})",
+            "@GetRealOutputDerivatives(nvr = {})",
             vrs.len()
         ));
         for (&vr, &order) in vrs.iter().zip(orders) {
@@ -1463,7 +1439,7 @@ impl Instance {
             ) {
                 return Err(fail!(
                     self.core,
-                    "fmi2GetRealOutputDerivatives: {} (value reference {vr}) is not a Real output",
+                    "@GetRealOutputDerivatives: {} (value reference {vr}) is not a Real output",
                     self.vars.name(vr)
                 ));
             }
@@ -1473,7 +1449,7 @@ impl Instance {
         let Some(sim) = self.sim.as_mut() else {
             return Err(fail!(
                 self.core,
-                "fmi2GetRealOutputDerivatives: the instance has no model (it failed before \
+                "@GetRealOutputDerivatives: the instance has no model (it failed before \
                  initialisation ended)"
             ));
         };
@@ -1498,10 +1474,10 @@ impl Instance {
             });
             *v = r[i];
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2GetDirectionalDerivative`: unknowns must be Real outputs and knowns inputs. In
+    /// `GetDirectionalDerivative`: unknowns must be Real outputs and knowns inputs. In
     /// initialisation mode: ∂y₀/∂u₀ of the static equilibrium (`wheel_load` as
     /// `contact_force`, `x_wheelset` 0; `rail_z` as `eta` on the external track, else 0);
     /// afterwards 0 (outputs are left limits, `dependencies=""`); 0 with the internal
@@ -1513,7 +1489,6 @@ impl Instance {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Res {
-        self.core.check(Func::GetDirectionalDerivative)?;
         if self.core.continuous_outputs() {
             return self.me_directional_derivative(unknowns, knowns, dv_known, dv_unknown);
         }
@@ -1524,7 +1499,7 @@ impl Instance {
             ) {
                 return Err(fail!(
                     self.core,
-                    "fmi2GetDirectionalDerivative: unknown {} (value reference {vr}) is not a Real output",
+                    "@GetDirectionalDerivative: unknown {} (value reference {vr}) is not a Real output",
                     self.vars.name(vr)
                 ));
             }
@@ -1536,19 +1511,19 @@ impl Instance {
             ) {
                 return Err(fail!(
                     self.core,
-                    "fmi2GetDirectionalDerivative: known {} (value reference {vr}) is not an input; \
+                    "@GetDirectionalDerivative: known {} (value reference {vr}) is not an input; \
                      derivatives are provided with respect to the inputs eta[j] and rail_z[j] only",
                     self.vars.name(vr)
                 ));
             }
         }
         dv_unknown.iter_mut().for_each(|d| *d = 0.0);
-        if self.core.state != MachineState::InitializationMode {
-            return Ok(fmi2Status::fmi2OK);
+        if self.core.state != Mode::InitializationMode {
+            return Ok(Status::Ok);
         }
-        self.ensure_sim(Func::GetDirectionalDerivative)?;
+        self.ensure_sim(Call::GetDirectionalDerivative)?;
         let Some(sim) = self.sim.as_ref() else {
-            return Ok(fmi2Status::fmi2OK);
+            return Ok(Status::Ok);
         };
         for (&u, d) in unknowns.iter().zip(dv_unknown.iter_mut()) {
             let i = match self.vars.kind_of(u) {
@@ -1565,13 +1540,12 @@ impl Instance {
                 *d += sim.init_jacobian[(i, j)] * dk;
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
     /// Writes everything that determines the future into `s` (reusing its memory).
     fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
-        self.core.check(Func::GetFMUstate)?;
-        self.core.trace(format_args!("fmi2GetFMUstate()"));
+        self.core.trace(format_args!("@GetFMUstate()"));
         s.machine = self.core.state;
         s.settings.clone_from(&self.settings);
         s.fingerprint = self.settings.fingerprint();
@@ -1595,10 +1569,10 @@ impl Instance {
                 s.last = sim.last;
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetFMUstate`. The snapshot is everything needed to continue, its parameters
+    /// `SetFMUstate`. The snapshot is everything needed to continue, its parameters
     /// included: they are adopted whatever this instance's own parameters are, and the model
     /// is rebuilt from them when they differ (the GUID and the layout version were checked
     /// when the state was made or deserialized). A state taken after initialisation brings
@@ -1607,27 +1581,23 @@ impl Instance {
     /// have such), or its state vector does not fit the model, it is refused and the
     /// instance's data are left as they were.
     fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
-        self.core.check(Func::SetFMUstate)?;
-        self.core.trace(format_args!("fmi2SetFMUstate()"));
+        self.core.trace(format_args!("@SetFMUstate()"));
         self.core.check_snapshot_machine(s.machine)?;
         let with_model = match s.machine {
-            MachineState::Instantiated | MachineState::InitializationMode => false,
-            MachineState::StepComplete
-            | MachineState::EventMode
-            | MachineState::ContinuousTimeMode
-            | MachineState::Terminated => true,
-            MachineState::Error => !s.x.is_empty(),
-            MachineState::Fatal => {
+            Mode::Instantiated | Mode::InitializationMode => false,
+            Mode::StepMode | Mode::EventMode | Mode::ContinuousTimeMode | Mode::Terminated => true,
+            Mode::Error => !s.x.is_empty(),
+            Mode::Fatal => {
                 return Err(fail!(
                     self.core,
-                    "fmi2SetFMUstate: the FMU state is not restorable"
+                    "@SetFMUstate: the FMU state is not restorable"
                 ));
             }
         };
         if self.settings.fingerprint() != s.fingerprint {
             let diff = s.settings.first_difference(&self.settings);
             self.core.trace(format_args!(
-                "fmi2SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
+                "@SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
                  in the state vs this instance)"
             ));
         }
@@ -1644,9 +1614,9 @@ impl Instance {
                     Ok(sim) => built = Some(Box::new(sim)),
                     Err(msg) => {
                         return Err(fail!(
-                        self.core,
-                        "fmi2SetFMUstate: the FMU state's parameters do not build a model: {msg}"
-                    ))
+                            self.core,
+                            "@SetFMUstate: the FMU state's parameters do not build a model: {msg}"
+                        ))
                     }
                 }
             }
@@ -1655,7 +1625,7 @@ impl Instance {
                 let len = s.x.len();
                 return Err(fail!(
                     self.core,
-                    "fmi2SetFMUstate: the FMU state has {len} state variables, the model {n}"
+                    "@SetFMUstate: the FMU state has {len} state variables, the model {n}"
                 ));
             }
             if built.is_some() {
@@ -1665,7 +1635,7 @@ impl Instance {
                 sim.x_mut().copy_from_slice(&s.x);
                 sim.last = s.last;
             }
-        } else if s.machine == MachineState::Error {
+        } else if s.machine == Mode::Error {
             self.sim = None;
         }
         self.settings.clone_from(&s.settings);
@@ -1679,11 +1649,14 @@ impl Instance {
         }
         self.contact_lost = s.contact_lost;
         self.stale = true;
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 }
 
-impl Slave for Instance {
+impl ModelInstance for Instance {
+    fn model_identifier(&self) -> &'static str {
+        super::MODEL_IDENTIFIER
+    }
     fn core(&self) -> &Core {
         &self.core
     }
@@ -1696,6 +1669,9 @@ impl Slave for Instance {
     fn reset(&mut self) -> Res {
         Instance::reset(self)
     }
+}
+
+impl Variables for Instance {
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Res {
         Instance::get_real(self, vrs, values)
     }
@@ -1708,26 +1684,32 @@ impl Slave for Instance {
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Res {
         Instance::set_integer(self, vrs, values)
     }
-    fn get_boolean(&mut self, vrs: &[u32], values: &mut [fmi2Boolean]) -> Res {
+    fn get_boolean(&mut self, vrs: &[u32], values: &mut [bool]) -> Res {
         Instance::get_boolean(self, vrs, values)
     }
-    fn set_boolean(&mut self, vrs: &[u32], _values: &[fmi2Boolean]) -> Res {
+    fn set_boolean(&mut self, vrs: &[u32], _values: &[bool]) -> Res {
         Instance::set_boolean(self, vrs)
     }
-    fn get_string(&mut self, vrs: &[u32], values: &mut [fmi2String]) -> Res {
+    fn get_string(&mut self, vrs: &[u32], values: &mut [*const c_char]) -> Res {
         Instance::get_string(self, vrs, values)
     }
     fn set_string(&mut self, vrs: &[u32], values: &[Option<&CStr>]) -> Res {
         Instance::set_string(self, vrs, values)
     }
+}
+
+impl DiscreteStep for Instance {
     fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Res {
         Instance::set_real_input_derivatives(self, vrs, orders, values)
     }
-    fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
-        Instance::output_derivatives(self, vrs, orders, values)
-    }
     fn do_step(&mut self, t: f64, h: f64) -> Res {
         Instance::do_step(self, t, h)
+    }
+}
+
+impl Derivatives for Instance {
+    fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
+        Instance::output_derivatives(self, vrs, orders, values)
     }
     fn directional_derivative(
         &mut self,
@@ -1738,6 +1720,9 @@ impl Slave for Instance {
     ) -> Res {
         Instance::directional_derivative(self, unknowns, knowns, dv_known, dv_unknown)
     }
+}
+
+impl Snapshots for Instance {
     fn empty_state(&self) -> StateData {
         StateData::Vehicle(Box::new(Snapshot::empty()))
     }

@@ -4,14 +4,27 @@
 //! enumerations mapping to the table's scalars, the call sequences, bad input and FMU states,
 //! and the messages reaching an FMI 3.0 logger with FMI 3.0's function names.
 
-use super::functions::*;
-use super::instance::Instance3;
-use super::types::*;
-use super::variables::VR_TIME;
 use crate::fmi2::test_fmu::TestFmu;
 use crate::fmi2::types::fmi2Status::{self, *};
-use crate::fmi2::vehicle::variables as vv;
-use crate::fmi2::{bridge, vehicle};
+use crate::fmi3::functions::*;
+use crate::fmi3::instance::Instance3;
+use crate::fmi3::types::*;
+use crate::fmi3::variables::VR_TIME;
+use crate::fmu::vehicle::variables as vv;
+use crate::fmu::{bridge, vehicle};
+
+/// An FMI 3.0 status as the FMI 2.0 status of the same number.
+fn two(s: fmi3Status) -> fmi2Status {
+    [fmi2OK, fmi2Warning, fmi2Discard, fmi2Error, fmi2Fatal][s as usize]
+}
+
+/// The two editions number their statuses alike (OK … Fatal): an FMI 3.0 result compares
+/// with the FMI 2.0 one of the same call.
+impl PartialEq<fmi2Status> for fmi3Status {
+    fn eq(&self, other: &fmi2Status) -> bool {
+        *self as i32 == *other as i32
+    }
+}
 use std::ffi::{c_char, c_void, CStr, CString};
 use std::ptr::{null, null_mut};
 use std::sync::Mutex;
@@ -21,7 +34,7 @@ static LOGGED: Mutex<Vec<(usize, String, String)>> = Mutex::new(Vec::new());
 
 unsafe extern "C" fn logger(
     env: *mut c_void,
-    _status: fmi2Status,
+    _status: fmi3Status,
     category: *const c_char,
     message: *const c_char,
 ) {
@@ -84,7 +97,11 @@ impl T3 {
     }
 
     fn vehicle(me: bool, env: usize) -> T3 {
-        T3::new(super::vehicle_view().extras.instantiation_token, me, env)
+        T3::new(
+            crate::fmi3::vehicle_view().extras.instantiation_token,
+            me,
+            env,
+        )
     }
 
     fn inner(&self) -> &Instance3 {
@@ -94,8 +111,8 @@ impl T3 {
 
     fn last_log(&self) -> String {
         let core = match &self.inner().model {
-            crate::fmi2::component::Model::Vehicle(i) => &i.core,
-            crate::fmi2::component::Model::Bridge(i) => &i.core,
+            crate::fmu::registry::Model::Vehicle(i) => &i.core,
+            crate::fmu::registry::Model::Bridge(i) => &i.core,
         };
         core.log_records()
             .last()
@@ -105,26 +122,26 @@ impl T3 {
 
     fn set_f64(&self, vr: &[u32], v: &[f64]) -> fmi2Status {
         // SAFETY: arrays of the lengths given.
-        unsafe { fmi3SetFloat64(self.0, vr.as_ptr(), vr.len(), v.as_ptr(), v.len()) }
+        two(unsafe { fmi3SetFloat64(self.0, vr.as_ptr(), vr.len(), v.as_ptr(), v.len()) })
     }
 
     fn get_f64(&self, vr: &[u32], n: usize) -> (fmi2Status, Vec<f64>) {
         let mut v = vec![0.0; n];
         // SAFETY: arrays of the lengths given.
         let s = unsafe { fmi3GetFloat64(self.0, vr.as_ptr(), vr.len(), v.as_mut_ptr(), n) };
-        (s, v)
+        (two(s), v)
     }
 
     fn set_i64(&self, vr: u32, v: i64) -> fmi2Status {
         // SAFETY: one-element arrays.
-        unsafe { fmi3SetInt64(self.0, &vr, 1, &v, 1) }
+        two(unsafe { fmi3SetInt64(self.0, &vr, 1, &v, 1) })
     }
 
     fn get_i64(&self, vr: u32) -> (fmi2Status, i64) {
         let mut v = 0;
         // SAFETY: one-element arrays.
         let s = unsafe { fmi3GetInt64(self.0, &vr, 1, &mut v, 1) };
-        (s, v)
+        (two(s), v)
     }
 
     fn init(&self) {
@@ -147,7 +164,7 @@ impl T3 {
         let (mut a, mut b, mut c, mut last) = (9u8, 9u8, 9u8, f64::NAN);
         // SAFETY: a live instance and valid result pointers.
         let s = unsafe { fmi3DoStep(self.0, t, h, 1, &mut a, &mut b, &mut c, &mut last) };
-        (s, [a, b, c], last)
+        (two(s), [a, b, c], last)
     }
 }
 
@@ -160,14 +177,14 @@ impl Drop for T3 {
 
 /// Every Float64 output of the FMI 3.0 view and the table's value references of its values.
 fn float_outputs() -> (Vec<u32>, Vec<u32>) {
-    let view = super::vehicle_view();
+    let view = crate::fmi3::vehicle_view();
     let table = vv::variables();
     let mut v3 = Vec::new();
     let mut v2 = Vec::new();
     for v in &view.vars {
         if v.vr != VR_TIME
-            && v.ty == super::variables::Ty3::Float64
-            && table[v.first].causality == crate::fmi2::variable::Causality::Output
+            && v.ty == crate::fmi3::variables::Ty3::Float64
+            && table[v.first].causality == crate::fmu::variable::Causality::Output
         {
             v3.push(v.vr);
             v2.extend(v.vr..v.vr + v.len as u32);
@@ -180,11 +197,11 @@ fn float_outputs() -> (Vec<u32>, Vec<u32>) {
 fn views_and_checked_in_model_descriptions_are_current() {
     for (xml, path) in [
         (
-            super::vehicle_model_description_xml(),
+            crate::fmi3::vehicle_model_description_xml(),
             "modelDescription/fmi3/RailVehicle/modelDescription.xml",
         ),
         (
-            super::bridge_model_description_xml(),
+            crate::fmi3::bridge_model_description_xml(),
             "modelDescription/fmi3/RailBridge/modelDescription.xml",
         ),
     ] {
@@ -195,12 +212,12 @@ fn views_and_checked_in_model_descriptions_are_current() {
             "{path} is out of date: run `cargo run -p fmu-build --release`"
         );
     }
-    let v = super::vehicle_view();
+    let v = crate::fmi3::vehicle_view();
     let eta = v.get(vv::VR_ETA).unwrap();
     assert_eq!((eta.name.as_str(), eta.len, eta.array), ("eta", 4, true));
     assert!(v.get(vv::VR_ETA + 1).is_none());
     assert_eq!(v.element_of(vv::VR_ETA + 2), Some(("eta", 3)));
-    let b = super::bridge_view();
+    let b = crate::fmi3::bridge_view();
     assert_eq!(b.get(bridge::variables::VR_Q).unwrap().len, 100);
     // Every item of the spectrum enumeration is a spectrum the library knows, in order.
     let spectrum = v.get(vv::VR_SPECTRUM).unwrap();
@@ -305,7 +322,7 @@ fn model_exchange_equals_the_fmi2_edition() {
         unsafe { fmi3UpdateDiscreteStates(f3.0, &mut a, &mut b, &mut c, &mut d, &mut e, &mut t) };
     assert_eq!(
         (s, a, b, c, d, e),
-        (fmi2OK, 0, 0, 0, 0, 0),
+        (fmi3Status::fmi3OK, 0, 0, 0, 0, 0),
         "{}",
         f3.last_log()
     );
@@ -353,19 +370,19 @@ fn model_exchange_equals_the_fmi2_edition() {
     assert_eq!(bits(&wl), bits(&z3));
     let (mut ev, mut stop) = (1u8, 1u8);
     let s = unsafe { fmi3CompletedIntegratorStep(f3.0, 1, &mut ev, &mut stop) };
-    assert_eq!((s, ev, stop), (fmi2OK, 0, 0));
+    assert_eq!((s, ev, stop), (fmi3Status::fmi3OK, 0, 0));
 }
 
 #[test]
 fn enumerations_and_arrays_map_to_the_table() {
     let f3 = T3::vehicle(false, 3);
-    let view = super::vehicle_view();
+    let view = crate::fmi3::vehicle_view();
     let spectrum = view.get(vv::VR_SPECTRUM).unwrap();
     let items = &view.enumeration(spectrum).unwrap().items;
     let fra3 = items.iter().find(|it| it.name == "fra-3").unwrap().value;
     assert_eq!(f3.set_i64(vv::VR_SPECTRUM, fra3), fmi2OK);
-    // Getters are refused before initialisation (FMI 3.0's Instantiated state).
-    assert_eq!(f3.get_i64(vv::VR_SPECTRUM).0, fmi2Error);
+    // FMI 3.0 allows getters in Instantiated: the value just set (FMI 2.0 refuses them there).
+    assert_eq!(f3.get_i64(vv::VR_SPECTRUM), (fmi2OK, fra3));
     // SAFETY: a live instance.
     assert_eq!(unsafe { fmi3Reset(f3.0) }, fmi2OK);
     assert_eq!(f3.set_i64(vv::VR_SPECTRUM, fra3), fmi2OK);
@@ -385,7 +402,7 @@ fn enumerations_and_arrays_map_to_the_table() {
         inst.slave()
             .get_string(&[vv::VR_SPECTRUM], std::slice::from_mut(&mut p))
     };
-    assert_eq!(s, Ok(fmi2OK));
+    assert_eq!(s, Ok(crate::fmu::base::Status::Ok));
     // SAFETY: a NUL-terminated string of the instance.
     assert_eq!(unsafe { CStr::from_ptr(p) }.to_str().unwrap(), "fra-3");
     assert_eq!(f3.set_i64(vv::VR_INT, 4), fmi2OK);
@@ -683,10 +700,14 @@ fn fmu_states_round_trip() {
 fn bridge_co_simulation_equals_the_fmi2_edition() {
     use bridge::variables as bv;
     let f2 = TestFmu::with_guid("b2", bridge::GUID);
-    let f3 = T3::new(super::bridge_view().extras.instantiation_token, false, 9);
+    let f3 = T3::new(
+        crate::fmi3::bridge_view().extras.instantiation_token,
+        false,
+        9,
+    );
     f2.init();
     f3.init();
-    let n = super::bridge_view().get(bv::VR_FORCE).unwrap().len;
+    let n = crate::fmi3::bridge_view().get(bv::VR_FORCE).unwrap().len;
     let h = 1e-3;
     for k in 0..300 {
         let t = k as f64 * h;
@@ -746,7 +767,7 @@ fn enumeration_refusals_name_fmi3_set_int64() {
     f3.init();
     let v = 2i32;
     // `seed`, a plain Integer: refused by the same fmi2SetInteger, under fmi3SetInt32.
-    let vr = vv::VR_INT + crate::fmi2::variables::IntParam::Seed as u32;
+    let vr = vv::VR_INT + crate::fmu::vehicle::variables::IntParam::Seed as u32;
     // SAFETY: one-element arrays.
     let s = unsafe { fmi3SetInt32(f3.0, &vr, 1, &v, 1) };
     assert_eq!(s, fmi2Error);

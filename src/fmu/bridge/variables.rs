@@ -34,7 +34,7 @@
 //! they are structural in spirit).
 
 use crate::bridge::{BridgeParams, MAX_LOADS, MAX_MODES, N_LOADS};
-pub use crate::fmi2::variable::{Causality, Initial, Type, Variability};
+pub use crate::fmu::variable::{Causality, Initial, Type, Variability};
 
 /// First value reference of the inputs `force[j]` (`force[j]` is `VR_FORCE + j − 1`, j = 1 …
 /// [`MAX_LOADS`]).
@@ -161,7 +161,7 @@ pub enum VarKind {
 }
 
 /// One variable of RailBridge.
-pub type Variable = crate::fmi2::variable::Variable<VarKind>;
+pub type Variable = crate::fmu::variable::Variable<VarKind>;
 
 /// A continuous Real the model computes (`initial="calculated"`, no start value).
 fn computed(
@@ -190,8 +190,8 @@ fn computed(
 
 /// Model Exchange's continuous states in `<Derivatives>` order: `q[n]` (derivatives
 /// `qdot[n]`), then `qdot[n]` (derivatives `der(qdot[n])`).
-pub fn states() -> Vec<crate::fmi2::model_description::StateVar> {
-    use crate::fmi2::model_description::StateVar;
+pub fn states() -> Vec<crate::fmu::description::StateVar> {
+    use crate::fmu::description::StateVar;
     let q = (0..MAX_MODES).map(|m| StateVar {
         state: VR_Q + m as u32,
         derivative: VR_QDOT + m as u32,
@@ -399,15 +399,15 @@ pub fn variables() -> Vec<Variable> {
     v
 }
 
-/// The FMI 3.0 edition's `instantiationToken` (checked by `fmi3Instantiate…`).
-pub const FMI3_TOKEN: &str = "{49ffd3f6-bbde-43cc-943c-78d7b4e734e5}";
+/// The `instantiationToken` of the edition with arrays and enumerations (FMI 3.0).
+pub const INSTANTIATION_TOKEN: &str = "{49ffd3f6-bbde-43cc-943c-78d7b4e734e5}";
 
 /// What RailBridge's FMI 3.0 edition declares beyond this table
-/// ([`crate::fmi3::variables::View`]): its instantiation token and the descriptions of the
+/// (`crate::fmi3::variables::View`): its instantiation token and the descriptions of the
 /// arrays (`force[1]` … are the array `force` there). It has no coded parameters.
-pub fn fmi3_extras() -> crate::fmi3::variables::Extras {
-    crate::fmi3::variables::Extras {
-        instantiation_token: FMI3_TOKEN,
+pub fn extras() -> crate::fmu::variable::Extras {
+    crate::fmu::variable::Extras {
+        instantiation_token: INSTANTIATION_TOKEN,
         arrays: vec![
             (
                 "force",

@@ -2,9 +2,9 @@
 //! (CRC-32, FNV-1a), the `Envelope` every blob shares (header and checksum, checked the same
 //! way for every model) and a bounds-checked little-endian reader. Each model defines its own
 //! snapshot and payload ([`super::vehicle::snapshot`], [`super::bridge::snapshot`]); the
-//! `fmi2FMUstate` pointer is a [`super::component::FmuState`] box.
+//! FMU-state pointer of either edition is a `crate::c_abi::fmu_state::FmuState` box.
 
-use super::machine::MachineState;
+use super::base::Mode;
 
 /// The frame of every serialized FMU state of this library:
 ///
@@ -31,7 +31,7 @@ pub(crate) struct Header {
     /// The parameter fingerprint the model wrote.
     pub fingerprint: u64,
     /// The call-sequence state.
-    pub machine: MachineState,
+    pub machine: Mode,
 }
 
 impl Envelope {
@@ -41,7 +41,7 @@ impl Envelope {
     pub const OVERHEAD: usize = Self::HEADER + 4;
 
     /// Starts a blob of `total` bytes in `out` (cleared): writes the header.
-    pub fn begin(&self, out: &mut Vec<u8>, total: usize, fingerprint: u64, machine: MachineState) {
+    pub fn begin(&self, out: &mut Vec<u8>, total: usize, fingerprint: u64, machine: Mode) {
         out.clear();
         out.reserve(total);
         out.extend_from_slice(&self.magic);
@@ -108,7 +108,7 @@ impl Envelope {
         }
         let fingerprint = r.u64()?;
         let code = r.u32()?;
-        let machine = MachineState::from_snapshot_code(code).ok_or_else(|| {
+        let machine = Mode::from_snapshot_code(code).ok_or_else(|| {
             format!("the serialized FMU state has an invalid call-sequence state {code}")
         })?;
         Ok((

@@ -1,14 +1,14 @@
 //! One RailBridge instance: the parameters, the exact modal step ([`crate::bridge`]) and FMU
 //! states, on the shared [`Core`] (call-sequence state machine, logging). Safe Rust only;
-//! [`crate::fmi2::functions`] is the C face, through [`Slave`].
+//! the editions reach it through [`crate::fmu::faces`].
 //!
 //! # What a communication step computes
 //!
-//! `fmi2DoStep(t, h)` advances every mode exactly (a 2×2 matrix exponential per mode, cached per
+//! `DoStep(t, h)` advances every mode exactly (a 2×2 matrix exponential per mode, cached per
 //! step size) under the modal force p_n(t + τ) = p_n + τ·ṗ_n, linear over the step, with
 //! p_n = −(2/(μL))·Σ_j sin(nπx_j/L)·F_j. The line is the chord between the modal forces of
 //! the inputs at the step start and of the inputs extrapolated to its end with the first
-//! derivatives of `x_load` and `force` that `fmi2SetRealInputDerivatives` gave for this step
+//! derivatives of `x_load` and `force` that `SetRealInputDerivatives` gave for this step
 //! (x_j + h·ẋ_j, F_j + h·Ḟ_j); without derivatives the force is held (they are reset to 0
 //! after each step). The chord rather than the tangent ṗ at the start keeps a load that
 //! crosses a support during the step from acting beyond it.
@@ -24,13 +24,13 @@
 //! new communication point acts over the next step only, so the outputs do not depend on it
 //! (`dependencies=""`): a master needs no algebraic loop through the bridge.
 //!
-//! At `fmi2ExitInitializationMode` the span starts in **static equilibrium** under the loads at
+//! At `ExitInitializationMode` the span starts in **static equilibrium** under the loads at
 //! the start time (q_n = p_n/ω_n², q̇_n = 0): with the vehicle before the span (the intended
 //! use, `x_start` < 0) that is the undeformed span.
 //!
 //! # Allocation
 //!
-//! `fmi2DoStep`, `fmi2SetReal` and `fmi2GetReal` do not allocate after initialisation, except
+//! `DoStep`, `SetReal` and `GetReal` do not allocate after initialisation, except
 //! for the first step with a new step size, which computes and caches its discretisation (an
 //! LRU of [`DISCRETE_CACHE`] entries keyed by the bits of h).
 
@@ -40,12 +40,13 @@ use super::variables::{
     OUT_RAIL_Z, OUT_THETA, OUT_Z_MIDSPAN,
 };
 use crate::bridge::{Bridge, BridgeParams, DiscreteBridge, MAX_LOADS, MAX_MODES};
-use crate::fmi2::component::StateData;
-use crate::fmi2::machine::{
-    fail, Core, Failure, Func, Interface, MachineState, Res, Slave, TIME_TOLERANCE,
-};
-use crate::fmi2::types::*;
-use crate::fmi2::variable::VarIndex;
+use crate::fmu::base::Status;
+use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res, TIME_TOLERANCE};
+use crate::fmu::faces::{Derivatives, DiscreteStep, ModelInstance, Snapshots, Variables};
+use crate::fmu::log::LogTarget;
+use crate::fmu::registry::StateData;
+use crate::fmu::variable::VarIndex;
+use std::ffi::c_char;
 use std::ffi::{CStr, CString};
 
 /// Number of step sizes whose discretisation is kept (least recently used is replaced).
@@ -122,7 +123,7 @@ impl Settings {
 
     /// FNV-1a (64 bit) of [`Settings::visit_bytes`].
     pub fn fingerprint(&self) -> u64 {
-        let mut h = crate::fmi2::fmu_state::Fnv1a::new();
+        let mut h = crate::fmu::state_bytes::Fnv1a::new();
         self.visit_bytes(&mut |b| h.write(b));
         h.finish()
     }
@@ -365,19 +366,19 @@ pub struct Instance {
 
 impl Instance {
     /// A new Co-Simulation instance in state Instantiated with the default parameters.
-    pub fn new(name: CString, callbacks: fmi2CallbackFunctions, logging_on: bool) -> Self {
-        Self::with_interface(Interface::CoSimulation, name, callbacks, logging_on)
+    pub fn new(name: CString, target: Box<dyn LogTarget>, logging_on: bool) -> Self {
+        Self::with_interface(Interface::CoSimulation, name, target, logging_on)
     }
 
     /// A new instance for the interface, in state Instantiated with the default parameters.
     pub fn with_interface(
         interface: Interface,
         name: CString,
-        callbacks: fmi2CallbackFunctions,
+        target: Box<dyn LogTarget>,
         logging_on: bool,
     ) -> Self {
         Instance {
-            core: Core::new(interface, name, callbacks, logging_on),
+            core: Core::new(interface, name, target, logging_on),
             stale: true,
             vars: VarIndex::new(variables()),
             settings: Settings::default(),
@@ -394,7 +395,7 @@ impl Instance {
     }
 
     /// Builds the simulation if it is missing or the parameters changed.
-    fn ensure_sim(&mut self, f: Func) -> Result<(), Failure> {
+    fn ensure_sim(&mut self, f: Call) -> Result<(), Failure> {
         if self
             .sim
             .as_ref()
@@ -415,7 +416,7 @@ impl Instance {
     }
 
     /// Static equilibrium under the loads at the start time, and the initial outputs.
-    pub(super) fn initial_state(&mut self, f: Func) -> Result<(), Failure> {
+    pub(super) fn initial_state(&mut self, f: Call) -> Result<(), Failure> {
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
             let mut outputs = [0.0; N_OUT];
@@ -458,8 +459,7 @@ impl Instance {
     }
 
     fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
-        self.core.check(Func::GetFMUstate)?;
-        self.core.trace(format_args!("fmi2GetFMUstate()"));
+        self.core.trace(format_args!("@GetFMUstate()"));
         s.machine = self.core.state;
         s.settings = self.settings;
         s.start_time = self.core.start_time;
@@ -486,36 +486,32 @@ impl Instance {
                 s.pdot.extend_from_slice(&sim.pdot);
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetFMUstate`: the snapshot's parameters are adopted whatever this instance's own
+    /// `SetFMUstate`: the snapshot's parameters are adopted whatever this instance's own
     /// are (the span is rebuilt from them when they differ); a state taken after
     /// initialisation brings its modal state, one taken in Error restores into Error (for
     /// debugging). A snapshot whose parameters do not build a span (a crafted blob) or whose
     /// state does not fit it is refused, and the instance's data are left as they were.
     fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
-        self.core.check(Func::SetFMUstate)?;
-        self.core.trace(format_args!("fmi2SetFMUstate()"));
+        self.core.trace(format_args!("@SetFMUstate()"));
         self.core.check_snapshot_machine(s.machine)?;
         let with_model = match s.machine {
-            MachineState::Instantiated | MachineState::InitializationMode => false,
-            MachineState::StepComplete
-            | MachineState::EventMode
-            | MachineState::ContinuousTimeMode
-            | MachineState::Terminated => true,
-            MachineState::Error => !s.q.is_empty(),
-            MachineState::Fatal => {
+            Mode::Instantiated | Mode::InitializationMode => false,
+            Mode::StepMode | Mode::EventMode | Mode::ContinuousTimeMode | Mode::Terminated => true,
+            Mode::Error => !s.q.is_empty(),
+            Mode::Fatal => {
                 return Err(fail!(
                     self.core,
-                    "fmi2SetFMUstate: the FMU state is not restorable"
+                    "@SetFMUstate: the FMU state is not restorable"
                 ));
             }
         };
         if self.settings != s.settings {
             let diff = s.settings.first_difference(&self.settings);
             self.core.trace(format_args!(
-                "fmi2SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
+                "@SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
                  in the state vs this instance)"
             ));
         }
@@ -533,7 +529,7 @@ impl Instance {
                     Err(msg) => {
                         return Err(fail!(
                             self.core,
-                            "fmi2SetFMUstate: the FMU state's parameters do not build a span: {msg}"
+                            "@SetFMUstate: the FMU state's parameters do not build a span: {msg}"
                         ))
                     }
                 }
@@ -546,7 +542,7 @@ impl Instance {
                 let len = s.q.len();
                 return Err(fail!(
                     self.core,
-                    "fmi2SetFMUstate: the FMU state has {len} state variables, the model {n}"
+                    "@SetFMUstate: the FMU state has {len} state variables, the model {n}"
                 ));
             }
             if built.is_some() {
@@ -558,7 +554,7 @@ impl Instance {
                 sim.pdot.copy_from_slice(&s.pdot);
                 (sim.x_end, sim.x_rate, sim.x_acc) = (s.x_end, s.x_rate, s.x_acc);
             }
-        } else if s.machine == MachineState::Error {
+        } else if s.machine == Mode::Error {
             self.sim = None;
         }
         self.settings = s.settings;
@@ -568,10 +564,10 @@ impl Instance {
         self.io = s.io;
         self.outputs = s.outputs;
         self.stale = true;
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    fn no_variable(&mut self, f: Func, ty: &str, vr: u32) -> Failure {
+    fn no_variable(&mut self, f: Call, ty: &str, vr: u32) -> Failure {
         fail!(
             self.core,
             "{}: no {ty} variable has value reference {vr}",
@@ -580,29 +576,26 @@ impl Instance {
     }
 }
 
-impl Slave for Instance {
+impl ModelInstance for Instance {
+    fn model_identifier(&self) -> &'static str {
+        super::MODEL_IDENTIFIER
+    }
     fn core(&self) -> &Core {
         &self.core
     }
-
     fn core_mut(&mut self) -> &mut Core {
         &mut self.core
     }
-
     fn exit_initialization_mode(&mut self) -> Res {
-        self.core.check(Func::ExitInitializationMode)?;
-        self.core
-            .trace(format_args!("fmi2ExitInitializationMode()"));
-        self.initial_state(Func::ExitInitializationMode)?;
+        self.core.trace(format_args!("@ExitInitializationMode()"));
+        self.initial_state(Call::ExitInitializationMode)?;
         self.core.state = self.core.initialized_state();
         self.stale = false;
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
-
     fn reset(&mut self) -> Res {
-        self.core.check(Func::Reset)?;
-        self.core.trace(format_args!("fmi2Reset()"));
-        self.core.state = MachineState::Instantiated;
+        self.core.trace(format_args!("@Reset()"));
+        self.core.state = Mode::Instantiated;
         self.core.start_time = 0.0;
         self.core.time = 0.0;
         self.settings = Settings::default();
@@ -610,14 +603,15 @@ impl Slave for Instance {
         self.io = Inputs::default();
         self.outputs = [0.0; N_OUT];
         self.stale = true;
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
+}
 
+impl Variables for Instance {
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Res {
-        self.core.check(Func::GetReal)?;
         self.core
-            .trace(format_args!("fmi2GetReal(nvr = {})", vrs.len()));
-        if self.core.state == MachineState::InitializationMode
+            .trace(format_args!("@GetReal(nvr = {})", vrs.len()));
+        if self.core.state == Mode::InitializationMode
             && vrs.iter().any(|vr| {
                 matches!(
                     self.vars.kind_of(*vr),
@@ -630,10 +624,10 @@ impl Slave for Instance {
                 )
             })
         {
-            self.initial_state(Func::GetReal)?;
+            self.initial_state(Call::GetReal)?;
         }
         if self.stale && self.core.continuous_outputs() {
-            self.refresh_outputs(Func::GetReal)?;
+            self.refresh_outputs(Call::GetReal)?;
         }
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
             *out = match self.vars.kind_of(vr) {
@@ -644,16 +638,14 @@ impl Slave for Instance {
                 Some(VarKind::ModalQ(m)) => self.modal(m, 0),
                 Some(VarKind::ModalQdot(m)) => self.modal(m, 1),
                 Some(VarKind::ModalAcc(m)) => self.modal_acc(m),
-                _ => return Err(self.no_variable(Func::GetReal, "Real", vr)),
+                _ => return Err(self.no_variable(Call::GetReal, "Real", vr)),
             };
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
-
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Res {
-        self.core.check(Func::SetReal)?;
         self.core
-            .trace(format_args!("fmi2SetReal(nvr = {})", vrs.len()));
+            .trace(format_args!("@SetReal(nvr = {})", vrs.len()));
         self.stale = true;
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
@@ -661,26 +653,26 @@ impl Slave for Instance {
                 Some(VarKind::Real(_)) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetReal: {} is a fixed parameter: it can only be set before \
-                         fmi2ExitInitializationMode (reset the instance to change it)",
+                        "@SetReal: {} is a fixed parameter: it can only be set before \
+                         @ExitInitializationMode (reset the instance to change it)",
                         self.vars.name(vr)
                     ))
                 }
                 Some(VarKind::Output(_)) => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetReal: {} is an output and cannot be set",
+                        "@SetReal: {} is an output and cannot be set",
                         self.vars.name(vr)
                     ))
                 }
                 None | Some(VarKind::NModes | VarKind::NLoads) => {
-                    return Err(self.no_variable(Func::SetReal, "Real", vr))
+                    return Err(self.no_variable(Call::SetReal, "Real", vr))
                 }
                 Some(VarKind::ModalQ(_) | VarKind::ModalQdot(_) | VarKind::ModalAcc(_)) => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetReal: {} is computed by the model and cannot be set (Model \
-                         Exchange sets the states with fmi2SetContinuousStates)",
+                        "@SetReal: {} is computed by the model and cannot be set (Model \
+                         Exchange sets the states with @SetContinuousStates)",
                         self.vars.name(vr)
                     ))
                 }
@@ -689,7 +681,7 @@ impl Slave for Instance {
             if !x.is_finite() {
                 return Err(fail!(
                     self.core,
-                    "fmi2SetReal: {} = {x} is not a finite number",
+                    "@SetReal: {} = {x} is not a finite number",
                     self.vars.name(vr)
                 ));
             }
@@ -700,95 +692,84 @@ impl Slave for Instance {
                 _ => {}
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
-
     fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Res {
-        self.core.check(Func::GetInteger)?;
         for (&vr, out) in vrs.iter().zip(values.iter_mut()) {
             match self.vars.kind_of(vr) {
                 Some(VarKind::NModes) => *out = self.settings.n_modes,
                 Some(VarKind::NLoads) => *out = self.settings.n_loads,
-                _ => return Err(self.no_variable(Func::GetInteger, "Integer", vr)),
+                _ => return Err(self.no_variable(Call::GetInteger, "Integer", vr)),
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
-
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Res {
-        self.core.check(Func::SetInteger)?;
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             match self.vars.kind_of(vr) {
                 Some(VarKind::NModes) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetInteger: n_modes is a fixed parameter: it can only be set before \
-                         fmi2ExitInitializationMode (reset the instance to change it)"
+                        "@SetInteger: n_modes is a fixed parameter: it can only be set before \
+                         @ExitInitializationMode (reset the instance to change it)"
                     ))
                 }
                 Some(VarKind::NModes) => self.settings.n_modes = x,
                 Some(VarKind::NLoads) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
-                        "fmi2SetInteger: n_loads is a fixed parameter: it can only be set before \
-                         fmi2ExitInitializationMode (reset the instance to change it)"
+                        "@SetInteger: n_loads is a fixed parameter: it can only be set before \
+                         @ExitInitializationMode (reset the instance to change it)"
                     ))
                 }
                 Some(VarKind::NLoads) => match check_n_loads(x) {
                     Ok(_) => self.settings.n_loads = x,
-                    Err(msg) => return Err(fail!(self.core, "fmi2SetInteger: {msg}")),
+                    Err(msg) => return Err(fail!(self.core, "@SetInteger: {msg}")),
                 },
-                _ => return Err(self.no_variable(Func::SetInteger, "Integer", vr)),
+                _ => return Err(self.no_variable(Call::SetInteger, "Integer", vr)),
             }
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
-
-    fn get_boolean(&mut self, vrs: &[u32], _values: &mut [fmi2Boolean]) -> Res {
-        self.core.check(Func::GetBoolean)?;
+    fn get_boolean(&mut self, vrs: &[u32], _values: &mut [bool]) -> Res {
         match vrs.first() {
-            None => Ok(fmi2Status::fmi2OK),
-            Some(&vr) => Err(self.no_variable(Func::GetBoolean, "Boolean", vr)),
+            None => Ok(Status::Ok),
+            Some(&vr) => Err(self.no_variable(Call::GetBoolean, "Boolean", vr)),
         }
     }
-
-    fn set_boolean(&mut self, vrs: &[u32], _values: &[fmi2Boolean]) -> Res {
-        self.core.check(Func::SetBoolean)?;
+    fn set_boolean(&mut self, vrs: &[u32], _values: &[bool]) -> Res {
         match vrs.first() {
-            None => Ok(fmi2Status::fmi2OK),
-            Some(&vr) => Err(self.no_variable(Func::SetBoolean, "Boolean", vr)),
+            None => Ok(Status::Ok),
+            Some(&vr) => Err(self.no_variable(Call::SetBoolean, "Boolean", vr)),
         }
     }
-
-    fn get_string(&mut self, vrs: &[u32], _values: &mut [fmi2String]) -> Res {
-        self.core.check(Func::GetString)?;
+    fn get_string(&mut self, vrs: &[u32], _values: &mut [*const c_char]) -> Res {
         match vrs.first() {
-            None => Ok(fmi2Status::fmi2OK),
-            Some(&vr) => Err(self.no_variable(Func::GetString, "String", vr)),
+            None => Ok(Status::Ok),
+            Some(&vr) => Err(self.no_variable(Call::GetString, "String", vr)),
         }
     }
-
     fn set_string(&mut self, vrs: &[u32], _values: &[Option<&CStr>]) -> Res {
-        self.core.check(Func::SetString)?;
         match vrs.first() {
-            None => Ok(fmi2Status::fmi2OK),
-            Some(&vr) => Err(self.no_variable(Func::SetString, "String", vr)),
+            None => Ok(Status::Ok),
+            Some(&vr) => Err(self.no_variable(Call::SetString, "String", vr)),
         }
     }
+}
 
+impl DiscreteStep for Instance {
     fn set_real_input_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &[f64]) -> Res {
-        self.core.check(Func::SetRealInputDerivatives)?;
         self.core.trace(format_args!(
-            "fmi2SetRealInputDerivatives(nvr = {})",
+            "@SetRealInputDerivatives(nvr = {})",
             vrs.len()
         ));
-        let mut status = fmi2Status::fmi2OK;
+        let mut status = Status::Ok;
         for ((&vr, &order), &x) in vrs.iter().zip(orders.iter()).zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
             if !matches!(kind, Some(VarKind::Force(_) | VarKind::XLoad(_))) {
                 return Err(fail!(
                     self.core,
-                    "fmi2SetRealInputDerivatives: value reference {vr} is not a Real input"
+                    "@SetRealInputDerivatives: value reference {vr} is not a Real input"
                 ));
             }
             let name = self.vars.name(vr);
@@ -808,51 +789,14 @@ impl Slave for Instance {
         }
         Ok(status)
     }
-
-    fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
-        self.core.check(Func::GetRealOutputDerivatives)?;
-        self.core.trace(format_args!(
-            "fmi2GetRealOutputDerivatives(nvr = {})",
-            vrs.len()
-        ));
-        for (&vr, &order) in vrs.iter().zip(orders) {
-            if !matches!(self.vars.kind_of(vr), Some(VarKind::Output(_))) {
-                return Err(fail!(
-                    self.core,
-                    "fmi2GetRealOutputDerivatives: {} (value reference {vr}) is not a Real output",
-                    self.vars.name(vr)
-                ));
-            }
-            self.core
-                .check_output_derivative_order(order, self.vars.name(vr))?;
-        }
-        let Some(sim) = self.sim.as_ref() else {
-            return Err(fail!(
-                self.core,
-                "fmi2GetRealOutputDerivatives: the instance has no span (it failed before \
-                 initialisation ended)"
-            ));
-        };
-        // Each order is computed once per call, and only if asked for.
-        let mut rates: [Option<[f64; N_OUT]>; 2] = [None, None];
-        for ((&vr, &order), v) in vrs.iter().zip(orders).zip(values.iter_mut()) {
-            if let Some(VarKind::Output(i)) = self.vars.kind_of(vr) {
-                let k = (order - 1) as usize;
-                *v = rates[k].get_or_insert_with(|| sim.output_rates(order))[i];
-            }
-        }
-        Ok(fmi2Status::fmi2OK)
-    }
-
     fn do_step(&mut self, t: f64, h: f64) -> Res {
-        self.core.check(Func::DoStep)?;
         self.core.trace(format_args!(
-            "fmi2DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
+            "@DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
         ));
         if !(h.is_finite() && h > 0.0) {
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: communicationStepSize = {h} must be positive and finite"
+                "@DoStep: communicationStepSize = {h} must be positive and finite"
             ));
         }
         let now = self.core.time;
@@ -861,20 +805,20 @@ impl Slave for Instance {
         if !t.is_finite() || off.is_nan() || off > TIME_TOLERANCE * t.abs().max(1.0) {
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
+                "@DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
                  (steps must continue from the last communication point)"
             ));
         }
         let Some(sim) = self.sim.as_mut() else {
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: internal: no model in state StepComplete"
+                "@DoStep: internal: no model in state StepComplete"
             ));
         };
         let io = &self.io;
         let slot = match sim.discrete(h) {
             Ok(slot) => slot,
-            Err(msg) => return Err(fail!(self.core, "fmi2DoStep: {msg}")),
+            Err(msg) => return Err(fail!(self.core, "@DoStep: {msg}")),
         };
         // The modal force is taken linear over the step between its values at the loads'
         // positions and forces at both ends (the chord, not the tangent ṗ at the start): a
@@ -910,21 +854,56 @@ impl Slave for Instance {
             sim.pdot.copy_from_slice(&sim.backup[3 * n..]);
             return Err(fail!(
                 self.core,
-                "fmi2DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
+                "@DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
                  (the new state or outputs would not be finite numbers): the step size or the \
                  inputs are too large; the state before the step is kept"
             ));
         }
         self.outputs = outputs;
-        // For fmi2GetRealOutputDerivatives (p_end and pdot are this step's already).
+        // For GetRealOutputDerivatives (p_end and pdot are this step's already).
         sim.x_end[..nl].copy_from_slice(&sim.x_new[..nl]);
         sim.x_rate[..nl].copy_from_slice(&sim.v_new[..nl]);
         sim.x_acc[..nl].copy_from_slice(&io.x_der2[..nl]);
         self.core.time = t + h;
         self.io.clear_derivatives(0..nl);
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
+}
 
+impl Derivatives for Instance {
+    fn output_derivatives(&mut self, vrs: &[u32], orders: &[i32], values: &mut [f64]) -> Res {
+        self.core.trace(format_args!(
+            "@GetRealOutputDerivatives(nvr = {})",
+            vrs.len()
+        ));
+        for (&vr, &order) in vrs.iter().zip(orders) {
+            if !matches!(self.vars.kind_of(vr), Some(VarKind::Output(_))) {
+                return Err(fail!(
+                    self.core,
+                    "@GetRealOutputDerivatives: {} (value reference {vr}) is not a Real output",
+                    self.vars.name(vr)
+                ));
+            }
+            self.core
+                .check_output_derivative_order(order, self.vars.name(vr))?;
+        }
+        let Some(sim) = self.sim.as_ref() else {
+            return Err(fail!(
+                self.core,
+                "@GetRealOutputDerivatives: the instance has no span (it failed before \
+                 initialisation ended)"
+            ));
+        };
+        // Each order is computed once per call, and only if asked for.
+        let mut rates: [Option<[f64; N_OUT]>; 2] = [None, None];
+        for ((&vr, &order), v) in vrs.iter().zip(orders).zip(values.iter_mut()) {
+            if let Some(VarKind::Output(i)) = self.vars.kind_of(vr) {
+                let k = (order - 1) as usize;
+                *v = rates[k].get_or_insert_with(|| sim.output_rates(order))[i];
+            }
+        }
+        Ok(Status::Ok)
+    }
     fn directional_derivative(
         &mut self,
         unknowns: &[u32],
@@ -932,14 +911,14 @@ impl Slave for Instance {
         dv_known: &[f64],
         dv_unknown: &mut [f64],
     ) -> Res {
-        self.core.check(Func::GetDirectionalDerivative)?;
         self.jacobian(unknowns, knowns, dv_known, dv_unknown)
     }
+}
 
+impl Snapshots for Instance {
     fn empty_state(&self) -> StateData {
         StateData::Bridge(Box::new(Snapshot::empty()))
     }
-
     fn fill_state(&mut self, s: &mut StateData) -> Res {
         if !matches!(s, StateData::Bridge(_)) {
             *s = self.empty_state();
@@ -949,14 +928,12 @@ impl Slave for Instance {
             _ => Err(Failure),
         }
     }
-
     fn restore(&mut self, s: &StateData) -> Res {
         match s {
             StateData::Bridge(snap) => self.restore_snapshot(snap),
             other => self.core.foreign_state(other, super::MODEL_IDENTIFIER),
         }
     }
-
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
         Snapshot::deserialize(bytes).map(|s| StateData::Bridge(Box::new(s)))
     }

@@ -6,7 +6,7 @@
 //! * [`variables`] — the one table of variables (inputs `force[j]`, `x_load[j]`; outputs
 //!   `rail_z[j]`, `z_midspan`, `acc_midspan`, `acc_midspan_en`, `theta_left`, `theta_right`; parameters `L`, `EI`, `mu`, `zeta`, `n_modes`);
 //! * [`instance`] — one instance: parameters, the modal state and its exact step, FMU states;
-//!   implements [`crate::fmi2::machine::Slave`];
+//!   implements [`crate::fmu::faces::ModelInstance`];
 //! * [`continuous`] — the continuous-time face for Model Exchange: modal states, derivatives,
 //!   the `<ModelStructure>` dependencies;
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout.
@@ -19,16 +19,13 @@ pub mod instance;
 pub mod snapshot;
 pub mod variables;
 
-#[cfg(test)]
-mod tests;
-
-use super::model_description::{self, unit, Capabilities, ModelInfo, UnitDef};
+use super::description::{unit, Capabilities, ModelInfo, UnitDef};
 
 /// `modelIdentifier`: the name of the shared library in `binaries/<platform>/` (the same
 /// library as RailVehicle's, under this name).
 pub const MODEL_IDENTIFIER: &str = "RailBridge";
 
-/// The GUID in `modelDescription.xml`, checked by `fmi2Instantiate` (which creates a
+/// The GUID in `modelDescription.xml`, checked by `Instantiate` (which creates a
 /// RailBridge instance for it). Change it whenever the variable table changes incompatibly.
 pub const GUID: &str = "{8fd8decf-b959-4d9e-b2e5-9a084fcf6ebd}";
 
@@ -59,19 +56,9 @@ pub const INFO: ModelInfo = ModelInfo {
     default_experiment: DEFAULT_EXPERIMENT,
     capabilities: Capabilities {
         can_interpolate_inputs: true,
-        max_output_derivative_order: super::machine::MAX_OUTPUT_DERIVATIVE_ORDER,
+        max_output_derivative_order: super::base::MAX_OUTPUT_DERIVATIVE_ORDER,
         can_get_and_set_fmu_state: true,
         can_serialize_fmu_state: true,
         provides_directional_derivative: true,
     },
 };
-
-/// RailBridge's `modelDescription.xml` (checked in as
-/// `modelDescription/RailBridge/modelDescription.xml`).
-pub fn model_description_xml() -> String {
-    model_description::model_description_xml(
-        &INFO,
-        &variables::variables(),
-        &continuous::structure(),
-    )
-}

@@ -1,10 +1,10 @@
-//! RailBridge's FMU states: the snapshot behind an `fmi2FMUstate` pointer
-//! ([`crate::fmi2::component::StateData::Bridge`]), and its serialized form.
+//! RailBridge's FMU states: the snapshot behind an `FMUstate` pointer
+//! ([`crate::fmu::registry::StateData::Bridge`]), and its serialized form.
 //!
 //! A snapshot holds everything that determines the instance's future: the call-sequence
 //! state, the parameters, the start time and time, the inputs with their derivatives for the
 //! next step, the interleaved modal state [q₁, q̇₁, …], the output buffer, and what the
-//! output derivatives (`fmi2GetRealOutputDerivatives`) need of the last step: the loads'
+//! output derivatives (`GetRealOutputDerivatives`) need of the last step: the loads'
 //! positions at its end and their velocities, the modal force at its end and its rate.
 //!
 //! # Serialized layout (format version 4, all numbers little-endian)
@@ -22,7 +22,7 @@
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
 //! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
-//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepComplete, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
+//! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepMode, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
 //! | 44 | 40 | parameter block: L, EI, mu, zeta (f64), n_modes (i32), n_loads (i32, 1 … 64) |
 //! | 84 | 8 + 8 | start time, time (f64) |
 //! | 100 | 384 × 8 | force[1..64], x_load[1..64], their first and second derivatives for the next step (f64) |
@@ -39,8 +39,8 @@ use super::instance::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
 use crate::bridge::{MAX_LOADS, MAX_MODES};
-use crate::fmi2::fmu_state::Envelope;
-use crate::fmi2::machine::MachineState;
+use crate::fmu::base::Mode;
+use crate::fmu::state_bytes::Envelope;
 
 /// First bytes of a serialized RailBridge state.
 pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
@@ -59,7 +59,7 @@ const SETTINGS: usize = 4 * 8 + 4 + 4;
 #[derive(Debug, Clone)]
 pub struct Snapshot {
     /// Call-sequence state.
-    pub(crate) machine: MachineState,
+    pub(crate) machine: Mode,
     /// Every parameter.
     pub(crate) settings: Settings,
     /// Start time, s.
@@ -88,7 +88,7 @@ impl Snapshot {
     /// An empty snapshot (to be filled by the instance).
     pub fn empty() -> Self {
         Snapshot {
-            machine: MachineState::Instantiated,
+            machine: Mode::Instantiated,
             settings: Settings::default(),
             start_time: 0.0,
             time: 0.0,

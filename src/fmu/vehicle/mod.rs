@@ -1,13 +1,13 @@
-//! # RailVehicle: the vehicle–track model behind the shared FMI plumbing
+//! # RailVehicle: the vehicle–track model of the model layer
 //!
 //! * [`variables`] — the one table of variables (value reference, name, causality, …) from
 //!   which both the instance and `modelDescription.xml` come;
 //! * [`instance`] — one instance: parameters, the exact discrete-time simulation (the physics
 //!   is [`crate::model`] and [`crate::linear`]), FMU states; implements
-//!   [`crate::fmi2::machine::Slave`];
+//!   [`crate::fmu::faces::ModelInstance`];
 //! * [`continuous`] — the continuous-time face for Model Exchange: states, derivatives, event
 //!   indicators, Jacobians and the `<ModelStructure>` dependencies;
-//! * [`rates`] — the exact time derivatives of the outputs (`fmi2GetRealOutputDerivatives`);
+//! * [`rates`] — the exact time derivatives of the outputs (`GetRealOutputDerivatives`);
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout;
 //! * `generator` — the internal irregularity source (`irregularity_source = 1`).
 
@@ -18,12 +18,12 @@ pub mod rates;
 pub mod snapshot;
 pub mod variables;
 
-use super::model_description::{self, unit, Capabilities, ModelInfo, UnitDef};
+use super::description::{unit, Capabilities, ModelInfo, UnitDef};
 
 /// `modelIdentifier`: the name of the shared library in `binaries/<platform>/`.
 pub const MODEL_IDENTIFIER: &str = "RailVehicle";
 
-/// The GUID in `modelDescription.xml`, checked by `fmi2Instantiate`. Change it whenever the
+/// The GUID in `modelDescription.xml`, checked by `Instantiate`. Change it whenever the
 /// variable table changes incompatibly (a value reference moves or changes meaning, or
 /// variables are added: issue 6 added the external track's variables, issue 12 Model
 /// Exchange's states and `eta_rate`).
@@ -72,43 +72,20 @@ pub const INFO: ModelInfo = ModelInfo {
     default_experiment: DEFAULT_EXPERIMENT,
     capabilities: Capabilities {
         can_interpolate_inputs: true,
-        max_output_derivative_order: super::machine::MAX_OUTPUT_DERIVATIVE_ORDER,
+        max_output_derivative_order: super::base::MAX_OUTPUT_DERIVATIVE_ORDER,
         can_get_and_set_fmu_state: true,
         can_serialize_fmu_state: true,
         provides_directional_derivative: true,
     },
 };
 
-/// RailVehicle's `modelDescription.xml` (checked in as `modelDescription/modelDescription.xml`).
-pub fn model_description_xml() -> String {
-    model_description::model_description_xml(
-        &INFO,
-        &variables::variables(),
-        &continuous::structure(),
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fmu::description::check_units;
 
     #[test]
     fn every_unit_is_defined() {
-        model_description::check_units(UNITS, &variables::variables()).unwrap();
-    }
-
-    /// The checked-in file is what the code generates (`cargo run -p fmu-build --release`
-    /// rewrites it).
-    #[test]
-    fn checked_in_model_description_is_current() {
-        let path = concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/modelDescription/modelDescription.xml"
-        );
-        let on_disk = std::fs::read_to_string(path).unwrap_or_default();
-        assert!(
-            on_disk == model_description_xml(),
-            "modelDescription/modelDescription.xml is out of date: run `cargo run -p fmu-build --release`"
-        );
+        check_units(UNITS, &variables::variables()).unwrap();
     }
 }

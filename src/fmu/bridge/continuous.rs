@@ -27,16 +27,17 @@ use super::variables::{
     OUT_RAIL_Z, OUT_THETA, OUT_Z_MIDSPAN, VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
 };
 use crate::bridge::{MAX_LOADS, MAX_MODES};
-use crate::fmi2::machine::{fail, ContinuousTime, Failure, Func, MachineState, Res};
-use crate::fmi2::model_description::{DepKind, Structure};
-use crate::fmi2::types::fmi2Status;
+use crate::fmu::base::Status;
+use crate::fmu::base::{fail, Call, Failure, Mode, Res};
+use crate::fmu::description::{DepKind, Structure};
+use crate::fmu::faces::ContinuousTime;
 use std::collections::BTreeMap;
 
 impl Instance {
     /// Model Exchange: the modal force of the loads now and the outputs at the current states
     /// and inputs. Fails (for `f`, logged) if they are not finite (states or loads near the
     /// largest double).
-    pub(super) fn refresh_outputs(&mut self, f: Func) -> Result<(), Failure> {
+    pub(super) fn refresh_outputs(&mut self, f: Call) -> Result<(), Failure> {
         if let Some(sim) = self.sim.as_mut() {
             let nl = sim.n_loads;
             sim.bridge
@@ -88,10 +89,6 @@ impl Instance {
 }
 
 impl ContinuousTime for Instance {
-    fn model_identifier(&self) -> &'static str {
-        super::MODEL_IDENTIFIER
-    }
-
     fn n_states(&self) -> usize {
         N_STATES
     }
@@ -115,46 +112,46 @@ impl ContinuousTime for Instance {
     }
 
     fn event_indicators(&mut self, _z: &mut [f64]) -> Res {
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
     fn update_discrete_states(&mut self) -> Res {
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2GetContinuousStates` (in initialisation mode: the static equilibrium).
+    /// `GetContinuousStates` (in initialisation mode: the static equilibrium).
     fn states(&mut self, x: &mut [f64]) -> Res {
-        if self.core.state == MachineState::InitializationMode {
-            self.initial_state(Func::GetContinuousStates)?;
+        if self.core.state == Mode::InitializationMode {
+            self.initial_state(Call::GetContinuousStates)?;
         }
         x.fill(0.0);
         let Some(sim) = self.sim.as_ref() else {
-            return Err(self.core.no_model(Func::GetContinuousStates));
+            return Err(self.core.no_model(Call::GetContinuousStates));
         };
         for m in 0..sim.bridge.n_modes() {
             x[m] = sim.q[2 * m];
             x[MAX_MODES + m] = sim.q[2 * m + 1];
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2SetContinuousStates`: the modes up to `n_modes` are taken, the others ignored.
+    /// `SetContinuousStates`: the modes up to `n_modes` are taken, the others ignored.
     fn set_states(&mut self, x: &[f64]) -> Res {
         let Some(sim) = self.sim.as_mut() else {
-            return Err(self.core.no_model(Func::SetContinuousStates));
+            return Err(self.core.no_model(Call::SetContinuousStates));
         };
         for m in 0..sim.bridge.n_modes() {
             sim.q[2 * m] = x[m];
             sim.q[2 * m + 1] = x[MAX_MODES + m];
         }
         self.stale = true;
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 
-    /// `fmi2GetDerivatives` (no allocation).
+    /// `GetDerivatives` (no allocation).
     fn derivatives(&mut self, dx: &mut [f64]) -> Res {
         let Some(sim) = self.sim.as_mut() else {
-            return Err(self.core.no_model(Func::GetDerivatives));
+            return Err(self.core.no_model(Call::GetDerivatives));
         };
         let nl = sim.n_loads;
         sim.bridge
@@ -164,7 +161,7 @@ impl ContinuousTime for Instance {
             dx[m] = sim.q[2 * m + 1];
             dx[MAX_MODES + m] = sim.bridge.modal_acceleration(&sim.q, &sim.p_now, m + 1);
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 }
 
@@ -178,7 +175,7 @@ enum Known {
 }
 
 impl Instance {
-    /// `fmi2GetDirectionalDerivative`: exact. Model Exchange after initialisation: the
+    /// `GetDirectionalDerivative`: exact. Model Exchange after initialisation: the
     /// Jacobians of the derivatives and outputs with respect to the states and inputs at the
     /// current point (linear in the states; through the mode shapes at the loads' positions in
     /// `x_load` and `force`). Initialisation mode: ∂y₀/∂u₀ of the static equilibrium
@@ -191,7 +188,7 @@ impl Instance {
         dv_unknown: &mut [f64],
     ) -> Res {
         let me = self.core.continuous_outputs();
-        let init = self.core.state == MachineState::InitializationMode;
+        let init = self.core.state == Mode::InitializationMode;
         let mut ks = Vec::with_capacity(knowns.len());
         for &vr in knowns {
             let k = match self.vars.kind_of(vr) {
@@ -202,7 +199,7 @@ impl Instance {
                 _ => {
                     return Err(fail!(
                         self.core,
-                        "fmi2GetDirectionalDerivative: known {} (value reference {vr}) is not an \
+                        "@GetDirectionalDerivative: known {} (value reference {vr}) is not an \
                          input{}",
                         self.vars.name(vr),
                         if me { " or a continuous state" } else { "" }
@@ -220,7 +217,7 @@ impl Instance {
             if !ok {
                 return Err(fail!(
                     self.core,
-                    "fmi2GetDirectionalDerivative: unknown {} (value reference {vr}) is not a Real \
+                    "@GetDirectionalDerivative: unknown {} (value reference {vr}) is not a Real \
                      output{}",
                     self.vars.name(vr),
                     if me { " or a state derivative" } else { "" }
@@ -229,13 +226,13 @@ impl Instance {
         }
         dv_unknown.fill(0.0);
         if !(me || init) {
-            return Ok(fmi2Status::fmi2OK);
+            return Ok(Status::Ok);
         }
         if init {
-            self.initial_state(Func::GetDirectionalDerivative)?;
+            self.initial_state(Call::GetDirectionalDerivative)?;
         }
         let Some(sim) = self.sim.as_mut() else {
-            return Err(self.core.no_model(Func::GetDirectionalDerivative));
+            return Err(self.core.no_model(Call::GetDirectionalDerivative));
         };
         let b = &sim.bridge;
         let n = b.n_modes();
@@ -304,7 +301,7 @@ impl Instance {
                 _ => 0.0,
             };
         }
-        Ok(fmi2Status::fmi2OK)
+        Ok(Status::Ok)
     }
 }
 

@@ -1,16 +1,16 @@
 //! Tests of RailBridge through the exported C functions (the same ones RailVehicle uses,
 //! dispatched on the GUID).
 
-use super::instance::Instance;
-use super::variables::*;
-use super::GUID;
 use crate::bridge::BridgeParams;
-use crate::fmi2::component::Model;
 use crate::fmi2::functions::*;
-use crate::fmi2::machine::MachineState;
 use crate::fmi2::test_fmu::TestFmu;
 use crate::fmi2::types::fmi2Status::*;
 use crate::fmi2::types::*;
+use crate::fmu::base::Mode;
+use crate::fmu::bridge::instance::Instance;
+use crate::fmu::bridge::variables::*;
+use crate::fmu::bridge::GUID;
+use crate::fmu::registry::Model;
 use std::ptr::{null, null_mut};
 
 const FORCE: [u32; 4] = [VR_FORCE, VR_FORCE + 1, VR_FORCE + 2, VR_FORCE + 3];
@@ -276,7 +276,7 @@ fn bad_inputs_parameters_and_call_sequences_are_refused_with_the_name() {
         fmi2Error
     );
     assert!(f.last_log().contains("force[2] = NaN"), "{}", f.last_log());
-    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.state(), Mode::Error);
     f.reset();
     f.init();
     assert_eq!(f.set_real(&[X_LOAD[3]], &[f64::NEG_INFINITY]), fmi2Error);
@@ -477,7 +477,7 @@ fn fmu_states_are_bit_identical_and_serialize() {
     let mut other: fmi2FMUstate = null_mut();
     assert_eq!(fresh.deserialize(&blob, &mut other), fmi2OK);
     assert_eq!(fresh.set_state(other), fmi2OK, "{}", fresh.last_log());
-    assert_eq!(fresh.state(), MachineState::StepComplete);
+    assert_eq!(fresh.state(), Mode::StepMode);
     let mut n = 0;
     // SAFETY: one-element arrays.
     assert_eq!(
@@ -651,7 +651,7 @@ fn states_in_error_and_cancel_step() {
     ];
     let (_, before) = f.get_real(&outs);
     assert_eq!(f.step(0.0, 1e-3), fmi2Error, "wrong communication point");
-    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.state(), Mode::Error);
     let mut st: fmi2FMUstate = null_mut();
     assert_eq!(f.get_state(&mut st), fmi2OK, "{}", f.last_log());
     let blob = f.serialize(st);
@@ -659,7 +659,7 @@ fn states_in_error_and_cancel_step() {
     let mut back: fmi2FMUstate = null_mut();
     assert_eq!(g.deserialize(&blob, &mut back), fmi2OK, "{}", g.last_log());
     assert_eq!(g.set_state(back), fmi2OK);
-    assert_eq!(g.state(), MachineState::Error);
+    assert_eq!(g.state(), Mode::Error);
     let after = g.get_real(&outs).1;
     assert_eq!(
         before.iter().map(|v| v.to_bits()).collect::<Vec<_>>(),
@@ -711,22 +711,7 @@ fn stepping_does_not_allocate() {
 
 #[test]
 fn every_unit_is_defined() {
-    crate::fmi2::model_description::check_units(super::UNITS, &variables()).unwrap();
-}
-
-/// The checked-in file is what the code generates (`cargo run -p fmu-build --release`
-/// rewrites it).
-#[test]
-fn checked_in_model_description_is_current() {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/modelDescription/RailBridge/modelDescription.xml"
-    );
-    let on_disk = std::fs::read_to_string(path).unwrap_or_default();
-    assert!(
-        on_disk == super::model_description_xml(),
-        "modelDescription/RailBridge/modelDescription.xml is out of date: run `cargo run -p fmu-build --release`"
-    );
+    crate::fmu::description::check_units(crate::fmu::bridge::UNITS, &variables()).unwrap();
 }
 
 /// `n_loads` out of range (0, 65, −1) or set after initialisation is refused with an error
@@ -757,7 +742,7 @@ fn bad_n_loads_is_refused_with_the_name() {
         "{}",
         f.last_log()
     );
-    assert_eq!(f.state(), MachineState::Error);
+    assert_eq!(f.state(), Mode::Error);
 }
 
 /// Loads above `n_loads` act on nothing and read `rail_z` = 0; the same loads as loads 1 … 4
