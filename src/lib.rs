@@ -12,6 +12,9 @@
 //!   response with geometric filtering, state space and its exact discretisation;
 //! * [`ride`] — track spectra and their time-domain synthesis, random response (PSD, RMS),
 //!   ride-comfort indices (Sperling Wz, EN 12299 N_MV,z, ISO 2631 Wk), parameter studies;
+//! * [`passage`] — the figures of a vehicle–bridge passage from its signals, their
+//!   step-doubling error estimates, the EN 1990 A2 / EN 1991-2 checks, speed sweeps, and the
+//!   summaries and plot data `railvib cosim` prints;
 //! * [`math`] — elementary functions with the same bits on every platform (the FMUs' model
 //!   code uses them);
 //! * [`fmi2`] — the FMI 2.0 Co-Simulation C ABI over the model (the FMU `RailVehicle`).
@@ -28,4 +31,5 @@ pub mod linear;
 pub mod math;
 pub mod model;
 pub mod params;
+pub mod passage;
 pub mod ride;

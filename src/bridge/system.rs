@@ -40,6 +40,36 @@ pub fn vehicle_name(c: usize, coaches: usize) -> String {
     }
 }
 
+/// The outputs a master records of a passage of `coaches` coaches, as `component.variable`:
+/// the bridge's `z_midspan`, `acc_midspan`, `acc_midspan_en`, `theta_left`, `theta_right`;
+/// each coach's `acc_centre`, `acc_bogie1`, `acc_bogie2`; the bridge's `rail_z[l]`; each
+/// coach's `wheel_load[j]` and `contact_lost[j]`; and the leading coach's `x_wheelset[1]`.
+pub fn recorded_outputs(coaches: usize) -> Vec<String> {
+    let mut v: Vec<String> = [
+        "z_midspan",
+        "acc_midspan",
+        "acc_midspan_en",
+        "theta_left",
+        "theta_right",
+    ]
+    .iter()
+    .map(|a| format!("{BRIDGE}.{a}"))
+    .collect();
+    for c in 1..=coaches {
+        for a in ["acc_centre", "acc_bogie1", "acc_bogie2"] {
+            v.push(format!("{}.{a}", vehicle_name(c, coaches)));
+        }
+    }
+    v.extend((1..=N_LOADS * coaches).map(|l| format!("{BRIDGE}.rail_z[{l}]")));
+    for var in ["wheel_load", "contact_lost"] {
+        for c in 1..=coaches {
+            v.extend((1..=N_LOADS).map(|j| format!("{}.{var}[{j}]", vehicle_name(c, coaches))));
+        }
+    }
+    v.push(format!("{}.x_wheelset[1]", vehicle_name(1, coaches)));
+    v
+}
+
 /// The twelve connections of one coach, per wheelset j = 1…4: the wheel load loads the span
 /// (`wheel_load[j] → force[j]`, N, positive downward), the wheelset's position places it
 /// (`x_wheelset[j] → x_load[j]`, m), and the deck under it is the vehicle's rail

@@ -13,6 +13,9 @@
 //! printed equations (see physics.md, "A sign that eigenvalues do not catch").
 
 pub mod beam;
+mod second_order;
+
+pub use second_order::SecondOrder;
 
 use crate::params::{EquipmentMount, ParamError, Params};
 use beam::BeamMode;
@@ -342,7 +345,7 @@ impl Model {
     /// m_w·g. Either way Σ Q_j0 = g · (m_c + 2m_b + 4m_w + m_e), which the tests check.
     pub fn static_wheel_loads(&self, g: f64) -> [f64; 4] {
         use nalgebra::DVector;
-        let sys = crate::linear::SecondOrder::assemble(self);
+        let sys = SecondOrder::assemble(self);
         let r = DVector::from_iterator(
             self.dof(),
             self.coords.iter().map(|c| match c {

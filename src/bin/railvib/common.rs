@@ -1,9 +1,12 @@
 //! Options shared by every analysis: which vehicle, which track model, which overrides.
 
 use clap::Args;
+use railvib::bridge::BridgeParams;
 use railvib::model::{Model, TrackModel};
 use railvib::params::{preset, EquipmentMount, Params};
-use std::path::PathBuf;
+use railvib::ride::response::{FrequencyBand, RideReport};
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
 
 /// The model selection every analysis takes.
 #[derive(Args, Debug, Clone)]
@@ -100,4 +103,150 @@ pub fn emit(text: &str) -> Result<(), String> {
         Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
         Err(e) => Err(format!("writing output: {e}")),
     }
+}
+
+/// The FMU given, else `<exe dir>/../fmu/NAME` (the FMU built with this executable), else
+/// `target/fmu/NAME` (relative to the working directory, as `railvib simulate`).
+pub fn locate_fmu(given: &Option<PathBuf>, name: &str) -> Result<PathBuf, String> {
+    if let Some(p) = given {
+        return Ok(p.clone());
+    }
+    let mut tried = Vec::new();
+    if let Some(dir) = std::env::current_exe()
+        .ok()
+        .and_then(|e| e.parent().map(Path::to_path_buf))
+    {
+        tried.push(dir.join("..").join("fmu").join(name));
+    }
+    tried.push(Path::new("target").join("fmu").join(name));
+    let found = tried.iter().find(|p| p.is_file()).map(|p| {
+        // Shown relative to the working directory where it lies below it
+        // (`target/fmu/RailVehicle.fmu`, not `…/target/release/../fmu/RailVehicle.fmu`).
+        let p = p.canonicalize().unwrap_or_else(|_| p.clone());
+        std::env::current_dir()
+            .ok()
+            .and_then(|cwd| {
+                p.strip_prefix(cwd.canonicalize().ok()?)
+                    .ok()
+                    .map(Path::to_path_buf)
+            })
+            .unwrap_or(p)
+    });
+    found.ok_or_else(|| {
+        format!(
+            "{name} not found (tried {}): build it with `cargo run --release -p fmu-build` or \
+             pass its path",
+            tried
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })
+}
+
+/// The bridge constants with every `--bridge-param` applied, validated.
+pub fn bridge_parameters(overrides: &[String]) -> Result<BridgeParams, String> {
+    let mut b = BridgeParams::default();
+    for s in overrides {
+        let (name, value) = s
+            .split_once('=')
+            .ok_or_else(|| format!("--bridge-param {s}: expected NAME=VALUE"))?;
+        let (name, value) = (name.trim(), value.trim());
+        let x: f64 = value
+            .parse()
+            .map_err(|_| format!("--bridge-param {s}: '{value}' is not a number"))?;
+        match name {
+            "L" => b.l = x,
+            "EI" => b.ei = x,
+            "mu" => b.mu = x,
+            "zeta" => b.zeta = x,
+            "n_modes" => {
+                if x.fract() != 0.0 || x < 0.0 {
+                    return Err(format!(
+                        "--bridge-param {s}: n_modes must be a whole number"
+                    ));
+                }
+                b.n_modes = x as usize;
+            }
+            _ => {
+                return Err(format!(
+                    "--bridge-param {s}: unknown bridge parameter '{name}' (L, EI, mu, zeta, \
+                     n_modes)"
+                ))
+            }
+        }
+    }
+    b.validate().map_err(|e| e.to_string())?;
+    Ok(b)
+}
+
+/// A harness error with the FMU log it carries.
+pub fn harness_error(e: fmi_harness::HarnessError) -> String {
+    let log: Vec<String> = e
+        .log()
+        .unwrap_or(&[])
+        .iter()
+        .map(|r| format!("  [{}] {}", r.category, r.message))
+        .collect();
+    if log.is_empty() {
+        e.to_string()
+    } else {
+        format!("{e}\nFMU log:\n{}", log.join("\n"))
+    }
+}
+
+/// Writes a text file, creating its folder.
+pub fn write_file(path: &Path, text: &str) -> Result<(), String> {
+    if let Some(dir) = path.parent() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
+        }
+    }
+    std::fs::write(path, text).map_err(|e| format!("writing {}: {e}", path.display()))
+}
+
+/// Parses "LO,HI" into a checked band.
+pub fn parse_band(s: &str) -> Result<FrequencyBand, String> {
+    let v = parse_list(s)?;
+    if v.len() != 2 {
+        return Err(format!("--band-hz takes LO,HI (two numbers), got '{s}'"));
+    }
+    FrequencyBand::new(v[0], v[1]).map_err(|e| e.to_string())
+}
+
+/// The JSON of interface.md plus extra keys.
+pub fn report_json(report: &RideReport) -> Value {
+    let map = |f: &dyn Fn(&railvib::ride::response::RideResult) -> Value| -> Value {
+        Value::Object(
+            report
+                .points
+                .iter()
+                .map(|r| (r.point.name.clone(), f(r)))
+                .collect(),
+        )
+    };
+    json!({
+        "rms": map(&|r| json!(r.rms)),
+        "wz": map(&|r| json!(r.wz.value)),
+        "nmv_z": map(&|r| json!(r.nmv_z.value)),
+        "wk_rms": map(&|r| json!(r.a_wk)),
+        "sperling_rms": map(&|r| json!(r.a_sperling)),
+        "wb_rms": map(&|r| json!(r.a_wb)),
+        "nmv_z_p95": map(&|r| json!(r.nmv_z_p95)),
+        "labels": {
+            "wz": map(&|r| json!(r.wz.label)),
+            "nmv_z": map(&|r| json!(r.nmv_z.label)),
+            "wk": map(&|r| json!(r.wk_label)),
+        },
+        "x_m": map(&|r| json!(r.point.x_m)),
+        "speed_m_s": report.speed_m_s,
+        "integration": {
+            "panels": report.stats.panels,
+            "evaluations": report.stats.evaluations,
+            "max_rel_error": report.stats.max_rel_error,
+            "converged": report.stats.converged,
+        },
+        "units": {"rms": "m/s^2", "wz": "1", "nmv_z": "1", "wk_rms": "m/s^2"},
+    })
 }

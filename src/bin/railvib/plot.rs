@@ -461,3 +461,25 @@ where
     }
     Ok(())
 }
+
+/// Draws a chart of the library ([`railvib::passage::chart::Chart`]: its panels one above the
+/// other, each line with its colour index and dash) as SVG.
+pub fn draw(chart: &railvib::passage::chart::Chart, path: &Path) -> Result<(), String> {
+    let mut figure = Figure::new(chart.title.clone(), 1);
+    for p in &chart.panels {
+        let x = Axis::linear(p.x_label.clone());
+        let legend = if p.legend_left {
+            LegendPos::UpperLeft
+        } else {
+            LegendPos::UpperRight
+        };
+        let mut panel =
+            Panel::new(p.title.clone(), x, Axis::linear(p.y_label.clone())).legend(legend);
+        for l in &p.lines {
+            let s = Series::new(l.name.clone(), l.x.clone(), l.y.clone()).color(l.color);
+            panel = panel.with(if l.dashed { s.dashed() } else { s });
+        }
+        figure = figure.with(panel);
+    }
+    figure.write_svg(path)
+}

@@ -1,11 +1,9 @@
 //! `railvib ride`: random response and ride comfort at one speed on one track spectrum.
 
-use crate::common::{emit, outln, parse_list, ModelArgs};
+use crate::common::{emit, outln, parse_band, report_json, write_file, ModelArgs};
 use crate::plot::{Axis, Figure, LegendPos, Panel, Series};
 use railvib::model::CarbodyPoint;
-use railvib::ride::response::{
-    FrequencyBand, IntegrationOptions, RandomResponse, RideReport, STANDARD_POINTS,
-};
+use railvib::ride::response::{IntegrationOptions, RandomResponse, STANDARD_POINTS};
 use railvib::ride::spectrum::SPECTRUM_NAMES;
 use railvib::ride::timedomain::{simulate, TimeDomainOptions};
 use railvib::ride::TrackSpectrum;
@@ -53,15 +51,6 @@ fn spectrum_help() -> String {
          classes (6 = best); seed004-class4…6 the thesis's table.",
         SPECTRUM_NAMES.join(", ")
     )
-}
-
-/// Parses "LO,HI" into a checked band.
-pub fn parse_band(s: &str) -> Result<FrequencyBand, String> {
-    let v = parse_list(s)?;
-    if v.len() != 2 {
-        return Err(format!("--band-hz takes LO,HI (two numbers), got '{s}'"));
-    }
-    FrequencyBand::new(v[0], v[1]).map_err(|e| e.to_string())
 }
 
 pub fn run(a: Args) -> Result<(), String> {
@@ -203,42 +192,6 @@ pub fn run(a: Args) -> Result<(), String> {
     emit(&o)
 }
 
-/// The JSON of interface.md plus extra keys.
-pub fn report_json(report: &RideReport) -> Value {
-    let map = |f: &dyn Fn(&railvib::ride::response::RideResult) -> Value| -> Value {
-        Value::Object(
-            report
-                .points
-                .iter()
-                .map(|r| (r.point.name.clone(), f(r)))
-                .collect(),
-        )
-    };
-    json!({
-        "rms": map(&|r| json!(r.rms)),
-        "wz": map(&|r| json!(r.wz.value)),
-        "nmv_z": map(&|r| json!(r.nmv_z.value)),
-        "wk_rms": map(&|r| json!(r.a_wk)),
-        "sperling_rms": map(&|r| json!(r.a_sperling)),
-        "wb_rms": map(&|r| json!(r.a_wb)),
-        "nmv_z_p95": map(&|r| json!(r.nmv_z_p95)),
-        "labels": {
-            "wz": map(&|r| json!(r.wz.label)),
-            "nmv_z": map(&|r| json!(r.nmv_z.label)),
-            "wk": map(&|r| json!(r.wk_label)),
-        },
-        "x_m": map(&|r| json!(r.point.x_m)),
-        "speed_m_s": report.speed_m_s,
-        "integration": {
-            "panels": report.stats.panels,
-            "evaluations": report.stats.evaluations,
-            "max_rel_error": report.stats.max_rel_error,
-            "converged": report.stats.converged,
-        },
-        "units": {"rms": "m/s^2", "wz": "1", "nmv_z": "1", "wk_rms": "m/s^2"},
-    })
-}
-
 fn write_psd_csv(path: &Path, resp: &RandomResponse, grid: &[f64]) -> Result<(), String> {
     let psd = resp.psd_grid(grid);
     let mut s = String::from("# one-sided PSDs: track m^2/Hz, carbody acceleration (m/s^2)^2/Hz\n");
@@ -255,7 +208,7 @@ fn write_psd_csv(path: &Path, resp: &RandomResponse, grid: &[f64]) -> Result<(),
         }
         s.push('\n');
     }
-    crate::study::write_file(path, &s)
+    write_file(path, &s)
 }
 
 fn plot(

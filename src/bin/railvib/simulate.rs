@@ -3,7 +3,7 @@
 //! by the harness's DOP853 master (`--interface me`, inputs interpolated linearly and set at
 //! every right-hand-side evaluation, outputs every `--step`).
 
-use crate::common::{emit, outln};
+use crate::common::{emit, harness_error, outln};
 use fmi_harness::cosim::Component;
 use fmi_harness::me::{me_simulate, MeOptions};
 use fmi_harness::{
@@ -159,7 +159,7 @@ fn run_me(
         echo_log: a.log,
         ..MeOptions::default()
     };
-    let r = me_simulate(&[component], &[], &options).map_err(describe)?;
+    let r = me_simulate(&[component], &[], &options).map_err(harness_error)?;
     let log = r
         .result
         .logs
@@ -173,21 +173,6 @@ fn run_me(
         columns: r.result.columns,
         log,
     })
-}
-
-/// A harness error with the FMU log it carries.
-fn describe(e: fmi_harness::HarnessError) -> String {
-    let log: Vec<String> = e
-        .log()
-        .unwrap_or(&[])
-        .iter()
-        .map(|r| format!("  [{}] {}", r.category, r.message))
-        .collect();
-    if log.is_empty() {
-        e.to_string()
-    } else {
-        format!("{e}\nFMU log:\n{}", log.join("\n"))
-    }
 }
 
 /// Runs the FMU; returns the result for callers that plot it.
@@ -226,7 +211,7 @@ pub fn run_simulation(a: &Args) -> Result<fmi_harness::SimulationResult, String>
         echo_log: a.log,
         ..Default::default()
     };
-    simulate(&fmu, &opts).map_err(describe)
+    simulate(&fmu, &opts).map_err(harness_error)
 }
 
 /// RMS and Sperling Wz of one series after `settle` seconds (Welch PSD, Sperling's B(f)).

@@ -1,8 +1,7 @@
 //! `railvib study NAME`: parameter studies written as CSV + SVG (default folder docs/studies).
 
-use crate::common::{emit, outln, parse_list};
+use crate::common::{emit, outln, parse_band, parse_list, write_file};
 use crate::plot::{Axis, Figure, LegendPos, Panel, Series};
-use crate::ride::parse_band;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use railvib::linear::{modes, SecondOrder};
 use railvib::model::TrackModel;
@@ -199,16 +198,6 @@ pub fn run(a: Args) -> Result<(), String> {
         }
     }
     emit(&o)
-}
-
-/// Writes a text file, creating its folder.
-pub fn write_file(path: &Path, text: &str) -> Result<(), String> {
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
-        }
-    }
-    std::fs::write(path, text).map_err(|e| format!("writing {}: {e}", path.display()))
 }
 
 /// A progress bar on stderr, hidden when stderr is not a terminal.
@@ -949,7 +938,7 @@ fn frf_or_psd(ctx: &Ctx, psd: bool) -> Result<Outcome, String> {
                     .collect::<Vec<_>>()
                     .join("; ")
             ));
-            numbers.push(crate::ride::report_json(&r));
+            numbers.push(crate::common::report_json(&r));
         } else {
             let pk = peaks(&grid, &curves.last().unwrap()[0], 0.5, 20.0);
             findings.push(format!(

@@ -1,0 +1,534 @@
+//! The summaries of a passage, a train and a speed sweep as text tables and JSON documents —
+//! what `railvib cosim` prints below its own header lines, so that any front end prints the
+//! same figures with the same labels and keys.
+
+use super::en::deck_acceleration_within;
+use super::figures::{PassageFigures, ReferenceErrors, WorstCoach};
+use super::sweep::{peak_deck_acceleration, worst_estimate, SweepRow, SWEEP_COLUMNS};
+use super::{estimate::figure_estimates, signed_rel, EnChecks};
+use crate::bridge::en1990::{Comfort, DECK_ACC_LIMIT_BALLASTED, DECK_ACC_LIMIT_DIRECT_FASTENED};
+use crate::bridge::BridgeParams;
+use crate::params::Params;
+use serde_json::{json, Value};
+use std::f64::consts::PI;
+use std::fmt::Write as _;
+
+/// Appends a formatted line.
+macro_rules! line {
+    ($o:expr, $($t:tt)*) => {{ let _ = writeln!($o, $($t)*); }};
+}
+
+/// One passage's summary: its figures, with the step-doubling estimate, the reference's
+/// figures and the errors against the reference where there are some.
+#[derive(Debug, Clone, Copy)]
+pub struct PassageReport<'a> {
+    /// The passage's figures (step h).
+    pub figures: &'a PassageFigures,
+    /// The same passage's figures at 2h, for the step-doubling estimate.
+    pub coarse: Option<&'a PassageFigures>,
+    /// The monolithic reference's figures on the same grid.
+    pub reference: Option<&'a PassageFigures>,
+    /// The time series' errors against the reference.
+    pub errors: Option<&'a ReferenceErrors>,
+    /// The EN checks of `figures`.
+    pub en: &'a EnChecks,
+    /// The span.
+    pub bridge: &'a BridgeParams,
+    /// The coach (for its bogie spacing 2a_c).
+    pub vehicle: &'a Params,
+    /// V — speed, m/s.
+    pub speed: f64,
+    /// N_c — coaches.
+    pub coaches: usize,
+    /// Heading of the value column ("co-sim", "ME").
+    pub column: &'a str,
+    /// Where the figures of the EN block come from ("co-simulation", "Model-Exchange").
+    pub source: &'a str,
+}
+
+/// The frequencies a passage's summary states, Hz, and the speed parameter.
+struct Frequencies {
+    f1: f64,
+    f_n: f64,
+    f_load: f64,
+    f_axle_groups: f64,
+    alpha: f64,
+}
+
+impl PassageReport<'_> {
+    fn frequencies(&self) -> Frequencies {
+        Frequencies {
+            f1: self.bridge.omega(1) / (2.0 * PI),
+            f_n: self.bridge.omega(self.bridge.n_modes) / (2.0 * PI),
+            f_load: self.speed / (2.0 * self.bridge.l),
+            f_axle_groups: self.speed / (2.0 * self.vehicle.a_c),
+            alpha: self.speed / self.bridge.critical_speed(),
+        }
+    }
+
+    /// The step-doubling estimate of figure i.
+    fn estimates(&self) -> Option<Vec<f64>> {
+        self.coarse.map(|c| {
+            figure_estimates(self.figures, c)
+                .into_iter()
+                .map(|e| e.1)
+                .collect()
+        })
+    }
+
+    /// The summary table: one line per figure (value, estimated error, reference, error),
+    /// contact loss, the worst coach, the largest errors, the frequencies, the EN checks and
+    /// the time series' errors against the reference.
+    pub fn table(&self) -> String {
+        let mut o = String::new();
+        let rows = self.figures.named();
+        let ref_rows = self.reference.map(|r| r.named());
+        let est = self.estimates();
+        let mut head = format!("{:<52} {:>10}", "", self.column);
+        if est.is_some() {
+            head += &format!(" {:>10}", "est. error");
+        }
+        if ref_rows.is_some() {
+            head += &format!(" {:>10} {:>10}", "reference", "error");
+        }
+        if est.is_some() || ref_rows.is_some() {
+            line!(o, "{head}");
+        }
+        for (i, r) in rows.iter().enumerate() {
+            let mut l = format!("{:<52} {:>10}", self.en.label(r), r.show(r.value));
+            if let Some(e) = &est {
+                l += &format!(" {:>10}", format!("{:.3} %", 100.0 * e[i]));
+            }
+            if let Some(rr) = &ref_rows {
+                l += &format!(
+                    " {:>10} {:>10}",
+                    r.show(rr[i].value),
+                    format!("{:+.3} %", 100.0 * signed_rel(r.value, rr[i].value))
+                );
+            }
+            line!(o, "{l}");
+        }
+        let lost = if self.figures.contact_lost {
+            "yes"
+        } else {
+            "no"
+        };
+        line!(o, "{:<52} {:>10}", "contact lost", lost);
+        if self.coaches > 1 {
+            line!(o, "{}", worst_coach_line(&self.figures.coach, self.coaches));
+        }
+        let worst_est = est.as_ref().and_then(|e| {
+            (0..rows.len())
+                .map(|i| (rows[i].key, e[i]))
+                .max_by(|x, y| x.1.total_cmp(&y.1))
+        });
+        let worst_ref = self.reference.and_then(|r| self.figures.worst_against(r));
+        for (what, worst) in [
+            (
+                "estimated error (step doubling, |F(h) − F(2h)|/3)",
+                worst_est,
+            ),
+            ("error against the monolithic reference", worst_ref),
+        ] {
+            if let Some((k, e)) = worst {
+                let advice = if e > 0.01 {
+                    " — above 1 %: reduce --step"
+                } else {
+                    ""
+                };
+                line!(o, "largest {what}: {:.3} % ({k}){advice}", 100.0 * e);
+            }
+        }
+        let f = self.frequencies();
+        for (label, v) in [
+            ("bridge f_1 [Hz]", format!("{:.3}", f.f1)),
+            ("loading frequency V/(2L) [Hz]", format!("{:.3}", f.f_load)),
+            (
+                "bogie passage frequency V/(2a_c) [Hz]",
+                format!("{:.3}", f.f_axle_groups),
+            ),
+            ("speed parameter α = V/v_cr", format!("{:.4}", f.alpha)),
+        ] {
+            line!(o, "{label:<52} {v:>10}");
+        }
+        o += &en_block(self.en, self.figures, self.source);
+        if let Some(e) = self.errors {
+            line!(
+                o,
+                "time series against the monolithic reference (max error / monolithic peak):"
+            );
+            let loads = if self.coaches == 1 {
+                "4".to_string()
+            } else {
+                (4 * self.coaches).to_string()
+            };
+            for (name, v) in [
+                ("  z_midspan".to_string(), e.z_midspan),
+                ("  acc_centre".to_string(), e.acc_centre),
+                ("  acc_midspan (all modes)".to_string(), e.acc_midspan),
+                (
+                    "  acc_midspan_en (EN 1991-2 modes)".to_string(),
+                    e.acc_midspan_en,
+                ),
+                (format!("  wheel_load (worst of {loads})"), e.wheel_load),
+            ] {
+                line!(o, "{:<52} {:>10}", name, format!("{v:.3e}"));
+            }
+        }
+        o
+    }
+
+    /// The summary as a JSON object (keys sorted when printed): every figure with its unit,
+    /// reference, error and estimate; the EN checks; the carbody; the frequencies; the errors
+    /// against the reference; the worst coach.
+    pub fn json(&self) -> Value {
+        let fig = self.figures;
+        let rows = fig.named();
+        let ref_rows = self.reference.map(|r| r.named());
+        let est = self.estimates();
+        let figures: serde_json::Map<String, Value> = rows
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let reference = ref_rows.as_ref().map(|rr| rr[i].value);
+                (
+                    r.key.to_string(),
+                    json!({
+                        "value": r.value,
+                        "unit": r.unit,
+                        "reference": reference,
+                        "rel_error": reference.map(|v| signed_rel(r.value, v)),
+                        "estimated_rel_error": est.as_ref().map(|e| e[i]),
+                    }),
+                )
+            })
+            .collect();
+        let carbody: serde_json::Map<String, Value> = ["acc_centre", "acc_bogie1", "acc_bogie2"]
+            .iter()
+            .zip(&fig.carbody)
+            .map(|(n, (p, r))| (n.to_string(), json!({"peak": p, "rms": r})))
+            .collect();
+        let worst = self
+            .reference
+            .and_then(|r| fig.worst_against(r))
+            .map(|(k, e)| json!({"figure": k, "rel_error": e}));
+        let en = self.en;
+        let cc = &fig.coach;
+        let f = self.frequencies();
+        json!({
+            "en1990": {
+                "en1991_modes": en.n_en,
+                "en1991_max_frequency_hz": en.f_max,
+                "peak_deck_acceleration_en": fig.deck_acc_en,
+                "deck_acceleration_limit_ballasted": DECK_ACC_LIMIT_BALLASTED,
+                "deck_acceleration_limit_direct_fastened": DECK_ACC_LIMIT_DIRECT_FASTENED,
+                "static_midspan_deflection_m": en.delta_stat,
+                "dynamic_amplification": en.dynamic_amplification(fig.z_down),
+                "max_end_rotation_rad": fig.theta,
+                "comfort_peak_carbody_acceleration": en.b_v,
+                "comfort_level": format!("{:?}", Comfort::of(en.b_v)),
+            },
+            "figures": figures,
+            "peak_midspan_deflection_m": fig.z_down,
+            "peak_deck_acceleration": fig.deck_acc,
+            "peak_deck_acceleration_en": fig.deck_acc_en,
+            "carbody": carbody,
+            "min_wheel_load_n": fig.min_load,
+            "max_wheel_load_n": fig.max_load,
+            "contact_lost": fig.contact_lost,
+            "bridge_f1_hz": f.f1,
+            "bridge_modes": self.bridge.n_modes,
+            "bridge_f_n_hz": f.f_n,
+            "loading_frequency_hz": f.f_load,
+            "axle_group_frequency_hz": f.f_axle_groups,
+            "speed_parameter_alpha": f.alpha,
+            "reference": self.errors.map(|e| json!({
+                "z_midspan_rel_error": e.z_midspan,
+                "acc_centre_rel_error": e.acc_centre,
+                "acc_midspan_rel_error": e.acc_midspan,
+                "acc_midspan_en_rel_error": e.acc_midspan_en,
+                "wheel_load_rel_error": e.wheel_load,
+                "peak_deck_acceleration_rel_error": e.peak_deck_acceleration,
+                "min_wheel_load_rel_error": e.min_wheel_load,
+                "worst_figure": worst,
+            })),
+            "coaches": self.coaches,
+            "worst_coach": {
+                "acc_centre_peak": cc.carbody[0].0, "acc_centre_rms": cc.carbody[0].1,
+                "acc_bogie1_peak": cc.carbody[1].0, "acc_bogie1_rms": cc.carbody[1].1,
+                "acc_bogie2_peak": cc.carbody[2].0, "acc_bogie2_rms": cc.carbody[2].1,
+                "min_wheel_load": cc.min_load, "max_wheel_load": cc.max_load,
+            },
+        })
+    }
+}
+
+/// "carbody and wheel-load figures are the worst coach's …": which coach (of `n`) each
+/// carbody and wheel-load figure is from.
+pub fn worst_coach_line(c: &WorstCoach, n: usize) -> String {
+    let mut parts = Vec::new();
+    for (i, name) in ["acc_centre", "acc_bogie1", "acc_bogie2"]
+        .iter()
+        .enumerate()
+    {
+        parts.push(format!(
+            "{name} peak {} / rms {}",
+            c.carbody[i].0, c.carbody[i].1
+        ));
+    }
+    parts.push(format!("min wheel load {}", c.min_load));
+    parts.push(format!("max wheel load {}", c.max_load));
+    format!(
+        "carbody and wheel-load figures are the worst coach's (1 = leading, of {n}): {}",
+        parts.join(", ")
+    )
+}
+
+/// The EN 1990 A2 / EN 1991-2 block of a summary: deck acceleration against its limits,
+/// dynamic amplification, deflection and end rotation, passenger comfort (figures of
+/// `source`).
+pub fn en_block(en: &EnChecks, f: &PassageFigures, source: &str) -> String {
+    let mut o = String::new();
+    let ok = |within: bool| if within { "ok" } else { "EXCEEDED" };
+    let (ballasted, direct) = deck_acceleration_within(f.deck_acc_en);
+    line!(o, "EN 1990 A2 / EN 1991-2 ({source} figures):");
+    line!(
+        o,
+        "  deck acceleration (EN-filtered) {:.3} m/s² vs {DECK_ACC_LIMIT_BALLASTED} \
+         (ballasted): {}; vs {DECK_ACC_LIMIT_DIRECT_FASTENED} (direct fastening): {}",
+        f.deck_acc_en,
+        ok(ballasted),
+        ok(direct)
+    );
+    line!(
+        o,
+        "  dynamic amplification δ_dyn/δ_stat {:.4} (δ_stat = {:.4} mm, static envelope of \
+         the static wheel loads)",
+        en.dynamic_amplification(f.z_down),
+        en.delta_stat * 1e3
+    );
+    line!(
+        o,
+        "  deflection δ_dyn = L/{:.0}; end rotation {:.3e} rad",
+        en.span / f.z_down,
+        f.theta
+    );
+    let coach = if en.b_v_coach.1 > 1 {
+        format!(" (coach {} of {})", en.b_v_coach.0, en.b_v_coach.1)
+    } else {
+        String::new()
+    };
+    line!(
+        o,
+        "  passenger comfort: peak carbody acceleration {:.3} m/s²{coach}: {}",
+        en.b_v,
+        en.comfort()
+    );
+    o
+}
+
+/// Speeds (m/s) as a list in km/h with one decimal.
+fn kmh(v: &[f64]) -> String {
+    v.iter()
+        .map(|x| format!("{:.1}", x * 3.6))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The monolithic train passage's summary table: every figure, contact loss, the worst
+/// coach, the resonance speeds (m/s) and the EN checks.
+pub fn train_table(
+    fig: &PassageFigures,
+    en: &EnChecks,
+    coaches: usize,
+    resonance: &[f64],
+) -> String {
+    let mut o = String::new();
+    for r in &fig.named() {
+        line!(o, "{:<52} {:>10}", en.label(r), r.show(r.value));
+    }
+    let lost = if fig.contact_lost { "yes" } else { "no" };
+    line!(o, "{:<52} {:>10}", "contact lost", lost);
+    if coaches > 1 {
+        line!(o, "{}", worst_coach_line(&fig.coach, coaches));
+    }
+    line!(o, "resonance speeds f₁·d/i [km/h]: {}", kmh(resonance));
+    o += &en_block(en, fig, "monolithic");
+    o
+}
+
+/// The monolithic train passage's summary as JSON: the figures with units, f₁ (Hz), the
+/// resonance speeds (m/s, printed in km/h), δ_stat, φ, N_EN.
+pub fn train_json(fig: &PassageFigures, en: &EnChecks, f1: f64, resonance: &[f64]) -> Value {
+    let figures: serde_json::Map<String, Value> = fig
+        .named()
+        .iter()
+        .map(|r| (r.key.to_string(), json!({"value": r.value, "unit": r.unit})))
+        .collect();
+    json!({
+        "figures": figures,
+        "bridge_f1_hz": f1,
+        "resonance_speeds_kmh": resonance.iter().map(|v| v * 3.6).collect::<Vec<_>>(),
+        "static_midspan_deflection_m": en.delta_stat,
+        "dynamic_amplification": en.dynamic_amplification(fig.z_down),
+        "en1991_modes": en.n_en,
+    })
+}
+
+/// A speed sweep's results: its rows and the marker speeds in its range.
+#[derive(Debug, Clone, Copy)]
+pub struct SweepReport<'a> {
+    /// One row per speed.
+    pub rows: &'a [SweepRow],
+    /// Resonance speeds f₁·d/i in the range, m/s.
+    pub resonance: &'a [f64],
+    /// Cancellation speeds 2f₁L/(2i + 1) in the range, m/s.
+    pub cancellation: &'a [f64],
+    /// d — the loads' repetition length, m (2a_c for one coach, the coach length for a train).
+    pub d: f64,
+    /// N_c — coaches (a train's rows carry no step-doubling estimate).
+    pub coaches: usize,
+    /// Whether the rows carry an error against the reference.
+    pub with_reference: bool,
+    /// The EN checks of the first row (δ_stat, N_EN).
+    pub en: &'a EnChecks,
+}
+
+impl SweepReport<'_> {
+    /// The sweep's table: the marker speeds, one line per speed, the largest estimate, the
+    /// speeds where contact was lost, the peak EN deck acceleration against its limits.
+    pub fn table(&self) -> String {
+        let mut o = String::new();
+        line!(
+            o,
+            "resonance speeds f₁·d/i, d = {} m [km/h]: {}",
+            self.d,
+            kmh(self.resonance)
+        );
+        line!(
+            o,
+            "cancellation speeds 2f₁L/(2i+1) [km/h]: {}",
+            kmh(self.cancellation)
+        );
+        line!(
+            o,
+            "{:>7} {:>7} {:>9} {:>7} {:>9} {:>9} {:>9} {:>9} {:>8} {:>8} {:>9}{}",
+            "km/h",
+            "h [ms]",
+            "δ [mm]",
+            "φ",
+            "θ [mrad]",
+            "a_EN",
+            "a_all",
+            "b_v",
+            "Qmin kN",
+            "Qmax kN",
+            "est.err",
+            if self.with_reference {
+                "   ref.err"
+            } else {
+                ""
+            }
+        );
+        for r in self.rows {
+            let v = r.values(self.en);
+            line!(
+                o,
+                "{:>7.1} {:>7.4} {:>9.4} {:>7.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>8.2} {:>8.2} {:>9}{}",
+                v[0],
+                r.step * 1e3,
+                v[1] * 1e3,
+                v[2],
+                v[3] * 1e3,
+                v[4],
+                v[5],
+                v[6],
+                v[8] / 1e3,
+                v[9] / 1e3,
+                if self.coaches > 1 {
+                    "–".to_string()
+                } else {
+                    format!("{:.3}%", 100.0 * v[10])
+                },
+                r.reference
+                    .map(|x| format!(" {:>8.3}%", 100.0 * x.1))
+                    .unwrap_or_default()
+            );
+        }
+        if let Some((v, (k, e))) = worst_estimate(self.rows).filter(|_| self.coaches == 1) {
+            let advice = if e > 0.01 {
+                " — above 1 %: reduce --step"
+            } else {
+                ""
+            };
+            line!(
+                o,
+                "largest estimated error (step doubling): {:.3} % ({k} at {v} km/h){advice}",
+                100.0 * e
+            );
+        }
+        let lost: Vec<String> = self
+            .rows
+            .iter()
+            .filter(|r| r.fig.contact_lost)
+            .map(|r| format!("{}", r.speed_kmh))
+            .collect();
+        if !lost.is_empty() {
+            line!(
+                o,
+                "contact lost (a wheel load below 0) at {} km/h: the linear contact carries \
+                 tension there and the figures at those speeds are not physical",
+                lost.join(", ")
+            );
+        }
+        if let Some((v, acc)) = peak_deck_acceleration(self.rows) {
+            let (b, d) = deck_acceleration_within(acc);
+            let w = |ok: bool| if ok { "within" } else { "ABOVE" };
+            line!(
+                o,
+                "peak EN deck acceleration {acc:.3} m/s² at {v} km/h: {} the \
+                 {DECK_ACC_LIMIT_BALLASTED} m/s² limit (ballasted), {} the \
+                 {DECK_ACC_LIMIT_DIRECT_FASTENED} m/s² limit (direct fastening)",
+                w(b),
+                w(d),
+            );
+        }
+        o
+    }
+
+    /// The sweep as CSV rows of [`SWEEP_COLUMNS`] (SI).
+    pub fn values(&self) -> Vec<Vec<f64>> {
+        self.rows.iter().map(|r| r.values(self.en)).collect()
+    }
+
+    /// The sweep as JSON: f₁ (Hz), N_EN, δ_stat, the marker speeds in km/h and one object per
+    /// row keyed by [`SWEEP_COLUMNS`] (NaN as null).
+    pub fn json(&self, f1: f64) -> Value {
+        let list: Vec<Value> = self
+            .values()
+            .into_iter()
+            .map(|v| {
+                Value::Object(
+                    SWEEP_COLUMNS
+                        .iter()
+                        .zip(v)
+                        .map(|(k, x)| {
+                            (
+                                k.to_string(),
+                                json!(if x.is_nan() { None } else { Some(x) }),
+                            )
+                        })
+                        .collect(),
+                )
+            })
+            .collect();
+        json!({
+            "bridge_f1_hz": f1,
+            "en1991_modes": self.en.n_en,
+            "static_midspan_deflection_m": self.en.delta_stat,
+            "resonance_speeds_kmh": self.resonance.iter().map(|x| x * 3.6).collect::<Vec<_>>(),
+            "cancellation_speeds_kmh": self.cancellation.iter().map(|x| x * 3.6).collect::<Vec<_>>(),
+            "rows": list,
+        })
+    }
+}
