@@ -242,6 +242,19 @@ pub fn minimum(x: &[f64], y: &[f64]) -> Minimum {
     }
 }
 
+/// Linear interpolation of y(x) at `x0` between the samples that bracket it (`x`
+/// increasing); NaN where `x0` is above the last sample (below the first it extrapolates the
+/// first segment). E.g. a curve Wz(ξ_s) read at the preset's damping ratio.
+pub fn interpolate(x: &[f64], y: &[f64], x0: f64) -> f64 {
+    for i in 1..x.len() {
+        if x0 <= x[i] {
+            let t = (x0 - x[i - 1]) / (x[i] - x[i - 1]);
+            return y[i - 1] + t * (y[i] - y[i - 1]);
+        }
+    }
+    f64::NAN
+}
+
 /// Acceleration PSD (one-sided, (m/s²)²/Hz) at the centre, above bogie 1 and bogie 2 on a
 /// frequency grid: `result[point][frequency]`.
 pub fn psd_curves(
@@ -896,5 +909,14 @@ mod tests {
         assert!(m.interior && (m.x - 0.37).abs() < 1e-9 && (m.y - 1.0).abs() < 1e-9);
         let m = minimum(&xs, &xs);
         assert!(!m.interior && m.x == 0.0);
+    }
+
+    #[test]
+    fn interpolation_is_exact_on_a_line() {
+        let x = [0.0, 0.1, 0.3, 0.6];
+        let y: Vec<f64> = x.iter().map(|v| 2.0 - 3.0 * v).collect();
+        assert!((interpolate(&x, &y, 0.2) - 1.4).abs() < 1e-15);
+        assert!((interpolate(&x, &y, 0.6) - 0.2).abs() < 1e-15);
+        assert!(interpolate(&x, &y, 0.7).is_nan());
     }
 }

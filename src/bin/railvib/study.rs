@@ -476,7 +476,7 @@ fn damping(ctx: &Ctx) -> Result<Outcome, String> {
                 } else {
                     " (at the range end)"
                 },
-                interp(&x, &y, xi0)
+                studies::interpolate(&x, &y, xi0)
             ));
         }
         p_c = p_c.with(Series::new(format!("{v} km/h"), x.clone(), wz(0)).color(c));
@@ -516,17 +516,6 @@ fn damping(ctx: &Ctx) -> Result<Outcome, String> {
         findings,
         numbers: json!({"xi_preset": xi0, "optima": optima}),
     })
-}
-
-/// Linear interpolation of y(x) at x0 (x increasing).
-fn interp(x: &[f64], y: &[f64], x0: f64) -> f64 {
-    for i in 1..x.len() {
-        if x0 <= x[i] {
-            let t = (x0 - x[i - 1]) / (x[i] - x[i - 1]);
-            return y[i - 1] + t * (y[i] - y[i - 1]);
-        }
-    }
-    f64::NAN
 }
 
 fn track(ctx: &Ctx) -> Result<Outcome, String> {
