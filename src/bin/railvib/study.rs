@@ -1,8 +1,7 @@
 //! `railvib study NAME`: parameter studies written as CSV + SVG (default folder docs/studies).
 
-use crate::common::{emit, outln, parse_list};
+use crate::common::{emit, outln, parse_band, parse_list, write_file};
 use crate::plot::{Axis, Figure, LegendPos, Panel, Series};
-use crate::ride::parse_band;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use railvib::linear::{modes, SecondOrder};
 use railvib::model::TrackModel;
@@ -199,16 +198,6 @@ pub fn run(a: Args) -> Result<(), String> {
         }
     }
     emit(&o)
-}
-
-/// Writes a text file, creating its folder.
-pub fn write_file(path: &Path, text: &str) -> Result<(), String> {
-    if let Some(dir) = path.parent() {
-        if !dir.as_os_str().is_empty() {
-            std::fs::create_dir_all(dir).map_err(|e| format!("creating {}: {e}", dir.display()))?;
-        }
-    }
-    std::fs::write(path, text).map_err(|e| format!("writing {}: {e}", path.display()))
 }
 
 /// A progress bar on stderr, hidden when stderr is not a terminal.
@@ -487,7 +476,7 @@ fn damping(ctx: &Ctx) -> Result<Outcome, String> {
                 } else {
                     " (at the range end)"
                 },
-                interp(&x, &y, xi0)
+                studies::interpolate(&x, &y, xi0)
             ));
         }
         p_c = p_c.with(Series::new(format!("{v} km/h"), x.clone(), wz(0)).color(c));
@@ -527,17 +516,6 @@ fn damping(ctx: &Ctx) -> Result<Outcome, String> {
         findings,
         numbers: json!({"xi_preset": xi0, "optima": optima}),
     })
-}
-
-/// Linear interpolation of y(x) at x0 (x increasing).
-fn interp(x: &[f64], y: &[f64], x0: f64) -> f64 {
-    for i in 1..x.len() {
-        if x0 <= x[i] {
-            let t = (x0 - x[i - 1]) / (x[i] - x[i - 1]);
-            return y[i - 1] + t * (y[i] - y[i - 1]);
-        }
-    }
-    f64::NAN
 }
 
 fn track(ctx: &Ctx) -> Result<Outcome, String> {
@@ -949,7 +927,7 @@ fn frf_or_psd(ctx: &Ctx, psd: bool) -> Result<Outcome, String> {
                     .collect::<Vec<_>>()
                     .join("; ")
             ));
-            numbers.push(crate::ride::report_json(&r));
+            numbers.push(crate::common::report_json(&r));
         } else {
             let pk = peaks(&grid, &curves.last().unwrap()[0], 0.5, 20.0);
             findings.push(format!(
