@@ -10,7 +10,7 @@
 use super::{null_argument, slice, slice_mut};
 use crate::fmu::base::{Call, Res, Status};
 use crate::fmu::faces::ModelInstance;
-use crate::fmu::registry::StateData;
+use crate::fmu::state::StateData;
 use std::ffi::c_void;
 
 /// Tag of a live [`FmuState`] (its first field).

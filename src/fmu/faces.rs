@@ -13,7 +13,7 @@
 //! was wrong. None checks the call sequence: that is each edition's state table.
 
 use super::base::{Core, Res};
-use super::registry::StateData;
+use super::state::StateData;
 use std::ffi::{c_char, CStr};
 
 /// A model's variables and parameters, by value reference of its one variable table.

@@ -11,7 +11,7 @@
 //! ([`LogTarget::name_call`]: `fmi2GetReal`, `fmi3GetFloat64`), so each importer reads its own
 //! function names.
 
-use super::base::{Mode, Status};
+use super::kinds::{Mode, Status};
 use std::ffi::{CStr, CString};
 use std::fmt;
 

@@ -8,14 +8,16 @@
 //!
 //! **Shared by every model:**
 //!
+//! * [`kinds`] — the words: [`kinds::Mode`], [`kinds::Status`], [`kinds::Failure`],
+//!   [`kinds::Call`], [`kinds::Interface`];
 //! * [`base`] — the [`base::Core`] every instance carries (interface, logger, mode, time) with
-//!   the operations no model changes; [`base::Mode`], [`base::Status`], [`base::Failure`],
-//!   [`base::Call`];
+//!   the operations no model changes;
 //! * [`faces`] — the traits a model implements, one per face: [`faces::Variables`],
 //!   [`faces::DiscreteStep`], [`faces::ContinuousTime`], [`faces::Derivatives`],
 //!   [`faces::Snapshots`], and [`faces::ModelInstance`] over them;
 //! * [`continuous`] — the continuous-time calls' argument checks, the same for every model;
-//! * [`registry`] — the models this library serves (GUID dispatch) and their saved states;
+//! * [`registry`] — the models this library serves (GUID dispatch); [`state`] — their saved
+//!   states;
 //! * [`log`] — logging through the importer's logger ([`log::LogTarget`]), log categories;
 //! * [`variable`] — causality, variability, types, the generic variable table and its index;
 //! * [`description`] — what `modelDescription.xml` says besides the variables, as data;
@@ -38,8 +40,10 @@ pub mod bridge;
 pub mod continuous;
 pub mod description;
 pub mod faces;
+pub mod kinds;
 pub mod log;
 pub mod registry;
+pub mod state;
 pub mod state_bytes;
 pub mod variable;
 pub mod vehicle;

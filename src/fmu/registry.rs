@@ -1,8 +1,8 @@
 //! Which models this one library serves: [`MODELS`], every model's `modelIdentifier` and GUID;
 //! [`instantiate`] creates the model whose GUID an importer gives (the same shared library is
 //! shipped in each FMU under that FMU's `modelIdentifier`); [`Model`], an enum with one variant
-//! per model, each holding that model's instance, and [`StateData`], one of the models' saved
-//! states. What the C pointers point to is each edition's business (`crate::fmi2::component`,
+//! per model, each holding that model's instance (their saved states are
+//! [`super::state::StateData`]). What the C pointers point to is each edition's business (`crate::fmi2::component`,
 //! `crate::fmi3::instance`).
 
 use super::base::Interface;
@@ -69,40 +69,5 @@ pub fn instantiate(
         )))
     } else {
         None
-    }
-}
-
-/// A saved state of one of the models.
-#[derive(Debug, Clone)]
-pub enum StateData {
-    /// A `RailVehicle` state.
-    Vehicle(Box<vehicle::snapshot::Snapshot>),
-    /// A `RailBridge` state.
-    Bridge(Box<bridge::snapshot::Snapshot>),
-}
-
-impl StateData {
-    /// The `modelIdentifier` of the model it belongs to.
-    pub fn model_identifier(&self) -> &'static str {
-        match self {
-            StateData::Vehicle(_) => vehicle::MODEL_IDENTIFIER,
-            StateData::Bridge(_) => bridge::MODEL_IDENTIFIER,
-        }
-    }
-
-    /// Size of the serialized form, bytes.
-    pub fn serialized_size(&self) -> usize {
-        match self {
-            StateData::Vehicle(s) => s.serialized_size(),
-            StateData::Bridge(s) => s.serialized_size(),
-        }
-    }
-
-    /// Writes the serialized form into `out` (cleared first).
-    pub fn serialize_into(&self, out: &mut Vec<u8>) {
-        match self {
-            StateData::Vehicle(s) => s.serialize_into(out),
-            StateData::Bridge(s) => s.serialize_into(out),
-        }
     }
 }

@@ -16,6 +16,7 @@
 
 pub mod continuous;
 pub mod instance;
+pub mod settings;
 pub mod snapshot;
 pub mod variables;
 

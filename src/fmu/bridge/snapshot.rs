@@ -1,5 +1,5 @@
 //! RailBridge's FMU states: the snapshot behind an `FMUstate` pointer
-//! ([`crate::fmu::registry::StateData::Bridge`]), and its serialized form.
+//! ([`crate::fmu::state::StateData::Bridge`]), and its serialized form.
 //!
 //! A snapshot holds everything that determines the instance's future: the call-sequence
 //! state, the parameters, the start time and time, the inputs with their derivatives for the
@@ -35,7 +35,7 @@
 //! A blob is refused, with a message saying why, when it is truncated, has another magic,
 //! version or GUID hash, fails its checksum or has an inconsistent fingerprint or size.
 
-use super::instance::{Inputs, Settings};
+use super::settings::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
 use crate::bridge::{MAX_LOADS, MAX_MODES};
@@ -173,7 +173,7 @@ impl Snapshot {
                     .into(),
             );
         }
-        super::instance::check_n_loads(settings.n_loads)
+        super::settings::check_n_loads(settings.n_loads)
             .map_err(|e| format!("the serialized FMU state is not RailBridge's: {e}"))?;
         let start_time = r.f64()?;
         let time = r.f64()?;

@@ -24,7 +24,9 @@
 //! their inputs agree. The four event indicators are the wheel loads; a zero crossing is a
 //! loss (or return) of contact, and `contact_lost[j]` changes at that event (logged).
 
-use super::instance::{Instance, Settings, Simulation};
+use super::instance::Instance;
+use super::settings::Settings;
+use super::simulation::Simulation;
 use super::variables::{
     variables, IntParam, VarKind, COORDS, NOMINAL_Q, NOMINAL_V, N_STATES, OUT_CONTACT, OUT_DISP,
     VR_DISP, VR_ETA, VR_ETA_RATE, VR_RAIL_Z, VR_V_STATE,

@@ -7,14 +7,22 @@
 //!   [`crate::fmu::faces::ModelInstance`];
 //! * [`continuous`] — the continuous-time face for Model Exchange: states, derivatives, event
 //!   indicators, Jacobians and the `<ModelStructure>` dependencies;
+//! * [`settings`] — the parameters and inputs an instance holds;
+//! * [`simulation`] — the built model: state space, cached discretisations, the step's work
+//!   space; [`outputs`] — its output map as the step kernel uses it;
+//! * `access` — get and set by value reference;
 //! * [`rates`] — the exact time derivatives of the outputs (`GetRealOutputDerivatives`);
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout;
 //! * `generator` — the internal irregularity source (`irregularity_source = 1`).
 
+mod access;
 pub mod continuous;
 mod generator;
 pub mod instance;
+pub mod outputs;
 pub mod rates;
+pub mod settings;
+pub mod simulation;
 pub mod snapshot;
 pub mod variables;
 

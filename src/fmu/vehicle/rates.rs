@@ -19,7 +19,7 @@
 //! give: without one the FMU's own output is that of the held input, and these are its exact
 //! derivatives.
 
-use super::instance::SparseOutputs;
+use super::outputs::SparseOutputs;
 use super::variables::N_OUT;
 use crate::linear::statespace::StateSpace;
 use crate::model::N_INPUTS;

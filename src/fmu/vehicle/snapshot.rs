@@ -1,5 +1,5 @@
 //! RailVehicle's FMU states: the snapshot behind an `FMUstate` pointer
-//! ([`crate::fmu::registry::StateData::Vehicle`]), and its serialized form.
+//! ([`crate::fmu::state::StateData::Vehicle`]), and its serialized form.
 //!
 //! A snapshot holds everything that determines the instance's future: the call-sequence
 //! state, every parameter (restoring a state adopts them and rebuilds the model if they
@@ -38,8 +38,8 @@
 //! stated length, has another magic, format version or GUID hash, fails its checksum, has
 //! parameter-table sizes of another build, or an inconsistent fingerprint.
 
-use super::instance::{Inputs, Settings};
 use super::rates::InputJet;
+use super::settings::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
 use crate::fmu::base::Mode;
