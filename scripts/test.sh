@@ -71,6 +71,9 @@ if grep -E '^(clap|fmi-harness|plotters|indicatif|rayon) ' <<<"$fmu_deps"; then
   exit 1
 fi
 
+step "the import graph of src/ has no circle; the model layer names no FMI edition; fmi2 and fmi3 import nothing of each other"
+python3 scripts/check-imports.py --rules
+
 step "the relative links and #anchors of README.md and docs/*.md resolve"
 python3 scripts/check-doc-links.py
 

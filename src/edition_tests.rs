@@ -777,3 +777,94 @@ fn enumeration_refusals_name_fmi3_set_int64() {
         "{msg}"
     );
 }
+
+/// Where FMI 3.0's state table differs from FMI 2.0's, each edition follows its own standard:
+/// an FMI 3.0 Co-Simulation instance asking for Event Mode is not created; getters work in
+/// Instantiated (start values); the continuous-time getters work in Initialization Mode (the
+/// derivatives of the static initial state are zero); an optional function this FMU does not
+/// provide answers fmi3Error and leaves the instance usable. FMI 2.0 refuses the derivatives
+/// in Initialization Mode, as its table says.
+#[test]
+fn each_edition_follows_its_own_state_table() {
+    let env = 41;
+    let name = CString::new("t3").unwrap();
+    let token = CString::new(crate::fmi3::vehicle_view().extras.instantiation_token).unwrap();
+    // SAFETY: valid strings; the logger is valid for the whole test.
+    let p = unsafe {
+        fmi3InstantiateCoSimulation(
+            name.as_ptr(),
+            token.as_ptr(),
+            null(),
+            0,
+            0,
+            1,
+            0,
+            null(),
+            0,
+            env as *mut c_void,
+            Some(logger),
+            None,
+        )
+    };
+    assert!(
+        p.is_null(),
+        "eventModeUsed = true must not create an instance"
+    );
+    assert!(logged_with(env, "eventModeUsed = true"));
+
+    let f3 = T3::vehicle(true, env);
+    // Instantiated: the speed's start value.
+    let (s, v) = f3.get_f64(&[vv::VR_SPEED], 1);
+    assert_eq!(s, fmi2OK, "{}", f3.last_log());
+    assert_eq!(
+        v[0],
+        crate::fmu::vehicle::settings::Settings::default().speed
+    );
+    // An optional function not provided: fmi3Error, the instance stays usable.
+    let mut n = 0usize;
+    // SAFETY: a live instance; `n` is writable.
+    let s = unsafe { fmi3GetNumberOfVariableDependencies(f3.0, vv::VR_ACC, &mut n) };
+    assert_eq!(s, fmi2Error);
+    assert!(f3
+        .last_log()
+        .contains("fmi3GetNumberOfVariableDependencies"));
+    // SAFETY: a live instance.
+    unsafe {
+        assert_eq!(
+            fmi3EnterInitializationMode(f3.0, 0, 0.0, 0.0, 0, 0.0),
+            fmi2OK
+        )
+    };
+    let nx = vv::N_STATES;
+    let (mut dx, mut nominal) = (vec![f64::NAN; nx], vec![f64::NAN; nx]);
+    // SAFETY: a live instance; arrays of nx values.
+    unsafe {
+        assert_eq!(
+            fmi3GetContinuousStateDerivatives(f3.0, dx.as_mut_ptr(), nx),
+            fmi2OK,
+            "{}",
+            f3.last_log()
+        );
+        assert_eq!(
+            fmi3GetNominalsOfContinuousStates(f3.0, nominal.as_mut_ptr(), nx),
+            fmi2OK
+        );
+    }
+    // The static equilibrium K q = K_u u, q' = 0: every derivative 0 to rounding (the
+    // accelerations are M^-1 (K_u u - K q), differences of terms of ~1e5 N).
+    assert!(dx.iter().all(|d| d.abs() < 1e-9), "{dx:?}");
+    assert!(nominal.iter().all(|v| *v > 0.0));
+    // SAFETY: a live instance.
+    unsafe { assert_eq!(fmi3ExitInitializationMode(f3.0), fmi2OK) };
+
+    // FMI 2.0's table has no derivatives in Initialization Mode.
+    let f2 = TestFmu::me_with_guid("t2", vehicle::GUID);
+    f2.setup_enter();
+    let mut dx2 = vec![0.0; nx];
+    // SAFETY: a live instance; an array of nx values.
+    let s = unsafe { crate::fmi2::functions::fmi2GetDerivatives(f2.0, dx2.as_mut_ptr(), nx) };
+    assert_eq!(s, fmi2Error);
+    assert!(f2
+        .last_log()
+        .contains("Illegal call sequence: fmi2GetDerivatives in state InitializationMode"));
+}

@@ -205,8 +205,8 @@ pub unsafe extern "C" fn fmi3InstantiateModelExchange(
 }
 
 /// `fmi3InstantiateCoSimulation`. This FMU has no event mode and no intermediate update:
-/// `eventModeUsed` and required intermediate variables are answered with a warning (and no
-/// event ever happens), `earlyReturnAllowed` is never used.
+/// `eventModeUsed = true` is refused (NULL, after logging why), required intermediate
+/// variables are answered with a warning, `earlyReturnAllowed` is never used.
 #[no_mangle]
 pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     instanceName: fmi3String,
@@ -223,14 +223,19 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _intermediateUpdate: fmi3IntermediateUpdateCallback,
 ) -> fmi3Instance {
     catch_unwind(|| {
-        let mut warnings = Vec::new();
         if eventModeUsed != fmi3False {
-            warnings.push(
-                "eventModeUsed = true, but this FMU has no event mode in Co-Simulation \
-                 (hasEventMode = false): no event will be signalled"
-                    .to_string(),
+            // FMI 3.0.2 §4.2.1: an FMU without Co-Simulation's Event Mode (hasEventMode =
+            // false) cannot be instantiated with eventModeUsed = true.
+            early_log(
+                instanceEnvironment,
+                logMessage,
+                "fmi3InstantiateCoSimulation: eventModeUsed = true, but this FMU has no event \
+                 mode in Co-Simulation (hasEventMode = false): instantiate with \
+                 eventModeUsed = false",
             );
+            return std::ptr::null_mut();
         }
+        let mut warnings = Vec::new();
         if nRequiredIntermediateVariables > 0 {
             warnings.push(format!(
                 "{nRequiredIntermediateVariables} required intermediate variables ignored: \

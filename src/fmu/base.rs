@@ -135,6 +135,39 @@ impl Core {
         Ok(())
     }
 
+    /// The first part of restoring a snapshot taken in mode `m`, the same for every model:
+    /// traces the call, checks that the mode belongs to this instance's interface, and says
+    /// whether the snapshot carries a model state (it does after initialisation, and in Error
+    /// when `has_state`: a state taken in Error restores into Error); Fatal is refused.
+    pub fn snapshot_has_model(&mut self, m: Mode, has_state: bool) -> Result<bool, Failure> {
+        self.trace(format_args!("@SetFMUstate()"));
+        self.check_snapshot_machine(m)?;
+        match m {
+            Mode::Instantiated | Mode::InitializationMode => Ok(false),
+            Mode::StepMode | Mode::EventMode | Mode::ContinuousTimeMode | Mode::Terminated => {
+                Ok(true)
+            }
+            Mode::Error => Ok(has_state),
+            Mode::Fatal => Err(fail!(self, "@SetFMUstate: the FMU state is not restorable")),
+        }
+    }
+
+    /// Traces that a restored snapshot brings other parameters (`diff`: the first one that
+    /// differs).
+    pub fn trace_adopted_parameters(&mut self, diff: &str) {
+        self.trace(format_args!(
+            "@SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
+             in the state vs this instance)"
+        ));
+    }
+
+    /// The last part of restoring a snapshot: its mode and times become the instance's.
+    pub fn adopt(&mut self, m: Mode, start_time: f64, time: f64) {
+        self.state = m;
+        self.start_time = start_time;
+        self.time = time;
+    }
+
     /// The importer's edition's name of a mode (for messages).
     pub fn mode_name(&self, m: Mode) -> &'static str {
         self.log.mode_name(m)

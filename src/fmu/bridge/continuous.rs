@@ -150,6 +150,10 @@ impl ContinuousTime for Instance {
 
     /// `GetDerivatives` (no allocation).
     fn derivatives(&mut self, dx: &mut [f64]) -> Res {
+        if self.core.state == Mode::InitializationMode {
+            // FMI 3.0 allows the derivatives in Initialization Mode: those of the initial state.
+            self.initial_state(Call::GetDerivatives)?;
+        }
         let Some(sim) = self.sim.as_mut() else {
             return Err(self.core.no_model(Call::GetDerivatives));
         };

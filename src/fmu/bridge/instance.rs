@@ -364,25 +364,10 @@ impl Instance {
     /// debugging). A snapshot whose parameters do not build a span (a crafted blob) or whose
     /// state does not fit it is refused, and the instance's data are left as they were.
     fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
-        self.core.trace(format_args!("@SetFMUstate()"));
-        self.core.check_snapshot_machine(s.machine)?;
-        let with_model = match s.machine {
-            Mode::Instantiated | Mode::InitializationMode => false,
-            Mode::StepMode | Mode::EventMode | Mode::ContinuousTimeMode | Mode::Terminated => true,
-            Mode::Error => !s.q.is_empty(),
-            Mode::Fatal => {
-                return Err(fail!(
-                    self.core,
-                    "@SetFMUstate: the FMU state is not restorable"
-                ));
-            }
-        };
+        let with_model = self.core.snapshot_has_model(s.machine, !s.q.is_empty())?;
         if self.settings != s.settings {
             let diff = s.settings.first_difference(&self.settings);
-            self.core.trace(format_args!(
-                "@SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
-                 in the state vs this instance)"
-            ));
+            self.core.trace_adopted_parameters(&diff);
         }
         // Build the snapshot's span (unless this instance has it already) before anything
         // changes, so that a refusal leaves the instance's data as they were.
@@ -427,9 +412,7 @@ impl Instance {
             self.sim = None;
         }
         self.settings = s.settings;
-        self.core.state = s.machine;
-        self.core.start_time = s.start_time;
-        self.core.time = s.time;
+        self.core.adopt(s.machine, s.start_time, s.time);
         self.io = s.io;
         self.outputs = s.outputs;
         self.stale = true;

@@ -252,6 +252,11 @@ impl ContinuousTime for Instance {
 
     /// `GetDerivatives`: ẋ = A x + B u, u at the current time (no allocation).
     fn derivatives(&mut self, dx: &mut [f64]) -> Res {
+        if self.core.state == Mode::InitializationMode {
+            // FMI 3.0 allows the derivatives in Initialization Mode: those of the initial
+            // (static) state.
+            self.initial_state(Call::GetDerivatives)?;
+        }
         let t = self.core.time;
         let Some(sim) = self.sim.as_mut() else {
             return Err(self.core.no_model(Call::GetDerivatives));

@@ -639,25 +639,10 @@ impl Instance {
     /// have such), or its state vector does not fit the model, it is refused and the
     /// instance's data are left as they were.
     fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
-        self.core.trace(format_args!("@SetFMUstate()"));
-        self.core.check_snapshot_machine(s.machine)?;
-        let with_model = match s.machine {
-            Mode::Instantiated | Mode::InitializationMode => false,
-            Mode::StepMode | Mode::EventMode | Mode::ContinuousTimeMode | Mode::Terminated => true,
-            Mode::Error => !s.x.is_empty(),
-            Mode::Fatal => {
-                return Err(fail!(
-                    self.core,
-                    "@SetFMUstate: the FMU state is not restorable"
-                ));
-            }
-        };
+        let with_model = self.core.snapshot_has_model(s.machine, !s.x.is_empty())?;
         if self.settings.fingerprint() != s.fingerprint {
             let diff = s.settings.first_difference(&self.settings);
-            self.core.trace(format_args!(
-                "@SetFMUstate: adopting the FMU state's parameters (first difference: {diff} \
-                 in the state vs this instance)"
-            ));
+            self.core.trace_adopted_parameters(&diff);
         }
         // Build the snapshot's model (unless this instance has it already) before anything
         // changes, so that a refusal leaves the instance's data as they were.
@@ -697,9 +682,7 @@ impl Instance {
             self.sim = None;
         }
         self.settings.clone_from(&s.settings);
-        self.core.state = s.machine;
-        self.core.start_time = s.start_time;
-        self.core.time = s.time;
+        self.core.adopt(s.machine, s.start_time, s.time);
         self.io = s.io;
         self.outputs = s.outputs;
         if let Some(sim) = self.sim.as_deref_mut() {
