@@ -83,8 +83,11 @@ cargo run --release -q -p fmu-build -- --check
 step "build the FMUs (2.0: linux64 at glibc 2.17, win64; the 3.0 editions in target/fmu/fmi3 also aarch64-linux) and the SSP"
 cargo run --release -q -p fmu-build -- --all-platforms
 
-step "cargo test (workspace, Linux, against binaries/linux64)"
-cargo test --workspace --release
+# `--include-ignored`: the tests that load the built FMUs are #[ignore]d, so that a plain
+# `cargo test` on a fresh clone tests the working tree only (CONTRIBUTING.md); here, with the
+# FMUs just built, every test runs. No test is ignored for another reason.
+step "cargo test (workspace, Linux, against binaries/linux64; every test, the FMU ones included)"
+cargo test --workspace --release -- --include-ignored
 
 step "cargo test as aarch64 programs under qemu (the library's tests; the FMU tests against target/fmu/binaries/aarch64-linux)"
 # Cross-compiled for aarch64-unknown-linux-gnu; .cargo/config.toml runs each program under
@@ -110,15 +113,15 @@ cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
   --skip generator_ride_matches_the_frequency_domain_rms \
   --skip sweep_equals_pointwise_and_parallel_equals_serial
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --test integration -- \
-  cross_platform_state:: fmu_end_to_end:: bridge_fmu:: fmu_threads:: \
+  --include-ignored cross_platform_state:: fmu_end_to_end:: bridge_fmu:: fmu_threads:: \
   --skip forty_moving_loads_match_frybas_series --skip a_train_of_forty_loads
-cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness
+cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness -- --include-ignored
 
 step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
 # Every test of the library, the CLI and the importer, cross-compiled for x86_64-pc-windows-gnu;
 # .cargo/config.toml runs each program with scripts/wine/run.sh. The second importer (the `fmi`
 # crate) is left to Linux: its bindgen would need libclang with the mingw headers.
-cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness
+cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -- --include-ignored
 scripts/wine/run.sh --stop
 
 fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"

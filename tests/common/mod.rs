@@ -17,24 +17,15 @@ pub fn railvib(args: &[&str]) -> (bool, String, String) {
     )
 }
 
-/// The directory the packaged FMUs and the SSP are written to: `$CARGO_TARGET_DIR/fmu`
-/// (default `target/fmu`), by `cargo run --release -p fmu-build`.
-pub fn fmu_dir() -> PathBuf {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target"));
-    target.join("fmu")
-}
+#[path = "fmus.rs"]
+mod fmus;
 
-/// `fmu_dir()/name`, which must exist (scripts/test.sh builds it before the tests).
+pub use fmus::fmu_dir;
+
+/// `fmu_dir()/name`, which `cargo run --release -p fmu-build` must have built (scripts/test.sh
+/// does): without it the test program stops at once with one line saying so ([`fmus::require`]).
 pub fn built(name: &str) -> PathBuf {
-    let path = fmu_dir().join(name);
-    assert!(
-        path.exists(),
-        "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
-        path.display()
-    );
-    path
+    fmus::require(name)
 }
 
 /// The library loaded instead of the archive's `binaries/<platform>/` on a platform the FMI

@@ -37,6 +37,7 @@ fn bridge(fmu: &fmi_harness::Fmu, b: &BridgeParams, name: &str) -> Instance {
 /// communication point is compared with Frýba's closed form (damped modes, 200 terms),
 /// over the passage and 1 s of free vibration after it.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn a_moving_constant_force_matches_frybas_closed_form_at_midspan() {
     let fmu = bridge_fmu();
     let vr = |n: &str| fmu.vr(n).unwrap();
@@ -91,6 +92,7 @@ fn a_moving_constant_force_matches_frybas_closed_form_at_midspan() {
 /// from the 4×4 system of mode shapes, and each samples cos(ω_n t + φ) exactly, so
 /// q_{k+1} + q_{k−1} = 2 cos(ω_n h)·q_k gives ω_n. Against (nπ/L)²√(EI/μ) written out here.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn the_span_vibrates_at_the_euler_bernoulli_eigenfrequencies() {
     let fmu = bridge_fmu();
     let vr = |n: &str| fmu.vr(n).unwrap();
@@ -156,6 +158,7 @@ fn the_span_vibrates_at_the_euler_bernoulli_eigenfrequencies() {
 /// sum over all ten modes. The two differ by the high modes (the force's direct term
 /// included), which is what the filter removes.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn the_en_filtered_deck_acceleration_is_the_three_mode_closed_form() {
     use railvib::bridge::analytic::moving_force_mode;
     let fmu = bridge_fmu();
@@ -270,6 +273,7 @@ fn free_amplitude_after(b: &BridgeParams, loads: usize, d: f64, v: f64) -> f64 {
 /// row of them. Both through the FMU, against numbers written out here (not the FMU's own
 /// output captured once).
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn resonance_and_cancellation_speeds_of_a_row_of_loads() {
     use railvib::bridge::en1990::{cancellation_speeds, resonance_speeds};
     let b = BridgeParams {
@@ -383,6 +387,7 @@ fn train_of_loads(
 /// damped), every 2 ms (each 8th communication point: the series' 40 × 200 terms at all 22 450
 /// would take half a minute) over the passage and 0.5 s after it.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn forty_moving_loads_match_frybas_series() {
     use railvib::bridge::analytic::moving_forces_midspan_z;
     let b = BridgeParams::default();
@@ -413,6 +418,7 @@ fn forty_moving_loads_match_frybas_series() {
 /// that after one coach (undamped: each coach leaves the same vibration, in phase); at
 /// 0.9·f₁·d the ten add up to |Σₖ e^{iω₁kd/V}| (k = 0 … 9), 1.0000 here (measured 1.00000).
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn a_train_of_forty_loads_resonates_at_f1_d() {
     use railvib::bridge::en1990::resonance_speeds;
     let b = BridgeParams {
@@ -461,6 +467,7 @@ fn a_train_of_forty_loads_resonates_at_f1_d() {
 /// each load's modal force (second order in h), per coach the residual r₁ of one coach at
 /// V₁, and ten coaches' residuals add up to at most 10·r₁ (triangle inequality).
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn a_train_of_forty_loads_leaves_the_span_at_rest_at_the_cancellation_speed() {
     use railvib::bridge::en1990::{cancellation_speeds, resonance_speeds};
     let b = BridgeParams {

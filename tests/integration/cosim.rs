@@ -146,6 +146,7 @@ const SCHEMES: [(Scheme, Extrapolation, bool); 6] = [
 /// loads equal the vehicle FMU alone in track_model 5 (rail_z = 0), both over the same
 /// internally generated irregularity; the bridge's influence falls as its compliance, 1/EI.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn a_very_stiff_bridge_gives_the_vehicle_on_a_rigid_rail() {
     let (vehicle, bridge) = (fmu(), bridge_fmu());
     let b0 = BridgeParams::default();
@@ -265,6 +266,7 @@ struct Row {
 /// (b) + (c) Co-simulated passages against the monolithic reference: the error at 1 ms for
 /// the four scheme × extrapolation combinations, and its order as the step halves.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn b_c_passage_matches_the_monolithic_reference_with_the_schemes_order() {
     let (vehicle, bridge) = (fmu(), bridge_fmu());
     let b = BridgeParams::default();
@@ -452,6 +454,7 @@ fn b_c_passage_matches_the_monolithic_reference_with_the_schemes_order() {
 
 /// Configuration and FMU errors come back as errors naming what is wrong.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn bad_names_and_bad_parameters_are_reported() {
     let (vehicle, bridge) = (fmu(), bridge_fmu());
     let opts = CosimOptions {
@@ -502,6 +505,7 @@ fn bad_names_and_bad_parameters_are_reported() {
 
 /// `railvib cosim`: the CSV columns, the summary and the reference errors it prints.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
     let dir = std::env::temp_dir().join(format!("railvib-cosim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -614,6 +618,7 @@ fn railvib_cosim_writes_csv_and_compares_with_the_reference() {
 /// vibration a bogie leaves behind vanishes there, so the trailing bogie adds least). Also
 /// the quasi-static limit of the dynamic amplification and a clear refusal of a bad range.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn railvib_cosim_sweep_finds_the_cancellation_speed() {
     let vf = common::built("RailVehicle.fmu");
     let bf = common::built("RailBridge.fmu");
@@ -675,6 +680,7 @@ fn railvib_cosim_sweep_finds_the_cancellation_speed() {
 
 /// `railvib cosim --coaches N`: a train by the monolithic model, with clear refusals.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn railvib_cosim_coaches_runs_the_train_and_refuses_bad_input() {
     let vf = common::built("RailVehicle.fmu");
     let bf = common::built("RailBridge.fmu");
@@ -747,6 +753,7 @@ fn railvib_cosim_coaches_runs_the_train_and_refuses_bad_input() {
 /// minimum wheel load 0.12 %, the deflection and carbody figures ≤ 0.001 %; z_midspan's and
 /// acc_centre's time series 2.0e-5 and 3.6e-5 of their peaks.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn a_cosimulated_train_of_four_coaches_matches_the_monolithic_train() {
     let vf = common::built("RailVehicle.fmu");
     let bf = common::built("RailBridge.fmu");
@@ -801,6 +808,7 @@ fn a_cosimulated_train_of_four_coaches_matches_the_monolithic_train() {
 /// between the coaches is only when each crosses the span, which a rigid span does not see.)
 /// On the default span the coaches differ from the lone vehicle by more than 10 % of its peak.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn a_train_on_a_very_stiff_bridge_is_coaches_on_a_rigid_rail() {
     let (vehicle, bridge) = (fmu(), bridge_fmu());
     let n = 3;

@@ -314,6 +314,7 @@ fn assert_same_bits(what: &str, here: &[Vec<u64>], recorded: &[Vec<u64>]) {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn the_importer_loads_this_platforms_binary_with_this_platforms_uri() {
     let fmu = fmu();
     let lib = fmu.library_path().to_string_lossy().replace('\\', "/");
@@ -349,6 +350,7 @@ fn the_importer_loads_this_platforms_binary_with_this_platforms_uri() {
 
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn x86_64_linux_records_rides_and_states_the_other_platforms_must_repeat() {
     std::fs::create_dir_all(fmu_dir().join("cross-platform")).unwrap();
     for s in SCENARIOS {
@@ -390,6 +392,7 @@ fn x86_64_linux_records_rides_and_states_the_other_platforms_must_repeat() {
 
 #[cfg(any(windows, all(target_os = "linux", target_arch = "aarch64")))]
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn this_platform_repeats_the_x86_64_linux_rides_and_states_bit_identically() {
     for s in SCENARIOS {
         let text = read_record(s.name);
@@ -485,6 +488,7 @@ fn passage() -> Vec<Vec<u64>> {
 
 #[cfg(all(target_os = "linux", target_arch = "x86_64"))]
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn x86_64_linux_records_a_vehicle_bridge_passage_the_other_platforms_must_repeat() {
     std::fs::create_dir_all(fmu_dir().join("cross-platform")).unwrap();
     let rows = passage();
@@ -506,6 +510,7 @@ fn x86_64_linux_records_a_vehicle_bridge_passage_the_other_platforms_must_repeat
 
 #[cfg(any(windows, all(target_os = "linux", target_arch = "aarch64")))]
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn this_platform_repeats_the_x86_64_linux_passage_bit_identically() {
     let linux: Vec<Vec<u64>> = read_record("passage")
         .lines()

@@ -18,6 +18,7 @@ fn messages(log: &[fmi_harness::LogRecord]) -> String {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn wrong_guid_is_refused_with_a_reason() {
     let fmu = fmu();
     let err = fmu
@@ -28,6 +29,7 @@ fn wrong_guid_is_refused_with_a_reason() {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn nan_and_infinite_inputs_are_refused_and_nothing_is_lost() {
     let fmu = fmu();
     let eta1 = fmu.vr("eta[1]").unwrap();
@@ -55,6 +57,7 @@ fn nan_and_infinite_inputs_are_refused_and_nothing_is_lost() {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn zero_negative_and_nan_steps_are_errors() {
     let fmu = fmu();
     for h in [0.0, -1e-3, f64::NAN] {
@@ -75,6 +78,7 @@ fn zero_negative_and_nan_steps_are_errors() {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn calls_out_of_sequence_are_errors() {
     let fmu = fmu();
     let inst = fmu.instantiate("seq", true).unwrap();
@@ -99,6 +103,7 @@ fn calls_out_of_sequence_are_errors() {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn invalid_parameter_before_initialisation_fails_with_its_name() {
     let fmu = fmu();
     for (name, value) in [
@@ -148,6 +153,7 @@ fn ride(inst: &fmi_harness::Instance, vr: u32, t0: f64, steps: usize) -> Vec<u64
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn state_get_set_and_serialize_give_bit_identical_futures() {
     let fmu = fmu();
     let acc = fmu.vr("acc_bogie1").unwrap();
@@ -258,6 +264,7 @@ fn harmonic_error(fmu: &Fmu, track: TrackModel, f: f64, speed: f64, h: f64, slop
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn time_domain_matches_frequency_domain_and_converges_with_the_step() {
     let fmu = fmu();
     let speed = 200.0 / 3.6;

@@ -164,6 +164,7 @@ fn concurrent(fmu: &Fmu) -> Vec<Vec<u64>> {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn concurrent_instances_give_the_serial_results_bit_for_bit() {
     let fmu = fmu();
     let reference = serial(&fmu);
@@ -189,6 +190,7 @@ fn concurrent_instances_give_the_serial_results_bit_for_bit() {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn instances_may_move_between_threads() {
     // FMI 2.0 ties an instance to no thread: create here, step on another, free on a third.
     let fmu = fmu();
@@ -298,6 +300,7 @@ impl MeRun {
 /// Model-Exchange instances (all five track models, inputs or the generator) integrated
 /// concurrently on several threads give the serial results bit for bit.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn model_exchange_instances_on_threads_give_the_serial_results() {
     let fmu = fmu();
     let serial: Vec<Vec<u64>> = (0..ME_INSTANCES)
@@ -390,6 +393,7 @@ fn run3(inst: &dyn FmiInstance, fmu: &Fmu, k: usize, steps: usize) -> Vec<u64> {
 /// is held to the same: 16 instances stepped in turn on 4 threads give the serial results bit
 /// for bit.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn fmi3_concurrent_instances_give_the_serial_results_bit_for_bit() {
     const N: usize = 16;
     const STEPS3: usize = 300;

@@ -34,6 +34,7 @@ fn read_csv(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
 /// ms), whose own error is below 1e-8 of these peaks (halving its step changes them by less
 /// than that: docs/coupling.md's numbers in the report).
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn me_passage_matches_the_monolithic_reference() {
     let (vf, bf) = fmus();
     let (ok, out, err) = railvib(&[
@@ -95,6 +96,7 @@ fn me_passage_matches_the_monolithic_reference() {
 /// the common times (DOP853's step sequence does not depend on it; the dense output is 7th
 /// order).
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn me_passage_does_not_depend_on_the_output_interval() {
     let (vf, bf) = fmus();
     let dir = std::env::temp_dir().join(format!("railvib-me-{}", std::process::id()));
@@ -150,6 +152,7 @@ fn me_passage_does_not_depend_on_the_output_interval() {
 /// `railvib simulate --interface me` integrates the vehicle's derivatives with the inputs of
 /// the CSV interpolated linearly; the CS run with input derivatives is exact for such inputs.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn simulate_model_exchange_matches_the_exact_co_simulation_step() {
     let (vf, _) = fmus();
     let dir = std::env::temp_dir().join(format!("railvib-me-sim-{}", std::process::id()));

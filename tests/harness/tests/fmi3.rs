@@ -18,22 +18,19 @@ use fmi_harness::{
     simulate, BaseType, Fmu, InputTable, Interface, SimulationOptions, SimulationResult,
     StartValue, Status,
 };
-use std::path::PathBuf;
+
+#[path = "../../common/fmus.rs"]
+mod fmus;
 
 fn fmu_at(edition: &str, name: &str) -> Fmu {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    let p = target.join("fmu").join(edition).join(name);
-    assert!(
-        p.exists(),
-        "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
-        p.display()
-    );
+    let p = match edition {
+        "" => fmus::require(name),
+        _ => fmus::require(&format!("{edition}/{name}")),
+    };
     if edition.is_empty() && cfg!(all(target_os = "linux", target_arch = "aarch64")) {
         // FMI 2.0 names no aarch64 folder: the 2.0 archive with the aarch64 library that
         // fmu-build wrote beside the FMUs (the one the 3.0 archives carry).
-        let lib = target.join("fmu/binaries/aarch64-linux/librailvib.so");
+        let lib = fmus::require("binaries/aarch64-linux/librailvib.so");
         return Fmu::open_with_binary(&p, &lib).expect("the FMU opens with the aarch64 library");
     }
     Fmu::open(&p).expect("the FMU opens")
@@ -125,6 +122,7 @@ fn cs_case(f2: &Fmu, f3: &Fmu, what: &str, set: &[(&str, StartValue)], inputs: O
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn co_simulation_3_0_equals_2_0_bit_for_bit_on_every_track_model_and_the_generator() {
     let (f2, f3) = editions("RailVehicle.fmu");
     let int = StartValue::Integer;
@@ -248,6 +246,7 @@ fn recorded() -> Vec<String> {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn vehicle_bridge_co_simulation_3_0_equals_2_0_bit_for_bit() {
     let (v2, v3) = editions("RailVehicle.fmu");
     let (b2, b3) = editions("RailBridge.fmu");
@@ -292,6 +291,7 @@ fn vehicle_bridge_co_simulation_3_0_equals_2_0_bit_for_bit() {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn model_exchange_3_0_equals_2_0_bit_for_bit_through_the_me_master() {
     let (v2, v3) = editions("RailVehicle.fmu");
     let (b2, b3) = editions("RailBridge.fmu");
@@ -393,6 +393,7 @@ fn one_with(f: &Fmu, options: &MeOptions) -> fmi_harness::me::MeResult {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn enumerations_by_int64_and_whole_arrays_equal_the_2_0_integers_and_scalars() {
     let (f2, f3) = editions("RailVehicle.fmu");
     let md3 = f3
@@ -560,6 +561,7 @@ fn enumerations_by_int64_and_whole_arrays_equal_the_2_0_integers_and_scalars() {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn the_scalar_view_of_3_0_has_the_names_of_2_0() {
     for name in ["RailVehicle.fmu", "RailBridge.fmu"] {
         let (f2, f3) = editions(name);
@@ -617,6 +619,7 @@ fn the_scalar_view_of_3_0_has_the_names_of_2_0() {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn fmu_states_of_3_0_restore_and_serialize() {
     let (_, f3) = editions("RailVehicle.fmu");
     let md3 = f3.model_description().fmi3().unwrap();

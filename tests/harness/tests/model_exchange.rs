@@ -7,22 +7,16 @@
 use fmi_harness::cosim::{Component, Connection};
 use fmi_harness::me::{me_simulate, MeOptions};
 use fmi_harness::{simulate, Fmu, InputTable, Interface, SimulationOptions, StartValue, Status};
-use std::path::PathBuf;
+
+#[path = "../../common/fmus.rs"]
+mod fmus;
 
 fn fmu(name: &str) -> Fmu {
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    let p = target.join("fmu").join(name);
-    assert!(
-        p.exists(),
-        "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
-        p.display()
-    );
+    let p = fmus::require(name);
     if cfg!(all(target_os = "linux", target_arch = "aarch64")) {
         // FMI 2.0 names no aarch64 folder: the aarch64 library fmu-build wrote beside the FMUs
         // (it ships in the FMI 3.0 FMUs only).
-        let lib = target.join("fmu/binaries/aarch64-linux/librailvib.so");
+        let lib = fmus::require("binaries/aarch64-linux/librailvib.so");
         return Fmu::open_with_binary(&p, &lib).expect("the FMU opens with the aarch64 library");
     }
     Fmu::open(&p).expect("the FMU opens")
@@ -43,6 +37,7 @@ fn rel_err(a: &[f64], b: &[f64]) -> f64 {
 }
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn model_exchange_calls_follow_the_standard_and_are_refused_on_co_simulation() {
     let f = fmu("RailVehicle.fmu");
     assert!(f.supports_model_exchange());
@@ -118,6 +113,7 @@ fn model_exchange_calls_follow_the_standard_and_are_refused_on_co_simulation() {
 /// The bridge alone, two loads at fixed positions with piecewise-linear forces: the ME master
 /// (DOP853, rtol 1e-12) against the CS step, exact for piecewise-linear input.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn me_master_matches_the_exact_co_simulation_step_of_the_bridge() {
     let f = fmu("RailBridge.fmu");
     let time: Vec<f64> = (0..=600).map(|k| k as f64 * 1e-3).collect();
@@ -196,6 +192,7 @@ fn me_master_matches_the_exact_co_simulation_step_of_the_bridge() {
 /// step (here at 10 µs, exact for the piecewise-linear input), locates each loss and return
 /// of contact where the CS wheel load changes sign, and `contact_lost[1]` follows.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn me_master_follows_the_vehicle_and_locates_the_contact_loss() {
     let f = fmu("RailVehicle.fmu");
     let time: Vec<f64> = (0..=300).map(|k| k as f64 * 1e-3).collect();
@@ -288,6 +285,7 @@ fn me_master_follows_the_vehicle_and_locates_the_contact_loss() {
 /// An output that depends on the input driven by a connection from its own input's source
 /// closes an algebraic loop: refused before anything is instantiated.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn an_algebraic_loop_is_reported() {
     let b = fmu("RailBridge.fmu");
     let b2 = fmu("RailBridge.fmu");
@@ -321,6 +319,7 @@ fn an_algebraic_loop_is_reported() {
 /// A stop time off the output grid is the last output point, reached exactly (a run without
 /// dense output after the last grid point): the same value as a run whose grid contains it.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn an_off_grid_stop_time_is_the_last_output_point() {
     let f = fmu("RailBridge.fmu");
     let table = InputTable::new(

@@ -6,23 +6,18 @@
 
 use std::path::PathBuf;
 
+#[path = "../../common/fmus.rs"]
+mod fmus;
+
+/// Where fmu-build wrote it: `$CARGO_TARGET_DIR/fmu/rel`, else the workspace's `target/fmu/rel`.
 fn fmu_path(rel: &str) -> PathBuf {
-    // Where fmu-build wrote it: $CARGO_TARGET_DIR/fmu, else the workspace's target/fmu.
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    let p = target.join("fmu").join(rel);
-    assert!(
-        p.exists(),
-        "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
-        p.display()
-    );
-    p
+    fmus::require(rel)
 }
 
 /// Once a release parses the FMI 3.0 editions, this fails: move tests/fmi3_crate.rs to it, and
 /// test fmi3GetOutputDerivatives, which 0.5.0 lacks.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn fmi_0_8_still_rejects_the_fmi3_editions() {
     for model in ["RailVehicle", "RailBridge"] {
         let r: Result<fmi::fmi3::import::Fmi3Import, _> =

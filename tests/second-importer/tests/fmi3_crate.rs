@@ -31,18 +31,12 @@ use fmi05::fmi3::{
 use fmi05::traits::{FmiImport as _, FmiStatus as _};
 use std::path::PathBuf;
 
+#[path = "../../common/fmus.rs"]
+mod fmus;
+
+/// Where fmu-build wrote it: `$CARGO_TARGET_DIR/fmu/rel`, else the workspace's `target/fmu/rel`.
 fn fmu_path(rel: &str) -> PathBuf {
-    // Where fmu-build wrote it: $CARGO_TARGET_DIR/fmu, else the workspace's target/fmu.
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    let p = target.join("fmu").join(rel);
-    assert!(
-        p.exists(),
-        "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
-        p.display()
-    );
-    p
+    fmus::require(rel)
 }
 
 fn import3(model: &str) -> Fmi3Import {
@@ -342,6 +336,7 @@ fn ride_fmi2(i2: &Fmi2Import, i3: &Fmi3Import, ride: Ride) -> (Trace, Vec<f64>) 
 /// derivatives in 2.0), and with the internal generator (spectrum and equipment set as 3.0
 /// enumerations, in 2.0 as a String and an Integer).
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn fmi3_co_simulation_equals_fmi2_bit_for_bit() {
     let i3 = import3("RailVehicle");
     let i2 = import2("RailVehicle");
@@ -522,6 +517,7 @@ fn spectral_radius(me: &mut InstanceME<'_>, n: usize) -> f64 {
 /// time or ordering mismatch would not shrink with h) is checked by halving h: the error must
 /// fall by 2⁴ = 16 (asserted 13–19).
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn fmi3_model_exchange_rk4_reaches_the_co_simulation_step() {
     let import = import3("RailVehicle");
     let states = state_vars(&import);
@@ -639,6 +635,7 @@ fn fmi3_model_exchange_rk4_reaches_the_co_simulation_step() {
 /// the default n_loads = 4 of them active; rail_z out),
 /// every Float64 output and the 100 modal coordinates q after each of 800 steps of 1 ms.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn fmi3_bridge_co_simulation_equals_fmi2_bit_for_bit() {
     let i3 = import3("RailBridge");
     let i2 = import2("RailBridge");

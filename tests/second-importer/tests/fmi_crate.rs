@@ -6,24 +6,19 @@ use fmi::fmi2::instance::{CoSimulation, Common};
 use fmi::traits::FmiImport;
 use std::path::PathBuf;
 
+#[path = "../../common/fmus.rs"]
+mod fmus;
+
+/// Where fmu-build wrote it: `$CARGO_TARGET_DIR/fmu`, else the workspace's `target/fmu`.
 fn fmu_path() -> PathBuf {
-    // Where fmu-build wrote it: $CARGO_TARGET_DIR/fmu, else the workspace's target/fmu.
-    let target = std::env::var_os("CARGO_TARGET_DIR")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target"));
-    let p = target.join("fmu/RailVehicle.fmu");
-    assert!(
-        p.exists(),
-        "{} is missing: build it with `cargo run --release -p fmu-build` (scripts/test.sh does)",
-        p.display()
-    );
-    p
+    fmus::require("RailVehicle.fmu")
 }
 
 const STEPS: usize = 2000;
 const H: f64 = 1e-3;
 
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn fmi_crate_loads_steps_and_agrees_with_our_harness() {
     let path = fmu_path();
     let import: Fmi2Import = fmi::import::from_path(&path).expect("the fmi crate imports the FMU");
@@ -89,6 +84,7 @@ fn fmi_crate_loads_steps_and_agrees_with_our_harness() {
 /// integrated by RK4 (h = 2 µs) under a held input, reach the state and outputs of the exact
 /// Co-Simulation step (instantiated by the same crate) to 1e-7.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn fmi_crate_drives_model_exchange_to_the_co_simulation_result() {
     use fmi::fmi2::instance::ModelExchange;
     use fmi::EventFlags;
