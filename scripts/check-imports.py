@@ -4,7 +4,7 @@
     python3 scripts/check-imports.py [--rules]
 
 Reads every `use` (and every inline `crate::…` / `super::…` path) of the library's files
-under src/ (the command-line program in src/bin is a crate of its own and is left out), maps
+under src/ and of each program's under src/bin/<name>/ (a crate of its own), maps
 each path to the file of the module it names, and reports every import circle (a strongly
 connected set of files). With --rules it also checks the layout's rules: the model layer
 (src/fmu) names no FMI edition, and src/fmi2 and src/fmi3 import nothing of each other.
@@ -19,19 +19,20 @@ ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src")
 ROOT = os.path.normpath(ROOT)
 
 
-def module_files():
-    """Module path (tuple) -> file, for the library crate."""
+def module_files(root):
+    """Module path (tuple) -> file, for the crate whose root folder is `root` (the library's
+    src/ without src/bin, or a program's folder under src/bin)."""
     files = {}
-    for dirpath, dirnames, filenames in os.walk(ROOT):
-        rel = os.path.relpath(dirpath, ROOT)
-        if rel.split(os.sep)[0] == "bin":
+    for dirpath, dirnames, filenames in os.walk(root):
+        rel = os.path.relpath(dirpath, root)
+        if root == ROOT and rel.split(os.sep)[0] == "bin":
             continue
         for f in filenames:
             if not f.endswith(".rs"):
                 continue
             parts = [] if rel == "." else rel.split(os.sep)
             name = f[:-3]
-            if name in ("lib", "mod"):
+            if name in ("lib", "mod", "main"):
                 mod = tuple(parts)
             else:
                 mod = tuple(parts + [name])
@@ -134,7 +135,26 @@ def resolve(path, here, files):
 
 def main():
     rules = "--rules" in sys.argv
-    files = module_files()
+    crates = [ROOT] + sorted(
+        os.path.join(ROOT, "bin", d)
+        for d in os.listdir(os.path.join(ROOT, "bin"))
+        if os.path.isdir(os.path.join(ROOT, "bin", d))
+    )
+    bad = 0
+    totals = [0, 0, 0]
+    for root in crates:
+        b, n_files, n_edges, n_circles = check_crate(root, rules)
+        bad += b
+        totals[0] += n_files
+        totals[1] += n_edges
+        totals[2] += n_circles
+    print(f"check-imports: {len(crates)} crates, {totals[0]} files, {totals[1]} imports, "
+          f"{totals[2]} circles" + (", layout rules checked" if rules else ""))
+    return 1 if bad else 0
+
+
+def check_crate(root, rules):
+    files = module_files(root)
     graph = {m: set() for m in files if not is_test_file(files[m])}
     texts = {}
     for mod in graph:
@@ -199,9 +219,7 @@ def main():
                     print(f"rule: an edition imports the other: {name(mod)} -> {name(t)}")
                     bad += 1
     n_edges = sum(len(d) for d in graph.values())
-    print(f"check-imports: {len(graph)} files, {n_edges} imports, {len(sccs)} circles"
-          + (", layout rules checked" if rules else ""))
-    return 1 if bad else 0
+    return bad, len(graph), n_edges, len(sccs)
 
 
 if __name__ == "__main__":

@@ -104,13 +104,16 @@ fn call_sequence_and_arguments_are_checked() {
     f.me_init();
     let mut bad = x0.clone();
     bad[3] = f64::NAN;
-    assert_eq!(f.set_states(&bad), fmi2Error);
+    // fmi2Discard: the integrator may retry; the instance stays in Continuous-Time Mode.
+    assert_eq!(f.set_states(&bad), fmi2Discard);
     assert!(
         f.last_log().contains("x[3] = NaN is not a finite number"),
         "{}",
         f.last_log()
     );
+    assert_eq!(f.state(), Mode::ContinuousTimeMode);
     assert_eq!(f.states(NX).1, x0, "a refused state vector changes nothing");
+    assert_eq!(f.set_states(&x0), fmi2OK, "usable after the discard");
     f.reset();
     f.me_init();
     assert_eq!(f.set_time(f64::INFINITY), fmi2Error);
@@ -493,10 +496,17 @@ fn overflowing_states_are_refused() {
     f.reset();
     f.me_init();
     assert_eq!(f.set_states(&x), fmi2OK);
-    assert_eq!(f.derivatives(NX).0, fmi2Error);
+    assert_eq!(f.derivatives(NX).0, fmi2Discard);
     assert!(f
         .last_log()
         .contains("fmi2GetDerivatives: the derivatives overflow"));
+    assert_eq!(
+        f.state(),
+        Mode::ContinuousTimeMode,
+        "usable after the discard"
+    );
+    assert_eq!(f.set_states(&vec![0.0; NX]), fmi2OK);
+    assert_eq!(f.derivatives(NX).0, fmi2OK);
     let b = TestFmu::me_with_guid("bridge", bridge::GUID);
     b.me_init();
     assert_eq!(b.set_states(&vec![1e308; 200]), fmi2OK);

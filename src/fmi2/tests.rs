@@ -1650,3 +1650,40 @@ fn repeated_output_requests_read_what_single_reads_read() {
         f.free_state(&mut state);
     }
 }
+
+/// A step past a defined stopTime is an error in both editions (FMI 2.0.4 §4.2.1,
+/// FMI 3.0.2 §4.2.1): the steps up to it succeed (the last within the time tolerance of its
+/// end, as a master that adds up t += h reaches it), the one past it fails with a message, and
+/// without a stopTime any step is allowed.
+#[test]
+fn a_step_past_the_stop_time_is_an_error() {
+    let f = TestFmu::with_guid("stop", GUID);
+    // SAFETY: a live component.
+    assert_eq!(
+        unsafe { fmi2SetupExperiment(f.0, 0, 0.0, 0.0, 1, 0.01) },
+        fmi2OK
+    );
+    assert_eq!(f.enter(), fmi2OK);
+    assert_eq!(f.exit(), fmi2OK);
+    let h = 1e-3;
+    let mut t = 0.0;
+    for _ in 0..10 {
+        assert_eq!(f.step(t, h), fmi2OK, "{}", f.last_log());
+        t += h;
+    }
+    assert_ne!(
+        t, 0.01,
+        "t += h misses 0.01 in the last bits; the tolerance covers it"
+    );
+    assert_eq!(f.step(t, h), fmi2Error);
+    assert!(
+        f.last_log()
+            .contains("ends after the experiment's stopTime = 0.01 s"),
+        "{}",
+        f.last_log()
+    );
+    assert_eq!(f.state(), Mode::Error);
+    let g = TestFmu::with_guid("no stop", GUID);
+    g.init();
+    assert_eq!(g.step(0.0, 100.0), fmi2OK, "{}", g.last_log());
+}

@@ -328,6 +328,60 @@ impl Core {
         Ok(Status::Ok)
     }
 
+    /// Checks a step's arguments, the same for every model (and traces the call): a positive,
+    /// finite step size, from the instance's time (within [`TIME_TOLERANCE`]), ending no later
+    /// than the experiment's stopTime if one was defined (both editions say a step past it is
+    /// an error). One test on the hot path; the messages only when it fails.
+    #[inline(always)]
+    pub fn check_step(&mut self, t: f64, h: f64) -> Result<(), Failure> {
+        self.trace(format_args!(
+            "@DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
+        ));
+        let off = (t - self.time).abs();
+        let within_stop = match self.stop_time {
+            None => true,
+            Some(stop) => t + h <= stop + TIME_TOLERANCE * stop.abs().max(1.0),
+        };
+        if h.is_finite()
+            && h > 0.0
+            && t.is_finite()
+            && off <= TIME_TOLERANCE * t.abs().max(1.0)
+            && within_stop
+        {
+            return Ok(());
+        }
+        Err(self.refuse_step(t, h))
+    }
+
+    /// The failure of [`Core::check_step`], with the message of the first argument that is
+    /// wrong.
+    #[cold]
+    #[inline(never)]
+    fn refuse_step(&mut self, t: f64, h: f64) -> Failure {
+        if !(h.is_finite() && h > 0.0) {
+            return fail!(
+                self,
+                "@DoStep: communicationStepSize = {h} must be positive and finite"
+            );
+        }
+        let now = self.time;
+        // A NaN on either side fails the check too.
+        let off = (t - now).abs();
+        if !t.is_finite() || off.is_nan() || off > TIME_TOLERANCE * t.abs().max(1.0) {
+            return fail!(
+                self,
+                "@DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
+                 (steps must continue from the last communication point)"
+            );
+        }
+        let stop = self.stop_time.unwrap_or(f64::NAN);
+        fail!(
+            self,
+            "@DoStep: the step from {t} s over {h} s ends after the experiment's stopTime = \
+             {stop} s (@SetupExperiment); nothing was computed"
+        )
+    }
+
     /// Enters Initialization Mode at the start time.
     pub fn enter_initialization_mode(&mut self) -> Res {
         self.trace(format_args!("@EnterInitializationMode()"));

@@ -8,6 +8,7 @@
 
 use super::base::{fail, Call, Res, Status};
 use super::faces::ModelInstance;
+use super::log::Category;
 
 /// Checks that an importer's vector has the model's length (`what` names it).
 fn check_len(inst: &mut dyn ModelInstance, c: Call, what: &str, got: usize, want: usize) -> Res {
@@ -34,16 +35,23 @@ pub fn set_time(inst: &mut dyn ModelInstance, t: f64) -> Res {
     Ok(Status::Ok)
 }
 
-/// Sets the continuous states: every entry must be a finite number.
+/// Sets the continuous states. A non-finite entry is answered with Discard (logged), the
+/// states unchanged and the instance usable, so that the integrator can retry with a smaller
+/// step (FMI 3.0 §3.2.1 asks for fmi3Discard there; FMI 2.0 allows fmi2Discard for this
+/// function too).
 pub fn set_continuous_states(inst: &mut dyn ModelInstance, x: &[f64]) -> Res {
     let n = inst.n_states();
     check_len(inst, Call::SetContinuousStates, "x", x.len(), n)?;
     if let Some((i, v)) = x.iter().enumerate().find(|(_, v)| !v.is_finite()) {
-        return Err(fail!(
-            inst.core_mut(),
-            "@SetContinuousStates: x[{i}] = {v} is not a finite number (the integrator \
-             diverged?); the states are unchanged"
-        ));
+        inst.core_mut().log(
+            Status::Discard,
+            Category::Warning,
+            format_args!(
+                "@SetContinuousStates: x[{i}] = {v} is not a finite number (the integrator \
+                 diverged?); the states are unchanged (@Discard: retry with a smaller step)"
+            ),
+        );
+        return Ok(Status::Discard);
     }
     inst.set_states(x)
 }
@@ -56,7 +64,8 @@ pub fn get_continuous_states(inst: &mut dyn ModelInstance, x: &mut [f64]) -> Res
 }
 
 /// ẋ at the current time, states and inputs; a non-finite result (states or inputs near the
-/// largest double) fails instead of handing NaN to the integrator.
+/// largest double) is answered with Discard (logged) instead of handing NaN or ±∞ to the
+/// integrator, which can retry with a smaller step; the instance stays usable.
 pub fn get_derivatives(inst: &mut dyn ModelInstance, dx: &mut [f64]) -> Res {
     let n = inst.n_states();
     check_len(inst, Call::GetDerivatives, "derivatives", dx.len(), n)?;
@@ -64,10 +73,15 @@ pub fn get_derivatives(inst: &mut dyn ModelInstance, dx: &mut [f64]) -> Res {
     // Without the early exit of `all`, the test of the 48 entries is a few vector compares
     // (the scalar loop was a sixth of the call for the 7-DOF model).
     if !dx.iter().fold(true, |ok, v| ok & v.is_finite()) {
-        return Err(fail!(
-            inst.core_mut(),
-            "@GetDerivatives: the derivatives overflow (the states or inputs are too large)"
-        ));
+        inst.core_mut().log(
+            Status::Discard,
+            Category::Warning,
+            format_args!(
+                "@GetDerivatives: the derivatives overflow (the states or inputs are too \
+                 large); @Discard: retry with a smaller step"
+            ),
+        );
+        return Ok(Status::Discard);
     }
     Ok(status)
 }

@@ -2,7 +2,7 @@
 //! categories, the per-instance sink with its preallocated message buffer.
 //!
 //! Messages with status Error or Fatal are always passed to the logger (they explain why a call
-//! failed); Warning messages unless `logStatusWarning` was switched off; the call trace
+//! failed); Warning and Discard messages unless `logStatusWarning` was switched off; the call trace
 //! (`logCalls`) only when debug logging is on for it (at instantiation or by SetDebugLogging).
 //!
 //! The model layer names calls and statuses by tokens: `@` and the FMI 2.0 name without its
@@ -170,7 +170,7 @@ impl LogSink {
     fn enabled(&self, status: Status, cat: Category) -> bool {
         match status {
             Status::Error | Status::Fatal => true,
-            Status::Warning => self.categories & cat.bit() != 0,
+            Status::Warning | Status::Discard => self.categories & cat.bit() != 0,
             _ => self.logging_on && self.categories & cat.bit() != 0,
         }
     }

@@ -42,7 +42,7 @@ use super::variables::{
 };
 use crate::bridge::{Bridge, DiscreteBridge, MAX_LOADS};
 use crate::fmu::base::Status;
-use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res, TIME_TOLERANCE};
+use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res};
 use crate::fmu::faces::{Derivatives, DiscreteStep, ModelInstance, Snapshots, Variables};
 use crate::fmu::log::LogTarget;
 use crate::fmu::state::StateData;
@@ -642,25 +642,7 @@ impl DiscreteStep for Instance {
         Ok(status)
     }
     fn do_step(&mut self, t: f64, h: f64) -> Res {
-        self.core.trace(format_args!(
-            "@DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
-        ));
-        if !(h.is_finite() && h > 0.0) {
-            return Err(fail!(
-                self.core,
-                "@DoStep: communicationStepSize = {h} must be positive and finite"
-            ));
-        }
-        let now = self.core.time;
-        // A NaN on either side fails the check too.
-        let off = (t - now).abs();
-        if !t.is_finite() || off.is_nan() || off > TIME_TOLERANCE * t.abs().max(1.0) {
-            return Err(fail!(
-                self.core,
-                "@DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
-                 (steps must continue from the last communication point)"
-            ));
-        }
+        self.core.check_step(t, h)?;
         let Some(sim) = self.sim.as_mut() else {
             return Err(fail!(
                 self.core,

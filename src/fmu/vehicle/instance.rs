@@ -65,7 +65,7 @@ use super::simulation::{Simulation, REPEAT_MAX};
 use super::snapshot::Snapshot;
 use super::variables::{variables, IntParam, VarKind, N_OUT, OUT_CONTACT};
 use crate::fmu::base::Status;
-use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res, TIME_TOLERANCE};
+use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res};
 use crate::fmu::faces::{Derivatives, DiscreteStep, ModelInstance, Snapshots, Variables};
 use crate::fmu::log::Category;
 use crate::fmu::log::LogTarget;
@@ -369,25 +369,7 @@ impl Instance {
 
     /// `DoStep`: one exact step of size h from the current communication point.
     pub fn do_step(&mut self, t: f64, h: f64) -> Res {
-        self.core.trace(format_args!(
-            "@DoStep(currentCommunicationPoint = {t}, communicationStepSize = {h})"
-        ));
-        if !(h.is_finite() && h > 0.0) {
-            return Err(fail!(
-                self.core,
-                "@DoStep: communicationStepSize = {h} must be positive and finite"
-            ));
-        }
-        // A NaN on either side fails the check too.
-        let off = (t - self.core.time).abs();
-        if !t.is_finite() || off.is_nan() || off > TIME_TOLERANCE * t.abs().max(1.0) {
-            let now = self.core.time;
-            return Err(fail!(
-                self.core,
-                "@DoStep: currentCommunicationPoint = {t} is not the FMU's time {now} \
-                 (steps must continue from the last communication point)"
-            ));
-        }
+        self.core.check_step(t, h)?;
         // One branch while rail_z and its derivative are 0 (±0), the search only if not.
         let io = &self.io;
         let rail = || {
