@@ -23,7 +23,7 @@
 //! FMU). In track models 1–4 the rail is part of this model, so a non-zero `rail_z` (or
 //! derivative) makes the next `DoStep` fail before anything changes. On every track
 //! `wheel_load[j]` = Q_j0 + `contact_force[j]`, Q_j0 the static load of the model's own
-//! equilibrium under gravity ([`Model::static_wheel_loads`]); `contact_lost[j]` is
+//! equilibrium under gravity ([`crate::model::Model::static_wheel_loads`]); `contact_lost[j]` is
 //! `wheel_load[j] < 0` after the last step — the linear contact is then in tension, which a
 //! real wheel cannot be: the onset is logged as a warning and that step returns Warning
 //! (the simulation goes on, linearly). `x_wheelset[j]` = x_start + V·t − (s_1 − s_j).
@@ -51,7 +51,7 @@
 //!
 //! `DoStep`, `SetReal` and `GetReal` do not allocate after initialisation, with two
 //! documented exceptions: the first step with a new step size computes and caches its
-//! discretisation (an LRU of [`DISCRETE_CACHE`] entries keyed by the bits of h; masters that
+//! discretisation (an LRU of `DISCRETE_CACHE` (8) entries keyed by the bits of h; masters that
 //! compute communication points as t₀ + n·h produce a few step sizes that differ in the last
 //! bits: fmpy's 10 000 steps of 1 ms use 13, i.e. 13 discretisations), and a call trace
 //! (`logCalls`) formats into a preallocated buffer. Error messages also use that buffer. The model is built (and allocates) at

@@ -8,8 +8,8 @@
 //! * [`continuous`] — the continuous-time face for Model Exchange: states, derivatives, event
 //!   indicators, Jacobians and the `<ModelStructure>` dependencies;
 //! * [`settings`] — the parameters and inputs an instance holds;
-//! * [`simulation`] — the built model: state space, cached discretisations, the step's work
-//!   space; [`outputs`] — its output map as the step kernel uses it;
+//! * `simulation` — the built model: state space, cached discretisations, the step's work
+//!   space; `outputs` — its output map as the step kernel uses it;
 //! * `access` — get and set by value reference;
 //! * [`rates`] — the exact time derivatives of the outputs (`GetRealOutputDerivatives`);
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout;
@@ -19,10 +19,10 @@ mod access;
 pub mod continuous;
 mod generator;
 pub mod instance;
-pub mod outputs;
+mod outputs;
 pub mod rates;
 pub mod settings;
-pub mod simulation;
+mod simulation;
 pub mod snapshot;
 pub mod variables;
 
