@@ -31,6 +31,8 @@ pub mod types;
 #[cfg(test)]
 mod bridge_tests;
 #[cfg(test)]
+mod conformance_tests;
+#[cfg(test)]
 mod model_exchange_tests;
 #[cfg(test)]
 pub(crate) mod test_fmu;

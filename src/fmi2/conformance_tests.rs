@@ -1,0 +1,307 @@
+//! FMI 2.0's call sequence, function by function and state by state: every function that takes
+//! an instance ([`Func`]) is called, with valid arguments, in every state an instance of each
+//! interface can be in, and what happens is compared with the state table written from the
+//! standard ([`super::state_table`]): an allowed call is not refused for its sequence (and
+//! moves the instance to the state the standard says), a refused call answers fmi2Error with
+//! "Illegal call sequence" (or "is a … function" for the other interface) and leaves the
+//! instance in Error.
+//!
+//! This checks that every C entry point consults the table before it does anything, and that
+//! the transitions are the standard's; the table itself is FMI 2.0.4's, written out in
+//! `state_table.rs`.
+
+use super::functions::*;
+use super::state_table::{allows, Func};
+use super::test_fmu::TestFmu;
+use super::types::fmi2Status::*;
+use super::types::*;
+use crate::fmu::base::{Interface, Mode};
+use crate::fmu::vehicle::variables::{
+    N_STATES, VR_CONTACT_LOST, VR_ETA, VR_INT, VR_SPECTRUM, VR_SPEED,
+};
+use crate::fmu::vehicle::GUID;
+use std::ptr::{null, null_mut};
+
+/// Every FMI 2.0 function that takes an instance.
+const ALL: [Func; 40] = [
+    Func::SetDebugLogging,
+    Func::SetupExperiment,
+    Func::EnterInitializationMode,
+    Func::ExitInitializationMode,
+    Func::Terminate,
+    Func::Reset,
+    Func::GetReal,
+    Func::GetInteger,
+    Func::GetBoolean,
+    Func::GetString,
+    Func::SetReal,
+    Func::SetInteger,
+    Func::SetBoolean,
+    Func::SetString,
+    Func::GetFMUstate,
+    Func::SetFMUstate,
+    Func::FreeFMUstate,
+    Func::SerializedFMUstateSize,
+    Func::SerializeFMUstate,
+    Func::DeSerializeFMUstate,
+    Func::GetDirectionalDerivative,
+    Func::SetRealInputDerivatives,
+    Func::GetRealOutputDerivatives,
+    Func::DoStep,
+    Func::CancelStep,
+    Func::GetStatus,
+    Func::GetRealStatus,
+    Func::GetIntegerStatus,
+    Func::GetBooleanStatus,
+    Func::GetStringStatus,
+    Func::SetTime,
+    Func::SetContinuousStates,
+    Func::GetContinuousStates,
+    Func::GetDerivatives,
+    Func::GetNominalsOfContinuousStates,
+    Func::GetEventIndicators,
+    Func::EnterEventMode,
+    Func::NewDiscreteStates,
+    Func::EnterContinuousTimeMode,
+    Func::CompletedIntegratorStep,
+];
+
+/// A fresh RailVehicle instance of `iface`, driven into `mode` by legal calls (Error: by an
+/// illegal call after initialisation, so that the instance has a model).
+fn instance_in(iface: Interface, mode: Mode) -> TestFmu {
+    let f = match iface {
+        Interface::CoSimulation => TestFmu::with_guid("conformance", GUID),
+        Interface::ModelExchange => TestFmu::me_with_guid("conformance", GUID),
+    };
+    let running = |f: &TestFmu| {
+        f.setup_enter();
+        assert_eq!(f.exit(), fmi2OK, "{}", f.last_log());
+    };
+    match mode {
+        Mode::Instantiated => {}
+        Mode::InitializationMode => f.setup_enter(),
+        Mode::StepMode | Mode::EventMode => running(&f),
+        Mode::ContinuousTimeMode => f.me_init(),
+        Mode::Terminated => {
+            running(&f);
+            // SAFETY: a live instance.
+            assert_eq!(unsafe { fmi2Terminate(f.0) }, fmi2OK);
+        }
+        Mode::Error => {
+            running(&f);
+            assert_eq!(f.enter(), fmi2Error);
+        }
+        Mode::Fatal => unreachable!("no legal call sequence leads to Fatal"),
+    }
+    assert_eq!(f.state(), mode, "{iface:?}: {}", f.last_log());
+    f
+}
+
+/// Calls `func` on `f` with valid arguments (what a careful importer passes).
+fn call(f: &TestFmu, func: Func) -> fmi2Status {
+    let c = f.0;
+    let mut r = [0.0f64; N_STATES];
+    let mut i = [0i32; 1];
+    let mut b = [0i32; 1];
+    let mut s: [fmi2String; 1] = [null()];
+    let zero = [0.0f64; N_STATES];
+    let none: [u32; 0] = [];
+    // SAFETY: a live instance; every array has the length passed with it, every output
+    // pointer is writable; FMU states are ones this library returned.
+    unsafe {
+        match func {
+            Func::SetDebugLogging => fmi2SetDebugLogging(c, 0, 0, null()),
+            Func::SetupExperiment => fmi2SetupExperiment(c, 0, 0.0, 0.0, 0, 0.0),
+            Func::EnterInitializationMode => fmi2EnterInitializationMode(c),
+            Func::ExitInitializationMode => fmi2ExitInitializationMode(c),
+            Func::Terminate => fmi2Terminate(c),
+            Func::Reset => fmi2Reset(c),
+            Func::GetReal => fmi2GetReal(c, &VR_SPEED, 1, r.as_mut_ptr()),
+            Func::GetInteger => fmi2GetInteger(c, &VR_INT, 1, i.as_mut_ptr()),
+            Func::GetBoolean => fmi2GetBoolean(c, &VR_CONTACT_LOST, 1, b.as_mut_ptr()),
+            Func::GetString => fmi2GetString(c, &VR_SPECTRUM, 1, s.as_mut_ptr()),
+            // An input (settable in every state that allows setters).
+            Func::SetReal => fmi2SetReal(c, &VR_ETA, 1, zero.as_ptr()),
+            Func::SetInteger => fmi2SetInteger(c, none.as_ptr(), 0, i.as_ptr()),
+            Func::SetBoolean => fmi2SetBoolean(c, none.as_ptr(), 0, b.as_ptr()),
+            Func::SetString => fmi2SetString(c, none.as_ptr(), 0, s.as_ptr()),
+            Func::GetFMUstate => {
+                let mut st: fmi2FMUstate = null_mut();
+                let r = fmi2GetFMUstate(c, &mut st);
+                if !st.is_null() {
+                    f.free_state(&mut st);
+                }
+                r
+            }
+            Func::SetFMUstate | Func::SerializedFMUstateSize | Func::SerializeFMUstate => {
+                // A state of another instance in the same mode (taking one here could itself
+                // be refused).
+                let other = TestFmu::with_guid("donor", GUID);
+                let mut st: fmi2FMUstate = null_mut();
+                assert_eq!(other.get_state(&mut st), fmi2OK);
+                let mut size = 0usize;
+                let mut bytes = vec![0 as fmi2Byte; 1 << 16];
+                let r = match func {
+                    Func::SetFMUstate => fmi2SetFMUstate(c, st),
+                    Func::SerializedFMUstateSize => fmi2SerializedFMUstateSize(c, st, &mut size),
+                    _ => fmi2SerializeFMUstate(c, st, bytes.as_mut_ptr(), bytes.len()),
+                };
+                other.free_state(&mut st);
+                r
+            }
+            Func::FreeFMUstate => {
+                let mut st: fmi2FMUstate = null_mut();
+                fmi2FreeFMUstate(c, &mut st)
+            }
+            Func::DeSerializeFMUstate => {
+                let other = TestFmu::with_guid("donor", GUID);
+                let mut st: fmi2FMUstate = null_mut();
+                assert_eq!(other.get_state(&mut st), fmi2OK);
+                let blob = other.serialize(st);
+                other.free_state(&mut st);
+                let mut mine: fmi2FMUstate = null_mut();
+                let r = fmi2DeSerializeFMUstate(
+                    c,
+                    blob.as_ptr() as *const fmi2Byte,
+                    blob.len(),
+                    &mut mine,
+                );
+                if !mine.is_null() {
+                    f.free_state(&mut mine);
+                }
+                r
+            }
+            Func::GetDirectionalDerivative => fmi2GetDirectionalDerivative(
+                c,
+                none.as_ptr(),
+                0,
+                none.as_ptr(),
+                0,
+                zero.as_ptr(),
+                r.as_mut_ptr(),
+            ),
+            Func::SetRealInputDerivatives => {
+                fmi2SetRealInputDerivatives(c, none.as_ptr(), 0, i.as_ptr(), zero.as_ptr())
+            }
+            Func::GetRealOutputDerivatives => {
+                fmi2GetRealOutputDerivatives(c, none.as_ptr(), 0, i.as_ptr(), r.as_mut_ptr())
+            }
+            Func::DoStep => fmi2DoStep(c, 0.0, 1e-3, 0),
+            Func::CancelStep => fmi2CancelStep(c),
+            Func::GetStatus => {
+                let mut st = fmi2Status::fmi2OK;
+                fmi2GetStatus(c, fmi2StatusKind::fmi2DoStepStatus, &mut st)
+            }
+            Func::GetRealStatus => {
+                fmi2GetRealStatus(c, fmi2StatusKind::fmi2LastSuccessfulTime, r.as_mut_ptr())
+            }
+            Func::GetIntegerStatus => {
+                fmi2GetIntegerStatus(c, fmi2StatusKind::fmi2DoStepStatus, i.as_mut_ptr())
+            }
+            Func::GetBooleanStatus => {
+                fmi2GetBooleanStatus(c, fmi2StatusKind::fmi2Terminated, b.as_mut_ptr())
+            }
+            Func::GetStringStatus => {
+                fmi2GetStringStatus(c, fmi2StatusKind::fmi2PendingStatus, s.as_mut_ptr())
+            }
+            Func::SetTime => fmi2SetTime(c, 0.0),
+            Func::SetContinuousStates => fmi2SetContinuousStates(c, zero.as_ptr(), N_STATES),
+            Func::GetContinuousStates => fmi2GetContinuousStates(c, r.as_mut_ptr(), N_STATES),
+            Func::GetDerivatives => fmi2GetDerivatives(c, r.as_mut_ptr(), N_STATES),
+            Func::GetNominalsOfContinuousStates => {
+                fmi2GetNominalsOfContinuousStates(c, r.as_mut_ptr(), N_STATES)
+            }
+            Func::GetEventIndicators => fmi2GetEventIndicators(c, r.as_mut_ptr(), 4),
+            Func::EnterEventMode => fmi2EnterEventMode(c),
+            Func::NewDiscreteStates => {
+                let mut info = fmi2EventInfo::QUIET;
+                fmi2NewDiscreteStates(c, &mut info)
+            }
+            Func::EnterContinuousTimeMode => fmi2EnterContinuousTimeMode(c),
+            Func::CompletedIntegratorStep => {
+                let (mut e, mut t) = (0, 0);
+                fmi2CompletedIntegratorStep(c, 1, &mut e, &mut t)
+            }
+        }
+    }
+}
+
+/// The state after an allowed call of `func` in `mode`, as the standard's state machine says.
+fn after(func: Func, iface: Interface, mode: Mode) -> Mode {
+    match func {
+        Func::EnterInitializationMode => Mode::InitializationMode,
+        Func::ExitInitializationMode => match iface {
+            Interface::CoSimulation => Mode::StepMode,
+            Interface::ModelExchange => Mode::EventMode,
+        },
+        Func::Terminate => Mode::Terminated,
+        Func::Reset => Mode::Instantiated,
+        Func::EnterEventMode => Mode::EventMode,
+        Func::EnterContinuousTimeMode => Mode::ContinuousTimeMode,
+        // The donor's state was taken in Instantiated; restoring it restores that mode.
+        Func::SetFMUstate => Mode::Instantiated,
+        _ => mode,
+    }
+}
+
+#[test]
+fn every_function_in_every_state_follows_the_fmi2_table() {
+    let mut checked = 0;
+    let mut failures = Vec::new();
+    for iface in [Interface::CoSimulation, Interface::ModelExchange] {
+        let modes: &[Mode] = match iface {
+            Interface::CoSimulation => &[
+                Mode::Instantiated,
+                Mode::InitializationMode,
+                Mode::StepMode,
+                Mode::Terminated,
+                Mode::Error,
+            ],
+            Interface::ModelExchange => &[
+                Mode::Instantiated,
+                Mode::InitializationMode,
+                Mode::EventMode,
+                Mode::ContinuousTimeMode,
+                Mode::Terminated,
+                Mode::Error,
+            ],
+        };
+        for &mode in modes {
+            for func in ALL {
+                let f = instance_in(iface, mode);
+                let status = call(&f, func);
+                let log = f.last_log();
+                let refused_for_sequence = status == fmi2Error
+                    && (log.contains("Illegal call sequence") || log.contains(" function, and"));
+                checked += 1;
+                let what = format!("{iface:?} {mode:?} {}", func.name());
+                if func == Func::CancelStep {
+                    // Never a step in progress: fmi2Discard everywhere, unchanged.
+                    if status != fmi2Discard || f.state() != mode {
+                        failures.push(format!("{what}: {status:?} → {:?}", f.state()));
+                    }
+                } else if allows(func, iface, mode) {
+                    let want = after(func, iface, mode);
+                    if refused_for_sequence || status == fmi2Error || f.state() != want {
+                        failures.push(format!(
+                            "{what}: allowed by the table, got {status:?} in {:?} (want {want:?}): {log}",
+                            f.state()
+                        ));
+                    }
+                } else if !refused_for_sequence || f.state() != Mode::Error {
+                    failures.push(format!(
+                        "{what}: refused by the table, got {status:?} in {:?}: {log}",
+                        f.state()
+                    ));
+                }
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {checked}:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+    assert_eq!(checked, 40 * 11);
+}
