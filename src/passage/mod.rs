@@ -14,6 +14,8 @@
 //! * [`record`] — a passage's signals as owned columns and as named CSV columns;
 //! * [`report`] — the summary tables and JSON documents of a passage, a train and a sweep,
 //!   as `railvib cosim` prints them;
+//! * [`run`] — how a passage is computed (co-simulation, Model Exchange, the monolithic
+//!   model, a sweep): the checks of its options, its header lines and JSON keys;
 //! * [`chart`] — the plot data of a passage and of a sweep, as lines on panels (drawn by the
 //!   CLI, or by anything else).
 //!
@@ -26,6 +28,7 @@ pub mod estimate;
 pub mod figures;
 pub mod record;
 pub mod report;
+pub mod run;
 pub mod sweep;
 
 pub use en::EnChecks;
@@ -33,7 +36,7 @@ pub use estimate::{halve_until_converged, step_doubling, Converged};
 pub use figures::{
     CoachSignals, NamedFigure, PassageFigures, PassageSignals, ReferenceErrors, WorstCoach,
 };
-pub use record::{csv_columns, SampledPassage};
+pub use record::{csv_columns, recorded_signals, SampledPassage};
 pub use sweep::SweepRow;
 
 use crate::bridge::coupled::{
@@ -60,6 +63,13 @@ pub enum PassageError {
     /// Invalid vehicle, bridge or train parameters.
     #[error(transparent)]
     Params(#[from] ParamError),
+    /// A run's options that do not go together or are out of range (the message names them
+    /// as `railvib cosim`'s options).
+    #[error("{0}")]
+    Options(String),
+    /// A signal the master did not record.
+    #[error("internal: {0} was not recorded")]
+    NotRecorded(String),
 }
 
 /// Default end time of a passage, s: the last wheelset (4) of the coach whose wheelset 1 is
@@ -87,6 +97,25 @@ pub fn train_end_time(
 /// fastest mode of the default system).
 pub fn reference_substeps(given: Option<usize>, h: f64) -> usize {
     given.unwrap_or_else(|| (h / 2e-5 - 1e-9).ceil().max(1.0) as usize)
+}
+
+/// The passage spec of a reference on a co-simulation's grid: `speed` (m/s) from `x_start`
+/// (m) to `t_end`, output every communication step `h` (s), RK4 steps per output
+/// [`reference_substeps`]`(substeps, h)`.
+pub fn grid_spec(
+    speed: f64,
+    x_start: f64,
+    t_end: f64,
+    h: f64,
+    substeps: Option<usize>,
+) -> PassageSpec {
+    PassageSpec {
+        speed,
+        x_start,
+        t_end,
+        dt_out: h,
+        substeps: reference_substeps(substeps, h),
+    }
 }
 
 /// The monolithic passage of `train` (one coach: [`monolithic_passage`], in the train's
@@ -232,5 +261,10 @@ mod tests {
         assert_eq!(reference_substeps(None, 1e-4), 5);
         assert_eq!(reference_substeps(None, 2e-5), 1);
         assert_eq!(reference_substeps(Some(7), 1e-4), 7);
+        let g = grid_spec(v, x0, 2.0, 1e-4, None);
+        assert_eq!(
+            (g.speed, g.x_start, g.t_end, g.dt_out, g.substeps),
+            (v, x0, 2.0, 1e-4, 5)
+        );
     }
 }

@@ -1,8 +1,8 @@
 //! A passage's signals as owned columns and as the named columns of a CSV file.
 
-use super::{CoachSignals, PassageSignals};
+use super::{CoachSignals, PassageError, PassageSignals};
 use crate::bridge::coupled::TrainPassage;
-use crate::bridge::system::vehicle_name;
+use crate::bridge::system::{vehicle_name, BRIDGE};
 
 /// The signals of a passage as owned columns (e.g. of the monolithic model), to lend as
 /// [`PassageSignals`].
@@ -131,6 +131,48 @@ pub fn csv_columns<'a>(s: &PassageSignals<'a>) -> Vec<(String, &'a [f64])> {
     v
 }
 
+/// The signals of a passage of `coaches` coaches a master recorded under the names of
+/// [`crate::bridge::system::recorded_outputs`] (`bridge.z_midspan`, `vehicleC.acc_centre`,
+/// `bridge.rail_z[l]`, …) at the times `time`: `column(name)` is the recorded column of
+/// `name`, if any.
+///
+/// Errors: [`PassageError::NotRecorded`] naming the first column missing.
+pub fn recorded_signals<'a>(
+    time: &'a [f64],
+    coaches: usize,
+    column: impl Fn(&str) -> Option<&'a [f64]>,
+) -> Result<PassageSignals<'a>, PassageError> {
+    let c = |name: &str| column(name).ok_or_else(|| PassageError::NotRecorded(name.into()));
+    let coach = |k: usize| -> Result<CoachSignals<'a>, PassageError> {
+        let f = |a: &str| c(&format!("{}.{a}", vehicle_name(k, coaches)));
+        let four = |a: &str| -> Result<[&'a [f64]; 4], PassageError> {
+            Ok([
+                f(&format!("{a}[1]"))?,
+                f(&format!("{a}[2]"))?,
+                f(&format!("{a}[3]"))?,
+                f(&format!("{a}[4]"))?,
+            ])
+        };
+        Ok(CoachSignals {
+            carbody: [f("acc_centre")?, f("acc_bogie1")?, f("acc_bogie2")?],
+            wheel_load: four("wheel_load")?,
+            contact_lost: four("contact_lost")?,
+        })
+    };
+    let b = |a: &str| c(&format!("{BRIDGE}.{a}"));
+    Ok(PassageSignals {
+        time,
+        z_midspan: b("z_midspan")?,
+        acc_midspan: b("acc_midspan")?,
+        acc_midspan_en: b("acc_midspan_en")?,
+        theta: [b("theta_left")?, b("theta_right")?],
+        rail_z: (1..=4 * coaches)
+            .map(|l| b(&format!("rail_z[{l}]")))
+            .collect::<Result<_, _>>()?,
+        coaches: (1..=coaches).map(coach).collect::<Result<_, _>>()?,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -166,5 +208,37 @@ mod tests {
         let f = crate::passage::PassageFigures::of_signals(&sig, 1.0);
         assert!(f.contact_lost && f.min_load == -4.0 && f.max_load == 8.0);
         assert_eq!((f.coach.min_load, f.coach.max_load), (1, 2));
+    }
+
+    #[test]
+    fn recorded_columns_as_signals() {
+        use crate::bridge::system::recorded_outputs;
+        let names = recorded_outputs(2);
+        let cols: Vec<Vec<f64>> = (0..names.len()).map(|i| vec![i as f64; 2]).collect();
+        let time = [0.0, 0.1];
+        let at = |n: &str| {
+            names
+                .iter()
+                .position(|x| x == n)
+                .map(|i| cols[i].as_slice())
+        };
+        let s = recorded_signals(&time, 2, at).unwrap();
+        let idx = |n: &str| names.iter().position(|x| x == n).unwrap() as f64;
+        assert_eq!(s.z_midspan[0], idx("bridge.z_midspan"));
+        assert_eq!(s.theta[1][1], idx("bridge.theta_right"));
+        assert_eq!(s.rail_z.len(), 8);
+        assert_eq!(s.rail_z[7][0], idx("bridge.rail_z[8]"));
+        assert_eq!(s.coaches[1].carbody[2][0], idx("vehicle2.acc_bogie2"));
+        assert_eq!(s.coaches[0].wheel_load[3][0], idx("vehicle1.wheel_load[4]"));
+        assert_eq!(
+            s.coaches[1].contact_lost[0][0],
+            idx("vehicle2.contact_lost[1]")
+        );
+        // One coach is `vehicle`, not `vehicle1`; a missing column is named.
+        let e = recorded_signals(&time, 1, at).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "internal: vehicle.acc_centre was not recorded"
+        );
     }
 }

@@ -2,13 +2,17 @@
 //! what `railvib cosim` prints below its own header lines, so that any front end prints the
 //! same figures with the same labels and keys.
 
+use super::chart::{sweep_chart, Chart};
 use super::en::deck_acceleration_within;
 use super::figures::{PassageFigures, ReferenceErrors, WorstCoach};
-use super::sweep::{peak_deck_acceleration, worst_estimate, SweepRow, SWEEP_COLUMNS};
-use super::{estimate::figure_estimates, signed_rel, EnChecks};
-use crate::bridge::en1990::{Comfort, DECK_ACC_LIMIT_BALLASTED, DECK_ACC_LIMIT_DIRECT_FASTENED};
+use super::sweep::{marker_speeds, peak_deck_acceleration, worst_estimate, SweepRow};
+use super::sweep::{SWEEP_COLUMNS, SWEEP_TARGET};
+use super::{estimate::figure_estimates, signed_rel, train_passage, EnChecks, PassageError};
+use crate::bridge::coupled::{Train, TrainPassage};
+use crate::bridge::en1990::{resonance_speeds, Comfort};
+use crate::bridge::en1990::{DECK_ACC_LIMIT_BALLASTED, DECK_ACC_LIMIT_DIRECT_FASTENED};
 use crate::bridge::BridgeParams;
-use crate::params::Params;
+use crate::params::{ParamError, Params};
 use serde_json::{json, Value};
 use std::f64::consts::PI;
 use std::fmt::Write as _;
@@ -530,5 +534,322 @@ impl SweepReport<'_> {
             "cancellation_speeds_kmh": self.cancellation.iter().map(|x| x * 3.6).collect::<Vec<_>>(),
             "rows": list,
         })
+    }
+}
+
+/// A train's passage by the monolithic model ([`train_passage`]) with its EN checks and
+/// resonance speeds: what `railvib cosim --monolithic` prints, plots and writes.
+#[derive(Debug, Clone)]
+pub struct TrainSummary {
+    /// The figures over every sample.
+    pub figures: PassageFigures,
+    /// The sampled passage.
+    pub passage: TrainPassage,
+    /// The EN checks of `figures`.
+    pub en: EnChecks,
+    /// f₁ — the span's first frequency, Hz.
+    pub f1: f64,
+    /// The first four resonance speeds f₁·d/i, m/s.
+    pub resonance: Vec<f64>,
+    /// The train.
+    pub train: Train,
+    /// V — speed, km/h.
+    pub speed_kmh: f64,
+    /// Position of the leading wheelset at t = 0, m.
+    pub x_start: f64,
+    /// Output interval, s.
+    pub step: f64,
+    /// Wall time of the passage, s.
+    pub wall: f64,
+}
+
+impl TrainSummary {
+    /// The passage of `train` (coaches of `vehicle`) over `bridge` at `speed_kmh` from
+    /// `x_start`, sampled every `h` (s), and its checks.
+    pub fn compute(
+        vehicle: &Params,
+        bridge: &BridgeParams,
+        train: &Train,
+        speed_kmh: f64,
+        x_start: f64,
+        h: f64,
+    ) -> Result<TrainSummary, ParamError> {
+        let started = std::time::Instant::now();
+        let (figures, passage) =
+            train_passage(vehicle, bridge, train, speed_kmh / 3.6, x_start, h)?;
+        let wall = started.elapsed().as_secs_f64();
+        let en = EnChecks::new(vehicle, bridge, train, &figures)?;
+        let f1 = bridge.omega(1) / (2.0 * PI);
+        Ok(TrainSummary {
+            resonance: resonance_speeds(f1, train.coach_length, 4),
+            figures,
+            passage,
+            en,
+            f1,
+            train: train.clone(),
+            speed_kmh,
+            x_start,
+            step: h,
+            wall,
+        })
+    }
+
+    /// The leading wheelset's position at every sample, m.
+    pub fn positions(&self) -> Vec<f64> {
+        let v = self.speed_kmh / 3.6;
+        self.passage
+            .time
+            .iter()
+            .map(|t| self.x_start + v * t)
+            .collect()
+    }
+
+    /// The plot's title.
+    pub fn plot_title(&self) -> String {
+        format!(
+            "Train of {} coaches (d = {} m), {} km/h: monolithic model",
+            self.train.coaches, self.train.coach_length, self.speed_kmh
+        )
+    }
+
+    /// The summary: a header line and [`train_table`].
+    pub fn table(&self) -> String {
+        let (t, h) = (&self.train, self.step);
+        let o = format!(
+            "Train of {} coaches (d = {} m) over the span, {} km/h: monolithic model (RK4 at \
+             ≤ 20 µs, sampled every {} ms; --monolithic), {:.2} s\n",
+            t.coaches,
+            t.coach_length,
+            self.speed_kmh,
+            h * 1e3,
+            self.wall
+        );
+        o + &train_table(&self.figures, &self.en, t.coaches, &self.resonance)
+    }
+
+    /// The summary as JSON: [`train_json`] and the model, train, speed, step, end time and
+    /// wall time.
+    pub fn json(&self) -> Value {
+        let mut v = train_json(&self.figures, &self.en, self.f1, &self.resonance);
+        for (k, x) in [
+            ("model", json!("monolithic")),
+            ("coaches", json!(self.train.coaches)),
+            ("coach_length_m", json!(self.train.coach_length)),
+            ("speed_kmh", json!(self.speed_kmh)),
+            ("step", json!(self.step)),
+            (
+                "t_end",
+                json!(self.passage.time.last().copied().unwrap_or(0.0)),
+            ),
+            ("wall_time_s", json!(self.wall)),
+        ] {
+            v[k] = x;
+        }
+        v
+    }
+}
+
+/// A speed sweep's rows with what its summary states: the EN checks of the first row, f₁,
+/// the loads' repetition length and the marker speeds in the swept range.
+#[derive(Debug, Clone)]
+pub struct SweepSummary {
+    /// One row per speed, in increasing speed.
+    pub rows: Vec<SweepRow>,
+    /// The EN checks of the first row (δ_stat, N_EN).
+    pub en: EnChecks,
+    /// f₁ — the span's first frequency, Hz.
+    pub f1: f64,
+    /// d — the loads' repetition length, m: a coach's bogies repeat every 2a_c, a train's
+    /// coaches every coach length.
+    pub d: f64,
+    /// Resonance speeds f₁·d/i in the range, m/s.
+    pub resonance: Vec<f64>,
+    /// Cancellation speeds 2f₁L/(2i + 1) in the range, m/s.
+    pub cancellation: Vec<f64>,
+    /// The train.
+    pub train: Train,
+    /// Whether the rows carry an error against the reference.
+    pub with_reference: bool,
+}
+
+impl SweepSummary {
+    /// The summary of `rows` (at least one) of `train` over `bridge`.
+    pub fn new(
+        rows: Vec<SweepRow>,
+        vehicle: &Params,
+        bridge: &BridgeParams,
+        train: &Train,
+        with_reference: bool,
+    ) -> Result<SweepSummary, PassageError> {
+        let (Some(first), Some(last)) = (rows.first(), rows.last()) else {
+            return Err(PassageError::Options("a sweep needs a speed".into()));
+        };
+        let en = EnChecks::new(vehicle, bridge, train, &first.fig)?;
+        let f1 = bridge.omega(1) / (2.0 * PI);
+        let d = if train.coaches > 1 {
+            train.coach_length
+        } else {
+            2.0 * vehicle.a_c
+        };
+        let (lo, hi) = (first.speed_kmh / 3.6, last.speed_kmh / 3.6);
+        let (resonance, cancellation) = marker_speeds(f1, d, bridge.l, lo, hi);
+        Ok(SweepSummary {
+            rows,
+            en,
+            f1,
+            d,
+            resonance,
+            cancellation,
+            train: train.clone(),
+            with_reference,
+        })
+    }
+
+    /// The table and CSV rows ([`SweepReport`]).
+    pub fn report(&self) -> SweepReport<'_> {
+        SweepReport {
+            rows: &self.rows,
+            resonance: &self.resonance,
+            cancellation: &self.cancellation,
+            d: self.d,
+            coaches: self.train.coaches,
+            with_reference: self.with_reference,
+            en: &self.en,
+        }
+    }
+
+    /// The plot data ([`sweep_chart`]).
+    pub fn chart(&self) -> Chart {
+        sweep_chart(
+            &self.rows,
+            &self.resonance,
+            &self.cancellation,
+            &self.en,
+            self.train.coaches,
+            self.train.coach_length,
+        )
+    }
+
+    /// The lines above the table: the sweep `spec`, the passages, how they were computed —
+    /// co-simulated with `scheme` (scheme and extrapolation names) from the step `h` (s),
+    /// halved to [`SWEEP_TARGET`], or a train's monolithic model sampled every `h` — the
+    /// threads and the wall time (s).
+    pub fn header(
+        &self,
+        spec: &str,
+        scheme: (&str, &str),
+        h: f64,
+        threads: usize,
+        wall: f64,
+    ) -> String {
+        let n = self.rows.len();
+        let t = &self.train;
+        let first = format!("Speed sweep {spec} km/h: {n} passages");
+        if t.coaches > 1 {
+            format!(
+                "{first}, {threads} threads, {wall:.2} s\n{} coaches of d = {} m, monolithic \
+                 model (RK4 at ≤ 20 µs, sampled every {} ms; no co-simulation, no error \
+                 estimate)\n",
+                t.coaches,
+                t.coach_length,
+                h * 1e3
+            )
+        } else {
+            format!(
+                "{first}, {}/{}, h = {} ms halved per speed until the step-doubling estimate \
+                 of every figure is below {} %, {threads} threads, {wall:.2} s\n",
+                scheme.0,
+                scheme.1,
+                h * 1e3,
+                100.0 * SWEEP_TARGET
+            )
+        }
+    }
+
+    /// The sweep as JSON ([`SweepReport::json`]) with the first step `h` and the wall time.
+    pub fn json(&self, h: f64, wall: f64) -> Value {
+        let mut v = self.report().json(self.f1);
+        v["step"] = json!(h);
+        v["wall_time_s"] = json!(wall);
+        v
+    }
+}
+
+#[cfg(test)]
+mod summary_tests {
+    use super::*;
+    use crate::params::preset;
+
+    #[test]
+    fn a_train_summary() {
+        let p = preset("seed001").unwrap();
+        let b = BridgeParams::default();
+        let train = Train {
+            coaches: 3,
+            coach_length: 26.4,
+        };
+        let s = TrainSummary::compute(&p, &b, &train, 200.0, -1.0, 1e-3).unwrap();
+        let (fig, t) = train_passage(&p, &b, &train, 200.0 / 3.6, -1.0, 1e-3).unwrap();
+        assert_eq!(
+            (s.figures.z_down, s.passage.time.len()),
+            (fig.z_down, t.time.len())
+        );
+        assert_eq!(s.resonance.len(), 4);
+        assert!((s.resonance[0] - s.f1 * 26.4).abs() < 1e-9);
+        assert_eq!(s.positions()[0], -1.0);
+        assert!((s.positions()[10] - (-1.0 + 200.0 / 3.6 * t.time[10])).abs() < 1e-12);
+        assert_eq!(
+            s.plot_title(),
+            "Train of 3 coaches (d = 26.4 m), 200 km/h: monolithic model"
+        );
+        let table = s.table();
+        assert!(table.starts_with(
+            "Train of 3 coaches (d = 26.4 m) over the span, 200 km/h: \
+                                   monolithic model (RK4 at ≤ 20 µs, sampled every 1 ms"
+        ));
+        assert!(table.ends_with(&train_table(&fig, &s.en, 3, &s.resonance)));
+        let v = s.json();
+        assert_eq!(
+            (v["model"].as_str(), v["coaches"].as_u64()),
+            (Some("monolithic"), Some(3))
+        );
+        assert_eq!(v["t_end"].as_f64(), t.time.last().copied());
+        assert_eq!(
+            v["figures"],
+            train_json(&fig, &s.en, s.f1, &s.resonance)["figures"]
+        );
+    }
+
+    #[test]
+    fn a_sweep_summary() {
+        let p = preset("seed001").unwrap();
+        let b = BridgeParams::default();
+        let train = Train {
+            coaches: 2,
+            coach_length: 26.4,
+        };
+        let rows: Vec<SweepRow> = [150.0, 250.0]
+            .iter()
+            .map(|&v| SweepRow::monolithic(&p, &b, &train, v, -1.0, 1e-3).unwrap())
+            .collect();
+        let s = SweepSummary::new(rows, &p, &b, &train, false).unwrap();
+        assert_eq!(s.d, 26.4);
+        let (r, c) = marker_speeds(s.f1, 26.4, b.l, 150.0 / 3.6, 250.0 / 3.6);
+        assert_eq!((&s.resonance, &s.cancellation), (&r, &c));
+        let h = s.header("150:250:100", ("jacobi", "none"), 1e-3, 2, 0.5);
+        assert_eq!(
+            h,
+            "Speed sweep 150:250:100 km/h: 2 passages, 2 threads, 0.50 s\n2 coaches of d = \
+             26.4 m, monolithic model (RK4 at ≤ 20 µs, sampled every 1 ms; no co-simulation, \
+             no error estimate)\n"
+        );
+        assert_eq!(s.json(1e-3, 0.5)["rows"].as_array().unwrap().len(), 2);
+        assert_eq!(s.chart(), sweep_chart(&s.rows, &r, &c, &s.en, 2, 26.4));
+        let one = SweepSummary::new(s.rows.clone(), &p, &b, &Train::single(), false).unwrap();
+        assert_eq!(one.d, 2.0 * p.a_c);
+        assert!(one
+            .header("150:250:100", ("gauss-seidel", "linear"), 1e-4, 2, 1.0)
+            .contains(", gauss-seidel/linear, h = 0.1 ms halved per speed until"));
+        assert!(SweepSummary::new(Vec::new(), &p, &b, &train, false).is_err());
     }
 }

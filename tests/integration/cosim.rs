@@ -892,3 +892,94 @@ fn a_train_on_a_very_stiff_bridge_is_coaches_on_a_rigid_rail() {
         }
     }
 }
+
+/// `railvib cosim --monolithic --csv F --plot G`: the monolithic passage's time series with
+/// the columns of a co-simulated one, and its chart, both written.
+#[test]
+fn railvib_cosim_monolithic_writes_csv_and_plot() {
+    let dir = std::env::temp_dir().join(format!("railvib-cosim-mono-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, svg) = (dir.join("mono.csv"), dir.join("mono.svg"));
+    let (vf, bf) = (
+        common::built("RailVehicle.fmu"),
+        common::built("RailBridge.fmu"),
+    );
+    let (ok, out, err) = railvib(&[
+        "cosim",
+        "--monolithic",
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+        "--step",
+        "1e-3",
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("monolithic model"), "{out}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let mut expect = vec!["time", "z_midspan", "acc_midspan", "acc_midspan_en"];
+    expect.extend([
+        "theta_left",
+        "theta_right",
+        "acc_centre",
+        "acc_bogie1",
+        "acc_bogie2",
+    ]);
+    let per_wheelset: Vec<String> = ["rail_z", "wheel_load", "contact_lost"]
+        .iter()
+        .flat_map(|n| (1..=4).map(move |j| format!("{n}_{j}")))
+        .collect();
+    expect.extend(per_wheelset.iter().map(String::as_str));
+    assert_eq!(lines.next().unwrap(), expect.join(","));
+    let rows: Vec<&str> = lines.collect();
+    assert!(rows.len() > 100, "{} rows", rows.len());
+    assert!(rows.iter().all(|r| r.split(',').count() == expect.len()));
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(plot.starts_with("<svg") && plot.contains("monolithic model"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Options that do not go together are refused before anything runs, naming them.
+#[test]
+fn railvib_cosim_refuses_bad_combinations() {
+    let (vf, bf) = (
+        common::built("RailVehicle.fmu"),
+        common::built("RailBridge.fmu"),
+    );
+    let fmus = [
+        "--vehicle-fmu",
+        vf.to_str().unwrap(),
+        "--bridge-fmu",
+        bf.to_str().unwrap(),
+    ];
+    for (args, message) in [
+        (
+            &["--monolithic", "--interface", "me"][..],
+            "--monolithic (and --sweep with --coaches N > 1) runs the monolithic model only",
+        ),
+        (
+            &["--interface", "me", "--output-derivatives"][..],
+            "--fmpy-compatible and --output-derivatives are co-simulation options",
+        ),
+        (
+            &["--fmpy-compatible"][..],
+            "use it with --scheme jacobi --extrapolation none",
+        ),
+        (
+            &["--sweep", "100:200:50", "--t-end", "1"][..],
+            "--sweep runs co-simulated passages of the default length",
+        ),
+    ] {
+        let mut a = vec!["cosim"];
+        a.extend(args);
+        a.extend(fmus);
+        let (ok, out, err) = railvib(&a);
+        assert!(!ok && out.is_empty(), "{args:?}: {out}");
+        assert!(err.contains(message), "{args:?}: {err}");
+    }
+}

@@ -181,6 +181,16 @@ pub fn bridge_parameters(overrides: &[String]) -> Result<BridgeParams, String> {
     Ok(b)
 }
 
+/// Opens an FMU; an error names its path.
+pub fn open_fmu(path: &Path) -> Result<fmi_harness::Fmu, String> {
+    fmi_harness::Fmu::open(path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Writes a JSON document to stdout, pretty-printed, with a final newline.
+pub fn emit_json(v: &Value) -> Result<(), String> {
+    emit(&(serde_json::to_string_pretty(v).map_err(|e| e.to_string())? + "\n"))
+}
+
 /// A harness error with the FMU log it carries.
 pub fn harness_error(e: fmi_harness::HarnessError) -> String {
     let log: Vec<String> = e

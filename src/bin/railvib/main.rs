@@ -4,6 +4,7 @@
 
 mod common;
 mod cosim;
+mod coupled;
 mod frf;
 mod modes;
 mod params;

@@ -3,7 +3,7 @@
 //! by the harness's DOP853 master (`--interface me`, inputs interpolated linearly and set at
 //! every right-hand-side evaluation, outputs every `--step`).
 
-use crate::common::{emit, harness_error, outln};
+use crate::common::{emit, harness_error, open_fmu, outln};
 use fmi_harness::cosim::Component;
 use fmi_harness::me::{me_simulate, MeOptions};
 use fmi_harness::{
@@ -177,7 +177,7 @@ fn run_me(
 
 /// Runs the FMU; returns the result for callers that plot it.
 pub fn run_simulation(a: &Args) -> Result<fmi_harness::SimulationResult, String> {
-    let fmu = Fmu::open(&a.fmu).map_err(|e| format!("{}: {e}", a.fmu.display()))?;
+    let fmu = open_fmu(&a.fmu)?;
     let mut start_values = Vec::new();
     for s in &a.set {
         let (name, value) = s

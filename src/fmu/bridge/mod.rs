@@ -17,6 +17,7 @@
 pub mod continuous;
 pub mod instance;
 pub mod snapshot;
+pub mod starts;
 pub mod variables;
 
 use super::description::{unit, Capabilities, ModelInfo, UnitDef};

@@ -16,6 +16,7 @@ mod generator;
 pub mod instance;
 pub mod rates;
 pub mod snapshot;
+pub mod starts;
 pub mod variables;
 
 use super::description::{unit, Capabilities, ModelInfo, UnitDef};
