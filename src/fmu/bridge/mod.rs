@@ -18,6 +18,7 @@ pub mod continuous;
 pub mod instance;
 pub mod settings;
 pub mod snapshot;
+pub mod starts;
 pub mod variables;
 
 use super::description::{unit, Capabilities, ModelInfo, UnitDef};

@@ -24,6 +24,7 @@ pub mod rates;
 pub mod settings;
 mod simulation;
 pub mod snapshot;
+pub mod starts;
 pub mod variables;
 
 use super::description::{unit, Capabilities, ModelInfo, UnitDef};
