@@ -9,6 +9,7 @@
 //!   implements [`crate::fmu::faces::ModelInstance`];
 //! * [`continuous`] — the continuous-time face for Model Exchange: modal states, derivatives,
 //!   the `<ModelStructure>` dependencies;
+//! * [`starts`] — the FMU parameter start values of a span (`BridgeParams` → names and values);
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout.
 //!
 //! Coupling with RailVehicle (`track_model = 5`): `wheel_load[j]` → `force[j]`,

@@ -12,6 +12,7 @@
 //!   space; `outputs` — its output map as the step kernel uses it;
 //! * `access` — get and set by value reference;
 //! * [`rates`] — the exact time derivatives of the outputs (`GetRealOutputDerivatives`);
+//! * [`starts`] — the FMU parameter start values of a vehicle (`Params` → names and values);
 //! * [`snapshot`] — the snapshot of an instance and its versioned byte layout;
 //! * `generator` — the internal irregularity source (`irregularity_source = 1`).
 
