@@ -640,7 +640,7 @@ macro_rules! not_provided {
             $(let _ = $arg;)*
             // SAFETY: NULL or an instance of this library (FMI contract).
             unsafe {
-                with_instance(instance, Func::SetBinary, |inst| {
+                with_instance(instance, Func::$func, |inst| {
                     inst.not_provided(stringify!($name), $why)
                 })
             }
@@ -859,7 +859,7 @@ type DerivativeBody = fn(&mut Instance3, &[u32], &[u32], &[f64], &mut [f64]) -> 
 /// The arrays have the lengths given (FMI contract).
 unsafe fn derivative(
     instance: fmi3Instance,
-    name: &'static str,
+    func: Func,
     unknowns: *const fmi3ValueReference,
     nUnknowns: usize,
     knowns: *const fmi3ValueReference,
@@ -882,11 +882,11 @@ unsafe fn derivative(
         };
         match arrays {
             (Some(u), Some(k), Some(s), Some(out)) => run(inst, u, k, s, out),
-            _ => null_argument(inst, name, "an array argument"),
+            _ => null_argument(inst, func.name(), "an array argument"),
         }
     };
     // SAFETY: NULL or an instance of this library (FMI contract).
-    unsafe { with_instance(instance, Func::DeserializeFMUState, body) }
+    unsafe { with_instance(instance, func, body) }
 }
 
 /// `fmi3GetDirectionalDerivative`: exact (the model's matrices).
@@ -906,7 +906,7 @@ pub unsafe extern "C" fn fmi3GetDirectionalDerivative(
     unsafe {
         derivative(
             instance,
-            "fmi3GetDirectionalDerivative",
+            Func::GetDirectionalDerivative,
             unknowns,
             nUnknowns,
             knowns,
@@ -937,7 +937,7 @@ pub unsafe extern "C" fn fmi3GetAdjointDerivative(
     unsafe {
         derivative(
             instance,
-            "fmi3GetAdjointDerivative",
+            Func::GetAdjointDerivative,
             unknowns,
             nUnknowns,
             knowns,

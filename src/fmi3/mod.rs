@@ -29,6 +29,9 @@ pub mod state_table;
 pub mod types;
 pub mod variables;
 
+#[cfg(test)]
+mod conformance_tests;
+
 use crate::fmu::{bridge, vehicle};
 use std::sync::OnceLock;
 use variables::View;
