@@ -5,7 +5,7 @@
 
 pub mod fmu_state;
 
-use crate::fmu::base::{Failure, Res, Status};
+use crate::fmu::base::{fail, Core, Failure, Interface, Mode, Res, Status};
 use crate::fmu::faces::ModelInstance;
 use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -138,4 +138,39 @@ pub(crate) fn null_argument(inst: &mut dyn ModelInstance, call: &str, what: &str
         inst.core_mut(),
         "{call}: {what} is NULL"
     ))
+}
+
+/// True if an edition's state table allows a function (`belongs_to`: the interface it belongs
+/// to, if only one; `allowed`: its mask of [`Mode::bit`]s) in mode `m` of an instance of
+/// `interface`.
+#[inline(always)]
+pub(crate) fn table_allows(
+    belongs_to: Option<Interface>,
+    allowed: u16,
+    interface: Interface,
+    m: Mode,
+) -> bool {
+    !matches!(belongs_to, Some(i) if i != interface) && allowed & m.bit() != 0
+}
+
+/// The failure of an edition's sequence check (`name`: its name of the function, `state`: its
+/// name of the instance's state): the message for a call of the other interface or in the
+/// wrong state; the instance enters Error.
+#[cold]
+#[inline(never)]
+pub(crate) fn refuse_call(
+    core: &mut Core,
+    name: &str,
+    belongs_to: Option<Interface>,
+    state: &str,
+) -> Failure {
+    if let Some(iface) = belongs_to.filter(|&i| i != core.interface()) {
+        let own = core.interface().name();
+        return fail!(
+            core,
+            "{name} is a {} function, and this instance was instantiated for {own}",
+            iface.name()
+        );
+    }
+    fail!(core, "Illegal call sequence: {name} in state {state}")
 }

@@ -8,7 +8,8 @@
 //! synchronously, so stepInProgress and stepCanceled never occur; `fmi2DoStep` never returns
 //! fmi2Discard, so there is no stepFailed.
 
-use crate::fmu::base::{fail, Core, Failure, Interface, Mode};
+use crate::c_abi::{refuse_call, table_allows};
+use crate::fmu::base::{Core, Failure, Interface, Mode};
 
 const INST: u16 = Mode::Instantiated.bit();
 const INIT: u16 = Mode::InitializationMode.bit();
@@ -211,38 +212,20 @@ pub fn state_name(m: Mode) -> &'static str {
 /// True if the table allows `f` in mode `m` for an instance of `interface`.
 #[inline]
 pub fn allows(f: Func, interface: Interface, m: Mode) -> bool {
-    !matches!(f.interface(), Some(i) if i != interface) && f.allowed() & m.bit() != 0
+    table_allows(f.interface(), f.allowed(), interface, m)
 }
 
 /// Checks the call sequence: an illegal call is logged and fails (the instance enters Error).
 #[inline(always)]
 pub fn check(core: &mut Core, f: Func) -> Result<(), Failure> {
-    // One test on the path of every legal call (fmi2DoStep, fmi2GetReal, … run through
-    // here), the messages only when it fails.
+    // One test on the path of every legal call, the messages only when it fails.
     if allows(f, core.interface(), core.state()) {
         return Ok(());
     }
-    refuse_call(core, f)
-}
-
-/// The failure of [`check`]: the message for a call in the wrong state or of the other
-/// interface.
-#[cold]
-#[inline(never)]
-fn refuse_call(core: &mut Core, f: Func) -> Result<(), Failure> {
-    if let Some(iface) = f.interface().filter(|&i| i != core.interface()) {
-        let own = core.interface().name();
-        return Err(fail!(
-            core,
-            "{} is a {} function, and this instance was instantiated for {own}",
-            f.name(),
-            iface.name()
-        ));
-    }
-    let st = state_name(core.state());
-    Err(fail!(
+    Err(refuse_call(
         core,
-        "Illegal call sequence: {} in state {st}",
-        f.name()
+        f.name(),
+        f.interface(),
+        state_name(core.state()),
     ))
 }

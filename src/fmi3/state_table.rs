@@ -19,7 +19,8 @@
 //! Configuration Mode, run-time dependencies) is allowed everywhere and answers fmi3Error
 //! without changing the state.
 
-use crate::fmu::base::{fail, Core, Failure, Interface, Mode};
+use crate::c_abi::{refuse_call, table_allows};
+use crate::fmu::base::{Core, Failure, Interface, Mode};
 
 const INST: u16 = Mode::Instantiated.bit();
 const INIT: u16 = Mode::InitializationMode.bit();
@@ -241,34 +242,20 @@ pub fn state_name(m: Mode) -> &'static str {
 /// True if the table allows `f` in mode `m` for an instance of `interface`.
 #[inline]
 pub fn allows(f: Func, interface: Interface, m: Mode) -> bool {
-    !matches!(f.interface(), Some(i) if i != interface) && f.allowed() & m.bit() != 0
+    table_allows(f.interface(), f.allowed(), interface, m)
 }
 
 /// Checks the call sequence: an illegal call is logged and fails (the instance enters Error).
 #[inline(always)]
 pub fn check(core: &mut Core, f: Func) -> Result<(), Failure> {
+    // One test on the path of every legal call, the messages only when it fails.
     if allows(f, core.interface(), core.state()) {
         return Ok(());
     }
-    refuse_call(core, f)
-}
-
-#[cold]
-#[inline(never)]
-fn refuse_call(core: &mut Core, f: Func) -> Result<(), Failure> {
-    if let Some(iface) = f.interface().filter(|&i| i != core.interface()) {
-        let own = core.interface().name();
-        return Err(fail!(
-            core,
-            "{} is a {} function, and this instance was instantiated for {own}",
-            f.name(),
-            iface.name()
-        ));
-    }
-    let st = state_name(core.state());
-    Err(fail!(
+    Err(refuse_call(
         core,
-        "Illegal call sequence: {} in state {st}",
-        f.name()
+        f.name(),
+        f.interface(),
+        state_name(core.state()),
     ))
 }
