@@ -904,6 +904,7 @@ fn a_train_on_a_very_stiff_bridge_is_coaches_on_a_rigid_rail() {
 /// `railvib cosim --monolithic --csv F --plot G`: the monolithic passage's time series with
 /// the columns of a co-simulated one, and its chart, both written.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn railvib_cosim_monolithic_writes_csv_and_plot() {
     let dir = std::env::temp_dir().join(format!("railvib-cosim-mono-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -954,6 +955,7 @@ fn railvib_cosim_monolithic_writes_csv_and_plot() {
 
 /// Options that do not go together are refused before anything runs, naming them.
 #[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn railvib_cosim_refuses_bad_combinations() {
     let (vf, bf) = (
         common::built("RailVehicle.fmu"),
