@@ -594,7 +594,7 @@ impl Instance3 {
 
     /// Fails the call because an argument pointer is NULL.
     pub fn null_argument(&mut self, f: &str, what: &str) -> Res {
-        Err(fail!(self.model.slave().core_mut(), "{f}: {what} is NULL"))
+        crate::c_abi::null_argument(self.model.slave(), f, what)
     }
 }
 

@@ -77,11 +77,6 @@ impl Core {
         self.state = mode;
     }
 
-    /// `stopTime` of the experiment, if one was defined, s.
-    pub fn stop_time(&self) -> Option<f64> {
-        self.stop_time
-    }
-
     /// The instance's time, s.
     pub fn time(&self) -> f64 {
         self.time

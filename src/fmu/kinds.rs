@@ -89,18 +89,6 @@ pub enum Mode {
 }
 
 impl Mode {
-    /// Every mode, for the editions' tables and their tests.
-    pub const ALL: [Mode; 8] = [
-        Mode::Instantiated,
-        Mode::InitializationMode,
-        Mode::StepMode,
-        Mode::EventMode,
-        Mode::ContinuousTimeMode,
-        Mode::Terminated,
-        Mode::Error,
-        Mode::Fatal,
-    ];
-
     /// One bit per mode, for the editions' masks.
     pub const fn bit(self) -> u16 {
         match self {
