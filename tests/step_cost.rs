@@ -1,14 +1,16 @@
 //! Guard of the step cost: `fmi2DoStep` (and a master's whole communication step) through the
-//! C ABI against the bare kernel it must compute, timed side by side in this process. It fails
-//! when the FMU costs more than a generous multiple of the kernel (3× for the step, 4.5× for
-//! the cycle; measured at a1d2d45 under a load of 1–1.5: step 1.3–1.95×, cycle 1.6–3.45×, the
-//! small rigid-track model highest — its kernel lost a third of its instructions at 97fb78f,
-//! the FMU's fixed cost around it less, so its ratios rose from 2.0× and 3.0× — repeatable to
-//! ±0.05 between runs; other CPUs of the same VM kind have given up to 20 % higher ratios), so
-//! that a refactor or a safety check on the
-//! step path cannot multiply the step cost unnoticed (issue 16: a per-step ‖[A B]‖₁ made
-//! `fmi2DoStep` 10× the kernel). Model Exchange's `fmi2GetDerivatives` is held to 3× the bare
-//! ẋ = A x + B u it computes.
+//! C ABI against the bare arithmetic it must do, timed side by side in this process: the new
+//! state and every output at the step's end in one pass over the exact discretisation
+//! ([`kernel_with_outputs`]). It fails when the FMU costs more than 3× that, so that a refactor
+//! or a safety check on the step path cannot multiply the step cost unnoticed (issue 16: a
+//! per-step ‖[A B]‖₁ made `fmi2DoStep` 10× the kernel). Model Exchange's `fmi2GetDerivatives`
+//! is held to 3× the bare ẋ = A x + B u it computes.
+//!
+//! The reference includes the outputs because the FMU computes them in its step: against the
+//! state update alone, the 7-DOF rigid track's cycle (whose 55 outputs outweigh its 14 states)
+//! measured 3.5× on one CPU and 5.4× on another of CI's machines with the same code, a ratio of
+//! CPUs rather than of costs. Against state and outputs, at 9d0c351 under a load of 1: step
+//! 0.5–1.0×, cycle 0.7–1.6× (the rigid track highest).
 //!
 //! Robust on a loaded 2-core machine because only ratios are asserted, never absolute times:
 //! both sides are timed in batches (long enough to dwarf the clock's resolution, short
@@ -24,7 +26,7 @@
 #[path = "common/c_abi.rs"]
 mod c_abi;
 
-use nalgebra::DVector;
+use nalgebra::{DMatrix, DVector};
 use railvib::bridge::{Bridge, BridgeParams, N_LOADS};
 use railvib::fmi2::functions::*;
 use railvib::fmi2::types::*;
@@ -32,7 +34,7 @@ use railvib::fmu::bridge::variables as bv;
 use railvib::fmu::vehicle::variables::{IntParam, VR_ETA, VR_INT};
 use railvib::linear::statespace::{Discrete, StateSpace};
 use railvib::linear::SecondOrder;
-use railvib::model::{Model, TrackModel};
+use railvib::model::{Model, TrackModel, N_INPUTS};
 use railvib::params::Params;
 use std::hint::black_box;
 use std::time::Instant;
@@ -40,10 +42,8 @@ use std::time::Instant;
 /// Largest accepted `fmi2DoStep` / kernel ratio.
 const STEP_BOUND: f64 = 3.0;
 /// Largest accepted (4 × `fmi2SetReal` + `fmi2DoStep` + `fmi2GetReal` of every output) /
-/// kernel ratio. The rigid track's kernel is so small (7 DOF, 50–70 ns on the AMD EPYC host)
-/// that reading its 55 outputs costs a good part of it: 3.4× there, 1.6–2.7× on the other
-/// models (a1d2d45).
-const CYCLE_BOUND: f64 = 4.5;
+/// kernel ratio.
+const CYCLE_BOUND: f64 = 3.0;
 /// Largest accepted `fmi2GetDerivatives` / bare ẋ = A x + B u ratio (Model Exchange).
 const DERIVATIVES_BOUND: f64 = 3.0;
 /// Environment variable read once by `fmi2Instantiate` of RailVehicle: when set, every step
@@ -195,6 +195,33 @@ fn kernel(track: TrackModel) -> impl FnMut() {
     }
 }
 
+/// The bare arithmetic of a master's communication step with RailVehicle: the new state and
+/// every output at the step's end in one pass, x ← Φx + Γ₀u, y = C_x x + D_u u (the map over
+/// [x; u; u̇] of all the FMU's outputs, as `Discrete::with_outputs` folds it). The FMU's
+/// cycle computes no more than this (it folds only the outputs that are not copies of a state
+/// or an input), so the ratio is its own cost around the arithmetic, not the share that
+/// reading 55 outputs takes of a 7-DOF step, which varies between CPUs.
+fn kernel_with_outputs(track: TrackModel) -> impl FnMut() {
+    let model = Model::build(&Params::default(), track).unwrap();
+    let ss = StateSpace::new(&SecondOrder::assemble(&model));
+    let signals = railvib::fmu::vehicle::variables::output_signals(&model, track).unwrap();
+    let out = ss.outputs(&signals);
+    let mut m = DMatrix::zeros(signals.len(), out.cx.ncols() + 2 * N_INPUTS);
+    m.columns_mut(0, out.cx.ncols()).copy_from(&out.cx);
+    m.columns_mut(out.cx.ncols(), N_INPUTS).copy_from(&out.du);
+    m.columns_mut(out.cx.ncols() + N_INPUTS, N_INPUTS)
+        .copy_from(&out.ddu);
+    let d = Discrete::with_outputs(&ss, H, &m);
+    let n2 = ss.a.nrows();
+    let mut x = vec![1e-4; n2];
+    let mut z = vec![0.0; n2 + signals.len()];
+    move || {
+        let finite = d.map(&x, black_box(&U), &[0.0; 4], &[0.0; 4], &mut z);
+        x.copy_from_slice(&z[..n2]);
+        black_box((finite, &z));
+    }
+}
+
 /// Records one ratio; returns whether it is within its bound.
 fn report(what: &str, r: Result<Meas, Meas>, bound: f64) -> bool {
     let (m, verdict) = match r {
@@ -218,7 +245,7 @@ fn vehicle_ratios(failures: &mut Vec<String>) {
     let mut y = vec![0.0; vrs.len()];
     for code in 1..=5 {
         let track = TrackModel::from_code(code).unwrap();
-        let mut k = kernel(track);
+        let mut k = kernel_with_outputs(track);
         let mut fmu = vehicle(code);
         let r = guard(
             &mut || {
@@ -347,7 +374,7 @@ fn bridge_ratio(failures: &mut Vec<String>) {
 /// The guard catches a step made slower on purpose: the old per-step ‖[A B]‖₁ check, switched
 /// on for one instance by [`SLOW_KNOB`] (read once, at instantiation).
 fn slowed_step_is_caught() {
-    let mut k = kernel(TrackModel::Elastic);
+    let mut k = kernel_with_outputs(TrackModel::Elastic);
     std::env::set_var(SLOW_KNOB, "1");
     let mut slowed = vehicle(2);
     std::env::remove_var(SLOW_KNOB);
