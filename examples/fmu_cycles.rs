@@ -28,7 +28,8 @@
 //!   FMUs: a CS or ME life cycle of each through the fmi3 functions (enumeration and Int32
 //!   parameters, steps or derivative evaluations, every output read, terminate, free).
 //!
-//! A RailVehicle step may return fmi2Warning (a wheel lost contact; counted and printed).
+//! A RailVehicle step that returned fmi2Warning is counted and printed (a wheel losing contact
+//! is logged, with the step fmi2OK, so none are expected).
 //! The outputs read are the Real ones (RailVehicle's `contact_lost[j]` are Boolean). Prints a
 //! checksum of the outputs of each model and exits non-zero on any unexpected status.
 
@@ -71,7 +72,7 @@ fn main() -> ExitCode {
     }
 }
 
-/// A vehicle step: fmi2OK, or fmi2Warning when a wheel loses contact (counted).
+/// A vehicle step: fmi2OK, or fmi2Warning (counted).
 fn check_step(what: &str, s: Status, warnings: &mut usize) -> Result<(), String> {
     if s == Status::Warning {
         *warnings += 1;
@@ -439,6 +440,6 @@ fn run(
     if fmi3.is_some_and(|(v3, b3)| v3.live_instances() + b3.live_instances() != 0) {
         return Err("FMI 3.0 instances left alive".into());
     }
-    println!("RailVehicle steps with fmi2Warning (contact loss): {warnings}");
+    println!("RailVehicle steps with fmi2Warning: {warnings}");
     Ok((sum, bridge_sum))
 }

@@ -58,6 +58,11 @@ const VEHICLE_FMU_PATH: &str = "resources/RailVehicle.fmu";
 /// Communication step the DefaultExperiment's stop time is a whole multiple of, s (the step
 /// held-input masters need, see the comment in the SSD).
 pub const STEP: f64 = 1e-4;
+/// The communication step written where OMSimulator reads it (`oms:FixedStepMaster`): the
+/// largest whole fraction of [`STEP`] at which a master like OMSimulator's (Jacobi, exact
+/// first-order input derivatives) gives every printed figure of the passage within 0.5 % of
+/// the monolithic reference (`tests/integration/ssp_tools.rs`).
+pub const TOOL_STEP: f64 = 5e-5;
 
 /// The parameters written into `parameters.ssv` and the passage the DefaultExperiment covers.
 #[derive(Debug, Clone, PartialEq)]
@@ -262,7 +267,8 @@ const UNITS: &[(&str, i32, i32, i32)] = &[
 
 const NS: &str = "xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
 xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
-xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\"";
+xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
+xmlns:oms=\"https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd\"";
 
 fn parameter_bindings(o: &mut String, indent: &str, source: &str) {
     let _ = writeln!(
@@ -351,7 +357,21 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
             escape(&ec)
         );
     }
-    let _ = writeln!(o, "    </ssd:Connections>\n  </ssd:System>\n  <ssd:Units>");
+    let _ = writeln!(o, "    </ssd:Connections>");
+    // SSP 1.0 has no attribute for the communication step: OMSimulator reads it from its own
+    // annotation on the system (and stops without one), so the step of the DefaultExperiment
+    // goes there.
+    let _ = writeln!(
+        o,
+        "    <ssd:Annotations>\n      <ssc:Annotation type=\"org.openmodelica\">\n        \
+         <oms:Annotations>\n          <oms:SimulationInformation>\n            \
+         <oms:FixedStepMaster description=\"oms-ma\" stepSize=\"{}\" \
+         absoluteTolerance=\"0.0001\" relativeTolerance=\"0.0001\"/>\n          \
+         </oms:SimulationInformation>\n        </oms:Annotations>\n      </ssc:Annotation>\n    \
+         </ssd:Annotations>",
+        real(TOOL_STEP)
+    );
+    let _ = writeln!(o, "  </ssd:System>\n  <ssd:Units>");
     for (name, kg, m, s) in UNITS {
         let mut attrs = String::new();
         for (k, v) in [("kg", kg), ("m", m), ("s", s)] {
@@ -640,6 +660,9 @@ mod tests {
         assert_eq!(s.stop_time(), 1.8561);
         assert!(system_structure_ssd(&s)
             .contains("<ssd:DefaultExperiment startTime=\"0\" stopTime=\"1.8561\"/>"));
+        // The step where OMSimulator reads it (it stops without one).
+        assert!(system_structure_ssd(&s)
+            .contains("<oms:FixedStepMaster description=\"oms-ma\" stepSize=\"5e-5\""));
         for kmh in [80.0, 160.0, 200.0, 250.0, 320.0, 400.0] {
             let s = SystemSetup {
                 speed: kmh / 3.6,

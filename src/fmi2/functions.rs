@@ -595,7 +595,7 @@ pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
 }
 
 /// `fmi2GetRealOutputDerivatives`: exact first and second derivatives of the Real outputs
-/// (maxOutputDerivativeOrder = 2; see each model's instance docs).
+/// (orders 1 and 2; maxOutputDerivativeOrder declares 1; see each model's instance docs).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
     c: fmi2Component,

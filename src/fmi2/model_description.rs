@@ -4,8 +4,9 @@
 //! `modelDescription/` and unit tests fail when they drift apart (`cargo run -p fmu-build
 //! --release` regenerates them).
 //!
-//! `<InitialUnknowns>` lists every calculated output, state and derivative without
-//! `dependencies` (the initial values depend on the initial inputs and parameters).
+//! `<InitialUnknowns>` lists every calculated output, state and derivative with the inputs
+//! its static-equilibrium value depends on and every parameter
+//! ([`Structure::init_inputs`]).
 
 use crate::fmu::description::{DepKind, ModelInfo, Structure};
 use crate::fmu::variable::{Causality, Initial, Type, Variable};
@@ -199,8 +200,16 @@ pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>], st: &Str
         }
         out.push_str("    </Derivatives>\n");
     }
-    // The initial outputs, states and derivatives depend on the initial inputs (static
-    // equilibrium) and on the parameters: no `dependencies` attribute = depends on all knowns.
+    // The initial outputs, states and derivatives depend on the parameters and on the
+    // initial inputs the model's static equilibrium uses (Structure::init_inputs); without
+    // an entry, no `dependencies` attribute: depends on all knowns. No `dependenciesKind`:
+    // FMI 2.0 allows only "dependent" (its default) here.
+    let parameters: Vec<usize> = vars
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.causality == Causality::Parameter)
+        .map(|(i, _)| i + 1)
+        .collect();
     out.push_str("    <InitialUnknowns>\n");
     for (i, v) in vars.iter().enumerate() {
         let is_state = st
@@ -209,7 +218,20 @@ pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>], st: &Str
             .any(|s| s.state == v.vr || s.derivative == v.vr);
         if (v.causality == Causality::Output || is_state) && v.initial == Some(Initial::Calculated)
         {
-            let _ = writeln!(out, "      <Unknown index=\"{}\"/>", i + 1);
+            let deps = match st.init_inputs.get(&v.vr) {
+                Some(inputs) => {
+                    let mut idx: Vec<usize> = inputs
+                        .iter()
+                        .map(|k| index[k])
+                        .chain(parameters.iter().copied())
+                        .collect();
+                    idx.sort_unstable();
+                    let idx: Vec<String> = idx.iter().map(|i| i.to_string()).collect();
+                    format!(" dependencies=\"{}\"", idx.join(" "))
+                }
+                None => String::new(),
+            };
+            let _ = writeln!(out, "      <Unknown index=\"{}\"{deps}/>", i + 1);
         }
     }
     out.push_str("    </InitialUnknowns>\n");

@@ -332,7 +332,9 @@ fn loss_of_contact_is_a_state_event() {
     );
     assert_eq!(f.enter_event_mode(), fmi2OK);
     let (s, info) = f.new_discrete_states();
-    assert_eq!(s, fmi2Warning);
+    // OK, not Warning: a master that stops on a Warning would lose the rest of the run; the
+    // onset is in the log (status Warning) and in contact_lost[1].
+    assert_eq!(s, fmi2OK);
     assert_eq!(info.newDiscreteStatesNeeded, fmi2False);
     assert!(
         f.logged("contact lost: wheelset 1 at the event"),
@@ -637,4 +639,103 @@ fn bridge_directional_derivatives_are_exact() {
         cs.get_real(&outputs).1
     };
     check(&cs, &outputs, &inputs, &perturb, "initialisation");
+}
+
+/// Whether an initial unknown moved: more than 10⁻⁶ of its size and more than 10⁻⁶ in
+/// absolute terms (SI units). Below that is the residual of a quantity that is zero at the
+/// equilibrium (1.5·10⁻⁸ m/s² seen: the extended models' minimum-norm solve of a singular
+/// K); the responses to the probes are 10⁻⁴ m, 10⁻² m/s and 9 N and above.
+fn moved(base: f64, pert: f64) -> bool {
+    let d = (pert - base).abs();
+    d > 1e-6 * base.abs().max(pert.abs()) && d > 1e-6
+}
+
+/// The initial values of `unknowns` after Initialization Mode with `input` (if any) set to
+/// `value` there.
+fn initial_values(f: &TestFmu, unknowns: &[u32], input: Option<(u32, f64)>) -> Vec<f64> {
+    assert_eq!(f.setup(0.0), fmi2OK);
+    assert_eq!(f.enter(), fmi2OK);
+    if let Some((vr, v)) = input {
+        assert_eq!(f.set_real(&[vr], &[v]), fmi2OK);
+    }
+    assert_eq!(f.exit(), fmi2OK);
+    let (s, y) = f.get_real(unknowns);
+    assert_eq!(s, fmi2OK);
+    y
+}
+
+/// `<InitialUnknowns>` declares, for each output, state and derivative computed in
+/// Initialization Mode, the inputs it depends on there (FMI 2.0 reads a missing list as
+/// "depends on everything", and OMSimulator then sees algebraic loops through every
+/// connection). The declaration is sound: every input whose change before
+/// `fmi2ExitInitializationMode` moves an initial value is declared for it, on every track
+/// model; and it is not "everything": the wheelset positions depend on no input, the
+/// bridge's modal velocities neither.
+#[test]
+fn initial_unknowns_declare_the_inputs_they_depend_on() {
+    let st = crate::fmu::vehicle::continuous::structure();
+    let unknowns: Vec<u32> = st.init_inputs.keys().copied().collect();
+    for track in 1..=5 {
+        let mut inputs: Vec<(u32, f64)> = (0..4)
+            .flat_map(|j| [(VR_ETA + j, 1e-3), (VR_ETA_RATE + j, 1e-3)])
+            .collect();
+        if track == 5 {
+            inputs.extend((0..4).map(|j| (VR_RAIL_Z + j, 1e-3)));
+        }
+        let base = initial_values(&vehicle_me(track), &unknowns, None);
+        for &(input, value) in &inputs {
+            let pert = initial_values(&vehicle_me(track), &unknowns, Some((input, value)));
+            for (k, &u) in unknowns.iter().enumerate() {
+                if moved(base[k], pert[k]) {
+                    assert!(
+                        st.init_inputs[&u].contains(&input),
+                        "track {track}: initial value of vr {u} moves with input vr {input} \
+                         ({} → {}) but does not declare it",
+                        base[k],
+                        pert[k]
+                    );
+                }
+            }
+        }
+    }
+    for j in 0..4 {
+        assert!(st.init_inputs[&(VR_X_WHEELSET + j)].is_empty());
+    }
+    assert!(
+        st.init_inputs[&VR_WHEEL_LOAD].contains(&VR_ETA),
+        "the wheel loads at the static equilibrium depend on the rail (+51 N per mm of eta[1])"
+    );
+
+    let st = crate::fmu::bridge::continuous::structure();
+    let unknowns: Vec<u32> = st.init_inputs.keys().copied().collect();
+    let bridge_fmu = || {
+        let f = TestFmu::me_with_guid("me-bridge", bridge::GUID);
+        assert_eq!(
+            f.set_real(
+                &[bridge::variables::VR_FORCE, bridge::variables::VR_X_LOAD],
+                &[1e5, 10.0]
+            ),
+            fmi2OK
+        );
+        f
+    };
+    let base = initial_values(&bridge_fmu(), &unknowns, None);
+    for input in [bridge::variables::VR_FORCE, bridge::variables::VR_X_LOAD] {
+        let value = if input == bridge::variables::VR_FORCE {
+            2e5
+        } else {
+            12.0
+        };
+        let pert = initial_values(&bridge_fmu(), &unknowns, Some((input, value)));
+        for (k, &u) in unknowns.iter().enumerate() {
+            if moved(base[k], pert[k]) {
+                assert!(
+                    st.init_inputs[&u].contains(&input),
+                    "bridge: initial value of vr {u} moves with input vr {input} but does not \
+                     declare it"
+                );
+            }
+        }
+    }
+    assert!(st.init_inputs[&bridge::variables::VR_QDOT].is_empty());
 }

@@ -207,7 +207,7 @@ fn illegal_call_sequences_are_refused_and_reset_recovers() {
             fmi2GetRealOutputDerivatives(f.0, &vr, 1, &order, &mut v),
             fmi2Error
         );
-        assert!(f.last_log().contains("maxOutputDerivativeOrder = 2"));
+        assert!(f.last_log().contains("maxOutputDerivativeOrder declares 1"));
         f.reset();
         f.init();
         assert_eq!(fmi2Terminate(f.0), fmi2OK);
@@ -280,8 +280,8 @@ fn overflowing_steps_are_refused_not_turned_into_nan() {
             f.init();
             assert_eq!(f.set_real(&ETA, &[1e-3; 4]), fmi2OK);
             // A 1 mm jump of eta makes the rail mass of the elastic track rebound so far that
-            // the contact is tensile at the end of the step: fmi2Warning (contact_lost).
-            assert!(matches!(f.step(0.0, 1e-3), fmi2OK | fmi2Warning));
+            // the contact is tensile at the end of the step (contact_lost, logged).
+            assert_eq!(f.step(0.0, 1e-3), fmi2OK);
             let mut good: fmi2FMUstate = null_mut();
             assert_eq!(f.get_state(&mut good), fmi2OK);
             let (_, before) = f.get_real(&outputs);
@@ -907,7 +907,7 @@ fn output_derivative_calls_and_refusals() {
     assert_eq!(st, fmi2OK);
     assert!(v.iter().all(|&d| d == 0.0), "{v:?}");
     for (vr, order, why) in [
-        (ACC_CENTRE, 3, "maxOutputDerivativeOrder = 2"),
+        (ACC_CENTRE, 3, "maxOutputDerivativeOrder declares 1"),
         (ACC_CENTRE, 0, "order 0"),
         (ETA[0], 1, "is not a Real output"),
         (param_vr("m_c"), 1, "is not a Real output"),
@@ -1370,18 +1370,19 @@ fn wheel_loads_at_rest_carry_the_vehicle_weight() {
 }
 
 /// A large downward jump of the rail under wheelset 1 (the wheel cannot follow within a step)
-/// makes wheel_load[1] tensile: contact_lost[1] becomes true, the onset is logged as a warning
-/// and that step returns fmi2Warning; the next step (still lost) is fmi2OK without a new
+/// makes wheel_load[1] tensile: contact_lost[1] becomes true, the onset is logged with status
+/// Warning under logStatusWarning while the step returns fmi2OK (a master that stops on
+/// fmi2Warning, as OMSimulator does, runs on); the next step (still lost) logs no new
 /// message; the flag is part of the FMU state.
 #[test]
-fn a_large_rail_drop_loses_contact_with_a_warning() {
+fn a_large_rail_drop_loses_contact_with_a_logged_warning() {
     let f = Fmu::new("lift-off");
     f.set_int(TRACK_MODEL, 5);
     f.init();
     assert_eq!(f.step(0.0, 1e-3), fmi2OK);
     assert_eq!(f.set_real(&[RAIL_Z[0]], &[-5e-3]), fmi2OK);
     // Short steps: the wheelset on the Hertz contact oscillates at about 130 Hz.
-    assert_eq!(f.step(1e-3, 2e-4), fmi2Warning);
+    assert_eq!(f.step(1e-3, 2e-4), fmi2OK);
     let rec = f.inst().core.log_records().last().cloned().unwrap();
     assert_eq!(rec.status, crate::fmu::base::Status::Warning);
     assert_eq!(rec.category, "logStatusWarning");

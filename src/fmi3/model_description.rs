@@ -49,6 +49,9 @@ fn dependency_attrs(st: &Structure, view: &View, v: &Var3) -> String {
             *entry = (*entry).max(kind);
         }
     }
+    if (0..v.len as u32).any(|e| st.time_dependent.contains(&(v.vr + e))) {
+        known.insert(VR_TIME, DepKind::Dependent);
+    }
     let vrs: Vec<String> = known.keys().map(|k| k.to_string()).collect();
     let kinds: Vec<&str> = known
         .values()
@@ -62,6 +65,25 @@ fn dependency_attrs(st: &Structure, view: &View, v: &Var3) -> String {
         vrs.join(" "),
         kinds.join(" ")
     )
+}
+
+/// `dependencies` of an FMI 3.0 initial unknown: the inputs its elements' initial values
+/// depend on ([`Structure::init_inputs`], an array as a whole), `time` where it does
+/// ([`Structure::time_dependent`]) and every parameter; empty if an element has no entry
+/// (depends on every known).
+fn init_dependency_attr(st: &Structure, view: &View, v: &Var3, parameters: &[u32]) -> String {
+    let mut known: std::collections::BTreeSet<u32> = parameters.iter().copied().collect();
+    for e in 0..v.len as u32 {
+        let Some(d) = st.init_inputs.get(&(v.vr + e)) else {
+            return String::new();
+        };
+        known.extend(d.iter().map(|&k| owner(view, k).vr));
+        if st.time_dependent.contains(&(v.vr + e)) {
+            known.insert(VR_TIME);
+        }
+    }
+    let vrs: Vec<String> = known.iter().map(|k| k.to_string()).collect();
+    format!(" dependencies=\"{}\"", vrs.join(" "))
 }
 
 /// The start values of a variable's elements, space-separated, if it has them.
@@ -191,8 +213,14 @@ pub fn model_description_xml<K>(
         );
         k += d.len;
     }
-    // The initial outputs, states and derivatives depend on the initial inputs (static
-    // equilibrium) and on the parameters: no `dependencies` attribute = depends on all.
+    // The initial outputs, states and derivatives: the inputs of the static equilibrium, the
+    // parameters, time where it enters.
+    let parameters: Vec<u32> = view
+        .vars
+        .iter()
+        .filter(|v| attributes(table, v).0 == "parameter")
+        .map(|v| v.vr)
+        .collect();
     for v in &view.vars {
         if v.vr == VR_TIME {
             continue;
@@ -205,7 +233,12 @@ pub fn model_description_xml<K>(
         if (attributes(table, v).0 == "output" || is_state)
             && t.initial == Some(Initial::Calculated)
         {
-            let _ = writeln!(out, "    <InitialUnknown valueReference=\"{}\"/>", v.vr);
+            let deps = init_dependency_attr(st, view, v, &parameters);
+            let _ = writeln!(
+                out,
+                "    <InitialUnknown valueReference=\"{}\"{deps}/>",
+                v.vr
+            );
         }
     }
     if let Some(name) = event_indicators {

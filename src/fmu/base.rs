@@ -401,8 +401,7 @@ impl Core {
         Err(fail!(
             self,
             "@GetRealOutputDerivatives: order {order} for {name}: the orders 1 to \
-             {MAX_OUTPUT_DERIVATIVE_ORDER} are provided (maxOutputDerivativeOrder = \
-             {MAX_OUTPUT_DERIVATIVE_ORDER})"
+             {MAX_OUTPUT_DERIVATIVE_ORDER} are provided (maxOutputDerivativeOrder declares 1)"
         ))
     }
 

@@ -95,6 +95,13 @@ pub struct Structure {
     /// The knowns (value reference, kind) each output and derivative depends on, keyed by the
     /// unknown's value reference; an unknown without an entry depends on every known.
     pub deps: std::collections::BTreeMap<u32, Vec<(u32, DepKind)>>,
+    /// The inputs each initial unknown (an output, state or derivative computed in
+    /// Initialization Mode) depends on there, keyed by the unknown's value reference; it also
+    /// depends on every parameter. An unknown without an entry depends on every known.
+    pub init_inputs: std::collections::BTreeMap<u32, Vec<u32>>,
+    /// The unknowns that depend on time itself (FMI 3.0 declares the known `time` for them;
+    /// FMI 2.0 has no time variable here).
+    pub time_dependent: std::collections::BTreeSet<u32>,
     /// `numberOfEventIndicators`.
     pub n_event_indicators: usize,
 }

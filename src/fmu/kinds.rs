@@ -6,9 +6,18 @@
 /// Relative tolerance of a step's check currentCommunicationPoint = the FMU's time.
 pub const TIME_TOLERANCE: f64 = 1e-9;
 
-/// `maxOutputDerivativeOrder` of both models: the exact first and second time derivatives of
-/// the continuous Real outputs are provided.
+/// The orders of output derivatives both models provide: the exact first and second time
+/// derivatives of the continuous Real outputs (`GetRealOutputDerivatives` answers orders 1
+/// and 2).
 pub const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+
+/// `maxOutputDerivativeOrder` as both models declare it: 1, although they answer order 2 too.
+/// Masters that send only the highest declared order (OMSimulator does) would pass ü without
+/// u̇, no better than held inputs: the vehicle on the bridge at 0.1 ms gives a 19 % error in
+/// its worst figure with order 2 declared, 0.64 % with order 1; a master that sends every
+/// order gains less from the second (0.37 % against 0.64 %; `tests/integration/ssp_tools.rs`).
+/// Input derivatives of order 2 are still used when a master sends them.
+pub const DECLARED_OUTPUT_DERIVATIVE_ORDER: u32 = 1;
 
 /// The status of a call that returns, as both FMI editions number it (fmi2Status and
 /// fmi3Status have these values).

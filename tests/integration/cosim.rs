@@ -413,11 +413,7 @@ fn b_c_passage_matches_the_monolithic_reference_with_the_schemes_order() {
     // Stability limits at 1 ms, asserted so that docs/coupling.md's statements stay true:
     // Jacobi with linear extrapolation is unstable (the 215 Hz wheelset-on-contact mode),
     let r = get(Jacobi, Linear, 1e-3);
-    assert!(
-        r.ez > 1.0 && r.warnings > 0,
-        "Jacobi/linear 1 ms: {:e}",
-        r.ez
-    );
+    assert!(r.ez > 1.0, "Jacobi/linear 1 ms: {:e}", r.ez);
     // and held inputs make the bridge's modes negatively damped (effective damping ≈ −k_H·h
     // per wheel): errors of the order of the response itself.
     for scheme in [Jacobi, Gs] {

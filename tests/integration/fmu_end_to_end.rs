@@ -242,8 +242,8 @@ fn harmonic_error(fmu: &Fmu, track: TrackModel, f: f64, speed: f64, h: f64, slop
             let d: Vec<f64> = a.iter().zip(&b).map(|(x, y)| (y - x) / h).collect();
             inst.set_real_input_derivatives(&eta, &[1; 4], &d);
         }
-        // Unit-amplitude irregularities make the linear contact tensile (contact_lost, reported
-        // with fmi2Warning); the linear response is still what is compared here.
+        // Unit-amplitude irregularities make the linear contact tensile (contact_lost, logged
+        // as a warning); the linear response is still what is compared here.
         assert!(inst.do_step(t, h, true).is_success());
         let t1 = t + h;
         if t1 > settle {

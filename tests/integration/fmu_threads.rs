@@ -111,7 +111,7 @@ impl Run {
             assert_eq!(self.inst.set_fmu_state(&back), Status::Ok);
             self.record.push(bytes.len() as u64);
         }
-        // fmi2Warning reports a (linear-model) loss of contact after the input jumps.
+        // A (linear-model) loss of contact after the input jumps is logged, the step is OK.
         assert!(self.inst.do_step(self.t, c.h, true).is_success());
         self.t += c.h;
         let y = self.inst.get_real(&self.outputs).unwrap();
@@ -381,7 +381,7 @@ fn run3(inst: &dyn FmiInstance, fmu: &Fmu, k: usize, steps: usize) -> Vec<u64> {
                 .collect();
             inst.write_real(&eta, &u).unwrap();
         }
-        // fmi3Warning reports a (linear-model) loss of contact after an input jump.
+        // A (linear-model) loss of contact after an input jump is logged, the step is OK.
         inst.step(t, c.h).unwrap();
         inst.read_real(&outputs, &mut y).unwrap();
         record.extend(y.iter().map(|v| v.to_bits()));

@@ -25,5 +25,6 @@ mod ride_cli;
 mod ride_findings;
 mod ride_integration;
 mod ride_time_domain;
+mod ssp_tools;
 mod symmetry;
 mod validation002;

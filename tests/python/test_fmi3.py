@@ -36,7 +36,7 @@ def test_variables_use_what_fmi3_adds():
     md = read_model_description(str(FMI3 / "RailVehicle.fmu"))
     assert md.fmiVersion == "3.0"
     assert md.coSimulation is not None and md.modelExchange is not None
-    assert md.coSimulation.providesAdjointDerivatives and md.coSimulation.maxOutputDerivativeOrder == 2
+    assert md.coSimulation.providesAdjointDerivatives and md.coSimulation.maxOutputDerivativeOrder == 1
     assert not md.coSimulation.hasEventMode and not md.coSimulation.providesIntermediateUpdate
     assert md.coSimulation.fixedInternalStepSize is None
     v = {x.name: x for x in md.modelVariables}

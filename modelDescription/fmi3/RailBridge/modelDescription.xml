@@ -28,7 +28,7 @@
     providesDirectionalDerivatives="true"
     providesAdjointDerivatives="true"
     canHandleVariableCommunicationStepSize="true"
-    maxOutputDerivativeOrder="2"
+    maxOutputDerivativeOrder="1"
     providesIntermediateUpdate="false"
     mightReturnEarlyFromDoStep="false"
     canReturnEarlyAfterIntermediateUpdate="false"
@@ -112,14 +112,14 @@
     <Output valueReference="600" dependencies="100 500" dependenciesKind="dependent dependent"/>
     <ContinuousStateDerivative valueReference="200" dependencies="200" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="300" dependencies="100 200 400 500" dependenciesKind="fixed fixed dependent dependent"/>
-    <InitialUnknown valueReference="30"/>
-    <InitialUnknown valueReference="31"/>
-    <InitialUnknown valueReference="32"/>
-    <InitialUnknown valueReference="33"/>
-    <InitialUnknown valueReference="34"/>
-    <InitialUnknown valueReference="100"/>
-    <InitialUnknown valueReference="200"/>
-    <InitialUnknown valueReference="300"/>
-    <InitialUnknown valueReference="600"/>
+    <InitialUnknown valueReference="30" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="31" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="32" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="33" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="34" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="100" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="200" dependencies="1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="300" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="600" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -28,7 +28,7 @@
     providesDirectionalDerivatives="true"
     providesAdjointDerivatives="true"
     canHandleVariableCommunicationStepSize="true"
-    maxOutputDerivativeOrder="2"
+    maxOutputDerivativeOrder="1"
     providesIntermediateUpdate="false"
     mightReturnEarlyFromDoStep="false"
     canReturnEarlyAfterIntermediateUpdate="false"
@@ -300,46 +300,46 @@
     <Enumeration name="spectrum" valueReference="3000" description="track irregularity spectrum of the internal generator: ore-b176-low, ore-b176-high, seed001-good, seed001-poor, fra-1 ... fra-6, seed004-class4 ... seed004-class6" causality="parameter" variability="fixed" initial="exact" declaredType="Spectrum" start="1"/>
   </ModelVariables>
   <ModelStructure>
-    <Output valueReference="10" dependencies="1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <Output valueReference="11" dependencies="1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <Output valueReference="12" dependencies="1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <Output valueReference="20" dependencies="1 30 70 104 105 107 108 110 111 112 113 118 119 120 121 304 305 307 308" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <Output valueReference="40" dependencies="1 30 70 104 105 107 108 110 111 112 113 118 119 120 121 304 305 307 308" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <Output valueReference="50" dependencies="" dependenciesKind=""/>
+    <Output valueReference="10" dependencies="0 1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <Output valueReference="11" dependencies="0 1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <Output valueReference="12" dependencies="0 1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <Output valueReference="20" dependencies="0 1 30 70 104 105 107 108 110 111 112 113 118 119 120 121 304 305 307 308" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <Output valueReference="40" dependencies="0 1 30 70 104 105 107 108 110 111 112 113 118 119 120 121 304 305 307 308" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <Output valueReference="50" dependencies="0" dependenciesKind="dependent"/>
     <Output valueReference="60"/>
-    <Output valueReference="100" dependencies="100" dependenciesKind="fixed"/>
-    <Output valueReference="101" dependencies="101" dependenciesKind="fixed"/>
-    <Output valueReference="102" dependencies="102" dependenciesKind="fixed"/>
-    <Output valueReference="103" dependencies="103" dependenciesKind="fixed"/>
-    <Output valueReference="104" dependencies="104" dependenciesKind="fixed"/>
-    <Output valueReference="105" dependencies="105" dependenciesKind="fixed"/>
-    <Output valueReference="106" dependencies="106" dependenciesKind="fixed"/>
-    <Output valueReference="107" dependencies="107" dependenciesKind="fixed"/>
-    <Output valueReference="108" dependencies="108" dependenciesKind="fixed"/>
-    <Output valueReference="109" dependencies="109" dependenciesKind="fixed"/>
-    <Output valueReference="110" dependencies="110" dependenciesKind="fixed"/>
-    <Output valueReference="111" dependencies="111" dependenciesKind="fixed"/>
-    <Output valueReference="112" dependencies="112" dependenciesKind="fixed"/>
-    <Output valueReference="113" dependencies="113" dependenciesKind="fixed"/>
-    <Output valueReference="114" dependencies="114" dependenciesKind="fixed"/>
-    <Output valueReference="115" dependencies="115" dependenciesKind="fixed"/>
-    <Output valueReference="116" dependencies="116" dependenciesKind="fixed"/>
-    <Output valueReference="117" dependencies="117" dependenciesKind="fixed"/>
-    <Output valueReference="118" dependencies="118" dependenciesKind="fixed"/>
-    <Output valueReference="119" dependencies="119" dependenciesKind="fixed"/>
-    <Output valueReference="120" dependencies="120" dependenciesKind="fixed"/>
-    <Output valueReference="121" dependencies="121" dependenciesKind="fixed"/>
-    <Output valueReference="122" dependencies="122" dependenciesKind="fixed"/>
-    <Output valueReference="123" dependencies="123" dependenciesKind="fixed"/>
+    <Output valueReference="100" dependencies="0 100" dependenciesKind="dependent fixed"/>
+    <Output valueReference="101" dependencies="0 101" dependenciesKind="dependent fixed"/>
+    <Output valueReference="102" dependencies="0 102" dependenciesKind="dependent fixed"/>
+    <Output valueReference="103" dependencies="0 103" dependenciesKind="dependent fixed"/>
+    <Output valueReference="104" dependencies="0 104" dependenciesKind="dependent fixed"/>
+    <Output valueReference="105" dependencies="0 105" dependenciesKind="dependent fixed"/>
+    <Output valueReference="106" dependencies="0 106" dependenciesKind="dependent fixed"/>
+    <Output valueReference="107" dependencies="0 107" dependenciesKind="dependent fixed"/>
+    <Output valueReference="108" dependencies="0 108" dependenciesKind="dependent fixed"/>
+    <Output valueReference="109" dependencies="0 109" dependenciesKind="dependent fixed"/>
+    <Output valueReference="110" dependencies="0 110" dependenciesKind="dependent fixed"/>
+    <Output valueReference="111" dependencies="0 111" dependenciesKind="dependent fixed"/>
+    <Output valueReference="112" dependencies="0 112" dependenciesKind="dependent fixed"/>
+    <Output valueReference="113" dependencies="0 113" dependenciesKind="dependent fixed"/>
+    <Output valueReference="114" dependencies="0 114" dependenciesKind="dependent fixed"/>
+    <Output valueReference="115" dependencies="0 115" dependenciesKind="dependent fixed"/>
+    <Output valueReference="116" dependencies="0 116" dependenciesKind="dependent fixed"/>
+    <Output valueReference="117" dependencies="0 117" dependenciesKind="dependent fixed"/>
+    <Output valueReference="118" dependencies="0 118" dependenciesKind="dependent fixed"/>
+    <Output valueReference="119" dependencies="0 119" dependenciesKind="dependent fixed"/>
+    <Output valueReference="120" dependencies="0 120" dependenciesKind="dependent fixed"/>
+    <Output valueReference="121" dependencies="0 121" dependenciesKind="dependent fixed"/>
+    <Output valueReference="122" dependencies="0 122" dependenciesKind="dependent fixed"/>
+    <Output valueReference="123" dependencies="0 123" dependenciesKind="dependent fixed"/>
     <Output valueReference="200" dependencies="300" dependenciesKind="fixed"/>
     <Output valueReference="201" dependencies="301" dependenciesKind="fixed"/>
     <Output valueReference="202" dependencies="302" dependenciesKind="fixed"/>
     <Output valueReference="203" dependencies="303" dependenciesKind="fixed"/>
-    <Output valueReference="204" dependencies="1 304" dependenciesKind="fixed fixed"/>
-    <Output valueReference="205" dependencies="1 305" dependenciesKind="fixed fixed"/>
+    <Output valueReference="204" dependencies="0 1 304" dependenciesKind="dependent fixed fixed"/>
+    <Output valueReference="205" dependencies="0 1 305" dependenciesKind="dependent fixed fixed"/>
     <Output valueReference="206" dependencies="306" dependenciesKind="fixed"/>
-    <Output valueReference="207" dependencies="1 307" dependenciesKind="fixed fixed"/>
-    <Output valueReference="208" dependencies="1 308" dependenciesKind="fixed fixed"/>
+    <Output valueReference="207" dependencies="0 1 307" dependenciesKind="dependent fixed fixed"/>
+    <Output valueReference="208" dependencies="0 1 308" dependenciesKind="dependent fixed fixed"/>
     <Output valueReference="209" dependencies="309" dependenciesKind="fixed"/>
     <Output valueReference="210" dependencies="310" dependenciesKind="fixed"/>
     <Output valueReference="211" dependencies="311" dependenciesKind="fixed"/>
@@ -359,11 +359,11 @@
     <ContinuousStateDerivative valueReference="201" dependencies="301" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="202" dependencies="302" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="203" dependencies="303" dependenciesKind="fixed"/>
-    <ContinuousStateDerivative valueReference="204" dependencies="1 304" dependenciesKind="fixed fixed"/>
-    <ContinuousStateDerivative valueReference="205" dependencies="1 305" dependenciesKind="fixed fixed"/>
+    <ContinuousStateDerivative valueReference="204" dependencies="0 1 304" dependenciesKind="dependent fixed fixed"/>
+    <ContinuousStateDerivative valueReference="205" dependencies="0 1 305" dependenciesKind="dependent fixed fixed"/>
     <ContinuousStateDerivative valueReference="206" dependencies="306" dependenciesKind="fixed"/>
-    <ContinuousStateDerivative valueReference="207" dependencies="1 307" dependenciesKind="fixed fixed"/>
-    <ContinuousStateDerivative valueReference="208" dependencies="1 308" dependenciesKind="fixed fixed"/>
+    <ContinuousStateDerivative valueReference="207" dependencies="0 1 307" dependenciesKind="dependent fixed fixed"/>
+    <ContinuousStateDerivative valueReference="208" dependencies="0 1 308" dependenciesKind="dependent fixed fixed"/>
     <ContinuousStateDerivative valueReference="209" dependencies="309" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="210" dependencies="310" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="211" dependencies="311" dependenciesKind="fixed"/>
@@ -379,133 +379,133 @@
     <ContinuousStateDerivative valueReference="221" dependencies="321" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="222" dependencies="322" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="223" dependencies="323" dependenciesKind="fixed"/>
-    <ContinuousStateDerivative valueReference="400" dependencies="1 100 101 102 103 104 105 107 108 122 300 301 302 303 304 305 307 308 322" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="401" dependencies="1 100 101 102 103 104 105 106 107 108 109 123 300 301 302 303 304 305 306 307 308 309 323" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="402" dependencies="1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="403" dependencies="1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="404" dependencies="1 100 101 102 103 104 110 111 300 301 302 303 304 310 311" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="405" dependencies="1 101 102 103 105 106 110 111 114 115 301 302 303 305 306 310 311 314 315" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="400" dependencies="0 1 100 101 102 103 104 105 107 108 122 300 301 302 303 304 305 307 308 322" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="401" dependencies="0 1 100 101 102 103 104 105 106 107 108 109 123 300 301 302 303 304 305 306 307 308 309 323" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="402" dependencies="0 1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="403" dependencies="0 1 100 101 102 103 104 105 106 107 108 109 122 123 300 301 302 303 304 305 306 307 308 309 322 323" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="404" dependencies="0 1 100 101 102 103 104 110 111 300 301 302 303 304 310 311" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="405" dependencies="0 1 101 102 103 105 106 110 111 114 115 301 302 303 305 306 310 311 314 315" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
     <ContinuousStateDerivative valueReference="406" dependencies="101 102 103 105 106 114 115 301 302 303 305 306 314 315" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="407" dependencies="1 100 101 102 103 107 112 113 300 301 302 303 307 312 313" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="408" dependencies="1 101 102 103 108 109 112 113 116 117 301 302 303 308 309 312 313 316 317" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="407" dependencies="0 1 100 101 102 103 107 112 113 300 301 302 303 307 312 313" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="408" dependencies="0 1 101 102 103 108 109 112 113 116 117 301 302 303 308 309 312 313 316 317" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
     <ContinuousStateDerivative valueReference="409" dependencies="101 102 103 108 109 116 117 301 302 303 308 309 316 317" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="410" dependencies="1 30 104 105 110 118 304 305 310" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="411" dependencies="1 30 104 105 111 119 304 305 311" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="412" dependencies="1 30 107 108 112 120 307 308 312" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="413" dependencies="1 30 107 108 113 121 307 308 313" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="410" dependencies="0 1 30 104 105 110 118 304 305 310" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="411" dependencies="0 1 30 104 105 111 119 304 305 311" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="412" dependencies="0 1 30 107 108 112 120 307 308 312" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="413" dependencies="0 1 30 107 108 113 121 307 308 313" dependenciesKind="dependent fixed fixed fixed fixed fixed fixed fixed fixed fixed"/>
     <ContinuousStateDerivative valueReference="414" dependencies="105 106 114 305 306 314" dependenciesKind="fixed fixed fixed fixed fixed fixed"/>
     <ContinuousStateDerivative valueReference="415" dependencies="105 106 115 305 306 315" dependenciesKind="fixed fixed fixed fixed fixed fixed"/>
     <ContinuousStateDerivative valueReference="416" dependencies="108 109 116 308 309 316" dependenciesKind="fixed fixed fixed fixed fixed fixed"/>
     <ContinuousStateDerivative valueReference="417" dependencies="108 109 117 308 309 317" dependenciesKind="fixed fixed fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="418" dependencies="1 110 118 318" dependenciesKind="fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="419" dependencies="1 111 119 319" dependenciesKind="fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="420" dependencies="1 112 120 320" dependenciesKind="fixed fixed fixed fixed"/>
-    <ContinuousStateDerivative valueReference="421" dependencies="1 113 121 321" dependenciesKind="fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="418" dependencies="0 1 110 118 318" dependenciesKind="dependent fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="419" dependencies="0 1 111 119 319" dependenciesKind="dependent fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="420" dependencies="0 1 112 120 320" dependenciesKind="dependent fixed fixed fixed fixed"/>
+    <ContinuousStateDerivative valueReference="421" dependencies="0 1 113 121 321" dependenciesKind="dependent fixed fixed fixed fixed"/>
     <ContinuousStateDerivative valueReference="422" dependencies="100 102 103 122 300 302 303 322" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed"/>
     <ContinuousStateDerivative valueReference="423" dependencies="101 102 103 123 301 302 303 323" dependenciesKind="fixed fixed fixed fixed fixed fixed fixed fixed"/>
-    <InitialUnknown valueReference="10"/>
-    <InitialUnknown valueReference="11"/>
-    <InitialUnknown valueReference="12"/>
-    <InitialUnknown valueReference="20"/>
-    <InitialUnknown valueReference="40"/>
-    <InitialUnknown valueReference="50"/>
+    <InitialUnknown valueReference="10" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="11" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="12" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="20" dependencies="0 1 30 70 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="40" dependencies="0 1 30 70 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="50" dependencies="0 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
     <InitialUnknown valueReference="60"/>
-    <InitialUnknown valueReference="100"/>
-    <InitialUnknown valueReference="101"/>
-    <InitialUnknown valueReference="102"/>
-    <InitialUnknown valueReference="103"/>
-    <InitialUnknown valueReference="104"/>
-    <InitialUnknown valueReference="105"/>
-    <InitialUnknown valueReference="106"/>
-    <InitialUnknown valueReference="107"/>
-    <InitialUnknown valueReference="108"/>
-    <InitialUnknown valueReference="109"/>
-    <InitialUnknown valueReference="110"/>
-    <InitialUnknown valueReference="111"/>
-    <InitialUnknown valueReference="112"/>
-    <InitialUnknown valueReference="113"/>
-    <InitialUnknown valueReference="114"/>
-    <InitialUnknown valueReference="115"/>
-    <InitialUnknown valueReference="116"/>
-    <InitialUnknown valueReference="117"/>
-    <InitialUnknown valueReference="118"/>
-    <InitialUnknown valueReference="119"/>
-    <InitialUnknown valueReference="120"/>
-    <InitialUnknown valueReference="121"/>
-    <InitialUnknown valueReference="122"/>
-    <InitialUnknown valueReference="123"/>
-    <InitialUnknown valueReference="200"/>
-    <InitialUnknown valueReference="201"/>
-    <InitialUnknown valueReference="202"/>
-    <InitialUnknown valueReference="203"/>
-    <InitialUnknown valueReference="204"/>
-    <InitialUnknown valueReference="205"/>
-    <InitialUnknown valueReference="206"/>
-    <InitialUnknown valueReference="207"/>
-    <InitialUnknown valueReference="208"/>
-    <InitialUnknown valueReference="209"/>
-    <InitialUnknown valueReference="210"/>
-    <InitialUnknown valueReference="211"/>
-    <InitialUnknown valueReference="212"/>
-    <InitialUnknown valueReference="213"/>
-    <InitialUnknown valueReference="214"/>
-    <InitialUnknown valueReference="215"/>
-    <InitialUnknown valueReference="216"/>
-    <InitialUnknown valueReference="217"/>
-    <InitialUnknown valueReference="218"/>
-    <InitialUnknown valueReference="219"/>
-    <InitialUnknown valueReference="220"/>
-    <InitialUnknown valueReference="221"/>
-    <InitialUnknown valueReference="222"/>
-    <InitialUnknown valueReference="223"/>
-    <InitialUnknown valueReference="300"/>
-    <InitialUnknown valueReference="301"/>
-    <InitialUnknown valueReference="302"/>
-    <InitialUnknown valueReference="303"/>
-    <InitialUnknown valueReference="304"/>
-    <InitialUnknown valueReference="305"/>
-    <InitialUnknown valueReference="306"/>
-    <InitialUnknown valueReference="307"/>
-    <InitialUnknown valueReference="308"/>
-    <InitialUnknown valueReference="309"/>
-    <InitialUnknown valueReference="310"/>
-    <InitialUnknown valueReference="311"/>
-    <InitialUnknown valueReference="312"/>
-    <InitialUnknown valueReference="313"/>
-    <InitialUnknown valueReference="314"/>
-    <InitialUnknown valueReference="315"/>
-    <InitialUnknown valueReference="316"/>
-    <InitialUnknown valueReference="317"/>
-    <InitialUnknown valueReference="318"/>
-    <InitialUnknown valueReference="319"/>
-    <InitialUnknown valueReference="320"/>
-    <InitialUnknown valueReference="321"/>
-    <InitialUnknown valueReference="322"/>
-    <InitialUnknown valueReference="323"/>
-    <InitialUnknown valueReference="400"/>
-    <InitialUnknown valueReference="401"/>
-    <InitialUnknown valueReference="402"/>
-    <InitialUnknown valueReference="403"/>
-    <InitialUnknown valueReference="404"/>
-    <InitialUnknown valueReference="405"/>
-    <InitialUnknown valueReference="406"/>
-    <InitialUnknown valueReference="407"/>
-    <InitialUnknown valueReference="408"/>
-    <InitialUnknown valueReference="409"/>
-    <InitialUnknown valueReference="410"/>
-    <InitialUnknown valueReference="411"/>
-    <InitialUnknown valueReference="412"/>
-    <InitialUnknown valueReference="413"/>
-    <InitialUnknown valueReference="414"/>
-    <InitialUnknown valueReference="415"/>
-    <InitialUnknown valueReference="416"/>
-    <InitialUnknown valueReference="417"/>
-    <InitialUnknown valueReference="418"/>
-    <InitialUnknown valueReference="419"/>
-    <InitialUnknown valueReference="420"/>
-    <InitialUnknown valueReference="421"/>
-    <InitialUnknown valueReference="422"/>
-    <InitialUnknown valueReference="423"/>
+    <InitialUnknown valueReference="100" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="101" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="102" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="103" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="104" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="105" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="106" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="107" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="108" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="109" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="110" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="111" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="112" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="113" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="114" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="115" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="116" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="117" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="118" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="119" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="120" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="121" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="122" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="123" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="200" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="201" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="202" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="203" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="204" dependencies="0 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="205" dependencies="0 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="206" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="207" dependencies="0 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="208" dependencies="0 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="209" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="210" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="211" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="212" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="213" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="214" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="215" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="216" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="217" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="218" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="219" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="220" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="221" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="222" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="223" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="300" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="301" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="302" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="303" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="304" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="305" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="306" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="307" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="308" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="309" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="310" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="311" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="312" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="313" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="314" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="315" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="316" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="317" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="318" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="319" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="320" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="321" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="322" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="323" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="400" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="401" dependencies="0 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="402" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="403" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="404" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="405" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="406" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="407" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="408" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="409" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="410" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="411" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="412" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="413" dependencies="0 1 30 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="414" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="415" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="416" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="417" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="418" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="419" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="420" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="421" dependencies="0 1 1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="422" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
+    <InitialUnknown valueReference="423" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 1008 1009 1010 1011 1012 1013 1014 1015 1016 1017 1018 1019 1020 1021 1022 1023 1024 1025 1026 1027 1028 1029 1030 1031 1032 1033 1034 1035 1100 1101 1102 1103 2000 2001 2002 2003 2004 2005 3000"/>
     <EventIndicator valueReference="40"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -144,7 +144,8 @@ fn parse_scheme(s: &str) -> Result<Scheme, String> {
 }
 
 fn parse_extrapolation(s: &str) -> Result<Extrapolation, String> {
-    Extrapolation::from_name(s).ok_or_else(|| format!("'{s}': expected none or linear"))
+    Extrapolation::from_name(s)
+        .ok_or_else(|| format!("'{s}': expected none, linear, highest-order or all-orders"))
 }
 
 fn write_csv(path: &Path, s: &PassageSignals) -> Result<(), String> {
@@ -202,6 +203,7 @@ pub fn run(a: Args) -> Result<(), String> {
         logging_on: a.log,
         echo_log: a.log,
         output_derivatives: a.output_derivatives,
+        ..CosimOptions::default()
     };
     let bridge_first = a.order == "bridge-first";
     let (x_start, bridge) = (a.x_start, bridge_p);

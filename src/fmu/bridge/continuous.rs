@@ -351,9 +351,25 @@ pub fn structure() -> Structure {
         deps.insert(v.vr, d);
     }
     debug_assert!(deps.contains_key(&(VR_DER_QDOT)));
+    // Initialization Mode starts the span in static equilibrium under the initial loads,
+    // q = K⁻¹ F(force, x_load), at rest: everything computed there depends on the loads,
+    // except the modal velocities (0).
+    let all_loads: Vec<u32> = loads().map(|(vr, _)| vr).collect();
+    let init_inputs = table
+        .iter()
+        .filter_map(|v| match v.kind {
+            VarKind::ModalQdot(_) => Some((v.vr, Vec::new())),
+            VarKind::Output(_) | VarKind::ModalQ(_) | VarKind::ModalAcc(_) => {
+                Some((v.vr, all_loads.clone()))
+            }
+            _ => None,
+        })
+        .collect();
     Structure {
         states: super::variables::states(),
         deps,
+        init_inputs,
+        time_dependent: Default::default(),
         n_event_indicators: 0,
     }
 }

@@ -316,6 +316,7 @@ pub fn structure() -> Structure {
             .map(|v| v.vr)
     };
     let mut deps: BTreeMap<u32, BTreeSet<u32>> = BTreeMap::new();
+    let mut init: BTreeMap<u32, BTreeSet<u32>> = BTreeMap::new();
     for v in &table {
         if matches!(
             v.kind,
@@ -375,6 +376,7 @@ pub fn structure() -> Structure {
                         }
                     }
                 };
+                initial_inputs(&sim, &vr_of_output, &u_vrs, &mut init);
                 let m = &sim.out_map;
                 for i in 0..m.cx.nrows() {
                     let Some(vr) = vr_of_output(i) else { continue };
@@ -402,13 +404,109 @@ pub fn structure() -> Structure {
             }
         }
     }
+    // Time itself: x_wheelset = x_start + V t − offset, and, with the internal generator
+    // (irregularity_source = 1), η_j(t) and η̇_j(t) in place of the inputs, so everything that
+    // depends on eta or eta_rate.
+    let time_dependent = deps
+        .iter()
+        .filter(|(vr, d)| {
+            (super::variables::VR_X_WHEELSET..super::variables::VR_X_WHEELSET + N_INPUTS as u32)
+                .contains(vr)
+                || d.iter().any(|k| {
+                    (VR_ETA..VR_ETA + N_INPUTS as u32).contains(k)
+                        || (VR_ETA_RATE..VR_ETA_RATE + N_INPUTS as u32).contains(k)
+                })
+        })
+        .map(|(vr, _)| *vr)
+        .chain(init.iter().filter_map(|(vr, d)| {
+            d.iter()
+                .any(|k| (VR_ETA..VR_ETA + N_INPUTS as u32).contains(k))
+                .then_some(*vr)
+        }))
+        .collect();
     Structure {
         states: super::variables::states(),
+        time_dependent,
         deps: deps
             .into_iter()
             .map(|(k, v)| (k, v.into_iter().map(|vr| (vr, DepKind::Fixed)).collect()))
             .collect(),
+        init_inputs: init
+            .into_iter()
+            .map(|(k, v)| (k, v.into_iter().collect()))
+            .collect(),
         n_event_indicators: N_INPUTS,
+    }
+}
+
+/// Adds to `init` the inputs each initial unknown of one variant depends on in
+/// Initialization Mode, where the state is the static equilibrium x = X u (X = `x_eq`):
+/// an output y = (C_x X + D_u) u + D_u̇ u̇, a state x = X u, a derivative ẋ = (A X + B) u
+/// (zero at equilibrium). An entry counts when it does not cancel: |J_ij| above 10⁻⁹ of the
+/// sum of the magnitudes it is made of (the derivatives' rows, for one, cancel exactly). The
+/// wheel loads do depend on the rail there: 1 mm of `eta[1]` at initialisation changes
+/// `wheel_load[1…4]` by +51, −14, −9, −27 N.
+fn initial_inputs(
+    sim: &Simulation,
+    vr_of_output: &dyn Fn(usize) -> Option<u32>,
+    u_vrs: &dyn Fn(usize) -> Vec<u32>,
+    init: &mut BTreeMap<u32, BTreeSet<u32>>,
+) {
+    let (n, x) = (sim.nx / 2, &sim.x_eq);
+    // Row `r` of P·X + D over u, with the cancellation test; `p(c)` is entry c of P's row.
+    let uses = |p: &dyn Fn(usize) -> f64, d: &dyn Fn(usize) -> f64, j: usize| {
+        let (mut sum, mut mag) = (d(j), d(j).abs());
+        for c in 0..2 * n {
+            let term = p(c) * x[(c, j)];
+            sum += term;
+            mag += term.abs();
+        }
+        sum.abs() > 1e-9 * mag
+    };
+    let mut add = |vr: u32,
+                   p: &dyn Fn(usize) -> f64,
+                   d: &dyn Fn(usize) -> f64,
+                   rate: &dyn Fn(usize) -> f64| {
+        let e = init.entry(vr).or_default();
+        for j in 0..N_INPUTS {
+            if uses(p, d, j) {
+                e.extend(u_vrs(j));
+            }
+            if rate(j) != 0.0 {
+                e.insert(VR_ETA_RATE + j as u32);
+            }
+        }
+    };
+    let m = &sim.out_map;
+    for i in 0..m.cx.nrows() {
+        let Some(vr) = vr_of_output(i) else { continue };
+        let mut targets = vec![vr];
+        if (OUT_CONTACT..OUT_CONTACT + N_INPUTS).contains(&i) {
+            targets.push(super::variables::VR_WHEEL_LOAD + (i - OUT_CONTACT) as u32);
+        }
+        for t in targets {
+            add(t, &|c| m.cx[(i, c)], &|j| m.du[(i, j)], &|j| m.ddu[(i, j)]);
+        }
+    }
+    for (i, &k) in sim.slot.iter().enumerate() {
+        let r = n + i;
+        let zero = |_: usize| 0.0;
+        add(
+            VR_V_STATE + k as u32,
+            &|c| if c == r { 1.0 } else { 0.0 },
+            &zero,
+            &zero,
+        );
+        add(
+            super::variables::VR_DER_V + k as u32,
+            &|c| sim.ss.a[(r, c)],
+            &|j| sim.ss.b[(r, j)],
+            &zero,
+        );
+    }
+    for j in 0..N_INPUTS {
+        init.entry(super::variables::VR_X_WHEELSET + j as u32)
+            .or_default();
     }
 }
 

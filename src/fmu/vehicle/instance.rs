@@ -271,10 +271,13 @@ impl Instance {
         self.settings.x_start + self.settings.speed * self.core.time - (s[0] - s[j])
     }
 
-    /// Updates `contact_lost` from the wheel loads; logs the onset of each loss (a warning)
-    /// and says whether there was one.
+    /// Updates `contact_lost` from the wheel loads and logs the onset of each loss, with
+    /// status Warning under `logStatusWarning`. The call that finds it still returns OK: the
+    /// linear model's results go on being the linear model's, a master that stops on a
+    /// Warning (OMSimulator does) would lose the rest of the passage, and `contact_lost[j]`
+    /// says it to any master that reads it.
     pub(super) fn update_contact(&mut self, when: fmt::Arguments<'_>) -> Status {
-        let mut status = Status::Ok;
+        let status = Status::Ok;
         let loads: [f64; N_INPUTS] = std::array::from_fn(|j| self.wheel_load(j));
         // One test for the common case: every wheel in contact before and after.
         if loads.iter().all(|&q| q >= 0.0) && self.contact_lost == [false; N_INPUTS] {
@@ -283,7 +286,6 @@ impl Instance {
         for (j, &q) in loads.iter().enumerate() {
             let lost = q < 0.0;
             if lost && !self.contact_lost[j] {
-                status = Status::Warning;
                 let x = self.x_wheelset(j);
                 self.core.log.log(
                     Status::Warning,

@@ -82,7 +82,7 @@ pub const INFO: ModelInfo = ModelInfo {
     default_experiment: DEFAULT_EXPERIMENT,
     capabilities: Capabilities {
         can_interpolate_inputs: true,
-        max_output_derivative_order: super::base::MAX_OUTPUT_DERIVATIVE_ORDER,
+        max_output_derivative_order: super::kinds::DECLARED_OUTPUT_DERIVATIVE_ORDER,
         can_get_and_set_fmu_state: true,
         can_serialize_fmu_state: true,
         provides_directional_derivative: true,

@@ -107,6 +107,17 @@ pub enum Extrapolation {
     /// Linear, passed as first derivative with `fmi2SetRealInputDerivatives`.
     #[default]
     Linear,
+    /// As OMSimulator's master does it: the source's output derivative of the highest order N
+    /// its FMU declares (`maxOutputDerivativeOrder`, capped by
+    /// [`CosimOptions::max_derivative_order`]), read with `fmi2GetRealOutputDerivatives` at
+    /// t_k and passed as the input derivative of order N only; the lower orders are not set,
+    /// so the FMU takes them as 0. With N = 1 this is [`Extrapolation::Linear`] with the exact
+    /// tangent; with N = 2 the input is u_k + ü_k τ²/2, no better than held.
+    HighestOrder,
+    /// Every order 1 … N the source's FMU declares (capped by
+    /// [`CosimOptions::max_derivative_order`]), each read from its output derivatives at t_k
+    /// and passed as the input derivative of that order: a Taylor extrapolation of order N.
+    AllOrders,
 }
 
 impl Extrapolation {
@@ -115,6 +126,8 @@ impl Extrapolation {
         match s.trim().to_ascii_lowercase().as_str() {
             "none" | "hold" | "constant" => Some(Extrapolation::None),
             "linear" => Some(Extrapolation::Linear),
+            "highest-order" => Some(Extrapolation::HighestOrder),
+            "all-orders" => Some(Extrapolation::AllOrders),
             _ => None,
         }
     }
@@ -124,7 +137,15 @@ impl Extrapolation {
         match self {
             Extrapolation::None => "none",
             Extrapolation::Linear => "linear",
+            Extrapolation::HighestOrder => "highest-order",
+            Extrapolation::AllOrders => "all-orders",
         }
+    }
+
+    /// Whether the input derivatives come from the sources' output derivatives of the orders
+    /// their FMUs declare ([`Extrapolation::HighestOrder`], [`Extrapolation::AllOrders`]).
+    fn uses_declared_orders(self) -> bool {
+        matches!(self, Extrapolation::HighestOrder | Extrapolation::AllOrders)
     }
 }
 
@@ -210,6 +231,17 @@ pub struct CosimOptions {
     /// tangent is not always the better extrapolation (a signal with content near ωh ≈ 1, like
     /// the vehicle's wheel loads at 1 ms, is extrapolated better by the secant).
     pub output_derivatives: bool,
+    /// Caps the derivative order [`Extrapolation::HighestOrder`] and
+    /// [`Extrapolation::AllOrders`] use below what the source FMUs declare as their
+    /// `maxOutputDerivativeOrder` (`None`: what each declares).
+    pub max_derivative_order: Option<u32>,
+    /// A step that returns `fmi2Warning` stops the run with [`HarnessError::Simulation`], as
+    /// in OMSimulator, instead of being noted in [`CosimResult::warnings`].
+    pub warnings_are_failures: bool,
+    /// With [`CosimOptions::accumulate_time`]: each step is min(h, stop − t), so the
+    /// accumulated time ends exactly at the stop time, with a final step as small as the
+    /// rounding left over (as OMSimulator does), instead of the last step overshooting it.
+    pub end_at_stop: bool,
 }
 
 impl Default for CosimOptions {
@@ -227,6 +259,9 @@ impl Default for CosimOptions {
             logging_on: false,
             echo_log: false,
             output_derivatives: false,
+            max_derivative_order: None,
+            warnings_are_failures: false,
+            end_at_stop: false,
         }
     }
 }
@@ -243,6 +278,25 @@ impl CosimOptions {
             extrapolation: Extrapolation::None,
             zero_initial_connectors: true,
             accumulate_time: true,
+            ..CosimOptions::default()
+        }
+    }
+
+    /// A master that behaves as OMSimulator's (v3.0) fixed-step master does with these FMUs:
+    /// Jacobi, the connections starting at the sources' outputs after initialisation, input
+    /// derivatives of the highest declared order only ([`Extrapolation::HighestOrder`]), a
+    /// step's `fmi2Warning` taken as a failure, and the communication points accumulated as
+    /// t ← t + h with a last step min(h, stop − t).
+    pub fn as_omsimulator(start_time: f64, stop_time: f64, step_size: f64) -> Self {
+        CosimOptions {
+            start_time,
+            stop_time,
+            step_size,
+            scheme: Scheme::Jacobi,
+            extrapolation: Extrapolation::HighestOrder,
+            accumulate_time: true,
+            end_at_stop: true,
+            warnings_are_failures: true,
             ..CosimOptions::default()
         }
     }
@@ -423,11 +477,22 @@ impl Plan {
 /// an [`FmiInstance`] of either edition, and by test doubles).
 trait Slave {
     fn set_real(&mut self, vrs: &[u32], values: &[f64]) -> Result<(), HarnessError>;
-    fn set_input_slopes(&mut self, vrs: &[u32], slopes: &[f64]) -> Result<(), HarnessError>;
+    /// Input derivatives of one order over the next step.
+    fn set_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        order: u32,
+        values: &[f64],
+    ) -> Result<(), HarnessError>;
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), HarnessError>;
-    /// First time derivatives of outputs into `rates`; `Ok(false)` if not provided.
-    fn output_rates(&mut self, vrs: &[u32], rates: &mut [f64]) -> Result<bool, HarnessError> {
-        let _ = (vrs, rates);
+    /// Time derivatives of one order of outputs into `out`; `Ok(false)` if not provided.
+    fn output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        order: u32,
+        out: &mut [f64],
+    ) -> Result<bool, HarnessError> {
+        let _ = (vrs, order, out);
         Ok(false)
     }
     /// `Ok(true)` for fmi2Warning.
@@ -445,6 +510,12 @@ struct Signals {
     /// The sources' output derivatives at `cur` and at `new`, where provided.
     rate: Vec<Option<f64>>,
     rate_new: Vec<Option<f64>>,
+    /// Per signal, the order N of the derivatives [`Extrapolation::HighestOrder`] and
+    /// [`Extrapolation::AllOrders`] use (0: none), and the derivatives of orders 1 … N at
+    /// `cur` and at `new`.
+    order: Vec<u32>,
+    derivs: Vec<Vec<f64>>,
+    derivs_new: Vec<Vec<f64>>,
 }
 
 impl Signals {
@@ -454,9 +525,22 @@ impl Signals {
             new: initial.clone(),
             rate: vec![None; initial.len()],
             rate_new: vec![None; initial.len()],
+            order: vec![0; initial.len()],
+            derivs: vec![Vec::new(); initial.len()],
+            derivs_new: vec![Vec::new(); initial.len()],
             cur: initial,
             h_prev: 0.0,
         }
+    }
+
+    /// Signal `s` uses derivatives up to `order`.
+    fn with_order(mut self, plan: &Plan, orders: &[u32]) -> Self {
+        for (s, &owner) in plan.owner.iter().enumerate() {
+            self.order[s] = orders[owner];
+            self.derivs[s] = vec![0.0; orders[owner] as usize];
+            self.derivs_new[s] = vec![0.0; orders[owner] as usize];
+        }
+        self
     }
 }
 
@@ -494,9 +578,41 @@ fn read_rates<S: Slave>(
     }
     let vrs: Vec<u32> = src.iter().map(|&(_, vr)| vr).collect();
     let mut v = vec![0.0; vrs.len()];
-    let provided = slave.output_rates(&vrs, &mut v)?;
+    let provided = slave.output_derivatives(&vrs, 1, &mut v)?;
     for (&(s, _), x) in src.iter().zip(v) {
         dest[s] = provided.then_some(x);
+    }
+    Ok(())
+}
+
+/// Reads the output derivatives that [`Extrapolation::HighestOrder`] (`highest_only`: order
+/// N alone) or [`Extrapolation::AllOrders`] (orders 1 … N) pass on, of every source output
+/// of component `i`, into `dest` (`dest[s][k]`: order k + 1).
+fn read_declared_orders<S: Slave>(
+    plan: &Plan,
+    i: usize,
+    slave: &mut S,
+    order: &[u32],
+    highest_only: bool,
+    dest: &mut [Vec<f64>],
+) -> Result<(), HarnessError> {
+    let src = &plan.sources[i];
+    let Some(&(s0, _)) = src.first() else {
+        return Ok(());
+    };
+    let n = order[s0];
+    let vrs: Vec<u32> = src.iter().map(|&(_, vr)| vr).collect();
+    let mut v = vec![0.0; vrs.len()];
+    let first = if highest_only { n } else { 1 };
+    for k in first.max(1)..=n {
+        if !slave.output_derivatives(&vrs, k, &mut v)? {
+            return Err(HarnessError::InvalidArgument(format!(
+                "output derivatives of order {k} are not provided"
+            )));
+        }
+        for (&(s, _), &x) in src.iter().zip(&v) {
+            dest[s][k as usize - 1] = x;
+        }
     }
     Ok(())
 }
@@ -517,8 +633,31 @@ fn macro_step<S: Slave>(
     let mut warned = Vec::new();
     sig.new.clone_from(&sig.cur);
     sig.rate_new.clone_from(&sig.rate);
+    sig.derivs_new.clone_from(&sig.derivs);
+    let declared = extrapolation.uses_declared_orders();
+    let highest_only = extrapolation == Extrapolation::HighestOrder;
     for (i, slave) in slaves.iter_mut().enumerate() {
         let inputs = &plan.inputs[i];
+        if declared {
+            if !inputs.is_empty() {
+                set_declared_orders(plan, i, slave, sig, scheme, highest_only)
+                    .map_err(|e| (i, e))?;
+            }
+            if slave.do_step(t, h).map_err(|e| (i, e))? {
+                warned.push(i);
+            }
+            read_sources(plan, i, slave, &mut sig.new).map_err(|e| (i, e))?;
+            read_declared_orders(
+                plan,
+                i,
+                slave,
+                &sig.order,
+                highest_only,
+                &mut sig.derivs_new,
+            )
+            .map_err(|e| (i, e))?;
+            continue;
+        }
         let linear = extrapolation == Extrapolation::Linear && plan.interpolates[i];
         if !inputs.is_empty() {
             let mut vrs = Vec::with_capacity(inputs.len());
@@ -544,7 +683,9 @@ fn macro_step<S: Slave>(
             }
             slave.set_real(&vrs, &values).map_err(|e| (i, e))?;
             if linear {
-                slave.set_input_slopes(&vrs, &slopes).map_err(|e| (i, e))?;
+                slave
+                    .set_input_derivatives(&vrs, 1, &slopes)
+                    .map_err(|e| (i, e))?;
             }
         }
         if slave.do_step(t, h).map_err(|e| (i, e))? {
@@ -558,8 +699,47 @@ fn macro_step<S: Slave>(
     std::mem::swap(&mut sig.prev, &mut sig.cur);
     std::mem::swap(&mut sig.cur, &mut sig.new);
     std::mem::swap(&mut sig.rate, &mut sig.rate_new);
+    std::mem::swap(&mut sig.derivs, &mut sig.derivs_new);
     sig.h_prev = h;
     Ok(warned)
+}
+
+/// The inputs of component `i` for [`Extrapolation::HighestOrder`] / [`Extrapolation::AllOrders`]:
+/// the values, then (if it can interpolate inputs) the derivatives of the sources' orders.
+/// A source that already stepped (Gauss–Seidel) gives its fresh value, held.
+fn set_declared_orders<S: Slave>(
+    plan: &Plan,
+    i: usize,
+    slave: &mut S,
+    sig: &Signals,
+    scheme: Scheme,
+    highest_only: bool,
+) -> Result<(), HarnessError> {
+    let inputs = &plan.inputs[i];
+    let fresh = |s: usize| scheme == Scheme::GaussSeidel && plan.owner[s] < i;
+    let vrs: Vec<u32> = inputs.iter().map(|&(_, vr)| vr).collect();
+    let values: Vec<f64> = inputs
+        .iter()
+        .map(|&(s, _)| if fresh(s) { sig.new[s] } else { sig.cur[s] })
+        .collect();
+    slave.set_real(&vrs, &values)?;
+    if !plan.interpolates[i] {
+        return Ok(());
+    }
+    let top = inputs.iter().map(|&(s, _)| sig.order[s]).max().unwrap_or(0);
+    for k in 1..=top {
+        let (vrs, ds): (Vec<u32>, Vec<f64>) = inputs
+            .iter()
+            .filter(|&&(s, _)| {
+                !fresh(s) && sig.order[s] >= k && (!highest_only || sig.order[s] == k)
+            })
+            .map(|&(s, vr)| (vr, sig.derivs[s][k as usize - 1]))
+            .unzip();
+        if !vrs.is_empty() {
+            slave.set_input_derivatives(&vrs, k, &ds)?;
+        }
+    }
+    Ok(())
 }
 
 /// The communication points and the step taken from each: t0 + k·h with the step exactly h
@@ -583,8 +763,9 @@ fn time_grid(o: &CosimOptions) -> Result<(Vec<f64>, Vec<f64>), HarnessError> {
     if o.accumulate_time {
         let mut t = t0;
         while t < stop {
-            steps.push(h);
-            t += h;
+            let step = if o.end_at_stop { h.min(stop - t) } else { h };
+            steps.push(step);
+            t += step;
             points.push(t);
         }
     } else {
@@ -648,6 +829,14 @@ pub(crate) fn instantiate(
 }
 
 impl Live {
+    /// `maxOutputDerivativeOrder` of the component's FMU (0 if it has no Co-Simulation).
+    pub(crate) fn declared_order(&self) -> u32 {
+        self.inst
+            .model_description()
+            .co_simulation()
+            .map_or(0, |cs| cs.max_output_derivative_order)
+    }
+
     /// Adds a record naming the component to the log of an `fmi2*` error.
     pub(crate) fn annotate(&self, e: HarnessError) -> HarnessError {
         match e {
@@ -701,24 +890,30 @@ impl Slave for Live {
         self.ok(self.inst.write_real(vrs, values)).map(drop)
     }
 
-    fn set_input_slopes(&mut self, vrs: &[u32], slopes: &[f64]) -> Result<(), HarnessError> {
-        self.ok(self.inst.write_input_slopes(vrs, slopes)).map(drop)
+    fn set_input_derivatives(
+        &mut self,
+        vrs: &[u32],
+        order: u32,
+        values: &[f64],
+    ) -> Result<(), HarnessError> {
+        self.ok(self.inst.write_input_derivatives(vrs, order as i32, values))
+            .map(drop)
     }
 
     fn get_real(&mut self, vrs: &[u32], values: &mut [f64]) -> Result<(), HarnessError> {
         self.ok(self.inst.read_real(vrs, values)).map(drop)
     }
 
-    fn output_rates(&mut self, vrs: &[u32], rates: &mut [f64]) -> Result<bool, HarnessError> {
-        let order = self
-            .inst
-            .model_description()
-            .co_simulation()
-            .map_or(0, |cs| cs.max_output_derivative_order);
-        if order == 0 {
+    fn output_derivatives(
+        &mut self,
+        vrs: &[u32],
+        order: u32,
+        out: &mut [f64],
+    ) -> Result<bool, HarnessError> {
+        if order > self.declared_order() {
             return Ok(false);
         }
-        self.inst.read_output_rates(vrs, rates)?;
+        self.ok(self.inst.read_output_derivatives(vrs, order as i32, out))?;
         Ok(true)
     }
 
@@ -930,7 +1125,28 @@ pub fn cosimulate(
             read_sources(&plan, i, live, &mut initial).map_err(at(t0))?;
         }
     }
-    let mut sig = Signals::new(initial);
+    let declared = options.extrapolation.uses_declared_orders();
+    let orders: Vec<u32> = lives
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            if !declared || plan.sources[i].is_empty() || l.declared_order() == 0 {
+                0
+            } else {
+                options
+                    .max_derivative_order
+                    .map_or(l.declared_order(), |cap| cap.min(l.declared_order()))
+            }
+        })
+        .collect();
+    let mut sig = Signals::new(initial).with_order(&plan, &orders);
+    if declared && !options.zero_initial_connectors {
+        let highest_only = options.extrapolation == Extrapolation::HighestOrder;
+        for (i, live) in lives.iter_mut().enumerate() {
+            read_declared_orders(&plan, i, live, &sig.order, highest_only, &mut sig.derivs)
+                .map_err(at(t0))?;
+        }
+    }
     let use_rates = options.output_derivatives && options.extrapolation == Extrapolation::Linear;
     if use_rates && !options.zero_initial_connectors {
         for (i, live) in lives.iter_mut().enumerate() {
@@ -954,6 +1170,27 @@ pub fn cosimulate(
             use_rates,
         )
         .map_err(|(_, e)| at(t)(e))?;
+        if options.warnings_are_failures {
+            if let Some(&i) = warned.first() {
+                return Err(at(t)(HarnessError::Fmi {
+                    function: "fmi2DoStep",
+                    status: Status::Warning,
+                    log: {
+                        let mut log = lives[i].inst.take_log();
+                        log.push(LogRecord {
+                            status: Status::Warning,
+                            category: HARNESS_CATEGORY.to_string(),
+                            message: format!(
+                                "co-simulation: fmi2DoStep of component {:?} returned \
+                                 fmi2Warning, which this master takes as a failure",
+                                names[i]
+                            ),
+                        });
+                        log
+                    },
+                }));
+            }
+        }
         warnings.extend(warned.into_iter().map(|i| StepWarning {
             time: t,
             component: names[i].to_string(),
@@ -1003,8 +1240,14 @@ mod tests {
             self.pending.0 = values[0];
             Ok(())
         }
-        fn set_input_slopes(&mut self, _: &[u32], slopes: &[f64]) -> Result<(), HarnessError> {
-            self.pending.1 = Some(slopes[0]);
+        fn set_input_derivatives(
+            &mut self,
+            _: &[u32],
+            order: u32,
+            values: &[f64],
+        ) -> Result<(), HarnessError> {
+            assert_eq!(order, 1, "the probes take slopes only");
+            self.pending.1 = Some(values[0]);
             Ok(())
         }
         fn get_real(&mut self, _: &[u32], values: &mut [f64]) -> Result<(), HarnessError> {
@@ -1141,8 +1384,14 @@ mod tests {
             self.u = values[0];
             Ok(())
         }
-        fn set_input_slopes(&mut self, _: &[u32], slopes: &[f64]) -> Result<(), HarnessError> {
-            self.du = slopes[0];
+        fn set_input_derivatives(
+            &mut self,
+            _: &[u32],
+            order: u32,
+            values: &[f64],
+        ) -> Result<(), HarnessError> {
+            assert_eq!(order, 1, "the halves take slopes only");
+            self.du = values[0];
             Ok(())
         }
         fn get_real(&mut self, _: &[u32], values: &mut [f64]) -> Result<(), HarnessError> {

@@ -74,10 +74,20 @@ pub trait FmiInstance: Send {
 
     /// First derivatives of Real inputs over the next step (`fmi2SetRealInputDerivatives`,
     /// order 1; FMI 3.0 has none: [`HarnessError::Unsupported`]).
-    fn write_input_slopes(&self, srefs: &[u32], slopes: &[f64]) -> Checked;
+    fn write_input_slopes(&self, srefs: &[u32], slopes: &[f64]) -> Checked {
+        self.write_input_derivatives(srefs, 1, slopes)
+    }
     /// First derivatives of Real outputs (`fmi2GetRealOutputDerivatives` /
     /// `fmi3GetOutputDerivatives`, order 1).
-    fn read_output_rates(&self, srefs: &[u32], out: &mut [f64]) -> Checked;
+    fn read_output_rates(&self, srefs: &[u32], out: &mut [f64]) -> Checked {
+        self.read_output_derivatives(srefs, 1, out)
+    }
+    /// Derivatives of one `order` of Real inputs over the next step
+    /// (`fmi2SetRealInputDerivatives`; FMI 3.0 has none: [`HarnessError::Unsupported`]).
+    fn write_input_derivatives(&self, srefs: &[u32], order: i32, values: &[f64]) -> Checked;
+    /// Derivatives of one `order` of Real outputs (`fmi2GetRealOutputDerivatives` /
+    /// `fmi3GetOutputDerivatives`).
+    fn read_output_derivatives(&self, srefs: &[u32], order: i32, out: &mut [f64]) -> Checked;
     /// One communication step `t → t + h` (noSetFMUStatePriorToCurrentPoint = true). An FMI
     /// 3.0 step that asks for event handling, to terminate or returns early is an error here
     /// (the masters have no Co-Simulation event mode).
@@ -203,15 +213,15 @@ impl FmiInstance for Instance {
         self.ok("fmi2SetString", self.set_string(srefs, values))
     }
 
-    fn write_input_slopes(&self, srefs: &[u32], slopes: &[f64]) -> Checked {
-        let orders = vec![1; srefs.len()];
+    fn write_input_derivatives(&self, srefs: &[u32], order: i32, values: &[f64]) -> Checked {
+        let orders = vec![order; srefs.len()];
         self.ok(
             "fmi2SetRealInputDerivatives",
-            self.set_real_input_derivatives(srefs, &orders, slopes),
+            self.set_real_input_derivatives(srefs, &orders, values),
         )
     }
-    fn read_output_rates(&self, srefs: &[u32], out: &mut [f64]) -> Checked {
-        let v = self.get_real_output_derivatives(srefs, &vec![1; srefs.len()])?;
+    fn read_output_derivatives(&self, srefs: &[u32], order: i32, out: &mut [f64]) -> Checked {
+        let v = self.get_real_output_derivatives(srefs, &vec![order; srefs.len()])?;
         out.copy_from_slice(&v);
         Ok(Status::Ok)
     }
@@ -573,16 +583,16 @@ impl FmiInstance for Instance3 {
         self.ok(F, self.set_string(&g.vrs, &refs))
     }
 
-    fn write_input_slopes(&self, _srefs: &[u32], _slopes: &[f64]) -> Checked {
+    fn write_input_derivatives(&self, _srefs: &[u32], _order: i32, _values: &[f64]) -> Checked {
         Err(HarnessError::Unsupported(
             "input derivatives (FMI 3.0 Co-Simulation has no fmi3SetRealInputDerivatives)",
         ))
     }
-    fn read_output_rates(&self, srefs: &[u32], out: &mut [f64]) -> Checked {
+    fn read_output_derivatives(&self, srefs: &[u32], order: i32, out: &mut [f64]) -> Checked {
         const F: &str = "fmi3GetOutputDerivatives";
         lengths(F, srefs.len(), out.len())?;
         let g = self.gather(F, srefs, FLOAT)?;
-        let v = self.get_output_derivatives(&g.vrs, &vec![1; g.vrs.len()])?;
+        let v = self.get_output_derivatives(&g.vrs, &vec![order; g.vrs.len()])?;
         for (o, &p) in out.iter_mut().zip(&g.pos) {
             *o = v[p];
         }

@@ -49,6 +49,7 @@ mod log;
 pub mod me;
 pub mod model_description;
 mod simulate;
+pub mod ssp;
 mod state;
 mod uri;
 

@@ -158,8 +158,8 @@ pub struct MeStats {
 /// The result of [`me_simulate`]: the recorded trajectories and the cost.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct MeResult {
-    /// The recorded variables at the output points (`warnings` lists the events after which
-    /// an FMU returned fmi2Warning).
+    /// The recorded variables at the output points (`warnings` lists the events at which an
+    /// FMU logged a message with status Warning).
     pub result: CosimResult,
     /// Steps, evaluations and events.
     pub stats: MeStats,
