@@ -739,3 +739,74 @@ fn initial_unknowns_declare_the_inputs_they_depend_on() {
     }
     assert!(st.init_inputs[&bridge::variables::VR_QDOT].is_empty());
 }
+
+/// In Continuous-Time Mode a continuous state can be set by its variable (FMI 3.0.2 allows
+/// `fmi3SetFloat64` there, as the clarification of fmi-standard issue 1952 says; the 2.0
+/// edition does the same): that entry of the state vector changes, the others stay, the
+/// derivatives follow; outside Continuous-Time Mode it is refused.
+#[test]
+fn a_state_can_be_set_by_its_variable_in_continuous_time_mode() {
+    let f = vehicle_me(2);
+    f.me_init();
+    let n = N_STATES;
+    let (_, before) = f.states(n);
+    let k = 0; // the carbody bounce, in every variant
+    let (_, d0) = f.derivatives(n);
+    assert_eq!(
+        f.set_real(&[VR_V_STATE + k as u32], &[0.25]),
+        fmi2OK,
+        "{}",
+        f.last_log()
+    );
+    assert_eq!(
+        f.set_real(&[VR_DISP + k as u32], &[1e-3]),
+        fmi2OK,
+        "{}",
+        f.last_log()
+    );
+    let (_, after) = f.states(n);
+    let nc = n / 2;
+    for i in 0..n {
+        let want = match i {
+            i if i == k => 1e-3,
+            i if i == nc + k => 0.25,
+            _ => before[i],
+        };
+        assert_eq!(after[i], want, "state {i}");
+    }
+    assert_eq!(f.real(VR_V_STATE + k as u32), 0.25);
+    let (_, d1) = f.derivatives(n);
+    assert_ne!(d0, d1, "the derivatives follow the new state");
+    assert_eq!(f.set_real(&[VR_V_STATE], &[f64::NAN]), fmi2Error);
+
+    // Outside Continuous-Time Mode: refused.
+    let g = vehicle_me(2);
+    g.me_init();
+    assert_eq!(g.enter_event_mode(), fmi2OK);
+    assert_eq!(g.set_real(&[VR_V_STATE], &[0.1]), fmi2Error);
+    assert!(
+        g.last_log().contains("one by one in Continuous-Time Mode"),
+        "{}",
+        g.last_log()
+    );
+
+    // The bridge: q[1] and qdot[1].
+    let b = TestFmu::me_with_guid("me-bridge", bridge::GUID);
+    b.me_init();
+    let nb = 2 * crate::bridge::MAX_MODES;
+    assert_eq!(
+        b.set_real(
+            &[bridge::variables::VR_Q, bridge::variables::VR_QDOT],
+            &[2e-3, -0.5]
+        ),
+        fmi2OK,
+        "{}",
+        b.last_log()
+    );
+    let (_, x) = b.states(nb);
+    assert_eq!((x[0], x[crate::bridge::MAX_MODES]), (2e-3, -0.5));
+    assert!(x
+        .iter()
+        .enumerate()
+        .all(|(i, &v)| v == 0.0 || i == 0 || i == crate::bridge::MAX_MODES));
+}

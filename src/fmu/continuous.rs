@@ -56,6 +56,23 @@ pub fn set_continuous_states(inst: &mut dyn ModelInstance, x: &[f64]) -> Res {
     inst.set_states(x)
 }
 
+/// Sets one entry (`index`, in the state vector's order) of the continuous states, as
+/// `SetReal`/`SetFloat64` of a state variable in Continuous-Time Mode does (FMI 3.0.2 allows
+/// it; so does this FMU in 2.0): the other entries are kept. `name` is the variable's, for
+/// the message.
+pub fn set_state_entry(inst: &mut dyn ModelInstance, index: usize, value: f64, name: &str) -> Res {
+    if !value.is_finite() {
+        return Err(fail!(
+            inst.core_mut(),
+            "@SetReal: {name} = {value} is not a finite number"
+        ));
+    }
+    let mut x = vec![0.0; inst.n_states()];
+    inst.states(&mut x)?;
+    x[index] = value;
+    inst.set_states(&x)
+}
+
 /// The continuous states.
 pub fn get_continuous_states(inst: &mut dyn ModelInstance, x: &mut [f64]) -> Res {
     let n = inst.n_states();

@@ -40,7 +40,7 @@ use super::variables::{
     variables, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN, OUT_RAIL_Z, OUT_THETA,
     OUT_Z_MIDSPAN,
 };
-use crate::bridge::{Bridge, DiscreteBridge, MAX_LOADS};
+use crate::bridge::{Bridge, DiscreteBridge, MAX_LOADS, MAX_MODES};
 use crate::fmu::base::Status;
 use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res};
 use crate::fmu::faces::{Derivatives, DiscreteStep, ModelInstance, Snapshots, Variables};
@@ -520,11 +520,24 @@ impl Variables for Instance {
                 None | Some(VarKind::NModes | VarKind::NLoads) => {
                     return Err(self.no_variable(Call::SetReal, "Real", vr))
                 }
+                // A continuous state, in Continuous-Time Mode (Model Exchange): one entry of
+                // the state vector (q first, then qdot).
+                Some(VarKind::ModalQ(m)) if self.core.state == Mode::ContinuousTimeMode => {
+                    let name = self.vars.name(vr).to_string();
+                    crate::fmu::continuous::set_state_entry(self, m, x, &name)?;
+                    continue;
+                }
+                Some(VarKind::ModalQdot(m)) if self.core.state == Mode::ContinuousTimeMode => {
+                    let name = self.vars.name(vr).to_string();
+                    crate::fmu::continuous::set_state_entry(self, MAX_MODES + m, x, &name)?;
+                    continue;
+                }
                 Some(VarKind::ModalQ(_) | VarKind::ModalQdot(_) | VarKind::ModalAcc(_)) => {
                     return Err(fail!(
                         self.core,
                         "@SetReal: {} is computed by the model and cannot be set (Model \
-                         Exchange sets the states with @SetContinuousStates)",
+                         Exchange sets the states with @SetContinuousStates, or one by one \
+                         in Continuous-Time Mode)",
                         self.vars.name(vr)
                     ))
                 }

@@ -3,8 +3,9 @@
 //! running, outputs are never set).
 
 use super::instance::Instance;
-use super::variables::{ExtraReal, VarKind};
+use super::variables::{ExtraReal, VarKind, COORDS, OUT_DISP};
 use crate::fmu::base::{fail, Call, Mode, Res, Status};
+use crate::fmu::continuous::set_state_entry;
 use crate::params::PARAMS;
 use std::ffi::{c_char, CStr};
 
@@ -145,6 +146,19 @@ impl Instance {
                     ExtraReal::FMax => self.settings.f_max = x,
                     ExtraReal::XStart => self.settings.x_start = x,
                 },
+                // A continuous state, in Continuous-Time Mode (Model Exchange): one entry of
+                // the state vector (disp.* first, then v_state.*).
+                Some(VarKind::Output(i))
+                    if self.core.state == Mode::ContinuousTimeMode
+                        && (OUT_DISP..OUT_DISP + COORDS.len()).contains(&i) =>
+                {
+                    let name = self.vars.name(vr).to_string();
+                    set_state_entry(self, i - OUT_DISP, x, &name)?;
+                }
+                Some(VarKind::VState(k)) if self.core.state == Mode::ContinuousTimeMode => {
+                    let name = self.vars.name(vr).to_string();
+                    set_state_entry(self, COORDS.len() + k, x, &name)?;
+                }
                 Some(VarKind::Output(_) | VarKind::WheelLoad(_) | VarKind::XWheelset(_)) => {
                     return Err(fail!(
                         self.core,
@@ -156,7 +170,8 @@ impl Instance {
                     return Err(fail!(
                         self.core,
                         "@SetReal: {} is computed by the model and cannot be set (Model \
-                         Exchange sets the states with @SetContinuousStates)",
+                         Exchange sets the states with @SetContinuousStates, or one by one \
+                         in Continuous-Time Mode)",
                         self.vars.name(vr)
                     ))
                 }
