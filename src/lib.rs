@@ -15,6 +15,8 @@
 //! * [`passage`] — the figures of a vehicle–bridge passage from its signals, their
 //!   step-doubling error estimates, the EN 1990 A2 / EN 1991-2 checks, speed sweeps, and the
 //!   summaries and plot data `railvib cosim` prints;
+//! * [`track`] — the rail on discrete pads, sleepers, ballast and subgrade (finite elements,
+//!   Zhai's support model), its receptance and its response to moving loads;
 //! * [`math`] — elementary functions with the same bits on every platform (the FMUs' model
 //!   code uses them);
 //! * [`fmi2`] — the FMI 2.0 Co-Simulation C ABI over the model (the FMU `RailVehicle`).
@@ -35,6 +37,7 @@ pub mod model;
 pub mod params;
 pub mod passage;
 pub mod ride;
+pub mod track;
 pub mod xml;
 
 #[cfg(test)]

@@ -1,0 +1,41 @@
+//! The track: a rail on discrete pads, sleepers, ballast and subgrade (phase 1 of issue 28).
+//!
+//! # Model
+//! The rail is a finite element beam over N sleeper bays of spacing d, `elements_per_bay`
+//! elements per bay. Under each sleeper hangs Zhai's support chain (W. M. Zhai, K. Y. Wang,
+//! J. H. Lin, J. Sound Vib. 270 (2004) 673–683): rail pad k_p, c_p → sleeper mass m_s →
+//! ballast k_b, c_b → ballast mass m_b → subgrade k_f, c_f → ground, the neighbouring ballast
+//! masses coupled by shear springs k_w and dampers c_w. The matrices M, C, K are assembled
+//! banded ([`banded`]); a vertical load F at x enters through the rail's shape functions,
+//! f = −F·N(x)ᵀ, and the rail displacement under it is w(x) = N(x)·q.
+//!
+//! # Beam theory: Timoshenko for UIC60
+//! The wheel–rail contact excites the track up to the pinned–pinned mode (about 1 kHz for
+//! UIC60 at 0.6 m) and beyond. There the bending wavelength (2d = 1.2 m) is only ~7 section
+//! heights and shear deformation and rotary inertia lower the frequency by ~25 % against an
+//! Euler–Bernoulli rail (1067 Hz against 1422 Hz for UIC60, [`analytic`]); below ~500 Hz the
+//! two differ by under ~3 %. The UIC60 preset is therefore a Timoshenko beam (linear
+//! elements in w and the section rotation ψ, shear integrated at the element midpoint so that
+//! it does not lock; converges as h²). Euler–Bernoulli (cubic Hermite elements) is kept for
+//! TTB-2D's input, which is an Euler–Bernoulli model, and for the closed forms.
+//!
+//! # Stepping
+//! Under moving loads the state advances with Newmark's average-acceleration rule
+//! ([`MovingLoadStepper`]: second order, unconditionally stable, no numerical damping), the
+//! effective stiffness factorised once; its convergence with the step is a test.
+//!
+//! * [`params`] — the constants, the two presets (UIC60/Zhai, TTB-2D's), validation;
+//! * [`model`] — the mesh, the assembly, the receptance, the moving-load stepper;
+//! * [`analytic`] — the closed forms the checks compare with;
+//! * [`banded`] — banded matrices and their LU factors.
+
+pub mod analytic;
+pub mod banded;
+pub mod model;
+pub mod params;
+
+pub use model::{MovingLoadStepper, Support, Track};
+pub use params::{BeamTheory, Foundation, RailEnds, RailParams, SupportParams, TrackParams};
+
+#[cfg(test)]
+mod tests;

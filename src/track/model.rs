@@ -1,0 +1,476 @@
+//! The finite element track: assembly of M, C, K, the rail's shape functions at a load, the
+//! point receptance and the time step under moving loads.
+
+use super::banded::{Banded, BandedLu};
+use super::params::{BeamTheory, Foundation, RailEnds, TrackParams};
+use crate::params::ParamError;
+use num_complex::Complex64;
+
+/// One discrete support: where it is and its coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Support {
+    /// x — position of the sleeper along the track, m.
+    pub x: f64,
+    /// The rail node above it.
+    pub node: usize,
+    /// Index of the sleeper displacement z_s.
+    pub sleeper: usize,
+    /// Index of the ballast mass displacement z_b.
+    pub ballast: usize,
+}
+
+/// A finite length of track, assembled: M q̈ + C q̇ + K q = f.
+///
+/// Coordinates (all vertical displacements positive upwards, rotations positive when the
+/// rail rises with x): per rail node w and θ (Euler–Bernoulli: θ = w′; Timoshenko: the
+/// cross-section rotation ψ), then at a sleeper node its z_s and z_b. Numbered along the track,
+/// so the matrices are banded.
+#[derive(Debug, Clone)]
+pub struct Track {
+    params: TrackParams,
+    /// x of every rail node, m.
+    nodes: Vec<f64>,
+    /// [w, θ] coordinate of every rail node (`None`: held at zero by the end condition).
+    rail: Vec<[Option<usize>; 2]>,
+    supports: Vec<Support>,
+    m: Banded<f64>,
+    c: Banded<f64>,
+    k: Banded<f64>,
+}
+
+/// Entries (i, j, value) before the band is known.
+#[derive(Default)]
+struct Triplets(Vec<(usize, usize, f64)>);
+
+impl Triplets {
+    /// Adds the element matrix `e` over the coordinates `dofs` (a `None` coordinate is fixed).
+    fn element<const N: usize>(&mut self, dofs: &[Option<usize>; N], e: &[[f64; N]; N]) {
+        for (a, da) in dofs.iter().enumerate() {
+            for (b, db) in dofs.iter().enumerate() {
+                if let (Some(i), Some(j)) = (da, db) {
+                    if e[a][b] != 0.0 {
+                        self.0.push((*i, *j, e[a][b]));
+                    }
+                }
+            }
+        }
+    }
+
+    /// A spring (or damper) of constant `k` on the relative displacement z_a − z_b.
+    fn spring(&mut self, a: Option<usize>, b: Option<usize>, k: f64) {
+        self.element(&[a, b], &[[k, -k], [-k, k]]);
+    }
+
+    fn banded(&self, n: usize, half_band: usize) -> Banded<f64> {
+        let mut out = Banded::zeros(n, half_band);
+        for &(i, j, v) in &self.0 {
+            out.add(i, j, v);
+        }
+        out
+    }
+
+    fn half_band(&self) -> usize {
+        self.0
+            .iter()
+            .map(|&(i, j, _)| i.abs_diff(j))
+            .max()
+            .unwrap_or(0)
+    }
+}
+
+/// Cubic Hermite element of an Euler–Bernoulli beam, length h: stiffness EI/h³·[…] and the
+/// consistent matrix ∫NᵀN dx (times ρA for the mass, times k for a Winkler layer).
+fn hermite(ei: f64, h: f64) -> ([[f64; 4]; 4], [[f64; 4]; 4]) {
+    let s = ei / (h * h * h);
+    let k = [
+        [12.0 * s, 6.0 * h * s, -12.0 * s, 6.0 * h * s],
+        [6.0 * h * s, 4.0 * h * h * s, -6.0 * h * s, 2.0 * h * h * s],
+        [-12.0 * s, -6.0 * h * s, 12.0 * s, -6.0 * h * s],
+        [6.0 * h * s, 2.0 * h * h * s, -6.0 * h * s, 4.0 * h * h * s],
+    ];
+    let q = h / 420.0;
+    let n = [
+        [156.0 * q, 22.0 * h * q, 54.0 * q, -13.0 * h * q],
+        [
+            22.0 * h * q,
+            4.0 * h * h * q,
+            13.0 * h * q,
+            -3.0 * h * h * q,
+        ],
+        [54.0 * q, 13.0 * h * q, 156.0 * q, -22.0 * h * q],
+        [
+            -13.0 * h * q,
+            -3.0 * h * h * q,
+            -22.0 * h * q,
+            4.0 * h * h * q,
+        ],
+    ];
+    (k, n)
+}
+
+/// Scales a 4×4 matrix.
+fn scaled(a: &[[f64; 4]; 4], s: f64) -> [[f64; 4]; 4] {
+    a.map(|row| row.map(|v| v * s))
+}
+
+/// A 4×4 element matrix over (w_a, θ_a, w_b, θ_b).
+type Element = [[f64; 4]; 4];
+
+/// Linear Timoshenko element, length h, coordinates (w_a, ψ_a, w_b, ψ_b): bending EI∫ψ′²,
+/// shear κGA∫(w′ − ψ)² taken at the midpoint (one-point rule: no shear locking), and the
+/// consistent linear matrices for ρA (on w) and ρI (on ψ). Returns (K, ∫N_wᵀN_w, ∫N_ψᵀN_ψ).
+fn timoshenko(ei: f64, kappa_ga: f64, h: f64) -> (Element, Element, Element) {
+    let mut k = [[0.0; 4]; 4];
+    let eb = ei / h;
+    for (a, b, s) in [(1, 1, 1.0), (1, 3, -1.0), (3, 1, -1.0), (3, 3, 1.0)] {
+        k[a][b] += eb * s;
+    }
+    // γ at the midpoint = bᵀ·q.
+    let bvec = [-1.0 / h, -0.5, 1.0 / h, -0.5];
+    for a in 0..4 {
+        for b in 0..4 {
+            k[a][b] += kappa_ga * h * bvec[a] * bvec[b];
+        }
+    }
+    let (d, o) = (h / 3.0, h / 6.0);
+    let nw = [[d, 0.0, o, 0.0], [0.0; 4], [o, 0.0, d, 0.0], [0.0; 4]];
+    let npsi = [[0.0; 4], [0.0, d, 0.0, o], [0.0; 4], [0.0, o, 0.0, d]];
+    (k, nw, npsi)
+}
+
+impl Track {
+    /// Validates the parameters, lays out the mesh and assembles M, C and K.
+    pub fn new(params: &TrackParams) -> Result<Self, ParamError> {
+        params.validate()?;
+        let p = params.clone();
+        // The mesh: nodes every h, sleepers every `elements_per_bay` nodes.
+        let (n_el, h, support) = match &p.foundation {
+            Foundation::Discrete(s) => {
+                let bays = (p.length / s.spacing).round() as usize;
+                (
+                    bays * p.elements_per_bay,
+                    s.spacing / p.elements_per_bay as f64,
+                    Some(s.clone()),
+                )
+            }
+            Foundation::Winkler { element_length, .. } => {
+                let n = (p.length / element_length).round() as usize;
+                (n, p.length / n as f64, None)
+            }
+        };
+        let nodes: Vec<f64> = (0..=n_el).map(|i| i as f64 * h).collect();
+        let mut rail = Vec::with_capacity(nodes.len());
+        let mut supports = Vec::new();
+        let mut next = 0usize;
+        let mut take = || {
+            next += 1;
+            next - 1
+        };
+        for (i, &x_node) in nodes.iter().enumerate() {
+            let end = i == 0 || i == n_el;
+            let w = if end && p.ends == RailEnds::Pinned {
+                None
+            } else {
+                Some(take())
+            };
+            rail.push([w, Some(take())]);
+            if support.is_some() && i % p.elements_per_bay == 0 {
+                let sleeper = take();
+                let ballast = take();
+                supports.push(Support {
+                    x: x_node,
+                    node: i,
+                    sleeper,
+                    ballast,
+                });
+            }
+        }
+        let n = next;
+
+        let (mut km, mut cm, mut mm) = (
+            Triplets::default(),
+            Triplets::default(),
+            Triplets::default(),
+        );
+        let r = &p.rail;
+        let winkler = match &p.foundation {
+            Foundation::Winkler {
+                k_per_m, c_per_m, ..
+            } => Some((*k_per_m, *c_per_m)),
+            Foundation::Discrete(_) => None,
+        };
+        for e in 0..n_el {
+            let dofs = [rail[e][0], rail[e][1], rail[e + 1][0], rail[e + 1][1]];
+            match r.theory {
+                BeamTheory::EulerBernoulli => {
+                    let (ke, ne) = hermite(r.ei, h);
+                    km.element(&dofs, &ke);
+                    mm.element(&dofs, &scaled(&ne, r.mass_per_m));
+                    if let Some((kf, cf)) = winkler {
+                        km.element(&dofs, &scaled(&ne, kf));
+                        cm.element(&dofs, &scaled(&ne, cf));
+                    }
+                }
+                BeamTheory::Timoshenko => {
+                    let (ke, nw, npsi) = timoshenko(r.ei, r.kappa_ga, h);
+                    km.element(&dofs, &ke);
+                    mm.element(&dofs, &scaled(&nw, r.mass_per_m));
+                    mm.element(&dofs, &scaled(&npsi, r.rho_i));
+                    if let Some((kf, cf)) = winkler {
+                        km.element(&dofs, &scaled(&nw, kf));
+                        cm.element(&dofs, &scaled(&nw, cf));
+                    }
+                }
+            }
+        }
+        if let Some(s) = &support {
+            for (j, sup) in supports.iter().enumerate() {
+                let w = rail[sup.node][0];
+                km.spring(w, Some(sup.sleeper), s.k_pad);
+                cm.spring(w, Some(sup.sleeper), s.c_pad);
+                mm.spring(Some(sup.sleeper), None, s.m_sleeper);
+                km.spring(Some(sup.sleeper), Some(sup.ballast), s.k_ballast);
+                cm.spring(Some(sup.sleeper), Some(sup.ballast), s.c_ballast);
+                mm.spring(Some(sup.ballast), None, s.m_ballast);
+                // Phase 2: on the bridge the lower end is the deck, not the ground.
+                km.spring(Some(sup.ballast), None, s.k_subgrade);
+                cm.spring(Some(sup.ballast), None, s.c_subgrade);
+                // Zhai's shear coupling between neighbouring ballast masses.
+                if let Some(nb) = supports.get(j + 1) {
+                    if s.k_shear > 0.0 {
+                        km.spring(Some(sup.ballast), Some(nb.ballast), s.k_shear);
+                    }
+                    if s.c_shear > 0.0 {
+                        cm.spring(Some(sup.ballast), Some(nb.ballast), s.c_shear);
+                    }
+                }
+            }
+        }
+        let b = km.half_band().max(cm.half_band()).max(mm.half_band());
+        Ok(Self {
+            params: p,
+            nodes,
+            rail,
+            supports,
+            m: mm.banded(n, b),
+            c: cm.banded(n, b),
+            k: km.banded(n, b),
+        })
+    }
+
+    /// The parameters it was built from.
+    pub fn params(&self) -> &TrackParams {
+        &self.params
+    }
+
+    /// Number of coordinates n.
+    pub fn dof(&self) -> usize {
+        self.m.size()
+    }
+
+    /// Half-bandwidth of M, C and K.
+    pub fn half_band(&self) -> usize {
+        self.m.half_band()
+    }
+
+    /// Length of the modelled track (the last rail node), m.
+    pub fn length(&self) -> f64 {
+        *self.nodes.last().expect("a track has nodes")
+    }
+
+    /// The discrete supports (empty on a Winkler foundation).
+    pub fn supports(&self) -> &[Support] {
+        &self.supports
+    }
+
+    /// M (banded).
+    pub fn mass(&self) -> &Banded<f64> {
+        &self.m
+    }
+
+    /// C (banded).
+    pub fn damping(&self) -> &Banded<f64> {
+        &self.c
+    }
+
+    /// K (banded).
+    pub fn stiffness(&self) -> &Banded<f64> {
+        &self.k
+    }
+
+    /// The rail displacement at x as a combination of coordinates: w(x) = Σ Nᵢ(x)·qᵢ over the element's coordinates
+    /// (Hermite cubic for Euler–Bernoulli, linear for Timoshenko). Off the rail
+    /// (x < 0 or x > length) it is empty: a load there acts on nothing and sees z = 0.
+    pub fn rail_shape(&self, x: f64) -> [(usize, f64); 4] {
+        let mut out = [(0usize, 0.0); 4];
+        let len = self.length();
+        if !(0.0..=len).contains(&x) || !x.is_finite() {
+            return out;
+        }
+        let ne = self.nodes.len() - 1;
+        let h = len / ne as f64;
+        let e = ((x / h).floor() as usize).min(ne - 1);
+        let xi = (x - self.nodes[e]) / h;
+        let dofs = [
+            self.rail[e][0],
+            self.rail[e][1],
+            self.rail[e + 1][0],
+            self.rail[e + 1][1],
+        ];
+        let n = match self.params.rail.theory {
+            BeamTheory::EulerBernoulli => [
+                1.0 - 3.0 * xi * xi + 2.0 * xi * xi * xi,
+                h * (xi - 2.0 * xi * xi + xi * xi * xi),
+                3.0 * xi * xi - 2.0 * xi * xi * xi,
+                h * (xi * xi * xi - xi * xi),
+            ],
+            BeamTheory::Timoshenko => [1.0 - xi, 0.0, xi, 0.0],
+        };
+        for (k, (d, nk)) in dofs.iter().zip(n).enumerate() {
+            if let Some(d) = d {
+                out[k] = (*d, nk);
+            }
+        }
+        out
+    }
+
+    /// w(x) of a coordinate vector q, m.
+    pub fn rail_z(&self, q: &[f64], x: f64) -> f64 {
+        self.rail_shape(x).iter().map(|&(d, n)| n * q[d]).sum()
+    }
+
+    /// The point receptance w(x)/F at frequency f (F an upward harmonic force at x, w the
+    /// rail's upward displacement there), m/N: solves (K − ω²M + iωC)·q = N(x)ᵀ·F.
+    /// `None` if the dynamic stiffness is singular at f (an undamped mode exactly at f).
+    pub fn receptance(&self, x: f64, f_hz: f64) -> Option<Complex64> {
+        let w = 2.0 * std::f64::consts::PI * f_hz;
+        let to_c = |a: &Banded<f64>| -> Banded<Complex64> {
+            let mut o = Banded::zeros(a.size(), a.half_band());
+            let b = a.half_band();
+            for i in 0..a.size() {
+                for j in i.saturating_sub(b)..=(i + b).min(a.size() - 1) {
+                    o.add(i, j, Complex64::new(a.get(i, j), 0.0));
+                }
+            }
+            o
+        };
+        let (k, m, c) = (to_c(&self.k), to_c(&self.m), to_c(&self.c));
+        let d = Banded::combine(&[
+            (Complex64::new(1.0, 0.0), &k),
+            (Complex64::new(-w * w, 0.0), &m),
+            (Complex64::new(0.0, w), &c),
+        ]);
+        let lu = d.factor()?;
+        let shape = self.rail_shape(x);
+        let mut q = vec![Complex64::new(0.0, 0.0); self.dof()];
+        for &(dof, n) in &shape {
+            q[dof] += n;
+        }
+        lu.solve(&mut q);
+        Some(shape.iter().map(|&(dof, n)| q[dof] * n).sum())
+    }
+
+    /// The generalised force vector of vertical loads: `loads` as (x, F) with F the downward
+    /// load (positive in compression, as the bridge's `force[j]`); adds −F·N(x)ᵀ to `f`.
+    pub fn add_loads(&self, loads: &[(f64, f64)], f: &mut [f64]) {
+        for &(x, force) in loads {
+            for (dof, n) in self.rail_shape(x) {
+                f[dof] -= force * n;
+            }
+        }
+    }
+}
+
+/// The track's response in time under moving loads: Newmark's average-acceleration rule
+/// (trapezoidal, second order, unconditionally stable, no numerical damping) with the
+/// effective stiffness K + (4/h²)M + (2/h)C factorised once.
+#[derive(Debug, Clone)]
+pub struct MovingLoadStepper {
+    h: f64,
+    lu: BandedLu<f64>,
+    /// q, m / rad.
+    pub q: Vec<f64>,
+    /// q̇.
+    pub v: Vec<f64>,
+    /// q̈.
+    pub a: Vec<f64>,
+    work: Vec<f64>,
+    work2: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+impl MovingLoadStepper {
+    /// The stepper with step h (s), at rest in the static deflection under `loads` (x, F).
+    pub fn new(track: &Track, h: f64, loads: &[(f64, f64)]) -> Result<Self, ParamError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(ParamError::Invalid {
+                name: "h".into(),
+                value: h,
+                reason: "the step must be a positive finite number of seconds".into(),
+            });
+        }
+        let n = track.dof();
+        let keff = Banded::combine(&[
+            (1.0, &track.k),
+            (4.0 / (h * h), &track.m),
+            (2.0 / h, &track.c),
+        ]);
+        let singular = || ParamError::Invalid {
+            name: "h".into(),
+            value: h,
+            reason: "the effective stiffness could not be factorised".into(),
+        };
+        let lu = keff.factor().ok_or_else(singular)?;
+        let mut q = vec![0.0; n];
+        track.add_loads(loads, &mut q);
+        track.k.factor().ok_or_else(singular)?.solve(&mut q);
+        Ok(Self {
+            h,
+            lu,
+            q,
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            work: vec![0.0; n],
+            work2: vec![0.0; n],
+            rhs: vec![0.0; n],
+        })
+    }
+
+    /// The step h, s.
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// Advances one step to the loads `loads_next` (x, F) at the end of the step (the
+    /// trapezoidal rule takes the force at both ends of the step; no allocation).
+    pub fn step(&mut self, track: &Track, loads_next: &[(f64, f64)]) {
+        let h = self.h;
+        let n = self.q.len();
+        // f_eff = f_{k+1} + M(4/h² q + 4/h v + a) + C(2/h q + v).
+        for i in 0..n {
+            self.work[i] = 4.0 / (h * h) * self.q[i] + 4.0 / h * self.v[i] + self.a[i];
+        }
+        track.m.mul(&self.work, &mut self.rhs);
+        for i in 0..n {
+            self.work[i] = 2.0 / h * self.q[i] + self.v[i];
+        }
+        track.c.mul(&self.work, &mut self.work2);
+        for (r, w2) in self.rhs.iter_mut().zip(&self.work2) {
+            *r += *w2;
+        }
+        track.add_loads(loads_next, &mut self.rhs);
+        self.lu.solve(&mut self.rhs);
+        let state = self
+            .q
+            .iter_mut()
+            .zip(self.v.iter_mut())
+            .zip(self.a.iter_mut());
+        for (((q, v), a), q_new) in state.zip(&self.rhs) {
+            let dq = q_new - *q;
+            let v_new = 2.0 / h * dq - *v;
+            *a = 4.0 / (h * h) * dq - 4.0 / h * *v - *a;
+            *v = v_new;
+            *q = *q_new;
+        }
+    }
+}

@@ -1,0 +1,405 @@
+//! The track's checks against closed forms (docs/track.md):
+//! `cargo test --release --lib track -- --nocapture`.
+
+use super::analytic::*;
+use super::*;
+use num_complex::Complex64;
+use std::f64::consts::PI;
+use std::time::Instant;
+
+fn discrete(p: &TrackParams) -> SupportParams {
+    match &p.foundation {
+        Foundation::Discrete(s) => s.clone(),
+        Foundation::Winkler { .. } => unreachable!("a discrete preset"),
+    }
+}
+
+/// The frequency of the largest |receptance| in [lo, hi]: a scan, then golden sections.
+fn peak_frequency(track: &Track, x: f64, lo: f64, hi: f64, n: usize) -> f64 {
+    peak_of(
+        |f| track.receptance(x, f).map_or(f64::INFINITY, |a| a.norm()),
+        lo,
+        hi,
+        n,
+    )
+}
+
+/// The argument of the largest value of `mag` in [lo, hi]: a scan of n intervals, then
+/// golden sections around the best point.
+fn peak_of(mag: impl Fn(f64) -> f64, lo: f64, hi: f64, n: usize) -> f64 {
+    let df = (hi - lo) / n as f64;
+    let best = (0..=n)
+        .map(|i| lo + i as f64 * df)
+        .max_by(|a, b| mag(*a).total_cmp(&mag(*b)))
+        .unwrap();
+    let (mut a, mut b) = ((best - df).max(lo), (best + df).min(hi));
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..60 {
+        let (c, d) = (b - g * (b - a), a + g * (b - a));
+        if mag(c) > mag(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    0.5 * (a + b)
+}
+
+#[test]
+fn validation_names_the_parameter() {
+    let mut p = TrackParams::uic60_zhai();
+    if let Foundation::Discrete(s) = &mut p.foundation {
+        s.k_pad = -1.0;
+    }
+    let e = p.validate().unwrap_err().to_string();
+    assert!(e.contains("k_pad"), "{e}");
+    let mut p = TrackParams::uic60_zhai();
+    p.elements_per_bay = 0;
+    assert!(Track::new(&p)
+        .unwrap_err()
+        .to_string()
+        .contains("elements_per_bay"));
+    let mut p = TrackParams::ttb2d_zhai();
+    p.rail.ei = f64::NAN;
+    assert!(Track::new(&p).unwrap_err().to_string().contains("rail.ei"));
+    let mut p = TrackParams::uic60_zhai();
+    p.length = 0.3;
+    assert!(Track::new(&p).unwrap_err().to_string().contains("length"));
+    TrackParams::uic60_zhai().validate().unwrap();
+    TrackParams::ttb2d_zhai().validate().unwrap();
+}
+
+/// A Winkler-supported Euler–Bernoulli rail (UIC60's EI and m_r) with k per metre equal to
+/// the UIC60/Zhai support chain smeared over 0.6 m (no shear), c giving ζ = 0.1.
+fn winkler_rail(length: f64, element_length: f64) -> (TrackParams, f64, f64) {
+    let s = SupportParams::zhai_2004();
+    let mut rail = RailParams::uic60();
+    rail.theory = BeamTheory::EulerBernoulli;
+    let k = s.series_stiffness() / s.spacing;
+    let c = 0.2 * (k * rail.mass_per_m).sqrt();
+    let p = TrackParams {
+        rail,
+        foundation: Foundation::Winkler {
+            k_per_m: k,
+            c_per_m: c,
+            element_length,
+        },
+        length,
+        elements_per_bay: 1,
+        ends: RailEnds::Pinned,
+    };
+    (p, k, c)
+}
+
+/// 3a: the pinned–pinned frequency of the discretely supported track (the peak of the
+/// mid-bay receptance) against the simply supported span's closed form, Timoshenko (UIC60
+/// preset, the h² error of the linear elements removed by Richardson extrapolation from 6 and
+/// 12 elements per bay) and Euler–Bernoulli (cubic elements, 4 per bay), for d = 0.55, 0.6,
+/// 0.65 m.
+#[test]
+fn pinned_pinned_frequency_against_closed_form() {
+    let mut ratios = Vec::new();
+    for d in [0.55, 0.6, 0.65] {
+        let mut p = TrackParams::uic60_zhai();
+        if let Foundation::Discrete(s) = &mut p.foundation {
+            s.spacing = d;
+        }
+        p.length = 20.0 * d;
+        let r = p.rail.clone();
+        let exact_t = pinned_pinned_timoshenko(r.ei, r.mass_per_m, r.kappa_ga, r.rho_i, d);
+        let exact_eb = pinned_pinned_eb(r.ei, r.mass_per_m, d);
+        let x = 10.5 * d;
+        let mut f = [0.0; 2];
+        for (slot, ne) in [(0, 6), (1, 12)] {
+            p.elements_per_bay = ne;
+            let t = Track::new(&p).unwrap();
+            f[slot] = peak_frequency(&t, x, 0.7 * exact_t, 1.4 * exact_t, 140);
+        }
+        let extrapolated = (4.0 * f[1] - f[0]) / 3.0;
+        let mut q = p.clone();
+        q.rail.theory = BeamTheory::EulerBernoulli;
+        q.elements_per_bay = 4;
+        let t = Track::new(&q).unwrap();
+        let f_eb = peak_frequency(&t, x, 0.8 * exact_eb, 1.2 * exact_eb, 120);
+        println!(
+            "d = {d} m: Timoshenko f_pp 6/bay {:.1}, 12/bay {:.1}, extrapolated {:.2} Hz, \
+             closed form {:.2} Hz ({:+.3} %); Euler–Bernoulli 4/bay {:.2} Hz, closed form \
+             {:.2} Hz ({:+.3} %)",
+            f[0],
+            f[1],
+            extrapolated,
+            exact_t,
+            100.0 * (extrapolated / exact_t - 1.0),
+            f_eb,
+            exact_eb,
+            100.0 * (f_eb / exact_eb - 1.0),
+        );
+        assert!((extrapolated / exact_t - 1.0).abs() < 1e-3);
+        assert!(
+            (f[1] / exact_t - 1.0).abs() < 1e-2,
+            "12 elements per bay within 1 %"
+        );
+        assert!((f_eb / exact_eb - 1.0).abs() < 1e-3);
+        ratios.push((extrapolated, exact_t, f_eb, exact_eb));
+    }
+    // The dependence on d: f(0.55)/f(0.65), computed against closed form.
+    let (a, b) = (ratios[0], ratios[2]);
+    println!(
+        "f_pp(0.55)/f_pp(0.65): Timoshenko {:.4} (closed form {:.4}), Euler–Bernoulli {:.4} \
+         (closed form (0.65/0.55)² = {:.4})",
+        a.0 / b.0,
+        a.1 / b.1,
+        a.2 / b.2,
+        (0.65f64 / 0.55).powi(2)
+    );
+    assert!(((a.0 / b.0) / (a.1 / b.1) - 1.0).abs() < 1e-3);
+    assert!(((a.2 / b.2) / (0.65f64 / 0.55).powi(2) - 1.0).abs() < 1e-3);
+}
+
+/// 3b: the static receptance of the discretely supported track (TTB-2D's, Euler–Bernoulli,
+/// no shear coupling) against the continuously supported beam, P·β/(2k) with k the support
+/// chain's series stiffness over d; and the Winkler-supported finite element rail against
+/// the closed form at 0 Hz and at frequencies through its resonance.
+#[test]
+fn low_frequency_receptance_against_beam_on_elastic_foundation() {
+    let p = TrackParams::ttb2d_zhai();
+    let s = discrete(&p);
+    let t = Track::new(&p).unwrap();
+    let k = s.series_stiffness() / s.spacing;
+    let closed = winkler_static_deflection(1.0, p.rail.ei, k);
+    let x0 = t.supports()[t.supports().len() / 2].x;
+    let above = t.receptance(x0, 0.0).unwrap().re;
+    let mid = t.receptance(x0 + 0.5 * s.spacing, 0.0).unwrap().re;
+    println!(
+        "static receptance, TTB-2D track: above a sleeper {:.4e}, mid-bay {:.4e}, mean {:.4e} m/N; \
+         P·β/(2k) = {:.4e} m/N (β = {:.4} 1/m, βd = {:.3}); errors {:+.2} %, {:+.2} %, {:+.2} %",
+        above,
+        mid,
+        0.5 * (above + mid),
+        closed,
+        winkler_beta(p.rail.ei, k),
+        winkler_beta(p.rail.ei, k) * s.spacing,
+        100.0 * (above / closed - 1.0),
+        100.0 * (mid / closed - 1.0),
+        100.0 * (0.5 * (above + mid) / closed - 1.0),
+    );
+    assert!((0.5 * (above + mid) / closed - 1.0).abs() < 0.01);
+    assert!(mid > above, "softer between the sleepers");
+
+    let (wp, k, c) = winkler_rail(120.0, 0.05);
+    let w = Track::new(&wp).unwrap();
+    for (f, tol) in [
+        (0.0, 1e-4),
+        (50.0, 1e-4),
+        (120.0, 1e-4),
+        (200.0, 1e-4),
+        (400.0, 5e-3),
+    ] {
+        let omega = 2.0 * PI * f;
+        let fe = w.receptance(60.03, f).unwrap();
+        let cf = winkler_receptance(
+            wp.rail.ei,
+            wp.rail.mass_per_m,
+            Complex64::new(k, omega * c),
+            omega,
+        );
+        println!(
+            "Winkler rail, {f:5.0} Hz: FE {:.4e} {:+.4e}i, closed form {:.4e} {:+.4e}i m/N, |Δ|/|α| = {:.2e}",
+            fe.re,
+            fe.im,
+            cf.re,
+            cf.im,
+            (fe - cf).norm() / cf.norm()
+        );
+        assert!((fe - cf).norm() < tol * cf.norm());
+    }
+}
+
+/// 3a: the track resonance (the peak of |receptance| of the discrete track, rail and
+/// sleepers on the ballast, between 30 and 500 Hz) against the continuously supported beam on
+/// the smeared support chain.
+#[test]
+fn track_resonance_against_smeared_support() {
+    for (name, p) in [
+        ("TTB-2D", TrackParams::ttb2d_zhai()),
+        ("UIC60/Zhai without shear", {
+            let mut p = TrackParams::uic60_zhai();
+            if let Foundation::Discrete(s) = &mut p.foundation {
+                s.k_shear = 0.0;
+                s.c_shear = 0.0;
+            }
+            p
+        }),
+    ] {
+        let s = discrete(&p);
+        let t = Track::new(&p).unwrap();
+        let x = t.supports()[t.supports().len() / 2].x + 0.5 * s.spacing;
+        let f_fe = peak_frequency(&t, x, 30.0, 500.0, 94);
+        let r = &p.rail;
+        let cf = |f: f64| {
+            let omega = 2.0 * PI * f;
+            winkler_receptance(
+                r.ei,
+                r.mass_per_m,
+                smeared_support_stiffness(&s, omega),
+                omega,
+            )
+            .norm()
+        };
+        let f_cf = peak_of(cf, 30.0, 500.0, 94);
+        let peak_fe = t.receptance(x, f_fe).unwrap().norm();
+        println!(
+            "{name}: track resonance {f_fe:.1} Hz (|α| {peak_fe:.3e} m/N), smeared support {f_cf:.1} Hz \
+             (|α| {:.3e} m/N): {:+.2} %",
+            cf(f_cf),
+            100.0 * (f_fe / f_cf - 1.0)
+        );
+        assert!((f_fe / f_cf - 1.0).abs() < 0.03);
+    }
+}
+
+/// Samples (x, w) of the rail.
+type Line = Vec<(f64, f64)>;
+
+/// Runs a constant load P at speed v from x_start over `distance` and returns
+/// (x_load, w under the load, the rail's deflection line at the end as (x, w)).
+fn run_moving_load(
+    track: &Track,
+    p: f64,
+    v: f64,
+    x_start: f64,
+    distance: f64,
+    h: f64,
+) -> (Line, Line) {
+    let mut st = MovingLoadStepper::new(track, h, &[(x_start, p)]).unwrap();
+    let steps = (distance / (v * h)).round() as usize;
+    let mut under = Vec::with_capacity(steps);
+    for k in 1..=steps {
+        let x = x_start + v * h * k as f64;
+        st.step(track, &[(x, p)]);
+        under.push((x, track.rail_z(&st.q, x)));
+    }
+    let x_end = x_start + v * h * steps as f64;
+    let line = (-100..=100)
+        .map(|i| {
+            let x = x_end + 0.05 * i as f64;
+            (x - x_end, track.rail_z(&st.q, x))
+        })
+        .collect();
+    (under, line)
+}
+
+/// 3c: a constant load moving on the Winkler-supported rail against the steady-state closed
+/// form (Frýba), at 0.07 and 0.3 of the critical speed, and the step's convergence.
+#[test]
+fn moving_load_on_winkler_rail_against_steady_state() {
+    let (wp, k, c) = winkler_rail(120.0, 0.05);
+    let track = Track::new(&wp).unwrap();
+    let (ei, m) = (wp.rail.ei, wp.rail.mass_per_m);
+    let v_cr = (4.0 * k * ei / (m * m)).powf(0.25);
+    let p = 100e3;
+    let static_w = winkler_static_deflection(p, ei, k);
+    for v in [50.0, 0.3 * v_cr] {
+        let closed = analytic::WinklerMovingLoad::new(ei, m, k, c, v, p).unwrap();
+        let h = 0.025 / v;
+        let mut errs = Vec::new();
+        for hh in [2.0 * h, h] {
+            let (under, line) = run_moving_load(&track, p, v, 20.0, 40.0, hh);
+            let err = line
+                .iter()
+                .map(|&(s, w)| (w - closed.deflection(s)).abs())
+                .fold(0.0, f64::max);
+            let w0 = under.last().unwrap().1;
+            let (s_min, w_min) = line
+                .iter()
+                .copied()
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            let s_cf = (-100..=100)
+                .map(|i| 0.05 * i as f64)
+                .min_by(|a, b| closed.deflection(*a).total_cmp(&closed.deflection(*b)))
+                .unwrap();
+            println!(
+                "v = {v:.1} m/s ({:.2} v_cr), h = {:.2e} s: w under the load {:.4} mm (closed form \
+                 {:.4} mm, static {:.4} mm); largest w {:.4} mm at s = {s_min:+.2} m (closed \
+                 form {:.4} mm at {s_cf:+.2} m); max |Δw| over s ∈ [−5, 5] m = {:.2e} of the static",
+                v / v_cr,
+                hh,
+                -1e3 * w0,
+                -1e3 * closed.deflection(0.0),
+                1e3 * static_w,
+                -1e3 * w_min,
+                -1e3 * closed.deflection(s_cf),
+                err / static_w
+            );
+            errs.push(err / static_w);
+        }
+        assert!(errs[1] < 1e-4, "within 1e-4 of the static deflection");
+        assert!(errs[1] < errs[0], "the error falls with the step");
+    }
+    // The closed form at a crawl is the static line P·β/(2k).
+    let crawl = analytic::WinklerMovingLoad::new(ei, m, k, c, 1e-3, p).unwrap();
+    assert!((-crawl.deflection(0.0) / static_w - 1.0).abs() < 1e-6);
+}
+
+/// 3d: the ends do not reach the result: the deflection under a load moving through the
+/// middle of the UIC60/Zhai track is the same on a track twice as long.
+#[test]
+fn finite_ends_do_not_reach_the_middle() {
+    let v = 300.0 / 3.6;
+    let p = 100e3;
+    let mut runs = Vec::new();
+    for length in [60.0, 120.0] {
+        let mut tp = TrackParams::uic60_zhai();
+        tp.length = length;
+        let t = Track::new(&tp).unwrap();
+        let mid = 0.5 * t.length();
+        let (under, _) = run_moving_load(&t, p, v, mid - 10.0, 13.0, 2e-5);
+        runs.push(
+            under
+                .into_iter()
+                .filter(|(x, _)| (x - mid).abs() <= 3.0)
+                .map(|(x, w)| (x - mid, w))
+                .collect::<Vec<_>>(),
+        );
+    }
+    let peak = runs[1].iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    let diff = runs[0]
+        .iter()
+        .zip(&runs[1])
+        .map(|(a, b)| {
+            assert!((a.0 - b.0).abs() < 1e-9);
+            (a.1 - b.1).abs()
+        })
+        .fold(0.0, f64::max);
+    println!(
+        "ends: 300 km/h through the middle ±3 m, 60 m against 120 m of track: max |Δw| = {:.3e} m \
+         = {:.2e} of the peak {:.4} mm",
+        diff,
+        diff / peak,
+        1e3 * peak
+    );
+    assert!(diff < 1e-4 * peak);
+}
+
+/// The setup of the default track (100 m, UIC60/Zhai): assembly and the factorisation of
+/// the time step's effective stiffness, timed.
+#[test]
+fn default_setup_is_well_under_a_second() {
+    let t0 = Instant::now();
+    let p = TrackParams::uic60_zhai();
+    let track = Track::new(&p).unwrap();
+    let assembled = t0.elapsed();
+    let st = MovingLoadStepper::new(&track, 1e-4, &[(50.0, 1e5)]).unwrap();
+    let total = t0.elapsed();
+    println!(
+        "default track: {} coordinates, half-bandwidth {}, assembly {:.2} ms, with the step's \
+         factorisation and the static start {:.2} ms",
+        track.dof(),
+        track.half_band(),
+        1e3 * assembled.as_secs_f64(),
+        1e3 * total.as_secs_f64()
+    );
+    assert!(st.step_size() == 1e-4);
+    assert!(total.as_secs_f64() < 0.5);
+}
