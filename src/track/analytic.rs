@@ -31,6 +31,28 @@ pub fn pinned_pinned_timoshenko(
     w2.sqrt() / (2.0 * PI)
 }
 
+/// Bending wavenumber of a free Euler–Bernoulli rail at frequency f, 1/m: (m_r·ω²/EI)^(1/4).
+pub fn free_wavenumber_eb(ei: f64, mass_per_m: f64, f_hz: f64) -> f64 {
+    let w = 2.0 * PI * f_hz;
+    (mass_per_m * w * w / ei).powf(0.25)
+}
+
+/// Bending wavenumber of a free Timoshenko rail at frequency f, 1/m: the positive root k² of
+/// EI·k⁴ − (ρI + EI·m_r/κGA)·ω²·k² + (m_r·ρI/κGA)·ω⁴ − m_r·ω² = 0 (the propagating branch; the
+/// same relation as [`pinned_pinned_timoshenko`], read for k at given ω).
+pub fn free_wavenumber_timoshenko(
+    ei: f64,
+    mass_per_m: f64,
+    kappa_ga: f64,
+    rho_i: f64,
+    f_hz: f64,
+) -> f64 {
+    let w = 2.0 * PI * f_hz;
+    let b = (rho_i + ei * mass_per_m / kappa_ga) * w * w;
+    let c = mass_per_m * rho_i / kappa_ga * w.powi(4) - mass_per_m * w * w;
+    ((b + (b * b - 4.0 * ei * c).sqrt()) / (2.0 * ei)).sqrt()
+}
+
 /// β = (k/(4EI))^(1/4), 1/m: the wavenumber of an Euler–Bernoulli beam on a Winkler
 /// foundation of stiffness k per metre.
 pub fn winkler_beta(ei: f64, k_per_m: f64) -> f64 {

@@ -11,13 +11,16 @@
 //!
 //! # Beam theory: Timoshenko for UIC60
 //! The wheel–rail contact excites the track up to the pinned–pinned mode (about 1 kHz for
-//! UIC60 at 0.6 m) and beyond. There the bending wavelength (2d = 1.2 m) is only ~7 section
-//! heights and shear deformation and rotary inertia lower the frequency by ~25 % against an
-//! Euler–Bernoulli rail (1067 Hz against 1422 Hz for UIC60, [`analytic`]); below ~500 Hz the
-//! two differ by under ~3 %. The UIC60 preset is therefore a Timoshenko beam (linear
-//! elements in w and the section rotation ψ, shear integrated at the element midpoint so that
-//! it does not lock; converges as h²). Euler–Bernoulli (cubic Hermite elements) is kept for
-//! TTB-2D's input, which is an Euler–Bernoulli model, and for the closed forms.
+//! UIC60 at 0.6 m) and beyond. There the bending wavelength (2d = 1.2 m) is only ~7 rail
+//! heights, and shear deformation and rotary inertia lower the pinned–pinned frequency by 25 %
+//! (1067 Hz for a Timoshenko UIC60 against 1420 Hz for an Euler–Bernoulli one,
+//! [`analytic`]). The two theories already part by 3 % in the free rail's wavenumber at the
+//! 215-Hz wheelset mode (1.4 % at 100 Hz, 7 % at 500 Hz), and shear adds 5 % to the static
+//! point deflection on a Winkler foundation (the checks print these). The UIC60 preset is
+//! therefore a Timoshenko beam: linear elements in w and the section rotation ψ, shear
+//! integrated at the element midpoint so that it does not lock; their error falls as h².
+//! Euler–Bernoulli (cubic Hermite elements) is kept for TTB-2D's input, which is an
+//! Euler–Bernoulli model, and for the closed forms.
 //!
 //! # Stepping
 //! Under moving loads the state advances with Newmark's average-acceleration rule

@@ -254,6 +254,12 @@ fn track_resonance_against_smeared_support() {
             cf(f_cf),
             100.0 * (f_fe / f_cf - 1.0)
         );
+        let low = t.receptance(x, 10.0).unwrap().norm();
+        println!(
+            "  at 10 Hz: |α| {low:.4e} m/N, smeared support (Euler–Bernoulli) {:.4e} m/N ({:+.2} %)",
+            cf(10.0),
+            100.0 * (low / cf(10.0) - 1.0)
+        );
         assert!((f_fe / f_cf - 1.0).abs() < 0.03);
     }
 }
@@ -402,4 +408,129 @@ fn default_setup_is_well_under_a_second() {
     );
     assert!(st.step_size() == 1e-4);
     assert!(total.as_secs_f64() < 0.5);
+}
+
+/// The banded, pivoted LU against nalgebra's dense LU on the complex, indefinite dynamic
+/// stiffness of a short track (UIC60/Zhai, 8 bays, 4 elements per bay) at 700 Hz.
+#[test]
+fn banded_lu_matches_dense_lu() {
+    let mut p = TrackParams::uic60_zhai();
+    p.length = 4.8;
+    p.elements_per_bay = 4;
+    let t = Track::new(&p).unwrap();
+    let n = t.dof();
+    let omega = 2.0 * PI * 700.0;
+    let entry = |i: usize, j: usize| {
+        Complex64::new(
+            t.stiffness().get(i, j) - omega * omega * t.mass().get(i, j),
+            omega * t.damping().get(i, j),
+        )
+    };
+    let dense = nalgebra::DMatrix::from_fn(n, n, entry);
+    let mut band = banded::Banded::zeros(n, t.half_band());
+    for i in 0..n {
+        for j in i.saturating_sub(t.half_band())..=(i + t.half_band()).min(n - 1) {
+            band.add(i, j, entry(i, j));
+        }
+    }
+    let rhs: Vec<Complex64> = (0..n)
+        .map(|i| Complex64::new((i as f64 * 0.37).sin(), (i as f64 * 0.11).cos()))
+        .collect();
+    let expected = dense
+        .clone()
+        .lu()
+        .solve(&nalgebra::DVector::from_vec(rhs.clone()))
+        .unwrap();
+    let mut x = rhs.clone();
+    band.factor().unwrap().solve(&mut x);
+    let err = x
+        .iter()
+        .zip(expected.iter())
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    let scale = expected.iter().map(|v| v.norm()).fold(0.0, f64::max);
+    let mut ax = vec![Complex64::new(0.0, 0.0); n];
+    band.mul(&x, &mut ax);
+    let residual = ax
+        .iter()
+        .zip(&rhs)
+        .map(|(a, b)| (a - b).norm())
+        .fold(0.0, f64::max);
+    println!(
+        "banded LU, {n} coordinates: max |x − x_dense|/max|x| = {:.2e}, residual {residual:.2e}",
+        err / scale
+    );
+    assert!(err < 1e-9 * scale);
+    assert!(residual < 1e-6);
+}
+
+/// The Timoshenko rail elements against an independent static result: the point deflection of
+/// an infinite Timoshenko beam on a Winkler foundation, (1/π)∫₀^∞ dk / (k_T(k) + k) with
+/// k_T = EI·κGA·k⁴/(κGA + EI·k²) the beam's static stiffness in wavenumber (integrated over
+/// k = tan θ), which is larger
+/// than Euler–Bernoulli's P·β/(2k) by the shear flexibility under the load.
+#[test]
+fn timoshenko_static_deflection_on_winkler() {
+    let (mut wp, k, _) = winkler_rail(40.0, 0.01);
+    wp.rail.theory = BeamTheory::Timoshenko;
+    let r = wp.rail.clone();
+    let n = 200_000;
+    let dtheta = 0.5 * PI / n as f64;
+    let integral: f64 = (0..n)
+        .map(|i| {
+            let theta = (i as f64 + 0.5) * dtheta;
+            let kk = theta.tan();
+            let stiffness = r.ei * r.kappa_ga * kk.powi(4) / (r.kappa_ga + r.ei * kk * kk) + k;
+            dtheta / (theta.cos().powi(2) * stiffness)
+        })
+        .sum::<f64>()
+        / PI;
+    let eb = winkler_static_deflection(1.0, r.ei, k);
+    let mut fe = [0.0; 2];
+    for (slot, h) in [(0, 0.02), (1, 0.01)] {
+        let (mut q, _, _) = winkler_rail(40.0, h);
+        q.rail.theory = BeamTheory::Timoshenko;
+        fe[slot] = Track::new(&q).unwrap().receptance(20.0, 0.0).unwrap().re;
+    }
+    println!(
+        "Timoshenko on Winkler, static: FE {:.5e} (h = 2 cm), {:.5e} (1 cm) m/N; integral {:.5e} \
+         m/N ({:+.3} %, {:+.3} %); Euler–Bernoulli Pβ/(2k) {:.5e} (Timoshenko {:+.2} %)",
+        fe[0],
+        fe[1],
+        integral,
+        100.0 * (fe[0] / integral - 1.0),
+        100.0 * (fe[1] / integral - 1.0),
+        eb,
+        100.0 * (integral / eb - 1.0)
+    );
+    assert!((fe[0] / integral - 1.0).abs() < 1e-4);
+    assert!((fe[1] / integral - 1.0).abs() < 1e-4);
+}
+
+/// How far the two beam theories part with frequency (the free rail's bending wavenumber,
+/// UIC60), and the two closed forms agree: the Timoshenko wavenumber at its f_pp is π/d.
+#[test]
+fn beam_theories_part_with_frequency() {
+    let r = RailParams::uic60();
+    for f in [50.0, 100.0, 215.0, 500.0, 1000.0] {
+        let (eb, ti) = (
+            free_wavenumber_eb(r.ei, r.mass_per_m, f),
+            free_wavenumber_timoshenko(r.ei, r.mass_per_m, r.kappa_ga, r.rho_i, f),
+        );
+        println!(
+            "free UIC60 at {f:6.0} Hz: bending wavenumber Euler–Bernoulli {eb:.4} 1/m, \
+             Timoshenko {ti:.4} 1/m ({:+.2} %)",
+            100.0 * (ti / eb - 1.0)
+        );
+        assert!(ti > eb);
+    }
+    let f_pp = pinned_pinned_timoshenko(r.ei, r.mass_per_m, r.kappa_ga, r.rho_i, 0.6);
+    let k = free_wavenumber_timoshenko(r.ei, r.mass_per_m, r.kappa_ga, r.rho_i, f_pp);
+    assert!((k / (PI / 0.6) - 1.0).abs() < 1e-12);
+    let k_eb = free_wavenumber_eb(
+        r.ei,
+        r.mass_per_m,
+        pinned_pinned_eb(r.ei, r.mass_per_m, 0.6),
+    );
+    assert!((k_eb / (PI / 0.6) - 1.0).abs() < 1e-12);
 }
