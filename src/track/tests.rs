@@ -534,3 +534,59 @@ fn beam_theories_part_with_frequency() {
     );
     assert!((k_eb / (PI / 0.6) - 1.0).abs() < 1e-12);
 }
+
+/// The time step on the discretely supported track (UIC60/Zhai, 300 km/h, 100 kN): the
+/// deflection under the load over the middle 3 m at h = 20, 10, 5, 2.5 µs. The rail's own modes
+/// are undamped (the pads damp only what moves them), and Newmark's rule neither damps nor
+/// resolves those above ~1/(πh); the differences settle into second order (÷4 per halving)
+/// only once h resolves the Timoshenko rail's shear cut-off √(κGA/ρI)/2π = 5.1 kHz.
+#[test]
+fn moving_load_step_converges_on_the_discrete_track() {
+    let mut tp = TrackParams::uic60_zhai();
+    tp.length = 30.0;
+    let t = Track::new(&tp).unwrap();
+    let v = 300.0 / 3.6;
+    let mid = 0.5 * t.length();
+    let mut runs = Vec::new();
+    for h in [2e-5, 1e-5, 5e-6, 2.5e-6] {
+        let (under, _) = run_moving_load(&t, 1e5, v, mid - 6.0, 7.5, h);
+        // The samples at the positions the coarsest run has (every 8e-5 s of travel).
+        let stride = (2e-5 / h).round() as usize;
+        runs.push(
+            under
+                .into_iter()
+                .skip(stride - 1)
+                .step_by(stride)
+                .filter(|(x, _)| (x - mid).abs() <= 1.5)
+                .collect::<Vec<_>>(),
+        );
+    }
+    let peak = runs[3].iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    let diff = |a: &Line, b: &Line| {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| {
+                assert!((p.0 - q.0).abs() < 1e-9);
+                (p.1 - q.1).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let d: Vec<f64> = (0..3).map(|i| diff(&runs[i], &runs[i + 1])).collect();
+    println!(
+        "discrete track, 300 km/h: max |w(h) − w(h/2)| / peak for h = 20, 10, 5 µs: {:.2e}, \
+         {:.2e}, {:.2e} (ratios {:.2}, {:.2}); peak {:.4} mm; shear cut-off {:.0} Hz",
+        d[0] / peak,
+        d[1] / peak,
+        d[2] / peak,
+        d[0] / d[1],
+        d[1] / d[2],
+        1e3 * peak,
+        (tp.rail.kappa_ga / tp.rail.rho_i).sqrt() / (2.0 * PI)
+    );
+    assert!(
+        d[1] / d[2] > 3.0,
+        "second order once the shear cut-off is resolved"
+    );
+    assert!(d[2] < 1e-4 * peak);
+    assert!(d[0] < 1e-3 * peak, "bounded below the cut-off: no growth");
+}
