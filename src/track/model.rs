@@ -232,7 +232,8 @@ impl Track {
                 km.spring(Some(sup.sleeper), Some(sup.ballast), s.k_ballast);
                 cm.spring(Some(sup.sleeper), Some(sup.ballast), s.c_ballast);
                 mm.spring(Some(sup.ballast), None, s.m_ballast);
-                // Phase 2: on the bridge the lower end is the deck, not the ground.
+                // The lower end is the ground here; a moving base (the deck) enters as a
+                // force through `add_base_motion`.
                 km.spring(Some(sup.ballast), None, s.k_subgrade);
                 cm.spring(Some(sup.ballast), None, s.c_subgrade);
                 // Zhai's shear coupling between neighbouring ballast masses.
@@ -370,6 +371,51 @@ impl Track {
         Some(shape.iter().map(|&(dof, n)| q[dof] * n).sum())
     }
 
+    /// The support chain's constants (`None` on a Winkler foundation).
+    fn support_params(&self) -> Option<&super::params::SupportParams> {
+        match &self.params.foundation {
+            Foundation::Discrete(s) => Some(s),
+            Foundation::Winkler { .. } => None,
+        }
+    }
+
+    /// Adds the forces of a moving base under the subgrade — on a bridge, the deck under each
+    /// sleeper — to `f`: k_f·u_i + c_f·u̇_i on the ballast mass of support i (`base_z[i]`,
+    /// `base_v[i]` the base's upward displacement and velocity there; empty slices: the
+    /// ground). This is the deck → track half of the coupling.
+    pub fn add_base_motion(&self, base_z: &[f64], base_v: &[f64], f: &mut [f64]) {
+        let Some(s) = self.support_params() else {
+            return;
+        };
+        for (i, sup) in self.supports.iter().enumerate() {
+            let u = base_z.get(i).copied().unwrap_or(0.0);
+            let du = base_v.get(i).copied().unwrap_or(0.0);
+            f[sup.ballast] += s.k_subgrade * u + s.c_subgrade * du;
+        }
+    }
+
+    /// The downward force each support's subgrade puts on its base (positive in compression,
+    /// as the loads), N: −(k_f·(z_b − u) + c_f·(ż_b − u̇)) for the state q, q̇ and the base
+    /// motion (empty slices: the ground). On a bridge these are the deck's loads at the
+    /// sleepers: the track → deck half of the coupling.
+    pub fn base_forces(
+        &self,
+        q: &[f64],
+        v: &[f64],
+        base_z: &[f64],
+        base_v: &[f64],
+        out: &mut [f64],
+    ) {
+        let Some(s) = self.support_params() else {
+            return;
+        };
+        for (i, (sup, o)) in self.supports.iter().zip(out.iter_mut()).enumerate() {
+            let u = base_z.get(i).copied().unwrap_or(0.0);
+            let du = base_v.get(i).copied().unwrap_or(0.0);
+            *o = -(s.k_subgrade * (q[sup.ballast] - u) + s.c_subgrade * (v[sup.ballast] - du));
+        }
+    }
+
     /// The generalised force vector of vertical loads: `loads` as (x, F) with F the downward
     /// load (positive in compression, as the bridge's `force[j]`); adds −F·N(x)ᵀ to `f`.
     pub fn add_loads(&self, loads: &[(f64, f64)], f: &mut [f64]) {
@@ -442,8 +488,22 @@ impl MovingLoadStepper {
     }
 
     /// Advances one step to the loads `loads_next` (x, F) at the end of the step (the
-    /// trapezoidal rule takes the force at both ends of the step; no allocation).
+    /// trapezoidal rule takes the force at both ends of the step; no allocation), on the
+    /// ground.
     pub fn step(&mut self, track: &Track, loads_next: &[(f64, f64)]) {
+        self.step_on_base(track, loads_next, &[], &[]);
+    }
+
+    /// [`step`](Self::step) with the base under the supports moving: `base_z`, `base_v` its
+    /// displacement and velocity at each support at the end of the step
+    /// ([`Track::add_base_motion`]).
+    pub fn step_on_base(
+        &mut self,
+        track: &Track,
+        loads_next: &[(f64, f64)],
+        base_z: &[f64],
+        base_v: &[f64],
+    ) {
         let h = self.h;
         let n = self.q.len();
         // f_eff = f_{k+1} + M(4/h² q + 4/h v + a) + C(2/h q + v).
@@ -459,6 +519,7 @@ impl MovingLoadStepper {
             *r += *w2;
         }
         track.add_loads(loads_next, &mut self.rhs);
+        track.add_base_motion(base_z, base_v, &mut self.rhs);
         self.lu.solve(&mut self.rhs);
         let state = self
             .q

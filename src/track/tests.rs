@@ -590,3 +590,50 @@ fn moving_load_step_converges_on_the_discrete_track() {
     assert!(d[2] < 1e-4 * peak);
     assert!(d[0] < 1e-3 * peak, "bounded below the cut-off: no growth");
 }
+
+/// The coupling to a base (the deck): with free rail ends, the supports' base forces balance
+/// the load (statics, Σ F_base = P), and a uniform base displacement lifts the whole track
+/// rigidly (every coordinate u₀, rotations 0) and leaves the base forces at zero.
+#[test]
+fn base_forces_balance_the_load_and_a_uniform_base_lifts_the_track() {
+    for theory in [BeamTheory::Timoshenko, BeamTheory::EulerBernoulli] {
+        let mut p = TrackParams::uic60_zhai();
+        p.length = 30.0;
+        p.ends = RailEnds::Free;
+        p.rail.theory = theory;
+        let t = Track::new(&p).unwrap();
+        let lu = t.stiffness().factor().unwrap();
+        let n = t.dof();
+        let ns = t.supports().len();
+        let load = 1e5;
+        let mut q = vec![0.0; n];
+        t.add_loads(&[(15.13, load)], &mut q);
+        lu.solve(&mut q);
+        let mut fb = vec![0.0; ns];
+        t.base_forces(&q, &vec![0.0; n], &[], &[], &mut fb);
+        let total: f64 = fb.iter().sum();
+        let u0 = 2e-3;
+        let mut r = vec![0.0; n];
+        t.add_base_motion(&vec![u0; ns], &[], &mut r);
+        lu.solve(&mut r);
+        let mut translations = Vec::new();
+        for s in t.supports() {
+            translations.extend([r[s.sleeper], r[s.ballast], t.rail_z(&r, s.x)]);
+        }
+        let worst = translations
+            .iter()
+            .map(|z| (z - u0).abs())
+            .fold(0.0, f64::max);
+        let mut fb0 = vec![0.0; ns];
+        t.base_forces(&r, &vec![0.0; n], &vec![u0; ns], &[], &mut fb0);
+        let worst_force = fb0.iter().map(|f| f.abs()).fold(0.0, f64::max);
+        println!(
+            "{theory:?}: Σ base forces {total:.6} N for a {load} N load ({:+.1e}); uniform base \
+             {u0} m: max |z − u₀| = {worst:.1e} m, max |F_base| = {worst_force:.1e} N",
+            total / load - 1.0
+        );
+        assert!((total / load - 1.0).abs() < 1e-9);
+        assert!(worst < 1e-9 * u0);
+        assert!(worst_force < 1e-6);
+    }
+}
