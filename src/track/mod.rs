@@ -25,10 +25,14 @@
 //! # Stepping
 //! Under moving loads the state advances with Newmark's average-acceleration rule
 //! ([`MovingLoadStepper`]: second order, unconditionally stable, no numerical damping), the
-//! effective stiffness factorised once; its convergence with the step is a test.
+//! effective stiffness factorised once; [`AlphaStepper`] is the generalised-α rule, which damps
+//! the modes the step does not resolve. Their convergence with the step is measured in the
+//! tests and in docs/track.md (on the discrete track it is second order only once the step
+//! resolves the rail's 5-kHz shear cut-off).
 //!
 //! * [`params`] — the constants, the two presets (UIC60/Zhai, TTB-2D's), validation;
-//! * [`model`] — the mesh, the assembly, the receptance, the moving-load stepper;
+//! * [`model`] — the mesh, the assembly, the receptance, the moving-load steppers, the base
+//!   (deck) coupling;
 //! * [`analytic`] — the closed forms the checks compare with;
 //! * [`banded`] — banded matrices and their LU factors.
 
@@ -37,7 +41,7 @@ pub mod banded;
 pub mod model;
 pub mod params;
 
-pub use model::{MovingLoadStepper, Support, Track};
+pub use model::{AlphaStepper, MovingLoadStepper, Support, Track};
 pub use params::{BeamTheory, Foundation, RailEnds, RailParams, SupportParams, TrackParams};
 
 #[cfg(test)]

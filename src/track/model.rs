@@ -535,3 +535,138 @@ impl MovingLoadStepper {
         }
     }
 }
+
+/// The track's response in time under moving loads with the generalised-α rule (J. Chung,
+/// G. M. Hulbert, J. Appl. Mech. 60 (1993) 371–375): second order, unconditionally stable, and
+/// it damps the modes the step does not resolve — the spectral radius at ωh → ∞ is ρ∞
+/// (α_m = (2ρ∞ − 1)/(ρ∞ + 1), α_f = ρ∞/(ρ∞ + 1), γ = ½ − α_m + α_f, β = ¼(1 − α_m + α_f)²).
+/// The rail's own modes are undamped (the pads damp only what moves them), so with Newmark's
+/// rule ([`MovingLoadStepper`]) the modes above ~1/(πh) ring on; this rule damps them. (On the
+/// discrete track that alone does not make the step converge above ~5 µs: docs/track.md, c′.)
+#[derive(Debug, Clone)]
+pub struct AlphaStepper {
+    h: f64,
+    alpha_m: f64,
+    alpha_f: f64,
+    gamma: f64,
+    beta: f64,
+    lu: BandedLu<f64>,
+    /// q, m / rad.
+    pub q: Vec<f64>,
+    /// q̇.
+    pub v: Vec<f64>,
+    /// q̈.
+    pub a: Vec<f64>,
+    f_prev: Vec<f64>,
+    f_next: Vec<f64>,
+    work: Vec<f64>,
+    prod: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+impl AlphaStepper {
+    /// The stepper with step h (s) and high-frequency spectral radius ρ∞ (0 … 1; 1 is
+    /// undamped), at rest in the static deflection under `loads` (x, F).
+    pub fn new(
+        track: &Track,
+        h: f64,
+        rho_inf: f64,
+        loads: &[(f64, f64)],
+    ) -> Result<Self, ParamError> {
+        let bad = |name: &str, value: f64, reason: &str| ParamError::Invalid {
+            name: name.into(),
+            value,
+            reason: reason.into(),
+        };
+        if !(h.is_finite() && h > 0.0) {
+            return Err(bad(
+                "h",
+                h,
+                "the step must be a positive finite number of seconds",
+            ));
+        }
+        if !(0.0..=1.0).contains(&rho_inf) {
+            return Err(bad(
+                "rho_inf",
+                rho_inf,
+                "the spectral radius must be in 0 … 1",
+            ));
+        }
+        let alpha_m = (2.0 * rho_inf - 1.0) / (rho_inf + 1.0);
+        let alpha_f = rho_inf / (rho_inf + 1.0);
+        let gamma = 0.5 - alpha_m + alpha_f;
+        let beta = 0.25 * (1.0 - alpha_m + alpha_f).powi(2);
+        let s = Banded::combine(&[
+            (1.0 - alpha_m, &track.m),
+            ((1.0 - alpha_f) * gamma * h, &track.c),
+            ((1.0 - alpha_f) * beta * h * h, &track.k),
+        ]);
+        let singular = || bad("h", h, "the step's matrix could not be factorised");
+        let lu = s.factor().ok_or_else(singular)?;
+        let n = track.dof();
+        let mut f_prev = vec![0.0; n];
+        track.add_loads(loads, &mut f_prev);
+        let mut q = f_prev.clone();
+        track.k.factor().ok_or_else(singular)?.solve(&mut q);
+        Ok(Self {
+            h,
+            alpha_m,
+            alpha_f,
+            gamma,
+            beta,
+            lu,
+            q,
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            f_prev,
+            f_next: vec![0.0; n],
+            work: vec![0.0; n],
+            prod: vec![0.0; n],
+            rhs: vec![0.0; n],
+        })
+    }
+
+    /// Advances one step to the loads `loads_next` (x, F) at the end of the step (no
+    /// allocation).
+    pub fn step(&mut self, track: &Track, loads_next: &[(f64, f64)]) {
+        let (h, am, af, g, b) = (self.h, self.alpha_m, self.alpha_f, self.gamma, self.beta);
+        self.f_next.iter_mut().for_each(|x| *x = 0.0);
+        track.add_loads(loads_next, &mut self.f_next);
+        for ((r, fn1), fp) in self.rhs.iter_mut().zip(&self.f_next).zip(&self.f_prev) {
+            *r = (1.0 - af) * fn1 + af * fp;
+        }
+        // − M·α_m·a
+        track.m.mul(&self.a, &mut self.prod);
+        for (r, p) in self.rhs.iter_mut().zip(&self.prod) {
+            *r -= am * p;
+        }
+        // − C·[(1 − α_f)(v + h(1 − γ)a) + α_f v]
+        for ((w, v), a) in self.work.iter_mut().zip(&self.v).zip(&self.a) {
+            *w = v + (1.0 - af) * h * (1.0 - g) * a;
+        }
+        track.c.mul(&self.work, &mut self.prod);
+        for (r, p) in self.rhs.iter_mut().zip(&self.prod) {
+            *r -= p;
+        }
+        // − K·[(1 − α_f)(q + h v + h²(½ − β)a) + α_f q]
+        for (((w, q), v), a) in self.work.iter_mut().zip(&self.q).zip(&self.v).zip(&self.a) {
+            *w = q + (1.0 - af) * (h * v + h * h * (0.5 - b) * a);
+        }
+        track.k.mul(&self.work, &mut self.prod);
+        for (r, p) in self.rhs.iter_mut().zip(&self.prod) {
+            *r -= p;
+        }
+        self.lu.solve(&mut self.rhs);
+        let state = self
+            .q
+            .iter_mut()
+            .zip(self.v.iter_mut())
+            .zip(self.a.iter_mut());
+        for (((q, v), a), a_new) in state.zip(&self.rhs) {
+            *q += h * *v + h * h * ((0.5 - b) * *a + b * a_new);
+            *v += h * ((1.0 - g) * *a + g * a_new);
+            *a = *a_new;
+        }
+        std::mem::swap(&mut self.f_prev, &mut self.f_next);
+    }
+}

@@ -637,3 +637,82 @@ fn base_forces_balance_the_load_and_a_uniform_base_lifts_the_track() {
         assert!(worst_force < 1e-6);
     }
 }
+
+/// The generalised-α rule (ρ∞ = 0.8): on the Winkler rail against Frýba's steady state (as
+/// Newmark's rule in `moving_load_on_winkler_rail_against_steady_state`), and on the discrete
+/// track, where it does not cure what Newmark's rule shows below the shear cut-off: the
+/// differences between steps stay at ~3e-4 of the peak (a measurement, bounded here).
+#[test]
+fn generalised_alpha_against_steady_state_and_on_the_discrete_track() {
+    let (wp, k, c) = winkler_rail(120.0, 0.05);
+    let wt = Track::new(&wp).unwrap();
+    let (ei, m) = (wp.rail.ei, wp.rail.mass_per_m);
+    let vw = 0.3 * (4.0 * k * ei / (m * m)).powf(0.25);
+    let closed = analytic::WinklerMovingLoad::new(ei, m, k, c, vw, 1e5).unwrap();
+    let h = 0.025 / vw;
+    let mut st = AlphaStepper::new(&wt, h, 0.8, &[(20.0, 1e5)]).unwrap();
+    let steps = (40.0 / (vw * h)).round() as usize;
+    for k in 1..=steps {
+        st.step(&wt, &[(20.0 + vw * h * k as f64, 1e5)]);
+    }
+    let x_end = 20.0 + vw * h * steps as f64;
+    let static_w = winkler_static_deflection(1e5, ei, k);
+    let err = (-100..=100)
+        .map(|i| {
+            let s = 0.05 * i as f64;
+            (wt.rail_z(&st.q, x_end + s) - closed.deflection(s)).abs()
+        })
+        .fold(0.0, f64::max)
+        / static_w;
+    println!("generalised-α ρ∞ = 0.8 on the Winkler rail at 0.3 v_cr, h = {h:.2e} s: max |Δw| / static = {err:.2e}");
+    assert!(err < 1e-4);
+
+    let mut tp = TrackParams::uic60_zhai();
+    tp.length = 30.0;
+    let t = Track::new(&tp).unwrap();
+    let v = 300.0 / 3.6;
+    let mid = 0.5 * t.length();
+    let p = 1e5;
+    let run = |h: f64, rho: f64| -> Line {
+        let x0 = mid - 6.0;
+        let mut st = AlphaStepper::new(&t, h, rho, &[(x0, p)]).unwrap();
+        let steps = (7.5 / (v * h)).round() as usize;
+        let stride = (8e-5 / h).round() as usize;
+        let mut out = Vec::new();
+        for k in 1..=steps {
+            let x = x0 + v * h * k as f64;
+            st.step(&t, &[(x, p)]);
+            if k % stride == 0 && (x - mid).abs() <= 1.5 {
+                out.push((x, t.rail_z(&st.q, x)));
+            }
+        }
+        out
+    };
+    let diff = |a: &Line, b: &Line| {
+        a.iter()
+            .zip(b)
+            .map(|(p, q)| {
+                assert!((p.0 - q.0).abs() < 1e-9);
+                (p.1 - q.1).abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    let runs: Vec<Line> = [8e-5, 4e-5, 2e-5, 1e-5]
+        .iter()
+        .map(|&h| run(h, 0.8))
+        .collect();
+    let peak = runs[3].iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    let d: Vec<f64> = (0..3)
+        .map(|i| diff(&runs[i], &runs[i + 1]) / peak)
+        .collect();
+    println!(
+        "generalised-α ρ∞ = 0.8, 300 km/h: max |w(h) − w(h/2)| / peak for h = 80, 40, 20 µs: \
+         {:.2e}, {:.2e}, {:.2e} (ratios {:.2}, {:.2})",
+        d[0],
+        d[1],
+        d[2],
+        d[0] / d[1],
+        d[1] / d[2]
+    );
+    assert!(d.iter().all(|&x| x < 1e-3), "bounded");
+}
