@@ -71,7 +71,8 @@ impl<T: ComplexField<RealField = f64> + Copy> Banded<T> {
         }
     }
 
-    /// A linear combination Σ wₖ·Aₖ of matrices of the same size and band.
+    /// A linear combination Σ wₖ·Aₖ of matrices of the same size and band (at least one;
+    /// panics otherwise: a programming error, not an input).
     pub fn combine(parts: &[(T, &Banded<T>)]) -> Self {
         let first = parts[0].1;
         let mut out = Self::zeros(first.n, first.b);
@@ -148,7 +149,7 @@ pub struct BandedLu<T> {
 }
 
 impl<T: ComplexField<RealField = f64> + Copy> BandedLu<T> {
-    /// Solves A·x = rhs in place.
+    /// Solves A·x = rhs in place (`x` holds rhs on entry, of length n).
     pub fn solve(&self, x: &mut [T]) {
         let (n, b) = (self.n, self.b);
         let w = 3 * b + 1;
