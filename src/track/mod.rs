@@ -19,8 +19,8 @@
 //! point deflection on a Winkler foundation (the checks print these). The UIC60 preset is
 //! therefore a Timoshenko beam: linear elements in w and the section rotation ψ, shear
 //! integrated at the element midpoint so that it does not lock; their error falls as h².
-//! Euler–Bernoulli (cubic Hermite elements) is kept for TTB-2D's input, which is an
-//! Euler–Bernoulli model, and for the closed forms.
+//! Euler–Bernoulli (cubic Hermite elements) is kept for TTB-2D's input (its rail is given by
+//! E, I and ρA only) and for the closed forms.
 //!
 //! # Stepping
 //! Under moving loads the state advances with Newmark's average-acceleration rule
