@@ -810,3 +810,108 @@ fn a_state_can_be_set_by_its_variable_in_continuous_time_mode() {
         .enumerate()
         .all(|(i, &v)| v == 0.0 || i == 0 || i == crate::bridge::MAX_MODES));
 }
+
+/// The error of every Co-Simulation output with the internal generator, at the recommended
+/// 1 ms and at 0.1 ms, against Model Exchange integrated by RK4 at 10 µs over the same
+/// realisation (the generator's exact η, η̇ at every evaluation): the largest difference over
+/// 0.3 s as a fraction of the output's peak. Returns (name, error) of every output with a
+/// peak above 10⁻¹², per step.
+fn generator_cs_errors(track: i32, steps: &[f64]) -> Vec<Vec<(String, f64)>> {
+    let outs = output_vrs();
+    let source = VR_INT + IntParam::IrregularitySource as u32;
+    let lines = VR_INT + IntParam::GeneratorLines as u32;
+    let setup = |f: &TestFmu| {
+        assert_eq!(f.set_int(source, 1), fmi2OK);
+        assert_eq!(f.set_int(lines, 200), fmi2OK);
+    };
+    let t_end: f64 = 0.3;
+    let h_me: f64 = 1e-5;
+    let n_me = (t_end / h_me).round() as usize;
+    // ME reference on a 0.1 ms grid.
+    let me = vehicle_me(track);
+    setup(&me);
+    me.me_init();
+    let (_, mut x) = me.states(NX);
+    let every = 10;
+    let mut reference = Vec::new();
+    for k in 0..n_me {
+        rk4(&me, k as f64 * h_me, &mut x, h_me, &|_, _| {});
+        if (k + 1) % every == 0 {
+            assert_eq!(me.set_time((k + 1) as f64 * h_me), fmi2OK);
+            assert_eq!(me.set_states(&x), fmi2OK);
+            reference.push(me.get_real(&outs).1);
+        }
+    }
+    let name = |vr: u32| {
+        variables()
+            .iter()
+            .find(|v| v.vr == vr)
+            .unwrap()
+            .name
+            .clone()
+    };
+    steps
+        .iter()
+        .map(|&h| {
+            let cs = TestFmu::with_guid("cs", GUID);
+            assert_eq!(cs.set_int(TRACK_MODEL, track), fmi2OK);
+            setup(&cs);
+            cs.init();
+            let n = (t_end / h).round() as usize;
+            let stride = (h / (h_me * every as f64)).round() as usize;
+            let mut err = vec![0.0f64; outs.len()];
+            let mut peak = vec![0.0f64; outs.len()];
+            for k in 0..n {
+                assert_eq!(cs.step(k as f64 * h, h), fmi2OK);
+                let (_, y) = cs.get_real(&outs);
+                let r = &reference[(k + 1) * stride - 1];
+                for i in 0..outs.len() {
+                    err[i] = err[i].max((y[i] - r[i]).abs());
+                    peak[i] = peak[i].max(r[i].abs());
+                }
+            }
+            outs.iter()
+                .enumerate()
+                .filter(|&(i, _)| peak[i] > 1e-12)
+                .map(|(i, &vr)| (name(vr), err[i] / peak[i]))
+                .collect()
+        })
+        .collect()
+}
+
+/// Co-Simulation with the internal generator integrates the quadratic through η(t), η̇(t),
+/// η̇(t + h) and gives the outputs at the step's end the exact η(t + h), η̇(t + h): every
+/// output's error against Model Exchange is third order in h. Measured (fraction of the
+/// output's peak; before, with the tangent's end value, 12 % and 47 % in `contact_force` at
+/// 1 ms): rigid track at 1 ms worst 4.0e-4 (`vel.theta_b2`), `contact_force` 2.3e-4,
+/// accelerations 1.1e-4; elastic track at 1 ms `contact_force` 2.1e-2 (the stiff Hertz
+/// contact; the rail's and wheelsets' velocities 1.7e-2), `wheel_load` 3.4e-3, carbody
+/// accelerations 8.7e-5; at 0.1 ms all 1000 times smaller.
+#[test]
+fn every_output_with_the_internal_generator_is_accurate_at_the_recommended_step() {
+    for track in [1, 2] {
+        let errs = generator_cs_errors(track, &[1e-3, 1e-4]);
+        for (h, e) in [1e-3, 1e-4].iter().zip(&errs) {
+            let worst = e.iter().fold(
+                ("", 0.0f64),
+                |m, (n, v)| if *v > m.1 { (n.as_str(), *v) } else { m },
+            );
+            println!("track {track}, h = {h}: worst {} {:.2e}", worst.0, worst.1);
+        }
+        for ((n, e1), (_, e2)) in errs[0].iter().zip(&errs[1]) {
+            let bound = match (track, n.as_str()) {
+                (1, _) => 1e-3,
+                (_, n) if n.starts_with("acc") => 1e-3,
+                _ => 3e-2,
+            };
+            assert!(
+                *e1 < bound,
+                "track {track}, 1 ms: {n} off by {e1:.2e} of its peak"
+            );
+            assert!(
+                *e2 < bound / 300.0,
+                "track {track}, 0.1 ms: {n} off by {e2:.2e} (third order: 1 ms gave {e1:.2e})"
+            );
+        }
+    }
+}

@@ -412,7 +412,7 @@ impl Instance {
                 "@DoStep: {SLOW_STEP_KNOB}: step too large"
             ));
         }
-        let (u, du, ddu) = sim.input_at(t, &self.io);
+        let (u, du, ddu, u_end, du_end) = sim.step_input(t, h, &self.io);
         let Some(d) = sim.cache.get(&sim.ss, &sim.sparse_out.dense_m, h) else {
             return Err(fail!(
                 self.core,
@@ -428,12 +428,6 @@ impl Instance {
         let (from, to) = if back == 1 { (m0, m1) } else { (m1, m0) };
         let finite = d.map(&from[..sim.nx], &u, &du, &ddu, &mut to[..rows]);
         // The input's value and rate at the end of the step, for the outputs that copy them.
-        let mut u_end = u;
-        let mut du_end = du;
-        for j in 0..N_INPUTS {
-            u_end[j] += h * du[j] + 0.5 * h * h * ddu[j];
-            du_end[j] += h * ddu[j];
-        }
         if !(sim.finish_map(&u_end, &du_end) && finite) {
             // An overflow (a step size whose exact discretisation does not exist in double
             // precision, e.g. h = 1e100 s, or inputs near the largest double): refuse the step

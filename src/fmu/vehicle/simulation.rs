@@ -121,6 +121,10 @@ pub(super) struct Simulation {
     pub(super) map_len: usize,
     pub(super) cache: DiscreteCache,
     pub(super) generator: Option<Generator>,
+    /// The generator's η and η̇ under each wheelset at the last time they were evaluated for
+    /// a step's end (the bits of t): the next step starts there, so each step evaluates the
+    /// generator once.
+    pub(super) generator_memo: Option<(u64, [f64; N_INPUTS], [f64; N_INPUTS])>,
     pub(super) positions: [f64; N_INPUTS],
     /// Static wheel loads Q_j0 (N) of the model under gravity [`G`].
     pub(super) static_loads: [f64; N_INPUTS],
@@ -247,6 +251,7 @@ impl Simulation {
             z: vec![0.0; 2 * n + 2 * N_INPUTS],
             cache: DiscreteCache::new(),
             generator,
+            generator_memo: None,
             positions: p.wheelset_positions(),
             static_loads,
             external: track == TrackModel::External,
@@ -296,6 +301,77 @@ impl Simulation {
             }
         }
         (u, du, ddu)
+    }
+
+    /// The internal generator's η and η̇ under each wheelset at time t (`None` without the
+    /// generator), remembered for the next call at the same t.
+    pub(super) fn generator_at(&mut self, t: f64) -> Option<([f64; N_INPUTS], [f64; N_INPUTS])> {
+        let g = self.generator.as_ref()?;
+        if let Some((bits, u, du)) = self.generator_memo {
+            if bits == t.to_bits() {
+                return Some((u, du));
+            }
+        }
+        let mut u = [0.0; N_INPUTS];
+        let mut du = [0.0; N_INPUTS];
+        for j in 0..N_INPUTS {
+            (u[j], du[j]) = g.eval_time(t, self.positions[j]);
+        }
+        self.generator_memo = Some((t.to_bits(), u, du));
+        Some((u, du))
+    }
+
+    /// The input over the step from t to t + h as Co-Simulation integrates it, and its value
+    /// and rate at the end. With the internal generator: the quadratic through η(t), η̇(t) and
+    /// η̇(t + h), and the exact η(t + h), η̇(t + h) at the end (so the outputs that copy the
+    /// input, the contact forces, have no chord error); otherwise [`Simulation::input_at`]'s
+    /// polynomial and its end.
+    #[allow(clippy::type_complexity)]
+    pub(super) fn step_input(
+        &mut self,
+        t: f64,
+        h: f64,
+        io: &Inputs,
+    ) -> (
+        [f64; N_INPUTS],
+        [f64; N_INPUTS],
+        [f64; N_INPUTS],
+        [f64; N_INPUTS],
+        [f64; N_INPUTS],
+    ) {
+        let polynomial_end = |u: &[f64; N_INPUTS], du: &[f64; N_INPUTS], ddu: &[f64; N_INPUTS]| {
+            let mut u_end = *u;
+            let mut du_end = *du;
+            for j in 0..N_INPUTS {
+                u_end[j] += h * du[j] + 0.5 * h * h * ddu[j];
+                du_end[j] += h * ddu[j];
+            }
+            (u_end, du_end)
+        };
+        let Some((g0, dg0)) = self.generator_at(t) else {
+            let (u, du, ddu) = self.input_at(t, io);
+            let (u_end, du_end) = polynomial_end(&u, &du, &ddu);
+            return (u, du, ddu, u_end, du_end);
+        };
+        let (g1, dg1) = self.generator_at(t + h).unwrap_or((g0, dg0));
+        let (mut u, mut du, mut ddu) = (g0, dg0, [0.0; N_INPUTS]);
+        for j in 0..N_INPUTS {
+            ddu[j] = (dg1[j] - dg0[j]) / h;
+        }
+        let (mut u_end, mut du_end) = (g1, dg1);
+        if self.external {
+            // The rail's part as given: its polynomial over the step and that polynomial's end.
+            let (r, dr, ddr) = (io.rail_z, io.rail_z_der, io.rail_z_der2);
+            let (r_end, dr_end) = polynomial_end(&r, &dr, &ddr);
+            for j in 0..N_INPUTS {
+                u[j] += r[j];
+                du[j] += dr[j];
+                ddu[j] += ddr[j];
+                u_end[j] += r_end[j];
+                du_end[j] += dr_end[j];
+            }
+        }
+        (u, du, ddu, u_end, du_end)
     }
 
     /// Model Exchange's input at time t: the generator's exact value and rate, or `eta` with
