@@ -595,7 +595,7 @@ fn output_derivatives_match_central_differences_of_the_outputs() {
             drive(&f, t);
             assert_eq!(f.step(t, h), fmi2OK);
         }
-        let errs = f.derivative_errors(0.15, h, 1e-5, drive, &outs);
+        let errs = f.derivative_errors(0.15, h, 1e-5, drive, &outs, None);
         eprintln!(
             "RailBridge, {name}: FD vs exact, order 1 {:.1e} ({} outputs), order 2 {:.1e} ({} outputs)",
             errs[0].0, errs[0].1, errs[1].0, errs[1].1

@@ -192,7 +192,10 @@ impl TestFmu {
     /// state at t (restored) with the same inputs (`set_inputs(self, t)`: values and
     /// derivatives) over h ± δ and h ± 2δ, which continues the same trajectory (the input
     /// polynomial of the step extends past its end), and the differences are Richardson-
-    /// extrapolated (error O(δ⁴)). Returns, per order, the largest relative error
+    /// extrapolated (error O(δ⁴)). With `max_substep`, each redone step is split into steps of
+    /// at most that length: the internal generator's input over a step is fitted to the
+    /// step's ends, so one longer step is not the same trajectory, while substeps of 10 µs
+    /// follow the generator's own signal (their error is below 10⁻⁹). Returns, per order, the largest relative error
     /// |exact − FD| / max(|exact|, |FD|) over the outputs whose derivative stands above the
     /// differences' rounding noise (1e-12·|y|/δ^order, 100 times over), and how many those
     /// were. Leaves the instance at t + h.
@@ -203,14 +206,19 @@ impl TestFmu {
         delta: f64,
         set_inputs: &dyn Fn(&TestFmu, f64),
         outs: &[u32],
+        max_substep: Option<f64>,
     ) -> [(f64, usize); 2] {
         let mut s0: fmi2FMUstate = std::ptr::null_mut();
         assert_eq!(self.get_state(&mut s0), fmi2OK);
         let run = |dt: f64| -> Vec<f64> {
             assert_eq!(self.set_state(s0), fmi2OK);
             set_inputs(self, t);
-            let st = self.step(t, h + dt);
-            assert!(matches!(st, fmi2OK | fmi2Warning), "{}", self.last_log());
+            let n = max_substep.map_or(1, |m| ((h + dt) / m).ceil() as usize);
+            let hs = (h + dt) / n as f64;
+            for k in 0..n {
+                let st = self.step(t + k as f64 * hs, hs);
+                assert!(matches!(st, fmi2OK | fmi2Warning), "{}", self.last_log());
+            }
             let (st, y) = self.get_real(outs);
             assert_eq!(st, fmi2OK);
             y

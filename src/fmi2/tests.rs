@@ -862,7 +862,9 @@ fn output_derivatives_match_central_differences_of_the_outputs() {
             drive(&f, t);
             assert!(matches!(f.step(t, h), fmi2OK | fmi2Warning));
         }
-        let errs = f.derivative_errors(0.04, h, delta, drive, &outs);
+        // The generator's input is fitted to each step's ends: substeps follow its signal.
+        let substep = (source == 1).then_some(1e-5);
+        let errs = f.derivative_errors(0.04, h, delta, drive, &outs, substep);
         eprintln!(
             "{name}: FD vs exact, order 1 {:.1e} ({} outputs), order 2 {:.1e} ({} outputs)",
             errs[0].0, errs[0].1, errs[1].0, errs[1].1

@@ -231,6 +231,23 @@ impl IrregularityGenerator {
         (eta, self.speed * slope)
     }
 
+    /// What a wheelset at `s_m` (m) sees at time `t_s` (s) and its time derivatives:
+    /// [η, dη/dt, d²η/dt², d³η/dt³] in m, m/s, m/s², m/s³ (each x-derivative times a power of
+    /// V). No allocation; for the output derivatives, not the step.
+    pub fn eval_time_jet(&self, t_s: f64, s_m: f64) -> [f64; 4] {
+        let x = self.speed * t_s + s_m;
+        let mut d = [0.0; 4];
+        for l in &self.lines {
+            let (s, c) = math::sin_cos(l.omega * x + l.phase);
+            let w = l.omega * self.speed;
+            d[0] += l.amplitude * c;
+            d[1] -= l.amplitude * w * s;
+            d[2] -= l.amplitude * w * w * c;
+            d[3] += l.amplitude * w * w * w * s;
+        }
+        d
+    }
+
     /// The running speed V (m/s) the generator was built for.
     pub fn speed(&self) -> f64 {
         self.speed

@@ -65,8 +65,11 @@ def test_harmonic_response_matches_the_frequency_response(fmu_path, railvib, tra
 @pytest.mark.parametrize("code", [1, 2, 3, 4])
 def test_simulate_fmu_model_exchange_is_the_limit_of_the_co_simulation_steps(fmu_path, code):
     """With the internal generator (the input a function of time) fmpy's own simulate_fmu
-    integrates the ME FMU with CVode; the CS FMU's error against it falls as h² (its input is
-    linear over a step) and is below 2e-5 at h = 0.1 ms: the ME result is the converged one."""
+    integrates the ME FMU with CVode; the CS FMU's error against it falls at least as h² (its
+    input over a step is the quadratic through the generator's η(t), η̇(t), η̇(t + h), a third-
+    order error, until CVode's own error at rtol 1e-8 shows: measured ratios 79–377 between
+    1 ms and 0.1 ms for the accelerations; z_c reaches CVode's 1e-8 at 0.1 ms) and is below 2e-4 at 1 ms and 2e-5 at 0.1 ms: the ME result is the
+    converged one."""
     sv = {"irregularity_source": 1, "track_model": code}
     outs = ["acc_centre", "acc_bogie1", "z_c"]
     me = simulate_fmu(fmu_path, fmi_type="ModelExchange", start_values=sv, stop_time=2.0,
@@ -78,8 +81,10 @@ def test_simulate_fmu_model_exchange_is_the_limit_of_the_co_simulation_steps(fmu
         k = int(round(1e-3 / h))
         errs[h] = {n: np.max(np.abs(me[n] - cs[n][::k])) / np.max(np.abs(cs[n])) for n in outs}
     for n in outs:
+        assert errs[1e-3][n] < 2e-4, (code, n, errs)
         assert errs[1e-4][n] < 2e-5, (code, n, errs)
-        assert 50 < errs[1e-3][n] / errs[1e-4][n] < 200, (code, n, errs)
+        # At least second order, unless the 0.1-ms error is CVode's own (z_c: 9.5e-9).
+        assert 50 < errs[1e-3][n] / errs[1e-4][n] or errs[1e-4][n] < 2e-8, (code, n, errs)
 
 
 def test_explicit_euler_converges_at_first_order(fmu_path):

@@ -36,4 +36,9 @@ impl Generator {
     pub(crate) fn eval_time(&self, t: f64, s: f64) -> (f64, f64) {
         self.inner.eval_time(t, s)
     }
+
+    /// [η, η̇, η̈, η⃛] under a wheelset at `s` (m) at time `t` (s).
+    pub(crate) fn jet(&self, t: f64, s: f64) -> [f64; 4] {
+        self.inner.eval_time_jet(t, s)
+    }
 }

@@ -441,11 +441,18 @@ impl Instance {
         }
         sim.front = back;
         sim.outputs_in_map = true;
-        // For GetRealOutputDerivatives: the step's input at its end.
+        // For GetRealOutputDerivatives: the step's input at its end. With the generator, ü
+        // keeps only the given part (the rail's, on the external track): the generator's η̈
+        // and η⃛ at the end are added exactly when the derivatives are asked for.
+        let ddu_given = match (sim.generator.is_some(), sim.external) {
+            (false, _) => ddu,
+            (true, true) => self.io.rail_z_der2,
+            (true, false) => [0.0; N_INPUTS],
+        };
         sim.last = InputJet {
             u: u_end,
             du: du_end,
-            ddu,
+            ddu: ddu_given,
         };
         self.core.time = t + h;
         self.io.eta_der = [0.0; N_INPUTS];
@@ -489,6 +496,17 @@ impl Instance {
                  initialisation ended)"
             ));
         };
+        // The input jet the outputs were computed with; the generator's part of ü and u⃛ at
+        // this time, exactly.
+        let mut jet = sim.last;
+        let mut dddu = [0.0; N_INPUTS];
+        if let Some(g) = sim.generator.as_ref() {
+            for j in 0..N_INPUTS {
+                let d = g.jet(self.core.time, sim.positions[j]);
+                jet.ddu[j] += d[2];
+                dddu[j] = d[3];
+            }
+        }
         // Each order is computed once per call, and only if asked for.
         let mut rates: [Option<[f64; N_OUT]>; 2] = [None, None];
         for ((&vr, &order), v) in vrs.iter().zip(orders).zip(values.iter_mut()) {
@@ -505,7 +523,7 @@ impl Instance {
                 let mut out = [0.0; N_OUT];
                 let x = &sim.maps[sim.front][..sim.nx];
                 sim.rates
-                    .compute(order, x, &sim.last, &sim.sparse_out, &mut out);
+                    .compute(order, x, &jet, &dddu, &sim.sparse_out, &mut out);
                 out
             });
             *v = r[i];

@@ -14,8 +14,9 @@
 //! with the state at the communication point and the input jet (u, u̇, ü) *that the outputs
 //! were computed with*: after a step, the input of that step at its end (the outputs are left
 //! limits, so are their derivatives); after initialisation, the inputs and derivatives set for
-//! the first step, with the state at rest. A held input has u̇ = 0; u⃛ is always 0 (the input
-//! is at most quadratic over a step). No output needs an input derivative the master did not
+//! the first step, with the state at rest. A held input has u̇ = 0; a given input has u⃛ = 0
+//! (it is at most quadratic over a step); the internal generator's η, η̇ at a communication
+//! point are exact, and its η̈, η⃛ there are added exactly when the derivatives are asked for. No output needs an input derivative the master did not
 //! give: without one the FMU's own output is that of the held input, and these are its exact
 //! derivatives.
 
@@ -89,6 +90,7 @@ impl OutputRates {
         order: i32,
         x: &[f64],
         jet: &InputJet,
+        dddu: &[f64; N_INPUTS],
         map: &SparseOutputs,
         out: &mut [f64; N_OUT],
     ) {
@@ -97,9 +99,10 @@ impl OutputRates {
         let (state, du, ddu) = if order == 1 {
             (&self.xd, jet.du, jet.ddu)
         } else {
-            // ẍ = A ẋ + B u̇; u⃛ = 0.
+            // ẍ = A ẋ + B u̇; u⃛: 0 for a given input (at most quadratic over a step), the
+            // generator's own otherwise.
             Self::rate(&self.ab, self.xd.as_slice(), &jet.du, &mut self.xdd);
-            (&self.xdd, jet.ddu, [0.0; N_INPUTS])
+            (&self.xdd, jet.ddu, *dddu)
         };
         self.z[..n2].copy_from_slice(state.as_slice());
         self.z[n2..n2 + N_INPUTS].copy_from_slice(&du);
