@@ -5,8 +5,9 @@ the FMUs' own output.
 
 writes DIR/<fmi-version>/<cs|me>/<platform>/railvib/<version>/<Model>/ with <Model>.fmu,
 <Model>_in.csv, <Model>_ref.csv, <Model>_ref.opt, ReadMe.txt and scenario.json for every
-scenario, interface and platform the FMUs ship (FMI 2.0: linux64, win64; FMI 3.0: x86_64-linux,
-x86_64-windows, aarch64-linux). A cross-check FMU is a self-contained experiment: each bundle's
+scenario, interface and platform (FMI 2.0: linux64, win64; FMI 3.0: x86_64-linux,
+x86_64-windows, aarch64-linux) whose binary the built archive carries; it says which platforms
+it left out (aarch64-linux needs `fmu-build --all-platforms`). A cross-check FMU is a self-contained experiment: each bundle's
 FMU is the built archive with the scenario's parameters written as start values into its
 modelDescription.xml (binaries untouched).
 
@@ -28,7 +29,10 @@ References (independent of the FMUs' code):
   analytically, free vibration after the load leaves), summed over the FMU's modes.
 
 Every bundle is checked against the FMU (on this machine's platform, with fmpy) when it is
-made; a bundle whose FMU run misses its reference is not written (the script fails).
+made, in both of the kit's bands (below); a bundle whose FMU run misses its reference is not
+written (the script fails). Each bundle's scenario.json carries its strict band: per signal the
+reference's stated error, the FMU's discretisation error at the bundle's step (step doubling)
+and the tolerance made of them.
 """
 from __future__ import annotations
 
@@ -52,11 +56,28 @@ HOST = {"2.0": "linux64", "3.0": "x86_64-linux"}
 V = 200 / 3.6  # running speed of every scenario, m/s
 ACC = ["acc_centre", "acc_bogie1", "acc_bogie2"]
 
-# The kit's tolerance band: fmpy.util.validate_signal's construction (the FMI cross-check's),
-# with the band resampled at the reference's own samples, a horizontal tolerance of DX samples
-# and a vertical one of DY times the reference's range; a run passes with no sample outside.
+# The two bands of the kit (docs/regression-testing.md, "Two bands").
+#
+# fmpy's cross-check band: fmpy.util.validate_signal's construction (the FMI cross-check's), with
+# the band resampled at the reference's own samples, a horizontal tolerance of DX samples and a
+# vertical one of DY times the reference's range; a run passes with no sample outside.
 DX = 3
 DY = 0.01
+#
+# The strict band (the kit's default): the reference ± tol·range at every reference sample, no
+# horizontal widening, tol = the reference's stated error (REF_ERROR, a fraction of the range)
+# + DISC_FACTOR × the FMU's discretisation error at the bundle's step. That error is estimated
+# when the bundle is made by step doubling: the held input of each step makes it first order in
+# h, so e(h) ≈ 2·max|y(h) − y(h/2)| / range (Richardson; in Model Exchange plus CVode's error,
+# bounded by max|y(RelTol) − y(10·RelTol)|); DISC_FACTOR covers the estimate's own next-order
+# term. Measured against the references it is 1.0–1.5 × the actual error.
+# REF_ERROR: the bound test_regression.py's test_the_reference_methods_against_independent_results
+# holds the frequency-domain method to (measured 3.0e-6); the monolithic passage (RK4 at 20 µs)
+# and the bridge's closed form are below it (their bundles' whole error is the FMU's, to three
+# digits of the step-doubling estimate).
+REF_ERROR = 1e-4
+DISC_FACTOR = 1.2
+BANDS = ("strict", "fmpy")
 
 # ---------------------------------------------------------------------------------------------
 # Scenarios
@@ -70,10 +91,22 @@ def scenarios():
         out.append(dict(
             name=f"RailVehicle_harmonic_{name.replace('-', '_')}", fmu="RailVehicle",
             kind="harmonic", track=name, start={"track_model": code, "speed": V},
-            stop=6.0, step=5e-4, outputs=ACC, me=code == 1,
+            stop=6.0, step=5e-4, outputs=ACC, me=code == 1, tones=HARMONIC,
             about=f"harmonic track, {name} track model (track_model = {code}), 200 km/h: "
                   "eta(x) = 2 mm sin(2π·1.2 Hz·x/V) + 0.3 mm sin(2π·8 Hz·x/V) under each wheelset "
                   "at its position x = V·t + s_j"))
+    out.append(dict(
+        name="RailVehicle_antisymmetric_bending", fmu="RailVehicle", kind="harmonic", track="rigid",
+        start={"track_model": 1, "speed": V, "bending_modes": 2}, params={"bending_modes": 2},
+        stop=2.5, step=1e-4, outputs=ACC, me=False, tones=[(0.3e-3, 21.9)],
+        no_me="its 25 000 output points at 0.1 ms take fmpy's CVode minutes; the CS bundles hold T_3",
+        # 18 input samples per period: the table's linear interpolation departs from the tone
+        # by (ωΔt)²/8 = 1.5e-4 of its amplitude
+        input_dt=2.5e-4,
+        about="the carbody's antisymmetric bending mode T_3 (bending_modes = 2, 21.93 Hz) excited at "
+              "resonance: eta(x) = 0.3 mm sin(2π·21.9 Hz·x/V) under each wheelset, rigid track, "
+              "200 km/h (the bogies 19 m apart see it in antiphase); the only bundle in which EI, "
+              "the bending stiffness of the antisymmetric mode, shows"))
     out.append(dict(
         name="RailVehicle_random_generator", fmu="RailVehicle", kind="random", track="elastic",
         start={"track_model": 2, "speed": V, "irregularity_source": 1, "seed": 3},
@@ -83,7 +116,7 @@ def scenarios():
     out.append(dict(
         name="RailVehicle_dipped_joint_external", fmu="RailVehicle", kind="dip", track="external",
         start={"track_model": 5, "speed": V},
-        stop=2.0, step=1e-4, outputs=ACC, me=False,
+        stop=2.0, step=1e-4, outputs=ACC, me=False, input_dt=2.5e-4,   # 10 input samples per metre
         about="a dipped joint (cosine dip 1 mm deep, 2.5 m long, starting 10 m ahead of wheelset 1) "
               "on the external track (track_model = 5, rail_z = 0: the wheelsets on the Hertz "
               "contact over a rigid rail), 200 km/h"))
@@ -101,6 +134,10 @@ def scenarios():
         about="the bridge alone: four constant 100 kN loads at the seed001 axle spacing (2a_b = 2.56 m, "
               "2a_c = 19 m) crossing the 25 m span at 200 km/h, the leading one 1 m before it at t = 0"))
     return out
+
+
+# the harmonic track of the RailVehicle_harmonic_* scenarios: (amplitude m, frequency Hz at V)
+HARMONIC = [(2e-3, 1.2), (0.3e-3, 8.0)]
 
 
 def wheelset_offsets(params=None):
@@ -131,7 +168,7 @@ def profile(sc, t, railvib):
     s = wheelset_offsets(sc.get("params"))
     if sc["kind"] == "harmonic":
         x = V * t[None, :] + s[:, None]
-        return 2e-3 * np.sin(2 * np.pi * 1.2 * x / V) + 0.3e-3 * np.sin(2 * np.pi * 8.0 * x / V)
+        return sum(a * np.sin(2 * np.pi * f * x / V) for a, f in sc.get("tones", HARMONIC))
     if sc["kind"] == "dip":
         x = V * t[None, :] + (s[:, None] - s[0]) - 10.0  # from the dip's start
         lam, d = 2.5, 1e-3
@@ -281,7 +318,7 @@ def input_table(sc, fmi_version, railvib=None):
     """The scenario's input as a structured array in fmpy's layout (None: no inputs)."""
     if sc["kind"] == "random":
         return None
-    dt = 1e-3 if sc["kind"] != "dip" else 2.5e-4   # the dip: 10 samples per metre
+    dt = sc.get("input_dt", 1e-3)
     t = np.round(np.arange(0, sc["stop"] + dt / 2, dt), 12)
     if sc["kind"] == "bridge":
         f, x = bridge_loads(t)
@@ -343,33 +380,97 @@ def complete_inputs(fmu, inputs):
     return out
 
 
-def run_fmu(fmu, sc, fmi_type, inputs, start_values=None):
+ME_RTOL = 1e-8   # CVode's relative tolerance in the Model Exchange runs (the bundles' RelTol)
+
+
+def run_fmu(fmu, sc, fmi_type, inputs, start_values=None, rtol=ME_RTOL):
     """The scenario through fmpy's simulate_fmu (held inputs, as the cross-check importers)."""
     from fmpy import simulate_fmu
     sv = dict(start_values if start_values is not None else sc["start"])
     kw = {}
     if fmi_type == "ModelExchange":
-        kw = dict(solver="CVode", relative_tolerance=1e-8)
+        kw = dict(solver="CVode", relative_tolerance=rtol)
     return simulate_fmu(str(fmu), fmi_type=fmi_type, start_values=sv, stop_time=sc["stop"],
                         step_size=sc["step"], output_interval=sc["step"],
                         input=complete_inputs(fmu, inputs), output=sc["outputs"], **kw)
 
 
-def compare(result, reference, dx=DX, dy=DY):
-    """fmpy's band around each reference signal; per signal: outlier fraction, max error / range,
-    and the band (t, lo, hi). `result` and `reference` are structured arrays with 'time'."""
-    from fmpy.util import validate_signal
+def compare(result, reference, band="strict", tolerance=None, dx=DX, dy=DY):
+    """Each reference signal against the result in one of the kit's bands (BANDS). Per signal:
+    the fraction of samples outside, the max error / range, the band (t, lo, hi), the samples
+    outside (t, y) and the band's vertical tolerance (fraction of the range).
+
+    * "strict": the reference ± tolerance[name] × its range at every reference sample (the
+      result interpolated to the reference's times, which lie on its output grid);
+    * "fmpy": fmpy.util.validate_signal's band (dx samples horizontally, dy × range vertically),
+      judged at the result's samples.
+    `result` and `reference` are structured arrays with 'time'."""
     t_ref = np.array(reference["time"], dtype=float)
     t = np.array(result["time"], dtype=float)
     out = {}
     for name in reference.dtype.names[1:]:
         y_ref = np.array(reference[name], dtype=float)
         y = np.array(result[name], dtype=float)
-        tb, lo, hi, i_out = validate_signal(t=t, y=y, t_ref=t_ref.copy(), y_ref=y_ref, num=len(t_ref), dx=dx, dy=dy)
         rng = np.ptp(y_ref)
-        err = np.max(np.abs(np.interp(t_ref, t, y) - y_ref)) / rng
-        out[name] = dict(outliers=float(np.mean(i_out)), error=float(err), band=(tb, lo, hi), outside=i_out)
+        dev = np.abs(np.interp(t_ref, t, y) - y_ref)
+        err = np.max(dev) / rng
+        if band == "strict":
+            if tolerance is None or name not in tolerance:
+                raise ValueError(f"no strict tolerance for {name}: a bundle made before the strict band "
+                                 "(make the bundles again, or pass --band fmpy)")
+            tol = float(tolerance[name])
+            i_out = dev > tol * rng
+            tb, lo, hi = t_ref, y_ref - tol * rng, y_ref + tol * rng
+            pts = (t_ref[i_out], np.interp(t_ref, t, y)[i_out])
+        elif band == "fmpy":
+            from fmpy.util import validate_signal
+            tb, lo, hi, i_out = validate_signal(t=t, y=y, t_ref=t_ref.copy(), y_ref=y_ref, num=len(t_ref), dx=dx, dy=dy)
+            tol = dy
+            pts = (t[i_out], y[i_out])
+        else:
+            raise ValueError(f"band {band!r}: one of {', '.join(BANDS)}")
+        out[name] = dict(outliers=float(np.mean(i_out)), error=float(err), band=(tb, lo, hi), points=pts,
+                         tolerance=tol)
     return out
+
+
+def strict_tolerances(sc):
+    """The strict band's tolerance of each signal from a bundle's scenario.json (None if the
+    bundle predates it)."""
+    st = sc.get("strict")
+    return {k: v["tolerance"] for k, v in st.items()} if st else None
+
+
+def discretisation_error(fmu, sc, fmi_type, inputs, res, reference):
+    """The FMU's error at the bundle's step, per signal, as a fraction of the reference's range at
+    its samples (module header, the strict band). Step doubling: the FMU again at half the step,
+    e(h) ≈ 2·max|y(h) − y(h/2)|. In Model Exchange CVode's own error at RelTol 1e-8 dominates
+    (2e-4 of the range, against 2e-5 for the inputs held over an output interval); a third run
+    at 10 × RelTol adds max|y(rtol) − y(10·rtol)|, an upper bound of it while the error grows at
+    least as rtol^0.3 (measured: as rtol^0.45, 2.2e-4 at 1e-8, 8.1e-5 at 1e-9; a tighter run
+    costs minutes in fmpy)."""
+    t_ref = np.array(reference["time"], dtype=float)
+
+    def at_ref(r, name):
+        return np.interp(t_ref, np.array(r["time"], float), np.array(r[name], float))
+
+    half = run_fmu(fmu, dict(sc, step=sc["step"] / 2), fmi_type, inputs)
+    loose = run_fmu(fmu, sc, fmi_type, inputs, rtol=ME_RTOL * 10) if fmi_type == "ModelExchange" else None
+    out = {}
+    for name in reference.dtype.names[1:]:
+        y = at_ref(res, name)
+        e = 2 * np.max(np.abs(y - at_ref(half, name)))
+        if loose is not None:
+            e += np.max(np.abs(y - at_ref(loose, name)))
+        out[name] = float(e / np.ptp(np.array(reference[name], float)))
+    return out
+
+
+def strict_band(disc):
+    """scenario.json's "strict" entry: per signal the reference's stated error, the estimated
+    discretisation error and the tolerance REF_ERROR + DISC_FACTOR × it."""
+    return {k: dict(reference_error=REF_ERROR, discretisation_error=float(f"{e:.3g}"),
+                    tolerance=float(f"{REF_ERROR + DISC_FACTOR * e:.3g}")) for k, e in disc.items()}
 
 
 def cross_check_verdict(result, reference):
@@ -392,14 +493,14 @@ def plot(path, result, reference, cmp, title, window=None):
         ax.fill_between(tb, lo, hi, color="tab:blue", alpha=0.3, lw=0, label="band")
         ax.plot(reference["time"], reference[name], "k-", lw=0.8, label="reference")
         ax.plot(result["time"], result[name], "r-", lw=0.6, label="result")
-        t_out = np.asarray(result["time"])[np.asarray(cmp[name]["outside"])] if "outside" in cmp[name] else []
+        t_out, y_out = cmp[name]["points"]
         if len(t_out):
-            y_out = np.asarray(result[name])[np.asarray(cmp[name]["outside"])]
             ax.plot(t_out, y_out, "r.", ms=2, label="outside the band")
         if window is not None:
             ax.set_xlim(*window)
         ax.set_ylabel(name)
-        ax.set_title(f"{name}: {100 * cmp[name]['outliers']:.1f} % of samples outside the band", fontsize=9)
+        ax.set_title(f"{name}: {100 * cmp[name]['outliers']:.1f} % of samples outside the band "
+                     f"(± {cmp[name]['tolerance']:.2g} of the range)", fontsize=9)
     axes[0, 0].legend(loc="lower left", bbox_to_anchor=(0, 1.12), ncol=4, fontsize=8, frameon=False)
     axes[-1, 0].set_xlabel("time [s]")
     fig.suptitle(title, fontsize=10)
@@ -452,12 +553,19 @@ def scenario_fmu(src, dst, sc):
                 out.writestr(item, data)
 
 
+def archive_platforms(fmu):
+    """The platforms whose binary the FMU archive carries (binaries/<platform>/ with a file)."""
+    with zipfile.ZipFile(fmu) as z:
+        return {n.split("/")[1] for n in z.namelist()
+                if n.startswith("binaries/") and n.count("/") >= 2 and not n.endswith("/")}
+
+
 def fmpy_version():
     import fmpy
     return fmpy.__version__
 
 
-def readme(sc, fmi_version, fmi_type, platform, checks):
+def readme(sc, fmi_version, fmi_type, platform, checks, fmpy_checks, strict):
     lines = [
         f"{sc['name']}: {sc['about']}.",
         "",
@@ -478,11 +586,17 @@ def readme(sc, fmi_version, fmi_type, platform, checks):
         "",
         f"Checked against the FMU when this bundle was made (fmpy {fmpy_version()}, with the {HOST[fmi_version]} binary of "
         "this same archive; linux64, win64 and aarch64-linux give identical outputs bit for bit, README 'Platforms'): "
-        "max |FMU − reference| / range of the reference, fraction of samples outside the kit's band "
+        "max |FMU − reference| / range of the reference, and the fraction of samples outside each of the kit's "
+        "bands: the strict band (the kit's default: the reference ± tolerance × its range at every sample, the "
+        f"tolerance = the reference's stated error {REF_ERROR:g} + {DISC_FACTOR:g} × the FMU's discretisation error "
+        "at this step, estimated by step doubling: 2·max|y(h) − y(h/2)| / range) and fmpy's cross-check band "
         f"(fmpy.util.validate_signal, dx = {DX} samples, dy = {DY} of the range):",
     ]
     for name, c in checks.items():
-        lines.append(f"  {name}: error {c['error']:.2e}, outside the band {100 * c['outliers']:.2f} %")
+        st = strict[name]
+        lines.append(f"  {name}: error {c['error']:.2e}; strict tolerance {st['tolerance']:.3g} (discretisation "
+                     f"{st['discretisation_error']:.3g}), outside {100 * c['outliers']:.2f} %; fmpy band outside "
+                     f"{100 * fmpy_checks[name]['outliers']:.2f} %")
     lines.append("")
     lines.append("Made by: python python/railvib_crosscheck.py DIR (docs/regression-testing.md).")
     return "\n".join(lines) + "\n"
@@ -535,6 +649,8 @@ def main(argv=None):
     from fmpy import read_model_description
 
     failures = []
+    left_out = set()
+    estimated = {}
     if not a.only:
         # a fresh kit: this tool's own subtrees only (other vendors' bundles in DIR stay)
         for v, plats in PLATFORMS.items():
@@ -549,7 +665,7 @@ def main(argv=None):
         if a.only and sc["name"] not in a.only.split(","):
             continue
         if params and sc["fmu"] == "RailVehicle":
-            sc["params"] = params
+            sc["params"] = dict(sc.get("params", {}), **params)
             sc["start"] = dict(sc["start"], **params)
         # the reference, on the output grid of the step (subsampled for the CSV)
         # reference samples: 2 ms for the carbody (≤ 100 Hz of content), 0.25 ms for the
@@ -579,7 +695,8 @@ def main(argv=None):
                     # steps taken" (README, Model Exchange); the same on the extended-rigid
                     # track (stiff longitudinal links); the bridge's moving loads then jump
                     # (measured: 0.79 of the range in acc_midspan): no ME bundle for these.
-                    print(f"{sc['name']:36s} FMI {fmi_version} me: no bundle (fmpy's ME input handling)")
+                    why = sc.get("no_me", "fmpy's ME input handling")
+                    print(f"{sc['name']:36s} FMI {fmi_version} me: no bundle ({why})")
                     continue
                 # the check on this machine's platform
                 try:
@@ -588,12 +705,23 @@ def main(argv=None):
                     failures.append(f"{sc['name']} {fmi_version} {fmi_type}: {e}")
                     print(f"{sc['name']:36s} FMI {fmi_version} {fmi_type}: FAILED to run: {e}", flush=True)
                     continue
-                cmp = compare(res, reference)
+                # the FMI 3.0 edition's result equals the 2.0 one bit for bit (the same code):
+                # then its discretisation error is the same and is not estimated again
+                key = (sc["name"], fmi_type)
+                if key in estimated and all(np.array_equal(res[k], estimated[key][0][k]) for k in sc["outputs"]):
+                    disc = estimated[key][1]
+                else:
+                    disc = discretisation_error(src, sc, ftype, inputs, res, reference)
+                    estimated[key] = (res, disc)
+                strict = strict_band(disc)
+                cmp = compare(res, reference, "strict", {k: v["tolerance"] for k, v in strict.items()})
+                cmp_fmpy = compare(res, reference, "fmpy")
                 verdict = cross_check_verdict(res, reference)
-                bad = [n for n, c in cmp.items() if c["outliers"] > 0]
+                bad = [n for n, c in cmp.items() if c["outliers"] > 0] + \
+                      [f"{n} (fmpy band)" for n, c in cmp_fmpy.items() if c["outliers"] > 0]
                 status = "ok" if not bad else "FAILED"
                 print(f"{sc['name']:36s} FMI {fmi_version} {fmi_type}: " +
-                      ", ".join(f"{n} {c['error']:.2e}" for n, c in cmp.items()) +
+                      ", ".join(f"{n} {c['error']:.2e} (strict {strict[n]['tolerance']:.2e})" for n, c in cmp.items()) +
                       f"; cross-check criterion {verdict:.3f}; {status}", flush=True)
                 if bad:
                     failures.append(f"{sc['name']} {fmi_version} {fmi_type}: {bad}")
@@ -601,7 +729,13 @@ def main(argv=None):
                     plot(a.dir / f"FAILED_{sc['name']}_{fmi_version}_{fmi_type}.png", res, reference, cmp,
                          f"{sc['name']} FMI {fmi_version} {fmi_type}")
                     continue
+                carried = archive_platforms(src)
                 for platform in PLATFORMS[fmi_version]:
+                    if platform not in carried:
+                        # a bundle is a test of the archive on that platform: without its binary
+                        # there is nothing to test
+                        left_out.add((fmi_version, platform, str(src)))
+                        continue
                     d = a.dir / fmi_version / fmi_type / platform / TOOL / VERSION / sc["name"]
                     if d.exists():
                         shutil.rmtree(d)
@@ -612,9 +746,13 @@ def main(argv=None):
                     csv_write(d / f"{sc['name']}_ref.csv", reference)
                     (d / f"{sc['name']}_ref.opt").write_text(
                         f"StartTime,0.0\nStopTime,{sc['stop']!r}\nStepSize,{sc['step']!r}\nRelTol,1e-08\n")
-                    (d / "ReadMe.txt").write_text(readme(sc, fmi_version, fmi_type, platform, cmp))
+                    (d / "ReadMe.txt").write_text(readme(sc, fmi_version, fmi_type, platform, cmp, cmp_fmpy, strict))
                     (d / "scenario.json").write_text(json.dumps(
-                        {k: sc[k] for k in ("name", "fmu", "kind", "start", "stop", "step", "outputs", "me", "about")}, indent=1))
+                        dict({k: sc[k] for k in ("name", "fmu", "kind", "start", "stop", "step", "outputs", "me", "about")},
+                             strict=strict), indent=1))
+    for version, platform, src in sorted(left_out):
+        print(f"no bundles for FMI {version} {platform}: {src} carries no binaries/{platform}/ "
+              "(build it with `cargo run --release -p fmu-build -- --all-platforms`)")
     n, problems = validate(a.dir)
     print(f"fmpy cross-check validation: {n} bundles, {len(problems)} problems")
     for p in problems:

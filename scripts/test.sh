@@ -9,7 +9,7 @@
 # aarch64 library (its rides compared bit for bit with the x86_64 binary's); the importer and
 # the FMU suites again as Windows programs under Wine against the win64 DLLs; the external
 # validation with fmpy in a Python venv, the cross-check bundles of the regression kit and its
-# tests (docs/regression-testing.md).
+# tests, and the kit's CI recipe run as a user runs it (docs/regression-testing.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -139,5 +139,7 @@ step "Python tests (fmpy against the FMU and the library; the regression kit aga
 # On both cores, each test file on one worker (its module fixtures built once); the slowest
 # tests listed, so a CI log shows where the time goes.
 .venv/bin/python -m pytest -q -n 2 --dist loadfile --durations=12 tests/python
+step "the regression kit's CI recipe as a user runs it (docs/regression-testing.md: a fresh venv, the kit copied out, 2.0/*/linux64; passes, then fails on c_zc 1 % softer)"
+bash scripts/kit-recipe.sh target/cross-check "$fmu_dir"
 
 printf '\nscripts/test.sh: all passed in %d min %d s\n' $((SECONDS / 60)) $((SECONDS % 60))

@@ -40,3 +40,11 @@ def pytest_addoption(parser):
                     help="the cross-check bundles (python python/railvib_crosscheck.py DIR)")
     group.addoption("--plots", default=str(ROOT / "target" / "regression-plots"), metavar="DIR",
                     help="where a failing comparison writes its plot of result, reference and band")
+    group.addoption("--band", choices=("strict", "fmpy"), default="strict",
+                    help="strict (default): each bundle's reference ± its stated error plus the FMU's "
+                         "discretisation error at the bundle's step; fmpy: fmpy.util.validate_signal's "
+                         "cross-check band, 3 samples × 1 %% of the range")
+    group.addoption("--set", action="append", default=[], metavar="NAME=VALUE", dest="kit_set",
+                    help="a start value for every bundle whose FMU has that variable (repeatable), "
+                         "run against the bundles' unchanged references: what a build with that "
+                         "default would give (a deliberately changed FMU, e.g. to see the kit fail)")
