@@ -2,14 +2,15 @@
 cross-check bundles' unchanged references, and which bundles then fail in each band.
 
     .venv/bin/python python/railvib_sensitivity.py [--bundles target/cross-check] [--version 2.0]
-        [--params c_zc,k_zc,k_zb,c_zb,k_m2,EI,m_w] [--changes -5,-2,-1,-0.5,0.5,1,2,5] [--jobs 2]
+        [--params c_zc,k_zc,k_zb,c_zb,k_m2,EI,m_w] [--changes -5,-2,-1,-0.5,0.5,1,2,5]
+        [--interface cs] [--jobs 2]
 
 A changed parameter is a start value of the bundle's FMU (fmpy's start_values) with the
 bundle's reference kept. That is exactly what a build with that default gives: the FMU keeps
 the parameter values it is given before ExitInitializationMode and builds its model from them
 there (src/fmu/vehicle/instance.rs), so a value set as a start value and a value that was the
 default are the same number in the same place. Every RailVehicle bundle of the FMI version
-(this machine's platform, CS and ME) runs once per change, the unchanged FMU first; prints a
+and interface (this machine's platform; CS by default) runs once per change, the unchanged FMU first; prints a
 Markdown table (docs/regression-testing.md, "What the kit detects").
 """
 from __future__ import annotations
@@ -30,9 +31,9 @@ PARAMS = ["c_zc", "k_zc", "k_zb", "c_zb", "k_m2", "EI", "m_w"]
 CHANGES = [-5.0, -2.0, -1.0, -0.5, 0.5, 1.0, 2.0, 5.0]
 
 
-def bundles_of(root, version):
+def bundles_of(root, version, interfaces):
     out = []
-    for fmi_type in ("cs", "me"):
+    for fmi_type in interfaces:
         base = pathlib.Path(root) / version / fmi_type / HOST[version] / kit.TOOL / kit.VERSION
         out += [(fmi_type, d) for d in sorted(base.glob("RailVehicle_*")) if d.is_dir()]
     return out
@@ -68,11 +69,12 @@ def main(argv=None):
     ap.add_argument("--version", default="2.0", choices=sorted(HOST))
     ap.add_argument("--params", default=",".join(PARAMS))
     ap.add_argument("--changes", default=",".join(f"{c:g}" for c in CHANGES), help="percent, comma-separated")
+    ap.add_argument("--interface", default="cs", help="cs, me or cs,me (an ME run takes fmpy 10–25 s)")
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args(argv)
     params = a.params.split(",")
     changes = [float(c) for c in a.changes.split(",")]
-    bundles = bundles_of(a.bundles, a.version)
+    bundles = bundles_of(a.bundles, a.version, a.interface.split(","))
     if not bundles:
         print(f"no RailVehicle bundles under {a.bundles}/{a.version}", file=sys.stderr)
         return 1
@@ -85,7 +87,7 @@ def main(argv=None):
     for (t, d, p, c), r in zip(tasks, results):
         by.setdefault((p, c), []).append(r)
     labels = [f"{i + 1}" for i in range(len(bundles))]
-    print(f"FMI {a.version}, {HOST[a.version]}, {len(bundles)} RailVehicle bundles, "
+    print(f"FMI {a.version} {a.interface}, {HOST[a.version]}, {len(bundles)} RailVehicle bundles, "
           f"{len(tasks)} runs in {time.time() - t0:.0f} s ({a.jobs} processes):\n")
     for i, (t, d) in enumerate(bundles):
         print(f"{labels[i]}. {t} {d.name}")
