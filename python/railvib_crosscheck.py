@@ -589,7 +589,9 @@ def readme(sc, fmi_version, fmi_type, platform, checks, fmpy_checks, strict):
         "max |FMU − reference| / range of the reference, and the fraction of samples outside each of the kit's "
         "bands: the strict band (the kit's default: the reference ± tolerance × its range at every sample, the "
         f"tolerance = the reference's stated error {REF_ERROR:g} + {DISC_FACTOR:g} × the FMU's discretisation error "
-        "at this step, estimated by step doubling: 2·max|y(h) − y(h/2)| / range) and fmpy's cross-check band "
+        "at this step, estimated by step doubling: 2·max|y(h) − y(h/2)| / range"
+        + (", plus CVode's error max|y(RelTol) − y(10·RelTol)| / range" if fmi_type == "me" else "")
+        + ") and fmpy's cross-check band "
         f"(fmpy.util.validate_signal, dx = {DX} samples, dy = {DY} of the range):",
     ]
     for name, c in checks.items():
@@ -598,7 +600,7 @@ def readme(sc, fmi_version, fmi_type, platform, checks, fmpy_checks, strict):
                      f"{st['discretisation_error']:.3g}), outside {100 * c['outliers']:.2f} %; fmpy band outside "
                      f"{100 * fmpy_checks[name]['outliers']:.2f} %")
     lines.append("")
-    lines.append("Made by: python python/railvib_crosscheck.py DIR (docs/regression-testing.md).")
+    lines.append("Made by: .venv/bin/python python/railvib_crosscheck.py DIR (docs/regression-testing.md).")
     return "\n".join(lines) + "\n"
 
 
