@@ -1,7 +1,7 @@
 """FMI cross-check bundles of RailVehicle.fmu and RailBridge.fmu, with references that are not
 the FMUs' own output.
 
-    python python/railvib_crosscheck.py DIR [--fmu-dir target/fmu] [--railvib target/release/railvib]
+    .venv/bin/python python/railvib_crosscheck.py DIR [--fmu-dir target/fmu] [--railvib target/release/railvib]
 
 writes DIR/<fmi-version>/<cs|me>/<platform>/railvib/<version>/<Model>/ with <Model>.fmu,
 <Model>_in.csv, <Model>_ref.csv, <Model>_ref.opt, ReadMe.txt and scenario.json for every

@@ -37,7 +37,7 @@ def pytest_addoption(parser):
                     help="an FMU to test against the cross-check bundles (repeatable; default: "
                          "target/fmu/RailVehicle.fmu and RailBridge.fmu and their FMI 3.0 editions)")
     group.addoption("--bundles", default=str(ROOT / "target" / "cross-check"), metavar="DIR",
-                    help="the cross-check bundles (python python/railvib_crosscheck.py DIR)")
+                    help="the cross-check bundles (.venv/bin/python python/railvib_crosscheck.py DIR)")
     group.addoption("--plots", default=str(ROOT / "target" / "regression-plots"), metavar="DIR",
                     help="where a failing comparison writes its plot of result, reference and band")
     group.addoption("--band", choices=("strict", "fmpy"), default="strict",

@@ -107,7 +107,7 @@ def test_scenario_matches_its_reference(case, request, record_property):
     fmu, version, fmi_type, bundle = case
     if fmu is None:
         pytest.fail(f"no cross-check bundles under {bundle}: make them with "
-                    f"`python python/railvib_crosscheck.py {bundle}`")
+                    f"`.venv/bin/python python/railvib_crosscheck.py {bundle}`")
     sc, inputs, reference = load(bundle)
     plots = pathlib.Path(request.config.getoption("--plots"))
     band = request.config.getoption("--band")
