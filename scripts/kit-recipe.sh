@@ -9,7 +9,8 @@
 # written. No project build is used: the copied kit cannot see target/. It must pass.
 # Then the same pytest command with one deliberately changed FMU parameter (`--set c_zc=…`,
 # the secondary damper 1 % softer; a start value, which is what a build with that default
-# gives) must fail, in test_scenario_matches_its_reference only, and leave its plots.
+# gives) must fail, in test_scenario_matches_its_reference only, and leave a plot for each
+# failure.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo=$PWD
@@ -85,7 +86,9 @@ from fmpy import read_model_description
 print(0.99 * float({v.name: v.start for v in read_model_description('fmus/RailVehicle.fmu').modelVariables}['c_zc']))")
 rm -rf regression-plots
 set +e
-bash -c "$pytest_cmd --set c_zc=$c_zc -k matches_its_reference" > changed.log
+# (the 8 CS bundles of the vehicle run first; --maxfail 8 leaves out the two ME runs, 30 s of
+# CVode, which the passing half ran)
+bash -c "$pytest_cmd --set c_zc=$c_zc -k matches_its_reference --maxfail 8" > changed.log
 rc=$?
 set -e
 tail -n 15 changed.log
