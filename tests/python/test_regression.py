@@ -49,8 +49,10 @@ def pytest_generate_tests(metafunc):
         return
     bundles = pathlib.Path(metafunc.config.getoption("--bundles"))
     cases, ids = [], []
+    known = set()
     for fmu in _fmus(metafunc.config):
         md = read_model_description(str(fmu))
+        known |= {v.name for v in md.modelVariables}
         version = "3.0" if md.fmiVersion.startswith("3") else "2.0"
         model = (md.coSimulation or md.modelExchange).modelIdentifier
         for fmi_type in ("cs", "me"):
@@ -58,6 +60,10 @@ def pytest_generate_tests(metafunc):
             for d in sorted(base.glob(f"{model}_*")) if base.is_dir() else []:
                 cases.append((fmu, version, fmi_type, d))
                 ids.append(f"{version}-{fmi_type}-{d.name}")
+    unknown = sorted(set(parse_sets(metafunc.config)) - known)
+    if unknown:
+        # a misspelt --set must not pass as an unchanged FMU
+        raise pytest.UsageError(f"--set: no FMU under test has {', '.join(unknown)}")
     if not cases:
         # an empty kit must not pass silently
         cases, ids = [(None, None, None, bundles)], ["no-bundles"]
