@@ -69,7 +69,7 @@ def main(argv=None):
     ap.add_argument("--version", default="2.0", choices=sorted(HOST))
     ap.add_argument("--params", default=",".join(PARAMS))
     ap.add_argument("--changes", default=",".join(f"{c:g}" for c in CHANGES), help="percent, comma-separated")
-    ap.add_argument("--interface", default="cs", help="cs, me or cs,me (an ME run takes fmpy 10–25 s)")
+    ap.add_argument("--interface", default="cs", help="cs, me or cs,me (an ME run takes fmpy 8–30 s)")
     ap.add_argument("--jobs", type=int, default=2)
     a = ap.parse_args(argv)
     params = a.params.split(",")
