@@ -99,7 +99,7 @@ def scenarios():
         name="RailVehicle_antisymmetric_bending", fmu="RailVehicle", kind="harmonic", track="rigid",
         start={"track_model": 1, "speed": V, "bending_modes": 2}, params={"bending_modes": 2},
         stop=2.5, step=1e-4, outputs=ACC, me=False, tones=[(0.3e-3, 21.9)],
-        no_me="its 25 000 output points at 0.1 ms take fmpy's CVode minutes; the CS bundles hold T_3",
+        no_me="25 000 output points at 0.1 ms: three ME runs would cost minutes; the CS bundles hold T_3",
         # 18 input samples per period: the table's linear interpolation departs from the tone
         # by (ωΔt)²/8 = 1.5e-4 of its amplitude
         input_dt=2.5e-4,
