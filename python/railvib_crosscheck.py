@@ -696,7 +696,7 @@ def main(argv=None):
                     # contact (elastic and external tracks) its CVode then stops with "mxstep
                     # steps taken" (README, Model Exchange); the same on the extended-rigid
                     # track (stiff longitudinal links); the bridge's moving loads then jump
-                    # (measured: 0.79 of the range in acc_midspan): no ME bundle for these.
+                    # (measured: 1.2 of the range in acc_midspan): no ME bundle for these.
                     why = sc.get("no_me", "fmpy's ME input handling")
                     print(f"{sc['name']:36s} FMI {fmi_version} me: no bundle ({why})")
                     continue
