@@ -9,7 +9,7 @@
 # aarch64 library (its rides compared bit for bit with the x86_64 binary's); the importer and
 # the FMU suites again as Windows programs under Wine against the win64 DLLs; the external
 # validation with fmpy in a Python venv, the cross-check bundles of the regression kit and its
-# tests (docs/regression-testing.md).
+# tests, and the kit's CI recipe run as a user runs it (docs/regression-testing.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -111,7 +111,10 @@ step "cargo test as aarch64 programs under qemu (the library's tests; the FMU te
 # 6 s on x86_64; cross_platform_state:: repeats a 40-load ride bit for bit); and the tests that
 # start the `railvib` program (no binfmt registration for qemu here). The integration tests are
 # one program (tests/integration), its modules chosen by name.
+# The track model (src/track, issue 28) is in no FMU yet, so no platform's binary runs it: its
+# closed-form checks (30 s on x86_64, minutes under qemu) stay on x86_64 until it is.
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
+  --skip track:: \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
   --skip generator_ride_matches_the_frequency_domain_rms \
   --skip sweep_equals_pointwise_and_parallel_equals_serial
@@ -121,10 +124,11 @@ cargo test --release --target aarch64-unknown-linux-gnu -p railvib --test integr
 cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness -- --include-ignored
 
 step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
-# Every test of the library, the CLI and the importer, cross-compiled for x86_64-pc-windows-gnu;
+# Every test of the library (but track::, as above), the CLI and the importer, cross-compiled for x86_64-pc-windows-gnu;
 # .cargo/config.toml runs each program with scripts/wine/run.sh. The second importer (the `fmi`
 # crate) is left to Linux: its bindgen would need libclang with the mingw headers.
-cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -- --include-ignored
+cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -- --include-ignored \
+  --skip track::
 scripts/wine/run.sh --stop
 
 fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"
@@ -139,5 +143,7 @@ step "Python tests (fmpy against the FMU and the library; the regression kit aga
 # On both cores, each test file on one worker (its module fixtures built once); the slowest
 # tests listed, so a CI log shows where the time goes.
 .venv/bin/python -m pytest -q -n 2 --dist loadfile --durations=12 tests/python
+step "the regression kit's CI recipe as a user runs it (docs/regression-testing.md: a fresh venv, the kit copied out, 2.0/*/linux64; passes, then fails on c_zc 1 % softer)"
+bash scripts/kit-recipe.sh target/cross-check "$fmu_dir"
 
 printf '\nscripts/test.sh: all passed in %d min %d s\n' $((SECONDS / 60)) $((SECONDS % 60))
