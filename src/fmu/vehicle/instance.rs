@@ -501,10 +501,10 @@ impl Instance {
         let mut jet = sim.last;
         let mut dddu = [0.0; N_INPUTS];
         if let Some(g) = sim.generator.as_ref() {
-            for j in 0..N_INPUTS {
-                let d = g.jet(self.core.time, sim.positions[j]);
-                jet.ddu[j] += d[2];
-                dddu[j] = d[3];
+            for ((ddu, d3), &s) in jet.ddu.iter_mut().zip(&mut dddu).zip(&sim.positions) {
+                let d = g.jet(self.core.time, s);
+                *ddu += d[2];
+                *d3 = d[3];
             }
         }
         // Each order is computed once per call, and only if asked for.
