@@ -1172,8 +1172,13 @@ pub fn cosimulate(
         .map_err(|(_, e)| at(t)(e))?;
         if options.warnings_are_failures {
             if let Some(&i) = warned.first() {
+                let function = if components[i].fmu.fmi_major() == 3 {
+                    "fmi3DoStep"
+                } else {
+                    "fmi2DoStep"
+                };
                 return Err(at(t)(HarnessError::Fmi {
-                    function: "fmi2DoStep",
+                    function,
                     status: Status::Warning,
                     log: {
                         let mut log = lives[i].inst.take_log();
@@ -1181,8 +1186,8 @@ pub fn cosimulate(
                             status: Status::Warning,
                             category: HARNESS_CATEGORY.to_string(),
                             message: format!(
-                                "co-simulation: fmi2DoStep of component {:?} returned \
-                                 fmi2Warning, which this master takes as a failure",
+                                "co-simulation: {function} of component {:?} returned \
+                                 a Warning, which this master takes as a failure",
                                 names[i]
                             ),
                         });
