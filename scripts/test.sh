@@ -111,8 +111,9 @@ step "cargo test as aarch64 programs under qemu (the library's tests; the FMU te
 # 6 s on x86_64; cross_platform_state:: repeats a 40-load ride bit for bit); and the tests that
 # start the `railvib` program (no binfmt registration for qemu here). The integration tests are
 # one program (tests/integration), its modules chosen by name.
-# The track model (src/track, issue 28) is in no FMU yet, so no platform's binary runs it: its
-# closed-form checks (30 s on x86_64, minutes under qemu) stay on x86_64 until it is.
+# The track model's closed-form checks (src/track: 30 s on x86_64, minutes under qemu) stay on
+# x86_64; RailTrack.fmu, which runs it, is checked here by track_fmu::railtrack_fmu_… (its static
+# deflection against the closed form, a passage, FMU states bit for bit, bad input).
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
   --skip track:: \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
@@ -120,6 +121,7 @@ cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
   --skip sweep_equals_pointwise_and_parallel_equals_serial
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --test integration -- \
   --include-ignored cross_platform_state:: fmu_end_to_end:: bridge_fmu:: fmu_threads:: \
+  track_fmu::railtrack_fmu \
   --skip forty_moving_loads_match_frybas_series --skip a_train_of_forty_loads
 cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness -- --include-ignored
 
@@ -132,7 +134,7 @@ cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness --
 scripts/wine/run.sh --stop
 
 fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"
-for fmu in RailVehicle RailBridge fmi3/RailVehicle fmi3/RailBridge; do
+for fmu in RailVehicle RailBridge RailTrack fmi3/RailVehicle fmi3/RailBridge fmi3/RailTrack; do
   step "fmpy validate $fmu.fmu"
   .venv/bin/fmpy validate "$fmu_dir/$fmu.fmu"
 done

@@ -110,10 +110,7 @@ impl T3 {
     }
 
     fn last_log(&self) -> String {
-        let core = match &self.inner().model {
-            crate::fmu::registry::Model::Vehicle(i) => &i.core,
-            crate::fmu::registry::Model::Bridge(i) => &i.core,
-        };
+        let core = self.inner().model.slave_ref().core();
         core.log_records()
             .last()
             .map(|r| r.message.clone())

@@ -3,7 +3,7 @@
 
 use railvib::fmu::description::ModelInfo;
 use railvib::fmu::variable::{Causality, Type, Variable};
-use railvib::fmu::{bridge, vehicle, VERSION};
+use railvib::fmu::{bridge, track, vehicle, VERSION};
 use railvib::params::PARAMS;
 use railvib::xml::{escape, real};
 use std::fmt::Write;
@@ -82,11 +82,16 @@ code {{ white-space: nowrap; }}
 </style>
 </head>
 <body>
-<h1>{id} — FMI 2.0 FMU (Co-Simulation and Model Exchange)</h1>
+<h1>{id} — FMI 2.0 FMU ({interfaces})</h1>
 <p>Built from the <code>railvib</code> project, version {version}. GUID <code>{guid}</code>.
 Default experiment: {t0} … {t1} s with communication step {h} s.</p>
 "#,
         id = escape(info.model_identifier),
+        interfaces = if info.model_exchange {
+            "Co-Simulation and Model Exchange"
+        } else {
+            "Co-Simulation"
+        },
         title = escape(title),
         version = escape(VERSION),
         guid = escape(info.guid),
@@ -99,12 +104,15 @@ Default experiment: {t0} … {t1} s with communication step {h} s.</p>
     table(&mut out, "Inputs", &pick(Causality::Input), true);
     table(&mut out, "Outputs", &pick(Causality::Output), false);
     table(&mut out, "Parameters", &pick(Causality::Parameter), true);
-    table(
-        &mut out,
-        "Model Exchange states and derivatives (locals)",
-        &pick(Causality::Local),
-        false,
-    );
+    let locals = pick(Causality::Local);
+    if !locals.is_empty() {
+        table(
+            &mut out,
+            "Model Exchange states and derivatives (locals)",
+            &locals,
+            false,
+        );
+    }
     out.push_str(tail);
     out.push_str("</body>\n</html>\n");
     out
@@ -145,6 +153,60 @@ pub fn bridge_html() -> String {
         "",
     )
 }
+
+/// RailTrack's page.
+pub fn track_html() -> String {
+    page(
+        &track::INFO,
+        "ballasted track under moving loads",
+        &track::variables::variables(),
+        TRACK_INTRO,
+        "",
+    )
+}
+
+const TRACK_INTRO: &str = r#"<p>The plain line: a rail on discrete rail pads, sleepers, ballast masses and subgrade
+(Zhai's model), under up to 64 moving axle loads, with the moving-load interface of RailBridge
+(<code>force[j]</code>, <code>x_load[j]</code> → <code>rail_z[j]</code>). The rail is a finite element
+beam (Timoshenko for the UIC60 preset, Euler–Bernoulli for TTB-2D's track), pinned at both ends of
+a track of <code>length</code> m; x is measured from its left end.</p>
+
+<h2>Model and assumptions</h2>
+<ul>
+<li><b>Presets</b> (<code>track</code>): 1 = UIC60 on concrete monoblock sleepers at 0.6 m, both rails as
+one beam, with the pad, sleeper, ballast and subgrade values of Zhai, Wang, Lin (2004) and
+Zhai's shear coupling of neighbouring ballast masses; 2 = the track of TTB-2D's input
+<code>TrackProp_Zhai_et_al_WithBallastOnBridge</code> (no shear coupling). Every value and its source is
+in the project's docs/track.md.</li>
+<li><b>Support variations</b>: a stiffness transition (ballast and subgrade stiffness scaled
+linearly from 1 to <code>transition_factor</code> over <code>transition_length</code> from
+<code>transition_x</code>), a soft spot (subgrade stiffness × <code>soft_spot_factor</code> on
+[<code>soft_spot_x</code>, <code>soft_spot_x</code> + <code>soft_spot_length</code>]) and a hanging sleeper
+(no ballast under the sleeper nearest <code>hanging_sleeper_x</code>).</li>
+<li><b>Stepping</b>: each communication step h is taken in ⌈h/<code>h_max</code>⌉ equal Newmark
+steps (average acceleration: second order, unconditionally stable, no numerical damping); the loads
+follow the inputs' Taylor polynomial over the step (<code>canInterpolateInputs</code>: the derivatives
+from <code>fmi2SetRealInputDerivatives</code>, in FMI 3.0 the inputs <code>der(force)</code>,
+<code>der(x_load)</code> and their second orders), or are held.</li>
+<li><b>Co-Simulation only</b>: the rail elements' modes reach tens of kHz, beyond an explicit
+integrator of a Model-Exchange importer; no <code>ModelExchange</code> is declared.</li>
+<li><b>Outputs at a communication point</b>: <code>rail_z[j]</code> is the rail displacement (m, up)
+under load j at the position reached at the end of the step; an <code>x_load[j]</code> set at the point
+feeds through. <code>rail_z</code> does not depend on <code>force</code>: no algebraic loop.
+Output derivatives of orders 1 and 2 (the rail's slope and curvature by central differences).</li>
+<li><b>Initial state</b>: static deflection under the loads at the start time.</li>
+<li><b>Ends</b>: keep the loads 20 m or more from the ends, where their reflections stay below 1e-3
+of the deflection.</li>
+<li><b>Coupling with RailVehicle</b> (<code>track_model = 5</code>): <code>wheel_load[j]</code> →
+<code>force[j]</code>, <code>x_wheelset[j]</code> → <code>x_load[j]</code>, <code>rail_z[j]</code> → the
+vehicle's <code>rail_z[j]</code>, with a communication step of 20 µs or less: the vehicle's contact
+spring on the rail's local mass is a mode above 1 kHz, and exchanging the rail displacement one step
+late makes it unstable at 50 µs and above (10 µs: the wheel loads within 0.4 % of the monolithic
+model's dynamic peak).</li>
+<li>All parameters are fixed; invalid values make <code>fmi2ExitInitializationMode</code> fail with a
+message naming the parameter. FMU states can be saved, restored and serialized.</li>
+</ul>
+"#;
 
 const VEHICLE_INTRO: &str = r#"<p>A four-axle passenger coach with a flexible (free–free beam) carbody and two suspension
 stages, running at constant speed on rigid or lumped elastic track with vertical
@@ -275,11 +337,7 @@ pub fn fmi3_html(html_2: String, guid_2: &str, view: &railvib::fmi3::variables::
         );
     }
     s.push_str("</table>\n");
-    let html = html_2.replacen(
-        "FMI 2.0 FMU (Co-Simulation and Model Exchange)",
-        "FMI 3.0 FMU (Co-Simulation and Model Exchange)",
-        1,
-    );
+    let html = html_2.replacen("— FMI 2.0 FMU (", "— FMI 3.0 FMU (", 1);
     let html = html.replacen(
         &format!("GUID <code>{}</code>", escape(guid_2)),
         &format!(

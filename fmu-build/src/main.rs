@@ -1,6 +1,7 @@
 //! `cargo run -p fmu-build --release [-- --check | --all-platforms]`
 //!
-//! Builds `target/fmu/RailVehicle.fmu` and `target/fmu/RailBridge.fmu` from the one cdylib:
+//! Builds `target/fmu/RailVehicle.fmu`, `target/fmu/RailBridge.fmu` and `target/fmu/RailTrack.fmu`
+//! from the one cdylib:
 //! 1. builds the library for every platform this machine can build ([`platforms`]: linux64 at
 //!    the glibc 2.17 baseline with cargo-zigbuild, win64 with mingw-w64), checks each binary
 //!    ([`fmu_build::inspect`]) and says which platforms it left out and how to add them
@@ -33,7 +34,7 @@ mod ssp;
 
 use railvib::fmi2;
 use railvib::fmi3;
-use railvib::fmu::{bridge, vehicle};
+use railvib::fmu::{bridge, track, vehicle};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -69,6 +70,13 @@ fn fmus() -> Vec<FmuSpec> {
             doc: doc::bridge_html(),
         },
         FmuSpec {
+            id: track::MODEL_IDENTIFIER,
+            fmi: 2,
+            xml: fmi2::track_model_description_xml(),
+            checked_in: "modelDescription/RailTrack/modelDescription.xml",
+            doc: doc::track_html(),
+        },
+        FmuSpec {
             id: vehicle::MODEL_IDENTIFIER,
             fmi: 3,
             xml: fmi3::vehicle_model_description_xml(),
@@ -81,6 +89,13 @@ fn fmus() -> Vec<FmuSpec> {
             xml: fmi3::bridge_model_description_xml(),
             checked_in: "modelDescription/fmi3/RailBridge/modelDescription.xml",
             doc: doc::fmi3_html(doc::bridge_html(), bridge::GUID, fmi3::bridge_view()),
+        },
+        FmuSpec {
+            id: track::MODEL_IDENTIFIER,
+            fmi: 3,
+            xml: fmi3::track_model_description_xml(),
+            checked_in: "modelDescription/fmi3/RailTrack/modelDescription.xml",
+            doc: doc::fmi3_html(doc::track_html(), track::GUID, fmi3::track_view()),
         },
     ]
 }

@@ -33,7 +33,7 @@ impl TestFmu {
     fn bridge_inst(&self) -> &Instance {
         match self.model() {
             Model::Bridge(i) => i,
-            Model::Vehicle(_) => panic!("not a RailBridge instance"),
+            _ => panic!("not a RailBridge instance"),
         }
     }
 }

@@ -33,7 +33,7 @@ use crate::fmu::base::{Interface, Res, Status};
 use crate::fmu::continuous;
 use crate::fmu::faces::ModelInstance;
 use crate::fmu::log::Category;
-use crate::fmu::registry::{instantiate, MODELS};
+use crate::fmu::registry::instantiate;
 use std::ffi::{c_char, c_int, CStr};
 use std::panic::catch_unwind;
 
@@ -89,7 +89,7 @@ pub extern "C" fn fmi2GetVersion() -> *const c_char {
 }
 
 /// `fmi2Instantiate`: a Co-Simulation or Model-Exchange instance (`fmuType`) of the model whose
-/// GUID is given ([`MODELS`]), or NULL (after logging why) for a missing instance name, an
+/// GUID is given ([`crate::fmu::registry::MODELS`]), or NULL (after logging why) for a missing instance name, an
 /// unknown GUID or `fmuType`. Any resource location is accepted (no model needs resources).
 #[no_mangle]
 pub unsafe extern "C" fn fmi2Instantiate(
@@ -145,28 +145,23 @@ pub unsafe extern "C" fn fmi2Instantiate(
             // SAFETY: a non-NULL fmi2String is a NUL-terminated string valid during the call.
             Some(unsafe { CStr::from_ptr(fmuGUID) })
         };
-        let model = guid.and_then(|g| {
-            instantiate(
+        let model = match guid {
+            Some(g) => instantiate(
+                "fmi2Instantiate",
                 g.to_bytes(),
                 interface,
                 name.to_owned(),
                 Box::new(Fmi2Logger(callbacks)),
                 loggingOn != fmi2False,
-            )
-        });
-        let Some(mut model) = model else {
-            let given = guid.map_or("NULL".into(), |g| g.to_string_lossy().into_owned());
-            let known: Vec<String> = MODELS.iter().map(|(id, g)| format!("{id} {g}")).collect();
-            early_log(
-                &callbacks,
-                Some(name),
-                &format!(
-                    "fmi2Instantiate: GUID {given} does not match the GUID of any model of this \
-                     library ({})",
-                    known.join(", ")
-                ),
-            );
-            return std::ptr::null_mut();
+            ),
+            None => Err("fmi2Instantiate: fmuGUID is NULL".into()),
+        };
+        let mut model = match model {
+            Ok(m) => m,
+            Err(msg) => {
+                early_log(&callbacks, Some(name), &msg);
+                return std::ptr::null_mut();
+            }
         };
         let id = model.model_identifier();
         model.slave().core_mut().log(

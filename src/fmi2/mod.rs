@@ -39,7 +39,7 @@ pub(crate) mod test_fmu;
 #[cfg(test)]
 mod tests;
 
-use crate::fmu::{bridge, vehicle};
+use crate::fmu::{bridge, track, vehicle};
 
 /// RailVehicle's FMI 2.0 `modelDescription.xml` (checked in as
 /// `modelDescription/modelDescription.xml`).
@@ -61,6 +61,16 @@ pub fn bridge_model_description_xml() -> String {
     )
 }
 
+/// RailTrack's FMI 2.0 `modelDescription.xml` (checked in as
+/// `modelDescription/RailTrack/modelDescription.xml`).
+pub fn track_model_description_xml() -> String {
+    model_description::model_description_xml(
+        &track::INFO,
+        &track::variables::variables(),
+        &track::variables::structure(),
+    )
+}
+
 #[cfg(test)]
 mod checked_in {
     /// The checked-in files are what the code generates (`cargo run -p fmu-build --release`
@@ -75,6 +85,10 @@ mod checked_in {
             (
                 "RailBridge/modelDescription.xml",
                 super::bridge_model_description_xml(),
+            ),
+            (
+                "RailTrack/modelDescription.xml",
+                super::track_model_description_xml(),
             ),
         ] {
             let path = format!("{}/modelDescription/{file}", env!("CARGO_MANIFEST_DIR"));

@@ -138,7 +138,8 @@ pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>], st: &Str
         st.n_event_indicators,
     );
     let c = info.capabilities;
-    let _ = writeln!(
+    if info.model_exchange {
+        let _ = writeln!(
         out,
         "  <ModelExchange\n    modelIdentifier=\"{}\"\n    needsExecutionTool=\"false\"\n    \
          completedIntegratorStepNotNeeded=\"true\"\n    \
@@ -149,6 +150,7 @@ pub fn model_description_xml<K>(info: &ModelInfo, vars: &[Variable<K>], st: &Str
         bool_attr(c.can_serialize_fmu_state),
         bool_attr(c.provides_directional_derivative),
     );
+    }
     let _ = writeln!(
         out,
         "  <CoSimulation\n    modelIdentifier=\"{}\"\n    needsExecutionTool=\"false\"\n    \

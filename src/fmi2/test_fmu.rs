@@ -43,10 +43,7 @@ impl TestFmu {
 
     /// The shared core (state machine, log) of either model.
     pub(crate) fn core(&self) -> &Core {
-        match self.model() {
-            Model::Vehicle(i) => &i.core,
-            Model::Bridge(i) => &i.core,
-        }
+        self.model().slave_ref().core()
     }
 
     pub(crate) fn state(&self) -> Mode {

@@ -78,7 +78,7 @@ impl TestFmu {
     fn inst(&self) -> &Instance {
         match self.model() {
             crate::fmu::registry::Model::Vehicle(i) => i,
-            crate::fmu::registry::Model::Bridge(_) => panic!("not a RailVehicle instance"),
+            _ => panic!("not a RailVehicle instance"),
         }
     }
 }

@@ -77,7 +77,7 @@ pub extern "C" fn fmi3GetVersion() -> *const c_char {
 /// view is built for each instance and freed with it: the library keeps no allocation of its
 /// own alive between instances (so a loaded and unloaded FMU leaves nothing behind).
 fn view_of_token(token: &[u8]) -> Option<(View, &'static str)> {
-    use crate::fmu::{bridge, vehicle};
+    use crate::fmu::{bridge, track, vehicle};
     if token == vehicle::variables::INSTANTIATION_TOKEN.as_bytes() {
         let v = View::new(
             &vehicle::variables::variables(),
@@ -87,6 +87,9 @@ fn view_of_token(token: &[u8]) -> Option<(View, &'static str)> {
     } else if token == bridge::variables::INSTANTIATION_TOKEN.as_bytes() {
         let v = View::new(&bridge::variables::variables(), bridge::variables::extras());
         Some((v, bridge::GUID))
+    } else if token == track::variables::INSTANTIATION_TOKEN.as_bytes() {
+        let v = View::new(&track::variables::variables(), track::variables::extras());
+        Some((v, track::GUID))
     } else {
         None
     }
@@ -134,6 +137,7 @@ unsafe fn instantiate(
         let known = [
             crate::fmu::vehicle::variables::INSTANTIATION_TOKEN,
             crate::fmu::bridge::variables::INSTANTIATION_TOKEN,
+            crate::fmu::track::variables::INSTANTIATION_TOKEN,
         ]
         .join(", ");
         early_log(
@@ -141,7 +145,7 @@ unsafe fn instantiate(
             logger,
             &format!(
                 "{f}: instantiationToken {given} is none of this library's models' ({known}: \
-                 RailVehicle, RailBridge)"
+                 RailVehicle, RailBridge, RailTrack)"
             ),
         );
         return std::ptr::null_mut();
@@ -150,14 +154,19 @@ unsafe fn instantiate(
         environment: env,
         logger,
     });
-    let Some(mut model) = registry::instantiate(
+    let mut model = match registry::instantiate(
+        f,
         guid.as_bytes(),
         interface,
         name.to_owned(),
         target,
         loggingOn != fmi3False,
-    ) else {
-        return std::ptr::null_mut();
+    ) {
+        Ok(m) => m,
+        Err(msg) => {
+            early_log(env, logger, &msg);
+            return std::ptr::null_mut();
+        }
     };
     let id = model.model_identifier();
     let core = model.slave().core_mut();

@@ -35,7 +35,7 @@ pub mod variables;
 #[cfg(test)]
 mod conformance_tests;
 
-use crate::fmu::{bridge, vehicle};
+use crate::fmu::{bridge, track, vehicle};
 use std::sync::OnceLock;
 use variables::View;
 
@@ -54,6 +54,12 @@ pub fn vehicle_view() -> &'static View {
 pub fn bridge_view() -> &'static View {
     static VIEW: OnceLock<View> = OnceLock::new();
     VIEW.get_or_init(|| View::new(&bridge::variables::variables(), bridge::variables::extras()))
+}
+
+/// RailTrack's FMI 3.0 variables (built once per process).
+pub fn track_view() -> &'static View {
+    static VIEW: OnceLock<View> = OnceLock::new();
+    VIEW.get_or_init(|| View::new(&track::variables::variables(), track::variables::extras()))
 }
 
 /// RailVehicle's FMI 3.0 `modelDescription.xml` (checked in as
@@ -76,6 +82,18 @@ pub fn bridge_model_description_xml() -> String {
         &bridge::variables::variables(),
         &bridge::continuous::structure(),
         bridge_view(),
+        None,
+    )
+}
+
+/// RailTrack's FMI 3.0 `modelDescription.xml` (checked in as
+/// `modelDescription/fmi3/RailTrack/modelDescription.xml`).
+pub fn track_model_description_xml() -> String {
+    model_description::model_description_xml(
+        &track::INFO,
+        &track::variables::variables(),
+        &track::variables::structure(),
+        track_view(),
         None,
     )
 }

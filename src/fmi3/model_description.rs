@@ -147,11 +147,13 @@ pub fn model_description_xml<K>(
         bool_attr(c.provides_directional_derivative),
         bool_attr(c.provides_directional_derivative),
     );
-    let _ = writeln!(
-        out,
-        "  <ModelExchange\n    {common}\n    needsCompletedIntegratorStep=\"false\"\n    \
-         providesEvaluateDiscreteStates=\"false\"/>"
-    );
+    if info.model_exchange {
+        let _ = writeln!(
+            out,
+            "  <ModelExchange\n    {common}\n    needsCompletedIntegratorStep=\"false\"\n    \
+             providesEvaluateDiscreteStates=\"false\"/>"
+        );
+    }
     // No fixedInternalStepSize: the step is exact for any communication step size.
     let _ = writeln!(
         out,

@@ -125,6 +125,9 @@ pub struct ModelInfo {
     pub default_experiment: (f64, f64, f64),
     /// `<CoSimulation>` flags.
     pub capabilities: Capabilities,
+    /// Whether the model has a Model-Exchange interface (`<ModelExchange>` is declared and
+    /// the editions instantiate it for Model Exchange).
+    pub model_exchange: bool,
 }
 
 /// Checks that every unit (and display unit) a table uses is defined in `units` (the models'

@@ -1,4 +1,4 @@
-//! # The model layer of the FMUs (`RailVehicle`, `RailBridge`), free of any FMI edition
+//! # The model layer of the FMUs (`RailVehicle`, `RailBridge`, `RailTrack`), free of any FMI edition
 //!
 //! Each model states here, once, its variable table, parameters, exact Co-Simulation step,
 //! continuous-time face, output and directional derivatives and snapshots; the FMI 2.0 and 3.0
@@ -28,7 +28,10 @@
 //! * [`vehicle`] — `RailVehicle`, the vehicle–track model ([`crate::model`],
 //!   [`crate::linear`]): its variables, instance (settings, the exact Co-Simulation step),
 //!   continuous (the Model-Exchange face), snapshot;
-//! * [`bridge`] — `RailBridge`, the simply supported span ([`crate::bridge`]): the same parts.
+//! * [`bridge`] — `RailBridge`, the simply supported span ([`crate::bridge`]): the same parts;
+//! * [`track`] — `RailTrack`, the plain line ([`crate::track`]): Co-Simulation only;
+//! * [`moving_loads`] — the moving-load interface RailBridge and RailTrack share (`force[j]`,
+//!   `x_load[j]` → `rail_z[j]`).
 //!
 //! A model's physics (its state space, output map, modal step) is built once and serves both
 //! interfaces and both editions. The library keeps no global mutable state: any number of
@@ -42,9 +45,11 @@ pub mod description;
 pub mod faces;
 pub mod kinds;
 pub mod log;
+pub mod moving_loads;
 pub mod registry;
 pub mod state;
 pub mod state_bytes;
+pub mod track;
 pub mod variable;
 pub mod vehicle;
 

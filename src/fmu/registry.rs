@@ -8,13 +8,14 @@
 use super::base::Interface;
 use super::faces::ModelInstance;
 use super::log::LogTarget;
-use super::{bridge, vehicle};
+use super::{bridge, track, vehicle};
 use std::ffi::CString;
 
 /// (modelIdentifier, GUID) of every model the library serves.
-pub const MODELS: [(&str, &str); 2] = [
+pub const MODELS: [(&str, &str); 3] = [
     (vehicle::MODEL_IDENTIFIER, vehicle::GUID),
     (bridge::MODEL_IDENTIFIER, bridge::GUID),
+    (track::MODEL_IDENTIFIER, track::GUID),
 ];
 
 /// The instance of one of the models.
@@ -23,6 +24,8 @@ pub enum Model {
     Vehicle(Box<vehicle::instance::Instance>),
     /// `RailBridge`.
     Bridge(Box<bridge::instance::Instance>),
+    /// `RailTrack`.
+    Track(Box<track::instance::Instance>),
 }
 
 impl Model {
@@ -31,6 +34,7 @@ impl Model {
         match self {
             Model::Vehicle(i) => i.as_mut(),
             Model::Bridge(i) => i.as_mut(),
+            Model::Track(i) => i.as_mut(),
         }
     }
 
@@ -39,6 +43,7 @@ impl Model {
         match self {
             Model::Vehicle(i) => i.as_ref(),
             Model::Bridge(i) => i.as_ref(),
+            Model::Track(i) => i.as_ref(),
         }
     }
 
@@ -47,27 +52,45 @@ impl Model {
         match self {
             Model::Vehicle(_) => vehicle::MODEL_IDENTIFIER,
             Model::Bridge(_) => bridge::MODEL_IDENTIFIER,
+            Model::Track(_) => track::MODEL_IDENTIFIER,
         }
     }
 }
 
-/// A new instance of the model with this GUID for the interface, or None for an unknown GUID.
+/// A new instance of the model with this GUID for the interface; for an unknown GUID, or a
+/// model without that interface, the message (`f` names the call).
 pub fn instantiate(
+    f: &str,
     guid: &[u8],
     interface: Interface,
     name: CString,
     target: Box<dyn LogTarget>,
     logging_on: bool,
-) -> Option<Model> {
+) -> Result<Model, String> {
     if guid == vehicle::GUID.as_bytes() {
-        Some(Model::Vehicle(Box::new(
+        Ok(Model::Vehicle(Box::new(
             vehicle::instance::Instance::with_interface(interface, name, target, logging_on),
         )))
     } else if guid == bridge::GUID.as_bytes() {
-        Some(Model::Bridge(Box::new(
+        Ok(Model::Bridge(Box::new(
             bridge::instance::Instance::with_interface(interface, name, target, logging_on),
         )))
+    } else if guid == track::GUID.as_bytes() {
+        if interface != Interface::CoSimulation {
+            return Err(format!(
+                "{f}: RailTrack is a Co-Simulation FMU only (modelDescription.xml declares no \
+                 ModelExchange): instantiate it for Co-Simulation"
+            ));
+        }
+        Ok(Model::Track(Box::new(track::instance::Instance::new(
+            name, target, logging_on,
+        ))))
     } else {
-        None
+        let given = String::from_utf8_lossy(guid);
+        let known: Vec<String> = MODELS.iter().map(|(id, g)| format!("{id} {g}")).collect();
+        Err(format!(
+            "{f}: GUID {given} does not match the GUID of any model of this library ({})",
+            known.join(", ")
+        ))
     }
 }

@@ -1,7 +1,7 @@
 //! One of the models' saved states ([`StateData`]): what an FMU-state pointer of either
 //! edition holds, and its serialized size and bytes.
 
-use super::{bridge, vehicle};
+use super::{bridge, track, vehicle};
 
 /// A saved state of one of the models.
 #[derive(Debug, Clone)]
@@ -10,6 +10,8 @@ pub enum StateData {
     Vehicle(Box<vehicle::snapshot::Snapshot>),
     /// A `RailBridge` state.
     Bridge(Box<bridge::snapshot::Snapshot>),
+    /// A `RailTrack` state.
+    Track(Box<track::snapshot::Snapshot>),
 }
 
 impl StateData {
@@ -18,6 +20,7 @@ impl StateData {
         match self {
             StateData::Vehicle(_) => vehicle::MODEL_IDENTIFIER,
             StateData::Bridge(_) => bridge::MODEL_IDENTIFIER,
+            StateData::Track(_) => track::MODEL_IDENTIFIER,
         }
     }
 
@@ -26,6 +29,7 @@ impl StateData {
         match self {
             StateData::Vehicle(s) => s.serialized_size(),
             StateData::Bridge(s) => s.serialized_size(),
+            StateData::Track(s) => s.serialized_size(),
         }
     }
 
@@ -34,6 +38,7 @@ impl StateData {
         match self {
             StateData::Vehicle(s) => s.serialize_into(out),
             StateData::Bridge(s) => s.serialize_into(out),
+            StateData::Track(s) => s.serialize_into(out),
         }
     }
 }

@@ -27,5 +27,6 @@ mod ride_integration;
 mod ride_time_domain;
 mod ssp_tools;
 mod symmetry;
+mod track_fmu;
 mod track_layer;
 mod validation002;

@@ -47,6 +47,7 @@ use crate::fmu::base::Status;
 use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res};
 use crate::fmu::faces::{Derivatives, DiscreteStep, ModelInstance, Snapshots, Variables};
 use crate::fmu::log::LogTarget;
+use crate::fmu::moving_loads::LoadInput;
 use crate::fmu::state::StateData;
 use crate::fmu::variable::VarIndex;
 use std::ffi::c_char;
@@ -732,14 +733,16 @@ impl DiscreteStep for Instance {
                 .input_derivative_order(name, order, x, &mut status)?;
             // The loads above n_loads act on nothing: their derivatives are not kept.
             let active = usize::try_from(self.settings.n_loads).unwrap_or(0);
-            match (kind, order) {
-                (Some(VarKind::Force(j) | VarKind::XLoad(j)), _)
-                    if j >= active && !self.core.hold_input_derivatives => {}
-                (Some(VarKind::Force(j)), Some(1)) => self.io.force_der[j] = x,
-                (Some(VarKind::XLoad(j)), Some(1)) => self.io.x_der[j] = x,
-                (Some(VarKind::Force(j)), Some(2)) => self.io.force_der2[j] = x,
-                (Some(VarKind::XLoad(j)), Some(2)) => self.io.x_der2[j] = x,
-                _ => {}
+            let (which, j) = match kind {
+                Some(VarKind::Force(j)) => (LoadInput::Force, j),
+                Some(VarKind::XLoad(j)) => (LoadInput::X, j),
+                _ => continue,
+            };
+            if j >= active && !self.core.hold_input_derivatives {
+                continue;
+            }
+            if let Some(d) = order.and_then(|o| self.io.derivative_mut(which, j, o)) {
+                *d = x;
             }
         }
         Ok(status)
@@ -751,12 +754,15 @@ impl DiscreteStep for Instance {
         values: &mut [f64],
     ) -> Res {
         for ((&vr, &order), out) in vrs.iter().zip(orders.iter()).zip(values.iter_mut()) {
-            *out = match (self.vars.kind_of(vr), order) {
-                (Some(VarKind::Force(j)), 1) => self.io.force_der[j],
-                (Some(VarKind::XLoad(j)), 1) => self.io.x_der[j],
-                (Some(VarKind::Force(j)), 2) => self.io.force_der2[j],
-                (Some(VarKind::XLoad(j)), 2) => self.io.x_der2[j],
-                _ => {
+            let load = match self.vars.kind_of(vr) {
+                Some(VarKind::Force(j)) => Some((LoadInput::Force, j)),
+                Some(VarKind::XLoad(j)) => Some((LoadInput::X, j)),
+                _ => None,
+            };
+            let order = usize::try_from(order).unwrap_or(0);
+            *out = match load.and_then(|(w, j)| self.io.derivative_mut(w, j, order)) {
+                Some(d) => *d,
+                None => {
                     return Err(fail!(
                         self.core,
                         "@GetRealInputDerivatives: no derivative of order {order} of value \
@@ -788,9 +794,7 @@ impl DiscreteStep for Instance {
         // n_loads active loads are computed.
         let nl = sim.n_loads;
         for j in 0..nl {
-            sim.x_new[j] = io.x[j] + h * io.x_der[j] + 0.5 * h * h * io.x_der2[j];
-            sim.f_new[j] = io.force[j] + h * io.force_der[j] + 0.5 * h * h * io.force_der2[j];
-            sim.v_new[j] = io.x_der[j] + h * io.x_der2[j];
+            (sim.x_new[j], sim.f_new[j], sim.v_new[j]) = io.at(j, h);
         }
         // Kept for a refused step: q, and the last step's modal force and rate (the output
         // derivatives and FMU states read them).

@@ -64,4 +64,5 @@ pub const INFO: ModelInfo = ModelInfo {
         can_serialize_fmu_state: true,
         provides_directional_derivative: true,
     },
+    model_exchange: true,
 };

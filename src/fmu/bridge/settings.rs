@@ -1,8 +1,9 @@
-//! RailBridge's parameters as an instance holds them ([`Settings`]) and its inputs with their
-//! derivatives for the next step ([`Inputs`]), for all loads.
+//! RailBridge's parameters as an instance holds them ([`Settings`]); its inputs with their
+//! derivatives for the next step are the moving-load interface's [`Inputs`].
 
 use super::variables::*;
-use crate::bridge::{BridgeParams, MAX_LOADS, MAX_MODES};
+use crate::bridge::{BridgeParams, MAX_MODES};
+pub use crate::fmu::moving_loads::{check_n_loads, Inputs};
 
 /// Every parameter of the FMU. `n_modes` and `n_loads` are kept as set and checked when the
 /// model is built.
@@ -25,19 +26,6 @@ impl Default for Settings {
             n_loads: DEFAULT_N_LOADS as i32,
         }
     }
-}
-
-/// Checks a value of `n_loads` (the message names it).
-pub fn check_n_loads(n_loads: i32) -> Result<usize, String> {
-    usize::try_from(n_loads)
-        .ok()
-        .filter(|n| (1..=MAX_LOADS).contains(n))
-        .ok_or_else(|| {
-            format!(
-                "invalid parameter n_loads = {n_loads}: the number of moving loads must be \
-                 between 1 and {MAX_LOADS} (4 per coach, up to 16 coaches)"
-            )
-        })
 }
 
 impl Settings {
@@ -92,46 +80,5 @@ impl Settings {
             return format!("n_modes = {} vs {}", self.n_modes, other.n_modes);
         }
         format!("n_loads = {} vs {}", self.n_loads, other.n_loads)
-    }
-}
-
-/// The inputs and the derivatives given for the next step, for all [`MAX_LOADS`] loads
-/// (those above `n_loads` are kept but act on nothing).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Inputs {
-    /// `force[j]`, N.
-    pub force: [f64; MAX_LOADS],
-    /// `x_load[j]`, m.
-    pub x: [f64; MAX_LOADS],
-    /// d force_j/dt for the next step, N/s.
-    pub force_der: [f64; MAX_LOADS],
-    /// d x_j/dt for the next step, m/s.
-    pub x_der: [f64; MAX_LOADS],
-    /// d² force_j/dt² for the next step, N/s².
-    pub force_der2: [f64; MAX_LOADS],
-    /// d² x_j/dt² for the next step, m/s².
-    pub x_der2: [f64; MAX_LOADS],
-}
-
-impl Default for Inputs {
-    fn default() -> Self {
-        Inputs {
-            force: [0.0; MAX_LOADS],
-            x: [0.0; MAX_LOADS],
-            force_der: [0.0; MAX_LOADS],
-            x_der: [0.0; MAX_LOADS],
-            force_der2: [0.0; MAX_LOADS],
-            x_der2: [0.0; MAX_LOADS],
-        }
-    }
-}
-
-impl Inputs {
-    /// Clears the input derivatives of the loads `r` (after a step: the active ones).
-    pub(super) fn clear_derivatives(&mut self, r: std::ops::Range<usize>) {
-        self.force_der[r.clone()].fill(0.0);
-        self.x_der[r.clone()].fill(0.0);
-        self.force_der2[r.clone()].fill(0.0);
-        self.x_der2[r].fill(0.0);
     }
 }

@@ -123,15 +123,7 @@ impl Snapshot {
         ENVELOPE.begin(out, total, self.settings.fingerprint(), self.machine);
         self.settings.visit_bytes(&mut |b| out.extend_from_slice(b));
         let io = &self.io;
-        for v in [self.start_time, self.time]
-            .iter()
-            .chain(&io.force)
-            .chain(&io.x)
-            .chain(&io.force_der)
-            .chain(&io.x_der)
-            .chain(&io.force_der2)
-            .chain(&io.x_der2)
-        {
+        for v in [self.start_time, self.time].iter().chain(io.values()) {
             out.extend_from_slice(&v.to_le_bytes());
         }
         out.extend_from_slice(&(self.q.len() as u32).to_le_bytes());
@@ -178,15 +170,7 @@ impl Snapshot {
         let start_time = r.f64()?;
         let time = r.f64()?;
         let mut io = Inputs::default();
-        for v in io
-            .force
-            .iter_mut()
-            .chain(io.x.iter_mut())
-            .chain(io.force_der.iter_mut())
-            .chain(io.x_der.iter_mut())
-            .chain(io.force_der2.iter_mut())
-            .chain(io.x_der2.iter_mut())
-        {
+        for v in io.values_mut() {
             *v = r.f64()?;
         }
         let n_q = r.u32()? as usize;

@@ -34,29 +34,13 @@
 //! has no structural parameters; `n_modes` sizes the state and `n_loads` the active loads, so
 //! they are structural in spirit).
 
-use crate::bridge::{BridgeParams, MAX_LOADS, MAX_MODES, N_LOADS};
+use crate::bridge::{BridgeParams, MAX_LOADS, MAX_MODES};
 pub use crate::fmu::variable::{Causality, Initial, Type, Variability};
 
-/// First value reference of the inputs `force[j]` (`force[j]` is `VR_FORCE + j − 1`, j = 1 …
-/// [`MAX_LOADS`]).
-pub const VR_FORCE: u32 = 400;
-/// First value reference of the inputs `x_load[j]`.
-pub const VR_X_LOAD: u32 = 500;
-/// First value reference of the outputs `rail_z[j]`.
-pub const VR_RAIL_Z: u32 = 600;
-/// Value reference of FMI 3.0's input `der(force)` (and of its elements, 3000–3063; not in
-/// this table: [`extras`]).
-pub const VR_DER_FORCE: u32 = 3000;
-/// Value reference of FMI 3.0's input `der(x_load)` (3100–3163).
-pub const VR_DER_X_LOAD: u32 = 3100;
-/// Value reference of FMI 3.0's input `der(force,2)` (3200–3263).
-pub const VR_DER2_FORCE: u32 = 3200;
-/// Value reference of FMI 3.0's input `der(x_load,2)` (3300–3363).
-pub const VR_DER2_X_LOAD: u32 = 3300;
-/// Value reference of `n_loads`.
-pub const VR_N_LOADS: u32 = 2001;
-/// Default of `n_loads`: one vehicle's four wheelsets.
-pub const DEFAULT_N_LOADS: usize = N_LOADS;
+pub use crate::fmu::moving_loads::{
+    DEFAULT_N_LOADS, VR_DER2_FORCE, VR_DER2_X_LOAD, VR_DER_FORCE, VR_DER_X_LOAD, VR_FORCE,
+    VR_N_LOADS, VR_RAIL_Z, VR_X_LOAD,
+};
 /// Value reference of `z_midspan`.
 pub const VR_Z_MIDSPAN: u32 = 30;
 /// Value reference of `acc_midspan`.
@@ -416,7 +400,6 @@ pub const INSTANTIATION_TOKEN: &str = "{49ffd3f6-bbde-43cc-943c-78d7b4e734e5}";
 /// (`crate::fmi3::variables::View`): its instantiation token and the descriptions of the
 /// arrays (`force[1]` … are the array `force` there). It has no coded parameters.
 pub fn extras() -> crate::fmu::variable::Extras {
-    use crate::fmu::variable::InputDerivative;
     crate::fmu::variable::Extras {
         instantiation_token: INSTANTIATION_TOKEN,
         arrays: vec![
@@ -453,32 +436,7 @@ pub fn extras() -> crate::fmu::variable::Extras {
             ),
         ],
         enumerations: Vec::new(),
-        input_derivatives: vec![
-            InputDerivative {
-                vr: VR_DER_FORCE,
-                input: "force",
-                order: 1,
-                unit: "N/s",
-            },
-            InputDerivative {
-                vr: VR_DER_X_LOAD,
-                input: "x_load",
-                order: 1,
-                unit: "m/s",
-            },
-            InputDerivative {
-                vr: VR_DER2_FORCE,
-                input: "force",
-                order: 2,
-                unit: "N/s2",
-            },
-            InputDerivative {
-                vr: VR_DER2_X_LOAD,
-                input: "x_load",
-                order: 2,
-                unit: "m/s2",
-            },
-        ],
+        input_derivatives: crate::fmu::moving_loads::input_derivatives(),
     }
 }
 

@@ -162,7 +162,9 @@ pub struct Component<'a> {
     /// The FMU it instantiates.
     pub fmu: &'a Fmu,
     /// Values set by name before `fmi2EnterInitializationMode` (Real, Integer or Boolean
-    /// variables whose initial is exact or approx: parameters, and inputs not connected).
+    /// variables whose initial is exact or approx: parameters), or, for inputs, in
+    /// Initialization Mode (their start values, connected or not: a coupled system can
+    /// so start in its coupled equilibrium; the connections take over from the first step).
     pub parameters: Vec<(String, StartValue)>,
 }
 
@@ -926,7 +928,8 @@ impl Slave for Live {
     }
 }
 
-/// Checks that a start value fits the variable's type and may be set before initialisation.
+/// Checks that a start value fits the variable's type and may be set before initialisation
+/// (or, for an input, in Initialization Mode: [`in_initialization`]).
 pub(crate) fn check_parameter(
     full: &str,
     v: &ScalarVariable,
@@ -948,13 +951,19 @@ pub(crate) fn check_parameter(
             v.base_type()
         )));
     }
-    if !v.settable_before_initialization() {
+    if !(v.settable_before_initialization() || in_initialization(v)) {
         return Err(HarnessError::InvalidArgument(format!(
             "{full}: cannot be set before initialisation (causality {:?}, variability {:?})",
             v.causality, v.variability
         )));
     }
     Ok(())
+}
+
+/// Whether a start value of this variable is set in Initialization Mode rather than before it:
+/// an input, which FMI 2.0 lets be set there and not in Instantiated.
+pub(crate) fn in_initialization(v: &ScalarVariable) -> bool {
+    v.causality == Causality::Input && !v.settable_before_initialization()
 }
 
 pub(crate) fn set_parameter(
@@ -1117,11 +1126,14 @@ pub fn cosimulate(
     }
     let stop = *points.last().unwrap_or(&t0);
     for (live, p) in lives.iter().zip(&params) {
-        for (v, value) in p {
+        for (v, value) in p.iter().filter(|(v, _)| !in_initialization(v)) {
             set_parameter(live, v, value).map_err(at(t0))?;
         }
         live.ok(live.inst.enter_initialization(None, t0, Some(stop)))
             .map_err(at(t0))?;
+        for (v, value) in p.iter().filter(|(v, _)| in_initialization(v)) {
+            set_parameter(live, v, value).map_err(at(t0))?;
+        }
         live.ok(live.inst.exit_initialization()).map_err(at(t0))?;
     }
     let mut initial = vec![0.0; plan.owner.len()];
@@ -1538,5 +1550,10 @@ mod tests {
         let y = md.variable("y").unwrap();
         let e = check_parameter("a.y", y, &StartValue::Real(2.0)).unwrap_err();
         assert!(e.to_string().contains("cannot be set"), "{e}");
+        // An input's start value is set in Initialization Mode.
+        let u = md.variable("u").unwrap();
+        assert!(in_initialization(u));
+        assert!(check_parameter("a.u", u, &StartValue::Real(2.0)).is_ok());
+        assert!(!in_initialization(k));
     }
 }

@@ -81,8 +81,8 @@ use std::collections::VecDeque;
 use ode_solvers::{DVector, Dop853, OutputType, System};
 
 use crate::cosim::{
-    check_parameter, instantiate, record, resolve, set_parameter, Component, Connection,
-    CosimResult, Live, RecordGroup, StepWarning,
+    check_parameter, in_initialization, instantiate, record, resolve, set_parameter, Component,
+    Connection, CosimResult, Live, RecordGroup, StepWarning,
 };
 use crate::input::InputTable;
 use crate::instance::{Interface, Status};
@@ -1094,7 +1094,7 @@ pub fn me_simulate(
         nodes,
     };
     for (node, p) in m.nodes.iter().zip(&params) {
-        for (v, value) in p {
+        for (v, value) in p.iter().filter(|(v, _)| !in_initialization(v)) {
             set_parameter(&node.live, v, value).map_err(at(t0))?;
         }
         node.live
@@ -1103,6 +1103,9 @@ pub fn me_simulate(
                 .inst
                 .enter_initialization(Some(options.rtol), t0, None))
             .map_err(at(t0))?;
+        for (v, value) in p.iter().filter(|(v, _)| in_initialization(v)) {
+            set_parameter(&node.live, v, value).map_err(at(t0))?;
+        }
     }
     {
         let mut s = m.scratch.borrow_mut();
