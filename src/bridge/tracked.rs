@@ -47,7 +47,9 @@ use std::collections::HashMap;
 /// Where the track lies: its constants and the place of the span on it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackLayer {
-    /// The track (rail, supports, length). Its supports must be discrete.
+    /// The track (rail, supports, length). Its supports must be discrete; its
+    /// [`variations`](TrackParams::variations) are placed along the track (x from its first
+    /// sleeper, the span from `abutment` to `abutment` + L), also on the span.
     pub track: TrackParams,
     /// x_A — position of the left abutment (the span's x = 0) along the track, m.
     pub abutment: f64,
@@ -125,7 +127,9 @@ pub const TRACK_MARGIN: f64 = 20.0;
 impl TrackLayer {
     /// The track `track` laid for a passage: from [`TRACK_MARGIN`] behind the train's last
     /// wheelset at the start of the run-in ([`RUN_IN`]) to [`TRACK_MARGIN`] ahead of its first at `spec.t_end`, with a
-    /// sleeper at midspan (so the sleepers lie symmetrically on the span).
+    /// sleeper at midspan (so the sleepers lie symmetrically on the span). The track's
+    /// `variations` are kept as given, in the x of the laid track: place them from the
+    /// returned `abutment`.
     pub fn for_passage(
         track: TrackParams,
         vehicle: &Params,
@@ -449,16 +453,21 @@ impl System {
             .collect();
         let sups = track.supports();
         let (mut kt, mut ct) = (track.stiffness().clone(), track.damping().clone());
-        let (k_base, c_base) = match layer.on_deck {
-            OnDeck::Subgrade => (sp.k_subgrade, sp.c_subgrade),
-            OnDeck::Ballast => (RIGID_BALLAST_FACTOR * (sp.k_pad + sp.k_ballast), 0.0),
-        };
         for (i, sup) in sups.iter().enumerate() {
+            // This sleeper's own support constants (the track's variations applied).
+            let si = track.effective_support(i);
             if let Some(phi) = &base[i] {
+                // The base spring: this sleeper's subgrade, or the stiff joint of a ballast
+                // mass to the deck (sized on the uniform support, so that a hanging sleeper
+                // or a transition does not change that numerical device).
+                let (k_base, c_base) = match layer.on_deck {
+                    OnDeck::Subgrade => (si.k_subgrade, si.c_subgrade),
+                    OnDeck::Ballast => (RIGID_BALLAST_FACTOR * (sp.k_pad + sp.k_ballast), 0.0),
+                };
                 // The track's own matrices hold the subgrade to the ground; on the span the
                 // base spring goes to the deck instead.
-                kt.add(sup.ballast, sup.ballast, k_base - sp.k_subgrade);
-                ct.add(sup.ballast, sup.ballast, c_base - sp.c_subgrade);
+                kt.add(sup.ballast, sup.ballast, k_base - si.k_subgrade);
+                ct.add(sup.ballast, sup.ballast, c_base - si.c_subgrade);
                 let mut deck = DeckCoupling {
                     k: &mut kd,
                     c: &mut cd,
@@ -482,7 +491,8 @@ impl System {
                 base[i + 1].as_deref().unwrap_or(&zero),
             );
             let g: Vec<f64> = a.iter().zip(b).map(|(a, b)| a - b).collect();
-            if sp.k_shear > 0.0 || sp.c_shear > 0.0 {
+            // Sleeper i's k_w, c_w, as the track's assembly takes them.
+            if si.k_shear > 0.0 || si.c_shear > 0.0 {
                 // Δ = z_b,i − z_b,i+1 − gᵀq: −k·g on ballast i and k·ggᵀ on the deck (as a
                 // spring on z_b,i − gᵀq), +k·g on ballast i+1.
                 let mut deck = DeckCoupling {
@@ -491,9 +501,9 @@ impl System {
                     bk: &mut bk,
                     bc: &mut bc,
                 };
-                deck.spring(sup.ballast, &g, sp.k_shear, sp.c_shear);
-                bk.push((next.ballast, g.iter().map(|v| sp.k_shear * v).collect()));
-                bc.push((next.ballast, g.iter().map(|v| sp.c_shear * v).collect()));
+                deck.spring(sup.ballast, &g, si.k_shear, si.c_shear);
+                bk.push((next.ballast, g.iter().map(|v| si.k_shear * v).collect()));
+                bc.push((next.ballast, g.iter().map(|v| si.c_shear * v).collect()));
             }
         }
         let zero_border: Vec<BorderRow> =
@@ -891,6 +901,7 @@ mod tests {
             length: 60.0,
             elements_per_bay: 2,
             ends: RailEnds::Pinned,
+            variations: Vec::new(),
         }
     }
 
@@ -937,6 +948,88 @@ mod tests {
                 "EI = {ei:e}, load at {a} m: {z:e} against {:e} ({rel:+e})",
                 bare(a)
             );
+        }
+    }
+
+    /// The deck coupling takes each sleeper's own support ([`Track::effective_support`]): with
+    /// the subgrade of every sleeper halved (a soft spot over the whole track, the subgrade on
+    /// the deck), a subgrade transition on the span (ballast on the deck) or a hanging sleeper
+    /// under the load, the limp rail on stiff supports still hands the whole load to the span,
+    /// whose midspan deflection is the bare span's (a base spring left to the ground would take
+    /// a share of it).
+    #[test]
+    fn the_deck_coupling_takes_each_sleepers_own_support() {
+        use crate::track::SupportVariation;
+        let (p, bp) = (Params::default(), BridgeParams::default());
+        let spec = PassageSpec::new(&p, &bp, 10.0, 0.0);
+        let bare = |a: f64| -> f64 {
+            (1..=bp.n_modes)
+                .map(|n| {
+                    let s = |x: f64| (n as f64 * std::f64::consts::PI * x / bp.l).sin();
+                    -2.0 / (bp.mu * bp.l) * s(a) * 1e5 / bp.omega(n).powi(2) * s(bp.l / 2.0)
+                })
+                .sum()
+        };
+        let abutment = 17.5;
+        let a = 12.5;
+        for (variation, on_deck, tol) in [
+            (
+                SupportVariation::SoftSpot {
+                    x: 0.0,
+                    length: 60.0,
+                    factor: 0.5,
+                },
+                OnDeck::Subgrade,
+                1e-4,
+            ),
+            (
+                SupportVariation::Transition {
+                    x: abutment + 5.0,
+                    length: 10.0,
+                    factor: 0.5,
+                },
+                OnDeck::Subgrade,
+                1e-4,
+            ),
+            (
+                SupportVariation::Transition {
+                    x: abutment + 5.0,
+                    length: 10.0,
+                    factor: 0.5,
+                },
+                OnDeck::Ballast,
+                1e-4,
+            ),
+            // The load then goes to the sleepers 0.1 m either side.
+            (
+                SupportVariation::HangingSleeper { x: abutment + a },
+                OnDeck::Ballast,
+                1e-3,
+            ),
+        ] {
+            let mut track = stiff_track(1e3, 0.0);
+            track.variations = vec![variation];
+            let layer = TrackLayer {
+                track,
+                abutment,
+                profile: RailProfile::Smooth,
+                on_deck,
+            };
+            let sys = System::new(&p, &bp, &layer, &Train::single(), &spec).unwrap();
+            let lu = sys.k.factor().unwrap();
+            let mut x = vec![0.0; sys.n_td()];
+            sys.track.add_loads(&[(abutment + a, 1e5)], &mut x);
+            lu.solve(&mut x);
+            let nt = sys.track.dof();
+            let z: f64 = (0..bp.n_modes)
+                .map(|n| sys.bridge.shape(n + 1, bp.l / 2.0) * x[nt + n])
+                .sum();
+            let rel = z / bare(a) - 1.0;
+            println!(
+                "{variation:?}, {on_deck:?}: midspan {z:.6e} m, bare span {:.6e} m ({rel:+.1e})",
+                bare(a)
+            );
+            assert!(rel.abs() < tol, "{variation:?}, {on_deck:?}: {rel:+e}");
         }
     }
 

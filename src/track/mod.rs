@@ -30,7 +30,9 @@
 //! tests and in docs/track.md (on the discrete track it is second order only once the step
 //! resolves the rail's 5-kHz shear cut-off).
 //!
-//! * [`params`] — the constants, the two presets (UIC60/Zhai, TTB-2D's), validation;
+//! * [`params`] — the constants, the two presets (UIC60/Zhai, TTB-2D's), the support
+//!   variations along the track ([`SupportVariation`]: transition, soft spot, hanging
+//!   sleeper), validation;
 //! * [`model`] — the mesh, the assembly, the receptance, the moving-load steppers, the base
 //!   (deck) coupling;
 //! * [`analytic`] — the closed forms the checks compare with;
@@ -42,7 +44,9 @@ pub mod model;
 pub mod params;
 
 pub use model::{AlphaStepper, MovingLoadStepper, Support, Track};
-pub use params::{BeamTheory, Foundation, RailEnds, RailParams, SupportParams, TrackParams};
+pub use params::{
+    BeamTheory, Foundation, RailEnds, RailParams, SupportParams, SupportVariation, TrackParams,
+};
 
 #[cfg(test)]
 mod tests;

@@ -2,7 +2,7 @@
 //! point receptance and the time step under moving loads.
 
 use super::banded::{Banded, BandedLu};
-use super::params::{BeamTheory, Foundation, RailEnds, TrackParams};
+use super::params::{BeamTheory, Foundation, RailEnds, SupportParams, TrackParams};
 use crate::params::ParamError;
 use num_complex::Complex64;
 
@@ -33,6 +33,8 @@ pub struct Track {
     /// [w, θ] coordinate of every rail node (`None`: held at zero by the end condition).
     rail: Vec<[Option<usize>; 2]>,
     supports: Vec<Support>,
+    /// The effective support constants of each sleeper (the variations applied).
+    support_params: Vec<SupportParams>,
     m: Banded<f64>,
     c: Banded<f64>,
     k: Banded<f64>,
@@ -144,18 +146,18 @@ impl Track {
         params.validate()?;
         let p = params.clone();
         // The mesh: nodes every h, sleepers every `elements_per_bay` nodes.
-        let (n_el, h, support) = match &p.foundation {
+        let (n_el, h, discrete) = match &p.foundation {
             Foundation::Discrete(s) => {
                 let bays = (p.length / s.spacing).round() as usize;
                 (
                     bays * p.elements_per_bay,
                     s.spacing / p.elements_per_bay as f64,
-                    Some(s.clone()),
+                    true,
                 )
             }
             Foundation::Winkler { element_length, .. } => {
                 let n = (p.length / element_length).round() as usize;
-                (n, p.length / n as f64, None)
+                (n, p.length / n as f64, false)
             }
         };
         let nodes: Vec<f64> = (0..=n_el).map(|i| i as f64 * h).collect();
@@ -174,7 +176,7 @@ impl Track {
                 Some(take())
             };
             rail.push([w, Some(take())]);
-            if support.is_some() && i % p.elements_per_bay == 0 {
+            if discrete && i % p.elements_per_bay == 0 {
                 let sleeper = take();
                 let ballast = take();
                 supports.push(Support {
@@ -223,27 +225,34 @@ impl Track {
                 }
             }
         }
-        if let Some(s) = &support {
-            for (j, sup) in supports.iter().enumerate() {
-                let w = rail[sup.node][0];
-                km.spring(w, Some(sup.sleeper), s.k_pad);
-                cm.spring(w, Some(sup.sleeper), s.c_pad);
-                mm.spring(Some(sup.sleeper), None, s.m_sleeper);
+        // Each sleeper's own constants (the variations along the track applied).
+        let support_params = p.sleeper_supports();
+        debug_assert_eq!(support_params.len(), supports.len());
+        for (j, (sup, s)) in supports.iter().zip(&support_params).enumerate() {
+            let w = rail[sup.node][0];
+            km.spring(w, Some(sup.sleeper), s.k_pad);
+            cm.spring(w, Some(sup.sleeper), s.c_pad);
+            mm.spring(Some(sup.sleeper), None, s.m_sleeper);
+            // A hanging sleeper has k_b = c_b = 0: it hangs on the rail by its pad.
+            if s.k_ballast > 0.0 {
                 km.spring(Some(sup.sleeper), Some(sup.ballast), s.k_ballast);
+            }
+            if s.c_ballast > 0.0 {
                 cm.spring(Some(sup.sleeper), Some(sup.ballast), s.c_ballast);
-                mm.spring(Some(sup.ballast), None, s.m_ballast);
-                // The lower end is the ground here; a moving base (the deck) enters as a
-                // force through `add_base_motion`.
-                km.spring(Some(sup.ballast), None, s.k_subgrade);
-                cm.spring(Some(sup.ballast), None, s.c_subgrade);
-                // Zhai's shear coupling between neighbouring ballast masses.
-                if let Some(nb) = supports.get(j + 1) {
-                    if s.k_shear > 0.0 {
-                        km.spring(Some(sup.ballast), Some(nb.ballast), s.k_shear);
-                    }
-                    if s.c_shear > 0.0 {
-                        cm.spring(Some(sup.ballast), Some(nb.ballast), s.c_shear);
-                    }
+            }
+            mm.spring(Some(sup.ballast), None, s.m_ballast);
+            // The lower end is the ground here; a moving base (the deck) enters as a
+            // force through `add_base_motion`.
+            km.spring(Some(sup.ballast), None, s.k_subgrade);
+            cm.spring(Some(sup.ballast), None, s.c_subgrade);
+            // Zhai's shear coupling between neighbouring ballast masses (sleeper j's
+            // k_w, c_w: the variations do not change them).
+            if let Some(nb) = supports.get(j + 1) {
+                if s.k_shear > 0.0 {
+                    km.spring(Some(sup.ballast), Some(nb.ballast), s.k_shear);
+                }
+                if s.c_shear > 0.0 {
+                    cm.spring(Some(sup.ballast), Some(nb.ballast), s.c_shear);
                 }
             }
         }
@@ -253,6 +262,7 @@ impl Track {
             nodes,
             rail,
             supports,
+            support_params,
             m: mm.banded(n, b),
             c: cm.banded(n, b),
             k: km.banded(n, b),
@@ -282,6 +292,19 @@ impl Track {
     /// The discrete supports (empty on a Winkler foundation).
     pub fn supports(&self) -> &[Support] {
         &self.supports
+    }
+
+    /// The effective support constants of sleeper `j` (of [`supports`](Self::supports)): the
+    /// [`Foundation::Discrete`] support with the track's
+    /// [`variations`](TrackParams::variations) applied — a transition or soft spot scales
+    /// k_b, c_b and/or k_f, c_f by its factor there (the dampings with the stiffnesses: the
+    /// loss factor ωc/k of the layer is kept), a hanging sleeper has k_b = c_b = 0. These are
+    /// the constants the matrices are assembled with and the base coupling uses.
+    ///
+    /// # Panics
+    /// If `j` is not a support's index (there are none on a Winkler foundation).
+    pub fn effective_support(&self, j: usize) -> SupportParams {
+        self.support_params[j].clone()
     }
 
     /// M (banded).
@@ -371,23 +394,13 @@ impl Track {
         Some(shape.iter().map(|&(dof, n)| q[dof] * n).sum())
     }
 
-    /// The support chain's constants (`None` on a Winkler foundation).
-    fn support_params(&self) -> Option<&super::params::SupportParams> {
-        match &self.params.foundation {
-            Foundation::Discrete(s) => Some(s),
-            Foundation::Winkler { .. } => None,
-        }
-    }
-
     /// Adds the forces of a moving base under the subgrade — on a bridge, the deck under each
-    /// sleeper — to `f`: k_f·u_i + c_f·u̇_i on the ballast mass of support i (`base_z[i]`,
-    /// `base_v[i]` the base's upward displacement and velocity there; empty slices: the
-    /// ground). This is the deck → track half of the coupling.
+    /// sleeper — to `f`: k_f·u_i + c_f·u̇_i on the ballast mass of support i, with its own k_f,
+    /// c_f ([`effective_support`](Self::effective_support)) (`base_z[i]`, `base_v[i]` the
+    /// base's upward displacement and velocity there; empty slices: the ground). This is the
+    /// deck → track half of the coupling.
     pub fn add_base_motion(&self, base_z: &[f64], base_v: &[f64], f: &mut [f64]) {
-        let Some(s) = self.support_params() else {
-            return;
-        };
-        for (i, sup) in self.supports.iter().enumerate() {
+        for (i, (sup, s)) in self.supports.iter().zip(&self.support_params).enumerate() {
             let u = base_z.get(i).copied().unwrap_or(0.0);
             let du = base_v.get(i).copied().unwrap_or(0.0);
             f[sup.ballast] += s.k_subgrade * u + s.c_subgrade * du;
@@ -395,9 +408,9 @@ impl Track {
     }
 
     /// The downward force each support's subgrade puts on its base (positive in compression,
-    /// as the loads), N: −(k_f·(z_b − u) + c_f·(ż_b − u̇)) for the state q, q̇ and the base
-    /// motion (empty slices: the ground). On a bridge these are the deck's loads at the
-    /// sleepers: the track → deck half of the coupling.
+    /// as the loads), N: −(k_f·(z_b − u) + c_f·(ż_b − u̇)), with each support's own k_f, c_f,
+    /// for the state q, q̇ and the base motion (empty slices: the ground). On a bridge these
+    /// are the deck's loads at the sleepers: the track → deck half of the coupling.
     pub fn base_forces(
         &self,
         q: &[f64],
@@ -406,10 +419,8 @@ impl Track {
         base_v: &[f64],
         out: &mut [f64],
     ) {
-        let Some(s) = self.support_params() else {
-            return;
-        };
-        for (i, (sup, o)) in self.supports.iter().zip(out.iter_mut()).enumerate() {
+        let sleepers = self.supports.iter().zip(&self.support_params);
+        for (i, ((sup, s), o)) in sleepers.zip(out.iter_mut()).enumerate() {
             let u = base_z.get(i).copied().unwrap_or(0.0);
             let du = base_v.get(i).copied().unwrap_or(0.0);
             *o = -(s.k_subgrade * (q[sup.ballast] - u) + s.c_subgrade * (v[sup.ballast] - du));

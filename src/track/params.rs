@@ -87,6 +87,86 @@ pub enum Foundation {
     },
 }
 
+/// A change of the support along the track (applied to the sleepers at their positions x,
+/// measured along the track from its first sleeper, m).
+///
+/// The factors scale the stiffnesses of [`SupportParams`] per sleeper; the dampings of the
+/// same layers scale with them (c/k kept, so the layer's loss factor ωc/k at any frequency is
+/// unchanged: a softer or stiffer ballast or subgrade is taken as the same material with
+/// another modulus, not as a more or less dissipative one). Masses, the pad and the ballast
+/// shear coupling k_w, c_w are not changed. Several variations compose: their factors multiply,
+/// and a hanging sleeper has no ballast contact whatever else applies.
+/// [`Track::effective_support`](super::Track::effective_support) gives the result per sleeper.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SupportVariation {
+    /// A stiffness transition (e.g. an embankment meeting a bridge or a slab): the ballast and
+    /// subgrade stiffnesses k_b, k_f of the sleepers at x ≥ `x` are scaled by a factor that goes
+    /// linearly from 1 at `x` to `factor` at `x + length` and stays `factor` beyond (c_b, c_f
+    /// with them). `length` = 0 is a step at `x`.
+    Transition {
+        /// Where the transition starts, m.
+        x: f64,
+        /// Its length, m (≥ 0).
+        length: f64,
+        /// The stiffness factor reached at `x + length` and kept beyond (> 0).
+        factor: f64,
+    },
+    /// A soft spot: the subgrade stiffness k_f of the sleepers within [x, x + length] is scaled
+    /// by `factor` (c_f with it).
+    SoftSpot {
+        /// Where the spot starts, m.
+        x: f64,
+        /// Its length, m (≥ 0).
+        length: f64,
+        /// The subgrade stiffness factor within it (> 0; < 1 for a soft spot).
+        factor: f64,
+    },
+    /// A hanging (voided) sleeper: the sleeper nearest `x` has lost its ballast contact
+    /// (k_b = c_b = 0; it hangs on the rail by its pad, its ballast mass stays on the
+    /// subgrade). `x` must lie on the track (within half a sleeper spacing of its ends); at a
+    /// tie the later sleeper is taken.
+    HangingSleeper {
+        /// Where the sleeper is, m (the nearest sleeper is taken).
+        x: f64,
+    },
+}
+
+impl SupportVariation {
+    /// Applies the stiffness factors of this variation to the support `s` of the sleeper at
+    /// x_j (a hanging sleeper is applied by [`TrackParams::sleeper_supports`]).
+    fn scale(&self, xj: f64, spacing: f64, s: &mut SupportParams) {
+        // A sleeper within this of a boundary counts as on it (rounding of x_j = j·d).
+        let eps = 1e-9 * spacing;
+        match *self {
+            SupportVariation::Transition { x, length, factor } => {
+                let f = if xj < x - eps {
+                    1.0
+                } else if xj >= x + length - eps {
+                    factor
+                } else {
+                    1.0 + (factor - 1.0) * ((xj - x) / length).clamp(0.0, 1.0)
+                };
+                s.k_ballast *= f;
+                s.c_ballast *= f;
+                s.k_subgrade *= f;
+                s.c_subgrade *= f;
+            }
+            SupportVariation::SoftSpot { x, length, factor } => {
+                if (x - eps..=x + length + eps).contains(&xj) {
+                    s.k_subgrade *= factor;
+                    s.c_subgrade *= factor;
+                }
+            }
+            SupportVariation::HangingSleeper { .. } => {}
+        }
+    }
+}
+
+/// The index of the sleeper nearest x among n sleepers at j·d (the later one at a tie).
+fn nearest_sleeper(x: f64, spacing: f64, n: usize) -> usize {
+    ((x / spacing).round().max(0.0) as usize).min(n.saturating_sub(1))
+}
+
 /// A finite length of track.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackParams {
@@ -100,6 +180,9 @@ pub struct TrackParams {
     pub elements_per_bay: usize,
     /// Boundary condition of the rail at both ends.
     pub ends: RailEnds,
+    /// Changes of the support along the track (discrete support only; empty: every sleeper
+    /// has the support of [`Foundation::Discrete`]).
+    pub variations: Vec<SupportVariation>,
 }
 
 /// Young's modulus of rail steel, Pa (EN 13674-1 gives sections; 210 GPa is the usual value,
@@ -181,6 +264,7 @@ impl TrackParams {
             length: 100.0,
             elements_per_bay: 12,
             ends: RailEnds::Pinned,
+            variations: Vec::new(),
         }
     }
 
@@ -218,6 +302,7 @@ impl TrackParams {
             length: 100.0,
             elements_per_bay: 12,
             ends: RailEnds::Pinned,
+            variations: Vec::new(),
         }
     }
 
@@ -256,6 +341,35 @@ impl TrackParams {
             }
         }
         self
+    }
+
+    /// The effective support of every sleeper, j = 0 … N (at x_j = j·d), with the
+    /// [`variations`](Self::variations) applied in order (empty on a Winkler foundation).
+    /// Hanging sleepers are applied last, so they have no ballast contact whatever else
+    /// applies.
+    pub(crate) fn sleeper_supports(&self) -> Vec<SupportParams> {
+        let Foundation::Discrete(base) = &self.foundation else {
+            return Vec::new();
+        };
+        let d = base.spacing;
+        let n = (self.length / d).round() as usize + 1;
+        let mut out: Vec<SupportParams> = (0..n)
+            .map(|j| {
+                let mut s = base.clone();
+                for v in &self.variations {
+                    v.scale(j as f64 * d, d, &mut s);
+                }
+                s
+            })
+            .collect();
+        for v in &self.variations {
+            if let SupportVariation::HangingSleeper { x } = *v {
+                let s = &mut out[nearest_sleeper(x, d, n)];
+                s.k_ballast = 0.0;
+                s.c_ballast = 0.0;
+            }
+        }
+        out
     }
 
     /// Checks every constant; the error names the parameter and the rejected value.
@@ -304,12 +418,22 @@ impl TrackParams {
                         "the track must span 2 … 100000 sleeper bays",
                     ));
                 }
+                for (i, v) in self.variations.iter().enumerate() {
+                    validate_variation(i, v, s.spacing, bays * s.spacing)?;
+                }
             }
             Foundation::Winkler {
                 k_per_m,
                 c_per_m,
                 element_length,
             } => {
+                if !self.variations.is_empty() {
+                    return Err(invalid(
+                        "variations",
+                        self.variations.len() as f64,
+                        "support variations need discrete supports (sleepers)",
+                    ));
+                }
                 positive("k_per_m", *k_per_m)?;
                 non_negative("c_per_m", *c_per_m)?;
                 positive("element_length", *element_length)?;
@@ -325,6 +449,43 @@ impl TrackParams {
         }
         Ok(())
     }
+}
+
+/// Checks the variation `i` on a track of sleepers at `spacing` from 0 to `track_length`.
+fn validate_variation(
+    i: usize,
+    v: &SupportVariation,
+    spacing: f64,
+    track_length: f64,
+) -> Result<(), ParamError> {
+    let name = |field: &str| format!("variations[{i}].{field}");
+    let finite = |field: &str, x: f64| {
+        if x.is_finite() {
+            Ok(())
+        } else {
+            Err(invalid(&name(field), x, "must be a finite number"))
+        }
+    };
+    match *v {
+        SupportVariation::Transition { x, length, factor }
+        | SupportVariation::SoftSpot { x, length, factor } => {
+            finite("x", x)?;
+            non_negative(&name("length"), length)?;
+            positive(&name("factor"), factor)?;
+        }
+        SupportVariation::HangingSleeper { x } => {
+            finite("x", x)?;
+            if !(-0.5 * spacing..=track_length + 0.5 * spacing).contains(&x) {
+                return Err(invalid(
+                    &name("x"),
+                    x,
+                    "a hanging sleeper must lie on the track (0 … its length, within half a \
+                     sleeper spacing)",
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn invalid(name: &str, value: f64, reason: &str) -> ParamError {

@@ -87,6 +87,7 @@ fn winkler_rail(length: f64, element_length: f64) -> (TrackParams, f64, f64) {
         length,
         elements_per_bay: 1,
         ends: RailEnds::Pinned,
+        variations: Vec::new(),
     };
     (p, k, c)
 }
@@ -715,4 +716,368 @@ fn generalised_alpha_against_steady_state_and_on_the_discrete_track() {
         d[1] / d[2]
     );
     assert!(d.iter().all(|&x| x < 1e-3), "bounded");
+}
+
+/// The static point receptance above the sleeper at x and mid-bay at x + d/2, and their mean
+/// (the discrete track's counterpart of the smeared closed form, as in check b.).
+fn static_point(t: &Track, x: f64, d: f64) -> (f64, f64, f64) {
+    let above = t.receptance(x, 0.0).unwrap().re;
+    let mid = t.receptance(x + 0.5 * d, 0.0).unwrap().re;
+    (above, mid, 0.5 * (above + mid))
+}
+
+/// P·β/(2k) per newton for the smeared support of (k_p, k_b, k_f) over d.
+fn smeared_static(ei: f64, k_p: f64, k_b: f64, k_f: f64, d: f64) -> f64 {
+    let k = 1.0 / (1.0 / k_p + 1.0 / k_b + 1.0 / k_f) / d;
+    winkler_static_deflection(1.0, ei, k)
+}
+
+/// Support variations, check 1: a 40-m soft spot (k_f × 0.5) on a 200-m TTB-2D track. In
+/// its middle the static point deflection is the beam on elastic foundation's P·β/(2k) with
+/// the reduced k = (1/k_p + 1/k_b + 1/(0.5 k_f))⁻¹/d, far outside it the uniform one (and the
+/// uniform track's own).
+#[test]
+fn soft_spot_static_deflection_against_beam_on_elastic_foundation() {
+    let mut p = TrackParams::ttb2d_zhai();
+    p.length = 200.0;
+    let s = discrete(&p);
+    let uniform = Track::new(&p).unwrap();
+    let factor = 0.5;
+    p.variations = vec![SupportVariation::SoftSpot {
+        x: 80.0,
+        length: 40.0,
+        factor,
+    }];
+    let t = Track::new(&p).unwrap();
+    let soft = (0..t.supports().len())
+        .filter(|&j| t.effective_support(j).k_subgrade < s.k_subgrade)
+        .count();
+    // Sleepers at 80.0, 80.6, …, 120.0 (x_j = 0.6 j: 134 … 200).
+    assert_eq!(soft, 67, "sleepers within [80, 120] m");
+    let ei = p.rail.ei;
+    let closed_soft = smeared_static(ei, s.k_pad, s.k_ballast, factor * s.k_subgrade, s.spacing);
+    let closed_uniform = smeared_static(ei, s.k_pad, s.k_ballast, s.k_subgrade, s.spacing);
+    let (a, m, mean) = static_point(&t, 100.2, s.spacing);
+    println!(
+        "soft spot 40 m, k_f × {factor}: in its middle (x = 100.2 m) above a sleeper {a:.4e}, \
+         mid-bay {m:.4e}, mean {mean:.4e} m/N; P·β/(2k) with the reduced k {closed_soft:.4e} m/N \
+         ({:+.2} %); uniform P·β/(2k) {closed_uniform:.4e} m/N (the spot {:+.1} %)",
+        100.0 * (mean / closed_soft - 1.0),
+        100.0 * (closed_soft / closed_uniform - 1.0)
+    );
+    assert!((mean / closed_soft - 1.0).abs() < 0.01);
+    for x in [30.0, 170.4] {
+        let (a, m, mean) = static_point(&t, x, s.spacing);
+        let (_, _, mean_u) = static_point(&uniform, x, s.spacing);
+        println!(
+            "  far outside (x = {x} m): above a sleeper {a:.4e}, mid-bay {m:.4e}, mean {mean:.4e} \
+             m/N; uniform P·β/(2k) {closed_uniform:.4e} ({:+.2} %), the uniform track's mean \
+             {mean_u:.4e} (relative difference {:.1e})",
+            100.0 * (mean / closed_uniform - 1.0),
+            (mean / mean_u - 1.0).abs()
+        );
+        assert!((mean / closed_uniform - 1.0).abs() < 0.01);
+        assert!((mean / mean_u - 1.0).abs() < 1e-6);
+    }
+}
+
+/// Support variations, check 2: a 20-m transition (k_b, k_f from × 1 at 90 m to × 3 at 110 m)
+/// on a 200-m TTB-2D track: far before it the uniform closed form, far after it the one of the
+/// stiffer support; in between, on the ramp, the sleepers' factors are linear in x.
+#[test]
+fn transition_static_deflection_on_both_sides() {
+    let mut p = TrackParams::ttb2d_zhai();
+    p.length = 200.0;
+    let s = discrete(&p);
+    let factor = 3.0;
+    p.variations = vec![SupportVariation::Transition {
+        x: 90.0,
+        length: 20.0,
+        factor,
+    }];
+    let t = Track::new(&p).unwrap();
+    // The ramp: sleeper 175 at 105 m is 3/4 along it.
+    let at = |j: usize| t.effective_support(j);
+    assert!((t.supports()[175].x - 105.0).abs() < 1e-9);
+    assert!((at(175).k_ballast / s.k_ballast - 2.5).abs() < 1e-9);
+    assert!((at(175).c_subgrade / s.c_subgrade - 2.5).abs() < 1e-9);
+    assert_eq!(at(149).k_subgrade, s.k_subgrade, "89.4 m: before it");
+    assert!((at(200).k_subgrade / s.k_subgrade - factor).abs() < 1e-12);
+    assert_eq!(at(175).k_pad, s.k_pad);
+    let ei = p.rail.ei;
+    for (x, k_b, k_f, side) in [
+        (40.2, s.k_ballast, s.k_subgrade, "before"),
+        (160.2, factor * s.k_ballast, factor * s.k_subgrade, "after"),
+    ] {
+        let closed = smeared_static(ei, s.k_pad, k_b, k_f, s.spacing);
+        let (a, m, mean) = static_point(&t, x, s.spacing);
+        println!(
+            "transition × {factor} over [90, 110] m, {side} it (x = {x} m): above a sleeper \
+             {a:.4e}, mid-bay {m:.4e}, mean {mean:.4e} m/N; P·β/(2k) {closed:.4e} m/N ({:+.2} %)",
+            100.0 * (mean / closed - 1.0)
+        );
+        assert!((mean / closed - 1.0).abs() < 0.01);
+    }
+}
+
+/// The static rail deflection of a pinned–pinned Euler–Bernoulli rail on springs, assembled
+/// densely here from scratch: nodes at the sleepers x_j = j·d, j = 0 … n, the exact beam
+/// stiffness between them (no load between the nodes: the static line is cubic there), one
+/// spring `k[j]` per sleeper (its pad, ballast and subgrade in series), a downward load
+/// `p_load` at node `at`. Returns w at every node (0 at the pinned ends).
+fn dense_static_rail(ei: f64, d: f64, k: &[f64], at: usize, p_load: f64) -> Vec<f64> {
+    let nodes = k.len();
+    // Coordinates: w_j, θ_j at 2j, 2j + 1; the ends' w removed later.
+    let n = 2 * nodes;
+    let mut kk = nalgebra::DMatrix::<f64>::zeros(n, n);
+    let e = ei / d.powi(3);
+    let ke = [
+        [12.0, 6.0 * d, -12.0, 6.0 * d],
+        [6.0 * d, 4.0 * d * d, -6.0 * d, 2.0 * d * d],
+        [-12.0, -6.0 * d, 12.0, -6.0 * d],
+        [6.0 * d, 2.0 * d * d, -6.0 * d, 4.0 * d * d],
+    ];
+    for el in 0..nodes - 1 {
+        let dofs = [2 * el, 2 * el + 1, 2 * el + 2, 2 * el + 3];
+        for a in 0..4 {
+            for b in 0..4 {
+                kk[(dofs[a], dofs[b])] += e * ke[a][b];
+            }
+        }
+    }
+    for (j, kj) in k.iter().enumerate() {
+        kk[(2 * j, 2 * j)] += kj;
+    }
+    let mut f = nalgebra::DVector::<f64>::zeros(n);
+    f[2 * at] = -p_load;
+    // Pinned ends: w_0 = w_n = 0 (rows and columns dropped).
+    let keep: Vec<usize> = (0..n).filter(|&i| i != 0 && i != 2 * (nodes - 1)).collect();
+    let kr = kk.select_rows(&keep).select_columns(&keep);
+    let fr = f.select_rows(&keep);
+    let q = kr.lu().solve(&fr).expect("a supported rail");
+    let mut w = vec![0.0; nodes];
+    for (r, &i) in keep.iter().enumerate() {
+        if i % 2 == 0 {
+            w[i / 2] = q[r];
+        }
+    }
+    w
+}
+
+/// Support variations, check 3: a hanging sleeper in the middle of a 60-m TTB-2D track
+/// (Euler–Bernoulli, no ballast shear, so each support statically is its springs in series),
+/// a 100-kN load above it. The banded `Track` (12 elements per bay, sleeper and ballast masses
+/// as coordinates) against the dense static solution above, within 1e-6; and the increase
+/// over the fully supported track.
+#[test]
+fn hanging_sleeper_against_an_independent_static_solution() {
+    let mut p = TrackParams::ttb2d_zhai();
+    p.length = 60.0;
+    let s = discrete(&p);
+    let load = 1e5;
+    let x_h = 30.1; // the nearest sleeper is 50, at 30.0 m
+    let j_h = 50;
+    let k_series = 1.0 / (1.0 / s.k_pad + 1.0 / s.k_ballast + 1.0 / s.k_subgrade);
+    let n_sleepers = 101;
+    let mut w_track = [0.0; 2];
+    let mut w_dense = [0.0; 2];
+    let mut adjacent = [(0.0, 0.0); 2];
+    for (case, hanging) in [false, true].into_iter().enumerate() {
+        let mut tp = p.clone();
+        if hanging {
+            tp.variations = vec![SupportVariation::HangingSleeper { x: x_h }];
+        }
+        let t = Track::new(&tp).unwrap();
+        assert_eq!(t.supports().len(), n_sleepers);
+        let x0 = t.supports()[j_h].x;
+        assert!((x0 - 30.0).abs() < 1e-9);
+        let mut q = vec![0.0; t.dof()];
+        t.add_loads(&[(x0, load)], &mut q);
+        t.stiffness().factor().unwrap().solve(&mut q);
+        w_track[case] = t.rail_z(&q, x0);
+        // The next sleeper's displacement and the force its ballast carries.
+        let next = t.supports()[j_h + 1];
+        let e = t.effective_support(j_h + 1);
+        adjacent[case] = (
+            q[next.sleeper],
+            -e.k_ballast * (q[next.sleeper] - q[next.ballast]),
+        );
+        let mut k = vec![k_series; n_sleepers];
+        if hanging {
+            k[j_h] = 0.0;
+            let h = t.effective_support(j_h);
+            assert_eq!((h.k_ballast, h.c_ballast), (0.0, 0.0));
+            assert_eq!(t.effective_support(j_h - 1), s);
+        }
+        w_dense[case] = dense_static_rail(p.rail.ei, s.spacing, &k, j_h, load)[j_h];
+        println!(
+            "{}: rail above sleeper {j_h} under {load} N: banded track {:.6e} m, dense static \
+             {:.6e} m (relative {:.1e}); next sleeper z_s {:.4e} m, its ballast force {:.1} N",
+            if hanging {
+                "hanging sleeper"
+            } else {
+                "fully supported"
+            },
+            w_track[case],
+            w_dense[case],
+            (w_track[case] / w_dense[case] - 1.0).abs(),
+            adjacent[case].0,
+            adjacent[case].1,
+        );
+        assert!((w_track[case] / w_dense[case] - 1.0).abs() < 1e-6);
+    }
+    let ratio = w_track[1] / w_track[0];
+    println!(
+        "hanging sleeper: deflection above it {ratio:.4} × the fully supported one ({:+.1} %); the \
+         next sleeper's displacement {:+.1} %, its ballast force {:+.1} %",
+        100.0 * (ratio - 1.0),
+        100.0 * (adjacent[1].0 / adjacent[0].0 - 1.0),
+        100.0 * (adjacent[1].1 / adjacent[0].1 - 1.0),
+    );
+    assert!((1.1..2.0).contains(&ratio), "tens of per cent more");
+
+    // The UIC60/Zhai track (Timoshenko, ballast shear), from the banded track alone.
+    let mut u = TrackParams::uic60_zhai();
+    u.length = 60.0;
+    let mut w = [0.0; 2];
+    for (case, hanging) in [false, true].into_iter().enumerate() {
+        if hanging {
+            u.variations = vec![SupportVariation::HangingSleeper { x: 30.0 }];
+        }
+        let t = Track::new(&u).unwrap();
+        let mut q = vec![0.0; t.dof()];
+        t.add_loads(&[(30.0, load)], &mut q);
+        t.stiffness().factor().unwrap().solve(&mut q);
+        w[case] = t.rail_z(&q, 30.0);
+    }
+    println!(
+        "UIC60/Zhai (one rail, with ballast shear), 100 kN above a hanging sleeper: {:.4e} m \
+         against {:.4e} m fully supported ({:+.1} %)",
+        w[1],
+        w[0],
+        100.0 * (w[1] / w[0] - 1.0)
+    );
+    assert!(w[1] < w[0] && w[0] < 0.0);
+}
+
+/// Support variations, check 4: bad variations are rejected, naming the variation and field.
+#[test]
+fn validation_of_support_variations() {
+    let err = |v: SupportVariation| -> String {
+        let mut p = TrackParams::uic60_zhai();
+        p.variations = vec![SupportVariation::HangingSleeper { x: 10.0 }, v];
+        Track::new(&p).unwrap_err().to_string()
+    };
+    for (v, name) in [
+        (
+            SupportVariation::SoftSpot {
+                x: f64::NAN,
+                length: 5.0,
+                factor: 0.5,
+            },
+            "variations[1].x",
+        ),
+        (
+            SupportVariation::SoftSpot {
+                x: 10.0,
+                length: 5.0,
+                factor: 0.0,
+            },
+            "variations[1].factor",
+        ),
+        (
+            SupportVariation::Transition {
+                x: 10.0,
+                length: 5.0,
+                factor: -2.0,
+            },
+            "variations[1].factor",
+        ),
+        (
+            SupportVariation::Transition {
+                x: 10.0,
+                length: 5.0,
+                factor: f64::INFINITY,
+            },
+            "variations[1].factor",
+        ),
+        (
+            SupportVariation::Transition {
+                x: 10.0,
+                length: -1.0,
+                factor: 2.0,
+            },
+            "variations[1].length",
+        ),
+        (
+            SupportVariation::SoftSpot {
+                x: 10.0,
+                length: f64::NAN,
+                factor: 2.0,
+            },
+            "variations[1].length",
+        ),
+        (
+            SupportVariation::Transition {
+                x: f64::NEG_INFINITY,
+                length: 1.0,
+                factor: 2.0,
+            },
+            "variations[1].x",
+        ),
+        (
+            SupportVariation::HangingSleeper { x: f64::NAN },
+            "variations[1].x",
+        ),
+        (
+            SupportVariation::HangingSleeper { x: 100.6 },
+            "variations[1].x",
+        ),
+        (
+            SupportVariation::HangingSleeper { x: -0.4 },
+            "variations[1].x",
+        ),
+    ] {
+        let e = err(v);
+        println!("{v:?}: {e}");
+        assert!(e.contains(name), "{e}");
+    }
+    // On a Winkler foundation there are no sleepers to vary.
+    let (mut wp, _, _) = winkler_rail(20.0, 0.1);
+    wp.variations = vec![SupportVariation::SoftSpot {
+        x: 5.0,
+        length: 1.0,
+        factor: 0.5,
+    }];
+    assert!(wp
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("variations"));
+    // Valid ones: a step (length 0), a transition beyond the track, a hanging end sleeper.
+    let mut p = TrackParams::uic60_zhai();
+    p.variations = vec![
+        SupportVariation::Transition {
+            x: 50.0,
+            length: 0.0,
+            factor: 2.0,
+        },
+        SupportVariation::SoftSpot {
+            x: -10.0,
+            length: 500.0,
+            factor: 0.8,
+        },
+        SupportVariation::HangingSleeper { x: 100.2 },
+    ];
+    let t = Track::new(&p).unwrap();
+    let s = discrete(&p);
+    let last = t.supports().len() - 1;
+    // The step at 50.0 m falls on sleeper 83 (49.8 m, before it) and 84 (50.4 m).
+    let e83 = t.effective_support(83);
+    let e84 = t.effective_support(84);
+    assert_eq!(e83.k_ballast, s.k_ballast);
+    assert!((e84.k_ballast / s.k_ballast - 2.0).abs() < 1e-12);
+    // Factors multiply: k_f × 2 × 0.8 after the step.
+    assert!((e84.k_subgrade / s.k_subgrade - 1.6).abs() < 1e-12);
+    assert_eq!(t.effective_support(last).k_ballast, 0.0);
 }

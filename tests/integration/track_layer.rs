@@ -48,6 +48,7 @@ fn rigid_track(length: f64) -> TrackParams {
         length,
         elements_per_bay: 2,
         ends: RailEnds::Pinned,
+        variations: Vec::new(),
     }
 }
 
