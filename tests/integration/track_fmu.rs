@@ -377,3 +377,56 @@ fn railtrack_fmu_static_deflection_passage_states_and_bad_input() {
     assert_eq!(bad.exit_initialization_mode(), Status::Error);
     assert!(last(&bad).contains("track = 7"), "{}", last(&bad));
 }
+
+/// Over a hanging sleeper (the FMU's `hanging_sleeper_x`, the library's
+/// `SupportVariation::HangingSleeper`) and a soft spot, the co-simulated wheel loads at 10 µs
+/// follow the monolithic model's as on the plain line; the dynamic wheel load rises over the
+/// voided sleeper.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn over_a_hanging_sleeper_and_a_soft_spot_railtrack_matches_the_monolithic_model() {
+    use railvib::track::SupportVariation;
+    let (vehicle, track_fmu) = (fmu(), open_fmu("RailTrack.fmu"));
+    let (hanging, soft) = (X0 + 6.0, X0 + 12.0);
+    let plain = uic60();
+    let tp = TrackParams {
+        variations: vec![
+            SupportVariation::HangingSleeper { x: hanging },
+            SupportVariation::SoftSpot {
+                x: soft,
+                length: 3.0,
+                factor: 0.3,
+            },
+        ],
+        ..plain.clone()
+    };
+    let dt = 1e-4;
+    let (r, r_plain) = (reference(&tp, dt, 10), reference(&plain, dt, 10));
+    let q0 = Model::build(&Params::default(), TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(G);
+    let extra = [
+        ("hanging_sleeper_x", StartValue::Real(hanging)),
+        ("soft_spot_x", StartValue::Real(soft)),
+        ("soft_spot_length", StartValue::Real(3.0)),
+        ("soft_spot_factor", StartValue::Real(0.3)),
+    ];
+    let run = cosimulated(&vehicle, &track_fmu, &tp, &extra, 1e-5, dt);
+    let (dq, da, peak) = differences(&run, &r, &q0);
+    let peak_plain = r_plain
+        .wheel_load
+        .iter()
+        .flat_map(|w| w.iter().zip(&q0).map(|(a, b)| (a - b).abs()))
+        .fold(0.0, f64::max);
+    println!(
+        "hanging sleeper and soft spot, h = 10 µs: wheel loads {dq:.3e} of the dynamic peak \
+         ({:.2} kN; plain line {:.2} kN), carbody centre {da:.3e}",
+        peak / 1e3,
+        peak_plain / 1e3
+    );
+    assert!(
+        peak > 1.5 * peak_plain,
+        "{peak} against the plain line's {peak_plain}"
+    );
+    assert!(dq < 0.02 && da < 1e-3, "{dq} {da}");
+}

@@ -3,7 +3,7 @@
 
 use super::variables::*;
 use crate::fmu::moving_loads::check_n_loads;
-use crate::track::TrackParams;
+use crate::track::{SupportVariation, TrackParams};
 
 /// Every parameter of the FMU, kept as set and checked when the track is built.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,16 +65,29 @@ impl Settings {
                  number of seconds"
             ));
         }
-        // Support variations are refused until the track model has them.
-        if self.real(RealParam::TransitionFactor) != 1.0
-            || self.real(RealParam::SoftSpotFactor) != 1.0
-            || self.real(RealParam::HangingSleeperX) >= 0.0
-        {
-            return Err("support variations are not built yet".into());
+        let mut variations = Vec::new();
+        if self.real(RealParam::TransitionFactor) != 1.0 {
+            variations.push(SupportVariation::Transition {
+                x: self.real(RealParam::TransitionX),
+                length: self.real(RealParam::TransitionLength),
+                factor: self.real(RealParam::TransitionFactor),
+            });
+        }
+        if self.real(RealParam::SoftSpotFactor) != 1.0 {
+            variations.push(SupportVariation::SoftSpot {
+                x: self.real(RealParam::SoftSpotX),
+                length: self.real(RealParam::SoftSpotLength),
+                factor: self.real(RealParam::SoftSpotFactor),
+            });
+        }
+        let hanging = self.real(RealParam::HangingSleeperX);
+        if hanging.is_nan() || hanging >= 0.0 {
+            variations.push(SupportVariation::HangingSleeper { x: hanging });
         }
         let p = TrackParams {
             length: self.real(RealParam::Length),
             elements_per_bay: epb,
+            variations,
             ..base
         };
         p.validate().map_err(|e| e.to_string())?;
