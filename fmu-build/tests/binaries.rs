@@ -46,7 +46,7 @@ fn entry(fmu: &Path, name: &str) -> Vec<u8> {
     bytes
 }
 
-const MODELS: [&str; 2] = ["RailVehicle", "RailBridge"];
+const MODELS: [&str; 3] = ["RailVehicle", "RailBridge", "RailTrack"];
 
 /// The library fmu-build wrote for one platform beside the archives.
 fn exposed(platform: &str, file: &str) -> Vec<u8> {
@@ -189,18 +189,21 @@ fn win64_binaries_import_only_system_dlls_and_export_every_fmi2_function() {
 }
 
 #[test]
-fn both_fmus_carry_the_same_library_for_each_platform() {
+fn every_fmu_carries_the_same_library_for_each_platform() {
     for (folder, ext, platform, file) in [
         ("linux64", "so", "x86_64-linux", "librailvib.so"),
         ("win64", "dll", "x86_64-windows", "railvib.dll"),
     ] {
-        let [a, b] = MODELS.map(|id| {
+        let [a, b, c] = MODELS.map(|id| {
             entry(
                 &fmu_dir().join(format!("{id}.fmu")),
                 &format!("binaries/{folder}/{id}.{ext}"),
             )
         });
-        assert!(a == b, "{folder}: the two FMUs carry different libraries");
+        assert!(
+            a == b && a == c,
+            "{folder}: the FMUs carry different libraries"
+        );
         // The library beside the archives is the one packaged.
         assert!(
             exposed(platform, file) == a,

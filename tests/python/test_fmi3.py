@@ -17,7 +17,7 @@ from test_model_exchange import KEYS, POSITIONS, SPEED, SPEED_KMH, harmonic
 
 FMI3 = ROOT / "target" / "fmu" / "fmi3"
 FMI2 = ROOT / "target" / "fmu"
-MODELS = ("RailVehicle", "RailBridge")
+MODELS = ("RailVehicle", "RailBridge", "RailTrack")
 
 
 @pytest.fixture(scope="module", params=MODELS)
@@ -186,3 +186,31 @@ def test_bridge_editions_agree():
         for name in out:
             assert np.array_equal(r3[name], r2[name]), (fmi_type, name)
         assert np.abs(r3["z_midspan"]).max() > 1e-5
+
+
+def test_railtrack_editions_agree_and_give_the_static_deflection():
+    """RailTrack (Co-Simulation only) through fmpy: 100 kN set as a start value above a sleeper of
+    TTB-2D's track (track = 2) stays in its static deflection, within 1 % of the beam on elastic
+    foundation P*beta/(2k) with the support chain smeared (above a sleeper the discrete track is
+    0.1 % stiffer); the 3.0 edition gives the 2.0 edition's numbers bit for bit."""
+    p, d, ei = 100e3, 0.6, 2.059e11 * 2 * 3.217e-5
+    k = 1.0 / (1.0 / 65e6 + 1.0 / 137.75e6 + 1.0 / 77.5e6) / d
+    beta = (k / (4.0 * ei)) ** 0.25
+    closed = p * beta / (2.0 * k)
+    x = 84 * d
+    sv2 = {"track": 2, "force[1]": p, "x_load[1]": x}
+    sv2.update({f"x_load[{j}]": -1.0 for j in range(2, 5)})
+    sv3 = {"track": 2, "force": [p] + [0.0] * 63, "x_load": [x] + [-1.0] * 63}
+    out = ["rail_z[1]"]
+    r2 = simulate_fmu(str(FMI2 / "RailTrack.fmu"), fmi_type="CoSimulation", stop_time=0.01,
+                      output_interval=1e-4, start_values=sv2, output=out)
+    r3 = simulate_fmu(str(FMI3 / "RailTrack.fmu"), fmi_type="CoSimulation", stop_time=0.01,
+                      output_interval=1e-4, start_values=sv3, output=["rail_z"])
+    assert np.array_equal(r2["rail_z[1]"], np.asarray(r3["rail_z"])[:, 0])
+    w = -r2["rail_z[1]"]
+    print(f"RailTrack via fmpy: {w[0] * 1e3:.4f} mm, closed form {closed * 1e3:.4f} mm")
+    assert abs(w[0] / closed - 1) < 0.01, (w[0], closed)
+    assert np.abs(w - w[0]).max() < 1e-6 * w[0]
+    # No Model Exchange: fmpy is told so by the model description.
+    md = read_model_description(str(FMI2 / "RailTrack.fmu"))
+    assert md.modelExchange is None and md.coSimulation is not None

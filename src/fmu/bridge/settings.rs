@@ -13,7 +13,7 @@ pub struct Settings {
     pub reals: [f64; 4],
     /// `n_modes`.
     pub n_modes: i32,
-    /// `n_loads`: the number of active loads, 1 … [`MAX_LOADS`].
+    /// `n_loads`: the number of active loads, 1 … [`crate::bridge::MAX_LOADS`].
     pub n_loads: i32,
 }
 
