@@ -19,8 +19,49 @@ use crate::fmu::base::{Interface, Mode};
 use crate::fmu::vehicle::variables::{
     N_STATES, VR_CONTACT_LOST, VR_ETA, VR_INT, VR_SPECTRUM, VR_SPEED,
 };
-use crate::fmu::vehicle::GUID;
 use std::ptr::{null, null_mut};
+
+/// A model under test and valid arguments for its calls.
+struct Subject {
+    guid: &'static str,
+    /// Value references of a Real, an Integer, a Boolean and a String variable readable in
+    /// every state (`None`: the model has none; the call is then made for no variable).
+    real: u32,
+    integer: u32,
+    boolean: Option<u32>,
+    string: Option<u32>,
+    /// A Real input.
+    input: u32,
+    n_states: usize,
+    n_events: usize,
+    interfaces: &'static [Interface],
+}
+
+/// RailVehicle (both interfaces) and RailTrack (Co-Simulation only).
+const SUBJECTS: [Subject; 2] = [
+    Subject {
+        guid: crate::fmu::vehicle::GUID,
+        real: VR_SPEED,
+        integer: VR_INT,
+        boolean: Some(VR_CONTACT_LOST),
+        string: Some(VR_SPECTRUM),
+        input: VR_ETA,
+        n_states: N_STATES,
+        n_events: 4,
+        interfaces: &[Interface::CoSimulation, Interface::ModelExchange],
+    },
+    Subject {
+        guid: crate::fmu::track::GUID,
+        real: crate::fmu::track::variables::VR_PARAMS,
+        integer: crate::fmu::track::variables::VR_TRACK,
+        boolean: None,
+        string: None,
+        input: crate::fmu::track::variables::VR_FORCE,
+        n_states: 0,
+        n_events: 0,
+        interfaces: &[Interface::CoSimulation],
+    },
+];
 
 /// Every FMI 2.0 function that takes an instance.
 const ALL: [Func; 40] = [
@@ -66,12 +107,12 @@ const ALL: [Func; 40] = [
     Func::CompletedIntegratorStep,
 ];
 
-/// A fresh RailVehicle instance of `iface`, driven into `mode` by legal calls (Error: by an
+/// A fresh instance of `m` for `iface`, driven into `mode` by legal calls (Error: by an
 /// illegal call after initialisation, so that the instance has a model).
-fn instance_in(iface: Interface, mode: Mode) -> TestFmu {
+fn instance_in(m: &Subject, iface: Interface, mode: Mode) -> TestFmu {
     let f = match iface {
-        Interface::CoSimulation => TestFmu::with_guid("conformance", GUID),
-        Interface::ModelExchange => TestFmu::me_with_guid("conformance", GUID),
+        Interface::CoSimulation => TestFmu::with_guid("conformance", m.guid),
+        Interface::ModelExchange => TestFmu::me_with_guid("conformance", m.guid),
     };
     let running = |f: &TestFmu| {
         f.setup_enter();
@@ -97,9 +138,13 @@ fn instance_in(iface: Interface, mode: Mode) -> TestFmu {
     f
 }
 
-/// Calls `func` on `f` with valid arguments (what a careful importer passes).
-fn call(f: &TestFmu, func: Func) -> fmi2Status {
+/// Calls `func` on `f` (an instance of `m`) with valid arguments (what a careful importer
+/// passes).
+fn call(m: &Subject, f: &TestFmu, func: Func) -> fmi2Status {
     let c = f.0;
+    let ns = m.n_states;
+    let (nb, vb) = (usize::from(m.boolean.is_some()), m.boolean.unwrap_or(0));
+    let (nstr, vs) = (usize::from(m.string.is_some()), m.string.unwrap_or(0));
     let mut r = [0.0f64; N_STATES];
     let mut i = [0i32; 1];
     let mut b = [0i32; 1];
@@ -116,12 +161,12 @@ fn call(f: &TestFmu, func: Func) -> fmi2Status {
             Func::ExitInitializationMode => fmi2ExitInitializationMode(c),
             Func::Terminate => fmi2Terminate(c),
             Func::Reset => fmi2Reset(c),
-            Func::GetReal => fmi2GetReal(c, &VR_SPEED, 1, r.as_mut_ptr()),
-            Func::GetInteger => fmi2GetInteger(c, &VR_INT, 1, i.as_mut_ptr()),
-            Func::GetBoolean => fmi2GetBoolean(c, &VR_CONTACT_LOST, 1, b.as_mut_ptr()),
-            Func::GetString => fmi2GetString(c, &VR_SPECTRUM, 1, s.as_mut_ptr()),
+            Func::GetReal => fmi2GetReal(c, &m.real, 1, r.as_mut_ptr()),
+            Func::GetInteger => fmi2GetInteger(c, &m.integer, 1, i.as_mut_ptr()),
+            Func::GetBoolean => fmi2GetBoolean(c, &vb, nb, b.as_mut_ptr()),
+            Func::GetString => fmi2GetString(c, &vs, nstr, s.as_mut_ptr()),
             // An input (settable in every state that allows setters).
-            Func::SetReal => fmi2SetReal(c, &VR_ETA, 1, zero.as_ptr()),
+            Func::SetReal => fmi2SetReal(c, &m.input, 1, zero.as_ptr()),
             Func::SetInteger => fmi2SetInteger(c, none.as_ptr(), 0, i.as_ptr()),
             Func::SetBoolean => fmi2SetBoolean(c, none.as_ptr(), 0, b.as_ptr()),
             Func::SetString => fmi2SetString(c, none.as_ptr(), 0, s.as_ptr()),
@@ -136,7 +181,7 @@ fn call(f: &TestFmu, func: Func) -> fmi2Status {
             Func::SetFMUstate | Func::SerializedFMUstateSize | Func::SerializeFMUstate => {
                 // A state of another instance in the same mode (taking one here could itself
                 // be refused).
-                let other = TestFmu::with_guid("donor", GUID);
+                let other = TestFmu::with_guid("donor", m.guid);
                 let mut st: fmi2FMUstate = null_mut();
                 assert_eq!(other.get_state(&mut st), fmi2OK);
                 let mut size = 0usize;
@@ -154,7 +199,7 @@ fn call(f: &TestFmu, func: Func) -> fmi2Status {
                 fmi2FreeFMUstate(c, &mut st)
             }
             Func::DeSerializeFMUstate => {
-                let other = TestFmu::with_guid("donor", GUID);
+                let other = TestFmu::with_guid("donor", m.guid);
                 let mut st: fmi2FMUstate = null_mut();
                 assert_eq!(other.get_state(&mut st), fmi2OK);
                 let blob = other.serialize(st);
@@ -205,13 +250,13 @@ fn call(f: &TestFmu, func: Func) -> fmi2Status {
                 fmi2GetStringStatus(c, fmi2StatusKind::fmi2PendingStatus, s.as_mut_ptr())
             }
             Func::SetTime => fmi2SetTime(c, 0.0),
-            Func::SetContinuousStates => fmi2SetContinuousStates(c, zero.as_ptr(), N_STATES),
-            Func::GetContinuousStates => fmi2GetContinuousStates(c, r.as_mut_ptr(), N_STATES),
-            Func::GetDerivatives => fmi2GetDerivatives(c, r.as_mut_ptr(), N_STATES),
+            Func::SetContinuousStates => fmi2SetContinuousStates(c, zero.as_ptr(), ns),
+            Func::GetContinuousStates => fmi2GetContinuousStates(c, r.as_mut_ptr(), ns),
+            Func::GetDerivatives => fmi2GetDerivatives(c, r.as_mut_ptr(), ns),
             Func::GetNominalsOfContinuousStates => {
-                fmi2GetNominalsOfContinuousStates(c, r.as_mut_ptr(), N_STATES)
+                fmi2GetNominalsOfContinuousStates(c, r.as_mut_ptr(), ns)
             }
-            Func::GetEventIndicators => fmi2GetEventIndicators(c, r.as_mut_ptr(), 4),
+            Func::GetEventIndicators => fmi2GetEventIndicators(c, r.as_mut_ptr(), m.n_events),
             Func::EnterEventMode => fmi2EnterEventMode(c),
             Func::NewDiscreteStates => {
                 let mut info = fmi2EventInfo::QUIET;
@@ -248,7 +293,10 @@ fn after(func: Func, iface: Interface, mode: Mode) -> Mode {
 fn every_function_in_every_state_follows_the_fmi2_table() {
     let mut checked = 0;
     let mut failures = Vec::new();
-    for iface in [Interface::CoSimulation, Interface::ModelExchange] {
+    for (m, iface) in SUBJECTS
+        .iter()
+        .flat_map(|m| m.interfaces.iter().map(move |&i| (m, i)))
+    {
         let modes: &[Mode] = match iface {
             Interface::CoSimulation => &[
                 Mode::Instantiated,
@@ -268,13 +316,17 @@ fn every_function_in_every_state_follows_the_fmi2_table() {
         };
         for &mode in modes {
             for func in ALL {
-                let f = instance_in(iface, mode);
-                let status = call(&f, func);
+                let f = instance_in(m, iface, mode);
+                let status = call(m, &f, func);
                 let log = f.last_log();
                 let refused_for_sequence = status == fmi2Error
                     && (log.contains("Illegal call sequence") || log.contains(" function, and"));
                 checked += 1;
-                let what = format!("{iface:?} {mode:?} {}", func.name());
+                let what = format!(
+                    "{} {iface:?} {mode:?} {}",
+                    f.model().model_identifier(),
+                    func.name()
+                );
                 if func == Func::CancelStep {
                     // Never a step in progress: fmi2Discard everywhere, unchanged.
                     if status != fmi2Discard || f.state() != mode {
@@ -303,5 +355,38 @@ fn every_function_in_every_state_follows_the_fmi2_table() {
         failures.len(),
         failures.join("\n")
     );
-    assert_eq!(checked, 40 * 11);
+    // RailVehicle: 5 Co-Simulation and 6 Model-Exchange states; RailTrack: 5.
+    assert_eq!(checked, 40 * (11 + 5));
+}
+
+/// RailTrack is Co-Simulation only: `fmi2Instantiate` for Model Exchange returns NULL.
+#[test]
+fn railtrack_refuses_model_exchange() {
+    let name = std::ffi::CString::new("me").unwrap();
+    let guid = std::ffi::CString::new(crate::fmu::track::GUID).unwrap();
+    let cb = fmi2CallbackFunctions::NONE;
+    // SAFETY: valid strings and callbacks for the duration of the call.
+    let c = unsafe {
+        fmi2Instantiate(
+            name.as_ptr(),
+            fmi2Type::fmi2ModelExchange,
+            guid.as_ptr(),
+            null(),
+            &cb,
+            0,
+            0,
+        )
+    };
+    assert!(c.is_null());
+    let e = crate::fmu::registry::instantiate(
+        "fmi2Instantiate",
+        crate::fmu::track::GUID.as_bytes(),
+        Interface::ModelExchange,
+        name,
+        Box::new(super::log::Fmi2Logger(cb)),
+        false,
+    )
+    .err()
+    .unwrap();
+    assert!(e.contains("Co-Simulation FMU only"), "{e}");
 }

@@ -17,7 +17,39 @@ use crate::fmu::vehicle::variables::{N_STATES, VR_ACC, VR_SPEED};
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
-/// A live FMI 3.0 RailVehicle instance, freed on drop.
+/// A model under test and valid arguments for its calls.
+struct Subject {
+    token: fn() -> &'static str,
+    /// A Float64 variable readable in every state.
+    real: u32,
+    /// An output (for the dependency calls).
+    output: u32,
+    n_states: usize,
+    n_events: usize,
+    interfaces: &'static [Interface],
+}
+
+/// RailVehicle (both interfaces) and RailTrack (Co-Simulation only).
+const SUBJECTS: [Subject; 2] = [
+    Subject {
+        token: || crate::fmu::vehicle::variables::INSTANTIATION_TOKEN,
+        real: VR_SPEED,
+        output: VR_ACC,
+        n_states: N_STATES,
+        n_events: 4,
+        interfaces: &[Interface::CoSimulation, Interface::ModelExchange],
+    },
+    Subject {
+        token: || crate::fmu::track::variables::INSTANTIATION_TOKEN,
+        real: crate::fmu::track::variables::VR_PARAMS,
+        output: crate::fmu::track::variables::VR_RAIL_Z,
+        n_states: 0,
+        n_events: 0,
+        interfaces: &[Interface::CoSimulation],
+    },
+];
+
+/// A live FMI 3.0 instance, freed on drop.
 struct Inst(fmi3Instance);
 
 impl Drop for Inst {
@@ -28,9 +60,9 @@ impl Drop for Inst {
 }
 
 impl Inst {
-    fn new(iface: Interface) -> Inst {
+    fn new(m: &Subject, iface: Interface) -> Inst {
         let name = CString::new("conformance").unwrap();
-        let token = CString::new(crate::fmi3::vehicle_view().extras.instantiation_token).unwrap();
+        let token = CString::new((m.token)()).unwrap();
         // SAFETY: valid strings; no logger.
         let p = unsafe {
             match iface {
@@ -83,8 +115,8 @@ impl Inst {
 
 /// A fresh instance of `iface` driven into `mode` by legal calls (Error: by an illegal call
 /// after initialisation, so that the instance has a model).
-fn instance_in(iface: Interface, mode: Mode) -> Inst {
-    let f = Inst::new(iface);
+fn instance_in(m: &Subject, iface: Interface, mode: Mode) -> Inst {
+    let f = Inst::new(m, iface);
     let c = f.0;
     // SAFETY: a live instance; the flags' pointers are writable.
     unsafe {
@@ -120,8 +152,8 @@ fn instance_in(iface: Interface, mode: Mode) -> Inst {
 }
 
 /// A state of another instance, taken in Instantiated.
-fn donor_state() -> (Inst, fmi3FMUState) {
-    let d = Inst::new(Interface::CoSimulation);
+fn donor_state(m: &Subject) -> (Inst, fmi3FMUState) {
+    let d = Inst::new(m, Interface::CoSimulation);
     let mut st: fmi3FMUState = null_mut();
     // SAFETY: a live instance; `st` is writable.
     assert_eq!(unsafe { fmi3GetFMUState(d.0, &mut st) }, fmi3OK);
@@ -129,8 +161,9 @@ fn donor_state() -> (Inst, fmi3FMUState) {
 }
 
 /// Calls `func` with valid arguments (what a careful importer passes).
-fn call(f: &Inst, func: Func) -> fmi3Status {
+fn call(m: &Subject, f: &Inst, func: Func) -> fmi3Status {
     let c = f.0;
+    let ns = m.n_states;
     let none: [u32; 0] = [];
     let vr = none.as_ptr();
     let mut r = [0.0f64; N_STATES];
@@ -151,7 +184,7 @@ fn call(f: &Inst, func: Func) -> fmi3Status {
             Func::Terminate => fmi3Terminate(c),
             Func::Reset => fmi3Reset(c),
             // A parameter that has a value in every state.
-            Func::GetFloat64 => fmi3GetFloat64(c, &VR_SPEED, 1, r.as_mut_ptr(), 1),
+            Func::GetFloat64 => fmi3GetFloat64(c, &m.real, 1, r.as_mut_ptr(), 1),
             Func::GetFloat32 => fmi3GetFloat32(c, vr, 0, null_mut(), 0),
             Func::GetInt8 => fmi3GetInt8(c, vr, 0, null_mut(), 0),
             Func::GetUInt8 => fmi3GetUInt8(c, vr, 0, null_mut(), 0),
@@ -180,11 +213,11 @@ fn call(f: &Inst, func: Func) -> fmi3Status {
             Func::SetBinary => fmi3SetBinary(c, vr, 0, null(), null(), 0),
             Func::SetClock => fmi3SetClock(c, vr, 0, null()),
             Func::GetNumberOfVariableDependencies => {
-                fmi3GetNumberOfVariableDependencies(c, VR_ACC, &mut n)
+                fmi3GetNumberOfVariableDependencies(c, m.output, &mut n)
             }
             Func::GetVariableDependencies => fmi3GetVariableDependencies(
                 c,
-                VR_ACC,
+                m.output,
                 null_mut(),
                 null_mut(),
                 null_mut(),
@@ -198,7 +231,7 @@ fn call(f: &Inst, func: Func) -> fmi3Status {
                 s
             }
             Func::SetFMUState => {
-                let (d, mut st) = donor_state();
+                let (d, mut st) = donor_state(m);
                 let s = fmi3SetFMUState(c, st);
                 fmi3FreeFMUState(d.0, &mut st);
                 s
@@ -208,20 +241,20 @@ fn call(f: &Inst, func: Func) -> fmi3Status {
                 fmi3FreeFMUState(c, &mut st)
             }
             Func::SerializedFMUStateSize => {
-                let (d, mut st) = donor_state();
+                let (d, mut st) = donor_state(m);
                 let s = fmi3SerializedFMUStateSize(c, st, &mut n);
                 fmi3FreeFMUState(d.0, &mut st);
                 s
             }
             Func::SerializeFMUState => {
-                let (d, mut st) = donor_state();
+                let (d, mut st) = donor_state(m);
                 let mut bytes = vec![0u8; 1 << 16];
                 let s = fmi3SerializeFMUState(c, st, bytes.as_mut_ptr(), bytes.len());
                 fmi3FreeFMUState(d.0, &mut st);
                 s
             }
             Func::DeserializeFMUState => {
-                let (d, mut st) = donor_state();
+                let (d, mut st) = donor_state(m);
                 let mut size = 0usize;
                 assert_eq!(fmi3SerializedFMUStateSize(d.0, st, &mut size), fmi3OK);
                 let mut bytes = vec![0u8; size];
@@ -262,14 +295,14 @@ fn call(f: &Inst, func: Func) -> fmi3Status {
             Func::EnterContinuousTimeMode => fmi3EnterContinuousTimeMode(c),
             Func::CompletedIntegratorStep => fmi3CompletedIntegratorStep(c, 1, &mut b1, &mut b2),
             Func::SetTime => fmi3SetTime(c, 0.0),
-            Func::SetContinuousStates => fmi3SetContinuousStates(c, zero.as_ptr(), N_STATES),
+            Func::SetContinuousStates => fmi3SetContinuousStates(c, zero.as_ptr(), ns),
             Func::GetContinuousStateDerivatives => {
-                fmi3GetContinuousStateDerivatives(c, r.as_mut_ptr(), N_STATES)
+                fmi3GetContinuousStateDerivatives(c, r.as_mut_ptr(), ns)
             }
-            Func::GetEventIndicators => fmi3GetEventIndicators(c, r.as_mut_ptr(), 4),
-            Func::GetContinuousStates => fmi3GetContinuousStates(c, r.as_mut_ptr(), N_STATES),
+            Func::GetEventIndicators => fmi3GetEventIndicators(c, r.as_mut_ptr(), m.n_events),
+            Func::GetContinuousStates => fmi3GetContinuousStates(c, r.as_mut_ptr(), ns),
             Func::GetNominalsOfContinuousStates => {
-                fmi3GetNominalsOfContinuousStates(c, r.as_mut_ptr(), N_STATES)
+                fmi3GetNominalsOfContinuousStates(c, r.as_mut_ptr(), ns)
             }
             Func::GetNumberOfEventIndicators => fmi3GetNumberOfEventIndicators(c, &mut n),
             Func::GetNumberOfContinuousStates => fmi3GetNumberOfContinuousStates(c, &mut n),
@@ -303,7 +336,10 @@ fn after(func: Func, iface: Interface, mode: Mode) -> Mode {
 fn every_function_in_every_state_follows_the_fmi3_table() {
     let mut checked = 0;
     let mut failures = Vec::new();
-    for iface in [Interface::CoSimulation, Interface::ModelExchange] {
+    for (m, iface) in SUBJECTS
+        .iter()
+        .flat_map(|m| m.interfaces.iter().map(move |&i| (m, i)))
+    {
         let modes: &[Mode] = match iface {
             Interface::CoSimulation => &[
                 Mode::Instantiated,
@@ -323,13 +359,14 @@ fn every_function_in_every_state_follows_the_fmi3_table() {
         };
         for &mode in modes {
             for &func in Func::ALL {
-                let f = instance_in(iface, mode);
-                let status = call(&f, func);
+                let f = instance_in(m, iface, mode);
+                let status = call(m, &f, func);
                 let log = f.last_log();
                 let refused_for_sequence = status == fmi3Error
                     && (log.contains("Illegal call sequence") || log.contains(" function, and"));
                 checked += 1;
-                let what = format!("{iface:?} {mode:?} {}", func.name());
+                let id = f.inner().model.model_identifier();
+                let what = format!("{id} {iface:?} {mode:?} {}", func.name());
                 let got = format!("{status:?} in {:?}: {log}", f.mode());
                 if !allows(func, iface, mode) {
                     if !refused_for_sequence || f.mode() != Mode::Error {
@@ -354,5 +391,26 @@ fn every_function_in_every_state_follows_the_fmi3_table() {
         failures.len(),
         failures.join("\n")
     );
-    assert_eq!(checked, Func::ALL.len() * 11);
+    // RailVehicle: 5 Co-Simulation and 6 Model-Exchange states; RailTrack: 5.
+    assert_eq!(checked, Func::ALL.len() * (11 + 5));
+}
+
+/// RailTrack is Co-Simulation only: `fmi3InstantiateModelExchange` returns NULL.
+#[test]
+fn railtrack_refuses_model_exchange() {
+    let name = CString::new("me").unwrap();
+    let token = CString::new(crate::fmu::track::variables::INSTANTIATION_TOKEN).unwrap();
+    // SAFETY: valid strings; no logger.
+    let p = unsafe {
+        fmi3InstantiateModelExchange(
+            name.as_ptr(),
+            token.as_ptr(),
+            null(),
+            0,
+            0,
+            null_mut(),
+            None,
+        )
+    };
+    assert!(p.is_null());
 }

@@ -610,11 +610,15 @@ impl Derivatives for Instance {
     }
     fn directional_derivative(
         &mut self,
-        _unknowns: &[u32],
+        unknowns: &[u32],
         _knowns: &[u32],
         _dv_known: &[f64],
         _dv_unknown: &mut [f64],
     ) -> Res {
+        // Nothing asked, nothing to refuse (the call sequence was checked).
+        if unknowns.is_empty() {
+            return Ok(Status::Ok);
+        }
         Err(fail!(
             self.core,
             "@GetDirectionalDerivative: RailTrack provides no directional derivatives \
