@@ -39,7 +39,7 @@ use super::{Bridge, BridgeParams, N_LOADS};
 use crate::linear::SecondOrder;
 use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G};
 use crate::params::{ParamError, Params};
-use crate::track::banded::{Banded, BandedLu};
+use crate::track::banded::{Banded, BandedCholesky};
 use crate::track::{Foundation, Track, TrackParams};
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
@@ -221,9 +221,10 @@ impl Bordered {
         }
     }
 
-    /// The factors of the matrix through the deck's Schur complement.
+    /// The factors of the matrix through the deck's Schur complement (the track block is
+    /// symmetric positive definite: Cholesky).
     fn factor(&self) -> Option<BorderedLu> {
-        let lu = self.track.factor()?;
+        let lu = self.track.cholesky()?;
         let (nt, nb) = (self.track.size(), self.deck.nrows());
         // Z = A⁻¹B, one column per mode.
         let mut z = vec![0.0; nt * nb];
@@ -254,7 +255,7 @@ impl Bordered {
 }
 
 struct BorderedLu {
-    lu: BandedLu<f64>,
+    lu: BandedCholesky,
     z: Vec<f64>,
     border: Vec<BorderRow>,
     schur: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,

@@ -176,3 +176,153 @@ impl<T: ComplexField<RealField = f64> + Copy> BandedLu<T> {
         }
     }
 }
+
+impl Banded<f64> {
+    /// y = A·x + B·z in one pass over the bands of A and B (`other` = B, of A's size and
+    /// half-bandwidth: the track's M, C and K share one band).
+    pub fn mul_add_pair(&self, x: &[f64], other: &Banded<f64>, z: &[f64], y: &mut [f64]) {
+        assert!(
+            other.n == self.n && other.b == self.b,
+            "mul_add_pair needs equal shapes"
+        );
+        let (n, b) = (self.n, self.b);
+        let w = 2 * b + 1;
+        for (i, yi) in y.iter_mut().enumerate().take(n) {
+            let lo = i.saturating_sub(b);
+            let hi = (i + b).min(n - 1);
+            // Row i's band starts at column i − b: entry (i, j) is at i·w + j + b − i.
+            let base = i * w + b - i;
+            let (ra, rb) = (
+                &self.data[base + lo..=base + hi],
+                &other.data[base + lo..=base + hi],
+            );
+            let mut s = 0.0;
+            for (((a, bv), xj), zj) in ra.iter().zip(rb).zip(&x[lo..=hi]).zip(&z[lo..=hi]) {
+                s += a * xj + bv * zj;
+            }
+            *yi = s;
+        }
+    }
+
+    /// The Cholesky factor L (A = L·Lᵀ) of a symmetric positive definite banded matrix: half
+    /// the work of [`Banded::factor`]'s LU with partial pivoting, which an SPD matrix does not
+    /// need, and a solve with b sub-diagonals each way instead of b and 2b. `None` if A is not
+    /// positive definite (a non-positive or non-finite pivot). Only the lower band is read.
+    pub fn cholesky(&self) -> Option<BandedCholesky> {
+        let (n, b) = (self.n, self.b);
+        // Row i of L holds columns i − b … i at i·(b + 1) + (j + b − i).
+        let w = b + 1;
+        let mut l = vec![0.0; n * w];
+        for i in 0..n {
+            let lo = i.saturating_sub(b);
+            for j in lo..=i {
+                let mut s = self.get(i, j);
+                // Σ_k L[i,k]·L[j,k] over the columns both rows hold (k ≥ max(lo_i, lo_j)).
+                for k in lo.max(j.saturating_sub(b))..j {
+                    s -= l[i * w + k + b - i] * l[j * w + k + b - j];
+                }
+                if j == i {
+                    if !(s.is_finite() && s > 0.0) {
+                        return None;
+                    }
+                    l[i * w + b] = s.sqrt();
+                } else {
+                    l[i * w + j + b - i] = s / l[j * w + b];
+                }
+            }
+        }
+        Some(BandedCholesky { n, b, l })
+    }
+}
+
+/// The banded Cholesky factor of a symmetric positive definite matrix ([`Banded::cholesky`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BandedCholesky {
+    n: usize,
+    b: usize,
+    l: Vec<f64>,
+}
+
+impl BandedCholesky {
+    /// Solves A·x = rhs in place (`x` holds rhs on entry, of length n): L·y = rhs, Lᵀ·x = y.
+    pub fn solve(&self, x: &mut [f64]) {
+        let (n, b) = (self.n, self.b);
+        let w = b + 1;
+        for i in 0..n {
+            let lo = i.saturating_sub(b);
+            let row = &self.l[i * w + lo + b - i..i * w + b];
+            let s: f64 = row.iter().zip(&x[lo..i]).map(|(l, y)| l * y).sum();
+            x[i] = (x[i] - s) / self.l[i * w + b];
+        }
+        for i in (0..n).rev() {
+            x[i] /= self.l[i * w + b];
+            let xi = x[i];
+            let lo = i.saturating_sub(b);
+            // Column i of Lᵀ is row i of L: x_k −= L[i,k]·x_i for k < i.
+            let row = &self.l[i * w + lo + b - i..i * w + b];
+            for (xk, l) in x[lo..i].iter_mut().zip(row) {
+                *xk -= l * xi;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod cholesky_tests {
+    use super::*;
+
+    /// The Cholesky solve and the fused product against the LU solve and two products, on a
+    /// random SPD band (diagonally dominant).
+    #[test]
+    fn cholesky_and_fused_product_agree_with_lu_and_two_products() {
+        let (n, b) = (200, 7);
+        let mut seed = 12345u64;
+        let mut rnd = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64) / ((1u64 << 53) as f64) - 0.5
+        };
+        let mut a = Banded::<f64>::zeros(n, b);
+        let mut c = Banded::<f64>::zeros(n, b);
+        for i in 0..n {
+            for j in i.saturating_sub(b)..i {
+                let v = rnd();
+                a.add(i, j, v);
+                a.add(j, i, v);
+                c.add(i, j, rnd());
+                c.add(j, i, rnd());
+            }
+            a.add(i, i, 2.0 * b as f64 + 1.0);
+            c.add(i, i, rnd());
+        }
+        let x: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        let z: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        let (mut y1, mut y2, mut fused) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        a.mul(&x, &mut y1);
+        c.mul(&z, &mut y2);
+        a.mul_add_pair(&x, &c, &z, &mut fused);
+        for i in 0..n {
+            assert!((fused[i] - y1[i] - y2[i]).abs() < 1e-12, "{i}");
+        }
+        let (mut s1, mut s2) = (y1.clone(), y1.clone());
+        a.factor().unwrap().solve(&mut s1);
+        a.cholesky().unwrap().solve(&mut s2);
+        let worst = s1
+            .iter()
+            .zip(&s2)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0, f64::max);
+        assert!(worst < 1e-13, "{worst}");
+        // A·x back from the solve.
+        let mut back = vec![0.0; n];
+        a.mul(&s2, &mut back);
+        for i in 0..n {
+            assert!((back[i] - y1[i]).abs() < 1e-12);
+        }
+        // Not positive definite: refused.
+        let mut neg = a.clone();
+        neg.add(n / 2, n / 2, -1e3);
+        assert!(neg.cholesky().is_none());
+    }
+}

@@ -1,7 +1,7 @@
 //! The finite element track: assembly of M, C, K, the rail's shape functions at a load, the
 //! point receptance and the time step under moving loads.
 
-use super::banded::{Banded, BandedLu};
+use super::banded::{Banded, BandedCholesky, BandedLu};
 use super::params::{BeamTheory, Foundation, RailEnds, SupportParams, TrackParams};
 use crate::params::ParamError;
 use num_complex::Complex64;
@@ -440,11 +440,12 @@ impl Track {
 
 /// The track's response in time under moving loads: Newmark's average-acceleration rule
 /// (trapezoidal, second order, unconditionally stable, no numerical damping) with the
-/// effective stiffness K + (4/h²)M + (2/h)C factorised once.
+/// effective stiffness K + (4/h²)M + (2/h)C factorised once (Cholesky: it is symmetric positive definite).
 #[derive(Debug, Clone)]
 pub struct MovingLoadStepper {
     h: f64,
-    lu: BandedLu<f64>,
+    /// The Cholesky factor of K + (4/h²)M + (2/h)C (symmetric positive definite).
+    lu: BandedCholesky,
     /// q, m / rad.
     pub q: Vec<f64>,
     /// q̇.
@@ -477,7 +478,7 @@ impl MovingLoadStepper {
             value: h,
             reason: "the effective stiffness could not be factorised".into(),
         };
-        let lu = keff.factor().ok_or_else(singular)?;
+        let lu = keff.cholesky().ok_or_else(singular)?;
         let mut q = vec![0.0; n];
         track.add_loads(loads, &mut q);
         track.k.factor().ok_or_else(singular)?.solve(&mut q);
@@ -517,18 +518,14 @@ impl MovingLoadStepper {
     ) {
         let h = self.h;
         let n = self.q.len();
-        // f_eff = f_{k+1} + M(4/h² q + 4/h v + a) + C(2/h q + v).
+        // f_eff = f_{k+1} + M(4/h² q + 4/h v + a) + C(2/h q + v), both products in one pass.
         for i in 0..n {
             self.work[i] = 4.0 / (h * h) * self.q[i] + 4.0 / h * self.v[i] + self.a[i];
+            self.work2[i] = 2.0 / h * self.q[i] + self.v[i];
         }
-        track.m.mul(&self.work, &mut self.rhs);
-        for i in 0..n {
-            self.work[i] = 2.0 / h * self.q[i] + self.v[i];
-        }
-        track.c.mul(&self.work, &mut self.work2);
-        for (r, w2) in self.rhs.iter_mut().zip(&self.work2) {
-            *r += *w2;
-        }
+        track
+            .m
+            .mul_add_pair(&self.work, &track.c, &self.work2, &mut self.rhs);
         track.add_loads(loads_next, &mut self.rhs);
         track.add_base_motion(base_z, base_v, &mut self.rhs);
         self.lu.solve(&mut self.rhs);
