@@ -21,7 +21,9 @@
 //!    (`x86_64-linux`, `x86_64-windows`, `aarch64-linux`) and the modelDescription.xml checked in under
 //!    `modelDescription/fmi3/<modelIdentifier>/`;
 //! 5. packs both FMI 2.0 FMUs with the vehicle–bridge system structure into
-//!    `target/fmu/VehicleBridge.ssp` ([`ssp`]).
+//!    `target/fmu/VehicleBridge.ssp` ([`ssp`]);
+//! 6. packs RailVehicle and RailTrack (FMI 2.0) with the vehicle–track system structure into
+//!    `target/fmu/VehicleTrack.ssp` ([`ssp_track`]).
 //!
 //! `--check` builds nothing: it fails (exit 1) when a checked-in modelDescription.xml is not
 //! what the code generates.
@@ -31,6 +33,7 @@
 mod doc;
 mod platforms;
 mod ssp;
+mod ssp_track;
 
 use railvib::fmi2;
 use railvib::fmi3;
@@ -323,6 +326,17 @@ fn main() -> ExitCode {
         &out_dir.join("RailVehicle.fmu"),
         &out_dir.join("RailBridge.fmu"),
         &ssp::SystemSetup::default(),
+    ) {
+        return fail(format!("cannot write {}: {e}", ssp_path.display()));
+    }
+    println!("fmu-build: wrote {}", ssp_path.display());
+    // 6. The SSP of the vehicle on the plain line (RailTrack).
+    let ssp_path = out_dir.join("VehicleTrack.ssp");
+    if let Err(e) = ssp_track::write_ssp(
+        &ssp_path,
+        &out_dir.join("RailVehicle.fmu"),
+        &out_dir.join("RailTrack.fmu"),
+        &ssp_track::TrackSetup::default(),
     ) {
         return fail(format!("cannot write {}: {e}", ssp_path.display()));
     }

@@ -168,26 +168,26 @@ impl SystemSetup {
 }
 
 #[derive(Debug, Clone, Copy)]
-enum Value {
+pub(crate) enum Value {
     Real(f64),
     Integer(i32),
 }
 
 /// One connector: name, kind, type element.
-struct Conn {
-    name: String,
-    kind: &'static str,
+pub(crate) struct Conn {
+    pub(crate) name: String,
+    pub(crate) kind: &'static str,
     ty: Ty,
 }
 
 #[derive(Clone, Copy)]
-enum Ty {
+pub(crate) enum Ty {
     Real(&'static str),
     Integer,
     Boolean,
 }
 
-fn conn(name: impl Into<String>, kind: &'static str, ty: Ty) -> Conn {
+pub(crate) fn conn(name: impl Into<String>, kind: &'static str, ty: Ty) -> Conn {
     Conn {
         name: name.into(),
         kind,
@@ -195,7 +195,11 @@ fn conn(name: impl Into<String>, kind: &'static str, ty: Ty) -> Conn {
     }
 }
 
-fn indexed<'a>(base: &'a str, kind: &'static str, ty: Ty) -> impl Iterator<Item = Conn> + 'a {
+pub(crate) fn indexed<'a>(
+    base: &'a str,
+    kind: &'static str,
+    ty: Ty,
+) -> impl Iterator<Item = Conn> + 'a {
     indexed_n(base, kind, ty, 4)
 }
 
@@ -208,7 +212,7 @@ fn indexed_n<'a>(
     (1..=n).map(move |j| conn(format!("{base}[{j}]"), kind, ty))
 }
 
-fn vehicle_connectors() -> Vec<Conn> {
+pub(crate) fn vehicle_connectors() -> Vec<Conn> {
     let mut c: Vec<Conn> = indexed("rail_z", "input", Ty::Real("m")).collect();
     c.extend(indexed("wheel_load", "output", Ty::Real("N")));
     c.extend(indexed("x_wheelset", "output", Ty::Real("m")));
@@ -265,12 +269,13 @@ const UNITS: &[(&str, i32, i32, i32)] = &[
     ("kg/m", 1, -1, 0),
 ];
 
-const NS: &str = "xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
+pub(crate) const NS: &str =
+    "xmlns:ssd=\"http://ssp-standard.org/SSP1/SystemStructureDescription\" \
 xmlns:ssc=\"http://ssp-standard.org/SSP1/SystemStructureCommon\" \
 xmlns:ssv=\"http://ssp-standard.org/SSP1/SystemStructureParameterValues\" \
 xmlns:oms=\"https://raw.githubusercontent.com/OpenModelica/OMSimulator/master/schema/oms.xsd\"";
 
-fn parameter_bindings(o: &mut String, indent: &str, source: &str) {
+pub(crate) fn parameter_bindings(o: &mut String, indent: &str, source: &str) {
     let _ = writeln!(
         o,
         "{indent}<ssd:ParameterBindings>\n{indent}  <ssd:ParameterBinding \
@@ -279,7 +284,7 @@ fn parameter_bindings(o: &mut String, indent: &str, source: &str) {
     );
 }
 
-fn component(o: &mut String, name: &str, source: &str, ssv: &str, connectors: &[Conn]) {
+pub(crate) fn component(o: &mut String, name: &str, source: &str, ssv: &str, connectors: &[Conn]) {
     let _ = writeln!(
         o,
         "      <ssd:Component name=\"{name}\" type=\"application/x-fmu-sharedlibrary\" \
@@ -358,6 +363,13 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
         );
     }
     let _ = writeln!(o, "    </ssd:Connections>");
+    system_tail(&mut o, TOOL_STEP, setup.stop_time());
+    o
+}
+
+/// The end of an SSD after its connections: OMSimulator's step annotation, the units, the
+/// DefaultExperiment.
+pub(crate) fn system_tail(o: &mut String, tool_step: f64, stop_time: f64) {
     // SSP 1.0 has no attribute for the communication step: OMSimulator reads it from its own
     // annotation on the system (and stops without one), so the step of the DefaultExperiment
     // goes there.
@@ -369,7 +381,7 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
          absoluteTolerance=\"0.0001\" relativeTolerance=\"0.0001\"/>\n          \
          </oms:SimulationInformation>\n        </oms:Annotations>\n      </ssc:Annotation>\n    \
          </ssd:Annotations>",
-        real(TOOL_STEP)
+        real(tool_step)
     );
     let _ = writeln!(o, "  </ssd:System>\n  <ssd:Units>");
     for (name, kg, m, s) in UNITS {
@@ -389,9 +401,8 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
         o,
         "  </ssd:Units>\n  <ssd:DefaultExperiment startTime=\"0\" stopTime=\"{}\"/>\n\
          </ssd:SystemStructureDescription>",
-        real(setup.stop_time())
+        real(stop_time)
     );
-    o
 }
 
 /// `resources/parameters.ssv` (SSP 1.0 parameter set, bound on the system): every parameter,
@@ -417,7 +428,7 @@ pub fn component_ssv(setup: &SystemSetup, component: &str) -> String {
     parameter_set(component, &named)
 }
 
-fn parameter_set(set_name: &str, params: &[(String, Value)]) -> String {
+pub(crate) fn parameter_set(set_name: &str, params: &[(String, Value)]) -> String {
     let mut o = String::new();
     let _ = writeln!(o, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     let _ = writeln!(
@@ -513,6 +524,14 @@ pub fn write_ssp(
             CompressionMethod::Stored,
         ),
     ]);
+    write_archive(out, entries)
+}
+
+/// Writes an `.ssp` archive of `entries` (name, bytes, compression) with fixed timestamps.
+pub(crate) fn write_archive(
+    out: &Path,
+    entries: Vec<(String, Vec<u8>, CompressionMethod)>,
+) -> Result<(), String> {
     if let Some(dir) = out.parent() {
         fs::create_dir_all(dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }

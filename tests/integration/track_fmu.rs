@@ -55,8 +55,19 @@ fn connections() -> Vec<Connection> {
 }
 
 /// The monolithic reference sampled every `dt` (Newmark at dt/substeps), from X0 at t = 0
-/// after its run-in from the static equilibrium.
+/// after its run-in from the static equilibrium, until T_END.
 fn reference(track: &TrackParams, dt: f64, substeps: usize) -> TrainPassage {
+    reference_from(track, dt, substeps, X0, T_END)
+}
+
+/// [`reference`] with wheelset 1 at `x0` at t = 0 and the record to `t_end`.
+fn reference_from(
+    track: &TrackParams,
+    dt: f64,
+    substeps: usize,
+    x0: f64,
+    t_end: f64,
+) -> TrainPassage {
     let layer = TrackLayer {
         track: track.clone(),
         abutment: NO_SPAN,
@@ -65,8 +76,8 @@ fn reference(track: &TrackParams, dt: f64, substeps: usize) -> TrainPassage {
     };
     let spec = PassageSpec {
         speed: SPEED,
-        x_start: X0 - NO_SPAN,
-        t_end: T_END,
+        x_start: x0 - NO_SPAN,
+        t_end,
         dt_out: dt,
         substeps,
     };
@@ -427,6 +438,67 @@ fn over_a_hanging_sleeper_and_a_soft_spot_railtrack_matches_the_monolithic_model
     assert!(
         peak > 1.5 * peak_plain,
         "{peak} against the plain line's {peak_plain}"
+    );
+    assert!(dq < 0.02 && da < 1e-3, "{dq} {da}");
+}
+
+/// The shipped `VehicleTrack.ssp` read by the harness's SSP reader (components, parameter sets
+/// with the coupled inputs' start values, connections, OMSimulator's step, the
+/// DefaultExperiment) and run by its master in OMSimulator's manner (Jacobi, input derivatives
+/// of the declared order, t ← t + h): the wheel loads and the carbody acceleration against the
+/// monolithic vehicle-on-track model started from the same place.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn the_shipped_vehicle_track_ssp_runs_in_a_master_that_behaves_as_omsimulator() {
+    use fmi_harness::ssp::Ssp;
+    let path = crate::common::built("VehicleTrack.ssp");
+    let ssp = Ssp::open(&path).unwrap();
+    let fmus = ssp.fmus().unwrap();
+    let h = ssp.step_size.expect("OMSimulator's FixedStepMaster step");
+    let stop = ssp.stop_time.expect("a DefaultExperiment stop time");
+    let mut outputs: Vec<String> = (1..=4)
+        .map(|j| format!("vehicle.wheel_load[{j}]"))
+        .collect();
+    outputs.push("vehicle.acc_centre".into());
+    let options = CosimOptions {
+        outputs,
+        ..CosimOptions::as_omsimulator(ssp.start_time, stop, h)
+    };
+    let r = ssp.run(&fmus, &options).expect("the SSP runs");
+    // The reference starts its run-in where the SSP starts (x_start of the vehicle's set).
+    let x_start = ssp
+        .components
+        .iter()
+        .find(|c| c.name == "vehicle")
+        .and_then(|c| c.parameters.iter().find(|(n, _)| n == "x_start"))
+        .map(|(_, v)| match v {
+            StartValue::Real(x) => *x,
+            other => panic!("x_start: {other:?}"),
+        })
+        .unwrap();
+    let dt = 1e-4;
+    let t_pre = (RUN_IN / SPEED / dt).ceil() * dt;
+    let reference = reference_from(&uic60(), dt, 10, x_start + SPEED * t_pre, stop - t_pre);
+    let col = |name: &str| r.column(name).expect("recorded").to_vec();
+    let q: Vec<Vec<f64>> = (1..=4)
+        .map(|j| col(&format!("vehicle.wheel_load[{j}]")))
+        .collect();
+    let run = (
+        r.time.iter().map(|t| t - t_pre).collect::<Vec<f64>>(),
+        (0..r.time.len())
+            .map(|k| std::array::from_fn(|j| q[j][k]))
+            .collect::<Vec<[f64; 4]>>(),
+        col("vehicle.acc_centre"),
+    );
+    let q0 = Model::build(&Params::default(), TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(G);
+    let (dq, da, peak) = differences(&run, &reference, &q0);
+    println!(
+        "VehicleTrack.ssp at h = {:.0} µs, master as OMSimulator: wheel loads {dq:.3e} of the \
+         dynamic peak ({:.2} kN), carbody centre {da:.3e}",
+        h * 1e6,
+        peak / 1e3
     );
     assert!(dq < 0.02 && da < 1e-3, "{dq} {da}");
 }

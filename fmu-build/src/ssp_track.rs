@@ -1,0 +1,317 @@
+//! `target/fmu/VehicleTrack.ssp`: the vehicle on the plain line (RailVehicle.fmu with
+//! `track_model = 5` on RailTrack.fmu) as an SSP 1.0 package, laid out as
+//! [`super::ssp`]'s VehicleBridge.ssp: `SystemStructure.ssd` with the components `vehicle` and
+//! `track` and the connections `vehicle.wheel_load[j] → track.force[j]`,
+//! `vehicle.x_wheelset[j] → track.x_load[j]`, `track.rail_z[j] → vehicle.rail_z[j]`; each
+//! component's parameter set bound on it (`resources/vehicle.ssv`, `resources/track.ssv`) and
+//! the same values bound on the system (`resources/parameters.ssv`, prefixed names); the two
+//! FMUs under `resources/`.
+//!
+//! The parameter sets also give the **start values of the coupled inputs** so that the system
+//! starts in its coupled static equilibrium: the track's `force[j]` and `x_load[j]` are the
+//! vehicle's static wheel loads at their starting positions, the vehicle's `rail_z[j]` the
+//! static deflection of the track under them (computed here with the library's track model).
+//! The communication step is [`STEP`]: the contact on the rail's local mass needs 20 µs or
+//! less (docs/track.md).
+
+use super::ssp::{
+    component, conn, indexed, parameter_bindings, parameter_set, system_tail, vehicle_connectors,
+    write_archive, Conn, Ty, Value, NS,
+};
+use railvib::model::{Model, TrackModel, G};
+use railvib::params::Params;
+use railvib::track::{MovingLoadStepper, Track, TrackParams};
+use railvib::xml::escape;
+use std::fmt::Write as _;
+use std::fs;
+use std::path::Path;
+use zip::CompressionMethod;
+
+/// Name of the SSD's system and of the system-level parameter set.
+pub const SYSTEM_NAME: &str = "VehicleTrack";
+/// The communication step: OMSimulator's FixedStepMaster step, and the DefaultExperiment's
+/// stop time is a whole number of them.
+pub const STEP: f64 = 1e-5;
+
+/// The passage the SSP describes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TrackSetup {
+    /// Vehicle speed, m/s.
+    pub speed: f64,
+    /// Position of the leading wheelset at t = 0, m from the track's left end.
+    pub x_start: f64,
+    /// Simulated time, s.
+    pub t_end: f64,
+    /// RailTrack's `track` (1 UIC60, 2 TTB-2D).
+    pub track: i32,
+    /// RailTrack's `length`, m.
+    pub length: f64,
+}
+
+impl Default for TrackSetup {
+    /// 200 km/h over the default 100-m UIC60 track, from 30 m for 0.5 s (the leading wheelset
+    /// ends 57.8 m from the left end, the last 22 m from the right one).
+    fn default() -> Self {
+        TrackSetup {
+            speed: 200.0 / 3.6,
+            x_start: 30.0,
+            t_end: 0.5,
+            track: 1,
+            length: 100.0,
+        }
+    }
+}
+
+impl TrackSetup {
+    /// The track as RailTrack builds it from these parameters (its default mesh).
+    pub fn track_params(&self) -> TrackParams {
+        let base = if self.track == 2 {
+            TrackParams::ttb2d_zhai()
+        } else {
+            TrackParams::uic60_zhai().both_rails()
+        };
+        TrackParams {
+            length: self.length,
+            elements_per_bay: 4,
+            ..base
+        }
+    }
+
+    /// The coupled static equilibrium: the static wheel loads, the wheelsets' starting
+    /// positions, the static rail displacement under each.
+    pub fn equilibrium(&self) -> Result<([f64; 4], [f64; 4], [f64; 4]), String> {
+        let p = Params::default();
+        let q0 = Model::build(&p, TrackModel::External)
+            .map_err(|e| e.to_string())?
+            .static_wheel_loads(G);
+        let s = p.wheelset_positions();
+        let x: [f64; 4] = std::array::from_fn(|j| self.x_start - (s[0] - s[j]));
+        let track = Track::new(&self.track_params()).map_err(|e| e.to_string())?;
+        let loads: Vec<(f64, f64)> = (0..4).map(|j| (x[j], q0[j])).collect();
+        let st = MovingLoadStepper::new(&track, STEP, &loads).map_err(|e| e.to_string())?;
+        let z = std::array::from_fn(|j| track.rail_z(&st.q, x[j]));
+        Ok((std::array::from_fn(|j| q0[j]), x, z))
+    }
+
+    /// The stop time, a whole number of [`STEP`]s.
+    pub fn stop_time(&self) -> f64 {
+        let n = (self.t_end / STEP - 1e-9).ceil().max(1.0);
+        n / (1.0 / STEP).round()
+    }
+
+    fn parameters(&self) -> Result<Vec<(String, String, Value)>, String> {
+        let (q0, x, z) = self.equilibrium()?;
+        let mut v = vec![
+            ("vehicle".into(), "track_model".into(), Value::Integer(5)),
+            ("vehicle".into(), "speed".into(), Value::Real(self.speed)),
+            (
+                "vehicle".into(),
+                "x_start".into(),
+                Value::Real(self.x_start),
+            ),
+            ("track".into(), "track".into(), Value::Integer(self.track)),
+            ("track".into(), "length".into(), Value::Real(self.length)),
+        ];
+        for j in 0..4 {
+            let k = j + 1;
+            v.push(("vehicle".into(), format!("rail_z[{k}]"), Value::Real(z[j])));
+            v.push(("track".into(), format!("force[{k}]"), Value::Real(q0[j])));
+            v.push(("track".into(), format!("x_load[{k}]"), Value::Real(x[j])));
+        }
+        Ok(v)
+    }
+}
+
+fn track_connectors() -> Vec<Conn> {
+    let mut c: Vec<Conn> = indexed("force", "input", Ty::Real("N")).collect();
+    c.extend(indexed("x_load", "input", Ty::Real("m")));
+    c.extend(indexed("rail_z", "output", Ty::Real("m")));
+    c.push(conn("track", "parameter", Ty::Integer));
+    c.push(conn("length", "parameter", Ty::Real("m")));
+    c
+}
+
+/// The connections: (start element, connector, end element, connector).
+pub fn connections() -> Vec<(String, String, String, String)> {
+    (1..=4)
+        .flat_map(|j| {
+            [
+                (
+                    "vehicle",
+                    format!("wheel_load[{j}]"),
+                    "track",
+                    format!("force[{j}]"),
+                ),
+                (
+                    "vehicle",
+                    format!("x_wheelset[{j}]"),
+                    "track",
+                    format!("x_load[{j}]"),
+                ),
+                (
+                    "track",
+                    format!("rail_z[{j}]"),
+                    "vehicle",
+                    format!("rail_z[{j}]"),
+                ),
+            ]
+        })
+        .map(|(a, b, c, d)| (a.to_string(), b, c.to_string(), d))
+        .collect()
+}
+
+/// `SystemStructure.ssd`.
+pub fn system_structure_ssd(setup: &TrackSetup) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
+    let _ = writeln!(
+        o,
+        "<ssd:SystemStructureDescription {NS} version=\"1.0\" name=\"{SYSTEM_NAME}\" \
+         generationTool=\"railvib fmu-build\">"
+    );
+    let _ = writeln!(
+        o,
+        "  <!-- Railway vehicle (track_model 5, external track) on the plain line (RailTrack: \
+         rail on pads, sleepers, ballast and subgrade). Parameters: resources/vehicle.ssv and \
+         resources/track.ssv, bound on each component, and the same values in \
+         resources/parameters.ssv, bound on the system. They include the start values of the \
+         coupled inputs (the coupled static equilibrium). Communication step 10 us: the \
+         contact spring on the rail's local mass diverges at 50 us and above; at 10 us a \
+         Jacobi master with exact input derivatives gives the wheel loads within 1 % of the \
+         monolithic model's dynamic peak (docs/track.md). -->"
+    );
+    let _ = writeln!(
+        o,
+        "  <ssd:System name=\"{SYSTEM_NAME}\" description=\"vehicle-track interaction: wheel \
+         loads and positions to the track, rail displacement back to the vehicle\">"
+    );
+    parameter_bindings(&mut o, "    ", super::ssp::SSV_PATH);
+    let _ = writeln!(o, "    <ssd:Elements>");
+    component(
+        &mut o,
+        "vehicle",
+        "resources/RailVehicle.fmu",
+        super::ssp::VEHICLE_SSV_PATH,
+        &vehicle_connectors(),
+    );
+    component(
+        &mut o,
+        "track",
+        "resources/RailTrack.fmu",
+        "resources/track.ssv",
+        &track_connectors(),
+    );
+    let _ = writeln!(o, "    </ssd:Elements>\n    <ssd:Connections>");
+    for (se, sc, ee, ec) in connections() {
+        let _ = writeln!(
+            o,
+            "      <ssd:Connection startElement=\"{se}\" startConnector=\"{}\" \
+             endElement=\"{ee}\" endConnector=\"{}\"/>",
+            escape(&sc),
+            escape(&ec)
+        );
+    }
+    let _ = writeln!(o, "    </ssd:Connections>");
+    system_tail(&mut o, STEP, setup.stop_time());
+    o
+}
+
+/// Writes the archive from the two built FMUs.
+pub fn write_ssp(
+    out: &Path,
+    vehicle_fmu: &Path,
+    track_fmu: &Path,
+    setup: &TrackSetup,
+) -> Result<(), String> {
+    if !(setup.speed > 0.0 && setup.t_end > 0.0 && setup.speed.is_finite()) {
+        return Err(format!(
+            "speed {} and t_end {} must be positive",
+            setup.speed, setup.t_end
+        ));
+    }
+    let params = setup.parameters()?;
+    let read = |p: &Path| fs::read(p).map_err(|e| format!("cannot read {}: {e}", p.display()));
+    let set = |comp: Option<&str>| -> String {
+        let named: Vec<(String, Value)> = params
+            .iter()
+            .filter(|(c, _, _)| comp.is_none_or(|k| k == c))
+            .map(|(c, n, v)| match comp {
+                Some(_) => (n.clone(), *v),
+                None => (format!("{c}.{n}"), *v),
+            })
+            .collect();
+        parameter_set(comp.unwrap_or(SYSTEM_NAME), &named)
+    };
+    let entries = vec![
+        (
+            "SystemStructure.ssd".into(),
+            system_structure_ssd(setup).into_bytes(),
+            CompressionMethod::Deflated,
+        ),
+        (
+            super::ssp::SSV_PATH.into(),
+            set(None).into_bytes(),
+            CompressionMethod::Deflated,
+        ),
+        (
+            super::ssp::VEHICLE_SSV_PATH.into(),
+            set(Some("vehicle")).into_bytes(),
+            CompressionMethod::Deflated,
+        ),
+        (
+            "resources/track.ssv".into(),
+            set(Some("track")).into_bytes(),
+            CompressionMethod::Deflated,
+        ),
+        (
+            "resources/RailVehicle.fmu".into(),
+            read(vehicle_fmu)?,
+            CompressionMethod::Stored,
+        ),
+        (
+            "resources/RailTrack.fmu".into(),
+            read(track_fmu)?,
+            CompressionMethod::Stored,
+        ),
+    ];
+    write_archive(out, entries)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_input_is_connected_once_and_the_start_is_the_static_equilibrium() {
+        let v = vehicle_connectors();
+        let t = track_connectors();
+        let conns = connections();
+        for (comp, list) in [("vehicle", &v), ("track", &t)] {
+            for c in list.iter().filter(|c| c.kind == "input") {
+                let n = conns
+                    .iter()
+                    .filter(|(_, _, ee, ec)| *ee == comp && *ec == c.name)
+                    .count();
+                assert_eq!(n, 1, "{comp}.{}", c.name);
+            }
+        }
+        assert_eq!(conns.len(), 12);
+        let s = TrackSetup::default();
+        let (q0, x, z) = s.equilibrium().unwrap();
+        // The vehicle's static loads (about 110 kN per wheelset) press the rail down by about
+        // 0.7 mm (UIC60 both rails, k ≈ 160 MN/m under a wheel, neighbours adding).
+        for j in 0..4 {
+            assert!(
+                q0[j] > 5e4 && z[j] < -2e-4 && z[j] > -2e-3,
+                "{j}: {} {}",
+                q0[j],
+                z[j]
+            );
+        }
+        assert!((x[0] - 30.0).abs() < 1e-12);
+        assert!((s.stop_time() - 0.5).abs() < 1e-12);
+        let ssd = system_structure_ssd(&s);
+        assert!(ssd.contains("<ssd:Component name=\"track\""));
+        assert!(ssd.contains("stepSize=\"1e-5\""));
+    }
+}
