@@ -33,6 +33,17 @@ pub const SYSTEM_NAME: &str = "VehicleTrack";
 /// stop time is a whole number of them.
 pub const STEP: f64 = 1e-5;
 
+/// The coupled static equilibrium of the four wheelsets: static wheel loads (N), positions
+/// (m), rail displacements under them (m, up).
+pub struct Equilibrium {
+    /// Q₀ⱼ.
+    pub loads: [f64; 4],
+    /// xⱼ at t = 0.
+    pub x: [f64; 4],
+    /// The rail's static displacement under each.
+    pub rail_z: [f64; 4],
+}
+
 /// The passage the SSP describes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackSetup {
@@ -79,7 +90,7 @@ impl TrackSetup {
 
     /// The coupled static equilibrium: the static wheel loads, the wheelsets' starting
     /// positions, the static rail displacement under each.
-    pub fn equilibrium(&self) -> Result<([f64; 4], [f64; 4], [f64; 4]), String> {
+    pub fn equilibrium(&self) -> Result<Equilibrium, String> {
         let p = Params::default();
         let q0 = Model::build(&p, TrackModel::External)
             .map_err(|e| e.to_string())?
@@ -89,8 +100,11 @@ impl TrackSetup {
         let track = Track::new(&self.track_params()).map_err(|e| e.to_string())?;
         let loads: Vec<(f64, f64)> = (0..4).map(|j| (x[j], q0[j])).collect();
         let st = MovingLoadStepper::new(&track, STEP, &loads).map_err(|e| e.to_string())?;
-        let z = std::array::from_fn(|j| track.rail_z(&st.q, x[j]));
-        Ok((std::array::from_fn(|j| q0[j]), x, z))
+        Ok(Equilibrium {
+            loads: std::array::from_fn(|j| q0[j]),
+            x,
+            rail_z: std::array::from_fn(|j| track.rail_z(&st.q, x[j])),
+        })
     }
 
     /// The stop time, a whole number of [`STEP`]s.
@@ -100,7 +114,11 @@ impl TrackSetup {
     }
 
     fn parameters(&self) -> Result<Vec<(String, String, Value)>, String> {
-        let (q0, x, z) = self.equilibrium()?;
+        let Equilibrium {
+            loads: q0,
+            x,
+            rail_z: z,
+        } = self.equilibrium()?;
         let mut v = vec![
             ("vehicle".into(), "track_model".into(), Value::Integer(5)),
             ("vehicle".into(), "speed".into(), Value::Real(self.speed)),
@@ -297,7 +315,11 @@ mod tests {
         }
         assert_eq!(conns.len(), 12);
         let s = TrackSetup::default();
-        let (q0, x, z) = s.equilibrium().unwrap();
+        let Equilibrium {
+            loads: q0,
+            x,
+            rail_z: z,
+        } = s.equilibrium().unwrap();
         // The vehicle's static loads (about 110 kN per wheelset) press the rail down by about
         // 0.7 mm (UIC60 both rails, k ≈ 160 MN/m under a wheel, neighbours adding).
         for j in 0..4 {
