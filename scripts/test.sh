@@ -111,11 +111,12 @@ step "cargo test as aarch64 programs under qemu (the library's tests; the FMU te
 # 6 s on x86_64; cross_platform_state:: repeats a 40-load ride bit for bit); and the tests that
 # start the `railvib` program (no binfmt registration for qemu here). The integration tests are
 # one program (tests/integration), its modules chosen by name.
-# The track model's closed-form checks (src/track: 30 s on x86_64, minutes under qemu) stay on
-# x86_64; RailTrack.fmu, which runs it, is checked here by track_fmu::railtrack_fmu_… (its static
-# deflection against the closed form, a passage, FMU states bit for bit, bad input).
+# The track model's closed-form checks (track::tests::, 30 s on x86_64, minutes under qemu) stay
+# on x86_64; RailTrack.fmu, which runs the track, is checked here by its unit tests (fmu::track::,
+# the FMI call-sequence tests) and track_fmu::railtrack_fmu_… (its static deflection against the
+# closed form, a passage, FMU states bit for bit, bad input).
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
-  --skip track:: \
+  --skip track::tests:: \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
   --skip generator_ride_matches_the_frequency_domain_rms \
   --skip sweep_equals_pointwise_and_parallel_equals_serial
@@ -126,11 +127,11 @@ cargo test --release --target aarch64-unknown-linux-gnu -p railvib --test integr
 cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness -- --include-ignored
 
 step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
-# Every test of the library (but track::, as above), the CLI and the importer, cross-compiled for x86_64-pc-windows-gnu;
+# Every test of the library (but track::tests:: and track_layer::, as above), the CLI and the importer, cross-compiled for x86_64-pc-windows-gnu;
 # .cargo/config.toml runs each program with scripts/wine/run.sh. The second importer (the `fmi`
 # crate) is left to Linux: its bindgen would need libclang with the mingw headers.
 cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -- --include-ignored \
-  --skip track:: --skip track_layer::
+  --skip track::tests:: --skip track_layer::
 scripts/wine/run.sh --stop
 
 fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"
