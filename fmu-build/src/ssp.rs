@@ -352,19 +352,25 @@ pub fn system_structure_ssd(setup: &SystemSetup) -> String {
         };
         component(&mut o, &name, source, &ssv, &connectors);
     }
-    let _ = writeln!(o, "    </ssd:Elements>\n    <ssd:Connections>");
-    for (se, sc, ee, ec) in train_connections(setup.coaches) {
+    let _ = writeln!(o, "    </ssd:Elements>");
+    connections_xml(&mut o, &train_connections(setup.coaches));
+    system_tail(&mut o, TOOL_STEP, setup.stop_time());
+    o
+}
+
+/// An SSD's `<ssd:Connections>`: (start element, connector, end element, connector) each.
+pub(crate) fn connections_xml(o: &mut String, conns: &[(String, String, String, String)]) {
+    let _ = writeln!(o, "    <ssd:Connections>");
+    for (se, sc, ee, ec) in conns {
         let _ = writeln!(
             o,
             "      <ssd:Connection startElement=\"{se}\" startConnector=\"{}\" \
              endElement=\"{ee}\" endConnector=\"{}\"/>",
-            escape(&sc),
-            escape(&ec)
+            escape(sc),
+            escape(ec)
         );
     }
     let _ = writeln!(o, "    </ssd:Connections>");
-    system_tail(&mut o, TOOL_STEP, setup.stop_time());
-    o
 }
 
 /// The end of an SSD after its connections: OMSimulator's step annotation, the units, the

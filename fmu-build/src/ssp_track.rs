@@ -15,13 +15,12 @@
 //! less (docs/track.md).
 
 use super::ssp::{
-    component, conn, indexed, parameter_bindings, parameter_set, system_tail, vehicle_connectors,
-    write_archive, Conn, Ty, Value, NS,
+    component, conn, connections_xml, indexed, parameter_bindings, parameter_set, system_tail,
+    vehicle_connectors, write_archive, Conn, Ty, Value, NS,
 };
 use railvib::model::{Model, TrackModel, G};
 use railvib::params::Params;
 use railvib::track::{MovingLoadStepper, Track, TrackParams};
-use railvib::xml::escape;
 use std::fmt::Write as _;
 use std::fs;
 use std::path::Path;
@@ -219,17 +218,8 @@ pub fn system_structure_ssd(setup: &TrackSetup) -> String {
         "resources/track.ssv",
         &track_connectors(),
     );
-    let _ = writeln!(o, "    </ssd:Elements>\n    <ssd:Connections>");
-    for (se, sc, ee, ec) in connections() {
-        let _ = writeln!(
-            o,
-            "      <ssd:Connection startElement=\"{se}\" startConnector=\"{}\" \
-             endElement=\"{ee}\" endConnector=\"{}\"/>",
-            escape(&sc),
-            escape(&ec)
-        );
-    }
-    let _ = writeln!(o, "    </ssd:Connections>");
+    let _ = writeln!(o, "    </ssd:Elements>");
+    connections_xml(&mut o, &connections());
     system_tail(&mut o, STEP, setup.stop_time());
     o
 }

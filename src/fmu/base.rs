@@ -421,6 +421,24 @@ impl Core {
         fail!(self, "{}: {why}", c.name())
     }
 
+    /// A value reference that names no variable of the type `ty` (logs, enters Error).
+    pub fn no_variable(&mut self, c: Call, ty: &str, vr: u32) -> Failure {
+        fail!(
+            self,
+            "{}: no {ty} variable has value reference {vr}",
+            c.name()
+        )
+    }
+
+    /// A get or set of a type the model has no variable of: nothing to do for no value
+    /// reference, refused for the first one otherwise.
+    pub fn no_variables_of_type(&mut self, c: Call, ty: &str, vrs: &[u32]) -> Res {
+        match vrs.first() {
+            None => Ok(Status::Ok),
+            Some(&vr) => Err(self.no_variable(c, ty, vr)),
+        }
+    }
+
     /// Restoring a state of another model (`other`, `own`: the two models' identifiers).
     pub fn foreign_state(&mut self, other: &str, own: &str) -> Res {
         Err(self.refuse(

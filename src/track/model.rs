@@ -458,30 +458,42 @@ pub struct MovingLoadStepper {
 }
 
 impl MovingLoadStepper {
-    /// The stepper with step h (s), at rest in the static deflection under `loads` (x, F).
-    pub fn new(track: &Track, h: f64, loads: &[(f64, f64)]) -> Result<Self, ParamError> {
+    /// The Cholesky factor of K + (4/h²)M + (2/h)C, for a valid step h.
+    fn effective(track: &Track, h: f64) -> Result<BandedCholesky, ParamError> {
+        let invalid = |reason: &str| ParamError::Invalid {
+            name: "h".into(),
+            value: h,
+            reason: reason.into(),
+        };
         if !(h.is_finite() && h > 0.0) {
-            return Err(ParamError::Invalid {
-                name: "h".into(),
-                value: h,
-                reason: "the step must be a positive finite number of seconds".into(),
-            });
+            return Err(invalid(
+                "the step must be a positive finite number of seconds",
+            ));
         }
-        let n = track.dof();
-        let keff = Banded::combine(&[
+        Banded::combine(&[
             (1.0, &track.k),
             (4.0 / (h * h), &track.m),
             (2.0 / h, &track.c),
-        ]);
-        let singular = || ParamError::Invalid {
-            name: "h".into(),
-            value: h,
-            reason: "the effective stiffness could not be factorised".into(),
-        };
-        let lu = keff.cholesky().ok_or_else(singular)?;
+        ])
+        .cholesky()
+        .ok_or_else(|| invalid("the effective stiffness could not be factorised"))
+    }
+
+    /// The stepper with step h (s), at rest in the static deflection under `loads` (x, F).
+    pub fn new(track: &Track, h: f64, loads: &[(f64, f64)]) -> Result<Self, ParamError> {
+        let lu = Self::effective(track, h)?;
+        let n = track.dof();
         let mut q = vec![0.0; n];
         track.add_loads(loads, &mut q);
-        track.k.factor().ok_or_else(singular)?.solve(&mut q);
+        track
+            .k
+            .factor()
+            .ok_or_else(|| ParamError::Invalid {
+                name: "h".into(),
+                value: h,
+                reason: "the effective stiffness could not be factorised".into(),
+            })?
+            .solve(&mut q);
         Ok(Self {
             h,
             lu,
@@ -497,6 +509,16 @@ impl MovingLoadStepper {
     /// The step h, s.
     pub fn step_size(&self) -> f64 {
         self.h
+    }
+
+    /// The same state (q, q̇, q̈) with the step h instead: only the effective stiffness is
+    /// factorised again.
+    pub fn with_step(&self, track: &Track, h: f64) -> Result<Self, ParamError> {
+        Ok(Self {
+            h,
+            lu: Self::effective(track, h)?,
+            ..self.clone()
+        })
     }
 
     /// Advances one step to the loads `loads_next` (x, F) at the end of the step (the

@@ -503,14 +503,6 @@ impl Instance {
         self.point_here();
         Ok(Status::Ok)
     }
-
-    fn no_variable(&mut self, f: Call, ty: &str, vr: u32) -> Failure {
-        fail!(
-            self.core,
-            "{}: no {ty} variable has value reference {vr}",
-            f.name()
-        )
-    }
 }
 
 impl ModelInstance for Instance {
@@ -580,7 +572,7 @@ impl Variables for Instance {
                 Some(VarKind::ModalQ(m)) => self.modal(m, 0),
                 Some(VarKind::ModalQdot(m)) => self.modal(m, 1),
                 Some(VarKind::ModalAcc(m)) => self.modal_acc(m),
-                _ => return Err(self.no_variable(Call::GetReal, "Real", vr)),
+                _ => return Err(self.core.no_variable(Call::GetReal, "Real", vr)),
             };
         }
         Ok(Status::Ok)
@@ -608,7 +600,7 @@ impl Variables for Instance {
                     ))
                 }
                 None | Some(VarKind::NModes | VarKind::NLoads) => {
-                    return Err(self.no_variable(Call::SetReal, "Real", vr))
+                    return Err(self.core.no_variable(Call::SetReal, "Real", vr))
                 }
                 // A continuous state, in Continuous-Time Mode (Model Exchange): one entry of
                 // the state vector (q first, then qdot).
@@ -654,7 +646,7 @@ impl Variables for Instance {
             match self.vars.kind_of(vr) {
                 Some(VarKind::NModes) => *out = self.settings.n_modes,
                 Some(VarKind::NLoads) => *out = self.settings.n_loads,
-                _ => return Err(self.no_variable(Call::GetInteger, "Integer", vr)),
+                _ => return Err(self.core.no_variable(Call::GetInteger, "Integer", vr)),
             }
         }
         Ok(Status::Ok)
@@ -681,34 +673,27 @@ impl Variables for Instance {
                     Ok(_) => self.settings.n_loads = x,
                     Err(msg) => return Err(fail!(self.core, "@SetInteger: {msg}")),
                 },
-                _ => return Err(self.no_variable(Call::SetInteger, "Integer", vr)),
+                _ => return Err(self.core.no_variable(Call::SetInteger, "Integer", vr)),
             }
         }
         Ok(Status::Ok)
     }
+    // No Boolean or String variables.
     fn get_boolean(&mut self, vrs: &[u32], _values: &mut [bool]) -> Res {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(&vr) => Err(self.no_variable(Call::GetBoolean, "Boolean", vr)),
-        }
+        self.core
+            .no_variables_of_type(Call::GetBoolean, "Boolean", vrs)
     }
     fn set_boolean(&mut self, vrs: &[u32], _values: &[bool]) -> Res {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(&vr) => Err(self.no_variable(Call::SetBoolean, "Boolean", vr)),
-        }
+        self.core
+            .no_variables_of_type(Call::SetBoolean, "Boolean", vrs)
     }
     fn get_string(&mut self, vrs: &[u32], _values: &mut [*const c_char]) -> Res {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(&vr) => Err(self.no_variable(Call::GetString, "String", vr)),
-        }
+        self.core
+            .no_variables_of_type(Call::GetString, "String", vrs)
     }
     fn set_string(&mut self, vrs: &[u32], _values: &[Option<&CStr>]) -> Res {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(&vr) => Err(self.no_variable(Call::SetString, "String", vr)),
-        }
+        self.core
+            .no_variables_of_type(Call::SetString, "String", vrs)
     }
 }
 

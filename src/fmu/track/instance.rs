@@ -256,14 +256,6 @@ impl Instance {
         Ok(Status::Ok)
     }
 
-    fn no_variable(&mut self, f: Call, ty: &str, vr: u32) -> Failure {
-        fail!(
-            self.core,
-            "{}: no {ty} variable has value reference {vr}",
-            f.name()
-        )
-    }
-
     fn fixed(&mut self, f: Call, name: &str) -> Failure {
         fail!(
             self.core,
@@ -335,7 +327,7 @@ impl Variables for Instance {
                     _ => 0.0,
                 },
                 Some(VarKind::Real(r)) => self.settings.real(r),
-                _ => return Err(self.no_variable(Call::GetReal, "Real", vr)),
+                _ => return Err(self.core.no_variable(Call::GetReal, "Real", vr)),
             };
         }
         Ok(Status::Ok)
@@ -358,7 +350,7 @@ impl Variables for Instance {
                     ))
                 }
                 Some(VarKind::Force(_) | VarKind::XLoad(_) | VarKind::Real(_)) => {}
-                _ => return Err(self.no_variable(Call::SetReal, "Real", vr)),
+                _ => return Err(self.core.no_variable(Call::SetReal, "Real", vr)),
             }
             // A parameter may be NaN only where it means "none" (checked when the track is
             // built); inputs must be finite.
@@ -384,7 +376,7 @@ impl Variables for Instance {
                 Some(VarKind::Track) => self.settings.track,
                 Some(VarKind::NLoads) => self.settings.n_loads,
                 Some(VarKind::ElementsPerBay) => self.settings.elements_per_bay,
-                _ => return Err(self.no_variable(Call::GetInteger, "Integer", vr)),
+                _ => return Err(self.core.no_variable(Call::GetInteger, "Integer", vr)),
             };
         }
         Ok(Status::Ok)
@@ -407,34 +399,27 @@ impl Variables for Instance {
                     Ok(_) => self.settings.n_loads = x,
                     Err(msg) => return Err(fail!(self.core, "@SetInteger: {msg}")),
                 },
-                _ => return Err(self.no_variable(Call::SetInteger, "Integer", vr)),
+                _ => return Err(self.core.no_variable(Call::SetInteger, "Integer", vr)),
             }
         }
         Ok(Status::Ok)
     }
+    // No Boolean or String variables.
     fn get_boolean(&mut self, vrs: &[u32], _values: &mut [bool]) -> Res {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(&vr) => Err(self.no_variable(Call::GetBoolean, "Boolean", vr)),
-        }
+        self.core
+            .no_variables_of_type(Call::GetBoolean, "Boolean", vrs)
     }
     fn set_boolean(&mut self, vrs: &[u32], _values: &[bool]) -> Res {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(&vr) => Err(self.no_variable(Call::SetBoolean, "Boolean", vr)),
-        }
+        self.core
+            .no_variables_of_type(Call::SetBoolean, "Boolean", vrs)
     }
     fn get_string(&mut self, vrs: &[u32], _values: &mut [*const c_char]) -> Res {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(&vr) => Err(self.no_variable(Call::GetString, "String", vr)),
-        }
+        self.core
+            .no_variables_of_type(Call::GetString, "String", vrs)
     }
     fn set_string(&mut self, vrs: &[u32], _values: &[Option<&CStr>]) -> Res {
-        match vrs.first() {
-            None => Ok(Status::Ok),
-            Some(&vr) => Err(self.no_variable(Call::SetString, "String", vr)),
-        }
+        self.core
+            .no_variables_of_type(Call::SetString, "String", vrs)
     }
 }
 
@@ -520,14 +505,8 @@ impl DiscreteStep for Instance {
         }
         let hs = h / n;
         if sim.stepper.step_size().to_bits() != hs.to_bits() {
-            match MovingLoadStepper::new(&sim.track, hs, &[]) {
-                Ok(mut fresh) => {
-                    let old = &sim.stepper;
-                    fresh.q.copy_from_slice(&old.q);
-                    fresh.v.copy_from_slice(&old.v);
-                    fresh.a.copy_from_slice(&old.a);
-                    sim.stepper = fresh;
-                }
+            match sim.stepper.with_step(&sim.track, hs) {
+                Ok(fresh) => sim.stepper = fresh,
                 Err(e) => return Err(fail!(self.core, "@DoStep: {e}")),
             }
         }

@@ -81,7 +81,7 @@ impl Settings {
             });
         }
         let hanging = self.real(RealParam::HangingSleeperX);
-        if hanging.is_nan() || hanging >= 0.0 {
+        if hanging >= 0.0 {
             variations.push(SupportVariation::HangingSleeper { x: hanging });
         }
         let p = TrackParams {
