@@ -502,3 +502,49 @@ fn the_shipped_vehicle_track_ssp_runs_in_a_master_that_behaves_as_omsimulator() 
     );
     assert!(dq < 0.02 && da < 1e-3, "{dq} {da}");
 }
+
+/// `rail_z`'s time derivative at the start, with `der(x_load)` given in Initialization Mode after
+/// `rail_z` was read there (the static state already built): v·∂w/∂x of the static deflection,
+/// against the difference quotient of `rail_z` fed through at x ± 1 mm (the load moved at the
+/// communication point, the state unchanged).
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn railtrack_fmu_output_derivative_at_the_start_follows_the_input_derivative() {
+    use fmi_harness::Status;
+    let fmu = open_fmu("RailTrack.fmu");
+    let vr = |n: &str| fmu.vr(n).unwrap();
+    let (z1, x1) = (vr("rail_z[1]"), vr("x_load[1]"));
+    let inst = fmu.instantiate("rate", true).unwrap();
+    assert_eq!(inst.set_integer(&[vr("track")], &[2]), Status::Ok);
+    assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+    // A quarter bay past a sleeper, where the deflection has a slope.
+    let (x, v) = (84.25 * 0.6, 50.0);
+    let others: Vec<u32> = (2..=4).map(|j| vr(&format!("x_load[{j}]"))).collect();
+    assert_eq!(
+        inst.set_real(
+            &[vr("force[1]"), x1, others[0], others[1], others[2]],
+            &[100e3, x, -1.0, -1.0, -1.0]
+        ),
+        Status::Ok
+    );
+    let _ = inst.get_real(&[z1]).unwrap();
+    assert_eq!(
+        inst.set_real_input_derivatives(&[x1], &[1], &[v]),
+        Status::Ok
+    );
+    assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+    let rate = inst.get_real_output_derivatives(&[z1], &[1]).unwrap()[0];
+    let d = 1e-3;
+    let at = |xx: f64| {
+        assert_eq!(inst.set_real(&[x1], &[xx]), Status::Ok);
+        inst.get_real(&[z1]).unwrap()[0]
+    };
+    let quotient = v * (at(x + d) - at(x - d)) / (2.0 * d);
+    println!("d rail_z/dt at the start: {rate:.6e} m/s, difference quotient {quotient:.6e}");
+    assert!(quotient.abs() > 1e-5, "{quotient}");
+    assert!(
+        (rate - quotient).abs() < 1e-3 * quotient.abs(),
+        "{rate} against {quotient}"
+    );
+}

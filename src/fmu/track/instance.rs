@@ -293,6 +293,11 @@ impl ModelInstance for Instance {
     fn exit_initialization_mode(&mut self) -> Res {
         self.core.trace(format_args!("@ExitInitializationMode()"));
         self.initial_state(Call::ExitInitializationMode)?;
+        // The loads' rates at the start are the input derivatives as set now (they may have
+        // been set after the static state was built), for the output derivatives.
+        if let Some(sim) = self.sim.as_deref_mut() {
+            (sim.v_at, sim.a_at) = (self.io.x_der, self.io.x_der2);
+        }
         self.core.state = self.core.initialized_state();
         Ok(Status::Ok)
     }
