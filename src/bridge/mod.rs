@@ -45,6 +45,7 @@ pub mod analytic;
 pub mod coupled;
 pub mod en1990;
 pub mod system;
+pub mod track_on_span;
 pub mod tracked;
 
 use crate::math;

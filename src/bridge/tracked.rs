@@ -35,11 +35,11 @@
 //! solved through the N×N Schur complement of the deck.
 
 use super::coupled::{PassageSpec, Train, TrainPassage, MAX_COACHES};
-use super::{Bridge, BridgeParams, N_LOADS};
+use super::track_on_span::{Bordered, BorderedLu, TrackOnSpan};
+use super::{BridgeParams, N_LOADS};
 use crate::linear::SecondOrder;
 use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G};
 use crate::params::{ParamError, Params};
-use crate::track::banded::{Banded, BandedCholesky};
 use crate::track::{Foundation, Track, TrackParams};
 use nalgebra::{DMatrix, DVector};
 use std::collections::HashMap;
@@ -172,143 +172,6 @@ fn lags(vehicle: &Params, train: &Train) -> Vec<f64> {
         .collect()
 }
 
-/// One row of a border: a ballast coordinate and its entry for each deck mode.
-type BorderRow = (usize, Vec<f64>);
-
-/// A symmetric matrix over [track | deck]: banded track block, a border between the ballast
-/// masses of the span and the deck's modes, and a dense deck block.
-struct Bordered {
-    track: Banded<f64>,
-    /// (ballast coordinate, entry for each mode).
-    border: Vec<BorderRow>,
-    deck: DMatrix<f64>,
-}
-
-impl Bordered {
-    fn combine(parts: &[(f64, &Bordered)]) -> Bordered {
-        let tracks: Vec<(f64, &Banded<f64>)> = parts.iter().map(|(w, b)| (*w, &b.track)).collect();
-        let mut border = parts[0].1.border.clone();
-        for (i, row) in border.iter_mut().enumerate() {
-            for (n, v) in row.1.iter_mut().enumerate() {
-                *v = parts.iter().map(|(w, b)| w * b.border[i].1[n]).sum();
-            }
-        }
-        let mut deck = parts[0].1.deck.clone() * 0.0;
-        for (w, b) in parts {
-            deck += &b.deck * *w;
-        }
-        Bordered {
-            track: Banded::combine(&tracks),
-            border,
-            deck,
-        }
-    }
-
-    /// y = A·x over [track | deck].
-    fn mul(&self, x: &[f64], y: &mut [f64]) {
-        let nt = self.track.size();
-        let (xt, xd) = x.split_at(nt);
-        let (yt, yd) = y.split_at_mut(nt);
-        self.track.mul(xt, yt);
-        for (j, v) in yd.iter_mut().enumerate() {
-            *v = (0..xd.len()).map(|m| self.deck[(j, m)] * xd[m]).sum();
-        }
-        for (i, row) in &self.border {
-            for (n, b) in row.iter().enumerate() {
-                yt[*i] += b * xd[n];
-                yd[n] += b * xt[*i];
-            }
-        }
-    }
-
-    /// The factors of the matrix through the deck's Schur complement (the track block is
-    /// symmetric positive definite: Cholesky).
-    fn factor(&self) -> Option<BorderedLu> {
-        let lu = self.track.cholesky()?;
-        let (nt, nb) = (self.track.size(), self.deck.nrows());
-        // Z = A⁻¹B, one column per mode.
-        let mut z = vec![0.0; nt * nb];
-        for n in 0..nb {
-            let col = &mut z[n * nt..(n + 1) * nt];
-            for (i, row) in &self.border {
-                col[*i] += row[n];
-            }
-            lu.solve(col);
-        }
-        let mut schur = self.deck.clone();
-        for (i, row) in &self.border {
-            for (n, b) in row.iter().enumerate() {
-                for m in 0..nb {
-                    schur[(n, m)] -= b * z[m * nt + i];
-                }
-            }
-        }
-        let schur = schur.lu();
-        schur.is_invertible().then_some(BorderedLu {
-            lu,
-            z,
-            border: self.border.clone(),
-            schur,
-            nt,
-        })
-    }
-}
-
-struct BorderedLu {
-    lu: BandedCholesky,
-    z: Vec<f64>,
-    border: Vec<BorderRow>,
-    schur: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
-    nt: usize,
-}
-
-impl BorderedLu {
-    /// x ← A⁻¹x over [track | deck].
-    fn solve(&self, x: &mut [f64]) {
-        let nt = self.nt;
-        let (xt, xd) = x.split_at_mut(nt);
-        self.lu.solve(xt);
-        let mut r = DVector::from_column_slice(xd);
-        for (i, row) in &self.border {
-            for (n, b) in row.iter().enumerate() {
-                r[n] -= b * xt[*i];
-            }
-        }
-        self.schur.solve_mut(&mut r);
-        for (n, q) in r.iter().enumerate() {
-            for (xi, zi) in xt.iter_mut().zip(&self.z[n * nt..(n + 1) * nt]) {
-                *xi -= zi * q;
-            }
-        }
-        xd.copy_from_slice(r.as_slice());
-    }
-}
-
-/// The deck's dense blocks and the borders being assembled.
-struct DeckCoupling<'a> {
-    k: &'a mut DMatrix<f64>,
-    c: &'a mut DMatrix<f64>,
-    bk: &'a mut Vec<BorderRow>,
-    bc: &'a mut Vec<BorderRow>,
-}
-
-impl DeckCoupling<'_> {
-    /// A spring k and damper c on z_b − φᵀq (z_b the ballast coordinate `ballast`, q the
-    /// deck's modes): −k·φ on the ballast's border row, k·φφᵀ on the deck.
-    fn spring(&mut self, ballast: usize, phi: &[f64], k: f64, c: f64) {
-        let nb = phi.len();
-        for n in 0..nb {
-            for m in 0..nb {
-                self.k[(n, m)] += k * phi[n] * phi[m];
-                self.c[(n, m)] += c * phi[n] * phi[m];
-            }
-        }
-        self.bk
-            .push((ballast, phi.iter().map(|f| -k * f).collect()));
-        self.bc
-            .push((ballast, phi.iter().map(|f| -c * f).collect()));
-    }
-}
 
 /// One vehicle's matrices, shared by every coach.
 struct Vehicle {
@@ -361,12 +224,8 @@ impl Vehicle {
 
 /// The assembled system of one passage.
 struct System {
-    track: Track,
-    bridge: Bridge,
-    /// Stiffness, damping and mass over [track | deck].
-    k: Bordered,
-    c: Bordered,
-    m: Bordered,
+    /// The track and the deck.
+    span: TrackOnSpan,
     vehicle: Vehicle,
     coaches: usize,
     lag: Vec<f64>,
@@ -392,15 +251,7 @@ impl System {
                 reason: "the number of coaches must be between 1 and 64".into(),
             });
         }
-        let bridge = Bridge::new(bp)?;
-        let track = Track::new(&layer.track)?;
-        let Foundation::Discrete(sp) = &layer.track.foundation else {
-            return Err(ParamError::Invalid {
-                name: "foundation".into(),
-                value: 0.0,
-                reason: "the track layer needs discrete supports".into(),
-            });
-        };
+        let span = TrackOnSpan::new(bp, &layer.track, layer.abutment, layer.on_deck)?;
         let model = Model::build(vehicle, TrackModel::External)?;
         let so = SecondOrder::assemble(&model);
         let mut k_h = [0.0; 4];
@@ -432,101 +283,8 @@ impl System {
                 model.carbody_row(CarbodyPoint::Bogie2),
             ],
         };
-        // Deck: modal mass μL/2, the subgrade of each sleeper on the span between its ballast
-        // mass and the deck.
-        let nb = bridge.n_modes();
-        let mm = bp.mu * bp.l / 2.0;
-        let (mut kd, mut cd) = (DMatrix::zeros(nb, nb), DMatrix::zeros(nb, nb));
-        let md = DMatrix::from_diagonal_element(nb, nb, mm);
-        for (n, w) in bridge.omega().iter().enumerate() {
-            kd[(n, n)] = mm * w * w;
-            cd[(n, n)] = mm * 2.0 * bp.zeta * w;
-        }
-        let (mut bk, mut bc): (Vec<BorderRow>, Vec<BorderRow>) = (Vec::new(), Vec::new());
-        // φ(x_i) of each support's base: the deck's modes on the span, nothing off it.
-        let base: Vec<Option<Vec<f64>>> = track
-            .supports()
-            .iter()
-            .map(|sup| {
-                let xb = sup.x - layer.abutment;
-                (xb > 0.0 && xb < bp.l).then(|| (1..=nb).map(|n| bridge.shape(n, xb)).collect())
-            })
-            .collect();
-        let sups = track.supports();
-        let (mut kt, mut ct) = (track.stiffness().clone(), track.damping().clone());
-        for (i, sup) in sups.iter().enumerate() {
-            // This sleeper's own support constants (the track's variations applied).
-            let si = track.effective_support(i);
-            if let Some(phi) = &base[i] {
-                // The base spring: this sleeper's subgrade, or the stiff joint of a ballast
-                // mass to the deck (sized on the uniform support, so that a hanging sleeper
-                // or a transition does not change that numerical device).
-                let (k_base, c_base) = match layer.on_deck {
-                    OnDeck::Subgrade => (si.k_subgrade, si.c_subgrade),
-                    OnDeck::Ballast => (RIGID_BALLAST_FACTOR * (sp.k_pad + sp.k_ballast), 0.0),
-                };
-                // The track's own matrices hold the subgrade to the ground; on the span the
-                // base spring goes to the deck instead.
-                kt.add(sup.ballast, sup.ballast, k_base - si.k_subgrade);
-                ct.add(sup.ballast, sup.ballast, c_base - si.c_subgrade);
-                let mut deck = DeckCoupling {
-                    k: &mut kd,
-                    c: &mut cd,
-                    bk: &mut bk,
-                    bc: &mut bc,
-                };
-                deck.spring(sup.ballast, phi, k_base, c_base);
-            }
-            // Zhai's shear coupling acts on the ballast masses' motion relative to their bases,
-            // (z_b,i − u_i) − (z_b,i+1 − u_i+1): a ballast bed that moves with a bending deck
-            // shears nothing, and none is carried over the abutment.
-            let Some(next) = sups.get(i + 1) else {
-                continue;
-            };
-            if base[i].is_none() && base[i + 1].is_none() {
-                continue;
-            }
-            let zero = vec![0.0; nb];
-            let (a, b) = (
-                base[i].as_deref().unwrap_or(&zero),
-                base[i + 1].as_deref().unwrap_or(&zero),
-            );
-            let g: Vec<f64> = a.iter().zip(b).map(|(a, b)| a - b).collect();
-            // Sleeper i's k_w, c_w, as the track's assembly takes them.
-            if si.k_shear > 0.0 || si.c_shear > 0.0 {
-                // Δ = z_b,i − z_b,i+1 − gᵀq: −k·g on ballast i and k·ggᵀ on the deck (as a
-                // spring on z_b,i − gᵀq), +k·g on ballast i+1.
-                let mut deck = DeckCoupling {
-                    k: &mut kd,
-                    c: &mut cd,
-                    bk: &mut bk,
-                    bc: &mut bc,
-                };
-                deck.spring(sup.ballast, &g, si.k_shear, si.c_shear);
-                bk.push((next.ballast, g.iter().map(|v| si.k_shear * v).collect()));
-                bc.push((next.ballast, g.iter().map(|v| si.c_shear * v).collect()));
-            }
-        }
-        let zero_border: Vec<BorderRow> =
-            bk.iter().map(|(i, r)| (*i, vec![0.0; r.len()])).collect();
         Ok(Self {
-            k: Bordered {
-                track: kt,
-                border: bk,
-                deck: kd,
-            },
-            c: Bordered {
-                track: ct,
-                border: bc,
-                deck: cd,
-            },
-            m: Bordered {
-                track: track.mass().clone(),
-                border: zero_border,
-                deck: md,
-            },
-            track,
-            bridge,
+            span,
             vehicle: veh,
             coaches: train.coaches,
             lag: lags(vehicle, train),
@@ -538,7 +296,7 @@ impl System {
     }
 
     fn n_td(&self) -> usize {
-        self.track.dof() + self.bridge.n_modes()
+        self.span.dof()
     }
 
     fn nv(&self) -> usize {
@@ -658,7 +416,7 @@ pub fn monolithic_train_on_track(
 ) -> Result<TrainPassage, ParamError> {
     let sys = System::new(vehicle, bridge, layer, train, spec)?;
     let h = spec.h_ref();
-    let (nt, ntd, nv, nc) = (sys.track.dof(), sys.n_td(), sys.nv(), sys.coaches);
+    let (nt, ntd, nv, nc) = (sys.span.track.dof(), sys.n_td(), sys.nv(), sys.coaches);
     let nl = N_LOADS * nc;
     let n_out = (spec.t_end / spec.dt_out * (1.0 + 1e-12)).floor() as usize + 1;
     // The run starts RUN_IN earlier, in the static equilibrium, so that the loads' start
@@ -669,10 +427,10 @@ pub fn monolithic_train_on_track(
     let mut xl = vec![0.0; nl];
     for t in [t_first, spec.t_end] {
         sys.positions(t, &mut xl);
-        if let Some(&x) = xl.iter().find(|&&x| !(x > 0.0 && x < sys.track.length())) {
+        if let Some(&x) = xl.iter().find(|&&x| !(x > 0.0 && x < sys.span.track.length())) {
             return Err(ParamError::Invalid {
                 name: "track length".into(),
-                value: sys.track.length(),
+                value: sys.span.track.length(),
                 reason: format!("a wheelset is at {x:.2} m at t = {t} s, off the modelled track"),
             });
         }
@@ -688,10 +446,10 @@ pub fn monolithic_train_on_track(
     let mut x = vec![0.0; ntd];
     let mut q = vec![vec![0.0; nv]; nc];
     {
-        let k_lu = sys.k.factor().ok_or_else(|| singular("static"))?;
+        let k_lu = sys.span.k.factor().ok_or_else(|| singular("static"))?;
         let stat = veh.condense(veh.k.clone())?;
         sys.positions(t_first, &mut xl);
-        let p = shapes(&sys.track, &xl);
+        let p = shapes(&sys.span.track, &xl);
         for (l, pl) in p.iter().enumerate() {
             for &(i, v) in pl {
                 x[i] -= veh.q0[l % N_LOADS] * v;
@@ -720,7 +478,7 @@ pub fn monolithic_train_on_track(
 
     // The effective matrices of the step.
     let (c1, c2) = (4.0 / (h * h), 2.0 / h);
-    let s0 = Bordered::combine(&[(1.0, &sys.k), (c2, &sys.c), (c1, &sys.m)])
+    let s0 = Bordered::combine(&[(1.0, &sys.span.k), (c2, &sys.span.c), (c1, &sys.span.m)])
         .factor()
         .ok_or_else(|| singular("effective"))?;
     let veff = &veh.k + &veh.c * c2 + &veh.m * c1;
@@ -730,8 +488,8 @@ pub fn monolithic_train_on_track(
 
     let mut out = TrainPassage::with_capacity(n_out);
     let mid = bridge.l / 2.0;
-    let n_en = sys.bridge.en1991_modes();
-    let nb = sys.bridge.n_modes();
+    let n_en = sys.span.bridge.en1991_modes();
+    let nb = sys.span.bridge.n_modes();
     let mut modal = vec![0.0; 2 * nb];
     let mut modal_a = vec![0.0; nb];
     let (mut w1, mut w2, mut rhs) = (vec![0.0; ntd], vec![0.0; ntd], vec![0.0; ntd]);
@@ -746,7 +504,7 @@ pub fn monolithic_train_on_track(
             modal[2 * n] = x[nt + n];
             modal_a[n] = a[nt + n];
         }
-        let b = &sys.bridge;
+        let b = &sys.span.bridge;
         out.time.push(t);
         out.z_midspan.push(b.displacement(&modal, mid));
         // The modal accelerations sit in the q slots of an interleaved vector.
@@ -770,7 +528,7 @@ pub fn monolithic_train_on_track(
         );
         let u: Vec<f64> = xl
             .iter()
-            .map(|&x_l| sys.track.rail_z(&x[..nt], x_l))
+            .map(|&x_l| sys.span.track.rail_z(&x[..nt], x_l))
             .collect();
         out.wheel_load.push(
             (0..nl)
@@ -797,14 +555,14 @@ pub fn monolithic_train_on_track(
                 t1
             };
             sys.positions(t1, &mut xl);
-            let p = shapes(&sys.track, &xl);
+            let p = shapes(&sys.span.track, &xl);
             // r = F₁ + M(c1·x + 4/h·v + a) + C(c2·x + v) over track and deck.
             for i in 0..ntd {
                 w1[i] = c1 * x[i] + 4.0 / h * v[i] + a[i];
                 w2[i] = c2 * x[i] + v[i];
             }
-            sys.m.mul(&w1, &mut rhs);
-            sys.c.mul(&w2, &mut w1);
+            sys.span.m.mul(&w1, &mut rhs);
+            sys.span.c.mul(&w2, &mut w1);
             for (r, c) in rhs.iter_mut().zip(&w1) {
                 *r += c;
             }
@@ -872,39 +630,8 @@ pub fn monolithic_train_on_track(
 
 #[cfg(test)]
 mod tests {
+    use super::super::track_on_span::tests::stiff_track;
     use super::*;
-    use crate::track::{BeamTheory, RailEnds, RailParams, SupportParams};
-
-    /// A track of stiff supports at 0.1 m under a rail of bending stiffness `ei`, the ballast
-    /// masses coupled in shear by `k_shear`.
-    fn stiff_track(ei: f64, k_shear: f64) -> TrackParams {
-        TrackParams {
-            rail: RailParams {
-                ei,
-                mass_per_m: 1.0,
-                kappa_ga: 1.0,
-                rho_i: 0.0,
-                theory: BeamTheory::EulerBernoulli,
-            },
-            foundation: Foundation::Discrete(SupportParams {
-                spacing: 0.1,
-                k_pad: 1e12,
-                c_pad: 0.0,
-                m_sleeper: 0.01,
-                k_ballast: 1e12,
-                c_ballast: 0.0,
-                m_ballast: 0.01,
-                k_shear,
-                c_shear: 0.0,
-                k_subgrade: 1e12,
-                c_subgrade: 0.0,
-            }),
-            length: 60.0,
-            elements_per_bay: 2,
-            ends: RailEnds::Pinned,
-            variations: Vec::new(),
-        }
-    }
 
     /// The span's static deflection at L/2 under a point load through a limp rail on stiff
     /// supports is the bare span's (the N-mode sum Σ φₙ(a)φₙ(L/2)·2P/(μLωₙ²)), also with the
@@ -935,13 +662,13 @@ mod tests {
                 on_deck: OnDeck::Subgrade,
             };
             let sys = System::new(&p, &bp, &layer, &Train::single(), &spec).unwrap();
-            let lu = sys.k.factor().unwrap();
+            let lu = sys.span.k.factor().unwrap();
             let mut x = vec![0.0; sys.n_td()];
-            sys.track.add_loads(&[(layer.abutment + a, 1e5)], &mut x);
+            sys.span.track.add_loads(&[(layer.abutment + a, 1e5)], &mut x);
             lu.solve(&mut x);
-            let nt = sys.track.dof();
+            let nt = sys.span.track.dof();
             let z: f64 = (0..bp.n_modes)
-                .map(|n| sys.bridge.shape(n + 1, bp.l / 2.0) * x[nt + n])
+                .map(|n| sys.span.bridge.shape(n + 1, bp.l / 2.0) * x[nt + n])
                 .sum();
             let rel = z / bare(a) - 1.0;
             assert!(
@@ -1017,13 +744,13 @@ mod tests {
                 on_deck,
             };
             let sys = System::new(&p, &bp, &layer, &Train::single(), &spec).unwrap();
-            let lu = sys.k.factor().unwrap();
+            let lu = sys.span.k.factor().unwrap();
             let mut x = vec![0.0; sys.n_td()];
-            sys.track.add_loads(&[(abutment + a, 1e5)], &mut x);
+            sys.span.track.add_loads(&[(abutment + a, 1e5)], &mut x);
             lu.solve(&mut x);
-            let nt = sys.track.dof();
+            let nt = sys.span.track.dof();
             let z: f64 = (0..bp.n_modes)
-                .map(|n| sys.bridge.shape(n + 1, bp.l / 2.0) * x[nt + n])
+                .map(|n| sys.span.bridge.shape(n + 1, bp.l / 2.0) * x[nt + n])
                 .sum();
             let rel = z / bare(a) - 1.0;
             println!(

@@ -1,0 +1,589 @@
+//! The track on and beside a span under moving loads: the track and deck of the monolithic
+//! reference ([`super::tracked`]) without the vehicles, the wheels' loads given as forces on
+//! the rail. This is RailBridge's track layer (`track_layer = 1`).
+//!
+//! # The system
+//! [`TrackOnSpan`] holds the track ([`crate::track::Track`]: the rail on Zhai's support chain
+//! under every sleeper) laid over the approaches and the span, and the span's modes
+//! ([`super::Bridge`], modal mass μL/2): on the span the base spring of each sleeper's support
+//! chain ends on the deck ([`OnDeck`]), whose displacement there is u_i = Σ φₙ(x_i)·qₙ; off it
+//! on the ground. The coordinates are [track | deck modes], the matrices banded for the track
+//! with the deck's modes as a border (module docs of [`super::tracked`]). A load F at x along
+//! the span (x from the left abutment, so x < 0 on the left approach) enters through the rail's
+//! shape functions at x_A + x, x_A the abutment's place on the track.
+//!
+//! # Stepping
+//! [`TrackOnSpanStepper`] takes Newmark's average-acceleration rule (second order,
+//! unconditionally stable, no numerical damping) with S₀ = K + (2/h)C + (4/h²)M factorised
+//! once through the deck's Schur complement: the monolithic reference's step with the
+//! vehicles' contact terms left out.
+
+use super::tracked::{OnDeck, RIGID_BALLAST_FACTOR};
+use super::{Bridge, BridgeParams};
+use crate::params::ParamError;
+use crate::track::banded::{Banded, BandedCholesky};
+use crate::track::{Foundation, Track, TrackParams};
+use nalgebra::{DMatrix, DVector};
+
+/// One row of a border: a ballast coordinate and its entry for each deck mode.
+pub(super) type BorderRow = (usize, Vec<f64>);
+
+/// A symmetric matrix over [track | deck]: banded track block, a border between the ballast
+/// masses of the span and the deck's modes, and a dense deck block.
+pub(super) struct Bordered {
+    pub(super) track: Banded<f64>,
+    /// (ballast coordinate, entry for each mode).
+    pub(super) border: Vec<BorderRow>,
+    pub(super) deck: DMatrix<f64>,
+}
+
+impl Bordered {
+    pub(super) fn combine(parts: &[(f64, &Bordered)]) -> Bordered {
+        let tracks: Vec<(f64, &Banded<f64>)> = parts.iter().map(|(w, b)| (*w, &b.track)).collect();
+        let mut border = parts[0].1.border.clone();
+        for (i, row) in border.iter_mut().enumerate() {
+            for (n, v) in row.1.iter_mut().enumerate() {
+                *v = parts.iter().map(|(w, b)| w * b.border[i].1[n]).sum();
+            }
+        }
+        let mut deck = parts[0].1.deck.clone() * 0.0;
+        for (w, b) in parts {
+            deck += &b.deck * *w;
+        }
+        Bordered {
+            track: Banded::combine(&tracks),
+            border,
+            deck,
+        }
+    }
+
+    /// y = A·x over [track | deck].
+    pub(super) fn mul(&self, x: &[f64], y: &mut [f64]) {
+        let nt = self.track.size();
+        let (xt, xd) = x.split_at(nt);
+        let (yt, yd) = y.split_at_mut(nt);
+        self.track.mul(xt, yt);
+        for (j, v) in yd.iter_mut().enumerate() {
+            *v = (0..xd.len()).map(|m| self.deck[(j, m)] * xd[m]).sum();
+        }
+        for (i, row) in &self.border {
+            for (n, b) in row.iter().enumerate() {
+                yt[*i] += b * xd[n];
+                yd[n] += b * xt[*i];
+            }
+        }
+    }
+
+    /// The factors of the matrix through the deck's Schur complement (the track block is
+    /// symmetric positive definite: Cholesky).
+    pub(super) fn factor(&self) -> Option<BorderedLu> {
+        let lu = self.track.cholesky()?;
+        let (nt, nb) = (self.track.size(), self.deck.nrows());
+        // Z = A⁻¹B, one column per mode.
+        let mut z = vec![0.0; nt * nb];
+        for n in 0..nb {
+            let col = &mut z[n * nt..(n + 1) * nt];
+            for (i, row) in &self.border {
+                col[*i] += row[n];
+            }
+            lu.solve(col);
+        }
+        let mut schur = self.deck.clone();
+        for (i, row) in &self.border {
+            for (n, b) in row.iter().enumerate() {
+                for m in 0..nb {
+                    schur[(n, m)] -= b * z[m * nt + i];
+                }
+            }
+        }
+        let schur = schur.lu();
+        schur.is_invertible().then_some(BorderedLu {
+            lu,
+            z,
+            border: self.border.clone(),
+            schur,
+            nt,
+        })
+    }
+}
+
+/// The factors of a [`Bordered`] matrix.
+pub(super) struct BorderedLu {
+    lu: BandedCholesky,
+    z: Vec<f64>,
+    border: Vec<BorderRow>,
+    schur: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    nt: usize,
+}
+
+impl BorderedLu {
+    /// x ← A⁻¹x over [track | deck].
+    pub(super) fn solve(&self, x: &mut [f64]) {
+        let nt = self.nt;
+        let (xt, xd) = x.split_at_mut(nt);
+        self.lu.solve(xt);
+        let mut r = DVector::from_column_slice(xd);
+        for (i, row) in &self.border {
+            for (n, b) in row.iter().enumerate() {
+                r[n] -= b * xt[*i];
+            }
+        }
+        self.schur.solve_mut(&mut r);
+        for (n, q) in r.iter().enumerate() {
+            for (xi, zi) in xt.iter_mut().zip(&self.z[n * nt..(n + 1) * nt]) {
+                *xi -= zi * q;
+            }
+        }
+        xd.copy_from_slice(r.as_slice());
+    }
+}
+
+/// The deck's dense blocks and the borders being assembled.
+struct DeckCoupling<'a> {
+    k: &'a mut DMatrix<f64>,
+    c: &'a mut DMatrix<f64>,
+    bk: &'a mut Vec<BorderRow>,
+    bc: &'a mut Vec<BorderRow>,
+}
+
+impl DeckCoupling<'_> {
+    /// A spring k and damper c on z_b − φᵀq (z_b the ballast coordinate `ballast`, q the
+    /// deck's modes): −k·φ on the ballast's border row, k·φφᵀ on the deck.
+    fn spring(&mut self, ballast: usize, phi: &[f64], k: f64, c: f64) {
+        let nb = phi.len();
+        for n in 0..nb {
+            for m in 0..nb {
+                self.k[(n, m)] += k * phi[n] * phi[m];
+                self.c[(n, m)] += c * phi[n] * phi[m];
+            }
+        }
+        self.bk
+            .push((ballast, phi.iter().map(|f| -k * f).collect()));
+        self.bc
+            .push((ballast, phi.iter().map(|f| -c * f).collect()));
+    }
+}
+
+
+/// The track over the approaches and the span, and the span's modes (module docs).
+pub struct TrackOnSpan {
+    pub(super) track: Track,
+    pub(super) bridge: Bridge,
+    /// Stiffness, damping and mass over [track | deck].
+    pub(super) k: Bordered,
+    pub(super) c: Bordered,
+    pub(super) m: Bordered,
+    /// x_A — position along the track of the left abutment, m.
+    pub(super) abutment: f64,
+}
+
+impl TrackOnSpan {
+    /// The track `tp` with the span `bp` under it from x_A = `abutment` (m along the track) to
+    /// x_A + L, the ballast on the span meeting the deck as `on_deck` says.
+    ///
+    /// Errors: invalid bridge or track parameters, or a track without discrete supports.
+    pub fn new(
+        bp: &BridgeParams,
+        tp: &TrackParams,
+        abutment: f64,
+        on_deck: OnDeck,
+    ) -> Result<Self, ParamError> {
+        let bridge = Bridge::new(bp)?;
+        let track = Track::new(tp)?;
+        let Foundation::Discrete(sp) = &tp.foundation else {
+            return Err(ParamError::Invalid {
+                name: "foundation".into(),
+                value: 0.0,
+                reason: "the track layer needs discrete supports".into(),
+            });
+        };
+        // Deck: modal mass μL/2, the subgrade of each sleeper on the span between its ballast
+        // mass and the deck.
+        let nb = bridge.n_modes();
+        let mm = bp.mu * bp.l / 2.0;
+        let (mut kd, mut cd) = (DMatrix::zeros(nb, nb), DMatrix::zeros(nb, nb));
+        let md = DMatrix::from_diagonal_element(nb, nb, mm);
+        for (n, w) in bridge.omega().iter().enumerate() {
+            kd[(n, n)] = mm * w * w;
+            cd[(n, n)] = mm * 2.0 * bp.zeta * w;
+        }
+        let (mut bk, mut bc): (Vec<BorderRow>, Vec<BorderRow>) = (Vec::new(), Vec::new());
+        // φ(x_i) of each support's base: the deck's modes on the span, nothing off it.
+        let base: Vec<Option<Vec<f64>>> = track
+            .supports()
+            .iter()
+            .map(|sup| {
+                let xb = sup.x - abutment;
+                (xb > 0.0 && xb < bp.l).then(|| (1..=nb).map(|n| bridge.shape(n, xb)).collect())
+            })
+            .collect();
+        let sups = track.supports();
+        let (mut kt, mut ct) = (track.stiffness().clone(), track.damping().clone());
+        for (i, sup) in sups.iter().enumerate() {
+            // This sleeper's own support constants (the track's variations applied).
+            let si = track.effective_support(i);
+            if let Some(phi) = &base[i] {
+                // The base spring: this sleeper's subgrade, or the stiff joint of a ballast
+                // mass to the deck (sized on the uniform support, so that a hanging sleeper
+                // or a transition does not change that numerical device).
+                let (k_base, c_base) = match on_deck {
+                    OnDeck::Subgrade => (si.k_subgrade, si.c_subgrade),
+                    OnDeck::Ballast => (RIGID_BALLAST_FACTOR * (sp.k_pad + sp.k_ballast), 0.0),
+                };
+                // The track's own matrices hold the subgrade to the ground; on the span the
+                // base spring goes to the deck instead.
+                kt.add(sup.ballast, sup.ballast, k_base - si.k_subgrade);
+                ct.add(sup.ballast, sup.ballast, c_base - si.c_subgrade);
+                let mut deck = DeckCoupling {
+                    k: &mut kd,
+                    c: &mut cd,
+                    bk: &mut bk,
+                    bc: &mut bc,
+                };
+                deck.spring(sup.ballast, phi, k_base, c_base);
+            }
+            // Zhai's shear coupling acts on the ballast masses' motion relative to their bases,
+            // (z_b,i − u_i) − (z_b,i+1 − u_i+1): a ballast bed that moves with a bending deck
+            // shears nothing, and none is carried over the abutment.
+            let Some(next) = sups.get(i + 1) else {
+                continue;
+            };
+            if base[i].is_none() && base[i + 1].is_none() {
+                continue;
+            }
+            let zero = vec![0.0; nb];
+            let (a, b) = (
+                base[i].as_deref().unwrap_or(&zero),
+                base[i + 1].as_deref().unwrap_or(&zero),
+            );
+            let g: Vec<f64> = a.iter().zip(b).map(|(a, b)| a - b).collect();
+            // Sleeper i's k_w, c_w, as the track's assembly takes them.
+            if si.k_shear > 0.0 || si.c_shear > 0.0 {
+                // Δ = z_b,i − z_b,i+1 − gᵀq: −k·g on ballast i and k·ggᵀ on the deck (as a
+                // spring on z_b,i − gᵀq), +k·g on ballast i+1.
+                let mut deck = DeckCoupling {
+                    k: &mut kd,
+                    c: &mut cd,
+                    bk: &mut bk,
+                    bc: &mut bc,
+                };
+                deck.spring(sup.ballast, &g, si.k_shear, si.c_shear);
+                bk.push((next.ballast, g.iter().map(|v| si.k_shear * v).collect()));
+                bc.push((next.ballast, g.iter().map(|v| si.c_shear * v).collect()));
+            }
+        }
+        let zero_border: Vec<BorderRow> =
+            bk.iter().map(|(i, r)| (*i, vec![0.0; r.len()])).collect();
+        Ok(TrackOnSpan {
+            k: Bordered {
+                track: kt,
+                border: bk,
+                deck: kd,
+            },
+            c: Bordered {
+                track: ct,
+                border: bc,
+                deck: cd,
+            },
+            m: Bordered {
+                track: track.mass().clone(),
+                border: zero_border,
+                deck: md,
+            },
+            track,
+            bridge,
+            abutment,
+        })
+    }
+
+    /// The track `tp` laid symmetrically about the span, `approach` (m) of it beyond each
+    /// abutment rounded up to whole bays, with a sleeper at midspan (so the sleepers lie
+    /// symmetrically on the span); the ballast on the deck ([`OnDeck::Ballast`]).
+    /// `tp.length` is replaced; its variations keep their places along the laid track.
+    pub fn laid(bp: &BridgeParams, tp: &TrackParams, approach: f64) -> Result<Self, ParamError> {
+        let Foundation::Discrete(s) = &tp.foundation else {
+            return Err(ParamError::Invalid {
+                name: "foundation".into(),
+                value: 0.0,
+                reason: "the track layer needs discrete supports".into(),
+            });
+        };
+        if !(approach.is_finite() && approach >= 0.0) {
+            return Err(ParamError::Invalid {
+                name: "approach".into(),
+                value: approach,
+                reason: "the track beyond each abutment must be a length of 0 m or more".into(),
+            });
+        }
+        let half = ((bp.l / 2.0 + approach) / s.spacing).ceil();
+        let laid = TrackParams {
+            length: 2.0 * half * s.spacing,
+            ..tp.clone()
+        };
+        Self::new(bp, &laid, half * s.spacing - bp.l / 2.0, OnDeck::Ballast)
+    }
+
+    /// The track.
+    pub fn track(&self) -> &Track {
+        &self.track
+    }
+
+    /// The span.
+    pub fn bridge(&self) -> &Bridge {
+        &self.bridge
+    }
+
+    /// x_A — position of the left abutment along the track, m.
+    pub fn abutment(&self) -> f64 {
+        self.abutment
+    }
+
+    /// Number of coordinates: the track's, then one per deck mode.
+    pub fn dof(&self) -> usize {
+        self.track.dof() + self.bridge.n_modes()
+    }
+
+    /// The rail's displacement w at x (m along the span, from the left abutment) of the
+    /// coordinates `y` (0 off the modelled track), m.
+    pub fn rail_z(&self, y: &[f64], x: f64) -> f64 {
+        self.track.rail_z(&y[..self.track.dof()], self.abutment + x)
+    }
+
+    /// The deck's modal coordinates of `y` (or of its rates), one per mode.
+    pub fn deck<'a>(&self, y: &'a [f64]) -> &'a [f64] {
+        &y[self.track.dof()..]
+    }
+
+    /// Adds the generalised forces of the downward loads (x along the span, F) to `f`.
+    fn add_loads(&self, loads: &[(f64, f64)], f: &mut [f64]) {
+        for &(x, force) in loads {
+            for (dof, n) in self.track.rail_shape(self.abutment + x) {
+                f[dof] -= force * n;
+            }
+        }
+    }
+}
+
+/// The response of a [`TrackOnSpan`] in time under moving loads: Newmark's
+/// average-acceleration rule on [track | deck] (module docs).
+pub struct TrackOnSpanStepper {
+    h: f64,
+    lu: BorderedLu,
+    /// y: the track's coordinates, then the deck's modal ones (m, rad).
+    pub y: Vec<f64>,
+    /// ẏ.
+    pub v: Vec<f64>,
+    /// ÿ.
+    pub a: Vec<f64>,
+    w1: Vec<f64>,
+    w2: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+impl TrackOnSpanStepper {
+    fn effective(span: &TrackOnSpan, h: f64) -> Result<BorderedLu, ParamError> {
+        let invalid = |reason: &str| ParamError::Invalid {
+            name: "h".into(),
+            value: h,
+            reason: reason.into(),
+        };
+        if !(h.is_finite() && h > 0.0) {
+            return Err(invalid(
+                "the step must be a positive finite number of seconds",
+            ));
+        }
+        Bordered::combine(&[
+            (1.0, &span.k),
+            (2.0 / h, &span.c),
+            (4.0 / (h * h), &span.m),
+        ])
+        .factor()
+        .ok_or_else(|| invalid("the effective stiffness could not be factorised"))
+    }
+
+    /// The stepper with step h (s), at rest in the static deflection under `loads` (x along
+    /// the span, F).
+    pub fn new(span: &TrackOnSpan, h: f64, loads: &[(f64, f64)]) -> Result<Self, ParamError> {
+        let lu = Self::effective(span, h)?;
+        let n = span.dof();
+        let mut y = vec![0.0; n];
+        span.add_loads(loads, &mut y);
+        span.k
+            .factor()
+            .ok_or_else(|| ParamError::Invalid {
+                name: "stiffness".into(),
+                value: 0.0,
+                reason: "the static stiffness could not be factorised".into(),
+            })?
+            .solve(&mut y);
+        Ok(Self {
+            h,
+            lu,
+            y,
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            w1: vec![0.0; n],
+            w2: vec![0.0; n],
+            rhs: vec![0.0; n],
+        })
+    }
+
+    /// The step h, s.
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// The same state with the step h instead (only S₀ is factorised again).
+    pub fn with_step(&self, span: &TrackOnSpan, h: f64) -> Result<Self, ParamError> {
+        Ok(Self {
+            h,
+            lu: Self::effective(span, h)?,
+            y: self.y.clone(),
+            v: self.v.clone(),
+            a: self.a.clone(),
+            w1: self.w1.clone(),
+            w2: self.w2.clone(),
+            rhs: self.rhs.clone(),
+        })
+    }
+
+    /// Advances one step to the loads `loads_next` (x along the span, F) at its end (no
+    /// allocation).
+    pub fn step(&mut self, span: &TrackOnSpan, loads_next: &[(f64, f64)]) {
+        let h = self.h;
+        let (c1, c2) = (4.0 / (h * h), 2.0 / h);
+        for i in 0..self.y.len() {
+            self.w1[i] = c1 * self.y[i] + 4.0 / h * self.v[i] + self.a[i];
+            self.w2[i] = c2 * self.y[i] + self.v[i];
+        }
+        span.m.mul(&self.w1, &mut self.rhs);
+        span.c.mul(&self.w2, &mut self.w1);
+        for (r, c) in self.rhs.iter_mut().zip(&self.w1) {
+            *r += c;
+        }
+        span.add_loads(loads_next, &mut self.rhs);
+        self.lu.solve(&mut self.rhs);
+        for i in 0..self.y.len() {
+            let dy = self.rhs[i] - self.y[i];
+            let v1 = c2 * dy - self.v[i];
+            self.a[i] = c1 * dy - 4.0 / h * self.v[i] - self.a[i];
+            self.v[i] = v1;
+            self.y[i] = self.rhs[i];
+        }
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use crate::bridge::analytic::moving_force_midspan_z;
+    use crate::track::{BeamTheory, MovingLoadStepper, RailEnds, RailParams, SupportParams};
+
+    /// A track of stiff supports at 0.1 m under a rail of bending stiffness `ei`, the ballast
+    /// masses coupled in shear by `k_shear`.
+    pub(crate) fn stiff_track(ei: f64, k_shear: f64) -> TrackParams {
+        TrackParams {
+            rail: RailParams {
+                ei,
+                mass_per_m: 1.0,
+                kappa_ga: 1.0,
+                rho_i: 0.0,
+                theory: BeamTheory::EulerBernoulli,
+            },
+            foundation: Foundation::Discrete(SupportParams {
+                spacing: 0.1,
+                k_pad: 1e12,
+                c_pad: 0.0,
+                m_sleeper: 0.01,
+                k_ballast: 1e12,
+                c_ballast: 0.0,
+                m_ballast: 0.01,
+                k_shear,
+                c_shear: 0.0,
+                k_subgrade: 1e12,
+                c_subgrade: 0.0,
+            }),
+            length: 60.0,
+            elements_per_bay: 2,
+            ends: RailEnds::Pinned,
+            variations: Vec::new(),
+        }
+    }
+
+    /// A load crossing the span through a limp rail on stiff supports moves the deck as the
+    /// closed-form response of the bare span to a moving constant force (Frýba, the same
+    /// modes): the track layer hands the span its load without adding or losing any.
+    #[test]
+    fn a_limp_rail_hands_the_span_the_bare_moving_load_response() {
+        let bp = BridgeParams::default();
+        let span = TrackOnSpan::new(&bp, &stiff_track(1e3, 0.0), 17.5, OnDeck::Subgrade).unwrap();
+        let (p, v, h) = (1e5, 30.0, 1e-4);
+        let x0 = -3.0;
+        let mut st = TrackOnSpanStepper::new(&span, h, &[(x0, p)]).unwrap();
+        let n = ((bp.l + 6.0) / v / h) as usize;
+        let (mut worst, mut peak) = (0.0_f64, 0.0_f64);
+        let mut interleaved = vec![0.0; 2 * bp.n_modes];
+        for k in 1..=n {
+            let t = k as f64 * h;
+            st.step(&span, &[(x0 + v * t, p)]);
+            for (i, q) in span.deck(&st.y).iter().enumerate() {
+                interleaved[2 * i] = *q;
+            }
+            let z = span.bridge().displacement(&interleaved, bp.l / 2.0);
+            let exact = moving_force_midspan_z(&bp, p, v, t + x0 / v, bp.n_modes);
+            worst = worst.max((z - exact).abs());
+            peak = peak.max(exact.abs());
+        }
+        println!("midspan: worst difference {worst:.3e} m of a {peak:.4e}-m peak");
+        assert!(worst < 1e-3 * peak, "{worst:e} of {peak:e}");
+    }
+
+    /// On a span too stiff to move, the track with its subgrade on the deck responds as the
+    /// plain track on the ground ([`MovingLoadStepper`], assembled and stepped on its own):
+    /// the deck border and its Schur complement change nothing.
+    #[test]
+    fn on_a_rigid_span_the_track_moves_as_on_the_ground() {
+        let bp = BridgeParams {
+            ei: 3e18,
+            ..BridgeParams::default()
+        };
+        let tp = TrackParams {
+            length: 60.0,
+            elements_per_bay: 4,
+            ..TrackParams::ttb2d_zhai()
+        };
+        let abutment = 17.5;
+        let span = TrackOnSpan::new(&bp, &tp, abutment, OnDeck::Subgrade).unwrap();
+        let track = Track::new(&tp).unwrap();
+        let (p, v, h) = (1e5, 50.0, 2e-5);
+        let x0 = -10.0;
+        let mut on_span = TrackOnSpanStepper::new(&span, h, &[(x0, p)]).unwrap();
+        let mut ground = MovingLoadStepper::new(&track, h, &[(abutment + x0, p)]).unwrap();
+        let (mut worst, mut peak) = (0.0_f64, 0.0_f64);
+        for k in 1..=((bp.l + 20.0) / v / h) as usize {
+            let x = x0 + v * k as f64 * h;
+            on_span.step(&span, &[(x, p)]);
+            ground.step(&track, &[(abutment + x, p)]);
+            let (a, b) = (span.rail_z(&on_span.y, x), track.rail_z(&ground.q, abutment + x));
+            worst = worst.max((a - b).abs());
+            peak = peak.max(b.abs());
+        }
+        println!("rail under the load: worst difference {worst:.3e} m of {peak:.4e} m");
+        assert!(worst < 1e-6 * peak, "{worst:e} of {peak:e}");
+    }
+
+    #[test]
+    fn the_laid_track_puts_a_sleeper_at_midspan_and_refuses_a_negative_approach() {
+        let bp = BridgeParams::default();
+        let tp = TrackParams {
+            elements_per_bay: 2,
+            ..TrackParams::ttb2d_zhai()
+        };
+        let span = TrackOnSpan::laid(&bp, &tp, 30.0).unwrap();
+        let mid = span.abutment() + bp.l / 2.0;
+        assert!(span.track().supports().iter().any(|s| (s.x - mid).abs() < 1e-9));
+        assert!(span.abutment() >= 30.0 && span.abutment() < 30.6);
+        assert!((span.track().length() - 2.0 * mid).abs() < 1e-9);
+        assert!(TrackOnSpan::laid(&bp, &tp, -1.0).is_err());
+    }
+}
