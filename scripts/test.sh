@@ -114,7 +114,8 @@ step "cargo test as aarch64 programs under qemu (the library's tests; the FMU te
 # The track model's closed-form checks (track::tests::, 30 s on x86_64, minutes under qemu) stay
 # on x86_64; RailTrack.fmu, which runs the track, is checked here by its unit tests (fmu::track::,
 # the FMI call-sequence tests) and track_fmu::railtrack_fmu_… (its static deflection against the
-# closed form, a passage, FMU states bit for bit, bad input).
+# closed form, a passage, FMU states bit for bit, bad input), and RailBridge's track layer by
+# bridge_track_fmu::railbridge_track_layer_… (the same checks for the track on the span).
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
   --skip track::tests:: \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
@@ -122,16 +123,19 @@ cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
   --skip sweep_equals_pointwise_and_parallel_equals_serial
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --test integration -- \
   --include-ignored cross_platform_state:: fmu_end_to_end:: bridge_fmu:: fmu_threads:: \
-  track_fmu::railtrack_fmu \
+  track_fmu::railtrack_fmu bridge_track_fmu::railbridge_track_layer \
   --skip forty_moving_loads_match_frybas_series --skip a_train_of_forty_loads
 cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness -- --include-ignored
 
 step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
-# Every test of the library (but track::tests:: and track_layer::, as above), the CLI and the importer, cross-compiled for x86_64-pc-windows-gnu;
+# Every test of the library (but track::tests:: and track_layer::, as above, and the 80-s
+# co-simulation of a coach over RailBridge's track layer, whose FMU checks run), the CLI and the
+# importer, cross-compiled for x86_64-pc-windows-gnu;
 # .cargo/config.toml runs each program with scripts/wine/run.sh. The second importer (the `fmi`
 # crate) is left to Linux: its bindgen would need libclang with the mingw headers.
 cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -- --include-ignored \
-  --skip track::tests:: --skip track_layer::
+  --skip track::tests:: --skip track_layer:: \
+  --skip the_cosimulated_vehicle_on_railbridge_with_its_track_layer
 scripts/wine/run.sh --stop
 
 fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"

@@ -119,16 +119,23 @@ pub(super) struct BorderedLu {
 impl BorderedLu {
     /// x ← A⁻¹x over [track | deck].
     pub(super) fn solve(&self, x: &mut [f64]) {
+        let mut r = DVector::zeros(x.len() - self.nt);
+        self.solve_in(x, &mut r);
+    }
+
+    /// [`BorderedLu::solve`] with the deck's work space `r` (one entry per mode): no
+    /// allocation.
+    pub(super) fn solve_in(&self, x: &mut [f64], r: &mut DVector<f64>) {
         let nt = self.nt;
         let (xt, xd) = x.split_at_mut(nt);
         self.lu.solve(xt);
-        let mut r = DVector::from_column_slice(xd);
+        r.copy_from_slice(xd);
         for (i, row) in &self.border {
             for (n, b) in row.iter().enumerate() {
                 r[n] -= b * xt[*i];
             }
         }
-        self.schur.solve_mut(&mut r);
+        self.schur.solve_mut(r);
         for (n, q) in r.iter().enumerate() {
             for (xi, zi) in xt.iter_mut().zip(&self.z[n * nt..(n + 1) * nt]) {
                 *xi -= zi * q;
@@ -164,7 +171,6 @@ impl DeckCoupling<'_> {
     }
 }
 
-
 /// The track over the approaches and the span, and the span's modes (module docs).
 pub struct TrackOnSpan {
     pub(super) track: Track,
@@ -175,6 +181,8 @@ pub struct TrackOnSpan {
     pub(super) m: Bordered,
     /// x_A — position along the track of the left abutment, m.
     pub(super) abutment: f64,
+    /// The factors of K, for static states.
+    pub(super) k_lu: BorderedLu,
 }
 
 impl TrackOnSpan {
@@ -274,12 +282,19 @@ impl TrackOnSpan {
         }
         let zero_border: Vec<BorderRow> =
             bk.iter().map(|(i, r)| (*i, vec![0.0; r.len()])).collect();
+        let k = Bordered {
+            track: kt,
+            border: bk,
+            deck: kd,
+        };
+        let k_lu = k.factor().ok_or_else(|| ParamError::Invalid {
+            name: "stiffness".into(),
+            value: 0.0,
+            reason: "the static stiffness of the track and the span could not be factorised".into(),
+        })?;
         Ok(TrackOnSpan {
-            k: Bordered {
-                track: kt,
-                border: bk,
-                deck: kd,
-            },
+            k,
+            k_lu,
             c: Bordered {
                 track: ct,
                 border: bc,
@@ -355,12 +370,19 @@ impl TrackOnSpan {
     }
 
     /// Adds the generalised forces of the downward loads (x along the span, F) to `f`.
-    fn add_loads(&self, loads: &[(f64, f64)], f: &mut [f64]) {
+    pub fn add_loads(&self, loads: &[(f64, f64)], f: &mut [f64]) {
         for &(x, force) in loads {
             for (dof, n) in self.track.rail_shape(self.abutment + x) {
                 f[dof] -= force * n;
             }
         }
+    }
+}
+
+impl TrackOnSpan {
+    /// f ← K⁻¹f: the static displacement under the generalised forces f.
+    pub fn static_solve(&self, f: &mut [f64]) {
+        self.k_lu.solve(f);
     }
 }
 
@@ -378,6 +400,8 @@ pub struct TrackOnSpanStepper {
     w1: Vec<f64>,
     w2: Vec<f64>,
     rhs: Vec<f64>,
+    /// The deck's work space of a solve.
+    deck_work: DVector<f64>,
 }
 
 impl TrackOnSpanStepper {
@@ -392,13 +416,9 @@ impl TrackOnSpanStepper {
                 "the step must be a positive finite number of seconds",
             ));
         }
-        Bordered::combine(&[
-            (1.0, &span.k),
-            (2.0 / h, &span.c),
-            (4.0 / (h * h), &span.m),
-        ])
-        .factor()
-        .ok_or_else(|| invalid("the effective stiffness could not be factorised"))
+        Bordered::combine(&[(1.0, &span.k), (2.0 / h, &span.c), (4.0 / (h * h), &span.m)])
+            .factor()
+            .ok_or_else(|| invalid("the effective stiffness could not be factorised"))
     }
 
     /// The stepper with step h (s), at rest in the static deflection under `loads` (x along
@@ -408,14 +428,7 @@ impl TrackOnSpanStepper {
         let n = span.dof();
         let mut y = vec![0.0; n];
         span.add_loads(loads, &mut y);
-        span.k
-            .factor()
-            .ok_or_else(|| ParamError::Invalid {
-                name: "stiffness".into(),
-                value: 0.0,
-                reason: "the static stiffness could not be factorised".into(),
-            })?
-            .solve(&mut y);
+        span.static_solve(&mut y);
         Ok(Self {
             h,
             lu,
@@ -425,7 +438,17 @@ impl TrackOnSpanStepper {
             w1: vec![0.0; n],
             w2: vec![0.0; n],
             rhs: vec![0.0; n],
+            deck_work: DVector::zeros(span.bridge.n_modes()),
         })
+    }
+
+    /// Puts the state at rest in the static deflection under `loads` (x along the span, F).
+    pub fn set_static(&mut self, span: &TrackOnSpan, loads: &[(f64, f64)]) {
+        self.y.fill(0.0);
+        span.add_loads(loads, &mut self.y);
+        span.static_solve(&mut self.y);
+        self.v.fill(0.0);
+        self.a.fill(0.0);
     }
 
     /// The step h, s.
@@ -444,6 +467,7 @@ impl TrackOnSpanStepper {
             w1: self.w1.clone(),
             w2: self.w2.clone(),
             rhs: self.rhs.clone(),
+            deck_work: self.deck_work.clone(),
         })
     }
 
@@ -462,7 +486,7 @@ impl TrackOnSpanStepper {
             *r += c;
         }
         span.add_loads(loads_next, &mut self.rhs);
-        self.lu.solve(&mut self.rhs);
+        self.lu.solve_in(&mut self.rhs, &mut self.deck_work);
         for i in 0..self.y.len() {
             let dy = self.rhs[i] - self.y[i];
             let v1 = c2 * dy - self.v[i];
@@ -564,7 +588,10 @@ pub(crate) mod tests {
             let x = x0 + v * k as f64 * h;
             on_span.step(&span, &[(x, p)]);
             ground.step(&track, &[(abutment + x, p)]);
-            let (a, b) = (span.rail_z(&on_span.y, x), track.rail_z(&ground.q, abutment + x));
+            let (a, b) = (
+                span.rail_z(&on_span.y, x),
+                track.rail_z(&ground.q, abutment + x),
+            );
             worst = worst.max((a - b).abs());
             peak = peak.max(b.abs());
         }
@@ -581,7 +608,11 @@ pub(crate) mod tests {
         };
         let span = TrackOnSpan::laid(&bp, &tp, 30.0).unwrap();
         let mid = span.abutment() + bp.l / 2.0;
-        assert!(span.track().supports().iter().any(|s| (s.x - mid).abs() < 1e-9));
+        assert!(span
+            .track()
+            .supports()
+            .iter()
+            .any(|s| (s.x - mid).abs() < 1e-9));
         assert!(span.abutment() >= 30.0 && span.abutment() < 30.6);
         assert!((span.track().length() - 2.0 * mid).abs() < 1e-9);
         assert!(TrackOnSpan::laid(&bp, &tp, -1.0).is_err());

@@ -172,7 +172,6 @@ fn lags(vehicle: &Params, train: &Train) -> Vec<f64> {
         .collect()
 }
 
-
 /// One vehicle's matrices, shared by every coach.
 struct Vehicle {
     m: DMatrix<f64>,
@@ -427,7 +426,10 @@ pub fn monolithic_train_on_track(
     let mut xl = vec![0.0; nl];
     for t in [t_first, spec.t_end] {
         sys.positions(t, &mut xl);
-        if let Some(&x) = xl.iter().find(|&&x| !(x > 0.0 && x < sys.span.track.length())) {
+        if let Some(&x) = xl
+            .iter()
+            .find(|&&x| !(x > 0.0 && x < sys.span.track.length()))
+        {
             return Err(ParamError::Invalid {
                 name: "track length".into(),
                 value: sys.span.track.length(),
@@ -446,7 +448,7 @@ pub fn monolithic_train_on_track(
     let mut x = vec![0.0; ntd];
     let mut q = vec![vec![0.0; nv]; nc];
     {
-        let k_lu = sys.span.k.factor().ok_or_else(|| singular("static"))?;
+        let k_lu = &sys.span.k_lu;
         let stat = veh.condense(veh.k.clone())?;
         sys.positions(t_first, &mut xl);
         let p = shapes(&sys.span.track, &xl);
@@ -459,7 +461,7 @@ pub fn monolithic_train_on_track(
         let eta: Vec<f64> = xl.iter().map(|&x| sys.profile.eta(x)).collect();
         subtract_irregularity(&p, &d, &eta, &mut x);
         let mut cols = HashMap::new();
-        solve_with_contacts(&k_lu, ntd, &p, &d, &mut cols, &mut x);
+        solve_with_contacts(k_lu, ntd, &p, &d, &mut cols, &mut x);
         for (c, qc) in q.iter_mut().enumerate() {
             // q = V⁻¹·A_w·K_H·(u + η) (r_v = 0).
             for j in 0..N_LOADS {
@@ -662,10 +664,11 @@ mod tests {
                 on_deck: OnDeck::Subgrade,
             };
             let sys = System::new(&p, &bp, &layer, &Train::single(), &spec).unwrap();
-            let lu = sys.span.k.factor().unwrap();
             let mut x = vec![0.0; sys.n_td()];
-            sys.span.track.add_loads(&[(layer.abutment + a, 1e5)], &mut x);
-            lu.solve(&mut x);
+            sys.span
+                .track
+                .add_loads(&[(layer.abutment + a, 1e5)], &mut x);
+            sys.span.static_solve(&mut x);
             let nt = sys.span.track.dof();
             let z: f64 = (0..bp.n_modes)
                 .map(|n| sys.span.bridge.shape(n + 1, bp.l / 2.0) * x[nt + n])
@@ -744,10 +747,9 @@ mod tests {
                 on_deck,
             };
             let sys = System::new(&p, &bp, &layer, &Train::single(), &spec).unwrap();
-            let lu = sys.span.k.factor().unwrap();
             let mut x = vec![0.0; sys.n_td()];
             sys.span.track.add_loads(&[(abutment + a, 1e5)], &mut x);
-            lu.solve(&mut x);
+            sys.span.static_solve(&mut x);
             let nt = sys.span.track.dof();
             let z: f64 = (0..bp.n_modes)
                 .map(|n| sys.span.bridge.shape(n + 1, bp.l / 2.0) * x[nt + n])

@@ -35,10 +35,16 @@ struct Subject {
     n_states: usize,
     n_events: usize,
     interfaces: &'static [Interface],
+    /// Integer parameters set after instantiation (value reference, value).
+    setup: &'static [(u32, i32)],
 }
 
-/// RailVehicle (both interfaces) and RailTrack (Co-Simulation only).
-const SUBJECTS: [Subject; 2] = [
+/// The most continuous states of a subject (RailBridge's), for the call arrays.
+const MAX_STATES: usize = crate::fmu::bridge::variables::N_STATES;
+
+/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer and RailTrack
+/// (Co-Simulation only).
+const SUBJECTS: [Subject; 4] = [
     Subject {
         guid: crate::fmu::vehicle::GUID,
         real: VR_SPEED,
@@ -49,6 +55,31 @@ const SUBJECTS: [Subject; 2] = [
         n_states: N_STATES,
         n_events: 4,
         interfaces: &[Interface::CoSimulation, Interface::ModelExchange],
+        setup: &[],
+    },
+    Subject {
+        guid: crate::fmu::bridge::GUID,
+        real: crate::fmu::bridge::variables::VR_PARAMS,
+        integer: crate::fmu::bridge::variables::VR_N_MODES,
+        boolean: None,
+        string: None,
+        input: crate::fmu::bridge::variables::VR_FORCE,
+        n_states: crate::fmu::bridge::variables::N_STATES,
+        n_events: 0,
+        interfaces: &[Interface::CoSimulation, Interface::ModelExchange],
+        setup: &[],
+    },
+    Subject {
+        guid: crate::fmu::bridge::GUID,
+        real: crate::fmu::bridge::variables::VR_PARAMS,
+        integer: crate::fmu::bridge::variables::VR_TRACK_LAYER,
+        boolean: None,
+        string: None,
+        input: crate::fmu::bridge::variables::VR_FORCE,
+        n_states: crate::fmu::bridge::variables::N_STATES,
+        n_events: 0,
+        interfaces: &[Interface::CoSimulation],
+        setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 1)],
     },
     Subject {
         guid: crate::fmu::track::GUID,
@@ -60,6 +91,7 @@ const SUBJECTS: [Subject; 2] = [
         n_states: 0,
         n_events: 0,
         interfaces: &[Interface::CoSimulation],
+        setup: &[],
     },
 ];
 
@@ -114,6 +146,10 @@ fn instance_in(m: &Subject, iface: Interface, mode: Mode) -> TestFmu {
         Interface::CoSimulation => TestFmu::with_guid("conformance", m.guid),
         Interface::ModelExchange => TestFmu::me_with_guid("conformance", m.guid),
     };
+    for &(vr, v) in m.setup {
+        // SAFETY: a live instance, one value reference and one value.
+        assert_eq!(unsafe { fmi2SetInteger(f.0, &vr, 1, &v) }, fmi2OK);
+    }
     let running = |f: &TestFmu| {
         f.setup_enter();
         assert_eq!(f.exit(), fmi2OK, "{}", f.last_log());
@@ -145,11 +181,11 @@ fn call(m: &Subject, f: &TestFmu, func: Func) -> fmi2Status {
     let ns = m.n_states;
     let (nb, vb) = (usize::from(m.boolean.is_some()), m.boolean.unwrap_or(0));
     let (nstr, vs) = (usize::from(m.string.is_some()), m.string.unwrap_or(0));
-    let mut r = [0.0f64; N_STATES];
+    let mut r = [0.0f64; MAX_STATES];
     let mut i = [0i32; 1];
     let mut b = [0i32; 1];
     let mut s: [fmi2String; 1] = [null()];
-    let zero = [0.0f64; N_STATES];
+    let zero = [0.0f64; MAX_STATES];
     let none: [u32; 0] = [];
     // SAFETY: a live instance; every array has the length passed with it, every output
     // pointer is writable; FMU states are ones this library returned.
@@ -355,8 +391,9 @@ fn every_function_in_every_state_follows_the_fmi2_table() {
         failures.len(),
         failures.join("\n")
     );
-    // RailVehicle: 5 Co-Simulation and 6 Model-Exchange states; RailTrack: 5.
-    assert_eq!(checked, 40 * (11 + 5));
+    // RailVehicle and RailBridge: 5 Co-Simulation and 6 Model-Exchange states; RailBridge with
+    // its track layer and RailTrack: 5.
+    assert_eq!(checked, 40 * (11 + 11 + 5 + 5));
 }
 
 /// RailTrack is Co-Simulation only: `fmi2Instantiate` for Model Exchange returns NULL.

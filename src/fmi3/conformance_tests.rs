@@ -27,10 +27,16 @@ struct Subject {
     n_states: usize,
     n_events: usize,
     interfaces: &'static [Interface],
+    /// Int32 parameters set after instantiation (value reference, value).
+    setup: &'static [(u32, i32)],
 }
 
-/// RailVehicle (both interfaces) and RailTrack (Co-Simulation only).
-const SUBJECTS: [Subject; 2] = [
+/// The most continuous states of a subject (RailBridge's), for the call arrays.
+const MAX_STATES: usize = crate::fmu::bridge::variables::N_STATES;
+
+/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer and RailTrack
+/// (Co-Simulation only).
+const SUBJECTS: [Subject; 4] = [
     Subject {
         token: || crate::fmu::vehicle::variables::INSTANTIATION_TOKEN,
         real: VR_SPEED,
@@ -38,6 +44,25 @@ const SUBJECTS: [Subject; 2] = [
         n_states: N_STATES,
         n_events: 4,
         interfaces: &[Interface::CoSimulation, Interface::ModelExchange],
+        setup: &[],
+    },
+    Subject {
+        token: || crate::fmu::bridge::variables::INSTANTIATION_TOKEN,
+        real: crate::fmu::bridge::variables::VR_PARAMS,
+        output: crate::fmu::bridge::variables::VR_RAIL_Z,
+        n_states: crate::fmu::bridge::variables::N_STATES,
+        n_events: 0,
+        interfaces: &[Interface::CoSimulation, Interface::ModelExchange],
+        setup: &[],
+    },
+    Subject {
+        token: || crate::fmu::bridge::variables::INSTANTIATION_TOKEN,
+        real: crate::fmu::bridge::variables::VR_PARAMS,
+        output: crate::fmu::bridge::variables::VR_RAIL_Z,
+        n_states: crate::fmu::bridge::variables::N_STATES,
+        n_events: 0,
+        interfaces: &[Interface::CoSimulation],
+        setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 1)],
     },
     Subject {
         token: || crate::fmu::track::variables::INSTANTIATION_TOKEN,
@@ -46,6 +71,7 @@ const SUBJECTS: [Subject; 2] = [
         n_states: 0,
         n_events: 0,
         interfaces: &[Interface::CoSimulation],
+        setup: &[],
     },
 ];
 
@@ -118,6 +144,10 @@ impl Inst {
 fn instance_in(m: &Subject, iface: Interface, mode: Mode) -> Inst {
     let f = Inst::new(m, iface);
     let c = f.0;
+    for &(vr, v) in m.setup {
+        // SAFETY: a live instance, one value reference and one value.
+        assert_eq!(unsafe { fmi3SetInt32(c, &vr, 1, &v, 1) }, fmi3OK);
+    }
     // SAFETY: a live instance; the flags' pointers are writable.
     unsafe {
         let init = || assert_eq!(fmi3EnterInitializationMode(c, 0, 0.0, 0.0, 0, 0.0), fmi3OK);
@@ -166,8 +196,8 @@ fn call(m: &Subject, f: &Inst, func: Func) -> fmi3Status {
     let ns = m.n_states;
     let none: [u32; 0] = [];
     let vr = none.as_ptr();
-    let mut r = [0.0f64; N_STATES];
-    let zero = [0.0f64; N_STATES];
+    let mut r = [0.0f64; MAX_STATES];
+    let zero = [0.0f64; MAX_STATES];
     let mut n = 0usize;
     let (mut b1, mut b2, mut b3, mut b4, mut b5) = (0u8, 0u8, 0u8, 0u8, 0u8);
     let mut t = 0.0f64;
@@ -391,8 +421,9 @@ fn every_function_in_every_state_follows_the_fmi3_table() {
         failures.len(),
         failures.join("\n")
     );
-    // RailVehicle: 5 Co-Simulation and 6 Model-Exchange states; RailTrack: 5.
-    assert_eq!(checked, Func::ALL.len() * (11 + 5));
+    // RailVehicle and RailBridge: 5 Co-Simulation and 6 Model-Exchange states; RailBridge with
+    // its track layer and RailTrack: 5.
+    assert_eq!(checked, Func::ALL.len() * (11 + 11 + 5 + 5));
 }
 
 /// RailTrack is Co-Simulation only: `fmi3InstantiateModelExchange` returns NULL.

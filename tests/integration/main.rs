@@ -12,6 +12,7 @@ mod common;
 
 mod bridge;
 mod bridge_fmu;
+mod bridge_track_fmu;
 mod cli;
 mod cosim;
 mod cross_platform_state;

@@ -50,6 +50,9 @@
     <Unit name="rad">
       <BaseUnit rad="1"/>
     </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
     <Unit name="kg/m">
       <BaseUnit kg="1" m="-1"/>
     </Unit>
@@ -58,9 +61,6 @@
     </Unit>
     <Unit name="N.m2">
       <BaseUnit kg="1" m="3" s="-2"/>
-    </Unit>
-    <Unit name="s">
-      <BaseUnit s="1"/>
     </Unit>
     <Unit name="N/s">
       <BaseUnit kg="1" m="1" s="-3"/>
@@ -93,21 +93,26 @@
     <Float64 name="der(qdot)" valueReference="300" description="modal accelerations p_n - 2*zeta*omega_n*qdot[n] - omega_n^2*q[n], p_n the modal force of the loads now" causality="local" variability="continuous" initial="calculated" unit="m/s2" derivative="200">
       <Dimension start="100"/>
     </Float64>
-    <Float64 name="force" valueReference="400" description="downward load of axle j on the span, positive in compression (connect the vehicle&apos;s wheel_load; coach c&apos;s wheelset j is load 4(c-1)+j); acts only while 0 &lt;= x_load[j] &lt;= L and j &lt;= n_loads" causality="input" variability="continuous" unit="N" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
+    <Float64 name="force" valueReference="400" description="downward load of axle j on the span, positive in compression (connect the vehicle&apos;s wheel_load; coach c&apos;s wheelset j is load 4(c-1)+j); acts only while 0 &lt;= x_load[j] &lt;= L (with track_layer = 1 on the modelled track) and j &lt;= n_loads" causality="input" variability="continuous" unit="N" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
       <Dimension start="64"/>
     </Float64>
-    <Float64 name="x_load" valueReference="500" description="position of load j from the left support (connect the vehicle&apos;s x_wheelset); off the span (&lt; 0 or &gt; L), or j &gt; n_loads, the load acts on nothing" causality="input" variability="continuous" unit="m" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
+    <Float64 name="x_load" valueReference="500" description="position of load j from the left support (connect the vehicle&apos;s x_wheelset); off the span (&lt; 0 or &gt; L; with track_layer = 1 off the modelled track), or j &gt; n_loads, the load acts on nothing" causality="input" variability="continuous" unit="m" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
       <Dimension start="64"/>
     </Float64>
-    <Float64 name="rail_z" valueReference="600" description="deck displacement under load j, positive upwards, 0 off the span and for j &gt; n_loads (connect to the vehicle&apos;s rail_z); in Co-Simulation the value at the end of the last step" causality="output" variability="continuous" initial="calculated" unit="m">
+    <Float64 name="rail_z" valueReference="600" description="displacement under load j, positive upwards: of the deck (track_layer = 0, 0 off the span) or of the rail (1, 0 off the modelled track), 0 for j &gt; n_loads (connect to the vehicle&apos;s rail_z); in Co-Simulation the value at the end of the last step" causality="output" variability="continuous" initial="calculated" unit="m">
       <Dimension start="64"/>
     </Float64>
     <Float64 name="L" valueReference="1000" description="span between the supports (simply supported)" causality="parameter" variability="fixed" initial="exact" unit="m" start="25"/>
     <Float64 name="EI" valueReference="1001" description="bending stiffness of the deck" causality="parameter" variability="fixed" initial="exact" unit="N.m2" start="3e10"/>
     <Float64 name="mu" valueReference="1002" description="mass per unit length of the deck" causality="parameter" variability="fixed" initial="exact" unit="kg/m" start="15000"/>
     <Float64 name="zeta" valueReference="1003" description="modal damping ratio of every mode, 0 &lt;= zeta &lt; 1" causality="parameter" variability="fixed" initial="exact" unit="1" start="0.02"/>
+    <Float64 name="approach" valueReference="1004" description="track_layer = 1: the track modelled beyond each abutment (rounded up to whole sleeper bays, a sleeper at midspan); a load beyond it acts on nothing and its rail_z reads 0 (keep the loads 20 m or more inside the track&apos;s ends: their reflections are then below 1e-3 of the deflection)" causality="parameter" variability="fixed" initial="exact" unit="m" start="30"/>
+    <Float64 name="h_max" valueReference="1005" description="track_layer = 1: the largest internal step; each communication step is taken in ceil(h/h_max) equal Newmark steps" causality="parameter" variability="fixed" initial="exact" unit="s" start="5e-5"/>
     <Int32 name="n_modes" valueReference="2000" description="number of modes sin(n*pi*x/L), n = 1 ... n_modes (a structural parameter: it sizes the state)" causality="parameter" variability="fixed" initial="exact" min="1" max="100" start="10"/>
     <Int32 name="n_loads" valueReference="2001" description="number of active moving loads: force[j], x_load[j] and rail_z[j] for j = 1 ... n_loads (4 per coach: a train of N coaches needs 4N; loads above n_loads act on nothing and their rail_z reads 0)" causality="parameter" variability="fixed" initial="exact" min="1" max="64" start="4"/>
+    <Int32 name="track_layer" valueReference="2002" description="0 = the loads act on the deck itself (rail_z is the deck&apos;s displacement); 1 = a ballasted track (rail on pads, sleepers, ballast) on the deck and on both approaches, continuous over the abutments: the loads act on the rail and rail_z is the rail&apos;s displacement (Co-Simulation only; couple at 20 us or less, the wheel-rail contact against the rail&apos;s local mass)" causality="parameter" variability="fixed" initial="exact" min="0" max="1" start="0"/>
+    <Int32 name="track" valueReference="2003" description="track_layer = 1: the track, as RailTrack&apos;s: 1 = UIC60 on concrete monoblock sleepers at 0.6 m (Zhai et al. 2004), 2 = TTB-2D&apos;s track" causality="parameter" variability="fixed" initial="exact" min="1" max="2" start="1"/>
+    <Int32 name="elements_per_bay" valueReference="2004" description="track_layer = 1: rail finite elements per sleeper bay" causality="parameter" variability="fixed" initial="exact" min="1" max="64" start="4"/>
     <Float64 name="der(force)" valueReference="3000" description="first time derivative of the input force over the next Co-Simulation step (the step integrates the input as its Taylor polynomial u + t*der(u) + t^2/2*der(u,2) exactly); keeps its value until set again; 0 = held input; Model Exchange does not use it" causality="input" variability="continuous" unit="N/s" derivative="400" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
       <Dimension start="64"/>
     </Float64>
@@ -130,14 +135,14 @@
     <Output valueReference="600" dependencies="100 500" dependenciesKind="dependent dependent"/>
     <ContinuousStateDerivative valueReference="200" dependencies="200" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="300" dependencies="100 200 400 500" dependenciesKind="fixed fixed dependent dependent"/>
-    <InitialUnknown valueReference="30" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
-    <InitialUnknown valueReference="31" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
-    <InitialUnknown valueReference="32" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
-    <InitialUnknown valueReference="33" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
-    <InitialUnknown valueReference="34" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
-    <InitialUnknown valueReference="100" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
-    <InitialUnknown valueReference="200" dependencies="1000 1001 1002 1003 2000 2001"/>
-    <InitialUnknown valueReference="300" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
-    <InitialUnknown valueReference="600" dependencies="400 500 1000 1001 1002 1003 2000 2001"/>
+    <InitialUnknown valueReference="30" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="31" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="32" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="33" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="34" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="100" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="200" dependencies="1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="300" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="600" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
   </ModelStructure>
 </fmiModelDescription>

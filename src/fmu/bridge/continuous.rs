@@ -22,6 +22,7 @@
 //! it), the inactive ones included.
 
 use super::instance::Instance;
+use super::layer::LoadDirection;
 use super::variables::{
     variables, VarKind, NOMINAL_Q, NOMINAL_QDOT, N_STATES, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN,
     OUT_RAIL_Z, OUT_THETA, OUT_Z_MIDSPAN, VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
@@ -73,13 +74,16 @@ impl Instance {
             .unwrap_or(0.0)
     }
 
-    /// q̈ of mode m + 1 under the loads now.
+    /// q̈ of mode m + 1 under the loads now (with the track layer: of its state).
     pub(super) fn modal_acc(&mut self, m: usize) -> f64 {
         let Some(sim) = self.sim.as_mut() else {
             return 0.0;
         };
         if m >= sim.bridge.n_modes() {
             return 0.0;
+        }
+        if let Some(layer) = sim.layer.as_deref() {
+            return layer.span.deck(&layer.stepper.a)[m];
         }
         let nl = sim.n_loads;
         sim.bridge
@@ -179,7 +183,7 @@ enum Known {
 }
 
 impl Instance {
-    /// `GetDirectionalDerivative`: exact. Model Exchange after initialisation: the
+    /// `GetDirectionalDerivative`: exact (with the track layer: [`super::layer::Layer::partials`]). Model Exchange after initialisation: the
     /// Jacobians of the derivatives and outputs with respect to the states and inputs at the
     /// current point (linear in the states; through the mode shapes at the loads' positions in
     /// `x_load` and `force`). Initialisation mode: ∂y₀/∂u₀ of the static equilibrium
@@ -244,6 +248,59 @@ impl Instance {
         let Some(sim) = self.sim.as_mut() else {
             return Err(self.core.no_model(Call::GetDirectionalDerivative));
         };
+        if let Some(layer) = sim.layer.as_deref() {
+            let (force, x) = if cs {
+                (loads.0, loads.1)
+            } else {
+                (self.io.force, self.io.x)
+            };
+            let nl = sim.n_loads;
+            let dirs: Vec<LoadDirection> = ks
+                .iter()
+                .zip(dv_known)
+                .filter_map(|(k, &d)| match *k {
+                    Known::Force(j) if j < nl => Some(LoadDirection {
+                        j,
+                        force: d,
+                        x: 0.0,
+                    }),
+                    Known::X(j) if j < nl => Some(LoadDirection {
+                        j,
+                        force: 0.0,
+                        x: d,
+                    }),
+                    _ => None,
+                })
+                .collect();
+            let p = layer.partials(&force[..nl], &x[..nl], &dirs, init);
+            // The deck's change: the static one (initialisation), plus the deck's states
+            // taken as knowns.
+            let mut dq = layer.d_deck(&p);
+            for (k, &d) in ks.iter().zip(dv_known) {
+                match *k {
+                    Known::Q(m) if 2 * m < dq.len() => dq[2 * m] += d,
+                    Known::Qdot(m) if 2 * m + 1 < dq.len() => dq[2 * m + 1] += d,
+                    _ => {}
+                }
+            }
+            let b = &sim.bridge;
+            let l = b.params().l;
+            for (&vr, out) in unknowns.iter().zip(dv_unknown.iter_mut()) {
+                *out = match self.vars.kind_of(vr) {
+                    Some(VarKind::Output(i)) if (OUT_RAIL_Z..OUT_RAIL_Z + nl).contains(&i) => {
+                        let j = i - OUT_RAIL_Z;
+                        layer.d_rail_z(&p, j, x[j])
+                    }
+                    Some(VarKind::Output(OUT_Z_MIDSPAN)) => b.displacement(&dq, 0.5 * l),
+                    Some(VarKind::Output(OUT_THETA)) => b.slope(&dq, 0.0),
+                    Some(VarKind::Output(i)) if i == OUT_THETA + 1 => b.slope(&dq, l),
+                    Some(VarKind::ModalQdot(m)) => dq.get(2 * m + 1).copied().unwrap_or(0.0),
+                    // The accelerations are the Newmark state's: no direct dependence.
+                    _ => 0.0,
+                };
+            }
+            return Ok(Status::Ok);
+        }
         let b = &sim.bridge;
         let n = b.n_modes();
         let (zeta, mid) = (b.params().zeta, 0.5 * b.params().l);

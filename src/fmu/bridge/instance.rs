@@ -14,6 +14,10 @@
 //! crosses a support during the step from acting beyond it.
 //! A load off the span (x < 0 or x > L) acts on nothing.
 //!
+//! With `track_layer` = 1 the loads act on the ballasted track on the deck and on both
+//! approaches instead, stepped by Newmark's rule in ⌈h/`h_max`⌉ internal steps
+//! ([`super::layer`]); Model Exchange refuses it.
+//!
 //! # Outputs at a communication point
 //!
 //! At the end of the step the outputs are computed from the new modal state and the input
@@ -36,12 +40,14 @@
 //! for the first step with a new step size, which computes and caches its discretisation (an
 //! LRU of [`DISCRETE_CACHE`] entries keyed by the bits of h).
 
+use super::layer::Layer;
 use super::settings::{check_n_loads, Inputs, Settings};
 use super::snapshot::Snapshot;
 use super::variables::{
     variables, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN, OUT_RAIL_Z, OUT_THETA,
     OUT_Z_MIDSPAN,
 };
+use super::variables::{LAYER_OFF, LAYER_ON};
 use crate::bridge::{Bridge, DiscreteBridge, MAX_LOADS, MAX_MODES};
 use crate::fmu::base::Status;
 use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res};
@@ -53,12 +59,17 @@ use crate::fmu::variable::VarIndex;
 use std::ffi::c_char;
 use std::ffi::{CStr, CString};
 
+/// Why Model Exchange refuses the track layer.
+pub(super) const LAYER_NEEDS_CS: &str = "track_layer = 1 (the ballasted track) is Co-Simulation \
+    only: the rail's elements have modes of tens of kHz, which no Model Exchange solver steps \
+    over; set track_layer = 0 for Model Exchange";
+
 /// Number of step sizes whose discretisation is kept (least recently used is replaced).
 pub const DISCRETE_CACHE: usize = 8;
 
 /// The built span of an initialised instance and its preallocated work space.
 pub(super) struct Simulation {
-    settings: Settings,
+    pub(super) settings: Settings,
     /// `n_loads`, checked: the loads 0 … n − 1 act.
     pub(super) n_loads: usize,
     pub(super) bridge: Bridge,
@@ -67,16 +78,16 @@ pub(super) struct Simulation {
     /// Model Exchange: the modal force of the loads now.
     pub(super) p_now: Vec<f64>,
     /// The state before the last step (restored when a step overflows).
-    backup: Vec<f64>,
-    p: Vec<f64>,
-    pdot: Vec<f64>,
-    p_end: Vec<f64>,
+    pub(super) backup: Vec<f64>,
+    pub(super) p: Vec<f64>,
+    pub(super) pdot: Vec<f64>,
+    pub(super) p_end: Vec<f64>,
     /// Load positions at the communication point and their velocities: the last step's at
     /// its end (with `p_end` and `pdot`, what the output derivatives need), or at the start.
-    x_end: [f64; MAX_LOADS],
-    x_rate: [f64; MAX_LOADS],
+    pub(super) x_end: [f64; MAX_LOADS],
+    pub(super) x_rate: [f64; MAX_LOADS],
     /// The loads' acceleration over the last step (the second input derivative, 0 without).
-    x_acc: [f64; MAX_LOADS],
+    pub(super) x_acc: [f64; MAX_LOADS],
     /// Work space of a step: the loads' positions, forces and velocities at its end.
     x_new: [f64; MAX_LOADS],
     f_new: [f64; MAX_LOADS],
@@ -93,17 +104,25 @@ pub(super) struct Simulation {
     pub(super) point_fed: bool,
     cache: Vec<(u64, u64, DiscreteBridge)>,
     tick: u64,
+    /// The track layer (`track_layer` = 1), which then carries the state: `q` is a copy of
+    /// its deck's modal coordinates and rates.
+    pub(super) layer: Option<Box<Layer>>,
     #[cfg(test)]
     misses: usize,
 }
 
 impl Simulation {
-    fn build(s: &Settings) -> Result<Simulation, String> {
+    pub(super) fn build(s: &Settings) -> Result<Simulation, String> {
         let p = s.params()?;
         let n_loads = check_n_loads(s.n_loads)?;
         let bridge = Bridge::new(&p).map_err(|e| e.to_string())?;
         let n = bridge.n_modes();
+        let layer = match s.layer()? {
+            Some(ls) => Some(Box::new(Layer::build(&p, &ls)?)),
+            None => None,
+        };
         Ok(Simulation {
+            layer,
             settings: *s,
             q: vec![0.0; 2 * n],
             p_now: vec![0.0; n],
@@ -159,14 +178,20 @@ impl Simulation {
         Ok(slot)
     }
 
-    /// Static equilibrium under the loads `io` (q_n = p_n/ω_n², q̇_n = 0) and its outputs.
+    /// Static equilibrium under the loads `io` (q_n = p_n/ω_n², q̇_n = 0; with the track
+    /// layer the static deflection of track and deck) and its outputs.
     fn equilibrium(&mut self, io: &Inputs, outputs: &mut [f64; N_OUT]) {
         let nl = self.n_loads;
         self.bridge
             .modal_force(&io.x[..nl], &io.force[..nl], &mut self.p);
-        for (n, &w) in self.bridge.omega().iter().enumerate() {
-            self.q[2 * n] = self.p[n] / (w * w);
-            self.q[2 * n + 1] = 0.0;
+        if let Some(layer) = self.layer.as_mut() {
+            layer.equilibrium(io, nl);
+            layer.sync(&mut self.q);
+        } else {
+            for (n, &w) in self.bridge.omega().iter().enumerate() {
+                self.q[2 * n] = self.p[n] / (w * w);
+                self.q[2 * n + 1] = 0.0;
+            }
         }
         self.p_end.copy_from_slice(&self.p);
         self.outputs(&io.x, outputs);
@@ -180,6 +205,9 @@ impl Simulation {
     /// d²/dt² = ∂²z/∂t² + 2ẋ∂²z/∂x∂t + ẋ²∂²z/∂x² + ẍ∂z/∂x.
     /// A load off the span reads 0, and so do its derivatives (and those above `n_loads`).
     fn output_rates(&self, order: i32) -> [f64; N_OUT] {
+        if let Some(layer) = self.layer.as_deref() {
+            return self.layer_rates(layer, order);
+        }
         let b = &self.bridge;
         let (zeta, l) = (b.params().zeta, b.params().l);
         let n2 = self.q.len();
@@ -221,6 +249,25 @@ impl Simulation {
         out
     }
 
+    /// [`Simulation::output_rates`] with the track layer ([`super::layer`]).
+    fn layer_rates(&self, layer: &Layer, order: i32) -> [f64; N_OUT] {
+        let b = &self.bridge;
+        let l = b.params().l;
+        let k = order as usize;
+        let mut out = [0.0; N_OUT];
+        for j in 0..self.n_loads {
+            out[OUT_RAIL_Z + j] =
+                layer.rail_z_rate(self.x_end[j], self.x_rate[j], self.x_acc[j], order);
+        }
+        let (d, acc) = (layer.deck_rates(k), layer.deck_rates(k + 2));
+        out[OUT_Z_MIDSPAN] = b.displacement(&d, 0.5 * l);
+        out[OUT_ACC_MIDSPAN] = b.displacement(&acc, 0.5 * l);
+        out[OUT_ACC_MIDSPAN_EN] = b.displacement_up_to(&acc, 0.5 * l, b.en1991_modes());
+        out[OUT_THETA] = b.slope(&d, 0.0);
+        out[OUT_THETA + 1] = b.slope(&d, l);
+        out
+    }
+
     /// The outputs of the current state with the loads at `x` and the modal force `p_end`
     /// (`rail_z[j]` for the active loads only: the others are left as they are, 0).
     fn outputs(&self, x: &[f64; MAX_LOADS], outputs: &mut [f64; N_OUT]) {
@@ -228,16 +275,25 @@ impl Simulation {
     }
 
     /// The outputs with the loads at `x` and the modal force `p`.
+    /// The outputs with the loads at `x` and the modal force `p` (with the track layer: the
+    /// rail under the loads and the deck's accelerations of its state, p unused).
     fn outputs_with(&self, x: &[f64; MAX_LOADS], p: &[f64], outputs: &mut [f64; N_OUT]) {
         let mid = 0.5 * self.bridge.params().l;
-        for j in 0..self.n_loads {
-            outputs[OUT_RAIL_Z + j] = self.bridge.displacement(&self.q, x[j]);
+        let n_en = self.bridge.en1991_modes();
+        if let Some(layer) = self.layer.as_deref() {
+            for j in 0..self.n_loads {
+                outputs[OUT_RAIL_Z + j] = layer.rail_z(x[j]);
+            }
+            outputs[OUT_ACC_MIDSPAN] = layer.deck_acc(mid, self.bridge.n_modes());
+            outputs[OUT_ACC_MIDSPAN_EN] = layer.deck_acc(mid, n_en);
+        } else {
+            for j in 0..self.n_loads {
+                outputs[OUT_RAIL_Z + j] = self.bridge.displacement(&self.q, x[j]);
+            }
+            outputs[OUT_ACC_MIDSPAN] = self.bridge.acceleration(&self.q, p, mid);
+            outputs[OUT_ACC_MIDSPAN_EN] = self.bridge.acceleration_up_to(&self.q, p, mid, n_en);
         }
         outputs[OUT_Z_MIDSPAN] = self.bridge.displacement(&self.q, mid);
-        outputs[OUT_ACC_MIDSPAN] = self.bridge.acceleration(&self.q, p, mid);
-        outputs[OUT_ACC_MIDSPAN_EN] =
-            self.bridge
-                .acceleration_up_to(&self.q, p, mid, self.bridge.en1991_modes());
         outputs[OUT_THETA] = self.bridge.slope(&self.q, 0.0);
         outputs[OUT_THETA + 1] = self.bridge.slope(&self.q, 2.0 * mid);
     }
@@ -248,7 +304,7 @@ pub struct Instance {
     /// Logger, call-sequence state, time.
     pub(crate) core: Core,
     pub(super) vars: VarIndex<VarKind>,
-    settings: Settings,
+    pub(super) settings: Settings,
     pub(super) io: Inputs,
     pub(super) outputs: [f64; N_OUT],
     pub(super) sim: Option<Box<Simulation>>,
@@ -309,6 +365,11 @@ impl Instance {
 
     /// Static equilibrium under the loads at the start time, and the initial outputs.
     pub(super) fn initial_state(&mut self, f: Call) -> Result<(), Failure> {
+        if self.settings.track_layer != LAYER_OFF
+            && self.core.interface() == Interface::ModelExchange
+        {
+            return Err(fail!(self.core, "{}: {LAYER_NEEDS_CS}", f.name()));
+        }
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
             let mut outputs = [0.0; N_OUT];
@@ -352,7 +413,7 @@ impl Instance {
 
     /// Co-Simulation: the communication point is here, with the loads as they are (after
     /// initialisation and a restored FMU state).
-    fn point_here(&mut self) {
+    pub(super) fn point_here(&mut self) {
         let valid =
             self.core.interface() == Interface::CoSimulation && self.core.state == Mode::StepMode;
         if let Some(sim) = self.sim.as_deref_mut() {
@@ -409,99 +470,6 @@ impl Instance {
             self.outputs = sim.point_base;
             sim.point_fed = false;
         }
-    }
-
-    fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
-        self.core.trace(format_args!("@GetFMUstate()"));
-        s.machine = self.core.state;
-        s.settings = self.settings;
-        s.start_time = self.core.start_time;
-        s.time = self.core.time;
-        s.io = self.io;
-        s.outputs = self.outputs;
-        s.q.clear();
-        s.p_end.clear();
-        s.pdot.clear();
-        (s.x_end, s.x_rate, s.x_acc) = ([0.0; MAX_LOADS], [0.0; MAX_LOADS], [0.0; MAX_LOADS]);
-        // In Error the modal state is kept if there is a span of these parameters: it is the
-        // one the instance had when the call failed (failing calls leave it unchanged).
-        if self.core.state.has_model_state() {
-            if let Some(sim) = self
-                .sim
-                .as_ref()
-                .filter(|sim| sim.settings == self.settings)
-            {
-                s.q.extend_from_slice(&sim.q);
-                s.x_end = sim.x_end;
-                s.x_rate = sim.x_rate;
-                s.x_acc = sim.x_acc;
-                s.p_end.extend_from_slice(&sim.p_end);
-                s.pdot.extend_from_slice(&sim.pdot);
-            }
-        }
-        Ok(Status::Ok)
-    }
-
-    /// `SetFMUstate`: the snapshot's parameters are adopted whatever this instance's own
-    /// are (the span is rebuilt from them when they differ); a state taken after
-    /// initialisation brings its modal state, one taken in Error restores into Error (for
-    /// debugging). A snapshot whose parameters do not build a span (a crafted blob) or whose
-    /// state does not fit it is refused, and the instance's data are left as they were.
-    fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
-        let with_model = self.core.snapshot_has_model(s.machine, !s.q.is_empty())?;
-        if self.settings != s.settings {
-            let diff = s.settings.first_difference(&self.settings);
-            self.core.trace_adopted_parameters(&diff);
-        }
-        // Build the snapshot's span (unless this instance has it already) before anything
-        // changes, so that a refusal leaves the instance's data as they were.
-        if with_model {
-            let reuse = self
-                .sim
-                .as_ref()
-                .is_some_and(|sim| sim.settings == s.settings);
-            let mut built = None;
-            if !reuse {
-                match Simulation::build(&s.settings) {
-                    Ok(sim) => built = Some(Box::new(sim)),
-                    Err(msg) => {
-                        return Err(fail!(
-                            self.core,
-                            "@SetFMUstate: the FMU state's parameters do not build a span: {msg}"
-                        ))
-                    }
-                }
-            }
-            let n = built
-                .as_ref()
-                .or(self.sim.as_ref())
-                .map_or(0, |sim| sim.q.len());
-            if n != s.q.len() {
-                let len = s.q.len();
-                return Err(fail!(
-                    self.core,
-                    "@SetFMUstate: the FMU state has {len} state variables, the model {n}"
-                ));
-            }
-            if built.is_some() {
-                self.sim = built;
-            }
-            if let Some(sim) = self.sim.as_mut() {
-                sim.q.copy_from_slice(&s.q);
-                sim.p_end.copy_from_slice(&s.p_end);
-                sim.pdot.copy_from_slice(&s.pdot);
-                (sim.x_end, sim.x_rate, sim.x_acc) = (s.x_end, s.x_rate, s.x_acc);
-            }
-        } else if s.machine == Mode::Error {
-            self.sim = None;
-        }
-        self.settings = s.settings;
-        self.core.adopt(s.machine, s.start_time, s.time);
-        self.io = s.io;
-        self.outputs = s.outputs;
-        self.stale = true;
-        self.point_here();
-        Ok(Status::Ok)
     }
 }
 
@@ -569,6 +537,7 @@ impl Variables for Instance {
                 Some(VarKind::XLoad(j)) => self.io.x[j],
                 Some(VarKind::Output(i)) => self.outputs[i],
                 Some(VarKind::Real(r)) => self.settings.reals[r as usize],
+                Some(VarKind::LayerReal(r)) => self.settings.layer_reals[r as usize],
                 Some(VarKind::ModalQ(m)) => self.modal(m, 0),
                 Some(VarKind::ModalQdot(m)) => self.modal(m, 1),
                 Some(VarKind::ModalAcc(m)) => self.modal_acc(m),
@@ -584,7 +553,7 @@ impl Variables for Instance {
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
             match kind {
-                Some(VarKind::Real(_)) if self.core.state.is_running() => {
+                Some(VarKind::Real(_) | VarKind::LayerReal(_)) if self.core.state.is_running() => {
                     return Err(fail!(
                         self.core,
                         "@SetReal: {} is a fixed parameter: it can only be set before \
@@ -599,9 +568,14 @@ impl Variables for Instance {
                         self.vars.name(vr)
                     ))
                 }
-                None | Some(VarKind::NModes | VarKind::NLoads) => {
-                    return Err(self.core.no_variable(Call::SetReal, "Real", vr))
-                }
+                None
+                | Some(
+                    VarKind::NModes
+                    | VarKind::NLoads
+                    | VarKind::TrackLayer
+                    | VarKind::Track
+                    | VarKind::ElementsPerBay,
+                ) => return Err(self.core.no_variable(Call::SetReal, "Real", vr)),
                 // A continuous state, in Continuous-Time Mode (Model Exchange): one entry of
                 // the state vector (q first, then qdot).
                 Some(VarKind::ModalQ(m)) if self.core.state == Mode::ContinuousTimeMode => {
@@ -636,6 +610,7 @@ impl Variables for Instance {
                 Some(VarKind::Force(j)) => self.io.force[j] = x,
                 Some(VarKind::XLoad(j)) => self.io.x[j] = x,
                 Some(VarKind::Real(r)) => self.settings.reals[r as usize] = x,
+                Some(VarKind::LayerReal(r)) => self.settings.layer_reals[r as usize] = x,
                 _ => {}
             }
         }
@@ -646,6 +621,9 @@ impl Variables for Instance {
             match self.vars.kind_of(vr) {
                 Some(VarKind::NModes) => *out = self.settings.n_modes,
                 Some(VarKind::NLoads) => *out = self.settings.n_loads,
+                Some(VarKind::TrackLayer) => *out = self.settings.track_layer,
+                Some(VarKind::Track) => *out = self.settings.track,
+                Some(VarKind::ElementsPerBay) => *out = self.settings.elements_per_bay,
                 _ => return Err(self.core.no_variable(Call::GetInteger, "Integer", vr)),
             }
         }
@@ -653,27 +631,51 @@ impl Variables for Instance {
     }
     fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Res {
         for (&vr, &x) in vrs.iter().zip(values.iter()) {
-            match self.vars.kind_of(vr) {
-                Some(VarKind::NModes) if self.core.state.is_running() => {
-                    return Err(fail!(
-                        self.core,
-                        "@SetInteger: n_modes is a fixed parameter: it can only be set before \
-                         @ExitInitializationMode (reset the instance to change it)"
-                    ))
-                }
+            let kind = self.vars.kind_of(vr);
+            let integer = matches!(
+                kind,
+                Some(
+                    VarKind::NModes
+                        | VarKind::NLoads
+                        | VarKind::TrackLayer
+                        | VarKind::Track
+                        | VarKind::ElementsPerBay
+                )
+            );
+            if !integer {
+                return Err(self.core.no_variable(Call::SetInteger, "Integer", vr));
+            }
+            if self.core.state.is_running() {
+                return Err(fail!(
+                    self.core,
+                    "@SetInteger: {} is a fixed parameter: it can only be set before \
+                     @ExitInitializationMode (reset the instance to change it)",
+                    self.vars.name(vr)
+                ));
+            }
+            match kind {
                 Some(VarKind::NModes) => self.settings.n_modes = x,
-                Some(VarKind::NLoads) if self.core.state.is_running() => {
-                    return Err(fail!(
-                        self.core,
-                        "@SetInteger: n_loads is a fixed parameter: it can only be set before \
-                         @ExitInitializationMode (reset the instance to change it)"
-                    ))
-                }
                 Some(VarKind::NLoads) => match check_n_loads(x) {
                     Ok(_) => self.settings.n_loads = x,
                     Err(msg) => return Err(fail!(self.core, "@SetInteger: {msg}")),
                 },
-                _ => return Err(self.core.no_variable(Call::SetInteger, "Integer", vr)),
+                Some(VarKind::TrackLayer) => {
+                    if x != LAYER_OFF && self.core.interface() == Interface::ModelExchange {
+                        return Err(fail!(self.core, "@SetInteger: {LAYER_NEEDS_CS}"));
+                    }
+                    if !(LAYER_OFF..=LAYER_ON).contains(&x) {
+                        return Err(fail!(
+                            self.core,
+                            "@SetInteger: invalid parameter track_layer = {x}: 0 (the loads \
+                             on the deck) or 1 (the ballasted track on the deck and on both \
+                             approaches)"
+                        ));
+                    }
+                    self.settings.track_layer = x;
+                }
+                Some(VarKind::Track) => self.settings.track = x,
+                Some(VarKind::ElementsPerBay) => self.settings.elements_per_bay = x,
+                _ => {}
             }
         }
         Ok(Status::Ok)
@@ -767,6 +769,9 @@ impl DiscreteStep for Instance {
             ));
         };
         let io = &self.io;
+        if sim.layer.is_some() {
+            return self.layer_step(t, h);
+        }
         let slot = match sim.discrete(h) {
             Ok(slot) => slot,
             Err(msg) => return Err(fail!(self.core, "@DoStep: {msg}")),
@@ -809,6 +814,48 @@ impl DiscreteStep for Instance {
             ));
         }
         self.outputs = outputs;
+        self.end_step(t, h);
+        Ok(Status::Ok)
+    }
+}
+
+impl Instance {
+    /// `DoStep` with the track layer ([`super::layer`]).
+    fn layer_step(&mut self, t: f64, h: f64) -> Res {
+        let Some(sim) = self.sim.as_mut() else {
+            return Err(self.core.no_model(Call::DoStep));
+        };
+        let io = &self.io;
+        let nl = sim.n_loads;
+        for j in 0..nl {
+            (sim.x_new[j], sim.f_new[j], sim.v_new[j]) = io.at(j, h);
+        }
+        let Some(layer) = sim.layer.as_mut() else {
+            return Err(self.core.no_model(Call::DoStep));
+        };
+        if let Err(msg) = layer.step(io, nl, h) {
+            return Err(fail!(
+                self.core,
+                "@DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
+                 ({msg}): the inputs are too large; the state before the step is kept"
+            ));
+        }
+        layer.sync(&mut sim.q);
+        let mut outputs = [0.0; N_OUT];
+        sim.outputs(&sim.x_new, &mut outputs);
+        self.outputs = outputs;
+        self.end_step(t, h);
+        Ok(Status::Ok)
+    }
+
+    /// After a step: the loads at its end for the output derivatives and the feedthrough,
+    /// the time, the input derivatives cleared.
+    fn end_step(&mut self, t: f64, h: f64) {
+        let Some(sim) = self.sim.as_mut() else {
+            return;
+        };
+        let io = &self.io;
+        let nl = sim.n_loads;
         // For GetRealOutputDerivatives (p_end and pdot are this step's already).
         sim.x_end[..nl].copy_from_slice(&sim.x_new[..nl]);
         sim.x_rate[..nl].copy_from_slice(&sim.v_new[..nl]);
@@ -824,7 +871,6 @@ impl DiscreteStep for Instance {
         if !self.core.hold_input_derivatives {
             self.io.clear_derivatives(0..nl);
         }
-        Ok(Status::Ok)
     }
 }
 

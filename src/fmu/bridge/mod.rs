@@ -7,6 +7,8 @@
 //!   `rail_z[j]`, `z_midspan`, `acc_midspan`, `acc_midspan_en`, `theta_left`, `theta_right`; parameters `L`, `EI`, `mu`, `zeta`, `n_modes`);
 //! * [`instance`] — one instance: parameters, the modal state and its exact step, FMU states;
 //!   implements [`crate::fmu::faces::ModelInstance`];
+//! * [`layer`] — the track layer (`track_layer` = 1): the ballasted track on the deck and on
+//!   both approaches ([`crate::bridge::track_on_span`]), Co-Simulation only;
 //! * [`continuous`] — the continuous-time face for Model Exchange: modal states, derivatives,
 //!   the `<ModelStructure>` dependencies;
 //! * [`starts`] — the FMU parameter start values of a span (`BridgeParams` → names and values);
@@ -17,6 +19,7 @@
 
 pub mod continuous;
 pub mod instance;
+pub mod layer;
 pub mod settings;
 pub mod snapshot;
 pub mod starts;
@@ -42,6 +45,7 @@ pub const UNITS: &[UnitDef] = &[
     unit("m/s", 0, 1, -1, 0),
     unit("m/s2", 0, 1, -2, 0),
     unit("rad", 0, 0, 0, 1),
+    unit("s", 0, 0, 1, 0),
     unit("kg/m", 1, -1, 0, 0),
     unit("N", 1, 1, -2, 0),
     unit("N.m2", 1, 3, -2, 0),

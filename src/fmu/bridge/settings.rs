@@ -4,6 +4,9 @@
 use super::variables::*;
 use crate::bridge::{BridgeParams, MAX_MODES};
 pub use crate::fmu::moving_loads::{check_n_loads, Inputs};
+use crate::fmu::track::settings::preset;
+use crate::fmu::track::variables::{DEFAULT_ELEMENTS_PER_BAY, TRACK_UIC60};
+use crate::track::TrackParams;
 
 /// Every parameter of the FMU. `n_modes` and `n_loads` are kept as set and checked when the
 /// model is built.
@@ -15,6 +18,25 @@ pub struct Settings {
     pub n_modes: i32,
     /// `n_loads`: the number of active loads, 1 … [`crate::bridge::MAX_LOADS`].
     pub n_loads: i32,
+    /// `approach`, `h_max` ([`LayerReal`] order).
+    pub layer_reals: [f64; 2],
+    /// `track_layer`: [`LAYER_OFF`] or [`LAYER_ON`].
+    pub track_layer: i32,
+    /// `track`: the track layer's preset.
+    pub track: i32,
+    /// `elements_per_bay` of the track layer.
+    pub elements_per_bay: i32,
+}
+
+/// The track layer's parameters, checked.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LayerSettings {
+    /// The track (its length is laid by [`crate::bridge::track_on_span::TrackOnSpan::laid`]).
+    pub track: TrackParams,
+    /// Track beyond each abutment, m.
+    pub approach: f64,
+    /// The largest internal step, s.
+    pub h_max: f64,
 }
 
 impl Default for Settings {
@@ -24,6 +46,10 @@ impl Default for Settings {
             reals: RealParam::ALL.map(|r| r.get(&p)),
             n_modes: p.n_modes as i32,
             n_loads: DEFAULT_N_LOADS as i32,
+            layer_reals: LayerReal::ALL.map(LayerReal::default_value),
+            track_layer: DEFAULT_TRACK_LAYER,
+            track: TRACK_UIC60,
+            elements_per_bay: DEFAULT_ELEMENTS_PER_BAY,
         }
     }
 }
@@ -52,6 +78,41 @@ impl Settings {
         Ok(p)
     }
 
+    /// The track layer's parameters, checked (the message names the variable); `None` with
+    /// `track_layer` = 0.
+    pub fn layer(&self) -> Result<Option<LayerSettings>, String> {
+        match self.track_layer {
+            LAYER_OFF => return Ok(None),
+            LAYER_ON => {}
+            t => {
+                return Err(format!(
+                    "invalid parameter track_layer = {t}: 0 (the loads on the deck) or 1 (the \
+                     ballasted track on the deck and the approaches)"
+                ))
+            }
+        }
+        let track = preset(self.track, self.elements_per_bay)?;
+        let approach = self.layer_reals[LayerReal::Approach as usize];
+        let h_max = self.layer_reals[LayerReal::HMax as usize];
+        if !(approach.is_finite() && (0.0..=1e4).contains(&approach)) {
+            return Err(format!(
+                "invalid parameter approach = {approach}: the track beyond each abutment must \
+                 be between 0 and 10 km"
+            ));
+        }
+        if !(h_max.is_finite() && h_max > 0.0) {
+            return Err(format!(
+                "invalid parameter h_max = {h_max}: the internal step must be a positive \
+                 number of seconds"
+            ));
+        }
+        Ok(Some(LayerSettings {
+            track,
+            approach,
+            h_max,
+        }))
+    }
+
     /// Feeds the settings' serialized bytes (the parameter block of an FMU state) to `f`.
     pub fn visit_bytes(&self, f: &mut dyn FnMut(&[u8])) {
         for v in self.reals {
@@ -59,6 +120,12 @@ impl Settings {
         }
         f(&self.n_modes.to_le_bytes());
         f(&self.n_loads.to_le_bytes());
+        for v in self.layer_reals {
+            f(&v.to_le_bytes());
+        }
+        for i in [self.track_layer, self.track, self.elements_per_bay] {
+            f(&i.to_le_bytes());
+        }
     }
 
     /// FNV-1a (64 bit) of [`Settings::visit_bytes`].
@@ -76,9 +143,27 @@ impl Settings {
                 return format!("{} = {a} vs {b}", r.name());
             }
         }
-        if self.n_modes != other.n_modes {
-            return format!("n_modes = {} vs {}", self.n_modes, other.n_modes);
+        for r in LayerReal::ALL {
+            let (a, b) = (self.layer_reals[r as usize], other.layer_reals[r as usize]);
+            if a.to_bits() != b.to_bits() {
+                return format!("{} = {a} vs {b}", r.name());
+            }
         }
-        format!("n_loads = {} vs {}", self.n_loads, other.n_loads)
+        for (name, a, b) in [
+            ("n_modes", self.n_modes, other.n_modes),
+            ("n_loads", self.n_loads, other.n_loads),
+            ("track_layer", self.track_layer, other.track_layer),
+            ("track", self.track, other.track),
+            (
+                "elements_per_bay",
+                self.elements_per_bay,
+                other.elements_per_bay,
+            ),
+        ] {
+            if a != b {
+                return format!("{name} = {a} vs {b}");
+            }
+        }
+        String::new()
     }
 }

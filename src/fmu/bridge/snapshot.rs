@@ -1,5 +1,6 @@
 //! RailBridge's FMU states: the snapshot behind an `FMUstate` pointer
-//! ([`crate::fmu::state::StateData::Bridge`]), and its serialized form.
+//! ([`crate::fmu::state::StateData::Bridge`]), its serialized form, and how an instance fills
+//! and restores it.
 //!
 //! A snapshot holds everything that determines the instance's future: the call-sequence
 //! state, the parameters, the start time and time, the inputs with their derivatives for the
@@ -7,45 +8,51 @@
 //! output derivatives (`GetRealOutputDerivatives`) need of the last step: the loads'
 //! positions at its end and their velocities, the modal force at its end and its rate.
 //!
-//! # Serialized layout (format version 4, all numbers little-endian)
+//! With the track layer (`track_layer` = 1) it also holds the layer's Newmark state
+//! ([`super::layer::Layer::state`]).
+//!
+//! # Serialized layout (format version 5, all numbers little-endian)
 //!
 //! Version 2 (issue 11) added the last step's loads and modal force, version 3 (issue 15) the
 //! outputs `acc_midspan_en`, `theta_left`, `theta_right`, version 4 (issue 15, trains) the
 //! parameter `n_loads` and 64 loads instead of 4 (every load's inputs are kept, the inactive
-//! ones too); older blobs are refused with a message.
+//! ones too), version 5 (issue 28) the track layer's parameters and state; older blobs are
+//! refused with a message.
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `RBFMUST\0` |
-//! | 8 | 4 | format version (u32) = 4 |
+//! | 8 | 4 | format version (u32) = 5 |
 //! | 12 | 4 | reserved (u32) = 0 |
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
 //! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
 //! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepMode, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
-//! | 44 | 40 | parameter block: L, EI, mu, zeta (f64), n_modes (i32), n_loads (i32, 1 … 64) |
-//! | 84 | 8 + 8 | start time, time (f64) |
-//! | 100 | 384 × 8 | force[1..64], x_load[1..64], their first and second derivatives for the next step (f64) |
-//! | 3172 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
+//! | 44 | 68 | parameter block: L, EI, mu, zeta (f64), n_modes (i32), n_loads (i32, 1 … 64), approach, h_max (f64), track_layer, track, elements_per_bay (i32) |
+//! | 112 | 8 + 8 | start time, time (f64) |
+//! | 128 | 384 × 8 | force[1..64], x_load[1..64], their first and second derivatives for the next step (f64) |
+//! | 3200 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
 //! | | 4 + 8·69 | n_out (u32) = 69, output buffer rail_z[1..64], z_midspan, acc_midspan, acc_midspan_en, theta_left, theta_right (f64) |
 //! | | 192 × 8 | x_load[1..64] at the end of the last step, their velocities and accelerations over it (f64) |
 //! | | 2 × 8·n_q/2 | modal force at the end of the last step, its rate over it (f64) |
+//! | | 4 + 8·n_l | n_l (u32): 0, or with the track layer 3·(its coordinates) + 2·n_modes; the layer's state (f64) |
 //! | end − 4 | 4 | CRC-32 (IEEE 802.3) of all bytes before it |
 //!
 //! A blob is refused, with a message saying why, when it is truncated, has another magic,
 //! version or GUID hash, fails its checksum or has an inconsistent fingerprint or size.
 
+use super::instance::{Instance, Simulation};
 use super::settings::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
 use crate::bridge::{MAX_LOADS, MAX_MODES};
-use crate::fmu::base::Mode;
+use crate::fmu::base::{fail, Mode, Res, Status};
 use crate::fmu::state_bytes::Envelope;
 
 /// First bytes of a serialized RailBridge state.
 pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
 /// Version of the serialized layout.
-pub const FORMAT_VERSION: u32 = 4;
+pub const FORMAT_VERSION: u32 = 5;
 /// The frame of a RailBridge blob.
 const ENVELOPE: Envelope = Envelope {
     magic: MAGIC,
@@ -53,7 +60,7 @@ const ENVELOPE: Envelope = Envelope {
     guid: GUID,
     model: "RailBridge",
 };
-const SETTINGS: usize = 4 * 8 + 4 + 4;
+const SETTINGS: usize = 4 * 8 + 4 + 4 + 2 * 8 + 3 * 4;
 
 /// A saved RailBridge state.
 #[derive(Debug, Clone)]
@@ -82,6 +89,8 @@ pub struct Snapshot {
     pub(crate) p_end: Vec<f64>,
     /// Its rate over the last step.
     pub(crate) pdot: Vec<f64>,
+    /// The track layer's state (empty without it, and with `q`).
+    pub(crate) layer: Vec<f64>,
 }
 
 impl Snapshot {
@@ -100,6 +109,7 @@ impl Snapshot {
             x_acc: [0.0; MAX_LOADS],
             p_end: Vec::new(),
             pdot: Vec::new(),
+            layer: Vec::new(),
         }
     }
 
@@ -115,6 +125,8 @@ impl Snapshot {
             + 8 * N_OUT
             + 3 * MAX_LOADS * 8
             + 8 * self.q.len()
+            + 4
+            + 8 * self.layer.len()
     }
 
     /// Writes the serialized form into `out` (exactly [`Snapshot::serialized_size`] bytes).
@@ -145,6 +157,10 @@ impl Snapshot {
                 out.extend_from_slice(&v.to_le_bytes());
             }
         }
+        out.extend_from_slice(&(self.layer.len() as u32).to_le_bytes());
+        for v in &self.layer {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
         Envelope::finish(out);
         debug_assert_eq!(out.len(), total);
     }
@@ -159,6 +175,12 @@ impl Snapshot {
         }
         settings.n_modes = r.i32()?;
         settings.n_loads = r.i32()?;
+        for v in settings.layer_reals.iter_mut() {
+            *v = r.f64()?;
+        }
+        settings.track_layer = r.i32()?;
+        settings.track = r.i32()?;
+        settings.elements_per_bay = r.i32()?;
         if settings.fingerprint() != fingerprint {
             return Err(
                 "the serialized FMU state's parameter fingerprint does not match its parameters"
@@ -209,6 +231,19 @@ impl Snapshot {
         for v in p_end.iter_mut().chain(pdot.iter_mut()) {
             *v = r.f64()?;
         }
+        let n_l = r.u32()? as usize;
+        // The layer's state: no more numbers than the blob has left (the length is checked
+        // against the built layer when the state is restored).
+        if n_l > bytes.len() / 8 || (n_l > 0 && n_q == 0) {
+            return Err(format!(
+                "the serialized FMU state has {n_l} track layer numbers, more than it holds or \
+                 without a modal state"
+            ));
+        }
+        let mut layer = Vec::with_capacity(n_l);
+        for _ in 0..n_l {
+            layer.push(r.f64()?);
+        }
         r.finish()?;
         Ok(Snapshot {
             machine,
@@ -223,7 +258,124 @@ impl Snapshot {
             x_acc,
             p_end,
             pdot,
+            layer,
         })
+    }
+}
+
+/// An instance's FMU states: filled from it and restored into it.
+impl Instance {
+    pub(super) fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
+        self.core.trace(format_args!("@GetFMUstate()"));
+        s.machine = self.core.state;
+        s.settings = self.settings;
+        s.start_time = self.core.start_time;
+        s.time = self.core.time;
+        s.io = self.io;
+        s.outputs = self.outputs;
+        s.q.clear();
+        s.p_end.clear();
+        s.pdot.clear();
+        s.layer.clear();
+        (s.x_end, s.x_rate, s.x_acc) = ([0.0; MAX_LOADS], [0.0; MAX_LOADS], [0.0; MAX_LOADS]);
+        // In Error the modal state is kept if there is a span of these parameters: it is the
+        // one the instance had when the call failed (failing calls leave it unchanged).
+        if self.core.state.has_model_state() {
+            if let Some(sim) = self
+                .sim
+                .as_ref()
+                .filter(|sim| sim.settings == self.settings)
+            {
+                s.q.extend_from_slice(&sim.q);
+                s.x_end = sim.x_end;
+                s.x_rate = sim.x_rate;
+                s.x_acc = sim.x_acc;
+                s.p_end.extend_from_slice(&sim.p_end);
+                s.pdot.extend_from_slice(&sim.pdot);
+                if let Some(layer) = sim.layer.as_deref() {
+                    s.layer.extend(layer.state());
+                }
+            }
+        }
+        Ok(Status::Ok)
+    }
+
+    /// `SetFMUstate`: the snapshot's parameters are adopted whatever this instance's own
+    /// are (the span is rebuilt from them when they differ); a state taken after
+    /// initialisation brings its modal state, one taken in Error restores into Error (for
+    /// debugging). A snapshot whose parameters do not build a span (a crafted blob) or whose
+    /// state does not fit it is refused, and the instance's data are left as they were.
+    pub(super) fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
+        let with_model = self.core.snapshot_has_model(s.machine, !s.q.is_empty())?;
+        if self.settings != s.settings {
+            let diff = s.settings.first_difference(&self.settings);
+            self.core.trace_adopted_parameters(&diff);
+        }
+        // Build the snapshot's span (unless this instance has it already) before anything
+        // changes, so that a refusal leaves the instance's data as they were.
+        if with_model {
+            let reuse = self
+                .sim
+                .as_ref()
+                .is_some_and(|sim| sim.settings == s.settings);
+            let mut built = None;
+            if !reuse {
+                match Simulation::build(&s.settings) {
+                    Ok(sim) => built = Some(Box::new(sim)),
+                    Err(msg) => {
+                        return Err(fail!(
+                            self.core,
+                            "@SetFMUstate: the FMU state's parameters do not build a span: {msg}"
+                        ))
+                    }
+                }
+            }
+            let n = built
+                .as_ref()
+                .or(self.sim.as_ref())
+                .map_or(0, |sim| sim.q.len());
+            if n != s.q.len() {
+                let len = s.q.len();
+                return Err(fail!(
+                    self.core,
+                    "@SetFMUstate: the FMU state has {len} state variables, the model {n}"
+                ));
+            }
+            let n_layer = built
+                .as_ref()
+                .or(self.sim.as_ref())
+                .and_then(|sim| sim.layer.as_ref())
+                .map_or(0, |l| l.state_len());
+            if n_layer != s.layer.len() {
+                let len = s.layer.len();
+                return Err(fail!(
+                    self.core,
+                    "@SetFMUstate: the FMU state has {len} track layer numbers, the model \
+                     {n_layer}"
+                ));
+            }
+            if built.is_some() {
+                self.sim = built;
+            }
+            if let Some(sim) = self.sim.as_mut() {
+                sim.q.copy_from_slice(&s.q);
+                sim.p_end.copy_from_slice(&s.p_end);
+                sim.pdot.copy_from_slice(&s.pdot);
+                (sim.x_end, sim.x_rate, sim.x_acc) = (s.x_end, s.x_rate, s.x_acc);
+                if let Some(layer) = sim.layer.as_mut() {
+                    layer.set_state(&s.layer);
+                }
+            }
+        } else if s.machine == Mode::Error {
+            self.sim = None;
+        }
+        self.settings = s.settings;
+        self.core.adopt(s.machine, s.start_time, s.time);
+        self.io = s.io;
+        self.outputs = s.outputs;
+        self.stale = true;
+        self.point_here();
+        Ok(Status::Ok)
     }
 }
 
@@ -235,6 +387,8 @@ mod tests {
     fn round_trip_and_every_corruption_refused() {
         let mut s = Snapshot::empty();
         s.q = vec![1.0, -2.0, 3.5, 0.25];
+        s.layer = vec![0.5, -0.25, 1e-3];
+        s.settings.track_layer = 1;
         s.outputs[4] = 7.0;
         s.io.x[2] = 12.5;
         let mut blob = Vec::new();
@@ -242,6 +396,7 @@ mod tests {
         assert_eq!(blob.len(), s.serialized_size());
         let back = Snapshot::deserialize(&blob).unwrap();
         assert_eq!(back.q, s.q);
+        assert_eq!(back.layer, s.layer);
         assert_eq!(back.outputs, s.outputs);
         assert_eq!(back.io, s.io);
         assert_eq!(back.settings, s.settings);
@@ -262,10 +417,14 @@ mod tests {
     fn crafted_states_with_valid_checksums_are_refused() {
         // Non-finite numbers (time, an input, a modal state) and trailing bytes: the checksum
         // is recomputed by serialize_into, so only the content checks can refuse them.
-        let crafted: [fn(&mut Snapshot); 3] = [
+        let crafted: [fn(&mut Snapshot); 4] = [
             |s| s.time = f64::NAN,
             |s| s.io.force[0] = f64::INFINITY,
             |s| s.q = vec![f64::NAN, 0.0],
+            |s| {
+                s.q = vec![0.0, 0.0];
+                s.layer = vec![0.0, f64::NAN];
+            },
         ];
         for craft in crafted {
             let mut s = Snapshot::empty();

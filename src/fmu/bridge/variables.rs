@@ -16,10 +16,12 @@
 //! | 300–399 | locals `der(qdot[n])`: modal acceleration, m/s² | Real |
 //! | 400–463 | inputs `force[1]` … `force[64]`: downward load of axle j, N (connect `wheel_load[j]` of coach c to `force[4(c−1)+j]`) | Real |
 //! | 500–563 | inputs `x_load[1]` … `x_load[64]`: position of load j from the left support, m (connect `x_wheelset[j]`) | Real |
-//! | 600–663 | outputs `rail_z[1]` … `rail_z[64]`: deck displacement under load j, m (connect to the vehicle's `rail_z[j]`) | Real |
+//! | 600–663 | outputs `rail_z[1]` … `rail_z[64]`: deck (`track_layer` = 0) or rail (1) displacement under load j, m (connect to the vehicle's `rail_z[j]`) | Real |
 //! | 1000–1003 | parameters `L`, `EI`, `mu`, `zeta` | Real |
+//! | 1004, 1005 | track layer parameters `approach` (m), `h_max` (s) | Real |
 //! | 2000 | parameter `n_modes` | Integer |
 //! | 2001 | parameter `n_loads`: the number of active loads, 1 … 64 (default 4) | Integer |
+//! | 2002–2004 | parameters `track_layer` (0 the bare deck, 1 the ballasted track on it and on both approaches), `track` (RailTrack's presets), `elements_per_bay` | Integer |
 //! | 3000, 3100, 3200, 3300 | FMI 3.0 only, not in this table ([`extras`]): the inputs `der(force)`, `der(x_load)`, `der(force,2)`, `der(x_load,2)` (arrays of 64; their elements' value references reserved) | Float64 |
 //!
 //! Until issue 15's trains the loads were `force[1..4]` = 1–4, `x_load[1..4]` = 11–14,
@@ -68,6 +70,21 @@ pub const NOMINAL_QDOT: f64 = 1e-2;
 pub const VR_PARAMS: u32 = 1000;
 /// Value reference of `n_modes`.
 pub const VR_N_MODES: u32 = 2000;
+/// First value reference of the track layer's Real parameters ([`LayerReal`] order).
+pub const VR_LAYER_PARAMS: u32 = 1004;
+/// Value reference of `track_layer`.
+pub const VR_TRACK_LAYER: u32 = 2002;
+/// Value reference of `track` (the track layer's preset, RailTrack's `track`).
+pub const VR_TRACK: u32 = 2003;
+/// Value reference of `elements_per_bay`.
+pub const VR_ELEMENTS_PER_BAY: u32 = 2004;
+/// `track_layer` = 0: the loads act on the deck itself (`rail_z` is the deck's displacement).
+pub const LAYER_OFF: i32 = 0;
+/// `track_layer` = 1: the ballasted track on the deck and on both approaches
+/// ([`crate::bridge::track_on_span`]); Co-Simulation only.
+pub const LAYER_ON: i32 = 1;
+/// Default of `track_layer`.
+pub const DEFAULT_TRACK_LAYER: i32 = LAYER_OFF;
 
 /// Offset of `rail_z[j]` in the output buffer ([`MAX_LOADS`] of them).
 pub const OUT_RAIL_Z: usize = 0;
@@ -130,6 +147,37 @@ impl RealParam {
     }
 }
 
+/// The track layer's Real parameters, in value-reference order
+/// (vr = [`VR_LAYER_PARAMS`] + discriminant).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LayerReal {
+    /// `approach`: track modelled beyond each abutment, m.
+    Approach = 0,
+    /// `h_max`: the largest internal Newmark step of the track layer, s.
+    HMax = 1,
+}
+
+impl LayerReal {
+    /// All, in value-reference order.
+    pub const ALL: [LayerReal; 2] = [LayerReal::Approach, LayerReal::HMax];
+
+    /// The variable name.
+    pub fn name(self) -> &'static str {
+        match self {
+            LayerReal::Approach => "approach",
+            LayerReal::HMax => "h_max",
+        }
+    }
+
+    /// The start value.
+    pub fn default_value(self) -> f64 {
+        match self {
+            LayerReal::Approach => 30.0,
+            LayerReal::HMax => 5e-5,
+        }
+    }
+}
+
 /// What a variable is, for the instance's dispatch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum VarKind {
@@ -146,6 +194,14 @@ pub enum VarKind {
     NModes,
     /// `n_loads`.
     NLoads,
+    /// A Real parameter of the track layer.
+    LayerReal(LayerReal),
+    /// `track_layer`.
+    TrackLayer,
+    /// `track`.
+    Track,
+    /// `elements_per_bay`.
+    ElementsPerBay,
     /// Local `q[m+1]`.
     ModalQ(usize),
     /// Local `qdot[m+1]`.
@@ -237,7 +293,8 @@ pub fn variables() -> Vec<Variable> {
             "N",
             format!(
                 "downward load of axle {k} on the span, positive in compression (connect the \
-                 vehicle's wheel_load[{k}]); acts only while 0 <= x_load[{k}] <= L{note}"
+                 vehicle's wheel_load[{k}]); acts only while 0 <= x_load[{k}] <= L (track_layer = \
+                 0) or on the modelled track (1){note}"
             ),
         ));
         v.push(input(
@@ -247,7 +304,8 @@ pub fn variables() -> Vec<Variable> {
             "m",
             format!(
                 "position of load {k} from the left support (connect the vehicle's \
-                 x_wheelset[{k}]); off the span (< 0 or > L) the load acts on nothing{note}"
+                 x_wheelset[{k}]); off the span (< 0 or > L) the load acts on nothing, with \
+                 track_layer = 1 only off the modelled track{note}"
             ),
         ));
         v.push(output(
@@ -256,7 +314,8 @@ pub fn variables() -> Vec<Variable> {
             OUT_RAIL_Z + j,
             "m",
             format!(
-                "deck displacement under load {k}, positive upwards, 0 off the span (connect \
+                "displacement under load {k}, positive upwards: of the deck, 0 off the span \
+                 (track_layer = 0), or of the rail, 0 off the modelled track (1) (connect \
                  to the vehicle's rail_z[{k}]); value at the end of the last step, at the \
                  position x_load[{k}] reached then; 0 if {k} > n_loads"
             ),
@@ -356,6 +415,81 @@ pub fn variables() -> Vec<Variable> {
                       n_loads act on nothing and their rail_z reads 0)"
             .into(),
     });
+    for lr in LayerReal::ALL {
+        let (unit, desc) = match lr {
+            LayerReal::Approach => (
+                "m",
+                "track_layer = 1: the track modelled beyond each abutment (rounded up to whole \
+                 sleeper bays, a sleeper at midspan); a load beyond it acts on nothing and its \
+                 rail_z reads 0 (keep the loads 20 m or more inside the track's ends: their \
+                 reflections are then below 1e-3 of the deflection)",
+            ),
+            LayerReal::HMax => (
+                "s",
+                "track_layer = 1: the largest internal step; each communication step is taken \
+                 in ceil(h/h_max) equal Newmark steps",
+            ),
+        };
+        v.push(Variable {
+            vr: VR_LAYER_PARAMS + lr as u32,
+            name: lr.name().into(),
+            kind: VarKind::LayerReal(lr),
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            ty: Type::Real {
+                start: Some(lr.default_value()),
+                unit,
+                display_unit: None,
+            },
+            description: desc.into(),
+        });
+    }
+    let integer =
+        |vr: u32, name: &str, kind: VarKind, start: i32, range: (i32, i32), d: &str| Variable {
+            vr,
+            name: name.into(),
+            kind,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            ty: Type::Integer {
+                start,
+                min: Some(range.0),
+                max: Some(range.1),
+            },
+            description: d.into(),
+        };
+    use crate::fmu::track::variables::{DEFAULT_ELEMENTS_PER_BAY, TRACK_TTB2D, TRACK_UIC60};
+    v.push(integer(
+        VR_TRACK_LAYER,
+        "track_layer",
+        VarKind::TrackLayer,
+        DEFAULT_TRACK_LAYER,
+        (LAYER_OFF, LAYER_ON),
+        "0 = the loads act on the deck itself (rail_z is the deck's displacement); 1 = a \
+         ballasted track (rail on pads, sleepers, ballast) on the deck and on both approaches, \
+         continuous over the abutments: the loads act on the rail and rail_z is the rail's \
+         displacement (Co-Simulation only; couple at 20 us or less, the wheel-rail contact \
+         against the rail's local mass)",
+    ));
+    v.push(integer(
+        VR_TRACK,
+        "track",
+        VarKind::Track,
+        TRACK_UIC60,
+        (TRACK_UIC60, TRACK_TTB2D),
+        "track_layer = 1: the track, as RailTrack's: 1 = UIC60 on concrete monoblock sleepers \
+         at 0.6 m (Zhai et al. 2004), 2 = TTB-2D's track",
+    ));
+    v.push(integer(
+        VR_ELEMENTS_PER_BAY,
+        "elements_per_bay",
+        VarKind::ElementsPerBay,
+        DEFAULT_ELEMENTS_PER_BAY,
+        (1, 64),
+        "track_layer = 1: rail finite elements per sleeper bay",
+    ));
     let local = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| {
         computed(vr, name, kind, Causality::Local, unit, desc)
     };
@@ -407,16 +541,19 @@ pub fn extras() -> crate::fmu::variable::Extras {
                 "force",
                 "downward load of axle j on the span, positive in compression (connect the \
                  vehicle's wheel_load; coach c's wheelset j is load 4(c-1)+j); acts only while \
-                 0 <= x_load[j] <= L and j <= n_loads",
+                 0 <= x_load[j] <= L (with track_layer = 1 on the modelled track) and j <= \
+                 n_loads",
             ),
             (
                 "x_load",
                 "position of load j from the left support (connect the vehicle's x_wheelset); \
-                 off the span (< 0 or > L), or j > n_loads, the load acts on nothing",
+                 off the span (< 0 or > L; with track_layer = 1 off the modelled track), or j > \
+                 n_loads, the load acts on nothing",
             ),
             (
                 "rail_z",
-                "deck displacement under load j, positive upwards, 0 off the span and for j > \
+                "displacement under load j, positive upwards: of the deck (track_layer = 0, 0 \
+                 off the span) or of the rail (1, 0 off the modelled track), 0 for j > \
                  n_loads (connect to the vehicle's rail_z); in Co-Simulation the value at the \
                  end of the last step",
             ),

@@ -29,6 +29,32 @@ impl Default for Settings {
     }
 }
 
+/// The track of the preset `track` ([`TRACK_UIC60`] or [`TRACK_TTB2D`]) with
+/// `elements_per_bay` rail elements per bay (1 … 64), or the message naming the parameter
+/// out of range (RailTrack's and RailBridge's track layer's `track`).
+pub fn preset(track: i32, elements_per_bay: i32) -> Result<TrackParams, String> {
+    let base = match track {
+        TRACK_UIC60 => TrackParams::uic60_zhai().both_rails(),
+        TRACK_TTB2D => TrackParams::ttb2d_zhai(),
+        t => {
+            return Err(format!(
+                "invalid parameter track = {t}: 1 (UIC60 on concrete monoblock sleepers) or 2 \
+                 (TTB-2D's track)"
+            ))
+        }
+    };
+    let epb = usize::try_from(elements_per_bay)
+        .ok()
+        .filter(|n| (1..=64).contains(n))
+        .ok_or_else(|| {
+            format!("invalid parameter elements_per_bay = {elements_per_bay}: between 1 and 64")
+        })?;
+    Ok(TrackParams {
+        elements_per_bay: epb,
+        ..base
+    })
+}
+
 impl Settings {
     /// A Real parameter.
     pub fn real(&self, r: RealParam) -> f64 {
@@ -39,25 +65,7 @@ impl Settings {
     /// variable), and the largest internal step.
     pub fn params(&self) -> Result<(TrackParams, f64), String> {
         check_n_loads(self.n_loads)?;
-        let base = match self.track {
-            TRACK_UIC60 => TrackParams::uic60_zhai().both_rails(),
-            TRACK_TTB2D => TrackParams::ttb2d_zhai(),
-            t => {
-                return Err(format!(
-                    "invalid parameter track = {t}: 1 (UIC60 on concrete monoblock sleepers) or \
-                     2 (TTB-2D's track)"
-                ))
-            }
-        };
-        let epb = usize::try_from(self.elements_per_bay)
-            .ok()
-            .filter(|n| (1..=64).contains(n))
-            .ok_or_else(|| {
-                format!(
-                    "invalid parameter elements_per_bay = {}: between 1 and 64",
-                    self.elements_per_bay
-                )
-            })?;
+        let base = preset(self.track, self.elements_per_bay)?;
         let h_max = self.real(RealParam::HMax);
         if !(h_max.is_finite() && h_max > 0.0) {
             return Err(format!(
@@ -86,7 +94,6 @@ impl Settings {
         }
         let p = TrackParams {
             length: self.real(RealParam::Length),
-            elements_per_bay: epb,
             variations,
             ..base
         };

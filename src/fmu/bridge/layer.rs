@@ -1,0 +1,299 @@
+//! RailBridge's track layer (`track_layer` = 1): the ballasted track on the deck and on both
+//! approaches ([`crate::bridge::track_on_span`]) under the loads, in an instance's
+//! [`super::instance::Simulation`].
+//!
+//! # What a communication step computes
+//!
+//! `DoStep(t, h)` takes n = ⌈h/`h_max`⌉ equal Newmark steps (average acceleration: second
+//! order, unconditionally stable) with each load at the position and force of its inputs'
+//! Taylor polynomial at the end of each internal step (as RailTrack does); the effective
+//! matrix is factorised for the internal step and kept while the step size stays. The deck's
+//! modal coordinates and rates are copied into the instance's modal state after each step, so
+//! that `z_midspan`, `theta_*` and the locals `q[n]`, `qdot[n]` read them as without the layer.
+//!
+//! # Outputs
+//!
+//! `rail_z[j]` is the rail's displacement w(x_A + x_j) (0 off the modelled track), the deck
+//! accelerations Σ φₙ(L/2)·q̈ₙ of the Newmark state (they do not depend on the loads at the
+//! same instant: the loads reach the deck through the track's springs). Output derivatives:
+//! `rail_z` as RailTrack's (N·q̇ + w′ẋ and its second derivative), `z_midspan` and `theta_*`
+//! from the deck's modal rates and accelerations, the deck accelerations' from the first and
+//! second differences of the modal accelerations over the last internal steps.
+//!
+//! At `ExitInitializationMode` the track and the deck start in static equilibrium under the
+//! loads at the start time.
+
+use super::settings::{Inputs, LayerSettings};
+use crate::bridge::track_on_span::{TrackOnSpan, TrackOnSpanStepper};
+use crate::bridge::BridgeParams;
+use crate::fmu::track::instance::SLOPE_STEP;
+
+/// The built track layer and its Newmark state. A communication step allocates nothing
+/// unless its size changes (the effective matrix is factorised again then).
+pub(super) struct Layer {
+    pub(super) span: TrackOnSpan,
+    /// The state [track | deck] and the factorisation for its step size.
+    pub(super) stepper: TrackOnSpanStepper,
+    h_max: f64,
+    /// The loads of an internal step, (x along the span, F).
+    loads: Vec<(f64, f64)>,
+    /// The state before the last communication step (restored when it overflows): y, ẏ, ÿ
+    /// and the two past modal accelerations.
+    backup: [Vec<f64>; 5],
+    /// The deck's modal accelerations one and two internal steps back.
+    pub(super) acc_prev: [Vec<f64>; 2],
+}
+
+impl Layer {
+    /// The track layer of `ls` on the span `bp`, at rest.
+    pub(super) fn build(bp: &BridgeParams, ls: &LayerSettings) -> Result<Layer, String> {
+        let span = TrackOnSpan::laid(bp, &ls.track, ls.approach).map_err(|e| e.to_string())?;
+        let stepper = TrackOnSpanStepper::new(&span, ls.h_max, &[]).map_err(|e| e.to_string())?;
+        let n = span.dof();
+        let nb = span.bridge().n_modes();
+        Ok(Layer {
+            span,
+            stepper,
+            h_max: ls.h_max,
+            loads: Vec::with_capacity(crate::bridge::MAX_LOADS),
+            backup: [
+                vec![0.0; n],
+                vec![0.0; n],
+                vec![0.0; n],
+                vec![0.0; nb],
+                vec![0.0; nb],
+            ],
+            acc_prev: [vec![0.0; nb], vec![0.0; nb]],
+        })
+    }
+
+    /// Number of numbers of the state in an FMU state: y, ẏ, ÿ and the two past modal
+    /// accelerations.
+    pub(super) fn state_len(&self) -> usize {
+        3 * self.span.dof() + 2 * self.span.bridge().n_modes()
+    }
+
+    /// The state's numbers, in [`Layer::state_len`]'s order.
+    pub(super) fn state(&self) -> impl Iterator<Item = &f64> {
+        let s = &self.stepper;
+        s.y.iter()
+            .chain(&s.v)
+            .chain(&s.a)
+            .chain(&self.acc_prev[0])
+            .chain(&self.acc_prev[1])
+    }
+
+    /// Sets the state from `values` ([`Layer::state_len`] of them).
+    pub(super) fn set_state(&mut self, values: &[f64]) {
+        let (n, nb) = (self.span.dof(), self.span.bridge().n_modes());
+        let s = &mut self.stepper;
+        s.y.copy_from_slice(&values[..n]);
+        s.v.copy_from_slice(&values[n..2 * n]);
+        s.a.copy_from_slice(&values[2 * n..3 * n]);
+        self.acc_prev[0].copy_from_slice(&values[3 * n..3 * n + nb]);
+        self.acc_prev[1].copy_from_slice(&values[3 * n + nb..]);
+    }
+
+    /// Static equilibrium under the first `n_loads` loads of `io` (ẏ = ÿ = 0).
+    pub(super) fn equilibrium(&mut self, io: &Inputs, n_loads: usize) {
+        self.loads.clear();
+        self.loads
+            .extend((0..n_loads).map(|j| (io.x[j], io.force[j])));
+        self.stepper.set_static(&self.span, &self.loads);
+        for a in self.acc_prev.iter_mut() {
+            a.fill(0.0);
+        }
+    }
+
+    /// One communication step of length h under the loads of `io` (module docs). A state
+    /// that is not finite afterwards is refused and the one before the step kept.
+    pub(super) fn step(&mut self, io: &Inputs, n_loads: usize, h: f64) -> Result<(), String> {
+        let n = (h / self.h_max).ceil().max(1.0);
+        let hi = h / n;
+        if self.stepper.step_size().to_bits() != hi.to_bits() {
+            self.stepper = self
+                .stepper
+                .with_step(&self.span, hi)
+                .map_err(|e| e.to_string())?;
+        }
+        let s = &self.stepper;
+        let now = [&s.y, &s.v, &s.a, &self.acc_prev[0], &self.acc_prev[1]];
+        for (b, v) in self.backup.iter_mut().zip(now) {
+            b.copy_from_slice(v);
+        }
+        let nt = self.span.track().dof();
+        for i in 1..=n as usize {
+            let tau = hi * i as f64;
+            self.loads.clear();
+            for j in 0..n_loads {
+                let (x, f, _) = io.at(j, tau);
+                self.loads.push((x, f));
+            }
+            self.acc_prev.swap(0, 1);
+            self.acc_prev[0].copy_from_slice(&self.stepper.a[nt..]);
+            self.stepper.step(&self.span, &self.loads);
+        }
+        if !self
+            .stepper
+            .y
+            .iter()
+            .chain(&self.stepper.a)
+            .all(|v| v.is_finite())
+        {
+            let s = &mut self.stepper;
+            let [p0, p1] = &mut self.acc_prev;
+            for (v, b) in [&mut s.y, &mut s.v, &mut s.a, p0, p1]
+                .into_iter()
+                .zip(&self.backup)
+            {
+                v.copy_from_slice(b);
+            }
+            return Err("the new state would not be finite".into());
+        }
+        Ok(())
+    }
+
+    /// Copies the deck's modal coordinates and rates into the interleaved `q`.
+    pub(super) fn sync(&self, q: &mut [f64]) {
+        let s = &self.stepper;
+        let (y, v) = (self.span.deck(&s.y), self.span.deck(&s.v));
+        for (n, (y, v)) in y.iter().zip(v).enumerate() {
+            q[2 * n] = *y;
+            q[2 * n + 1] = *v;
+        }
+    }
+
+    /// The rail's displacement at x (along the span) of the coordinates `y`.
+    fn w(&self, y: &[f64], x: f64) -> f64 {
+        self.span.rail_z(y, x)
+    }
+
+    /// The rail's displacement under a load at x, m.
+    pub(super) fn rail_z(&self, x: f64) -> f64 {
+        self.w(&self.stepper.y, x)
+    }
+
+    /// Σ φₙ(x)·cₙ over the modes up to `n_max` of the modal values `c`.
+    fn deck_sum(&self, c: &[f64], x: f64, n_max: usize) -> f64 {
+        let b = self.span.bridge();
+        c.iter()
+            .take(n_max)
+            .enumerate()
+            .map(|(n, c)| b.shape(n + 1, x) * c)
+            .sum()
+    }
+
+    /// The deck's acceleration at x over the modes up to `n_max`, m/s².
+    pub(super) fn deck_acc(&self, x: f64, n_max: usize) -> f64 {
+        self.deck_sum(self.span.deck(&self.stepper.a), x, n_max)
+    }
+
+    /// d^order/dt^order (1 or 2) of the rail displacement under a load at x moving at speed
+    /// `v` with acceleration `acc`.
+    pub(super) fn rail_z_rate(&self, x: f64, v: f64, acc: f64, order: i32) -> f64 {
+        let s = &self.stepper;
+        let d = SLOPE_STEP;
+        let slope = |y: &[f64]| (self.w(y, x + d) - self.w(y, x - d)) / (2.0 * d);
+        if order == 1 {
+            self.w(&s.v, x) + slope(&s.y) * v
+        } else {
+            let curv =
+                (self.w(&s.y, x + d) - 2.0 * self.w(&s.y, x) + self.w(&s.y, x - d)) / (d * d);
+            self.w(&s.a, x) + 2.0 * slope(&s.v) * v + curv * v * v + slope(&s.y) * acc
+        }
+    }
+
+    /// The deck's modal rates of order k (0 displacement, 1 velocity, 2 acceleration, 3 and 4
+    /// the first and second differences of the acceleration over the last internal steps),
+    /// interleaved in the q slots as [`crate::bridge::Bridge::displacement`] reads them.
+    pub(super) fn deck_rates(&self, k: usize) -> Vec<f64> {
+        let s = &self.stepper;
+        let h = s.step_size();
+        let a = self.span.deck(&s.a);
+        let values: Vec<f64> = match k {
+            0 => self.span.deck(&s.y).to_vec(),
+            1 => self.span.deck(&s.v).to_vec(),
+            2 => a.to_vec(),
+            3 => a
+                .iter()
+                .zip(&self.acc_prev[0])
+                .map(|(a, p)| (a - p) / h)
+                .collect(),
+            _ => a
+                .iter()
+                .zip(&self.acc_prev[0])
+                .zip(&self.acc_prev[1])
+                .map(|((a, p), pp)| (a - 2.0 * p + pp) / (h * h))
+                .collect(),
+        };
+        values.iter().flat_map(|&c| [c, 0.0]).collect()
+    }
+}
+
+/// One known of [`Layer::partials`]: the direction of a load's force and position.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct LoadDirection {
+    /// The load.
+    pub(super) j: usize,
+    /// dF_j, N.
+    pub(super) force: f64,
+    /// dx_j, m.
+    pub(super) x: f64,
+}
+
+/// The partials of the outputs along a direction of the loads (`GetDirectionalDerivative`).
+pub(super) struct Partials {
+    /// The change of the state [track | deck] (0 at a communication point).
+    dy: Vec<f64>,
+    /// dx_j of each load.
+    dx: Vec<f64>,
+}
+
+impl Layer {
+    /// The partials along `dirs` of the loads (`force`, `x`): at a communication point
+    /// (`initial` false) only the rail under a moved load changes, by its slope; in
+    /// Initialization Mode the static state moves too, K·dy = df, with
+    /// df = −Σ (dF_j·N(x_j) + F_j·N′(x_j)·dx_j) (N′ by central differences over
+    /// ±[`SLOPE_STEP`]).
+    pub(super) fn partials(
+        &self,
+        force: &[f64],
+        x: &[f64],
+        dirs: &[LoadDirection],
+        initial: bool,
+    ) -> Partials {
+        let mut dx = vec![0.0; force.len()];
+        let mut dy = vec![0.0; self.span.dof()];
+        for d in dirs {
+            dx[d.j] += d.x;
+            if initial {
+                let e = SLOPE_STEP;
+                self.span.add_loads(&[(x[d.j], d.force)], &mut dy);
+                let f = force[d.j] * d.x / (2.0 * e);
+                self.span
+                    .add_loads(&[(x[d.j] + e, f), (x[d.j] - e, -f)], &mut dy);
+            }
+        }
+        if initial {
+            self.span.static_solve(&mut dy);
+        }
+        Partials { dy, dx }
+    }
+
+    /// d rail_z[j] along the partials' direction.
+    pub(super) fn d_rail_z(&self, p: &Partials, j: usize, x: f64) -> f64 {
+        let e = SLOPE_STEP;
+        let slope = (self.rail_z(x + e) - self.rail_z(x - e)) / (2.0 * e);
+        self.w(&p.dy, x) + slope * p.dx[j]
+    }
+
+    /// The deck's modal changes along the partials' direction, interleaved as
+    /// [`Layer::deck_rates`].
+    pub(super) fn d_deck(&self, p: &Partials) -> Vec<f64> {
+        self.span
+            .deck(&p.dy)
+            .iter()
+            .flat_map(|&c| [c, 0.0])
+            .collect()
+    }
+}

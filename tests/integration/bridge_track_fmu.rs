@@ -1,0 +1,385 @@
+//! RailBridge.fmu with its track layer (`track_layer` = 1): the ballasted track on the deck and
+//! on both approaches. Coupled with RailVehicle.fmu through the project's master, against the
+//! monolithic vehicle–track–bridge model (`railvib::bridge::tracked::monolithic_train_on_track`:
+//! one Newmark system with the vehicle condensed onto its contacts); alone, against closed
+//! forms; and its refusals.
+//!
+//! Needs target/fmu (scripts/test.sh builds it first). Seconds in a release build:
+//! `cargo test --release --test integration bridge_track_fmu:: -- --include-ignored --nocapture`.
+
+use crate::common::{fmu, open_fmu};
+use fmi_harness::cosim::{cosimulate, Component, Connection, CosimOptions, Extrapolation, Scheme};
+use fmi_harness::{Fmu, StartValue, Status};
+use railvib::bridge::coupled::{PassageSpec, Train, TrainPassage};
+use railvib::bridge::track_on_span::{TrackOnSpan, TrackOnSpanStepper};
+use railvib::bridge::tracked::{
+    monolithic_train_on_track, OnDeck, RailProfile, TrackLayer, RUN_IN,
+};
+use railvib::bridge::BridgeParams;
+use railvib::model::{Model, TrackModel, G};
+use railvib::params::Params;
+use railvib::track::TrackParams;
+
+const SPEED: f64 = 200.0 / 3.6;
+/// Track beyond each abutment: the coach (20 m between its outer wheelsets) starts on the
+/// approach with 20 m of track behind it.
+const APPROACH: f64 = 60.0;
+/// Wheelset 1's position at t = 0 (after the reference's run-in), m from the left abutment.
+const X0: f64 = -12.0;
+const T_END: f64 = 1.0;
+
+/// The track as RailBridge's defaults lay it (track = 1, 4 elements per bay).
+fn laid(bp: &BridgeParams) -> TrackOnSpan {
+    let tp = TrackParams {
+        elements_per_bay: 4,
+        ..TrackParams::uic60_zhai().both_rails()
+    };
+    TrackOnSpan::laid(bp, &tp, APPROACH).unwrap()
+}
+
+fn connections() -> Vec<Connection> {
+    (1..=4)
+        .flat_map(|j| {
+            [
+                Connection::new(
+                    format!("vehicle.wheel_load[{j}]"),
+                    format!("bridge.force[{j}]"),
+                ),
+                Connection::new(
+                    format!("vehicle.x_wheelset[{j}]"),
+                    format!("bridge.x_load[{j}]"),
+                ),
+                Connection::new(
+                    format!("bridge.rail_z[{j}]"),
+                    format!("vehicle.rail_z[{j}]"),
+                ),
+            ]
+        })
+        .collect()
+}
+
+/// The monolithic reference on the same laid track, sampled every `dt` (Newmark at
+/// dt/substeps) from X0 at t = 0 after its run-in.
+fn reference(bp: &BridgeParams, dt: f64, substeps: usize) -> TrainPassage {
+    let span = laid(bp);
+    let layer = TrackLayer {
+        track: span.track().params().clone(),
+        abutment: span.abutment(),
+        profile: RailProfile::Smooth,
+        on_deck: OnDeck::Ballast,
+    };
+    let spec = PassageSpec {
+        speed: SPEED,
+        x_start: X0,
+        t_end: T_END,
+        dt_out: dt,
+        substeps,
+    };
+    monolithic_train_on_track(&Params::default(), &Train::single(), bp, &layer, &spec)
+        .expect("the reference runs")
+}
+
+/// What a co-simulated passage records: t (from the reference's t = 0), the wheel loads, the
+/// carbody centre's and the deck's midspan acceleration.
+struct Run {
+    time: Vec<f64>,
+    wheel: Vec<[f64; 4]>,
+    carbody: Vec<f64>,
+    deck: Vec<f64>,
+}
+
+/// The co-simulated passage at step h, started where the reference's run-in starts, both FMUs
+/// in the coupled static equilibrium (the vehicle's `rail_z` start values: the rail's static
+/// deflection under the static wheel loads, which are the bridge's `force` start values).
+fn cosimulated(vehicle: &Fmu, bridge: &Fmu, bp: &BridgeParams, h: f64, dt_ref: f64) -> Run {
+    let p = Params::default();
+    let t_pre = (RUN_IN / SPEED / dt_ref).ceil() * dt_ref;
+    let x_start = X0 - SPEED * t_pre;
+    let s = p.wheelset_positions();
+    let x: Vec<f64> = (0..4).map(|j| x_start - (s[0] - s[j])).collect();
+    let q0 = Model::build(&p, TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(G);
+    let span = laid(bp);
+    let loads: Vec<(f64, f64)> = (0..4).map(|j| (x[j], q0[j])).collect();
+    let st = TrackOnSpanStepper::new(&span, 1e-4, &loads).unwrap();
+    let mut vp = vec![
+        ("track_model".to_string(), StartValue::Integer(5)),
+        ("speed".to_string(), StartValue::Real(SPEED)),
+        ("x_start".to_string(), StartValue::Real(x_start)),
+    ];
+    let mut bpars = vec![
+        ("track_layer".to_string(), StartValue::Integer(1)),
+        ("approach".to_string(), StartValue::Real(APPROACH)),
+        ("h_max".to_string(), StartValue::Real(h)),
+    ];
+    for j in 0..4 {
+        let k = j + 1;
+        vp.push((
+            format!("rail_z[{k}]"),
+            StartValue::Real(span.rail_z(&st.y, x[j])),
+        ));
+        bpars.push((format!("force[{k}]"), StartValue::Real(q0[j])));
+        bpars.push((format!("x_load[{k}]"), StartValue::Real(x[j])));
+    }
+    let components = [
+        Component {
+            name: "bridge".into(),
+            fmu: bridge,
+            parameters: bpars,
+        },
+        Component {
+            name: "vehicle".into(),
+            fmu: vehicle,
+            parameters: vp,
+        },
+    ];
+    let mut outputs: Vec<String> = (1..=4)
+        .map(|j| format!("vehicle.wheel_load[{j}]"))
+        .collect();
+    outputs.push("vehicle.acc_centre".into());
+    outputs.push("bridge.acc_midspan".into());
+    let options = CosimOptions {
+        stop_time: t_pre + T_END,
+        step_size: h,
+        scheme: Scheme::GaussSeidel,
+        extrapolation: Extrapolation::Linear,
+        outputs,
+        ..CosimOptions::default()
+    };
+    let r = cosimulate(&components, &connections(), &options).expect("the co-simulation runs");
+    let col = |name: &str| r.column(name).expect("recorded").to_vec();
+    let q: Vec<Vec<f64>> = (1..=4)
+        .map(|j| col(&format!("vehicle.wheel_load[{j}]")))
+        .collect();
+    Run {
+        time: r.time.iter().map(|t| t - t_pre).collect(),
+        wheel: (0..r.time.len())
+            .map(|k| std::array::from_fn(|j| q[j][k]))
+            .collect(),
+        carbody: col("vehicle.acc_centre"),
+        deck: col("bridge.acc_midspan"),
+    }
+}
+
+/// The worst differences over t ≥ 0, each relative to the reference's peak: the wheel loads'
+/// (of their dynamic part), the carbody centre's and the deck's midspan acceleration; and the
+/// reference's dynamic wheel-load peak, N.
+fn differences(run: &Run, r: &TrainPassage, q0: &[f64]) -> ([f64; 3], f64) {
+    let dt = r.time[1] - r.time[0];
+    let mut worst = [0.0f64; 3];
+    let mut peak = [0.0f64; 3];
+    for (k, &t) in run.time.iter().enumerate() {
+        let i = (t / dt).round();
+        if t < -1e-9 || i as usize >= r.time.len() || (r.time[i as usize] - t).abs() > 1e-9 {
+            continue;
+        }
+        let i = i as usize;
+        for (j, q0j) in q0.iter().enumerate() {
+            worst[0] = worst[0].max((run.wheel[k][j] - r.wheel_load[i][j]).abs());
+            peak[0] = peak[0].max((r.wheel_load[i][j] - q0j).abs());
+        }
+        worst[1] = worst[1].max((run.carbody[k] - r.carbody[i][0][0]).abs());
+        peak[1] = peak[1].max(r.carbody[i][0][0].abs());
+        worst[2] = worst[2].max((run.deck[k] - r.acc_midspan[i]).abs());
+        peak[2] = peak[2].max(r.acc_midspan[i].abs());
+    }
+    (std::array::from_fn(|m| worst[m] / peak[m]), peak[0])
+}
+
+/// A coach at 200 km/h from the left approach over the 25-m span (default RailBridge, UIC60
+/// track): co-simulated at 20 and 10 µs (FMI 2.0, Gauss–Seidel with the bridge first, linear
+/// extrapolation), the wheel loads, the carbody and the deck accelerations approach the
+/// monolithic model's (Newmark at 10 µs) as the step falls; FMI 3.0 gives the 2.0 numbers.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn the_cosimulated_vehicle_on_railbridge_with_its_track_layer_matches_the_monolithic_model() {
+    let (vehicle, bridge) = (fmu(), open_fmu("RailBridge.fmu"));
+    let (vehicle3, bridge3) = (
+        open_fmu("fmi3/RailVehicle.fmu"),
+        open_fmu("fmi3/RailBridge.fmu"),
+    );
+    let bp = BridgeParams::default();
+    let dt = 1e-4;
+    let r = reference(&bp, dt, 10);
+    let q0 = Model::build(&Params::default(), TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(G);
+    let mut rows = Vec::new();
+    for h in [2e-5, 1e-5] {
+        let run = cosimulated(&vehicle, &bridge, &bp, h, dt);
+        rows.push((h, differences(&run, &r, &q0)));
+    }
+    let (d3, _) = differences(&cosimulated(&vehicle3, &bridge3, &bp, 2e-5, dt), &r, &q0);
+    for (h, (d, peak)) in &rows {
+        println!(
+            "FMI 2.0 h = {:.0} µs: wheel loads {:.3e} of the dynamic peak ({:.2} kN), carbody \
+             centre {:.3e}, deck midspan {:.3e} of their peaks",
+            h * 1e6,
+            d[0],
+            peak / 1e3,
+            d[1],
+            d[2]
+        );
+    }
+    println!(
+        "FMI 3.0 h = 20 µs: wheel loads {:.3e}, carbody {:.3e}, deck {:.3e}",
+        d3[0], d3[1], d3[2]
+    );
+    let (e1, e2) = (rows[0].1 .0, rows[1].1 .0);
+    assert!(e2[0] < 0.02 && e2[1] < 1e-3 && e2[2] < 0.02, "{e2:?}");
+    assert!(
+        e2[0] < e1[0],
+        "the wheel loads approach the reference: {e1:?} → {e2:?}"
+    );
+    assert!(
+        (0..3).all(|m| (d3[m] - e1[m]).abs() < 1e-9),
+        "FMI 3.0 {d3:?} against 2.0 {e1:?}"
+    );
+}
+
+/// An initialised RailBridge instance with the track layer (UIC60, `approach` 30 m), load 1
+/// at `x` carrying `p` from Initialization Mode (static start), the other loads off the track.
+fn layered(fmu: &Fmu, name: &str, p: f64, x: f64) -> fmi_harness::Instance {
+    let vr = |n: &str| fmu.vr(n).unwrap();
+    let inst = fmu.instantiate(name, true).unwrap();
+    assert_eq!(inst.set_integer(&[vr("track_layer")], &[1]), Status::Ok);
+    assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
+    assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+    let mut vrs = vec![vr("force[1]"), vr("x_load[1]")];
+    vrs.extend((2..=4).map(|j| vr(&format!("x_load[{j}]"))));
+    assert_eq!(inst.set_real(&vrs, &[p, x, -1e3, -1e3, -1e3]), Status::Ok);
+    assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+    inst
+}
+
+/// RailBridge with its track layer alone, on every platform (tests/common loads the
+/// platform's binary):
+/// * 100 kN at midspan bends the deck as the bare span's closed form P·L³/(48·EI) (the track
+///   spreads the load over a few sleepers: −0.5 % or less), and the rail sinks into the track
+///   by about the beam-on-elastic-foundation deflection P·β/(2k) of the pad and ballast on a
+///   rigid base (k = (1/k_p + 1/k_b)⁻¹/d);
+/// * a restored FMU state repeats the steps bit for bit, a serialized one too;
+/// * ∂rail_z/∂x_load at a communication point is the rail's slope (difference of rail_z fed
+///   through at x ± 1 mm);
+/// * Model Exchange refuses `track_layer` = 1, and `track_layer` = 2 is refused, naming it.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn railbridge_track_layer_static_states_partials_and_refusals() {
+    use railvib::bridge::analytic::static_midspan_z;
+    use railvib::track::Foundation;
+    let fmu = open_fmu("RailBridge.fmu");
+    let vr = |n: &str| fmu.vr(n).unwrap();
+    let (z1, f1, x1, zm) = (
+        vr("rail_z[1]"),
+        vr("force[1]"),
+        vr("x_load[1]"),
+        vr("z_midspan"),
+    );
+    let bp = BridgeParams::default();
+    let p = 100e3;
+    let inst = layered(&fmu, "static", p, bp.l / 2.0);
+    let out = inst.get_real(&[z1, zm]).unwrap();
+    let deck = static_midspan_z(p, bp.l, bp.ei);
+    let tp = TrackParams::uic60_zhai().both_rails();
+    let Foundation::Discrete(s) = &tp.foundation else {
+        unreachable!()
+    };
+    let k = 1.0 / (1.0 / s.k_pad + 1.0 / s.k_ballast) / s.spacing;
+    let beta = (k / (4.0 * tp.rail.ei)).powf(0.25);
+    let sink = p * beta / (2.0 * k);
+    println!(
+        "100 kN at midspan: deck {:.4} mm (closed form {:.4} mm, {:+.2} %), rail into the track \
+         {:.4} mm (beam on elastic foundation {:.4} mm, {:+.1} %)",
+        -out[1] * 1e3,
+        -deck * 1e3,
+        (out[1] / deck - 1.0) * 100.0,
+        (out[1] - out[0]) * 1e3,
+        sink * 1e3,
+        ((out[1] - out[0]) / sink - 1.0) * 100.0
+    );
+    assert!(
+        (-0.005..0.0).contains(&(out[1] / deck - 1.0)),
+        "{out:?} {deck}"
+    );
+    assert!(
+        ((out[1] - out[0]) / sink - 1.0).abs() < 0.1,
+        "{out:?} {sink}"
+    );
+
+    // A passage at 30 m/s with states saved, restored and serialized.
+    let (v, h) = (30.0, 1e-4);
+    let inst = layered(&fmu, "passage", p, -10.0);
+    let mut t = 0.0;
+    let mut saved = None;
+    let mut after = Vec::new();
+    for n in 0..400 {
+        assert_eq!(inst.set_real(&[f1, x1], &[p, -10.0 + v * t]), Status::Ok);
+        assert_eq!(
+            inst.set_real_input_derivatives(&[x1], &[1], &[v]),
+            Status::Ok
+        );
+        if n == 200 {
+            saved = Some(inst.get_fmu_state().unwrap());
+        }
+        assert_eq!(inst.do_step(t, h, true), Status::Ok);
+        if n >= 200 {
+            after.push((t, inst.get_real(&[z1, zm]).unwrap()));
+        }
+        t += h;
+    }
+    let saved = saved.unwrap();
+    let bytes = inst.serialize_fmu_state(&saved).unwrap();
+    let other = fmu.instantiate("restored", true).unwrap();
+    let blob = other.deserialize_fmu_state(&bytes).unwrap();
+    for (target, state) in [(&inst, &saved), (&other, &blob)] {
+        assert_eq!(target.set_fmu_state(state), Status::Ok);
+        for (tk, expect) in &after {
+            assert_eq!(target.set_real(&[f1, x1], &[p, -10.0 + v * tk]), Status::Ok);
+            assert_eq!(
+                target.set_real_input_derivatives(&[x1], &[1], &[v]),
+                Status::Ok
+            );
+            assert_eq!(target.do_step(*tk, h, true), Status::Ok);
+            let got = target.get_real(&[z1, zm]).unwrap();
+            assert!(
+                got.iter()
+                    .zip(expect)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "t = {tk}: {got:?} against {expect:?}"
+            );
+        }
+    }
+
+    // ∂rail_z/∂x_load at the point against rail_z fed through at x ± 1 mm.
+    let x_now = -10.0 + v * t;
+    assert_eq!(inst.set_real(&[f1, x1], &[p, x_now]), Status::Ok);
+    let dz = inst
+        .get_directional_derivative(&[z1], &[x1], &[1.0])
+        .unwrap()[0];
+    let fed = |x: f64| {
+        assert_eq!(inst.set_real(&[x1], &[x]), Status::Ok);
+        inst.get_real(&[z1]).unwrap()[0]
+    };
+    let e = 1e-3;
+    let quotient = (fed(x_now + e) - fed(x_now - e)) / (2.0 * e);
+    println!("d rail_z/d x_load: {dz:.6e} against the difference quotient {quotient:.6e}");
+    assert!(
+        (dz - quotient).abs() < 1e-3 * quotient.abs() + 1e-9,
+        "{dz} {quotient}"
+    );
+
+    // Refusals, with a message naming the cause.
+    let last = |i: &fmi_harness::Instance| {
+        i.log()
+            .last()
+            .map(|r| r.message.clone())
+            .unwrap_or_default()
+    };
+    let bad = fmu.instantiate("bad", true).unwrap();
+    assert_eq!(bad.set_integer(&[vr("track_layer")], &[2]), Status::Error);
+    assert!(last(&bad).contains("track_layer = 2"), "{}", last(&bad));
+    let me = fmu.instantiate_me("me", true).unwrap();
+    assert_eq!(me.set_integer(&[vr("track_layer")], &[1]), Status::Error);
+    assert!(last(&me).contains("Co-Simulation only"), "{}", last(&me));
+}
