@@ -1,4 +1,5 @@
-//! The cost of a Co-Simulation step of RailTrack.fmu beside RailBridge.fmu's, both loaded
+//! The cost of a Co-Simulation step of RailTrack.fmu and of RailBridge.fmu with its track layer
+//! beside the bare RailBridge.fmu's, all loaded
 //! through the project's importer and stepped under the same four moving loads (one coach's
 //! wheelsets, 100 kN each, 200 km/h), in one process, the best of five repeats:
 //!
@@ -8,7 +9,8 @@
 //!
 //! Printed per communication step, for h = 10 µs (RailTrack's coupling step with a vehicle),
 //! 0.1 ms and 1 ms (RailTrack takes ⌈h/h_max⌉ internal steps, h_max = 50 µs), and for both
-//! presets (UIC60 and TTB-2D) against the bare modal span (10 modes). Measures; asserts
+//! presets (UIC60 and TTB-2D), and for RailBridge with its track layer (UIC60, 30 m of track
+//! beyond each abutment: 85 m), against the bare modal span (10 modes). Measures; asserts
 //! nothing.
 
 use fmi_harness::{Fmu, Instance, Status};
@@ -83,16 +85,20 @@ fn per_step(f: &Fmu, ints: &[(&str, i32)], x0: f64, h: f64, n: usize) -> f64 {
 fn main() {
     let (track, bridge) = (fmu("RailTrack.fmu"), fmu("RailBridge.fmu"));
     println!("per Co-Simulation step, 4 moving loads, best of 5 (µs)");
-    println!("h        RailTrack UIC60  RailTrack TTB-2D  RailBridge (bare, 10 modes)");
+    println!(
+        "h        RailTrack UIC60  RailTrack TTB-2D  RailBridge track layer  RailBridge (bare, 10 modes)"
+    );
     for (h, n) in [(1e-5, 20_000), (1e-4, 4_000), (1e-3, 400)] {
         let uic = per_step(&track, &[("track", 1)], 40.0, h, n);
         let ttb = per_step(&track, &[("track", 2)], 40.0, h, n);
+        let layer = per_step(&bridge, &[("track_layer", 1)], 5.0, h, n);
         let bare = per_step(&bridge, &[], 5.0, h, n);
         println!(
-            "{:<8} {:>15.1}  {:>16.1}  {:>27.2}",
+            "{:<8} {:>15.1}  {:>16.1}  {:>22.1}  {:>27.2}",
             format!("{} µs", h * 1e6),
             uic * 1e6,
             ttb * 1e6,
+            layer * 1e6,
             bare * 1e6
         );
     }

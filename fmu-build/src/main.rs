@@ -23,7 +23,8 @@
 //! 5. packs both FMI 2.0 FMUs with the vehicle–bridge system structure into
 //!    `target/fmu/VehicleBridge.ssp` ([`ssp`]);
 //! 6. packs RailVehicle and RailTrack (FMI 2.0) with the vehicle–track system structure into
-//!    `target/fmu/VehicleTrack.ssp` ([`ssp_track`]).
+//!    `target/fmu/VehicleTrack.ssp`, and RailVehicle and RailBridge with its track layer into
+//!    `target/fmu/VehicleTrackBridge.ssp` ([`ssp_track`]).
 //!
 //! `--check` builds nothing: it fails (exit 1) when a checked-in modelDescription.xml is not
 //! what the code generates.
@@ -337,6 +338,17 @@ fn main() -> ExitCode {
         &out_dir.join("RailVehicle.fmu"),
         &out_dir.join("RailTrack.fmu"),
         &ssp_track::TrackSetup::default(),
+    ) {
+        return fail(format!("cannot write {}: {e}", ssp_path.display()));
+    }
+    println!("fmu-build: wrote {}", ssp_path.display());
+    // 7. The SSP of the vehicle over the bridge on its track layer.
+    let ssp_path = out_dir.join("VehicleTrackBridge.ssp");
+    if let Err(e) = ssp_track::write_ssp(
+        &ssp_path,
+        &out_dir.join("RailVehicle.fmu"),
+        &out_dir.join("RailBridge.fmu"),
+        &ssp_track::TrackSetup::on_bridge(),
     ) {
         return fail(format!("cannot write {}: {e}", ssp_path.display()));
     }

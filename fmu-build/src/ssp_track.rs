@@ -1,16 +1,18 @@
-//! `target/fmu/VehicleTrack.ssp`: the vehicle on the plain line (RailVehicle.fmu with
-//! `track_model = 5` on RailTrack.fmu) as an SSP 1.0 package, laid out as
-//! [`super::ssp`]'s VehicleBridge.ssp: `SystemStructure.ssd` with the components `vehicle` and
-//! `track` and the connections `vehicle.wheel_load[j] → track.force[j]`,
-//! `vehicle.x_wheelset[j] → track.x_load[j]`, `track.rail_z[j] → vehicle.rail_z[j]`; each
-//! component's parameter set bound on it (`resources/vehicle.ssv`, `resources/track.ssv`) and
-//! the same values bound on the system (`resources/parameters.ssv`, prefixed names); the two
-//! FMUs under `resources/`.
+//! `target/fmu/VehicleTrack.ssp` and `target/fmu/VehicleTrackBridge.ssp`: the vehicle
+//! (RailVehicle.fmu with `track_model = 5`) on the plain line (RailTrack.fmu) or on the
+//! ballasted track over the bridge (RailBridge.fmu with `track_layer = 1`) as SSP 1.0 packages,
+//! laid out as [`super::ssp`]'s VehicleBridge.ssp: `SystemStructure.ssd` with the components
+//! `vehicle` and `track` (or `bridge`) and the connections `vehicle.wheel_load[j] →
+//! track.force[j]`, `vehicle.x_wheelset[j] → track.x_load[j]`, `track.rail_z[j] →
+//! vehicle.rail_z[j]`; each component's parameter set bound on it (`resources/vehicle.ssv`,
+//! `resources/track.ssv` or `resources/bridge.ssv`) and the same values bound on the system
+//! (`resources/parameters.ssv`, prefixed names); the two FMUs under `resources/`.
 //!
 //! The parameter sets also give the **start values of the coupled inputs** so that the system
 //! starts in its coupled static equilibrium: the track's `force[j]` and `x_load[j]` are the
 //! vehicle's static wheel loads at their starting positions, the vehicle's `rail_z[j]` the
-//! static deflection of the track under them (computed here with the library's track model).
+//! static deflection of the rail under them (computed here with the library's track model, on
+//! the span: [`railvib::bridge::track_on_span`]).
 //! The communication step is [`STEP`]: the contact on the rail's local mass needs 20 µs or
 //! less (docs/track.md).
 
@@ -18,6 +20,8 @@ use super::ssp::{
     component, conn, connections_xml, indexed, parameter_bindings, parameter_set, system_tail,
     vehicle_connectors, write_archive, Conn, Ty, Value, NS,
 };
+use railvib::bridge::track_on_span::TrackOnSpan;
+use railvib::bridge::BridgeParams;
 use railvib::model::{Model, TrackModel, G};
 use railvib::params::Params;
 use railvib::track::{MovingLoadStepper, Track, TrackParams};
@@ -26,8 +30,33 @@ use std::fs;
 use std::path::Path;
 use zip::CompressionMethod;
 
-/// Name of the SSD's system and of the system-level parameter set.
-pub const SYSTEM_NAME: &str = "VehicleTrack";
+/// What the track lies on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Under {
+    /// The ground: RailTrack.fmu, the plain line (`VehicleTrack.ssp`).
+    Ground,
+    /// The default bridge span and its approaches: RailBridge.fmu with `track_layer = 1`
+    /// (`VehicleTrackBridge.ssp`).
+    Bridge,
+}
+
+impl Under {
+    /// Name of the SSD's system and of the system-level parameter set.
+    pub fn system_name(self) -> &'static str {
+        match self {
+            Under::Ground => "VehicleTrack",
+            Under::Bridge => "VehicleTrackBridge",
+        }
+    }
+
+    /// The component the vehicle runs on, and its FMU.
+    fn component(self) -> (&'static str, &'static str) {
+        match self {
+            Under::Ground => ("track", "RailTrack.fmu"),
+            Under::Bridge => ("bridge", "RailBridge.fmu"),
+        }
+    }
+}
 /// The communication step: OMSimulator's FixedStepMaster step, and the DefaultExperiment's
 /// stop time is a whole number of them.
 pub const STEP: f64 = 1e-5;
@@ -46,15 +75,19 @@ pub struct Equilibrium {
 /// The passage the SSP describes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TrackSetup {
+    /// What the track lies on.
+    pub under: Under,
     /// Vehicle speed, m/s.
     pub speed: f64,
-    /// Position of the leading wheelset at t = 0, m from the track's left end.
+    /// Position of the leading wheelset at t = 0, m from the track's left end (on the bridge:
+    /// from the left abutment).
     pub x_start: f64,
     /// Simulated time, s.
     pub t_end: f64,
-    /// RailTrack's `track` (1 UIC60, 2 TTB-2D).
+    /// The `track` preset (1 UIC60, 2 TTB-2D).
     pub track: i32,
-    /// RailTrack's `length`, m.
+    /// RailTrack's `length`, or on the bridge RailBridge's `approach` (the track beyond each
+    /// abutment), m.
     pub length: f64,
 }
 
@@ -63,11 +96,29 @@ impl Default for TrackSetup {
     /// ends 57.8 m from the left end, the last 22 m from the right one).
     fn default() -> Self {
         TrackSetup {
+            under: Under::Ground,
             speed: 200.0 / 3.6,
             x_start: 30.0,
             t_end: 0.5,
             track: 1,
             length: 100.0,
+        }
+    }
+}
+
+impl TrackSetup {
+    /// A coach at 200 km/h over the default 25-m span on the UIC60 track, 60 m of it beyond
+    /// each abutment: from the leading wheelset 12 m before the span (the last one 32 m, so
+    /// 28 m of track behind it) for 1 s (the leading wheelset ends 43.6 m from the left
+    /// abutment, 41 m from the track's end; the last one has crossed the span).
+    pub fn on_bridge() -> Self {
+        TrackSetup {
+            under: Under::Bridge,
+            speed: 200.0 / 3.6,
+            x_start: -12.0,
+            t_end: 1.0,
+            track: 1,
+            length: 60.0,
         }
     }
 }
@@ -96,13 +147,23 @@ impl TrackSetup {
             .static_wheel_loads(G);
         let s = p.wheelset_positions();
         let x: [f64; 4] = std::array::from_fn(|j| self.x_start - (s[0] - s[j]));
-        let track = Track::new(&self.track_params()).map_err(|e| e.to_string())?;
         let loads: Vec<(f64, f64)> = (0..4).map(|j| (x[j], q0[j])).collect();
-        let st = MovingLoadStepper::new(&track, STEP, &loads).map_err(|e| e.to_string())?;
+        let rail_z: Vec<f64> = match self.under {
+            Under::Ground => {
+                let track = Track::new(&self.track_params()).map_err(|e| e.to_string())?;
+                let st = MovingLoadStepper::new(&track, STEP, &loads).map_err(|e| e.to_string())?;
+                x.iter().map(|&xj| track.rail_z(&st.q, xj)).collect()
+            }
+            Under::Bridge => {
+                TrackOnSpan::laid(&BridgeParams::default(), &self.track_params(), self.length)
+                    .map_err(|e| e.to_string())?
+                    .static_rail_z(&loads)
+            }
+        };
         Ok(Equilibrium {
             loads: std::array::from_fn(|j| q0[j]),
             x,
-            rail_z: std::array::from_fn(|j| track.rail_z(&st.q, x[j])),
+            rail_z: std::array::from_fn(|j| rail_z[j]),
         })
     }
 
@@ -126,51 +187,62 @@ impl TrackSetup {
                 "x_start".into(),
                 Value::Real(self.x_start),
             ),
-            ("track".into(), "track".into(), Value::Integer(self.track)),
-            ("track".into(), "length".into(), Value::Real(self.length)),
         ];
+        let c = self.under.component().0.to_string();
+        v.push((c.clone(), "track".into(), Value::Integer(self.track)));
+        match self.under {
+            Under::Ground => v.push((c.clone(), "length".into(), Value::Real(self.length))),
+            Under::Bridge => {
+                v.push((c.clone(), "track_layer".into(), Value::Integer(1)));
+                v.push((c.clone(), "approach".into(), Value::Real(self.length)));
+            }
+        }
         for j in 0..4 {
             let k = j + 1;
             v.push(("vehicle".into(), format!("rail_z[{k}]"), Value::Real(z[j])));
-            v.push(("track".into(), format!("force[{k}]"), Value::Real(q0[j])));
-            v.push(("track".into(), format!("x_load[{k}]"), Value::Real(x[j])));
+            v.push((c.clone(), format!("force[{k}]"), Value::Real(q0[j])));
+            v.push((c.clone(), format!("x_load[{k}]"), Value::Real(x[j])));
         }
         Ok(v)
     }
 }
 
-fn track_connectors() -> Vec<Conn> {
+fn track_connectors(under: Under) -> Vec<Conn> {
     let mut c: Vec<Conn> = indexed("force", "input", Ty::Real("N")).collect();
     c.extend(indexed("x_load", "input", Ty::Real("m")));
     c.extend(indexed("rail_z", "output", Ty::Real("m")));
     c.push(conn("track", "parameter", Ty::Integer));
-    c.push(conn("length", "parameter", Ty::Real("m")));
+    match under {
+        Under::Ground => c.push(conn("length", "parameter", Ty::Real("m"))),
+        Under::Bridge => {
+            c.push(conn("track_layer", "parameter", Ty::Integer));
+            c.push(conn("approach", "parameter", Ty::Real("m")));
+            c.push(conn("z_midspan", "output", Ty::Real("m")));
+            c.push(conn("acc_midspan", "output", Ty::Real("m/s2")));
+        }
+    }
     c
 }
 
 /// The connections: (start element, connector, end element, connector).
-pub fn connections() -> Vec<(String, String, String, String)> {
+pub fn connections(under: Under) -> Vec<(String, String, String, String)> {
+    let t = under.component().0;
     (1..=4)
         .flat_map(|j| {
             [
                 (
                     "vehicle",
                     format!("wheel_load[{j}]"),
-                    "track",
+                    t,
                     format!("force[{j}]"),
                 ),
                 (
                     "vehicle",
                     format!("x_wheelset[{j}]"),
-                    "track",
+                    t,
                     format!("x_load[{j}]"),
                 ),
-                (
-                    "track",
-                    format!("rail_z[{j}]"),
-                    "vehicle",
-                    format!("rail_z[{j}]"),
-                ),
+                (t, format!("rail_z[{j}]"), "vehicle", format!("rail_z[{j}]")),
             ]
         })
         .map(|(a, b, c, d)| (a.to_string(), b, c.to_string(), d))
@@ -179,29 +251,40 @@ pub fn connections() -> Vec<(String, String, String, String)> {
 
 /// `SystemStructure.ssd`.
 pub fn system_structure_ssd(setup: &TrackSetup) -> String {
+    let name = setup.under.system_name();
+    let (comp, fmu) = setup.under.component();
+    let (what, system) = match setup.under {
+        Under::Ground => (
+            "on the plain line (RailTrack: rail on pads, sleepers, ballast and subgrade)",
+            "vehicle-track interaction: wheel loads and positions to the track, rail \
+             displacement back to the vehicle",
+        ),
+        Under::Bridge => (
+            "over the bridge on its ballasted track (RailBridge with track_layer 1: rail on \
+             pads, sleepers and ballast on the deck and on both approaches)",
+            "vehicle-track-bridge interaction: wheel loads and positions to the track on the \
+             bridge, rail displacement back to the vehicle",
+        ),
+    };
     let mut o = String::new();
     let _ = writeln!(o, "<?xml version=\"1.0\" encoding=\"UTF-8\"?>");
     let _ = writeln!(
         o,
-        "<ssd:SystemStructureDescription {NS} version=\"1.0\" name=\"{SYSTEM_NAME}\" \
+        "<ssd:SystemStructureDescription {NS} version=\"1.0\" name=\"{name}\" \
          generationTool=\"railvib fmu-build\">"
     );
     let _ = writeln!(
         o,
-        "  <!-- Railway vehicle (track_model 5, external track) on the plain line (RailTrack: \
-         rail on pads, sleepers, ballast and subgrade). Parameters: resources/vehicle.ssv and \
-         resources/track.ssv, bound on each component, and the same values in \
+        "  <!-- Railway vehicle (track_model 5, external track) {what}. Parameters: \
+         resources/vehicle.ssv and resources/{comp}.ssv, bound on each component, and the same \
+         values in \
          resources/parameters.ssv, bound on the system. They include the start values of the \
          coupled inputs (the coupled static equilibrium). Communication step 10 us: the \
          contact spring on the rail's local mass diverges at 50 us and above; at 10 us a \
          Jacobi master with exact input derivatives gives the wheel loads within 1 % of the \
          monolithic model's dynamic peak (docs/track.md). -->"
     );
-    let _ = writeln!(
-        o,
-        "  <ssd:System name=\"{SYSTEM_NAME}\" description=\"vehicle-track interaction: wheel \
-         loads and positions to the track, rail displacement back to the vehicle\">"
-    );
+    let _ = writeln!(o, "  <ssd:System name=\"{name}\" description=\"{system}\">");
     parameter_bindings(&mut o, "    ", super::ssp::SSV_PATH);
     let _ = writeln!(o, "    <ssd:Elements>");
     component(
@@ -213,24 +296,26 @@ pub fn system_structure_ssd(setup: &TrackSetup) -> String {
     );
     component(
         &mut o,
-        "track",
-        "resources/RailTrack.fmu",
-        "resources/track.ssv",
-        &track_connectors(),
+        comp,
+        &format!("resources/{fmu}"),
+        &format!("resources/{comp}.ssv"),
+        &track_connectors(setup.under),
     );
     let _ = writeln!(o, "    </ssd:Elements>");
-    connections_xml(&mut o, &connections());
+    connections_xml(&mut o, &connections(setup.under));
     system_tail(&mut o, STEP, setup.stop_time());
     o
 }
 
-/// Writes the archive from the two built FMUs.
+/// Writes the archive from the two built FMUs (`track_fmu`: RailTrack's or RailBridge's, as
+/// `setup.under` says).
 pub fn write_ssp(
     out: &Path,
     vehicle_fmu: &Path,
     track_fmu: &Path,
     setup: &TrackSetup,
 ) -> Result<(), String> {
+    let (comp, fmu) = setup.under.component();
     if !(setup.speed > 0.0 && setup.t_end > 0.0 && setup.speed.is_finite()) {
         return Err(format!(
             "speed {} and t_end {} must be positive",
@@ -248,7 +333,7 @@ pub fn write_ssp(
                 None => (format!("{c}.{n}"), *v),
             })
             .collect();
-        parameter_set(comp.unwrap_or(SYSTEM_NAME), &named)
+        parameter_set(comp.unwrap_or(setup.under.system_name()), &named)
     };
     let entries = vec![
         (
@@ -267,8 +352,8 @@ pub fn write_ssp(
             CompressionMethod::Deflated,
         ),
         (
-            "resources/track.ssv".into(),
-            set(Some("track")).into_bytes(),
+            format!("resources/{comp}.ssv"),
+            set(Some(comp)).into_bytes(),
             CompressionMethod::Deflated,
         ),
         (
@@ -277,7 +362,7 @@ pub fn write_ssp(
             CompressionMethod::Stored,
         ),
         (
-            "resources/RailTrack.fmu".into(),
+            format!("resources/{fmu}"),
             read(track_fmu)?,
             CompressionMethod::Stored,
         ),
@@ -292,8 +377,8 @@ mod tests {
     #[test]
     fn every_input_is_connected_once_and_the_start_is_the_static_equilibrium() {
         let v = vehicle_connectors();
-        let t = track_connectors();
-        let conns = connections();
+        let t = track_connectors(Under::Ground);
+        let conns = connections(Under::Ground);
         for (comp, list) in [("vehicle", &v), ("track", &t)] {
             for c in list.iter().filter(|c| c.kind == "input") {
                 let n = conns
@@ -325,5 +410,36 @@ mod tests {
         let ssd = system_structure_ssd(&s);
         assert!(ssd.contains("<ssd:Component name=\"track\""));
         assert!(ssd.contains("stepSize=\"1e-5\""));
+    }
+}
+
+#[cfg(test)]
+mod bridge_tests {
+    use super::*;
+
+    /// On the bridge the start is the static equilibrium on the track over the deck: the rail
+    /// sinks more than on the plain line under the coach before the span (the ballast rests on
+    /// nothing softer, but the approaches are the plain line's, the span 12 m ahead); the
+    /// component is `bridge` with its track layer on.
+    #[test]
+    fn the_bridge_system_binds_the_track_layer_and_its_static_equilibrium() {
+        let s = TrackSetup::on_bridge();
+        let e = s.equilibrium().unwrap();
+        for j in 0..4 {
+            assert!(
+                e.rail_z[j] < -2e-4 && e.rail_z[j] > -2e-3,
+                "{j}: {}",
+                e.rail_z[j]
+            );
+        }
+        let p = s.parameters().unwrap();
+        assert!(p.iter().any(|(c, n, v)| c == "bridge"
+            && n == "track_layer"
+            && matches!(v, Value::Integer(1))));
+        let ssd = system_structure_ssd(&s);
+        assert!(ssd.contains("name=\"VehicleTrackBridge\""));
+        assert!(ssd.contains("<ssd:Component name=\"bridge\""));
+        assert!(ssd.contains("resources/RailBridge.fmu"));
+        assert_eq!(connections(Under::Bridge).len(), 12);
     }
 }

@@ -18,12 +18,31 @@
 //! once through the deck's Schur complement: the monolithic reference's step with the
 //! vehicles' contact terms left out.
 
-use super::tracked::{OnDeck, RIGID_BALLAST_FACTOR};
 use super::{Bridge, BridgeParams};
 use crate::params::ParamError;
 use crate::track::banded::{Banded, BandedCholesky};
 use crate::track::{Foundation, Track, TrackParams};
 use nalgebra::{DMatrix, DVector};
+
+/// How the support chain of a sleeper on the span meets the deck.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnDeck {
+    /// The ballast rests on the deck itself (a ballasted deck, TTB-2D's
+    /// `WithBallastOnBridge`): the ballast mass moves with the deck — joined to it by a spring
+    /// [`RIGID_BALLAST_FACTOR`] times the pad and ballast springs, and no subgrade spring —
+    /// so the sleeper rides on k_b, c_b on the deck. The support stiffens at the abutments
+    /// (pad and ballast in series, against pad, ballast and subgrade on the approaches).
+    Ballast,
+    /// The whole chain, the subgrade spring k_f, c_f ending on the deck (a ballast bed on a
+    /// resilient layer).
+    Subgrade,
+}
+
+/// The spring that holds a ballast mass to the deck under [`OnDeck::Ballast`], as a
+/// multiple of k_p + k_b: its mode (ballast mass on it, tens of kHz) is far above anything
+/// the passage excites, and a factor of ten more changes no figure by more than 1e-4
+/// (`tests/integration/track_layer.rs`).
+pub const RIGID_BALLAST_FACTOR: f64 = 1e3;
 
 /// One row of a border: a ballast coordinate and its entry for each deck mode.
 pub(super) type BorderRow = (usize, Vec<f64>);
@@ -369,6 +388,15 @@ impl TrackOnSpan {
         &y[self.track.dof()..]
     }
 
+    /// The rail's static displacement under each of the downward loads (x along the span, F),
+    /// m: the start values of a vehicle's `rail_z` in the coupled static equilibrium.
+    pub fn static_rail_z(&self, loads: &[(f64, f64)]) -> Vec<f64> {
+        let mut y = vec![0.0; self.dof()];
+        self.add_loads(loads, &mut y);
+        self.static_solve(&mut y);
+        loads.iter().map(|&(x, _)| self.rail_z(&y, x)).collect()
+    }
+
     /// Adds the generalised forces of the downward loads (x along the span, F) to `f`.
     pub fn add_loads(&self, loads: &[(f64, f64)], f: &mut [f64]) {
         for &(x, force) in loads {
@@ -472,27 +500,31 @@ impl TrackOnSpanStepper {
     }
 
     /// Advances one step to the loads `loads_next` (x along the span, F) at its end (no
-    /// allocation).
+    /// allocation). The step is solved for the increment, S₀·Δy = f₁ − K·y + C·ẏ +
+    /// M·((4/h)·ẏ + ÿ) (the average-acceleration rule, rearranged): with the new state
+    /// y + Δy, ÿ₁ = (4/h²)·Δy − (4/h)·ẏ − ÿ carries no cancellation of y's digits, so a
+    /// step much shorter than the rest (a master's last one, to its stop time) gives
+    /// accelerations as accurate as any other.
     pub fn step(&mut self, span: &TrackOnSpan, loads_next: &[(f64, f64)]) {
         let h = self.h;
         let (c1, c2) = (4.0 / (h * h), 2.0 / h);
         for i in 0..self.y.len() {
-            self.w1[i] = c1 * self.y[i] + 4.0 / h * self.v[i] + self.a[i];
-            self.w2[i] = c2 * self.y[i] + self.v[i];
+            self.w1[i] = 4.0 / h * self.v[i] + self.a[i];
         }
         span.m.mul(&self.w1, &mut self.rhs);
-        span.c.mul(&self.w2, &mut self.w1);
-        for (r, c) in self.rhs.iter_mut().zip(&self.w1) {
-            *r += c;
+        span.c.mul(&self.v, &mut self.w1);
+        span.k.mul(&self.y, &mut self.w2);
+        for ((r, c), k) in self.rhs.iter_mut().zip(&self.w1).zip(&self.w2) {
+            *r += c - k;
         }
         span.add_loads(loads_next, &mut self.rhs);
         self.lu.solve_in(&mut self.rhs, &mut self.deck_work);
         for i in 0..self.y.len() {
-            let dy = self.rhs[i] - self.y[i];
+            let dy = self.rhs[i];
             let v1 = c2 * dy - self.v[i];
             self.a[i] = c1 * dy - 4.0 / h * self.v[i] - self.a[i];
             self.v[i] = v1;
-            self.y[i] = self.rhs[i];
+            self.y[i] += dy;
         }
     }
 }
@@ -597,6 +629,34 @@ pub(crate) mod tests {
         }
         println!("rail under the load: worst difference {worst:.3e} m of {peak:.4e} m");
         assert!(worst < 1e-6 * peak, "{worst:e} of {peak:e}");
+    }
+
+    /// A step 10⁻⁷ of the others (a master's last step to its stop time) leaves the state's
+    /// accelerations where they were: the increment form keeps them free of rounding.
+    #[test]
+    fn a_tiny_last_step_keeps_the_accelerations() {
+        let bp = BridgeParams::default();
+        let tp = TrackParams {
+            elements_per_bay: 4,
+            ..TrackParams::uic60_zhai().both_rails()
+        };
+        let span = TrackOnSpan::laid(&bp, &tp, 10.0).unwrap();
+        let (p, v, h) = (1e5, 50.0, 1e-5);
+        let mut st = TrackOnSpanStepper::new(&span, h, &[(5.0, p)]).unwrap();
+        for k in 1..=2000 {
+            st.step(&span, &[(5.0 + v * k as f64 * h, p)]);
+        }
+        let (t, tiny) = (2000.0 * h, 1e-12);
+        let before = st.a.clone();
+        let mut st = st.with_step(&span, tiny).unwrap();
+        st.step(&span, &[(5.0 + v * (t + tiny), p)]);
+        let scale = before.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+        let worst =
+            st.a.iter()
+                .zip(&before)
+                .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+        println!("a 1e-12-s step changes the accelerations by {worst:.2e} of {scale:.2e} m/s²");
+        assert!(worst < 1e-5 * scale, "{worst:e} of {scale:e}");
     }
 
     #[test]

@@ -36,6 +36,7 @@
 
 use super::coupled::{PassageSpec, Train, TrainPassage, MAX_COACHES};
 use super::track_on_span::{Bordered, BorderedLu, TrackOnSpan};
+pub use super::track_on_span::{OnDeck, RIGID_BALLAST_FACTOR};
 use super::{BridgeParams, N_LOADS};
 use crate::linear::SecondOrder;
 use crate::model::{CarbodyPoint, ElementKind, Model, TrackModel, G};
@@ -58,26 +59,6 @@ pub struct TrackLayer {
     /// What the ballast of a sleeper on the span rests on.
     pub on_deck: OnDeck,
 }
-
-/// How the support chain of a sleeper on the span meets the deck.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum OnDeck {
-    /// The ballast rests on the deck itself (a ballasted deck, TTB-2D's
-    /// `WithBallastOnBridge`): the ballast mass moves with the deck — joined to it by a spring
-    /// [`RIGID_BALLAST_FACTOR`] times the pad and ballast springs, and no subgrade spring —
-    /// so the sleeper rides on k_b, c_b on the deck. The support stiffens at the abutments
-    /// (pad and ballast in series, against pad, ballast and subgrade on the approaches).
-    Ballast,
-    /// The whole chain, the subgrade spring k_f, c_f ending on the deck (a ballast bed on a
-    /// resilient layer).
-    Subgrade,
-}
-
-/// The spring that holds a ballast mass to the deck under [`OnDeck::Ballast`], as a
-/// multiple of k_p + k_b: its mode (ballast mass on it, tens of kHz) is far above anything
-/// the passage excites, and a factor of ten more changes no figure by more than 1e-4
-/// (`tests/integration/track_layer.rs`).
-pub const RIGID_BALLAST_FACTOR: f64 = 1e3;
 
 /// A vertical irregularity η(x) of the rail surface (m, upward; x along the track), felt by
 /// every wheelset at its own position: the contact acts on z_w − (w + η).

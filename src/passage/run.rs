@@ -111,8 +111,10 @@ impl RunOptions {
     pub fn computation(&self, vehicle: &Params) -> Result<Computation, PassageError> {
         if self.track && (!self.monolithic || self.sweep) {
             return Err(invalid(
-                "--track is taken by --monolithic alone: the RailBridge FMU has no track layer \
-                 yet, and --sweep runs without one",
+                "--track is taken by --monolithic alone (the RailBridge FMU's track layer, \
+                 track_layer = 1, needs a communication step of 20 us or less and is driven \
+                 by VehicleTrackBridge.ssp, not by railvib cosim), and --sweep runs without \
+                 one",
             ));
         }
         let n = self.coaches;

@@ -540,14 +540,19 @@ impl MovingLoadStepper {
     ) {
         let h = self.h;
         let n = self.q.len();
-        // f_eff = f_{k+1} + M(4/h² q + 4/h v + a) + C(2/h q + v), both products in one pass.
+        // Solved for the increment: S₀·Δq = f_{k+1} − K·q + C·v + M(4/h·v + a) (the same rule
+        // rearranged; the new acceleration 4/h²·Δq − 4/h·v − a then carries no cancellation
+        // of q's digits, so a very short step keeps it accurate). M and C in one pass.
         for i in 0..n {
-            self.work[i] = 4.0 / (h * h) * self.q[i] + 4.0 / h * self.v[i] + self.a[i];
-            self.work2[i] = 2.0 / h * self.q[i] + self.v[i];
+            self.work[i] = 4.0 / h * self.v[i] + self.a[i];
         }
         track
             .m
-            .mul_add_pair(&self.work, &track.c, &self.work2, &mut self.rhs);
+            .mul_add_pair(&self.work, &track.c, &self.v, &mut self.rhs);
+        track.k.mul(&self.q, &mut self.work2);
+        for (r, k) in self.rhs.iter_mut().zip(&self.work2) {
+            *r -= k;
+        }
         track.add_loads(loads_next, &mut self.rhs);
         track.add_base_motion(base_z, base_v, &mut self.rhs);
         self.lu.solve(&mut self.rhs);
@@ -556,12 +561,11 @@ impl MovingLoadStepper {
             .iter_mut()
             .zip(self.v.iter_mut())
             .zip(self.a.iter_mut());
-        for (((q, v), a), q_new) in state.zip(&self.rhs) {
-            let dq = q_new - *q;
+        for (((q, v), a), dq) in state.zip(&self.rhs) {
             let v_new = 2.0 / h * dq - *v;
             *a = 4.0 / (h * h) * dq - 4.0 / h * *v - *a;
             *v = v_new;
-            *q = *q_new;
+            *q += dq;
         }
     }
 }

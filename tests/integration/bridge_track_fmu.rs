@@ -61,6 +61,17 @@ fn connections() -> Vec<Connection> {
 /// The monolithic reference on the same laid track, sampled every `dt` (Newmark at
 /// dt/substeps) from X0 at t = 0 after its run-in.
 fn reference(bp: &BridgeParams, dt: f64, substeps: usize) -> TrainPassage {
+    reference_from(bp, dt, substeps, X0, T_END)
+}
+
+/// [`reference`] with wheelset 1 at `x0` at t = 0 and the record to `t_end`.
+fn reference_from(
+    bp: &BridgeParams,
+    dt: f64,
+    substeps: usize,
+    x0: f64,
+    t_end: f64,
+) -> TrainPassage {
     let span = laid(bp);
     let layer = TrackLayer {
         track: span.track().params().clone(),
@@ -70,8 +81,8 @@ fn reference(bp: &BridgeParams, dt: f64, substeps: usize) -> TrainPassage {
     };
     let spec = PassageSpec {
         speed: SPEED,
-        x_start: X0,
-        t_end: T_END,
+        x_start: x0,
+        t_end,
         dt_out: dt,
         substeps,
     };
@@ -382,4 +393,75 @@ fn railbridge_track_layer_static_states_partials_and_refusals() {
     let me = fmu.instantiate_me("me", true).unwrap();
     assert_eq!(me.set_integer(&[vr("track_layer")], &[1]), Status::Error);
     assert!(last(&me).contains("Co-Simulation only"), "{}", last(&me));
+}
+
+/// The shipped `VehicleTrackBridge.ssp` read by the harness's SSP reader and run by its master
+/// in OMSimulator's manner (Jacobi, input derivatives of the declared order, t ← t + h): the
+/// wheel loads, the carbody and the deck accelerations against the monolithic
+/// vehicle–track–bridge model started from the same place.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn the_shipped_vehicle_track_bridge_ssp_runs_in_a_master_that_behaves_as_omsimulator() {
+    use fmi_harness::ssp::Ssp;
+    let ssp = Ssp::open(&crate::common::built("VehicleTrackBridge.ssp")).unwrap();
+    let fmus = ssp.fmus().unwrap();
+    let h = ssp.step_size.expect("OMSimulator's FixedStepMaster step");
+    let stop = ssp.stop_time.expect("a DefaultExperiment stop time");
+    let mut outputs: Vec<String> = (1..=4)
+        .map(|j| format!("vehicle.wheel_load[{j}]"))
+        .collect();
+    outputs.push("vehicle.acc_centre".into());
+    outputs.push("bridge.acc_midspan".into());
+    let options = CosimOptions {
+        outputs,
+        ..CosimOptions::as_omsimulator(ssp.start_time, stop, h)
+    };
+    let r = ssp.run(&fmus, &options).expect("the SSP runs");
+    let param = |comp: &str, name: &str| {
+        ssp.components
+            .iter()
+            .find(|c| c.name == comp)
+            .and_then(|c| c.parameters.iter().find(|(n, _)| n == name))
+            .map(|(_, v)| match v {
+                StartValue::Real(x) => *x,
+                other => panic!("{name}: {other:?}"),
+            })
+            .unwrap()
+    };
+    assert_eq!(
+        param("bridge", "approach"),
+        APPROACH,
+        "the test's laid track"
+    );
+    let x_start = param("vehicle", "x_start");
+    let dt = 1e-4;
+    let t_pre = (RUN_IN / SPEED / dt).ceil() * dt;
+    let bp = BridgeParams::default();
+    let reference = reference_from(&bp, dt, 10, x_start + SPEED * t_pre, stop - t_pre);
+    let col = |name: &str| r.column(name).expect("recorded").to_vec();
+    let q: Vec<Vec<f64>> = (1..=4)
+        .map(|j| col(&format!("vehicle.wheel_load[{j}]")))
+        .collect();
+    let run = Run {
+        time: r.time.iter().map(|t| t - t_pre).collect(),
+        wheel: (0..r.time.len())
+            .map(|k| std::array::from_fn(|j| q[j][k]))
+            .collect(),
+        carbody: col("vehicle.acc_centre"),
+        deck: col("bridge.acc_midspan"),
+    };
+    let q0 = Model::build(&Params::default(), TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(G);
+    let (d, peak) = differences(&run, &reference, &q0);
+    println!(
+        "VehicleTrackBridge.ssp at h = {:.0} µs, master as OMSimulator: wheel loads {:.3e} of \
+         the dynamic peak ({:.2} kN), carbody centre {:.3e}, deck midspan {:.3e}",
+        h * 1e6,
+        d[0],
+        peak / 1e3,
+        d[1],
+        d[2]
+    );
+    assert!(d[0] < 0.02 && d[1] < 1e-3 && d[2] < 0.02, "{d:?}");
 }

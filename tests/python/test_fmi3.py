@@ -214,3 +214,27 @@ def test_railtrack_editions_agree_and_give_the_static_deflection():
     # No Model Exchange: fmpy is told so by the model description.
     md = read_model_description(str(FMI2 / "RailTrack.fmu"))
     assert md.modelExchange is None and md.coSimulation is not None
+
+
+def test_railbridge_track_layer_editions_agree_and_bend_the_deck_as_the_beam_formula():
+    """RailBridge with its track layer (track_layer = 1, Co-Simulation only) through fmpy: 100 kN
+    set as a start value at midspan stays in its static state; the deck deflects within 0.5 % of
+    P*L^3/(48*EI) (the track spreads the load: a little less) and the rail sinks into the track
+    below it; the 3.0 edition gives the 2.0 edition's numbers bit for bit."""
+    p, span, ei = 100e3, 25.0, 3.0e10
+    beam = p * span**3 / (48.0 * ei)
+    sv2 = {"track_layer": 1, "force[1]": p, "x_load[1]": span / 2}
+    sv2.update({f"x_load[{j}]": -1e3 for j in range(2, 5)})
+    sv3 = {"track_layer": 1, "force": [p] + [0.0] * 63, "x_load": [span / 2] + [-1e3] * 63}
+    out = ["z_midspan", "rail_z[1]"]
+    kw = dict(fmi_type="CoSimulation", stop_time=2e-3, output_interval=1e-4)
+    r2 = simulate_fmu(str(FMI2 / "RailBridge.fmu"), start_values=sv2, output=out, **kw)
+    r3 = simulate_fmu(str(FMI3 / "RailBridge.fmu"), start_values=sv3, output=["z_midspan", "rail_z"], **kw)
+    assert np.array_equal(r2["z_midspan"], r3["z_midspan"])
+    assert np.array_equal(r2["rail_z[1]"], np.asarray(r3["rail_z"])[:, 0])
+    z, w = -r2["z_midspan"], -r2["rail_z[1]"]
+    print(f"RailBridge track layer via fmpy: deck {z[0] * 1e3:.4f} mm (P L^3/48EI {beam * 1e3:.4f}), "
+          f"rail {w[0] * 1e3:.4f} mm")
+    assert -0.005 < z[0] / beam - 1 < 0, (z[0], beam)
+    assert w[0] > z[0] + 2e-4
+    assert np.abs(z - z[0]).max() < 1e-6 * z[0]

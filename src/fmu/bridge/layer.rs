@@ -1,6 +1,6 @@
 //! RailBridge's track layer (`track_layer` = 1): the ballasted track on the deck and on both
-//! approaches ([`crate::bridge::track_on_span`]) under the loads, in an instance's
-//! [`super::instance::Simulation`].
+//! approaches ([`crate::bridge::track_on_span`]) under the loads, held by an instance's
+//! simulation.
 //!
 //! # What a communication step computes
 //!

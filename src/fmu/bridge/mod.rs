@@ -12,7 +12,8 @@
 //! * [`continuous`] — the continuous-time face for Model Exchange: modal states, derivatives,
 //!   the `<ModelStructure>` dependencies;
 //! * [`starts`] — the FMU parameter start values of a span (`BridgeParams` → names and values);
-//! * [`snapshot`] — the snapshot of an instance and its versioned byte layout.
+//! * [`snapshot`] — the snapshot of an instance and its versioned byte layout; [`states`] — how
+//!   an instance fills and restores it.
 //!
 //! Coupling with RailVehicle (`track_model = 5`): `wheel_load[j]` → `force[j]`,
 //! `x_wheelset[j]` → `x_load[j]`, `rail_z[j]` → the vehicle's `rail_z[j]`.
@@ -23,6 +24,7 @@ pub mod layer;
 pub mod settings;
 pub mod snapshot;
 pub mod starts;
+pub mod states;
 pub mod variables;
 
 use super::description::{unit, Capabilities, ModelInfo, UnitDef};

@@ -1,6 +1,6 @@
 //! RailBridge's FMU states: the snapshot behind an `FMUstate` pointer
-//! ([`crate::fmu::state::StateData::Bridge`]), its serialized form, and how an instance fills
-//! and restores it.
+//! ([`crate::fmu::state::StateData::Bridge`]) and its serialized form (an instance fills and
+//! restores it in [`super::states`]).
 //!
 //! A snapshot holds everything that determines the instance's future: the call-sequence
 //! state, the parameters, the start time and time, the inputs with their derivatives for the
@@ -9,7 +9,7 @@
 //! positions at its end and their velocities, the modal force at its end and its rate.
 //!
 //! With the track layer (`track_layer` = 1) it also holds the layer's Newmark state
-//! ([`super::layer::Layer::state`]).
+//! (the layer's y, ẏ, ÿ and its last two modal accelerations).
 //!
 //! # Serialized layout (format version 5, all numbers little-endian)
 //!
@@ -41,12 +41,11 @@
 //! A blob is refused, with a message saying why, when it is truncated, has another magic,
 //! version or GUID hash, fails its checksum or has an inconsistent fingerprint or size.
 
-use super::instance::{Instance, Simulation};
 use super::settings::{Inputs, Settings};
 use super::variables::N_OUT;
 use super::GUID;
 use crate::bridge::{MAX_LOADS, MAX_MODES};
-use crate::fmu::base::{fail, Mode, Res, Status};
+use crate::fmu::base::Mode;
 use crate::fmu::state_bytes::Envelope;
 
 /// First bytes of a serialized RailBridge state.
@@ -260,122 +259,6 @@ impl Snapshot {
             pdot,
             layer,
         })
-    }
-}
-
-/// An instance's FMU states: filled from it and restored into it.
-impl Instance {
-    pub(super) fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
-        self.core.trace(format_args!("@GetFMUstate()"));
-        s.machine = self.core.state;
-        s.settings = self.settings;
-        s.start_time = self.core.start_time;
-        s.time = self.core.time;
-        s.io = self.io;
-        s.outputs = self.outputs;
-        s.q.clear();
-        s.p_end.clear();
-        s.pdot.clear();
-        s.layer.clear();
-        (s.x_end, s.x_rate, s.x_acc) = ([0.0; MAX_LOADS], [0.0; MAX_LOADS], [0.0; MAX_LOADS]);
-        // In Error the modal state is kept if there is a span of these parameters: it is the
-        // one the instance had when the call failed (failing calls leave it unchanged).
-        if self.core.state.has_model_state() {
-            if let Some(sim) = self
-                .sim
-                .as_ref()
-                .filter(|sim| sim.settings == self.settings)
-            {
-                s.q.extend_from_slice(&sim.q);
-                s.x_end = sim.x_end;
-                s.x_rate = sim.x_rate;
-                s.x_acc = sim.x_acc;
-                s.p_end.extend_from_slice(&sim.p_end);
-                s.pdot.extend_from_slice(&sim.pdot);
-                if let Some(layer) = sim.layer.as_deref() {
-                    s.layer.extend(layer.state());
-                }
-            }
-        }
-        Ok(Status::Ok)
-    }
-
-    /// `SetFMUstate`: the snapshot's parameters are adopted whatever this instance's own
-    /// are (the span is rebuilt from them when they differ); a state taken after
-    /// initialisation brings its modal state, one taken in Error restores into Error (for
-    /// debugging). A snapshot whose parameters do not build a span (a crafted blob) or whose
-    /// state does not fit it is refused, and the instance's data are left as they were.
-    pub(super) fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
-        let with_model = self.core.snapshot_has_model(s.machine, !s.q.is_empty())?;
-        if self.settings != s.settings {
-            let diff = s.settings.first_difference(&self.settings);
-            self.core.trace_adopted_parameters(&diff);
-        }
-        // Build the snapshot's span (unless this instance has it already) before anything
-        // changes, so that a refusal leaves the instance's data as they were.
-        if with_model {
-            let reuse = self
-                .sim
-                .as_ref()
-                .is_some_and(|sim| sim.settings == s.settings);
-            let mut built = None;
-            if !reuse {
-                match Simulation::build(&s.settings) {
-                    Ok(sim) => built = Some(Box::new(sim)),
-                    Err(msg) => {
-                        return Err(fail!(
-                            self.core,
-                            "@SetFMUstate: the FMU state's parameters do not build a span: {msg}"
-                        ))
-                    }
-                }
-            }
-            let n = built
-                .as_ref()
-                .or(self.sim.as_ref())
-                .map_or(0, |sim| sim.q.len());
-            if n != s.q.len() {
-                let len = s.q.len();
-                return Err(fail!(
-                    self.core,
-                    "@SetFMUstate: the FMU state has {len} state variables, the model {n}"
-                ));
-            }
-            let n_layer = built
-                .as_ref()
-                .or(self.sim.as_ref())
-                .and_then(|sim| sim.layer.as_ref())
-                .map_or(0, |l| l.state_len());
-            if n_layer != s.layer.len() {
-                let len = s.layer.len();
-                return Err(fail!(
-                    self.core,
-                    "@SetFMUstate: the FMU state has {len} track layer numbers, the model \
-                     {n_layer}"
-                ));
-            }
-            if built.is_some() {
-                self.sim = built;
-            }
-            if let Some(sim) = self.sim.as_mut() {
-                sim.q.copy_from_slice(&s.q);
-                sim.p_end.copy_from_slice(&s.p_end);
-                sim.pdot.copy_from_slice(&s.pdot);
-                (sim.x_end, sim.x_rate, sim.x_acc) = (s.x_end, s.x_rate, s.x_acc);
-                if let Some(layer) = sim.layer.as_mut() {
-                    layer.set_state(&s.layer);
-                }
-            }
-        } else if s.machine == Mode::Error {
-            self.sim = None;
-        }
-        self.settings = s.settings;
-        self.core.adopt(s.machine, s.start_time, s.time);
-        self.io = s.io;
-        self.outputs = s.outputs;
-        self.stale = true;
-        self.point_here();
-        Ok(Status::Ok)
     }
 }
 
