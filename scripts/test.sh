@@ -111,13 +111,13 @@ step "cargo test as aarch64 programs under qemu (the library's tests; the FMU te
 # 6 s on x86_64; cross_platform_state:: repeats a 40-load ride bit for bit); and the tests that
 # start the `railvib` program (no binfmt registration for qemu here). The integration tests are
 # one program (tests/integration), its modules chosen by name.
-# The track model's closed-form checks (track::tests::, 30 s on x86_64, minutes under qemu) stay
-# on x86_64; RailTrack.fmu, which runs the track, is checked here by its unit tests (fmu::track::,
+# The track model's closed-form checks (track::tests:: and the track layer's,
+# track_on_span::tests::, 30 s on x86_64, minutes under qemu) stay on x86_64; RailTrack.fmu, which runs the track, is checked here by its unit tests (fmu::track::,
 # the FMI call-sequence tests) and track_fmu::railtrack_fmu_… (its static deflection against the
 # closed form, a passage, FMU states bit for bit, bad input), and RailBridge's track layer by
 # bridge_track_fmu::railbridge_track_layer_… (the same checks for the track on the span).
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
-  --skip track::tests:: \
+  --skip track::tests:: --skip track_on_span::tests:: \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
   --skip generator_ride_matches_the_frequency_domain_rms \
   --skip sweep_equals_pointwise_and_parallel_equals_serial

@@ -417,10 +417,9 @@ mod tests {
 mod bridge_tests {
     use super::*;
 
-    /// On the bridge the start is the static equilibrium on the track over the deck: the rail
-    /// sinks more than on the plain line under the coach before the span (the ballast rests on
-    /// nothing softer, but the approaches are the plain line's, the span 12 m ahead); the
-    /// component is `bridge` with its track layer on.
+    /// On the bridge the start is the static equilibrium on the laid track (the coach on the
+    /// approach, 12 m before the span): the rail sinks by a fraction of a millimetre to a
+    /// millimetre under each wheelset; the component is `bridge` with its track layer on.
     #[test]
     fn the_bridge_system_binds_the_track_layer_and_its_static_equilibrium() {
         let s = TrackSetup::on_bridge();

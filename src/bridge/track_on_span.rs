@@ -93,6 +93,34 @@ impl Bordered {
         }
     }
 
+    /// y = A·x + B·z − C·w over [track | deck] (A = self; the track blocks in one pass).
+    pub(super) fn mul_add_pair_sub(
+        &self,
+        x: &[f64],
+        (b, z): (&Bordered, &[f64]),
+        (c, w): (&Bordered, &[f64]),
+        y: &mut [f64],
+    ) {
+        let nt = self.track.size();
+        let (yt, yd) = y.split_at_mut(nt);
+        self.track
+            .mul_add_pair_sub(&x[..nt], (&b.track, &z[..nt]), (&c.track, &w[..nt]), yt);
+        yd.fill(0.0);
+        for (mat, v, sign) in [(self, x, 1.0), (b, z, 1.0), (c, w, -1.0)] {
+            let vd = &v[nt..];
+            for (j, out) in yd.iter_mut().enumerate() {
+                let s: f64 = (0..vd.len()).map(|m| mat.deck[(j, m)] * vd[m]).sum();
+                *out += sign * s;
+            }
+            for (i, row) in &mat.border {
+                for (n, bv) in row.iter().enumerate() {
+                    yt[*i] += sign * bv * vd[n];
+                    yd[n] += sign * bv * v[*i];
+                }
+            }
+        }
+    }
+
     /// The factors of the matrix through the deck's Schur complement (the track block is
     /// symmetric positive definite: Cholesky).
     pub(super) fn factor(&self) -> Option<BorderedLu> {
@@ -417,7 +445,8 @@ impl TrackOnSpan {
 /// The response of a [`TrackOnSpan`] in time under moving loads: Newmark's
 /// average-acceleration rule on [track | deck] (module docs).
 pub struct TrackOnSpanStepper {
-    h: f64,
+    /// The step, s.
+    pub(crate) h: f64,
     lu: BorderedLu,
     /// y: the track's coordinates, then the deck's modal ones (m, rad).
     pub y: Vec<f64>,
@@ -426,7 +455,6 @@ pub struct TrackOnSpanStepper {
     /// ÿ.
     pub a: Vec<f64>,
     w1: Vec<f64>,
-    w2: Vec<f64>,
     rhs: Vec<f64>,
     /// The deck's work space of a solve.
     deck_work: DVector<f64>,
@@ -464,7 +492,6 @@ impl TrackOnSpanStepper {
             v: vec![0.0; n],
             a: vec![0.0; n],
             w1: vec![0.0; n],
-            w2: vec![0.0; n],
             rhs: vec![0.0; n],
             deck_work: DVector::zeros(span.bridge.n_modes()),
         })
@@ -493,7 +520,6 @@ impl TrackOnSpanStepper {
             v: self.v.clone(),
             a: self.a.clone(),
             w1: self.w1.clone(),
-            w2: self.w2.clone(),
             rhs: self.rhs.clone(),
             deck_work: self.deck_work.clone(),
         })
@@ -511,12 +537,12 @@ impl TrackOnSpanStepper {
         for i in 0..self.y.len() {
             self.w1[i] = 4.0 / h * self.v[i] + self.a[i];
         }
-        span.m.mul(&self.w1, &mut self.rhs);
-        span.c.mul(&self.v, &mut self.w1);
-        span.k.mul(&self.y, &mut self.w2);
-        for ((r, c), k) in self.rhs.iter_mut().zip(&self.w1).zip(&self.w2) {
-            *r += c - k;
-        }
+        span.m.mul_add_pair_sub(
+            &self.w1,
+            (&span.c, &self.v),
+            (&span.k, &self.y),
+            &mut self.rhs,
+        );
         span.add_loads(loads_next, &mut self.rhs);
         self.lu.solve_in(&mut self.rhs, &mut self.deck_work);
         for i in 0..self.y.len() {
@@ -657,6 +683,37 @@ pub(crate) mod tests {
                 .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
         println!("a 1e-12-s step changes the accelerations by {worst:.2e} of {scale:.2e} m/s²");
         assert!(worst < 1e-5 * scale, "{worst:e} of {scale:e}");
+    }
+
+    /// The fused product of the step, M·x + C·z − K·w over [track | deck] with the borders,
+    /// against three separate products.
+    #[test]
+    fn the_fused_product_is_the_three_products() {
+        let bp = BridgeParams::default();
+        let tp = TrackParams {
+            elements_per_bay: 2,
+            ..TrackParams::uic60_zhai().both_rails()
+        };
+        let span = TrackOnSpan::laid(&bp, &tp, 5.0).unwrap();
+        let n = span.dof();
+        let vec = |k: usize| -> Vec<f64> {
+            (0..n)
+                .map(|i| ((i * 7 + k * 13) % 17) as f64 - 8.0)
+                .collect()
+        };
+        let (x, z, w) = (vec(1), vec(2), vec(3));
+        let (mut a, mut b, mut c, mut fused) =
+            (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        span.m.mul(&x, &mut a);
+        span.c.mul(&z, &mut b);
+        span.k.mul(&w, &mut c);
+        span.m
+            .mul_add_pair_sub(&x, (&span.c, &z), (&span.k, &w), &mut fused);
+        let scale = c.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        for i in 0..n {
+            let d = (fused[i] - (a[i] + b[i] - c[i])).abs();
+            assert!(d < 1e-12 * scale, "{i}: {d:e} of {scale:e}");
+        }
     }
 
     #[test]

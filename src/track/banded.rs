@@ -204,6 +204,43 @@ impl Banded<f64> {
         }
     }
 
+    /// y = A·x + B·z − C·w in one pass over the bands of A, B and C (`b`, `c` of A's size and
+    /// half-bandwidth): the right-hand side of the track's Newmark step solved for the
+    /// increment, M·x + C·v − K·q.
+    pub fn mul_add_pair_sub(
+        &self,
+        x: &[f64],
+        (b_mat, z): (&Banded<f64>, &[f64]),
+        (c_mat, w_vec): (&Banded<f64>, &[f64]),
+        y: &mut [f64],
+    ) {
+        let (n, b) = (self.n, self.b);
+        assert!(
+            [b_mat, c_mat].iter().all(|m| m.n == n && m.b == b),
+            "mul_add_pair_sub needs equal shapes"
+        );
+        let w = 2 * b + 1;
+        for (i, yi) in y.iter_mut().enumerate().take(n) {
+            let lo = i.saturating_sub(b);
+            let hi = (i + b).min(n - 1);
+            let base = i * w + b - i;
+            let r = base + lo..=base + hi;
+            let (ra, rb, rc) = (
+                &self.data[r.clone()],
+                &b_mat.data[r.clone()],
+                &c_mat.data[r],
+            );
+            let (xs, zs, ws) = (&x[lo..=hi], &z[lo..=hi], &w_vec[lo..=hi]);
+            let mut s = 0.0;
+            for (((a, bv), cv), ((xj, zj), wj)) in
+                ra.iter().zip(rb).zip(rc).zip(xs.iter().zip(zs).zip(ws))
+            {
+                s += a * xj + bv * zj - cv * wj;
+            }
+            *yi = s;
+        }
+    }
+
     /// The Cholesky factor L (A = L·Lᵀ) of a symmetric positive definite banded matrix: half
     /// the work of [`Banded::factor`]'s LU with partial pivoting, which an SPD matrix does not
     /// need, and a solve with b sub-diagonals each way instead of b and 2b. `None` if A is not
@@ -271,8 +308,8 @@ impl BandedCholesky {
 mod cholesky_tests {
     use super::*;
 
-    /// The Cholesky solve and the fused product against the LU solve and two products, on a
-    /// random SPD band (diagonally dominant).
+    /// The Cholesky solve and the fused products against the LU solve and separate products,
+    /// on a random SPD band (diagonally dominant).
     #[test]
     fn cholesky_and_fused_product_agree_with_lu_and_two_products() {
         let (n, b) = (200, 7);
@@ -304,6 +341,15 @@ mod cholesky_tests {
         a.mul_add_pair(&x, &c, &z, &mut fused);
         for i in 0..n {
             assert!((fused[i] - y1[i] - y2[i]).abs() < 1e-12, "{i}");
+        }
+        // y = A·x + C·z − A·w against the three products.
+        let w: Vec<f64> = (0..n).map(|_| rnd()).collect();
+        let mut y3 = vec![0.0; n];
+        a.mul(&w, &mut y3);
+        let mut triple = vec![0.0; n];
+        a.mul_add_pair_sub(&x, (&c, &z), (&a, &w), &mut triple);
+        for i in 0..n {
+            assert!((triple[i] - y1[i] - y2[i] + y3[i]).abs() < 1e-12, "{i}");
         }
         let (mut s1, mut s2) = (y1.clone(), y1.clone());
         a.factor().unwrap().solve(&mut s1);

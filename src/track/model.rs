@@ -453,7 +453,6 @@ pub struct MovingLoadStepper {
     /// q̈.
     pub a: Vec<f64>,
     work: Vec<f64>,
-    work2: Vec<f64>,
     rhs: Vec<f64>,
 }
 
@@ -501,7 +500,6 @@ impl MovingLoadStepper {
             v: vec![0.0; n],
             a: vec![0.0; n],
             work: vec![0.0; n],
-            work2: vec![0.0; n],
             rhs: vec![0.0; n],
         })
     }
@@ -542,17 +540,16 @@ impl MovingLoadStepper {
         let n = self.q.len();
         // Solved for the increment: S₀·Δq = f_{k+1} − K·q + C·v + M(4/h·v + a) (the same rule
         // rearranged; the new acceleration 4/h²·Δq − 4/h·v − a then carries no cancellation
-        // of q's digits, so a very short step keeps it accurate). M and C in one pass.
+        // of q's digits, so a very short step keeps it accurate). M, C and K in one pass.
         for i in 0..n {
             self.work[i] = 4.0 / h * self.v[i] + self.a[i];
         }
-        track
-            .m
-            .mul_add_pair(&self.work, &track.c, &self.v, &mut self.rhs);
-        track.k.mul(&self.q, &mut self.work2);
-        for (r, k) in self.rhs.iter_mut().zip(&self.work2) {
-            *r -= k;
-        }
+        track.m.mul_add_pair_sub(
+            &self.work,
+            (&track.c, &self.v),
+            (&track.k, &self.q),
+            &mut self.rhs,
+        );
         track.add_loads(loads_next, &mut self.rhs);
         track.add_base_motion(base_z, base_v, &mut self.rhs);
         self.lu.solve(&mut self.rhs);

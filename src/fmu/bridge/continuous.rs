@@ -183,7 +183,8 @@ enum Known {
 }
 
 impl Instance {
-    /// `GetDirectionalDerivative`: exact (with the track layer: [`super::layer::Layer::partials`]). Model Exchange after initialisation: the
+    /// `GetDirectionalDerivative`: exact (with the track layer: the layer's partials, the
+    /// rail's slope by central differences). Model Exchange after initialisation: the
     /// Jacobians of the derivatives and outputs with respect to the states and inputs at the
     /// current point (linear in the states; through the mode shapes at the loads' positions in
     /// `x_load` and `force`). Initialisation mode: ∂y₀/∂u₀ of the static equilibrium

@@ -67,10 +67,10 @@ impl Layer {
         })
     }
 
-    /// Number of numbers of the state in an FMU state: y, ẏ, ÿ and the two past modal
-    /// accelerations.
+    /// Number of numbers of the state in an FMU state: y, ẏ, ÿ, the two past modal
+    /// accelerations and the internal step they are apart.
     pub(super) fn state_len(&self) -> usize {
-        3 * self.span.dof() + 2 * self.span.bridge().n_modes()
+        3 * self.span.dof() + 2 * self.span.bridge().n_modes() + 1
     }
 
     /// The state's numbers, in [`Layer::state_len`]'s order.
@@ -81,17 +81,27 @@ impl Layer {
             .chain(&s.a)
             .chain(&self.acc_prev[0])
             .chain(&self.acc_prev[1])
+            .chain(std::iter::once(&s.h))
     }
 
-    /// Sets the state from `values` ([`Layer::state_len`] of them).
-    pub(super) fn set_state(&mut self, values: &[f64]) {
+    /// Sets the state from `values` ([`Layer::state_len`] of them); the step is refactorised
+    /// if the state's internal step differs (an invalid one is refused, nothing changed).
+    pub(super) fn set_state(&mut self, values: &[f64]) -> Result<(), String> {
         let (n, nb) = (self.span.dof(), self.span.bridge().n_modes());
+        let h = values[3 * n + 2 * nb];
+        if self.stepper.step_size().to_bits() != h.to_bits() {
+            self.stepper = self
+                .stepper
+                .with_step(&self.span, h)
+                .map_err(|e| format!("the FMU state's internal step: {e}"))?;
+        }
         let s = &mut self.stepper;
         s.y.copy_from_slice(&values[..n]);
         s.v.copy_from_slice(&values[n..2 * n]);
         s.a.copy_from_slice(&values[2 * n..3 * n]);
         self.acc_prev[0].copy_from_slice(&values[3 * n..3 * n + nb]);
-        self.acc_prev[1].copy_from_slice(&values[3 * n + nb..]);
+        self.acc_prev[1].copy_from_slice(&values[3 * n + nb..3 * n + 2 * nb]);
+        Ok(())
     }
 
     /// Static equilibrium under the first `n_loads` loads of `io` (ẏ = ÿ = 0).
@@ -108,13 +118,27 @@ impl Layer {
     /// One communication step of length h under the loads of `io` (module docs). A state
     /// that is not finite afterwards is refused and the one before the step kept.
     pub(super) fn step(&mut self, io: &Inputs, n_loads: usize, h: f64) -> Result<(), String> {
-        let n = (h / self.h_max).ceil().max(1.0);
+        // n equal internal steps of at most h_max (a relative 1e-9 of slack, so that h =
+        // k·h_max computed in floating point takes k steps).
+        let n = ((h / self.h_max) * (1.0 - 1e-9)).ceil().max(1.0);
+        if n > 1e7 {
+            return Err(format!(
+                "communicationStepSize = {h} would take {n:.0} internal steps of h_max = {}: \
+                 raise h_max or shorten the step",
+                self.h_max
+            ));
+        }
         let hi = h / n;
         if self.stepper.step_size().to_bits() != hi.to_bits() {
             self.stepper = self
                 .stepper
                 .with_step(&self.span, hi)
                 .map_err(|e| e.to_string())?;
+            // The past accelerations' differences belong to the old step: start them again.
+            let nt = self.span.track().dof();
+            for p in self.acc_prev.iter_mut() {
+                p.copy_from_slice(&self.stepper.a[nt..]);
+            }
         }
         let s = &self.stepper;
         let now = [&s.y, &s.v, &s.a, &self.acc_prev[0], &self.acc_prev[1]];
@@ -123,7 +147,7 @@ impl Layer {
         }
         let nt = self.span.track().dof();
         for i in 1..=n as usize {
-            let tau = hi * i as f64;
+            let tau = if i == n as usize { h } else { hi * i as f64 };
             self.loads.clear();
             for j in 0..n_loads {
                 let (x, f, _) = io.at(j, tau);

@@ -2,8 +2,9 @@
 //! call-sequence state, parameters, times, inputs, the modal state and what the output
 //! derivatives need, and the track layer's state.
 
-use super::instance::{Instance, Simulation};
+use super::instance::{Instance, Simulation, LAYER_NEEDS_CS};
 use super::snapshot::Snapshot;
+use super::variables::LAYER_OFF;
 use crate::bridge::MAX_LOADS;
 use crate::fmu::base::{fail, Mode, Res, Status};
 
@@ -51,6 +52,15 @@ impl Instance {
     /// state does not fit it is refused, and the instance's data are left as they were.
     pub(super) fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
         let with_model = self.core.snapshot_has_model(s.machine, !s.q.is_empty())?;
+        if s.settings.track_layer != LAYER_OFF
+            && self.core.interface() == crate::fmu::base::Interface::ModelExchange
+        {
+            return Err(fail!(
+                self.core,
+                "@SetFMUstate: the FMU state has track_layer = {}: {LAYER_NEEDS_CS}",
+                s.settings.track_layer
+            ));
+        }
         if self.settings != s.settings {
             let diff = s.settings.first_difference(&self.settings);
             self.core.trace_adopted_parameters(&diff);
@@ -90,12 +100,13 @@ impl Instance {
                 .or(self.sim.as_ref())
                 .and_then(|sim| sim.layer.as_ref())
                 .map_or(0, |l| l.state_len());
-            if n_layer != s.layer.len() {
+            let h_ok = !s.layer.last().is_some_and(|h| !(h.is_finite() && *h > 0.0));
+            if n_layer != s.layer.len() || !h_ok {
                 let len = s.layer.len();
                 return Err(fail!(
                     self.core,
-                    "@SetFMUstate: the FMU state has {len} track layer numbers, the model \
-                     {n_layer}"
+                    "@SetFMUstate: the FMU state has {len} track layer numbers (its internal \
+                     step last), the model {n_layer}, or a step that is not positive"
                 ));
             }
             if built.is_some() {
@@ -107,7 +118,9 @@ impl Instance {
                 sim.pdot.copy_from_slice(&s.pdot);
                 (sim.x_end, sim.x_rate, sim.x_acc) = (s.x_end, s.x_rate, s.x_acc);
                 if let Some(layer) = sim.layer.as_mut() {
-                    layer.set_state(&s.layer);
+                    if let Err(msg) = layer.set_state(&s.layer) {
+                        return Err(fail!(self.core, "@SetFMUstate: {msg}"));
+                    }
                 }
             }
         } else if s.machine == Mode::Error {
