@@ -270,6 +270,7 @@ fn layered(fmu: &Fmu, name: &str, p: f64, x: f64) -> fmi_harness::Instance {
 ///   spreads the load over a few sleepers: −0.5 % or less), and the rail sinks into the track
 ///   by about the beam-on-elastic-foundation deflection P·β/(2k) of the pad and ballast on a
 ///   rigid base (k = (1/k_p + 1/k_b)⁻¹/d);
+/// * a communication step above 20 µs is taken, and logged once as too long for a vehicle;
 /// * a restored FMU state repeats the steps bit for bit, a serialized one too;
 /// * ∂rail_z/∂x_load at a communication point is the rail's slope (difference of rail_z fed
 ///   through at x ± 1 mm);
@@ -339,6 +340,16 @@ fn railbridge_track_layer_static_states_partials_and_refusals() {
         }
         t += h;
     }
+    // The 0.1-ms steps are above what a vehicle's contact couples at: said once, in the log.
+    let warned = inst
+        .log()
+        .iter()
+        .filter(|r| {
+            r.message
+                .contains("coupled with a vehicle's wheel-rail contact")
+        })
+        .count();
+    assert_eq!(warned, 1, "{:?}", inst.log().last());
     let saved = saved.unwrap();
     let bytes = inst.serialize_fmu_state(&saved).unwrap();
     let other = fmu.instantiate("restored", true).unwrap();

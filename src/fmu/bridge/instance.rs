@@ -40,7 +40,7 @@
 //! for the first step with a new step size, which computes and caches its discretisation (an
 //! LRU of [`DISCRETE_CACHE`] entries keyed by the bits of h).
 
-use super::layer::Layer;
+use super::layer::{Layer, COUPLING_STEP};
 use super::settings::{check_n_loads, Inputs, Settings};
 use super::snapshot::Snapshot;
 use super::variables::{
@@ -52,7 +52,7 @@ use crate::bridge::{Bridge, DiscreteBridge, MAX_LOADS, MAX_MODES};
 use crate::fmu::base::Status;
 use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res};
 use crate::fmu::faces::{Derivatives, DiscreteStep, ModelInstance, Snapshots, Variables};
-use crate::fmu::log::LogTarget;
+use crate::fmu::log::{Category, LogTarget};
 use crate::fmu::moving_loads::LoadInput;
 use crate::fmu::state::StateData;
 use crate::fmu::variable::VarIndex;
@@ -833,12 +833,23 @@ impl Instance {
         let Some(layer) = sim.layer.as_mut() else {
             return Err(self.core.no_model(Call::DoStep));
         };
-        if let Err(msg) = layer.step(io, nl, h) {
-            return Err(fail!(
-                self.core,
-                "@DoStep: the step from t = {t} with communicationStepSize = {h} overflows \
-                 ({msg}): the inputs are too large; the state before the step is kept"
-            ));
+        if h > COUPLING_STEP && !layer.warned {
+            // Alone the layer steps any h; coupled with a vehicle's contact spring it does
+            // not, and a diverging co-simulation gives huge but finite numbers: say it once.
+            layer.warned = true;
+            self.core.log(
+                Status::Warning,
+                Category::Warning,
+                format_args!(
+                    "@DoStep: communicationStepSize = {h} with track_layer = 1: coupled with a \
+                     vehicle's wheel-rail contact the exchange needs {COUPLING_STEP} s or \
+                     less (the contact spring on the rail's local mass diverges at 5e-5 s and \
+                     above); the step is taken"
+                ),
+            );
+        }
+        if let Err(msg) = layer.step(io, nl, t, h) {
+            return Err(fail!(self.core, "@DoStep: {msg}"));
         }
         layer.sync(&mut sim.q);
         let mut outputs = [0.0; N_OUT];

@@ -42,7 +42,13 @@ pub(super) struct Layer {
     backup: [Vec<f64>; 5],
     /// The deck's modal accelerations one and two internal steps back.
     pub(super) acc_prev: [Vec<f64>; 2],
+    /// A communication step above [`COUPLING_STEP`] has been logged.
+    pub(super) warned: bool,
 }
+
+/// The largest communication step at which a vehicle's contact on the rail couples stably, s
+/// (docs/track.md: 50 µs diverges).
+pub const COUPLING_STEP: f64 = 2e-5;
 
 impl Layer {
     /// The track layer of `ls` on the span `bp`, at rest.
@@ -64,6 +70,7 @@ impl Layer {
                 vec![0.0; nb],
             ],
             acc_prev: [vec![0.0; nb], vec![0.0; nb]],
+            warned: false,
         })
     }
 
@@ -117,7 +124,13 @@ impl Layer {
 
     /// One communication step of length h under the loads of `io` (module docs). A state
     /// that is not finite afterwards is refused and the one before the step kept.
-    pub(super) fn step(&mut self, io: &Inputs, n_loads: usize, h: f64) -> Result<(), String> {
+    pub(super) fn step(
+        &mut self,
+        io: &Inputs,
+        n_loads: usize,
+        t: f64,
+        h: f64,
+    ) -> Result<(), String> {
         // n equal internal steps of at most h_max (a relative 1e-9 of slack, so that h =
         // k·h_max computed in floating point takes k steps).
         let n = ((h / self.h_max) * (1.0 - 1e-9)).ceil().max(1.0);
@@ -172,7 +185,11 @@ impl Layer {
             {
                 v.copy_from_slice(b);
             }
-            return Err("the new state would not be finite".into());
+            return Err(format!(
+                "the step from t = {t} with communicationStepSize = {h} overflows (the new \
+                 state would not be finite): the inputs are too large; the state before the \
+                 step is kept"
+            ));
         }
         Ok(())
     }
