@@ -143,6 +143,33 @@ pub struct VarIndex<K> {
     by_vr: Vec<u16>,
 }
 
+impl<K> Variable<K> {
+    /// A fixed Integer parameter (`initial="exact"`) with its start value and range.
+    pub fn integer_parameter(
+        vr: u32,
+        name: &str,
+        kind: K,
+        start: i32,
+        range: (i32, i32),
+        description: &str,
+    ) -> Self {
+        Variable {
+            vr,
+            name: name.into(),
+            kind,
+            causality: Causality::Parameter,
+            variability: Variability::Fixed,
+            initial: Some(Initial::Exact),
+            ty: Type::Integer {
+                start,
+                min: Some(range.0),
+                max: Some(range.1),
+            },
+            description: description.into(),
+        }
+    }
+}
+
 impl<K: Copy> VarIndex<K> {
     /// Indexes a table (sorted by value reference, fewer than 65535 variables).
     pub fn new(table: Vec<Variable<K>>) -> Self {

@@ -445,23 +445,8 @@ pub fn variables() -> Vec<Variable> {
             description: desc.into(),
         });
     }
-    let integer =
-        |vr: u32, name: &str, kind: VarKind, start: i32, range: (i32, i32), d: &str| Variable {
-            vr,
-            name: name.into(),
-            kind,
-            causality: Causality::Parameter,
-            variability: Variability::Fixed,
-            initial: Some(Initial::Exact),
-            ty: Type::Integer {
-                start,
-                min: Some(range.0),
-                max: Some(range.1),
-            },
-            description: d.into(),
-        };
     use crate::fmu::track::variables::{DEFAULT_ELEMENTS_PER_BAY, TRACK_TTB2D, TRACK_UIC60};
-    v.push(integer(
+    v.push(Variable::integer_parameter(
         VR_TRACK_LAYER,
         "track_layer",
         VarKind::TrackLayer,
@@ -473,7 +458,7 @@ pub fn variables() -> Vec<Variable> {
          displacement (Co-Simulation only; couple at 20 us or less, the wheel-rail contact \
          against the rail's local mass)",
     ));
-    v.push(integer(
+    v.push(Variable::integer_parameter(
         VR_TRACK,
         "track",
         VarKind::Track,
@@ -482,7 +467,7 @@ pub fn variables() -> Vec<Variable> {
         "track_layer = 1: the track, as RailTrack's: 1 = UIC60 on concrete monoblock sleepers \
          at 0.6 m (Zhai et al. 2004), 2 = TTB-2D's track",
     ));
-    v.push(integer(
+    v.push(Variable::integer_parameter(
         VR_ELEMENTS_PER_BAY,
         "elements_per_bay",
         VarKind::ElementsPerBay,

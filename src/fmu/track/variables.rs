@@ -166,30 +166,6 @@ pub enum VarKind {
 /// One variable of RailTrack.
 pub type Variable = crate::fmu::variable::Variable<VarKind>;
 
-fn integer(
-    vr: u32,
-    name: &str,
-    kind: VarKind,
-    start: i32,
-    range: (i32, i32),
-    desc: &str,
-) -> Variable {
-    Variable {
-        vr,
-        name: name.into(),
-        kind,
-        causality: Causality::Parameter,
-        variability: Variability::Fixed,
-        initial: Some(Initial::Exact),
-        ty: Type::Integer {
-            start,
-            min: Some(range.0),
-            max: Some(range.1),
-        },
-        description: desc.into(),
-    }
-}
-
 /// Builds the table, sorted by value reference.
 pub fn variables() -> Vec<Variable> {
     let mut v = Vec::with_capacity(3 * MAX_LOADS + 12);
@@ -273,7 +249,7 @@ pub fn variables() -> Vec<Variable> {
             desc.into(),
         ));
     }
-    v.push(integer(
+    v.push(Variable::integer_parameter(
         VR_TRACK,
         "track",
         VarKind::Track,
@@ -283,7 +259,7 @@ pub fn variables() -> Vec<Variable> {
          Timoshenko beam; pads, sleepers, shear-coupled ballast and subgrade of Zhai et al. \
          2004), 2 = TTB-2D's track (Euler-Bernoulli rails, no ballast shear)",
     ));
-    v.push(integer(
+    v.push(Variable::integer_parameter(
         VR_N_LOADS,
         "n_loads",
         VarKind::NLoads,
@@ -292,7 +268,7 @@ pub fn variables() -> Vec<Variable> {
         "number of active moving loads: force[j], x_load[j] and rail_z[j] for j = 1 ... \
          n_loads (4 per coach; loads above n_loads act on nothing and their rail_z reads 0)",
     ));
-    v.push(integer(
+    v.push(Variable::integer_parameter(
         VR_ELEMENTS_PER_BAY,
         "elements_per_bay",
         VarKind::ElementsPerBay,
