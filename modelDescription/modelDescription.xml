@@ -203,19 +203,19 @@
       <Boolean/>
     </ScalarVariable>
     <!-- index 28 -->
-    <ScalarVariable name="eta_rate[1]" valueReference="70" description="rate d(eta[1])/dt, Model Exchange only: the rigid track&apos;s (track_model 1) primary damper force in contact_force[1] and wheel_load[1] needs it; the states do not (v = q&apos; - M^-1*C_u*u). Co-Simulation ignores it (the rates come with fmi2SetRealInputDerivatives), and so does the internal generator" causality="input" variability="continuous">
+    <ScalarVariable name="eta_rate[1]" valueReference="70" description="rate d(eta[1])/dt: the rigid track&apos;s (track_model 1) primary dampers need it. Model Exchange: for the damper force in contact_force[1] and wheel_load[1] (the states do not need it: v = q&apos; - M^-1*C_u*u). Co-Simulation: eta[1]&apos;s rate over the next step, eta[1] + tau*eta_rate[1], unless fmi2SetRealInputDerivatives gives a non-zero one (connect RailBridge&apos;s wheel_zdot[1] with track_layer = 2). The internal generator ignores it" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 29 -->
-    <ScalarVariable name="eta_rate[2]" valueReference="71" description="rate d(eta[2])/dt, Model Exchange only: the rigid track&apos;s (track_model 1) primary damper force in contact_force[2] and wheel_load[2] needs it; the states do not (v = q&apos; - M^-1*C_u*u). Co-Simulation ignores it (the rates come with fmi2SetRealInputDerivatives), and so does the internal generator" causality="input" variability="continuous">
+    <ScalarVariable name="eta_rate[2]" valueReference="71" description="rate d(eta[2])/dt: the rigid track&apos;s (track_model 1) primary dampers need it. Model Exchange: for the damper force in contact_force[2] and wheel_load[2] (the states do not need it: v = q&apos; - M^-1*C_u*u). Co-Simulation: eta[2]&apos;s rate over the next step, eta[2] + tau*eta_rate[2], unless fmi2SetRealInputDerivatives gives a non-zero one (connect RailBridge&apos;s wheel_zdot[2] with track_layer = 2). The internal generator ignores it" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 30 -->
-    <ScalarVariable name="eta_rate[3]" valueReference="72" description="rate d(eta[3])/dt, Model Exchange only: the rigid track&apos;s (track_model 1) primary damper force in contact_force[3] and wheel_load[3] needs it; the states do not (v = q&apos; - M^-1*C_u*u). Co-Simulation ignores it (the rates come with fmi2SetRealInputDerivatives), and so does the internal generator" causality="input" variability="continuous">
+    <ScalarVariable name="eta_rate[3]" valueReference="72" description="rate d(eta[3])/dt: the rigid track&apos;s (track_model 1) primary dampers need it. Model Exchange: for the damper force in contact_force[3] and wheel_load[3] (the states do not need it: v = q&apos; - M^-1*C_u*u). Co-Simulation: eta[3]&apos;s rate over the next step, eta[3] + tau*eta_rate[3], unless fmi2SetRealInputDerivatives gives a non-zero one (connect RailBridge&apos;s wheel_zdot[3] with track_layer = 2). The internal generator ignores it" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 31 -->
-    <ScalarVariable name="eta_rate[4]" valueReference="73" description="rate d(eta[4])/dt, Model Exchange only: the rigid track&apos;s (track_model 1) primary damper force in contact_force[4] and wheel_load[4] needs it; the states do not (v = q&apos; - M^-1*C_u*u). Co-Simulation ignores it (the rates come with fmi2SetRealInputDerivatives), and so does the internal generator" causality="input" variability="continuous">
+    <ScalarVariable name="eta_rate[4]" valueReference="73" description="rate d(eta[4])/dt: the rigid track&apos;s (track_model 1) primary dampers need it. Model Exchange: for the damper force in contact_force[4] and wheel_load[4] (the states do not need it: v = q&apos; - M^-1*C_u*u). Co-Simulation: eta[4]&apos;s rate over the next step, eta[4] + tau*eta_rate[4], unless fmi2SetRealInputDerivatives gives a non-zero one (connect RailBridge&apos;s wheel_zdot[4] with track_layer = 2). The internal generator ignores it" causality="input" variability="continuous">
       <Real unit="m/s" start="0"/>
     </ScalarVariable>
     <!-- index 32 -->

@@ -44,6 +44,7 @@
 pub mod analytic;
 pub mod coupled;
 pub mod en1990;
+pub mod partitioned;
 pub mod system;
 pub mod track_on_span;
 pub mod tracked;

@@ -21,6 +21,7 @@
 use super::{Bridge, BridgeParams};
 use crate::params::ParamError;
 use crate::track::banded::{Banded, BandedCholesky};
+use crate::track::wheelsets::Wheelsets;
 use crate::track::{Foundation, Track, TrackParams};
 use nalgebra::{DMatrix, DVector};
 
@@ -525,6 +526,35 @@ impl TrackOnSpanStepper {
         })
     }
 
+    /// Advances one step with the wheelsets `wheels` on the rail (solved together with the
+    /// track, [`crate::track::wheelsets`]), at the step's end at `x` (along the span), pushed
+    /// by `push` (N, down) on the irregularities `eta` (m). No allocation.
+    pub fn step_wheels(
+        &mut self,
+        span: &TrackOnSpan,
+        wheels: &mut Wheelsets,
+        x: &[f64],
+        push: &[f64],
+        eta: &[f64],
+    ) {
+        let h = self.h;
+        for i in 0..self.y.len() {
+            self.w1[i] = 4.0 / h * self.v[i] + self.a[i];
+        }
+        span.m.mul_add_pair_sub(
+            &self.w1,
+            (&span.c, &self.v),
+            (&span.k, &self.y),
+            &mut self.rhs,
+        );
+        let (lu, work) = (&self.lu, &mut self.deck_work);
+        let mut solve = |v: &mut [f64]| lu.solve_in(v, work);
+        let track = &span.track;
+        let shape = |xs: f64| track.rail_shape(span.abutment + xs);
+        wheels.step(h, shape, x, push, eta, &self.y, &mut self.rhs, &mut solve);
+        self.advance();
+    }
+
     /// Advances one step to the loads `loads_next` (x along the span, F) at its end (no
     /// allocation). The step is solved for the increment, S₀·Δy = f₁ − K·y + C·ẏ +
     /// M·((4/h)·ẏ + ÿ) (the average-acceleration rule, rearranged): with the new state
@@ -533,7 +563,6 @@ impl TrackOnSpanStepper {
     /// accelerations as accurate as any other.
     pub fn step(&mut self, span: &TrackOnSpan, loads_next: &[(f64, f64)]) {
         let h = self.h;
-        let (c1, c2) = (4.0 / (h * h), 2.0 / h);
         for i in 0..self.y.len() {
             self.w1[i] = 4.0 / h * self.v[i] + self.a[i];
         }
@@ -545,6 +574,13 @@ impl TrackOnSpanStepper {
         );
         span.add_loads(loads_next, &mut self.rhs);
         self.lu.solve_in(&mut self.rhs, &mut self.deck_work);
+        self.advance();
+    }
+
+    /// y, ẏ, ÿ from the increment Δy in `rhs`.
+    fn advance(&mut self) {
+        let h = self.h;
+        let (c1, c2) = (4.0 / (h * h), 2.0 / h);
         for i in 0..self.y.len() {
             let dy = self.rhs[i];
             let v1 = c2 * dy - self.v[i];

@@ -36,12 +36,14 @@
 //! * [`model`] — the mesh, the assembly, the receptance, the moving-load steppers, the base
 //!   (deck) coupling;
 //! * [`analytic`] — the closed forms the checks compare with;
-//! * [`banded`] — banded matrices and their LU factors.
+//! * [`banded`] — banded matrices and their LU factors;
+//! * [`wheelsets`] — wheelsets on the rail through the Hertz contact, stepped with the track.
 
 pub mod analytic;
 pub mod banded;
 pub mod model;
 pub mod params;
+pub mod wheelsets;
 
 pub use model::{AlphaStepper, MovingLoadStepper, Support, Track};
 pub use params::{

@@ -249,6 +249,147 @@ fn the_cosimulated_vehicle_on_railbridge_with_its_track_layer_matches_the_monoli
     );
 }
 
+/// The coach on the rigid track (RailVehicle `track_model` = 1) and RailBridge carrying its
+/// wheelsets on the track layer (`track_layer` = 2), exchanging at step `h` with held inputs
+/// (the wheelsets' rate goes to the vehicle's `eta_rate`), from the coupled static start
+/// where the reference's run-in starts; the bridge's internal step is `h_max`.
+fn cosimulated_wheelsets(vehicle: &Fmu, bridge: &Fmu, h: f64, h_max: f64, dt_ref: f64) -> Run {
+    let p = Params::default();
+    let bp = BridgeParams::default();
+    let t_pre = (RUN_IN / SPEED / dt_ref).ceil() * dt_ref;
+    let x_start = X0 - SPEED * t_pre;
+    let s = p.wheelset_positions();
+    let x: Vec<f64> = (0..4).map(|j| x_start - (s[0] - s[j])).collect();
+    let q0 = Model::build(&p, TrackModel::Rigid)
+        .unwrap()
+        .static_wheel_loads(G);
+    let span = laid(&bp);
+    let loads: Vec<(f64, f64)> = (0..4).map(|j| (x[j], q0[j])).collect();
+    let rail = span.static_rail_z(&loads);
+    let mut vp = vec![
+        ("track_model".to_string(), StartValue::Integer(1)),
+        ("speed".to_string(), StartValue::Real(SPEED)),
+        ("x_start".to_string(), StartValue::Real(x_start)),
+    ];
+    let mut bpars = vec![
+        ("track_layer".to_string(), StartValue::Integer(2)),
+        ("approach".to_string(), StartValue::Real(APPROACH)),
+        ("h_max".to_string(), StartValue::Real(h_max)),
+    ];
+    for j in 0..4 {
+        let k = j + 1;
+        vp.push((format!("eta[{k}]"), StartValue::Real(rail[j])));
+        bpars.push((format!("force[{k}]"), StartValue::Real(q0[j])));
+        bpars.push((format!("x_load[{k}]"), StartValue::Real(x[j])));
+    }
+    let components = [
+        Component {
+            name: "vehicle".into(),
+            fmu: vehicle,
+            parameters: vp,
+        },
+        Component {
+            name: "bridge".into(),
+            fmu: bridge,
+            parameters: bpars,
+        },
+    ];
+    let connections: Vec<Connection> = (1..=4)
+        .flat_map(|j| {
+            [
+                ("vehicle.wheel_load", "bridge.force"),
+                ("vehicle.x_wheelset", "bridge.x_load"),
+                ("bridge.wheel_z", "vehicle.eta"),
+                ("bridge.wheel_zdot", "vehicle.eta_rate"),
+            ]
+            .map(|(a, b)| Connection::new(format!("{a}[{j}]"), format!("{b}[{j}]")))
+        })
+        .collect();
+    let mut outputs: Vec<String> = (1..=4).map(|j| format!("bridge.wheel_load[{j}]")).collect();
+    outputs.push("vehicle.acc_centre".into());
+    outputs.push("bridge.acc_midspan".into());
+    let options = CosimOptions {
+        stop_time: t_pre + T_END,
+        step_size: h,
+        scheme: Scheme::GaussSeidel,
+        extrapolation: Extrapolation::Linear,
+        outputs,
+        ..CosimOptions::default()
+    };
+    let r = cosimulate(&components, &connections, &options).expect("the co-simulation runs");
+    let col = |name: &str| r.column(name).expect("recorded").to_vec();
+    let q: Vec<Vec<f64>> = (1..=4)
+        .map(|j| col(&format!("bridge.wheel_load[{j}]")))
+        .collect();
+    Run {
+        time: r.time.iter().map(|t| t - t_pre).collect(),
+        wheel: (0..r.time.len())
+            .map(|k| std::array::from_fn(|j| q[j][k]))
+            .collect(),
+        carbody: col("vehicle.acc_centre"),
+        deck: col("bridge.acc_midspan"),
+    }
+}
+
+/// The coach at 200 km/h over the default span, partitioned at the primary suspension
+/// (`track_layer` = 2 with the vehicle on the rigid track), held inputs, Gauss–Seidel with the
+/// vehicle first: at a 1-ms and a 0.1-ms exchange the wheel loads, the carbody and the deck
+/// accelerations are the monolithic model's (Newmark at 10 µs) within 1 %, 0.1 % and 1 % of
+/// their peaks, and they approach it as the exchange step falls; FMI 3.0 gives the 2.0
+/// numbers.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn the_vehicle_on_railbridge_carrying_its_wheelsets_matches_the_monolithic_model_at_1_ms() {
+    let (vehicle, bridge) = (fmu(), open_fmu("RailBridge.fmu"));
+    let (vehicle3, bridge3) = (
+        open_fmu("fmi3/RailVehicle.fmu"),
+        open_fmu("fmi3/RailBridge.fmu"),
+    );
+    let bp = BridgeParams::default();
+    let dt = 1e-4;
+    let r = reference(&bp, dt, 10);
+    let q0 = Model::build(&Params::default(), TrackModel::External)
+        .unwrap()
+        .static_wheel_loads(G);
+    let mut rows = Vec::new();
+    for h in [1e-3, 1e-4] {
+        let run = cosimulated_wheelsets(&vehicle, &bridge, h, 1e-5, dt);
+        rows.push((h, differences(&run, &r, &q0)));
+    }
+    let (d3, _) = differences(
+        &cosimulated_wheelsets(&vehicle3, &bridge3, 1e-3, 1e-5, dt),
+        &r,
+        &q0,
+    );
+    for (h, (d, peak)) in &rows {
+        println!(
+            "wheelsets on the track, FMI 2.0, H = {:.1} ms: wheel loads {:.3e} of the dynamic \
+             peak ({:.2} kN), carbody centre {:.3e}, deck midspan {:.3e} of their peaks",
+            h * 1e3,
+            d[0],
+            peak / 1e3,
+            d[1],
+            d[2]
+        );
+    }
+    println!(
+        "FMI 3.0 H = 1 ms: wheel loads {:.3e}, carbody {:.3e}, deck {:.3e}",
+        d3[0], d3[1], d3[2]
+    );
+    let (e1, e2) = (rows[0].1 .0, rows[1].1 .0);
+    for e in [e1, e2] {
+        assert!(e[0] < 0.01 && e[1] < 1e-3 && e[2] < 0.01, "{e:?}");
+    }
+    assert!(
+        e2[0] < e1[0] && e2[1] < e1[1],
+        "the 0.1-ms exchange is closer: {e1:?} → {e2:?}"
+    );
+    assert!(
+        (0..3).all(|m| (d3[m] - e1[m]).abs() < 1e-9),
+        "FMI 3.0 {d3:?} against 2.0 {e1:?}"
+    );
+}
+
 /// An initialised RailBridge instance with the track layer (UIC60, `approach` 30 m), load 1
 /// at `x` carrying `p` from Initialization Mode (static start), the other loads off the track.
 fn layered(fmu: &Fmu, name: &str, p: f64, x: f64) -> fmi_harness::Instance {
@@ -274,7 +415,7 @@ fn layered(fmu: &Fmu, name: &str, p: f64, x: f64) -> fmi_harness::Instance {
 /// * a restored FMU state repeats the steps bit for bit, a serialized one too;
 /// * ∂rail_z/∂x_load at a communication point is the rail's slope (difference of rail_z fed
 ///   through at x ± 1 mm);
-/// * Model Exchange refuses `track_layer` = 1, and `track_layer` = 2 is refused, naming it.
+/// * Model Exchange refuses `track_layer` = 1, and `track_layer` = 3 is refused, naming it.
 #[test]
 #[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn railbridge_track_layer_static_states_partials_and_refusals() {
@@ -399,8 +540,8 @@ fn railbridge_track_layer_static_states_partials_and_refusals() {
             .unwrap_or_default()
     };
     let bad = fmu.instantiate("bad", true).unwrap();
-    assert_eq!(bad.set_integer(&[vr("track_layer")], &[2]), Status::Error);
-    assert!(last(&bad).contains("track_layer = 2"), "{}", last(&bad));
+    assert_eq!(bad.set_integer(&[vr("track_layer")], &[3]), Status::Error);
+    assert!(last(&bad).contains("track_layer = 3"), "{}", last(&bad));
     let me = fmu.instantiate_me("me", true).unwrap();
     assert_eq!(me.set_integer(&[vr("track_layer")], &[1]), Status::Error);
     assert!(last(&me).contains("Co-Simulation only"), "{}", last(&me));

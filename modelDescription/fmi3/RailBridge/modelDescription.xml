@@ -53,11 +53,17 @@
     <Unit name="s">
       <BaseUnit s="1"/>
     </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
     <Unit name="kg/m">
       <BaseUnit kg="1" m="-1"/>
     </Unit>
     <Unit name="N">
       <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
     </Unit>
     <Unit name="N.m2">
       <BaseUnit kg="1" m="3" s="-2"/>
@@ -102,17 +108,31 @@
     <Float64 name="rail_z" valueReference="600" description="displacement under load j, positive upwards: of the deck (track_layer = 0, 0 off the span) or of the rail (1, 0 off the modelled track), 0 for j &gt; n_loads (connect to the vehicle&apos;s rail_z); in Co-Simulation the value at the end of the last step" causality="output" variability="continuous" initial="calculated" unit="m">
       <Dimension start="64"/>
     </Float64>
+    <Float64 name="eta" valueReference="700" description="track_layer = 2: the rail&apos;s vertical irregularity under wheelset j, positive upwards; held over a step; unused otherwise" causality="input" variability="continuous" unit="m" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
+      <Dimension start="64"/>
+    </Float64>
+    <Float64 name="wheel_z" valueReference="800" description="track_layer = 2: displacement of wheelset j, positive upwards (connect to the eta of a vehicle on the rigid track, track_model = 1); 0 otherwise" causality="output" variability="continuous" initial="calculated" unit="m">
+      <Dimension start="64"/>
+    </Float64>
+    <Float64 name="wheel_zdot" valueReference="900" description="track_layer = 2: rate of wheel_z (connect to the vehicle&apos;s eta_rate); 0 otherwise" causality="output" variability="continuous" initial="calculated" unit="m/s">
+      <Dimension start="64"/>
+    </Float64>
     <Float64 name="L" valueReference="1000" description="span between the supports (simply supported)" causality="parameter" variability="fixed" initial="exact" unit="m" start="25"/>
     <Float64 name="EI" valueReference="1001" description="bending stiffness of the deck" causality="parameter" variability="fixed" initial="exact" unit="N.m2" start="3e10"/>
     <Float64 name="mu" valueReference="1002" description="mass per unit length of the deck" causality="parameter" variability="fixed" initial="exact" unit="kg/m" start="15000"/>
     <Float64 name="zeta" valueReference="1003" description="modal damping ratio of every mode, 0 &lt;= zeta &lt; 1" causality="parameter" variability="fixed" initial="exact" unit="1" start="0.02"/>
-    <Float64 name="approach" valueReference="1004" description="track_layer = 1: the track modelled beyond each abutment (rounded up to whole sleeper bays, a sleeper at midspan); a load beyond it acts on nothing and its rail_z reads 0 (keep the loads 20 m or more inside the track&apos;s ends: their reflections are then below 1e-3 of the deflection)" causality="parameter" variability="fixed" initial="exact" unit="m" start="30"/>
-    <Float64 name="h_max" valueReference="1005" description="track_layer = 1: the largest internal step; each communication step is taken in ceil(h/h_max) equal Newmark steps" causality="parameter" variability="fixed" initial="exact" unit="s" start="5e-5"/>
+    <Float64 name="approach" valueReference="1004" description="track_layer = 1, 2: the track modelled beyond each abutment (rounded up to whole sleeper bays, a sleeper at midspan); a load beyond it acts on nothing and its rail_z reads 0 (keep the loads 20 m or more inside the track&apos;s ends: their reflections are then below 1e-3 of the deflection)" causality="parameter" variability="fixed" initial="exact" unit="m" start="30"/>
+    <Float64 name="h_max" valueReference="1005" description="track_layer = 1, 2: the largest internal step; each communication step is taken in ceil(h/h_max) equal Newmark steps (with the wheelsets, 2e-5 or less keeps the wheel loads within 1 % of their dynamic peak)" causality="parameter" variability="fixed" initial="exact" unit="s" start="5e-5"/>
+    <Float64 name="wheelset_mass" valueReference="1006" description="track_layer = 2: mass of each wheelset (the vehicle&apos;s m_w)" causality="parameter" variability="fixed" initial="exact" unit="kg" start="1650"/>
+    <Float64 name="contact_stiffness" valueReference="1007" description="track_layer = 2: linear Hertz contact stiffness of each wheelset, two wheels (the vehicle&apos;s k_H)" causality="parameter" variability="fixed" initial="exact" unit="N/m" start="3e9"/>
+    <Float64 name="wheel_load" valueReference="1100" description="track_layer = 2: wheel-rail contact force of wheelset j, positive in compression; 0 otherwise" causality="output" variability="continuous" initial="calculated" unit="N">
+      <Dimension start="64"/>
+    </Float64>
     <Int32 name="n_modes" valueReference="2000" description="number of modes sin(n*pi*x/L), n = 1 ... n_modes (a structural parameter: it sizes the state)" causality="parameter" variability="fixed" initial="exact" min="1" max="100" start="10"/>
     <Int32 name="n_loads" valueReference="2001" description="number of active moving loads: force[j], x_load[j] and rail_z[j] for j = 1 ... n_loads (4 per coach: a train of N coaches needs 4N; loads above n_loads act on nothing and their rail_z reads 0)" causality="parameter" variability="fixed" initial="exact" min="1" max="64" start="4"/>
-    <Int32 name="track_layer" valueReference="2002" description="0 = the loads act on the deck itself (rail_z is the deck&apos;s displacement); 1 = a ballasted track (rail on pads, sleepers, ballast) on the deck and on both approaches, continuous over the abutments: the loads act on the rail and rail_z is the rail&apos;s displacement (Co-Simulation only; couple at 20 us or less, the wheel-rail contact against the rail&apos;s local mass)" causality="parameter" variability="fixed" initial="exact" min="0" max="1" start="0"/>
-    <Int32 name="track" valueReference="2003" description="track_layer = 1: the track, as RailTrack&apos;s: 1 = UIC60 on concrete monoblock sleepers at 0.6 m (Zhai et al. 2004), 2 = TTB-2D&apos;s track" causality="parameter" variability="fixed" initial="exact" min="1" max="2" start="1"/>
-    <Int32 name="elements_per_bay" valueReference="2004" description="track_layer = 1: rail finite elements per sleeper bay" causality="parameter" variability="fixed" initial="exact" min="1" max="64" start="4"/>
+    <Int32 name="track_layer" valueReference="2002" description="0 = the loads act on the deck itself (rail_z is the deck&apos;s displacement); 1 = a ballasted track (rail on pads, sleepers, ballast) on the deck and on both approaches, continuous over the abutments: the loads act on the rail and rail_z is the rail&apos;s displacement (couple at 20 us or less: the vehicle&apos;s wheel-rail contact against the rail&apos;s local mass); 2 = that track carrying the wheelsets on their contacts: force[j] pushes wheelset j (connect the wheel_load[j] of a vehicle on the rigid track, track_model = 1) and wheel_z[j], wheel_zdot[j] go to its eta[j], eta_rate[j] (couples at 1 ms). 1 and 2 are Co-Simulation only" causality="parameter" variability="fixed" initial="exact" min="0" max="2" start="0"/>
+    <Int32 name="track" valueReference="2003" description="track_layer = 1, 2: the track, as RailTrack&apos;s: 1 = UIC60 on concrete monoblock sleepers at 0.6 m (Zhai et al. 2004), 2 = TTB-2D&apos;s track" causality="parameter" variability="fixed" initial="exact" min="1" max="2" start="1"/>
+    <Int32 name="elements_per_bay" valueReference="2004" description="track_layer = 1, 2: rail finite elements per sleeper bay" causality="parameter" variability="fixed" initial="exact" min="1" max="64" start="4"/>
     <Float64 name="der(force)" valueReference="3000" description="first time derivative of the input force over the next Co-Simulation step (the step integrates the input as its Taylor polynomial u + t*der(u) + t^2/2*der(u,2) exactly); keeps its value until set again; 0 = held input; Model Exchange does not use it" causality="input" variability="continuous" unit="N/s" derivative="400" start="0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0">
       <Dimension start="64"/>
     </Float64>
@@ -133,16 +153,22 @@
     <Output valueReference="33" dependencies="100" dependenciesKind="fixed"/>
     <Output valueReference="34" dependencies="100" dependenciesKind="fixed"/>
     <Output valueReference="600" dependencies="100 500" dependenciesKind="dependent dependent"/>
+    <Output valueReference="800" dependencies="" dependenciesKind=""/>
+    <Output valueReference="900" dependencies="" dependenciesKind=""/>
+    <Output valueReference="1100" dependencies="" dependenciesKind=""/>
     <ContinuousStateDerivative valueReference="200" dependencies="200" dependenciesKind="fixed"/>
     <ContinuousStateDerivative valueReference="300" dependencies="100 200 400 500" dependenciesKind="fixed fixed dependent dependent"/>
-    <InitialUnknown valueReference="30" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
-    <InitialUnknown valueReference="31" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
-    <InitialUnknown valueReference="32" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
-    <InitialUnknown valueReference="33" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
-    <InitialUnknown valueReference="34" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
-    <InitialUnknown valueReference="100" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
-    <InitialUnknown valueReference="200" dependencies="1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
-    <InitialUnknown valueReference="300" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
-    <InitialUnknown valueReference="600" dependencies="400 500 1000 1001 1002 1003 1004 1005 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="30" dependencies="400 500 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="31" dependencies="400 500 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="32" dependencies="400 500 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="33" dependencies="400 500 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="34" dependencies="400 500 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="100" dependencies="400 500 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="200" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="300" dependencies="400 500 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="600" dependencies="400 500 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="800" dependencies="400 500 700 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="900" dependencies="1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
+    <InitialUnknown valueReference="1100" dependencies="400 500 700 1000 1001 1002 1003 1004 1005 1006 1007 2000 2001 2002 2003 2004"/>
   </ModelStructure>
 </fmiModelDescription>

@@ -152,7 +152,7 @@
     <Boolean name="contact_lost" valueReference="60" description="true where wheel_load[j] &lt; 0 (at the end of the last step in Co-Simulation): the linear contact then carries a tensile force and the results are not physical; the onset is logged (logStatusWarning)" causality="output" variability="discrete" initial="calculated">
       <Dimension start="4"/>
     </Boolean>
-    <Float64 name="eta_rate" valueReference="70" description="rate d(eta[j])/dt, Model Exchange only: the rigid track&apos;s primary damper force in contact_force and wheel_load needs it; the states do not. Co-Simulation ignores it (inputs are held over a step), and so does the internal generator" causality="input" variability="continuous" unit="m/s" start="0 0 0 0">
+    <Float64 name="eta_rate" valueReference="70" description="rate d(eta[j])/dt, for the rigid track&apos;s primary dampers: in Model Exchange their force in contact_force and wheel_load; in Co-Simulation eta&apos;s rate over the next step unless der(eta) is given (connect RailBridge&apos;s wheel_zdot with track_layer = 2). The internal generator ignores it" causality="input" variability="continuous" unit="m/s" start="0 0 0 0">
       <Dimension start="4"/>
     </Float64>
     <Float64 name="z_c" valueReference="100" description="carbody bounce, from static equilibrium (exists in: all models; reads 0 otherwise)" causality="output" variability="continuous" initial="calculated" unit="m" nominal="0.001"/>

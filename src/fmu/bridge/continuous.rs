@@ -25,7 +25,8 @@ use super::instance::Instance;
 use super::layer::LoadDirection;
 use super::variables::{
     variables, VarKind, NOMINAL_Q, NOMINAL_QDOT, N_STATES, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN,
-    OUT_RAIL_Z, OUT_THETA, OUT_Z_MIDSPAN, VR_DER_QDOT, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
+    OUT_RAIL_Z, OUT_THETA, OUT_WHEEL_LOAD, OUT_WHEEL_Z, OUT_WHEEL_ZDOT, OUT_Z_MIDSPAN, VR_DER_QDOT,
+    VR_ETA, VR_FORCE, VR_Q, VR_QDOT, VR_X_LOAD,
 };
 use crate::bridge::{MAX_LOADS, MAX_MODES};
 use crate::fmu::base::Status;
@@ -180,6 +181,7 @@ enum Known {
     Qdot(usize),
     Force(usize),
     X(usize),
+    Eta(usize),
 }
 
 impl Instance {
@@ -210,6 +212,7 @@ impl Instance {
                 Some(VarKind::ModalQdot(m)) if me => Known::Qdot(m),
                 Some(VarKind::Force(j)) => Known::Force(j),
                 Some(VarKind::XLoad(j)) => Known::X(j),
+                Some(VarKind::Eta(j)) => Known::Eta(j),
                 _ => {
                     return Err(fail!(
                         self.core,
@@ -286,8 +289,34 @@ impl Instance {
             }
             let b = &sim.bridge;
             let l = b.params().l;
+            // The wheelsets' static place and preload (initialisation only: afterwards their
+            // outputs are the state's): wheel_z = eta + w(x), wheel_load = force.
+            let wheels = init && layer.wheels.is_some();
+            let along = |j: usize, want: fn(Known) -> Option<usize>| -> f64 {
+                ks.iter()
+                    .zip(dv_known)
+                    .filter(|(k, _)| want(**k) == Some(j))
+                    .map(|(_, d)| d)
+                    .sum()
+            };
+            let in_block = |i: usize, first: usize| (first..first + nl).contains(&i);
             for (&vr, out) in unknowns.iter().zip(dv_unknown.iter_mut()) {
                 *out = match self.vars.kind_of(vr) {
+                    Some(VarKind::Output(i)) if wheels && in_block(i, OUT_WHEEL_Z) => {
+                        let j = i - OUT_WHEEL_Z;
+                        let eta = along(j, |k| match k {
+                            Known::Eta(j) => Some(j),
+                            _ => None,
+                        });
+                        layer.d_rail_z(&p, j, x[j]) + eta
+                    }
+                    Some(VarKind::Output(i)) if wheels && in_block(i, OUT_WHEEL_LOAD) => {
+                        along(i - OUT_WHEEL_LOAD, |k| match k {
+                            Known::Force(j) => Some(j),
+                            _ => None,
+                        })
+                    }
+                    Some(VarKind::Output(i)) if i >= OUT_WHEEL_Z => 0.0,
                     Some(VarKind::Output(i)) if (OUT_RAIL_Z..OUT_RAIL_Z + nl).contains(&i) => {
                         let j = i - OUT_RAIL_Z;
                         layer.d_rail_z(&p, j, x[j])
@@ -368,6 +397,8 @@ impl Instance {
                 Some(VarKind::Output(OUT_ACC_MIDSPAN_EN)) => {
                     b.displacement_up_to(&dacc, mid, b.en1991_modes())
                 }
+                // The wheelsets' outputs are 0 on the bare deck.
+                Some(VarKind::Output(i)) if i >= OUT_WHEEL_Z => 0.0,
                 Some(VarKind::Output(_)) => b.displacement(&dacc, mid),
                 Some(VarKind::ModalQdot(m)) if m < n => dq[2 * m + 1],
                 Some(VarKind::ModalAcc(m)) if m < n => dacc[2 * m],
@@ -406,6 +437,9 @@ pub fn structure() -> Structure {
             VarKind::Output(i) if i == OUT_Z_MIDSPAN || i == OUT_THETA || i == OUT_THETA + 1 => {
                 (0..MAX_MODES).map(|m| (q(m), DepKind::Fixed)).collect()
             }
+            // The wheelsets' outputs (track_layer = 2, Co-Simulation) are of the layer's state
+            // at the end of a step: no direct dependence on the inputs (0 in Model Exchange).
+            VarKind::Output(i) if i >= OUT_WHEEL_Z => Vec::new(),
             VarKind::Output(_) => (0..MAX_MODES)
                 .flat_map(|m| [(q(m), DepKind::Fixed), (qd(m), DepKind::Fixed)])
                 .chain(loads())
@@ -428,6 +462,18 @@ pub fn structure() -> Structure {
         .iter()
         .filter_map(|v| match v.kind {
             VarKind::ModalQdot(_) => Some((v.vr, Vec::new())),
+            // At rest on the rail at eta + w(x), preloaded by force.
+            VarKind::Output(i) if (OUT_WHEEL_ZDOT..OUT_WHEEL_LOAD).contains(&i) => {
+                Some((v.vr, Vec::new()))
+            }
+            VarKind::Output(i) if i >= OUT_WHEEL_Z => Some((
+                v.vr,
+                all_loads
+                    .iter()
+                    .copied()
+                    .chain((0..MAX_LOADS).map(|j| VR_ETA + j as u32))
+                    .collect(),
+            )),
             VarKind::Output(_) | VarKind::ModalQ(_) | VarKind::ModalAcc(_) => {
                 Some((v.vr, all_loads.clone()))
             }

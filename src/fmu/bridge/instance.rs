@@ -45,9 +45,9 @@ use super::settings::{check_n_loads, Inputs, Settings};
 use super::snapshot::Snapshot;
 use super::variables::{
     variables, VarKind, N_OUT, OUT_ACC_MIDSPAN, OUT_ACC_MIDSPAN_EN, OUT_RAIL_Z, OUT_THETA,
-    OUT_Z_MIDSPAN,
+    OUT_WHEEL_LOAD, OUT_WHEEL_Z, OUT_WHEEL_ZDOT, OUT_Z_MIDSPAN,
 };
-use super::variables::{LAYER_OFF, LAYER_ON};
+use super::variables::{LAYER_OFF, LAYER_WHEELS};
 use crate::bridge::{Bridge, DiscreteBridge, MAX_LOADS, MAX_MODES};
 use crate::fmu::base::Status;
 use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res};
@@ -118,7 +118,7 @@ impl Simulation {
         let bridge = Bridge::new(&p).map_err(|e| e.to_string())?;
         let n = bridge.n_modes();
         let layer = match s.layer()? {
-            Some(ls) => Some(Box::new(Layer::build(&p, &ls)?)),
+            Some(ls) => Some(Box::new(Layer::build(&p, &ls, n_loads)?)),
             None => None,
         };
         Ok(Simulation {
@@ -180,12 +180,12 @@ impl Simulation {
 
     /// Static equilibrium under the loads `io` (q_n = p_n/ω_n², q̇_n = 0; with the track
     /// layer the static deflection of track and deck) and its outputs.
-    fn equilibrium(&mut self, io: &Inputs, outputs: &mut [f64; N_OUT]) {
+    fn equilibrium(&mut self, io: &Inputs, eta: &[f64], outputs: &mut [f64; N_OUT]) {
         let nl = self.n_loads;
         self.bridge
             .modal_force(&io.x[..nl], &io.force[..nl], &mut self.p);
         if let Some(layer) = self.layer.as_mut() {
-            layer.equilibrium(io, nl);
+            layer.equilibrium(io, eta, nl);
             layer.sync(&mut self.q);
         } else {
             for (n, &w) in self.bridge.omega().iter().enumerate() {
@@ -256,8 +256,11 @@ impl Simulation {
         let k = order as usize;
         let mut out = [0.0; N_OUT];
         for j in 0..self.n_loads {
-            out[OUT_RAIL_Z + j] =
-                layer.rail_z_rate(self.x_end[j], self.x_rate[j], self.x_acc[j], order);
+            let (x, v, a) = (self.x_end[j], self.x_rate[j], self.x_acc[j]);
+            out[OUT_RAIL_Z + j] = layer.rail_z_rate(x, v, a, order);
+            let [z, zd, f] = layer.wheel_rates(j, x, v, a, order);
+            (out[OUT_WHEEL_Z + j], out[OUT_WHEEL_ZDOT + j]) = (z, zd);
+            out[OUT_WHEEL_LOAD + j] = f;
         }
         let (d, acc) = (layer.deck_rates(k), layer.deck_rates(k + 2));
         out[OUT_Z_MIDSPAN] = b.displacement(&d, 0.5 * l);
@@ -283,6 +286,9 @@ impl Simulation {
         if let Some(layer) = self.layer.as_deref() {
             for j in 0..self.n_loads {
                 outputs[OUT_RAIL_Z + j] = layer.rail_z(x[j]);
+                let [z, zd, f] = layer.wheel(j);
+                (outputs[OUT_WHEEL_Z + j], outputs[OUT_WHEEL_ZDOT + j]) = (z, zd);
+                outputs[OUT_WHEEL_LOAD + j] = f;
             }
             outputs[OUT_ACC_MIDSPAN] = layer.deck_acc(mid, self.bridge.n_modes());
             outputs[OUT_ACC_MIDSPAN_EN] = layer.deck_acc(mid, n_en);
@@ -306,6 +312,8 @@ pub struct Instance {
     pub(super) vars: VarIndex<VarKind>,
     pub(super) settings: Settings,
     pub(super) io: Inputs,
+    /// The inputs `eta[j]` (`track_layer` = 2), m.
+    pub(super) eta: [f64; MAX_LOADS],
     pub(super) outputs: [f64; N_OUT],
     pub(super) sim: Option<Box<Simulation>>,
     /// Model Exchange: the time, states or inputs changed since `outputs` were computed.
@@ -331,6 +339,7 @@ impl Instance {
             vars: VarIndex::new(variables()),
             settings: Settings::default(),
             io: Inputs::default(),
+            eta: [0.0; MAX_LOADS],
             outputs: [0.0; N_OUT],
             sim: None,
         }
@@ -373,7 +382,7 @@ impl Instance {
         self.ensure_sim(f)?;
         if let Some(sim) = self.sim.as_mut() {
             let mut outputs = [0.0; N_OUT];
-            sim.equilibrium(&self.io, &mut outputs);
+            sim.equilibrium(&self.io, &self.eta, &mut outputs);
             // Finite parameters and loads can still overflow here (a huge force on a light
             // span): refuse instead of handing out ±∞/NaN outputs.
             if !(sim.q.iter().all(|v| v.is_finite()) && outputs.iter().all(|v| v.is_finite())) {
@@ -499,6 +508,7 @@ impl ModelInstance for Instance {
         self.settings = Settings::default();
         self.sim = None;
         self.io = Inputs::default();
+        self.eta = [0.0; MAX_LOADS];
         self.outputs = [0.0; N_OUT];
         self.stale = true;
         Ok(Status::Ok)
@@ -535,6 +545,7 @@ impl Variables for Instance {
             *out = match self.vars.kind_of(vr) {
                 Some(VarKind::Force(j)) => self.io.force[j],
                 Some(VarKind::XLoad(j)) => self.io.x[j],
+                Some(VarKind::Eta(j)) => self.eta[j],
                 Some(VarKind::Output(i)) => self.outputs[i],
                 Some(VarKind::Real(r)) => self.settings.reals[r as usize],
                 Some(VarKind::LayerReal(r)) => self.settings.layer_reals[r as usize],
@@ -609,6 +620,7 @@ impl Variables for Instance {
             match kind {
                 Some(VarKind::Force(j)) => self.io.force[j] = x,
                 Some(VarKind::XLoad(j)) => self.io.x[j] = x,
+                Some(VarKind::Eta(j)) => self.eta[j] = x,
                 Some(VarKind::Real(r)) => self.settings.reals[r as usize] = x,
                 Some(VarKind::LayerReal(r)) => self.settings.layer_reals[r as usize] = x,
                 _ => {}
@@ -663,12 +675,11 @@ impl Variables for Instance {
                     if x != LAYER_OFF && self.core.interface() == Interface::ModelExchange {
                         return Err(fail!(self.core, "@SetInteger: {LAYER_NEEDS_CS}"));
                     }
-                    if !(LAYER_OFF..=LAYER_ON).contains(&x) {
+                    if !(LAYER_OFF..=LAYER_WHEELS).contains(&x) {
                         return Err(fail!(
                             self.core,
-                            "@SetInteger: invalid parameter track_layer = {x}: 0 (the loads \
-                             on the deck) or 1 (the ballasted track on the deck and on both \
-                             approaches)"
+                            "@SetInteger: {}",
+                            super::settings::track_layer_invalid(x)
                         ));
                     }
                     self.settings.track_layer = x;
@@ -833,7 +844,7 @@ impl Instance {
         let Some(layer) = sim.layer.as_mut() else {
             return Err(self.core.no_model(Call::DoStep));
         };
-        if h > COUPLING_STEP && !layer.warned {
+        if h > COUPLING_STEP && !layer.warned && layer.wheels.is_none() {
             // Alone the layer steps any h; coupled with a vehicle's contact spring it does
             // not, and a diverging co-simulation gives huge but finite numbers: say it once.
             layer.warned = true;
@@ -844,11 +855,11 @@ impl Instance {
                     "@DoStep: communicationStepSize = {h} with track_layer = 1: coupled with a \
                      vehicle's wheel-rail contact the exchange needs {COUPLING_STEP} s or \
                      less (the contact spring on the rail's local mass diverges at 5e-5 s and \
-                     above); the step is taken"
+                     above; track_layer = 2 couples at 1 ms); the step is taken"
                 ),
             );
         }
-        if let Err(msg) = layer.step(io, nl, t, h) {
+        if let Err(msg) = layer.step(io, &self.eta, nl, t, h) {
             return Err(fail!(self.core, "@DoStep: {msg}"));
         }
         layer.sync(&mut sim.q);

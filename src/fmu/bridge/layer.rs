@@ -22,11 +22,23 @@
 //!
 //! At `ExitInitializationMode` the track and the deck start in static equilibrium under the
 //! loads at the start time.
+//!
+//! # The wheelsets (`track_layer` = 2)
+//!
+//! Then each active load is a wheelset ([`Wheelsets`]) riding on the rail through the linear
+//! Hertz contact, pushed from above by `force[j]` (held or Taylor-extrapolated as the loads
+//! are), on the irregularity `eta[j]` held over the step; the internal steps solve the
+//! wheelsets, the track and the deck together. `wheel_z`, `wheel_zdot` and `wheel_load` are
+//! of the state at the end of the last step (no direct feedthrough); their output derivatives
+//! are ż, z̈ (and z⃛ from the last two internal steps' z̈) and k_H·(d/dt w(x_j) − ż). At
+//! `ExitInitializationMode` each wheelset rests on the rail at `eta[j]` + w(x_j), its preload
+//! the `force[j]` then.
 
 use super::settings::{Inputs, LayerSettings};
 use crate::bridge::track_on_span::{TrackOnSpan, TrackOnSpanStepper};
 use crate::bridge::BridgeParams;
 use crate::fmu::track::instance::SLOPE_STEP;
+use crate::track::wheelsets::Wheelsets;
 
 /// The built track layer and its Newmark state. A communication step allocates nothing
 /// unless its size changes (the effective matrix is factorised again then).
@@ -44,6 +56,25 @@ pub(super) struct Layer {
     pub(super) acc_prev: [Vec<f64>; 2],
     /// A communication step above [`COUPLING_STEP`] has been logged.
     pub(super) warned: bool,
+    /// `track_layer` = 2: the wheelsets on the rail, their contact forces at the end of the
+    /// last step, their accelerations one internal step back, and the state of the wheelsets
+    /// before the last communication step.
+    pub(super) wheels: Option<Box<WheelState>>,
+}
+
+/// The wheelsets of `track_layer` = 2 ([`Layer::wheels`]).
+pub(super) struct WheelState {
+    pub(super) set: Wheelsets,
+    /// F_c,j at the end of the last step, N.
+    pub(super) contact: Vec<f64>,
+    /// z̈_j one internal step back.
+    zdd_prev: Vec<f64>,
+    /// z, ż, z̈, preload, contact, z̈ back, before the last communication step.
+    backup: [Vec<f64>; 6],
+    /// The irregularities of an internal step.
+    eta: Vec<f64>,
+    x: Vec<f64>,
+    push: Vec<f64>,
 }
 
 /// The largest communication step at which a vehicle's contact on the rail couples stably, s
@@ -52,12 +83,33 @@ pub const COUPLING_STEP: f64 = 2e-5;
 
 impl Layer {
     /// The track layer of `ls` on the span `bp`, at rest.
-    pub(super) fn build(bp: &BridgeParams, ls: &LayerSettings) -> Result<Layer, String> {
+    pub(super) fn build(
+        bp: &BridgeParams,
+        ls: &LayerSettings,
+        n_loads: usize,
+    ) -> Result<Layer, String> {
         let span = TrackOnSpan::laid(bp, &ls.track, ls.approach).map_err(|e| e.to_string())?;
         let stepper = TrackOnSpanStepper::new(&span, ls.h_max, &[]).map_err(|e| e.to_string())?;
         let n = span.dof();
         let nb = span.bridge().n_modes();
+        let wheels = match ls.wheels {
+            Some((m_w, k_h)) => {
+                let set = Wheelsets::new(n_loads, m_w, k_h, n).map_err(|e| e.to_string())?;
+                let v = || vec![0.0; n_loads];
+                Some(Box::new(WheelState {
+                    set,
+                    contact: v(),
+                    zdd_prev: v(),
+                    backup: [v(), v(), v(), v(), v(), v()],
+                    eta: v(),
+                    x: v(),
+                    push: v(),
+                }))
+            }
+            None => None,
+        };
         Ok(Layer {
+            wheels,
             span,
             stepper,
             h_max: ls.h_max,
@@ -75,19 +127,33 @@ impl Layer {
     }
 
     /// Number of numbers of the state in an FMU state: y, ẏ, ÿ, the two past modal
-    /// accelerations and the internal step they are apart.
+    /// accelerations, with the wheelsets their z, ż, z̈, preloads, contact forces and past
+    /// z̈, and the internal step the past accelerations are apart.
     pub(super) fn state_len(&self) -> usize {
-        3 * self.span.dof() + 2 * self.span.bridge().n_modes() + 1
+        let nw = self.wheels.as_ref().map_or(0, |w| w.set.len());
+        3 * self.span.dof() + 2 * self.span.bridge().n_modes() + 6 * nw + 1
     }
 
     /// The state's numbers, in [`Layer::state_len`]'s order.
     pub(super) fn state(&self) -> impl Iterator<Item = &f64> {
         let s = &self.stepper;
+        let w = self.wheels.as_deref();
+        let wheel = w.into_iter().flat_map(|w| {
+            w.set
+                .z
+                .iter()
+                .chain(&w.set.zd)
+                .chain(&w.set.zdd)
+                .chain(&w.set.preload)
+                .chain(&w.contact)
+                .chain(&w.zdd_prev)
+        });
         s.y.iter()
             .chain(&s.v)
             .chain(&s.a)
             .chain(&self.acc_prev[0])
             .chain(&self.acc_prev[1])
+            .chain(wheel)
             .chain(std::iter::once(&s.h))
     }
 
@@ -95,7 +161,7 @@ impl Layer {
     /// if the state's internal step differs (an invalid one is refused, nothing changed).
     pub(super) fn set_state(&mut self, values: &[f64]) -> Result<(), String> {
         let (n, nb) = (self.span.dof(), self.span.bridge().n_modes());
-        let h = values[3 * n + 2 * nb];
+        let h = values[values.len() - 1];
         if self.stepper.step_size().to_bits() != h.to_bits() {
             self.stepper = self
                 .stepper
@@ -108,17 +174,44 @@ impl Layer {
         s.a.copy_from_slice(&values[2 * n..3 * n]);
         self.acc_prev[0].copy_from_slice(&values[3 * n..3 * n + nb]);
         self.acc_prev[1].copy_from_slice(&values[3 * n + nb..3 * n + 2 * nb]);
+        if let Some(w) = self.wheels.as_deref_mut() {
+            let mut rest = values[3 * n + 2 * nb..].chunks_exact(w.set.len());
+            for v in [
+                &mut w.set.z,
+                &mut w.set.zd,
+                &mut w.set.zdd,
+                &mut w.set.preload,
+                &mut w.contact,
+                &mut w.zdd_prev,
+            ] {
+                v.copy_from_slice(rest.next().expect("state_len numbers"));
+            }
+        }
+        if let Some(w) = self.wheels.as_deref_mut() {
+            // The kept columns of S₀⁻¹ may be of another step.
+            w.set.clear_columns();
+        }
         Ok(())
     }
 
-    /// Static equilibrium under the first `n_loads` loads of `io` (ẏ = ÿ = 0).
-    pub(super) fn equilibrium(&mut self, io: &Inputs, n_loads: usize) {
+    /// Static equilibrium under the first `n_loads` loads of `io` (ẏ = ÿ = 0), the
+    /// wheelsets (if any) resting on the rail at `eta`.
+    pub(super) fn equilibrium(&mut self, io: &Inputs, eta: &[f64], n_loads: usize) {
         self.loads.clear();
         self.loads
             .extend((0..n_loads).map(|j| (io.x[j], io.force[j])));
         self.stepper.set_static(&self.span, &self.loads);
         for a in self.acc_prev.iter_mut() {
             a.fill(0.0);
+        }
+        if let Some(w) = self.wheels.as_deref_mut() {
+            let rail: Vec<f64> = (0..n_loads)
+                .map(|j| self.span.rail_z(&self.stepper.y, io.x[j]))
+                .collect();
+            w.set
+                .set_static(&rail, &eta[..n_loads], &io.force[..n_loads]);
+            w.contact.copy_from_slice(&io.force[..n_loads]);
+            w.zdd_prev.fill(0.0);
         }
     }
 
@@ -127,6 +220,7 @@ impl Layer {
     pub(super) fn step(
         &mut self,
         io: &Inputs,
+        eta: &[f64],
         n_loads: usize,
         t: f64,
         h: f64,
@@ -152,11 +246,29 @@ impl Layer {
             for p in self.acc_prev.iter_mut() {
                 p.copy_from_slice(&self.stepper.a[nt..]);
             }
+            if let Some(w) = self.wheels.as_deref_mut() {
+                w.set.clear_columns();
+                w.zdd_prev.copy_from_slice(&w.set.zdd);
+            }
         }
         let s = &self.stepper;
         let now = [&s.y, &s.v, &s.a, &self.acc_prev[0], &self.acc_prev[1]];
         for (b, v) in self.backup.iter_mut().zip(now) {
             b.copy_from_slice(v);
+        }
+        if let Some(w) = self.wheels.as_deref_mut() {
+            let now = [
+                &w.set.z,
+                &w.set.zd,
+                &w.set.zdd,
+                &w.set.preload,
+                &w.contact,
+                &w.zdd_prev,
+            ];
+            for (b, v) in w.backup.iter_mut().zip(now) {
+                b.copy_from_slice(v);
+            }
+            w.eta.copy_from_slice(&eta[..n_loads]);
         }
         let nt = self.span.track().dof();
         for i in 1..=n as usize {
@@ -168,15 +280,56 @@ impl Layer {
             }
             self.acc_prev.swap(0, 1);
             self.acc_prev[0].copy_from_slice(&self.stepper.a[nt..]);
-            self.stepper.step(&self.span, &self.loads);
+            if let Some(w) = self.wheels.as_deref_mut() {
+                for (j, &(x, f)) in self.loads.iter().enumerate() {
+                    (w.x[j], w.push[j]) = (x, f);
+                }
+                w.zdd_prev.copy_from_slice(&w.set.zdd);
+                self.stepper
+                    .step_wheels(&self.span, &mut w.set, &w.x, &w.push, &w.eta);
+            } else {
+                self.stepper.step(&self.span, &self.loads);
+            }
         }
-        if !self
-            .stepper
-            .y
-            .iter()
-            .chain(&self.stepper.a)
-            .all(|v| v.is_finite())
+        if let Some(w) = self.wheels.as_deref_mut() {
+            for j in 0..w.set.len() {
+                let rail = self.span.rail_z(&self.stepper.y, w.x[j]);
+                w.contact[j] = w.set.contact_force(j, rail, w.eta[j]);
+            }
+        }
+        let wheels_finite = self.wheels.as_deref().map_or(true, |w| {
+            w.contact.iter().chain(&w.set.zdd).all(|v| v.is_finite())
+        });
+        if !(wheels_finite
+            && self
+                .stepper
+                .y
+                .iter()
+                .chain(&self.stepper.a)
+                .all(|v| v.is_finite()))
         {
+            if let Some(w) = self.wheels.as_deref_mut() {
+                let WheelState {
+                    set,
+                    contact,
+                    zdd_prev,
+                    backup,
+                    ..
+                } = w;
+                for (v, b) in [
+                    &mut set.z,
+                    &mut set.zd,
+                    &mut set.zdd,
+                    &mut set.preload,
+                    contact,
+                    zdd_prev,
+                ]
+                .into_iter()
+                .zip(backup.iter())
+                {
+                    v.copy_from_slice(b);
+                }
+            }
             let s = &mut self.stepper;
             let [p0, p1] = &mut self.acc_prev;
             for (v, b) in [&mut s.y, &mut s.v, &mut s.a, p0, p1]
@@ -192,6 +345,31 @@ impl Layer {
             ));
         }
         Ok(())
+    }
+
+    /// `wheel_z`, `wheel_zdot`, `wheel_load` of wheelset j (0 without the wheelsets).
+    pub(super) fn wheel(&self, j: usize) -> [f64; 3] {
+        match self.wheels.as_deref() {
+            Some(w) if j < w.set.len() => [w.set.z[j], w.set.zd[j], w.contact[j]],
+            _ => [0.0; 3],
+        }
+    }
+
+    /// d^order/dt^order (1 or 2) of `wheel_z`, `wheel_zdot`, `wheel_load` of wheelset j at x
+    /// moving at `v` with acceleration `acc` (`eta` held: k_H·(d/dt w − ż)).
+    pub(super) fn wheel_rates(&self, j: usize, x: f64, v: f64, acc: f64, order: i32) -> [f64; 3] {
+        let Some(w) = self.wheels.as_deref().filter(|w| j < w.set.len()) else {
+            return [0.0; 3];
+        };
+        let (zd, zdd) = (w.set.zd[j], w.set.zdd[j]);
+        let zddd = (zdd - w.zdd_prev[j]) / self.stepper.step_size();
+        let k = w.set.contact_stiffness();
+        let rail = self.rail_z_rate(x, v, acc, order);
+        if order == 1 {
+            [zd, zdd, k * (rail - zd)]
+        } else {
+            [zdd, zddd, k * (rail - zdd)]
+        }
     }
 
     /// Copies the deck's modal coordinates and rates into the interleaved `q`.

@@ -7,8 +7,9 @@
 //!   `rail_z[j]`, `z_midspan`, `acc_midspan`, `acc_midspan_en`, `theta_left`, `theta_right`; parameters `L`, `EI`, `mu`, `zeta`, `n_modes`);
 //! * [`instance`] — one instance: parameters, the modal state and its exact step, FMU states;
 //!   implements [`crate::fmu::faces::ModelInstance`];
-//! * [`layer`] — the track layer (`track_layer` = 1): the ballasted track on the deck and on
-//!   both approaches ([`crate::bridge::track_on_span`]), Co-Simulation only;
+//! * [`layer`] — the track layer (`track_layer` = 1, 2): the ballasted track on the deck and
+//!   on both approaches ([`crate::bridge::track_on_span`]), with 2 carrying the wheelsets
+//!   ([`crate::track::wheelsets`]); Co-Simulation only;
 //! * [`continuous`] — the continuous-time face for Model Exchange: modal states, derivatives,
 //!   the `<ModelStructure>` dependencies;
 //! * [`starts`] — the FMU parameter start values of a span (`BridgeParams` → names and values);
@@ -16,7 +17,10 @@
 //!   an instance fills and restores it.
 //!
 //! Coupling with RailVehicle (`track_model = 5`): `wheel_load[j]` → `force[j]`,
-//! `x_wheelset[j]` → `x_load[j]`, `rail_z[j]` → the vehicle's `rail_z[j]`.
+//! `x_wheelset[j]` → `x_load[j]`, `rail_z[j]` → the vehicle's `rail_z[j]`. With
+//! `track_layer = 2` the wheelsets ride on the track here and the vehicle is on the rigid
+//! track (`track_model = 1`): its `wheel_load[j]` → `force[j]`, `x_wheelset[j]` →
+//! `x_load[j]`, and `wheel_z[j]`, `wheel_zdot[j]` → its `eta[j]`, `eta_rate[j]`.
 
 pub mod continuous;
 pub mod instance;
@@ -48,8 +52,10 @@ pub const UNITS: &[UnitDef] = &[
     unit("m/s2", 0, 1, -2, 0),
     unit("rad", 0, 0, 0, 1),
     unit("s", 0, 0, 1, 0),
+    unit("kg", 1, 0, 0, 0),
     unit("kg/m", 1, -1, 0, 0),
     unit("N", 1, 1, -2, 0),
+    unit("N/m", 1, 0, -2, 0),
     unit("N.m2", 1, 3, -2, 0),
 ];
 

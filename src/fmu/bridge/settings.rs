@@ -18,9 +18,9 @@ pub struct Settings {
     pub n_modes: i32,
     /// `n_loads`: the number of active loads, 1 … [`crate::bridge::MAX_LOADS`].
     pub n_loads: i32,
-    /// `approach`, `h_max` ([`LayerReal`] order).
-    pub layer_reals: [f64; 2],
-    /// `track_layer`: [`LAYER_OFF`] or [`LAYER_ON`].
+    /// `approach`, `h_max`, `wheelset_mass`, `contact_stiffness` ([`LayerReal`] order).
+    pub layer_reals: [f64; 4],
+    /// `track_layer`: [`LAYER_OFF`], [`LAYER_ON`] or [`LAYER_WHEELS`].
     pub track_layer: i32,
     /// `track`: the track layer's preset.
     pub track: i32,
@@ -37,6 +37,8 @@ pub struct LayerSettings {
     pub approach: f64,
     /// The largest internal step, s.
     pub h_max: f64,
+    /// `track_layer` = 2: the wheelsets' mass m_w (kg) and contact stiffness k_H (N/m).
+    pub wheels: Option<(f64, f64)>,
 }
 
 impl Default for Settings {
@@ -83,13 +85,8 @@ impl Settings {
     pub fn layer(&self) -> Result<Option<LayerSettings>, String> {
         match self.track_layer {
             LAYER_OFF => return Ok(None),
-            LAYER_ON => {}
-            t => {
-                return Err(format!(
-                    "invalid parameter track_layer = {t}: 0 (the loads on the deck) or 1 (the \
-                     ballasted track on the deck and the approaches)"
-                ))
-            }
+            LAYER_ON | LAYER_WHEELS => {}
+            t => return Err(track_layer_invalid(t)),
         }
         let track = preset(self.track, self.elements_per_bay)?;
         let approach = self.layer_reals[LayerReal::Approach as usize];
@@ -106,10 +103,25 @@ impl Settings {
                  number of seconds"
             ));
         }
+        let wheels = if self.track_layer == LAYER_WHEELS {
+            let m_w = self.layer_reals[LayerReal::WheelsetMass as usize];
+            let k_h = self.layer_reals[LayerReal::ContactStiffness as usize];
+            for (name, v) in [("wheelset_mass", m_w), ("contact_stiffness", k_h)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(format!(
+                        "invalid parameter {name} = {v}: must be a positive finite number"
+                    ));
+                }
+            }
+            Some((m_w, k_h))
+        } else {
+            None
+        };
         Ok(Some(LayerSettings {
             track,
             approach,
             h_max,
+            wheels,
         }))
     }
 
@@ -166,4 +178,12 @@ impl Settings {
         }
         String::new()
     }
+}
+
+/// The message for an invalid `track_layer`.
+pub fn track_layer_invalid(t: i32) -> String {
+    format!(
+        "invalid parameter track_layer = {t}: 0 (the loads on the deck), 1 (the ballasted \
+         track on the deck and the approaches) or 2 (that track carrying the wheelsets)"
+    )
 }

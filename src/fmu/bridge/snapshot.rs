@@ -8,34 +8,37 @@
 //! output derivatives (`GetRealOutputDerivatives`) need of the last step: the loads'
 //! positions at its end and their velocities, the modal force at its end and its rate.
 //!
-//! With the track layer (`track_layer` = 1) it also holds the layer's Newmark state
-//! (the layer's y, ẏ, ÿ, its last two modal accelerations and its internal step).
+//! With the track layer (`track_layer` = 1, 2) it also holds the layer's Newmark state
+//! (the layer's y, ẏ, ÿ, its last two modal accelerations, with the wheelsets their z, ż, z̈
+//! and preloads, and its internal step).
 //!
-//! # Serialized layout (format version 5, all numbers little-endian)
+//! # Serialized layout (format version 6, all numbers little-endian)
 //!
 //! Version 2 (issue 11) added the last step's loads and modal force, version 3 (issue 15) the
 //! outputs `acc_midspan_en`, `theta_left`, `theta_right`, version 4 (issue 15, trains) the
 //! parameter `n_loads` and 64 loads instead of 4 (every load's inputs are kept, the inactive
-//! ones too), version 5 (issue 28) the track layer's parameters and state; older blobs are
-//! refused with a message.
+//! ones too), version 5 (issue 28) the track layer's parameters and state, version 6 (issue 28)
+//! the wheelsets on it (parameters `wheelset_mass`, `contact_stiffness`, inputs `eta`, the
+//! outputs `wheel_z`, `wheel_zdot`, `wheel_load`); older blobs are refused with a message.
 //!
 //! | offset | bytes | field |
 //! |---|---|---|
 //! | 0 | 8 | magic `RBFMUST\0` |
-//! | 8 | 4 | format version (u32) = 5 |
+//! | 8 | 4 | format version (u32) = 6 |
 //! | 12 | 4 | reserved (u32) = 0 |
 //! | 16 | 8 | total length in bytes, checksum included (u64) |
 //! | 24 | 8 | FNV-1a 64 of the GUID (u64) |
 //! | 32 | 8 | parameter fingerprint: FNV-1a 64 of the parameter block (u64) |
 //! | 40 | 4 | call-sequence state: 1 Instantiated, 2 InitializationMode, 3 StepMode, 4 Terminated, 5 Error, 7 EventMode, 8 ContinuousTimeMode (u32) |
-//! | 44 | 68 | parameter block: L, EI, mu, zeta (f64), n_modes (i32), n_loads (i32, 1 … 64), approach, h_max (f64), track_layer, track, elements_per_bay (i32) |
-//! | 112 | 8 + 8 | start time, time (f64) |
-//! | 128 | 384 × 8 | force[1..64], x_load[1..64], their first and second derivatives for the next step (f64) |
-//! | 3200 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
-//! | | 4 + 8·69 | n_out (u32) = 69, output buffer rail_z[1..64], z_midspan, acc_midspan, acc_midspan_en, theta_left, theta_right (f64) |
+//! | 44 | 84 | parameter block: L, EI, mu, zeta (f64), n_modes (i32), n_loads (i32, 1 … 64), approach, h_max, wheelset_mass, contact_stiffness (f64), track_layer, track, elements_per_bay (i32) |
+//! | 128 | 8 + 8 | start time, time (f64) |
+//! | 144 | 384 × 8 | force[1..64], x_load[1..64], their first and second derivatives for the next step (f64) |
+//! | 3216 | 64 × 8 | eta[1..64] (f64) |
+//! | 3728 | 4 + 8·n_q | n_q (u32) = 2·n_modes or 0 before initialisation, modal state (f64) |
+//! | | 4 + 8·261 | n_out (u32) = 261, output buffer rail_z[1..64], z_midspan, acc_midspan, acc_midspan_en, theta_left, theta_right, wheel_z[1..64], wheel_zdot[1..64], wheel_load[1..64] (f64) |
 //! | | 192 × 8 | x_load[1..64] at the end of the last step, their velocities and accelerations over it (f64) |
 //! | | 2 × 8·n_q/2 | modal force at the end of the last step, its rate over it (f64) |
-//! | | 4 + 8·n_l | n_l (u32): 0, or with the track layer 3·(its coordinates) + 2·n_modes + 1; the layer's state, its internal step last (f64) |
+//! | | 4 + 8·n_l | n_l (u32): 0, or with the track layer 3·(its coordinates) + 2·n_modes (+ 4·n_loads with the wheelsets) + 1; the layer's state, its internal step last (f64) |
 //! | end − 4 | 4 | CRC-32 (IEEE 802.3) of all bytes before it |
 //!
 //! A blob is refused, with a message saying why, when it is truncated, has another magic,
@@ -51,7 +54,7 @@ use crate::fmu::state_bytes::Envelope;
 /// First bytes of a serialized RailBridge state.
 pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
 /// Version of the serialized layout.
-pub const FORMAT_VERSION: u32 = 5;
+pub const FORMAT_VERSION: u32 = 6;
 /// The frame of a RailBridge blob.
 const ENVELOPE: Envelope = Envelope {
     magic: MAGIC,
@@ -59,7 +62,7 @@ const ENVELOPE: Envelope = Envelope {
     guid: GUID,
     model: "RailBridge",
 };
-const SETTINGS: usize = 4 * 8 + 4 + 4 + 2 * 8 + 3 * 4;
+const SETTINGS: usize = 4 * 8 + 4 + 4 + 4 * 8 + 3 * 4;
 
 /// A saved RailBridge state.
 #[derive(Debug, Clone)]
@@ -74,6 +77,8 @@ pub struct Snapshot {
     pub(crate) time: f64,
     /// Inputs and their derivatives for the next step.
     pub(crate) io: Inputs,
+    /// The inputs `eta[j]`, m.
+    pub(crate) eta: [f64; MAX_LOADS],
     /// Modal state (empty before initialisation).
     pub(crate) q: Vec<f64>,
     /// Output buffer.
@@ -101,6 +106,7 @@ impl Snapshot {
             start_time: 0.0,
             time: 0.0,
             io: Inputs::default(),
+            eta: [0.0; MAX_LOADS],
             q: Vec::new(),
             outputs: [0.0; N_OUT],
             x_end: [0.0; MAX_LOADS],
@@ -117,7 +123,7 @@ impl Snapshot {
         Envelope::OVERHEAD
             + SETTINGS
             + 16
-            + 6 * MAX_LOADS * 8
+            + 7 * MAX_LOADS * 8
             + 4
             + 8 * self.q.len()
             + 4
@@ -134,7 +140,11 @@ impl Snapshot {
         ENVELOPE.begin(out, total, self.settings.fingerprint(), self.machine);
         self.settings.visit_bytes(&mut |b| out.extend_from_slice(b));
         let io = &self.io;
-        for v in [self.start_time, self.time].iter().chain(io.values()) {
+        for v in [self.start_time, self.time]
+            .iter()
+            .chain(io.values())
+            .chain(&self.eta)
+        {
             out.extend_from_slice(&v.to_le_bytes());
         }
         out.extend_from_slice(&(self.q.len() as u32).to_le_bytes());
@@ -194,6 +204,10 @@ impl Snapshot {
         for v in io.values_mut() {
             *v = r.f64()?;
         }
+        let mut eta = [0.0; MAX_LOADS];
+        for v in eta.iter_mut() {
+            *v = r.f64()?;
+        }
         let n_q = r.u32()? as usize;
         if n_q > 2 * MAX_MODES || n_q % 2 != 0 {
             return Err(format!(
@@ -250,6 +264,7 @@ impl Snapshot {
             start_time,
             time,
             io,
+            eta,
             q,
             outputs,
             x_end,
@@ -274,6 +289,7 @@ mod tests {
         s.settings.track_layer = 1;
         s.outputs[4] = 7.0;
         s.io.x[2] = 12.5;
+        s.eta[3] = -1e-3;
         let mut blob = Vec::new();
         s.serialize_into(&mut blob);
         assert_eq!(blob.len(), s.serialized_size());
@@ -282,6 +298,7 @@ mod tests {
         assert_eq!(back.layer, s.layer);
         assert_eq!(back.outputs, s.outputs);
         assert_eq!(back.io, s.io);
+        assert_eq!(back.eta, s.eta);
         assert_eq!(back.settings, s.settings);
         for n in 0..blob.len() {
             assert!(

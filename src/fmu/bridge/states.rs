@@ -17,6 +17,7 @@ impl Instance {
         s.start_time = self.core.start_time;
         s.time = self.core.time;
         s.io = self.io;
+        s.eta = self.eta;
         s.outputs = self.outputs;
         s.q.clear();
         s.p_end.clear();
@@ -129,6 +130,7 @@ impl Instance {
         self.settings = s.settings;
         self.core.adopt(s.machine, s.start_time, s.time);
         self.io = s.io;
+        self.eta = s.eta;
         self.outputs = s.outputs;
         self.stale = true;
         self.point_here();

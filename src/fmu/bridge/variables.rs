@@ -16,12 +16,16 @@
 //! | 300–399 | locals `der(qdot[n])`: modal acceleration, m/s² | Real |
 //! | 400–463 | inputs `force[1]` … `force[64]`: downward load of axle j, N (connect `wheel_load[j]` of coach c to `force[4(c−1)+j]`) | Real |
 //! | 500–563 | inputs `x_load[1]` … `x_load[64]`: position of load j from the left support, m (connect `x_wheelset[j]`) | Real |
-//! | 600–663 | outputs `rail_z[1]` … `rail_z[64]`: deck (`track_layer` = 0) or rail (1) displacement under load j, m (connect to the vehicle's `rail_z[j]`) | Real |
+//! | 600–663 | outputs `rail_z[1]` … `rail_z[64]`: deck (`track_layer` = 0) or rail (1, 2) displacement under load j, m (connect to the vehicle's `rail_z[j]` with `track_layer` 0, 1) | Real |
+//! | 700–763 | inputs `eta[1]` … `eta[64]`: the rail's irregularity under wheelset j (`track_layer` = 2), m | Real |
+//! | 800–863 | outputs `wheel_z[1]` … `wheel_z[64]`: displacement of wheelset j (`track_layer` = 2; connect to the rigid-track vehicle's `eta[j]`), m | Real |
+//! | 900–963 | outputs `wheel_zdot[1]` … `wheel_zdot[64]`: its rate (connect to the vehicle's `eta_rate[j]`), m/s | Real |
+//! | 1100–1163 | outputs `wheel_load[1]` … `wheel_load[64]`: wheel–rail contact force of wheelset j (`track_layer` = 2), N | Real |
 //! | 1000–1003 | parameters `L`, `EI`, `mu`, `zeta` | Real |
-//! | 1004, 1005 | track layer parameters `approach` (m), `h_max` (s) | Real |
+//! | 1004–1007 | track layer parameters `approach` (m), `h_max` (s), `wheelset_mass` (kg), `contact_stiffness` (N/m) | Real |
 //! | 2000 | parameter `n_modes` | Integer |
 //! | 2001 | parameter `n_loads`: the number of active loads, 1 … 64 (default 4) | Integer |
-//! | 2002–2004 | parameters `track_layer` (0 the bare deck, 1 the ballasted track on it and on both approaches), `track` (RailTrack's presets), `elements_per_bay` | Integer |
+//! | 2002–2004 | parameters `track_layer` (0 the bare deck, 1 the ballasted track on it and on both approaches, 2 that track carrying the wheelsets), `track` (RailTrack's presets), `elements_per_bay` | Integer |
 //! | 3000, 3100, 3200, 3300 | FMI 3.0 only, not in this table ([`extras`]): the inputs `der(force)`, `der(x_load)`, `der(force,2)`, `der(x_load,2)` (arrays of 64; their elements' value references reserved) | Float64 |
 //!
 //! Until issue 15's trains the loads were `force[1..4]` = 1–4, `x_load[1..4]` = 11–14,
@@ -83,6 +87,18 @@ pub const LAYER_OFF: i32 = 0;
 /// `track_layer` = 1: the ballasted track on the deck and on both approaches
 /// ([`crate::bridge::track_on_span`]); Co-Simulation only.
 pub const LAYER_ON: i32 = 1;
+/// `track_layer` = 2: the ballasted track carrying the wheelsets ([`crate::track::wheelsets`]):
+/// `force[j]` pushes wheelset j, which rides on the rail through the linear Hertz contact;
+/// Co-Simulation only.
+pub const LAYER_WHEELS: i32 = 2;
+/// First value reference of the inputs `eta[j]` (the rail's irregularity under wheelset j).
+pub const VR_ETA: u32 = 700;
+/// First value reference of the outputs `wheel_z[j]`.
+pub const VR_WHEEL_Z: u32 = 800;
+/// First value reference of the outputs `wheel_zdot[j]`.
+pub const VR_WHEEL_ZDOT: u32 = 900;
+/// First value reference of the outputs `wheel_load[j]`.
+pub const VR_WHEEL_LOAD: u32 = 1100;
 /// Default of `track_layer`.
 pub const DEFAULT_TRACK_LAYER: i32 = LAYER_OFF;
 
@@ -96,8 +112,14 @@ pub const OUT_ACC_MIDSPAN: usize = MAX_LOADS + 1;
 pub const OUT_ACC_MIDSPAN_EN: usize = MAX_LOADS + 2;
 /// Offset of `theta_left` in the output buffer (`theta_right` follows).
 pub const OUT_THETA: usize = MAX_LOADS + 3;
+/// Offset of `wheel_z[j]` in the output buffer ([`MAX_LOADS`] of them).
+pub const OUT_WHEEL_Z: usize = MAX_LOADS + 5;
+/// Offset of `wheel_zdot[j]` in the output buffer.
+pub const OUT_WHEEL_ZDOT: usize = 2 * MAX_LOADS + 5;
+/// Offset of `wheel_load[j]` in the output buffer.
+pub const OUT_WHEEL_LOAD: usize = 3 * MAX_LOADS + 5;
 /// Length of the output buffer.
-pub const N_OUT: usize = MAX_LOADS + 5;
+pub const N_OUT: usize = 4 * MAX_LOADS + 5;
 
 /// The Real parameters, in value-reference order (vr = [`VR_PARAMS`] + discriminant).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -155,17 +177,29 @@ pub enum LayerReal {
     Approach = 0,
     /// `h_max`: the largest internal Newmark step of the track layer, s.
     HMax = 1,
+    /// `wheelset_mass`: m_w of each wheelset (`track_layer` = 2), kg.
+    WheelsetMass = 2,
+    /// `contact_stiffness`: the linear Hertz contact k_H of each wheelset (`track_layer` = 2),
+    /// N/m.
+    ContactStiffness = 3,
 }
 
 impl LayerReal {
     /// All, in value-reference order.
-    pub const ALL: [LayerReal; 2] = [LayerReal::Approach, LayerReal::HMax];
+    pub const ALL: [LayerReal; 4] = [
+        LayerReal::Approach,
+        LayerReal::HMax,
+        LayerReal::WheelsetMass,
+        LayerReal::ContactStiffness,
+    ];
 
     /// The variable name.
     pub fn name(self) -> &'static str {
         match self {
             LayerReal::Approach => "approach",
             LayerReal::HMax => "h_max",
+            LayerReal::WheelsetMass => "wheelset_mass",
+            LayerReal::ContactStiffness => "contact_stiffness",
         }
     }
 
@@ -174,6 +208,8 @@ impl LayerReal {
         match self {
             LayerReal::Approach => 30.0,
             LayerReal::HMax => 5e-5,
+            LayerReal::WheelsetMass => crate::params::Params::default().m_w,
+            LayerReal::ContactStiffness => crate::params::Params::default().k_H,
         }
     }
 }
@@ -185,6 +221,8 @@ pub enum VarKind {
     Force(usize),
     /// Input `x_load[j+1]`.
     XLoad(usize),
+    /// Input `eta[j+1]`.
+    Eta(usize),
     /// An output: index into the output buffer ([`OUT_RAIL_Z`], [`OUT_Z_MIDSPAN`],
     /// [`OUT_ACC_MIDSPAN`], [`OUT_ACC_MIDSPAN_EN`], [`OUT_THETA`]).
     Output(usize),
@@ -258,7 +296,7 @@ pub fn states() -> Vec<crate::fmu::description::StateVar> {
 /// Builds the table, sorted by value reference. Start values are [`BridgeParams::default`].
 pub fn variables() -> Vec<Variable> {
     let p = BridgeParams::default();
-    let mut v = Vec::with_capacity(3 * MAX_LOADS + 3 * MAX_MODES + 12);
+    let mut v = Vec::with_capacity(7 * MAX_LOADS + 3 * MAX_MODES + 14);
     let input = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| Variable {
         vr,
         name,
@@ -316,8 +354,52 @@ pub fn variables() -> Vec<Variable> {
             format!(
                 "displacement under load {k}, positive upwards: of the deck, 0 off the span \
                  (track_layer = 0), or of the rail, 0 off the modelled track (1) (connect \
-                 to the vehicle's rail_z[{k}]); value at the end of the last step, at the \
-                 position x_load[{k}] reached then; 0 if {k} > n_loads"
+                 to the vehicle's rail_z[{k}] with track_layer 0 or 1); value at the end of \
+                 the last step, at the position x_load[{k}] reached then; 0 if {k} > n_loads"
+            ),
+        ));
+        v.push(input(
+            VR_ETA + j as u32,
+            format!("eta[{k}]"),
+            VarKind::Eta(j),
+            "m",
+            format!(
+                "track_layer = 2: the rail's vertical irregularity under wheelset {k}, positive \
+                 upwards (the contact acts on eta[{k}] + rail - wheel_z[{k}]); held over a step; \
+                 unused otherwise{note}"
+            ),
+        ));
+        v.push(output(
+            VR_WHEEL_Z + j as u32,
+            format!("wheel_z[{k}]"),
+            OUT_WHEEL_Z + j,
+            "m",
+            format!(
+                "track_layer = 2: displacement of wheelset {k}, positive upwards, from its \
+                 place on the undeformed track (connect to the eta[{k}] of a vehicle on the \
+                 rigid track, track_model = 1); value at the end of the last step; 0 otherwise"
+            ),
+        ));
+        v.push(output(
+            VR_WHEEL_ZDOT + j as u32,
+            format!("wheel_zdot[{k}]"),
+            OUT_WHEEL_ZDOT + j,
+            "m/s",
+            format!(
+                "track_layer = 2: rate of wheel_z[{k}] (connect to the vehicle's \
+                 eta_rate[{k}]: its primary dampers need it); 0 otherwise"
+            ),
+        ));
+        v.push(output(
+            VR_WHEEL_LOAD + j as u32,
+            format!("wheel_load[{k}]"),
+            OUT_WHEEL_LOAD + j,
+            "N",
+            format!(
+                "track_layer = 2: wheel-rail contact force of wheelset {k}, positive in \
+                 compression: force[{k}] at the start plus k_H*(eta + rail - wheel_z) (the \
+                 linear contact: negative means the wheel has lifted); value at the end of \
+                 the last step; 0 otherwise"
             ),
         ));
     }
@@ -419,15 +501,25 @@ pub fn variables() -> Vec<Variable> {
         let (unit, desc) = match lr {
             LayerReal::Approach => (
                 "m",
-                "track_layer = 1: the track modelled beyond each abutment (rounded up to whole \
+                "track_layer = 1, 2: the track modelled beyond each abutment (rounded up to whole \
                  sleeper bays, a sleeper at midspan); a load beyond it acts on nothing and its \
                  rail_z reads 0 (keep the loads 20 m or more inside the track's ends: their \
                  reflections are then below 1e-3 of the deflection)",
             ),
             LayerReal::HMax => (
                 "s",
-                "track_layer = 1: the largest internal step; each communication step is taken \
-                 in ceil(h/h_max) equal Newmark steps",
+                "track_layer = 1, 2: the largest internal step; each communication step is \
+                 taken in ceil(h/h_max) equal Newmark steps (with the wheelsets, 2e-5 or less \
+                 keeps the wheel loads within 1 % of their dynamic peak)",
+            ),
+            LayerReal::WheelsetMass => (
+                "kg",
+                "track_layer = 2: mass of each wheelset (the vehicle's m_w)",
+            ),
+            LayerReal::ContactStiffness => (
+                "N/m",
+                "track_layer = 2: linear Hertz contact stiffness of each wheelset, two wheels \
+                 (the vehicle's k_H)",
             ),
         };
         v.push(Variable {
@@ -451,12 +543,15 @@ pub fn variables() -> Vec<Variable> {
         "track_layer",
         VarKind::TrackLayer,
         DEFAULT_TRACK_LAYER,
-        (LAYER_OFF, LAYER_ON),
+        (LAYER_OFF, LAYER_WHEELS),
         "0 = the loads act on the deck itself (rail_z is the deck's displacement); 1 = a \
          ballasted track (rail on pads, sleepers, ballast) on the deck and on both approaches, \
          continuous over the abutments: the loads act on the rail and rail_z is the rail's \
-         displacement (Co-Simulation only; couple at 20 us or less, the wheel-rail contact \
-         against the rail's local mass)",
+         displacement (couple at 20 us or less: the vehicle's wheel-rail contact against the \
+         rail's local mass); 2 = that track carrying the wheelsets on their contacts: \
+         force[j] pushes wheelset j (connect the wheel_load[j] of a vehicle on the rigid \
+         track, track_model = 1) and wheel_z[j], wheel_zdot[j] go to its eta[j], \
+         eta_rate[j] (couples at 1 ms). 1 and 2 are Co-Simulation only",
     ));
     v.push(Variable::integer_parameter(
         VR_TRACK,
@@ -464,7 +559,7 @@ pub fn variables() -> Vec<Variable> {
         VarKind::Track,
         TRACK_UIC60,
         (TRACK_UIC60, TRACK_TTB2D),
-        "track_layer = 1: the track, as RailTrack's: 1 = UIC60 on concrete monoblock sleepers \
+        "track_layer = 1, 2: the track, as RailTrack's: 1 = UIC60 on concrete monoblock sleepers \
          at 0.6 m (Zhai et al. 2004), 2 = TTB-2D's track",
     ));
     v.push(Variable::integer_parameter(
@@ -473,7 +568,7 @@ pub fn variables() -> Vec<Variable> {
         VarKind::ElementsPerBay,
         DEFAULT_ELEMENTS_PER_BAY,
         (1, 64),
-        "track_layer = 1: rail finite elements per sleeper bay",
+        "track_layer = 1, 2: rail finite elements per sleeper bay",
     ));
     let local = |vr: u32, name: String, kind: VarKind, unit: &'static str, desc: String| {
         computed(vr, name, kind, Causality::Local, unit, desc)
@@ -541,6 +636,26 @@ pub fn extras() -> crate::fmu::variable::Extras {
                  off the span) or of the rail (1, 0 off the modelled track), 0 for j > \
                  n_loads (connect to the vehicle's rail_z); in Co-Simulation the value at the \
                  end of the last step",
+            ),
+            (
+                "eta",
+                "track_layer = 2: the rail's vertical irregularity under wheelset j, positive \
+                 upwards; held over a step; unused otherwise",
+            ),
+            (
+                "wheel_z",
+                "track_layer = 2: displacement of wheelset j, positive upwards (connect to the \
+                 eta of a vehicle on the rigid track, track_model = 1); 0 otherwise",
+            ),
+            (
+                "wheel_zdot",
+                "track_layer = 2: rate of wheel_z (connect to the vehicle's eta_rate); 0 \
+                 otherwise",
+            ),
+            (
+                "wheel_load",
+                "track_layer = 2: wheel-rail contact force of wheelset j, positive in \
+                 compression; 0 otherwise",
             ),
             (
                 "q",

@@ -136,7 +136,8 @@ impl Instance {
     /// `GetDirectionalDerivative` after initialisation (Model Exchange, and Co-Simulation at a
     /// communication point): the exact Jacobians of [ẋ; y] with respect to [x; u] (A, B, C,
     /// D), unknowns being outputs or state derivatives, knowns states or inputs
-    /// (`eta_rate` is Model Exchange's only).
+    /// (`eta_rate` feeds through in Model Exchange only: Co-Simulation uses it over the next
+    /// step).
     pub(super) fn me_directional_derivative(
         &mut self,
         unknowns: &[u32],

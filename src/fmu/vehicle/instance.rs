@@ -412,7 +412,10 @@ impl Instance {
         let mut status = Status::Ok;
         for ((&vr, &order), &x) in vrs.iter().zip(orders.iter()).zip(values.iter()) {
             let kind = self.vars.kind_of(vr);
-            if !matches!(kind, Some(VarKind::Input(_) | VarKind::RailZ(_))) {
+            if !matches!(
+                kind,
+                Some(VarKind::Input(_) | VarKind::RailZ(_) | VarKind::EtaRate(_))
+            ) {
                 return Err(fail!(
                     self.core,
                     "@SetRealInputDerivatives: value reference {vr} is not a Real input"
@@ -427,6 +430,8 @@ impl Instance {
                 (Some(VarKind::RailZ(j)), Some(1)) => self.io.rail_z_der[j] = x,
                 (Some(VarKind::Input(j)), Some(2)) => self.io.eta_der2[j] = x,
                 (Some(VarKind::RailZ(j)), Some(2)) => self.io.rail_z_der2[j] = x,
+                // eta_rate is itself eta's rate over the step: its derivatives are accepted
+                // (a master passes them for every continuous input) and not used.
                 _ => {}
             }
         }
@@ -447,6 +452,7 @@ impl Instance {
                 (Some(VarKind::RailZ(j)), 1) => self.io.rail_z_der[j],
                 (Some(VarKind::Input(j)), 2) => self.io.eta_der2[j],
                 (Some(VarKind::RailZ(j)), 2) => self.io.rail_z_der2[j],
+                (Some(VarKind::EtaRate(_)), 1 | 2) => 0.0,
                 _ => {
                     return Err(fail!(
                         self.core,
@@ -649,7 +655,8 @@ impl Instance {
     /// generator (inputs `eta` ignored). Afterwards, in both interfaces, the partials of the
     /// outputs and state derivatives with respect to the states and inputs
     /// (`me_directional_derivative`; Co-Simulation's outputs feed through the inputs set at a
-    /// communication point, and `eta_rate` is Model Exchange's only).
+    /// communication point; `eta_rate` feeds through in Model Exchange only, Co-Simulation
+    /// uses it over the next step).
     pub fn directional_derivative(
         &mut self,
         unknowns: &[u32],

@@ -318,8 +318,10 @@ impl Simulation {
     }
 
     /// The input over the step starting at t: the generator's exact value and rate, or the
-    /// inputs with the derivatives given for this step; on the external track (5) plus the
-    /// rail displacement and its derivative.
+    /// inputs with the derivatives given for this step (`eta`'s first derivative, where
+    /// `SetRealInputDerivatives` gave none, is `eta_rate`: a track that carries the wheelsets
+    /// hands their rate there); on the external track (5) plus the rail displacement and its
+    /// derivative.
     #[inline(always)]
     pub(super) fn input_at(
         &self,
@@ -335,7 +337,15 @@ impl Simulation {
                 }
                 (u, du, [0.0; N_INPUTS])
             }
-            None => (io.eta, io.eta_der, io.eta_der2),
+            None => {
+                let mut du = io.eta_der;
+                for (d, &r) in du.iter_mut().zip(&io.eta_rate) {
+                    if *d == 0.0 {
+                        *d = r;
+                    }
+                }
+                (io.eta, du, io.eta_der2)
+            }
         };
         if self.external {
             for j in 0..N_INPUTS {

@@ -12,7 +12,7 @@
 //! | 40–43 | outputs `wheel_load[1]` … `wheel_load[4]`: total wheel–rail force Q_j0 + contact_force, N | Real |
 //! | 50–53 | outputs `x_wheelset[1]` … `x_wheelset[4]`: position of wheelset j along the track, m | Real |
 //! | 60–63 | outputs `contact_lost[1]` … `contact_lost[4]`: `wheel_load[j]` < 0 at the end of the last step | Boolean |
-//! | 70–73 | inputs `eta_rate[1]` … `eta_rate[4]`: dη_j/dt for Model Exchange's rigid-track contact forces, m/s | Real |
+//! | 70–73 | inputs `eta_rate[1]` … `eta_rate[4]`: dη_j/dt for the rigid track's primary dampers (Model Exchange's contact forces; Co-Simulation's rate of η over a step), m/s | Real |
 //! | 100–123 | outputs: displacement of every coordinate of any model ([`COORDS`] order), m or rad; Model Exchange: the states q | Real |
 //! | 200–223 | outputs `vel.<coordinate>`: the same coordinates' velocities, m/s or rad/s; Model Exchange: der(q) | Real |
 //! | 300–323 | locals `v_state.<coordinate>`: Model Exchange's states v = q̇ − M⁻¹C_u·u | Real |
@@ -465,10 +465,12 @@ pub fn variables() -> Vec<Variable> {
                 display_unit: None,
             },
             description: format!(
-                "rate d(eta[{0}])/dt, Model Exchange only: the rigid track's (track_model 1) \
-                 primary damper force in contact_force[{0}] and wheel_load[{0}] needs it; the \
-                 states do not (v = q' - M^-1*C_u*u). Co-Simulation ignores it (the rates come \
-                 with @SetRealInputDerivatives), and so does the internal generator",
+                "rate d(eta[{0}])/dt: the rigid track's (track_model 1) primary dampers need \
+                 it. Model Exchange: for the damper force in contact_force[{0}] and \
+                 wheel_load[{0}] (the states do not need it: v = q' - M^-1*C_u*u). \
+                 Co-Simulation: eta[{0}]'s rate over the next step, eta[{0}] + tau*eta_rate[{0}], \
+                 unless @SetRealInputDerivatives gives a non-zero one (connect RailBridge's \
+                 wheel_zdot[{0}] with track_layer = 2). The internal generator ignores it",
                 j + 1
             ),
         });
@@ -772,9 +774,10 @@ pub fn extras() -> crate::fmu::variable::Extras {
             ),
             (
                 "eta_rate",
-                "rate d(eta[j])/dt, Model Exchange only: the rigid track's primary damper force \
-                 in contact_force and wheel_load needs it; the states do not. Co-Simulation \
-                 ignores it (inputs are held over a step), and so does the internal generator",
+                "rate d(eta[j])/dt, for the rigid track's primary dampers: in Model Exchange \
+                 their force in contact_force and wheel_load; in Co-Simulation eta's rate over \
+                 the next step unless der(eta) is given (connect RailBridge's wheel_zdot with \
+                 track_layer = 2). The internal generator ignores it",
             ),
         ],
         enumerations: vec![

@@ -585,24 +585,32 @@ impl FmiInstance for Instance3 {
 
     /// FMI 3.0 has no `fmi3SetRealInputDerivatives`: the derivatives are inputs of their
     /// own, `der(u)` and `der(u,2)` (declared with `derivative`), set with `fmi3SetFloat64`.
-    /// They keep their values until set again (FMI 2.0's act over one step).
+    /// They keep their values until set again (FMI 2.0's act over one step). An input whose
+    /// FMU declares no such derivative has none to set: it is held, as an FMI 3.0 importer
+    /// holds it (an error only if no input of the call has one).
     fn write_input_derivatives(&self, srefs: &[u32], order: i32, values: &[f64]) -> Checked {
         let md = self.model_description();
         let mut ders = Vec::with_capacity(srefs.len());
-        for &r in srefs {
-            ders.push(md.input_derivative(r, order).ok_or_else(|| {
-                let name = md
-                    .model_variables
-                    .variables
-                    .get(r as usize)
-                    .map_or("?", |v| v.name.as_str());
-                HarnessError::InvalidArgument(format!(
-                    "input derivative of order {order} of {name} (scalar reference {r}): the \
-                     FMI 3.0 FMU declares no input with derivative = that input"
-                ))
-            })?);
+        let mut given = Vec::with_capacity(srefs.len());
+        for (&r, &v) in srefs.iter().zip(values) {
+            if let Some(d) = md.input_derivative(r, order) {
+                ders.push(d);
+                given.push(v);
+            }
         }
-        self.write_real(&ders, values)
+        if ders.is_empty() && !srefs.is_empty() {
+            let r = srefs[0];
+            let name = md
+                .model_variables
+                .variables
+                .get(r as usize)
+                .map_or("?", |v| v.name.as_str());
+            return Err(HarnessError::InvalidArgument(format!(
+                "input derivative of order {order} of {name} (scalar reference {r}): the FMI \
+                 3.0 FMU declares no input with derivative = that input"
+            )));
+        }
+        self.write_real(&ders, &given)
     }
     fn read_output_derivatives(&self, srefs: &[u32], order: i32, out: &mut [f64]) -> Checked {
         const F: &str = "fmi3GetOutputDerivatives";
