@@ -617,3 +617,150 @@ fn the_shipped_vehicle_track_bridge_ssp_runs_in_a_master_that_behaves_as_omsimul
     );
     assert!(d[0] < 0.02 && d[1] < 1e-3 && d[2] < 0.02, "{d:?}");
 }
+
+/// RailBridge carrying its wheelsets (`track_layer` = 2) alone, on every platform:
+/// * at the static start wheelset 1 rests on the rail at `eta[1]` above it, its contact
+///   carrying `force[1]`, and the rail and deck are those of `track_layer` = 1 under the same
+///   load (to rounding);
+/// * in Initialization Mode ∂wheel_z/∂eta = 1, ∂wheel_load/∂force = 1 and ∂wheel_z/∂force =
+///   ∂rail_z/∂force;
+/// * held at rest the start stays the equilibrium (1-ms steps); moving, the output derivative
+///   of `wheel_z` is `wheel_zdot`, no step-size warning is logged at 1 ms, and a restored FMU
+///   state (in memory, serialized into another instance) repeats the steps bit for bit;
+/// * Model Exchange refuses `track_layer` = 2.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn railbridge_track_layer_with_wheelsets_static_states_partials_and_refusals() {
+    let fmu = open_fmu("RailBridge.fmu");
+    let vr = |n: &str| fmu.vr(n).unwrap();
+    let (f1, x1, e1) = (vr("force[1]"), vr("x_load[1]"), vr("eta[1]"));
+    let (z1, w1, wd1, q1, zm) = (
+        vr("rail_z[1]"),
+        vr("wheel_z[1]"),
+        vr("wheel_zdot[1]"),
+        vr("wheel_load[1]"),
+        vr("z_midspan"),
+    );
+    let bp = BridgeParams::default();
+    let (p, eta) = (100e3, 2e-4);
+    let start = |name: &str, layer: i32, x: f64| {
+        let inst = fmu.instantiate(name, true).unwrap();
+        assert_eq!(inst.set_integer(&[vr("track_layer")], &[layer]), Status::Ok);
+        assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
+        assert_eq!(inst.enter_initialization_mode(), Status::Ok);
+        let mut vrs = vec![f1, x1, e1];
+        vrs.extend((2..=4).map(|j| vr(&format!("x_load[{j}]"))));
+        assert_eq!(
+            inst.set_real(&vrs, &[p, x, eta, -1e3, -1e3, -1e3]),
+            Status::Ok
+        );
+        inst
+    };
+    let wheels = start("wheels", 2, bp.l / 2.0);
+    let d = |unknown: u32, known: u32| {
+        wheels
+            .get_directional_derivative(&[unknown], &[known], &[1.0])
+            .unwrap()[0]
+    };
+    let (dw_eta, dq_f, dw_f, dz_f) = (d(w1, e1), d(q1, f1), d(w1, f1), d(z1, f1));
+    println!(
+        "initialisation: dwheel_z/deta = {dw_eta}, dwheel_load/dforce = {dq_f}, dwheel_z/dforce \
+         = {dw_f:.6e} (drail_z/dforce = {dz_f:.6e}) m/N"
+    );
+    assert!((dw_eta - 1.0).abs() < 1e-12 && (dq_f - 1.0).abs() < 1e-12);
+    assert!(dz_f < 0.0 && (dw_f - dz_f).abs() < 1e-12 * dz_f.abs());
+    assert_eq!(wheels.exit_initialization_mode(), Status::Ok);
+    let plain = start("plain", 1, bp.l / 2.0);
+    assert_eq!(plain.exit_initialization_mode(), Status::Ok);
+    let a = wheels.get_real(&[z1, zm, w1, wd1, q1]).unwrap();
+    let b = plain.get_real(&[z1, zm]).unwrap();
+    println!(
+        "static start: rail {:.6e} m, deck {:.6e} m (track_layer 1: {:.6e}, {:.6e}); wheel_z - \
+         rail = {:.3e} m, wheel_load = {:.1} N",
+        a[0],
+        a[1],
+        b[0],
+        b[1],
+        a[2] - a[0],
+        a[4]
+    );
+    for (x, y) in a[..2].iter().zip(&b) {
+        assert!((x - y).abs() < 1e-12 * y.abs(), "{a:?} {b:?}");
+    }
+    assert!(
+        (a[2] - a[0] - eta).abs() < 1e-15 && a[3] == 0.0 && a[4] == p,
+        "{a:?}"
+    );
+    // Held at rest: the start is the equilibrium of the stepped system.
+    let h = 1e-3;
+    for n in 0..100 {
+        assert_eq!(wheels.do_step(n as f64 * h, h, true), Status::Ok);
+    }
+    let c = wheels.get_real(&[w1, wd1, q1]).unwrap();
+    assert!(
+        (c[0] - a[2]).abs() < 1e-12 && c[1].abs() < 1e-9 && (c[2] - p).abs() < 1e-6,
+        "{c:?} from {a:?}"
+    );
+
+    // A passage at 30 m/s (the position with its derivative), 1-ms steps, states kept.
+    let v = 30.0;
+    let inst = start("passage", 2, -10.0);
+    assert_eq!(inst.exit_initialization_mode(), Status::Ok);
+    let mut t = 0.0;
+    let mut saved = None;
+    let mut after = Vec::new();
+    for n in 0..300 {
+        assert_eq!(inst.set_real(&[f1, x1], &[p, -10.0 + v * t]), Status::Ok);
+        assert_eq!(
+            inst.set_real_input_derivatives(&[x1], &[1], &[v]),
+            Status::Ok
+        );
+        if n == 150 {
+            saved = Some(inst.get_fmu_state().unwrap());
+        }
+        assert_eq!(inst.do_step(t, h, true), Status::Ok);
+        if n >= 150 {
+            after.push((t, inst.get_real(&[w1, q1, zm]).unwrap()));
+        }
+        t += h;
+    }
+    let rate = inst.get_real_output_derivatives(&[w1], &[1]).unwrap()[0];
+    let zdot = inst.get_real(&[wd1]).unwrap()[0];
+    assert_eq!(rate.to_bits(), zdot.to_bits(), "{rate} {zdot}");
+    assert!(
+        inst.log()
+            .iter()
+            .all(|r| !r.message.contains("coupled with a vehicle")),
+        "no step-size warning with the wheelsets"
+    );
+    let saved = saved.unwrap();
+    let bytes = inst.serialize_fmu_state(&saved).unwrap();
+    let other = fmu.instantiate("restored", true).unwrap();
+    let blob = other.deserialize_fmu_state(&bytes).unwrap();
+    for (target, state) in [(&inst, &saved), (&other, &blob)] {
+        assert_eq!(target.set_fmu_state(state), Status::Ok);
+        for (tk, expect) in &after {
+            assert_eq!(target.set_real(&[f1, x1], &[p, -10.0 + v * tk]), Status::Ok);
+            assert_eq!(
+                target.set_real_input_derivatives(&[x1], &[1], &[v]),
+                Status::Ok
+            );
+            assert_eq!(target.do_step(*tk, h, true), Status::Ok);
+            let got = target.get_real(&[w1, q1, zm]).unwrap();
+            assert!(
+                got.iter()
+                    .zip(expect)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()),
+                "t = {tk}: {got:?} against {expect:?}"
+            );
+        }
+    }
+    let me = fmu.instantiate_me("me", true).unwrap();
+    assert_eq!(me.set_integer(&[vr("track_layer")], &[2]), Status::Error);
+    let msg = me
+        .log()
+        .last()
+        .map(|r| r.message.clone())
+        .unwrap_or_default();
+    assert!(msg.contains("Co-Simulation only"), "{msg}");
+}
