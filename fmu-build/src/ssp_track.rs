@@ -1,20 +1,25 @@
-//! `target/fmu/VehicleTrack.ssp` and `target/fmu/VehicleTrackBridge.ssp`: the vehicle
-//! (RailVehicle.fmu with `track_model = 5`) on the plain line (RailTrack.fmu) or on the
-//! ballasted track over the bridge (RailBridge.fmu with `track_layer = 1`) as SSP 1.0 packages,
+//! `target/fmu/VehicleTrack.ssp` and `target/fmu/VehicleTrackBridge.ssp` as SSP 1.0 packages,
 //! laid out as [`super::ssp`]'s VehicleBridge.ssp: `SystemStructure.ssd` with the components
-//! `vehicle` and `track` (or `bridge`) and the connections `vehicle.wheel_load[j] →
-//! track.force[j]`, `vehicle.x_wheelset[j] → track.x_load[j]`, `track.rail_z[j] →
-//! vehicle.rail_z[j]`; each component's parameter set bound on it (`resources/vehicle.ssv`,
-//! `resources/track.ssv` or `resources/bridge.ssv`) and the same values bound on the system
-//! (`resources/parameters.ssv`, prefixed names); the two FMUs under `resources/`.
+//! `vehicle` and `track` (or `bridge`); each component's parameter set bound on it
+//! (`resources/vehicle.ssv`, `resources/track.ssv` or `resources/bridge.ssv`) and the same
+//! values bound on the system (`resources/parameters.ssv`, prefixed names); the two FMUs under
+//! `resources/`.
+//!
+//! * VehicleTrack.ssp: the vehicle (RailVehicle.fmu, `track_model = 5`) on the plain line
+//!   (RailTrack.fmu), coupled at the contact: `vehicle.wheel_load[j] → track.force[j]`,
+//!   `vehicle.x_wheelset[j] → track.x_load[j]`, `track.rail_z[j] → vehicle.rail_z[j]`; the
+//!   contact on the rail's local mass needs a 10-µs step (docs/track.md).
+//! * VehicleTrackBridge.ssp: the vehicle on the rigid track (`track_model = 1`) over the
+//!   bridge, whose ballasted track carries the wheelsets (RailBridge.fmu, `track_layer = 2`),
+//!   coupled at the primary suspension: `vehicle.wheel_load[j] → bridge.force[j]`,
+//!   `vehicle.x_wheelset[j] → bridge.x_load[j]`, `bridge.wheel_z[j] → vehicle.eta[j]`,
+//!   `bridge.wheel_zdot[j] → vehicle.eta_rate[j]`; a 1-ms step.
 //!
 //! The parameter sets also give the **start values of the coupled inputs** so that the system
 //! starts in its coupled static equilibrium: the track's `force[j]` and `x_load[j]` are the
-//! vehicle's static wheel loads at their starting positions, the vehicle's `rail_z[j]` the
-//! static deflection of the rail under them (computed here with the library's track model, on
-//! the span: [`railvib::bridge::track_on_span`]).
-//! The communication step is [`STEP`]: the contact on the rail's local mass needs 20 µs or
-//! less (docs/track.md).
+//! vehicle's static wheel loads at their starting positions, the vehicle's `rail_z[j]` (or
+//! `eta[j]`) the static deflection of the rail under them (computed here with the library's
+//! track model, on the span: [`railvib::bridge::track_on_span`]).
 
 use super::ssp::{
     component, conn, connections_xml, indexed, parameter_bindings, parameter_set, system_tail,
@@ -35,7 +40,7 @@ use zip::CompressionMethod;
 pub enum Under {
     /// The ground: RailTrack.fmu, the plain line (`VehicleTrack.ssp`).
     Ground,
-    /// The default bridge span and its approaches: RailBridge.fmu with `track_layer = 1`
+    /// The default bridge span and its approaches: RailBridge.fmu with `track_layer = 2`
     /// (`VehicleTrackBridge.ssp`).
     Bridge,
 }
@@ -56,10 +61,24 @@ impl Under {
             Under::Bridge => ("bridge", "RailBridge.fmu"),
         }
     }
+
+    /// The communication step: OMSimulator's FixedStepMaster step (the DefaultExperiment's
+    /// stop time is a whole number of them): [`STEP`] at the contact, [`BRIDGE_STEP`] at the
+    /// primary suspension.
+    pub fn step(self) -> f64 {
+        match self {
+            Under::Ground => STEP,
+            Under::Bridge => BRIDGE_STEP,
+        }
+    }
 }
-/// The communication step: OMSimulator's FixedStepMaster step, and the DefaultExperiment's
-/// stop time is a whole number of them.
+/// The communication step coupled at the contact (VehicleTrack.ssp).
 pub const STEP: f64 = 1e-5;
+/// The communication step coupled at the primary suspension (VehicleTrackBridge.ssp).
+pub const BRIDGE_STEP: f64 = 1e-3;
+/// RailBridge's internal step `h_max` in VehicleTrackBridge.ssp: the wheel loads within 1 % of
+/// the monolithic model's (docs/track.md).
+pub const BRIDGE_H_MAX: f64 = 1e-5;
 
 /// The coupled static equilibrium of the four wheelsets: static wheel loads (N), positions
 /// (m), rail displacements under them (m, up).
@@ -142,7 +161,11 @@ impl TrackSetup {
     /// positions, the static rail displacement under each.
     pub fn equilibrium(&self) -> Result<Equilibrium, String> {
         let p = Params::default();
-        let q0 = Model::build(&p, TrackModel::External)
+        let model = match self.under {
+            Under::Ground => TrackModel::External,
+            Under::Bridge => TrackModel::Rigid,
+        };
+        let q0 = Model::build(&p, model)
             .map_err(|e| e.to_string())?
             .static_wheel_loads(G);
         let s = p.wheelset_positions();
@@ -167,10 +190,11 @@ impl TrackSetup {
         })
     }
 
-    /// The stop time, a whole number of [`STEP`]s.
+    /// The stop time, a whole number of steps ([`Under::step`]).
     pub fn stop_time(&self) -> f64 {
-        let n = (self.t_end / STEP - 1e-9).ceil().max(1.0);
-        n / (1.0 / STEP).round()
+        let step = self.under.step();
+        let n = (self.t_end / step - 1e-9).ceil().max(1.0);
+        n / (1.0 / step).round()
     }
 
     fn parameters(&self) -> Result<Vec<(String, String, Value)>, String> {
@@ -179,8 +203,16 @@ impl TrackSetup {
             x,
             rail_z: z,
         } = self.equilibrium()?;
+        let track_model = match self.under {
+            Under::Ground => 5,
+            Under::Bridge => 1,
+        };
         let mut v = vec![
-            ("vehicle".into(), "track_model".into(), Value::Integer(5)),
+            (
+                "vehicle".into(),
+                "track_model".into(),
+                Value::Integer(track_model),
+            ),
             ("vehicle".into(), "speed".into(), Value::Real(self.speed)),
             (
                 "vehicle".into(),
@@ -193,13 +225,18 @@ impl TrackSetup {
         match self.under {
             Under::Ground => v.push((c.clone(), "length".into(), Value::Real(self.length))),
             Under::Bridge => {
-                v.push((c.clone(), "track_layer".into(), Value::Integer(1)));
+                v.push((c.clone(), "track_layer".into(), Value::Integer(2)));
                 v.push((c.clone(), "approach".into(), Value::Real(self.length)));
+                v.push((c.clone(), "h_max".into(), Value::Real(BRIDGE_H_MAX)));
             }
         }
+        let rail = match self.under {
+            Under::Ground => "rail_z",
+            Under::Bridge => "eta",
+        };
         for j in 0..4 {
             let k = j + 1;
-            v.push(("vehicle".into(), format!("rail_z[{k}]"), Value::Real(z[j])));
+            v.push(("vehicle".into(), format!("{rail}[{k}]"), Value::Real(z[j])));
             v.push((c.clone(), format!("force[{k}]"), Value::Real(q0[j])));
             v.push((c.clone(), format!("x_load[{k}]"), Value::Real(x[j])));
         }
@@ -215,11 +252,27 @@ fn track_connectors(under: Under) -> Vec<Conn> {
     match under {
         Under::Ground => c.push(conn("length", "parameter", Ty::Real("m"))),
         Under::Bridge => {
+            c.extend(indexed("wheel_z", "output", Ty::Real("m")));
+            c.extend(indexed("wheel_zdot", "output", Ty::Real("m/s")));
+            c.extend(indexed("wheel_load", "output", Ty::Real("N")));
             c.push(conn("track_layer", "parameter", Ty::Integer));
             c.push(conn("approach", "parameter", Ty::Real("m")));
+            c.push(conn("h_max", "parameter", Ty::Real("s")));
             c.push(conn("z_midspan", "output", Ty::Real("m")));
             c.push(conn("acc_midspan", "output", Ty::Real("m/s2")));
         }
+    }
+    c
+}
+
+/// The vehicle's connectors: on the bridge it is on the rigid track, its primary suspension
+/// on the wheelsets (`eta`, `eta_rate` inputs) instead of the contact on the rail (`rail_z`).
+fn vehicle_side(under: Under) -> Vec<Conn> {
+    let mut c = vehicle_connectors();
+    if under == Under::Bridge {
+        c.retain(|c| !c.name.starts_with("rail_z"));
+        c.extend(indexed("eta", "input", Ty::Real("m")));
+        c.extend(indexed("eta_rate", "input", Ty::Real("m/s")));
     }
     c
 }
@@ -229,6 +282,20 @@ pub fn connections(under: Under) -> Vec<(String, String, String, String)> {
     let t = under.component().0;
     (1..=4)
         .flat_map(|j| {
+            let back = match under {
+                Under::Ground => {
+                    vec![(t, format!("rail_z[{j}]"), "vehicle", format!("rail_z[{j}]"))]
+                }
+                Under::Bridge => vec![
+                    (t, format!("wheel_z[{j}]"), "vehicle", format!("eta[{j}]")),
+                    (
+                        t,
+                        format!("wheel_zdot[{j}]"),
+                        "vehicle",
+                        format!("eta_rate[{j}]"),
+                    ),
+                ],
+            };
             [
                 (
                     "vehicle",
@@ -242,8 +309,9 @@ pub fn connections(under: Under) -> Vec<(String, String, String, String)> {
                     t,
                     format!("x_load[{j}]"),
                 ),
-                (t, format!("rail_z[{j}]"), "vehicle", format!("rail_z[{j}]")),
             ]
+            .into_iter()
+            .chain(back)
         })
         .map(|(a, b, c, d)| (a.to_string(), b, c.to_string(), d))
         .collect()
@@ -253,17 +321,26 @@ pub fn connections(under: Under) -> Vec<(String, String, String, String)> {
 pub fn system_structure_ssd(setup: &TrackSetup) -> String {
     let name = setup.under.system_name();
     let (comp, fmu) = setup.under.component();
-    let (what, system) = match setup.under {
+    let (what, system, coupling) = match setup.under {
         Under::Ground => (
-            "on the plain line (RailTrack: rail on pads, sleepers, ballast and subgrade)",
+            "Railway vehicle (track_model 5, external track) on the plain line (RailTrack: \
+             rail on pads, sleepers, ballast and subgrade)",
             "vehicle-track interaction: wheel loads and positions to the track, rail \
              displacement back to the vehicle",
+            "Communication step 10 us: the contact spring on the rail's local mass diverges at \
+             50 us and above; at 10 us a Jacobi master with exact input derivatives gives the \
+             wheel loads within 1 % of the monolithic model's dynamic peak (docs/track.md).",
         ),
         Under::Bridge => (
-            "over the bridge on its ballasted track (RailBridge with track_layer 1: rail on \
-             pads, sleepers and ballast on the deck and on both approaches)",
-            "vehicle-track-bridge interaction: wheel loads and positions to the track on the \
-             bridge, rail displacement back to the vehicle",
+            "Railway vehicle on the rigid track (track_model 1) over the bridge, whose ballasted \
+             track carries its wheelsets (RailBridge with track_layer 2: the wheelsets on the \
+             rail, on pads, sleepers and ballast, on the deck and on both approaches)",
+            "vehicle-track-bridge interaction at the primary suspension: the pushes on the \
+             wheelsets and their positions to the bridge, the wheelsets' displacement and rate \
+             back to the vehicle; the wheel-rail forces are the bridge's wheel_load",
+            "Communication step 1 ms (the bogie on its primary suspension is the delayed \
+             coupling), the bridge's internal step 10 us: the wheel loads within 1 % of the \
+             monolithic model's dynamic peak (docs/track.md).",
         ),
     };
     let mut o = String::new();
@@ -275,14 +352,10 @@ pub fn system_structure_ssd(setup: &TrackSetup) -> String {
     );
     let _ = writeln!(
         o,
-        "  <!-- Railway vehicle (track_model 5, external track) {what}. Parameters: \
-         resources/vehicle.ssv and resources/{comp}.ssv, bound on each component, and the same \
-         values in \
-         resources/parameters.ssv, bound on the system. They include the start values of the \
-         coupled inputs (the coupled static equilibrium). Communication step 10 us: the \
-         contact spring on the rail's local mass diverges at 50 us and above; at 10 us a \
-         Jacobi master with exact input derivatives gives the wheel loads within 1 % of the \
-         monolithic model's dynamic peak (docs/track.md). -->"
+        "  <!-- {what}. Parameters: resources/vehicle.ssv and resources/{comp}.ssv, bound on \
+         each component, and the same values in resources/parameters.ssv, bound on the \
+         system. They include the start values of the coupled inputs (the coupled static \
+         equilibrium). {coupling} -->"
     );
     let _ = writeln!(o, "  <ssd:System name=\"{name}\" description=\"{system}\">");
     parameter_bindings(&mut o, "    ", super::ssp::SSV_PATH);
@@ -292,7 +365,7 @@ pub fn system_structure_ssd(setup: &TrackSetup) -> String {
         "vehicle",
         "resources/RailVehicle.fmu",
         super::ssp::VEHICLE_SSV_PATH,
-        &vehicle_connectors(),
+        &vehicle_side(setup.under),
     );
     component(
         &mut o,
@@ -303,7 +376,7 @@ pub fn system_structure_ssd(setup: &TrackSetup) -> String {
     );
     let _ = writeln!(o, "    </ssd:Elements>");
     connections_xml(&mut o, &connections(setup.under));
-    system_tail(&mut o, STEP, setup.stop_time());
+    system_tail(&mut o, setup.under.step(), setup.stop_time());
     o
 }
 
@@ -419,7 +492,8 @@ mod bridge_tests {
 
     /// On the bridge the start is the static equilibrium on the laid track (the coach on the
     /// approach, 12 m before the span): the rail sinks by a fraction of a millimetre to a
-    /// millimetre under each wheelset; the component is `bridge` with its track layer on.
+    /// millimetre under each wheelset; the component is `bridge` carrying the wheelsets of the
+    /// vehicle on the rigid track.
     #[test]
     fn the_bridge_system_binds_the_track_layer_and_its_static_equilibrium() {
         let s = TrackSetup::on_bridge();
@@ -434,11 +508,30 @@ mod bridge_tests {
         let p = s.parameters().unwrap();
         assert!(p.iter().any(|(c, n, v)| c == "bridge"
             && n == "track_layer"
+            && matches!(v, Value::Integer(2))));
+        assert!(p.iter().any(|(c, n, v)| c == "vehicle"
+            && n == "track_model"
             && matches!(v, Value::Integer(1))));
+        // Every input of either component is connected once, the bridge's eta (a smooth rail)
+        // excepted.
+        let conns = connections(Under::Bridge);
+        for (comp, list) in [
+            ("vehicle", vehicle_side(Under::Bridge)),
+            ("bridge", track_connectors(Under::Bridge)),
+        ] {
+            for c in list.iter().filter(|c| c.kind == "input") {
+                let n = conns
+                    .iter()
+                    .filter(|(_, _, ee, ec)| *ee == comp && *ec == c.name)
+                    .count();
+                assert_eq!(n, 1, "{comp}.{}", c.name);
+            }
+        }
         let ssd = system_structure_ssd(&s);
         assert!(ssd.contains("name=\"VehicleTrackBridge\""));
         assert!(ssd.contains("<ssd:Component name=\"bridge\""));
         assert!(ssd.contains("resources/RailBridge.fmu"));
-        assert_eq!(connections(Under::Bridge).len(), 12);
+        assert!(ssd.contains("stepSize=\"1e-3\"") || ssd.contains("stepSize=\"0.001\""));
+        assert_eq!(connections(Under::Bridge).len(), 16);
     }
 }

@@ -547,10 +547,12 @@ fn railbridge_track_layer_static_states_partials_and_refusals() {
     assert!(last(&me).contains("Co-Simulation only"), "{}", last(&me));
 }
 
-/// The shipped `VehicleTrackBridge.ssp` read by the harness's SSP reader and run by its master
-/// in OMSimulator's manner (Jacobi, input derivatives of the declared order, t ← t + h): the
-/// wheel loads, the carbody and the deck accelerations against the monolithic
-/// vehicle–track–bridge model started from the same place.
+/// The shipped `VehicleTrackBridge.ssp` (the vehicle on the rigid track, RailBridge carrying
+/// its wheelsets, a 1-ms step) read by the harness's SSP reader and run by its master in
+/// OMSimulator's manner (Jacobi, input derivatives of the declared order, t ← t + h): the
+/// wheel loads (RailBridge's `wheel_load`), the carbody and the deck accelerations against the
+/// monolithic vehicle–track–bridge model started from the same place, within 1 %, 0.1 % and
+/// 1 % of their peaks.
 #[test]
 #[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn the_shipped_vehicle_track_bridge_ssp_runs_in_a_master_that_behaves_as_omsimulator() {
@@ -559,9 +561,7 @@ fn the_shipped_vehicle_track_bridge_ssp_runs_in_a_master_that_behaves_as_omsimul
     let fmus = ssp.fmus().unwrap();
     let h = ssp.step_size.expect("OMSimulator's FixedStepMaster step");
     let stop = ssp.stop_time.expect("a DefaultExperiment stop time");
-    let mut outputs: Vec<String> = (1..=4)
-        .map(|j| format!("vehicle.wheel_load[{j}]"))
-        .collect();
+    let mut outputs: Vec<String> = (1..=4).map(|j| format!("bridge.wheel_load[{j}]")).collect();
     outputs.push("vehicle.acc_centre".into());
     outputs.push("bridge.acc_midspan".into());
     let options = CosimOptions {
@@ -592,7 +592,7 @@ fn the_shipped_vehicle_track_bridge_ssp_runs_in_a_master_that_behaves_as_omsimul
     let reference = reference_from(&bp, dt, 10, x_start + SPEED * t_pre, stop - t_pre);
     let col = |name: &str| r.column(name).expect("recorded").to_vec();
     let q: Vec<Vec<f64>> = (1..=4)
-        .map(|j| col(&format!("vehicle.wheel_load[{j}]")))
+        .map(|j| col(&format!("bridge.wheel_load[{j}]")))
         .collect();
     let run = Run {
         time: r.time.iter().map(|t| t - t_pre).collect(),
@@ -607,7 +607,7 @@ fn the_shipped_vehicle_track_bridge_ssp_runs_in_a_master_that_behaves_as_omsimul
         .static_wheel_loads(G);
     let (d, peak) = differences(&run, &reference, &q0);
     println!(
-        "VehicleTrackBridge.ssp at h = {:.0} µs, master as OMSimulator: wheel loads {:.3e} of \
+        "VehicleTrackBridge.ssp at h = {:.0} µs (the vehicle on the rigid track, the wheelsets on the bridge's track), master as OMSimulator: wheel loads {:.3e} of \
          the dynamic peak ({:.2} kN), carbody centre {:.3e}, deck midspan {:.3e}",
         h * 1e6,
         d[0],
@@ -615,7 +615,7 @@ fn the_shipped_vehicle_track_bridge_ssp_runs_in_a_master_that_behaves_as_omsimul
         d[1],
         d[2]
     );
-    assert!(d[0] < 0.02 && d[1] < 1e-3 && d[2] < 0.02, "{d:?}");
+    assert!(d[0] < 0.01 && d[1] < 1e-3 && d[2] < 0.01, "{d:?}");
 }
 
 /// RailBridge carrying its wheelsets (`track_layer` = 2) alone, on every platform:
