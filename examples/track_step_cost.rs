@@ -9,9 +9,10 @@
 //!
 //! Printed per communication step, for h = 10 µs (RailTrack's coupling step with a vehicle),
 //! 0.1 ms and 1 ms (RailTrack takes ⌈h/h_max⌉ internal steps, h_max = 50 µs), and for both
-//! presets (UIC60 and TTB-2D), and for RailBridge with its track layer (UIC60, 30 m of track
-//! beyond each abutment: 85 m), against the bare modal span (10 modes). Measures; asserts
-//! nothing.
+//! presets (UIC60 and TTB-2D), for RailBridge with its track layer (UIC60, 30 m of track
+//! beyond each abutment: 85 m) and with the track layer carrying the wheelsets
+//! (`track_layer = 2`, `h_max` = 10 µs, its coupling setting), against the bare modal span (10
+//! modes). Measures; asserts nothing.
 
 use fmi_harness::{Fmu, Instance, Status};
 use std::path::PathBuf;
@@ -26,11 +27,18 @@ fn fmu(name: &str) -> Fmu {
         .unwrap_or_else(|e| panic!("{}: {e} (cargo run --release -p fmu-build)", path.display()))
 }
 
-/// An initialised instance with `ints` set, the loads at `x0` − the wheelset offsets.
+/// An initialised instance with `ints` set (and `h_max` = 10 µs with `track_layer` = 2), the
+/// loads at `x0` − the wheelset offsets.
 fn instance(f: &Fmu, ints: &[(&str, i32)], x0: f64) -> Instance {
     let inst = f.instantiate("cost", false).unwrap();
     for (n, v) in ints {
         assert_eq!(inst.set_integer(&[f.vr(n).unwrap()], &[*v]), Status::Ok);
+        if (*n, *v) == ("track_layer", 2) {
+            assert_eq!(
+                inst.set_real(&[f.vr("h_max").unwrap()], &[1e-5]),
+                Status::Ok
+            );
+        }
     }
     assert_eq!(inst.setup_experiment(None, 0.0, None), Status::Ok);
     assert_eq!(inst.enter_initialization_mode(), Status::Ok);
@@ -86,19 +94,21 @@ fn main() {
     let (track, bridge) = (fmu("RailTrack.fmu"), fmu("RailBridge.fmu"));
     println!("per Co-Simulation step, 4 moving loads, best of 5 (µs)");
     println!(
-        "h        RailTrack UIC60  RailTrack TTB-2D  RailBridge track layer  RailBridge (bare, 10 modes)"
+        "h        RailTrack UIC60  RailTrack TTB-2D  RailBridge track layer  with wheelsets  RailBridge (bare, 10 modes)"
     );
     for (h, n) in [(1e-5, 20_000), (1e-4, 4_000), (1e-3, 400)] {
         let uic = per_step(&track, &[("track", 1)], 40.0, h, n);
         let ttb = per_step(&track, &[("track", 2)], 40.0, h, n);
         let layer = per_step(&bridge, &[("track_layer", 1)], 5.0, h, n);
+        let wheels = per_step(&bridge, &[("track_layer", 2)], 5.0, h, n);
         let bare = per_step(&bridge, &[], 5.0, h, n);
         println!(
-            "{:<8} {:>15.1}  {:>16.1}  {:>22.1}  {:>27.2}",
+            "{:<8} {:>15.1}  {:>16.1}  {:>22.1}  {:>14.1}  {:>27.2}",
             format!("{} µs", h * 1e6),
             uic * 1e6,
             ttb * 1e6,
             layer * 1e6,
+            wheels * 1e6,
             bare * 1e6
         );
     }

@@ -253,7 +253,14 @@ fn the_cosimulated_vehicle_on_railbridge_with_its_track_layer_matches_the_monoli
 /// wheelsets on the track layer (`track_layer` = 2), exchanging at step `h` with held inputs
 /// (the wheelsets' rate goes to the vehicle's `eta_rate`), from the coupled static start
 /// where the reference's run-in starts; the bridge's internal step is `h_max`.
-fn cosimulated_wheelsets(vehicle: &Fmu, bridge: &Fmu, h: f64, h_max: f64, dt_ref: f64) -> Run {
+fn cosimulated_wheelsets(
+    vehicle: &Fmu,
+    bridge: &Fmu,
+    h: f64,
+    h_max: f64,
+    dt_ref: f64,
+    (scheme, extrapolation): (Scheme, Extrapolation),
+) -> Run {
     let p = Params::default();
     let bp = BridgeParams::default();
     let t_pre = (RUN_IN / SPEED / dt_ref).ceil() * dt_ref;
@@ -311,8 +318,8 @@ fn cosimulated_wheelsets(vehicle: &Fmu, bridge: &Fmu, h: f64, h_max: f64, dt_ref
     let options = CosimOptions {
         stop_time: t_pre + T_END,
         step_size: h,
-        scheme: Scheme::GaussSeidel,
-        extrapolation: Extrapolation::Linear,
+        scheme,
+        extrapolation,
         outputs,
         ..CosimOptions::default()
     };
@@ -332,11 +339,12 @@ fn cosimulated_wheelsets(vehicle: &Fmu, bridge: &Fmu, h: f64, h_max: f64, dt_ref
 }
 
 /// The coach at 200 km/h over the default span, partitioned at the primary suspension
-/// (`track_layer` = 2 with the vehicle on the rigid track), held inputs, Gauss–Seidel with the
-/// vehicle first: at a 1-ms and a 0.1-ms exchange the wheel loads, the carbody and the deck
-/// accelerations are the monolithic model's (Newmark at 10 µs) within 1 %, 0.1 % and 1 % of
-/// their peaks, and they approach it as the exchange step falls; FMI 3.0 gives the 2.0
-/// numbers.
+/// (`track_layer` = 2 with the vehicle on the rigid track), Gauss–Seidel with the vehicle
+/// first and linear extrapolation: at a 1-ms and a 0.1-ms exchange the wheel loads, the
+/// carbody and the deck accelerations are the monolithic model's (Newmark at 10 µs) within
+/// 1 %, 0.1 % and 1 % of their peaks, and they approach it as the exchange step falls; FMI 3.0
+/// gives the 2.0 numbers; a plain master (Jacobi, inputs held) stays within the same bounds at
+/// 1 ms.
 #[test]
 #[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn the_vehicle_on_railbridge_carrying_its_wheelsets_matches_the_monolithic_model_at_1_ms() {
@@ -351,13 +359,22 @@ fn the_vehicle_on_railbridge_carrying_its_wheelsets_matches_the_monolithic_model
     let q0 = Model::build(&Params::default(), TrackModel::External)
         .unwrap()
         .static_wheel_loads(G);
+    let gs = (Scheme::GaussSeidel, Extrapolation::Linear);
     let mut rows = Vec::new();
     for h in [1e-3, 1e-4] {
-        let run = cosimulated_wheelsets(&vehicle, &bridge, h, 1e-5, dt);
+        let run = cosimulated_wheelsets(&vehicle, &bridge, h, 1e-5, dt, gs);
         rows.push((h, differences(&run, &r, &q0)));
     }
     let (d3, _) = differences(
-        &cosimulated_wheelsets(&vehicle3, &bridge3, 1e-3, 1e-5, dt),
+        &cosimulated_wheelsets(&vehicle3, &bridge3, 1e-3, 1e-5, dt, gs),
+        &r,
+        &q0,
+    );
+    // A plain master: Jacobi, every input held (no input derivatives); RailBridge moves the
+    // loads on at the rate of their last two positions, the vehicle takes eta_rate.
+    let plain = (Scheme::Jacobi, Extrapolation::None);
+    let (dp, _) = differences(
+        &cosimulated_wheelsets(&vehicle, &bridge, 1e-3, 1e-5, dt, plain),
         &r,
         &q0,
     );
@@ -376,8 +393,12 @@ fn the_vehicle_on_railbridge_carrying_its_wheelsets_matches_the_monolithic_model
         "FMI 3.0 H = 1 ms: wheel loads {:.3e}, carbody {:.3e}, deck {:.3e}",
         d3[0], d3[1], d3[2]
     );
+    println!(
+        "FMI 2.0 H = 1 ms, Jacobi, inputs held: wheel loads {:.3e}, carbody {:.3e}, deck {:.3e}",
+        dp[0], dp[1], dp[2]
+    );
     let (e1, e2) = (rows[0].1 .0, rows[1].1 .0);
-    for e in [e1, e2] {
+    for e in [e1, e2, dp] {
         assert!(e[0] < 0.01 && e[1] < 1e-3 && e[2] < 0.01, "{e:?}");
     }
     assert!(

@@ -836,14 +836,15 @@ impl Instance {
         let Some(sim) = self.sim.as_mut() else {
             return Err(self.core.no_model(Call::DoStep));
         };
-        let io = &self.io;
+        let mut io = self.io;
         let nl = sim.n_loads;
-        for j in 0..nl {
-            (sim.x_new[j], sim.f_new[j], sim.v_new[j]) = io.at(j, h);
-        }
         let Some(layer) = sim.layer.as_mut() else {
             return Err(self.core.no_model(Call::DoStep));
         };
+        layer.extrapolate(&mut io, nl);
+        for j in 0..nl {
+            (sim.x_new[j], sim.f_new[j], sim.v_new[j]) = io.at(j, h);
+        }
         if h > COUPLING_STEP && !layer.warned && layer.wheels.is_none() {
             // Alone the layer steps any h; coupled with a vehicle's contact spring it does
             // not, and a diverging co-simulation gives huge but finite numbers: say it once.
@@ -859,9 +860,10 @@ impl Instance {
                 ),
             );
         }
-        if let Err(msg) = layer.step(io, &self.eta, nl, t, h) {
+        if let Err(msg) = layer.step(&io, &self.eta, nl, t, h) {
             return Err(fail!(self.core, "@DoStep: {msg}"));
         }
+        layer.remember(&self.io.x, h);
         layer.sync(&mut sim.q);
         let mut outputs = [0.0; N_OUT];
         sim.outputs(&sim.x_new, &mut outputs);

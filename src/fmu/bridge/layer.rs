@@ -56,6 +56,10 @@ pub(super) struct Layer {
     pub(super) acc_prev: [Vec<f64>; 2],
     /// A communication step above [`COUPLING_STEP`] has been logged.
     pub(super) warned: bool,
+    /// The loads' positions as set for the last communication step and its size (0: none
+    /// yet), for [`Layer::extrapolate`].
+    x_prev: Vec<f64>,
+    h_prev: f64,
     /// `track_layer` = 2: the wheelsets on the rail, their contact forces at the end of the
     /// last step, their accelerations one internal step back, and the state of the wheelsets
     /// before the last communication step.
@@ -109,6 +113,8 @@ impl Layer {
             None => None,
         };
         Ok(Layer {
+            x_prev: vec![0.0; n_loads],
+            h_prev: 0.0,
             wheels,
             span,
             stepper,
@@ -131,7 +137,7 @@ impl Layer {
     /// z̈, and the internal step the past accelerations are apart.
     pub(super) fn state_len(&self) -> usize {
         let nw = self.wheels.as_ref().map_or(0, |w| w.set.len());
-        3 * self.span.dof() + 2 * self.span.bridge().n_modes() + 6 * nw + 1
+        3 * self.span.dof() + 2 * self.span.bridge().n_modes() + 6 * nw + self.x_prev.len() + 2
     }
 
     /// The state's numbers, in [`Layer::state_len`]'s order.
@@ -154,6 +160,8 @@ impl Layer {
             .chain(&self.acc_prev[0])
             .chain(&self.acc_prev[1])
             .chain(wheel)
+            .chain(&self.x_prev)
+            .chain(std::iter::once(&self.h_prev))
             .chain(std::iter::once(&s.h))
     }
 
@@ -174,8 +182,12 @@ impl Layer {
         s.a.copy_from_slice(&values[2 * n..3 * n]);
         self.acc_prev[0].copy_from_slice(&values[3 * n..3 * n + nb]);
         self.acc_prev[1].copy_from_slice(&values[3 * n + nb..3 * n + 2 * nb]);
+        let nl = self.x_prev.len();
+        let tail = values.len() - 2 - nl;
+        self.x_prev.copy_from_slice(&values[tail..tail + nl]);
+        self.h_prev = values[tail + nl];
         if let Some(w) = self.wheels.as_deref_mut() {
-            let mut rest = values[3 * n + 2 * nb..].chunks_exact(w.set.len());
+            let mut rest = values[3 * n + 2 * nb..tail].chunks_exact(w.set.len());
             for v in [
                 &mut w.set.z,
                 &mut w.set.zd,
@@ -204,6 +216,7 @@ impl Layer {
         for a in self.acc_prev.iter_mut() {
             a.fill(0.0);
         }
+        self.h_prev = 0.0;
         if let Some(w) = self.wheels.as_deref_mut() {
             let rail: Vec<f64> = (0..n_loads)
                 .map(|j| self.span.rail_z(&self.stepper.y, io.x[j]))
@@ -370,6 +383,26 @@ impl Layer {
         } else {
             [zdd, zddd, k * (rail - zdd)]
         }
+    }
+
+    /// A load whose position comes without a derivative moves on over the step at the rate of
+    /// its last two communication points (held on the first step): held positions would make
+    /// the wheels jump along the rail by V·h each step (5.5 cm at 200 km/h and 1 ms).
+    pub(super) fn extrapolate(&self, io: &mut Inputs, n_loads: usize) {
+        if self.h_prev > 0.0 {
+            for j in 0..n_loads.min(self.x_prev.len()) {
+                if io.x_der[j] == 0.0 && io.x_der2[j] == 0.0 {
+                    io.x_der[j] = (io.x[j] - self.x_prev[j]) / self.h_prev;
+                }
+            }
+        }
+    }
+
+    /// After a step of size h: the positions as set for it.
+    pub(super) fn remember(&mut self, x: &[f64], h: f64) {
+        let n = self.x_prev.len();
+        self.x_prev.copy_from_slice(&x[..n]);
+        self.h_prev = h;
     }
 
     /// Copies the deck's modal coordinates and rates into the interleaved `q`.
