@@ -709,47 +709,50 @@ fn stepping_does_not_allocate() {
     assert_eq!(f.bridge_inst().cache_misses(), 1);
 }
 
-/// With the track layer a communication step of the size of the last one allocates nothing
-/// either (its internal steps reuse the factorisation and the work space).
+/// With the track layer (1, and 2 carrying the wheelsets) a communication step of the size of
+/// the last one allocates nothing either (its internal steps reuse the factorisation and the
+/// work space; the wheelsets' columns of S₀⁻¹ fill slots allocated at initialisation).
 #[test]
 fn stepping_with_the_track_layer_does_not_allocate() {
     use crate::fmu::bridge::variables::VR_TRACK_LAYER;
-    let f = Fmu::new_bridge();
-    // SAFETY: one value reference and one value.
-    unsafe {
-        assert_eq!(
-            fmi2SetInteger(f.0, [VR_TRACK_LAYER].as_ptr(), 1, [1].as_ptr()),
-            fmi2OK
-        );
-    }
-    assert_eq!(f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, -5.0]), fmi2OK);
-    f.init();
-    let vrs: Vec<u32> = RAIL_Z
-        .iter()
-        .copied()
-        .chain([VR_Z_MIDSPAN, VR_ACC_MIDSPAN])
-        .collect();
-    let mut y = vec![0.0; vrs.len()];
-    let h = 1e-4;
-    assert_eq!(f.step(0.0, h), fmi2OK, "{}", f.last_log());
-    let before = crate::fmi2::tests::allocations();
-    for k in 1..50 {
-        let t = k as f64 * h;
-        // SAFETY: arrays of matching lengths.
+    for layer in [1, 2] {
+        let f = Fmu::new_bridge();
+        // SAFETY: one value reference and one value.
         unsafe {
             assert_eq!(
-                fmi2SetReal(f.0, X_LOAD.as_ptr(), 1, [-5.0 + 30.0 * t].as_ptr()),
-                fmi2OK
-            );
-            assert_eq!(fmi2DoStep(f.0, t, h, 0), fmi2OK);
-            assert_eq!(
-                fmi2GetReal(f.0, vrs.as_ptr(), vrs.len(), y.as_mut_ptr()),
+                fmi2SetInteger(f.0, [VR_TRACK_LAYER].as_ptr(), 1, [layer].as_ptr()),
                 fmi2OK
             );
         }
+        assert_eq!(f.set_real(&[FORCE[0], X_LOAD[0]], &[1e5, -5.0]), fmi2OK);
+        f.init();
+        let vrs: Vec<u32> = RAIL_Z
+            .iter()
+            .copied()
+            .chain([VR_Z_MIDSPAN, VR_ACC_MIDSPAN])
+            .collect();
+        let mut y = vec![0.0; vrs.len()];
+        let h = 1e-4;
+        assert_eq!(f.step(0.0, h), fmi2OK, "{}", f.last_log());
+        let before = crate::fmi2::tests::allocations();
+        for k in 1..50 {
+            let t = k as f64 * h;
+            // SAFETY: arrays of matching lengths.
+            unsafe {
+                assert_eq!(
+                    fmi2SetReal(f.0, X_LOAD.as_ptr(), 1, [-5.0 + 30.0 * t].as_ptr()),
+                    fmi2OK
+                );
+                assert_eq!(fmi2DoStep(f.0, t, h, 0), fmi2OK);
+                assert_eq!(
+                    fmi2GetReal(f.0, vrs.as_ptr(), vrs.len(), y.as_mut_ptr()),
+                    fmi2OK
+                );
+            }
+        }
+        assert_eq!(crate::fmi2::tests::allocations() - before, 0);
+        assert!(y[0] < 0.0, "the rail under the load sinks: {}", y[0]);
     }
-    assert_eq!(crate::fmi2::tests::allocations() - before, 0);
-    assert!(y[0] < 0.0, "the rail under the load sinks: {}", y[0]);
 }
 
 #[test]

@@ -42,9 +42,9 @@ struct Subject {
 /// The most continuous states of a subject (RailBridge's), for the call arrays.
 const MAX_STATES: usize = crate::fmu::bridge::variables::N_STATES;
 
-/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer and RailTrack
-/// (Co-Simulation only).
-const SUBJECTS: [Subject; 4] = [
+/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer (with and
+/// without the wheelsets on it) and RailTrack (Co-Simulation only).
+const SUBJECTS: [Subject; 5] = [
     Subject {
         guid: crate::fmu::vehicle::GUID,
         real: VR_SPEED,
@@ -80,6 +80,18 @@ const SUBJECTS: [Subject; 4] = [
         n_events: 0,
         interfaces: &[Interface::CoSimulation],
         setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 1)],
+    },
+    Subject {
+        guid: crate::fmu::bridge::GUID,
+        real: crate::fmu::bridge::variables::VR_PARAMS,
+        integer: crate::fmu::bridge::variables::VR_TRACK_LAYER,
+        boolean: None,
+        string: None,
+        input: crate::fmu::bridge::variables::VR_FORCE,
+        n_states: crate::fmu::bridge::variables::N_STATES,
+        n_events: 0,
+        interfaces: &[Interface::CoSimulation],
+        setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 2)],
     },
     Subject {
         guid: crate::fmu::track::GUID,
@@ -392,8 +404,8 @@ fn every_function_in_every_state_follows_the_fmi2_table() {
         failures.join("\n")
     );
     // RailVehicle and RailBridge: 5 Co-Simulation and 6 Model-Exchange states; RailBridge with
-    // its track layer and RailTrack: 5.
-    assert_eq!(checked, 40 * (11 + 11 + 5 + 5));
+    // its track layer (twice) and RailTrack: 5.
+    assert_eq!(checked, 40 * (11 + 11 + 5 + 5 + 5));
 }
 
 /// RailTrack is Co-Simulation only: `fmi2Instantiate` for Model Exchange returns NULL.

@@ -34,9 +34,9 @@ struct Subject {
 /// The most continuous states of a subject (RailBridge's), for the call arrays.
 const MAX_STATES: usize = crate::fmu::bridge::variables::N_STATES;
 
-/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer and RailTrack
-/// (Co-Simulation only).
-const SUBJECTS: [Subject; 4] = [
+/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer (with and
+/// without the wheelsets on it) and RailTrack (Co-Simulation only).
+const SUBJECTS: [Subject; 5] = [
     Subject {
         token: || crate::fmu::vehicle::variables::INSTANTIATION_TOKEN,
         real: VR_SPEED,
@@ -63,6 +63,15 @@ const SUBJECTS: [Subject; 4] = [
         n_events: 0,
         interfaces: &[Interface::CoSimulation],
         setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 1)],
+    },
+    Subject {
+        token: || crate::fmu::bridge::variables::INSTANTIATION_TOKEN,
+        real: crate::fmu::bridge::variables::VR_PARAMS,
+        output: crate::fmu::bridge::variables::VR_RAIL_Z,
+        n_states: crate::fmu::bridge::variables::N_STATES,
+        n_events: 0,
+        interfaces: &[Interface::CoSimulation],
+        setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 2)],
     },
     Subject {
         token: || crate::fmu::track::variables::INSTANTIATION_TOKEN,
@@ -422,8 +431,8 @@ fn every_function_in_every_state_follows_the_fmi3_table() {
         failures.join("\n")
     );
     // RailVehicle and RailBridge: 5 Co-Simulation and 6 Model-Exchange states; RailBridge with
-    // its track layer and RailTrack: 5.
-    assert_eq!(checked, Func::ALL.len() * (11 + 11 + 5 + 5));
+    // its track layer (twice) and RailTrack: 5.
+    assert_eq!(checked, Func::ALL.len() * (11 + 11 + 5 + 5 + 5));
 }
 
 /// RailTrack is Co-Simulation only: `fmi3InstantiateModelExchange` returns NULL.
