@@ -128,14 +128,16 @@ cargo test --release --target aarch64-unknown-linux-gnu -p railvib --test integr
 cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness -- --include-ignored
 
 step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
-# Every test of the library (but track::tests:: and track_layer::, as above, and the 80-s
-# co-simulation of a coach over RailBridge's track layer, whose FMU checks run), the CLI and the
+# Every test of the library (but track::tests:: and track_layer::, as above, the 80-s
+# co-simulations of a coach over RailBridge's track layer, with and without the wheelsets on
+# it, and their library twin partitioned::tests::, whose FMU checks and SSP run), the CLI and the
 # importer, cross-compiled for x86_64-pc-windows-gnu;
 # .cargo/config.toml runs each program with scripts/wine/run.sh. The second importer (the `fmi`
 # crate) is left to Linux: its bindgen would need libclang with the mingw headers.
 cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -- --include-ignored \
   --skip track::tests:: --skip track_layer:: \
-  --skip the_cosimulated_vehicle_on_railbridge_with_its_track_layer
+  --skip the_cosimulated_vehicle_on_railbridge_with_its_track_layer \
+  --skip the_vehicle_on_railbridge_carrying_its_wheelsets --skip partitioned::tests::
 scripts/wine/run.sh --stop
 
 fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"

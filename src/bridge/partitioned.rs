@@ -282,7 +282,8 @@ mod tests {
     }
 
     /// One coach at 200 km/h over the default span on UIC60, partitioned at the primary
-    /// suspension with a 1-ms and a 0.1-ms exchange, against the monolithic model.
+    /// suspension with a 1-ms and a 0.1-ms exchange (track step 10 µs) and a 1-ms one with a
+    /// 50-µs track step, against the monolithic model (Newmark at 10 µs).
     #[test]
     #[ignore = "seconds in release: cargo test --release --lib partitioned -- --ignored"]
     fn the_partitioned_passage_is_the_monolithic_one() {
@@ -310,6 +311,7 @@ mod tests {
         let q0 = Model::build(&vehicle, TrackModel::External)
             .unwrap()
             .static_wheel_loads(G);
+        let mut rows = Vec::new();
         for (step, track_step) in [(1e-3, 1e-5), (1e-4, 1e-5), (1e-3, 5e-5)] {
             let ex = Exchange { step, track_step };
             let run =
@@ -338,6 +340,13 @@ mod tests {
                 dc / mc,
                 dd / md
             );
+            rows.push([dw / peak, dc / mc, dd / md]);
         }
+        // Within 1 %, 0.1 % and 1 % at a 1-ms exchange; closer at 0.1 ms; a 50-µs track step
+        // is what then dominates the wheel loads' error.
+        let [ms, tenth, coarse] = [rows[0], rows[1], rows[2]];
+        assert!(ms[0] < 0.01 && ms[1] < 1e-3 && ms[2] < 0.01, "{ms:?}");
+        assert!((0..3).all(|m| tenth[m] < ms[m]), "{tenth:?} against {ms:?}");
+        assert!(coarse[0] > 3.0 * ms[0], "{coarse:?} against {ms:?}");
     }
 }
