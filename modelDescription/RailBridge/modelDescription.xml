@@ -2852,7 +2852,7 @@
       <Real unit="m" start="30"/>
     </ScalarVariable>
     <!-- index 695 -->
-    <ScalarVariable name="h_max" valueReference="1005" description="track_layer = 1, 2: the largest internal step; each communication step is taken in ceil(h/h_max) equal Newmark steps (with the wheelsets, 2e-5 or less keeps the wheel loads within 1 % of their dynamic peak)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="h_max" valueReference="1005" description="track_layer = 1, 2: the largest internal step; each communication step is taken in ceil(h/h_max) equal Newmark steps (with the wheelsets set 1e-5: the wheel loads are then within 1 % of their dynamic peak, at 5e-5 within 3 %)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" start="5e-5"/>
     </ScalarVariable>
     <!-- index 696 -->

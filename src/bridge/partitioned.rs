@@ -4,8 +4,9 @@
 //!
 //! # The partition
 //! * Each vehicle is the 7-DOF model on the rigid track ([`TrackModel::Rigid`]): its primary
-//!   suspension ends on u_j, here the displacement z_w,j of wheelset j, held over each exchange
-//!   step; it is stepped exactly ([`Discrete`]) and hands back the push on each wheelset,
+//!   suspension ends on u_j, here the displacement z_w,j of wheelset j, extrapolated over each
+//!   exchange step with its rate ż_w,j (held, the push would lack the primary dampers' c·ż_w:
+//!   7.6 % on the wheel loads); it is stepped exactly ([`Discrete`]) and hands back the push on each wheelset,
 //!   P_j = Q_j0 + (its primary suspension's compression force), Q_j0 its static wheel load
 //!   (the wheelset's weight included).
 //! * The track and the deck ([`TrackOnSpan`]) carry the wheelsets (mass m_w on the linear

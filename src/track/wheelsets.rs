@@ -3,7 +3,7 @@
 //!
 //! # Why the wheelsets live with the track
 //! Coupled with a vehicle through force and rail displacement, the stiff contact spring
-//! k_H (≈ 1.4 GN/m) sits in the vehicle and sees the rail one communication step late; the
+//! k_H (3 GN/m per wheelset in the presets) sits in the vehicle and sees the rail one communication step late; the
 //! rail's local mass on it diverges above about 20 µs (docs/track.md). With the wheelsets
 //! here, the contact and the rail are solved together, implicitly, and a vehicle on the rigid
 //! track (`track_model = 1`) exchanges only what its primary suspension carries: the force on
@@ -51,6 +51,8 @@ pub struct Wheelsets {
     /// Q_j — the contact's preload, N.
     pub preload: Vec<f64>,
     shapes: Vec<Shape>,
+    /// The slot in `cols` of each shape entry of each wheel (`usize::MAX` for a zero entry).
+    slots: Vec<[usize; 4]>,
     r: Vec<f64>,
     /// (coordinate, column of S₀⁻¹, step of last use); coordinate `usize::MAX` = empty.
     cols: Vec<(usize, Vec<f64>, u64)>,
@@ -80,6 +82,7 @@ impl Wheelsets {
             zdd: vec![0.0; n],
             preload: vec![0.0; n],
             shapes: vec![[(0, 0.0); 4]; n],
+            slots: vec![[usize::MAX; 4]; n],
             r: vec![0.0; n],
             cols: (0..COLUMNS_PER_WHEEL * n)
                 .map(|_| (usize::MAX, vec![0.0; dof], 0))
@@ -166,11 +169,11 @@ impl Wheelsets {
             self.s[l] = self.shapes[l].iter().map(|&(i, s)| s * rhs[i]).sum();
             for mm in 0..=l {
                 let mut gl = 0.0;
-                for &(e, se) in &self.shapes[mm] {
+                for (&(_, se), &slot) in self.shapes[mm].iter().zip(&self.slots[mm]) {
                     if se == 0.0 {
                         continue;
                     }
-                    let col = self.column(e);
+                    let col = &self.cols[slot].1;
                     gl += se * self.shapes[l].iter().map(|&(i, s)| s * col[i]).sum::<f64>();
                 }
                 self.g[l * n + mm] = gl;
@@ -180,12 +183,11 @@ impl Wheelsets {
         }
         cholesky_solve(&mut self.g, n, &mut self.s);
         for l in 0..n {
-            for &(e, se) in &self.shapes[l] {
+            for (&(_, se), &slot) in self.shapes[l].iter().zip(&self.slots[l]) {
                 if se == 0.0 {
                     continue;
                 }
                 let f = self.s[l] * se;
-                let slot = self.slot(e);
                 for (yi, ci) in rhs.iter_mut().zip(&self.cols[slot].1) {
                     *yi -= f * ci;
                 }
@@ -201,35 +203,28 @@ impl Wheelsets {
         }
     }
 
-    /// The slot of coordinate `e`'s column (present: [`Wheelsets::columns`] ran).
-    fn slot(&self, e: usize) -> usize {
-        self.cols
-            .iter()
-            .position(|c| c.0 == e)
-            .expect("the columns under the wheels were computed")
-    }
-
-    fn column(&self, e: usize) -> &[f64] {
-        &self.cols[self.slot(e)].1
-    }
-
     /// Makes sure the columns of S₀⁻¹ at every coordinate under a wheel are kept, computing
-    /// the missing ones in the least recently used slots not needed now.
+    /// the missing ones in the least recently used slots not needed now, and notes each shape
+    /// entry's slot.
     fn columns(&mut self, solve: &mut impl FnMut(&mut [f64])) {
         let tick = self.tick;
         for j in 0..self.len() {
-            for &(e, s) in &self.shapes[j] {
+            for k in 0..4 {
+                let (e, s) = self.shapes[j][k];
+                self.slots[j][k] = usize::MAX;
                 if s == 0.0 {
                     continue;
                 }
-                if let Some(c) = self.cols.iter_mut().find(|c| c.0 == e) {
-                    c.2 = tick;
+                if let Some(i) = self.cols.iter().position(|c| c.0 == e) {
+                    self.cols[i].2 = tick;
+                    self.slots[j][k] = i;
                     continue;
                 }
                 let slot = (0..self.cols.len())
                     .filter(|&i| self.cols[i].2 != tick)
                     .min_by_key(|&i| self.cols[i].2)
                     .expect("eight columns per wheel leave a free one");
+                self.slots[j][k] = slot;
                 let c = &mut self.cols[slot];
                 c.0 = e;
                 c.2 = tick;

@@ -60,9 +60,9 @@ use std::ffi::c_char;
 use std::ffi::{CStr, CString};
 
 /// Why Model Exchange refuses the track layer.
-pub(super) const LAYER_NEEDS_CS: &str = "track_layer = 1 (the ballasted track) is Co-Simulation \
-    only: the rail's elements have modes of tens of kHz, which no Model Exchange solver steps \
-    over; set track_layer = 0 for Model Exchange";
+pub(super) const LAYER_NEEDS_CS: &str = "track_layer = 1 or 2 (the ballasted track, without or \
+    with the wheelsets on it) is Co-Simulation only: the rail's elements have modes of tens of \
+    kHz, which no Model Exchange solver steps over; set track_layer = 0 for Model Exchange";
 
 /// Number of step sizes whose discretisation is kept (least recently used is replaced).
 pub const DISCRETE_CACHE: usize = 8;

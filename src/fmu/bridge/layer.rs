@@ -1,12 +1,14 @@
-//! RailBridge's track layer (`track_layer` = 1): the ballasted track on the deck and on both
-//! approaches ([`crate::bridge::track_on_span`]) under the loads, held by an instance's
-//! simulation.
+//! RailBridge's track layer (`track_layer` = 1, 2): the ballasted track on the deck and on
+//! both approaches ([`crate::bridge::track_on_span`]) under the loads (with 2: the wheelsets on
+//! it), held by an instance's simulation.
 //!
 //! # What a communication step computes
 //!
 //! `DoStep(t, h)` takes n = ⌈h/`h_max`⌉ equal Newmark steps (average acceleration: second
 //! order, unconditionally stable) with each load at the position and force of its inputs'
-//! Taylor polynomial at the end of each internal step (as RailTrack does); the effective
+//! Taylor polynomial at the end of each internal step (as RailTrack does; a position given
+//! without a derivative moves on at the rate of its last two communication points,
+//! `Layer::extrapolate`); the effective
 //! matrix is factorised for the internal step and kept while the step size stays. The deck's
 //! modal coordinates and rates are copied into the instance's modal state after each step, so
 //! that `z_midspan`, `theta_*` and the locals `q[n]`, `qdot[n]` read them as without the layer.
@@ -134,7 +136,8 @@ impl Layer {
 
     /// Number of numbers of the state in an FMU state: y, ẏ, ÿ, the two past modal
     /// accelerations, with the wheelsets their z, ż, z̈, preloads, contact forces and past
-    /// z̈, and the internal step the past accelerations are apart.
+    /// z̈, the loads' positions as set for the last step and its size, and the internal step
+    /// the past accelerations are apart: 3·dof + 2·n_modes (+ 6·n_loads) + n_loads + 2.
     pub(super) fn state_len(&self) -> usize {
         let nw = self.wheels.as_ref().map_or(0, |w| w.set.len());
         3 * self.span.dof() + 2 * self.span.bridge().n_modes() + 6 * nw + self.x_prev.len() + 2

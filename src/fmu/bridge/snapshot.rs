@@ -9,8 +9,9 @@
 //! positions at its end and their velocities, the modal force at its end and its rate.
 //!
 //! With the track layer (`track_layer` = 1, 2) it also holds the layer's Newmark state
-//! (the layer's y, ẏ, ÿ, its last two modal accelerations, with the wheelsets their z, ż, z̈
-//! and preloads, and its internal step).
+//! (the layer's y, ẏ, ÿ, its last two modal accelerations, with the wheelsets their z, ż, z̈,
+//! preloads, contact forces and past z̈, the loads' positions as set for the last step and its
+//! size, and its internal step).
 //!
 //! # Serialized layout (format version 6, all numbers little-endian)
 //!
@@ -38,7 +39,7 @@
 //! | | 4 + 8·261 | n_out (u32) = 261, output buffer rail_z[1..64], z_midspan, acc_midspan, acc_midspan_en, theta_left, theta_right, wheel_z[1..64], wheel_zdot[1..64], wheel_load[1..64] (f64) |
 //! | | 192 × 8 | x_load[1..64] at the end of the last step, their velocities and accelerations over it (f64) |
 //! | | 2 × 8·n_q/2 | modal force at the end of the last step, its rate over it (f64) |
-//! | | 4 + 8·n_l | n_l (u32): 0, or with the track layer 3·(its coordinates) + 2·n_modes (+ 4·n_loads with the wheelsets) + 1; the layer's state, its internal step last (f64) |
+//! | | 4 + 8·n_l | n_l (u32): 0, or with the track layer 3·(its coordinates) + 2·n_modes + n_loads + 2 (+ 6·n_loads with the wheelsets); the layer's state, its internal step last (f64) |
 //! | end − 4 | 4 | CRC-32 (IEEE 802.3) of all bytes before it |
 //!
 //! A blob is refused, with a message saying why, when it is truncated, has another magic,

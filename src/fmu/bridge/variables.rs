@@ -509,8 +509,8 @@ pub fn variables() -> Vec<Variable> {
             LayerReal::HMax => (
                 "s",
                 "track_layer = 1, 2: the largest internal step; each communication step is \
-                 taken in ceil(h/h_max) equal Newmark steps (with the wheelsets, 2e-5 or less \
-                 keeps the wheel loads within 1 % of their dynamic peak)",
+                 taken in ceil(h/h_max) equal Newmark steps (with the wheelsets set 1e-5: the \
+                 wheel loads are then within 1 % of their dynamic peak, at 5e-5 within 3 %)",
             ),
             LayerReal::WheelsetMass => (
                 "kg",
@@ -633,7 +633,7 @@ pub fn extras() -> crate::fmu::variable::Extras {
             (
                 "rail_z",
                 "displacement under load j, positive upwards: of the deck (track_layer = 0, 0 \
-                 off the span) or of the rail (1, 0 off the modelled track), 0 for j > \
+                 off the span) or of the rail (1, 2; 0 off the modelled track), 0 for j > \
                  n_loads (connect to the vehicle's rail_z); in Co-Simulation the value at the \
                  end of the last step",
             ),
