@@ -537,21 +537,21 @@ impl TrackOnSpanStepper {
         push: &[f64],
         eta: &[f64],
     ) {
-        let h = self.h;
-        for i in 0..self.y.len() {
-            self.w1[i] = 4.0 / h * self.v[i] + self.a[i];
-        }
-        span.m.mul_add_pair_sub(
-            &self.w1,
-            (&span.c, &self.v),
-            (&span.k, &self.y),
-            &mut self.rhs,
-        );
+        self.own_rhs(span);
         let (lu, work) = (&self.lu, &mut self.deck_work);
         let mut solve = |v: &mut [f64]| lu.solve_in(v, work);
         let track = &span.track;
         let shape = |xs: f64| track.rail_shape(span.abutment + xs);
-        wheels.step(h, shape, x, push, eta, &self.y, &mut self.rhs, &mut solve);
+        wheels.step(
+            self.h,
+            shape,
+            x,
+            push,
+            eta,
+            &self.y,
+            &mut self.rhs,
+            &mut solve,
+        );
         self.advance();
     }
 
@@ -562,6 +562,14 @@ impl TrackOnSpanStepper {
     /// step much shorter than the rest (a master's last one, to its stop time) gives
     /// accelerations as accurate as any other.
     pub fn step(&mut self, span: &TrackOnSpan, loads_next: &[(f64, f64)]) {
+        self.own_rhs(span);
+        span.add_loads(loads_next, &mut self.rhs);
+        self.lu.solve_in(&mut self.rhs, &mut self.deck_work);
+        self.advance();
+    }
+
+    /// `rhs` ← −K·y + C·ẏ + M·((4/h)·ẏ + ÿ): the increment's right-hand side without loads.
+    fn own_rhs(&mut self, span: &TrackOnSpan) {
         let h = self.h;
         for i in 0..self.y.len() {
             self.w1[i] = 4.0 / h * self.v[i] + self.a[i];
@@ -572,9 +580,6 @@ impl TrackOnSpanStepper {
             (&span.k, &self.y),
             &mut self.rhs,
         );
-        span.add_loads(loads_next, &mut self.rhs);
-        self.lu.solve_in(&mut self.rhs, &mut self.deck_work);
-        self.advance();
     }
 
     /// y, ẏ, ÿ from the increment Δy in `rhs`.

@@ -159,17 +159,26 @@ fn cosimulated(vehicle: &Fmu, bridge: &Fmu, bp: &BridgeParams, h: f64, dt_ref: f
         ..CosimOptions::default()
     };
     let r = cosimulate(&components, &connections(), &options).expect("the co-simulation runs");
-    let col = |name: &str| r.column(name).expect("recorded").to_vec();
-    let q: Vec<Vec<f64>> = (1..=4)
-        .map(|j| col(&format!("vehicle.wheel_load[{j}]")))
-        .collect();
-    Run {
-        time: r.time.iter().map(|t| t - t_pre).collect(),
-        wheel: (0..r.time.len())
-            .map(|k| std::array::from_fn(|j| q[j][k]))
-            .collect(),
-        carbody: col("vehicle.acc_centre"),
-        deck: col("bridge.acc_midspan"),
+    Run::of(&r, "vehicle", t_pre)
+}
+
+impl Run {
+    /// The record of a co-simulation `r` started `t_pre` before the reference's t = 0, the
+    /// wheel loads read from component `wheels` (the vehicle's at the contact, the bridge's
+    /// when it carries the wheelsets).
+    fn of(r: &fmi_harness::cosim::CosimResult, wheels: &str, t_pre: f64) -> Run {
+        let col = |name: &str| r.column(name).expect("recorded").to_vec();
+        let q: Vec<Vec<f64>> = (1..=4)
+            .map(|j| col(&format!("{wheels}.wheel_load[{j}]")))
+            .collect();
+        Run {
+            time: r.time.iter().map(|t| t - t_pre).collect(),
+            wheel: (0..r.time.len())
+                .map(|k| std::array::from_fn(|j| q[j][k]))
+                .collect(),
+            carbody: col("vehicle.acc_centre"),
+            deck: col("bridge.acc_midspan"),
+        }
     }
 }
 
@@ -324,18 +333,7 @@ fn cosimulated_wheelsets(
         ..CosimOptions::default()
     };
     let r = cosimulate(&components, &connections, &options).expect("the co-simulation runs");
-    let col = |name: &str| r.column(name).expect("recorded").to_vec();
-    let q: Vec<Vec<f64>> = (1..=4)
-        .map(|j| col(&format!("bridge.wheel_load[{j}]")))
-        .collect();
-    Run {
-        time: r.time.iter().map(|t| t - t_pre).collect(),
-        wheel: (0..r.time.len())
-            .map(|k| std::array::from_fn(|j| q[j][k]))
-            .collect(),
-        carbody: col("vehicle.acc_centre"),
-        deck: col("bridge.acc_midspan"),
-    }
+    Run::of(&r, "bridge", t_pre)
 }
 
 /// The coach at 200 km/h over the default span, partitioned at the primary suspension
@@ -611,18 +609,7 @@ fn the_shipped_vehicle_track_bridge_ssp_runs_in_a_master_that_behaves_as_omsimul
     let t_pre = (RUN_IN / SPEED / dt).ceil() * dt;
     let bp = BridgeParams::default();
     let reference = reference_from(&bp, dt, 10, x_start + SPEED * t_pre, stop - t_pre);
-    let col = |name: &str| r.column(name).expect("recorded").to_vec();
-    let q: Vec<Vec<f64>> = (1..=4)
-        .map(|j| col(&format!("bridge.wheel_load[{j}]")))
-        .collect();
-    let run = Run {
-        time: r.time.iter().map(|t| t - t_pre).collect(),
-        wheel: (0..r.time.len())
-            .map(|k| std::array::from_fn(|j| q[j][k]))
-            .collect(),
-        carbody: col("vehicle.acc_centre"),
-        deck: col("bridge.acc_midspan"),
-    };
+    let run = Run::of(&r, "bridge", t_pre);
     let q0 = Model::build(&Params::default(), TrackModel::External)
         .unwrap()
         .static_wheel_loads(G);
