@@ -16,6 +16,28 @@ cd "$(dirname "$0")/.."
 # Each step prints the seconds spent so far, so a CI log shows where the time goes.
 step() { printf '\n==> [%d s] %s\n' "$SECONDS" "$*"; }
 SECONDS=0
+target_dir="${CARGO_TARGET_DIR:-target}"
+
+# Disk. A run needs about 6 GB beside the system packages: the venv 1 GB, target/ 4.7 GB at its
+# peak. Where space is short (under 12 GB free on the target directory's disk at the start), or
+# under CI (a fresh machine each time, nothing to keep), each build is removed once its tests have
+# run: target/debug (clippy's and cargo doc's) after the lints, the aarch64 build after qemu, the
+# Windows build and the Wine prefix after Wine. The next run then builds them again.
+mkdir -p "$target_dir"
+free_kb=$(df -Pk "$target_dir" | awk 'NR == 2 { print $4 }')
+if [ -n "${CI:-}" ] || [ "${free_kb:-0}" -lt $((12 * 1024 * 1024)) ]; then prune=1; else prune=0; fi
+printf 'scripts/test.sh: %s GB free on the disk of %s; builds removed after their tests: %s\n' \
+  "$((free_kb / 1024 / 1024))" "$target_dir" "$([ $prune = 1 ] && echo yes || echo no)"
+# prune DIR...: remove build products no later step reads (only when `prune` is set)
+prune() {
+  [ "$prune" = 1 ] || return 0
+  local d
+  for d in "$@"; do
+    [ -e "$d" ] || continue
+    printf 'scripts/test.sh: removing %s (%s), no later step reads it\n' "$d" "$(du -sh "$d" | cut -f1)"
+    rm -rf "$d"
+  done
+}
 
 step "toolchain components (rustfmt, clippy, the x86_64-pc-windows-gnu and aarch64-unknown-linux-gnu standard libraries)"
 rustup component add rustfmt clippy >/dev/null 2>&1 || true
@@ -44,6 +66,8 @@ if [ ${#missing[@]} -gt 0 ]; then
   [ "$(id -u)" = 0 ] || sudo_if_needed=(sudo)
   "${sudo_if_needed[@]}" apt-get update -qq
   "${sudo_if_needed[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+  # the downloaded .deb files (several hundred MB with Wine and mingw-w64) are not needed again
+  "${sudo_if_needed[@]}" apt-get clean
 fi
 
 step "Python venv (fmpy, libcosimpy for the tests; ziglang, the linker of the glibc 2.17 build)"
@@ -79,6 +103,8 @@ python3 scripts/check-doc-links.py
 
 step "cargo doc (warnings denied)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --quiet
+# every later build is --release: the dev profile's artifacts were the lints' and the docs'
+prune "$target_dir/debug" "$target_dir/x86_64-pc-windows-gnu/debug"
 
 step "modelDescription.xml files are what the variable tables generate"
 cargo run --release -q -p fmu-build -- --check
@@ -115,7 +141,8 @@ step "cargo test as aarch64 programs under qemu (the library's tests; the FMU te
 # track_on_span::tests::, 30 s on x86_64, minutes under qemu) stay on x86_64; RailTrack.fmu, which runs the track, is checked here by its unit tests (fmu::track::,
 # the FMI call-sequence tests) and track_fmu::railtrack_fmu_… (its static deflection against the
 # closed form, a passage, FMU states bit for bit, bad input), and RailBridge's track layer by
-# bridge_track_fmu::railbridge_track_layer_… (the same checks for the track on the span).
+# bridge_track_fmu::railbridge_track_layer_… (the same checks for the track on the span), and
+# RailBridgeTrack, RailBridge with the layer on by default, by bridge_track_fmu::railbridgetrack_fmu_….
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
   --skip track::tests:: --skip track_on_span::tests:: \
   --skip long_profile_matches_spectrum --skip p95_model_against_simulation \
@@ -124,30 +151,37 @@ cargo test --release --target aarch64-unknown-linux-gnu -p railvib --lib -- \
 cargo test --release --target aarch64-unknown-linux-gnu -p railvib --test integration -- \
   --include-ignored cross_platform_state:: fmu_end_to_end:: bridge_fmu:: fmu_threads:: \
   track_fmu::railtrack_fmu bridge_track_fmu::railbridge_track_layer \
+  bridge_track_fmu::railbridgetrack_fmu \
   --skip forty_moving_loads_match_frybas_series --skip a_train_of_forty_loads
 cargo test --release --target aarch64-unknown-linux-gnu -p fmi-harness -- --include-ignored
+prune "$target_dir/aarch64-unknown-linux-gnu"
 
 step "cargo test as Windows programs under Wine (the importer and the FMU suites, against binaries/win64)"
 # Every test of the library (but track::tests:: and track_layer::, as above, the 80-s
 # co-simulations of a coach over RailBridge's track layer, with and without the wheelsets on
-# it, and their library twin partitioned::tests::, whose FMU checks and SSP run), the CLI and the
+# it, by the importer and by `railvib cosim --track`, and their library twin
+# partitioned::tests::, whose FMU checks and SSP run), the CLI and the
 # importer, cross-compiled for x86_64-pc-windows-gnu;
 # .cargo/config.toml runs each program with scripts/wine/run.sh. The second importer (the `fmi`
 # crate) is left to Linux: its bindgen would need libclang with the mingw headers.
 cargo test --release --target x86_64-pc-windows-gnu -p railvib -p fmi-harness -- --include-ignored \
   --skip track::tests:: --skip track_layer:: \
   --skip the_cosimulated_vehicle_on_railbridge_with_its_track_layer \
-  --skip the_vehicle_on_railbridge_carrying_its_wheelsets --skip partitioned::tests::
+  --skip the_vehicle_on_railbridge_carrying_its_wheelsets --skip partitioned::tests:: \
+  --skip railvib_cosim_on_the_track
 scripts/wine/run.sh --stop
+prune "$target_dir/x86_64-pc-windows-gnu"
+[ -n "${RAILVIB_WINEPREFIX:-}" ] || prune "$target_dir/wine-prefix"  # only the default prefix
 
-fmu_dir="${CARGO_TARGET_DIR:-target}/fmu"
-for fmu in RailVehicle RailBridge RailTrack fmi3/RailVehicle fmi3/RailBridge fmi3/RailTrack; do
+fmu_dir="$target_dir/fmu"
+for fmu in RailVehicle RailBridge RailBridgeTrack RailTrack \
+  fmi3/RailVehicle fmi3/RailBridge fmi3/RailBridgeTrack fmi3/RailTrack; do
   step "fmpy validate $fmu.fmu"
   .venv/bin/fmpy validate "$fmu_dir/$fmu.fmu"
 done
 step "cross-check bundles (python/railvib_crosscheck.py: every scenario, interface and platform; each reference checked against the FMU)"
 .venv/bin/python python/railvib_crosscheck.py target/cross-check --fmu-dir "$fmu_dir" \
-  --railvib "${CARGO_TARGET_DIR:-target}/release/railvib"
+  --railvib "$target_dir/release/railvib"
 step "Python tests (fmpy against the FMU and the library; the regression kit against the bundles; Dask sweeps)"
 # On both cores, each test file on one worker (its module fixtures built once); the slowest
 # tests listed, so a CI log shows where the time goes.
@@ -155,4 +189,5 @@ step "Python tests (fmpy against the FMU and the library; the regression kit aga
 step "the regression kit's CI recipe as a user runs it (docs/regression-testing.md: a fresh venv, the kit copied out, 2.0/*/linux64; passes, then fails on c_zc 1 % softer)"
 bash scripts/kit-recipe.sh target/cross-check "$fmu_dir"
 
+printf '\nscripts/test.sh: %s GB free at the end\n' "$(($(df -Pk "$target_dir" | awk 'NR == 2 { print $4 }') / 1024 / 1024))"
 printf '\nscripts/test.sh: all passed in %d min %d s\n' $((SECONDS / 60)) $((SECONDS % 60))

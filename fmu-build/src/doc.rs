@@ -154,6 +154,33 @@ pub fn bridge_html() -> String {
     )
 }
 
+/// RailBridgeTrack's page: RailBridge's, after a paragraph on what differs.
+pub fn bridge_track_html() -> String {
+    let b = bridge::Variant::Track;
+    let intro = format!("{BRIDGE_TRACK_INTRO}{BRIDGE_INTRO}");
+    page(
+        b.info(),
+        "simply supported bridge span with its ballasted track, carrying the wheelsets",
+        &b.variables(),
+        &intro,
+        "",
+    )
+}
+
+const BRIDGE_TRACK_INTRO: &str = r#"<p><b>RailBridgeTrack is RailBridge with its track layer on by default</b>: the same
+library, variables and equations, with the start values <code>track_layer</code> = 2 and
+<code>h_max</code> = 1e-5 s. A ballasted track (rail on pads, sleepers, ballast) lies on the deck and on
+<code>approach</code> m of embankment beyond each abutment, continuous over both; it carries the
+wheelsets on their Hertz contacts. Couple it with RailVehicle on the rigid track
+(<code>track_model</code> = 1): the vehicle's <code>wheel_load[j]</code> → <code>force[j]</code>,
+<code>x_wheelset[j]</code> → <code>x_load[j]</code>, and <code>wheel_z[j]</code>,
+<code>wheel_zdot[j]</code> → the vehicle's <code>eta[j]</code>, <code>eta_rate[j]</code>, at a
+communication step of 1 ms; read the wheel loads from <code>wheel_load[j]</code> here. It has no Model
+Exchange interface: the layer's thousands of stiff coordinates are stepped inside the FMU. Set
+<code>track_layer</code> = 0 and it is RailBridge in Co-Simulation.</p>
+
+"#;
+
 /// RailTrack's page.
 pub fn track_html() -> String {
     page(

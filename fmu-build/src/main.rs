@@ -74,6 +74,13 @@ fn fmus() -> Vec<FmuSpec> {
             doc: doc::bridge_html(),
         },
         FmuSpec {
+            id: bridge::TRACK_MODEL_IDENTIFIER,
+            fmi: 2,
+            xml: fmi2::bridge_track_model_description_xml(),
+            checked_in: "modelDescription/RailBridgeTrack/modelDescription.xml",
+            doc: doc::bridge_track_html(),
+        },
+        FmuSpec {
             id: track::MODEL_IDENTIFIER,
             fmi: 2,
             xml: fmi2::track_model_description_xml(),
@@ -93,6 +100,17 @@ fn fmus() -> Vec<FmuSpec> {
             xml: fmi3::bridge_model_description_xml(),
             checked_in: "modelDescription/fmi3/RailBridge/modelDescription.xml",
             doc: doc::fmi3_html(doc::bridge_html(), bridge::GUID, fmi3::bridge_view()),
+        },
+        FmuSpec {
+            id: bridge::TRACK_MODEL_IDENTIFIER,
+            fmi: 3,
+            xml: fmi3::bridge_track_model_description_xml(),
+            checked_in: "modelDescription/fmi3/RailBridgeTrack/modelDescription.xml",
+            doc: doc::fmi3_html(
+                doc::bridge_track_html(),
+                bridge::TRACK_GUID,
+                fmi3::bridge_track_view(),
+            ),
         },
         FmuSpec {
             id: track::MODEL_IDENTIFIER,

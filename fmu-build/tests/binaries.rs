@@ -46,7 +46,7 @@ fn entry(fmu: &Path, name: &str) -> Vec<u8> {
     bytes
 }
 
-const MODELS: [&str; 3] = ["RailVehicle", "RailBridge", "RailTrack"];
+const MODELS: [&str; 4] = ["RailVehicle", "RailBridge", "RailBridgeTrack", "RailTrack"];
 
 /// The library fmu-build wrote for one platform beside the archives.
 fn exposed(platform: &str, file: &str) -> Vec<u8> {
@@ -194,19 +194,20 @@ fn every_fmu_carries_the_same_library_for_each_platform() {
         ("linux64", "so", "x86_64-linux", "librailvib.so"),
         ("win64", "dll", "x86_64-windows", "railvib.dll"),
     ] {
-        let [a, b, c] = MODELS.map(|id| {
+        let libraries = MODELS.map(|id| {
             entry(
                 &fmu_dir().join(format!("{id}.fmu")),
                 &format!("binaries/{folder}/{id}.{ext}"),
             )
         });
+        let a = &libraries[0];
         assert!(
-            a == b && a == c,
+            libraries.iter().all(|l| l == a),
             "{folder}: the FMUs carry different libraries"
         );
         // The library beside the archives is the one packaged.
         assert!(
-            exposed(platform, file) == a,
+            exposed(platform, file) == *a,
             "{platform}/{file} is not the packaged binary"
         );
     }

@@ -103,20 +103,7 @@ pub fn partitioned_train_on_track(
         let e = model
             .element(ElementKind::PrimaryVertical(j))
             .expect("every model has a primary suspension per wheelset");
-        let mut a = vec![0.0; n];
-        for &(i, v) in &e.on_coords {
-            a[i] += v;
-        }
-        let mut b = vec![0.0; N_INPUTS];
-        for &(i, v) in &e.on_inputs {
-            b[i] += v;
-        }
-        signals.push(Signal::ElementForce {
-            stiffness: -e.stiffness,
-            damping: -e.damping,
-            on_coords: a,
-            on_inputs: b,
-        });
+        signals.push(Signal::compression_of(e, n));
     }
     let om = ss.outputs(&signals);
     let mut rows = DMatrix::zeros(signals.len(), 2 * n + 2 * N_INPUTS);

@@ -126,10 +126,7 @@ impl TrackLayer {
             });
         };
         let d = s.spacing;
-        let lags = lags(vehicle, train);
-        let rear = spec.x_start - RUN_IN - lags.iter().copied().fold(0.0, f64::max);
-        let front = spec.x_start + spec.speed * spec.t_end;
-        let (from, to) = (rear - TRACK_MARGIN, front + TRACK_MARGIN);
+        let (from, to) = passage_extent(vehicle, train, spec);
         // Whole bays from a sleeper at midspan: x_A + L/2 = k·d.
         let before = ((bridge.l / 2.0 - from) / d).ceil();
         let after = ((to - bridge.l / 2.0) / d).ceil();
@@ -145,8 +142,46 @@ impl TrackLayer {
     }
 }
 
-/// Distance of load 4c + j behind the leading wheelset of coach 1, m.
-fn lags(vehicle: &Params, train: &Train) -> Vec<f64> {
+impl TrackLayer {
+    /// The track RailBridge lays with `track_layer` 1 or 2 ([`TrackOnSpan::laid`]) as the
+    /// monolithic model's layer: its rail, supports and abutment, a smooth rail, the ballast
+    /// on the deck. The reference of a co-simulation over that FMU runs on it.
+    pub fn of_span(span: &TrackOnSpan) -> Self {
+        Self {
+            track: span.track().params().clone(),
+            abutment: span.abutment(),
+            profile: RailProfile::Smooth,
+            on_deck: OnDeck::Ballast,
+        }
+    }
+
+    /// RailBridge's `approach` for the passage `spec` of `train` (coaches of `vehicle`): the
+    /// track beyond each abutment that covers what [`TrackLayer::for_passage`] lays on the
+    /// longer side (RailBridge lays it symmetrically), m.
+    pub fn approach_for_passage(
+        vehicle: &Params,
+        bridge: &BridgeParams,
+        train: &Train,
+        spec: &PassageSpec,
+    ) -> f64 {
+        let (from, to) = passage_extent(vehicle, train, spec);
+        (-from).max(to - bridge.l).max(0.0)
+    }
+}
+
+/// The stretch of track a passage covers, m along the span from the left abutment: from
+/// [`TRACK_MARGIN`] behind the last wheelset at the start of the run-in to [`TRACK_MARGIN`]
+/// ahead of the first at `spec.t_end`.
+fn passage_extent(vehicle: &Params, train: &Train, spec: &PassageSpec) -> (f64, f64) {
+    let lags = lags(vehicle, train);
+    let rear = spec.x_start - RUN_IN - lags.iter().copied().fold(0.0, f64::max);
+    let front = spec.x_start + spec.speed * spec.t_end;
+    (rear - TRACK_MARGIN, front + TRACK_MARGIN)
+}
+
+/// Distance of load l = 4c + j (0-based) behind the leading wheelset of coach 1 of `train`,
+/// m.
+pub fn lags(vehicle: &Params, train: &Train) -> Vec<f64> {
     let s = vehicle.wheelset_positions();
     (0..train.coaches)
         .flat_map(|c| (0..N_LOADS).map(move |j| c as f64 * train.coach_length + s[0] - s[j]))

@@ -832,3 +832,80 @@ fn loads_above_n_loads_act_on_nothing() {
     assert!(r4[4..].iter().all(|v| *v == 0.0), "inactive rail_z read 0");
     assert!(r64[..60].iter().all(|v| *v == 0.0), "loads before the span");
 }
+
+/// RailBridgeTrack is RailBridge with its track layer on by default: its instance starts, and
+/// after `fmi2Reset` starts again, with `track_layer` = 2 and `h_max` = 1e-5, the starts its
+/// modelDescription.xml declares; RailBridge with those two set steps a passage bit for bit
+/// as it does; the wheelset starts on the rail under its preload (its contact force is the
+/// load); and Model Exchange is refused.
+#[test]
+fn railbridgetrack_is_railbridge_with_the_wheelsets_on_the_track() {
+    use crate::fmu::bridge::{Variant, TRACK_GUID, TRACK_H_MAX};
+    let h_max = VR_LAYER_PARAMS + LayerReal::HMax as u32;
+    let int = |f: &Fmu, vr: u32| {
+        let mut v = 0;
+        // SAFETY: one value reference and one value.
+        assert_eq!(
+            unsafe { fmi2GetInteger(f.0, [vr].as_ptr(), 1, &mut v) },
+            fmi2OK
+        );
+        v
+    };
+    // read in Initialization Mode (FMI 2.0 has no get in Instantiated)
+    let probe = TestFmu::with_guid("probe", TRACK_GUID);
+    assert_eq!(
+        probe.model().slave_ref().model_identifier(),
+        "RailBridgeTrack"
+    );
+    probe.setup_enter();
+    assert_eq!(
+        (int(&probe, VR_TRACK_LAYER), probe.real(h_max)),
+        (LAYER_WHEELS, TRACK_H_MAX)
+    );
+    assert_eq!(probe.set_int(VR_TRACK_LAYER, LAYER_OFF), fmi2OK);
+    assert_eq!(int(&probe, VR_TRACK_LAYER), LAYER_OFF);
+    assert_eq!(probe.reset(), fmi2OK);
+    probe.setup_enter();
+    assert_eq!(int(&probe, VR_TRACK_LAYER), LAYER_WHEELS);
+    let tracked = TestFmu::with_guid("bt", TRACK_GUID);
+    let xml = crate::fmi2::bridge_track_model_description_xml();
+    assert!(!xml.contains("<ModelExchange"));
+    for (name, start) in [("track_layer", "2"), ("h_max", "1e-5")] {
+        let at = xml.find(&format!("name=\"{name}\"")).unwrap();
+        let start_attr = format!("start=\"{start}\"");
+        let declared = &xml[at..at + xml[at..].find("</ScalarVariable>").unwrap()];
+        assert!(declared.contains(&start_attr), "{name}: {declared}");
+    }
+    assert_eq!(Variant::Track.variables().len(), variables().len());
+
+    let plain = Fmu::new_bridge();
+    assert_eq!(plain.set_int(VR_TRACK_LAYER, LAYER_WHEELS), fmi2OK);
+    assert_eq!(plain.set_real(&[h_max], &[TRACK_H_MAX]), fmi2OK);
+    let wheel_load = VR_WHEEL_LOAD;
+    let outs = [wheel_load, RAIL_Z[0], VR_Z_MIDSPAN, VR_ACC_MIDSPAN];
+    let mut runs = Vec::new();
+    for f in [&tracked, &plain] {
+        let (p, x0, v) = (1.1e5, -5.0, 55.0);
+        assert_eq!(f.set_real(&[FORCE[0], X_LOAD[0]], &[p, x0]), fmi2OK);
+        f.init();
+        let f0 = f.real(wheel_load);
+        assert!(
+            (f0 - p).abs() < 1e-6 * p,
+            "the static contact force {f0} is the load {p}"
+        );
+        let h = 1e-3;
+        let mut y = Vec::new();
+        for k in 0..60 {
+            let t = k as f64 * h;
+            assert_eq!(f.set_real(&[X_LOAD[0]], &[x0 + v * t]), fmi2OK);
+            assert_eq!(f.step(t, h), fmi2OK, "{}", f.last_log());
+            y.extend(f.get_real(&outs).1);
+        }
+        runs.push(y);
+    }
+    assert_eq!(runs[0], runs[1]);
+    assert!(
+        runs[0].iter().any(|&w| w != runs[0][0]),
+        "the passage moves the outputs"
+    );
+}

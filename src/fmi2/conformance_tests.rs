@@ -42,8 +42,9 @@ struct Subject {
 /// The most continuous states of a subject (RailBridge's), for the call arrays.
 const MAX_STATES: usize = crate::fmu::bridge::variables::N_STATES;
 
-/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer (with and
-/// without the wheelsets on it) and RailTrack (Co-Simulation only).
+/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer (without the
+/// wheelsets on it), RailBridgeTrack (the layer with the wheelsets, by default) and RailTrack
+/// (Co-Simulation only).
 const SUBJECTS: [Subject; 5] = [
     Subject {
         guid: crate::fmu::vehicle::GUID,
@@ -82,7 +83,7 @@ const SUBJECTS: [Subject; 5] = [
         setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 1)],
     },
     Subject {
-        guid: crate::fmu::bridge::GUID,
+        guid: crate::fmu::bridge::TRACK_GUID,
         real: crate::fmu::bridge::variables::VR_PARAMS,
         integer: crate::fmu::bridge::variables::VR_TRACK_LAYER,
         boolean: None,
@@ -91,7 +92,7 @@ const SUBJECTS: [Subject; 5] = [
         n_states: crate::fmu::bridge::variables::N_STATES,
         n_events: 0,
         interfaces: &[Interface::CoSimulation],
-        setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 2)],
+        setup: &[],
     },
     Subject {
         guid: crate::fmu::track::GUID,
@@ -404,15 +405,22 @@ fn every_function_in_every_state_follows_the_fmi2_table() {
         failures.join("\n")
     );
     // RailVehicle and RailBridge: 5 Co-Simulation and 6 Model-Exchange states; RailBridge with
-    // its track layer (twice) and RailTrack: 5.
+    // its track layer, RailBridgeTrack and RailTrack: 5.
     assert_eq!(checked, 40 * (11 + 11 + 5 + 5 + 5));
 }
 
-/// RailTrack is Co-Simulation only: `fmi2Instantiate` for Model Exchange returns NULL.
+/// RailTrack and RailBridgeTrack are Co-Simulation only: `fmi2Instantiate` for Model
+/// Exchange returns NULL.
 #[test]
 fn railtrack_refuses_model_exchange() {
+    for id in [crate::fmu::track::GUID, crate::fmu::bridge::TRACK_GUID] {
+        co_simulation_only(id);
+    }
+}
+
+fn co_simulation_only(id: &str) {
     let name = std::ffi::CString::new("me").unwrap();
-    let guid = std::ffi::CString::new(crate::fmu::track::GUID).unwrap();
+    let guid = std::ffi::CString::new(id).unwrap();
     let cb = fmi2CallbackFunctions::NONE;
     // SAFETY: valid strings and callbacks for the duration of the call.
     let c = unsafe {
@@ -429,7 +437,7 @@ fn railtrack_refuses_model_exchange() {
     assert!(c.is_null());
     let e = crate::fmu::registry::instantiate(
         "fmi2Instantiate",
-        crate::fmu::track::GUID.as_bytes(),
+        id.as_bytes(),
         Interface::ModelExchange,
         name,
         Box::new(super::log::Fmi2Logger(cb)),

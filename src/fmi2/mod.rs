@@ -61,6 +61,17 @@ pub fn bridge_model_description_xml() -> String {
     )
 }
 
+/// RailBridgeTrack's FMI 2.0 `modelDescription.xml` (checked in as
+/// `modelDescription/RailBridgeTrack/modelDescription.xml`).
+pub fn bridge_track_model_description_xml() -> String {
+    let b = bridge::Variant::Track;
+    model_description::model_description_xml(
+        b.info(),
+        &b.variables(),
+        &bridge::continuous::structure(),
+    )
+}
+
 /// RailTrack's FMI 2.0 `modelDescription.xml` (checked in as
 /// `modelDescription/RailTrack/modelDescription.xml`).
 pub fn track_model_description_xml() -> String {
@@ -85,6 +96,10 @@ mod checked_in {
             (
                 "RailBridge/modelDescription.xml",
                 super::bridge_model_description_xml(),
+            ),
+            (
+                "RailBridgeTrack/modelDescription.xml",
+                super::bridge_track_model_description_xml(),
             ),
             (
                 "RailTrack/modelDescription.xml",

@@ -450,6 +450,36 @@ fn directional_derivatives_follow_the_declared_dependencies() {
         );
     }
     assert!(dv[1] > 0.0);
+    // On the rigid track the primary dampers rest on the rail: the initial wheel loads move
+    // with eta_rate by D_u̇ (c_p·η̇), and the partial says so.
+    let r = Fmu::new("dd-rate");
+    r.set_int(TRACK_MODEL, 1);
+    r.setup(0.0);
+    r.enter();
+    let rate = [VR_ETA_RATE];
+    let mut dr = [0.0];
+    // SAFETY: arrays of the given lengths.
+    let s = unsafe {
+        fmi2GetDirectionalDerivative(
+            r.0,
+            [VR_CONTACT].as_ptr(),
+            1,
+            rate.as_ptr(),
+            1,
+            [1.0].as_ptr(),
+            dr.as_mut_ptr(),
+        )
+    };
+    assert_eq!(s, fmi2OK, "{}", r.last_log());
+    let (_, q0) = r.get_real(&[VR_CONTACT]);
+    r.set_real(&rate, &[1e-2]);
+    let (_, q1) = r.get_real(&[VR_CONTACT]);
+    let fd = (q1[0] - q0[0]) / 1e-2;
+    assert!(
+        fd != 0.0 && (fd - dr[0]).abs() <= 1e-9 * fd.abs(),
+        "{fd} vs {}",
+        dr[0]
+    );
     assert_eq!(f.exit(), fmi2OK);
     // After initialisation, at the communication point, the outputs feed through an input set
     // now (as `<Outputs>` declares): the contact force by ∂/∂η, the states not at all.

@@ -34,8 +34,9 @@ struct Subject {
 /// The most continuous states of a subject (RailBridge's), for the call arrays.
 const MAX_STATES: usize = crate::fmu::bridge::variables::N_STATES;
 
-/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer (with and
-/// without the wheelsets on it) and RailTrack (Co-Simulation only).
+/// RailVehicle and RailBridge (both interfaces), RailBridge with its track layer (without the
+/// wheelsets on it), RailBridgeTrack (the layer with the wheelsets, by default) and RailTrack
+/// (Co-Simulation only).
 const SUBJECTS: [Subject; 5] = [
     Subject {
         token: || crate::fmu::vehicle::variables::INSTANTIATION_TOKEN,
@@ -65,13 +66,13 @@ const SUBJECTS: [Subject; 5] = [
         setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 1)],
     },
     Subject {
-        token: || crate::fmu::bridge::variables::INSTANTIATION_TOKEN,
+        token: || crate::fmu::bridge::TRACK_INSTANTIATION_TOKEN,
         real: crate::fmu::bridge::variables::VR_PARAMS,
         output: crate::fmu::bridge::variables::VR_RAIL_Z,
         n_states: crate::fmu::bridge::variables::N_STATES,
         n_events: 0,
         interfaces: &[Interface::CoSimulation],
-        setup: &[(crate::fmu::bridge::variables::VR_TRACK_LAYER, 2)],
+        setup: &[],
     },
     Subject {
         token: || crate::fmu::track::variables::INSTANTIATION_TOKEN,
@@ -431,15 +432,25 @@ fn every_function_in_every_state_follows_the_fmi3_table() {
         failures.join("\n")
     );
     // RailVehicle and RailBridge: 5 Co-Simulation and 6 Model-Exchange states; RailBridge with
-    // its track layer (twice) and RailTrack: 5.
+    // its track layer, RailBridgeTrack and RailTrack: 5.
     assert_eq!(checked, Func::ALL.len() * (11 + 11 + 5 + 5 + 5));
 }
 
-/// RailTrack is Co-Simulation only: `fmi3InstantiateModelExchange` returns NULL.
+/// RailTrack and RailBridgeTrack are Co-Simulation only: `fmi3InstantiateModelExchange`
+/// returns NULL; RailBridgeTrack instantiates for Co-Simulation.
 #[test]
 fn railtrack_refuses_model_exchange() {
+    for id in [
+        crate::fmu::track::variables::INSTANTIATION_TOKEN,
+        crate::fmu::bridge::TRACK_INSTANTIATION_TOKEN,
+    ] {
+        co_simulation_only(id);
+    }
+}
+
+fn co_simulation_only(id: &str) {
     let name = CString::new("me").unwrap();
-    let token = CString::new(crate::fmu::track::variables::INSTANTIATION_TOKEN).unwrap();
+    let token = CString::new(id).unwrap();
     // SAFETY: valid strings; no logger.
     let p = unsafe {
         fmi3InstantiateModelExchange(

@@ -84,9 +84,11 @@ fn view_of_token(token: &[u8]) -> Option<(View, &'static str)> {
             vehicle::variables::extras(),
         );
         Some((v, vehicle::GUID))
-    } else if token == bridge::variables::INSTANTIATION_TOKEN.as_bytes() {
-        let v = View::new(&bridge::variables::variables(), bridge::variables::extras());
-        Some((v, bridge::GUID))
+    } else if let Some(b) = bridge::Variant::ALL
+        .into_iter()
+        .find(|b| token == b.instantiation_token().as_bytes())
+    {
+        Some((View::new(&b.variables(), b.extras()), b.guid()))
     } else if token == track::variables::INSTANTIATION_TOKEN.as_bytes() {
         let v = View::new(&track::variables::variables(), track::variables::extras());
         Some((v, track::GUID))
@@ -134,18 +136,28 @@ unsafe fn instantiate(
     };
     let Some((view, guid)) = token.and_then(|t| view_of_token(t.to_bytes())) else {
         let given = token.map_or("NULL".into(), |t| t.to_string_lossy().into_owned());
-        let known = [
-            crate::fmu::vehicle::variables::INSTANTIATION_TOKEN,
-            crate::fmu::bridge::variables::INSTANTIATION_TOKEN,
-            crate::fmu::track::variables::INSTANTIATION_TOKEN,
-        ]
-        .join(", ");
+        use crate::fmu::{bridge, track, vehicle};
+        let mut known = vec![format!(
+            "RailVehicle {}",
+            vehicle::variables::INSTANTIATION_TOKEN
+        )];
+        for b in bridge::Variant::ALL {
+            known.push(format!(
+                "{} {}",
+                b.model_identifier(),
+                b.instantiation_token()
+            ));
+        }
+        known.push(format!(
+            "RailTrack {}",
+            track::variables::INSTANTIATION_TOKEN
+        ));
         early_log(
             env,
             logger,
             &format!(
-                "{f}: instantiationToken {given} is none of this library's models' ({known}: \
-                 RailVehicle, RailBridge, RailTrack)"
+                "{f}: instantiationToken {given} is none of this library's models' ({})",
+                known.join(", ")
             ),
         );
         return std::ptr::null_mut();

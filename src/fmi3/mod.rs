@@ -56,6 +56,13 @@ pub fn bridge_view() -> &'static View {
     VIEW.get_or_init(|| View::new(&bridge::variables::variables(), bridge::variables::extras()))
 }
 
+/// RailBridgeTrack's FMI 3.0 variables (built once per process).
+pub fn bridge_track_view() -> &'static View {
+    static VIEW: OnceLock<View> = OnceLock::new();
+    let b = bridge::Variant::Track;
+    VIEW.get_or_init(|| View::new(&b.variables(), b.extras()))
+}
+
 /// RailTrack's FMI 3.0 variables (built once per process).
 pub fn track_view() -> &'static View {
     static VIEW: OnceLock<View> = OnceLock::new();
@@ -82,6 +89,19 @@ pub fn bridge_model_description_xml() -> String {
         &bridge::variables::variables(),
         &bridge::continuous::structure(),
         bridge_view(),
+        None,
+    )
+}
+
+/// RailBridgeTrack's FMI 3.0 `modelDescription.xml` (checked in as
+/// `modelDescription/fmi3/RailBridgeTrack/modelDescription.xml`).
+pub fn bridge_track_model_description_xml() -> String {
+    let b = bridge::Variant::Track;
+    model_description::model_description_xml(
+        b.info(),
+        &b.variables(),
+        &bridge::continuous::structure(),
+        bridge_track_view(),
         None,
     )
 }

@@ -11,10 +11,12 @@ use super::log::LogTarget;
 use super::{bridge, track, vehicle};
 use std::ffi::CString;
 
-/// (modelIdentifier, GUID) of every model the library serves.
-pub const MODELS: [(&str, &str); 3] = [
+/// (modelIdentifier, GUID) of every FMU the library serves (RailBridgeTrack is RailBridge's
+/// model with other defaults, [`bridge::Variant`]).
+pub const MODELS: [(&str, &str); 4] = [
     (vehicle::MODEL_IDENTIFIER, vehicle::GUID),
     (bridge::MODEL_IDENTIFIER, bridge::GUID),
+    (bridge::TRACK_MODEL_IDENTIFIER, bridge::TRACK_GUID),
     (track::MODEL_IDENTIFIER, track::GUID),
 ];
 
@@ -22,7 +24,7 @@ pub const MODELS: [(&str, &str); 3] = [
 pub enum Model {
     /// `RailVehicle`.
     Vehicle(Box<vehicle::instance::Instance>),
-    /// `RailBridge`.
+    /// `RailBridge` or `RailBridgeTrack`.
     Bridge(Box<bridge::instance::Instance>),
     /// `RailTrack`.
     Track(Box<track::instance::Instance>),
@@ -51,7 +53,7 @@ impl Model {
     pub fn model_identifier(&self) -> &'static str {
         match self {
             Model::Vehicle(_) => vehicle::MODEL_IDENTIFIER,
-            Model::Bridge(_) => bridge::MODEL_IDENTIFIER,
+            Model::Bridge(i) => i.model_identifier(),
             Model::Track(_) => track::MODEL_IDENTIFIER,
         }
     }
@@ -71,9 +73,22 @@ pub fn instantiate(
         Ok(Model::Vehicle(Box::new(
             vehicle::instance::Instance::with_interface(interface, name, target, logging_on),
         )))
-    } else if guid == bridge::GUID.as_bytes() {
+    } else if let Some(variant) = bridge::Variant::ALL
+        .into_iter()
+        .find(|v| guid == v.guid().as_bytes())
+    {
+        if variant == bridge::Variant::Track && interface != Interface::CoSimulation {
+            return Err(format!(
+                "{f}: RailBridgeTrack is a Co-Simulation FMU only (its track layer, on by \
+                 default, has thousands of stiff coordinates, which no Model Exchange solver \
+                 steps over; modelDescription.xml declares no ModelExchange): instantiate it for \
+                 Co-Simulation, or RailBridge for Model Exchange"
+            ));
+        }
         Ok(Model::Bridge(Box::new(
-            bridge::instance::Instance::with_interface(interface, name, target, logging_on),
+            bridge::instance::Instance::with_interface(
+                variant, interface, name, target, logging_on,
+            ),
         )))
     } else if guid == track::GUID.as_bytes() {
         if interface != Interface::CoSimulation {

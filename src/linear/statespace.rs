@@ -21,7 +21,7 @@
 //! [[A, B, 0], [0, 0, I], [0, 0, 0]]·h (Van Loan's block form).
 
 use super::SecondOrder;
-use crate::model::N_INPUTS;
+use crate::model::{Element, N_INPUTS};
 use nalgebra::{DMatrix, DVector};
 
 /// Continuous-time state space of a model, in the realisation described in the module docs.
@@ -63,6 +63,28 @@ pub enum Signal {
         /// b.
         on_inputs: Vec<f64>,
     },
+}
+
+impl Signal {
+    /// The compression −(k·Δ + c·Δ̇) of the element `e` of a model with `n` coordinates (its
+    /// force positive when it pushes its ends apart, as a wheel load or a suspension force is
+    /// read).
+    pub fn compression_of(e: &Element, n: usize) -> Signal {
+        let mut a = vec![0.0; n];
+        for &(i, v) in &e.on_coords {
+            a[i] += v;
+        }
+        let mut b = vec![0.0; N_INPUTS];
+        for &(i, v) in &e.on_inputs {
+            b[i] += v;
+        }
+        Signal::ElementForce {
+            stiffness: -e.stiffness,
+            damping: -e.damping,
+            on_coords: a,
+            on_inputs: b,
+        }
+    }
 }
 
 /// Output equation y = C_x x + D_u u + D_du u̇ for a list of signals.

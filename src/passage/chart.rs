@@ -55,10 +55,10 @@ pub struct Chart {
     pub panels: Vec<Panel>,
 }
 
-/// The passage's midspan deflection (mm) and the leading coach's carbody accelerations over
-/// `x` (the times, or the leading wheelset's positions: `x_label` says which), the deflection
-/// named `what` (e.g. "co-simulation"), with the reference's deflection and centre
-/// acceleration dashed where there is one.
+/// The passage's midspan deflection (mm), the leading coach's carbody accelerations and the
+/// wheel load of its wheelset 1 (kN) over `x` (the times, or the leading wheelset's
+/// positions: `x_label` says which), the deflection named `what` (e.g. "co-simulation"), with
+/// the reference's deflection, centre acceleration and wheel load dashed where there is one.
 pub fn passage_chart(
     title: &str,
     what: &str,
@@ -109,9 +109,32 @@ pub fn passage_chart(
             true,
         ));
     }
+    let kn = |y: &[f64]| y.iter().map(|v| v / 1e3).collect::<Vec<_>>();
+    let mut wheels = Panel {
+        title: "Wheel load of the leading wheelset".into(),
+        x_label: x_label.into(),
+        y_label: "wheel load [kN]".into(),
+        legend_left: false,
+        lines: Vec::new(),
+    };
+    let y = kn(s.coaches[0].wheel_load[0]);
+    wheels
+        .lines
+        .push(Line::new("wheelset 1", x.to_vec(), y, 0, false));
+    if let Some(p) = reference {
+        let n = p.wheel_load.len().min(x.len());
+        let y = p.wheel_load[..n].iter().map(|w| w[0] / 1e3).collect();
+        wheels.lines.push(Line::new(
+            "wheelset 1 (monolithic)",
+            x[..n].to_vec(),
+            y,
+            1,
+            true,
+        ));
+    }
     Chart {
         title: title.into(),
-        panels: vec![deflection, acc],
+        panels: vec![deflection, acc, wheels],
     }
 }
 

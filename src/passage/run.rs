@@ -56,7 +56,8 @@ pub struct RunOptions {
     pub output_derivatives: bool,
     /// Also the monolithic reference.
     pub reference: bool,
-    /// A track layer between the wheels and the deck (`--track`): the monolithic model only.
+    /// A track layer between the wheels and the deck (`--track`): co-simulated or the
+    /// monolithic model, not Model Exchange or a sweep.
     pub track: bool,
 }
 
@@ -109,12 +110,18 @@ impl RunOptions {
     /// the passage: a sweep, the monolithic model (`--monolithic`), Model Exchange or
     /// co-simulation.
     pub fn computation(&self, vehicle: &Params) -> Result<Computation, PassageError> {
-        if self.track && (!self.monolithic || self.sweep) {
+        if self.track && self.fmpy_compatible && !self.monolithic {
             return Err(invalid(
-                "--track is taken by --monolithic alone (the RailBridge FMU's track layer, \
-                 track_layer = 1, needs a communication step of 20 us or less and is driven \
-                 by VehicleTrackBridge.ssp, not by railvib cosim), and --sweep runs without \
-                 one",
+                "--fmpy-compatible starts every connection at 0, which on a track throws the \
+                 wheelsets off their coupled static start: use --scheme jacobi \
+                 --extrapolation none for fmpy's scheme without it",
+            ));
+        }
+        if self.track && (self.sweep || (self.model_exchange && !self.monolithic)) {
+            return Err(invalid(
+                "--track runs co-simulated (RailBridge carrying the wheelsets on its track \
+                 layer, track_layer = 2) or with --monolithic: Model Exchange cannot carry \
+                 the track layer (RailBridge refuses it there), and --sweep runs without one",
             ));
         }
         let n = self.coaches;
@@ -258,6 +265,8 @@ pub struct PassageRun<'a> {
     pub coach_length: f64,
     /// The master.
     pub master: Master<'a>,
+    /// The track between the wheels and the deck (a preset's name), if any.
+    pub track: Option<&'a str>,
 }
 
 impl PassageRun<'_> {
@@ -302,7 +311,10 @@ impl PassageRun<'_> {
                 } else {
                     scheme.to_string()
                 };
-                format!("{what}, {v} km/h: {scheme}/{extrapolation}{held}, h = {h_ms} ms")
+                let on = self
+                    .track
+                    .map_or(String::new(), |t| format!(" on the {t} track"));
+                format!("{what}{on}, {v} km/h: {scheme}/{extrapolation}{held}, h = {h_ms} ms")
             }
         }
     }
@@ -329,6 +341,11 @@ impl PassageRun<'_> {
             self.steps,
             self.t_end
         );
+        if self.track.is_some() {
+            o += "RailBridge carries the wheelsets on its track layer (track_layer = 2, \
+                  internal steps of at most 10 us);\nthe coaches run on the rigid track, coupled at the \
+                  primary suspension, from their static start 10 m before t = 0\n";
+        }
         if let Some(st) = stats {
             o += &format!(
                 "DOP853: {} states, {} accepted / {} rejected steps, {} right-hand sides, {} \
@@ -370,6 +387,7 @@ impl PassageRun<'_> {
         });
         for (k, x) in [
             ("interface", json!(if me.is_some() { "me" } else { "cs" })),
+            ("track", json!(self.track.unwrap_or("none"))),
             ("rtol", json!(me.map(|m| m.0))),
             ("atol", json!(me.and_then(|m| *m.1))),
             ("wall_time_s", json!(self.wall)),
@@ -550,7 +568,7 @@ mod tests {
     fn bad_combinations_are_refused_with_the_options_named() {
         let p = preset("seed001").unwrap();
         type Change<'a> = &'a dyn Fn(&mut RunOptions);
-        let cases: [(Change, &str); 11] = [
+        let cases: [(Change, &str); 12] = [
             (
                 &|o| o.speed_kmh = 0.0,
                 "--speed-kmh must be positive, got 0",
@@ -601,6 +619,14 @@ mod tests {
                 },
                 "--fmpy-compatible and --output-derivatives are co-simulation options",
             ),
+            (
+                &|o| {
+                    o.track = true;
+                    o.fmpy_compatible = true;
+                    o.jacobi_held = true
+                },
+                "--fmpy-compatible starts every connection at 0",
+            ),
         ];
         for (change, message) in cases {
             let mut o = options();
@@ -614,6 +640,7 @@ mod tests {
         for track in [
             RunOptions {
                 track: true,
+                model_exchange: true,
                 ..options()
             },
             RunOptions {
@@ -623,8 +650,16 @@ mod tests {
                 ..options()
             },
         ] {
-            assert!(refused(&track, &p).starts_with("--track is taken by --monolithic alone"));
+            assert!(refused(&track, &p).starts_with("--track runs co-simulated"));
         }
+        let cosim_on_track = RunOptions {
+            track: true,
+            ..options()
+        };
+        assert_eq!(
+            cosim_on_track.computation(&p).unwrap(),
+            Computation::CoSimulation
+        );
         let on_track = RunOptions {
             track: true,
             monolithic: true,
@@ -650,6 +685,7 @@ mod tests {
             wall: 1.5,
             coaches: 3,
             coach_length: 26.4,
+            track: None,
             master: Master::CoSimulation {
                 scheme: "gauss-seidel",
                 gauss_seidel: true,
@@ -683,6 +719,7 @@ mod tests {
         };
         let me = PassageRun {
             coaches: 1,
+            track: None,
             master: Master::ModelExchange {
                 rtol: 1e-8,
                 atol: None,

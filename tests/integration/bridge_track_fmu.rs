@@ -772,3 +772,146 @@ fn railbridge_track_layer_with_wheelsets_static_states_partials_and_refusals() {
         .unwrap_or_default();
     assert!(msg.contains("Co-Simulation only"), "{msg}");
 }
+
+/// `railvib cosim --track uic60`: the coach over RailBridge carrying its wheelsets on the
+/// track layer, co-simulated by the CLI (the coach on the rigid track, coupled at the primary
+/// suspension, from the static start 10 m early), with `--reference` the monolithic
+/// vehicle–track–bridge model on the same laid track (Newmark at 10 µs). Every printed figure
+/// within 0.1 % of the reference's (measured 0.008 %), the wheel-load time series within
+/// 5e-4 of its peak (2.7e-5); the wheel loads are
+/// the track's, not the bare deck's (the bare deck's dynamic range is over twice as wide);
+/// `--csv` and `--plot` are written.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn railvib_cosim_on_the_track_matches_the_monolithic_passage_on_it() {
+    use crate::common::{built, railvib};
+    let dir = std::env::temp_dir().join(format!("railvib-cosim-track-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (csv, svg) = (dir.join("track.csv"), dir.join("track.svg"));
+    let (vf, bf) = (built("RailVehicle.fmu"), built("RailBridge.fmu"));
+    let path = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let args = [
+        "cosim".to_string(),
+        "--track".into(),
+        "uic60".into(),
+        "--t-end".into(),
+        "1".into(),
+        "--reference".into(),
+        "--json".into(),
+        "--vehicle-fmu".into(),
+        path(&vf),
+        "--bridge-fmu".into(),
+        path(&bf),
+        "--csv".into(),
+        path(&csv),
+        "--plot".into(),
+        path(&svg),
+    ];
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let (ok, out, err) = railvib(&args);
+    assert!(ok, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["track"], "uic60", "{out}");
+    let figures = v["figures"].as_object().unwrap();
+    for (k, f) in figures {
+        let e = f["rel_error"].as_f64().unwrap().abs();
+        println!("{k}: {} ({e:.2e} off the reference)", f["value"]);
+        assert!(e < 1e-3, "{k}: {e}");
+    }
+    let ew = v["reference"]["wheel_load_rel_error"].as_f64().unwrap();
+    println!("wheel-load time series: {ew:.3e} of the reference's peak");
+    assert!(ew < 5e-4, "{out}");
+    // On the bare deck the same coach's wheel loads span 85.6–146.3 kN (issue 28); on the
+    // track their range is less than half that.
+    let (lo, hi) = (
+        figures["min_wheel_load"]["value"].as_f64().unwrap(),
+        figures["max_wheel_load"]["value"].as_f64().unwrap(),
+    );
+    assert!(
+        lo > 95e3 && hi < 135e3 && hi - lo < 0.5 * (146.3e3 - 85.6e3),
+        "{lo} {hi}"
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header = text.lines().next().unwrap();
+    assert!(
+        header.contains("wheel_load_4") && header.contains("rail_z_1"),
+        "{header}"
+    );
+    assert!(text.lines().count() > 1000);
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(plot.starts_with("<svg"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// RailBridgeTrack.fmu, FMI 2.0 and 3.0, this platform's binary: RailBridge with its track
+/// layer on by default. It declares no Model Exchange; in Initialization Mode, nothing set,
+/// `track_layer` reads 2 and `h_max` 1e-5; a wheelset preloaded with 110 kN starts on the rail
+/// carrying it (`wheel_load[1]`); rolling onto the span for 50 ms (1-ms steps), its outputs
+/// are bit for bit RailBridge.fmu's with those two parameters set.
+#[test]
+#[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
+fn railbridgetrack_fmu_is_railbridge_with_the_wheelsets_on_the_track() {
+    use fmi_harness::Interface;
+    for (tracked, plain) in [
+        ("RailBridgeTrack.fmu", "RailBridge.fmu"),
+        ("fmi3/RailBridgeTrack.fmu", "fmi3/RailBridge.fmu"),
+    ] {
+        let (t, b) = (open_fmu(tracked), open_fmu(plain));
+        assert!(
+            !t.supports_model_exchange() && b.supports_model_exchange(),
+            "{tracked}"
+        );
+        let mut runs = Vec::new();
+        for (fmu, set) in [(&t, false), (&b, true)] {
+            // the scalar references of FmiInstance (FMI 3.0: positions in the scalar view)
+            let md = fmu.model_description();
+            let vr = |n: &str| md.variable(n).unwrap().scalar_ref();
+            let inst = fmu
+                .instantiate_any("b", Interface::CoSimulation, true, false)
+                .unwrap();
+            if set {
+                inst.write_integer(&[vr("track_layer")], &[2]).unwrap();
+                inst.write_real(&[vr("h_max")], &[1e-5]).unwrap();
+            }
+            inst.enter_initialization(None, 0.0, None).unwrap();
+            let (mut layer, mut h_max) = ([0], [0.0]);
+            inst.read_integer(&[vr("track_layer")], &mut layer).unwrap();
+            inst.read_real(&[vr("h_max")], &mut h_max).unwrap();
+            assert_eq!((layer[0], h_max[0]), (2, 1e-5), "{tracked} set: {set}");
+            let (p, x0, v) = (110e3, -5.0, 200.0 / 3.6);
+            let mut vrs = vec![vr("force[1]"), vr("x_load[1]")];
+            vrs.extend((2..=4).map(|j| vr(&format!("x_load[{j}]"))));
+            inst.write_real(&vrs, &[p, x0, -1e3, -1e3, -1e3]).unwrap();
+            inst.exit_initialization().unwrap();
+            let outs = [
+                vr("wheel_load[1]"),
+                vr("wheel_z[1]"),
+                vr("rail_z[1]"),
+                vr("z_midspan"),
+                vr("acc_midspan"),
+            ];
+            let mut y = vec![0.0; outs.len()];
+            inst.read_real(&outs, &mut y).unwrap();
+            assert!(
+                (y[0] - p).abs() < 1e-6 * p,
+                "{tracked}: static wheel load {}",
+                y[0]
+            );
+            let h = 1e-3;
+            let mut record = Vec::new();
+            for k in 0..50 {
+                let t = k as f64 * h;
+                inst.write_real(&[vr("x_load[1]")], &[x0 + v * t]).unwrap();
+                inst.step(t, h).unwrap();
+                inst.read_real(&outs, &mut y).unwrap();
+                record.extend_from_slice(&y);
+            }
+            runs.push(record);
+        }
+        assert_eq!(runs[0], runs[1], "{tracked} against {plain}");
+        assert!(
+            runs[0].chunks(5).any(|y| y[0] != 110e3),
+            "the passage moves the wheel load"
+        );
+    }
+}

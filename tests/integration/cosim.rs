@@ -980,6 +980,14 @@ fn railvib_cosim_refuses_bad_combinations() {
             &["--sweep", "100:200:50", "--t-end", "1"][..],
             "--sweep runs co-simulated passages of the default length",
         ),
+        (
+            &["--track", "uic60", "--interface", "me"][..],
+            "Model Exchange cannot carry the track layer",
+        ),
+        (
+            &["--track", "ballast"][..],
+            "unknown track 'ballast' (expected one of: none, uic60, ttb2d)",
+        ),
     ] {
         let mut a = vec!["cosim"];
         a.extend(args);

@@ -17,7 +17,7 @@ from test_model_exchange import KEYS, POSITIONS, SPEED, SPEED_KMH, harmonic
 
 FMI3 = ROOT / "target" / "fmu" / "fmi3"
 FMI2 = ROOT / "target" / "fmu"
-MODELS = ("RailVehicle", "RailBridge", "RailTrack")
+MODELS = ("RailVehicle", "RailBridge", "RailBridgeTrack", "RailTrack")
 
 
 @pytest.fixture(scope="module", params=MODELS)
@@ -214,6 +214,36 @@ def test_railtrack_editions_agree_and_give_the_static_deflection():
     # No Model Exchange: fmpy is told so by the model description.
     md = read_model_description(str(FMI2 / "RailTrack.fmu"))
     assert md.modelExchange is None and md.coSimulation is not None
+
+
+def test_railbridgetrack_runs_its_default_experiment_carrying_a_wheelset_in_equilibrium():
+    """RailBridgeTrack (RailBridge with the track layer and the wheelsets on by default,
+    Co-Simulation only) through fmpy, nothing set but one wheelset's 110-kN preload at midspan:
+    over the default experiment (1 s at 1 ms, 10-us internal steps) the wheelset stays in its
+    static start, carrying the load (wheel_load[1] within 1e-9), and the deck deflects within
+    0.5 % of P*L^3/(48*EI); the 3.0 edition gives the 2.0 edition's numbers bit for bit."""
+    p, span, ei = 110e3, 25.0, 3.0e10
+    beam = p * span**3 / (48.0 * ei)
+    md = read_model_description(str(FMI2 / "RailBridgeTrack.fmu"))
+    assert md.modelExchange is None and md.coSimulation is not None
+    assert float(md.defaultExperiment.stopTime) == 1.0
+    sv2 = {"force[1]": p, "x_load[1]": span / 2}
+    sv2.update({f"x_load[{j}]": -1e3 for j in range(2, 5)})
+    sv3 = {"force": [p] + [0.0] * 63, "x_load": [span / 2] + [-1e3] * 63}
+    r2 = simulate_fmu(str(FMI2 / "RailBridgeTrack.fmu"), start_values=sv2,
+                      output=["wheel_load[1]", "z_midspan"])
+    r3 = simulate_fmu(str(FMI3 / "RailBridgeTrack.fmu"), start_values=sv3, stop_time=0.02,
+                      output=["wheel_load", "z_midspan"])
+    n3 = len(r3)
+    assert np.array_equal(r2["z_midspan"][:n3], r3["z_midspan"])
+    assert np.array_equal(r2["wheel_load[1]"][:n3], np.asarray(r3["wheel_load"])[:, 0])
+    q, z = r2["wheel_load[1]"], -r2["z_midspan"]
+    print(f"RailBridgeTrack via fmpy, {r2['time'][-1]:.3f} s: wheel load {q.min():.6f} .. {q.max():.6f} N, "
+          f"deck {z[0] * 1e3:.4f} mm (P L^3/48EI {beam * 1e3:.4f})")
+    assert r2["time"][-1] == pytest.approx(1.0)
+    assert np.abs(q - p).max() < 1e-9 * p
+    assert -0.005 < z[0] / beam - 1 < 0, (z[0], beam)
+    assert np.abs(z - z[0]).max() < 1e-6 * z[0]
 
 
 def test_railbridge_track_layer_editions_agree_and_bend_the_deck_as_the_beam_formula():

@@ -271,3 +271,9 @@ pub fn write_passage_csv(path: &Path, s: &railvib::passage::PassageSignals) -> R
         .map(|k| std::iter::once(s.time[k]).chain(cols.iter().map(move |c| c.1[k])));
     write_file(path, &fmi_harness::csv::format(&header, rows))
 }
+
+/// What the wheel loads of a passage without `--track` are.
+pub const BARE_DECK: &str =
+    "wheel loads with the rail as the deck (no --track): its slope jumps at \
+     the abutments\nand rings the wheelsets on their contacts; --track uic60 puts a ballasted \
+     track between (docs/bridge.md)\n";

@@ -6,9 +6,9 @@
 //! the checks, titles, figures, estimates, EN checks, sweeps, summaries and plot data are
 //! [`railvib::passage`]'s. This module parses, calls them and prints.
 
-use crate::common::ModelArgs;
 use crate::common::{bridge_parameters, emit, emit_json, locate_fmu, open_fmu};
 use crate::common::{write_file, write_passage_csv};
+use crate::common::{ModelArgs, BARE_DECK};
 use crate::coupled::{signals, Setup};
 use crate::monolithic::{train_summary, Outputs};
 use crate::plot::{draw, passage_plot};
@@ -16,7 +16,7 @@ use fmi_harness::cosim::{CosimOptions, Extrapolation, Scheme};
 use fmi_harness::Fmu;
 use railvib::bridge::coupled::Train;
 use railvib::bridge::system::{recorded_outputs, vehicle_name};
-use railvib::passage::report::SweepSummary;
+use railvib::passage::report::{SweepSummary, TrackPreset};
 use railvib::passage::run::RunOptions;
 use railvib::passage::run::{warnings_line, Computation, Master, PassageOutcome, PassageRun};
 use railvib::passage::sweep::{parse_speeds, SWEEP_COLUMNS};
@@ -98,7 +98,8 @@ pub struct Args {
     /// Also run the monolithic reference at the communication points and print the errors.
     #[arg(long)]
     pub reference: bool,
-    /// RK4 steps of the reference per communication step (default: a step of at most 20 µs).
+    /// Steps of the reference per communication step (RK4, on a track Newmark; default: a
+    /// step of at most 20 µs, on a track 10 µs).
     #[arg(long)]
     pub reference_substeps: Option<usize>,
     /// Reproduce fmpy 0.3.32's simulate_ssp (connections start at 0, accumulated time). Use
@@ -129,9 +130,11 @@ pub struct Args {
     /// sampled every --step).
     #[arg(long)]
     pub monolithic: bool,
-    /// With --monolithic: the track between the wheels and the deck, laid over the approaches
-    /// and the span — none (the rail is the deck), uic60 (UIC60 on Zhai's supports) or ttb2d
-    /// (TTB-2D's track); Newmark at ≤ 20 µs.
+    /// The track between the wheels and the deck, laid over the approaches and the span —
+    /// none (the rail is the deck), uic60 (UIC60 on Zhai's supports) or ttb2d (TTB-2D's
+    /// track). Co-simulated, RailBridge carries the wheelsets on it (track_layer = 2, internal
+    /// steps of at most 10 µs) and the coaches run on the rigid track, coupled at the primary
+    /// suspension (--reference: Newmark at ≤ 10 µs); with --monolithic, Newmark at ≤ 20 µs.
     #[arg(long, default_value = "none")]
     pub track: String,
     /// Coach length d, m: distance between corresponding wheelsets of neighbouring coaches.
@@ -204,6 +207,7 @@ pub fn run(a: Args) -> Result<(), String> {
     };
     let bridge_first = a.order == "bridge-first";
     let (x_start, bridge) = (a.x_start, bridge_p);
+    let track = TrackPreset::from_name(&a.track).map_err(|e| e.to_string())?;
     let setup = Setup {
         train,
         params,
@@ -212,6 +216,7 @@ pub fn run(a: Args) -> Result<(), String> {
         x_start,
         options,
         bridge_first,
+        track,
     };
     let vehicle_path = locate_fmu(&a.vehicle_fmu, "RailVehicle.fmu")?;
     let bridge_path = locate_fmu(&a.bridge_fmu, "RailBridge.fmu")?;
@@ -233,23 +238,33 @@ pub fn run(a: Args) -> Result<(), String> {
         }
         _ => {}
     }
-    let started = std::time::Instant::now();
-    let (res, stats) = if me {
-        let (r, st) = setup.me(&vehicle, &bridge, (a.rtol, a.atol))?;
-        (r, Some(st))
-    } else {
-        (setup.cosim(&vehicle, &bridge)?, None)
+    let run = || {
+        let started = std::time::Instant::now();
+        let r = if me {
+            setup
+                .me(&vehicle, &bridge, (a.rtol, a.atol))
+                .map(|(r, st)| (r, Some(st)))
+        } else {
+            setup.cosim(&vehicle, &bridge).map(|r| (r, None))
+        };
+        r.map(|r| (r, started.elapsed().as_secs_f64()))
     };
-    let wall = started.elapsed().as_secs_f64();
     // Step doubling: the same passage at 2h, to at least the same end time.
-    let coarse = (!(me || a.fmpy_compatible || a.no_error_estimate))
-        .then(|| setup.figures(&vehicle, &bridge, speed, 2.0 * a.step, t_end))
-        .transpose()?
-        .map(|f| f.0);
-    let reference = a
-        .reference
-        .then(|| setup.reference(a.reference_substeps))
-        .transpose()?;
+    let coarse = || {
+        (!(me || a.fmpy_compatible || a.no_error_estimate))
+            .then(|| setup.figures(&vehicle, &bridge, speed, 2.0 * a.step, t_end))
+            .transpose()
+    };
+    let reference = || {
+        a.reference
+            .then(|| setup.reference(a.reference_substeps))
+            .transpose()
+    };
+    // Three independent runs, on as many cores as there are (on a track each takes tens of
+    // seconds).
+    let (main_run, (coarse, reference)) = rayon::join(run, || rayon::join(coarse, reference));
+    let ((res, stats), wall) = main_run?;
+    let (coarse, reference) = (coarse?.map(|f| f.0), reference?);
     let sig = signals(&res, coaches)?;
     let (p, b) = (&setup.params, &setup.bridge);
     let outcome = PassageOutcome::new(p, b, &train, &sig, t_end, coarse, reference.as_ref())
@@ -291,6 +306,7 @@ pub fn run(a: Args) -> Result<(), String> {
         coaches,
         coach_length,
         master,
+        track: setup.track.as_ref().map(|t| t.name),
     };
     let x1 = format!("{}.x_wheelset[1]", vehicle_name(1, coaches));
     let positions = || res.column(&x1).map(<[f64]>::to_vec);
@@ -314,6 +330,9 @@ pub fn run(a: Args) -> Result<(), String> {
     }
     let (vp, bp) = (vehicle_path.display(), bridge_path.display());
     let mut o = run.header(&vp.to_string(), &bp.to_string()) + &report.table();
+    if setup.track.is_none() {
+        o += BARE_DECK;
+    }
     if let Some(first) = res.warnings.first() {
         let fmu = if first.component == "vehicle" {
             &vehicle

@@ -70,5 +70,10 @@ pub fn train_summary(a: &Outputs, s: &Setup, train: &Train) -> Result<(), String
     if a.json {
         return emit_json(&t.json());
     }
-    emit(&t.table())
+    let bare = if t.track.is_none() {
+        crate::common::BARE_DECK
+    } else {
+        ""
+    };
+    emit(&(t.table() + bare))
 }

@@ -246,7 +246,11 @@ impl Figure {
         let body = if self.title.is_empty() {
             root.clone()
         } else {
-            root.titled(&self.title, ("sans-serif", 22).into_font())
+            // 22 px, smaller where a long title would overflow the width (a sans-serif
+            // character is about 0.55 of the font size wide).
+            let chars = self.title.chars().count().max(1) as f64;
+            let font = (f64::from(size.0) / (0.55 * chars)).clamp(11.0, 22.0);
+            root.titled(&self.title, ("sans-serif", font).into_font())
                 .map_err(err)?
         };
         let areas = body.split_evenly((rows, cols));

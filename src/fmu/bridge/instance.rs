@@ -48,6 +48,7 @@ use super::variables::{
     OUT_WHEEL_LOAD, OUT_WHEEL_Z, OUT_WHEEL_ZDOT, OUT_Z_MIDSPAN,
 };
 use super::variables::{LAYER_OFF, LAYER_WHEELS};
+use super::Variant;
 use crate::bridge::{Bridge, DiscreteBridge, MAX_LOADS, MAX_MODES};
 use crate::fmu::base::Status;
 use crate::fmu::base::{fail, Call, Core, Failure, Interface, Mode, Res};
@@ -277,7 +278,6 @@ impl Simulation {
         self.outputs_with(x, &self.p_end, outputs);
     }
 
-    /// The outputs with the loads at `x` and the modal force `p`.
     /// The outputs with the loads at `x` and the modal force `p` (with the track layer: the
     /// rail under the loads and the deck's accelerations of its state, p unused).
     fn outputs_with(&self, x: &[f64; MAX_LOADS], p: &[f64], outputs: &mut [f64; N_OUT]) {
@@ -305,10 +305,12 @@ impl Simulation {
     }
 }
 
-/// One RailBridge instance.
+/// One RailBridge (or RailBridgeTrack) instance.
 pub struct Instance {
     /// Logger, call-sequence state, time.
     pub(crate) core: Core,
+    /// Which of the two FMUs: its name and defaults.
+    pub(super) variant: Variant,
     pub(super) vars: VarIndex<VarKind>,
     pub(super) settings: Settings,
     pub(super) io: Inputs,
@@ -323,11 +325,19 @@ pub struct Instance {
 impl Instance {
     /// A new Co-Simulation instance in state Instantiated with the default parameters.
     pub fn new(name: CString, target: Box<dyn LogTarget>, logging_on: bool) -> Self {
-        Self::with_interface(Interface::CoSimulation, name, target, logging_on)
+        Self::with_interface(
+            Variant::Deck,
+            Interface::CoSimulation,
+            name,
+            target,
+            logging_on,
+        )
     }
 
-    /// A new instance for the interface, in state Instantiated with the default parameters.
+    /// A new instance of the variant for the interface, in state Instantiated with the
+    /// variant's default parameters.
     pub fn with_interface(
+        variant: Variant,
         interface: Interface,
         name: CString,
         target: Box<dyn LogTarget>,
@@ -335,9 +345,10 @@ impl Instance {
     ) -> Self {
         Instance {
             core: Core::new(interface, name, target, logging_on),
+            variant,
             stale: true,
             vars: VarIndex::new(variables()),
-            settings: Settings::default(),
+            settings: variant.settings(),
             io: Inputs::default(),
             eta: [0.0; MAX_LOADS],
             outputs: [0.0; N_OUT],
@@ -484,7 +495,7 @@ impl Instance {
 
 impl ModelInstance for Instance {
     fn model_identifier(&self) -> &'static str {
-        super::MODEL_IDENTIFIER
+        self.variant.model_identifier()
     }
     fn core(&self) -> &Core {
         &self.core
@@ -505,7 +516,7 @@ impl ModelInstance for Instance {
         self.core.state = Mode::Instantiated;
         self.core.start_time = 0.0;
         self.core.time = 0.0;
-        self.settings = Settings::default();
+        self.settings = self.variant.settings();
         self.sim = None;
         self.io = Inputs::default();
         self.eta = [0.0; MAX_LOADS];
@@ -961,7 +972,7 @@ impl Snapshots for Instance {
             StateData::Bridge(snap) => self.restore_snapshot(snap),
             other => self
                 .core
-                .foreign_state(other.model_identifier(), super::MODEL_IDENTIFIER),
+                .foreign_state(other.model_identifier(), self.variant.model_identifier()),
         }
     }
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {

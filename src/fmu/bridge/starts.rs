@@ -2,9 +2,11 @@
 //! `zeta`, `n_modes`, and `n_loads` for more loads than one coach's four. Plain data, as the
 //! names of [`super::variables`] and edition-free values ([`Start`]).
 
-use super::variables::{RealParam, DEFAULT_N_LOADS};
+use super::variables::{LayerReal, RealParam, DEFAULT_N_LOADS, LAYER_WHEELS};
+use crate::bridge::system::WheelsetStart;
 use crate::bridge::BridgeParams;
 pub use crate::fmu::vehicle::starts::Start;
+use crate::params::Params;
 
 /// The start values of the span `b` carrying `n_loads` moving loads (4 per coach): the Real
 /// parameters in value-reference order, `n_modes`, and `n_loads` where it differs from the
@@ -17,6 +19,50 @@ pub fn bridge_starts(b: &BridgeParams, n_loads: usize) -> Vec<(&'static str, Sta
     v.push(("n_modes", Start::Integer(b.n_modes as i32)));
     if n_loads != DEFAULT_N_LOADS {
         v.push(("n_loads", Start::Integer(n_loads as i32)));
+    }
+    v
+}
+
+/// The track layer carrying the wheelsets, as RailBridge's parameters take it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WheelsetLayer {
+    /// `track`: the preset's code (RailTrack's: 1 UIC60, 2 TTB-2D).
+    pub track: i32,
+    /// `elements_per_bay`.
+    pub elements_per_bay: usize,
+    /// `approach`: the track beyond each abutment, m.
+    pub approach: f64,
+    /// `h_max`: the largest internal step, s.
+    pub h_max: f64,
+}
+
+/// The start values that put the track layer with the wheelsets (`track_layer = 2`) on the
+/// span: `track_layer`, the `layer`'s parameters, `wheelset_mass` and `contact_stiffness`
+/// (the `vehicle`'s m_w and k_H), and the coupled static start (`force[l]`, `x_load[l]`).
+pub fn wheelset_layer_starts(
+    layer: &WheelsetLayer,
+    vehicle: &Params,
+    start: &WheelsetStart,
+) -> Vec<(String, Start)> {
+    let mut v = vec![
+        ("track_layer".to_string(), Start::Integer(LAYER_WHEELS)),
+        ("track".to_string(), Start::Integer(layer.track)),
+        (
+            "elements_per_bay".to_string(),
+            Start::Integer(layer.elements_per_bay as i32),
+        ),
+    ];
+    for (r, x) in [
+        (LayerReal::Approach, layer.approach),
+        (LayerReal::HMax, layer.h_max),
+        (LayerReal::WheelsetMass, vehicle.m_w),
+        (LayerReal::ContactStiffness, vehicle.k_H),
+    ] {
+        v.push((r.name().to_string(), Start::Real(x)));
+    }
+    for (l, (x, q)) in start.x.iter().zip(&start.force).enumerate() {
+        v.push((format!("force[{}]", l + 1), Start::Real(*q)));
+        v.push((format!("x_load[{}]", l + 1), Start::Real(*x)));
     }
     v
 }

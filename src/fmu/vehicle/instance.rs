@@ -651,8 +651,9 @@ impl Instance {
 
     /// `GetDirectionalDerivative`. In initialisation mode (unknowns Real outputs, knowns
     /// inputs): ∂y₀/∂u₀ of the static equilibrium (`wheel_load` as `contact_force`,
-    /// `x_wheelset` 0; `rail_z` as `eta` on the external track, else 0); 0 with the internal
-    /// generator (inputs `eta` ignored). Afterwards, in both interfaces, the partials of the
+    /// `x_wheelset` 0; `rail_z` as `eta` on the external track, else 0), and ∂y₀/∂`eta_rate`
+    /// = D_u̇ (the dampers on the rail; 0 where a non-zero der(eta) replaces it); 0 with the
+    /// internal generator (inputs `eta` and `eta_rate` ignored). Afterwards, in both interfaces, the partials of the
     /// outputs and state derivatives with respect to the states and inputs
     /// (`me_directional_derivative`; Co-Simulation's outputs feed through the inputs set at a
     /// communication point; `eta_rate` feeds through in Model Exchange only, Co-Simulation
@@ -688,12 +689,13 @@ impl Instance {
         for &vr in knowns {
             if !matches!(
                 self.vars.kind_of(vr),
-                Some(VarKind::Input(_) | VarKind::RailZ(_))
+                Some(VarKind::Input(_) | VarKind::RailZ(_) | VarKind::EtaRate(_))
             ) {
                 return Err(fail!(
                     self.core,
                     "@GetDirectionalDerivative: known {} (value reference {vr}) is not an input; \
-                     derivatives are provided with respect to the inputs eta[j] and rail_z[j] only",
+                     derivatives are provided with respect to the inputs eta[j], eta_rate[j] and \
+                     rail_z[j] only",
                     self.vars.name(vr)
                 ));
             }
@@ -713,12 +715,22 @@ impl Instance {
                 _ => continue,
             };
             for (&k, &dk) in knowns.iter().zip(dv_known.iter()) {
-                let j = match self.vars.kind_of(k) {
-                    Some(VarKind::Input(j)) if sim.generator.is_none() => j,
-                    Some(VarKind::RailZ(j)) if sim.external => j,
-                    _ => continue,
-                };
-                *d += sim.init_jacobian[(i, j)] * dk;
+                match self.vars.kind_of(k) {
+                    Some(VarKind::Input(j)) if sim.generator.is_none() => {
+                        *d += sim.init_jacobian[(i, j)] * dk;
+                    }
+                    Some(VarKind::RailZ(j)) if sim.external => {
+                        *d += sim.init_jacobian[(i, j)] * dk;
+                    }
+                    // The equilibrium's rate input (`Simulation::input_at`): eta_rate where
+                    // der(eta) is 0.
+                    Some(VarKind::EtaRate(j))
+                        if sim.generator.is_none() && self.io.eta_der[j] == 0.0 =>
+                    {
+                        *d += sim.out_map.ddu[(i, j)] * dk;
+                    }
+                    _ => {}
+                }
             }
         }
         Ok(Status::Ok)

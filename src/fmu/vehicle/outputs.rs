@@ -141,21 +141,8 @@ pub fn output_signals(model: &Model, track: TrackModel) -> Result<Vec<Signal>, S
         let e = model
             .element(kind)
             .ok_or_else(|| format!("internal: the model has no element {kind:?}"))?;
-        let mut a = vec![0.0; n];
-        for &(i, v) in &e.on_coords {
-            a[i] += v;
-        }
-        let mut b = vec![0.0; N_INPUTS];
-        for &(i, v) in &e.on_inputs {
-            b[i] += v;
-        }
         // The element force k·Δ + c·Δ̇ is positive in extension; report compression.
-        signals.push(Signal::ElementForce {
-            stiffness: -e.stiffness,
-            damping: -e.damping,
-            on_coords: a,
-            on_inputs: b,
-        });
+        signals.push(Signal::compression_of(e, n));
     }
     let unit_row = |c| {
         let mut r = vec![0.0; n];

@@ -41,6 +41,18 @@ pub fn external_track_starts(p: &Params, speed: f64, x_start: f64) -> Vec<(&'sta
     v
 }
 
+/// The start values of a vehicle on the rigid track whose wheelsets another FMU carries
+/// (RailBridge with `track_layer = 2`, through `eta` and `eta_rate`): those of
+/// [`vehicle_starts`], then `track_model` ([`TrackModel::Rigid`]), `speed` (V, m/s) and
+/// `x_start` (position of wheelset 1 at t = 0, m).
+pub fn rigid_track_starts(p: &Params, speed: f64, x_start: f64) -> Vec<(&'static str, Start)> {
+    let mut v = vehicle_starts(p);
+    v.push(("track_model", Start::Integer(TrackModel::Rigid.code())));
+    v.push(("speed", Start::Real(speed)));
+    v.push(("x_start", Start::Real(x_start)));
+    v
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -69,6 +81,9 @@ mod tests {
             }
         }
         assert!(starts.contains(&("track_model", Start::Integer(5))));
+        let rigid = rigid_track_starts(&p, 50.0, -1.0);
+        assert!(rigid.contains(&("track_model", Start::Integer(1))));
+        assert_eq!(rigid.len(), starts.len());
     }
 
     #[test]
