@@ -908,4 +908,31 @@ fn railbridgetrack_is_railbridge_with_the_wheelsets_on_the_track() {
         runs[0].iter().any(|&w| w != runs[0][0]),
         "the passage moves the outputs"
     );
+
+    // Each FMU's state is its own: RailBridge refuses RailBridgeTrack's, serialized or not.
+    let mut state: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(tracked.get_state(&mut state), fmi2OK);
+    let blob = tracked.serialize(state);
+    let mut foreign: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(plain.deserialize(&blob, &mut foreign), fmi2Error);
+    assert!(foreign.is_null());
+    assert!(
+        plain.last_log().contains("another FMU, not RailBridge "),
+        "{}",
+        plain.last_log()
+    );
+    assert_eq!(plain.reset(), fmi2OK);
+    assert_eq!(plain.set_state(state), fmi2Error);
+    assert!(
+        plain
+            .last_log()
+            .contains("belongs to RailBridgeTrack, not to RailBridge"),
+        "{}",
+        plain.last_log()
+    );
+    let mut own: fmi2FMUstate = std::ptr::null_mut();
+    assert_eq!(tracked.deserialize(&blob, &mut own), fmi2OK);
+    assert_eq!(tracked.set_state(own), fmi2OK, "{}", tracked.last_log());
+    tracked.free_state(&mut own);
+    tracked.free_state(&mut state);
 }

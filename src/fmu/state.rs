@@ -19,7 +19,7 @@ impl StateData {
     pub fn model_identifier(&self) -> &'static str {
         match self {
             StateData::Vehicle(_) => vehicle::MODEL_IDENTIFIER,
-            StateData::Bridge(_) => bridge::MODEL_IDENTIFIER,
+            StateData::Bridge(s) => s.variant.model_identifier(),
             StateData::Track(_) => track::MODEL_IDENTIFIER,
         }
     }

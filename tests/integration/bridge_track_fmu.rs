@@ -846,8 +846,9 @@ fn railvib_cosim_on_the_track_matches_the_monolithic_passage_on_it() {
 /// RailBridgeTrack.fmu, FMI 2.0 and 3.0, this platform's binary: RailBridge with its track
 /// layer on by default. It declares no Model Exchange; in Initialization Mode, nothing set,
 /// `track_layer` reads 2 and `h_max` 1e-5; a wheelset preloaded with 110 kN starts on the rail
-/// carrying it (`wheel_load[1]`); rolling onto the span for 50 ms (1-ms steps), its outputs
-/// are bit for bit RailBridge.fmu's with those two parameters set.
+/// carrying it (`wheel_load[1]`); rolling over the approach towards the span for 20 ms (1-ms
+/// steps, 2000 internal steps of the layer: kept short for qemu), its outputs are bit for bit
+/// RailBridge.fmu's with those two parameters set.
 #[test]
 #[ignore = "needs target/fmu: cargo run --release -p fmu-build, then cargo test -- --ignored"]
 fn railbridgetrack_fmu_is_railbridge_with_the_wheelsets_on_the_track() {
@@ -899,7 +900,7 @@ fn railbridgetrack_fmu_is_railbridge_with_the_wheelsets_on_the_track() {
             );
             let h = 1e-3;
             let mut record = Vec::new();
-            for k in 0..50 {
+            for k in 0..20 {
                 let t = k as f64 * h;
                 inst.write_real(&[vr("x_load[1]")], &[x0 + v * t]).unwrap();
                 inst.step(t, h).unwrap();

@@ -956,7 +956,7 @@ impl Derivatives for Instance {
 
 impl Snapshots for Instance {
     fn empty_state(&self) -> StateData {
-        StateData::Bridge(Box::new(Snapshot::empty()))
+        StateData::Bridge(Box::new(Snapshot::empty(self.variant)))
     }
     fn fill_state(&mut self, s: &mut StateData) -> Res {
         if !matches!(s, StateData::Bridge(_)) {
@@ -976,6 +976,6 @@ impl Snapshots for Instance {
         }
     }
     fn deserialize_state(&self, bytes: &[u8]) -> Result<StateData, String> {
-        Snapshot::deserialize(bytes).map(|s| StateData::Bridge(Box::new(s)))
+        Snapshot::deserialize(bytes, self.variant).map(|s| StateData::Bridge(Box::new(s)))
     }
 }

@@ -47,7 +47,7 @@
 
 use super::settings::{Inputs, Settings};
 use super::variables::N_OUT;
-use super::GUID;
+use super::Variant;
 use crate::bridge::{MAX_LOADS, MAX_MODES};
 use crate::fmu::base::Mode;
 use crate::fmu::state_bytes::Envelope;
@@ -56,18 +56,23 @@ use crate::fmu::state_bytes::Envelope;
 pub const MAGIC: [u8; 8] = *b"RBFMUST\0";
 /// Version of the serialized layout.
 pub const FORMAT_VERSION: u32 = 6;
-/// The frame of a RailBridge blob.
-const ENVELOPE: Envelope = Envelope {
-    magic: MAGIC,
-    version: FORMAT_VERSION,
-    guid: GUID,
-    model: "RailBridge",
-};
+/// The frame of a blob of `variant` (RailBridge or RailBridgeTrack): the same layout, each
+/// FMU's own GUID hashed in, so that one refuses the other's serialized state.
+fn envelope(variant: Variant) -> Envelope {
+    Envelope {
+        magic: MAGIC,
+        version: FORMAT_VERSION,
+        guid: variant.guid(),
+        model: variant.model_identifier(),
+    }
+}
 const SETTINGS: usize = 4 * 8 + 4 + 4 + 4 * 8 + 3 * 4;
 
 /// A saved RailBridge state.
 #[derive(Debug, Clone)]
 pub struct Snapshot {
+    /// The FMU it belongs to (RailBridge or RailBridgeTrack).
+    pub(crate) variant: Variant,
     /// Call-sequence state.
     pub(crate) machine: Mode,
     /// Every parameter.
@@ -99,9 +104,10 @@ pub struct Snapshot {
 }
 
 impl Snapshot {
-    /// An empty snapshot (to be filled by the instance).
-    pub fn empty() -> Self {
+    /// An empty snapshot of `variant` (to be filled by the instance).
+    pub fn empty(variant: Variant) -> Self {
         Snapshot {
+            variant,
             machine: Mode::Instantiated,
             settings: Settings::default(),
             start_time: 0.0,
@@ -138,7 +144,7 @@ impl Snapshot {
     /// Writes the serialized form into `out` (exactly [`Snapshot::serialized_size`] bytes).
     pub fn serialize_into(&self, out: &mut Vec<u8>) {
         let total = self.serialized_size();
-        ENVELOPE.begin(out, total, self.settings.fingerprint(), self.machine);
+        envelope(self.variant).begin(out, total, self.settings.fingerprint(), self.machine);
         self.settings.visit_bytes(&mut |b| out.extend_from_slice(b));
         let io = &self.io;
         for v in [self.start_time, self.time]
@@ -175,9 +181,10 @@ impl Snapshot {
         debug_assert_eq!(out.len(), total);
     }
 
-    /// Parses a serialized state, checking everything the layout allows to check.
-    pub fn deserialize(bytes: &[u8]) -> Result<Snapshot, String> {
-        let (header, mut r) = ENVELOPE.open(bytes)?;
+    /// Parses a serialized state of `variant`, checking everything the layout allows to check.
+    pub fn deserialize(bytes: &[u8], variant: Variant) -> Result<Snapshot, String> {
+        let model = variant.model_identifier();
+        let (header, mut r) = envelope(variant).open(bytes)?;
         let (fingerprint, machine) = (header.fingerprint, header.machine);
         let mut settings = Settings::default();
         for v in settings.reals.iter_mut() {
@@ -198,7 +205,7 @@ impl Snapshot {
             );
         }
         super::settings::check_n_loads(settings.n_loads)
-            .map_err(|e| format!("the serialized FMU state is not RailBridge's: {e}"))?;
+            .map_err(|e| format!("the serialized FMU state is not {model}'s: {e}"))?;
         let start_time = r.f64()?;
         let time = r.f64()?;
         let mut io = Inputs::default();
@@ -223,7 +230,7 @@ impl Snapshot {
         let n_out = r.u32()? as usize;
         if n_out != N_OUT {
             return Err(format!(
-                "the serialized FMU state has {n_out} outputs, RailBridge {N_OUT}"
+                "the serialized FMU state has {n_out} outputs, {model} {N_OUT}"
             ));
         }
         let mut outputs = [0.0; N_OUT];
@@ -260,6 +267,7 @@ impl Snapshot {
         }
         r.finish()?;
         Ok(Snapshot {
+            variant,
             machine,
             settings,
             start_time,
@@ -284,7 +292,7 @@ mod tests {
 
     #[test]
     fn round_trip_and_every_corruption_refused() {
-        let mut s = Snapshot::empty();
+        let mut s = Snapshot::empty(Variant::Deck);
         s.q = vec![1.0, -2.0, 3.5, 0.25];
         s.layer = vec![0.5, -0.25, 1e-3];
         s.settings.track_layer = 1;
@@ -294,7 +302,7 @@ mod tests {
         let mut blob = Vec::new();
         s.serialize_into(&mut blob);
         assert_eq!(blob.len(), s.serialized_size());
-        let back = Snapshot::deserialize(&blob).unwrap();
+        let back = Snapshot::deserialize(&blob, Variant::Deck).unwrap();
         assert_eq!(back.q, s.q);
         assert_eq!(back.layer, s.layer);
         assert_eq!(back.outputs, s.outputs);
@@ -303,14 +311,17 @@ mod tests {
         assert_eq!(back.settings, s.settings);
         for n in 0..blob.len() {
             assert!(
-                Snapshot::deserialize(&blob[..n]).is_err(),
+                Snapshot::deserialize(&blob[..n], Variant::Deck).is_err(),
                 "truncated to {n}"
             );
         }
         for i in 0..blob.len() {
             let mut c = blob.clone();
             c[i] ^= 0x10;
-            assert!(Snapshot::deserialize(&c).is_err(), "flip at {i}");
+            assert!(
+                Snapshot::deserialize(&c, Variant::Deck).is_err(),
+                "flip at {i}"
+            );
         }
     }
 
@@ -328,18 +339,40 @@ mod tests {
             },
         ];
         for craft in crafted {
-            let mut s = Snapshot::empty();
+            let mut s = Snapshot::empty(Variant::Deck);
             craft(&mut s);
             let mut blob = Vec::new();
             s.serialize_into(&mut blob);
-            let e = Snapshot::deserialize(&blob).unwrap_err();
+            let e = Snapshot::deserialize(&blob, Variant::Deck).unwrap_err();
             assert!(e.contains("non-finite"), "{e}");
         }
         let mut blob = Vec::new();
-        Snapshot::empty().serialize_into(&mut blob);
+        Snapshot::empty(Variant::Deck).serialize_into(&mut blob);
         blob.extend([0u8; 16]);
-        let e = Snapshot::deserialize(&blob).unwrap_err();
+        let e = Snapshot::deserialize(&blob, Variant::Deck).unwrap_err();
         assert!(e.contains("trailing"), "{e}");
+    }
+
+    /// RailBridge and RailBridgeTrack share the layout but not the GUID: each reads its own
+    /// blobs back and refuses the other's.
+    #[test]
+    fn each_variant_refuses_the_others_blob() {
+        for (own, other) in [
+            (Variant::Deck, Variant::Track),
+            (Variant::Track, Variant::Deck),
+        ] {
+            let mut s = Snapshot::empty(own);
+            s.time = 0.25;
+            let mut blob = Vec::new();
+            s.serialize_into(&mut blob);
+            let back = Snapshot::deserialize(&blob, own).unwrap();
+            assert_eq!((back.variant, back.time), (own, 0.25));
+            let e = Snapshot::deserialize(&blob, other).unwrap_err();
+            assert!(
+                e.contains("another FMU") && e.contains(other.model_identifier()),
+                "{e}"
+            );
+        }
     }
 
     /// A version-3 blob (four loads, before `n_loads`) and a crafted one with n_loads = 65
@@ -347,16 +380,16 @@ mod tests {
     #[test]
     fn older_versions_and_bad_n_loads_are_refused() {
         let mut blob = Vec::new();
-        Snapshot::empty().serialize_into(&mut blob);
+        Snapshot::empty(Variant::Deck).serialize_into(&mut blob);
         let mut v3 = blob.clone();
         v3[8..12].copy_from_slice(&3u32.to_le_bytes());
-        let e = Snapshot::deserialize(&v3).unwrap_err();
+        let e = Snapshot::deserialize(&v3, Variant::Deck).unwrap_err();
         assert!(e.contains("version 3"), "{e}");
-        let mut s = Snapshot::empty();
+        let mut s = Snapshot::empty(Variant::Deck);
         s.settings.n_loads = 65;
         let mut bad = Vec::new();
         s.serialize_into(&mut bad);
-        let e = Snapshot::deserialize(&bad).unwrap_err();
+        let e = Snapshot::deserialize(&bad, Variant::Deck).unwrap_err();
         assert!(e.contains("n_loads = 65"), "{e}");
     }
 }

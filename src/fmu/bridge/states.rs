@@ -12,6 +12,7 @@ use crate::fmu::base::{fail, Mode, Res, Status};
 impl Instance {
     pub(super) fn fill_snapshot(&mut self, s: &mut Snapshot) -> Res {
         self.core.trace(format_args!("@GetFMUstate()"));
+        s.variant = self.variant;
         s.machine = self.core.state;
         s.settings = self.settings;
         s.start_time = self.core.start_time;
@@ -52,6 +53,13 @@ impl Instance {
     /// debugging). A snapshot whose parameters do not build a span (a crafted blob) or whose
     /// state does not fit it is refused, and the instance's data are left as they were.
     pub(super) fn restore_snapshot(&mut self, s: &Snapshot) -> Res {
+        if s.variant != self.variant {
+            let (other, own) = (
+                s.variant.model_identifier(),
+                self.variant.model_identifier(),
+            );
+            return self.core.foreign_state(other, own);
+        }
         let with_model = self.core.snapshot_has_model(s.machine, !s.q.is_empty())?;
         if s.settings.track_layer != LAYER_OFF
             && self.core.interface() == crate::fmu::base::Interface::ModelExchange
