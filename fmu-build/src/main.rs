@@ -365,7 +365,7 @@ fn main() -> ExitCode {
     if let Err(e) = ssp_track::write_ssp(
         &ssp_path,
         &out_dir.join("RailVehicle.fmu"),
-        &out_dir.join("RailBridge.fmu"),
+        &out_dir.join("RailBridgeTrack.fmu"),
         &ssp_track::TrackSetup::on_bridge(),
     ) {
         return fail(format!("cannot write {}: {e}", ssp_path.display()));

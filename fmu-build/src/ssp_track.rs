@@ -10,7 +10,8 @@
 //!   `vehicle.x_wheelset[j] → track.x_load[j]`, `track.rail_z[j] → vehicle.rail_z[j]`; the
 //!   contact on the rail's local mass needs a 10-µs step (docs/track.md).
 //! * VehicleTrackBridge.ssp: the vehicle on the rigid track (`track_model = 1`) over the
-//!   bridge, whose ballasted track carries the wheelsets (RailBridge.fmu, `track_layer = 2`),
+//!   bridge, whose ballasted track carries the wheelsets (RailBridgeTrack.fmu: RailBridge with
+//!   `track_layer = 2` by default, bound here all the same),
 //!   coupled at the primary suspension: `vehicle.wheel_load[j] → bridge.force[j]`,
 //!   `vehicle.x_wheelset[j] → bridge.x_load[j]`, `bridge.wheel_z[j] → vehicle.eta[j]`,
 //!   `bridge.wheel_zdot[j] → vehicle.eta_rate[j]`; a 1-ms step.
@@ -40,7 +41,7 @@ use zip::CompressionMethod;
 pub enum Under {
     /// The ground: RailTrack.fmu, the plain line (`VehicleTrack.ssp`).
     Ground,
-    /// The default bridge span and its approaches: RailBridge.fmu with `track_layer = 2`
+    /// The default bridge span and its approaches: RailBridgeTrack.fmu, `track_layer = 2`
     /// (`VehicleTrackBridge.ssp`).
     Bridge,
 }
@@ -58,7 +59,7 @@ impl Under {
     fn component(self) -> (&'static str, &'static str) {
         match self {
             Under::Ground => ("track", "RailTrack.fmu"),
-            Under::Bridge => ("bridge", "RailBridge.fmu"),
+            Under::Bridge => ("bridge", "RailBridgeTrack.fmu"),
         }
     }
 
@@ -333,7 +334,7 @@ pub fn system_structure_ssd(setup: &TrackSetup) -> String {
         ),
         Under::Bridge => (
             "Railway vehicle on the rigid track (track_model 1) over the bridge, whose ballasted \
-             track carries its wheelsets (RailBridge with track_layer 2: the wheelsets on the \
+             track carries its wheelsets (RailBridgeTrack, track_layer 2: the wheelsets on the \
              rail, on pads, sleepers and ballast, on the deck and on both approaches)",
             "vehicle-track-bridge interaction at the primary suspension: the pushes on the \
              wheelsets and their positions to the bridge, the wheelsets' displacement and rate \
@@ -380,7 +381,7 @@ pub fn system_structure_ssd(setup: &TrackSetup) -> String {
     o
 }
 
-/// Writes the archive from the two built FMUs (`track_fmu`: RailTrack's or RailBridge's, as
+/// Writes the archive from the two built FMUs (`track_fmu`: RailTrack's or RailBridgeTrack's, as
 /// `setup.under` says).
 pub fn write_ssp(
     out: &Path,
@@ -530,7 +531,7 @@ mod bridge_tests {
         let ssd = system_structure_ssd(&s);
         assert!(ssd.contains("name=\"VehicleTrackBridge\""));
         assert!(ssd.contains("<ssd:Component name=\"bridge\""));
-        assert!(ssd.contains("resources/RailBridge.fmu"));
+        assert!(ssd.contains("resources/RailBridgeTrack.fmu"));
         assert!(ssd.contains("stepSize=\"1e-3\"") || ssd.contains("stepSize=\"0.001\""));
         assert_eq!(connections(Under::Bridge).len(), 16);
     }

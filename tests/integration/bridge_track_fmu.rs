@@ -566,8 +566,8 @@ fn railbridge_track_layer_static_states_partials_and_refusals() {
     assert!(last(&me).contains("Co-Simulation only"), "{}", last(&me));
 }
 
-/// The shipped `VehicleTrackBridge.ssp` (the vehicle on the rigid track, RailBridge carrying
-/// its wheelsets, a 1-ms step) read by the harness's SSP reader and run by its master in
+/// The shipped `VehicleTrackBridge.ssp` (the vehicle on the rigid track, RailBridgeTrack
+/// carrying its wheelsets, a 1-ms step) read by the harness's SSP reader and run by its master in
 /// OMSimulator's manner (Jacobi, input derivatives of the declared order, t ← t + h): the
 /// wheel loads (RailBridge's `wheel_load`), the carbody and the deck accelerations against the
 /// monolithic vehicle–track–bridge model started from the same place, within 1 %, 0.1 % and
