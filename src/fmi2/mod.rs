@@ -54,17 +54,17 @@ pub fn vehicle_model_description_xml() -> String {
 /// RailBridge's FMI 2.0 `modelDescription.xml` (checked in as
 /// `modelDescription/RailBridge/modelDescription.xml`).
 pub fn bridge_model_description_xml() -> String {
-    model_description::model_description_xml(
-        &bridge::INFO,
-        &bridge::variables::variables(),
-        &bridge::continuous::structure(),
-    )
+    bridge_variant_model_description_xml(bridge::Variant::Deck)
 }
 
 /// RailBridgeTrack's FMI 2.0 `modelDescription.xml` (checked in as
 /// `modelDescription/RailBridgeTrack/modelDescription.xml`).
 pub fn bridge_track_model_description_xml() -> String {
-    let b = bridge::Variant::Track;
+    bridge_variant_model_description_xml(bridge::Variant::Track)
+}
+
+/// The FMI 2.0 `modelDescription.xml` of one of the bridge model's FMUs.
+fn bridge_variant_model_description_xml(b: bridge::Variant) -> String {
     model_description::model_description_xml(
         b.info(),
         &b.variables(),

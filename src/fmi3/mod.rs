@@ -84,24 +84,22 @@ pub fn vehicle_model_description_xml() -> String {
 /// RailBridge's FMI 3.0 `modelDescription.xml` (checked in as
 /// `modelDescription/fmi3/RailBridge/modelDescription.xml`).
 pub fn bridge_model_description_xml() -> String {
-    model_description::model_description_xml(
-        &bridge::INFO,
-        &bridge::variables::variables(),
-        &bridge::continuous::structure(),
-        bridge_view(),
-        None,
-    )
+    bridge_variant_model_description_xml(bridge::Variant::Deck, bridge_view())
 }
 
 /// RailBridgeTrack's FMI 3.0 `modelDescription.xml` (checked in as
 /// `modelDescription/fmi3/RailBridgeTrack/modelDescription.xml`).
 pub fn bridge_track_model_description_xml() -> String {
-    let b = bridge::Variant::Track;
+    bridge_variant_model_description_xml(bridge::Variant::Track, bridge_track_view())
+}
+
+/// The FMI 3.0 `modelDescription.xml` of one of the bridge model's FMUs, `view` its variables.
+fn bridge_variant_model_description_xml(b: bridge::Variant, view: &View) -> String {
     model_description::model_description_xml(
         b.info(),
         &b.variables(),
         &bridge::continuous::structure(),
-        bridge_track_view(),
+        view,
         None,
     )
 }
